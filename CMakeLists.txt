@@ -29,10 +29,12 @@ find_package(assimp CONFIG REQUIRED)
 find_package(mujoco CONFIG REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
+find_package(PNG REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(OSMESA IMPORTED_TARGET osmesa)
 
-add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+# GCC 12 raises false -Wmaybe-uninitialized and -Wrestrict inside Eigen and libstdc++ headers.
+add_compile_options(-Wall -Wextra -Wno-unused-parameter -Wno-maybe-uninitialized -Wno-restrict)
 
 # --- servo: pure math on Eigen (nothing from MuJoCo, CGAL, assimp or files) ---
 file(GLOB USVS_SERVO_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/servo/*.cc)
@@ -43,7 +45,7 @@ target_link_libraries(usvs_servo PUBLIC Eigen3::Eigen)
 # --- sim: the world; third-party types stop at each adapter's edge ---
 file(GLOB USVS_SIM_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/sim/*.cc)
 add_library(usvs_sim STATIC ${USVS_SIM_SOURCES})
-target_link_libraries(usvs_sim PUBLIC usvs_servo PRIVATE CGAL::CGAL assimp::assimp mujoco::mujoco nlohmann_json::nlohmann_json)
+target_link_libraries(usvs_sim PUBLIC usvs_servo PRIVATE CGAL::CGAL assimp::assimp mujoco::mujoco nlohmann_json::nlohmann_json PNG::PNG)
 if(OSMESA_FOUND)
   target_link_libraries(usvs_sim PRIVATE PkgConfig::OSMESA)
   target_compile_definitions(usvs_sim PUBLIC USVS_HAS_OSMESA=1)

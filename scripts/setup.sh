@@ -9,7 +9,7 @@ packages=(
   build-essential cmake pkg-config
   libeigen3-dev libcgal-dev libassimp-dev
   libmujoco-dev libqhull-dev          # mujoco's CMake target needs qhull headers it does not pull in
-  libosmesa6-dev ffmpeg               # off-screen rendering and video encoding
+  libosmesa6-dev ffmpeg libpng-dev    # off-screen rendering, video encoding, PNG output
   nlohmann-json3-dev libcli11-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   python3 python3-matplotlib python3-numpy

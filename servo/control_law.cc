@@ -1,0 +1,85 @@
+#include "servo/control_law.h"
+
+#include <Eigen/SVD>
+#include <limits>
+#include <cmath>
+
+#include "servo/interaction.h"
+
+namespace usvs::servo {
+namespace {
+
+// The rows of the selected features, the others zeroed: a fixed 6 x 6 whose zero rows add zero
+// singular values and leave the minimum-norm solution unchanged, so one fixed-size SVD serves
+// every feature subset (dynamic-size SVDs cost ~16 s of compile time each).
+Matrix6d zero_unselected_rows(const Matrix6d& L, const FeatureMask& mask) {
+  Matrix6d out = L;
+  for (int k = 0; k < kFeatureCount; ++k)
+    if (!mask[k]) out.row(k).setZero();
+  return out;
+}
+
+}  // namespace
+
+bool parse_interaction_choice(const std::string& text, InteractionChoice& choice) {
+  if (text == "current") return choice = InteractionChoice::current, true;
+  if (text == "desired") return choice = InteractionChoice::desired, true;
+  if (text == "mean") return choice = InteractionChoice::mean, true;
+  return false;
+}
+
+const char* interaction_choice_name(InteractionChoice choice) {
+  switch (choice) {
+    case InteractionChoice::current: return "current";
+    case InteractionChoice::desired: return "desired";
+    case InteractionChoice::mean: return "mean";
+  }
+  return "?";
+}
+
+Matrix6d choose_interaction(InteractionChoice choice, const Matrix6d& L_current,
+                            const Matrix6d& L_desired) {
+  switch (choice) {
+    case InteractionChoice::current: return L_current;
+    case InteractionChoice::desired: return L_desired;
+    case InteractionChoice::mean: return 0.5 * (L_current + L_desired);
+  }
+  return L_current;
+}
+
+Eigen::VectorXd scaled_singular_values(const Matrix6d& L, const FeatureMask& mask,
+                                       double rotation_length) {
+  const Matrix6d A = zero_unselected_rows(scale_rotation_columns(L, rotation_length), mask);
+  const Eigen::JacobiSVD<Matrix6d> svd(A);
+  return svd.singularValues().head(static_cast<int>(mask.count()));
+}
+
+ControlCommand velocity_command(const Matrix6d& L_hat, const FeatureVector& error,
+                                const ControlLawParameters& p) {
+  ControlCommand out;
+  if (!L_hat.allFinite() || !error.allFinite()) {
+    out.singular = true;
+    return out;
+  }
+  const Eigen::VectorXd sv = scaled_singular_values(L_hat, p.features, p.rotation_length);
+  out.max_singular_value = sv[0];
+  out.min_singular_value = sv[sv.size() - 1];
+  out.condition_number = out.min_singular_value > 0
+                             ? out.max_singular_value / out.min_singular_value
+                             : std::numeric_limits<double>::infinity();
+  if (!(out.min_singular_value >= p.singular_threshold)) {
+    out.singular = true;
+    return out;
+  }
+  // v = -lambda L^+ e with the paper's L^+ = L^T (L L^T)^-1 over the selected rows (L^-1 for
+  // six): the minimum-norm solution of L v = e in the plain metric of (m/s, rad/s).
+  const Matrix6d A = zero_unselected_rows(L_hat, p.features);
+  FeatureVector e = error;
+  for (int k = 0; k < kFeatureCount; ++k)
+    if (!p.features[k]) e[k] = 0;
+  Eigen::JacobiSVD<Matrix6d> svd(A, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  out.velocity = -p.gain * svd.solve(e);
+  return out;
+}
+
+}  // namespace usvs::servo

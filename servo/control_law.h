@@ -1,0 +1,51 @@
+// The control law of eq. 55-56: v_c = -lambda L_hat^+ (s - s*), with L^+ = L^T (L L^T)^-1 for
+// fewer than six features (the inverse for six). v_c is the probe's body twist (probe frame).
+// Locally asymptotically stable when L_s L_hat^+ > 0.
+#pragma once
+
+#include <string>
+
+#include "servo/features.h"
+#include "servo/se3.h"
+
+namespace usvs::servo {
+
+// Which estimate of the interaction matrix drives the law.
+enum class InteractionChoice {
+  current,  // L_hat = L(s(t)): the model-based mode of scenarios A and B
+  desired,  // L_hat = L(s*), computed once at the target
+  mean,     // L_hat = (L(s(t)) + L(s*)) / 2
+};
+bool parse_interaction_choice(const std::string& text, InteractionChoice& choice);
+const char* interaction_choice_name(InteractionChoice choice);
+
+// Combines the current and desired estimates per `choice`.
+Matrix6d choose_interaction(InteractionChoice choice, const Matrix6d& L_current,
+                            const Matrix6d& L_desired);
+
+struct ControlCommand {
+  Vector6d velocity = Vector6d::Zero();  // v_c, probe frame [m/s, rad/s]
+  // Extreme singular values of the selected rows of L_hat with rotation columns divided by
+  // `rotation_length` (see scale_rotation_columns), and their ratio.
+  double min_singular_value = 0;
+  double max_singular_value = 0;
+  double condition_number = 0;
+  bool singular = false;  // min_singular_value below the threshold: velocity left at zero
+};
+
+struct ControlLawParameters {
+  double gain = 0.7;                   // lambda [1/iteration-period units: 1/s]
+  FeatureMask features = FeatureMask(kAllFeatures);
+  double rotation_length = 0.02;       // m, for the singular values
+  double singular_threshold = 1e-7;    // smallest admissible scaled singular value
+};
+
+// v_c = -lambda L_hat^+ e on the rows of `features`; `error` = feature_error(s, s*).
+ControlCommand velocity_command(const Matrix6d& L_hat, const FeatureVector& error,
+                                const ControlLawParameters& parameters);
+
+// Singular values (descending) of the rows of `mask` of L with rotation columns scaled.
+Eigen::VectorXd scaled_singular_values(const Matrix6d& L, const FeatureMask& mask,
+                                       double rotation_length);
+
+}  // namespace usvs::servo

@@ -1,0 +1,129 @@
+#include "servo/features.h"
+
+#include <cmath>
+#include <numbers>
+#include <sstream>
+#include <unsupported/Eigen/AutoDiff>
+
+namespace usvs::servo {
+namespace {
+
+// Relative thresholds under which I2 and I4 count as zero; both invariants are ratios of
+// quantities of the same dimension, so the thresholds are scale-free.
+constexpr double kInvariantEpsilon = 1e-12;
+
+template <class T>
+struct FeatureTerms {
+  T xg, yg, alpha, sqrt_a, phi1, phi2;
+  T I2, I4;                // denominators of phi1 and phi2
+  T I2_scale, I4_scale;    // same-dimension magnitudes that make their zero test relative
+};
+
+// s(m): the one definition of the features (eq. 39, 50-51), for double and for AutoDiff scalars.
+template <class T>
+FeatureTerms<T> feature_terms(const std::array<T, kMomentCount>& m) {
+  using std::atan2;
+  using std::sqrt;
+  const T& m00 = m[0];
+  FeatureTerms<T> f;
+  f.xg = m[1] / m00;
+  f.yg = m[2] / m00;
+  const T mu20 = m[3] - f.xg * m[1];
+  const T mu11 = m[4] - f.xg * m[2];
+  const T mu02 = m[5] - f.yg * m[2];
+  const T mu30 = m[6] - 3.0 * f.xg * m[3] + 2.0 * f.xg * f.xg * m[1];
+  const T mu21 = m[7] - 2.0 * f.xg * m[4] - f.yg * m[3] + 2.0 * f.xg * f.xg * m[2];
+  const T mu12 = m[8] - 2.0 * f.yg * m[4] - f.xg * m[5] + 2.0 * f.yg * f.yg * m[1];
+  const T mu03 = m[9] - 3.0 * f.yg * m[5] + 2.0 * f.yg * f.yg * m[2];
+  f.alpha = 0.5 * atan2(2.0 * mu11, mu20 - mu02);
+  f.sqrt_a = sqrt(m00);
+  const T I1 = mu11 * mu11 - mu20 * mu02;
+  f.I2 = 4.0 * mu11 * mu11 + (mu20 - mu02) * (mu20 - mu02);
+  const T I3 = (mu30 - 3.0 * mu12) * (mu30 - 3.0 * mu12) + (3.0 * mu21 - mu03) * (3.0 * mu21 - mu03);
+  f.I4 = (mu30 + mu12) * (mu30 + mu12) + (mu21 + mu03) * (mu21 + mu03);
+  f.phi1 = I1 / f.I2;
+  f.phi2 = I3 / f.I4;
+  f.I2_scale = (mu20 + mu02) * (mu20 + mu02);
+  f.I4_scale = f.I2_scale * m00;
+  return f;
+}
+
+}  // namespace
+
+bool parse_feature_mask(const std::string& text, FeatureMask& mask, std::string& bad_name) {
+  mask.reset();
+  if (text == "all") {
+    mask = FeatureMask(kAllFeatures);
+    return true;
+  }
+  std::stringstream in(text);
+  std::string name;
+  while (std::getline(in, name, ',')) {
+    bool found = false;
+    for (int k = 0; k < kFeatureCount; ++k)
+      if (name == kFeatureNames[k]) mask.set(k), found = true;
+    if (!found) {
+      bad_name = name;
+      return false;
+    }
+  }
+  return mask.any() || (bad_name = text, false);
+}
+
+std::string format_feature_mask(const FeatureMask& mask) {
+  std::string out;
+  for (int k = 0; k < kFeatureCount; ++k)
+    if (mask[k]) out += (out.empty() ? "" : ",") + std::string(kFeatureNames[k]);
+  return out;
+}
+
+bool Features::defined(const FeatureMask& mask) const {
+  for (int k = 0; k < kFeatureCount; ++k)
+    if (mask[k] && !defined(k)) return false;
+  return true;
+}
+
+std::string Features::undefined_explanation(const FeatureMask& mask) const {
+  for (int k = 0; k < kFeatureCount; ++k)
+    if (mask[k] && !defined(k)) return std::string(kFeatureNames[k]) + ": " + undefined_reason[k];
+  return "";
+}
+
+Features compute_features(const Moments& moments) {
+  using Derivative = Eigen::Matrix<double, kMomentCount, 1>;
+  using Dual = Eigen::AutoDiffScalar<Derivative>;
+  Features out;
+  if (!(moments.m[0] > 0) || !moments.m.allFinite()) {
+    out.undefined_reason.fill("empty section (m00 <= 0)");
+    return out;
+  }
+  std::array<Dual, kMomentCount> m;
+  for (int k = 0; k < kMomentCount; ++k) m[k] = Dual(moments.m[k], kMomentCount, k);
+  const FeatureTerms<Dual> f = feature_terms(m);
+
+  const std::array<const Dual*, kFeatureCount> values = {&f.xg,     &f.yg,   &f.alpha,
+                                                         &f.sqrt_a, &f.phi1, &f.phi2};
+  const bool circular = !(f.I2.value() > kInvariantEpsilon * f.I2_scale.value());
+  const bool symmetric = !(f.I4.value() > kInvariantEpsilon * f.I4_scale.value());
+  if (circular) {
+    out.undefined_reason[kAlpha] = "circular second moments (I2 = 0): no main orientation";
+    out.undefined_reason[kPhi1] = "circular second moments (I2 = 0)";
+  }
+  if (symmetric) out.undefined_reason[kPhi2] = "centrally symmetric third moments (I4 = 0)";
+  for (int k = 0; k < kFeatureCount; ++k) {
+    if (!out.defined(k)) continue;
+    out.s[k] = values[k]->value();
+    out.ds_dm.row(k) = values[k]->derivatives().transpose();
+  }
+  return out;
+}
+
+FeatureVector feature_error(const FeatureVector& s, const FeatureVector& s_desired) {
+  FeatureVector e = s - s_desired;
+  // alpha is an axis orientation, defined modulo pi.
+  e[kAlpha] = std::remainder(e[kAlpha], std::numbers::pi);
+  if (e[kAlpha] <= -std::numbers::pi / 2) e[kAlpha] += std::numbers::pi;
+  return e;
+}
+
+}  // namespace usvs::servo

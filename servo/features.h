@@ -1,0 +1,58 @@
+// The six moment features of eq. 39 and 50-51 and their Jacobian with respect to the raw moments:
+//   s = (xg, yg, alpha, sqrt(a), phi1, phi2)
+//   xg = m10/m00, yg = m01/m00, a = m00
+//   alpha = 1/2 atan2(2 mu11, mu20 - mu02)              main orientation, in (-pi/2, pi/2]
+//   phi1 = I1/I2, I1 = mu11^2 - mu20 mu02, I2 = 4 mu11^2 + (mu20 - mu02)^2
+//   phi2 = I3/I4, I3 = (mu30 - 3 mu12)^2 + (3 mu21 - mu03)^2, I4 = (mu30 + mu12)^2 + (mu21 + mu03)^2
+// One templated function defines s(m); ds/dm is its forward-mode derivative, so the chain rule
+// L_s = (ds/dm) L_m of the paper is never written by hand twice.
+#pragma once
+
+#include <Eigen/Core>
+#include <array>
+#include <bitset>
+#include <string>
+
+#include "servo/moments.h"
+
+namespace usvs::servo {
+
+constexpr int kFeatureCount = 6;
+enum FeatureIndex : int { kXg = 0, kYg = 1, kAlpha = 2, kSqrtA = 3, kPhi1 = 4, kPhi2 = 5 };
+constexpr std::array<const char*, kFeatureCount> kFeatureNames = {"xg",     "yg",   "alpha",
+                                                                  "sqrt_a", "phi1", "phi2"};
+using FeatureVector = Eigen::Matrix<double, kFeatureCount, 1>;
+using FeatureMomentJacobian = Eigen::Matrix<double, kFeatureCount, kMomentCount>;
+
+// Which features drive the servo, in feature order. Paper: sphere {xg, yg, sqrt_a}; ellipsoid
+// and elliptic cylinder {xg, yg, alpha, sqrt_a, phi1}; an asymmetric object all six.
+using FeatureMask = std::bitset<kFeatureCount>;
+constexpr unsigned long kAllFeatures = 0b111111;
+// Parses "xg,yg,alpha,sqrt_a,phi1,phi2" (any subset, any order) or "all"; returns false on an
+// unknown name and sets `bad_name`.
+bool parse_feature_mask(const std::string& text, FeatureMask& mask, std::string& bad_name);
+std::string format_feature_mask(const FeatureMask& mask);
+
+struct Features {
+  FeatureVector s = FeatureVector::Zero();
+  // A feature is undefined for a degenerate section; its value and Jacobian row are then zero
+  // and `undefined_reason` says why (nullptr when defined).
+  std::array<const char*, kFeatureCount> undefined_reason{};
+  FeatureMomentJacobian ds_dm = FeatureMomentJacobian::Zero();
+
+  bool defined(int k) const { return undefined_reason[k] == nullptr; }
+  // True when every feature of `mask` is defined.
+  bool defined(const FeatureMask& mask) const;
+  // The first undefined feature of `mask` and its reason, as "phi2: ...", or "" if all defined.
+  std::string undefined_explanation(const FeatureMask& mask) const;
+};
+
+// Features and ds/dm from the raw moments. Degenerate cases (never divided through):
+//   empty section (m00 <= 0): all undefined;  I2 ~ 0 (circular second moments): alpha and phi1;
+//   I4 ~ 0 (centrally symmetric third moments): phi2.
+Features compute_features(const Moments& moments);
+
+// s - s*, with the alpha component taken modulo pi into (-pi/2, pi/2].
+FeatureVector feature_error(const FeatureVector& s, const FeatureVector& s_desired);
+
+}  // namespace usvs::servo

@@ -1,0 +1,33 @@
+#include "servo/interaction.h"
+
+namespace usvs::servo {
+
+MomentInteraction moment_interaction(const SectionIntegrals& integrals) {
+  const Moments& m = integrals.moments;
+  const NormalIntegrals& n = integrals.normal_integrals;
+  MomentInteraction L;
+  for (int i = 0; i <= 3; ++i) {
+    for (int j = 0; i + j <= 3; ++j) {
+      auto row = L.row(moment_index(i, j));
+      row[0] = -i * m(i - 1, j);
+      row[1] = -j * m(i, j - 1);
+      row[2] = n.x(i, j) - n.y(i, j);
+      row[3] = n.x(i, j + 1) - n.y(i, j + 1);
+      row[4] = -n.x(i + 1, j) + n.y(i + 1, j);
+      row[5] = i * m(i - 1, j + 1) - j * m(i + 1, j - 1);
+    }
+  }
+  return L;
+}
+
+Matrix6d feature_interaction(const Features& features, const SectionIntegrals& integrals) {
+  return features.ds_dm * moment_interaction(integrals);
+}
+
+Matrix6d scale_rotation_columns(const Matrix6d& L, double length) {
+  Matrix6d scaled = L;
+  scaled.rightCols<3>() *= 1.0 / length;
+  return scaled;
+}
+
+}  // namespace usvs::servo

@@ -1,0 +1,67 @@
+// Image moments of a cross-section (eq. 1) and the contour integrals of its interaction matrix
+// (eq. 25-26), both computed exactly on the polygonal contours by Green's theorem (eq. 23-24).
+//
+// Every integrand is a polynomial of degree <= 4 along a straight segment, so a 3-point
+// Gauss-Legendre rule per segment is exact; K (eq. 19) is constant along a segment because the
+// segment lies on one mesh face.
+#pragma once
+
+#include <Eigen/Core>
+#include <array>
+
+#include "servo/section.h"
+
+namespace usvs::servo {
+
+// Index of m_ij (i + j <= 3) in the order m00 m10 m01 m20 m11 m02 m30 m21 m12 m03.
+constexpr int kMomentCount = 10;
+constexpr int moment_index(int i, int j) {
+  const int order = i + j;
+  return order * (order + 1) / 2 + j;
+}
+constexpr std::array<const char*, kMomentCount> kMomentNames = {
+    "m00", "m10", "m01", "m20", "m11", "m02", "m30", "m21", "m12", "m03"};
+
+using MomentVector = Eigen::Matrix<double, kMomentCount, 1>;
+
+// Raw moments m_ij, i + j <= 3, in the image frame (metres^(2+i+j)).
+struct Moments {
+  MomentVector m = MomentVector::Zero();
+  double operator()(int i, int j) const {
+    return (i < 0 || j < 0 || i + j > 3) ? 0.0 : m[moment_index(i, j)];
+  }
+};
+
+// Central moments mu_ij, 2 <= i + j <= 3 (shared/method.md).
+struct CentralMoments {
+  double mu20, mu11, mu02, mu30, mu21, mu12, mu03;
+};
+CentralMoments central_moments(const Moments& moments);
+
+// The normal-weighted contour integrals of eq. 25-26, i + j <= 4:
+//   xm_ij = closed integral of x^i y^j Ky dx,  ym_ij = closed integral of x^i y^j Kx dy,
+// with Kx = fx fz / (fx^2 + fy^2), Ky = fy fz / (fx^2 + fy^2) (eq. 19-20).
+struct NormalIntegrals {
+  std::array<std::array<double, 5>, 5> xm{};  // xm[i][j]
+  std::array<std::array<double, 5>, 5> ym{};
+  double x(int i, int j) const { return (i < 0 || j < 0 || i + j > 4) ? 0.0 : xm[i][j]; }
+  double y(int i, int j) const { return (i < 0 || j < 0 || i + j > 4) ? 0.0 : ym[i][j]; }
+};
+
+// The whole sensing integral of a section in one pass over its segments.
+struct SectionIntegrals {
+  Moments moments;
+  NormalIntegrals normal_integrals;
+  // Segments whose surface normal lies (within 1e-9 rad) along the image normal: the surface is
+  // tangent to the image plane there, K is unbounded and the out-of-plane columns are undefined.
+  // Such segments are left out of the normal integrals, never divided through.
+  int tangent_segments = 0;
+  int segment_count = 0;
+};
+
+// Moments only (no normals needed).
+Moments compute_moments(const Section& section);
+// Moments and the normal integrals (needs Contour::normals on every contour).
+SectionIntegrals integrate_section(const Section& section);
+
+}  // namespace usvs::servo

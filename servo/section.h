@@ -1,0 +1,24 @@
+// A cross-section as the servo sees it: closed contours in the image plane (probe frame, metres)
+// with the surface normal along each contour segment.
+#pragma once
+
+#include <Eigen/Core>
+#include <vector>
+
+namespace usvs::servo {
+
+// One closed polygon: segment k runs from points[k] to points[(k+1) % n]. Outer boundaries run
+// counter-clockwise, holes clockwise, so that Green's theorem over all contours gives the area
+// of the section (eq. 23-24). normals[k] is the object's surface normal on segment k, in the
+// probe frame (any length and sign: K of eq. 19 depends on its direction only).
+struct Contour {
+  std::vector<Eigen::Vector2d> points;
+  std::vector<Eigen::Vector3d> normals;
+};
+
+using Section = std::vector<Contour>;
+
+// Signed area of one contour (positive when counter-clockwise).
+double signed_area(const Contour& contour);
+
+}  // namespace usvs::servo

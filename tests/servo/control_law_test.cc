@@ -1,0 +1,86 @@
+#include "servo/control_law.h"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+namespace usvs::servo {
+namespace {
+
+Matrix6d random_matrix(int seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> n(0, 1);
+  Matrix6d L;
+  for (int r = 0; r < 6; ++r)
+    for (int c = 0; c < 6; ++c) L(r, c) = n(rng);
+  return L;
+}
+
+TEST(ControlLaw, SixFeaturesInvertTheMatrix) {
+  const Matrix6d L = random_matrix(1);
+  FeatureVector e;
+  e << 0.01, -0.02, 0.1, 0.003, -0.2, 0.05;
+  ControlLawParameters p;
+  p.gain = 0.7;
+  const ControlCommand cmd = velocity_command(L, e, p);
+  ASSERT_FALSE(cmd.singular);
+  EXPECT_LT((L * cmd.velocity + 0.7 * e).norm(), 1e-12);
+}
+
+TEST(ControlLaw, FewerFeaturesUseTheMinimumNormPseudoInverse) {
+  const Matrix6d L = random_matrix(2);
+  FeatureVector e;
+  e << 0.01, -0.02, 0.1, 0.003, -0.2, 0.05;
+  ControlLawParameters p;
+  p.gain = 0.5;
+  std::string bad;
+  ASSERT_TRUE(parse_feature_mask("xg,yg,sqrt_a", p.features, bad));
+  const ControlCommand cmd = velocity_command(L, e, p);
+  Eigen::Matrix<double, 3, 6> Ls;
+  Ls << L.row(0), L.row(1), L.row(3);
+  const Eigen::Vector3d es(e[0], e[1], e[3]);
+  EXPECT_LT((Ls * cmd.velocity + 0.5 * es).norm(), 1e-12);
+  // Minimum norm: the velocity lies in the row space of the selected rows.
+  const Eigen::Matrix<double, 6, 6> P = Ls.transpose() * (Ls * Ls.transpose()).inverse() * Ls;
+  EXPECT_LT((P * cmd.velocity - cmd.velocity).norm(), 1e-12);
+}
+
+TEST(ControlLaw, SingularMatrixGivesZeroVelocity) {
+  Matrix6d L = random_matrix(3);
+  L.row(5) = 2 * L.row(4);
+  const ControlCommand cmd = velocity_command(L, FeatureVector::Ones(), ControlLawParameters{});
+  EXPECT_TRUE(cmd.singular);
+  EXPECT_EQ(cmd.velocity.norm(), 0);
+  EXPECT_LT(cmd.min_singular_value, 1e-7);
+}
+
+TEST(ControlLaw, ExponentialDecayOnALinearPlant) {
+  // s_dot = L v with the exact L: the error decays as exp(-lambda t) (eq. 55).
+  const Matrix6d L = random_matrix(4) + 3 * Matrix6d::Identity();
+  FeatureVector e = FeatureVector::Constant(0.01);
+  ControlLawParameters p;
+  p.gain = 0.7;
+  const double dt = 1e-3;
+  for (int k = 0; k < 1000; ++k) e += dt * L * velocity_command(L, e, p).velocity;
+  EXPECT_NEAR(e.norm() / FeatureVector::Constant(0.01).norm(), std::exp(-0.7), 1e-3);
+}
+
+TEST(ControlLaw, SingularValuesAreScaledByTheRotationLength) {
+  Matrix6d L = Matrix6d::Identity();
+  const Eigen::VectorXd sv = scaled_singular_values(L, FeatureMask(kAllFeatures), 0.02);
+  EXPECT_NEAR(sv[0], 50.0, 1e-12);  // rotation columns / 0.02
+  EXPECT_NEAR(sv[5], 1.0, 1e-12);
+}
+
+TEST(ControlLaw, ChoicesParse) {
+  InteractionChoice c;
+  EXPECT_TRUE(parse_interaction_choice("mean", c));
+  EXPECT_EQ(c, InteractionChoice::mean);
+  EXPECT_STREQ(interaction_choice_name(InteractionChoice::desired), "desired");
+  EXPECT_FALSE(parse_interaction_choice("exact", c));
+  const Matrix6d a = Matrix6d::Identity(), b = 3 * Matrix6d::Identity();
+  EXPECT_EQ(choose_interaction(InteractionChoice::mean, a, b), 2 * Matrix6d::Identity());
+}
+
+}  // namespace
+}  // namespace usvs::servo

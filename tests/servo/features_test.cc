@@ -1,0 +1,150 @@
+#include "servo/features.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <numbers>
+#include <random>
+
+namespace usvs::servo {
+namespace {
+
+Contour polygon(const std::vector<Eigen::Vector2d>& points) {
+  Contour c;
+  c.points = points;
+  c.normals.assign(points.size(), Eigen::Vector3d(1, 0, 0));
+  return c;
+}
+
+// An irregular star-shaped polygon with no symmetry, around (cx, cy).
+std::vector<Eigen::Vector2d> blob(double cx, double cy) {
+  std::vector<Eigen::Vector2d> p;
+  for (int k = 0; k < 90; ++k) {
+    const double g = 2 * std::numbers::pi * k / 90;
+    const double r = 0.015 * (1 + 0.3 * std::cos(g) + 0.15 * std::sin(2 * g + 0.4) + 0.1 * std::cos(3 * g));
+    p.emplace_back(cx + r * std::cos(g), cy + 0.6 * r * std::sin(g));
+  }
+  return p;
+}
+
+std::vector<Eigen::Vector2d> moved(const std::vector<Eigen::Vector2d>& points, double angle,
+                                   const Eigen::Vector2d& shift) {
+  const Eigen::Rotation2Dd R(angle);
+  std::vector<Eigen::Vector2d> out;
+  for (const auto& p : points) out.push_back(R * p + shift);
+  return out;
+}
+
+TEST(Features, RotatedRectangleOrientation) {
+  for (double theta : {-1.2, -0.3, 0.0, 0.4, 1.1}) {
+    std::vector<Eigen::Vector2d> r = {{-0.02, -0.005}, {0.02, -0.005}, {0.02, 0.005}, {-0.02, 0.005}};
+    const Features f = compute_features(compute_moments({polygon(moved(r, theta, {0.01, 0.05}))}));
+    EXPECT_NEAR(f.s[kAlpha], theta, 1e-12);
+    EXPECT_NEAR(f.s[kXg], 0.01, 1e-15);
+    EXPECT_NEAR(f.s[kYg], 0.05, 1e-15);
+    EXPECT_NEAR(f.s[kSqrtA], std::sqrt(0.04 * 0.01), 1e-15);
+    // phi1 = I1 / I2 for a rectangle: -w^2 h^2 / (w^2 - h^2)^2 (areas cancel).
+    const double w2 = 0.04 * 0.04, h2 = 0.01 * 0.01;
+    EXPECT_NEAR(f.s[kPhi1], -w2 * h2 / ((w2 - h2) * (w2 - h2)), 1e-10);
+    // Centrally symmetric: phi2 undefined.
+    EXPECT_FALSE(f.defined(kPhi2));
+  }
+}
+
+TEST(Features, InvariantsUnchangedByInPlaneMotion) {
+  const auto base = blob(0.0, 0.06);
+  const Features f0 = compute_features(compute_moments({polygon(base)}));
+  ASSERT_TRUE(f0.defined(FeatureMask(kAllFeatures)));
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> angle(-3, 3), shift(-0.02, 0.02);
+  for (int trial = 0; trial < 10; ++trial) {
+    const double a = angle(rng);
+    const Eigen::Vector2d t(shift(rng), shift(rng));
+    const Features f = compute_features(compute_moments({polygon(moved(base, a, t))}));
+    EXPECT_NEAR(f.s[kSqrtA], f0.s[kSqrtA], 1e-14);
+    EXPECT_NEAR(f.s[kPhi1], f0.s[kPhi1], 1e-10 * std::abs(f0.s[kPhi1]));
+    EXPECT_NEAR(f.s[kPhi2], f0.s[kPhi2], 1e-8 * std::abs(f0.s[kPhi2]));
+    // alpha turns with the section, modulo pi.
+    FeatureVector expected = f0.s;
+    expected[kAlpha] += a;
+    EXPECT_NEAR(feature_error(f.s, expected)[kAlpha], 0, 1e-10);
+    const Eigen::Vector2d g = Eigen::Rotation2Dd(a) * Eigen::Vector2d(f0.s[kXg], f0.s[kYg]) + t;
+    EXPECT_NEAR(f.s[kXg], g.x(), 1e-14);
+    EXPECT_NEAR(f.s[kYg], g.y(), 1e-14);
+  }
+}
+
+TEST(Features, MomentJacobianMatchesCentralDifferences) {
+  const Moments m = compute_moments({polygon(blob(0.004, 0.055))});
+  const Features f = compute_features(m);
+  for (int k = 0; k < kMomentCount; ++k) {
+    const double h = 1e-6 * std::abs(m.m[k]) + 1e-30;
+    Moments plus = m, minus = m;
+    plus.m[k] += h;
+    minus.m[k] -= h;
+    const FeatureVector fd = (compute_features(plus).s - compute_features(minus).s) / (2 * h);
+    for (int r = 0; r < kFeatureCount; ++r) {
+      // Relative to the row's largest term |ds/dm_l * m_l|, expressed per unit of m_k.
+      const double scale = f.ds_dm.row(r).cwiseAbs().cwiseProduct(m.m.cwiseAbs().transpose()).maxCoeff() / std::abs(m.m[k]);
+      EXPECT_NEAR(f.ds_dm(r, k), fd[r], 1e-4 * scale) << kFeatureNames[r] << " / " << kMomentNames[k];
+    }
+  }
+}
+
+TEST(Features, RegularPolygonsAreDegenerate) {
+  // An n-fold symmetric section (n >= 3) has isotropic second moments (I2 = 0) and zero
+  // (mu30 + mu12, mu21 + mu03), so I4 = 0 too, while I3 survives for n = 3.
+  auto regular = [](int n) {
+    std::vector<Eigen::Vector2d> p;
+    for (int k = 0; k < n; ++k)
+      p.emplace_back(0.01 * std::cos(2 * std::numbers::pi * k / n), 0.05 + 0.01 * std::sin(2 * std::numbers::pi * k / n));
+    return p;
+  };
+  const Features hexagon = compute_features(compute_moments({polygon(regular(6))}));
+  EXPECT_FALSE(hexagon.defined(kAlpha));
+  EXPECT_FALSE(hexagon.defined(kPhi1));
+  EXPECT_FALSE(hexagon.defined(kPhi2));
+  EXPECT_TRUE(hexagon.defined(kSqrtA));
+  EXPECT_EQ(hexagon.ds_dm.row(kPhi1).norm(), 0);
+  EXPECT_NE(hexagon.undefined_explanation(FeatureMask(kAllFeatures)).find("I2 = 0"), std::string::npos);
+  const Features triangle = compute_features(compute_moments({polygon(regular(3))}));
+  EXPECT_FALSE(triangle.defined(kPhi1));
+  EXPECT_FALSE(triangle.defined(kPhi2));
+  const Features irregular = compute_features(compute_moments({polygon(blob(0, 0.05))}));
+  EXPECT_TRUE(irregular.defined(FeatureMask(kAllFeatures)));
+  // The sphere's subset {xg, yg, sqrt_a} stays defined.
+  FeatureMask sphere;
+  ASSERT_TRUE([&] { std::string bad; return parse_feature_mask("xg,yg,sqrt_a", sphere, bad); }());
+  EXPECT_TRUE(hexagon.defined(sphere));
+}
+
+TEST(Features, EmptySectionIsUndefined) {
+  const Features f = compute_features(Moments{});
+  for (int k = 0; k < kFeatureCount; ++k) EXPECT_FALSE(f.defined(k));
+  EXPECT_NE(f.undefined_explanation(FeatureMask(kAllFeatures)).find("empty section"), std::string::npos);
+}
+
+TEST(Features, AlphaErrorIsTakenModuloPi) {
+  FeatureVector s = FeatureVector::Zero(), d = FeatureVector::Zero();
+  s[kAlpha] = 1.5;
+  d[kAlpha] = -1.5;  // 3.0 apart, i.e. 3 - pi modulo pi
+  EXPECT_NEAR(feature_error(s, d)[kAlpha], 3.0 - std::numbers::pi, 1e-15);
+  s[kAlpha] = std::numbers::pi / 2;
+  d[kAlpha] = 0;
+  EXPECT_NEAR(feature_error(s, d)[kAlpha], std::numbers::pi / 2, 1e-15);  // in (-pi/2, pi/2]
+}
+
+TEST(Features, MaskParsing) {
+  FeatureMask mask;
+  std::string bad;
+  EXPECT_TRUE(parse_feature_mask("phi1,xg", mask, bad));
+  EXPECT_EQ(format_feature_mask(mask), "xg,phi1");
+  EXPECT_TRUE(parse_feature_mask("all", mask, bad));
+  EXPECT_EQ(mask.count(), 6u);
+  EXPECT_FALSE(parse_feature_mask("xg,gamma", mask, bad));
+  EXPECT_EQ(bad, "gamma");
+}
+
+}  // namespace
+}  // namespace usvs::servo
