@@ -1,1 +1,117 @@
-int main() { return 0; }
+// usvs: the command line. Thin by design: it parses arguments and calls the library functions
+// that the tests and benchmarks call too. Every input error is one line on stderr naming the
+// file, the field, the value and what was expected, and a non-zero exit.
+#include <CLI/CLI.hpp>
+
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+
+#include "bench/episode.h"
+#include "bench/episode_log.h"
+#include "bench/pose_text.h"
+#include "bench/scene.h"
+#include "bench/slice_report.h"
+#include "sim/imager.h"
+#include "sim/input_error.h"
+#include "sim/mesh_io.h"
+#include "sim/mesh_shapes.h"
+#include "sim/png_file.h"
+
+namespace {
+
+using namespace usvs;
+
+int slice_command(const std::string& mesh_path, double scale, const std::string& pose_text,
+                  const std::string& png_path, const sim::ProbeGeometry& probe) {
+  const Eigen::Isometry3d X_OS = bench::parse_pose(pose_text, "command line", "--pose");
+  const sim::SlicingMesh mesh = sim::load_slicing_mesh(mesh_path, {.scale = scale});
+  const sim::MeshSlicer slicer(mesh);
+  const nlohmann::json report = bench::slice_report(slicer, X_OS, mesh_path);
+  if (!png_path.empty()) sim::write_png(png_path, sim::rasterize(slicer.slice(X_OS).contours, probe));
+  std::cout << report.dump(2) << std::endl;
+  return 0;
+}
+
+int mesh_command(const std::vector<std::string>& names, const std::string& out_dir, const std::string& format) {
+  std::filesystem::create_directories(out_dir);
+  for (const std::string& name : names.empty() ? sim::bundled_shape_names() : names) {
+    const sim::TriangleMesh mesh = sim::make_bundled_shape(name);
+    const std::string path = out_dir + "/" + name + "." + format;
+    sim::save_mesh(mesh, path);
+    const sim::SlicingMesh check(mesh, name);
+    std::printf("%s: %zu faces, %zu vertices, volume %.6g m^3, bounds [%.4f %.4f %.4f]..[%.4f %.4f %.4f] m\n",
+                path.c_str(), mesh.faces.size(), mesh.vertices.size(), check.volume(), check.lower().x(),
+                check.lower().y(), check.lower().z(), check.upper().x(), check.upper().y(), check.upper().z());
+  }
+  return 0;
+}
+
+int run_command(const std::string& scene, const std::string& out_dir, std::uint64_t seed,
+                const std::string& mesh, double mesh_scale, std::vector<std::string> overrides) {
+  if (!mesh.empty()) overrides.push_back("object.mesh=\"" + std::filesystem::absolute(mesh).string() + "\"");
+  if (mesh_scale != 1.0) overrides.push_back("object.mesh_scale=" + std::to_string(mesh_scale));
+  const bench::SceneConfig config = bench::load_scene(scene.empty() ? bench::default_scene_name() : scene, overrides);
+  const bench::SceneModel model(config);
+  const bench::EpisodeResult result = bench::run_episode(model, {.seed = seed});
+  const std::string dir = out_dir.empty() ? "out/" + config.name : out_dir;
+  bench::write_episode(dir, result, config);
+  std::printf("%s: %s after %d iterations (%s); pose error %.4f mm, %.4f deg; %s; %.0fx real time\n",
+              config.name.c_str(), bench::status_name(result.status), result.iterations, result.reason.c_str(),
+              result.position_error_mm, result.rotation_error_deg,
+              result.pose_recovered ? "pose recovered" : "pose NOT recovered", result.realtime_factor);
+  std::printf("wrote %s/trace.csv and %s/summary.json\n", dir.c_str(), dir.c_str());
+  return result.status == bench::EpisodeStatus::converged ? 0 : 3;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"usvs: 2-D ultrasound probe visual servoing with image moments (Mebarki, Krupa, Chaumette 2010)"};
+  app.require_subcommand(1);
+
+  std::string mesh_path, pose_text, png_path;
+  double scale = 1.0;
+  sim::ProbeGeometry probe;
+  auto* slice = app.add_subcommand("slice", "Cut a mesh with the image plane of a probe pose; print moments, features and L_s as JSON");
+  slice->add_option("--mesh", mesh_path, "Mesh file (STL, OBJ, PLY, OFF)")->required();
+  slice->add_option("--mesh-scale", scale, "Factor from file units to metres");
+  slice->add_option("--pose", pose_text, "Probe pose in the object frame: 'tx ty tz rx ry rz' (m, rad)")->required();
+  slice->add_option("--png", png_path, "Write the binary cross-section image (field of view) to this PNG");
+  slice->add_option("--probe-width", probe.width, "Field-of-view width for --png [m]");
+  slice->add_option("--probe-depth", probe.depth, "Field-of-view depth for --png [m]");
+  slice->add_option("--pixel-size", probe.pixel_size, "Pixel size for --png [m]");
+
+  std::vector<std::string> shapes;
+  std::string mesh_out = "meshes", mesh_format = "stl";
+  auto* mesh = app.add_subcommand("mesh", "Generate the bundled meshes (ellipsoid, cylinder, sphere, kidney)");
+  mesh->add_option("names", shapes, "Shapes to generate (default: all)");
+  mesh->add_option("--out", mesh_out, "Output directory");
+  mesh->add_option("--format", mesh_format, "stl, obj or ply")->check(CLI::IsMember({"stl", "obj", "ply"}));
+
+  std::string scene, out_dir, run_mesh;
+  std::uint64_t seed = 0;
+  double run_scale = 1.0;
+  std::vector<std::string> overrides;
+  auto* run = app.add_subcommand("run", "Run one servoing episode of a scene; write DIR/trace.csv and DIR/summary.json");
+  run->add_option("scene", scene, "Scene name (scenes/NAME.json) or file; default: the default scene");
+  run->add_option("--out", out_dir, "Output directory (default out/SCENE)");
+  run->add_option("--seed", seed, "Seed of every random draw of the episode");
+  run->add_option("--mesh", run_mesh, "Replace the scene's object mesh");
+  run->add_option("--mesh-scale", run_scale, "Factor from the mesh file's units to metres");
+  run->add_option("--set", overrides, "Override a scene field: key=value (e.g. servo.gain=0.5)");
+
+  CLI11_PARSE(app, argc, argv);
+  try {
+    if (*slice) return slice_command(mesh_path, scale, pose_text, png_path, probe);
+    if (*mesh) return mesh_command(shapes, mesh_out, mesh_format);
+    if (*run) return run_command(scene, out_dir, seed, run_mesh, run_scale, overrides);
+  } catch (const usvs::InputError& e) {
+    std::fprintf(stderr, "usvs: %s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "usvs: error: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,166 @@
+#include "bench/scene.h"
+
+#include <filesystem>
+
+#include "bench/json_fields.h"
+#include "bench/pose_text.h"
+#include "servo/se3.h"
+#include "sim/input_error.h"
+#include "sim/mesh_io.h"
+
+namespace usvs::bench {
+namespace fs = std::filesystem;
+namespace {
+
+std::string resolve(const std::string& path, const std::string& base) {
+  if (path.empty()) return path;
+  const fs::path p(path);
+  return (p.is_absolute() ? p : fs::path(base) / p).lexically_normal().string();
+}
+
+Eigen::Isometry3d pose_field(const JsonFields& f, const std::string& key, const std::vector<double>& fallback) {
+  const std::vector<double> v = f.numbers(key, fallback, 6);
+  return servo::pose_from_vector(Eigen::Map<const servo::Vector6d>(v.data()));
+}
+
+std::vector<double> as_vector(const Eigen::Isometry3d& X) {
+  const servo::Vector6d v = servo::pose_to_vector(X);
+  return {v.data(), v.data() + 6};
+}
+
+fs::path scenes_directory() { return fs::path(USVS_SOURCE_DIR) / "scenes"; }
+
+}  // namespace
+
+std::vector<std::string> bundled_scene_names() {
+  std::vector<std::string> names;
+  if (fs::is_directory(scenes_directory()))
+    for (const auto& entry : fs::directory_iterator(scenes_directory()))
+      if (entry.path().extension() == ".json") names.push_back(entry.path().stem().string());
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+std::string default_scene_name() { return "asymmetric"; }
+
+SceneConfig scene_from_json(const nlohmann::json& root, const std::string& source, const std::string& base) {
+  const JsonFields f(root, source);
+  SceneConfig c;
+  c.source = source;
+  c.name = f.text("name", fs::path(source).stem().string());
+  c.description = f.text("description", "");
+
+  const JsonFields object = f.object("object");
+  c.mesh_path = resolve(object.text("mesh", ""), base);
+  if (c.mesh_path.empty()) throw InputError(source, "object.mesh", "", "a mesh file path");
+  c.mesh_scale = object.number("mesh_scale", 1.0, 0, 1e6, /*low_open=*/true);
+  object.finish();
+
+  const JsonFields arm = f.object("arm");
+  c.mjcf_path = resolve(arm.text("mjcf", "arm.xml"), base);
+  c.arm.kinematic = arm.choice("mode", "dynamic", {"dynamic", "kinematic"}) == "kinematic";
+  c.arm.physics_dt = 1.0 / arm.number("physics_rate_hz", 500, 50, 20000);
+  c.arm.dls_damping = arm.number("dls_damping", c.arm.dls_damping, 0, 1);
+  c.arm.gravity = arm.boolean("gravity", true);
+  arm.finish();
+
+  const JsonFields probe = f.object("probe");
+  c.probe.width = probe.number("width", c.probe.width, 0.005, 0.5);
+  c.probe.depth = probe.number("depth", c.probe.depth, 0.005, 0.5);
+  c.probe.pixel_size = probe.number("pixel_size", c.probe.pixel_size, 1e-5, 5e-3);
+  probe.finish();
+
+  const JsonFields law = f.object("servo");
+  const std::string features = law.text("features", "all");
+  std::string bad;
+  if (!servo::parse_feature_mask(features, c.law.features, bad))
+    throw InputError(source, law.field("features"), "'" + features + "'",
+                     "a comma-separated subset of xg, yg, alpha, sqrt_a, phi1, phi2, or 'all'");
+  c.law.gain = law.number("gain", 0.7, 0, 10, /*low_open=*/true);
+  c.law.singular_threshold = law.number("singular_threshold", c.law.singular_threshold, 0, 1);
+  servo::parse_interaction_choice(law.choice("interaction", "current", {"current", "desired", "mean"}), c.interaction);
+  c.normals = law.choice("normals", "mesh", {"mesh", "estimated"}) == "mesh" ? NormalSource::mesh : NormalSource::estimated;
+  c.servo_rate_hz = law.number("rate_hz", 25, 1, 1000);
+  c.full_slice_period = law.integer("full_slice_period", c.full_slice_period, 1, 1000000);
+  law.finish();
+  const double physics_rate = 1.0 / c.arm.physics_dt;
+  const double substeps = physics_rate / c.servo_rate_hz;
+  if (std::abs(substeps - std::round(substeps)) > 1e-9 || substeps < 1)
+    throw InputError(source, "servo.rate_hz", std::to_string(c.servo_rate_hz),
+                     "a rate that divides arm.physics_rate_hz (" + std::to_string(physics_rate) + ")");
+
+  c.target = pose_field(f, "target_pose", {0, 0, 0, 0, 0, 0});
+  if (!f.has("target_pose")) throw InputError(source, "target_pose", "", "six numbers: the probe pose in the object frame");
+
+  const JsonFields start = f.object("start");
+  c.start_mode = start.choice("mode", "offset", {"offset", "velocity"}) == "offset" ? StartMode::offset : StartMode::velocity;
+  c.start_offset = pose_field(start, "offset", {0, 0, 0, 0, 0, 0});
+  const std::vector<double> v = start.numbers("velocity", {0, 0, 0, 0, 0, 0}, 6);
+  c.start_velocity = Eigen::Map<const servo::Vector6d>(v.data());
+  c.start_iterations = start.integer("iterations", c.start_iterations, 0, 1000000);
+  start.finish();
+
+  const JsonFields stop = f.object("stop");
+  c.feature_tolerance = stop.number("feature_tolerance", c.feature_tolerance, 0, 1, /*low_open=*/true);
+  c.settle_iterations = stop.integer("settle_iterations", c.settle_iterations, 1, 100000);
+  c.max_iterations = stop.integer("max_iterations", c.max_iterations, 1, 10000000);
+  c.divergence_factor = stop.number("divergence_factor", c.divergence_factor, 1, 1e9);
+  c.allow_split = stop.boolean("allow_split", c.allow_split);
+  stop.finish();
+
+  const JsonFields success = f.object("success");
+  c.success_position_mm = success.number("position_mm", c.success_position_mm, 0, 1000, true);
+  c.success_rotation_deg = success.number("rotation_deg", c.success_rotation_deg, 0, 180, true);
+  success.finish();
+  f.finish();
+  return c;
+}
+
+SceneConfig load_scene(const std::string& name_or_file, const std::vector<std::string>& overrides) {
+  std::string path = name_or_file;
+  if (!fs::exists(path) && name_or_file.find('/') == std::string::npos &&
+      fs::path(name_or_file).extension() != ".json")
+    path = (scenes_directory() / (name_or_file + ".json")).string();
+  if (!fs::exists(path)) {
+    std::string known;
+    for (const auto& n : bundled_scene_names()) known += (known.empty() ? "" : ", ") + n;
+    throw InputError(name_or_file, "scene", "'" + name_or_file + "'", "a scene file or one of: " + known);
+  }
+  nlohmann::json root = read_json_file(path);
+  for (const auto& o : overrides) apply_override(root, o, path);
+  return scene_from_json(root, path, fs::path(path).parent_path().string());
+}
+
+nlohmann::json SceneConfig::to_json() const {
+  nlohmann::json j;
+  j["name"] = name;
+  j["source"] = source;
+  j["object"] = {{"mesh", mesh_path}, {"mesh_scale", mesh_scale}};
+  j["arm"] = {{"mjcf", mjcf_path}, {"mode", arm.kinematic ? "kinematic" : "dynamic"},
+              {"physics_rate_hz", 1.0 / arm.physics_dt}, {"dls_damping", arm.dls_damping}, {"gravity", arm.gravity}};
+  j["probe"] = {{"width", probe.width}, {"depth", probe.depth}, {"pixel_size", probe.pixel_size}};
+  j["servo"] = {{"features", servo::format_feature_mask(law.features)}, {"gain", law.gain},
+                {"singular_threshold", law.singular_threshold},
+                {"interaction", servo::interaction_choice_name(interaction)},
+                {"normals", normals == NormalSource::mesh ? "mesh" : "estimated"},
+                {"rate_hz", servo_rate_hz}, {"full_slice_period", full_slice_period}};
+  j["target_pose"] = as_vector(target);
+  j["start"] = {{"mode", start_mode == StartMode::offset ? "offset" : "velocity"},
+                {"offset", as_vector(start_offset)},
+                {"velocity", std::vector<double>(start_velocity.data(), start_velocity.data() + 6)},
+                {"iterations", start_iterations}};
+  j["stop"] = {{"feature_tolerance", feature_tolerance}, {"settle_iterations", settle_iterations},
+               {"max_iterations", max_iterations}, {"divergence_factor", divergence_factor},
+               {"allow_split", allow_split}};
+  j["success"] = {{"position_mm", success_position_mm}, {"rotation_deg", success_rotation_deg}};
+  return j;
+}
+
+SceneModel::SceneModel(const SceneConfig& c)
+    : config(c),
+      mesh(sim::load_mesh(c.mesh_path, {.scale = c.mesh_scale}), c.mesh_path),
+      slicer(mesh),
+      arm(c.mjcf_path, sim::TriangleMesh{mesh.vertices(), mesh.faces()}, c.arm),
+      X_WO(arm.object_pose_world()) {}
+
+}  // namespace usvs::bench

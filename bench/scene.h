@@ -1,0 +1,90 @@
+// A scene: the object, the arm, the probe, the servo law and the episode protocol, as read from
+// scenes/NAME.json. SceneConfig is data only, with documented defaults; load_scene() validates
+// every field (unknown keys are errors naming the field). SceneModel is the read-only world
+// built from it once and shared by every episode and thread.
+#pragma once
+
+#include <Eigen/Geometry>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "servo/control_law.h"
+#include "servo/features.h"
+#include "sim/arm.h"
+#include "sim/imager.h"
+#include "sim/mesh.h"
+#include "sim/slicer.h"
+
+namespace usvs::bench {
+
+// How the probe leaves the target before servoing (paper section VI).
+enum class StartMode {
+  offset,    // teleported (inverse kinematics) to target * offset
+  velocity,  // driven by the arm at a constant body twist for `iterations` servo periods
+};
+
+// Where the interaction matrix's surface normals come from.
+enum class NormalSource {
+  mesh,       // exact: the normals of the mesh faces the contour lies on (model-based, A and B)
+  estimated,  // model-free: the online estimator of section IV (C, D, E)
+};
+
+struct SceneConfig {
+  std::string name;
+  std::string source;            // the file it was read from
+  std::string description;
+  // Object
+  std::string mesh_path;         // absolute after loading
+  double mesh_scale = 1.0;       // file units -> metres
+  // Arm
+  std::string mjcf_path;
+  sim::ArmConfig arm;            // physics_dt from physics_rate_hz, kinematic from mode
+  // Probe
+  sim::ProbeGeometry probe;
+  // Servo
+  servo::ControlLawParameters law;  // gain, features, singular threshold
+  servo::InteractionChoice interaction = servo::InteractionChoice::current;
+  NormalSource normals = NormalSource::mesh;
+  double servo_rate_hz = 25;     // images per second
+  int full_slice_period = 25;    // a full (AABB-seeded) slice every N frames; tracked in between
+  // Protocol
+  Eigen::Isometry3d target = Eigen::Isometry3d::Identity();  // probe pose in the object frame
+  StartMode start_mode = StartMode::offset;
+  Eigen::Isometry3d start_offset = Eigen::Isometry3d::Identity();  // in the target probe frame
+  servo::Vector6d start_velocity = servo::Vector6d::Zero();        // body twist, m/s, rad/s
+  int start_iterations = 100;
+  // Stop
+  double feature_tolerance = 1e-5;   // converged when max |e_i| < this ...
+  int settle_iterations = 10;        // ... for this many consecutive iterations
+  int max_iterations = 2000;
+  double divergence_factor = 20;     // diverged when |e| > factor * max(|e_0|, 1e-3)
+  bool allow_split = false;          // a section of more components than at the target is a fault
+  // Success: the pose counts as recovered within these
+  double success_position_mm = 1.0;
+  double success_rotation_deg = 1.0;
+
+  nlohmann::json to_json() const;  // the resolved configuration, for the summary
+};
+
+// Resolves NAME (scenes/NAME.json in the source tree) or a file path, applies the --set
+// overrides, validates. Relative paths inside a scene are relative to the scene file.
+SceneConfig load_scene(const std::string& name_or_file, const std::vector<std::string>& overrides = {});
+SceneConfig scene_from_json(const nlohmann::json& root, const std::string& source,
+                            const std::string& base_directory);
+// Names of the bundled scenes.
+std::vector<std::string> bundled_scene_names();
+std::string default_scene_name();
+
+// The read-only world of a scene: mesh, slicer, arm model.
+struct SceneModel {
+  explicit SceneModel(const SceneConfig& config);
+  SceneConfig config;
+  sim::SlicingMesh mesh;
+  sim::MeshSlicer slicer;
+  sim::ArmModel arm;
+  Eigen::Isometry3d X_WO;  // object frame in the world
+};
+
+}  // namespace usvs::bench
