@@ -1,0 +1,159 @@
+#include "sim/mesh_io.h"
+
+#include <assimp/Exporter.hpp>
+#include <assimp/Importer.hpp>
+#include <assimp/postprocess.h>
+#include <assimp/scene.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <sstream>
+
+#include "sim/input_error.h"
+
+namespace usvs::sim {
+namespace {
+
+std::string lowercase_extension(const std::string& path) {
+  std::string extension = std::filesystem::path(path).extension().string();
+  std::transform(extension.begin(), extension.end(), extension.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return extension;
+}
+
+std::string format_number(double value) {
+  std::ostringstream out;
+  out.precision(17);
+  out << value;
+  return out.str();
+}
+
+std::string format_point(const Eigen::Vector3d& p) {
+  std::ostringstream out;
+  out.precision(17);
+  out << '(' << p.x() << ", " << p.y() << ", " << p.z() << ')';
+  return out.str();
+}
+
+void require_readable_file(const std::string& path) {
+  std::error_code error;
+  const bool exists = std::filesystem::is_regular_file(path, error);
+  if (!exists || !std::ifstream(path, std::ios::binary).is_open()) {
+    throw InputError(path, "file", path, "an existing readable mesh file");
+  }
+}
+
+}  // namespace
+
+TriangleMesh load_mesh(const std::string& path, const MeshLoadOptions& options) {
+  if (!std::isfinite(options.scale) || options.scale <= 0) {
+    throw InputError(path, "mesh-scale", format_number(options.scale), "a finite number > 0");
+  }
+  const std::string extension = lowercase_extension(path);
+  if (extension != ".stl" && extension != ".obj" && extension != ".ply" && extension != ".off") {
+    throw InputError(path, "extension", extension.empty() ? "(none)" : extension,
+                     "one of .stl, .obj, .ply, .off");
+  }
+  require_readable_file(path);
+
+  const std::string no_faces_expected = "a mesh with at least one triangle";
+  if (std::filesystem::file_size(path) == 0) {
+    throw InputError(path, "faces", "0 (empty file)", no_faces_expected);
+  }
+
+  Assimp::Importer importer;
+  // Only triangulation: assimp's aiProcess_JoinIdenticalVertices silently merges a NaN vertex into
+  // a finite one, hiding the defect, so vertices are checked raw and welded by weld_vertices. No
+  // other step is wanted either, since any could move or remove geometry.
+  const aiScene* scene = importer.ReadFile(path, aiProcess_Triangulate);
+  if (scene == nullptr) {
+    throw InputError(path, "file", std::string("unreadable (") + importer.GetErrorString() + ")",
+                     "a valid STL, OBJ, PLY or OFF mesh file");
+  }
+
+  TriangleMesh mesh;
+  for (unsigned m = 0; m < scene->mNumMeshes; ++m) {
+    const aiMesh& part = *scene->mMeshes[m];
+    const int offset = static_cast<int>(mesh.vertices.size());
+    for (unsigned v = 0; v < part.mNumVertices; ++v) {
+      const aiVector3D& p = part.mVertices[v];
+      mesh.vertices.emplace_back(options.scale * static_cast<double>(p.x),
+                                 options.scale * static_cast<double>(p.y),
+                                 options.scale * static_cast<double>(p.z));
+    }
+    // Points and lines (which Triangulate leaves alone) bound no volume and are ignored.
+    for (unsigned f = 0; f < part.mNumFaces; ++f) {
+      const aiFace& face = part.mFaces[f];
+      if (face.mNumIndices != 3) continue;
+      mesh.faces.push_back({offset + static_cast<int>(face.mIndices[0]),
+                            offset + static_cast<int>(face.mIndices[1]),
+                            offset + static_cast<int>(face.mIndices[2])});
+    }
+  }
+  if (mesh.faces.empty()) throw InputError(path, "faces", "0", no_faces_expected);
+  // Checked after scaling, so that a scale overflowing a coordinate is caught too.
+  for (std::size_t v = 0; v < mesh.vertices.size(); ++v) {
+    if (!mesh.vertices[v].allFinite()) {
+      throw InputError(path, "vertex " + std::to_string(v), format_point(mesh.vertices[v]),
+                       "finite coordinates");
+    }
+  }
+  return weld_vertices(mesh, options.weld_tolerance);
+}
+
+SlicingMesh load_slicing_mesh(const std::string& path, const MeshLoadOptions& options) {
+  return SlicingMesh(load_mesh(path, options), path);
+}
+
+void save_mesh(const TriangleMesh& mesh, const std::string& path) {
+  const std::string extension = lowercase_extension(path);
+  // "objnomtl": a bare mesh has no material worth a separate .mtl file next to the output.
+  const char* format = extension == ".stl"   ? "stlb"
+                       : extension == ".obj" ? "objnomtl"
+                       : extension == ".ply" ? "plyb"
+                                             : nullptr;
+  if (format == nullptr) {
+    // assimp has an OFF importer but no OFF exporter.
+    throw InputError(path, "extension", extension.empty() ? "(none)" : extension,
+                     "one of .stl, .obj, .ply (formats usvs can write)");
+  }
+
+  auto scene = std::make_unique<aiScene>();
+  scene->mRootNode = new aiNode();
+  scene->mRootNode->mNumMeshes = 1;
+  scene->mRootNode->mMeshes = new unsigned[1]{0};
+  scene->mNumMaterials = 1;
+  scene->mMaterials = new aiMaterial*[1]{new aiMaterial()};
+  scene->mNumMeshes = 1;
+  scene->mMeshes = new aiMesh*[1]{new aiMesh()};
+  aiMesh& out = *scene->mMeshes[0];
+  out.mMaterialIndex = 0;
+  out.mPrimitiveTypes = aiPrimitiveType_TRIANGLE;
+  out.mNumVertices = static_cast<unsigned>(mesh.vertices.size());
+  out.mVertices = new aiVector3D[mesh.vertices.size()];
+  for (std::size_t v = 0; v < mesh.vertices.size(); ++v) {
+    const Eigen::Vector3d& p = mesh.vertices[v];
+    out.mVertices[v] = aiVector3D(static_cast<ai_real>(p.x()), static_cast<ai_real>(p.y()),
+                                  static_cast<ai_real>(p.z()));
+  }
+  out.mNumFaces = static_cast<unsigned>(mesh.faces.size());
+  out.mFaces = new aiFace[mesh.faces.size()];
+  for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
+    aiFace& face = out.mFaces[f];
+    face.mNumIndices = 3;
+    face.mIndices = new unsigned[3];
+    for (int k = 0; k < 3; ++k) face.mIndices[k] = static_cast<unsigned>(mesh.faces[f][k]);
+  }
+
+  Assimp::Exporter exporter;
+  if (exporter.Export(scene.get(), format, path) != aiReturn_SUCCESS) {
+    throw InputError(path, "file", std::string("not written (") + exporter.GetErrorString() + ")",
+                     "a writable path");
+  }
+}
+
+}  // namespace usvs::sim
