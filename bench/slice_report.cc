@@ -57,6 +57,10 @@ nlohmann::json slice_report(const sim::MeshSlicer& slicer, const Eigen::Isometry
   }
   nlohmann::json out = measurement_json(servo::measure_section(section.contours));
   out["contours"] = section.contours.size();
+  Eigen::Vector2d lower = Eigen::Vector2d::Constant(1e300), upper = -lower;
+  for (const auto& c : section.contours)
+    for (const auto& p : c.points) lower = lower.cwiseMin(p), upper = upper.cwiseMax(p);
+  out["bounds"] = {{"x", {lower.x(), upper.x()}}, {"y", {lower.y(), upper.y()}}};
   out["segments"] = section.segment_count();
   const servo::Vector6d pose = servo::pose_to_vector(X_OS);
   out["pose"] = std::vector<double>(pose.data(), pose.data() + 6);

@@ -10,7 +10,8 @@
 namespace usvs::bench {
 
 // {"area", "moments": {m00..m03}, "features": {xg..phi2}, "interaction_matrix": 6x6,
-//  "contours", "segments", "pose", "undefined": {feature: reason}}. Undefined features and the
+//  "contours", "segments", "bounds": {"x": [min, max], "y": [min, max]} (probe frame, m), "pose",
+//  "undefined": {feature: reason}}. Undefined features and the
 // out-of-plane columns of a tangent section are null. Throws usvs::InputError when the plane
 // misses the object (field "pose").
 nlohmann::json slice_report(const sim::MeshSlicer& slicer, const Eigen::Isometry3d& X_OS,

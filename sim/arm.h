@@ -37,8 +37,10 @@ struct ArmFaults {
 class ArmModel {
  public:
   // Builds the model from the MJCF file at `mjcf_path` with the object mesh (object frame, metres)
-  // placed at X_WO. Throws usvs::InputError naming the MJCF file when it does not load or lacks
-  // the site "probe" or six hinge joints.
+  // placed at X_WO. The MJCF's mesh asset for the object names the file "object.stl": the mesh is
+  // handed to MuJoCo under that name in memory (MuJoCo 2.2 loads at most 200000 faces). Throws
+  // usvs::InputError naming the MJCF file when it does not load or lacks the site "probe", six
+  // limited hinge joints with a motor each, or a body "object" fixed in the world.
   ArmModel(const std::string& mjcf_path, const TriangleMesh& object, const ArmConfig& config);
   ~ArmModel();
   ArmModel(const ArmModel&) = delete;
@@ -72,7 +74,8 @@ class ArmState {
   double teleport_to(const Eigen::Isometry3d& X_WS);
   void set_joint_positions(const Eigen::VectorXd& q);
 
-  // Sets the probe body twist the controller tracks from now on (probe frame).
+  // Sets the probe body twist the controller tracks from now on (probe frame). Throws
+  // std::invalid_argument when it is not finite.
   void command_twist(const servo::Vector6d& v_S);
   // Advances the physics by `duration` seconds (a whole number of physics steps). Returns the
   // faults raised meanwhile; on a fault the command is set to zero.

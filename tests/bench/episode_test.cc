@@ -1,0 +1,190 @@
+#include "bench/episode.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "bench/episode_log.h"
+#include "bench/scene.h"
+
+namespace usvs::bench {
+namespace {
+
+EpisodeResult run_scene(const std::string& name, const std::vector<std::string>& overrides = {}) {
+  const SceneModel model(load_scene(name, overrides));
+  return run_episode(model);
+}
+
+// Least-squares slope and R^2 of log|e_k| against time over the servo rows where the error is
+// between 30 % and 0.1 % of its start: the exponential decay of eq. 55 is a line there.
+struct Decay {
+  double slope = 0, r2 = 0;
+  int points = 0;
+};
+Decay decay_of(const EpisodeResult& r, int k) {
+  std::vector<double> t, y;
+  double e0 = -1;
+  for (const TraceRow& row : r.trace) {
+    if (row.phase != "servo") continue;
+    const double e = std::abs(row.error[k]);
+    if (e0 < 0) e0 = e;
+    if (e < 0.3 * e0 && e > 1e-3 * e0) t.push_back(row.time), y.push_back(std::log(e));
+  }
+  Decay d;
+  d.points = static_cast<int>(t.size());
+  if (d.points < 5) return d;
+  double mt = 0, my = 0;
+  for (size_t i = 0; i < t.size(); ++i) mt += t[i] / t.size(), my += y[i] / t.size();
+  double stt = 0, sty = 0, syy = 0;
+  for (size_t i = 0; i < t.size(); ++i)
+    stt += (t[i] - mt) * (t[i] - mt), sty += (t[i] - mt) * (y[i] - my), syy += (y[i] - my) * (y[i] - my);
+  d.slope = sty / stt;
+  d.r2 = sty * sty / (stt * syy);
+  return d;
+}
+
+void expect_exponential_convergence(const std::string& scene, double gain) {
+  const SceneConfig config = load_scene(scene);
+  const EpisodeResult r = run_scene(scene);
+  ASSERT_EQ(r.status, EpisodeStatus::converged) << scene << ": " << r.reason;
+  EXPECT_TRUE(r.converged);
+  for (int k = 0; k < servo::kFeatureCount; ++k) {
+    if (!config.law.features[k]) continue;
+    const Decay d = decay_of(r, k);
+    if (d.points < 5) continue;  // this feature started (nearly) at its goal
+    // log|e| falls on a line of slope -lambda (1/s): within 25 %, and a good line.
+    EXPECT_NEAR(d.slope, -gain, 0.25 * gain) << scene << " " << servo::kFeatureNames[k];
+    EXPECT_GT(d.r2, 0.97) << scene << " " << servo::kFeatureNames[k];
+  }
+}
+
+TEST(Episode, ScenarioAEllipsoidConvergesExponentially) { expect_exponential_convergence("ellipsoid", 0.7); }
+TEST(Episode, ScenarioBCylinderConvergesExponentially) { expect_exponential_convergence("cylinder", 0.7); }
+TEST(Episode, AsymmetricConvergesExponentially) { expect_exponential_convergence("asymmetric", 0.7); }
+
+TEST(Episode, AsymmetricRecoversThePoseWithArmDynamics) {
+  const SceneConfig config = load_scene("asymmetric");
+  ASSERT_FALSE(config.arm.kinematic);
+  const EpisodeResult r = run_scene("asymmetric");
+  ASSERT_EQ(r.status, EpisodeStatus::converged) << r.reason;
+  EXPECT_TRUE(r.pose_recovered);
+  EXPECT_LT(r.position_error_mm, 0.01);
+  EXPECT_LT(r.rotation_error_deg, 0.01);
+  EXPECT_GT(r.min_singular_value_at_target, 0.05);  // a well-conditioned target
+}
+
+TEST(Episode, FiveFeaturesConvergeWithoutRecoveringThePose) {
+  // The cylinder's image does not change along its axis: the features converge, the pose does not.
+  const EpisodeResult r = run_scene("cylinder");
+  ASSERT_TRUE(r.converged);
+  EXPECT_FALSE(r.pose_recovered);
+}
+
+TEST(Episode, AchievedTwistFollowsTheCommand) {
+  const EpisodeResult r = run_scene("asymmetric");
+  // Over the servo phase, after the first iterations' transient: the twist achieved at the next
+  // image follows the command given at this one within a few percent of its size.
+  double residual = 0, size = 0;
+  for (size_t i = 5; i + 1 < r.trace.size(); ++i) {
+    if (r.trace[i].phase != "servo") continue;
+    residual += (r.trace[i + 1].v_achieved - r.trace[i].v_command).norm();
+    size += r.trace[i].v_command.norm();
+  }
+  ASSERT_GT(size, 0);
+  EXPECT_LT(residual / size, 0.05);
+}
+
+TEST(Episode, KinematicModeMatchesDynamicMode) {
+  const EpisodeResult dynamic = run_scene("asymmetric");
+  const EpisodeResult kinematic = run_scene("asymmetric", {"arm.mode=kinematic"});
+  ASSERT_TRUE(kinematic.converged) << kinematic.reason;
+  EXPECT_LT(kinematic.position_error_mm, 0.01);
+  EXPECT_NEAR(kinematic.iterations, dynamic.iterations, 0.1 * dynamic.iterations);
+}
+
+std::string read_file(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+TEST(Episode, SameSeedGivesByteIdenticalTraces) {
+  const SceneConfig config = load_scene("asymmetric", {"stop.max_iterations=120"});
+  const SceneModel model(config);
+  const std::string base = ::testing::TempDir() + "/usvs_determinism";
+  for (int run = 0; run < 2; ++run) write_episode(base + std::to_string(run), run_episode(model, {.seed = 3}), config);
+  const std::string a = read_file(base + "0/trace.csv"), b = read_file(base + "1/trace.csv");
+  EXPECT_GT(a.size(), 1000u);
+  EXPECT_EQ(a, b);
+}
+
+struct FailureCase {
+  std::string scene;
+  std::vector<std::string> overrides;
+  EpisodeStatus expected;
+};
+
+class EpisodeFailure : public ::testing::TestWithParam<FailureCase> {};
+
+TEST_P(EpisodeFailure, EndsWithItsStatusAndTheProbeAtRest) {
+  const FailureCase& c = GetParam();
+  const EpisodeResult r = run_scene(c.scene, c.overrides);
+  EXPECT_EQ(status_name(r.status), std::string(status_name(c.expected))) << r.reason;
+  EXPECT_FALSE(r.reason.empty());
+  EXPECT_FALSE(r.converged);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Triggers, EpisodeFailure,
+    ::testing::Values(
+        // Driven out of plane at constant velocity until the plane leaves the object.
+        FailureCase{"asymmetric", {"start.mode=velocity", "start.velocity=[0,0,0.02,0,0,0]", "start.iterations=200"},
+                    EpisodeStatus::target_lost},
+        // A narrow field of view (the section spans x in [-17, 15] mm): a lateral start leaves it.
+        FailureCase{"asymmetric", {"probe.width=0.04", "start.offset=[0.008,0,0,0,0,0]"}, EpisodeStatus::out_of_view},
+        // All six features on a sphere: its circular section has no orientation (I2 = 0).
+        FailureCase{"asymmetric", {"object.mesh=\"../meshes/sphere.stl\""}, EpisodeStatus::undefined_feature},
+        // A threshold no matrix passes.
+        FailureCase{"asymmetric", {"servo.singular_threshold=1.0"}, EpisodeStatus::singular_interaction},
+        // A gain past the discrete-time stability bound (lambda T > 2) makes the error grow.
+        FailureCase{"asymmetric", {"servo.gain=10", "servo.rate_hz=2.5", "arm.mode=kinematic", "stop.divergence_factor=3",
+                                   "start.offset=[0.0005,0,0,0,0,0]"},
+                    EpisodeStatus::diverged},
+        // Spinning about the depth axis winds a wrist joint into its limit.
+        FailureCase{"asymmetric", {"start.mode=velocity", "start.velocity=[0,0,0,0,1.5,0]", "start.iterations=400",
+                                   "stop.allow_split=true"},
+                    EpisodeStatus::joint_limit},
+        // A target out of the arm's reach.
+        FailureCase{"asymmetric", {"target_pose=[1.5,0,0,0,0,0]"}, EpisodeStatus::unreachable}));
+
+TEST(Scene, UnknownKeysAndBadValuesNameTheField) {
+  auto message = [](const std::vector<std::string>& overrides) {
+    try {
+      load_scene("asymmetric", overrides);
+    } catch (const std::exception& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(message({"servo.gian=0.5"}).find("servo.gian"), std::string::npos);
+  EXPECT_NE(message({"servo.gain=-1"}).find("servo.gain = -1: expected a number in (0, 10]"), std::string::npos);
+  EXPECT_NE(message({"servo.features=\"xg,foo\""}).find("servo.features"), std::string::npos);
+  EXPECT_NE(message({"servo.rate_hz=30"}).find("divides arm.physics_rate_hz"), std::string::npos);
+  EXPECT_NE(message({"arm.mode=\"floppy\""}).find("one of dynamic, kinematic"), std::string::npos);
+  EXPECT_NE(message({"target_pose=[1,2]"}).find("target_pose"), std::string::npos);
+  EXPECT_NE(message({"object.mesh_scale=0"}).find("object.mesh_scale = 0"), std::string::npos);
+  EXPECT_NE(message({}).find("no error"), std::string::npos);
+  try {
+    load_scene("no-such-scene");
+    FAIL();
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("asymmetric"), std::string::npos);  // lists the known ones
+  }
+}
+
+}  // namespace
+}  // namespace usvs::bench

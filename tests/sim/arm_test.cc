@@ -1,0 +1,294 @@
+#include "sim/arm.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/SVD>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <thread>
+
+#include "sim/input_error.h"
+
+namespace usvs::sim {
+namespace {
+
+using servo::Vector6d;
+
+const std::string kScene = USVS_SOURCE_DIR "/scenes/arm.xml";
+
+// A regular octahedron of circumradius r about the origin, faces counter-clockwise from outside.
+TriangleMesh octahedron(double r) {
+  TriangleMesh mesh;
+  mesh.vertices = {{r, 0, 0}, {-r, 0, 0}, {0, r, 0}, {0, -r, 0}, {0, 0, r}, {0, 0, -r}};
+  mesh.faces = {{0, 2, 4}, {2, 1, 4}, {1, 3, 4}, {3, 0, 4},
+                {2, 0, 5}, {1, 2, 5}, {3, 1, 5}, {0, 3, 5}};
+  return mesh;
+}
+
+ArmConfig kinematic_config() {
+  ArmConfig config;
+  config.kinematic = true;
+  return config;
+}
+
+Vector6d test_twist() {
+  Vector6d v;
+  v << 0.01, -0.006, 0.008, 0.05, -0.04, 0.1;  // m/s, rad/s
+  return v;
+}
+
+double position_error(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
+  return servo::pose_error(a, b).position_norm();
+}
+
+double rotation_error(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
+  return servo::pose_error(a, b).rotation_norm();
+}
+
+std::string write_temp(const std::string& name, const std::string& text) {
+  const std::string path = ::testing::TempDir() + name;
+  std::ofstream(path) << text;
+  return path;
+}
+
+TEST(ArmModelTest, LoadsSceneWithSixJointsAndObject) {
+  const ArmModel model(kScene, octahedron(0.03), ArmConfig{});
+  EXPECT_EQ(model.dof(), 6);
+  EXPECT_NE(model.mujoco_model(), nullptr);
+  ASSERT_EQ(model.home_positions().size(), 6);
+  const Eigen::VectorXd margin_low = model.home_positions() - model.lower_limits();
+  const Eigen::VectorXd margin_high = model.upper_limits() - model.home_positions();
+  // Far from every limit: at least 0.8 rad on each side.
+  EXPECT_GT(margin_low.minCoeff(), 0.8);
+  EXPECT_GT(margin_high.minCoeff(), 0.8);
+  EXPECT_TRUE(model.object_pose_world().linear().isIdentity(1e-12));
+  EXPECT_NEAR(model.object_pose_world().translation().z(), 0.10504263245655776, 1e-12);
+}
+
+TEST(ArmStateTest, HomeProbePointsDownSixCentimetresAboveObject) {
+  const ArmModel model(kScene, octahedron(0.03), ArmConfig{});
+  const ArmState state(model);
+  const Eigen::Isometry3d X_WS = state.probe_pose_world();
+  EXPECT_TRUE(X_WS.linear().col(1).isApprox(Eigen::Vector3d(0, 0, -1), 1e-6))
+      << X_WS.linear().col(1).transpose();
+  EXPECT_NEAR(X_WS.linear().col(2).z(), 0.0, 1e-6);
+  const Eigen::Isometry3d X_OS = model.object_pose_world().inverse() * X_WS;
+  EXPECT_TRUE(X_OS.translation().isApprox(Eigen::Vector3d(0, 0, 0.06), 1e-9))
+      << X_OS.translation().transpose();
+}
+
+TEST(ArmStateTest, HomeIsWellConditioned) {
+  const ArmModel model(kScene, octahedron(0.03), ArmConfig{});
+  ArmState state(model);
+  const Eigen::VectorXd q0 = model.home_positions();
+  const Eigen::Isometry3d X0 = state.probe_pose_world();
+  // Central-difference body Jacobian of the probe at home (measured sigma_min 0.23).
+  Eigen::Matrix<double, 6, 6> J;
+  const double h = 1e-6;
+  for (int j = 0; j < 6; ++j) {
+    Eigen::VectorXd q = q0;
+    q[j] += h;
+    state.set_joint_positions(q);
+    const Vector6d plus = servo::twist_log(X0.inverse() * state.probe_pose_world());
+    q[j] -= 2 * h;
+    state.set_joint_positions(q);
+    const Vector6d minus = servo::twist_log(X0.inverse() * state.probe_pose_world());
+    J.col(j) = (plus - minus) / (2 * h);
+  }
+  const Eigen::JacobiSVD<Eigen::Matrix<double, 6, 6>> svd(J);
+  EXPECT_GT(svd.singularValues().minCoeff(), 0.2) << svd.singularValues().transpose();
+}
+
+TEST(ArmStateTest, TeleportReachesNearbyPose) {
+  const ArmModel model(kScene, octahedron(0.03), ArmConfig{});
+  ArmState state(model);
+  Eigen::Isometry3d offset = Eigen::Isometry3d::Identity();
+  offset.translation() = Eigen::Vector3d(0.012, -0.01, 0.0125);  // 2 cm
+  offset.linear() =
+      Eigen::AngleAxisd(10.0 * M_PI / 180.0, Eigen::Vector3d(1, 2, -1).normalized()).matrix();
+  const Eigen::Isometry3d target = state.probe_pose_world() * offset;
+  const double error = state.teleport_to(target);
+  EXPECT_LT(error, 1e-9);
+  EXPECT_LT(position_error(state.probe_pose_world(), target), 1e-9);
+  EXPECT_LT(rotation_error(state.probe_pose_world(), target), 1e-9);
+  EXPECT_TRUE(state.joint_velocities().isZero(0));
+  EXPECT_TRUE(state.achieved_twist().isZero(0));
+}
+
+TEST(ArmStateTest, KinematicTwistMovesAsExponential) {
+  const ArmModel model(kScene, octahedron(0.03), kinematic_config());
+  ArmState state(model);
+  const Eigen::Isometry3d X0 = state.probe_pose_world();
+  const Vector6d v = test_twist();
+  state.command_twist(v);
+  for (int i = 0; i < 25; ++i) ASSERT_FALSE(state.advance(0.02).any());
+  EXPECT_NEAR(state.time(), 0.5, 1e-12);
+  const Eigen::Isometry3d expected = X0 * servo::twist_exp(v, 0.5);
+  // The reference is integrated exactly on SE(3) and each step's IK residual is corrected at
+  // the next one, so the error does not grow: it stays at one step's damped-least-squares
+  // residual, lambda^2 / sigma_min^2 * |v| dt (measured 7e-9 m and 4e-8 rad).
+  EXPECT_LT(position_error(state.probe_pose_world(), expected), 1e-7);
+  EXPECT_LT(rotation_error(state.probe_pose_world(), expected), 2e-7);
+  // The joint velocities are J^+ v with damping 1e-3 at the final configuration.
+  EXPECT_LT((state.achieved_twist() - v).norm(), 1e-5 * v.norm());
+}
+
+TEST(ArmStateTest, DynamicTwistTracksCommand) {
+  const ArmModel model(kScene, octahedron(0.03), ArmConfig{});
+  ArmState state(model);
+  const Eigen::Isometry3d X0 = state.probe_pose_world();
+  const Vector6d v = test_twist();
+  state.command_twist(v);
+  ASSERT_FALSE(state.advance(0.3).any());
+  EXPECT_LT((state.achieved_twist() - v).norm(), 0.02 * v.norm());
+  for (int i = 0; i < 5; ++i) ASSERT_FALSE(state.advance(0.04).any());
+  // Steady state: the semi-implicit Euler velocity is that of the step just taken, half a step
+  // behind the reference (measured 1.6e-4 relative).
+  EXPECT_LT((state.achieved_twist() - v).norm(), 1e-3 * v.norm())
+      << state.achieved_twist().transpose();
+  // The command's velocity step is fed forward, so the probe barely lags (measured 1e-7 m).
+  const Eigen::Isometry3d expected = X0 * servo::twist_exp(v, 0.5);
+  EXPECT_LT(position_error(state.probe_pose_world(), expected), 1e-6);
+  EXPECT_LT(rotation_error(state.probe_pose_world(), expected), 1e-5);
+}
+
+TEST(ArmStateTest, DivergingSimulationRaisesUnstableFault) {
+  // Unlimited motors and a derivative gain far beyond what the 2 ms step can integrate
+  // (Kd dt = 20): the joint loop diverges.
+  std::string chain, motors;
+  const char* axes[] = {"0 0 1", "0 1 0", "0 1 0", "0 1 0", "0 0 1", "0 1 0"};
+  for (int j = 0; j < 6; ++j) {
+    const std::string name = "j" + std::to_string(j);
+    chain += "<body pos='0 0.05 0.1'><joint name='" + name + "' axis='" + axes[j] +
+             "' range='-3 3' limited='true'/>"
+             "<geom type='capsule' size='0.02' fromto='0 0 0 0 0 0.1'/>";
+    motors += "<motor joint='" + name + "'/>";
+  }
+  chain += "<site name='probe' pos='0 0 0.1'/>";
+  for (int j = 0; j < 6; ++j) chain += "</body>";
+  const std::string path = write_temp("usvs_arm_unstable.xml", R"(
+<mujoco>
+  <compiler angle="radian"/>
+  <option><flag contact="disable"/></option>
+  <asset><mesh name="object" file="object.stl"/></asset>
+  <worldbody>
+    <body name="object" pos="0.3 0 0"><geom type="mesh" mesh="object"/></body>
+    <body euler="0.3 0.2 0">)" + chain + R"(</body>
+  </worldbody>
+  <actuator>)" + motors + R"(</actuator>
+</mujoco>)");
+  ArmConfig config;
+  config.joint_kp = 100;
+  config.joint_kd = 1e4;
+  const ArmModel model(path, octahedron(0.03), config);
+  ArmState state(model);
+  state.command_twist(test_twist());
+  const ArmFaults faults = state.advance(1.0);
+  EXPECT_TRUE(faults.unstable);
+  EXPECT_FALSE(faults.joint_limit) << faults.detail;
+  EXPECT_NE(faults.detail.find("MuJoCo warning"), std::string::npos) << faults.detail;
+}
+
+TEST(ArmModelTest, EmptyObjectMeshThrowsInputError) {
+  EXPECT_THROW(ArmModel(kScene, TriangleMesh{}, ArmConfig{}), InputError);
+}
+
+TEST(ArmStateTest, NonFiniteCommandIsRejected) {
+  const ArmModel model(kScene, octahedron(0.03), ArmConfig{});
+  ArmState state(model);
+  Vector6d v = Vector6d::Zero();
+  v[2] = std::nan("");
+  EXPECT_THROW(state.command_twist(v), std::invalid_argument);
+}
+
+TEST(ArmStateTest, JointLimitRaisesFaultAndStops) {
+  const ArmModel model(kScene, octahedron(0.03), ArmConfig{});
+  ArmState state(model);
+  // A spin about the probe's y axis turns wrist_3 alone, into its +270 degree limit at ~1.6 s.
+  Vector6d v = Vector6d::Zero();
+  v[4] = 3.0;
+  state.command_twist(v);
+  ArmFaults faults;
+  for (int i = 0; i < 50 && !faults.any(); ++i) faults = state.advance(0.04);
+  ASSERT_TRUE(faults.joint_limit);
+  EXPECT_FALSE(faults.unstable);
+  EXPECT_NE(faults.detail.find("wrist_3"), std::string::npos) << faults.detail;
+  // The command was dropped: the arm comes to rest at the limit.
+  EXPECT_FALSE(state.advance(0.5).any());
+  EXPECT_NEAR(state.joint_positions()[5], model.upper_limits()[5], 1e-3);
+  EXPECT_LT(state.joint_velocities().norm(), 1e-3);
+}
+
+TEST(ArmStateTest, GravityWithZeroCommandHoldsStill) {
+  const ArmModel model(kScene, octahedron(0.03), ArmConfig{});
+  ArmState state(model);
+  const Eigen::Isometry3d X0 = state.probe_pose_world();
+  ASSERT_FALSE(state.advance(1.0).any());
+  EXPECT_LT(position_error(state.probe_pose_world(), X0), 1e-4);
+  EXPECT_LT(rotation_error(state.probe_pose_world(), X0), 1e-3);
+}
+
+TEST(ArmModelTest, MissingFileThrowsInputErrorNamingIt) {
+  const std::string path = "/nonexistent/usvs/arm.xml";
+  try {
+    const ArmModel model(path, octahedron(0.03), ArmConfig{});
+    FAIL() << "no InputError";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.file(), path);
+    EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
+  }
+}
+
+TEST(ArmModelTest, MalformedXmlThrowsInputErrorNamingIt) {
+  const std::string path =
+      write_temp("usvs_arm_malformed.xml", "<mujoco><worldbody><body></mujoco>");
+  try {
+    const ArmModel model(path, octahedron(0.03), ArmConfig{});
+    FAIL() << "no InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
+    EXPECT_EQ(std::string(e.what()).find('\n'), std::string::npos) << e.what();
+  }
+}
+
+TEST(ArmModelTest, ModelWithoutProbeSiteThrowsInputError) {
+  const std::string path = write_temp("usvs_arm_no_probe.xml", R"(
+<mujoco>
+  <worldbody>
+    <body name="link"><joint type="hinge" range="-1 1" limited="true"/>
+      <geom type="sphere" size="0.1"/></body>
+  </worldbody>
+</mujoco>)");
+  try {
+    const ArmModel model(path, octahedron(0.03), ArmConfig{});
+    FAIL() << "no InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("probe"), std::string::npos) << e.what();
+  }
+}
+
+TEST(ArmStateTest, TwoStatesOnTwoThreadsAreBitIdentical) {
+  const ArmModel model(kScene, octahedron(0.03), ArmConfig{});
+  ArmState a(model), b(model);
+  const auto run = [&](ArmState& state) {
+    state.command_twist(test_twist());
+    for (int i = 0; i < 10; ++i) state.advance(0.04);
+    Vector6d w = test_twist();
+    w[5] = -0.2;
+    state.command_twist(w);
+    for (int i = 0; i < 5; ++i) state.advance(0.04);
+  };
+  std::thread other([&] { run(b); });
+  run(a);
+  other.join();
+  EXPECT_EQ(a.time(), b.time());
+  for (int j = 0; j < 6; ++j) {
+    EXPECT_EQ(a.joint_positions()[j], b.joint_positions()[j]) << j;
+    EXPECT_EQ(a.joint_velocities()[j], b.joint_velocities()[j]) << j;
+  }
+}
+
+}  // namespace
+}  // namespace usvs::sim
