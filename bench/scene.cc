@@ -49,6 +49,9 @@ SceneConfig scene_from_json(const nlohmann::json& root, const std::string& sourc
   c.source = source;
   c.name = f.text("name", fs::path(source).stem().string());
   c.description = f.text("description", "");
+  // A resolved configuration (summary.json's "config") names the file it came from.
+  const std::string original = f.text("source", "");
+  if (!original.empty()) c.source = original;
 
   const JsonFields object = f.object("object");
   c.mesh_path = resolve(object.text("mesh", ""), base);
@@ -135,6 +138,7 @@ nlohmann::json SceneConfig::to_json() const {
   nlohmann::json j;
   j["name"] = name;
   j["source"] = source;
+  j["description"] = description;
   j["object"] = {{"mesh", mesh_path}, {"mesh_scale", mesh_scale}};
   j["arm"] = {{"mjcf", mjcf_path}, {"mode", arm.kinematic ? "kinematic" : "dynamic"},
               {"physics_rate_hz", 1.0 / arm.physics_dt}, {"dls_damping", arm.dls_damping}, {"gravity", arm.gravity}};

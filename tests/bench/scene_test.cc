@@ -43,5 +43,13 @@ TEST(Scene, BundledScenesLoadAndResolveTheirFiles) {
   EXPECT_DOUBLE_EQ(load_scene("asymmetric", {"servo.gain=0.25"}).law.gain, 0.25);
 }
 
+TEST(Scene, ResolvedConfigurationRoundTrips) {
+  // summary.json's "config" reloads into the same scene: what `usvs render` relies on.
+  const SceneConfig a = load_scene("asymmetric", {"servo.gain=0.3", "arm.mode=kinematic"});
+  const SceneConfig b = scene_from_json(a.to_json(), "summary.json", "/");
+  EXPECT_EQ(a.to_json().dump(), b.to_json().dump());
+  EXPECT_EQ(b.source, a.source);
+}
+
 }  // namespace
 }  // namespace usvs::bench
