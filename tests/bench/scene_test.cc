@@ -47,7 +47,14 @@ TEST(Scene, ResolvedConfigurationRoundTrips) {
   // summary.json's "config" reloads into the same scene: what `usvs render` relies on.
   const SceneConfig a = load_scene("asymmetric", {"servo.gain=0.3", "arm.mode=kinematic"});
   const SceneConfig b = scene_from_json(a.to_json(), "summary.json", "/");
-  EXPECT_EQ(a.to_json().dump(), b.to_json().dump());
+  nlohmann::json ja = a.to_json(), jb = b.to_json();
+  // Poses pass through a rotation matrix: equal to rounding.
+  for (auto* path : {"/target_pose", "/start/offset"}) {
+    const nlohmann::json::json_pointer p(path);
+    for (int k = 0; k < 6; ++k) EXPECT_NEAR(ja[p][k].get<double>(), jb[p][k].get<double>(), 1e-14) << path;
+    ja[p] = jb[p] = nullptr;
+  }
+  EXPECT_EQ(ja.dump(), jb.dump());
   EXPECT_EQ(b.source, a.source);
 }
 
