@@ -17,7 +17,7 @@ namespace usvs::bench {
 // How an episode ended. Everything but `converged` and `max_iterations` is a failure, after
 // which the probe was commanded to rest.
 enum class EpisodeStatus {
-  converged,        // max |s - s*| below the tolerance for settle_iterations iterations
+  converged,        // the normalized error, averaged over settle_iterations images, within tolerance
   max_iterations,   // still servoing at the iteration limit
   target_lost,      // the image plane no longer cuts the object
   out_of_view,      // the section left the probe's field of view
@@ -43,6 +43,8 @@ struct TraceRow {
   Eigen::VectorXd joints;
   double position_error_mm = 0, rotation_error_deg = 0;   // true pose against the target
   double min_singular_value = 0, condition_number = 0;    // of L_hat (scaled)
+  // Model-free only: angle between the estimated and the true surface normals over the contour.
+  double normal_error_median_deg = 0, normal_error_p95_deg = 0;
 };
 
 struct EpisodeResult {
@@ -52,10 +54,18 @@ struct EpisodeResult {
   bool pose_recovered = false;
   int iterations = 0;                 // servo iterations run
   double final_feature_error = 0;     // |s - s*| (2-norm over the driving features) at the end
+  double final_normalized_error = 0;  // the convergence test's measure at the end (scene.h)
   double position_error_mm = 0;       // |t - t*| at the end
   double rotation_error_deg = 0;      // theta of R*^T R at the end
+  // Averaged over the last 25 servo iterations (traced episodes; else the final values).
+  double position_error_mm_last25 = 0, rotation_error_deg_last25 = 0;
   double min_singular_value_at_target = 0;   // of L_s(s*), rotations scaled by 0.02 m
   double condition_number_at_target = 0;
+  double condition_number_final = 0;         // of L_hat at the last servo iteration (scaled)
+  // Model-free only: the estimator against the truth, medians over the servo iterations of the
+  // per-iteration median and 95th percentile of the normal angle error (degrees).
+  double normal_error_median_deg = 0, normal_error_p95_deg = 0;
+  int non_star_frames = 0;            // polar sensing: images where some ray crossed twice
   double wall_time_s = 0, sim_time_s = 0, realtime_factor = 0;
   // Where the wall time went, seconds.
   double time_physics_s = 0, time_sensing_s = 0, time_servo_s = 0;

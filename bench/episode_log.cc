@@ -30,7 +30,7 @@ void write_trace_csv(const std::string& path, const EpisodeResult& result, int j
     for (const char* v : kTwistNames) header += std::string(",") + prefix + v;
   for (const char* p : kPoseNames) header += std::string(",pose_") + p;
   for (int j = 0; j < joint_count; ++j) header += ",q" + std::to_string(j + 1);
-  header += ",position_error_mm,rotation_error_deg,min_singular_value,condition_number\n";
+  header += ",position_error_mm,rotation_error_deg,min_singular_value,condition_number,normal_error_median_deg,normal_error_p95_deg\n";
   out << header;
   for (const TraceRow& r : result.trace) {
     std::string line = std::to_string(r.iteration) + "," + r.phase;
@@ -44,6 +44,8 @@ void write_trace_csv(const std::string& path, const EpisodeResult& result, int j
     put(line, r.rotation_error_deg);
     put(line, r.min_singular_value);
     put(line, r.condition_number);
+    put(line, r.normal_error_median_deg);
+    put(line, r.normal_error_p95_deg);
     line += '\n';
     out << line;
   }
@@ -62,11 +64,18 @@ nlohmann::json summary_json(const EpisodeResult& r, const SceneConfig& config) {
   j["final_feature_error"] = r.final_feature_error;
   j["position_error_mm"] = r.position_error_mm;
   j["rotation_error_deg"] = r.rotation_error_deg;
+  j["final_normalized_error"] = r.final_normalized_error;
+  j["position_error_mm_last25"] = r.position_error_mm_last25;
+  j["rotation_error_deg_last25"] = r.rotation_error_deg_last25;
   j["wall_time_s"] = r.wall_time_s;
   j["sim_time_s"] = r.sim_time_s;
   j["realtime_factor"] = r.realtime_factor;
   j["min_singular_value_at_target"] = r.min_singular_value_at_target;
   j["condition_number_at_target"] = r.condition_number_at_target;
+  j["condition_number_final"] = r.condition_number_final;
+  j["normal_error_median_deg"] = r.normal_error_median_deg;
+  j["normal_error_p95_deg"] = r.normal_error_p95_deg;
+  j["non_star_frames"] = r.non_star_frames;
   j["time_breakdown_s"] = {{"physics_and_control", r.time_physics_s},
                            {"sensing", r.time_sensing_s},
                            {"servo_law", r.time_servo_s}};

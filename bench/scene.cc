@@ -41,7 +41,9 @@ std::vector<std::string> bundled_scene_names() {
   return names;
 }
 
-std::string default_scene_name() { return "asymmetric"; }
+std::string default_scene_name() { return "asymmetric-model-free"; }
+
+const char* start_mode_name(StartMode mode) { return mode == StartMode::offset ? "offset" : "velocity"; }
 
 SceneConfig scene_from_json(const nlohmann::json& root, const std::string& source, const std::string& base) {
   const JsonFields f(root, source);
@@ -85,7 +87,38 @@ SceneConfig scene_from_json(const nlohmann::json& root, const std::string& sourc
   c.normals = law.choice("normals", "mesh", {"mesh", "estimated"}) == "mesh" ? NormalSource::mesh : NormalSource::estimated;
   c.servo_rate_hz = law.number("rate_hz", 25, 1, 1000);
   c.full_slice_period = law.integer("full_slice_period", c.full_slice_period, 1, 1000000);
+  c.latency_frames = law.integer("latency_frames", c.latency_frames, 0, 1000);
+  c.interaction_filter_frames = law.integer("interaction_filter_frames", 0, 0, 100000);
   law.finish();
+
+  const JsonFields sensing = f.object("sensing");
+  c.contour = sensing.choice("contour", "exact", {"exact", "polar"}) == "exact" ? ContourSensing::exact : ContourSensing::polar;
+  c.polar_angles = sensing.integer("polar_angles", c.polar_angles, 8, 100000);
+  c.smoothing_half_window = sensing.integer("smoothing_half_window", 0, 0, c.polar_angles / 4);
+  c.noise.sigma = sensing.number("noise_sigma", 0, 0, 0.01);
+  c.noise.jitter_sigma = sensing.number("jitter_sigma", 0, 0, 0.01);
+  c.noise.jitter_correlation = sensing.number("jitter_correlation", c.noise.jitter_correlation, 0, 0.999999);
+  c.noise.dropout = sensing.number("dropout", 0, 0, 0.5);
+  c.desired_average_frames = sensing.integer("desired_average_frames", 1, 1, 100000);
+  sensing.finish();
+  if (c.noise.any() && c.contour != ContourSensing::polar)
+    throw InputError(source, "sensing.contour", "\"exact\"", "\"polar\" when sensing noise is set (noise acts on polar samples)");
+
+  const JsonFields odometry = f.object("odometry");
+  const std::vector<double> tb = odometry.numbers("translation_bias", {0, 0, 0}, 3);
+  const std::vector<double> rb = odometry.numbers("rotation_bias", {0, 0, 0}, 3);
+  c.odometry_bias = servo::pose_from_vector((servo::Vector6d() << tb[0], tb[1], tb[2], rb[0], rb[1], rb[2]).finished());
+  odometry.finish();
+
+  const JsonFields estimator = f.object("estimator");
+  c.estimator.rls.beta = estimator.number("beta", c.estimator.rls.beta, 0, 1, /*low_open=*/true);
+  c.estimator.rls.f0 = estimator.number("f0", c.estimator.rls.f0, 0, 1e300, /*low_open=*/true);
+  c.estimator.rls.beta0 = estimator.number("beta0", 1.0 / (20 * c.estimator.rls.f0), 0, 1e300);
+  c.estimator.window = estimator.integer("window", c.estimator.window, 3, 100000);
+  c.estimator.min_depth_step = estimator.number("min_depth_step", c.estimator.min_depth_step, 0, 0.1);
+  estimator.finish();
+  if (c.estimator.rls.beta0 > 1.0 / c.estimator.rls.f0)
+    throw InputError(source, "estimator.f0", std::to_string(c.estimator.rls.f0), "0 < f0 <= 1/beta0 (paper section IV)");
   const double physics_rate = 1.0 / c.arm.physics_dt;
   const double substeps = physics_rate / c.servo_rate_hz;
   if (std::abs(substeps - std::round(substeps)) > 1e-9 || substeps < 1)
@@ -102,6 +135,16 @@ SceneConfig scene_from_json(const nlohmann::json& root, const std::string& sourc
   c.start_velocity = Eigen::Map<const servo::Vector6d>(v.data());
   c.start_iterations = start.integer("iterations", c.start_iterations, 0, 1000000);
   start.finish();
+  if (c.normals == NormalSource::estimated) {
+    if (c.contour != ContourSensing::polar)
+      throw InputError(source, "servo.normals", "\"estimated\"", "sensing.contour = \"polar\" (the estimator follows polar samples)");
+    if (c.start_mode != StartMode::velocity || c.start_iterations < 3)
+      throw InputError(source, "start.mode", start_mode_name(c.start_mode),
+                       "\"velocity\" with iterations >= 3 for servo.normals = \"estimated\" (the move-away is the learning phase)");
+    if (c.interaction != servo::InteractionChoice::current)
+      throw InputError(source, "servo.interaction", servo::interaction_choice_name(c.interaction),
+                       "\"current\" for servo.normals = \"estimated\" (no normals are known at the target)");
+  }
 
   const JsonFields stop = f.object("stop");
   c.feature_tolerance = stop.number("feature_tolerance", c.feature_tolerance, 0, 1, /*low_open=*/true);
@@ -147,9 +190,19 @@ nlohmann::json SceneConfig::to_json() const {
                 {"singular_threshold", law.singular_threshold},
                 {"interaction", servo::interaction_choice_name(interaction)},
                 {"normals", normals == NormalSource::mesh ? "mesh" : "estimated"},
-                {"rate_hz", servo_rate_hz}, {"full_slice_period", full_slice_period}};
+                {"rate_hz", servo_rate_hz}, {"full_slice_period", full_slice_period},
+                {"latency_frames", latency_frames}, {"interaction_filter_frames", interaction_filter_frames}};
+  j["sensing"] = {{"contour", contour == ContourSensing::exact ? "exact" : "polar"}, {"polar_angles", polar_angles},
+                  {"smoothing_half_window", smoothing_half_window},
+                  {"noise_sigma", noise.sigma}, {"jitter_sigma", noise.jitter_sigma},
+                  {"jitter_correlation", noise.jitter_correlation}, {"dropout", noise.dropout},
+                  {"desired_average_frames", desired_average_frames}};
+  const servo::Vector6d bias = servo::pose_to_vector(odometry_bias);
+  j["odometry"] = {{"translation_bias", {bias[0], bias[1], bias[2]}}, {"rotation_bias", {bias[3], bias[4], bias[5]}}};
+  j["estimator"] = {{"beta", estimator.rls.beta}, {"f0", estimator.rls.f0}, {"beta0", estimator.rls.beta0},
+                    {"window", estimator.window}, {"min_depth_step", estimator.min_depth_step}};
   j["target_pose"] = as_vector(target);
-  j["start"] = {{"mode", start_mode == StartMode::offset ? "offset" : "velocity"},
+  j["start"] = {{"mode", start_mode_name(start_mode)},
                 {"offset", as_vector(start_offset)},
                 {"velocity", std::vector<double>(start_velocity.data(), start_velocity.data() + 6)},
                 {"iterations", start_iterations}};

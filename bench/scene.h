@@ -12,7 +12,9 @@
 
 #include "servo/control_law.h"
 #include "servo/features.h"
+#include "servo/normal_estimator.h"
 #include "sim/arm.h"
+#include "sim/contour_noise.h"
 #include "sim/imager.h"
 #include "sim/mesh.h"
 #include "sim/slicer.h"
@@ -23,6 +25,12 @@ namespace usvs::bench {
 enum class StartMode {
   offset,    // teleported (inverse kinematics) to target * offset
   velocity,  // driven by the arm at a constant body twist for `iterations` servo periods
+};
+
+// What the servo sees of the section.
+enum class ContourSensing {
+  exact,  // the exact polygon of the cut (every mesh face crossing)
+  polar,  // points on `polar_angles` rays from the centre of gravity, with the sensing noise
 };
 
 // Where the interaction matrix's surface normals come from.
@@ -49,6 +57,21 @@ struct SceneConfig {
   NormalSource normals = NormalSource::mesh;
   double servo_rate_hz = 25;     // images per second
   int full_slice_period = 25;    // a full (AABB-seeded) slice every N frames; tracked in between
+  int latency_frames = 0;        // the command computed at image k is applied after image k + N
+  // Low-pass of L_hat over images: L_f <- L_f + (L - L_f) / (1 + N). With estimated normals each
+  // image's L carries that image's contour noise; without filtering, its occasional near-singular
+  // draws command large velocities. 0: none (the paper's law).
+  int interaction_filter_frames = 0;
+  // Sensing
+  ContourSensing contour = ContourSensing::exact;
+  int polar_angles = 360;
+  int smoothing_half_window = 0;    // rays on each side of the contour smoothing (0: none)
+  sim::ContourNoiseSettings noise;
+  int desired_average_frames = 1;   // s* = mean of s over this many images at the target
+  // Odometry: the pose the robot reports is FK(q) * bias, a constant calibration error
+  Eigen::Isometry3d odometry_bias = Eigen::Isometry3d::Identity();
+  // Model-free estimator (section IV)
+  servo::NormalEstimatorSettings estimator;
   // Protocol
   Eigen::Isometry3d target = Eigen::Isometry3d::Identity();  // probe pose in the object frame
   StartMode start_mode = StartMode::offset;
@@ -56,8 +79,10 @@ struct SceneConfig {
   servo::Vector6d start_velocity = servo::Vector6d::Zero();        // body twist, m/s, rad/s
   int start_iterations = 100;
   // Stop
-  double feature_tolerance = 1e-5;   // converged when max |e_i| < this ...
-  int settle_iterations = 10;        // ... for this many consecutive iterations
+  // Converged when max_i |mean e_i| / scale_i < this, the mean over the last settle_iterations
+  // images, with scale sqrt(a*) for xg, yg, sqrt_a, 1 rad for alpha, max(|phi*|, 1) for phi1, phi2.
+  double feature_tolerance = 1e-4;
+  int settle_iterations = 10;
   int max_iterations = 2000;
   double divergence_factor = 20;     // diverged when |e| > factor * max(|e_0|, 1e-3)
   bool allow_split = false;          // a section of more components than at the target is a fault
@@ -76,6 +101,7 @@ SceneConfig scene_from_json(const nlohmann::json& root, const std::string& sourc
 // Names of the bundled scenes.
 std::vector<std::string> bundled_scene_names();
 std::string default_scene_name();
+const char* start_mode_name(StartMode mode);
 
 // The read-only world of a scene: mesh, slicer, arm model.
 struct SceneModel {

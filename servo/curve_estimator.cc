@@ -13,9 +13,9 @@ Eigen::Matrix<double, 6, 2> curve_regressor(double iz) {
   return phi;
 }
 
-bool fit_curve(const std::vector<Eigen::Vector3d>& points, CurveParameters& theta) {
+bool fit_curve(const std::vector<Eigen::Vector3d>& points, CurveParameters& theta, double prior_precision) {
   std::set<double> depths;
-  Matrix6d normal = Matrix6d::Zero();
+  Matrix6d normal = prior_precision * Matrix6d::Identity();
   CurveParameters rhs = CurveParameters::Zero();
   for (const auto& p : points) {
     depths.insert(p.z());

@@ -32,10 +32,14 @@ struct RlsSettings {
 // Phi (6 x 2) of eq. 44 at depth iz.
 Eigen::Matrix<double, 6, 2> curve_regressor(double iz);
 
-// Batch least squares over points (ix, iy, iz): the initial estimate Theta0. Returns false (and
-// leaves `theta` unchanged) when the points do not determine the curve (fewer than three
-// distinct iz).
-bool fit_curve(const std::vector<Eigen::Vector3d>& points, CurveParameters& theta);
+// Batch least squares over points (ix, iy, iz): the initial estimate Theta0, minimising
+//   sum |Y - Phi^T Theta|^2 + prior_precision |Theta|^2.
+// A prior_precision of 1/f0 is the recursive estimator's own prior (F[t0] = f0 I6): in SI units
+// it leaves the offsets and slopes to the data but shrinks a curvature that a few millimetres of
+// noisy depth cannot determine (sum iz^4 ~ 1e-9 << 1e-6), which keeps the tangent from being
+// extrapolated along a noise-fitted parabola. Returns false (and leaves `theta` unchanged) when
+// the points do not determine the curve (fewer than three distinct iz).
+bool fit_curve(const std::vector<Eigen::Vector3d>& points, CurveParameters& theta, double prior_precision = 0);
 
 // One angle's stabilised recursive least-squares estimator (eq. 46-47).
 class CurveRls {

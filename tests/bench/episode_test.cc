@@ -122,6 +122,51 @@ TEST(Episode, SameSeedGivesByteIdenticalTraces) {
   EXPECT_EQ(a, b);
 }
 
+TEST(ModelFree, ScenarioCRecoversThePoseWithNoiseFreeSensing) {
+  const SceneConfig config = load_scene("asymmetric-model-free");
+  ASSERT_EQ(config.normals, NormalSource::estimated);
+  ASSERT_FALSE(config.noise.any());
+  const EpisodeResult r = run_scene("asymmetric-model-free");
+  ASSERT_EQ(r.status, EpisodeStatus::converged) << r.reason;
+  EXPECT_LT(r.position_error_mm, 0.05);
+  EXPECT_LT(r.rotation_error_deg, 0.05);
+  // The estimator against the truth, over the servo iterations: median normal error ~0.9 deg.
+  EXPECT_GT(r.normal_error_median_deg, 0.0);
+  EXPECT_LT(r.normal_error_median_deg, 2.0);
+  EXPECT_LT(r.normal_error_p95_deg, 4.0);
+}
+
+TEST(ModelFree, ScenarioDSphereConvergesInTheImage) {
+  const EpisodeResult r = run_scene("sphere");
+  ASSERT_EQ(r.status, EpisodeStatus::converged) << r.reason;
+  EXPECT_LT(r.final_normalized_error, 5e-5);
+}
+
+TEST(ModelFree, ScenarioEConvergesUnderContourNoise) {
+  const SceneConfig config = load_scene("soft-tissue");
+  ASSERT_TRUE(config.noise.any());
+  const EpisodeResult r = run_scene("soft-tissue");
+  ASSERT_EQ(r.status, EpisodeStatus::converged) << r.reason;
+  // Measured over seeds 0-5: 0.45-1.1 mm and 0.37-1.1 degrees (the paper's gelatin: 0.75 mm,
+  // 1.06 degrees), limited by s* averaged over 25 noisy images. Seed 0 ends at 0.55 mm, 0.48 deg.
+  EXPECT_LT(r.position_error_mm_last25, 1.0);
+  EXPECT_LT(r.rotation_error_deg_last25, 1.0);
+  EXPECT_TRUE(r.pose_recovered);
+}
+
+TEST(ModelFree, NoisyEpisodesAreDeterministicPerSeed) {
+  const SceneConfig config = load_scene("soft-tissue", {"stop.max_iterations=150"});
+  const SceneModel model(config);
+  const EpisodeResult a = run_episode(model, {.seed = 4}), b = run_episode(model, {.seed = 4}),
+                      c = run_episode(model, {.seed = 5});
+  ASSERT_EQ(a.trace.size(), b.trace.size());
+  for (size_t k = 0; k < a.trace.size(); ++k) {
+    ASSERT_EQ(a.trace[k].s, b.trace[k].s) << k;
+    ASSERT_EQ(a.trace[k].v_command, b.trace[k].v_command) << k;
+  }
+  EXPECT_NE(a.trace.back().s, c.trace.back().s);  // another seed, other noise
+}
+
 struct FailureCase {
   std::string scene;
   std::vector<std::string> overrides;

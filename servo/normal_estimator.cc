@@ -1,0 +1,80 @@
+#include "servo/normal_estimator.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace usvs::servo {
+
+NormalEstimator::NormalEstimator(int angle_count, const NormalEstimatorSettings& settings)
+    : settings_(settings), rls_(angle_count, CurveRls(settings.rls)), window_(angle_count),
+      last_depth_(angle_count, 0.0) {}
+
+void NormalEstimator::set_initial_frame(const Eigen::Isometry3d& X_BI) {
+  X_IB_ = X_BI.inverse();
+  has_initial_frame_ = true;
+}
+
+Eigen::Vector3d NormalEstimator::to_initial(const Eigen::Vector2d& p_S, const Eigen::Isometry3d& X_BS) const {
+  return X_IB_ * (X_BS * Eigen::Vector3d(p_S.x(), p_S.y(), 0));
+}
+
+void NormalEstimator::observe(const PolarContour& contour, const Eigen::Isometry3d& X_BS) {
+  if (!has_initial_frame_) set_initial_frame(X_BS);
+  for (int k = 0; k < angle_count(); ++k) {
+    if (!contour.samples[k].valid) continue;
+    auto& w = window_[k];
+    w.push_back(to_initial(contour.samples[k].point, X_BS));
+    if (static_cast<int>(w.size()) > settings_.window) w.pop_front();
+  }
+}
+
+int NormalEstimator::initialize() {
+  int fitted = 0;
+  for (int k = 0; k < angle_count(); ++k) {
+    const std::vector<Eigen::Vector3d> points(window_[k].begin(), window_[k].end());
+    CurveParameters theta = CurveParameters::Zero();
+    if (fit_curve(points, theta, 1.0 / settings_.rls.f0)) {
+      ++fitted;
+    } else if (!points.empty()) {
+      // A straight line along iz through the last point: no slope information yet.
+      theta[4] = points.back().x();
+      theta[5] = points.back().y();
+    }
+    rls_[k].reset(theta);
+    last_depth_[k] = points.empty() ? 0.0 : points.back().z();
+    window_[k].clear();
+  }
+  initialized_ = true;
+  return fitted;
+}
+
+void NormalEstimator::update(const PolarContour& contour, const Eigen::Isometry3d& X_BS) {
+  for (int k = 0; k < angle_count(); ++k) {
+    if (!contour.samples[k].valid) continue;
+    const Eigen::Vector3d p = to_initial(contour.samples[k].point, X_BS);
+    if (std::abs(p.z() - last_depth_[k]) < settings_.min_depth_step) continue;
+    rls_[k].update(p);
+    last_depth_[k] = p.z();
+  }
+}
+
+std::vector<Eigen::Vector3d> NormalEstimator::normals(const PolarContour& contour,
+                                                      const Eigen::Isometry3d& X_BS) const {
+  std::vector<Eigen::Vector3d> out(angle_count(), Eigen::Vector3d::Zero());
+  // Rotation from {Ri} to the current probe frame: (bRs)^T bRi.
+  const Eigen::Matrix3d R_SI = X_BS.linear().transpose() * X_IB_.linear().transpose();
+  for (int k = 0; k < angle_count(); ++k) {
+    if (!contour.samples[k].valid) continue;
+    const double iz = to_initial(contour.samples[k].point, X_BS).z();
+    const Eigen::Vector3d d_t = R_SI * rls_[k].tangent(iz);
+    out[k] = normal_from_tangents(polar_tangent(contour, k), d_t);
+  }
+  return out;
+}
+
+double normal_angle(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  const double c = std::abs(a.dot(b)) / (a.norm() * b.norm());
+  return std::acos(std::min(1.0, c));
+}
+
+}  // namespace usvs::servo

@@ -1,0 +1,147 @@
+#include "servo/polar_contour.h"
+
+#include <cmath>
+#include <numbers>
+
+#include <Eigen/Cholesky>
+
+#include "servo/moments.h"
+
+namespace usvs::servo {
+namespace {
+
+constexpr double kTwoPi = 2 * std::numbers::pi;
+
+double wrap_to_pi(double a) { return std::remainder(a, kTwoPi); }
+
+}  // namespace
+
+int PolarContour::valid_count() const {
+  int n = 0;
+  for (const auto& s : samples) n += s.valid;
+  return n;
+}
+
+Contour PolarContour::polygon(const std::vector<Eigen::Vector3d>* vertex_normals) const {
+  Contour c;
+  std::vector<Eigen::Vector3d> normals;
+  for (size_t k = 0; k < samples.size(); ++k) {
+    if (!samples[k].valid) continue;
+    c.points.push_back(samples[k].point);
+    normals.push_back(vertex_normals ? (*vertex_normals)[k] : samples[k].surface_normal);
+  }
+  const size_t n = c.points.size();
+  c.normals.resize(n);
+  for (size_t k = 0; k < n; ++k) {
+    // Normals of both ends, each made unit so that neither dominates; the sign is irrelevant to
+    // K (eq. 19) but the two ends must agree before they are averaged.
+    const Eigen::Vector3d a = normals[k].normalized();
+    Eigen::Vector3d b = normals[(k + 1) % n].normalized();
+    if (a.dot(b) < 0) b = -b;
+    c.normals[k] = a + b;
+  }
+  return c;
+}
+
+PolarContour sample_polar(const Section& section, int angle_count) {
+  PolarContour out;
+  out.samples.assign(angle_count, PolarSample{});
+  const Moments m = compute_moments(section);
+  if (!(m.m[0] > 0)) return out;
+  const Eigen::Vector2d g(m.m[1] / m.m[0], m.m[2] / m.m[0]);
+  out.centre = g;
+  const double step = kTwoPi / angle_count;
+  std::vector<double> best_t(angle_count, -1);
+  for (const Contour& c : section) {
+    const size_t n = c.points.size();
+    for (size_t s = 0; s < n; ++s) {
+      const Eigen::Vector2d a = c.points[s] - g, b = c.points[(s + 1) % n] - g;
+      const double ta = std::atan2(a.y(), a.x());
+      const double sweep = wrap_to_pi(std::atan2(b.y(), b.x()) - ta);
+      // Rays k with gamma_k in the swept interval [lo, hi] (half-open so that a ray through a
+      // vertex is counted once).
+      const double lo = sweep >= 0 ? ta : ta + sweep, hi = sweep >= 0 ? ta + sweep : ta;
+      const long k_begin = static_cast<long>(std::ceil(lo / step));
+      const long k_end = static_cast<long>(std::ceil(hi / step));
+      const Eigen::Vector2d d = b - a;
+      for (long kk = k_begin; kk < k_end; ++kk) {
+        const int k = static_cast<int>(((kk % angle_count) + angle_count) % angle_count);
+        const Eigen::Vector2d u(std::cos(k * step), std::sin(k * step));
+        // a + s d = t u: solve the 2x2 system by cross products.
+        const double denom = d.x() * u.y() - d.y() * u.x();
+        if (denom == 0) continue;
+        const double t = (d.x() * a.y() - d.y() * a.x()) / denom;
+        if (t <= 0) continue;
+        PolarSample& sample = out.samples[k];
+        ++sample.crossings;
+        if (t <= best_t[k]) continue;
+        best_t[k] = t;
+        sample.valid = true;
+        sample.point = g + t * u;
+        sample.outward = Eigen::Vector2d(d.y(), -d.x()).normalized();
+        sample.surface_normal = c.normals.empty() ? Eigen::Vector3d::Zero() : c.normals[s];
+      }
+    }
+  }
+  for (const auto& s : out.samples)
+    if (s.crossings != 1) out.star_shaped = false;
+  return out;
+}
+
+Eigen::Vector3d polar_tangent(const PolarContour& contour, int k) {
+  const Eigen::Vector2d& smoothed = contour.samples[k].tangent;
+  if (smoothed.squaredNorm() > 0) return Eigen::Vector3d(smoothed.x(), smoothed.y(), 0);
+  const int n = static_cast<int>(contour.samples.size());
+  auto neighbour = [&](int direction) -> const PolarSample* {
+    for (int j = 1; j < n / 2; ++j) {
+      const PolarSample& s = contour.samples[((k + direction * j) % n + n) % n];
+      if (s.valid) return &s;
+    }
+    return nullptr;
+  };
+  const PolarSample* next = neighbour(+1);
+  const PolarSample* previous = neighbour(-1);
+  if (!next || !previous) return Eigen::Vector3d::Zero();
+  const Eigen::Vector2d d = next->point - previous->point;
+  return Eigen::Vector3d(d.x(), d.y(), 0);
+}
+
+void smooth_polar(PolarContour& contour, int half_window) {
+  if (half_window <= 0) return;
+  const int n = static_cast<int>(contour.samples.size());
+  const double step = kTwoPi / n;
+  // Radius and angle (relative to the ray's nominal angle) of every valid noisy sample.
+  std::vector<double> radius(n, 0), angle(n, 0);
+  for (int j = 0; j < n; ++j) {
+    if (!contour.samples[j].valid) continue;
+    const Eigen::Vector2d d = contour.samples[j].point - contour.centre;
+    radius[j] = d.norm();
+    angle[j] = wrap_to_pi(std::atan2(d.y(), d.x()) - j * step);
+  }
+  std::vector<PolarSample> smoothed = contour.samples;
+  for (int k = 0; k < n; ++k) {
+    if (!contour.samples[k].valid) continue;
+    // Normal equations of r = a + b x + c x^2, x = angle from ray k.
+    Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
+    Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
+    int used = 0;
+    for (int o = -half_window; o <= half_window; ++o) {
+      const int j = ((k + o) % n + n) % n;
+      if (!contour.samples[j].valid) continue;
+      const double x = o * step + angle[j];
+      const Eigen::Vector3d phi(1, x, x * x);
+      A += phi * phi.transpose();
+      rhs += phi * radius[j];
+      ++used;
+    }
+    if (used < 4) continue;
+    const Eigen::Vector3d c = A.ldlt().solve(rhs);
+    const double g = k * step;
+    const Eigen::Vector2d u(std::cos(g), std::sin(g)), u_perp(-std::sin(g), std::cos(g));
+    smoothed[k].point = contour.centre + c[0] * u;
+    smoothed[k].tangent = c[1] * u + c[0] * u_perp;
+  }
+  contour.samples = std::move(smoothed);
+}
+
+}  // namespace usvs::servo

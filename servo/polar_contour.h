@@ -1,0 +1,52 @@
+// Contour points indexed by polar angle (paper section IV): a fixed set of angles
+// gamma_k = 2 pi k / N around the section's centre of gravity, counter-clockwise from the image x
+// axis, and the contour point on each ray. The model-free estimator follows each angle's point
+// from image to image.
+#pragma once
+
+#include <Eigen/Core>
+#include <vector>
+
+#include "servo/section.h"
+
+namespace usvs::servo {
+
+struct PolarSample {
+  bool valid = false;            // a contour crosses this ray (false: dropped or missed)
+  Eigen::Vector2d point = Eigen::Vector2d::Zero();   // image plane, probe frame [m]
+  Eigen::Vector2d outward = Eigen::Vector2d::Zero(); // unit in-plane contour normal (outward for
+                                                     // a counter-clockwise contour)
+  Eigen::Vector3d surface_normal = Eigen::Vector3d::Zero();  // the segment's normal (truth)
+  int crossings = 0;             // > 1 where the section is not star-shaped about the centre
+  Eigen::Vector2d tangent = Eigen::Vector2d::Zero();  // set by smooth_polar (zero: not set)
+};
+
+struct PolarContour {
+  Eigen::Vector2d centre = Eigen::Vector2d::Zero();  // centre of gravity the rays start from
+  std::vector<PolarSample> samples;                  // index k: gamma_k = 2 pi k / N
+  bool star_shaped = true;        // every ray crossed the contours exactly once
+  int valid_count() const;
+  // The valid samples in angle order as one closed polygon, with per-segment normals given by
+  // `vertex_normals` (one per sample, averaged over each segment's two ends); when null, the
+  // samples' surface normals are used.
+  Contour polygon(const std::vector<Eigen::Vector3d>* vertex_normals = nullptr) const;
+};
+
+// Samples `section` on `angle_count` rays from its centre of gravity; on each ray the outermost
+// crossing is kept (where the section is not star-shaped the ray crosses more than once: flagged).
+// O(segments + angle_count).
+PolarContour sample_polar(const Section& section, int angle_count);
+
+// The in-plane tangent at sample k from its valid neighbours (central difference around the
+// contour), as a 3-D probe-frame vector with z = 0; zero when k has no valid neighbours.
+Eigen::Vector3d polar_tangent(const PolarContour& contour, int k);
+
+// Denoises a noisy polar contour in place: on each ray, the radius r(gamma) is replaced by a
+// local quadratic least-squares fit (Savitzky-Golay) over the valid samples within
+// +-half_window rays, and the sample's in-plane tangent by the fit's derivative,
+// d = r' u + r u_perp. A one-pixel noise on 1-degree rays makes central-difference tangents
+// tens of degrees wrong; a window of +-8 rays (about 5 mm of contour) brings that to a few.
+// half_window = 0 leaves the points and uses central differences.
+void smooth_polar(PolarContour& contour, int half_window);
+
+}  // namespace usvs::servo

@@ -1,0 +1,98 @@
+#include "servo/polar_contour.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <random>
+
+#include "servo/moments.h"
+
+namespace usvs::servo {
+namespace {
+
+// An ellipse (semi-axes a, b, centre c) as a fine counter-clockwise polygon.
+Contour ellipse(double a, double b, Eigen::Vector2d c, int n = 2000) {
+  Contour out;
+  for (int k = 0; k < n; ++k) {
+    const double t = 2 * std::numbers::pi * k / n;
+    out.points.emplace_back(c.x() + a * std::cos(t), c.y() + b * std::sin(t));
+    out.normals.emplace_back(std::cos(t), std::sin(t), 0.5);
+  }
+  return out;
+}
+
+TEST(PolarContour, RaysHitTheEllipseAtItsPolarRadius) {
+  const Eigen::Vector2d c(0.004, 0.06);
+  const PolarContour p = sample_polar({ellipse(0.02, 0.01, c)}, 360);
+  EXPECT_TRUE(p.star_shaped);
+  EXPECT_EQ(p.valid_count(), 360);
+  EXPECT_LT((p.centre - c).norm(), 1e-9);
+  for (int k = 0; k < 360; k += 7) {
+    const double g = 2 * std::numbers::pi * k / 360;
+    // r(g) = 1 / sqrt(cos^2/a^2 + sin^2/b^2) for an ellipse about its centre.
+    const double r = 1 / std::sqrt(std::pow(std::cos(g) / 0.02, 2) + std::pow(std::sin(g) / 0.01, 2));
+    const Eigen::Vector2d expected = c + r * Eigen::Vector2d(std::cos(g), std::sin(g));
+    EXPECT_LT((p.samples[k].point - expected).norm(), 2e-7) << k;  // the polygon's chord error
+    EXPECT_EQ(p.samples[k].crossings, 1);
+  }
+}
+
+TEST(PolarContour, NonStarShapedSectionIsFlaggedAndKeepsTheOutermostCrossing) {
+  // A C-shaped (notched) polygon around its centroid: some rays cross it three times.
+  Contour c;
+  c.points = {{-0.02, -0.02}, {0.02, -0.02}, {0.02, -0.01}, {-0.01, -0.01}, {-0.01, 0.01},
+              {0.02, 0.01}, {0.02, 0.02}, {-0.02, 0.02}};
+  for (auto& p : c.points) p.y() += 0.06;
+  c.normals.assign(c.points.size(), Eigen::Vector3d(1, 0, 1));
+  const PolarContour p = sample_polar({c}, 360);
+  EXPECT_FALSE(p.star_shaped);
+  // The ray along +x from the centroid leaves through the notch and meets nothing beyond x = 0.02
+  // except the ends of the arms: the outermost crossing is kept.
+  for (const auto& s : p.samples)
+    if (s.valid) EXPECT_LE((s.point - p.centre).norm(), 0.06);
+}
+
+TEST(PolarContour, PolygonOfSamplesHasTheSectionsMoments) {
+  const Contour e = ellipse(0.02, 0.01, {0, 0.05});
+  const PolarContour p = sample_polar({e}, 720);
+  const Moments exact = compute_moments({e}), sampled = compute_moments({p.polygon()});
+  EXPECT_NEAR(sampled.m[0], exact.m[0], 1e-4 * exact.m[0]);
+  EXPECT_NEAR(sampled.m[1] / sampled.m[0], exact.m[1] / exact.m[0], 1e-7);
+}
+
+TEST(PolarContour, SmoothingRestoresTangentsUnderOnePixelNoise) {
+  const Eigen::Vector2d c(0, 0.06);
+  PolarContour p = sample_polar({ellipse(0.02, 0.012, c)}, 360);
+  const PolarContour clean = p;
+  std::mt19937 rng(3);
+  std::normal_distribution<double> noise(0, 3e-4);
+  for (auto& s : p.samples) s.point += noise(rng) * s.outward;
+  // Median and worst tangent errors over the rays, in degrees.
+  auto tangent_errors_deg = [&](const PolarContour& q) {
+    std::vector<double> e;
+    for (int k = 0; k < 360; ++k) {
+      const Eigen::Vector3d t = polar_tangent(q, k), t0 = polar_tangent(clean, k);
+      e.push_back(std::acos(std::min(1.0, std::abs(t.dot(t0)) / (t.norm() * t0.norm()))) * 180 / std::numbers::pi);
+    }
+    std::sort(e.begin(), e.end());
+    return std::pair{e[e.size() / 2], e.back()};
+  };
+  const auto raw = tangent_errors_deg(p);
+  smooth_polar(p, 8);
+  const auto smoothed = tangent_errors_deg(p);
+  // Central differences of one-pixel noise on 1-degree rays, against a +-8-ray quadratic fit.
+  EXPECT_GT(raw.first, 10.0);
+  EXPECT_GT(raw.second, 40.0);
+  EXPECT_LT(smoothed.first, 3.0);
+  EXPECT_LT(smoothed.second, 12.0);
+  // The smoothed points are closer to the true contour than the noisy ones, on average.
+  double noisy_error = 0, smooth_error = 0;
+  for (int k = 0; k < 360; ++k) smooth_error += (p.samples[k].point - clean.samples[k].point).norm() / 360;
+  for (int k = 0; k < 360; ++k) noisy_error += 3e-4 * std::sqrt(2 / std::numbers::pi) / 360;
+  EXPECT_LT(smooth_error, 0.5 * noisy_error);
+}
+
+}  // namespace
+}  // namespace usvs::servo
