@@ -27,6 +27,10 @@ class JsonFields {
   std::vector<double> numbers(const std::string& key, const std::vector<double>& fallback,
                               size_t count) const;
   bool has(const std::string& key) const;
+  // The raw value (nullptr when absent), marked as read: for arrays and objects of free-form
+  // content (suite methods, sweeps) that the caller validates itself, throwing InputError with
+  // field(key).
+  const nlohmann::json* value(const std::string& key) const { return lookup(key); }
   // A nested object (empty when absent); read it through the returned fields.
   JsonFields object(const std::string& key) const;
   // Throws for any key that was not read.

@@ -7,8 +7,10 @@
 #include <filesystem>
 #include <iostream>
 
+#include "bench/batch_command.h"
 #include "bench/episode.h"
 #include "bench/episode_log.h"
+#include "bench/episode_video.h"
 #include "bench/pose_text.h"
 #include "bench/scene.h"
 #include "bench/slice_report.h"
@@ -47,8 +49,34 @@ int mesh_command(const std::vector<std::string>& names, const std::string& out_d
   return 0;
 }
 
+// --video-size and --fps, checked before anything runs.
+bench::VideoOptions video_options(const std::string& size, double fps) {
+  bench::VideoOptions options;
+  if (!size.empty()) bench::parse_video_size(size, options);
+  options.fps = fps;
+  bench::check_video_options(options);
+  return options;
+}
+
+void print_video(const bench::VideoReport& r, const bench::VideoOptions& o) {
+  std::printf("wrote %s: %d frames, %dx%d at %g fps, in %.1f s (%.1f frames/s; 3-D view alone %.1f frames/s)\n",
+              r.path.c_str(), r.frames, o.width, o.height, o.fps, r.wall_s, r.frames_per_second(),
+              r.render_s > 0 ? r.frames / r.render_s : 0.0);
+}
+
+// Re-renders a saved episode without simulating it again.
+int render_command(const std::string& dir, std::string video, const std::string& png, int frame,
+                   const bench::VideoOptions& options) {
+  if (video.empty() && png.empty()) video = dir + "/episode.mp4";
+  const bench::VideoReport report = bench::render_saved_episode(dir, video, options, png, frame);
+  if (!png.empty()) std::printf("wrote %s\n", png.c_str());
+  if (!video.empty()) print_video(report, options);
+  return 0;
+}
+
 int run_command(const std::string& scene, const std::string& out_dir, std::uint64_t seed,
-                const std::string& mesh, double mesh_scale, std::vector<std::string> overrides) {
+                const std::string& mesh, double mesh_scale, std::vector<std::string> overrides,
+                const std::string& video = "", const bench::VideoOptions& video_opts = {}) {
   if (!mesh.empty()) overrides.push_back("object.mesh=\"" + std::filesystem::absolute(mesh).string() + "\"");
   if (mesh_scale != 1.0) overrides.push_back("object.mesh_scale=" + std::to_string(mesh_scale));
   const bench::SceneConfig config = bench::load_scene(scene.empty() ? bench::default_scene_name() : scene, overrides);
@@ -61,6 +89,10 @@ int run_command(const std::string& scene, const std::string& out_dir, std::uint6
               result.position_error_mm, result.rotation_error_deg,
               result.pose_recovered ? "pose recovered" : "pose NOT recovered", result.realtime_factor);
   std::printf("wrote %s/trace.csv and %s/summary.json\n", dir.c_str(), dir.c_str());
+  // The video is rendered from the result in memory, after the results are on disk.
+  if (!video.empty())
+    print_video(bench::write_episode_video(model, result.trace, video, video_opts, bench::episode_title(config, result)),
+                video_opts);
   return result.status == bench::EpisodeStatus::converged ? 0 : 3;
 }
 
@@ -100,12 +132,43 @@ int main(int argc, char** argv) {
   run->add_option("--mesh", run_mesh, "Replace the scene's object mesh");
   run->add_option("--mesh-scale", run_scale, "Factor from the mesh file's units to metres");
   run->add_option("--set", overrides, "Override a scene field: key=value (e.g. servo.gain=0.5)");
+  std::string run_video, render_dir, render_video, render_png, video_size;
+  double fps = 25;
+  int render_frame = -1;
+  run->add_option("--video", run_video, "Then render the episode to this H.264 video (needs OSMesa and ffmpeg)");
+  auto* render = app.add_subcommand("render", "Render a saved episode (DIR/trace.csv, DIR/summary.json) to video, without simulating");
+  render->add_option("dir", render_dir, "Directory written by usvs run")->required();
+  render->add_option("--video", render_video, "H.264 video to write (default DIR/episode.mp4 unless --png)");
+  render->add_option("--png", render_png, "Write one frame as PNG");
+  render->add_option("--frame", render_frame, "Trace row of the --png frame (negative: from the end)");
+  for (auto* command : {run, render}) {
+    command->add_option("--video-size", video_size, "Video frame size WIDTHxHEIGHT (default 1280x720)");
+    command->add_option("--fps", fps, "Video frames per second (default 25: one frame per 25 Hz servo iteration)");
+  }
+
+  bench::BenchArguments bench_args;
+  auto* bench_cmd = app.add_subcommand("bench", "Run a suite of random trials (bench/suites/NAME.json); write DIR/results.csv and DIR/summary.json");
+  bench_cmd->add_option("suite", bench_args.suite, "Suite name (bench/suites/NAME.json) or file")->required();
+  bench_cmd->add_option("--trials", bench_args.trials, "Trials per configuration (replaces the suite's)");
+  bench_cmd->add_option("--jobs,-j", bench_args.jobs, "Worker threads (default: all cores)");
+  bench_cmd->add_option("--shard", bench_args.shard, "Run shard K of N (K/N, contiguous blocks of the job list)");
+  bench_cmd->add_option("--out", bench_args.out, "Output directory (default out/bench/SUITE)");
+  bench_cmd->add_flag("--resume", bench_args.resume, "Continue DIR/results.csv, skipping finished trials");
+  bench_cmd->add_option("--limit", bench_args.limit, "Stop after this many trials (then --resume)");
+  std::vector<std::string> merge_inputs;
+  std::string merge_out;
+  auto* merge_cmd = app.add_subcommand("merge", "Merge shard outputs of usvs bench into one (as a single run)");
+  merge_cmd->add_option("dirs", merge_inputs, "Shard output directories")->required();
+  merge_cmd->add_option("--out", merge_out, "Merged output directory")->required();
 
   CLI11_PARSE(app, argc, argv);
   try {
     if (*slice) return slice_command(mesh_path, scale, pose_text, png_path, probe);
     if (*mesh) return mesh_command(shapes, mesh_out, mesh_format);
-    if (*run) return run_command(scene, out_dir, seed, run_mesh, run_scale, overrides);
+    if (*run) return run_command(scene, out_dir, seed, run_mesh, run_scale, overrides, run_video, video_options(video_size, fps));
+    if (*render) return render_command(render_dir, render_video, render_png, render_frame, video_options(video_size, fps));
+    if (*bench_cmd) return bench::bench_command(bench_args);
+    if (*merge_cmd) return bench::merge_command(merge_inputs, merge_out);
   } catch (const usvs::InputError& e) {
     std::fprintf(stderr, "usvs: %s\n", e.what());
     return 2;

@@ -1,0 +1,455 @@
+#!/usr/bin/python3
+"""Plot the results of a usvs benchmark suite.
+
+Usage: scripts/plot_bench.py DIR [--out OUTDIR] [--pdf]
+
+Reads DIR/results.csv and DIR/summary.json (written by `usvs bench` or `usvs merge`) and writes
+into OUTDIR (default DIR):
+  domain.png    the convergence domain: per scene, the success rate (pose recovered) against the
+                initial offset for each method, with Wilson 95 % intervals; the "ambiguous" rate
+                (converged in the image, pose not recovered) dashed. With a single start level the
+                trials are binned by their actual initial offset instead.
+  outcomes.png  per configuration, the share of trials recovered, ambiguous, and failed by status.
+  errors.png    distributions (empirical CDFs) of the final position and rotation errors and of
+                the iterations to converge, per method (and scene when there are several).
+  sweep.png     (suites with sweeps) the success rate against each swept value per method, pooled
+                over the other sweep keys and the start levels, with Wilson intervals; below it
+                the median final position error.
+--pdf also writes PDFs. Errors in the input print one line on stderr and exit with code 2.
+Needs only Debian's python3-matplotlib and python3-numpy.
+"""
+
+import argparse
+import csv
+import json
+import math
+import os
+import sys
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+Z95 = 1.959963984540054
+COLORS = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2", "#17becf"]
+STATUS_COLORS = {
+    "recovered": "#2ca02c", "ambiguous": "#f2c14e", "max_iterations": "#8c8c8c", "target_lost": "#d62728",
+    "out_of_view": "#ff7f0e", "section_split": "#9467bd", "undefined_feature": "#e377c2",
+    "singular_interaction": "#7f7f7f", "diverged": "#8c564b", "joint_limit": "#1f77b4", "unstable": "#17becf",
+    "unreachable": "#bcbd22", "error": "#000000",
+}
+
+
+def fail(message):
+    print("plot_bench.py: " + message, file=sys.stderr)
+    sys.exit(2)
+
+
+def wilson(k, n, z=Z95):
+    if n == 0:
+        return 0.0, 1.0
+    p = k / n
+    d = 1 + z * z / n
+    c = (p + z * z / (2 * n)) / d
+    h = z / d * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n))
+    return max(0.0, c - h), min(1.0, c + h)
+
+
+def load(directory):
+    csv_path = os.path.join(directory, "results.csv")
+    summary_path = os.path.join(directory, "summary.json")
+    for p in (csv_path, summary_path):
+        if not os.path.isfile(p):
+            fail("%s: missing (run `usvs bench SUITE --out %s` first)" % (p, directory))
+    try:
+        with open(summary_path) as f:
+            summary = json.load(f)
+    except ValueError as e:
+        fail("%s: not JSON: %s" % (summary_path, e))
+    rows = []
+    with open(csv_path, newline="") as f:
+        reader = csv.DictReader(f)
+        need = ["job", "trial", "scene", "method", "level", "converged", "pose_recovered", "status",
+                "iterations", "position_error_mm", "rotation_error_deg", "start_translation_mm",
+                "start_rotation_deg"]
+        missing = [c for c in need if c not in (reader.fieldnames or [])]
+        if missing:
+            fail("%s: missing columns %s" % (csv_path, ", ".join(missing)))
+        for n, r in enumerate(reader, start=2):
+            try:
+                r["level"] = int(r["level"])
+                r["trial"] = int(r["trial"])
+                r["iterations"] = int(r["iterations"])
+                r["converged"] = r["converged"] == "1"
+                r["pose_recovered"] = r["pose_recovered"] == "1"
+                for k in ("position_error_mm", "rotation_error_deg", "start_translation_mm", "start_rotation_deg"):
+                    r[k] = float(r[k])
+            except (ValueError, TypeError) as e:
+                fail("%s: line %d: %s (a partial line? run `usvs bench ... --resume`)" % (csv_path, n, e))
+            rows.append(r)
+    if not rows:
+        fail("%s: no trials yet" % csv_path)
+    configurations = summary.get("configurations", [])
+    for r in rows:  # the configuration of a job: job % configurations (bench/suite.h)
+        try:
+            r["conf"] = configurations[int(r["job"]) % len(configurations)]
+        except (ValueError, ZeroDivisionError, IndexError):
+            fail("%s: job %s does not match %s" % (csv_path, r["job"], summary_path))
+    return summary, rows
+
+
+def outcome(r):
+    if r["pose_recovered"]:
+        return "recovered"
+    if r["converged"]:
+        return "ambiguous"
+    return r["status"]
+
+
+def ordered(values, order):
+    return [v for v in order if v in values] + sorted(v for v in values if v not in order)
+
+
+def level_axis(summary):
+    """x positions, tick labels and axis label for the start levels."""
+    levels = summary["levels"]
+    dist = summary.get("start_distribution", "")
+    labels = [l["label"].replace(", ", "\n") for l in levels]
+    if dist in ("sphere", "ball") and all("translation_mm" in l for l in levels):
+        x = [l["translation_mm"] for l in levels]
+        if all(b > a for a, b in zip(x, x[1:])):
+            title = "initial offset: translation (mm), rotation (deg)"
+            if dist == "ball":
+                title = "initial offset: within translation (mm), rotation (deg)"
+            return x, labels, title, False
+    if dist == "velocity" and all("speed_mm_s" in l for l in levels):
+        x = [l["speed_mm_s"] for l in levels]
+        if all(b > a for a, b in zip(x, x[1:])):
+            return x, labels, "move-away speed (mm/s), angular speed (deg/s)", False
+    if dist == "around_scene":
+        x = [l["scale"] for l in levels]
+        if all(b > a for a, b in zip(x, x[1:])):
+            return x, labels, "the scene's start offset, scaled by", False
+    return list(range(len(levels))), labels, "start level", True
+
+
+def binned_axis(rows, bins=6):
+    """Quantile bins of the actual initial offset, for single-level suites: (edges, bin of each row,
+    x label), or None when every row starts at the same distance."""
+    t = np.array([r["start_translation_mm"] for r in rows])
+    a = np.array([r["start_rotation_deg"] for r in rows])
+    use_t = np.ptp(t) >= 1e-6 * max(1.0, t.max())
+    if not use_t and np.ptp(a) < 1e-6 * max(1.0, a.max()):
+        return None
+    key = t if use_t else a
+    edges = np.unique(np.quantile(key, np.linspace(0, 1, bins + 1)))
+    if len(edges) < 2:
+        return None
+    which = np.clip(np.searchsorted(edges, key, side="right") - 1, 0, len(edges) - 2)
+    return edges, which, "initial translation (mm), binned" if use_t else "initial rotation (deg), binned"
+
+
+def unique(seq):
+    out = []
+    for v in seq:
+        if v not in out:
+            out.append(v)
+    return out
+
+
+def group_label(summary, r):
+    parts = [r["method"]]
+    for s in summary.get("sweeps", []):
+        parts.append("%s=%s" % (s["key"].split(".")[-1], sweep_text(r["conf"]["sweep"].get(s["key"]))))
+    return ", ".join(parts)
+
+
+def plot_domain(summary, rows, out, pdf):
+    scenes = ordered({r["scene"] for r in rows}, summary["scenes"])
+    methods = ordered({r["method"] for r in rows}, [m["name"] for m in summary["methods"]])
+    levels = summary["levels"]
+    single = len(levels) == 1
+    # One line per method and sweep cell; pooled per method when that would be more than 8 lines.
+    by_cell = unique(group_label(summary, r) for r in sorted(rows, key=lambda r: r["conf"]["configuration"]))
+    pool = len(by_cell) > 8
+    label_of = (lambda r: r["method"]) if pool else (lambda r: group_label(summary, r))
+    labels = methods if pool else by_cell
+    panels = []
+    for scene in scenes:
+        srows = [r for r in rows if r["scene"] == scene]
+        if single:
+            b = binned_axis(srows)
+            if b is None:
+                continue
+            edges, which, xlabel = b
+            positions = list(0.5 * (edges[:-1] + edges[1:]))
+            ticklabels = ["%.3g-%.3g" % (lo, hi) for lo, hi in zip(edges[:-1], edges[1:])]
+            point = {id(r): int(w) for r, w in zip(srows, which)}
+        else:
+            positions, ticklabels, xlabel, _ = level_axis(summary)
+            point = {id(r): r["level"] for r in srows}
+        panels.append((scene, srows, positions, ticklabels, xlabel, point))
+    if not panels:
+        return False  # every trial starts at the same distance: outcomes.png says it all
+    n = len(panels)
+    fig, axes = plt.subplots(1, n, figsize=(max(7.5, 5.4 * n), 4.8), squeeze=False, sharey=True)
+    any_ambiguous = False
+    for ax, (scene, srows, positions, ticklabels, xlabel, point) in zip(axes[0], panels):
+        logx = min(positions) > 0 and max(positions) / min(positions) >= 8
+        span = (max(positions) - min(positions)) if len(positions) > 1 else 1.0
+        if logx:
+            span = math.log(max(positions) / min(positions))
+        per_point = set()
+        for g, label in enumerate(labels):
+            grow = [r for r in srows if label_of(r) == label]
+            if not grow:
+                continue
+            xs, ps, lo, hi, amb = [], [], [], [], []
+            for i, pos in enumerate(positions):
+                sel = [r for r in grow if point[id(r)] == i]
+                if not sel:
+                    continue
+                per_point.add(len(sel))
+                k = sum(r["pose_recovered"] for r in sel)
+                a = sum((not r["pose_recovered"]) and r["converged"] for r in sel)
+                w = wilson(k, len(sel))
+                # Lines side by side: a small horizontal shift keeps the error bars apart.
+                shift = (g - (len(labels) - 1) / 2) * 0.012 * span
+                xs.append(pos * math.exp(shift) if logx else pos + shift)
+                ps.append(k / len(sel))
+                lo.append(k / len(sel) - w[0])
+                hi.append(w[1] - k / len(sel))
+                amb.append(a / len(sel))
+            color = COLORS[g % len(COLORS)]
+            ax.errorbar(xs, ps, yerr=[lo, hi], color=color, marker="o", ms=5, lw=1.8, capsize=3, label=label)
+            if any(v > 0 for v in amb):
+                any_ambiguous = True
+                ax.plot(xs, amb, color=color, ls="--", lw=1, marker="x", ms=4, alpha=0.8)
+        if logx:
+            ax.set_xscale("log")
+            ax.set_xlim(min(positions) / 1.25, max(positions) * 1.25)
+        ax.set_xticks(positions)
+        ax.set_xticklabels(ticklabels, fontsize=8)
+        ax.minorticks_off()
+        ax.set_xlabel(xlabel + (" (log scale)" if logx else ""))
+        ax.set_ylim(-0.03, 1.03)
+        ax.set_yticks(np.linspace(0, 1, 6))
+        ax.set_yticklabels(["%d%%" % (100 * v) for v in np.linspace(0, 1, 6)])
+        ax.grid(alpha=0.3)
+        ax.set_title("%s (%s trials per point)" % (scene, "/".join(str(c) for c in sorted(per_point))), fontsize=10)
+    axes[0][0].set_ylabel("pose recovered (Wilson 95 % interval)")
+    handles, names = [], []
+    for ax in axes[0]:
+        for h, nm in zip(*ax.get_legend_handles_labels()):
+            if nm not in names:
+                handles.append(h)
+                names.append(nm)
+    if any_ambiguous:
+        from matplotlib.lines import Line2D
+        handles.append(Line2D([], [], color="0.3", ls="--", marker="x", lw=1))
+        names.append("ambiguous: converged,\npose not recovered")
+    axes[0][-1].legend(handles, names, fontsize=8, loc="upper left", bbox_to_anchor=(1.02, 1.0), frameon=False)
+    fig.suptitle("Convergence domain: suite %s%s" % (
+        summary["suite"], "\n(sweep cells pooled: they reuse the same starts, so the intervals are optimistic)"
+        if pool else ""), fontsize=11)
+    fig.tight_layout()
+    save(fig, os.path.join(out, "domain.png"), pdf)
+    return True
+
+
+def plot_outcomes(summary, rows, out, pdf):
+    configurations = summary["configurations"]
+    cats = ["recovered", "ambiguous"] + sorted({outcome(r) for r in rows} - {"recovered", "ambiguous"})
+    labels, shares, counts = [], [], []
+    for c in configurations:
+        if c["trials"] == 0:
+            continue
+        sel = [r for r in rows if r["conf"]["configuration"] == c["configuration"]]
+        if not sel:
+            continue
+        parts = [c["scene"], c["method"]]
+        if len(summary["levels"]) > 1:
+            parts.append(c["level_label"])
+        parts += ["%s=%s" % (k.split(".")[-1], sweep_text(v)) for k, v in c["sweep"].items()]
+        labels.append(" | ".join(parts))
+        shares.append([sum(outcome(r) == k for r in sel) / len(sel) for k in cats])
+        counts.append(len(sel))
+    if not labels:
+        return
+    h = max(2.6, 0.26 * len(labels) + 1.3)
+    fig, ax = plt.subplots(figsize=(11, h))
+    y = np.arange(len(labels))[::-1]
+    left = np.zeros(len(labels))
+    for j, k in enumerate(cats):
+        v = np.array([s[j] for s in shares])
+        if not v.any():
+            continue
+        ax.barh(y, v, left=left, color=STATUS_COLORS.get(k, COLORS[j % len(COLORS)]), edgecolor="white", lw=0.5,
+                label=k.replace("_", " "))
+        left += v
+    ax.set_yticks(y)
+    ax.set_yticklabels(["%s  (n=%d)" % (l, n) for l, n in zip(labels, counts)], fontsize=7.5)
+    ax.set_xlim(0, 1)
+    ax.set_xticks(np.linspace(0, 1, 6))
+    ax.set_xticklabels(["%d%%" % (100 * v) for v in np.linspace(0, 1, 6)])
+    ax.set_xlabel("share of trials")
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
+    ax.set_title("Outcomes per configuration: suite %s" % summary["suite"], fontsize=11)
+    ax.grid(axis="x", alpha=0.3)
+    fig.tight_layout()
+    save(fig, os.path.join(out, "outcomes.png"), pdf)
+
+
+def sweep_text(v):
+    return v if isinstance(v, str) else json.dumps(v, separators=(",", ":"))
+
+
+def ecdf(ax, values, color, label, ls="-"):
+    v = np.sort(np.asarray(values, dtype=float))
+    if len(v) == 0:
+        return
+    y = np.arange(0, len(v) + 1) / len(v)
+    ax.step(np.concatenate([[v[0]], v]), y, where="post", color=color, lw=1.6, ls=ls, label=label)
+
+
+def plot_errors(summary, rows, out, pdf):
+    scenes = ordered({r["scene"] for r in rows}, summary["scenes"])
+    methods = ordered({r["method"] for r in rows}, [m["name"] for m in summary["methods"]])
+    series = [(s, m) for s in scenes for m in methods if any(r["scene"] == s and r["method"] == m for r in rows)]
+    fig, axes = plt.subplots(1, 3, figsize=(14, 4.3))
+    styles = ["-", "--", ":", "-."]
+    for i, (scene, method) in enumerate(series):
+        sel = [r for r in rows if r["scene"] == scene and r["method"] == method]
+        if len(scenes) > 1 and len(methods) > 1:
+            color, ls = COLORS[scenes.index(scene) % len(COLORS)], styles[methods.index(method) % len(styles)]
+        else:
+            color, ls = COLORS[i % len(COLORS)], "-"
+        label = "%s / %s" % (scene, method) if len(scenes) > 1 and len(methods) > 1 else (
+            scene if len(scenes) > 1 else method)
+        label += " (n=%d)" % len(sel)
+        floor = 1e-5
+        ecdf(axes[0], [max(r["position_error_mm"], floor) for r in sel], color, label, ls)
+        ecdf(axes[1], [max(r["rotation_error_deg"], floor) for r in sel], color, label, ls)
+        ecdf(axes[2], [r["iterations"] for r in sel if r["converged"]], color, label, ls)
+    for ax, xlabel in zip(axes[:2], ["final position error (mm)", "final rotation error (deg)"]):
+        ax.set_xscale("log")
+        ax.axvline(1.0, color="k", lw=0.8, ls=":")
+        ax.text(1.0, 0.02, " 1 (default\n success)", fontsize=7, va="bottom")
+        ax.set_xlabel(xlabel)
+    axes[2].set_xlabel("servo iterations to converge (converged trials)")
+    for ax in axes:
+        ax.set_ylim(0, 1.02)
+        ax.grid(alpha=0.3)
+    axes[0].set_ylabel("fraction of trials")
+    axes[2].set_ylabel("fraction of converged trials")
+    axes[0].legend(fontsize=7.5, loc="upper left")
+    fig.suptitle("Final pose errors and convergence times: suite %s (all start levels and sweep cells pooled)"
+                 % summary["suite"], fontsize=11)
+    fig.tight_layout()
+    save(fig, os.path.join(out, "errors.png"), pdf)
+
+
+def as_number(text):
+    try:
+        return float(text)
+    except ValueError:
+        return None
+
+
+def plot_sweeps(summary, rows, out, pdf):
+    sweeps = summary.get("sweeps", [])
+    if not sweeps:
+        return False
+    methods = ordered({r["method"] for r in rows}, [m["name"] for m in summary["methods"]])
+    scenes = ordered({r["scene"] for r in rows}, summary["scenes"])
+    fig, axes = plt.subplots(2, len(sweeps), figsize=(5.2 * len(sweeps) + 0.6, 6.6), squeeze=False,
+                             sharex="col", gridspec_kw={"height_ratios": [3, 2]})
+    for col, sweep in enumerate(sweeps):
+        key = sweep["key"]
+        values = [sweep_text(v) for v in sweep["values"]]
+        numbers = [as_number(v) for v in values]
+        numeric = all(n is not None for n in numbers)
+        positions = numbers if numeric else list(range(len(values)))
+        logx = numeric and min(numbers) > 0 and max(numbers) / min(numbers) >= 20
+        top, bottom = axes[0][col], axes[1][col]
+        g = 0
+        for scene in scenes:
+            for method in methods:
+                sel = [r for r in rows if r["scene"] == scene and r["method"] == method]
+                if not sel:
+                    continue
+                xs, ps, lo, hi, med = [], [], [], [], []
+                for v, pos in zip(sweep["values"], positions):
+                    cell = [r for r in sel if r["conf"]["sweep"].get(key) == v]
+                    if not cell:
+                        continue
+                    k = sum(r["pose_recovered"] for r in cell)
+                    w = wilson(k, len(cell))
+                    xs.append(pos)
+                    ps.append(k / len(cell))
+                    lo.append(k / len(cell) - w[0])
+                    hi.append(w[1] - k / len(cell))
+                    med.append(max(float(np.median([r["position_error_mm"] for r in cell])), 1e-5))
+                label = method if len(scenes) == 1 else "%s / %s" % (scene, method)
+                color = COLORS[g % len(COLORS)]
+                top.errorbar(xs, ps, yerr=[lo, hi], color=color, marker="o", ms=5, lw=1.6, capsize=3, label=label)
+                bottom.plot(xs, med, color=color, marker="o", ms=4, lw=1.4)
+                g += 1
+        top.set_ylim(-0.03, 1.03)
+        top.set_yticks(np.linspace(0, 1, 6))
+        top.set_yticklabels(["%d%%" % (100 * v) for v in np.linspace(0, 1, 6)])
+        top.set_title(key, fontsize=10)
+        top.grid(alpha=0.3)
+        bottom.set_yscale("log")
+        bottom.axhline(1.0, color="k", lw=0.8, ls=":")
+        bottom.grid(alpha=0.3)
+        bottom.set_xlabel(key)
+        if logx:
+            for ax in (top, bottom):
+                ax.set_xscale("log")
+        bottom.set_xticks(positions)
+        bottom.set_xticklabels(values, fontsize=8, rotation=30 if max(len(v) for v in values) > 6 else 0)
+        bottom.minorticks_off()
+    axes[0][0].set_ylabel("pose recovered\n(Wilson 95 % interval)")
+    axes[1][0].set_ylabel("median final\nposition error (mm)")
+    axes[0][0].legend(fontsize=8, loc="lower left")
+    pooled = len(sweeps) > 1 or len(summary["levels"]) > 1
+    fig.suptitle("Sweeps: suite %s%s" % (summary["suite"], "\n(each point pools the other sweep keys and the start "
+                                         "levels; they reuse the same starts, so the intervals are optimistic)"
+                                         if pooled else ""), fontsize=11)
+    fig.tight_layout()
+    save(fig, os.path.join(out, "sweep.png"), pdf)
+    return True
+
+
+def save(fig, path, pdf):
+    fig.savefig(path, dpi=130)
+    if pdf:
+        fig.savefig(os.path.splitext(path)[0] + ".pdf")
+    plt.close(fig)
+    print("wrote " + path)
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("dir", help="a usvs bench (or merge) output directory")
+    parser.add_argument("--out", help="where to write the PNGs (default DIR)")
+    parser.add_argument("--pdf", action="store_true", help="also write PDFs")
+    args = parser.parse_args()
+    if not os.path.isdir(args.dir):
+        fail("%s: not a directory" % args.dir)
+    summary, rows = load(args.dir)
+    out = args.out or args.dir
+    os.makedirs(out, exist_ok=True)
+    plot_domain(summary, rows, out, args.pdf)
+    plot_outcomes(summary, rows, out, args.pdf)
+    plot_errors(summary, rows, out, args.pdf)
+    plot_sweeps(summary, rows, out, args.pdf)
+    if not summary.get("complete", True):
+        print("note: the run is incomplete (%s of %s jobs)" % (summary.get("jobs_done"), summary.get("jobs_expected")))
+
+
+if __name__ == "__main__":
+    main()
