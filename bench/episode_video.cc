@@ -215,6 +215,7 @@ struct EpisodeVideo::Impl {
     chart->draw(frame, row);
     if (report) {
       report->render_s += render_s;
+      ++report->drawn;
       report->compose_s += seconds_since(start) - render_s;
     }
     return frame;

@@ -45,6 +45,7 @@ int video_row_of_frame(int frame, int rows, double servo_rate_hz, double fps);
 struct VideoReport {
   std::string path;
   int frames = 0, rows = 0;
+  int drawn = 0;           // frames composed (a row shown by several frames is drawn once)
   double wall_s = 0;       // everything: rendering, drawing, encoding
   double render_s = 0;     // MuJoCo's 3-D view only
   double compose_s = 0;    // slicing, rasterizing and drawing the panels

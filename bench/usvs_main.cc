@@ -61,7 +61,7 @@ bench::VideoOptions video_options(const std::string& size, double fps) {
 void print_video(const bench::VideoReport& r, const bench::VideoOptions& o) {
   std::printf("wrote %s: %d frames, %dx%d at %g fps, in %.1f s (%.1f frames/s; 3-D view alone %.1f frames/s)\n",
               r.path.c_str(), r.frames, o.width, o.height, o.fps, r.wall_s, r.frames_per_second(),
-              r.render_s > 0 ? r.frames / r.render_s : 0.0);
+              r.render_s > 0 ? r.drawn / r.render_s : 0.0);
 }
 
 // Re-renders a saved episode without simulating it again.

@@ -140,15 +140,18 @@ def binned_axis(rows, bins=6):
     x label), or None when every row starts at the same distance."""
     t = np.array([r["start_translation_mm"] for r in rows])
     a = np.array([r["start_rotation_deg"] for r in rows])
-    use_t = np.ptp(t) >= 1e-6 * max(1.0, t.max())
-    if not use_t and np.ptp(a) < 1e-6 * max(1.0, a.max()):
+    # Worth binning: some spread (10 % of the largest offset) and 5 trials per bin at least.
+    bins = min(bins, len(rows) // 5)
+    use_t = np.ptp(t) >= 0.1 * t.max() > 0
+    if bins < 3 or (not use_t and not np.ptp(a) >= 0.1 * a.max() > 0):
         return None
     key = t if use_t else a
     edges = np.unique(np.quantile(key, np.linspace(0, 1, bins + 1)))
-    if len(edges) < 2:
+    if len(edges) < 3:
         return None
     which = np.clip(np.searchsorted(edges, key, side="right") - 1, 0, len(edges) - 2)
-    return edges, which, "initial translation (mm), binned" if use_t else "initial rotation (deg), binned"
+    return edges, which, ("initial translation (mm)" if use_t else "initial rotation (deg)") + \
+        ", bins of equal counts"
 
 
 def unique(seq):
@@ -185,7 +188,7 @@ def plot_domain(summary, rows, out, pdf):
                 continue
             edges, which, xlabel = b
             positions = list(0.5 * (edges[:-1] + edges[1:]))
-            ticklabels = ["%.3g-%.3g" % (lo, hi) for lo, hi in zip(edges[:-1], edges[1:])]
+            ticklabels = ["%.3g" % x for x in positions]  # bin centres (quantile bins: equal counts)
             point = {id(r): int(w) for r, w in zip(srows, which)}
         else:
             positions, ticklabels, xlabel, _ = level_axis(summary)

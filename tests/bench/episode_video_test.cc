@@ -13,6 +13,7 @@
 #include <set>
 
 #include "bench/episode_log.h"
+#include "servo/se3.h"
 #include "sim/input_error.h"
 
 namespace usvs::bench {
@@ -178,8 +179,12 @@ TEST(EpisodeVideo, UltrasoundPanelShowsGreenCurrentAndRedDesiredContours) {
   const sim::RgbImage frame = video.compose_row(row);
   ASSERT_EQ(frame.width, 640);
   ASSERT_EQ(frame.height, 360);
-  const servo::Section current = video.section_at(row);
-  const servo::Section& desired = video.desired_section();
+  // The sections computed here, independently of the video: at the trace's true pose and at the
+  // target.
+  const servo::Section current = e.model.slicer.slice(servo::pose_from_vector(e.result.trace[row].pose)).contours;
+  const servo::Section desired = e.model.slicer.slice(e.model.config.target).contours;
+  EXPECT_EQ(video.section_at(row).size(), current.size());
+  EXPECT_EQ(video.desired_section().size(), desired.size());
   ASSERT_FALSE(current.empty());
   ASSERT_FALSE(desired.empty());
 
