@@ -9,6 +9,8 @@
 
 #include "bench/episode_log.h"
 #include "bench/scene.h"
+#include "sim/mesh_io.h"
+#include "sim/mesh_shapes.h"
 
 namespace usvs::bench {
 namespace {
@@ -105,6 +107,7 @@ TEST(Episode, KinematicModeMatchesDynamicMode) {
   EXPECT_NEAR(kinematic.iterations, dynamic.iterations, 0.1 * dynamic.iterations);
 }
 
+
 std::string read_file(const std::string& path) {
   std::ifstream in(path);
   std::stringstream s;
@@ -120,6 +123,48 @@ TEST(Episode, SameSeedGivesByteIdenticalTraces) {
   const std::string a = read_file(base + "0/trace.csv"), b = read_file(base + "1/trace.csv");
   EXPECT_GT(a.size(), 1000u);
   EXPECT_EQ(a, b);
+}
+
+
+std::string temp_path(const std::string& name) {
+  const std::string dir = ::testing::TempDir() + "/usvs_episode_test";
+  std::filesystem::create_directories(dir);
+  return dir + "/" + name;
+}
+
+TEST(EpisodeFaults, UnstablePhysicsIsRecorded) {
+  // The bundled arm with unlimited motors and a joint derivative gain the 2 ms step cannot
+  // integrate (Kd dt = 100): MuJoCo's bad-acceleration warning ends the episode.
+  std::string xml = read_file(std::string(USVS_SOURCE_DIR) + "/scenes/arm.xml");
+  auto replace = [&](const std::string& from, const std::string& to) {
+    for (size_t at = xml.find(from); at != std::string::npos; at = xml.find(from, at + to.size())) xml.replace(at, from.size(), to);
+  };
+  replace("name=\"joint_kd\" data=\"120\"", "name=\"joint_kd\" data=\"50000\"");
+  replace("ctrllimited=\"true\"", "ctrllimited=\"false\"");
+  const std::string path = temp_path("arm_unstable.xml");
+  std::ofstream(path) << xml;
+  const EpisodeResult r = run_scene("asymmetric", {"arm.mjcf=\"" + path + "\""});
+  EXPECT_EQ(status_name(r.status), std::string("unstable")) << r.reason;
+  EXPECT_NE(r.reason.find("mjWARN_BADQACC"), std::string::npos) << r.reason;
+}
+
+TEST(EpisodeFaults, SectionSplittingIsRecorded) {
+  // Three 1 cm spheres: the target plane (object x = 4 mm) cuts the middle one only; a start
+  // turned 0.8 rad about the depth axis sweeps the plane through a side sphere as well.
+  sim::TriangleMesh mesh;
+  for (const Eigen::Vector3d centre : {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(0.025, 0.02, 0), Eigen::Vector3d(0.025, -0.02, 0)}) {
+    const sim::TriangleMesh ball = sim::make_sphere(0.01, 3);
+    const int base = static_cast<int>(mesh.vertices.size());
+    for (const auto& v : ball.vertices) mesh.vertices.push_back(v + centre);
+    for (const auto& f : ball.faces) mesh.faces.push_back({f[0] + base, f[1] + base, f[2] + base});
+  }
+  const std::string path = temp_path("three_spheres.stl");
+  sim::save_mesh(mesh, path);
+  const EpisodeResult r = run_scene("asymmetric", {"object.mesh=\"" + path + "\"", "servo.features=\"xg,yg,sqrt_a\"",
+                                                   "target_pose=[0.004,0,0.06,-1.2092,1.2092,-1.2092]",
+                                                   "start.offset=[0,0,0,0,0.8,0]", "probe.width=0.12"});
+  EXPECT_EQ(status_name(r.status), std::string("section_split")) << r.reason;
+  EXPECT_NE(r.reason.find("1 at the target"), std::string::npos) << r.reason;
 }
 
 TEST(ModelFree, ScenarioCRecoversThePoseWithNoiseFreeSensing) {
@@ -173,6 +218,9 @@ struct FailureCase {
   EpisodeStatus expected;
 };
 
+// Names the case by its status in test listings.
+void PrintTo(const FailureCase& c, std::ostream* out) { *out << status_name(c.expected); }
+
 class EpisodeFailure : public ::testing::TestWithParam<FailureCase> {};
 
 TEST_P(EpisodeFailure, EndsWithItsStatusAndTheProbeAtRest) {
@@ -204,7 +252,8 @@ INSTANTIATE_TEST_SUITE_P(
                                    "stop.allow_split=true"},
                     EpisodeStatus::joint_limit},
         // A target out of the arm's reach.
-        FailureCase{"asymmetric", {"target_pose=[1.5,0,0,0,0,0]"}, EpisodeStatus::unreachable}));
+        FailureCase{"asymmetric", {"target_pose=[1.5,0,0,0,0,0]"}, EpisodeStatus::unreachable}),
+    [](const ::testing::TestParamInfo<FailureCase>& info) { return std::string(status_name(info.param.expected)); });
 
 }  // namespace
 }  // namespace usvs::bench
