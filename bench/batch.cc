@@ -66,9 +66,9 @@ std::string clock_text(double seconds) {
 // Progress on stderr: a redrawn bar on a terminal, a plain line every 10 % (or 30 s) otherwise.
 class Progress {
  public:
-  Progress(bool enabled, const std::string& name, long total, long done_before)
+  Progress(bool enabled, const std::string& name, long total)
       : enabled_(enabled && total > 0), tty_(isatty(STDERR_FILENO)), name_(name), total_(total),
-        done_before_(done_before), t0_(Clock::now()), last_(t0_) {}
+        t0_(Clock::now()), last_(t0_) {}
 
   void tick(const TrialRow& row) {
     ++done_;
@@ -113,7 +113,7 @@ class Progress {
 
   const bool enabled_, tty_;
   const std::string name_;
-  const long total_, done_before_;
+  const long total_;
   const Clock::time_point t0_;
   Clock::time_point last_;
   long done_ = 0, recovered_ = 0, errors_ = 0, printed_tenths_ = 0;
@@ -321,7 +321,7 @@ BatchReport run_batch(const Suite& suite, const BatchOptions& options) {
     std::fflush(out);
   }
 
-  Progress progress(options.progress, "bench " + suite.name, static_cast<long>(pending.size()), report.done_before);
+  Progress progress(options.progress, "bench " + suite.name, static_cast<long>(pending.size()));
   std::mutex write_mutex;
   std::atomic<size_t> next{0};
   std::atomic<bool> stop{false};

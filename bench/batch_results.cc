@@ -113,9 +113,11 @@ Shard parse_shard(const std::string& text, const std::string& field) {
   char* end = nullptr;
   bool ok = slash != std::string::npos && slash > 0 && slash + 1 < text.size();
   if (ok) {
-    s.index = static_cast<int>(std::strtol(text.substr(0, slash).c_str(), &end, 10));
+    // Named halves: strtol's end pointer must point into a string that is still alive.
+    const std::string index_text = text.substr(0, slash), count_text = text.substr(slash + 1);
+    s.index = static_cast<int>(std::strtol(index_text.c_str(), &end, 10));
     ok = *end == '\0';
-    s.count = static_cast<int>(std::strtol(text.substr(slash + 1).c_str(), &end, 10));
+    s.count = static_cast<int>(std::strtol(count_text.c_str(), &end, 10));
     ok = ok && *end == '\0' && s.count >= 1 && s.index >= 0 && s.index < s.count;
   }
   if (!ok) throw InputError("command line", field, "'" + text + "'", "K/N with 0 <= K < N, e.g. 0/4");

@@ -49,6 +49,18 @@ void require_readable_file(const std::string& path) {
 
 }  // namespace
 
+// assimp 5.2's PLY reader never returns on a header whose last line is not exactly "end_header"
+// (found by fuzzing: "end_headerA0..."), so the header is checked before assimp sees the file.
+static void require_ply_header_end(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::string line;
+  for (int lines = 0; lines < 10000 && std::getline(in, line); ++lines) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line == "end_header") return;
+  }
+  throw InputError(path, "header", "no 'end_header' line", "a PLY header ending in an 'end_header' line");
+}
+
 TriangleMesh load_mesh(const std::string& path, const MeshLoadOptions& options) {
   if (!std::isfinite(options.scale) || options.scale <= 0) {
     throw InputError(path, "mesh-scale", format_number(options.scale), "a finite number > 0");
@@ -65,12 +77,19 @@ TriangleMesh load_mesh(const std::string& path, const MeshLoadOptions& options) 
     throw InputError(path, "faces", "0 (empty file)", no_faces_expected);
   }
 
+  if (extension == ".ply") require_ply_header_end(path);
+
   Assimp::Importer importer;
-  // Only triangulation: assimp's aiProcess_JoinIdenticalVertices silently merges a NaN vertex into
-  // a finite one, hiding the defect, so vertices are checked raw and welded by weld_vertices. No
-  // other step is wanted either, since any could move or remove geometry.
-  const aiScene* scene = importer.ReadFile(path, aiProcess_Triangulate);
+  // Validation and triangulation only: assimp's aiProcess_JoinIdenticalVertices silently merges a
+  // NaN vertex into a finite one, hiding the defect, so vertices are checked raw and welded by
+  // weld_vertices; no other step is wanted either, since any could move or remove geometry.
+  // Validation must come first: fuzzing found OFF files whose garbled faces (null index lists)
+  // make Triangulate assert or crash; validated, they are refused as a null scene.
+  const aiScene* scene = importer.ReadFile(path, aiProcess_ValidateDataStructure | aiProcess_Triangulate);
   if (scene == nullptr) {
+    // Validation refuses a scene with no geometry; say so as plainly as for any empty mesh.
+    if (std::string(importer.GetErrorString()).find("contains no vertices") != std::string::npos)
+      throw InputError(path, "faces", "0", no_faces_expected);
     throw InputError(path, "file", std::string("unreadable (") + importer.GetErrorString() + ")",
                      "a valid STL, OBJ, PLY or OFF mesh file");
   }

@@ -148,13 +148,19 @@ TEST_F(MeshIo, EmptyFileIsAnInputError) {
   }
 }
 
+TEST_F(MeshIo, GarbagePlyHeaderIsRefusedBeforeAssimp) {
+  const std::string file = write("garbage.ply", "this is not a mesh at all\n\x01\x02\x03");
+  EXPECT_EQ(load_error(file), file + ": header = no 'end_header' line: expected a PLY header ending in an 'end_header' line");
+}
+
 TEST_F(MeshIo, StlWithoutFacetsIsAnInputError) {
   const std::string file = write("nothing.stl", "solid nothing\nendsolid nothing\n");
   EXPECT_EQ(load_error(file), file + ": faces = 0: expected a mesh with at least one triangle");
 }
 
 TEST_F(MeshIo, GarbageIsAnInputErrorWithAssimpsReason) {
-  for (const std::string name : {"garbage.stl", "garbage.ply", "garbage.off"}) {
+  // (.ply garbage is refused before assimp: see GarbagePlyHeaderIsRefusedBeforeAssimp.)
+  for (const std::string name : {"garbage.stl", "garbage.off"}) {
     const std::string file = write(name, "this is not a mesh at all\n\x01\x02\x03");
     const std::string message = load_error(file);
     EXPECT_EQ(message.rfind(file + ": file = unreadable (", 0), 0u) << message;

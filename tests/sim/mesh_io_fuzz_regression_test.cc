@@ -1,0 +1,66 @@
+// Regressions found by tests/fuzz/fuzz_mesh_loader: each file under tests/fuzz/regressions/ once
+// crashed, aborted, hung or leaked inside load_mesh (assimp). Loading must end in usvs::InputError.
+// Each load runs in a child process (a death test expecting a clean exit), so that a crash fails
+// this one test rather than the whole sim_tests binary; under -DUSVS_SANITIZE=ON the child's
+// exit also runs LeakSanitizer, so a leak fails the test too.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <string>
+
+#include "sim/input_error.h"
+#include "sim/mesh.h"
+#include "sim/mesh_io.h"
+
+namespace usvs::sim {
+namespace {
+
+std::string regression(const std::string& name) {
+  return std::string(USVS_SOURCE_DIR) + "/tests/fuzz/regressions/" + name;
+}
+
+// Exit codes of the child: 0 InputError, 1 accepted (not expected for these files either),
+// 2 another exception; a load that hangs is killed by SIGALRM after 10 s.
+[[noreturn]] void load_and_exit(const std::string& file) {
+  ::alarm(10);
+  try {
+    SlicingMesh mesh(load_mesh(file), file);
+    std::exit(1);
+  } catch (const InputError&) {
+    std::exit(0);
+  } catch (...) {
+    std::exit(2);
+  }
+}
+
+void expect_input_error(const std::string& name) {
+  const std::string file = regression(name);
+  EXPECT_EXIT(load_and_exit(file), ::testing::ExitedWithCode(0), "") << file;
+}
+
+// OFF face lines with NUL bytes: assimp 5.2's OFF importer yields faces that make
+// TriangulateProcess.cpp:238 abort (ai_assert numOut != pMesh->mNumFaces).
+TEST(MeshIoFuzzRegression, OffWithNulInFaceIsAnInputError) {
+  expect_input_error("off_nul_in_face_triangulate_assert.off");
+}
+
+// OFF whose face lines run into OBJ text: SEGV inside assimp's OFF importer (Importer::ReadFile).
+TEST(MeshIoFuzzRegression, OffWithGarbledFacesIsAnInputError) {
+  expect_input_error("off_garbled_face_segv.off");
+}
+
+// OBJ with a face index past the vertices: assimp throws internally and leaks the partial scene
+// (LeakSanitizer: ~1.5 KB in 6 allocations); the load itself is an InputError.
+TEST(MeshIoFuzzRegression, ObjWithFaceIndexOutOfRangeIsAnInputError) {
+  expect_input_error("obj_index_out_of_range_leak.obj");
+}
+
+// PLY whose binary garbage follows "end_header" on the same line: assimp's PLY importer never
+// returns (killed after 120 s in a Release build).
+TEST(MeshIoFuzzRegression, PlyWithGarbageAfterHeaderIsAnInputErrorAndReturns) {
+  expect_input_error("ply_garbage_after_end_header_hang.ply");
+}
+
+}  // namespace
+}  // namespace usvs::sim
