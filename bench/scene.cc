@@ -164,10 +164,11 @@ SceneConfig scene_from_json(const nlohmann::json& root, const std::string& sourc
 
 SceneConfig load_scene(const std::string& name_or_file, const std::vector<std::string>& overrides) {
   std::string path = name_or_file;
-  if (!fs::exists(path) && name_or_file.find('/') == std::string::npos &&
+  // A bare name is a bundled scene unless a scene file of that name is here (not a directory).
+  if (!fs::is_regular_file(path) && name_or_file.find('/') == std::string::npos &&
       fs::path(name_or_file).extension() != ".json")
     path = (scenes_directory() / (name_or_file + ".json")).string();
-  if (!fs::exists(path)) {
+  if (!fs::is_regular_file(path)) {
     std::string known;
     for (const auto& n : bundled_scene_names()) known += (known.empty() ? "" : ", ") + n;
     throw InputError(name_or_file, "scene", "'" + name_or_file + "'", "a scene file or one of: " + known);
