@@ -1,6 +1,8 @@
 #include "bench/json_fields.h"
 
 #include <cmath>
+#include <algorithm>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -121,6 +123,31 @@ nlohmann::json read_json_file(const std::string& path) {
   } catch (const nlohmann::json::parse_error& e) {
     throw InputError(path, "json", "syntax error at byte " + std::to_string(e.byte), "valid JSON (comments allowed)");
   }
+}
+
+std::vector<std::string> json_names_in(const std::string& directory) {
+  namespace fs = std::filesystem;
+  std::vector<std::string> names;
+  if (fs::is_directory(directory))
+    for (const auto& entry : fs::directory_iterator(directory))
+      if (entry.path().extension() == ".json") names.push_back(entry.path().stem().string());
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+std::string resolve_named_file(const std::string& name_or_file, const std::string& directory, const std::string& kind) {
+  namespace fs = std::filesystem;
+  std::string path = name_or_file;
+  // A bare name is a bundled file unless a file (not a directory) of that name is here.
+  if (!fs::is_regular_file(path) && name_or_file.find('/') == std::string::npos &&
+      fs::path(name_or_file).extension() != ".json")
+    path = (fs::path(directory) / (name_or_file + ".json")).string();
+  if (!fs::is_regular_file(path)) {
+    std::string known;
+    for (const auto& n : json_names_in(directory)) known += (known.empty() ? "" : ", ") + n;
+    throw InputError(name_or_file, kind, "'" + name_or_file + "'", "a " + kind + " file or one of: " + known);
+  }
+  return path;
 }
 
 void apply_override(nlohmann::json& root, const std::string& assignment, const std::string& source) {

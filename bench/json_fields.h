@@ -52,6 +52,14 @@ class JsonFields {
 // for a missing file or a syntax error (with nlohmann's byte position).
 nlohmann::json read_json_file(const std::string& path);
 
+// The names (file stems) of the .json files in `directory`, sorted: the bundled scenes or suites.
+std::vector<std::string> json_names_in(const std::string& directory);
+
+// Resolves a configuration argument: an existing regular file is taken as it is; a bare NAME
+// (no '/', no .json) is `directory`/NAME.json. Throws InputError naming the argument as a `kind`
+// ("scene", "suite") and listing the bundled names when neither exists.
+std::string resolve_named_file(const std::string& name_or_file, const std::string& directory, const std::string& kind);
+
 // Applies "a.b.c=value" to `root` (value parsed as JSON, else taken as a string). Throws
 // InputError when the assignment has no '='.
 void apply_override(nlohmann::json& root, const std::string& assignment, const std::string& source);

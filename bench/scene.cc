@@ -32,14 +32,7 @@ fs::path scenes_directory() { return fs::path(USVS_SOURCE_DIR) / "scenes"; }
 
 }  // namespace
 
-std::vector<std::string> bundled_scene_names() {
-  std::vector<std::string> names;
-  if (fs::is_directory(scenes_directory()))
-    for (const auto& entry : fs::directory_iterator(scenes_directory()))
-      if (entry.path().extension() == ".json") names.push_back(entry.path().stem().string());
-  std::sort(names.begin(), names.end());
-  return names;
-}
+std::vector<std::string> bundled_scene_names() { return json_names_in(scenes_directory().string()); }
 
 std::string default_scene_name() { return "asymmetric-model-free"; }
 
@@ -163,16 +156,7 @@ SceneConfig scene_from_json(const nlohmann::json& root, const std::string& sourc
 }
 
 SceneConfig load_scene(const std::string& name_or_file, const std::vector<std::string>& overrides) {
-  std::string path = name_or_file;
-  // A bare name is a bundled scene unless a scene file of that name is here (not a directory).
-  if (!fs::is_regular_file(path) && name_or_file.find('/') == std::string::npos &&
-      fs::path(name_or_file).extension() != ".json")
-    path = (scenes_directory() / (name_or_file + ".json")).string();
-  if (!fs::is_regular_file(path)) {
-    std::string known;
-    for (const auto& n : bundled_scene_names()) known += (known.empty() ? "" : ", ") + n;
-    throw InputError(name_or_file, "scene", "'" + name_or_file + "'", "a scene file or one of: " + known);
-  }
+  const std::string path = resolve_named_file(name_or_file, scenes_directory().string(), "scene");
   nlohmann::json root = read_json_file(path);
   for (const auto& o : overrides) apply_override(root, o, path);
   return scene_from_json(root, path, fs::path(path).parent_path().string());

@@ -259,14 +259,7 @@ nlohmann::json start_fields(StartDistribution d, const StartLevel& l, const Star
   return {{"mode", "offset"}, {"offset", std::vector<double>(offset.data(), offset.data() + 6)}};
 }
 
-std::vector<std::string> bundled_suite_names() {
-  std::vector<std::string> names;
-  if (fs::is_directory(suites_directory()))
-    for (const auto& entry : fs::directory_iterator(suites_directory()))
-      if (entry.path().extension() == ".json") names.push_back(entry.path().stem().string());
-  std::sort(names.begin(), names.end());
-  return names;
-}
+std::vector<std::string> bundled_suite_names() { return json_names_in(suites_directory().string()); }
 
 Suite suite_from_json(const nlohmann::json& root, const std::string& source, const std::string& base_directory) {
   const JsonFields f(root, source);
@@ -377,15 +370,7 @@ Suite suite_from_json(const nlohmann::json& root, const std::string& source, con
 }
 
 Suite load_suite(const std::string& name_or_file, int trials_override) {
-  std::string path = name_or_file;
-  if (!fs::exists(path) && name_or_file.find('/') == std::string::npos &&
-      fs::path(name_or_file).extension() != ".json")
-    path = (suites_directory() / (name_or_file + ".json")).string();
-  if (!fs::exists(path)) {
-    std::string known;
-    for (const auto& n : bundled_suite_names()) known += (known.empty() ? "" : ", ") + n;
-    throw InputError(name_or_file, "suite", "'" + name_or_file + "'", "a suite file or one of: " + known);
-  }
+  const std::string path = resolve_named_file(name_or_file, suites_directory().string(), "suite");
   nlohmann::json root = read_json_file(path);
   if (trials_override > 0 && root.is_object()) root["trials"] = trials_override;
   return suite_from_json(root, path, fs::path(path).parent_path().string());
