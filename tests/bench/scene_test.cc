@@ -33,7 +33,7 @@ TEST(Scene, UnknownKeysAndBadValuesNameTheField) {
 }
 
 TEST(Scene, BundledScenesLoadAndResolveTheirFiles) {
-  for (const std::string& name : {"ellipsoid", "cylinder", "asymmetric"}) {
+  for (const std::string name : {"ellipsoid", "cylinder", "asymmetric"}) {
     const SceneConfig c = load_scene(name);
     EXPECT_EQ(c.name, name);
     EXPECT_TRUE(std::filesystem::exists(c.mesh_path)) << c.mesh_path;
