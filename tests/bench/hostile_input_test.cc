@@ -13,6 +13,7 @@
 #include "bench/episode.h"
 #include "bench/scene.h"
 #include "sim/input_error.h"
+#include "tests/test_support.h"
 #include "sim/mesh_io.h"
 #include "sim/mesh_shapes.h"
 
@@ -27,23 +28,9 @@ std::string obj_tetrahedron(const std::string& extra = "") {
          "f 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n" + extra;
 }
 
-class HostileInput : public ::testing::Test {
+class HostileInput : public test::TempDirTest {
  protected:
-  void SetUp() override {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    directory_ = fs::path(::testing::TempDir()) /
-                 ("usvs_hostile_" + std::to_string(::getpid()) + "_" + info->name());
-    fs::remove_all(directory_);
-    fs::create_directories(directory_);
-  }
-  void TearDown() override { fs::remove_all(directory_); }
-
-  std::string path(const std::string& name) const { return (directory_ / name).string(); }
-
-  std::string write(const std::string& name, const std::string& contents) const {
-    std::ofstream(path(name), std::ios::binary) << contents;
-    return path(name);
-  }
+  HostileInput() : test::TempDirTest("usvs_hostile_") {}
 
   // A valid scene (the ellipsoid scenario, kinematic arm) on `mesh`, absolute paths only.
   static nlohmann::json scene_on(const std::string& mesh) {
@@ -93,7 +80,6 @@ class HostileInput : public ::testing::Test {
     return model_error(write_scene(scene));
   }
 
-  fs::path directory_;
 };
 
 bool starts_with(const std::string& text, const std::string& prefix) { return text.rfind(prefix, 0) == 0; }

@@ -8,18 +8,12 @@
 
 #include "batch_fixture.h"
 #include "sim/input_error.h"
+#include "tests/test_support.h"
 
 namespace usvs::bench {
 namespace {
 
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "no error";
-}
+using test::input_error_of;
 
 Suite parse(const std::string& text) { return suite_from_json(nlohmann::json::parse(text), "s.json", "."); }
 
@@ -55,34 +49,34 @@ TEST(Suite, BundledSuitesParse) {
 }
 
 TEST(Suite, ValidationErrorsNameTheField) {
-  EXPECT_NE(error_of([] { parse(R"({"trails": 3})"); }).find("s.json: trails = (unknown key)"), std::string::npos);
-  EXPECT_NE(error_of([] { parse(R"({"trials": 0})"); }).find("trials = 0: expected an integer in [1,"), std::string::npos);
-  EXPECT_NE(error_of([] { parse(R"({"start": {"distribution": "cube"}})"); }).find("start.distribution = \"cube\""),
+  EXPECT_NE(input_error_of([] { parse(R"({"trails": 3})"); }).find("s.json: trails = (unknown key)"), std::string::npos);
+  EXPECT_NE(input_error_of([] { parse(R"({"trials": 0})"); }).find("trials = 0: expected an integer in [1,"), std::string::npos);
+  EXPECT_NE(input_error_of([] { parse(R"({"start": {"distribution": "cube"}})"); }).find("start.distribution = \"cube\""),
             std::string::npos);
-  EXPECT_NE(error_of([] { parse(R"({"start": {"levels": [{"translation_mm": 1}, {"translation_mm": -1}]}})"); })
+  EXPECT_NE(input_error_of([] { parse(R"({"start": {"levels": [{"translation_mm": 1}, {"translation_mm": -1}]}})"); })
                 .find("start.levels[1].translation_mm = -1"),
             std::string::npos);
-  EXPECT_NE(error_of([] { parse(R"({"start": {"levels": [{"speed_mm_s": 1}]}})"); })
+  EXPECT_NE(input_error_of([] { parse(R"({"start": {"levels": [{"speed_mm_s": 1}]}})"); })
                 .find("start.levels[0].speed_mm_s = (unknown key)"),
             std::string::npos);
-  EXPECT_NE(error_of([] { parse(R"({"start": {"distribution": "box", "translation_mm": 3}})"); })
+  EXPECT_NE(input_error_of([] { parse(R"({"start": {"distribution": "box", "translation_mm": 3}})"); })
                 .find("start.translation_mm = 3: expected an array of 3"),
             std::string::npos);
-  EXPECT_NE(error_of([] { parse(R"({"methods": {"a": ["servo.gain"]}})"); }).find("methods.a[0] = \"servo.gain\""),
+  EXPECT_NE(input_error_of([] { parse(R"({"methods": {"a": ["servo.gain"]}})"); }).find("methods.a[0] = \"servo.gain\""),
             std::string::npos);
-  EXPECT_NE(error_of([] { parse(R"({"methods": [{"name": "a", "overides": []}]})"); })
+  EXPECT_NE(input_error_of([] { parse(R"({"methods": [{"name": "a", "overides": []}]})"); })
                 .find("methods[0].overides = (unknown key)"),
             std::string::npos);
-  EXPECT_NE(error_of([] { parse(R"({"sweeps": [{"key": "servo.gain", "values": []}]})"); })
+  EXPECT_NE(input_error_of([] { parse(R"({"sweeps": [{"key": "servo.gain", "values": []}]})"); })
                 .find("sweeps[0].values = []: expected a non-empty array"),
             std::string::npos);
-  EXPECT_NE(error_of([] { parse(R"({"sweeps": [{"key": "servo.gain", "values": [1]}, {"key": "servo.gain", "values": [2]}]})"); })
+  EXPECT_NE(input_error_of([] { parse(R"({"sweeps": [{"key": "servo.gain", "values": [1]}, {"key": "servo.gain", "values": [2]}]})"); })
                 .find("sweeps[1].key"),
             std::string::npos);
-  EXPECT_NE(error_of([] { parse(R"({"scene": "a", "scenes": ["b"]})"); }).find("scenes"), std::string::npos);
-  EXPECT_NE(error_of([] { parse(R"({"overrides": [3]})"); }).find("overrides[0] = 3"), std::string::npos);
-  EXPECT_NE(error_of([] { load_suite("no-such-suite"); }).find("one of: "), std::string::npos);
-  EXPECT_EQ(error_of([] { parse(R"({"methods": {"a": []}, "sweeps": [{"key": "servo.gain", "values": [1]}]})"); }),
+  EXPECT_NE(input_error_of([] { parse(R"({"scene": "a", "scenes": ["b"]})"); }).find("scenes"), std::string::npos);
+  EXPECT_NE(input_error_of([] { parse(R"({"overrides": [3]})"); }).find("overrides[0] = 3"), std::string::npos);
+  EXPECT_NE(input_error_of([] { load_suite("no-such-suite"); }).find("one of: "), std::string::npos);
+  EXPECT_EQ(input_error_of([] { parse(R"({"methods": {"a": []}, "sweeps": [{"key": "servo.gain", "values": [1]}]})"); }),
             "no error");
 }
 

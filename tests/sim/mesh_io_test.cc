@@ -8,6 +8,7 @@
 #include <limits>
 
 #include "sim/input_error.h"
+#include "tests/test_support.h"
 #include "sim/mesh_shapes.h"
 
 namespace usvs::sim {
@@ -16,23 +17,9 @@ namespace {
 namespace fs = std::filesystem;
 
 // Each test writes into its own fresh directory, removed afterwards.
-class MeshIo : public ::testing::Test {
+class MeshIo : public test::TempDirTest {
  protected:
-  void SetUp() override {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    directory_ = fs::path(::testing::TempDir()) /
-                 ("usvs_mesh_io_" + std::to_string(::getpid()) + "_" + info->name());
-    fs::remove_all(directory_);
-    fs::create_directories(directory_);
-  }
-  void TearDown() override { fs::remove_all(directory_); }
-
-  std::string path(const std::string& name) const { return (directory_ / name).string(); }
-
-  std::string write(const std::string& name, const std::string& contents) const {
-    std::ofstream(path(name), std::ios::binary) << contents;
-    return path(name);
-  }
+  MeshIo() : test::TempDirTest("usvs_mesh_io_") {}
 
   // Loads and returns the error message, failing the test when nothing is thrown.
   static std::string load_error(const std::string& file, const MeshLoadOptions& options = {}) {
@@ -45,7 +32,6 @@ class MeshIo : public ::testing::Test {
     return "";
   }
 
-  fs::path directory_;
 };
 
 // A tetrahedron of unit legs, volume 1/6, as an ASCII STL with the given third-vertex text.
