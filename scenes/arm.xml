@@ -29,6 +29,11 @@
 <mujoco model="usvs_arm">
   <compiler angle="radian"/>
 
+  <!-- MuJoCo 2.2 sizes each mjData's stack from the model (1.28 M numbers = 10 MB here by
+       default, allocated and touched once per episode). Six joints and no contacts need a few
+       thousand; 50000 leaves ample margin (an overflow is a MuJoCo error, reported as a fault). -->
+  <size nstack="50000"/>
+
   <option timestep="0.002" gravity="0 0 -9.81" integrator="Euler">
     <flag contact="disable"/>
   </option>

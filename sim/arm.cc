@@ -337,18 +337,36 @@ const void* ArmModel::mujoco_model() const { return impl_->model; }
 // ---------------------------------------------------------------------------------------------
 
 // The controller keeps a joint reference q_ref whose forward kinematics follows the reference
-// probe pose X_ref, integrated exactly on SE(3): X_ref <- X_ref exp([v] dt). Each step moves
-// q_ref by one damped Newton step towards X_ref, so the integration error of the joint reference
-// does not accumulate (it is corrected at the next step), and qdot_ref = J_S^+(q_ref) v.
+// probe pose X_ref, integrated exactly on SE(3): X_ref(t0 + tau) = X_ref(t0) exp([v] tau) for the
+// constant command v. The joint path is planned once per segment (at most kMaxSegment long, one
+// servo period in practice), not at every physics step: both ends are exact, q1 solving
+// FK(q1) = X_ref(t0 + T) by Newton steps and the velocities qdot = J_S^+(q) v there, and the
+// path between them is the cubic Hermite interpolant of those ends. Its deviation from the
+// resolved-rate path is O(T^4 |q^(4)|) (sub-nanometre over 40 ms at servoing speeds) and does not
+// accumulate, since every segment starts on the exact end of the previous one. Planning per
+// segment rather than per step is what keeps the controller a small share of the physics.
+constexpr double kMaxSegment = 0.04;          // s
+constexpr double kSegmentTolerance = 1e-12;   // end-node pose residual (m + rad)
+constexpr int kSegmentNewtonIterations = 6;
+
 struct ArmState::Impl {
   const ArmModel::Impl* arm;
   const mjModel* m;
   mjData* sim = nullptr;  // the simulated arm
-  mjData* ref = nullptr;  // kinematics of the joint reference
+  mjData* ref = nullptr;  // kinematics of the joint reference (segment ends and limit clips)
   Vector6d command = Vector6d::Zero();
   Eigen::Isometry3d X_ref = Eigen::Isometry3d::Identity();
   Vector6d q_ref = Vector6d::Zero();
   Vector6d qdot_ref = Vector6d::Zero();
+
+  // The planned segment: the Hermite data and how far along it the reference is.
+  struct Segment {
+    Vector6d q0, q1, m0, m1;  // end positions and velocities
+    Eigen::Isometry3d X1;     // the reference pose at its end
+    double duration = 0;
+    long long steps = 0, done = 0;
+    bool active() const { return done < steps; }
+  } segment;
 
   explicit Impl(const ArmModel::Impl& model) : arm(&model), m(model.model) {
     sim = mj_makeData(m);
@@ -375,9 +393,53 @@ struct ArmState::Impl {
 
   void set_reference(const Vector6d& q) {
     q_ref = q;
-    Eigen::Map<Vector6d>(ref->qpos) = q;
-    update_kinematics(m, ref);
+    reference_kinematics(q);
     X_ref = site_pose(ref, arm->site);
+    segment = Segment{};
+  }
+
+  // Forward kinematics of the reference data at q (frames and what mj_jacSite reads).
+  void reference_kinematics(const Vector6d& q) {
+    Eigen::Map<Vector6d>(ref->qpos) = q;
+    mj_kinematics(m, ref);
+    mj_comPos(m, ref);
+  }
+
+  // Plans the reference over the next `steps` physics steps of dt under the current command.
+  void plan_segment(long long steps, double dt) {
+    const double lambda = arm->config.dls_damping;
+    Segment& g = segment;
+    g.steps = steps;
+    g.done = 0;
+    g.duration = steps * dt;
+    g.q0 = q_ref;
+    reference_kinematics(q_ref);
+    g.m0 = damped_solve(probe_jacobian(m, ref, arm->site), command, lambda);
+    g.X1 = X_ref * servo::twist_exp(command, g.duration);
+    Vector6d q = q_ref + g.duration * g.m0;  // predictor; Newton corrects it
+    for (int it = 0;; ++it) {
+      reference_kinematics(q);
+      const Vector6d residual = pose_residual(site_pose(ref, arm->site), g.X1);
+      const Matrix6d J = probe_jacobian(m, ref, arm->site);
+      if (residual.norm() < kSegmentTolerance || it == kSegmentNewtonIterations) {
+        g.q1 = q;
+        g.m1 = damped_solve(J, command, lambda);
+        return;
+      }
+      q += damped_solve(J, residual, lambda);
+    }
+  }
+
+  // The cubic Hermite interpolant of the segment at fraction s in [0, 1]: position and velocity.
+  void hermite(double s, Vector6d& q, Vector6d& qdot) const {
+    const Segment& g = segment;
+    const double T = g.duration, s2 = s * s, s3 = s2 * s;
+    const double h00 = 2 * s3 - 3 * s2 + 1, h10 = s3 - 2 * s2 + s;
+    const double h01 = -2 * s3 + 3 * s2, h11 = s3 - s2;
+    const double d00 = 6 * s2 - 6 * s, d10 = 3 * s2 - 4 * s + 1;
+    const double d01 = -6 * s2 + 6 * s, d11 = 3 * s2 - 2 * s;
+    q = h00 * g.q0 + h10 * T * g.m0 + h01 * g.q1 + h11 * T * g.m1;
+    qdot = d00 / T * g.q0 + d10 * g.m0 + d01 / T * g.q1 + d11 * g.m1;
   }
 
   // The joint reference over one step, for the joint loop: where it is and how fast it moves at
@@ -386,23 +448,34 @@ struct ArmState::Impl {
     Vector6d q, qdot, qddot;
   };
 
-  // Advances the reference by one physics step dt.
-  Feedforward step_reference(double dt, ArmFaults& faults) {
+  // Advances the reference by one physics step dt; `steps_left` (this one included) bounds the
+  // segment planned when none is running.
+  Feedforward step_reference(double dt, long long steps_left, ArmFaults& faults) {
     Feedforward ff{q_ref, qdot_ref, Vector6d::Zero()};
     if (command.isZero()) {
       qdot_ref.setZero();
+      segment = Segment{};
     } else {
-      advance_reference(dt, faults);
+      advance_reference(dt, steps_left, faults);
     }
     ff.qddot = (qdot_ref - ff.qdot) / dt;
     return ff;
   }
 
-  void advance_reference(double dt, ArmFaults& faults) {
-    const double lambda = arm->config.dls_damping;
-    X_ref = X_ref * servo::twist_exp(command, dt);
-    const Vector6d residual = pose_residual(site_pose(ref, arm->site), X_ref);
-    Vector6d q = q_ref + damped_solve(probe_jacobian(m, ref, arm->site), residual, lambda);
+  void advance_reference(double dt, long long steps_left, ArmFaults& faults) {
+    if (!segment.active()) {
+      const long long max_steps = std::max(1LL, std::llround(kMaxSegment / dt));
+      plan_segment(std::min(steps_left, max_steps), dt);
+    }
+    Segment& g = segment;
+    ++g.done;
+    Vector6d q, qdot;
+    if (g.done == g.steps) {
+      q = g.q1, qdot = g.m1;
+      X_ref = g.X1;
+    } else {
+      hermite(static_cast<double>(g.done) / g.steps, q, qdot);
+    }
 
     bool clipped = false;
     for (int j = 0; j < kDof; ++j) {
@@ -417,16 +490,13 @@ struct ArmState::Impl {
       append_detail(faults, text.str());
     }
     q_ref = q;
-    Eigen::Map<Vector6d>(ref->qpos) = q;
-    update_kinematics(m, ref);
+    qdot_ref = qdot;
     if (clipped) {
       faults.joint_limit = true;
       command.setZero();
-      X_ref = site_pose(ref, arm->site);
+      set_reference(q);
       qdot_ref.setZero();
-      return;
     }
-    qdot_ref = damped_solve(probe_jacobian(m, ref, arm->site), command, lambda);
   }
 
   // Computed torque on the joint reference. MuJoCo's Euler step integrates joint damping B
@@ -536,12 +606,14 @@ ArmFaults ArmState::advance(double duration) {
   ArmFaults faults;
   t_last_warning.clear();
   try {
+    // A new advance starts a new segment: the command may have changed since the last one.
+    s.segment = Impl::Segment{};
     for (long long k = 0; k < steps; ++k) {
       const double step_time = s.sim->time;
       std::array<int, mjNWARNING> warnings;
       for (int w = 0; w < mjNWARNING; ++w) warnings[w] = s.sim->warning[w].number;
       if (s.arm->config.kinematic) {
-        s.step_reference(dt, faults);
+        s.step_reference(dt, steps - k, faults);
         s.qpos() = s.q_ref;
         s.qvel() = s.qdot_ref;
         s.sim->time += dt;
@@ -549,7 +621,7 @@ ArmFaults ArmState::advance(double duration) {
         // mj_step split in two so that the torques use M and the bias forces of this state
         // (mj_step2 integrates with Euler, which apply_torques inverts).
         mj_step1(m, s.sim);
-        s.apply_torques(s.step_reference(dt, faults), dt);
+        s.apply_torques(s.step_reference(dt, steps - k, faults), dt);
         mj_step2(m, s.sim);
       }
       if (s.check_stability(warnings, step_time, faults)) {

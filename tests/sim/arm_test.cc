@@ -126,11 +126,11 @@ TEST(ArmStateTest, KinematicTwistMovesAsExponential) {
   for (int i = 0; i < 25; ++i) ASSERT_FALSE(state.advance(0.02).any());
   EXPECT_NEAR(state.time(), 0.5, 1e-12);
   const Eigen::Isometry3d expected = X0 * servo::twist_exp(v, 0.5);
-  // The reference is integrated exactly on SE(3) and each step's IK residual is corrected at
-  // the next one, so the error does not grow: it stays at one step's damped-least-squares
-  // residual, lambda^2 / sigma_min^2 * |v| dt (measured 7e-9 m and 4e-8 rad).
-  EXPECT_LT(position_error(state.probe_pose_world(), expected), 1e-7);
-  EXPECT_LT(rotation_error(state.probe_pose_world(), expected), 2e-7);
+  // The reference is integrated exactly on SE(3) and every segment ends on a Newton-solved
+  // joint configuration, so 25 chained segments end where the exponential does, to the Newton
+  // tolerance (1e-12), not to an accumulated integration error.
+  EXPECT_LT(position_error(state.probe_pose_world(), expected), 1e-10);
+  EXPECT_LT(rotation_error(state.probe_pose_world(), expected), 1e-10);
   // The joint velocities are J^+ v with damping 1e-3 at the final configuration.
   EXPECT_LT((state.achieved_twist() - v).norm(), 1e-5 * v.norm());
 }
