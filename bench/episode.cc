@@ -54,7 +54,7 @@ class Episode {
   Episode(const SceneModel& model, const EpisodeOptions& options)
       : model_(model), config_(model.config), options_(options), arm_(model.arm),
         X_OW_(model.X_WO.inverse()),
-        noise_(config_.noise, options.seed, config_.polar_angles),
+        noise_(config_.noise, options.seed, config_.polar_angles), rays_(config_.polar_angles),
         estimator_(config_.polar_angles, config_.estimator) {
     result_.seed = options.seed;
   }
@@ -129,7 +129,7 @@ class Episode {
   }
 
   void measure_polar(Observation& out, Normals normals) {
-    out.polar = servo::sample_polar(out.section.contours, config_.polar_angles);
+    out.polar = servo::sample_polar(out.section.contours, rays_);
     if (!out.polar.star_shaped) ++result_.non_star_frames;
     noise_.apply(out.polar);
     servo::smooth_polar(out.polar, config_.smoothing_half_window);
@@ -146,13 +146,17 @@ class Episode {
     estimator_.update(out.polar, X_BS);
     const std::vector<Eigen::Vector3d> estimated = estimator_.normals(out.polar, X_BS);
     out.measurement = servo::measure_section({out.polar.polygon(&estimated)});
-    // The estimator against the truth (the mesh normals the samples lie on).
-    std::vector<double> errors;
+    // The estimator against the truth (the mesh normals the samples lie on). The angle falls as
+    // its cosine rises: the q-th percentile of the angles is the acos of the q-th percentile of
+    // the negated cosines.
+    std::vector<double> negated_cosines;
     for (int k = 0; k < config_.polar_angles; ++k)
       if (out.polar.samples[k].valid && estimated[k].squaredNorm() > 0)
-        errors.push_back(kDegrees * servo::normal_angle(estimated[k], out.polar.samples[k].surface_normal));
-    out.normal_error_median_deg = percentile(errors, 0.5);
-    out.normal_error_p95_deg = percentile(errors, 0.95);
+        negated_cosines.push_back(-servo::normal_cosine(estimated[k], out.polar.samples[k].surface_normal));
+    if (!negated_cosines.empty()) {
+      out.normal_error_median_deg = kDegrees * std::acos(-percentile(negated_cosines, 0.5));
+      out.normal_error_p95_deg = kDegrees * std::acos(-percentile(negated_cosines, 0.95));
+    }
   }
 
   void check_measurement(Observation& out, Normals normals) {
@@ -358,6 +362,7 @@ class Episode {
   sim::ArmState arm_;
   const Eigen::Isometry3d X_OW_;
   sim::ContourNoise noise_;
+  const servo::PolarRays rays_;
   servo::NormalEstimator estimator_;
   EpisodeResult result_;
   sim::PlaneSection previous_;

@@ -1,5 +1,6 @@
 #include "servo/control_law.h"
 
+#include <Eigen/Cholesky>
 #include <Eigen/SVD>
 #include <limits>
 #include <cmath>
@@ -73,12 +74,18 @@ ControlCommand velocity_command(const Matrix6d& L_hat, const FeatureVector& erro
   }
   // v = -lambda L^+ e with the paper's L^+ = L^T (L L^T)^-1 over the selected rows (L^-1 for
   // six): the minimum-norm solution of L v = e in the plain metric of (m/s, rad/s).
+  // The selected rows have full rank (the singular-value test above), so L L^T is invertible on
+  // them; a unit diagonal on the unselected rows (whose error is zeroed) makes the 6 x 6 system
+  // block-diagonal and solvable in one fixed-size factorization, with y = 0 on those rows.
   const Matrix6d A = zero_unselected_rows(L_hat, p.features);
   FeatureVector e = error;
-  for (int k = 0; k < kFeatureCount; ++k)
-    if (!p.features[k]) e[k] = 0;
-  Eigen::JacobiSVD<Matrix6d> svd(A, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  out.velocity = -p.gain * svd.solve(e);
+  Matrix6d AAt = A * A.transpose();
+  for (int k = 0; k < kFeatureCount; ++k) {
+    if (p.features[k]) continue;
+    e[k] = 0;
+    AAt(k, k) = 1;
+  }
+  out.velocity = -p.gain * (A.transpose() * AAt.ldlt().solve(e));
   return out;
 }
 

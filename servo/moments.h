@@ -1,9 +1,10 @@
 // Image moments of a cross-section (eq. 1) and the contour integrals of its interaction matrix
 // (eq. 25-26), both computed exactly on the polygonal contours by Green's theorem (eq. 23-24).
 //
-// Every integrand is a polynomial of degree <= 4 along a straight segment, so a 3-point
-// Gauss-Legendre rule per segment is exact; K (eq. 19) is constant along a segment because the
-// segment lies on one mesh face.
+// Every integrand is a monomial x^i y^j (i + j <= 4) along a straight segment times a constant
+// of the segment, so one 3-point Gauss-Legendre sum of the 15 monomials per segment (exact to
+// degree 5) serves the moments and both normal integrals. K (eq. 19) is constant along a
+// segment because the segment lies on one mesh face.
 #pragma once
 
 #include <Eigen/Core>
@@ -61,6 +62,10 @@ struct SectionIntegrals {
 
 // Moments only (no normals needed).
 Moments compute_moments(const Section& section);
+
+// (m00, m10, m01) alone, by the closed-form shoelace sums: the area and centre of gravity at a
+// fraction of compute_moments' cost (what polar sampling needs every image).
+Eigen::Vector3d area_moments(const Section& section);
 // Moments and the normal integrals (needs Contour::normals on every contour).
 SectionIntegrals integrate_section(const Section& section);
 

@@ -72,9 +72,12 @@ std::vector<Eigen::Vector3d> NormalEstimator::normals(const PolarContour& contou
   return out;
 }
 
+double normal_cosine(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  return std::min(1.0, std::abs(a.dot(b)) / (a.norm() * b.norm()));
+}
+
 double normal_angle(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
-  const double c = std::abs(a.dot(b)) / (a.norm() * b.norm());
-  return std::acos(std::min(1.0, c));
+  return std::acos(normal_cosine(a, b));
 }
 
 }  // namespace usvs::servo

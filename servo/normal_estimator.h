@@ -60,7 +60,10 @@ class NormalEstimator {
   std::vector<double> last_depth_;  // iz of the last point each recursive fit took
 };
 
-// Angle between two normals regardless of sign and length, in radians, in [0, pi/2].
+// Angle between two normals regardless of sign and length, in radians, in [0, pi/2], and its
+// cosine (in [0, 1]; decreasing in the angle, so percentiles of angles are acos of percentiles
+// of cosines taken from the other end, one acos per percentile instead of one per normal).
 double normal_angle(const Eigen::Vector3d& a, const Eigen::Vector3d& b);
+double normal_cosine(const Eigen::Vector3d& a, const Eigen::Vector3d& b);
 
 }  // namespace usvs::servo

@@ -2,6 +2,8 @@
 
 #include <cmath>
 #include <numbers>
+#include <stdexcept>
+#include <string>
 
 #include <Eigen/Cholesky>
 
@@ -11,8 +13,6 @@ namespace usvs::servo {
 namespace {
 
 constexpr double kTwoPi = 2 * std::numbers::pi;
-
-double wrap_to_pi(double a) { return std::remainder(a, kTwoPi); }
 
 }  // namespace
 
@@ -43,22 +43,43 @@ Contour PolarContour::polygon(const std::vector<Eigen::Vector3d>* vertex_normals
   return c;
 }
 
+PolarRays::PolarRays(int count) : step_(kTwoPi / count) {
+  if (count < 3) throw std::invalid_argument("PolarRays: expected at least 3 rays, got " + std::to_string(count));
+  directions_.reserve(count);
+  for (int k = 0; k < count; ++k) directions_.emplace_back(std::cos(k * step_), std::sin(k * step_));
+}
+
 PolarContour sample_polar(const Section& section, int angle_count) {
+  return sample_polar(section, PolarRays(angle_count));
+}
+
+PolarContour sample_polar(const Section& section, const PolarRays& rays) {
+  const int angle_count = rays.count();
   PolarContour out;
   out.samples.assign(angle_count, PolarSample{});
-  const Moments m = compute_moments(section);
-  if (!(m.m[0] > 0)) return out;
-  const Eigen::Vector2d g(m.m[1] / m.m[0], m.m[2] / m.m[0]);
+  for (int k = 0; k < angle_count; ++k) out.samples[k].direction = rays.direction(k);
+  const Eigen::Vector3d m = area_moments(section);
+  if (!(m[0] > 0)) return out;
+  const Eigen::Vector2d g(m[1] / m[0], m[2] / m[0]);
   out.centre = g;
-  const double step = kTwoPi / angle_count;
+  const double step = rays.step();
   std::vector<double> best_t(angle_count, -1);
   for (const Contour& c : section) {
     const size_t n = c.points.size();
+    if (n == 0) continue;
+    // Each vertex's polar angle is computed once and carried to the next segment.
+    Eigen::Vector2d b = c.points[0] - g;
+    double tb = std::atan2(b.y(), b.x());
     for (size_t s = 0; s < n; ++s) {
-      const Eigen::Vector2d a = c.points[s] - g, b = c.points[(s + 1) % n] - g;
-      const double ta = std::atan2(a.y(), a.x());
-      const double sweep = wrap_to_pi(std::atan2(b.y(), b.x()) - ta);
-      // Rays k with gamma_k in the swept interval [lo, hi] (half-open so that a ray through a
+      const Eigen::Vector2d a = b;
+      const double ta = tb;
+      b = c.points[(s + 1) % n] - g;
+      tb = std::atan2(b.y(), b.x());
+      // The signed angle the segment sweeps, in (-pi, pi]: both angles lie in (-pi, pi].
+      double sweep = tb - ta;
+      if (sweep > std::numbers::pi) sweep -= kTwoPi;
+      else if (sweep <= -std::numbers::pi) sweep += kTwoPi;
+      // Rays k with gamma_k in the swept interval [lo, hi) (half-open so that a ray through a
       // vertex is counted once).
       const double lo = sweep >= 0 ? ta : ta + sweep, hi = sweep >= 0 ? ta + sweep : ta;
       const long k_begin = static_cast<long>(std::ceil(lo / step));
@@ -66,7 +87,7 @@ PolarContour sample_polar(const Section& section, int angle_count) {
       const Eigen::Vector2d d = b - a;
       for (long kk = k_begin; kk < k_end; ++kk) {
         const int k = static_cast<int>(((kk % angle_count) + angle_count) % angle_count);
-        const Eigen::Vector2d u(std::cos(k * step), std::sin(k * step));
+        const Eigen::Vector2d& u = rays.direction(k);
         // a + s d = t u: solve the 2x2 system by cross products.
         const double denom = d.x() * u.y() - d.y() * u.x();
         if (denom == 0) continue;
@@ -113,10 +134,12 @@ void smooth_polar(PolarContour& contour, int half_window) {
   // Radius and angle (relative to the ray's nominal angle) of every valid noisy sample.
   std::vector<double> radius(n, 0), angle(n, 0);
   for (int j = 0; j < n; ++j) {
-    if (!contour.samples[j].valid) continue;
-    const Eigen::Vector2d d = contour.samples[j].point - contour.centre;
+    const PolarSample& sample = contour.samples[j];
+    if (!sample.valid) continue;
+    const Eigen::Vector2d d = sample.point - contour.centre;
+    const Eigen::Vector2d& u = sample.direction;
     radius[j] = d.norm();
-    angle[j] = wrap_to_pi(std::atan2(d.y(), d.x()) - j * step);
+    angle[j] = std::atan2(u.x() * d.y() - u.y() * d.x(), u.dot(d));
   }
   std::vector<PolarSample> smoothed = contour.samples;
   for (int k = 0; k < n; ++k) {
@@ -136,8 +159,8 @@ void smooth_polar(PolarContour& contour, int half_window) {
     }
     if (used < 4) continue;
     const Eigen::Vector3d c = A.ldlt().solve(rhs);
-    const double g = k * step;
-    const Eigen::Vector2d u(std::cos(g), std::sin(g)), u_perp(-std::sin(g), std::cos(g));
+    const Eigen::Vector2d& u = contour.samples[k].direction;
+    const Eigen::Vector2d u_perp(-u.y(), u.x());
     smoothed[k].point = contour.centre + c[0] * u;
     smoothed[k].tangent = c[1] * u + c[0] * u_perp;
   }

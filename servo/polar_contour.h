@@ -13,6 +13,7 @@ namespace usvs::servo {
 
 struct PolarSample {
   bool valid = false;            // a contour crosses this ray (false: dropped or missed)
+  Eigen::Vector2d direction = Eigen::Vector2d::Zero();  // the ray: (cos gamma_k, sin gamma_k)
   Eigen::Vector2d point = Eigen::Vector2d::Zero();   // image plane, probe frame [m]
   Eigen::Vector2d outward = Eigen::Vector2d::Zero(); // unit in-plane contour normal (outward for
                                                      // a counter-clockwise contour)
@@ -32,9 +33,24 @@ struct PolarContour {
   Contour polygon(const std::vector<Eigen::Vector3d>* vertex_normals = nullptr) const;
 };
 
-// Samples `section` on `angle_count` rays from its centre of gravity; on each ray the outermost
-// crossing is kept (where the section is not star-shaped the ray crosses more than once: flagged).
-// O(segments + angle_count).
+// The fixed ray directions u_k = (cos gamma_k, sin gamma_k), gamma_k = 2 pi k / N: computed once
+// per episode rather than N sines and cosines per image.
+class PolarRays {
+ public:
+  explicit PolarRays(int count);  // count >= 3
+  int count() const { return static_cast<int>(directions_.size()); }
+  double step() const { return step_; }  // 2 pi / N
+  const Eigen::Vector2d& direction(int k) const { return directions_[k]; }
+
+ private:
+  std::vector<Eigen::Vector2d> directions_;
+  double step_;
+};
+
+// Samples `section` on the rays from its centre of gravity; on each ray the outermost crossing
+// is kept (where the section is not star-shaped the ray crosses more than once: flagged).
+// O(segments + rays).
+PolarContour sample_polar(const Section& section, const PolarRays& rays);
 PolarContour sample_polar(const Section& section, int angle_count);
 
 // The in-plane tangent at sample k from its valid neighbours (central difference around the

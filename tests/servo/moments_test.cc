@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -74,6 +75,31 @@ TEST(Moments, ClockwiseHoleIsSubtracted) {
       EXPECT_NEAR(m(i, j), expected, 1e-13 * scale)
           << "m" << i << j;
     }
+}
+
+TEST(Moments, AreaMomentsMatchClosedFormAndFullMoments) {
+  // The shoelace sums against the rectangle closed form (with a clockwise hole) and against the
+  // Gauss-rule moments on an irregular star polygon.
+  Contour outer = rectangle(-0.02, 0.03, 0.02, 0.07);
+  Contour hole = rectangle(-0.005, 0.04, 0.011, 0.052);
+  std::reverse(hole.points.begin(), hole.points.end());
+  const Eigen::Vector3d m = area_moments({outer, hole});
+  for (int k = 0; k < 3; ++k) {
+    const int i = k == 1, j = k == 2;
+    const double expected = rectangle_moment(i, j, -0.02, 0.03, 0.02, 0.07) -
+                            rectangle_moment(i, j, -0.005, 0.04, 0.011, 0.052);
+    EXPECT_NEAR(m[k], expected, 1e-15 * std::pow(0.07, i + j + 2)) << k;
+  }
+  std::vector<Eigen::Vector2d> star;
+  for (int k = 0; k < 37; ++k) {
+    const double t = 2 * std::numbers::pi * k / 37, r = 0.01 * (1 + 0.4 * std::sin(5 * t + 0.3));
+    star.emplace_back(0.003 + r * std::cos(t), 0.05 + r * std::sin(t));
+  }
+  const Eigen::Vector3d shoelace = area_moments({polygon(star)});
+  const Moments full = compute_moments({polygon(star)});
+  EXPECT_NEAR(shoelace[0], full(0, 0), 1e-14 * full(0, 0));
+  EXPECT_NEAR(shoelace[1], full(1, 0), 1e-13 * std::abs(full(1, 0)));
+  EXPECT_NEAR(shoelace[2], full(0, 1), 1e-13 * std::abs(full(0, 1)));
 }
 
 TEST(Moments, TriangleSecondMomentsMatchVertexFormula) {

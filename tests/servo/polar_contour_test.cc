@@ -50,8 +50,10 @@ TEST(PolarContour, NonStarShapedSectionIsFlaggedAndKeepsTheOutermostCrossing) {
   EXPECT_FALSE(p.star_shaped);
   // The ray along +x from the centroid leaves through the notch and meets nothing beyond x = 0.02
   // except the ends of the arms: the outermost crossing is kept.
-  for (const auto& s : p.samples)
-    if (s.valid) EXPECT_LE((s.point - p.centre).norm(), 0.06);
+  for (const auto& s : p.samples) {
+    if (!s.valid) continue;
+    EXPECT_LE((s.point - p.centre).norm(), 0.06);
+  }
 }
 
 TEST(PolarContour, PolygonOfSamplesHasTheSectionsMoments) {
