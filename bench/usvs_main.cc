@@ -14,6 +14,7 @@
 #include "bench/pose_text.h"
 #include "bench/scene.h"
 #include "bench/slice_report.h"
+#include "bench/target_search.h"
 #include "sim/imager.h"
 #include "sim/input_error.h"
 #include "sim/mesh_io.h"
@@ -98,6 +99,30 @@ int run_command(const std::string& scene, const std::string& out_dir, std::uint6
 
 }  // namespace
 
+void print_candidate(const char* label, const bench::TargetCandidate& c) {
+  const servo::Vector6d p = servo::pose_to_vector(c.X_OS);
+  std::printf("%-8s pose noise per image %.3f mm %.3f deg, smallest scaled singular value %.3f, sqrt(a) %.1f mm\n"
+              "         \"target_pose\": [%.7f,%.7f,%.7f,%.6f,%.6f,%.6f]\n",
+              label, c.position_noise_mm, c.rotation_noise_deg, c.min_singular_value, c.sqrt_area_mm, p[0], p[1],
+              p[2], p[3], p[4], p[5]);
+}
+
+int target_search_command(const std::string& scene, const std::vector<std::string>& overrides,
+                          const bench::TargetSearchOptions& options, int top) {
+  const bench::SceneModel model(bench::load_scene(scene.empty() ? bench::default_scene_name() : scene, overrides));
+  bench::TargetCandidate current;
+  if (bench::evaluate_target(model, model.config.target, options.noise_images, options.seed, current)) {
+    print_candidate("current", current);
+  } else {
+    std::printf("current  target_pose: the section there is not usable\n");
+  }
+  const std::vector<bench::TargetCandidate> found = bench::search_targets(model, options);
+  std::printf("%zu of %d candidate planes usable and robust; best first:\n", found.size(), options.candidates);
+  for (int k = 0; k < top && k < static_cast<int>(found.size()); ++k)
+    print_candidate(("#" + std::to_string(k + 1)).c_str(), found[k]);
+  return found.empty() ? 3 : 0;
+}
+
 int main(int argc, char** argv) {
   CLI::App app{"usvs: 2-D ultrasound probe visual servoing with image moments (Mebarki, Krupa, Chaumette 2010)"};
   app.require_subcommand(1);
@@ -161,6 +186,18 @@ int main(int argc, char** argv) {
   merge_cmd->add_option("dirs", merge_inputs, "Shard output directories")->required();
   merge_cmd->add_option("--out", merge_out, "Merged output directory")->required();
 
+  std::string search_scene;
+  std::vector<std::string> search_overrides;
+  bench::TargetSearchOptions search_options;
+  int search_top = 10;
+  auto* search = app.add_subcommand("target-search", "Rank candidate target poses of a scene by the pose noise one noisy image gives (L^-1 of the feature noise)");
+  search->add_option("scene", search_scene, "Scene name or file (its object, sensing noise and move-away)");
+  search->add_option("--candidates", search_options.candidates, "Candidate planes to draw")->check(CLI::PositiveNumber);
+  search->add_option("--seed", search_options.seed, "Seed of the candidate and noise draws");
+  search->add_option("--images", search_options.noise_images, "Noisy images per candidate")->check(CLI::Range(2, 100000));
+  search->add_option("--top", search_top, "Candidates to print");
+  search->add_option("--set", search_overrides, "Override a scene field: key=value");
+
   CLI11_PARSE(app, argc, argv);
   try {
     if (*slice) return slice_command(mesh_path, scale, pose_text, png_path, probe);
@@ -169,6 +206,7 @@ int main(int argc, char** argv) {
     if (*render) return render_command(render_dir, render_video, render_png, render_frame, video_options(video_size, fps));
     if (*bench_cmd) return bench::bench_command(bench_args);
     if (*merge_cmd) return bench::merge_command(merge_inputs, merge_out);
+    if (*search) return target_search_command(search_scene, search_overrides, search_options, search_top);
   } catch (const usvs::InputError& e) {
     std::fprintf(stderr, "usvs: %s\n", e.what());
     return 2;

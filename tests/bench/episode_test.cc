@@ -152,7 +152,7 @@ TEST(EpisodeFaults, SectionSplittingIsRecorded) {
   // Three 1 cm spheres: the target plane (object x = 4 mm) cuts the middle one only; a start
   // turned 0.8 rad about the depth axis sweeps the plane through a side sphere as well.
   sim::TriangleMesh mesh;
-  for (const Eigen::Vector3d centre : {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(0.025, 0.02, 0), Eigen::Vector3d(0.025, -0.02, 0)}) {
+  for (const Eigen::Vector3d& centre : {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(0.025, 0.02, 0), Eigen::Vector3d(0.025, -0.02, 0)}) {
     const sim::TriangleMesh ball = sim::make_sphere(0.01, 3);
     const int base = static_cast<int>(mesh.vertices.size());
     for (const auto& v : ball.vertices) mesh.vertices.push_back(v + centre);
@@ -187,16 +187,21 @@ TEST(ModelFree, ScenarioDSphereConvergesInTheImage) {
   EXPECT_LT(r.final_normalized_error, 5e-5);
 }
 
-TEST(ModelFree, ScenarioEConvergesUnderContourNoise) {
+TEST(ModelFree, ScenarioEEndsWithinTheTargetBoundUnderContourNoise) {
+  // The bound for scenario E: within 0.3 mm and 0.5 degrees of the target (the norms of
+  // the position and theta-u errors averaged over the last 25 iterations), twice better than the
+  // paper's gelatin result (0.75 mm, 1.06 degrees). Measured over seeds 0-9: 0.017-0.27 mm and
+  // 0.06-0.39 degrees, limited by s* learnt from 25 noisy images; seeds 0-2: <= 0.07 mm, 0.15 deg.
   const SceneConfig config = load_scene("soft-tissue");
   ASSERT_TRUE(config.noise.any());
-  const EpisodeResult r = run_scene("soft-tissue");
-  ASSERT_EQ(r.status, EpisodeStatus::converged) << r.reason;
-  // Measured over seeds 0-5: 0.45-1.1 mm and 0.37-1.1 degrees (the paper's gelatin: 0.75 mm,
-  // 1.06 degrees), limited by s* averaged over 25 noisy images. Seed 0 ends at 0.55 mm, 0.48 deg.
-  EXPECT_LT(r.position_error_mm_last25, 1.0);
-  EXPECT_LT(r.rotation_error_deg_last25, 1.0);
-  EXPECT_TRUE(r.pose_recovered);
+  const SceneModel model(config);
+  for (const std::uint64_t seed : {0, 1, 2}) {
+    const EpisodeResult r = run_episode(model, {.seed = seed});
+    ASSERT_EQ(r.status, EpisodeStatus::converged) << "seed " << seed << ": " << r.reason;
+    EXPECT_LT(r.position_error_mm_last25, 0.3) << "seed " << seed;
+    EXPECT_LT(r.rotation_error_deg_last25, 0.5) << "seed " << seed;
+    EXPECT_TRUE(r.pose_recovered) << "seed " << seed;
+  }
 }
 
 TEST(ModelFree, NoisyEpisodesAreDeterministicPerSeed) {
