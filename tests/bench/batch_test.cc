@@ -9,6 +9,7 @@
 
 #include "batch_fixture.h"
 #include "bench/episode.h"
+#include "bench/merge.h"
 #include "sim/input_error.h"
 
 namespace usvs::bench {
@@ -167,6 +168,67 @@ TEST(Batch, FailingTrialsAreRecordedWithTheirReasonAndTheSuiteGoesOn) {
       ++errors;
     }
   EXPECT_EQ(errors, 4);
+}
+
+// One method per fault of issue 7, each built to trigger it (as in episode_test's failure cases),
+// and a noisy model-free method whose outcome depends on the trial's seed.
+constexpr const char* kFaultSuite = R"({
+  "name": "faults", "scene": "asymmetric", "seed": 11, "trials": 2,
+  "start": { "distribution": "scene" },
+  "methods": [
+    { "name": "target_lost", "overrides": ["start.mode=\"velocity\"", "start.velocity=[0,0,0.02,0,0,0]", "start.iterations=200"] },
+    { "name": "out_of_view", "overrides": ["probe.width=0.04", "start.offset=[0.008,0,0,0,0,0]"] },
+    { "name": "undefined_feature", "overrides": ["object.mesh=\"../meshes/sphere.stl\""] },
+    { "name": "singular_interaction", "overrides": ["servo.singular_threshold=1.0"] },
+    { "name": "diverged", "overrides": ["servo.gain=10", "servo.rate_hz=2.5", "arm.mode=\"kinematic\"",
+                                        "stop.divergence_factor=3", "start.offset=[0.0005,0,0,0,0,0]"] },
+    { "name": "joint_limit", "overrides": ["start.mode=\"velocity\"", "start.velocity=[0,0,0,0,1.5,0]",
+                                           "start.iterations=400", "stop.allow_split=true"] },
+    { "name": "unreachable", "overrides": ["target_pose=[1.5,0,0,0,0,0]"] },
+    { "name": "noisy", "overrides": ["sensing.contour=\"polar\"", "sensing.noise_sigma=0.0003", "sensing.dropout=0.02",
+                                     "stop.max_iterations=60"] } ]
+})";
+
+TEST(Batch, FaultsAreTheSameAcrossRunsJobCountsAndShards) {
+  const Suite suite = tiny_suite(kFaultSuite);
+  const fs::path one = scratch("faults_one"), again = scratch("faults_again"), two = scratch("faults_two");
+  run_batch(suite, quiet(one));
+  run_batch(suite, quiet(again));
+  run_batch(suite, quiet(two, 2));
+  std::vector<std::string> shards;
+  for (int k = 0; k < 2; ++k) {
+    BatchOptions o = quiet(scratch("faults_shard" + std::to_string(k)), 2);
+    o.shard = {k, 2};
+    run_batch(suite, o);
+    shards.push_back(o.out);
+  }
+  const fs::path merged = scratch("faults_merged");
+  merge_outputs(shards, merged.string());
+
+  // Every fault is produced, with its reason, in every trial.
+  const std::vector<TrialRow> rows = read_results((one / "results.csv").string(), suite).rows;
+  ASSERT_EQ(rows.size(), 16u);
+  for (const TrialRow& r : rows) {
+    if (r.method == "noisy") {
+      EXPECT_EQ(r.status, "max_iterations") << format_row(r);
+      continue;
+    }
+    EXPECT_EQ(r.status, r.method) << format_row(r);
+    EXPECT_FALSE(r.reason.empty());
+  }
+  // Byte for byte (but the wall time) the same in a second run, under 2 jobs and merged shards.
+  const std::string reference = timeless_rows(suite, one);
+  EXPECT_EQ(timeless_rows(suite, again), reference);
+  EXPECT_EQ(timeless_rows(suite, two), reference);
+  EXPECT_EQ(timeless_rows(suite, merged), reference);
+  EXPECT_EQ(timeless_summary(two), timeless_summary(one));
+  EXPECT_EQ(timeless_summary(merged), timeless_summary(one));
+  // The noisy method's two trials saw different noise (their seeds differ).
+  std::vector<std::string> noisy;
+  for (const TrialRow& r : rows)
+    if (r.method == "noisy") noisy.push_back(std::to_string(r.final_feature_error));
+  ASSERT_EQ(noisy.size(), 2u);
+  EXPECT_NE(noisy[0], noisy[1]);
 }
 
 TEST(Batch, BadInputStopsBeforeAnyTrial) {
