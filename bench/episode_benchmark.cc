@@ -35,20 +35,26 @@ void BM_Episode(benchmark::State& state, const std::string& mode) {
   state.counters["physics_steps"] = last.sim_time_s / m.config.arm.physics_dt;
 }
 
-// The same number of mj_step calls as one dynamic episode, with no controller and no sensing.
+// The same number of mj_step calls as one dynamic episode, with no controller and no sensing,
+// on a copy of the model with gravity off: the arm rests at its keyframe. (With gravity and no
+// torques it would fall into its joint limits, and the limit constraints would make the bare
+// steps dearer than the controlled ones: a flattering baseline.)
 void BM_BareMjStep(benchmark::State& state) {
   const SceneModel& m = model("dynamic");
   const EpisodeResult reference = run_episode(m, {.seed = 1, .record_trace = false});
   const long steps = std::lround(reference.sim_time_s / m.config.arm.physics_dt);
-  const mjModel* mj = static_cast<const mjModel*>(m.arm.mujoco_model());
+  mjModel* mj = mj_copyModel(nullptr, static_cast<const mjModel*>(m.arm.mujoco_model()));
+  mju_zero3(mj->opt.gravity);
   mjData* d = mj_makeData(mj);
   for (auto _ : state) {
     mj_resetDataKeyframe(mj, d, 0);
     for (long k = 0; k < steps; ++k) mj_step(mj, d);
     benchmark::DoNotOptimize(d->qpos[0]);
   }
-  mj_deleteData(d);
   state.counters["physics_steps"] = static_cast<double>(steps);
+  state.counters["active_constraints"] = d->nefc;
+  mj_deleteData(d);
+  mj_deleteModel(mj);
 }
 
 BENCHMARK_CAPTURE(BM_Episode, dynamic, std::string("dynamic"))->Unit(benchmark::kMillisecond);

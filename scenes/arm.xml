@@ -29,10 +29,12 @@
 <mujoco model="usvs_arm">
   <compiler angle="radian"/>
 
-  <!-- MuJoCo 2.2 sizes each mjData's stack from the model (1.28 M numbers = 10 MB here by
-       default, allocated and touched once per episode). Six joints and no contacts need a few
-       thousand; 50000 leaves ample margin (an overflow is a MuJoCo error, reported as a fault). -->
-  <size nstack="50000"/>
+  <!-- MuJoCo 2.2 sizes each mjData from the model: by default a 1.28 M-number stack (10 MB) and
+       room for 500 constraint rows and 100 contacts, allocated and cleared once per episode. Six
+       limited joints and no contacts need at most 12 rows and a few thousand numbers of stack;
+       these sizes leave ample margin (an overflow is a MuJoCo warning or error, recorded as an
+       'unstable' fault, never a silent number). -->
+  <size nstack="50000" njmax="60" nconmax="5"/>
 
   <option timestep="0.002" gravity="0 0 -9.81" integrator="Euler">
     <flag contact="disable"/>

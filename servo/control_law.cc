@@ -1,7 +1,7 @@
 #include "servo/control_law.h"
 
 #include <Eigen/Cholesky>
-#include <Eigen/SVD>
+#include <Eigen/Eigenvalues>
 #include <limits>
 #include <cmath>
 
@@ -11,8 +11,8 @@ namespace usvs::servo {
 namespace {
 
 // The rows of the selected features, the others zeroed: a fixed 6 x 6 whose zero rows add zero
-// singular values and leave the minimum-norm solution unchanged, so one fixed-size SVD serves
-// every feature subset (dynamic-size SVDs cost ~16 s of compile time each).
+// singular values and leave the minimum-norm solution unchanged, so one fixed-size
+// factorization serves every feature subset (dynamic-size ones cost ~16 s of compile time each).
 Matrix6d zero_unselected_rows(const Matrix6d& L, const FeatureMask& mask) {
   Matrix6d out = L;
   for (int k = 0; k < kFeatureCount; ++k)
@@ -50,9 +50,13 @@ Matrix6d choose_interaction(InteractionChoice choice, const Matrix6d& L_current,
 
 Eigen::VectorXd scaled_singular_values(const Matrix6d& L, const FeatureMask& mask,
                                        double rotation_length) {
+  // The singular values of A are the square roots of the eigenvalues of A A^T (a symmetric
+  // eigenproblem, about 3x cheaper than a Jacobi SVD at 6 x 6). Squaring costs relative accuracy
+  // only below eps * sigma_max^2 / sigma_min, far under any threshold a servo would use.
   const Matrix6d A = zero_unselected_rows(scale_rotation_columns(L, rotation_length), mask);
-  const Eigen::JacobiSVD<Matrix6d> svd(A);
-  return svd.singularValues().head(static_cast<int>(mask.count()));
+  const Eigen::SelfAdjointEigenSolver<Matrix6d> eigen(A * A.transpose(), Eigen::EigenvaluesOnly);
+  const Eigen::Matrix<double, 6, 1> ascending = eigen.eigenvalues().cwiseMax(0.0).cwiseSqrt();
+  return ascending.reverse().head(static_cast<int>(mask.count()));
 }
 
 ControlCommand velocity_command(const Matrix6d& L_hat, const FeatureVector& error,

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <limits>
 #include <memory>
 #include <mutex>
 #include <sstream>
@@ -398,11 +399,19 @@ struct ArmState::Impl {
     segment = Segment{};
   }
 
-  // Forward kinematics of the reference data at q (frames and what mj_jacSite reads).
-  void reference_kinematics(const Vector6d& q) {
+  // Forward kinematics of the reference data at q (frames and what mj_jacSite reads), and the
+  // probe Jacobian there. A segment starts where the previous one ended, so the kinematics of
+  // its end are kept and reused rather than recomputed.
+  Vector6d kinematics_q = Vector6d::Constant(std::numeric_limits<double>::quiet_NaN());
+  Matrix6d kinematics_J = Matrix6d::Zero();
+  const Matrix6d& reference_kinematics(const Vector6d& q) {
+    if (q == kinematics_q) return kinematics_J;
     Eigen::Map<Vector6d>(ref->qpos) = q;
     mj_kinematics(m, ref);
     mj_comPos(m, ref);
+    kinematics_q = q;
+    kinematics_J = probe_jacobian(m, ref, arm->site);
+    return kinematics_J;
   }
 
   // Plans the reference over the next `steps` physics steps of dt under the current command.
@@ -413,14 +422,12 @@ struct ArmState::Impl {
     g.done = 0;
     g.duration = steps * dt;
     g.q0 = q_ref;
-    reference_kinematics(q_ref);
-    g.m0 = damped_solve(probe_jacobian(m, ref, arm->site), command, lambda);
+    g.m0 = damped_solve(reference_kinematics(q_ref), command, lambda);
     g.X1 = X_ref * servo::twist_exp(command, g.duration);
     Vector6d q = q_ref + g.duration * g.m0;  // predictor; Newton corrects it
     for (int it = 0;; ++it) {
-      reference_kinematics(q);
+      const Matrix6d& J = reference_kinematics(q);
       const Vector6d residual = pose_residual(site_pose(ref, arm->site), g.X1);
-      const Matrix6d J = probe_jacobian(m, ref, arm->site);
       if (residual.norm() < kSegmentTolerance || it == kSegmentNewtonIterations) {
         g.q1 = q;
         g.m1 = damped_solve(J, command, lambda);
