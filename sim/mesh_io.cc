@@ -7,6 +7,11 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cerrno>
+#include <cstdint>
+#include <cstdlib>
+#include <limits>
+#include <vector>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -61,6 +66,58 @@ static void require_ply_header_end(const std::string& path) {
   throw InputError(path, "header", "no 'end_header' line", "a PLY header ending in an 'end_header' line");
 }
 
+// assimp 5.2 allocates what an OFF or PLY header declares before reading a single element, so a
+// header claiming 10^18 faces exhausts memory (found by fuzzing: "OFF\n4 3777...7 0"). Every
+// declared element needs bytes in the file: an ASCII OFF vertex line at least 6 ("0 0 0\n"), a
+// face line at least 8 ("3 0 1 2\n"), any PLY element at least 1. Counts that cannot fit are
+// refused before assimp sees the file.
+static void require_counts_fit(const std::string& path, const std::string& what, unsigned long long count,
+                               unsigned long long bytes_each, std::uintmax_t file_size) {
+  if (count <= file_size / bytes_each) return;
+  throw InputError(path, "header", std::to_string(count) + " " + what,
+                   "counts that fit in the file's " + std::to_string(file_size) + " bytes");
+}
+
+static bool parse_count(const std::string& token, unsigned long long& out) {
+  if (token.empty() || !std::all_of(token.begin(), token.end(), [](unsigned char c) { return std::isdigit(c); }))
+    return false;
+  errno = 0;
+  out = std::strtoull(token.c_str(), nullptr, 10);
+  if (errno == ERANGE) out = std::numeric_limits<unsigned long long>::max();
+  return true;
+}
+
+static void require_off_counts_fit(const std::string& path, std::uintmax_t file_size) {
+  std::ifstream in(path, std::ios::binary);
+  std::vector<std::string> tokens;  // the header keyword's line onwards, comments dropped
+  std::string line;
+  for (int lines = 0; lines < 100 && tokens.size() < 3 && std::getline(in, line); ++lines) {
+    line = line.substr(0, line.find('#'));
+    std::istringstream words(line);
+    for (std::string w; words >> w;) {
+      if (tokens.empty() && w.find("OFF") != std::string::npos) continue;  // OFF, COFF, NOFF, 3OFF...
+      tokens.push_back(w);
+    }
+  }
+  unsigned long long vertices = 0, faces = 0;
+  if (tokens.size() < 2 || !parse_count(tokens[0], vertices) || !parse_count(tokens[1], faces)) return;
+  require_counts_fit(path, "vertices", vertices, 6, file_size);
+  require_counts_fit(path, "faces", faces, 8, file_size);
+}
+
+static void require_ply_counts_fit(const std::string& path, std::uintmax_t file_size) {
+  std::ifstream in(path, std::ios::binary);
+  std::string line;
+  for (int lines = 0; lines < 10000 && std::getline(in, line); ++lines) {
+    std::istringstream words(line);
+    std::string keyword, name, count_text;
+    words >> keyword >> name >> count_text;
+    if (keyword == "end_header" || keyword.rfind("end_header", 0) == 0) return;
+    unsigned long long count = 0;
+    if (keyword == "element" && parse_count(count_text, count)) require_counts_fit(path, name + " elements", count, 1, file_size);
+  }
+}
+
 TriangleMesh load_mesh(const std::string& path, const MeshLoadOptions& options) {
   if (!std::isfinite(options.scale) || options.scale <= 0) {
     throw InputError(path, "mesh-scale", format_number(options.scale), "a finite number > 0");
@@ -78,6 +135,8 @@ TriangleMesh load_mesh(const std::string& path, const MeshLoadOptions& options) 
   }
 
   if (extension == ".ply") require_ply_header_end(path);
+  if (extension == ".ply") require_ply_counts_fit(path, std::filesystem::file_size(path));
+  if (extension == ".off") require_off_counts_fit(path, std::filesystem::file_size(path));
 
   Assimp::Importer importer;
   // Validation and triangulation only: assimp's aiProcess_JoinIdenticalVertices silently merges a

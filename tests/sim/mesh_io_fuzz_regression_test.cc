@@ -62,5 +62,11 @@ TEST(MeshIoFuzzRegression, PlyWithGarbageAfterHeaderIsAnInputErrorAndReturns) {
   expect_input_error("ply_garbage_after_end_header_hang.ply");
 }
 
+// OFF whose header declares ~10^60 faces: assimp allocates the declared count up front (ASan:
+// out of memory asking for 30 GB); refused from the header before assimp reads the file.
+TEST(MeshIoFuzzRegression, OffWithHugeDeclaredCountIsAnInputError) {
+  expect_input_error("off_huge_face_count_oom.off");
+}
+
 }  // namespace
 }  // namespace usvs::sim

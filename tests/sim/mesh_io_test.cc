@@ -107,6 +107,26 @@ TEST_F(MeshIo, ObjObjectsAreConcatenatedAndWeldedIntoOneSurface) {
   EXPECT_NEAR(mesh.volume(), 1.0 / 6, 1e-7);
 }
 
+TEST_F(MeshIo, HeaderCountsThatCannotFitInTheFileAreRefusedBeforeParsing) {
+  // assimp allocates what an OFF or PLY header declares; a count beyond the file's bytes is an
+  // InputError naming the file, the header, the count and the file size.
+  const std::string off = write("huge.off", "OFF\n4 4000000000 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 1 2\n");
+  const std::string off_message = test::input_error_of([&] { load_mesh(off); });
+  EXPECT_NE(off_message.find(off), std::string::npos) << off_message;
+  EXPECT_NE(off_message.find("header = 4000000000 faces"), std::string::npos) << off_message;
+  EXPECT_NE(off_message.find("bytes"), std::string::npos) << off_message;
+
+  const std::string ply = write("huge.ply",
+                                "ply\nformat ascii 1.0\nelement vertex 99999999999999999999999\nproperty float x\n"
+                                "property float y\nproperty float z\nelement face 1\n"
+                                "property list uchar int vertex_indices\nend_header\n0 0 0\n3 0 0 0\n");
+  const std::string ply_message = test::input_error_of([&] { load_mesh(ply); });
+  EXPECT_NE(ply_message.find("vertex elements"), std::string::npos) << ply_message;
+
+  // The same headers with honest counts still load (the cube in OFF, by its own test).
+  EXPECT_EQ(load_mesh(write("cube.off", kOffCube)).faces.size(), 12u);
+}
+
 TEST_F(MeshIo, UppercaseExtensionIsAccepted) {
   EXPECT_EQ(load_mesh(write("TETRA.STL", ascii_stl_tetrahedron())).faces.size(), 4u);
 }
