@@ -32,7 +32,8 @@ servo::FeatureVector masked(const servo::FeatureVector& v, const servo::FeatureM
   return out;
 }
 
-double percentile(std::vector<double> v, double q) {
+// The q-th percentile (nearest rank) of v, reordering v.
+double percentile_in_place(std::vector<double>& v, double q) {
   if (v.empty()) return 0;
   const size_t k = static_cast<size_t>(std::lround(q * (v.size() - 1)));
   std::nth_element(v.begin(), v.begin() + k, v.end());
@@ -154,8 +155,8 @@ class Episode {
       if (out.polar.samples[k].valid && estimated[k].squaredNorm() > 0)
         negated_cosines.push_back(-servo::normal_cosine(estimated[k], out.polar.samples[k].surface_normal));
     if (!negated_cosines.empty()) {
-      out.normal_error_median_deg = kDegrees * std::acos(-percentile(negated_cosines, 0.5));
-      out.normal_error_p95_deg = kDegrees * std::acos(-percentile(negated_cosines, 0.95));
+      out.normal_error_median_deg = kDegrees * std::acos(-percentile_in_place(negated_cosines, 0.5));
+      out.normal_error_p95_deg = kDegrees * std::acos(-percentile_in_place(negated_cosines, 0.95));
     }
   }
 
@@ -171,10 +172,11 @@ class Episode {
 
   bool capture_target() {
     // s*: the mean over `desired_average_frames` images at rest, as a real system learns its
-    // target; L(s*) from the mesh normals (used by the desired and mean choices).
+    // target; L(s*) from the mesh normals (used by the desired and mean choices). The probe
+    // does not move: one full slice finds every component, the other images track it.
     servo::FeatureVector sum = servo::FeatureVector::Zero();
     for (int k = 0; k < config_.desired_average_frames; ++k) {
-      const Observation target = observe(false, model_free() ? Normals::none : Normals::mesh);
+      const Observation target = observe(k > 0, model_free() ? Normals::none : Normals::mesh);
       if (target.failure) {
         fail(*target.failure, "at the target pose: " + target.reason);
         return false;
@@ -333,8 +335,8 @@ class Episode {
         result_.reason = "iteration limit reached before convergence";
       }
     }
-    result_.normal_error_median_deg = percentile(normal_medians, 0.5);
-    result_.normal_error_p95_deg = percentile(normal_p95s, 0.5);
+    result_.normal_error_median_deg = percentile_in_place(normal_medians, 0.5);
+    result_.normal_error_p95_deg = percentile_in_place(normal_p95s, 0.5);
   }
 
   void finish(Clock::time_point t0) {

@@ -24,21 +24,21 @@ int PolarContour::valid_count() const {
 
 Contour PolarContour::polygon(const std::vector<Eigen::Vector3d>* vertex_normals) const {
   Contour c;
-  std::vector<Eigen::Vector3d> normals;
+  c.points.reserve(samples.size());
+  std::vector<Eigen::Vector3d> unit_normals;  // each end's normal made unit, so neither dominates
+  unit_normals.reserve(samples.size());
   for (size_t k = 0; k < samples.size(); ++k) {
     if (!samples[k].valid) continue;
     c.points.push_back(samples[k].point);
-    normals.push_back(vertex_normals ? (*vertex_normals)[k] : samples[k].surface_normal);
+    unit_normals.push_back((vertex_normals ? (*vertex_normals)[k] : samples[k].surface_normal).normalized());
   }
   const size_t n = c.points.size();
   c.normals.resize(n);
   for (size_t k = 0; k < n; ++k) {
-    // Normals of both ends, each made unit so that neither dominates; the sign is irrelevant to
-    // K (eq. 19) but the two ends must agree before they are averaged.
-    const Eigen::Vector3d a = normals[k].normalized();
-    Eigen::Vector3d b = normals[(k + 1) % n].normalized();
-    if (a.dot(b) < 0) b = -b;
-    c.normals[k] = a + b;
+    // The sign is irrelevant to K (eq. 19), but the two ends must agree before they are averaged.
+    const Eigen::Vector3d& a = unit_normals[k];
+    const Eigen::Vector3d& b = unit_normals[k + 1 == n ? 0 : k + 1];
+    c.normals[k] = a.dot(b) < 0 ? Eigen::Vector3d(a - b) : Eigen::Vector3d(a + b);
   }
   return c;
 }
@@ -64,44 +64,61 @@ PolarContour sample_polar(const Section& section, const PolarRays& rays) {
   out.centre = g;
   const double step = rays.step();
   std::vector<double> best_t(angle_count, -1);
+  auto cross = [](const Eigen::Vector2d& p, const Eigen::Vector2d& q) { return p.x() * q.y() - p.y() * q.x(); };
+  // Rays are counted on an unwrapped integer index j (angle j * step); ray j is ray j mod N.
+  auto ray_of = [angle_count](long j) {
+    const long k = j % angle_count;
+    return static_cast<int>(k < 0 ? k + angle_count : k);
+  };
+  // Ray k's crossing with segment a -> b (relative to g), kept if it is the outermost so far.
+  auto cross_ray = [&](int k, const Eigen::Vector2d& a, const Eigen::Vector2d& d, const Contour& c, size_t s) {
+    const Eigen::Vector2d& u = rays.direction(k);
+    // a + s d = t u: solve the 2x2 system by cross products.
+    const double denom = cross(d, u);
+    if (denom == 0) return;
+    const double t = cross(d, a) / denom;
+    if (t <= 0) return;
+    PolarSample& sample = out.samples[k];
+    ++sample.crossings;
+    if (t <= best_t[k]) return;
+    best_t[k] = t;
+    sample.valid = true;
+    sample.point = g + t * u;
+    sample.outward = Eigen::Vector2d(d.y(), -d.x()).normalized();
+    sample.surface_normal = c.normals.empty() ? Eigen::Vector3d::Zero() : c.normals[s];
+  };
   for (const Contour& c : section) {
     const size_t n = c.points.size();
     if (n == 0) continue;
-    // Each vertex's polar angle is computed once and carried to the next segment.
-    Eigen::Vector2d b = c.points[0] - g;
-    double tb = std::atan2(b.y(), b.x());
+    // Each segment a -> b crosses the rays whose angle lies in the swept interval [from, to)
+    // (half-open, so that a ray through a vertex is counted once). The index of the first ray
+    // at or after each vertex's angle is carried from segment to segment and moved by exact
+    // cross-product tests, so only the contour's first vertex needs an angle (atan2).
+    Eigen::Vector2d a = c.points[0] - g;
+    long first_at_or_after_a = static_cast<long>(std::ceil(std::atan2(a.y(), a.x()) / step));
     for (size_t s = 0; s < n; ++s) {
-      const Eigen::Vector2d a = b;
-      const double ta = tb;
-      b = c.points[(s + 1) % n] - g;
-      tb = std::atan2(b.y(), b.x());
-      // The signed angle the segment sweeps, in (-pi, pi]: both angles lie in (-pi, pi].
-      double sweep = tb - ta;
-      if (sweep > std::numbers::pi) sweep -= kTwoPi;
-      else if (sweep <= -std::numbers::pi) sweep += kTwoPi;
-      // Rays k with gamma_k in the swept interval [lo, hi) (half-open so that a ray through a
-      // vertex is counted once).
-      const double lo = sweep >= 0 ? ta : ta + sweep, hi = sweep >= 0 ? ta + sweep : ta;
-      const long k_begin = static_cast<long>(std::ceil(lo / step));
-      const long k_end = static_cast<long>(std::ceil(hi / step));
+      const Eigen::Vector2d b = c.points[s + 1 == n ? 0 : s + 1] - g;
       const Eigen::Vector2d d = b - a;
-      for (long kk = k_begin; kk < k_end; ++kk) {
-        const int k = static_cast<int>(((kk % angle_count) + angle_count) % angle_count);
-        const Eigen::Vector2d& u = rays.direction(k);
-        // a + s d = t u: solve the 2x2 system by cross products.
-        const double denom = d.x() * u.y() - d.y() * u.x();
-        if (denom == 0) continue;
-        const double t = (d.x() * a.y() - d.y() * a.x()) / denom;
-        if (t <= 0) continue;
-        PolarSample& sample = out.samples[k];
-        ++sample.crossings;
-        if (t <= best_t[k]) continue;
-        best_t[k] = t;
-        sample.valid = true;
-        sample.point = g + t * u;
-        sample.outward = Eigen::Vector2d(d.y(), -d.x()).normalized();
-        sample.surface_normal = c.normals.empty() ? Eigen::Vector3d::Zero() : c.normals[s];
+      const double turn = cross(a, b);
+      long j = first_at_or_after_a;
+      if (turn > 0 || (turn == 0 && a.dot(b) < 0)) {
+        // Counter-clockwise: rays from a's index while their angle is before b's.
+        for (int guard = 0; guard < angle_count && cross(rays.direction(ray_of(j)), b) > 0; ++guard, ++j)
+          cross_ray(ray_of(j), a, d, c, s);
+      } else if (turn < 0) {
+        // Clockwise (the section is not star-shaped here): rays at or after b, before a.
+        auto at_or_after_b = [&](long r) {
+          const Eigen::Vector2d& u = rays.direction(ray_of(r));
+          const double side = cross(b, u);
+          return side > 0 || (side == 0 && b.dot(u) > 0);
+        };
+        for (int guard = 0; guard < angle_count && at_or_after_b(j - 1); ++guard) {
+          --j;
+          cross_ray(ray_of(j), a, d, c, s);
+        }
       }
+      first_at_or_after_a = j;
+      a = b;
     }
   }
   for (const auto& s : out.samples)

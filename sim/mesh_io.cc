@@ -139,12 +139,12 @@ TriangleMesh load_mesh(const std::string& path, const MeshLoadOptions& options) 
   if (extension == ".off") require_off_counts_fit(path, std::filesystem::file_size(path));
 
   Assimp::Importer importer;
-  // Validation and triangulation only: assimp's aiProcess_JoinIdenticalVertices silently merges a
-  // NaN vertex into a finite one, hiding the defect, so vertices are checked raw and welded by
-  // weld_vertices; no other step is wanted either, since any could move or remove geometry.
-  // Validation must come first: fuzzing found OFF files whose garbled faces (null index lists)
-  // make Triangulate assert or crash; validated, they are refused as a null scene.
-  const aiScene* scene = importer.ReadFile(path, aiProcess_ValidateDataStructure | aiProcess_Triangulate);
+  // Validation only: assimp's aiProcess_JoinIdenticalVertices silently merges a NaN vertex into a
+  // finite one, hiding the defect, so vertices are checked raw and welded by weld_vertices; no
+  // other step is wanted either, since any could move or remove geometry. Polygons are split
+  // here, not by aiProcess_Triangulate: fuzzing found OFF and PLY faces (NUL bytes, a letter for
+  // the index count) that validation passes and that make Triangulate abort on an assertion.
+  const aiScene* scene = importer.ReadFile(path, aiProcess_ValidateDataStructure);
   if (scene == nullptr) {
     // Validation refuses a scene with no geometry; say so as plainly as for any empty mesh.
     if (std::string(importer.GetErrorString()).find("contains no vertices") != std::string::npos)
@@ -163,13 +163,23 @@ TriangleMesh load_mesh(const std::string& path, const MeshLoadOptions& options) 
                                  options.scale * static_cast<double>(p.y),
                                  options.scale * static_cast<double>(p.z));
     }
-    // Points and lines (which Triangulate leaves alone) bound no volume and are ignored.
+    // Points and lines bound no volume and are ignored. A polygon is split into the fan of
+    // triangles (0, k, k + 1) around its first vertex: exact for convex faces (the quads and
+    // n-gons mesh tools write); a concave face would need ear clipping.
     for (unsigned f = 0; f < part.mNumFaces; ++f) {
       const aiFace& face = part.mFaces[f];
-      if (face.mNumIndices != 3) continue;
-      mesh.faces.push_back({offset + static_cast<int>(face.mIndices[0]),
-                            offset + static_cast<int>(face.mIndices[1]),
-                            offset + static_cast<int>(face.mIndices[2])});
+      if (face.mNumIndices < 3 || face.mIndices == nullptr) continue;
+      for (unsigned k = 0; k < face.mNumIndices; ++k) {
+        if (face.mIndices[k] >= part.mNumVertices) {
+          throw InputError(path, "face " + std::to_string(f), "vertex index " + std::to_string(face.mIndices[k]),
+                           "indices below the " + std::to_string(part.mNumVertices) + " vertices");
+        }
+      }
+      for (unsigned k = 1; k + 1 < face.mNumIndices; ++k) {
+        mesh.faces.push_back({offset + static_cast<int>(face.mIndices[0]),
+                              offset + static_cast<int>(face.mIndices[k]),
+                              offset + static_cast<int>(face.mIndices[k + 1])});
+      }
     }
   }
   if (mesh.faces.empty()) throw InputError(path, "faces", "0", no_faces_expected);

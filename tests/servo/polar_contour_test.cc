@@ -23,6 +23,71 @@ Contour ellipse(double a, double b, Eigen::Vector2d c, int n = 2000) {
   return out;
 }
 
+// Every ray against every segment: crossings with t > 0 and the segment parameter in [0, 1).
+PolarContour brute_force_polar(const Section& section, int n) {
+  const Eigen::Vector3d m = area_moments(section);
+  const Eigen::Vector2d g(m[1] / m[0], m[2] / m[0]);
+  PolarContour out;
+  out.centre = g;
+  out.samples.assign(n, PolarSample{});
+  for (int k = 0; k < n; ++k) {
+    const Eigen::Vector2d u(std::cos(2 * std::numbers::pi * k / n), std::sin(2 * std::numbers::pi * k / n));
+    double best = -1;
+    for (const Contour& c : section)
+      for (size_t s = 0; s < c.points.size(); ++s) {
+        const Eigen::Vector2d a = c.points[s] - g, d = c.points[(s + 1) % c.points.size()] - c.points[s];
+        const double denom = d.x() * u.y() - d.y() * u.x();
+        if (denom == 0) continue;
+        const double t = (d.x() * a.y() - d.y() * a.x()) / denom;
+        const double along = (u.x() * a.y() - u.y() * a.x()) / denom;  // a + along d = t u
+        if (t <= 0 || along < 0 || along >= 1) continue;
+        ++out.samples[k].crossings;
+        if (t > best) best = t, out.samples[k].valid = true, out.samples[k].point = g + t * u;
+      }
+  }
+  return out;
+}
+
+TEST(PolarContour, SweepMatchesEveryRayAgainstEverySegment) {
+  // Random star-shaped and notched (non-star-shaped) polygons, with a hole: the angular sweep
+  // finds the same crossings, counts and outermost points as the brute force.
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> uniform(0.0, 1.0);
+  for (int trial = 0; trial < 20; ++trial) {
+    Contour outer, hole;
+    const int points = 40 + trial * 13;
+    const double notch = trial % 2 ? 0.7 : 0.0;  // odd trials fold back on themselves
+    for (int k = 0; k < points; ++k) {
+      const double t = 2 * std::numbers::pi * (k + 0.3 * uniform(rng)) / points;
+      const double r = 0.02 * (1 + 0.25 * std::sin(3 * t + trial)) * (1 - notch * std::exp(-20 * std::pow(t - 2.0, 2)));
+      const double bend = notch * 1.2 * std::exp(-20 * std::pow(t - 2.0, 2));
+      outer.points.emplace_back(r * std::cos(t + bend), 0.05 + r * std::sin(t + bend));
+      outer.normals.emplace_back(1, 0, 1);
+    }
+    for (int k = 0; k < 17; ++k) {
+      const double t = -2 * std::numbers::pi * k / 17;  // clockwise
+      hole.points.emplace_back(0.004 + 0.003 * std::cos(t), 0.052 + 0.002 * std::sin(t));
+      hole.normals.emplace_back(1, 0, 1);
+    }
+    const Section section = trial % 3 ? Section{outer, hole} : Section{outer};
+    const int n = trial % 4 ? 360 : 97;
+    const PolarContour sweep = sample_polar(section, n), brute = brute_force_polar(section, n);
+    ASSERT_EQ(sweep.samples.size(), brute.samples.size());
+    int multiple = 0;
+    for (int k = 0; k < n; ++k) {
+      EXPECT_EQ(sweep.samples[k].crossings, brute.samples[k].crossings) << "trial " << trial << " ray " << k;
+      ASSERT_EQ(sweep.samples[k].valid, brute.samples[k].valid) << "trial " << trial << " ray " << k;
+      multiple += brute.samples[k].crossings > 1;
+      if (!brute.samples[k].valid) continue;
+      EXPECT_LT((sweep.samples[k].point - brute.samples[k].point).norm(), 1e-12) << "trial " << trial << " ray " << k;
+    }
+    // The hole and the notches make rays cross more than once: the cases the sweep must get right.
+    if (trial % 2 || trial % 3) {
+      EXPECT_GT(multiple, 0) << "trial " << trial;
+    }
+  }
+}
+
 TEST(PolarContour, RaysHitTheEllipseAtItsPolarRadius) {
   const Eigen::Vector2d c(0.004, 0.06);
   const PolarContour p = sample_polar({ellipse(0.02, 0.01, c)}, 360);

@@ -68,5 +68,11 @@ TEST(MeshIoFuzzRegression, OffWithHugeDeclaredCountIsAnInputError) {
   expect_input_error("off_huge_face_count_oom.off");
 }
 
+// PLY whose face line reads "s 0 3 2" (a letter for the index count): validation passes it and
+// aiProcess_Triangulate aborts (TriangulateProcess.cpp:238), so polygons are split by usvs.
+TEST(MeshIoFuzzRegression, PlyWithALetterForTheIndexCountIsAnInputError) {
+  expect_input_error("ply_letter_index_count_triangulate_assert.ply");
+}
+
 }  // namespace
 }  // namespace usvs::sim
