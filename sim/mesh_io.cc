@@ -88,21 +88,34 @@ static bool parse_count(const std::string& token, unsigned long long& out) {
 }
 
 static void require_off_counts_fit(const std::string& path, std::uintmax_t file_size) {
+  // The counts follow the OFF keyword, on its line or the next non-comment one; assimp reads
+  // them even when glued to the keyword ("OFF2222 1999..." found by fuzzing), so every run of
+  // digits after the keyword counts, whatever separates them.
   std::ifstream in(path, std::ios::binary);
-  std::vector<std::string> tokens;  // the header keyword's line onwards, comments dropped
+  std::vector<unsigned long long> counts;
+  bool keyword_seen = false;
   std::string line;
-  for (int lines = 0; lines < 100 && tokens.size() < 3 && std::getline(in, line); ++lines) {
+  for (int lines = 0; lines < 100 && counts.size() < 2 && std::getline(in, line); ++lines) {
     line = line.substr(0, line.find('#'));
-    std::istringstream words(line);
-    for (std::string w; words >> w;) {
-      if (tokens.empty() && w.find("OFF") != std::string::npos) continue;  // OFF, COFF, NOFF, 3OFF...
-      tokens.push_back(w);
+    size_t from = 0;
+    if (!keyword_seen) {
+      const size_t keyword = line.find("OFF");
+      if (keyword == std::string::npos) continue;
+      keyword_seen = true;
+      from = keyword + 3;
+    }
+    for (size_t i = from; i < line.size() && counts.size() < 2;) {
+      if (!std::isdigit(static_cast<unsigned char>(line[i]))) { ++i; continue; }
+      size_t j = i;
+      while (j < line.size() && std::isdigit(static_cast<unsigned char>(line[j]))) ++j;
+      unsigned long long value = 0;
+      parse_count(line.substr(i, j - i), value);
+      counts.push_back(value);
+      i = j;
     }
   }
-  unsigned long long vertices = 0, faces = 0;
-  if (tokens.size() < 2 || !parse_count(tokens[0], vertices) || !parse_count(tokens[1], faces)) return;
-  require_counts_fit(path, "vertices", vertices, 6, file_size);
-  require_counts_fit(path, "faces", faces, 8, file_size);
+  if (counts.size() > 0) require_counts_fit(path, "vertices", counts[0], 6, file_size);
+  if (counts.size() > 1) require_counts_fit(path, "faces", counts[1], 8, file_size);
 }
 
 static void require_ply_counts_fit(const std::string& path, std::uintmax_t file_size) {

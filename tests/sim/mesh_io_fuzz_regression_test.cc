@@ -68,6 +68,12 @@ TEST(MeshIoFuzzRegression, OffWithHugeDeclaredCountIsAnInputError) {
   expect_input_error("off_huge_face_count_oom.off");
 }
 
+// The same with the counts glued to the keyword ("OFF2222 1999...922"): assimp reads them all
+// the same and allocated 64 GB.
+TEST(MeshIoFuzzRegression, OffWithCountsGluedToTheKeywordIsAnInputError) {
+  expect_input_error("off_counts_glued_to_keyword_oom.off");
+}
+
 // PLY whose face line reads "s 0 3 2" (a letter for the index count): validation passes it and
 // aiProcess_Triangulate aborts (TriangulateProcess.cpp:238), so polygons are split by usvs.
 TEST(MeshIoFuzzRegression, PlyWithALetterForTheIndexCountIsAnInputError) {
