@@ -88,21 +88,22 @@ static bool parse_count(const std::string& token, unsigned long long& out) {
 }
 
 static void require_off_counts_fit(const std::string& path, std::uintmax_t file_size) {
-  // The counts follow the OFF keyword, on its line or the next non-comment one; assimp reads
-  // them even when glued to the keyword ("OFF2222 1999..." found by fuzzing), so every run of
-  // digits after the keyword counts, whatever separates them.
+  // The counts follow the OFF keyword, on its line or the next non-comment one. assimp reads
+  // them even glued to the keyword ("OFF2222 1999...") and without any keyword at all (a .off
+  // starting "22224444444444 22223"), both found by fuzzing: so every run of digits after the
+  // keyword, or from the first non-blank line when there is none, counts.
   std::ifstream in(path, std::ios::binary);
   std::vector<unsigned long long> counts;
-  bool keyword_seen = false;
+  bool header_seen = false;
   std::string line;
   for (int lines = 0; lines < 100 && counts.size() < 2 && std::getline(in, line); ++lines) {
     line = line.substr(0, line.find('#'));
     size_t from = 0;
-    if (!keyword_seen) {
+    if (!header_seen) {
+      if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+      header_seen = true;
       const size_t keyword = line.find("OFF");
-      if (keyword == std::string::npos) continue;
-      keyword_seen = true;
-      from = keyword + 3;
+      if (keyword != std::string::npos) from = keyword + 3;
     }
     for (size_t i = from; i < line.size() && counts.size() < 2;) {
       if (!std::isdigit(static_cast<unsigned char>(line[i]))) { ++i; continue; }

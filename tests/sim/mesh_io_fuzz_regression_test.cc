@@ -74,6 +74,12 @@ TEST(MeshIoFuzzRegression, OffWithCountsGluedToTheKeywordIsAnInputError) {
   expect_input_error("off_counts_glued_to_keyword_oom.off");
 }
 
+// And with no OFF keyword at all ("22224444444444 22223 2"): assimp takes the first line as the
+// counts and asked for 27 GB.
+TEST(MeshIoFuzzRegression, OffWithoutKeywordAndAHugeCountIsAnInputError) {
+  expect_input_error("off_without_keyword_huge_count_oom.off");
+}
+
 // PLY whose face line reads "s 0 3 2" (a letter for the index count): validation passes it and
 // aiProcess_Triangulate aborts (TriangulateProcess.cpp:238), so polygons are split by usvs.
 TEST(MeshIoFuzzRegression, PlyWithALetterForTheIndexCountIsAnInputError) {
