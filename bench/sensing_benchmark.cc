@@ -5,6 +5,8 @@
 //   BM_SliceTracked/<faces>          MeshSlicer::slice_near from the previous frame's cut
 //   BM_MomentsAndL/<faces>           servo::measure_section on a precomputed section
 //   BM_FullSensing/<faces>           slice_near + measure_section: one servo frame
+//   BM_PolarSensing/<faces>          slice_near + 360-ray polar sampling + moments and L of the
+//                                    sampled polygon: the model-free frame without its estimator
 //   BM_CgalPolygonMeshSlicer/<faces> CGAL::Polygon_mesh_slicer (own AABB tree, built once)
 //   BM_VtkPlaneCutter/<faces>        vtkPlaneCutter, only when VTK's headers are found
 //
@@ -27,6 +29,7 @@
 #include <vector>
 
 #include "servo/measurement.h"
+#include "servo/polar_contour.h"
 #include "servo/se3.h"
 #include "sim/mesh.h"
 #include "sim/mesh_shapes.h"
@@ -266,6 +269,25 @@ void BM_VtkPlaneCutter(benchmark::State& state) {
 }
 #endif
 
+void BM_PolarSensing(benchmark::State& state) {
+  Model& m = model(static_cast<int>(state.range(0)));
+  const usvs::servo::PolarRays rays(360);
+  double segments = 0, contours = 0;
+  PlaneSection previous = m.section;
+  int k = 1;
+  for (auto _ : state) {
+    PlaneSection s = m.slicer.slice_near(m.poses[k], previous);
+    const usvs::servo::PolarContour polar = usvs::servo::sample_polar(s.contours, rays);
+    const auto measurement = usvs::servo::measure_section({polar.polygon()});
+    benchmark::DoNotOptimize(measurement.L.data());
+    segments += s.segment_count();
+    contours += static_cast<double>(s.contours.size());
+    previous = std::move(s);
+    k = (k + 1) % kPoses;
+  }
+  common_counters(state, m, segments, contours);
+}
+
 void sizes(benchmark::internal::Benchmark* b) {
   b->Arg(5'000)->Arg(50'000)->Arg(500'000)->Unit(benchmark::kMicrosecond);
 }
@@ -274,6 +296,7 @@ BENCHMARK(BM_SliceFull)->Apply(sizes);
 BENCHMARK(BM_SliceTracked)->Apply(sizes);
 BENCHMARK(BM_MomentsAndL)->Apply(sizes);
 BENCHMARK(BM_FullSensing)->Apply(sizes);
+BENCHMARK(BM_PolarSensing)->Apply(sizes);
 BENCHMARK(BM_CgalPolygonMeshSlicer)->Apply(sizes);
 #ifdef USVS_HAVE_VTK
 BENCHMARK(BM_VtkPlaneCutter)->Apply(sizes);

@@ -16,6 +16,8 @@
 #include "servo/se3.h"
 #include "sim/input_error.h"
 
+#include "tests/test_support.h"
+
 namespace usvs::bench {
 namespace {
 
@@ -35,23 +37,6 @@ std::string temp_dir(const std::string& name) {
   const std::string dir = testing::TempDir() + "/episode_video_" + name;
   fs::remove_all(dir);
   return dir;
-}
-
-bool have_ffmpeg() {
-  return !sim::find_executable("ffmpeg").empty() && !sim::find_executable("ffprobe").empty();
-}
-
-// ffprobe's codec,width,height,pix_fmt,frames of the first video stream.
-[[maybe_unused]] std::string probe(const std::string& path) {
-  const std::string command = "ffprobe -v error -select_streams v:0 -count_frames -show_entries "
-                              "stream=codec_name,width,height,pix_fmt,nb_read_frames -of csv=p=0 '" +
-                              path + "' 2>&1";
-  std::unique_ptr<FILE, int (*)(FILE*)> pipe(popen(command.c_str(), "r"), &pclose);
-  std::string out;
-  std::array<char, 256> buffer;
-  while (pipe && fgets(buffer.data(), buffer.size(), pipe.get())) out += buffer.data();
-  while (!out.empty() && (out.back() == '\n' || out.back() == '\r')) out.pop_back();
-  return out;
 }
 
 VideoOptions small(int width = 160, int height = 120) {
@@ -137,7 +122,7 @@ TEST(EpisodeVideo, FramesSampleTheTraceInSimulatedTime) {
 
 #ifndef USVS_HAS_OSMESA
 TEST(EpisodeVideo, WithoutOsmesaFailsClearlyAfterTheResultsAreWritten) {
-  if (!have_ffmpeg()) GTEST_SKIP() << "no ffmpeg";
+  if (!test::have_ffmpeg()) GTEST_SKIP() << "no ffmpeg";
   const std::string dir = temp_dir("no_osmesa");
   EXPECT_THROW(write_episode_and_video(dir, episode().result, episode().model, dir + "/video.mp4", small()),
                sim::RenderUnavailable);
@@ -147,7 +132,7 @@ TEST(EpisodeVideo, WithoutOsmesaFailsClearlyAfterTheResultsAreWritten) {
 #else
 
 TEST(EpisodeVideo, WritesOneH264FramePerTraceRow) {
-  if (!have_ffmpeg()) GTEST_SKIP() << "no ffmpeg";
+  if (!test::have_ffmpeg()) GTEST_SKIP() << "no ffmpeg";
   const auto& e = episode();
   ASSERT_GE(e.result.trace.size(), 20u);
   const std::string dir = temp_dir("h264");
@@ -156,18 +141,18 @@ TEST(EpisodeVideo, WritesOneH264FramePerTraceRow) {
   EXPECT_EQ(report.frames, rows);
   EXPECT_EQ(report.rows, rows);
   EXPECT_GT(report.frames_per_second(), 0);
-  EXPECT_EQ(probe(dir + "/episode.mp4"), "h264,320,180,yuv420p," + std::to_string(rows));
+  EXPECT_EQ(test::probe_video(dir + "/episode.mp4"), "h264,320,180,yuv420p," + std::to_string(rows));
 }
 
 TEST(EpisodeVideo, FrameRateSetsTheFrameCountOfTheFile) {
-  if (!have_ffmpeg()) GTEST_SKIP() << "no ffmpeg";
+  if (!test::have_ffmpeg()) GTEST_SKIP() << "no ffmpeg";
   const auto& e = episode();
   const int rows = static_cast<int>(e.result.trace.size());
   VideoOptions fast = small();
   fast.fps = 50;  // twice the 25 Hz servo rate: every row twice, real time
   const std::string dir = temp_dir("fps50");
   write_episode_video(e.model, e.result.trace, dir + "/fast.mp4", fast);
-  EXPECT_EQ(probe(dir + "/fast.mp4"), "h264,160,120,yuv420p," + std::to_string(2 * rows));
+  EXPECT_EQ(test::probe_video(dir + "/fast.mp4"), "h264,160,120,yuv420p," + std::to_string(2 * rows));
 }
 
 TEST(EpisodeVideo, UltrasoundPanelShowsGreenCurrentAndRedDesiredContours) {
@@ -248,14 +233,14 @@ TEST(EpisodeVideo, MissingFfmpegFailsClearlyAfterTheResultsAreWritten) {
 }
 
 TEST(EpisodeVideo, RendersASavedEpisodeAsTheEpisodeInMemory) {
-  if (!have_ffmpeg()) GTEST_SKIP() << "no ffmpeg";
+  if (!test::have_ffmpeg()) GTEST_SKIP() << "no ffmpeg";
   const auto& e = episode();
   const std::string dir = temp_dir("saved");
   write_episode(dir, e.result, e.model.config);
   const VideoReport report = render_saved_episode(dir, dir + "/replay.mp4", small(), dir + "/still.png", 5);
   const int rows = static_cast<int>(e.result.trace.size());
   EXPECT_EQ(report.frames, rows);
-  EXPECT_EQ(probe(dir + "/replay.mp4"), "h264,160,120,yuv420p," + std::to_string(rows));
+  EXPECT_EQ(test::probe_video(dir + "/replay.mp4"), "h264,160,120,yuv420p," + std::to_string(rows));
   EXPECT_TRUE(fs::exists(dir + "/still.png"));
 
   // The trace and scene read back give the very frame the in-memory episode gives.

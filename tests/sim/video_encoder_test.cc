@@ -8,21 +8,10 @@
 #include <memory>
 #include <string>
 
+#include "tests/test_support.h"
+
 namespace usvs::sim {
 namespace {
-
-// ffprobe's answer for the first video stream: codec,width,height,pix_fmt,frames.
-std::string probe(const std::string& path) {
-  const std::string command = "ffprobe -v error -select_streams v:0 -count_frames -show_entries "
-                              "stream=codec_name,width,height,pix_fmt,nb_read_frames -of csv=p=0 '" +
-                              path + "' 2>&1";
-  std::unique_ptr<FILE, int (*)(FILE*)> pipe(popen(command.c_str(), "r"), &pclose);
-  std::string out;
-  std::array<char, 256> buffer;
-  while (pipe && fgets(buffer.data(), buffer.size(), pipe.get())) out += buffer.data();
-  while (!out.empty() && (out.back() == '\n' || out.back() == '\r')) out.pop_back();
-  return out;
-}
 
 TEST(VideoEncoder, FindsExecutablesOnPath) {
   EXPECT_FALSE(find_executable("sh").empty());
@@ -64,7 +53,7 @@ TEST(VideoEncoder, AnEncoderThatDiesIsAnErrorNotASignal) {
 }
 
 TEST(VideoEncoder, WritesH264InYuv420p) {
-  if (find_executable("ffmpeg").empty() || find_executable("ffprobe").empty()) GTEST_SKIP() << "no ffmpeg";
+  if (!test::have_ffmpeg()) GTEST_SKIP() << "no ffmpeg";
   const std::string path = testing::TempDir() + "/video_encoder_test.mp4";
   {
     VideoEncoder encoder(path, 64, 48, 25);
@@ -77,7 +66,7 @@ TEST(VideoEncoder, WritesH264InYuv420p) {
     EXPECT_THROW(encoder.write(RgbImage(32, 48)), std::invalid_argument);
     encoder.finish();
   }
-  EXPECT_EQ(probe(path), "h264,64,48,yuv420p,12");
+  EXPECT_EQ(test::probe_video(path), "h264,64,48,yuv420p,12");
   std::filesystem::remove(path);
 }
 
