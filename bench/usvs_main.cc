@@ -192,10 +192,10 @@ int main(int argc, char** argv) {
   int search_top = 10;
   auto* search = app.add_subcommand("target-search", "Rank candidate target poses of a scene by the pose noise one noisy image gives (L^-1 of the feature noise)");
   search->add_option("scene", search_scene, "Scene name or file (its object, sensing noise and move-away)");
-  search->add_option("--candidates", search_options.candidates, "Candidate planes to draw")->check(CLI::PositiveNumber);
+  search->add_option("--candidates", search_options.candidates, "Candidate planes to draw")->check(CLI::Range(1, 100000000));
   search->add_option("--seed", search_options.seed, "Seed of the candidate and noise draws");
   search->add_option("--images", search_options.noise_images, "Noisy images per candidate")->check(CLI::Range(2, 100000));
-  search->add_option("--top", search_top, "Candidates to print");
+  search->add_option("--top", search_top, "Candidates to print")->check(CLI::Range(0, 1000000));
   search->add_option("--set", search_overrides, "Override a scene field: key=value");
 
   CLI11_PARSE(app, argc, argv);
