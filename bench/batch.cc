@@ -200,15 +200,7 @@ std::string TrialRunner::world_key(const SceneConfig& config) {
 }
 
 TrialRow TrialRunner::row(long job, const SceneConfig& config, const EpisodeResult& result) const {
-  TrialRow r;
-  const JobKey key = suite_.job_key(job);
-  r.job = job;
-  r.trial = key.trial;
-  r.seed = trial_seed(suite_.seed, key.trial);
-  r.scene = suite_.scenes[key.scene];
-  r.method = suite_.methods[key.method].name;
-  r.level = key.level;
-  for (const nlohmann::json& v : suite_.sweep_values(key.sweep_cell)) r.sweep.push_back(sweep_text(v));
+  TrialRow r = job_row(suite_, job);
   const Eigen::Isometry3d offset =
       config.start_mode == StartMode::offset
           ? config.start_offset

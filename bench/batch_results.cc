@@ -128,6 +128,19 @@ std::string sweep_text(const nlohmann::json& value) {
   return value.is_string() ? value.get<std::string>() : value.dump();
 }
 
+TrialRow job_row(const Suite& suite, long job) {
+  TrialRow r;
+  const JobKey key = suite.job_key(job);
+  r.job = job;
+  r.trial = key.trial;
+  r.seed = trial_seed(suite.seed, key.trial);
+  r.scene = suite.scenes[key.scene];
+  r.method = suite.methods[key.method].name;
+  r.level = key.level;
+  for (const nlohmann::json& v : suite.sweep_values(key.sweep_cell)) r.sweep.push_back(sweep_text(v));
+  return r;
+}
+
 std::string results_header(const Suite& suite) {
   std::string h = "job,trial,seed,scene,method,level";
   for (const SuiteSweep& s : suite.sweeps) put_text(h, s.key);

@@ -52,6 +52,10 @@ struct TrialRow {
 // A sweep value as written in its results.csv column.
 std::string sweep_text(const nlohmann::json& value);
 
+// The row of job `job` with its identity filled in from the suite (job, trial, seed, scene,
+// method, level, sweep values) and every outcome column at its default.
+TrialRow job_row(const Suite& suite, long job);
+
 std::string results_header(const Suite& suite);  // without the newline
 std::string format_row(const TrialRow& row);     // without the newline
 // Parses one line (no newline) of a results.csv of `suite`; throws InputError naming

@@ -133,7 +133,7 @@ class Episode {
     out.polar = servo::sample_polar(out.section.contours, rays_);
     if (!out.polar.star_shaped) ++result_.non_star_frames;
     noise_.apply(out.polar);
-    servo::smooth_polar(out.polar, config_.smoothing_half_window);
+    servo::smooth_polar(out.polar, rays_, config_.smoothing_half_window);
     if (out.polar.valid_count() < 3) {
       out.failure = EpisodeStatus::target_lost;
       out.reason = "fewer than three contour points were seen";

@@ -170,13 +170,16 @@ void BM_SliceFull(benchmark::State& state) {
   common_counters(state, m, segments, contours);
 }
 
-void BM_SliceTracked(benchmark::State& state) {
-  Model& m = model(static_cast<int>(state.range(0)));
+// Runs the closed trajectory frame by frame, each frame's cut tracked from the previous one,
+// calling measure(section) on every cut; counts the segments and contours seen.
+template <class Measure>
+void track_trajectory(benchmark::State& state, Model& m, Measure measure) {
   double segments = 0, contours = 0;
   PlaneSection previous = m.section;
   int k = 1;
   for (auto _ : state) {
     PlaneSection s = m.slicer.slice_near(m.poses[k], previous);
+    measure(s);
     segments += s.segment_count();
     contours += static_cast<double>(s.contours.size());
     previous = std::move(s);
@@ -184,6 +187,11 @@ void BM_SliceTracked(benchmark::State& state) {
     k = (k + 1) % kPoses;
   }
   common_counters(state, m, segments, contours);
+}
+
+void BM_SliceTracked(benchmark::State& state) {
+  Model& m = model(static_cast<int>(state.range(0)));
+  track_trajectory(state, m, [](const PlaneSection&) {});
   state.counters["step_mm"] = m.step_mm;
   state.counters["step_mrad"] = m.step_mrad;
   state.counters["mismatch"] = m.tracked_mismatches;
@@ -200,20 +208,10 @@ void BM_MomentsAndL(benchmark::State& state) {
 }
 
 void BM_FullSensing(benchmark::State& state) {
-  Model& m = model(static_cast<int>(state.range(0)));
-  double segments = 0, contours = 0;
-  PlaneSection previous = m.section;
-  int k = 1;
-  for (auto _ : state) {
-    PlaneSection s = m.slicer.slice_near(m.poses[k], previous);
+  track_trajectory(state, model(static_cast<int>(state.range(0))), [](const PlaneSection& s) {
     const auto measurement = usvs::servo::measure_section(s.contours);
     benchmark::DoNotOptimize(measurement.L.data());
-    segments += s.segment_count();
-    contours += static_cast<double>(s.contours.size());
-    previous = std::move(s);
-    k = (k + 1) % kPoses;
-  }
-  common_counters(state, m, segments, contours);
+  });
 }
 
 void BM_CgalPolygonMeshSlicer(benchmark::State& state) {
@@ -270,22 +268,12 @@ void BM_VtkPlaneCutter(benchmark::State& state) {
 #endif
 
 void BM_PolarSensing(benchmark::State& state) {
-  Model& m = model(static_cast<int>(state.range(0)));
   const usvs::servo::PolarRays rays(360);
-  double segments = 0, contours = 0;
-  PlaneSection previous = m.section;
-  int k = 1;
-  for (auto _ : state) {
-    PlaneSection s = m.slicer.slice_near(m.poses[k], previous);
+  track_trajectory(state, model(static_cast<int>(state.range(0))), [&](const PlaneSection& s) {
     const usvs::servo::PolarContour polar = usvs::servo::sample_polar(s.contours, rays);
     const auto measurement = usvs::servo::measure_section({polar.polygon()});
     benchmark::DoNotOptimize(measurement.L.data());
-    segments += s.segment_count();
-    contours += static_cast<double>(s.contours.size());
-    previous = std::move(s);
-    k = (k + 1) % kPoses;
-  }
-  common_counters(state, m, segments, contours);
+  });
 }
 
 void sizes(benchmark::internal::Benchmark* b) {

@@ -48,6 +48,21 @@ Matrix6d choose_interaction(InteractionChoice choice, const Matrix6d& L_current,
   return L_current;
 }
 
+Vector6d minimum_norm_solution(const Matrix6d& L, const FeatureMask& mask, const FeatureVector& error) {
+  // L L^T is invertible on the selected rows (full rank); a unit diagonal on the unselected
+  // rows, whose error is zeroed, makes the 6 x 6 system block-diagonal and solvable in one
+  // fixed-size factorization, with y = 0 on those rows.
+  const Matrix6d A = zero_unselected_rows(L, mask);
+  FeatureVector e = error;
+  Matrix6d AAt = A * A.transpose();
+  for (int k = 0; k < kFeatureCount; ++k) {
+    if (mask[k]) continue;
+    e[k] = 0;
+    AAt(k, k) = 1;
+  }
+  return A.transpose() * AAt.ldlt().solve(e);
+}
+
 Eigen::VectorXd scaled_singular_values(const Matrix6d& L, const FeatureMask& mask,
                                        double rotation_length) {
   // The singular values of A are the square roots of the eigenvalues of A A^T (a symmetric
@@ -76,20 +91,8 @@ ControlCommand velocity_command(const Matrix6d& L_hat, const FeatureVector& erro
     out.singular = true;
     return out;
   }
-  // v = -lambda L^+ e with the paper's L^+ = L^T (L L^T)^-1 over the selected rows (L^-1 for
-  // six): the minimum-norm solution of L v = e in the plain metric of (m/s, rad/s).
-  // The selected rows have full rank (the singular-value test above), so L L^T is invertible on
-  // them; a unit diagonal on the unselected rows (whose error is zeroed) makes the 6 x 6 system
-  // block-diagonal and solvable in one fixed-size factorization, with y = 0 on those rows.
-  const Matrix6d A = zero_unselected_rows(L_hat, p.features);
-  FeatureVector e = error;
-  Matrix6d AAt = A * A.transpose();
-  for (int k = 0; k < kFeatureCount; ++k) {
-    if (p.features[k]) continue;
-    e[k] = 0;
-    AAt(k, k) = 1;
-  }
-  out.velocity = -p.gain * (A.transpose() * AAt.ldlt().solve(e));
+  // v = -lambda L^+ e: the minimum-norm solution in the plain metric of (m/s, rad/s).
+  out.velocity = -p.gain * minimum_norm_solution(L_hat, p.features, error);
   return out;
 }
 

@@ -45,6 +45,11 @@ ControlCommand velocity_command(const Matrix6d& L_hat, const FeatureVector& erro
                                 const ControlLawParameters& parameters);
 
 // Singular values (descending) of the rows of `mask` of L with rotation columns scaled.
+// The paper's minimum-norm solution of L v = e over the selected rows, v = L^T (L L^T)^-1 e
+// (L^-1 e for six features); unselected rows of L and e are ignored. The selected rows must
+// have full rank (velocity_command checks it through the singular values first).
+Vector6d minimum_norm_solution(const Matrix6d& L, const FeatureMask& mask, const FeatureVector& e);
+
 Eigen::VectorXd scaled_singular_values(const Matrix6d& L, const FeatureMask& mask,
                                        double rotation_length);
 

@@ -57,7 +57,6 @@ PolarContour sample_polar(const Section& section, const PolarRays& rays) {
   const int angle_count = rays.count();
   PolarContour out;
   out.samples.assign(angle_count, PolarSample{});
-  for (int k = 0; k < angle_count; ++k) out.samples[k].direction = rays.direction(k);
   const Eigen::Vector3d m = area_moments(section);
   if (!(m[0] > 0)) return out;
   const Eigen::Vector2d g(m[1] / m[0], m[2] / m[0]);
@@ -144,17 +143,21 @@ Eigen::Vector3d polar_tangent(const PolarContour& contour, int k) {
   return Eigen::Vector3d(d.x(), d.y(), 0);
 }
 
-void smooth_polar(PolarContour& contour, int half_window) {
+void smooth_polar(PolarContour& contour, const PolarRays& rays, int half_window) {
   if (half_window <= 0) return;
   const int n = static_cast<int>(contour.samples.size());
-  const double step = kTwoPi / n;
+  if (rays.count() != n) {
+    throw std::invalid_argument("smooth_polar: " + std::to_string(n) + " samples but " +
+                                std::to_string(rays.count()) + " rays");
+  }
+  const double step = rays.step();
   // Radius and angle (relative to the ray's nominal angle) of every valid noisy sample.
   std::vector<double> radius(n, 0), angle(n, 0);
   for (int j = 0; j < n; ++j) {
     const PolarSample& sample = contour.samples[j];
     if (!sample.valid) continue;
     const Eigen::Vector2d d = sample.point - contour.centre;
-    const Eigen::Vector2d& u = sample.direction;
+    const Eigen::Vector2d& u = rays.direction(j);
     radius[j] = d.norm();
     angle[j] = std::atan2(u.x() * d.y() - u.y() * d.x(), u.dot(d));
   }
@@ -176,7 +179,7 @@ void smooth_polar(PolarContour& contour, int half_window) {
     }
     if (used < 4) continue;
     const Eigen::Vector3d c = A.ldlt().solve(rhs);
-    const Eigen::Vector2d& u = contour.samples[k].direction;
+    const Eigen::Vector2d& u = rays.direction(k);
     const Eigen::Vector2d u_perp(-u.y(), u.x());
     smoothed[k].point = contour.centre + c[0] * u;
     smoothed[k].tangent = c[1] * u + c[0] * u_perp;

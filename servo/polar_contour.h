@@ -13,7 +13,6 @@ namespace usvs::servo {
 
 struct PolarSample {
   bool valid = false;            // a contour crosses this ray (false: dropped or missed)
-  Eigen::Vector2d direction = Eigen::Vector2d::Zero();  // the ray: (cos gamma_k, sin gamma_k)
   Eigen::Vector2d point = Eigen::Vector2d::Zero();   // image plane, probe frame [m]
   Eigen::Vector2d outward = Eigen::Vector2d::Zero(); // unit in-plane contour normal (outward for
                                                      // a counter-clockwise contour)
@@ -62,7 +61,8 @@ Eigen::Vector3d polar_tangent(const PolarContour& contour, int k);
 // +-half_window rays, and the sample's in-plane tangent by the fit's derivative,
 // d = r' u + r u_perp. A one-pixel noise on 1-degree rays makes central-difference tangents
 // tens of degrees wrong; a window of +-8 rays (about 5 mm of contour) brings that to a few.
-// half_window = 0 leaves the points and uses central differences.
-void smooth_polar(PolarContour& contour, int half_window);
+// half_window = 0 leaves the points and uses central differences. `rays` are the rays the
+// contour was sampled on (std::invalid_argument when their count differs).
+void smooth_polar(PolarContour& contour, const PolarRays& rays, int half_window);
 
 }  // namespace usvs::servo

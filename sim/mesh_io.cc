@@ -54,18 +54,6 @@ void require_readable_file(const std::string& path) {
 
 }  // namespace
 
-// assimp 5.2's PLY reader never returns on a header whose last line is not exactly "end_header"
-// (found by fuzzing: "end_headerA0..."), so the header is checked before assimp sees the file.
-static void require_ply_header_end(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::string line;
-  for (int lines = 0; lines < 10000 && std::getline(in, line); ++lines) {
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    if (line == "end_header") return;
-  }
-  throw InputError(path, "header", "no 'end_header' line", "a PLY header ending in an 'end_header' line");
-}
-
 // assimp 5.2 allocates what an OFF or PLY header declares before reading a single element, so a
 // header claiming 10^18 faces exhausts memory (found by fuzzing: "OFF\n4 3777...7 0"). Every
 // declared element needs bytes in the file: an ASCII OFF vertex line at least 6 ("0 0 0\n"), a
@@ -119,17 +107,26 @@ static void require_off_counts_fit(const std::string& path, std::uintmax_t file_
   if (counts.size() > 1) require_counts_fit(path, "faces", counts[1], 8, file_size);
 }
 
-static void require_ply_counts_fit(const std::string& path, std::uintmax_t file_size) {
+// One pass over a PLY header, before assimp sees the file. assimp 5.2's PLY reader never returns
+// on a header whose last line is not exactly "end_header" (found by fuzzing: "end_headerA0..."),
+// and it allocates the declared element counts up front, so both are checked here. Elements are
+// counted up to the first line that starts like "end_header".
+static void require_sound_ply_header(const std::string& path, std::uintmax_t file_size) {
   std::ifstream in(path, std::ios::binary);
   std::string line;
+  bool counting = true;
   for (int lines = 0; lines < 10000 && std::getline(in, line); ++lines) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line == "end_header") return;
+    if (line.rfind("end_header", 0) == 0) counting = false;
+    if (!counting) continue;
     std::istringstream words(line);
     std::string keyword, name, count_text;
     words >> keyword >> name >> count_text;
-    if (keyword == "end_header" || keyword.rfind("end_header", 0) == 0) return;
     unsigned long long count = 0;
     if (keyword == "element" && parse_count(count_text, count)) require_counts_fit(path, name + " elements", count, 1, file_size);
   }
+  throw InputError(path, "header", "no 'end_header' line", "a PLY header ending in an 'end_header' line");
 }
 
 TriangleMesh load_mesh(const std::string& path, const MeshLoadOptions& options) {
@@ -148,8 +145,7 @@ TriangleMesh load_mesh(const std::string& path, const MeshLoadOptions& options) 
     throw InputError(path, "faces", "0 (empty file)", no_faces_expected);
   }
 
-  if (extension == ".ply") require_ply_header_end(path);
-  if (extension == ".ply") require_ply_counts_fit(path, std::filesystem::file_size(path));
+  if (extension == ".ply") require_sound_ply_header(path, std::filesystem::file_size(path));
   if (extension == ".off") require_off_counts_fit(path, std::filesystem::file_size(path));
 
   Assimp::Importer importer;

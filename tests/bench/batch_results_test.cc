@@ -38,15 +38,7 @@ TEST(BatchResults, ShardsAreContiguousBalancedAndCoverEveryJobOnce) {
 }
 
 TrialRow sample_row(const Suite& suite, long job) {
-  TrialRow r;
-  const JobKey k = suite.job_key(job);
-  r.job = job;
-  r.trial = k.trial;
-  r.seed = trial_seed(suite.seed, k.trial);
-  r.scene = suite.scenes[k.scene];
-  r.method = suite.methods[k.method].name;
-  r.level = k.level;
-  for (const auto& v : suite.sweep_values(k.sweep_cell)) r.sweep.push_back(sweep_text(v));
+  TrialRow r = job_row(suite, job);
   r.start << 0.1, -0.2, 1.0 / 3, 1e-300, -0.0, 2;
   r.start_translation_mm = 3.25;
   r.status = "diverged";

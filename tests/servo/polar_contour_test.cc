@@ -147,7 +147,7 @@ TEST(PolarContour, SmoothingRestoresTangentsUnderOnePixelNoise) {
     return std::pair{e[e.size() / 2], e.back()};
   };
   const auto raw = tangent_errors_deg(p);
-  smooth_polar(p, 8);
+  smooth_polar(p, PolarRays(360), 8);
   const auto smoothed = tangent_errors_deg(p);
   // Central differences of one-pixel noise on 1-degree rays, against a +-8-ray quadratic fit.
   EXPECT_GT(raw.first, 10.0);
