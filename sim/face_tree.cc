@@ -3,7 +3,7 @@
 #include <CGAL/AABB_traits.h>
 #include <CGAL/AABB_tree.h>
 #include <CGAL/AABB_triangle_primitive.h>
-#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/Simple_cartesian.h>
 
 #include <algorithm>
 #include <iterator>
@@ -11,7 +11,11 @@
 namespace usvs::sim {
 namespace {
 
-using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
+// Plain double arithmetic: the tree only proposes candidate faces. MeshSlicer decides with its own
+// sign test which faces straddle the plane, and walks each contour through the mesh's adjacency
+// from any one of them, so a face misjudged by a rounding error changes nothing. (Epick's
+// filtered predicates cost ~3x more per box test and bought no exactness the slicer uses.)
+using Kernel = CGAL::Simple_cartesian<double>;
 using Triangles = std::vector<Kernel::Triangle_3>;
 using Primitive = CGAL::AABB_triangle_primitive<Kernel, Triangles::const_iterator>;
 using Tree = CGAL::AABB_tree<CGAL::AABB_traits<Kernel, Primitive>>;

@@ -22,6 +22,9 @@ Eigen::Vector2d crossing(const Eigen::Vector3d& above, const Eigen::Vector3d& be
   return (above + t * (below - above)).head<2>();
 }
 
+// Room reserved for a contour of unknown length (a tracked one reserves its last length).
+constexpr size_t kTypicalSegments = 256;
+
 }  // namespace
 
 int PlaneSection::segment_count() const {
@@ -40,25 +43,46 @@ bool MeshSlicer::straddles(const Plane& plane, int face) const {
   return !(a == b && b == c);
 }
 
-void MeshSlicer::walk_contour(const Plane& plane, int seed, PlaneSection& out) const {
+void MeshSlicer::walk_contour(const Plane& plane, int seed, size_t expected_segments,
+                              PlaneSection& out) const {
   servo::Contour contour;
   std::vector<int> faces;
+  contour.points.reserve(expected_segments);
+  contour.normals.reserve(expected_segments);
+  faces.reserve(expected_segments);
   const auto& v = mesh_.vertices();
+
+  // The entry edge of the current face, from its vertex `up` (height >= 0) to `down`. Consecutive
+  // faces share it, so each step transforms only the face's third vertex.
+  const auto& s = mesh_.faces()[seed];
+  const std::array<Eigen::Vector3d, 3> p = {plane.to_probe(v[s[0]]), plane.to_probe(v[s[1]]),
+                                            plane.to_probe(v[s[2]])};
+  int entry = 0;
+  while (!(p[entry].z() >= 0 && p[(entry + 1) % 3].z() < 0)) ++entry;
+  int down = s[(entry + 1) % 3];
+  Eigen::Vector3d p_up = p[entry], p_down = p[(entry + 1) % 3];
+
   int face = seed;
   // A closed 2-manifold bounds the walk; the cap only guards against a corrupted mesh.
   for (int steps = 0; steps <= mesh_.face_count(); ++steps) {
-    const auto& f = mesh_.faces()[face];
-    const std::array<Eigen::Vector3d, 3> p = {plane.to_probe(v[f[0]]), plane.to_probe(v[f[1]]),
-                                              plane.to_probe(v[f[2]])};
-    int entry = -1, exit = -1;
-    for (int k = 0; k < 3; ++k) {
-      const bool up = p[k].z() >= 0, next_up = p[(k + 1) % 3].z() >= 0;
-      if (up && !next_up) entry = k;
-      if (!up && next_up) exit = k;
-    }
-    contour.points.push_back(crossing(p[entry], p[(entry + 1) % 3]));
+    contour.points.push_back(crossing(p_up, p_down));
     contour.normals.push_back(plane.R_SO * mesh_.face_normal(face));
     faces.push_back(face);
+    // Counter-clockwise, the face runs up -> down -> third. It leaves through down -> third
+    // when the third vertex is above the plane, else through third -> up; the next face enters
+    // through the same edge the other way round.
+    const auto& f = mesh_.faces()[face];
+    const int k = f[0] == down ? 0 : f[1] == down ? 1 : 2;
+    const int third = f[(k + 1) % 3];
+    const Eigen::Vector3d p_third = plane.to_probe(v[third]);
+    int exit = k;
+    if (p_third.z() >= 0) {
+      p_up = p_third;
+    } else {
+      exit = (k + 1) % 3;
+      down = third;
+      p_down = p_third;
+    }
     face = mesh_.neighbor(face, exit);
     if (face == seed) break;
   }
@@ -74,7 +98,7 @@ PlaneSection MeshSlicer::slice(const Eigen::Isometry3d& X_OS) const {
   PlaneSection out;
   for (size_t k = 0; k < candidates.size(); ++k) {
     if (walked[k] || !straddles(plane, candidates[k])) continue;
-    walk_contour(plane, candidates[k], out);
+    walk_contour(plane, candidates[k], kTypicalSegments, out);
     // Every straddling face lies on exactly one contour: mark this contour's faces as done.
     for (int face : out.faces.back()) {
       const auto it = std::lower_bound(candidates.begin(), candidates.end(), face);
@@ -124,7 +148,7 @@ PlaneSection MeshSlicer::slice_near(const Eigen::Isometry3d& X_OS,
     bool seen = false;
     for (const auto& walked : out.faces)
       if (std::find(walked.begin(), walked.end(), seed) != walked.end()) seen = true;
-    if (!seen) walk_contour(plane, seed, out);
+    if (!seen) walk_contour(plane, seed, faces.size() + faces.size() / 8 + 8, out);
   }
   return out;
 }

@@ -47,8 +47,10 @@ class MeshSlicer {
 
  private:
   struct Plane;
-  // Walks the contour through a straddling seed face; appends it to `out`.
-  void walk_contour(const Plane& plane, int seed, PlaneSection& out) const;
+  // Walks the contour through a straddling seed face; appends it to `out`. `expected_segments`
+  // only sizes the buffers.
+  void walk_contour(const Plane& plane, int seed, size_t expected_segments,
+                    PlaneSection& out) const;
   // From `face`, steps across edges toward the plane until a straddling face; -1 if stuck.
   int descend_to_plane(const Plane& plane, int face) const;
   bool straddles(const Plane& plane, int face) const;
