@@ -11,9 +11,9 @@ MomentInteraction moment_interaction(const SectionIntegrals& integrals) {
       auto row = L.row(moment_index(i, j));
       row[0] = -i * m(i - 1, j);
       row[1] = -j * m(i, j - 1);
-      row[2] = n.x(i, j) - n.y(i, j);
-      row[3] = n.x(i, j + 1) - n.y(i, j + 1);
-      row[4] = -n.x(i + 1, j) + n.y(i + 1, j);
+      row[2] = n.xm_minus_ym(i, j);
+      row[3] = n.xm_minus_ym(i, j + 1);
+      row[4] = -n.xm_minus_ym(i + 1, j);
       row[5] = i * m(i - 1, j + 1) - j * m(i + 1, j - 1);
     }
   }

@@ -14,35 +14,86 @@ constexpr std::array<double, 3> kWeights = {5.0 / 18.0, 8.0 / 18.0, 5.0 / 18.0};
 constexpr int kMonomialCount = 15;
 using MonomialVector = Eigen::Matrix<double, kMonomialCount, 1>;
 
-// G = integral over the segment a -> b of the monomials, per unit of the parameter t in [0, 1]:
-// sum_q w_q mono(a + t_q (b - a)). Every integrand of eq. 24-26 along a segment is one of these
-// times a constant of the segment (dx, dy, K), so one G per segment serves all of them.
-MonomialVector segment_monomials(const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
-  MonomialVector g = MonomialVector::Zero();
-  const Eigen::Vector2d d = b - a;
+// Segments are integrated two at a time, one per SIMD lane (SSE2 or NEON: two doubles). Each lane
+// does the scalar arithmetic of its own segment, so the result does not depend on the lane
+// width; lane sums are added at the end.
+using Lanes = Eigen::Array2d;
+using MonomialLanes = std::array<Lanes, kMonomialCount>;
+
+// G = integral over the segment a -> a + d of the monomials, per unit of the parameter t in
+// [0, 1]: sum_q w_q mono(a + t_q d). Every integrand of eq. 24-26 along a segment is one of
+// these times a constant of the segment (dx, dy, K), so one G per segment serves all of them.
+// Inlined into its one caller so that G stays in registers.
+[[gnu::always_inline]] inline MonomialLanes segment_monomials(const Lanes& ax, const Lanes& ay,
+                                                              const Lanes& dx, const Lanes& dy) {
+  MonomialLanes g;
+  g.fill(Lanes::Zero());
+  g[0] = Lanes::Ones();  // the weights sum to 1
   for (int q = 0; q < 3; ++q) {
-    const double x = a.x() + kNodes[q] * d.x(), y = a.y() + kNodes[q] * d.y();
+    const Lanes x = ax + kNodes[q] * dx, y = ay + kNodes[q] * dy;
     const double w = kWeights[q];
-    const double wx = w * x, wy = w * y, x2 = x * x, y2 = y * y, xy = x * y;
-    // Written out (moment_index order) so that the compiler keeps it in registers.
-    g[0] += w;
-    g[1] += wx, g[2] += wy;
-    g[3] += wx * x, g[4] += wx * y, g[5] += wy * y;
-    g[6] += wx * x2, g[7] += wx * xy, g[8] += wx * y2, g[9] += wy * y2;
-    g[10] += wx * x * x2, g[11] += wx * x * xy, g[12] += wx * x * y2, g[13] += wx * y * y2,
-        g[14] += wy * y * y2;
+    // Each monomial of degree n + 1 is one product with one of degree n.
+    const Lanes p10 = w * x, p01 = w * y;
+    const Lanes p20 = p10 * x, p11 = p10 * y, p02 = p01 * y;
+    const Lanes p30 = p20 * x, p21 = p20 * y, p12 = p11 * y, p03 = p02 * y;
+    g[1] += p10, g[2] += p01;
+    g[3] += p20, g[4] += p11, g[5] += p02;
+    g[6] += p30, g[7] += p21, g[8] += p12, g[9] += p03;
+    g[10] += p30 * x, g[11] += p30 * y, g[12] += p21 * y, g[13] += p12 * y, g[14] += p03 * y;
   }
   return g;
 }
 
-// The three closed contour integrals every section quantity comes from, as monomial vectors:
-//   area[k]   = closed integral of mono_k dy          (moments, eq. 24)
-//   normal_x[k] = closed integral of mono_k Ky dx     (xm, eq. 25-26)
-//   normal_y[k] = closed integral of mono_k Kx dy     (ym)
-struct ContourIntegrals {
-  MonomialVector area = MonomialVector::Zero();
-  MonomialVector normal_x = MonomialVector::Zero();
-  MonomialVector normal_y = MonomialVector::Zero();
+// The two closed contour integrals every section quantity comes from, as monomial vectors:
+//   area[k]   = closed integral of mono_k dy                 (moments, eq. 24)
+//   normal[k] = closed integral of mono_k (Ky dx - Kx dy)    (xm - ym, eq. 25-26)
+// kNormals = false skips the normal integrals (moments only).
+template <bool kNormals>
+class ContourIntegrals {
+ public:
+  ContourIntegrals() {
+    area_.fill(Lanes::Zero());
+    normal_.fill(Lanes::Zero());
+  }
+
+  // Adds every segment of `contour`, whose normals[k] give (Kx, Ky) through `k_of`. Segments go
+  // in pairs; a contour's odd last segment is paired with a zero-length one, whose weights (dy
+  // and Ky dx - Kx dy) are zero.
+  template <class KOf>
+  void add_contour(const Contour& contour, KOf&& k_of) {
+    const auto& p = contour.points;
+    const size_t n = p.size();
+    for (size_t k = 0; k < n; k += 2) {
+      const size_t k1 = k + 1 < n ? k + 1 : k;
+      const Eigen::Vector2d& a0 = p[k];
+      const Eigen::Vector2d& b0 = p[k + 1 == n ? 0 : k + 1];
+      const Eigen::Vector2d& a1 = p[k1];
+      const Eigen::Vector2d& b1 = k + 1 < n ? p[k + 2 >= n ? k + 2 - n : k + 2] : a1;
+      // Built from registers (not stored lane by lane) so that no load waits on two stores.
+      const Lanes ax(a0.x(), a1.x()), ay(a0.y(), a1.y());
+      const Lanes dx(b0.x() - a0.x(), b1.x() - a1.x()), dy(b0.y() - a0.y(), b1.y() - a1.y());
+      const MonomialLanes g = segment_monomials(ax, ay, dx, dy);
+      for (int i = 0; i < kMonomialCount; ++i) area_[i] += dy * g[i];
+      if constexpr (kNormals) {
+        const Eigen::Vector2d K0 = k_of(k), K1 = k + 1 < n ? k_of(k1) : Eigen::Vector2d::Zero();
+        const Lanes weight = Lanes(K0.y(), K1.y()) * dx - Lanes(K0.x(), K1.x()) * dy;
+        for (int i = 0; i < kMonomialCount; ++i) normal_[i] += weight * g[i];
+      }
+    }
+  }
+
+  // Sums over every added segment.
+  MonomialVector area() const { return total(area_); }
+  MonomialVector normal() const { return total(normal_); }
+
+ private:
+  static MonomialVector total(const MonomialLanes& lanes) {
+    MonomialVector out;
+    for (int i = 0; i < kMonomialCount; ++i) out[i] = lanes[i][0] + lanes[i][1];
+    return out;
+  }
+
+  MonomialLanes area_, normal_;
 };
 
 // Eq. 24: m_ij = 1 / (i + 1) closed integral of x^(i+1) y^j dy, for i + j <= 3.
@@ -71,16 +122,9 @@ CentralMoments central_moments(const Moments& mo) {
 }
 
 Moments compute_moments(const Section& section) {
-  MonomialVector area = MonomialVector::Zero();
-  for (const Contour& c : section) {
-    const size_t n = c.points.size();
-    for (size_t k = 0; k < n; ++k) {
-      const Eigen::Vector2d& a = c.points[k];
-      const Eigen::Vector2d& b = c.points[k + 1 == n ? 0 : k + 1];
-      area += (b.y() - a.y()) * segment_monomials(a, b);
-    }
-  }
-  return moments_from(area);
+  ContourIntegrals<false> sums;
+  for (const Contour& c : section) sums.add_contour(c, [](size_t) { return Eigen::Vector2d(); });
+  return moments_from(sums.area());
 }
 
 Eigen::Vector3d area_moments(const Section& section) {
@@ -104,34 +148,26 @@ SectionIntegrals integrate_section(const Section& section) {
   // A normal within 1e-9 rad of the image normal: fx^2 + fy^2 < 1e-18 |f|^2.
   constexpr double kTangentRatio = 1e-18;
   SectionIntegrals out;
-  ContourIntegrals sums;
+  ContourIntegrals<true> sums;
   for (const Contour& c : section) {
-    const size_t n = c.points.size();
-    for (size_t k = 0; k < n; ++k) {
-      const Eigen::Vector2d& a = c.points[k];
-      const Eigen::Vector2d& b = c.points[k + 1 == n ? 0 : k + 1];
+    out.segment_count += static_cast<int>(c.points.size());
+    // (Kx, Ky) of eq. 19-20, constant along a segment because it lies on one face; zero on a
+    // tangent segment, where K is unbounded: it is left out of the normal integrals.
+    sums.add_contour(c, [&](size_t k) -> Eigen::Vector2d {
       const Eigen::Vector3d& f = c.normals[k];
-      const double dx = b.x() - a.x(), dy = b.y() - a.y();
-      const MonomialVector g = segment_monomials(a, b);
-      sums.area += dy * g;
-      ++out.segment_count;
       const double in_plane = f.x() * f.x() + f.y() * f.y();
       if (!(in_plane > kTangentRatio * f.squaredNorm())) {
-        ++out.tangent_segments;  // K unbounded: left out of the normal integrals
-        continue;
+        ++out.tangent_segments;
+        return Eigen::Vector2d::Zero();
       }
-      // K (eq. 19-20) is constant along the segment: it lies on one face.
-      const double kx = f.x() * f.z() / in_plane, ky = f.y() * f.z() / in_plane;
-      sums.normal_x += (ky * dx) * g;
-      sums.normal_y += (kx * dy) * g;
-    }
+      return Eigen::Vector2d(f.x(), f.y()) * (f.z() / in_plane);
+    });
   }
-  out.moments = moments_from(sums.area);
+  out.moments = moments_from(sums.area());
+  const MonomialVector normal = sums.normal();
   for (int i = 0; i <= 4; ++i)
-    for (int j = 0; i + j <= 4; ++j) {
-      out.normal_integrals.xm[i][j] = sums.normal_x[moment_index(i, j)];
-      out.normal_integrals.ym[i][j] = sums.normal_y[moment_index(i, j)];
-    }
+    for (int j = 0; i + j <= 4; ++j)
+      out.normal_integrals.difference[i][j] = normal[moment_index(i, j)];
   return out;
 }
 

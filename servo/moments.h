@@ -41,12 +41,15 @@ CentralMoments central_moments(const Moments& moments);
 
 // The normal-weighted contour integrals of eq. 25-26, i + j <= 4:
 //   xm_ij = closed integral of x^i y^j Ky dx,  ym_ij = closed integral of x^i y^j Kx dy,
-// with Kx = fx fz / (fx^2 + fy^2), Ky = fy fz / (fx^2 + fy^2) (eq. 19-20).
+// with Kx = fx fz / (fx^2 + fy^2), Ky = fy fz / (fx^2 + fy^2) (eq. 19-20). The interaction
+// matrix uses them only as differences (m_vz = xm_ij - ym_ij, m_wx = xm_i,j+1 - ym_i,j+1,
+// m_wy = ym_i+1,j - xm_i+1,j), so one integral per monomial is kept:
+//   xm_ij - ym_ij = closed integral of x^i y^j (Ky dx - Kx dy).
 struct NormalIntegrals {
-  std::array<std::array<double, 5>, 5> xm{};  // xm[i][j]
-  std::array<std::array<double, 5>, 5> ym{};
-  double x(int i, int j) const { return (i < 0 || j < 0 || i + j > 4) ? 0.0 : xm[i][j]; }
-  double y(int i, int j) const { return (i < 0 || j < 0 || i + j > 4) ? 0.0 : ym[i][j]; }
+  std::array<std::array<double, 5>, 5> difference{};  // difference[i][j] = xm_ij - ym_ij
+  double xm_minus_ym(int i, int j) const {
+    return (i < 0 || j < 0 || i + j > 4) ? 0.0 : difference[i][j];
+  }
 };
 
 // The whole sensing integral of a section in one pass over its segments.

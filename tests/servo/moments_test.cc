@@ -116,21 +116,72 @@ TEST(Moments, TriangleSecondMomentsMatchVertexFormula) {
 }
 
 TEST(Moments, NormalIntegralsOfAConstantKMatchGreen) {
-  // With one normal on every segment K is constant, so by eq. 23-24 (counter-clockwise contour):
-  // xm_00 = Ky closed int dx = 0, xm_01 = Ky closed int y dx = -Ky m00,
-  // ym_10 = Kx closed int x dy = Kx m00, xm_11 = Ky closed int x y dx = -Ky m10.
+  // With one normal on every segment K is constant, so by Green's theorem (counter-clockwise
+  // contour: closed int P dx + Q dy = double int (dQ/dx - dP/dy) dA), xm_ij - ym_ij =
+  // Ky closed int x^i y^j dx - Kx closed int x^i y^j dy:
+  //   (0,0): 0;   (0,1): -Ky m00;   (1,0): -Kx m00;   (1,1): -Ky m10 - Kx m01;
+  //   (2,0): -2 Kx m10;   (0,2): -2 Ky m01.
   Contour c = rectangle(-0.01, 0.04, 0.02, 0.06);
   const Eigen::Vector3d n(0.3, -0.5, 0.8);
   c.normals.assign(4, n);
   const SectionIntegrals s = integrate_section({c});
   const double kx = n.x() * n.z() / (n.x() * n.x() + n.y() * n.y());
   const double ky = n.y() * n.z() / (n.x() * n.x() + n.y() * n.y());
-  const double area = 0.03 * 0.02;
-  EXPECT_NEAR(s.normal_integrals.x(0, 0), 0, 1e-16 * 0.03);
-  EXPECT_NEAR(s.normal_integrals.x(0, 1), -ky * area, 1e-16);  // int y dx = -m00
-  EXPECT_NEAR(s.normal_integrals.y(1, 0), kx * area, 1e-16);   // int x dy = m00
-  EXPECT_NEAR(s.normal_integrals.x(1, 1), -ky * compute_moments({c})(1, 0), 1e-17);
+  const Moments m = compute_moments({c});
+  const NormalIntegrals& d = s.normal_integrals;
+  EXPECT_NEAR(d.xm_minus_ym(0, 0), 0, 1e-16 * 0.03);
+  EXPECT_NEAR(d.xm_minus_ym(0, 1), -ky * m(0, 0), 1e-16);
+  EXPECT_NEAR(d.xm_minus_ym(1, 0), -kx * m(0, 0), 1e-16);
+  EXPECT_NEAR(d.xm_minus_ym(1, 1), -ky * m(1, 0) - kx * m(0, 1), 1e-17);
+  EXPECT_NEAR(d.xm_minus_ym(2, 0), -2 * kx * m(1, 0), 1e-17);
+  EXPECT_NEAR(d.xm_minus_ym(0, 2), -2 * ky * m(0, 1), 1e-17);
+  EXPECT_EQ(d.xm_minus_ym(5, 0), 0);  // beyond order 4
   EXPECT_EQ(s.tangent_segments, 0);
+}
+
+// Segments are integrated in pairs, an odd contour's last one alone: rotating where each contour
+// starts re-pairs every segment, and must change nothing beyond rounding. Two contours of 7 and 5
+// segments (a heptagon with a pentagonal hole), every segment on its own face.
+TEST(Moments, IntegralsDoNotDependOnWhereContoursStart) {
+  auto ring = [](int n, double radius, double turn, bool hole) {
+    Contour c;
+    for (int k = 0; k < n; ++k) {
+      const double t = (hole ? -1 : 1) * 2 * std::numbers::pi * k / n + turn;
+      c.points.emplace_back(0.004 + radius * std::cos(t), 0.05 + 0.8 * radius * std::sin(t));
+      c.normals.emplace_back(std::cos(t + 0.3), std::sin(t + 0.3), 0.2 + 0.1 * k);
+    }
+    return c;
+  };
+  const Section base = {ring(7, 0.02, 0.1, false), ring(5, 0.006, 0.4, true)};
+  const SectionIntegrals reference = integrate_section(base);
+  ASSERT_GT(reference.moments(0, 0), 0);
+  for (int shift_outer = 0; shift_outer < 7; ++shift_outer) {
+    for (int shift_hole = 0; shift_hole < 5; shift_hole += 2) {
+      Section rotated = base;
+      for (auto [c, shift] : {std::pair{0, shift_outer}, std::pair{1, shift_hole}}) {
+        std::rotate(rotated[c].points.begin(), rotated[c].points.begin() + shift,
+                    rotated[c].points.end());
+        std::rotate(rotated[c].normals.begin(), rotated[c].normals.begin() + shift,
+                    rotated[c].normals.end());
+      }
+      const SectionIntegrals s = integrate_section(rotated);
+      for (int k = 0; k < kMomentCount; ++k)
+        EXPECT_NEAR(s.moments.m[k], reference.moments.m[k], 1e-14 * std::abs(reference.moments.m[k]))
+            << kMomentNames[k] << " shifts " << shift_outer << ", " << shift_hole;
+      for (int i = 0; i <= 4; ++i)
+        for (int j = 0; i + j <= 4; ++j) {
+          const double expected = reference.normal_integrals.xm_minus_ym(i, j);
+          EXPECT_NEAR(s.normal_integrals.xm_minus_ym(i, j), expected,
+                      1e-13 * std::abs(expected) + 1e-24)
+              << i << j;
+        }
+    }
+  }
+  // And the area and centroid agree with the closed-form shoelace sums.
+  const Eigen::Vector3d shoelace = area_moments(base);
+  EXPECT_NEAR(reference.moments(0, 0), shoelace[0], 1e-15 * shoelace[0]);
+  EXPECT_NEAR(reference.moments(1, 0), shoelace[1], 1e-14 * std::abs(shoelace[1]));
+  EXPECT_NEAR(reference.moments(0, 1), shoelace[2], 1e-14 * std::abs(shoelace[2]));
 }
 
 TEST(Moments, TangentSegmentsAreCountedNotDividedThrough) {
@@ -139,7 +190,7 @@ TEST(Moments, TangentSegmentsAreCountedNotDividedThrough) {
   const SectionIntegrals s = integrate_section({c});
   EXPECT_EQ(s.tangent_segments, 2);
   EXPECT_EQ(s.segment_count, 4);
-  for (const auto& row : s.normal_integrals.xm)
+  for (const auto& row : s.normal_integrals.difference)
     for (double v : row) EXPECT_TRUE(std::isfinite(v));
   EXPECT_NEAR(s.moments(0, 0), 0.03 * 0.02, 1e-17);  // moments are unaffected
 }
