@@ -104,10 +104,10 @@ class Episode {
     const auto t0 = Clock::now();
     Observation out;
     const Eigen::Isometry3d X_OS = probe_pose();
-    const bool full = !tracked || previous_.empty() || frame_ % config_.full_slice_period == 0;
-    out.section = full ? model_.slicer.slice(X_OS) : model_.slicer.slice_near(X_OS, previous_);
+    const bool full = !tracked || previous_faces_.empty() || frame_ % config_.full_slice_period == 0;
+    out.section = full ? model_.slicer.slice(X_OS) : model_.slicer.slice_near(X_OS, previous_faces_);
     ++frame_;
-    previous_ = out.section;
+    previous_faces_ = out.section.faces;
     if (out.section.empty()) {
       out.failure = EpisodeStatus::target_lost;
       out.reason = "the image plane no longer cuts the object";
@@ -147,6 +147,9 @@ class Episode {
     estimator_.update(out.polar, X_BS);
     const std::vector<Eigen::Vector3d> estimated = estimator_.normals(out.polar, X_BS);
     out.measurement = servo::measure_section({out.polar.polygon(&estimated)});
+    // Only traced episodes report it: ~360 angles and two selections per image, a few per cent
+    // of an untraced batch trial that never writes it.
+    if (!options_.record_trace) return;
     // The estimator against the truth (the mesh normals the samples lie on). The angle falls as
     // its cosine rises: the q-th percentile of the angles is the acos of the q-th percentile of
     // the negated cosines.
@@ -284,7 +287,7 @@ class Episode {
         fail(*seen.failure, seen.reason);
         break;
       }
-      if (model_free()) {
+      if (model_free() && options_.record_trace) {
         normal_medians.push_back(seen.normal_error_median_deg);
         normal_p95s.push_back(seen.normal_error_p95_deg);
       }
@@ -367,7 +370,7 @@ class Episode {
   const servo::PolarRays rays_;
   servo::NormalEstimator estimator_;
   EpisodeResult result_;
-  sim::PlaneSection previous_;
+  sim::ContourFaces previous_faces_;  // the last image's cut, where the next one starts
   long frame_ = 0;
   int target_components_ = 0;
   servo::FeatureVector s_desired_ = servo::FeatureVector::Zero();

@@ -62,8 +62,9 @@ struct EpisodeResult {
   double min_singular_value_at_target = 0;   // of L_s(s*), rotations scaled by 0.02 m
   double condition_number_at_target = 0;
   double condition_number_final = 0;         // of L_hat at the last servo iteration (scaled)
-  // Model-free only: the estimator against the truth, medians over the servo iterations of the
-  // per-iteration median and 95th percentile of the normal angle error (degrees).
+  // Model-free, traced episodes only (else 0): the estimator against the truth, medians over
+  // the servo iterations of the per-iteration median and 95th percentile of the normal angle
+  // error (degrees).
   double normal_error_median_deg = 0, normal_error_p95_deg = 0;
   int non_star_frames = 0;            // polar sensing: images where some ray crossed twice
   double wall_time_s = 0, sim_time_s = 0, realtime_factor = 0;

@@ -113,7 +113,7 @@ struct Model {
     PlaneSection previous = section;
     for (int k = 1; k <= 2 * kPoses; ++k) {
       const auto& X = poses[k % kPoses];
-      PlaneSection tracked = slicer.slice_near(X, previous);
+      PlaneSection tracked = slicer.slice_near(X, previous.faces);
       const PlaneSection full = slicer.slice(X);
       if (tracked.contours.size() != full.contours.size() ||
           tracked.segment_count() != full.segment_count())
@@ -178,7 +178,7 @@ void track_trajectory(benchmark::State& state, Model& m, Measure measure) {
   PlaneSection previous = m.section;
   int k = 1;
   for (auto _ : state) {
-    PlaneSection s = m.slicer.slice_near(m.poses[k], previous);
+    PlaneSection s = m.slicer.slice_near(m.poses[k], previous.faces);
     measure(s);
     segments += s.segment_count();
     contours += static_cast<double>(s.contours.size());

@@ -9,7 +9,11 @@
 // It is tracked by recursive least squares with Kreisselmeier's stabilisation (eq. 46-47):
 //   Theta[t] = Theta[t-1] + F[t] Phi (Y - Phi^T Theta[t-1])
 //   F^-1[t]  = beta F^-1[t-1] + Phi Phi^T + (1 - beta) beta0 I6
-// and started from a batch least-squares fit over a window of images. The curve's tangent at P,
+// and started from a batch least-squares fit over a window of images.
+// Both coordinates share one regressor phi = (iz^2, iz, 1): Phi Phi^T = (phi phi^T) (x) I2 in
+// Theta's interleaved order, and F^-1 stays A (x) I2 from its start f0^-1 I6. So the estimator
+// keeps the 3 x 3 information matrix A and solves with it, which is eq. 46-47 exactly at an
+// eighth of the 6 x 6 cost. The curve's tangent at P,
 // i_dt = (2 eta2 iz + eta1, 2 tau2 iz + tau1, 1) (eq. 49), crossed with the contour's in-plane
 // tangent d_i gives the normal n = d_i x d_t (eq. 41).
 #pragma once
@@ -54,7 +58,7 @@ class CurveRls {
  private:
   RlsSettings settings_;
   CurveParameters theta_ = CurveParameters::Zero();
-  Matrix6d F_inverse_;
+  Eigen::Matrix3d information_;  // A, with F^-1 = A (x) I2
 };
 
 // n = d_i x d_t (eq. 41): the surface normal from the in-plane contour tangent d_i and the

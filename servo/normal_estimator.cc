@@ -14,16 +14,22 @@ void NormalEstimator::set_initial_frame(const Eigen::Isometry3d& X_BI) {
   has_initial_frame_ = true;
 }
 
-Eigen::Vector3d NormalEstimator::to_initial(const Eigen::Vector2d& p_S, const Eigen::Isometry3d& X_BS) const {
-  return X_IB_ * (X_BS * Eigen::Vector3d(p_S.x(), p_S.y(), 0));
+Eigen::Isometry3d NormalEstimator::image_to_initial(const Eigen::Isometry3d& X_BS) const {
+  return X_IB_ * X_BS;
+}
+
+Eigen::Vector3d NormalEstimator::to_initial(const Eigen::Vector2d& p_S, const Eigen::Isometry3d& X_IS) {
+  // The image point (x, y, 0): only the first two columns of the rotation act on it.
+  return X_IS.linear().leftCols<2>() * p_S + X_IS.translation();
 }
 
 void NormalEstimator::observe(const PolarContour& contour, const Eigen::Isometry3d& X_BS) {
   if (!has_initial_frame_) set_initial_frame(X_BS);
+  const Eigen::Isometry3d X_IS = image_to_initial(X_BS);
   for (int k = 0; k < angle_count(); ++k) {
     if (!contour.samples[k].valid) continue;
     auto& w = window_[k];
-    w.push_back(to_initial(contour.samples[k].point, X_BS));
+    w.push_back(to_initial(contour.samples[k].point, X_IS));
     if (static_cast<int>(w.size()) > settings_.window) w.pop_front();
   }
 }
@@ -49,9 +55,10 @@ int NormalEstimator::initialize() {
 }
 
 void NormalEstimator::update(const PolarContour& contour, const Eigen::Isometry3d& X_BS) {
+  const Eigen::Isometry3d X_IS = image_to_initial(X_BS);
   for (int k = 0; k < angle_count(); ++k) {
     if (!contour.samples[k].valid) continue;
-    const Eigen::Vector3d p = to_initial(contour.samples[k].point, X_BS);
+    const Eigen::Vector3d p = to_initial(contour.samples[k].point, X_IS);
     if (std::abs(p.z() - last_depth_[k]) < settings_.min_depth_step) continue;
     rls_[k].update(p);
     last_depth_[k] = p.z();
@@ -61,11 +68,12 @@ void NormalEstimator::update(const PolarContour& contour, const Eigen::Isometry3
 std::vector<Eigen::Vector3d> NormalEstimator::normals(const PolarContour& contour,
                                                       const Eigen::Isometry3d& X_BS) const {
   std::vector<Eigen::Vector3d> out(angle_count(), Eigen::Vector3d::Zero());
-  // Rotation from {Ri} to the current probe frame: (bRs)^T bRi.
-  const Eigen::Matrix3d R_SI = X_BS.linear().transpose() * X_IB_.linear().transpose();
+  const Eigen::Isometry3d X_IS = image_to_initial(X_BS);
+  // Rotation from {Ri} to the current probe frame.
+  const Eigen::Matrix3d R_SI = X_IS.linear().transpose();
   for (int k = 0; k < angle_count(); ++k) {
     if (!contour.samples[k].valid) continue;
-    const double iz = to_initial(contour.samples[k].point, X_BS).z();
+    const double iz = to_initial(contour.samples[k].point, X_IS).z();
     const Eigen::Vector3d d_t = R_SI * rls_[k].tangent(iz);
     out[k] = normal_from_tangents(polar_tangent(contour, k), d_t);
   }

@@ -49,7 +49,9 @@ class NormalEstimator {
   int angle_count() const { return static_cast<int>(rls_.size()); }
 
  private:
-  Eigen::Vector3d to_initial(const Eigen::Vector2d& p_S, const Eigen::Isometry3d& X_BS) const;
+  // The current image's frame in {Ri}, once per image, and an image point expressed in {Ri}.
+  Eigen::Isometry3d image_to_initial(const Eigen::Isometry3d& X_BS) const;
+  static Eigen::Vector3d to_initial(const Eigen::Vector2d& p_S, const Eigen::Isometry3d& X_IS);
 
   NormalEstimatorSettings settings_;
   Eigen::Isometry3d X_IB_ = Eigen::Isometry3d::Identity();  // inverse of the initial pose

@@ -137,11 +137,11 @@ int MeshSlicer::descend_to_plane(const Plane& plane, int face) const {
 }
 
 PlaneSection MeshSlicer::slice_near(const Eigen::Isometry3d& X_OS,
-                                    const PlaneSection& previous) const {
+                                    const ContourFaces& previous) const {
   if (previous.empty()) return slice(X_OS);
   const Plane plane{X_OS.linear().transpose(), X_OS.translation()};
   PlaneSection out;
-  for (const auto& faces : previous.faces) {
+  for (const auto& faces : previous) {
     const int seed = descend_to_plane(plane, faces.front());
     if (seed < 0) return slice(X_OS);
     // Two previous contours may have merged into one: skip a seed already on a walked contour.

@@ -21,9 +21,12 @@ namespace usvs::sim {
 
 // The section of one plane: contours in the probe frame (segment k of contour c lies on face
 // faces[c][k], whose outward normal is contours[c].normals[k], in the probe frame).
+// The faces each contour of a section runs through, in contour order.
+using ContourFaces = std::vector<std::vector<int>>;
+
 struct PlaneSection {
   servo::Section contours;
-  std::vector<std::vector<int>> faces;
+  ContourFaces faces;
   bool empty() const { return contours.empty(); }
   int segment_count() const;
 };
@@ -36,12 +39,12 @@ class MeshSlicer {
   // The whole section of the image plane of the probe pose X_OS (probe frame in object frame).
   PlaneSection slice(const Eigen::Isometry3d& X_OS) const;
 
-  // The same section, seeded from `previous` (the cut of a nearby plane): each previous contour
-  // is followed to the new plane by a short walk over the mesh. Falls back to slice() when a
+  // The same section, seeded from `previous` (the faces of the cut of a nearby plane): each
+  // previous contour is followed to the new plane by a short walk over the mesh. Falls back to slice() when a
   // contour cannot be followed. A component born between the two planes (the plane passing a
   // local extremum of the surface) is not seen until the next full slice; episodes call slice()
   // every `full_slice_period` frames to bound that.
-  PlaneSection slice_near(const Eigen::Isometry3d& X_OS, const PlaneSection& previous) const;
+  PlaneSection slice_near(const Eigen::Isometry3d& X_OS, const ContourFaces& previous) const;
 
   const SlicingMesh& mesh() const { return mesh_; }
 

@@ -63,6 +63,50 @@ TEST(CurveEstimator, PaperFloorRegularisesCurvature) {
   EXPECT_GT(std::abs(rls.theta()[0] - 3.0), 1.0);
 }
 
+// The estimator keeps a 3 x 3 information matrix per coordinate; eq. 46-47 as printed use the
+// full 6 x 6 F^-1 and Phi. Both must give the same estimates, batch start included.
+TEST(CurveEstimator, MatchesTheSixBySixEquationsOfThePaper) {
+  const RlsSettings settings{.beta = 0.8, .f0 = 1e6, .beta0 = 1.0 / (20 * 1e6)};
+  std::mt19937 rng(7);
+  std::normal_distribution<double> noise(0, 2e-4);
+  const CurveParameters truth = curve(3.0, -2.0, 0.4, -0.3, 0.012, 0.055);
+  auto noisy = [&](double iz) {
+    Eigen::Vector3d p = point_on(truth, iz);
+    p.x() += noise(rng), p.y() += noise(rng);
+    return p;
+  };
+
+  std::vector<Eigen::Vector3d> window;
+  for (int k = 0; k < 60; ++k) window.push_back(noisy(-0.003 + 1e-4 * k));
+  CurveParameters theta0;
+  ASSERT_TRUE(fit_curve(window, theta0, 1.0 / settings.f0));
+  Matrix6d normal = Matrix6d::Identity() / settings.f0;
+  CurveParameters rhs = CurveParameters::Zero();
+  for (const auto& p : window) {
+    const auto phi = curve_regressor(p.z());
+    normal += phi * phi.transpose();
+    rhs += phi * p.head<2>();
+  }
+  const CurveParameters batch6 = normal.ldlt().solve(rhs);
+  EXPECT_LT((theta0 - batch6).norm(), 1e-9 * batch6.norm());
+
+  CurveRls rls(settings);
+  rls.reset(theta0);
+  CurveParameters theta6 = theta0;
+  Matrix6d F_inverse = Matrix6d::Identity() / settings.f0;
+  for (int k = 0; k < 100; ++k) {
+    const Eigen::Vector3d p = noisy(0.004 * std::sin(0.13 * k));
+    rls.update(p);
+    const auto phi = curve_regressor(p.z());
+    F_inverse = settings.beta * F_inverse + phi * phi.transpose() +
+                (1 - settings.beta) * settings.beta0 * Matrix6d::Identity();
+    theta6 += F_inverse.ldlt().solve(phi * (p.head<2>() - phi.transpose() * theta6));
+    ASSERT_LT((rls.theta() - theta6).norm(), 1e-8 * theta6.norm()) << "update " << k;
+  }
+  // And the estimates are not trivially equal: the noisy fit moved away from its start.
+  EXPECT_GT((rls.theta() - theta0).norm(), 1e-6);
+}
+
 TEST(CurveEstimator, NormalIsPerpendicularToBothTangents) {
   const Eigen::Vector3d di(0.3, -0.8, 0), dt(0.2, 0.1, 1);
   const Eigen::Vector3d n = normal_from_tangents(di, dt);

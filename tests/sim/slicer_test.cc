@@ -113,7 +113,7 @@ TEST(Slicer, TrackedSliceEqualsFullSliceAlongATrajectory) {
     Vector6d v;
     for (int i = 0; i < 3; ++i) v[i] = 4e-4 * step(rng), v[i + 3] = 0.01 * step(rng);
     X = X * servo::twist_exp(v, 1.0);
-    const PlaneSection tracked = slicer.slice_near(X, previous);
+    const PlaneSection tracked = slicer.slice_near(X, previous.faces);
     const PlaneSection full = slicer.slice(X);
     ASSERT_EQ(tracked.contours.size(), full.contours.size()) << "step " << k;
     const servo::Moments mt = servo::compute_moments(tracked.contours);
