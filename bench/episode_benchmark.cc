@@ -36,14 +36,15 @@ void BM_Episode(benchmark::State& state, const std::string& mode) {
 }
 
 // The same number of mj_step calls as one dynamic episode, with no controller and no sensing,
-// on a copy of the model with gravity off: the arm rests at its keyframe. (With gravity and no
+// on a copy of the model the episode steps (without its visual geoms: ArmModel::
+// mujoco_dynamics_model) with gravity off: the arm rests at its keyframe. (With gravity and no
 // torques it would fall into its joint limits, and the limit constraints would make the bare
 // steps dearer than the controlled ones: a flattering baseline.)
 void BM_BareMjStep(benchmark::State& state) {
   const SceneModel& m = model("dynamic");
   const EpisodeResult reference = run_episode(m, {.seed = 1, .record_trace = false});
   const long steps = std::lround(reference.sim_time_s / m.config.arm.physics_dt);
-  mjModel* mj = mj_copyModel(nullptr, static_cast<const mjModel*>(m.arm.mujoco_model()));
+  mjModel* mj = mj_copyModel(nullptr, static_cast<const mjModel*>(m.arm.mujoco_dynamics_model()));
   mju_zero3(mj->opt.gravity);
   mjData* d = mj_makeData(mj);
   for (auto _ : state) {

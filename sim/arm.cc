@@ -9,6 +9,8 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <filesystem>
+#include <fstream>
 #include <limits>
 #include <memory>
 #include <mutex>
@@ -121,7 +123,50 @@ struct VfsDeleter {
   }
 };
 
-mjModel* load_with_object(const std::string& mjcf_path, const TriangleMesh& object) {
+// The MJCF text with <compiler discardvisual="true"/> as the first child of its root, which makes
+// MuJoCo drop every geom that neither collides nor has a contact pair (contype = conaffinity = 0:
+// in usvs's scene, all of them). Empty when the text has no <mujoco> root to put it in.
+std::string with_visual_geoms_discarded(const std::string& text) {
+  size_t at = 0;
+  while ((at = text.find('<', at)) != std::string::npos) {
+    const auto skip_to = [&](const char* end) {
+      const size_t found = text.find(end, at);
+      at = found == std::string::npos ? text.size() : found + std::strlen(end);
+    };
+    if (text.compare(at, 4, "<!--") == 0) skip_to("-->");
+    else if (text.compare(at, 2, "<?") == 0) skip_to("?>");
+    else if (text.compare(at, 2, "<!") == 0) skip_to(">");
+    else break;
+  }
+  if (at == std::string::npos || text.compare(at, 7, "<mujoco") != 0) return {};
+  const size_t root_end = text.find('>', at);
+  if (root_end == std::string::npos || text[root_end - 1] == '/') return {};
+  return text.substr(0, root_end + 1) + "<compiler discardvisual=\"true\"/>" +
+         text.substr(root_end + 1);
+}
+
+// Reads a whole file; empty when it cannot be read.
+std::string read_text(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream text;
+  text << in.rdbuf();
+  return in ? text.str() : std::string();
+}
+
+// Puts `size` bytes at `data` in the VFS under `name` (matched without its directory).
+void add_vfs_file(mjVFS* vfs, const std::string& name, const void* data, size_t size) {
+  if (mj_makeEmptyFileVFS(vfs, name.c_str(), static_cast<int>(size)) != 0) {
+    throw std::runtime_error("MuJoCo VFS: could not create " + name);
+  }
+  std::memcpy(vfs->filedata[mj_findFileVFS(vfs, name.c_str())], data, size);
+}
+
+// Loads the MJCF at `mjcf_path` with the object mesh. With `discard_visual`, the file's text goes
+// through with_visual_geoms_discarded and MuJoCo reads it from the VFS, under the file's own name
+// so that relative asset paths still resolve from its directory; nullptr when that text cannot
+// be made or does not load (the caller then keeps the full model).
+mjModel* load_with_object(const std::string& mjcf_path, const TriangleMesh& object,
+                          bool discard_visual = false) {
   // MuJoCo's STL reader takes 1 to 200000 faces; its own message would name a file that is not
   // on disk.
   if (object.faces.empty() || object.faces.size() > 200000) {
@@ -133,11 +178,19 @@ mjModel* load_with_object(const std::string& mjcf_path, const TriangleMesh& obje
   mj_defaultVFS(vfs.get());
   // MuJoCo 2.2 matches VFS files by their name without directory (case-insensitive), so the
   // mesh file "object.stl" resolves here whatever the MJCF's directory or meshdir.
-  if (mj_makeEmptyFileVFS(vfs.get(), kObjectFile, static_cast<int>(stl.size())) != 0) {
-    throw std::runtime_error("MuJoCo VFS: could not create " + std::string(kObjectFile));
+  add_vfs_file(vfs.get(), kObjectFile, stl.data(), stl.size());
+  if (discard_visual) {
+    const std::string text = with_visual_geoms_discarded(read_text(mjcf_path));
+    const std::string name = std::filesystem::path(mjcf_path).filename().string();
+    if (text.empty() || name == kObjectFile) return nullptr;
+    add_vfs_file(vfs.get(), name, text.data(), text.size());
+    char ignored[1024] = "";
+    try {
+      return mj_loadXML(mjcf_path.c_str(), vfs.get(), ignored, sizeof(ignored));
+    } catch (const std::runtime_error&) {
+      return nullptr;
+    }
   }
-  const int index = mj_findFileVFS(vfs.get(), kObjectFile);
-  std::memcpy(vfs->filedata[index], stl.data(), stl.size());
 
   char error[1024] = "";
   t_last_warning.clear();
@@ -153,6 +206,53 @@ mjModel* load_with_object(const std::string& mjcf_path, const TriangleMesh& obje
     throw InputError(mjcf_path, "mjcf", one_line(message), kExpectedModel);
   }
   return model;
+}
+
+// True when stepping `dynamics` moves the arm exactly as stepping `full` would. Geoms act on the
+// motion only through contacts (a discarded geom never collides, but an explicit contact pair
+// could name one), sensors, tendon wrapping, fluid forces and the inertia MuJoCo infers from them
+// at compile time; so both must have none of the first four, and the same bodies, inertias,
+// joints, dofs, actuators, sites, keyframes and options.
+bool same_dynamics(const mjModel* full, const mjModel* dynamics) {
+  const mjModel* a = full;
+  const mjModel* b = dynamics;
+  auto same = [](const auto* x, const auto* y, int n) { return std::equal(x, x + n, y); };
+  const bool inert = a->npair == 0 && a->nsensor == 0 && a->ntendon == 0 &&
+                     a->opt.density == 0 && a->opt.viscosity == 0;
+  const bool sizes = a->nq == b->nq && a->nv == b->nv && a->nu == b->nu && a->nbody == b->nbody &&
+                     a->njnt == b->njnt && a->nsite == b->nsite && a->nkey == b->nkey &&
+                     a->neq == b->neq && b->npair == 0 && b->nsensor == 0 && b->ntendon == 0;
+  if (!inert || !sizes) return false;
+  return std::memcmp(&a->opt, &b->opt, sizeof(mjOption)) == 0 &&
+         same(a->body_parentid, b->body_parentid, a->nbody) &&
+         same(a->body_pos, b->body_pos, 3 * a->nbody) &&
+         same(a->body_quat, b->body_quat, 4 * a->nbody) &&
+         same(a->body_ipos, b->body_ipos, 3 * a->nbody) &&
+         same(a->body_iquat, b->body_iquat, 4 * a->nbody) &&
+         same(a->body_mass, b->body_mass, a->nbody) &&
+         same(a->body_inertia, b->body_inertia, 3 * a->nbody) &&
+         same(a->jnt_type, b->jnt_type, a->njnt) && same(a->jnt_bodyid, b->jnt_bodyid, a->njnt) &&
+         same(a->jnt_pos, b->jnt_pos, 3 * a->njnt) && same(a->jnt_axis, b->jnt_axis, 3 * a->njnt) &&
+         same(a->jnt_range, b->jnt_range, 2 * a->njnt) &&
+         same(a->jnt_limited, b->jnt_limited, a->njnt) &&
+         same(a->jnt_stiffness, b->jnt_stiffness, a->njnt) &&
+         same(a->qpos0, b->qpos0, a->nq) && same(a->qpos_spring, b->qpos_spring, a->nq) &&
+         same(a->dof_armature, b->dof_armature, a->nv) &&
+         same(a->dof_damping, b->dof_damping, a->nv) &&
+         same(a->dof_frictionloss, b->dof_frictionloss, a->nv) &&
+         same(a->actuator_trntype, b->actuator_trntype, a->nu) &&
+         same(a->actuator_trnid, b->actuator_trnid, 2 * a->nu) &&
+         same(a->actuator_gear, b->actuator_gear, 6 * a->nu) &&
+         same(a->actuator_gainprm, b->actuator_gainprm, mjNGAIN * a->nu) &&
+         same(a->actuator_biasprm, b->actuator_biasprm, mjNBIAS * a->nu) &&
+         same(a->actuator_ctrlrange, b->actuator_ctrlrange, 2 * a->nu) &&
+         same(a->actuator_ctrllimited, b->actuator_ctrllimited, a->nu) &&
+         same(a->site_bodyid, b->site_bodyid, a->nsite) &&
+         same(a->site_pos, b->site_pos, 3 * a->nsite) &&
+         same(a->site_quat, b->site_quat, 4 * a->nsite) &&
+         same(a->key_qpos, b->key_qpos, a->nkey * a->nq) &&
+         same(a->numeric_data, b->numeric_data, std::min(a->nnumericdata, b->nnumericdata)) &&
+         a->nnumericdata == b->nnumericdata;
 }
 
 // Forward kinematics and what depends on it only: frames (mj_kinematics), the com-based dof
@@ -217,6 +317,11 @@ void append_detail(ArmFaults& faults, const std::string& text) {
 
 struct ArmModel::Impl {
   mjModel* model = nullptr;  // owned; never written after construction
+  // Owned: the same MJCF with its visual geoms discarded, which steps ~13 % faster (MuJoCo
+  // computes every geom's pose at every step) and moves the arm identically (same_dynamics).
+  // nullptr when that cannot be shown for this MJCF: then the full model is stepped.
+  mjModel* dynamics = nullptr;
+  const mjModel* stepped() const { return dynamics ? dynamics : model; }
   std::string mjcf_path;
   ArmConfig config;
   int site = -1;
@@ -228,6 +333,7 @@ struct ArmModel::Impl {
 
   ~Impl() {
     if (model) mj_deleteModel(model);
+    if (dynamics) mj_deleteModel(dynamics);
   }
 
   [[noreturn]] void reject(const std::string& value, const std::string& expected) const {
@@ -305,6 +411,17 @@ ArmModel::ArmModel(const std::string& mjcf_path, const TriangleMesh& object,
 
   m->opt.timestep = config.physics_dt;
   if (!config.gravity) mju_zero3(m->opt.gravity);
+  if (config.discard_visual_geoms) {
+    im.dynamics = load_with_object(mjcf_path, object, /*discard_visual=*/true);
+    if (im.dynamics) {
+      im.dynamics->opt.timestep = m->opt.timestep;
+      mju_copy3(im.dynamics->opt.gravity, m->opt.gravity);
+      if (!same_dynamics(m, im.dynamics)) {
+        mj_deleteModel(im.dynamics);
+        im.dynamics = nullptr;
+      }
+    }
+  }
 
   im.lower.resize(kDof);
   im.upper.resize(kDof);
@@ -334,6 +451,8 @@ Eigen::VectorXd ArmModel::home_positions() const { return impl_->home; }
 Eigen::VectorXd ArmModel::lower_limits() const { return impl_->lower; }
 Eigen::VectorXd ArmModel::upper_limits() const { return impl_->upper; }
 const void* ArmModel::mujoco_model() const { return impl_->model; }
+const void* ArmModel::mujoco_dynamics_model() const { return impl_->stepped(); }
+bool ArmModel::steps_without_visual_geoms() const { return impl_->dynamics != nullptr; }
 
 // ---------------------------------------------------------------------------------------------
 
@@ -369,7 +488,7 @@ struct ArmState::Impl {
     bool active() const { return done < steps; }
   } segment;
 
-  explicit Impl(const ArmModel::Impl& model) : arm(&model), m(model.model) {
+  explicit Impl(const ArmModel::Impl& model) : arm(&model), m(model.stepped()) {
     sim = mj_makeData(m);
     ref = mj_makeData(m);
   }
@@ -660,6 +779,5 @@ servo::Vector6d ArmState::achieved_twist() const {
   return probe_jacobian(s.m, s.sim, s.arm->site) * Eigen::Map<const Vector6d>(s.sim->qvel);
 }
 
-const void* ArmState::mujoco_data() const { return impl_->sim; }
 
 }  // namespace usvs::sim

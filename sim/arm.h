@@ -24,6 +24,9 @@ struct ArmConfig {
   double joint_kp = 0;              // PD gains of the joint tracking loop (0 = model default)
   double joint_kd = 0;
   bool gravity = true;
+  // Step a twin of the model without its visual geoms when that provably changes nothing in the
+  // motion (see ArmModel::steps_without_visual_geoms); false steps the full model.
+  bool discard_visual_geoms = true;
 };
 
 // What went wrong during a step; all false while the arm behaves.
@@ -52,8 +55,15 @@ class ArmModel {
   Eigen::VectorXd home_positions() const;       // the MJCF keyframe "home" (or qpos0)
   Eigen::VectorXd lower_limits() const;
   Eigen::VectorXd upper_limits() const;
-  // The opaque MuJoCo model, for the renderer only (const mjModel*).
+  // The opaque MuJoCo model, for the renderer only (const mjModel*): the full scene.
   const void* mujoco_model() const;
+  // The opaque model every ArmState steps (const mjModel*), for benchmarks: the full model, or its
+  // twin without visual geoms (the same MJCF compiled with discardvisual) when that twin has the
+  // same bodies, inertias, joints, actuators, sites and options and no contact pairs, sensors,
+  // tendons or fluid forces through which a geom could act. For our scene it drops all 27 geoms:
+  // MuJoCo would otherwise compute each one's pose at every physics step.
+  const void* mujoco_dynamics_model() const;
+  bool steps_without_visual_geoms() const;
 
  private:
   friend class ArmState;
@@ -88,8 +98,6 @@ class ArmState {
   Eigen::Isometry3d probe_pose_world() const;
   // The probe's achieved body twist (probe frame), from the simulated joint velocities.
   servo::Vector6d achieved_twist() const;
-  // The opaque mjData, for the renderer only (const mjData*).
-  const void* mujoco_data() const;
 
  private:
   struct Impl;

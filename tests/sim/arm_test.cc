@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <mujoco/mujoco.h>
+
 #include <Eigen/SVD>
 #include <cmath>
 #include <filesystem>
@@ -152,6 +154,67 @@ TEST(ArmStateTest, DynamicTwistTracksCommand) {
   const Eigen::Isometry3d expected = X0 * servo::twist_exp(v, 0.5);
   EXPECT_LT(position_error(state.probe_pose_world(), expected), 1e-6);
   EXPECT_LT(rotation_error(state.probe_pose_world(), expected), 1e-5);
+}
+
+// The scene's geoms are all visual (contype = conaffinity = 0, explicit inertias): the arm is
+// stepped on a twin without them, which must move exactly as the full model, bit for bit.
+TEST(ArmModelTest, StepsWithoutVisualGeomsAndMovesIdentically) {
+  ArmConfig full_config;
+  full_config.discard_visual_geoms = false;
+  const ArmModel lean(kScene, octahedron(0.03), ArmConfig{});
+  const ArmModel full(kScene, octahedron(0.03), full_config);
+  ASSERT_TRUE(lean.steps_without_visual_geoms());
+  EXPECT_FALSE(full.steps_without_visual_geoms());
+  EXPECT_EQ(static_cast<const mjModel*>(lean.mujoco_dynamics_model())->ngeom, 0);
+  EXPECT_GT(static_cast<const mjModel*>(lean.mujoco_model())->ngeom, 20);  // what is rendered
+  EXPECT_EQ(full.mujoco_dynamics_model(), full.mujoco_model());
+
+  ArmState a(lean), b(full);
+  Vector6d v = test_twist();
+  for (int segment = 0; segment < 12; ++segment) {
+    v = -0.8 * v.reverse();  // a new command every 40 ms, with gravity on
+    a.command_twist(v);
+    b.command_twist(v);
+    ASSERT_FALSE(a.advance(0.04).any());
+    ASSERT_FALSE(b.advance(0.04).any());
+    ASSERT_EQ(a.joint_positions(), b.joint_positions()) << "segment " << segment;
+    ASSERT_EQ(a.joint_velocities(), b.joint_velocities()) << "segment " << segment;
+  }
+  EXPECT_TRUE(a.probe_pose_world().isApprox(b.probe_pose_world(), 0));
+  EXPECT_EQ(a.achieved_twist(), b.achieved_twist());
+  EXPECT_GT((a.joint_positions() - lean.home_positions()).norm(), 1e-3);  // the arm did move
+}
+
+// Geoms that carry the bodies' mass (no <inertial>) cannot be discarded: the full model is
+// stepped.
+TEST(ArmModelTest, KeepsGeomsThatCarryTheInertia) {
+  std::string chain, motors;
+  const char* axes[] = {"0 0 1", "0 1 0", "0 1 0", "0 1 0", "0 0 1", "0 1 0"};
+  for (int j = 0; j < 6; ++j) {
+    const std::string name = "j" + std::to_string(j);
+    chain += "<body pos='0 0.05 0.1'><joint name='" + name + "' axis='" + axes[j] +
+             "' range='-3 3' limited='true'/>"
+             "<geom type='capsule' size='0.02' fromto='0 0 0 0 0 0.1' contype='0' conaffinity='0'/>";
+    motors += "<motor joint='" + name + "' ctrlrange='-50 50' ctrllimited='true'/>";
+  }
+  chain += "<site name='probe' pos='0 0 0.1'/>";
+  for (int j = 0; j < 6; ++j) chain += "</body>";
+  const std::string path = write_temp("usvs_arm_geom_inertia.xml", R"(
+<mujoco>
+  <compiler angle="radian"/>
+  <asset><mesh name="object" file="object.stl"/></asset>
+  <worldbody>
+    <body name="object" pos="0.3 0 0"><geom type="mesh" mesh="object" contype="0" conaffinity="0"/></body>
+    <body euler="0.3 0.2 0">)" + chain + R"(</body>
+  </worldbody>
+  <actuator>)" + motors + R"(</actuator>
+</mujoco>)");
+  const ArmModel model(path, octahedron(0.03), ArmConfig{});
+  EXPECT_FALSE(model.steps_without_visual_geoms());
+  EXPECT_EQ(model.mujoco_dynamics_model(), model.mujoco_model());
+  ArmState state(model);  // and it still runs
+  state.command_twist(0.1 * test_twist());
+  EXPECT_FALSE(state.advance(0.04).unstable);
 }
 
 TEST(ArmStateTest, DivergingSimulationRaisesUnstableFault) {
