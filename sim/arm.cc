@@ -255,13 +255,10 @@ bool same_dynamics(const mjModel* full, const mjModel* dynamics) {
          a->nnumericdata == b->nnumericdata;
 }
 
-// Forward kinematics and what depends on it only: frames (mj_kinematics), the com-based dof
-// motions that mj_jacSite reads (mj_comPos), and the camera and light frames the renderer reads.
-void update_kinematics(const mjModel* m, mjData* d) {
-  mj_kinematics(m, d);
-  mj_comPos(m, d);
-  mj_camlight(m, d);
-}
+// Forward kinematics: body, joint and site frames, which is all that site_pose and
+// probe_jacobian read. (The renderer and MuJoCo's own Jacobians need more; neither reads this
+// data.)
+void update_kinematics(const mjModel* m, mjData* d) { mj_kinematics(m, d); }
 
 Eigen::Isometry3d site_pose(const mjData* d, int site) {
   Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
@@ -272,14 +269,22 @@ Eigen::Isometry3d site_pose(const mjData* d, int site) {
 }
 
 // The body-frame Jacobian of the probe site: v_S = J_S qdot, with v_S = (R^T p_dot, R^T omega).
-Matrix6d probe_jacobian(const mjModel* m, const mjData* d, int site) {
-  Eigen::Matrix<double, 3, kDof, Eigen::RowMajor> jacp, jacr;
-  mj_jacSite(m, d, jacp.data(), jacr.data(), site);
-  const Eigen::Matrix3d R_WS =
-      Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(d->site_xmat + 9 * site);
-  Matrix6d J;
-  J.topRows<3>() = R_WS.transpose() * jacp;
-  J.bottomRows<3>() = R_WS.transpose() * jacr;
+// Every joint is a hinge (checked on load): joint j turns the probe about its world axis a_j
+// through its anchor c_j, so its column is (R^T a_j x (p - c_j), R^T a_j), or zero when the joint
+// does not carry the probe. This reads only mj_kinematics' frames, where mj_jacSite would also
+// need mj_comPos' com-based motions at every evaluation.
+Matrix6d probe_jacobian(const mjModel* m, const mjData* d, int site,
+                        const std::array<bool, kDof>& carries_probe) {
+  const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> R_WS(d->site_xmat + 9 * site);
+  const Eigen::Map<const Eigen::Vector3d> p(d->site_xpos + 3 * site);
+  Matrix6d J = Matrix6d::Zero();
+  for (int j = 0; j < kDof; ++j) {
+    if (!carries_probe[j]) continue;
+    const Eigen::Map<const Eigen::Vector3d> axis(d->xaxis + 3 * j), anchor(d->xanchor + 3 * j);
+    const int column = m->jnt_dofadr[j];
+    J.col(column).head<3>() = R_WS.transpose() * axis.cross(p - anchor);
+    J.col(column).tail<3>() = R_WS.transpose() * axis;
+  }
   return J;
 }
 
@@ -325,6 +330,7 @@ struct ArmModel::Impl {
   std::string mjcf_path;
   ArmConfig config;
   int site = -1;
+  std::array<bool, kDof> carries_probe{};  // joint j is on the chain from the world to the site
   std::array<int, kDof> actuator{};        // the motor driving joint j
   std::array<double, kDof> ctrl_per_nm{};  // control units per N m of joint torque
   double kp = 0, kd = 0;
@@ -378,6 +384,11 @@ ArmModel::ArmModel(const std::string& mjcf_path, const TriangleMesh& object,
       im.reject("joint '" + model_name(m, mjOBJ_JOINT, j) + "' has no range",
                 "limited hinge joints");
     }
+  }
+
+  for (int j = 0; j < kDof; ++j) {
+    for (int b = m->site_bodyid[im.site]; b > 0 && !im.carries_probe[j]; b = m->body_parentid[b])
+      im.carries_probe[j] = m->jnt_bodyid[j] == b;
   }
 
   // Each joint needs one plain motor: force = gain * ctrl, torque = gear * force.
@@ -526,10 +537,9 @@ struct ArmState::Impl {
   const Matrix6d& reference_kinematics(const Vector6d& q) {
     if (q == kinematics_q) return kinematics_J;
     Eigen::Map<Vector6d>(ref->qpos) = q;
-    mj_kinematics(m, ref);
-    mj_comPos(m, ref);
+    update_kinematics(m, ref);
     kinematics_q = q;
-    kinematics_J = probe_jacobian(m, ref, arm->site);
+    kinematics_J = probe_jacobian(m, ref, arm->site, arm->carries_probe);
     return kinematics_J;
   }
 
@@ -633,13 +643,13 @@ struct ArmState::Impl {
   // step lands on the reference velocity (torque limits permitting) and a command is not
   // followed by the overshoot of a PD loop catching up on its lag.
   void apply_torques(const Feedforward& ff, double dt) {
-    Eigen::Matrix<double, kDof, kDof, Eigen::RowMajor> M;
-    mj_fullM(m, M.data(), sim->qM);
     const Eigen::Map<const Vector6d> damping(m->dof_damping);
-    M.diagonal() += dt * damping;
     const Vector6d e = ff.q - qpos();
     const Vector6d e_dot = ff.qdot - qvel();
-    const Vector6d tau = M * (ff.qddot + arm->kp * e + arm->kd * e_dot) +
+    const Vector6d qacc = ff.qddot + arm->kp * e + arm->kd * e_dot;
+    Vector6d M_qacc;
+    mj_mulM(m, sim, M_qacc.data(), qacc.data());  // M qacc on MuJoCo's sparse qM
+    const Vector6d tau = M_qacc + dt * damping.cwiseProduct(qacc) +
                          Eigen::Map<const Vector6d>(sim->qfrc_bias) + damping.cwiseProduct(qvel());
     for (int j = 0; j < kDof; ++j) {
       const int a = arm->actuator[j];
@@ -695,7 +705,7 @@ double ArmState::teleport_to(const Eigen::Isometry3d& X_WS) {
     const Eigen::Isometry3d X = site_pose(s.sim, arm.site);
     error = pose_error_norm(X, X_WS);
     if (error < kTeleportTolerance || it == kTeleportIterations) break;
-    Vector6d dq = damped_solve(probe_jacobian(s.m, s.sim, arm.site), pose_residual(X, X_WS),
+    Vector6d dq = damped_solve(probe_jacobian(s.m, s.sim, arm.site, arm.carries_probe), pose_residual(X, X_WS),
                                arm.config.dls_damping);
     const double largest = dq.cwiseAbs().maxCoeff();
     if (largest > kTeleportMaxStep) dq *= kTeleportMaxStep / largest;
@@ -776,7 +786,8 @@ Eigen::Isometry3d ArmState::probe_pose_world() const {
 
 servo::Vector6d ArmState::achieved_twist() const {
   const Impl& s = *impl_;
-  return probe_jacobian(s.m, s.sim, s.arm->site) * Eigen::Map<const Vector6d>(s.sim->qvel);
+  return probe_jacobian(s.m, s.sim, s.arm->site, s.arm->carries_probe) *
+         Eigen::Map<const Vector6d>(s.sim->qvel);
 }
 
 

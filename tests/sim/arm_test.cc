@@ -185,6 +185,31 @@ TEST(ArmModelTest, StepsWithoutVisualGeomsAndMovesIdentically) {
   EXPECT_GT((a.joint_positions() - lean.home_positions()).norm(), 1e-3);  // the arm did move
 }
 
+// The probe Jacobian is built from the hinge axes and anchors; it must agree with MuJoCo's own
+// mj_jacSite (com-based), here through the achieved twist J qdot of a moving arm.
+TEST(ArmStateTest, AchievedTwistAgreesWithMujocosSiteJacobian) {
+  const ArmModel model(kScene, octahedron(0.03), ArmConfig{});
+  ArmState state(model);
+  state.command_twist(test_twist());
+  ASSERT_FALSE(state.advance(0.12).any());
+  const auto* m = static_cast<const mjModel*>(model.mujoco_dynamics_model());
+  mjData* d = mj_makeData(m);
+  const Eigen::VectorXd q = state.joint_positions(), qdot = state.joint_velocities();
+  for (int j = 0; j < 6; ++j) d->qpos[j] = q[j];
+  mj_kinematics(m, d);
+  mj_comPos(m, d);
+  const int site = mj_name2id(m, mjOBJ_SITE, "probe");
+  Eigen::Matrix<double, 3, 6, Eigen::RowMajor> jacp, jacr;
+  mj_jacSite(m, d, jacp.data(), jacr.data(), site);
+  const Eigen::Matrix3d R_WS = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(d->site_xmat + 9 * site);
+  Vector6d expected;
+  expected << R_WS.transpose() * (jacp * qdot), R_WS.transpose() * (jacr * qdot);
+  mj_deleteData(d);
+  ASSERT_GT(expected.norm(), 0.01);
+  EXPECT_LT((state.achieved_twist() - expected).norm(), 1e-12 * expected.norm())
+      << state.achieved_twist().transpose() << "\n" << expected.transpose();
+}
+
 // Geoms that carry the bodies' mass (no <inertial>) cannot be discarded: the full model is
 // stepped.
 TEST(ArmModelTest, KeepsGeomsThatCarryTheInertia) {
