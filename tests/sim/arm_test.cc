@@ -55,6 +55,36 @@ std::string write_temp(const std::string& name, const std::string& text) {
   return path;
 }
 
+// The smallest MJCF ArmModel accepts: six hinges in a chain of capsules, the site "probe" at its
+// tip, a motor on each joint and the object body; written to a temporary file. `geom` and `motor`
+// are extra attributes of every capsule (and the object's geom) and every motor, `option` the
+// content of <option>.
+std::string capsule_chain_mjcf(const std::string& file, const std::string& geom,
+                               const std::string& motor, const std::string& option) {
+  std::string chain, motors;
+  const char* axes[] = {"0 0 1", "0 1 0", "0 1 0", "0 1 0", "0 0 1", "0 1 0"};
+  for (int j = 0; j < 6; ++j) {
+    const std::string name = "j" + std::to_string(j);
+    chain += "<body pos='0 0.05 0.1'><joint name='" + name + "' axis='" + axes[j] +
+             "' range='-3 3' limited='true'/>"
+             "<geom type='capsule' size='0.02' fromto='0 0 0 0 0 0.1' " + geom + "/>";
+    motors += "<motor joint='" + name + "' " + motor + "/>";
+  }
+  chain += "<site name='probe' pos='0 0 0.1'/>";
+  for (int j = 0; j < 6; ++j) chain += "</body>";
+  return write_temp(file, R"(
+<mujoco>
+  <compiler angle="radian"/>
+  <option>)" + option + R"(</option>
+  <asset><mesh name="object" file="object.stl"/></asset>
+  <worldbody>
+    <body name="object" pos="0.3 0 0"><geom type="mesh" mesh="object" )" + geom + R"(/></body>
+    <body euler="0.3 0.2 0">)" + chain + R"(</body>
+  </worldbody>
+  <actuator>)" + motors + R"(</actuator>
+</mujoco>)");
+}
+
 TEST(ArmModelTest, LoadsSceneWithSixJointsAndObject) {
   const ArmModel model(kScene, octahedron(0.03), ArmConfig{});
   EXPECT_EQ(model.dof(), 6);
@@ -213,27 +243,8 @@ TEST(ArmStateTest, AchievedTwistAgreesWithMujocosSiteJacobian) {
 // Geoms that carry the bodies' mass (no <inertial>) cannot be discarded: the full model is
 // stepped.
 TEST(ArmModelTest, KeepsGeomsThatCarryTheInertia) {
-  std::string chain, motors;
-  const char* axes[] = {"0 0 1", "0 1 0", "0 1 0", "0 1 0", "0 0 1", "0 1 0"};
-  for (int j = 0; j < 6; ++j) {
-    const std::string name = "j" + std::to_string(j);
-    chain += "<body pos='0 0.05 0.1'><joint name='" + name + "' axis='" + axes[j] +
-             "' range='-3 3' limited='true'/>"
-             "<geom type='capsule' size='0.02' fromto='0 0 0 0 0 0.1' contype='0' conaffinity='0'/>";
-    motors += "<motor joint='" + name + "' ctrlrange='-50 50' ctrllimited='true'/>";
-  }
-  chain += "<site name='probe' pos='0 0 0.1'/>";
-  for (int j = 0; j < 6; ++j) chain += "</body>";
-  const std::string path = write_temp("usvs_arm_geom_inertia.xml", R"(
-<mujoco>
-  <compiler angle="radian"/>
-  <asset><mesh name="object" file="object.stl"/></asset>
-  <worldbody>
-    <body name="object" pos="0.3 0 0"><geom type="mesh" mesh="object" contype="0" conaffinity="0"/></body>
-    <body euler="0.3 0.2 0">)" + chain + R"(</body>
-  </worldbody>
-  <actuator>)" + motors + R"(</actuator>
-</mujoco>)");
+  const std::string path = capsule_chain_mjcf("usvs_arm_geom_inertia.xml", "contype='0' conaffinity='0'",
+                                              "ctrlrange='-50 50' ctrllimited='true'", "");
   const ArmModel model(path, octahedron(0.03), ArmConfig{});
   EXPECT_FALSE(model.steps_without_visual_geoms());
   EXPECT_EQ(model.mujoco_dynamics_model(), model.mujoco_model());
@@ -245,28 +256,8 @@ TEST(ArmModelTest, KeepsGeomsThatCarryTheInertia) {
 TEST(ArmStateTest, DivergingSimulationRaisesUnstableFault) {
   // Unlimited motors and a derivative gain far beyond what the 2 ms step can integrate
   // (Kd dt = 20): the joint loop diverges.
-  std::string chain, motors;
-  const char* axes[] = {"0 0 1", "0 1 0", "0 1 0", "0 1 0", "0 0 1", "0 1 0"};
-  for (int j = 0; j < 6; ++j) {
-    const std::string name = "j" + std::to_string(j);
-    chain += "<body pos='0 0.05 0.1'><joint name='" + name + "' axis='" + axes[j] +
-             "' range='-3 3' limited='true'/>"
-             "<geom type='capsule' size='0.02' fromto='0 0 0 0 0 0.1'/>";
-    motors += "<motor joint='" + name + "'/>";
-  }
-  chain += "<site name='probe' pos='0 0 0.1'/>";
-  for (int j = 0; j < 6; ++j) chain += "</body>";
-  const std::string path = write_temp("usvs_arm_unstable.xml", R"(
-<mujoco>
-  <compiler angle="radian"/>
-  <option><flag contact="disable"/></option>
-  <asset><mesh name="object" file="object.stl"/></asset>
-  <worldbody>
-    <body name="object" pos="0.3 0 0"><geom type="mesh" mesh="object"/></body>
-    <body euler="0.3 0.2 0">)" + chain + R"(</body>
-  </worldbody>
-  <actuator>)" + motors + R"(</actuator>
-</mujoco>)");
+  const std::string path =
+      capsule_chain_mjcf("usvs_arm_unstable.xml", "", "", "<flag contact='disable'/>");
   ArmConfig config;
   config.joint_kp = 100;
   config.joint_kd = 1e4;
