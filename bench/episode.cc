@@ -140,13 +140,13 @@ class Episode {
       return;
     }
     if (normals != Normals::estimated) {
-      out.measurement = servo::measure_section({out.polar.polygon()});
+      out.measurement = servo::measure_section(servo::section_of(out.polar.polygon()));
       return;
     }
     const Eigen::Isometry3d X_BS = odometry();
     estimator_.update(out.polar, X_BS);
     const std::vector<Eigen::Vector3d> estimated = estimator_.normals(out.polar, X_BS);
-    out.measurement = servo::measure_section({out.polar.polygon(&estimated)});
+    out.measurement = servo::measure_section(servo::section_of(out.polar.polygon(&estimated)));
     // Only traced episodes report it: ~360 angles and two selections per image, a few per cent
     // of an untraced batch trial that never writes it.
     if (!options_.record_trace) return;

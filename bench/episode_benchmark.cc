@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <stdexcept>
 #include <vector>
 
 #include "bench/episode.h"
@@ -69,13 +70,20 @@ void record_step(const mjModel* m, mjData* d) {
 
 PhysicsRecording record_episode(const SceneModel& m) {
   PhysicsRecording recording;
-  g_recording = &recording;
-  mjcb_control = record_step;
-  run_episode(m, {.seed = 1, .record_trace = false});
-  mjcb_control = nullptr;
-  g_recording = nullptr;
+  struct Recording {  // the callback is removed however run_episode ends
+    explicit Recording(PhysicsRecording* r) { g_recording = r, mjcb_control = record_step; }
+    ~Recording() { mjcb_control = nullptr, g_recording = nullptr; }
+  };
+  {
+    const Recording on(&recording);
+    run_episode(m, {.seed = 1, .record_trace = false});
+  }
   const auto* mj = static_cast<const mjModel*>(m.arm.mujoco_dynamics_model());
-  recording.ctrl.insert(recording.ctrl.end(), recording.ctrl.end() - mj->nu, recording.ctrl.end());
+  if (recording.qpos.size() < 2 * static_cast<size_t>(mj->nq)) {
+    throw std::runtime_error("episode_benchmark: the recorded episode took fewer than 2 physics steps");
+  }
+  const std::vector<double> last(recording.ctrl.end() - mj->nu, recording.ctrl.end());
+  recording.ctrl.insert(recording.ctrl.end(), last.begin(), last.end());
   return recording;
 }
 

@@ -271,7 +271,7 @@ void BM_PolarSensing(benchmark::State& state) {
   const usvs::servo::PolarRays rays(360);
   track_trajectory(state, model(static_cast<int>(state.range(0))), [&](const PlaneSection& s) {
     const usvs::servo::PolarContour polar = usvs::servo::sample_polar(s.contours, rays);
-    const auto measurement = usvs::servo::measure_section({polar.polygon()});
+    const auto measurement = usvs::servo::measure_section(usvs::servo::section_of(polar.polygon()));
     benchmark::DoNotOptimize(measurement.L.data());
   });
 }

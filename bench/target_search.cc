@@ -57,7 +57,7 @@ bool evaluate_cut(const SceneModel& model, const Eigen::Isometry3d& X_OS, const 
     servo::PolarContour polar = servo::sample_polar(cut.section.contours, rays);
     noise.apply(polar);
     servo::smooth_polar(polar, rays, c.smoothing_half_window);
-    samples.push_back(servo::measure_section({polar.polygon()}).features.s);
+    samples.push_back(servo::measure_section(servo::section_of(polar.polygon())).features.s);
   }
   servo::FeatureVector mean = servo::FeatureVector::Zero();
   for (const auto& s : samples) mean += s;

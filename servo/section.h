@@ -3,6 +3,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <utility>
 #include <vector>
 
 namespace usvs::servo {
@@ -17,6 +18,14 @@ struct Contour {
 };
 
 using Section = std::vector<Contour>;
+
+// A one-contour section that takes the contour over (Section{contour} would copy it: the elements
+// of an initializer list are const).
+inline Section section_of(Contour contour) {
+  Section section;
+  section.push_back(std::move(contour));
+  return section;
+}
 
 // Signed area of one contour (positive when counter-clockwise).
 double signed_area(const Contour& contour);

@@ -182,10 +182,11 @@ mjModel* load_with_object(const std::string& mjcf_path, const TriangleMesh& obje
   if (discard_visual) {
     const std::string text = with_visual_geoms_discarded(read_text(mjcf_path));
     const std::string name = std::filesystem::path(mjcf_path).filename().string();
-    if (text.empty() || name == kObjectFile) return nullptr;
-    add_vfs_file(vfs.get(), name, text.data(), text.size());
+    if (text.empty()) return nullptr;
     char ignored[1024] = "";
     try {
+      // Throws when the name clashes with the mesh's (VFS names compare case-insensitively).
+      add_vfs_file(vfs.get(), name, text.data(), text.size());
       return mj_loadXML(mjcf_path.c_str(), vfs.get(), ignored, sizeof(ignored));
     } catch (const std::runtime_error&) {
       return nullptr;
@@ -210,18 +211,24 @@ mjModel* load_with_object(const std::string& mjcf_path, const TriangleMesh& obje
 
 // True when stepping `dynamics` moves the arm exactly as stepping `full` would. Geoms act on the
 // motion only through contacts (a discarded geom never collides, but an explicit contact pair
-// could name one), sensors, tendon wrapping, fluid forces and the inertia MuJoCo infers from them
-// at compile time; so both must have none of the first four, and the same bodies, inertias,
-// joints, dofs, actuators, sites, keyframes and options.
+// could name one, and the ones left are ordered by geom id), sensors, tendon wrapping, fluid
+// forces and the inertia MuJoCo infers from them at compile time; so both must have none of the
+// first four, and the same bodies, inertias, joints, dofs, actuators, sites, keyframes, options
+// and buffer sizes.
 bool same_dynamics(const mjModel* full, const mjModel* dynamics) {
   const mjModel* a = full;
   const mjModel* b = dynamics;
   auto same = [](const auto* x, const auto* y, int n) { return std::equal(x, x + n, y); };
   const bool inert = a->npair == 0 && a->nsensor == 0 && a->ntendon == 0 &&
                      a->opt.density == 0 && a->opt.viscosity == 0;
+  // Geoms left in the twin collide, and contacts are listed in geom order, which the discarded
+  // geoms would shift: so either contacts are off, or the twin has no geom left.
+  const bool no_contacts = (a->opt.disableflags & mjDSBL_CONTACT) || b->ngeom == 0;
   const bool sizes = a->nq == b->nq && a->nv == b->nv && a->nu == b->nu && a->nbody == b->nbody &&
                      a->njnt == b->njnt && a->nsite == b->nsite && a->nkey == b->nkey &&
-                     a->neq == b->neq && b->npair == 0 && b->nsensor == 0 && b->ntendon == 0;
+                     a->neq == b->neq && b->npair == 0 && b->nsensor == 0 && b->ntendon == 0 &&
+                     a->nstack == b->nstack && a->njmax == b->njmax && a->nconmax == b->nconmax;
+  if (!no_contacts) return false;
   if (!inert || !sizes) return false;
   return std::memcmp(&a->opt, &b->opt, sizeof(mjOption)) == 0 &&
          same(a->body_parentid, b->body_parentid, a->nbody) &&
@@ -529,7 +536,7 @@ struct ArmState::Impl {
     segment = Segment{};
   }
 
-  // Forward kinematics of the reference data at q (frames and what mj_jacSite reads), and the
+  // Forward kinematics of the reference data at q (the frames probe_jacobian reads), and the
   // probe Jacobian there. A segment starts where the previous one ended, so the kinematics of
   // its end are kept and reused rather than recomputed.
   Vector6d kinematics_q = Vector6d::Constant(std::numeric_limits<double>::quiet_NaN());

@@ -13,8 +13,9 @@ namespace {
 
 // Plain double arithmetic: the tree only proposes candidate faces. MeshSlicer decides with its own
 // sign test which faces straddle the plane, and walks each contour through the mesh's adjacency
-// from any one of them, so a face misjudged by a rounding error changes nothing. (Epick's
-// filtered predicates cost ~3x more per box test and bought no exactness the slicer uses.)
+// from any one of them, so a face misjudged by a rounding error is found by the walk anyway;
+// only a contour all of whose faces the tree misjudges (one of rounding-error size, a plane
+// grazing a vertex) could be missed. Epick's filtered predicates cost ~3x more per box test.
 using Kernel = CGAL::Simple_cartesian<double>;
 using Triangles = std::vector<Kernel::Triangle_3>;
 using Primitive = CGAL::AABB_triangle_primitive<Kernel, Triangles::const_iterator>;

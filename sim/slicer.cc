@@ -6,11 +6,16 @@
 namespace usvs::sim {
 
 // The image plane as a change of frame: p_S = R^T (p_O - t); height above the plane = p_S.z.
+// The height is one expression, used by to_probe too, so that a vertex is above or below the
+// plane by the same bits wherever it is classified (a mat-vec product could round differently).
 struct MeshSlicer::Plane {
   Eigen::Matrix3d R_SO;  // R^T
   Eigen::Vector3d t_OS;  // probe origin in the object frame
-  Eigen::Vector3d to_probe(const Eigen::Vector3d& p_O) const { return R_SO * (p_O - t_OS); }
   double height(const Eigen::Vector3d& p_O) const { return R_SO.row(2).dot(p_O - t_OS); }
+  Eigen::Vector3d to_probe(const Eigen::Vector3d& p_O) const {
+    const Eigen::Vector3d d = p_O - t_OS;
+    return {R_SO.row(0).dot(d), R_SO.row(1).dot(d), height(p_O)};
+  }
 };
 
 namespace {
@@ -57,8 +62,8 @@ void MeshSlicer::walk_contour(const Plane& plane, int seed, size_t expected_segm
   const auto& s = mesh_.faces()[seed];
   const std::array<Eigen::Vector3d, 3> p = {plane.to_probe(v[s[0]]), plane.to_probe(v[s[1]]),
                                             plane.to_probe(v[s[2]])};
-  int entry = 0;
-  while (!(p[entry].z() >= 0 && p[(entry + 1) % 3].z() < 0)) ++entry;
+  int entry = 0;  // exists: the seed straddles the plane by the same height test
+  while (entry < 2 && !(p[entry].z() >= 0 && p[(entry + 1) % 3].z() < 0)) ++entry;
   int down = s[(entry + 1) % 3];
   Eigen::Vector3d p_up = p[entry], p_down = p[(entry + 1) % 3];
 

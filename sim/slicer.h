@@ -19,11 +19,11 @@
 
 namespace usvs::sim {
 
-// The section of one plane: contours in the probe frame (segment k of contour c lies on face
-// faces[c][k], whose outward normal is contours[c].normals[k], in the probe frame).
 // The faces each contour of a section runs through, in contour order.
 using ContourFaces = std::vector<std::vector<int>>;
 
+// The section of one plane: contours in the probe frame (segment k of contour c lies on face
+// faces[c][k], whose outward normal is contours[c].normals[k], in the probe frame).
 struct PlaneSection {
   servo::Section contours;
   ContourFaces faces;
