@@ -287,7 +287,7 @@ class Episode {
         fail(*seen.failure, seen.reason);
         break;
       }
-      if (model_free() && options_.record_trace) {
+      if (model_free()) {
         normal_medians.push_back(seen.normal_error_median_deg);
         normal_p95s.push_back(seen.normal_error_p95_deg);
       }

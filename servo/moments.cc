@@ -123,7 +123,7 @@ CentralMoments central_moments(const Moments& mo) {
 
 Moments compute_moments(const Section& section) {
   ContourIntegrals<false> sums;
-  for (const Contour& c : section) sums.add_contour(c, [](size_t) { return Eigen::Vector2d(); });
+  for (const Contour& c : section) sums.add_contour(c, [](size_t) { return Eigen::Vector2d::Zero(); });
   return moments_from(sums.area());
 }
 

@@ -73,7 +73,7 @@ std::vector<Eigen::Vector3d> NormalEstimator::normals(const PolarContour& contou
   const Eigen::Matrix3d R_SI = X_IS.linear().transpose();
   for (int k = 0; k < angle_count(); ++k) {
     if (!contour.samples[k].valid) continue;
-    const double iz = X_IS.linear().row(2).head<2>().dot(contour.samples[k].point) + X_IS.translation().z();
+    const double iz = to_initial(contour.samples[k].point, X_IS).z();
     const Eigen::Vector3d d_t = R_SI * rls_[k].tangent(iz);
     out[k] = normal_from_tangents(polar_tangent(contour, k), d_t);
   }

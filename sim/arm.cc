@@ -226,10 +226,10 @@ bool same_dynamics(const mjModel* full, const mjModel* dynamics) {
   const bool no_contacts = (a->opt.disableflags & mjDSBL_CONTACT) || b->ngeom == 0;
   const bool sizes = a->nq == b->nq && a->nv == b->nv && a->nu == b->nu && a->nbody == b->nbody &&
                      a->njnt == b->njnt && a->nsite == b->nsite && a->nkey == b->nkey &&
-                     a->neq == b->neq && b->npair == 0 && b->nsensor == 0 && b->ntendon == 0 &&
+                     a->neq == b->neq && a->npair == b->npair && a->nsensor == b->nsensor &&
+                     a->ntendon == b->ntendon && a->nnumericdata == b->nnumericdata &&
                      a->nstack == b->nstack && a->njmax == b->njmax && a->nconmax == b->nconmax;
-  if (!no_contacts) return false;
-  if (!inert || !sizes) return false;
+  if (!inert || !no_contacts || !sizes) return false;
   return std::memcmp(&a->opt, &b->opt, sizeof(mjOption)) == 0 &&
          same(a->body_parentid, b->body_parentid, a->nbody) &&
          same(a->body_pos, b->body_pos, 3 * a->nbody) &&
@@ -258,13 +258,12 @@ bool same_dynamics(const mjModel* full, const mjModel* dynamics) {
          same(a->site_pos, b->site_pos, 3 * a->nsite) &&
          same(a->site_quat, b->site_quat, 4 * a->nsite) &&
          same(a->key_qpos, b->key_qpos, a->nkey * a->nq) &&
-         same(a->numeric_data, b->numeric_data, std::min(a->nnumericdata, b->nnumericdata)) &&
-         a->nnumericdata == b->nnumericdata;
+         same(a->numeric_data, b->numeric_data, a->nnumericdata);
 }
 
 // Forward kinematics: body, joint and site frames, which is all that site_pose and
-// probe_jacobian read. (The renderer and MuJoCo's own Jacobians need more; neither reads this
-// data.)
+// ArmModel::Impl::probe_jacobian read. (The renderer and MuJoCo's own Jacobians need more;
+// neither reads this data.)
 void update_kinematics(const mjModel* m, mjData* d) { mj_kinematics(m, d); }
 
 Eigen::Isometry3d site_pose(const mjData* d, int site) {
@@ -273,26 +272,6 @@ Eigen::Isometry3d site_pose(const mjData* d, int site) {
       Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(d->site_xmat + 9 * site);
   X.translation() = Eigen::Map<const Eigen::Vector3d>(d->site_xpos + 3 * site);
   return X;
-}
-
-// The body-frame Jacobian of the probe site: v_S = J_S qdot, with v_S = (R^T p_dot, R^T omega).
-// Every joint is a hinge (checked on load): joint j turns the probe about its world axis a_j
-// through its anchor c_j, so its column is (R^T a_j x (p - c_j), R^T a_j), or zero when the joint
-// does not carry the probe. This reads only mj_kinematics' frames, where mj_jacSite would also
-// need mj_comPos' com-based motions at every evaluation.
-Matrix6d probe_jacobian(const mjModel* m, const mjData* d, int site,
-                        const std::array<bool, kDof>& carries_probe) {
-  const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> R_WS(d->site_xmat + 9 * site);
-  const Eigen::Map<const Eigen::Vector3d> p(d->site_xpos + 3 * site);
-  Matrix6d J = Matrix6d::Zero();
-  for (int j = 0; j < kDof; ++j) {
-    if (!carries_probe[j]) continue;
-    const Eigen::Map<const Eigen::Vector3d> axis(d->xaxis + 3 * j), anchor(d->xanchor + 3 * j);
-    const int column = m->jnt_dofadr[j];
-    J.col(column).head<3>() = R_WS.transpose() * axis.cross(p - anchor);
-    J.col(column).tail<3>() = R_WS.transpose() * axis;
-  }
-  return J;
 }
 
 // Damped least squares: J^T (J J^T + lambda^2 I)^-1 v.
@@ -334,6 +313,26 @@ struct ArmModel::Impl {
   // nullptr when that cannot be shown for this MJCF: then the full model is stepped.
   mjModel* dynamics = nullptr;
   const mjModel* stepped() const { return dynamics ? dynamics : model; }
+
+  // The body-frame Jacobian of the probe site in `d` (data of either model, after
+  // update_kinematics): v_S = J_S qdot, with v_S = (R^T p_dot, R^T omega). Every joint is a hinge
+  // (checked on load): joint j turns the probe about its world axis a_j through its anchor c_j,
+  // so its column is (R^T a_j x (p - c_j), R^T a_j), or zero when the joint does not carry the
+  // probe. This reads only mj_kinematics' frames, where mj_jacSite would also need mj_comPos'
+  // com-based motions at every evaluation.
+  Matrix6d probe_jacobian(const mjData* d) const {
+    const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> R_WS(d->site_xmat + 9 * site);
+    const Eigen::Map<const Eigen::Vector3d> p(d->site_xpos + 3 * site);
+    Matrix6d J = Matrix6d::Zero();
+    for (int j = 0; j < kDof; ++j) {
+      if (!carries_probe[j]) continue;
+      const Eigen::Map<const Eigen::Vector3d> axis(d->xaxis + 3 * j), anchor(d->xanchor + 3 * j);
+      const int column = model->jnt_dofadr[j];
+      J.col(column).head<3>() = R_WS.transpose() * axis.cross(p - anchor);
+      J.col(column).tail<3>() = R_WS.transpose() * axis;
+    }
+    return J;
+  }
   std::string mjcf_path;
   ArmConfig config;
   int site = -1;
@@ -499,8 +498,10 @@ struct ArmState::Impl {
 
   // The planned segment: the Hermite data and how far along it the reference is.
   struct Segment {
-    Vector6d q0, q1, m0, m1;  // end positions and velocities
-    Eigen::Isometry3d X1;     // the reference pose at its end
+    // End positions and velocities, and the reference pose at its end (zero until planned, so
+    // that resetting a segment copies no uninitialised numbers).
+    Vector6d q0 = Vector6d::Zero(), q1 = Vector6d::Zero(), m0 = Vector6d::Zero(), m1 = Vector6d::Zero();
+    Eigen::Isometry3d X1 = Eigen::Isometry3d::Identity();
     double duration = 0;
     long long steps = 0, done = 0;
     bool active() const { return done < steps; }
@@ -546,7 +547,7 @@ struct ArmState::Impl {
     Eigen::Map<Vector6d>(ref->qpos) = q;
     update_kinematics(m, ref);
     kinematics_q = q;
-    kinematics_J = probe_jacobian(m, ref, arm->site, arm->carries_probe);
+    kinematics_J = arm->probe_jacobian(ref);
     return kinematics_J;
   }
 
@@ -712,8 +713,7 @@ double ArmState::teleport_to(const Eigen::Isometry3d& X_WS) {
     const Eigen::Isometry3d X = site_pose(s.sim, arm.site);
     error = pose_error_norm(X, X_WS);
     if (error < kTeleportTolerance || it == kTeleportIterations) break;
-    Vector6d dq = damped_solve(probe_jacobian(s.m, s.sim, arm.site, arm.carries_probe), pose_residual(X, X_WS),
-                               arm.config.dls_damping);
+    Vector6d dq = damped_solve(arm.probe_jacobian(s.sim), pose_residual(X, X_WS), arm.config.dls_damping);
     const double largest = dq.cwiseAbs().maxCoeff();
     if (largest > kTeleportMaxStep) dq *= kTeleportMaxStep / largest;
     q = (q + dq).cwiseMax(arm.lower).cwiseMin(arm.upper);
@@ -793,9 +793,7 @@ Eigen::Isometry3d ArmState::probe_pose_world() const {
 
 servo::Vector6d ArmState::achieved_twist() const {
   const Impl& s = *impl_;
-  return probe_jacobian(s.m, s.sim, s.arm->site, s.arm->carries_probe) *
-         Eigen::Map<const Vector6d>(s.sim->qvel);
+  return s.arm->probe_jacobian(s.sim) * Eigen::Map<const Vector6d>(s.sim->qvel);
 }
-
 
 }  // namespace usvs::sim

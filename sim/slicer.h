@@ -40,10 +40,10 @@ class MeshSlicer {
   PlaneSection slice(const Eigen::Isometry3d& X_OS) const;
 
   // The same section, seeded from `previous` (the faces of the cut of a nearby plane): each
-  // previous contour is followed to the new plane by a short walk over the mesh. Falls back to slice() when a
-  // contour cannot be followed. A component born between the two planes (the plane passing a
-  // local extremum of the surface) is not seen until the next full slice; episodes call slice()
-  // every `full_slice_period` frames to bound that.
+  // previous contour is followed to the new plane by a short walk over the mesh. Falls back to
+  // slice() when a contour cannot be followed. A component born between the two planes (the
+  // plane passing a local extremum of the surface) is not seen until the next full slice;
+  // episodes call slice() every `full_slice_period` frames to bound that.
   PlaneSection slice_near(const Eigen::Isometry3d& X_OS, const ContourFaces& previous) const;
 
   const SlicingMesh& mesh() const { return mesh_; }
