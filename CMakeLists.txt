@@ -3,7 +3,8 @@ project(usvs VERSION 0.1.0 LANGUAGES CXX)
 
 # usvs: 2-D ultrasound probe visual servoing with image moments (Mebarki, Krupa, Chaumette 2010).
 # Modules: servo/ (pure Eigen math) <- sim/ (MuJoCo, CGAL, assimp, OSMesa adapters) <- bench/ (episodes,
-# batches, CLI). Each module is one static library; tests/ has one executable per module.
+# batches, videos, CLI). Each role folder inside them is one static library (the layer list below);
+# tests/ mirrors the tree with one executable per role.
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -46,60 +47,140 @@ pkg_check_modules(OSMESA IMPORTED_TARGET osmesa)
 # GCC 12 raises false -Wmaybe-uninitialized and -Wrestrict inside Eigen and libstdc++ headers.
 add_compile_options(-Wall -Wextra -Wno-unused-parameter -Wno-maybe-uninitialized -Wno-restrict)
 
-# --- servo: pure math on Eigen (nothing from MuJoCo, CGAL, assimp or files) ---
-file(GLOB USVS_SERVO_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/servo/*.cc)
-add_library(usvs_servo STATIC ${USVS_SERVO_SOURCES})
-target_include_directories(usvs_servo PUBLIC ${PROJECT_SOURCE_DIR})
+# --- The layers, one library per role; each links only what that role needs. ---
+#   servo                           pure math on Eigen (moments, features, L, estimator, law)
+#   sim/core                        the input error every adapter throws (header only)
+#   sim/mesh    <- servo            meshes: welding and checks, files (assimp), shapes, face tree (CGAL)
+#   sim/imaging <- sim/mesh         the probe's image: slicer, imager, contour noise
+#   sim/arm     <- sim/mesh         the MuJoCo arm holding the probe
+#   sim/render  <- sim/arm          off-screen rendering (OSMesa + MuJoCo), 2-D canvas, PNG, ffmpeg
+#   bench/loop  <- imaging, arm     scenes, episodes and their logs (the closed loop; no OSMesa)
+#   bench/batch <- bench/loop       suites, batches, results, statistics, merge
+#   bench/video <- loop, render     episode videos and the trace reader
+#   bench/cli   <- everything       the usvs program and its subcommands' glue
+#   bench/perf                      the Google Benchmark programs
+# scripts/check_layering.cmake enforces the same picture on the #includes at every build.
+add_custom_target(check_layering ALL
+  COMMAND ${CMAKE_COMMAND} -DUSVS_ROOT=${PROJECT_SOURCE_DIR} -P ${PROJECT_SOURCE_DIR}/scripts/check_layering.cmake
+  COMMENT "Checking the include layering (scripts/check_layering.cmake)"
+  VERBATIM)
+
+# usvs_add_layer(NAME FOLDER): a static library of FOLDER/*.cc (an interface library when the
+# folder has headers only), with includes rooted at the project root (#include
+# "sim/imaging/slicer.h"), built after the layering check.
+function(usvs_add_layer name folder)
+  file(GLOB sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/${folder}/*.cc)
+  list(FILTER sources EXCLUDE REGEX ".*/(usvs_main|.*_benchmark)\\.cc$")
+  if(sources)
+    add_library(${name} STATIC ${sources})
+    target_include_directories(${name} PUBLIC ${PROJECT_SOURCE_DIR})
+  else()
+    add_library(${name} INTERFACE)
+    target_include_directories(${name} INTERFACE ${PROJECT_SOURCE_DIR})
+  endif()
+  add_dependencies(${name} check_layering)
+endfunction()
+
+usvs_add_layer(usvs_servo servo)
 target_link_libraries(usvs_servo PUBLIC Eigen3::Eigen)
 
-# --- sim: the world; third-party types stop at each adapter's edge ---
-file(GLOB USVS_SIM_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/sim/*.cc)
-add_library(usvs_sim STATIC ${USVS_SIM_SOURCES})
-target_link_libraries(usvs_sim PUBLIC usvs_servo PRIVATE CGAL::CGAL assimp::assimp mujoco::mujoco nlohmann_json::nlohmann_json PNG::PNG)
+usvs_add_layer(usvs_sim_core sim/core)
+
+usvs_add_layer(usvs_mesh sim/mesh)
+target_link_libraries(usvs_mesh PUBLIC usvs_servo usvs_sim_core PRIVATE CGAL::CGAL assimp::assimp)
+
+usvs_add_layer(usvs_imaging sim/imaging)
+target_link_libraries(usvs_imaging PUBLIC usvs_mesh usvs_servo)
+
+usvs_add_layer(usvs_arm sim/arm)
+target_link_libraries(usvs_arm PUBLIC usvs_mesh usvs_servo usvs_sim_core PRIVATE mujoco::mujoco)
+
+usvs_add_layer(usvs_render sim/render)
+target_link_libraries(usvs_render PUBLIC usvs_arm usvs_sim_core PRIVATE mujoco::mujoco PNG::PNG Threads::Threads)
 if(OSMESA_FOUND)
-  target_link_libraries(usvs_sim PRIVATE PkgConfig::OSMESA)
-  target_compile_definitions(usvs_sim PUBLIC USVS_HAS_OSMESA=1)
+  target_link_libraries(usvs_render PRIVATE PkgConfig::OSMESA)
+  target_compile_definitions(usvs_render PUBLIC USVS_HAS_OSMESA=1)
 endif()
-target_compile_definitions(usvs_sim PUBLIC USVS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
-# --- bench: scenarios, episodes, batches, metrics, reports ---
-file(GLOB USVS_BENCH_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/bench/*.cc)
-list(FILTER USVS_BENCH_SOURCES EXCLUDE REGEX ".*/(usvs_main|.*_benchmark)\\.cc$")
-add_library(usvs_bench STATIC ${USVS_BENCH_SOURCES})
-target_link_libraries(usvs_bench PUBLIC usvs_sim nlohmann_json::nlohmann_json Threads::Threads PRIVATE mujoco::mujoco)
+usvs_add_layer(usvs_loop bench/loop)
+target_link_libraries(usvs_loop PUBLIC usvs_imaging usvs_arm nlohmann_json::nlohmann_json)
+# Bundled scenes, meshes and suites are found in the source tree.
+target_compile_definitions(usvs_loop PUBLIC USVS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
-add_executable(usvs ${PROJECT_SOURCE_DIR}/bench/usvs_main.cc)
-target_link_libraries(usvs PRIVATE usvs_bench CLI11::CLI11)
+usvs_add_layer(usvs_batch bench/batch)
+target_link_libraries(usvs_batch PUBLIC usvs_loop Threads::Threads)
+
+usvs_add_layer(usvs_video bench/video)
+target_link_libraries(usvs_video PUBLIC usvs_loop usvs_render)
+
+usvs_add_layer(usvs_cli bench/cli)
+target_link_libraries(usvs_cli PUBLIC usvs_loop)
+
+add_executable(usvs ${PROJECT_SOURCE_DIR}/bench/cli/usvs_main.cc)
+target_link_libraries(usvs PRIVATE usvs_cli usvs_batch usvs_video usvs_render CLI11::CLI11)
 
 if(USVS_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   include(GoogleTest)
-  foreach(module servo sim bench)
-    file(GLOB tests CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tests/${module}/*_test.cc)
-    if(tests)
-      add_executable(${module}_tests ${tests})
-      target_link_libraries(${module}_tests PRIVATE usvs_bench GTest::gtest GTest::gtest_main CGAL::CGAL mujoco::mujoco)
-      target_compile_definitions(${module}_tests PRIVATE USVS_BINARY_DIR="${PROJECT_BINARY_DIR}")
-      set(test_environment "")
-      if(USVS_SANITIZE)
-        # Third-party leaks (assimp's OBJ importer, OSMesa's driver state) are suppressed by
-        # tests/sanitizer/lsan.supp; every usvs leak still fails the test.
-        set(test_environment "LSAN_OPTIONS=suppressions=${PROJECT_SOURCE_DIR}/tests/sanitizer/lsan.supp:print_suppressions=0")
-      endif()
-      gtest_discover_tests(${module}_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${module} ENVIRONMENT "${test_environment}")
+  # One test executable per role, linking that role's library (and only what its tests reach
+  # into besides), labelled by its folder ("sim/imaging"; ctest -L takes a regex: -L sim, -L imaging).
+  #   role     folder under tests/   library       extra links
+  set(test_roles
+    "servo|servo|usvs_servo|"
+    "mesh|sim/mesh|usvs_mesh|"
+    "imaging|sim/imaging|usvs_imaging|"
+    "arm|sim/arm|usvs_arm|mujoco::mujoco"
+    "render|sim/render|usvs_render|"
+    "loop|bench/loop|usvs_loop|"
+    "batch|bench/batch|usvs_batch|"
+    "video|bench/video|usvs_video|"
+    "cli|bench/cli|usvs_cli|")
+  foreach(entry IN LISTS test_roles)
+    string(REPLACE "|" ";" parts "${entry}")
+    list(GET parts 0 role)
+    list(GET parts 1 folder)
+    list(GET parts 2 library)
+    list(GET parts 3 extra)
+    file(GLOB tests CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tests/${folder}/*_test.cc)
+    if(NOT tests)
+      continue()
     endif()
+    add_executable(${role}_tests ${tests})
+    target_link_libraries(${role}_tests PRIVATE ${library} ${extra} GTest::gtest GTest::gtest_main)
+    target_compile_definitions(${role}_tests PRIVATE USVS_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                               USVS_BINARY_DIR="${PROJECT_BINARY_DIR}")
+    set(test_environment "")
+    if(USVS_SANITIZE)
+      # Third-party leaks (assimp's OBJ importer, OSMesa's driver state) are suppressed by
+      # tests/sanitizer/lsan.supp; every usvs leak still fails the test.
+      set(test_environment "LSAN_OPTIONS=suppressions=${PROJECT_SOURCE_DIR}/tests/sanitizer/lsan.supp:print_suppressions=0")
+    endif()
+    gtest_discover_tests(${role}_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${folder}"
+                         ENVIRONMENT "${test_environment}")
   endforeach()
+
+  # The layering check itself: it passes on this tree and fails on a tree that breaks a rule.
+  add_test(NAME Layering.ThisTreePasses
+           COMMAND ${CMAKE_COMMAND} -DUSVS_ROOT=${PROJECT_SOURCE_DIR} -P ${PROJECT_SOURCE_DIR}/scripts/check_layering.cmake)
+  add_test(NAME Layering.ServoIncludingSimFails
+           COMMAND ${CMAKE_COMMAND} -DUSVS_ROOT=${PROJECT_SOURCE_DIR}/tests/layering/servo_includes_sim
+                   -P ${PROJECT_SOURCE_DIR}/scripts/check_layering.cmake)
+  set_tests_properties(Layering.ServoIncludingSimFails PROPERTIES WILL_FAIL TRUE)
+  add_test(NAME Layering.ThirdPartyInSimHeaderFails
+           COMMAND ${CMAKE_COMMAND} -DUSVS_ROOT=${PROJECT_SOURCE_DIR}/tests/layering/mujoco_in_arm_header
+                   -P ${PROJECT_SOURCE_DIR}/scripts/check_layering.cmake)
+  set_tests_properties(Layering.ThirdPartyInSimHeaderFails PROPERTIES WILL_FAIL TRUE)
+  set_tests_properties(Layering.ThisTreePasses Layering.ServoIncludingSimFails
+                       Layering.ThirdPartyInSimHeaderFails PROPERTIES LABELS "layering")
 endif()
 
 if(USVS_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
-  file(GLOB benches CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/bench/*_benchmark.cc)
-  foreach(src ${benches})
-    get_filename_component(name ${src} NAME_WE)
-    add_executable(${name} ${src})
-    target_link_libraries(${name} PRIVATE usvs_bench benchmark::benchmark CGAL::CGAL mujoco::mujoco)
-  endforeach()
+  add_executable(sensing_benchmark ${PROJECT_SOURCE_DIR}/bench/perf/sensing_benchmark.cc)
+  target_link_libraries(sensing_benchmark PRIVATE usvs_imaging benchmark::benchmark CGAL::CGAL)
+  add_executable(episode_benchmark ${PROJECT_SOURCE_DIR}/bench/perf/episode_benchmark.cc)
+  target_link_libraries(episode_benchmark PRIVATE usvs_loop benchmark::benchmark mujoco::mujoco)
   # VTK stays optional: vtkPlaneCutter joins the slicing comparison only when it is installed.
   find_package(VTK QUIET COMPONENTS CommonCore CommonDataModel FiltersCore)
   if(VTK_FOUND AND TARGET sensing_benchmark)
@@ -111,7 +192,7 @@ endif()
 if(USVS_FUZZ)
   foreach(name fuzz_mesh_loader fuzz_scene_parser)
     add_executable(${name} ${PROJECT_SOURCE_DIR}/tests/fuzz/${name}.cc)
-    target_link_libraries(${name} PRIVATE usvs_bench)
+    target_link_libraries(${name} PRIVATE usvs_loop)
     target_link_options(${name} PRIVATE -fsanitize=fuzzer)
   endforeach()
 endif()

@@ -22,7 +22,7 @@
   q = (0, 0.25, 1.9, pi/2 - 2.15, -pi/2, 0), the elbow bent 109 degrees, the wrist far from its
   singularity (wrist_2 = 0) and every joint at least 0.89 rad from its limits.
 
-  The controller (sim/arm.cc) computes joint torques; the motors only apply them.
+  The controller (sim/arm/arm.cc) computes joint torques; the motors only apply them.
   custom numeric joint_kp / joint_kd: the default gains of its computed-torque joint loop
   (1/s^2 and 1/s: natural frequency 60 rad/s, critically damped).
 -->

@@ -5,7 +5,7 @@
 #   scripts/parallel_bench.sh SUITE SHARDS OUT [usvs bench options...]
 #
 #   SUITE   a suite name (bench/suites/NAME.json) or file
-#   SHARDS  how many shards (each a contiguous block of the job list, see bench/batch_results.h)
+#   SHARDS  how many shards (each a contiguous block of the job list, see bench/batch/batch_results.h)
 #   OUT     output root: OUT/shard-K (one per shard), OUT/merged (the merged result and plots)
 #
 # Environment:

@@ -92,7 +92,7 @@ def load(directory):
     if not rows:
         fail("%s: no trials yet" % csv_path)
     configurations = summary.get("configurations", [])
-    for r in rows:  # the configuration of a job: job % configurations (bench/suite.h)
+    for r in rows:  # the configuration of a job: job % configurations (bench/batch/suite.h)
         try:
             r["conf"] = configurations[int(r["job"]) % len(configurations)]
         except (ValueError, ZeroDivisionError, IndexError):

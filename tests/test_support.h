@@ -1,20 +1,16 @@
-// Helpers shared by the test files: a fixture with a fresh directory per test, the message of
-// the InputError an input raises, and ffprobe's view of a video file.
+// Helpers shared by the test files: a fixture with a fresh directory per test and the message of
+// the InputError an input raises.
 #pragma once
 
 #include <gtest/gtest.h>
 #include <unistd.h>
 
-#include <array>
-#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <functional>
-#include <memory>
 #include <string>
 
-#include "sim/input_error.h"
-#include "sim/video_encoder.h"
+#include "sim/core/input_error.h"
 
 namespace usvs::test {
 
@@ -53,24 +49,6 @@ inline std::string input_error_of(const std::function<void()>& f) {
     return e.what();
   }
   return "no error";
-}
-
-// ffprobe's answer for the first video stream of `path`: "codec,width,height,pix_fmt,frames".
-inline std::string probe_video(const std::string& path) {
-  const std::string command = "ffprobe -v error -select_streams v:0 -count_frames -show_entries "
-                              "stream=codec_name,width,height,pix_fmt,nb_read_frames -of csv=p=0 '" +
-                              path + "' 2>&1";
-  std::unique_ptr<FILE, int (*)(FILE*)> pipe(popen(command.c_str(), "r"), &pclose);
-  std::string out;
-  std::array<char, 256> buffer;
-  while (pipe && fgets(buffer.data(), buffer.size(), pipe.get())) out += buffer.data();
-  while (!out.empty() && (out.back() == '\n' || out.back() == '\r')) out.pop_back();
-  return out;
-}
-
-// Whether ffmpeg and ffprobe are on PATH (the video tests skip without them).
-inline bool have_ffmpeg() {
-  return !sim::find_executable("ffmpeg").empty() && !sim::find_executable("ffprobe").empty();
 }
 
 }  // namespace usvs::test

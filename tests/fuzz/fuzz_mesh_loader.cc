@@ -11,9 +11,9 @@
 #include <fstream>
 #include <string>
 
-#include "sim/input_error.h"
-#include "sim/mesh.h"
-#include "sim/mesh_io.h"
+#include "sim/core/input_error.h"
+#include "sim/mesh/mesh.h"
+#include "sim/mesh/mesh_io.h"
 
 namespace {
 

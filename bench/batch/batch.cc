@@ -1,0 +1,423 @@
+#include "bench/batch/batch.h"
+
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+#ifdef __GLIBC__
+#include <malloc.h>
+#endif
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <exception>
+#include <filesystem>
+#include <fstream>
+#include <mutex>
+#include <numbers>
+#include <set>
+#include <thread>
+
+#include "bench/batch/batch_stats.h"
+#include "bench/loop/json_fields.h"
+#include "servo/se3.h"
+#include "sim/core/input_error.h"
+
+namespace usvs::bench {
+namespace fs = std::filesystem;
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+// MuJoCo's XML loader is not documented as thread-safe: worlds are built one at a time.
+std::mutex& world_build_mutex() {
+  static std::mutex m;
+  return m;
+}
+
+// The scene file an entry names: a path (relative to the suite file, then to the working
+// directory) or a bundled scene name (scenes/NAME.json), as `usvs run` resolves it.
+std::string scene_path(const std::string& entry, const std::string& suite_directory) {
+  const fs::path p(entry);
+  const bool pathlike = entry.find('/') != std::string::npos || p.extension() == ".json";
+  if (pathlike && p.is_relative() && !suite_directory.empty() && fs::is_regular_file(fs::path(suite_directory) / p))
+    return (fs::path(suite_directory) / p).lexically_normal().string();
+  if (pathlike && fs::is_regular_file(p)) return entry;
+  if (!pathlike) {
+    const fs::path bundled = fs::path(USVS_SOURCE_DIR) / "scenes" / (entry + ".json");
+    if (fs::exists(bundled)) return bundled.string();
+  }
+  load_scene(entry);  // throws the scene loader's error, naming the known scenes
+  return entry;
+}
+
+std::string clock_text(double seconds) {
+  if (!std::isfinite(seconds) || seconds < 0) return "--:--";
+  const long s = std::lround(seconds);
+  char buffer[32];
+  if (s >= 3600) std::snprintf(buffer, sizeof buffer, "%ld:%02ld:%02ld", s / 3600, s / 60 % 60, s % 60);
+  else std::snprintf(buffer, sizeof buffer, "%ld:%02ld", s / 60, s % 60);
+  return buffer;
+}
+
+// Progress on stderr: a redrawn bar on a terminal, a plain line every 10 % (or 30 s) otherwise.
+class Progress {
+ public:
+  Progress(bool enabled, const std::string& name, long total)
+      : enabled_(enabled && total > 0), tty_(isatty(STDERR_FILENO)), name_(name), total_(total),
+        t0_(Clock::now()), last_(t0_) {}
+
+  void tick(const TrialRow& row) {
+    ++done_;
+    recovered_ += row.pose_recovered;
+    errors_ += row.status == "error";
+    if (!enabled_) return;
+    const auto now = Clock::now();
+    const double since_last = std::chrono::duration<double>(now - last_).count();
+    if (tty_) {
+      if (since_last >= 0.1 || done_ == total_) draw(now, true);
+    } else if (done_ == total_ || since_last >= 30 || done_ * 10 / total_ > printed_tenths_) {
+      printed_tenths_ = done_ * 10 / total_;
+      draw(now, false);
+    }
+  }
+  void finish() {
+    if (enabled_ && tty_) std::fputc('\n', stderr);
+  }
+
+ private:
+  void draw(Clock::time_point now, bool bar) {
+    last_ = now;
+    const double elapsed = std::chrono::duration<double>(now - t0_).count();
+    const double rate = elapsed > 0 ? done_ / elapsed : 0;
+    const double eta = rate > 0 ? (total_ - done_) / rate : NAN;
+    const double fraction = static_cast<double>(done_) / total_;
+    char stats[256];
+    std::snprintf(stats, sizeof stats, "%ld/%ld %3.0f%% %.1f trials/s ETA %s | recovered %.1f%%%s", done_, total_,
+                  100 * fraction, rate, clock_text(eta).c_str(), 100.0 * recovered_ / done_,
+                  errors_ ? (" | " + std::to_string(errors_) + " errors").c_str() : "");
+    if (bar) {
+      constexpr int width = 28;
+      const int filled = static_cast<int>(fraction * width);
+      std::string b(filled, '#');
+      b.resize(width, '.');
+      std::fprintf(stderr, "\r\033[K%s [%s] %s", name_.c_str(), b.c_str(), stats);
+    } else {
+      std::fprintf(stderr, "%s: %s\n", name_.c_str(), stats);
+    }
+    std::fflush(stderr);
+  }
+
+  const bool enabled_, tty_;
+  const std::string name_;
+  const long total_;
+  const Clock::time_point t0_;
+  Clock::time_point last_;
+  long done_ = 0, recovered_ = 0, errors_ = 0, printed_tenths_ = 0;
+};
+
+// An exclusive lock on DIR/.lock for the lifetime of a run: two processes appending to one
+// results.csv (a requeued cluster task while the old one still runs) would duplicate trials.
+class DirectoryLock {
+ public:
+  explicit DirectoryLock(const fs::path& directory) {
+    const std::string path = (directory / ".lock").string();
+    fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+    if (fd_ < 0) throw InputError(path, "lock", "", "a writable output directory");
+    if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+      ::close(fd_);
+      throw InputError(directory.string(), "--out", "", "a directory no other usvs bench is writing to (it is locked)");
+    }
+  }
+  ~DirectoryLock() { ::close(fd_); }
+  DirectoryLock(const DirectoryLock&) = delete;
+  DirectoryLock& operator=(const DirectoryLock&) = delete;
+
+ private:
+  int fd_ = -1;
+};
+
+void write_text_atomically(const std::string& path, const std::string& text) {
+  const std::string temporary = path + ".tmp";
+  {
+    std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
+    out << text;
+    if (!out) throw InputError(temporary, "output", "", "a writable file");
+  }
+  fs::rename(temporary, path);
+}
+
+}  // namespace
+
+TrialRunner::TrialRunner(const Suite& suite) : suite_(suite) {
+  for (const std::string& entry : suite_.scenes) {
+    const std::string path = scene_path(entry, suite_.base_directory);
+    scene_paths_.push_back(path);
+    scene_roots_.push_back(read_json_file(path));
+  }
+  // Every configuration, with trial 0's start: a bad override fails here, before any trial.
+  for (long c = 0; c < suite_.configuration_count(); ++c) {
+    try {
+      trial_config(c);
+    } catch (const InputError& e) {
+      const JobKey k = suite_.job_key(c);
+      std::string where = "scene " + suite_.scenes[k.scene] + ", method " + suite_.methods[k.method].name;
+      const std::vector<nlohmann::json> values = suite_.sweep_values(k.sweep_cell);
+      for (size_t s = 0; s < suite_.sweeps.size(); ++s) where += ", " + suite_.sweeps[s].key + "=" + values[s].dump();
+      throw InputError(e.file(), e.field(), e.value(), e.expected() + " (suite " + suite_.source + ": " + where + ")");
+    }
+  }
+}
+
+SceneConfig TrialRunner::trial_config(long job) const {
+  const JobKey key = suite_.job_key(job);
+  nlohmann::json root = scene_roots_[key.scene];
+  const std::string& path = scene_paths_[key.scene];
+  for (const std::string& o : suite_.configuration_overrides(key)) apply_override(root, o, path);
+  SceneStart scene;
+  if (suite_.distribution == StartDistribution::around_scene) {
+    const SceneConfig c = scene_from_json(root, path, fs::path(path).parent_path().string());
+    scene.velocity = c.start_mode == StartMode::velocity;
+    scene.offset = scene.velocity ? c.start_velocity : servo::pose_to_vector(c.start_offset);
+  }
+  const nlohmann::json start = start_fields(suite_.distribution, suite_.levels[key.level],
+                                            start_draw(trial_seed(suite_.seed, key.trial)), scene);
+  if (!start.empty()) {
+    if (!root.is_object()) root = nlohmann::json::object();
+    nlohmann::json& s = root["start"];
+    if (!s.is_object()) s = nlohmann::json::object();
+    for (const auto& [k, v] : start.items()) s[k] = v;
+  }
+  return scene_from_json(root, path, fs::path(path).parent_path().string());
+}
+
+std::string TrialRunner::world_key(const SceneConfig& config) {
+  const nlohmann::json j = config.to_json();
+  return j.at("object").dump() + "|" + j.at("arm").dump();
+}
+
+TrialRow TrialRunner::row(long job, const SceneConfig& config, const EpisodeResult& result) const {
+  TrialRow r = job_row(suite_, job);
+  const Eigen::Isometry3d offset =
+      config.start_mode == StartMode::offset
+          ? config.start_offset
+          : servo::twist_exp(config.start_velocity, config.start_iterations / config.servo_rate_hz);
+  r.start = servo::pose_to_vector(offset);
+  r.start_translation_mm = 1e3 * r.start.head<3>().norm();
+  r.start_rotation_deg = 180 / std::numbers::pi * r.start.tail<3>().norm();
+  r.converged = result.converged;
+  r.pose_recovered = result.pose_recovered;
+  r.status = status_name(result.status);
+  r.reason = result.reason;
+  r.iterations = result.iterations;
+  r.final_feature_error = result.final_feature_error;
+  r.position_error_mm = result.position_error_mm;
+  r.rotation_error_deg = result.rotation_error_deg;
+  r.sim_time_s = result.sim_time_s;
+  r.wall_time_s = result.wall_time_s;
+  return r;
+}
+
+TrialRow TrialRunner::run(long job, Worlds& worlds) const {
+  const auto t0 = Clock::now();
+  try {
+    const SceneConfig config = trial_config(job);
+    std::unique_ptr<SceneModel>& world = worlds.models[world_key(config)];
+    if (!world) {
+      const std::lock_guard<std::mutex> lock(world_build_mutex());
+      const auto tb = Clock::now();
+      world = std::make_unique<SceneModel>(config);
+      ++worlds.built;
+      worlds.build_seconds += seconds_since(tb);
+    }
+    world->config = config;  // same world (object, arm); this trial's servo, protocol, start
+    EpisodeOptions options;
+    options.seed = trial_seed(suite_.seed, suite_.job_key(job).trial);
+    options.record_trace = false;
+    return row(job, config, run_episode(*world, options));
+  } catch (const std::exception& e) {
+    EpisodeResult failed;
+    failed.reason = e.what();
+    TrialRow r;
+    try {
+      r = row(job, trial_config(job), failed);
+    } catch (const std::exception&) {
+      r = row(job, SceneConfig{}, failed);
+    }
+    r.status = "error";
+    r.wall_time_s = seconds_since(t0);
+    return r;
+  }
+}
+
+nlohmann::json write_summary(const std::string& directory, const Suite& suite, const std::vector<TrialRow>& rows,
+                             long jobs_expected, const nlohmann::json& session) {
+  nlohmann::json s = summarize(suite, rows, jobs_expected);
+  if (!session.is_null()) s["timing"]["session"] = session;
+  write_text_atomically((fs::path(directory) / "summary.json").string(), s.dump(2) + "\n");
+  return s;
+}
+
+BatchReport run_batch(const Suite& suite, const BatchOptions& options) {
+  if (options.jobs < 1 || options.jobs > 4096)
+    throw InputError("command line", "--jobs", std::to_string(options.jobs), "an integer in [1, 4096]");
+  if (options.out.empty()) throw InputError("command line", "--out", "", "an output directory");
+  const TrialRunner runner(suite);
+
+  fs::create_directories(options.out);
+  const DirectoryLock lock(options.out);
+  const std::string manifest_path = (fs::path(options.out) / "suite.json").string();
+  const std::string results_path = (fs::path(options.out) / "results.csv").string();
+  if (fs::exists(manifest_path)) {
+    const Manifest m = read_manifest(manifest_path);
+    if (m.fingerprint != suite.fingerprint() || !(m.shard == options.shard))
+      throw InputError(manifest_path, "suite", m.suite.name + " (" + m.fingerprint + ") shard " +
+                                                   std::to_string(m.shard.index) + "/" + std::to_string(m.shard.count),
+                       "the same suite, --trials and --shard as this run (" + suite.fingerprint() + " shard " +
+                           std::to_string(options.shard.index) + "/" + std::to_string(options.shard.count) +
+                           "), or another --out");
+  }
+  ResultsFile existing = read_results(results_path, suite);
+  if ((!existing.rows.empty() || existing.partial_tail) && !options.resume)
+    throw InputError(results_path, "--resume", "", "--resume to continue this run, or another --out");
+
+  BatchReport report;
+  const long first = options.shard.first_job(suite.job_count()), end = options.shard.end_job(suite.job_count());
+  report.jobs_in_shard = end - first;
+  if (existing.partial_tail) {
+    fs::resize_file(results_path, existing.complete_bytes);
+    report.truncated_tail = true;
+  }
+  write_text_atomically(manifest_path, manifest_json(suite, options.shard).dump(2) + "\n");
+
+  std::set<long> done;
+  for (const TrialRow& r : existing.rows) {
+    if (r.job < first || r.job >= end)
+      throw InputError(results_path, "job", std::to_string(r.job),
+                       "a job of shard " + std::to_string(options.shard.index) + "/" + std::to_string(options.shard.count));
+    done.insert(r.job);
+  }
+  report.done_before = static_cast<long>(done.size());
+  std::vector<long> pending;
+  for (long job = first; job < end; ++job)
+    if (!done.count(job)) pending.push_back(job);
+  if (options.limit >= 0 && static_cast<long>(pending.size()) > options.limit) pending.resize(options.limit);
+
+  std::FILE* out = std::fopen(results_path.c_str(), "ab");
+  if (!out) throw InputError(results_path, "results", "", "a writable file");
+  if (existing.complete_bytes == 0) {
+    std::fputs((results_header(suite) + "\n").c_str(), out);
+    std::fflush(out);
+  }
+
+  Progress progress(options.progress, "bench " + suite.name, static_cast<long>(pending.size()));
+  std::mutex write_mutex;
+  std::atomic<size_t> next{0};
+  std::atomic<bool> stop{false};
+  std::exception_ptr failure;
+  int worlds_built = 0;
+  double world_seconds = 0;
+  const auto t0 = Clock::now();
+  auto worker = [&] {
+    TrialRunner::Worlds worlds;
+    while (!stop) {
+      const size_t i = next++;
+      if (i >= pending.size()) break;
+      const TrialRow row = runner.run(pending[i], worlds);
+      const std::string line = format_row(row) + "\n";
+      const std::lock_guard<std::mutex> lock(write_mutex);
+      if (std::fputs(line.c_str(), out) < 0 || std::fflush(out) != 0) {
+        if (!failure) failure = std::make_exception_ptr(InputError(results_path, "results", "", "a writable file (write failed)"));
+        stop = true;
+        break;
+      }
+      progress.tick(row);
+    }
+    const std::lock_guard<std::mutex> lock(write_mutex);
+    worlds_built += worlds.built;
+    world_seconds += worlds.build_seconds;
+  };
+  const int threads = std::max(1, std::min<int>(options.jobs, static_cast<int>(pending.size())));
+  if (threads == 1) {
+    worker();
+  } else {
+    std::vector<std::thread> pool;
+    for (int t = 0; t < threads; ++t) pool.emplace_back(worker);
+    for (std::thread& t : pool) t.join();
+  }
+  progress.finish();
+  std::fclose(out);
+  if (failure) std::rethrow_exception(failure);
+  report.elapsed_s = seconds_since(t0);
+  report.run_now = static_cast<long>(std::min(next.load(), pending.size()));
+  report.worlds_built = worlds_built;
+  report.world_build_s = world_seconds;
+
+  // Read back what is on disk: the summary and the canonical file come from the file alone.
+  std::vector<TrialRow> rows = read_results(results_path, suite).rows;
+  sort_rows(suite, rows);
+  rows.erase(std::unique(rows.begin(), rows.end(), [](const TrialRow& a, const TrialRow& b) { return a.job == b.job; }),
+             rows.end());
+  report.done = static_cast<long>(rows.size());
+  report.complete = report.done >= report.jobs_in_shard;
+  if (report.complete) write_results(results_path, suite, rows);
+  const nlohmann::json session = {
+      {"jobs", threads},
+      {"trials_run", report.run_now},
+      {"elapsed_wall_s", report.elapsed_s},
+      {"throughput_trials_per_s", report.elapsed_s > 0 ? report.run_now / report.elapsed_s : 0.0},
+      {"worlds_built", report.worlds_built},
+      {"world_build_wall_s", report.world_build_s}};
+  report.summary = write_summary(options.out, suite, rows, report.jobs_in_shard, session);
+  return report;
+}
+
+void retain_freed_memory() {
+#ifdef __GLIBC__
+  mallopt(M_MMAP_THRESHOLD, 32 << 20);   // blocks up to 32 MB from the heap (the maximum) ...
+  mallopt(M_TRIM_THRESHOLD, 512 << 20);  // ... which is not shrunk below 512 MB of free top
+#endif
+}
+
+std::string summary_table(const nlohmann::json& s) {
+  struct Line {
+    std::vector<std::string> cells;
+  };
+  std::vector<Line> lines{{{"scene", "method", "start", "sweep", "trials", "success [Wilson 95%]", "ambig", "failed",
+                            "med.iter"}}};
+  for (const auto& c : s.at("configurations")) {
+    std::string sweep;
+    for (const auto& w : s.at("sweeps")) {  // in the suite's order
+      const std::string key = w.at("key").get<std::string>();
+      sweep += (sweep.empty() ? "" : " ") + key + "=" + sweep_text(c.at("sweep").at(key));
+    }
+    const long n = c.at("trials").get<long>();
+    char rate[64] = "-";
+    if (n > 0)
+      std::snprintf(rate, sizeof rate, "%5.1f%% [%4.1f, %5.1f]", 100 * c.at("success_rate").get<double>(),
+                    100 * c.at("success_wilson95")[0].get<double>(), 100 * c.at("success_wilson95")[1].get<double>());
+    const auto& it = c.at("iterations").at("median");
+    lines.push_back({{c.at("scene").get<std::string>(), c.at("method").get<std::string>(),
+                      c.at("level_label").get<std::string>(), sweep.empty() ? "-" : sweep, std::to_string(n), rate,
+                      std::to_string(c.at("ambiguous").get<long>()), std::to_string(c.at("failed").get<long>()),
+                      it.is_null() ? "-" : std::to_string(std::lround(it.get<double>()))}});
+  }
+  std::vector<size_t> width(lines[0].cells.size(), 0);
+  for (const Line& l : lines)
+    for (size_t k = 0; k < l.cells.size(); ++k) width[k] = std::max(width[k], l.cells[k].size());
+  std::string out;
+  for (const Line& l : lines) {
+    for (size_t k = 0; k < l.cells.size(); ++k) {
+      const std::string& cell = l.cells[k];
+      const std::string pad(width[k] - cell.size(), ' ');
+      out += k >= 4 ? pad + cell : cell + pad;  // text left, numbers right
+      out += k + 1 < l.cells.size() ? "  " : "\n";
+    }
+  }
+  return out;
+}
+
+}  // namespace usvs::bench

@@ -1,0 +1,90 @@
+// The files of a batch run: DIR/results.csv (one row per finished trial, appended and flushed as
+// trials finish) and DIR/suite.json (the manifest: the suite as run, its fingerprint and shard),
+// read back for --resume, `usvs merge` and the summary.
+//
+// results.csv columns: job, trial, seed, scene, method, level, one column per sweep key (named by
+// the key), start_tx start_ty start_tz start_rx start_ry start_rz (the nominal start offset in
+// the target probe frame, t in m and theta*u in rad: the teleport offset, or for a velocity start
+// exp(v * iterations / rate_hz)), start_translation_mm, start_rotation_deg, converged,
+// pose_recovered, status, reason, iterations, final_feature_error, position_error_mm,
+// rotation_error_deg, sim_time_s, wall_time_s. Numbers have 17 significant digits (they read back
+// exactly); text is quoted as in RFC 4180 when it holds a comma, a quote or a line break.
+#pragma once
+
+#include <cstdint>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "bench/batch/suite.h"
+#include "servo/se3.h"
+
+namespace usvs::bench {
+
+// Shard `index` of `count`: the contiguous block of jobs [index * J / count, (index + 1) * J / count)
+// of the trial-major job list (J jobs in all), so every shard gets J / count jobs (+-1) with an
+// even mix of trials, methods, start levels and sweep cells.
+struct Shard {
+  int index = 0, count = 1;
+  long first_job(long job_count) const { return static_cast<long>((static_cast<__int128>(job_count) * index) / count); }
+  long end_job(long job_count) const { return static_cast<long>((static_cast<__int128>(job_count) * (index + 1)) / count); }
+  bool operator==(const Shard&) const = default;
+};
+// "K/N" with 0 <= K < N. Throws InputError naming `field`.
+Shard parse_shard(const std::string& text, const std::string& field = "--shard");
+
+struct TrialRow {
+  long job = 0;
+  int trial = 0;
+  std::uint64_t seed = 0;
+  std::string scene, method;
+  int level = 0;
+  std::vector<std::string> sweep;  // one text per sweep key: a string value bare, others as JSON
+  servo::Vector6d start = servo::Vector6d::Zero();
+  double start_translation_mm = 0, start_rotation_deg = 0;
+  bool converged = false, pose_recovered = false;
+  std::string status, reason;
+  int iterations = 0;
+  double final_feature_error = 0, position_error_mm = 0, rotation_error_deg = 0;
+  double sim_time_s = 0, wall_time_s = 0;
+};
+
+// A sweep value as written in its results.csv column.
+std::string sweep_text(const nlohmann::json& value);
+
+// The row of job `job` with its identity filled in from the suite (job, trial, seed, scene,
+// method, level, sweep values) and every outcome column at its default.
+TrialRow job_row(const Suite& suite, long job);
+
+std::string results_header(const Suite& suite);  // without the newline
+std::string format_row(const TrialRow& row);     // without the newline
+// Parses one line (no newline) of a results.csv of `suite`; throws InputError naming
+// `file` and the line number when it has the wrong shape or does not belong to the suite.
+TrialRow parse_row(const std::string& line, const Suite& suite, const std::string& file, long line_number);
+
+struct ResultsFile {
+  std::vector<TrialRow> rows;      // in file order
+  std::uintmax_t complete_bytes = 0;  // the header and every whole row, up to the last newline
+  bool partial_tail = false;       // bytes after the last newline (an interrupted write)
+  bool exists = false;
+};
+// Reads DIR/results.csv; a partially written last line (no newline) is reported, not parsed.
+// Throws InputError for a header of another suite or a malformed complete line.
+ResultsFile read_results(const std::string& path, const Suite& suite);
+// Canonical order: scene, method, cell (level, then sweep cell), trial: the suite's order.
+void sort_rows(const Suite& suite, std::vector<TrialRow>& rows);
+// Writes header + rows to `path` atomically (a temporary file renamed over it).
+void write_results(const std::string& path, const Suite& suite, const std::vector<TrialRow>& rows);
+
+// DIR/suite.json: {format, suite (as run, with trials resolved), source, fingerprint, shard
+// {index, count}, jobs_total}.
+nlohmann::json manifest_json(const Suite& suite, const Shard& shard);
+struct Manifest {
+  Suite suite;
+  Shard shard;
+  std::string fingerprint;
+};
+// Reads and re-validates DIR/suite.json. Throws InputError naming it.
+Manifest read_manifest(const std::string& path);
+
+}  // namespace usvs::bench

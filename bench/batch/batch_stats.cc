@@ -1,0 +1,234 @@
+#include "bench/batch/batch_stats.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+
+namespace usvs::bench {
+namespace {
+
+nlohmann::json number_or_null(double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(); }
+
+nlohmann::json quantiles(const std::vector<double>& v) {
+  return {{"median", number_or_null(percentile(v, 0.5))}, {"p95", number_or_null(percentile(v, 0.95))},
+          {"count", v.size()}};
+}
+
+nlohmann::json spread(const std::vector<double>& v) {
+  return {{"median", number_or_null(percentile(v, 0.5))},
+          {"max", number_or_null(v.empty() ? NAN : *std::max_element(v.begin(), v.end()))}};
+}
+
+// Counts, most frequent first (ties by text), at most `limit` entries.
+nlohmann::json top_counts(const std::map<std::string, long>& counts, size_t limit) {
+  std::vector<std::pair<std::string, long>> v(counts.begin(), counts.end());
+  std::stable_sort(v.begin(), v.end(), [](const auto& a, const auto& b) { return a.second > b.second; });
+  nlohmann::json out = nlohmann::json::array();
+  for (size_t k = 0; k < v.size() && k < limit; ++k) out.push_back({{"reason", v[k].first}, {"count", v[k].second}});
+  return out;
+}
+
+struct Tally {
+  long trials = 0, recovered = 0, ambiguous = 0, failed = 0, converged = 0;
+  void add(const TrialRow& r) {
+    ++trials;
+    converged += r.converged;
+    if (r.pose_recovered) ++recovered;
+    else if (r.converged) ++ambiguous;
+    else ++failed;
+  }
+  nlohmann::json to_json() const {
+    const Interval w = wilson_interval(recovered, trials);
+    return {{"trials", trials},
+            {"recovered", recovered},
+            {"ambiguous", ambiguous},
+            {"failed", failed},
+            {"converged", converged},
+            {"success_rate", trials ? nlohmann::json(static_cast<double>(recovered) / trials) : nlohmann::json()},
+            {"success_wilson95", {w.low, w.high}},
+            {"ambiguous_rate", trials ? nlohmann::json(static_cast<double>(ambiguous) / trials) : nlohmann::json()}};
+  }
+};
+
+}  // namespace
+
+Interval wilson_interval(long k, long n, double z) {
+  if (n <= 0) return {0, 1};
+  const double p = static_cast<double>(k) / n, z2 = z * z, denominator = 1 + z2 / n;
+  const double centre = (p + z2 / (2 * n)) / denominator;
+  const double half = z / denominator * std::sqrt(p * (1 - p) / n + z2 / (4.0 * n * n));
+  return {std::max(0.0, centre - half), std::min(1.0, centre + half)};
+}
+
+double percentile(std::vector<double> v, double p) {
+  if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
+  std::sort(v.begin(), v.end());
+  const double h = (static_cast<double>(v.size()) - 1) * std::clamp(p, 0.0, 1.0);
+  const size_t lo = static_cast<size_t>(std::floor(h));
+  const size_t hi = std::min(lo + 1, v.size() - 1);
+  return v[lo] + (h - static_cast<double>(lo)) * (v[hi] - v[lo]);
+}
+
+double mcnemar_exact_p(long b, long c) {
+  const long n = b + c, k = std::min(b, c);
+  if (n == 0) return 1;
+  // 2 * P(X <= k), X ~ Binomial(n, 1/2), summed in log space.
+  double sum = 0;
+  for (long i = 0; i <= k; ++i)
+    sum += std::exp(std::lgamma(n + 1.0) - std::lgamma(i + 1.0) - std::lgamma(n - i + 1.0) - n * std::log(2.0));
+  return std::min(1.0, 2 * sum);
+}
+
+nlohmann::json summarize(const Suite& suite, std::vector<TrialRow> rows, long jobs_expected) {
+  sort_rows(suite, rows);
+  const int configurations = suite.configuration_count();
+  std::vector<std::vector<const TrialRow*>> by_configuration(configurations);
+  for (const TrialRow& r : rows) by_configuration[r.job % configurations].push_back(&r);
+
+  nlohmann::json s;
+  s["suite"] = suite.name;
+  s["description"] = suite.description;
+  s["fingerprint"] = suite.fingerprint();
+  s["seed"] = suite.seed;
+  s["trials_per_configuration"] = suite.trials;
+  s["scenes"] = suite.scenes;
+  s["methods"] = nlohmann::json::array();
+  for (const SuiteMethod& m : suite.methods) s["methods"].push_back({{"name", m.name}, {"overrides", m.overrides}});
+  s["sweeps"] = nlohmann::json::array();
+  for (const SuiteSweep& w : suite.sweeps) s["sweeps"].push_back({{"key", w.key}, {"values", w.values}});
+  s["start_distribution"] = distribution_name(suite.distribution);
+  s["levels"] = nlohmann::json::array();
+  for (size_t k = 0; k < suite.levels.size(); ++k) {
+    nlohmann::json l = suite.levels[k].to_json(suite.distribution);
+    l["index"] = k;
+    l["label"] = suite.levels[k].label(suite.distribution);
+    s["levels"].push_back(l);
+  }
+  s["jobs_expected"] = jobs_expected;
+  s["jobs_done"] = rows.size();
+  s["complete"] = static_cast<long>(rows.size()) >= jobs_expected;
+  s["definitions"] = {
+      {"success", "pose_recovered: the final pose within the scene's success thresholds (success.position_mm, "
+                  "success.rotation_deg; default 1 mm, 1 deg)"},
+      {"ambiguous", "converged in the image but the pose not recovered (the same image from another pose)"},
+      {"failed", "neither converged nor recovered; counted by status and reason"},
+      {"success_wilson95", "Wilson score interval, 95 % (z = 1.96)"},
+      {"quantiles", "linear interpolation between order statistics (numpy default); iterations over converged "
+                    "trials, pose errors over all trials"},
+      {"paired", "the same trials (start offsets and seeds) under two methods: both / only_a / only_b / neither "
+                 "recovered, and the two-sided exact McNemar p-value of only_a against only_b"}};
+
+  Tally total;
+  std::vector<Tally> by_method(suite.methods.size());
+  double wall_total = 0;
+  nlohmann::json list = nlohmann::json::array();
+  for (int c = 0; c < configurations; ++c) {
+    const JobKey key = suite.job_key(c);
+    nlohmann::json j;
+    j["configuration"] = c;
+    j["scene"] = suite.scenes[key.scene];
+    j["method"] = suite.methods[key.method].name;
+    j["level"] = key.level;
+    j["level_label"] = suite.levels[key.level].label(suite.distribution);
+    nlohmann::json sweep = nlohmann::json::object();
+    const std::vector<nlohmann::json> values = suite.sweep_values(key.sweep_cell);
+    for (size_t w = 0; w < suite.sweeps.size(); ++w) sweep[suite.sweeps[w].key] = values[w];
+    j["sweep"] = sweep;
+
+    Tally t;
+    std::map<std::string, long> statuses, failure_status, failure_reason;
+    std::vector<double> iterations, position, rotation, start_t, start_r;
+    double wall = 0;
+    for (const TrialRow* r : by_configuration[c]) {
+      t.add(*r);
+      total.add(*r);
+      by_method[key.method].add(*r);
+      ++statuses[r->status];
+      if (!r->pose_recovered && !r->converged) ++failure_status[r->status], ++failure_reason[r->reason];
+      if (r->converged) iterations.push_back(r->iterations);
+      position.push_back(r->position_error_mm);
+      rotation.push_back(r->rotation_error_deg);
+      start_t.push_back(r->start_translation_mm);
+      start_r.push_back(r->start_rotation_deg);
+      wall += r->wall_time_s;
+    }
+    wall_total += wall;
+    j.update(t.to_json());
+    j["status_counts"] = statuses;
+    j["failures_by_status"] = failure_status;
+    j["failures_by_reason"] = top_counts(failure_reason, 10);
+    j["iterations"] = quantiles(iterations);
+    j["position_error_mm"] = quantiles(position);
+    j["rotation_error_deg"] = quantiles(rotation);
+    j["start_translation_mm"] = spread(start_t);
+    j["start_rotation_deg"] = spread(start_r);
+    j["wall_time_s_mean"] = t.trials ? nlohmann::json(wall / t.trials) : nlohmann::json();
+    j["throughput_trials_per_cpu_s"] = wall > 0 ? nlohmann::json(t.trials / wall) : nlohmann::json();
+    list.push_back(std::move(j));
+  }
+  s["configurations"] = std::move(list);
+  s["totals"] = total.to_json();
+  nlohmann::json methods = nlohmann::json::array();
+  for (size_t m = 0; m < suite.methods.size(); ++m) {
+    nlohmann::json j = by_method[m].to_json();
+    j["method"] = suite.methods[m].name;
+    methods.push_back(std::move(j));
+  }
+  s["by_method"] = std::move(methods);
+
+  // Paired comparisons: per scene and cell, every pair of methods over the trials both ran.
+  nlohmann::json paired = nlohmann::json::array();
+  const int method_count = static_cast<int>(suite.methods.size());
+  for (int scene = 0; scene < static_cast<int>(suite.scenes.size()) && method_count > 1; ++scene)
+    for (int cell = 0; cell < suite.cell_count(); ++cell)
+      for (int a = 0; a < method_count; ++a)
+        for (int b = a + 1; b < method_count; ++b) {
+          auto configuration = [&](int method) {
+            JobKey k;
+            k.scene = scene, k.method = method, k.level = cell / suite.sweep_cell_count(),
+            k.sweep_cell = cell % suite.sweep_cell_count();
+            return suite.job_index(k);  // trial 0: the configuration number
+          };
+          std::map<int, bool> success_a;
+          for (const TrialRow* r : by_configuration[configuration(a)]) success_a[r->trial] = r->pose_recovered;
+          long both = 0, only_a = 0, only_b = 0, neither = 0;
+          for (const TrialRow* r : by_configuration[configuration(b)]) {
+            const auto it = success_a.find(r->trial);
+            if (it == success_a.end()) continue;
+            if (it->second && r->pose_recovered) ++both;
+            else if (it->second) ++only_a;
+            else if (r->pose_recovered) ++only_b;
+            else ++neither;
+          }
+          const JobKey key = suite.job_key(configuration(a));
+          nlohmann::json sweep = nlohmann::json::object();
+          const std::vector<nlohmann::json> values = suite.sweep_values(key.sweep_cell);
+          for (size_t w = 0; w < suite.sweeps.size(); ++w) sweep[suite.sweeps[w].key] = values[w];
+          paired.push_back({{"scene", suite.scenes[scene]}, {"level", key.level}, {"sweep", sweep},
+                            {"method_a", suite.methods[a].name}, {"method_b", suite.methods[b].name},
+                            {"pairs", both + only_a + only_b + neither}, {"both", both}, {"only_a", only_a},
+                            {"only_b", only_b}, {"neither", neither},
+                            {"mcnemar_p", mcnemar_exact_p(only_a, only_b)}});
+        }
+  s["paired"] = std::move(paired);
+  s["timing"] = {{"trial_wall_time_s_total", wall_total},
+                 {"throughput_trials_per_cpu_s", wall_total > 0 ? nlohmann::json(rows.size() / wall_total) : nlohmann::json()}};
+  return s;
+}
+
+nlohmann::json without_timing(const nlohmann::json& summary) {
+  nlohmann::json s = summary;
+  s.erase("timing");
+  if (s.contains("configurations"))
+    for (auto& c : s["configurations"]) {
+      for (auto it = c.begin(); it != c.end();) {
+        const std::string& k = it.key();
+        if (k.find("wall") != std::string::npos || k.find("throughput") != std::string::npos) it = c.erase(it);
+        else ++it;
+      }
+    }
+  return s;
+}
+
+}  // namespace usvs::bench

@@ -1,0 +1,133 @@
+#include "bench/cli/target_search.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <optional>
+#include <random>
+
+#include "servo/control_law.h"
+#include "servo/measurement.h"
+#include "servo/polar_contour.h"
+#include "sim/imaging/contour_noise.h"
+#include "sim/imaging/imager.h"
+
+namespace usvs::bench {
+namespace {
+
+constexpr double kDegrees = 180.0 / std::numbers::pi;
+// The section centre of a candidate sits this deep in the image, like the bundled targets.
+constexpr double kSectionDepth = 0.05;
+// Half-ranges of the candidate draws: tilt of the depth axis (rad), object-point box (m).
+constexpr double kTilt = 0.45;
+const Eigen::Vector3d kPointBox(0.02, 0.012, 0.01);
+
+// A plane's section, its exact measurement and its smallest scaled singular value.
+struct Cut {
+  sim::PlaneSection section;
+  servo::SectionMeasurement measurement;
+  double min_singular_value = 0;
+};
+
+// The cut when it is usable: one component in view, features defined, no tangent surface,
+// conditioned at least `min_singular_value`.
+std::optional<Cut> usable_cut(const SceneModel& model, const Eigen::Isometry3d& X_OS, double min_singular_value) {
+  const SceneConfig& c = model.config;
+  Cut cut;
+  cut.section = model.slicer.slice(X_OS);
+  if (cut.section.contours.size() != 1 || !sim::section_in_view(cut.section.contours, c.probe)) return std::nullopt;
+  cut.measurement = servo::measure_section(cut.section.contours);
+  if (!cut.measurement.features.defined(c.law.features) || cut.measurement.tangent()) return std::nullopt;
+  const Eigen::VectorXd sv = servo::scaled_singular_values(cut.measurement.L, c.law.features, c.law.rotation_length);
+  cut.min_singular_value = sv[sv.size() - 1];
+  if (!(cut.min_singular_value >= min_singular_value)) return std::nullopt;
+  return cut;
+}
+
+// evaluate_target on a cut already made.
+bool evaluate_cut(const SceneModel& model, const Eigen::Isometry3d& X_OS, const Cut& cut, int noise_images,
+                  std::uint64_t noise_seed, TargetCandidate& out) {
+  if (noise_images < 2) return false;
+  const SceneConfig& c = model.config;
+  const servo::SectionMeasurement& truth = cut.measurement;
+  sim::ContourNoise noise(c.noise, noise_seed, c.polar_angles);
+  const servo::PolarRays rays(c.polar_angles);
+  std::vector<servo::FeatureVector> samples;
+  for (int k = 0; k < noise_images; ++k) {
+    servo::PolarContour polar = servo::sample_polar(cut.section.contours, rays);
+    noise.apply(polar);
+    servo::smooth_polar(polar, rays, c.smoothing_half_window);
+    samples.push_back(servo::measure_section(servo::section_of(polar.polygon())).features.s);
+  }
+  servo::FeatureVector mean = servo::FeatureVector::Zero();
+  for (const auto& s : samples) mean += s;
+  mean /= static_cast<double>(samples.size());
+  servo::Matrix6d covariance = servo::Matrix6d::Zero();
+  for (const auto& s : samples) {
+    const servo::FeatureVector e = servo::feature_error(s, mean);  // alpha modulo pi
+    covariance += e * e.transpose();
+  }
+  covariance /= static_cast<double>(samples.size() - 1);
+  // Pose covariance of one image: L^+ C L^+T, with the control law's own minimum-norm L^+ over
+  // the scene's features (L^-1 for six; its columns of unselected features are zero).
+  servo::Matrix6d L_pinv;
+  for (int k = 0; k < servo::kFeatureCount; ++k)
+    L_pinv.col(k) = servo::minimum_norm_solution(truth.L, c.law.features, servo::FeatureVector::Unit(k));
+  const servo::Matrix6d pose_covariance = L_pinv * covariance * L_pinv.transpose();
+  out.X_OS = X_OS;
+  out.position_noise_mm = 1e3 * std::sqrt(pose_covariance.topLeftCorner<3, 3>().trace());
+  out.rotation_noise_deg = kDegrees * std::sqrt(pose_covariance.bottomRightCorner<3, 3>().trace());
+  out.min_singular_value = cut.min_singular_value;
+  out.sqrt_area_mm = 1e3 * truth.features.s[servo::kSqrtA];
+  return true;
+}
+
+}  // namespace
+
+bool evaluate_target(const SceneModel& model, const Eigen::Isometry3d& X_OS, int noise_images,
+                     std::uint64_t noise_seed, TargetCandidate& out) {
+  const std::optional<Cut> cut = usable_cut(model, X_OS, 0.0);
+  return cut && evaluate_cut(model, X_OS, *cut, noise_images, noise_seed, out);
+}
+
+std::vector<TargetCandidate> search_targets(const SceneModel& model, const TargetSearchOptions& o) {
+  const SceneConfig& c = model.config;
+  sim::ArmState arm(model.arm);
+  const Eigen::Isometry3d X_home = model.X_WO.inverse() * arm.probe_pose_world();
+  std::mt19937_64 rng(o.seed);
+  std::uniform_real_distribution<double> uniform(-1.0, 1.0);
+  std::vector<TargetCandidate> out;
+  for (int n = 0; n < o.candidates; ++n) {
+    // The depth axis tilted from home's, any turn about it; a random object point at the
+    // image's centre line, kSectionDepth deep.
+    const Eigen::Vector3d w(kTilt * uniform(rng), std::numbers::pi * uniform(rng), kTilt * uniform(rng));
+    Eigen::Isometry3d X = X_home;
+    if (w.norm() > 0) X.linear() = X_home.linear() * Eigen::AngleAxisd(w.norm(), w.normalized()).toRotationMatrix();
+    const Eigen::Vector3d point(kPointBox.x() * uniform(rng), kPointBox.y() * uniform(rng), kPointBox.z() * uniform(rng));
+    X.translation() = point - X.linear() * Eigen::Vector3d(0, kSectionDepth, 0);
+
+    const std::optional<Cut> cut = usable_cut(model, X, o.min_singular_value);
+    if (!cut || cut->measurement.features.s[servo::kSqrtA] < o.min_sqrt_area) continue;
+    // Robust: usable along the scene's move-away (every 0.5 s of it) and around the target.
+    bool robust = true;
+    const double leave_time = c.start_mode == StartMode::velocity ? c.start_iterations / c.servo_rate_hz : 0;
+    for (double t = 0.5; robust && t <= leave_time + 1e-9; t += 0.5)
+      robust = usable_cut(model, X * servo::twist_exp(c.start_velocity, t), 0.0).has_value();
+    for (int k = 0; robust && k < o.perturbations; ++k) {
+      servo::Vector6d d;
+      for (int i = 0; i < 3; ++i) d[i] = o.perturbation_translation * uniform(rng);
+      for (int i = 3; i < 6; ++i) d[i] = o.perturbation_rotation * uniform(rng);
+      robust = usable_cut(model, X * servo::twist_exp(d, 1.0), o.min_singular_value).has_value();
+    }
+    if (!robust) continue;
+    TargetCandidate candidate;
+    if (!evaluate_cut(model, X, *cut, o.noise_images, o.seed + 11 + n, candidate)) continue;
+    candidate.score = std::max(candidate.position_noise_mm / o.position_bound_mm,
+                               candidate.rotation_noise_deg / o.rotation_bound_deg);
+    out.push_back(candidate);
+  }
+  std::stable_sort(out.begin(), out.end(), [](const TargetCandidate& a, const TargetCandidate& b) { return a.score < b.score; });
+  return out;
+}
+
+}  // namespace usvs::bench

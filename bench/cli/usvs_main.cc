@@ -1,0 +1,218 @@
+// usvs: the command line. Thin by design: it parses arguments and calls the library functions
+// that the tests and benchmarks call too. Every input error is one line on stderr naming the
+// file, the field, the value and what was expected, and a non-zero exit.
+#include <CLI/CLI.hpp>
+
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+
+#include "bench/batch/batch_command.h"
+#include "bench/loop/episode.h"
+#include "bench/loop/episode_log.h"
+#include "bench/video/episode_video.h"
+#include "bench/loop/pose_text.h"
+#include "bench/loop/scene.h"
+#include "bench/cli/slice_report.h"
+#include "bench/cli/target_search.h"
+#include "sim/imaging/imager.h"
+#include "sim/core/input_error.h"
+#include "sim/mesh/mesh_io.h"
+#include "sim/mesh/mesh_shapes.h"
+#include "sim/render/png_file.h"
+
+namespace {
+
+using namespace usvs;
+
+int slice_command(const std::string& mesh_path, double scale, const std::string& pose_text,
+                  const std::string& png_path, const sim::ProbeGeometry& probe) {
+  const Eigen::Isometry3d X_OS = bench::parse_pose(pose_text, "command line", "--pose");
+  const sim::SlicingMesh mesh = sim::load_slicing_mesh(mesh_path, {.scale = scale});
+  const sim::MeshSlicer slicer(mesh);
+  const nlohmann::json report = bench::slice_report(slicer, X_OS, mesh_path);
+  if (!png_path.empty()) sim::write_png(png_path, sim::rasterize(slicer.slice(X_OS).contours, probe));
+  std::cout << report.dump(2) << std::endl;
+  return 0;
+}
+
+int mesh_command(const std::vector<std::string>& names, const std::string& out_dir, const std::string& format) {
+  std::filesystem::create_directories(out_dir);
+  for (const std::string& name : names.empty() ? sim::bundled_shape_names() : names) {
+    const sim::TriangleMesh mesh = sim::make_bundled_shape(name);
+    const std::string path = out_dir + "/" + name + "." + format;
+    sim::save_mesh(mesh, path);
+    const sim::SlicingMesh check(mesh, name);
+    std::printf("%s: %zu faces, %zu vertices, volume %.6g m^3, bounds [%.4f %.4f %.4f]..[%.4f %.4f %.4f] m\n",
+                path.c_str(), mesh.faces.size(), mesh.vertices.size(), check.volume(), check.lower().x(),
+                check.lower().y(), check.lower().z(), check.upper().x(), check.upper().y(), check.upper().z());
+  }
+  return 0;
+}
+
+// --video-size and --fps, checked before anything runs.
+bench::VideoOptions video_options(const std::string& size, double fps) {
+  bench::VideoOptions options;
+  if (!size.empty()) bench::parse_video_size(size, options);
+  options.fps = fps;
+  bench::check_video_options(options);
+  return options;
+}
+
+void print_video(const bench::VideoReport& r, const bench::VideoOptions& o) {
+  std::printf("wrote %s: %d frames, %dx%d at %g fps, in %.1f s (%.1f frames/s; 3-D view alone %.1f frames/s)\n",
+              r.path.c_str(), r.frames, o.width, o.height, o.fps, r.wall_s, r.frames_per_second(),
+              r.render_s > 0 ? r.drawn / r.render_s : 0.0);
+}
+
+// Re-renders a saved episode without simulating it again.
+int render_command(const std::string& dir, std::string video, const std::string& png, int frame,
+                   const bench::VideoOptions& options) {
+  if (video.empty() && png.empty()) video = dir + "/episode.mp4";
+  const bench::VideoReport report = bench::render_saved_episode(dir, video, options, png, frame);
+  if (!png.empty()) std::printf("wrote %s\n", png.c_str());
+  if (!video.empty()) print_video(report, options);
+  return 0;
+}
+
+int run_command(const std::string& scene, const std::string& out_dir, std::uint64_t seed,
+                const std::string& mesh, double mesh_scale, std::vector<std::string> overrides,
+                const std::string& video = "", const bench::VideoOptions& video_opts = {}) {
+  if (!mesh.empty()) overrides.push_back("object.mesh=\"" + std::filesystem::absolute(mesh).string() + "\"");
+  if (mesh_scale != 1.0) overrides.push_back("object.mesh_scale=" + std::to_string(mesh_scale));
+  const bench::SceneConfig config = bench::load_scene(scene.empty() ? bench::default_scene_name() : scene, overrides);
+  const bench::SceneModel model(config);
+  const bench::EpisodeResult result = bench::run_episode(model, {.seed = seed});
+  const std::string dir = out_dir.empty() ? "out/" + config.name : out_dir;
+  bench::write_episode(dir, result, config);
+  std::printf("%s: %s after %d iterations (%s); pose error %.4f mm, %.4f deg; %s; %.0fx real time\n",
+              config.name.c_str(), bench::status_name(result.status), result.iterations, result.reason.c_str(),
+              result.position_error_mm, result.rotation_error_deg,
+              result.pose_recovered ? "pose recovered" : "pose NOT recovered", result.realtime_factor);
+  std::printf("wrote %s/trace.csv and %s/summary.json\n", dir.c_str(), dir.c_str());
+  // The video is rendered from the result in memory, after the results are on disk.
+  if (!video.empty())
+    print_video(bench::write_episode_video(model, result.trace, video, video_opts, bench::episode_title(config, result)),
+                video_opts);
+  return result.status == bench::EpisodeStatus::converged ? 0 : 3;
+}
+
+}  // namespace
+
+void print_candidate(const char* label, const bench::TargetCandidate& c) {
+  const servo::Vector6d p = servo::pose_to_vector(c.X_OS);
+  std::printf("%-8s pose noise per image %.3f mm %.3f deg, smallest scaled singular value %.3f, sqrt(a) %.1f mm\n"
+              "         \"target_pose\": [%.7f,%.7f,%.7f,%.6f,%.6f,%.6f]\n",
+              label, c.position_noise_mm, c.rotation_noise_deg, c.min_singular_value, c.sqrt_area_mm, p[0], p[1],
+              p[2], p[3], p[4], p[5]);
+}
+
+int target_search_command(const std::string& scene, const std::vector<std::string>& overrides,
+                          const bench::TargetSearchOptions& options, int top) {
+  const bench::SceneModel model(bench::load_scene(scene.empty() ? bench::default_scene_name() : scene, overrides));
+  bench::TargetCandidate current;
+  if (bench::evaluate_target(model, model.config.target, options.noise_images, options.seed, current)) {
+    print_candidate("current", current);
+  } else {
+    std::printf("current  target_pose: the section there is not usable\n");
+  }
+  const std::vector<bench::TargetCandidate> found = bench::search_targets(model, options);
+  std::printf("%zu of %d candidate planes usable and robust; best first:\n", found.size(), options.candidates);
+  for (int k = 0; k < top && k < static_cast<int>(found.size()); ++k)
+    print_candidate(("#" + std::to_string(k + 1)).c_str(), found[k]);
+  return found.empty() ? 3 : 0;
+}
+
+int main(int argc, char** argv) {
+  CLI::App app{"usvs: 2-D ultrasound probe visual servoing with image moments (Mebarki, Krupa, Chaumette 2010)"};
+  app.require_subcommand(1);
+
+  std::string mesh_path, pose_text, png_path;
+  double scale = 1.0;
+  sim::ProbeGeometry probe;
+  auto* slice = app.add_subcommand("slice", "Cut a mesh with the image plane of a probe pose; print moments, features and L_s as JSON");
+  slice->add_option("--mesh", mesh_path, "Mesh file (STL, OBJ, PLY, OFF)")->required();
+  slice->add_option("--mesh-scale", scale, "Factor from file units to metres");
+  slice->add_option("--pose", pose_text, "Probe pose in the object frame: 'tx ty tz rx ry rz' (m, rad)")->required();
+  slice->add_option("--png", png_path, "Write the binary cross-section image (field of view) to this PNG");
+  slice->add_option("--probe-width", probe.width, "Field-of-view width for --png [m]");
+  slice->add_option("--probe-depth", probe.depth, "Field-of-view depth for --png [m]");
+  slice->add_option("--pixel-size", probe.pixel_size, "Pixel size for --png [m]");
+
+  std::vector<std::string> shapes;
+  std::string mesh_out = "meshes", mesh_format = "stl";
+  auto* mesh = app.add_subcommand("mesh", "Generate the bundled meshes (ellipsoid, cylinder, sphere, kidney)");
+  mesh->add_option("names", shapes, "Shapes to generate (default: all)");
+  mesh->add_option("--out", mesh_out, "Output directory");
+  mesh->add_option("--format", mesh_format, "stl, obj or ply")->check(CLI::IsMember({"stl", "obj", "ply"}));
+
+  std::string scene, out_dir, run_mesh;
+  std::uint64_t seed = 0;
+  double run_scale = 1.0;
+  std::vector<std::string> overrides;
+  auto* run = app.add_subcommand("run", "Run one servoing episode of a scene; write DIR/trace.csv and DIR/summary.json");
+  run->add_option("scene", scene, "Scene name (scenes/NAME.json) or file; default: the default scene");
+  run->add_option("--out", out_dir, "Output directory (default out/SCENE)");
+  run->add_option("--seed", seed, "Seed of every random draw of the episode");
+  run->add_option("--mesh", run_mesh, "Replace the scene's object mesh");
+  run->add_option("--mesh-scale", run_scale, "Factor from the mesh file's units to metres");
+  run->add_option("--set", overrides, "Override a scene field: key=value (e.g. servo.gain=0.5)");
+  std::string run_video, render_dir, render_video, render_png, video_size;
+  double fps = 25;
+  int render_frame = -1;
+  run->add_option("--video", run_video, "Then render the episode to this H.264 video (needs OSMesa and ffmpeg)");
+  auto* render = app.add_subcommand("render", "Render a saved episode (DIR/trace.csv, DIR/summary.json) to video, without simulating");
+  render->add_option("dir", render_dir, "Directory written by usvs run")->required();
+  render->add_option("--video", render_video, "H.264 video to write (default DIR/episode.mp4 unless --png)");
+  render->add_option("--png", render_png, "Write one frame as PNG");
+  render->add_option("--frame", render_frame, "Trace row of the --png frame (negative: from the end)");
+  for (auto* command : {run, render}) {
+    command->add_option("--video-size", video_size, "Video frame size WIDTHxHEIGHT (default 1280x720)");
+    command->add_option("--fps", fps, "Video frames per second (default 25: one frame per 25 Hz servo iteration)");
+  }
+
+  bench::BenchArguments bench_args;
+  auto* bench_cmd = app.add_subcommand("bench", "Run a suite of random trials (bench/suites/NAME.json); write DIR/results.csv and DIR/summary.json");
+  bench_cmd->add_option("suite", bench_args.suite, "Suite name (bench/suites/NAME.json) or file")->required();
+  bench_cmd->add_option("--trials", bench_args.trials, "Trials per configuration (replaces the suite's)");
+  bench_cmd->add_option("--jobs,-j", bench_args.jobs, "Worker threads (default: all cores)");
+  bench_cmd->add_option("--shard", bench_args.shard, "Run shard K of N (K/N, contiguous blocks of the job list)");
+  bench_cmd->add_option("--out", bench_args.out, "Output directory (default out/bench/SUITE)");
+  bench_cmd->add_flag("--resume", bench_args.resume, "Continue DIR/results.csv, skipping finished trials");
+  bench_cmd->add_option("--limit", bench_args.limit, "Stop after this many trials (then --resume)");
+  std::vector<std::string> merge_inputs;
+  std::string merge_out;
+  auto* merge_cmd = app.add_subcommand("merge", "Merge shard outputs of usvs bench into one (as a single run)");
+  merge_cmd->add_option("dirs", merge_inputs, "Shard output directories")->required();
+  merge_cmd->add_option("--out", merge_out, "Merged output directory")->required();
+
+  std::string search_scene;
+  std::vector<std::string> search_overrides;
+  bench::TargetSearchOptions search_options;
+  int search_top = 10;
+  auto* search = app.add_subcommand("target-search", "Rank candidate target poses of a scene by the pose noise one noisy image gives (L^-1 of the feature noise)");
+  search->add_option("scene", search_scene, "Scene name or file (its object, sensing noise and move-away)");
+  search->add_option("--candidates", search_options.candidates, "Candidate planes to draw")->check(CLI::Range(1, 100000000));
+  search->add_option("--seed", search_options.seed, "Seed of the candidate and noise draws");
+  search->add_option("--images", search_options.noise_images, "Noisy images per candidate")->check(CLI::Range(2, 100000));
+  search->add_option("--top", search_top, "Candidates to print")->check(CLI::Range(0, 1000000));
+  search->add_option("--set", search_overrides, "Override a scene field: key=value");
+
+  CLI11_PARSE(app, argc, argv);
+  try {
+    if (*slice) return slice_command(mesh_path, scale, pose_text, png_path, probe);
+    if (*mesh) return mesh_command(shapes, mesh_out, mesh_format);
+    if (*run) return run_command(scene, out_dir, seed, run_mesh, run_scale, overrides, run_video, video_options(video_size, fps));
+    if (*render) return render_command(render_dir, render_video, render_png, render_frame, video_options(video_size, fps));
+    if (*bench_cmd) return bench::bench_command(bench_args);
+    if (*merge_cmd) return bench::merge_command(merge_inputs, merge_out);
+    if (*search) return target_search_command(search_scene, search_overrides, search_options, search_top);
+  } catch (const usvs::InputError& e) {
+    std::fprintf(stderr, "usvs: %s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "usvs: error: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,403 @@
+#include "bench/loop/episode.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <deque>
+#include <numbers>
+#include <optional>
+
+#include "servo/control_law.h"
+#include "servo/measurement.h"
+#include "servo/normal_estimator.h"
+#include "servo/polar_contour.h"
+#include "sim/imaging/contour_noise.h"
+#include "sim/imaging/imager.h"
+
+namespace usvs::bench {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+constexpr double kDegrees = 180.0 / std::numbers::pi;
+
+// The driving features of a feature vector (others zeroed).
+servo::FeatureVector masked(const servo::FeatureVector& v, const servo::FeatureMask& mask) {
+  servo::FeatureVector out = v;
+  for (int k = 0; k < servo::kFeatureCount; ++k)
+    if (!mask[k]) out[k] = 0;
+  return out;
+}
+
+// The q-th percentile (nearest rank) of v, reordering v.
+double percentile_in_place(std::vector<double>& v, double q) {
+  if (v.empty()) return 0;
+  const size_t k = static_cast<size_t>(std::lround(q * (v.size() - 1)));
+  std::nth_element(v.begin(), v.begin() + k, v.end());
+  return v[k];
+}
+
+// What the probe saw in one image, or why it saw nothing usable.
+struct Observation {
+  sim::PlaneSection section;              // the true cut (the simulator's truth)
+  servo::PolarContour polar;              // polar sensing: the noisy samples
+  servo::SectionMeasurement measurement;  // features (and L when normals were available)
+  std::optional<EpisodeStatus> failure;
+  std::string reason;
+  double normal_error_median_deg = 0, normal_error_p95_deg = 0;
+};
+
+class Episode {
+ public:
+  Episode(const SceneModel& model, const EpisodeOptions& options)
+      : model_(model), config_(model.config), options_(options), arm_(model.arm),
+        X_OW_(model.X_WO.inverse()),
+        noise_(config_.noise, options.seed, config_.polar_angles), rays_(config_.polar_angles),
+        estimator_(config_.polar_angles, config_.estimator) {
+    result_.seed = options.seed;
+  }
+
+  EpisodeResult run() {
+    const auto t0 = Clock::now();
+    if (place_at_target() && capture_target() && leave_target()) servo_loop();
+    finish(t0);
+    return std::move(result_);
+  }
+
+ private:
+  // The truth: the simulated probe pose in the object frame.
+  Eigen::Isometry3d probe_pose() const { return X_OW_ * arm_.probe_pose_world(); }
+  // What the robot reports: forward kinematics of the joints with the calibration bias.
+  Eigen::Isometry3d odometry() const { return arm_.probe_pose_world() * config_.odometry_bias; }
+  double servo_period() const { return 1.0 / config_.servo_rate_hz; }
+  bool polar() const { return config_.contour == ContourSensing::polar; }
+  bool model_free() const { return config_.normals == NormalSource::estimated; }
+
+  void fail(EpisodeStatus status, std::string reason) {
+    result_.status = status;
+    result_.reason = std::move(reason);
+    arm_.command_twist(servo::Vector6d::Zero());
+  }
+
+  bool teleport(const Eigen::Isometry3d& X_OS, const char* what) {
+    const double residual = arm_.teleport_to(model_.X_WO * X_OS);
+    if (residual > 1e-8) {
+      fail(EpisodeStatus::unreachable, std::string("inverse kinematics could not reach the ") + what +
+                                           " pose (residual " + std::to_string(residual) + ")");
+      return false;
+    }
+    return true;
+  }
+
+  bool place_at_target() {
+    arm_.set_joint_positions(model_.arm.home_positions());
+    return teleport(config_.target, "target");
+  }
+
+  // Cuts, checks and samples the section at the current pose. `estimate` selects the normals
+  // of the measurement's L: none (features only), the mesh's, or the estimator's.
+  enum class Normals { none, mesh, estimated };
+  Observation observe(bool tracked, Normals normals) {
+    const auto t0 = Clock::now();
+    Observation out;
+    const Eigen::Isometry3d X_OS = probe_pose();
+    const bool full = !tracked || previous_faces_.empty() || frame_ % config_.full_slice_period == 0;
+    out.section = full ? model_.slicer.slice(X_OS) : model_.slicer.slice_near(X_OS, previous_faces_);
+    ++frame_;
+    previous_faces_ = out.section.faces;
+    if (out.section.empty()) {
+      out.failure = EpisodeStatus::target_lost;
+      out.reason = "the image plane no longer cuts the object";
+    } else if (!sim::section_in_view(out.section.contours, config_.probe)) {
+      out.failure = EpisodeStatus::out_of_view;
+      out.reason = "the section left the probe's field of view";
+    } else if (!config_.allow_split && target_components_ > 0 &&
+               static_cast<int>(out.section.contours.size()) > target_components_) {
+      out.failure = EpisodeStatus::section_split;
+      out.reason = "the section split into " + std::to_string(out.section.contours.size()) +
+                   " components (" + std::to_string(target_components_) + " at the target)";
+    } else if (polar()) {
+      measure_polar(out, normals);
+    } else {
+      out.measurement = servo::measure_section(out.section.contours);
+    }
+    if (!out.failure) check_measurement(out, normals);
+    result_.time_sensing_s += seconds_since(t0);
+    return out;
+  }
+
+  void measure_polar(Observation& out, Normals normals) {
+    out.polar = servo::sample_polar(out.section.contours, rays_);
+    if (!out.polar.star_shaped) ++result_.non_star_frames;
+    noise_.apply(out.polar);
+    servo::smooth_polar(out.polar, rays_, config_.smoothing_half_window);
+    if (out.polar.valid_count() < 3) {
+      out.failure = EpisodeStatus::target_lost;
+      out.reason = "fewer than three contour points were seen";
+      return;
+    }
+    if (normals != Normals::estimated) {
+      out.measurement = servo::measure_section(servo::section_of(out.polar.polygon()));
+      return;
+    }
+    const Eigen::Isometry3d X_BS = odometry();
+    estimator_.update(out.polar, X_BS);
+    const std::vector<Eigen::Vector3d> estimated = estimator_.normals(out.polar, X_BS);
+    out.measurement = servo::measure_section(servo::section_of(out.polar.polygon(&estimated)));
+    // Only traced episodes report it: ~360 angles and two selections per image, a few per cent
+    // of an untraced batch trial that never writes it.
+    if (!options_.record_trace) return;
+    // The estimator against the truth (the mesh normals the samples lie on). The angle falls as
+    // its cosine rises: the q-th percentile of the angles is the acos of the q-th percentile of
+    // the negated cosines.
+    std::vector<double> negated_cosines;
+    for (int k = 0; k < config_.polar_angles; ++k)
+      if (out.polar.samples[k].valid && estimated[k].squaredNorm() > 0)
+        negated_cosines.push_back(-servo::normal_cosine(estimated[k], out.polar.samples[k].surface_normal));
+    if (!negated_cosines.empty()) {
+      out.normal_error_median_deg = kDegrees * std::acos(-percentile_in_place(negated_cosines, 0.5));
+      out.normal_error_p95_deg = kDegrees * std::acos(-percentile_in_place(negated_cosines, 0.95));
+    }
+  }
+
+  void check_measurement(Observation& out, Normals normals) {
+    if (!out.measurement.features.defined(config_.law.features)) {
+      out.failure = EpisodeStatus::undefined_feature;
+      out.reason = out.measurement.features.undefined_explanation(config_.law.features);
+    } else if (normals != Normals::none && out.measurement.tangent()) {
+      out.failure = EpisodeStatus::undefined_feature;
+      out.reason = "the surface is tangent to the image plane along the contour";
+    }
+  }
+
+  bool capture_target() {
+    // s*: the mean over `desired_average_frames` images at rest, as a real system learns its
+    // target; L(s*) from the mesh normals (used by the desired and mean choices). The probe
+    // does not move: one full slice finds every component, the other images track it.
+    servo::FeatureVector sum = servo::FeatureVector::Zero();
+    for (int k = 0; k < config_.desired_average_frames; ++k) {
+      const Observation target = observe(k > 0, model_free() ? Normals::none : Normals::mesh);
+      if (target.failure) {
+        fail(*target.failure, "at the target pose: " + target.reason);
+        return false;
+      }
+      if (k == 0) {
+        target_components_ = static_cast<int>(target.section.contours.size());
+        L_desired_ = target.measurement.L;
+      }
+      sum += target.measurement.features.s;
+    }
+    s_desired_ = sum / config_.desired_average_frames;
+    result_.s_desired = s_desired_;
+    if (!model_free()) {
+      const Eigen::VectorXd sv = servo::scaled_singular_values(L_desired_, config_.law.features, config_.law.rotation_length);
+      result_.min_singular_value_at_target = sv[sv.size() - 1];
+      result_.condition_number_at_target = sv[0] / sv[sv.size() - 1];
+    } else {
+      // The truth for the report only: the servo never sees it.
+      const servo::SectionMeasurement truth = servo::measure_section(model_.slicer.slice(probe_pose()).contours);
+      const Eigen::VectorXd sv = servo::scaled_singular_values(truth.L, config_.law.features, config_.law.rotation_length);
+      result_.min_singular_value_at_target = sv[sv.size() - 1];
+      result_.condition_number_at_target = sv[0] / sv[sv.size() - 1];
+    }
+    return true;
+  }
+
+  bool advance_arm(const servo::Vector6d& v) {
+    const auto t0 = Clock::now();
+    arm_.command_twist(v);
+    const sim::ArmFaults faults = arm_.advance(servo_period());
+    result_.time_physics_s += seconds_since(t0);
+    if (faults.joint_limit) fail(EpisodeStatus::joint_limit, "joint limit: " + faults.detail);
+    else if (faults.unstable) fail(EpisodeStatus::unstable, "physics: " + faults.detail);
+    return !faults.any();
+  }
+
+  void record(const char* phase, int iteration, const Observation& seen, const servo::FeatureVector& error,
+              const servo::Vector6d& v, const servo::ControlCommand* command) {
+    if (!options_.record_trace) return;
+    TraceRow row;
+    row.iteration = iteration;
+    row.phase = phase;
+    row.time = arm_.time();
+    row.s = seen.measurement.features.s;
+    row.s_desired = s_desired_;
+    row.error = error;
+    row.v_command = v;
+    row.v_achieved = arm_.achieved_twist();
+    const Eigen::Isometry3d X = probe_pose();
+    row.pose = servo::pose_to_vector(X);
+    row.joints = arm_.joint_positions();
+    const servo::PoseError pe = servo::pose_error(X, config_.target);
+    row.position_error_mm = 1e3 * pe.position_norm();
+    row.rotation_error_deg = kDegrees * pe.rotation_norm();
+    if (command) {
+      row.min_singular_value = command->min_singular_value;
+      row.condition_number = command->condition_number;
+    }
+    row.normal_error_median_deg = seen.normal_error_median_deg;
+    row.normal_error_p95_deg = seen.normal_error_p95_deg;
+    result_.trace.push_back(std::move(row));
+  }
+
+  bool leave_target() {
+    if (config_.start_mode == StartMode::offset) return teleport(config_.target * config_.start_offset, "start");
+    // The learning phase: a constant twist away from the target; the estimator stores the polar
+    // points of the last `window` images and fits its initial estimate from them.
+    for (int k = 0; k < config_.start_iterations; ++k) {
+      const Observation seen = observe(true, Normals::none);
+      if (seen.failure) {
+        fail(*seen.failure, "while moving away: " + seen.reason);
+        return false;
+      }
+      if (model_free()) estimator_.observe(seen.polar, odometry());
+      record("move_away", k, seen, servo::feature_error(seen.measurement.features.s, s_desired_),
+             config_.start_velocity, nullptr);
+      if (!advance_arm(config_.start_velocity)) return false;
+    }
+    if (model_free()) estimator_.initialize();
+    return true;
+  }
+
+  // Feature errors made comparable: lengths (xg, yg, sqrt a) over the target's sqrt(a*), alpha in
+  // radians, phi1 and phi2 over max(|phi*|, 1).
+  servo::FeatureVector normalized_error(const servo::FeatureVector& e) const {
+    servo::FeatureVector n = e;
+    const double size = s_desired_[servo::kSqrtA] > 0 ? s_desired_[servo::kSqrtA] : 1.0;
+    for (int k : {servo::kXg, servo::kYg, servo::kSqrtA}) n[k] /= size;
+    for (int k : {servo::kPhi1, servo::kPhi2}) n[k] /= std::max(std::abs(s_desired_[k]), 1.0);
+    return n;
+  }
+
+  void servo_loop() {
+    const servo::FeatureMask& mask = config_.law.features;
+    double initial_error = -1;
+    std::deque<servo::FeatureVector> recent;
+    servo::FeatureVector window_sum = servo::FeatureVector::Zero();
+    std::deque<servo::Vector6d> pending(config_.latency_frames, servo::Vector6d::Zero());
+    std::vector<double> normal_medians, normal_p95s;
+    servo::Matrix6d L_filtered = servo::Matrix6d::Zero();
+    for (int k = 0; k < config_.max_iterations; ++k) {
+      result_.iterations = k + 1;
+      const Observation seen = observe(true, model_free() ? Normals::estimated : Normals::mesh);
+      if (seen.failure) {
+        fail(*seen.failure, seen.reason);
+        break;
+      }
+      if (model_free()) {
+        normal_medians.push_back(seen.normal_error_median_deg);
+        normal_p95s.push_back(seen.normal_error_p95_deg);
+      }
+      const auto t0 = Clock::now();
+      const servo::FeatureVector error = masked(servo::feature_error(seen.measurement.features.s, s_desired_), mask);
+      const double error_norm = error.norm();
+      if (initial_error < 0) initial_error = error_norm;
+      result_.final_feature_error = error_norm;
+      const servo::Matrix6d L_now = servo::choose_interaction(config_.interaction, seen.measurement.L, L_desired_);
+      L_filtered = k == 0 ? L_now : L_filtered + (L_now - L_filtered) / (1.0 + config_.interaction_filter_frames);
+      const servo::Matrix6d& L_hat = L_filtered;
+      const servo::ControlCommand command = servo::velocity_command(L_hat, error, config_.law);
+      result_.condition_number_final = command.condition_number;
+      result_.time_servo_s += seconds_since(t0);
+      record("servo", k, seen, error, command.velocity, &command);
+
+      // Converged when the normalized error, averaged over the last settle_iterations images,
+      // is within the tolerance: the average lets a noisy error settle inside its noise band.
+      recent.push_back(normalized_error(error));
+      window_sum += recent.back();
+      if (static_cast<int>(recent.size()) > config_.settle_iterations) window_sum -= recent.front(), recent.pop_front();
+      const double settled_error = (window_sum / recent.size()).lpNorm<Eigen::Infinity>();
+      result_.final_normalized_error = settled_error;
+      if (static_cast<int>(recent.size()) == config_.settle_iterations && settled_error < config_.feature_tolerance) {
+        result_.status = EpisodeStatus::converged;
+        result_.converged = true;
+        result_.reason = "features converged";
+        arm_.command_twist(servo::Vector6d::Zero());
+        break;
+      }
+      if (error_norm > config_.divergence_factor * std::max(initial_error, 1e-3)) {
+        fail(EpisodeStatus::diverged, "feature error " + std::to_string(error_norm) + " grew past " +
+                                          std::to_string(config_.divergence_factor) + " x its start");
+        break;
+      }
+      if (command.singular) {
+        fail(EpisodeStatus::singular_interaction,
+             "L_hat is singular (smallest scaled singular value " + std::to_string(command.min_singular_value) + ")");
+        break;
+      }
+      // Latency: the command reaches the arm `latency_frames` images later.
+      pending.push_back(command.velocity);
+      const servo::Vector6d applied = pending.front();
+      pending.pop_front();
+      if (!advance_arm(applied)) break;
+      if (k + 1 == config_.max_iterations) {
+        result_.status = EpisodeStatus::max_iterations;
+        result_.reason = "iteration limit reached before convergence";
+      }
+    }
+    result_.normal_error_median_deg = percentile_in_place(normal_medians, 0.5);
+    result_.normal_error_p95_deg = percentile_in_place(normal_p95s, 0.5);
+  }
+
+  void finish(Clock::time_point t0) {
+    const servo::PoseError pe = servo::pose_error(probe_pose(), config_.target);
+    result_.position_error_mm = 1e3 * pe.position_norm();
+    result_.rotation_error_deg = kDegrees * pe.rotation_norm();
+    result_.pose_recovered = result_.position_error_mm <= config_.success_position_mm &&
+                             result_.rotation_error_deg <= config_.success_rotation_deg &&
+                             result_.status != EpisodeStatus::unreachable;
+    // The pose error averaged over the last 25 servo iterations: what a noisy steady state ends at.
+    double position = 0, rotation = 0;
+    int rows = 0;
+    for (auto it = result_.trace.rbegin(); it != result_.trace.rend() && rows < 25 && it->phase == "servo"; ++it, ++rows)
+      position += it->position_error_mm, rotation += it->rotation_error_deg;
+    result_.position_error_mm_last25 = rows ? position / rows : result_.position_error_mm;
+    result_.rotation_error_deg_last25 = rows ? rotation / rows : result_.rotation_error_deg;
+    result_.sim_time_s = arm_.time();
+    result_.wall_time_s = seconds_since(t0);
+    result_.realtime_factor = result_.wall_time_s > 0 ? result_.sim_time_s / result_.wall_time_s : 0;
+  }
+
+  const SceneModel& model_;
+  const SceneConfig& config_;
+  const EpisodeOptions options_;
+  sim::ArmState arm_;
+  const Eigen::Isometry3d X_OW_;
+  sim::ContourNoise noise_;
+  const servo::PolarRays rays_;
+  servo::NormalEstimator estimator_;
+  EpisodeResult result_;
+  sim::ContourFaces previous_faces_;  // the last image's cut, where the next one starts
+  long frame_ = 0;
+  int target_components_ = 0;
+  servo::FeatureVector s_desired_ = servo::FeatureVector::Zero();
+  servo::Matrix6d L_desired_ = servo::Matrix6d::Zero();
+};
+
+}  // namespace
+
+const char* status_name(EpisodeStatus status) {
+  switch (status) {
+    case EpisodeStatus::converged: return "converged";
+    case EpisodeStatus::max_iterations: return "max_iterations";
+    case EpisodeStatus::target_lost: return "target_lost";
+    case EpisodeStatus::out_of_view: return "out_of_view";
+    case EpisodeStatus::section_split: return "section_split";
+    case EpisodeStatus::undefined_feature: return "undefined_feature";
+    case EpisodeStatus::singular_interaction: return "singular_interaction";
+    case EpisodeStatus::diverged: return "diverged";
+    case EpisodeStatus::joint_limit: return "joint_limit";
+    case EpisodeStatus::unstable: return "unstable";
+    case EpisodeStatus::unreachable: return "unreachable";
+  }
+  return "?";
+}
+
+EpisodeResult run_episode(const SceneModel& model, const EpisodeOptions& options) {
+  return Episode(model, options).run();
+}
+
+}  // namespace usvs::bench

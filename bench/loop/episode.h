@@ -1,0 +1,86 @@
+// One episode of the paper's protocol (section VI): capture s* at the target pose, leave it
+// (teleport to an offset, or drive away at constant velocity), then servo until the features
+// converge, an iteration limit, or a failure with its reason. The episode owns all mutable state
+// (the arm's mjData, the previous section); the SceneModel it reads is shared and read-only.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "bench/loop/scene.h"
+#include "servo/features.h"
+#include "servo/se3.h"
+
+namespace usvs::bench {
+
+// How an episode ended. Everything but `converged` and `max_iterations` is a failure, after
+// which the probe was commanded to rest.
+enum class EpisodeStatus {
+  converged,        // the normalized error, averaged over settle_iterations images, within tolerance
+  max_iterations,   // still servoing at the iteration limit
+  target_lost,      // the image plane no longer cuts the object
+  out_of_view,      // the section left the probe's field of view
+  section_split,    // the section has more components than at the target
+  undefined_feature,// a driving feature is undefined (circle: phi1; symmetric: phi2) or tangency
+  singular_interaction,  // L_hat (nearly) singular
+  diverged,         // the feature error grew past divergence_factor times its start
+  joint_limit,      // the arm reached a joint limit
+  unstable,         // the physics warned (instability, non-finite state)
+  unreachable,      // inverse kinematics could not place the probe at the target or start
+};
+const char* status_name(EpisodeStatus status);
+
+// One row of the trace: one servo iteration (or move-away iteration).
+struct TraceRow {
+  int iteration = 0;
+  std::string phase;               // "move_away" or "servo"
+  double time = 0;                 // s, simulated
+  servo::FeatureVector s, s_desired, error;
+  servo::Vector6d v_command = servo::Vector6d::Zero();   // probe frame
+  servo::Vector6d v_achieved = servo::Vector6d::Zero();  // probe frame, at the image
+  servo::Vector6d pose = servo::Vector6d::Zero();        // true probe pose X_OS (t, theta u)
+  Eigen::VectorXd joints;
+  double position_error_mm = 0, rotation_error_deg = 0;   // true pose against the target
+  double min_singular_value = 0, condition_number = 0;    // of L_hat (scaled)
+  // Model-free only: angle between the estimated and the true surface normals over the contour.
+  double normal_error_median_deg = 0, normal_error_p95_deg = 0;
+};
+
+struct EpisodeResult {
+  EpisodeStatus status = EpisodeStatus::max_iterations;
+  std::string reason;
+  bool converged = false;
+  bool pose_recovered = false;
+  int iterations = 0;                 // servo iterations run
+  double final_feature_error = 0;     // |s - s*| (2-norm over the driving features) at the end
+  double final_normalized_error = 0;  // the convergence test's measure at the end (scene.h)
+  double position_error_mm = 0;       // |t - t*| at the end
+  double rotation_error_deg = 0;      // theta of R*^T R at the end
+  // Averaged over the last 25 servo iterations (traced episodes; else the final values).
+  double position_error_mm_last25 = 0, rotation_error_deg_last25 = 0;
+  double min_singular_value_at_target = 0;   // of L_s(s*), rotations scaled by 0.02 m
+  double condition_number_at_target = 0;
+  double condition_number_final = 0;         // of L_hat at the last servo iteration (scaled)
+  // Model-free, traced episodes only (else 0): the estimator against the truth, medians over
+  // the servo iterations of the per-iteration median and 95th percentile of the normal angle
+  // error (degrees).
+  double normal_error_median_deg = 0, normal_error_p95_deg = 0;
+  int non_star_frames = 0;            // polar sensing: images where some ray crossed twice
+  double wall_time_s = 0, sim_time_s = 0, realtime_factor = 0;
+  // Where the wall time went, seconds.
+  double time_physics_s = 0, time_sensing_s = 0, time_servo_s = 0;
+  std::uint64_t seed = 0;
+  servo::FeatureVector s_desired = servo::FeatureVector::Zero();
+  std::vector<TraceRow> trace;
+};
+
+struct EpisodeOptions {
+  std::uint64_t seed = 0;
+  bool record_trace = true;
+};
+
+// Runs one episode. Never throws for what happens during the episode: it ends in a status.
+EpisodeResult run_episode(const SceneModel& model, const EpisodeOptions& options = {});
+
+}  // namespace usvs::bench

@@ -1,0 +1,102 @@
+#include "bench/loop/episode_log.h"
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include "sim/core/input_error.h"
+
+namespace usvs::bench {
+namespace {
+
+const char* const kTwistNames[6] = {"vx", "vy", "vz", "wx", "wy", "wz"};
+const char* const kPoseNames[6] = {"tx", "ty", "tz", "rx", "ry", "rz"};
+
+void put(std::string& line, double v) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, ",%.17g", v);
+  line += buffer;
+}
+
+}  // namespace
+
+void write_trace_csv(const std::string& path, const EpisodeResult& result, int joint_count) {
+  std::ofstream out(path);
+  if (!out) throw InputError(path, "trace", "", "a writable file");
+  std::string header = "iteration,phase,time";
+  for (const char* prefix : {"s_", "sd_", "e_"})
+    for (const char* f : servo::kFeatureNames) header += std::string(",") + prefix + f;
+  for (const char* prefix : {"vc_", "va_"})
+    for (const char* v : kTwistNames) header += std::string(",") + prefix + v;
+  for (const char* p : kPoseNames) header += std::string(",pose_") + p;
+  for (int j = 0; j < joint_count; ++j) header += ",q" + std::to_string(j + 1);
+  header += ",position_error_mm,rotation_error_deg,min_singular_value,condition_number,normal_error_median_deg,normal_error_p95_deg\n";
+  out << header;
+  for (const TraceRow& r : result.trace) {
+    std::string line = std::to_string(r.iteration) + "," + r.phase;
+    put(line, r.time);
+    for (const auto* v : {&r.s, &r.s_desired, &r.error})
+      for (int k = 0; k < servo::kFeatureCount; ++k) put(line, (*v)[k]);
+    for (const auto* v : {&r.v_command, &r.v_achieved, &r.pose})
+      for (int k = 0; k < 6; ++k) put(line, (*v)[k]);
+    for (int j = 0; j < joint_count; ++j) put(line, j < r.joints.size() ? r.joints[j] : 0.0);
+    put(line, r.position_error_mm);
+    put(line, r.rotation_error_deg);
+    put(line, r.min_singular_value);
+    put(line, r.condition_number);
+    put(line, r.normal_error_median_deg);
+    put(line, r.normal_error_p95_deg);
+    line += '\n';
+    out << line;
+  }
+  if (!out) throw InputError(path, "trace", "", "a writable file (write failed)");
+}
+
+nlohmann::json summary_json(const EpisodeResult& r, const SceneConfig& config) {
+  nlohmann::json j;
+  j["scene"] = config.name;
+  j["seed"] = r.seed;
+  j["converged"] = r.converged;
+  j["pose_recovered"] = r.pose_recovered;
+  j["status"] = status_name(r.status);
+  j["reason"] = r.reason;
+  j["iterations"] = r.iterations;
+  j["final_feature_error"] = r.final_feature_error;
+  j["position_error_mm"] = r.position_error_mm;
+  j["rotation_error_deg"] = r.rotation_error_deg;
+  j["final_normalized_error"] = r.final_normalized_error;
+  j["position_error_mm_last25"] = r.position_error_mm_last25;
+  j["rotation_error_deg_last25"] = r.rotation_error_deg_last25;
+  j["wall_time_s"] = r.wall_time_s;
+  j["sim_time_s"] = r.sim_time_s;
+  j["realtime_factor"] = r.realtime_factor;
+  j["min_singular_value_at_target"] = r.min_singular_value_at_target;
+  j["condition_number_at_target"] = r.condition_number_at_target;
+  j["condition_number_final"] = r.condition_number_final;
+  j["normal_error_median_deg"] = r.normal_error_median_deg;
+  j["normal_error_p95_deg"] = r.normal_error_p95_deg;
+  j["non_star_frames"] = r.non_star_frames;
+  j["time_breakdown_s"] = {{"physics_and_control", r.time_physics_s},
+                           {"sensing", r.time_sensing_s},
+                           {"servo_law", r.time_servo_s}};
+  nlohmann::json sd = nlohmann::json::object();
+  for (int k = 0; k < servo::kFeatureCount; ++k)
+    if (config.law.features[k]) sd[servo::kFeatureNames[k]] = r.s_desired[k];
+  j["s_desired"] = sd;
+  j["config"] = config.to_json();
+  return j;
+}
+
+void write_episode(const std::string& directory, const EpisodeResult& result, const SceneConfig& config) {
+  std::error_code ec;
+  std::filesystem::create_directories(directory, ec);
+  if (ec) throw InputError(directory, "--out", "", "a directory that can be created (" + ec.message() + ")");
+  const int joints = result.trace.empty() ? 6 : static_cast<int>(result.trace.front().joints.size());
+  write_trace_csv(directory + "/trace.csv", result, joints);
+  const std::string path = directory + "/summary.json";
+  std::ofstream out(path);
+  if (!out) throw InputError(path, "summary", "", "a writable file");
+  out << summary_json(result, config).dump(2) << "\n";
+}
+
+}  // namespace usvs::bench

@@ -1,0 +1,208 @@
+#include "bench/loop/scene.h"
+
+#include <filesystem>
+
+#include "bench/loop/json_fields.h"
+#include "bench/loop/pose_text.h"
+#include "servo/se3.h"
+#include "sim/core/input_error.h"
+#include "sim/mesh/mesh_io.h"
+
+namespace usvs::bench {
+namespace fs = std::filesystem;
+namespace {
+
+std::string resolve(const std::string& path, const std::string& base) {
+  if (path.empty()) return path;
+  const fs::path p(path);
+  return (p.is_absolute() ? p : fs::path(base) / p).lexically_normal().string();
+}
+
+Eigen::Isometry3d pose_field(const JsonFields& f, const std::string& key, const std::vector<double>& fallback) {
+  const std::vector<double> v = f.numbers(key, fallback, 6);
+  return servo::pose_from_vector(Eigen::Map<const servo::Vector6d>(v.data()));
+}
+
+std::vector<double> as_vector(const Eigen::Isometry3d& X) {
+  const servo::Vector6d v = servo::pose_to_vector(X);
+  return {v.data(), v.data() + 6};
+}
+
+fs::path scenes_directory() { return fs::path(USVS_SOURCE_DIR) / "scenes"; }
+
+}  // namespace
+
+std::vector<std::string> bundled_scene_names() { return json_names_in(scenes_directory().string()); }
+
+std::string default_scene_name() { return "asymmetric-model-free"; }
+
+const char* start_mode_name(StartMode mode) { return mode == StartMode::offset ? "offset" : "velocity"; }
+
+SceneConfig scene_from_json(const nlohmann::json& root, const std::string& source, const std::string& base) {
+  const JsonFields f(root, source);
+  SceneConfig c;
+  c.source = source;
+  c.name = f.text("name", fs::path(source).stem().string());
+  c.description = f.text("description", "");
+  // A resolved configuration (summary.json's "config") names the file it came from.
+  const std::string original = f.text("source", "");
+  if (!original.empty()) c.source = original;
+
+  const JsonFields object = f.object("object");
+  c.mesh_path = resolve(object.text("mesh", ""), base);
+  if (c.mesh_path.empty()) throw InputError(source, "object.mesh", "", "a mesh file path");
+  c.mesh_scale = object.number("mesh_scale", 1.0, 0, 1e6, /*low_open=*/true);
+  object.finish();
+
+  const JsonFields arm = f.object("arm");
+  c.mjcf_path = resolve(arm.text("mjcf", "arm.xml"), base);
+  c.arm.kinematic = arm.choice("mode", "dynamic", {"dynamic", "kinematic"}) == "kinematic";
+  c.arm.physics_dt = 1.0 / arm.number("physics_rate_hz", 500, 50, 20000);
+  c.arm.dls_damping = arm.number("dls_damping", c.arm.dls_damping, 0, 1);
+  c.arm.gravity = arm.boolean("gravity", true);
+  arm.finish();
+
+  const JsonFields probe = f.object("probe");
+  c.probe.width = probe.number("width", c.probe.width, 0.005, 0.5);
+  c.probe.depth = probe.number("depth", c.probe.depth, 0.005, 0.5);
+  c.probe.pixel_size = probe.number("pixel_size", c.probe.pixel_size, 1e-5, 5e-3);
+  probe.finish();
+
+  const JsonFields law = f.object("servo");
+  const std::string features = law.text("features", "all");
+  std::string bad;
+  if (!servo::parse_feature_mask(features, c.law.features, bad))
+    throw InputError(source, law.field("features"), "'" + features + "'",
+                     "a comma-separated subset of xg, yg, alpha, sqrt_a, phi1, phi2, or 'all'");
+  c.law.gain = law.number("gain", 0.7, 0, 10, /*low_open=*/true);
+  c.law.singular_threshold = law.number("singular_threshold", c.law.singular_threshold, 0, 1);
+  servo::parse_interaction_choice(law.choice("interaction", "current", {"current", "desired", "mean"}), c.interaction);
+  c.normals = law.choice("normals", "mesh", {"mesh", "estimated"}) == "mesh" ? NormalSource::mesh : NormalSource::estimated;
+  c.servo_rate_hz = law.number("rate_hz", 25, 1, 1000);
+  c.full_slice_period = law.integer("full_slice_period", c.full_slice_period, 1, 1000000);
+  c.latency_frames = law.integer("latency_frames", c.latency_frames, 0, 1000);
+  c.interaction_filter_frames = law.integer("interaction_filter_frames", 0, 0, 100000);
+  law.finish();
+
+  const JsonFields sensing = f.object("sensing");
+  c.contour = sensing.choice("contour", "exact", {"exact", "polar"}) == "exact" ? ContourSensing::exact : ContourSensing::polar;
+  c.polar_angles = sensing.integer("polar_angles", c.polar_angles, 8, 100000);
+  c.smoothing_half_window = sensing.integer("smoothing_half_window", 0, 0, c.polar_angles / 4);
+  c.noise.sigma = sensing.number("noise_sigma", 0, 0, 0.01);
+  c.noise.jitter_sigma = sensing.number("jitter_sigma", 0, 0, 0.01);
+  c.noise.jitter_correlation = sensing.number("jitter_correlation", c.noise.jitter_correlation, 0, 0.999999);
+  c.noise.dropout = sensing.number("dropout", 0, 0, 0.5);
+  c.desired_average_frames = sensing.integer("desired_average_frames", 1, 1, 100000);
+  sensing.finish();
+  if (c.noise.any() && c.contour != ContourSensing::polar)
+    throw InputError(source, "sensing.contour", "\"exact\"", "\"polar\" when sensing noise is set (noise acts on polar samples)");
+
+  const JsonFields odometry = f.object("odometry");
+  const std::vector<double> tb = odometry.numbers("translation_bias", {0, 0, 0}, 3);
+  const std::vector<double> rb = odometry.numbers("rotation_bias", {0, 0, 0}, 3);
+  c.odometry_bias = servo::pose_from_vector((servo::Vector6d() << tb[0], tb[1], tb[2], rb[0], rb[1], rb[2]).finished());
+  odometry.finish();
+
+  const JsonFields estimator = f.object("estimator");
+  c.estimator.rls.beta = estimator.number("beta", c.estimator.rls.beta, 0, 1, /*low_open=*/true);
+  c.estimator.rls.f0 = estimator.number("f0", c.estimator.rls.f0, 0, 1e300, /*low_open=*/true);
+  c.estimator.rls.beta0 = estimator.number("beta0", 1.0 / (20 * c.estimator.rls.f0), 0, 1e300);
+  c.estimator.window = estimator.integer("window", c.estimator.window, 3, 100000);
+  c.estimator.min_depth_step = estimator.number("min_depth_step", c.estimator.min_depth_step, 0, 0.1);
+  estimator.finish();
+  if (c.estimator.rls.beta0 > 1.0 / c.estimator.rls.f0)
+    throw InputError(source, "estimator.f0", std::to_string(c.estimator.rls.f0), "0 < f0 <= 1/beta0 (paper section IV)");
+  const double physics_rate = 1.0 / c.arm.physics_dt;
+  const double substeps = physics_rate / c.servo_rate_hz;
+  if (std::abs(substeps - std::round(substeps)) > 1e-9 || substeps < 1)
+    throw InputError(source, "servo.rate_hz", std::to_string(c.servo_rate_hz),
+                     "a rate that divides arm.physics_rate_hz (" + std::to_string(physics_rate) + ")");
+
+  c.target = pose_field(f, "target_pose", {0, 0, 0, 0, 0, 0});
+  if (!f.has("target_pose")) throw InputError(source, "target_pose", "", "six numbers: the probe pose in the object frame");
+
+  const JsonFields start = f.object("start");
+  c.start_mode = start.choice("mode", "offset", {"offset", "velocity"}) == "offset" ? StartMode::offset : StartMode::velocity;
+  c.start_offset = pose_field(start, "offset", {0, 0, 0, 0, 0, 0});
+  const std::vector<double> v = start.numbers("velocity", {0, 0, 0, 0, 0, 0}, 6);
+  c.start_velocity = Eigen::Map<const servo::Vector6d>(v.data());
+  c.start_iterations = start.integer("iterations", c.start_iterations, 0, 1000000);
+  start.finish();
+  if (c.normals == NormalSource::estimated) {
+    if (c.contour != ContourSensing::polar)
+      throw InputError(source, "servo.normals", "\"estimated\"", "sensing.contour = \"polar\" (the estimator follows polar samples)");
+    if (c.start_mode != StartMode::velocity || c.start_iterations < 3)
+      throw InputError(source, "start.mode", start_mode_name(c.start_mode),
+                       "\"velocity\" with iterations >= 3 for servo.normals = \"estimated\" (the move-away is the learning phase)");
+    if (c.interaction != servo::InteractionChoice::current)
+      throw InputError(source, "servo.interaction", servo::interaction_choice_name(c.interaction),
+                       "\"current\" for servo.normals = \"estimated\" (no normals are known at the target)");
+  }
+
+  const JsonFields stop = f.object("stop");
+  c.feature_tolerance = stop.number("feature_tolerance", c.feature_tolerance, 0, 1, /*low_open=*/true);
+  c.settle_iterations = stop.integer("settle_iterations", c.settle_iterations, 1, 100000);
+  c.max_iterations = stop.integer("max_iterations", c.max_iterations, 1, 10000000);
+  c.divergence_factor = stop.number("divergence_factor", c.divergence_factor, 1, 1e9);
+  c.allow_split = stop.boolean("allow_split", c.allow_split);
+  stop.finish();
+
+  const JsonFields success = f.object("success");
+  c.success_position_mm = success.number("position_mm", c.success_position_mm, 0, 1000, true);
+  c.success_rotation_deg = success.number("rotation_deg", c.success_rotation_deg, 0, 180, true);
+  success.finish();
+  f.finish();
+  return c;
+}
+
+SceneConfig load_scene(const std::string& name_or_file, const std::vector<std::string>& overrides) {
+  const std::string path = resolve_named_file(name_or_file, scenes_directory().string(), "scene");
+  nlohmann::json root = read_json_file(path);
+  for (const auto& o : overrides) apply_override(root, o, path);
+  return scene_from_json(root, path, fs::path(path).parent_path().string());
+}
+
+nlohmann::json SceneConfig::to_json() const {
+  nlohmann::json j;
+  j["name"] = name;
+  j["source"] = source;
+  j["description"] = description;
+  j["object"] = {{"mesh", mesh_path}, {"mesh_scale", mesh_scale}};
+  j["arm"] = {{"mjcf", mjcf_path}, {"mode", arm.kinematic ? "kinematic" : "dynamic"},
+              {"physics_rate_hz", 1.0 / arm.physics_dt}, {"dls_damping", arm.dls_damping}, {"gravity", arm.gravity}};
+  j["probe"] = {{"width", probe.width}, {"depth", probe.depth}, {"pixel_size", probe.pixel_size}};
+  j["servo"] = {{"features", servo::format_feature_mask(law.features)}, {"gain", law.gain},
+                {"singular_threshold", law.singular_threshold},
+                {"interaction", servo::interaction_choice_name(interaction)},
+                {"normals", normals == NormalSource::mesh ? "mesh" : "estimated"},
+                {"rate_hz", servo_rate_hz}, {"full_slice_period", full_slice_period},
+                {"latency_frames", latency_frames}, {"interaction_filter_frames", interaction_filter_frames}};
+  j["sensing"] = {{"contour", contour == ContourSensing::exact ? "exact" : "polar"}, {"polar_angles", polar_angles},
+                  {"smoothing_half_window", smoothing_half_window},
+                  {"noise_sigma", noise.sigma}, {"jitter_sigma", noise.jitter_sigma},
+                  {"jitter_correlation", noise.jitter_correlation}, {"dropout", noise.dropout},
+                  {"desired_average_frames", desired_average_frames}};
+  const servo::Vector6d bias = servo::pose_to_vector(odometry_bias);
+  j["odometry"] = {{"translation_bias", {bias[0], bias[1], bias[2]}}, {"rotation_bias", {bias[3], bias[4], bias[5]}}};
+  j["estimator"] = {{"beta", estimator.rls.beta}, {"f0", estimator.rls.f0}, {"beta0", estimator.rls.beta0},
+                    {"window", estimator.window}, {"min_depth_step", estimator.min_depth_step}};
+  j["target_pose"] = as_vector(target);
+  j["start"] = {{"mode", start_mode_name(start_mode)},
+                {"offset", as_vector(start_offset)},
+                {"velocity", std::vector<double>(start_velocity.data(), start_velocity.data() + 6)},
+                {"iterations", start_iterations}};
+  j["stop"] = {{"feature_tolerance", feature_tolerance}, {"settle_iterations", settle_iterations},
+               {"max_iterations", max_iterations}, {"divergence_factor", divergence_factor},
+               {"allow_split", allow_split}};
+  j["success"] = {{"position_mm", success_position_mm}, {"rotation_deg", success_rotation_deg}};
+  return j;
+}
+
+SceneModel::SceneModel(const SceneConfig& c)
+    : config(c),
+      mesh(sim::load_mesh(c.mesh_path, {.scale = c.mesh_scale}), c.mesh_path),
+      slicer(mesh),
+      arm(c.mjcf_path, sim::TriangleMesh{mesh.vertices(), mesh.faces()}, c.arm),
+      X_WO(arm.object_pose_world()) {}
+
+}  // namespace usvs::bench

@@ -1,0 +1,116 @@
+// A scene: the object, the arm, the probe, the servo law and the episode protocol, as read from
+// scenes/NAME.json. SceneConfig is data only, with documented defaults; load_scene() validates
+// every field (unknown keys are errors naming the field). SceneModel is the read-only world
+// built from it once and shared by every episode and thread.
+#pragma once
+
+#include <Eigen/Geometry>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "servo/control_law.h"
+#include "servo/features.h"
+#include "servo/normal_estimator.h"
+#include "sim/arm/arm.h"
+#include "sim/imaging/contour_noise.h"
+#include "sim/imaging/imager.h"
+#include "sim/mesh/mesh.h"
+#include "sim/imaging/slicer.h"
+
+namespace usvs::bench {
+
+// How the probe leaves the target before servoing (paper section VI).
+enum class StartMode {
+  offset,    // teleported (inverse kinematics) to target * offset
+  velocity,  // driven by the arm at a constant body twist for `iterations` servo periods
+};
+
+// What the servo sees of the section.
+enum class ContourSensing {
+  exact,  // the exact polygon of the cut (every mesh face crossing)
+  polar,  // points on `polar_angles` rays from the centre of gravity, with the sensing noise
+};
+
+// Where the interaction matrix's surface normals come from.
+enum class NormalSource {
+  mesh,       // exact: the normals of the mesh faces the contour lies on (model-based, A and B)
+  estimated,  // model-free: the online estimator of section IV (C, D, E)
+};
+
+struct SceneConfig {
+  std::string name;
+  std::string source;            // the file it was read from
+  std::string description;
+  // Object
+  std::string mesh_path;         // absolute after loading
+  double mesh_scale = 1.0;       // file units -> metres
+  // Arm
+  std::string mjcf_path;
+  sim::ArmConfig arm;            // physics_dt from physics_rate_hz, kinematic from mode
+  // Probe
+  sim::ProbeGeometry probe;
+  // Servo
+  servo::ControlLawParameters law;  // gain, features, singular threshold
+  servo::InteractionChoice interaction = servo::InteractionChoice::current;
+  NormalSource normals = NormalSource::mesh;
+  double servo_rate_hz = 25;     // images per second
+  int full_slice_period = 25;    // a full (AABB-seeded) slice every N frames; tracked in between
+  int latency_frames = 0;        // the command computed at image k is applied after image k + N
+  // Low-pass of L_hat over images: L_f <- L_f + (L - L_f) / (1 + N). With estimated normals each
+  // image's L carries that image's contour noise; without filtering, its occasional near-singular
+  // draws command large velocities. 0: none (the paper's law).
+  int interaction_filter_frames = 0;
+  // Sensing
+  ContourSensing contour = ContourSensing::exact;
+  int polar_angles = 360;
+  int smoothing_half_window = 0;    // rays on each side of the contour smoothing (0: none)
+  sim::ContourNoiseSettings noise;
+  int desired_average_frames = 1;   // s* = mean of s over this many images at the target
+  // Odometry: the pose the robot reports is FK(q) * bias, a constant calibration error
+  Eigen::Isometry3d odometry_bias = Eigen::Isometry3d::Identity();
+  // Model-free estimator (section IV)
+  servo::NormalEstimatorSettings estimator;
+  // Protocol
+  Eigen::Isometry3d target = Eigen::Isometry3d::Identity();  // probe pose in the object frame
+  StartMode start_mode = StartMode::offset;
+  Eigen::Isometry3d start_offset = Eigen::Isometry3d::Identity();  // in the target probe frame
+  servo::Vector6d start_velocity = servo::Vector6d::Zero();        // body twist, m/s, rad/s
+  int start_iterations = 100;
+  // Stop
+  // Converged when max_i |mean e_i| / scale_i < this, the mean over the last settle_iterations
+  // images, with scale sqrt(a*) for xg, yg, sqrt_a, 1 rad for alpha, max(|phi*|, 1) for phi1, phi2.
+  double feature_tolerance = 1e-4;
+  int settle_iterations = 10;
+  int max_iterations = 2000;
+  double divergence_factor = 20;     // diverged when |e| > factor * max(|e_0|, 1e-3)
+  bool allow_split = false;          // a section of more components than at the target is a fault
+  // Success: the pose counts as recovered within these
+  double success_position_mm = 1.0;
+  double success_rotation_deg = 1.0;
+
+  nlohmann::json to_json() const;  // the resolved configuration, for the summary
+};
+
+// Resolves NAME (scenes/NAME.json in the source tree) or a file path, applies the --set
+// overrides, validates. Relative paths inside a scene are relative to the scene file.
+SceneConfig load_scene(const std::string& name_or_file, const std::vector<std::string>& overrides = {});
+SceneConfig scene_from_json(const nlohmann::json& root, const std::string& source,
+                            const std::string& base_directory);
+// Names of the bundled scenes.
+std::vector<std::string> bundled_scene_names();
+std::string default_scene_name();
+const char* start_mode_name(StartMode mode);
+
+// The read-only world of a scene: mesh, slicer, arm model.
+struct SceneModel {
+  explicit SceneModel(const SceneConfig& config);
+  SceneConfig config;
+  sim::SlicingMesh mesh;
+  sim::MeshSlicer slicer;
+  sim::ArmModel arm;
+  Eigen::Isometry3d X_WO;  // object frame in the world
+};
+
+}  // namespace usvs::bench

@@ -1,0 +1,348 @@
+#include "bench/video/episode_video.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include "bench/loop/episode_log.h"
+#include "bench/video/trace_reader.h"
+#include "servo/se3.h"
+#include "sim/imaging/imager.h"
+#include "sim/core/input_error.h"
+
+namespace usvs::bench {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+constexpr sim::Rgba kImagePlaneColor{0.35f, 0.85f, 1.0f, 0.35f};
+constexpr sim::Rgba kPathColor{1.0f, 0.85f, 0.1f, 1.0f};
+constexpr sim::Rgba kCurrentContour3d{0.16f, 0.9f, 0.24f, 1.0f};
+constexpr sim::Rgba kDesiredContour3d{0.92f, 0.16f, 0.16f, 1.0f};
+// At most this many segments for the path and for each contour in the 3-D view.
+constexpr int kMaxPathSegments = 1500;
+constexpr int kMaxContourSegments = 150;
+
+std::vector<Eigen::Vector3d> to_world(const Eigen::Isometry3d& X_WS, const servo::Contour& contour) {
+  const std::size_t n = contour.points.size();
+  const std::size_t stride = std::max<std::size_t>(1, (n + kMaxContourSegments - 1) / kMaxContourSegments);
+  std::vector<Eigen::Vector3d> out;
+  for (std::size_t k = 0; k < n; k += stride) {
+    out.push_back(X_WS * Eigen::Vector3d(contour.points[k].x(), contour.points[k].y(), 0));
+  }
+  return out;
+}
+
+std::string format(const char* pattern, double a, double b = 0) {
+  char buffer[128];
+  std::snprintf(buffer, sizeof buffer, pattern, a, b);
+  return buffer;
+}
+
+void create_parent_directory(const std::string& path) {
+  const std::filesystem::path parent = std::filesystem::path(path).parent_path();
+  if (parent.empty()) return;
+  std::error_code ec;
+  std::filesystem::create_directories(parent, ec);
+  if (ec) throw InputError(path, "output", "", "a path whose directory can be created (" + ec.message() + ")");
+}
+
+}  // namespace
+
+void parse_video_size(const std::string& text, VideoOptions& options, const std::string& source) {
+  int w = 0, h = 0;
+  char x = 0, extra = 0;
+  const int n = std::sscanf(text.c_str(), "%d%c%d%c", &w, &x, &h, &extra);
+  if (n != 3 || (x != 'x' && x != 'X')) {
+    throw InputError(source, "--video-size", text, "WIDTHxHEIGHT, e.g. 1280x720");
+  }
+  options.width = w;
+  options.height = h;
+  check_video_options(options, source);
+}
+
+void check_video_options(const VideoOptions& o, const std::string& source) {
+  if (o.width < 160 || o.height < 120 || o.width > 3840 || o.height > 2160 || o.width % 2 || o.height % 2) {
+    throw InputError(source, "--video-size", std::to_string(o.width) + "x" + std::to_string(o.height),
+                     "even sizes (H.264 yuv420p) from 160x120 to 3840x2160");
+  }
+  if (!(o.fps > 0 && o.fps <= 240)) {
+    throw InputError(source, "--fps", format("%g", o.fps), "a frame rate in (0, 240]");
+  }
+}
+
+int video_frame_count(int rows, double servo_rate_hz, double fps) {
+  return std::max(1, static_cast<int>(std::lround(rows * fps / servo_rate_hz)));
+}
+
+int video_row_of_frame(int frame, int rows, double servo_rate_hz, double fps) {
+  const int row = static_cast<int>(std::floor(frame * servo_rate_hz / fps + 1e-9));
+  return std::clamp(row, 0, std::max(0, rows - 1));
+}
+
+struct EpisodeVideo::Impl {
+  const SceneModel& model;
+  const std::vector<TraceRow>& trace;
+  VideoOptions options;
+  std::string title;
+  FrameLayout layout;
+  std::unique_ptr<sim::SceneRenderer> renderer;
+  std::unique_ptr<FeatureErrorChart> chart;
+  sim::CameraView camera;
+  servo::Section desired;
+  std::vector<Eigen::Isometry3d> probe_world;  // X_WS of every row
+  std::vector<int> path_rows;                  // the rows whose probe positions make the drawn path
+  std::vector<Eigen::Vector3d> target_outline;
+  std::vector<std::vector<Eigen::Vector3d>> desired_contours_world;
+
+  Impl(const SceneModel& m, const std::vector<TraceRow>& t, const VideoOptions& o, std::string name)
+      : model(m), trace(t), options(o), title(std::move(name)) {
+    if (trace.empty()) throw std::invalid_argument("the episode has no trace rows: nothing to render");
+    const SceneConfig& config = model.config;
+    const sim::ProbeGeometry& probe = config.probe;
+    layout = frame_layout(options.width, options.height, probe);
+    renderer = std::make_unique<sim::SceneRenderer>(model.arm, layout.view.width, layout.view.height, options.quality);
+    chart = std::make_unique<FeatureErrorChart>(trace, config.law.features, layout);
+    desired = model.slicer.slice(config.target).contours;
+
+    probe_world.reserve(trace.size());
+    for (const TraceRow& r : trace) probe_world.push_back(model.X_WO * servo::pose_from_vector(r.pose));
+    const Eigen::Isometry3d X_WT = model.X_WO * config.target;
+    auto fov_corners = [&](const Eigen::Isometry3d& X) {
+      const double w = 0.5 * probe.width, d = probe.depth;
+      return std::vector<Eigen::Vector3d>{X * Eigen::Vector3d(-w, 0, 0), X * Eigen::Vector3d(w, 0, 0),
+                                          X * Eigen::Vector3d(w, d, 0), X * Eigen::Vector3d(-w, d, 0)};
+    };
+    target_outline = fov_corners(X_WT);
+    for (const servo::Contour& c : desired) desired_contours_world.push_back(to_world(X_WT, c));
+
+    // The camera frames the object, the probe's path and its field of view at the start, the end
+    // and the target, and the probe housing above the image plane (-y of the probe frame).
+    std::vector<Eigen::Vector3d> points;
+    const Eigen::Vector3d lo = model.mesh.lower(), hi = model.mesh.upper();
+    for (int corner = 0; corner < 8; ++corner) {
+      const Eigen::Vector3d p(corner & 1 ? hi.x() : lo.x(), corner & 2 ? hi.y() : lo.y(), corner & 4 ? hi.z() : lo.z());
+      points.push_back(model.X_WO * p);
+    }
+    for (const Eigen::Isometry3d& X : {probe_world.front(), probe_world.back(), X_WT}) {
+      for (const Eigen::Vector3d& p : fov_corners(X)) points.push_back(p);
+      points.push_back(X * Eigen::Vector3d(0, -0.15, 0));
+    }
+    for (const Eigen::Isometry3d& X : probe_world) points.push_back(X.translation());
+    const double aspect = static_cast<double>(layout.view.width) / layout.view.height;
+    camera = sim::frame_points(points, renderer->vertical_fov_deg(), aspect, options.camera_azimuth_deg,
+                               options.camera_elevation_deg, 1.08, 0.1);
+
+    // The path: rows at least `spacing` apart along it, at most kMaxPathSegments of them.
+    double length = 0;
+    for (std::size_t i = 1; i < probe_world.size(); ++i) {
+      const double step = (probe_world[i].translation() - probe_world[i - 1].translation()).norm();
+      if (std::isfinite(step)) length += step;
+    }
+    const double spacing = std::max(2e-4, length / kMaxPathSegments);
+    path_rows.push_back(0);
+    for (int i = 1; i < static_cast<int>(probe_world.size()); ++i) {
+      if ((probe_world[i].translation() - probe_world[path_rows.back()].translation()).norm() >= spacing) {
+        path_rows.push_back(i);
+      }
+    }
+  }
+
+  int frame_count() const {
+    return video_frame_count(static_cast<int>(trace.size()), model.config.servo_rate_hz, options.fps);
+  }
+
+  int row_of_frame(int frame) const {
+    return video_row_of_frame(frame, static_cast<int>(trace.size()), model.config.servo_rate_hz, options.fps);
+  }
+
+  sim::SceneOverlay overlay(int row, const servo::Section& current) const {
+    const sim::ProbeGeometry& probe = model.config.probe;
+    const Eigen::Isometry3d& X_WS = probe_world[row];
+    sim::SceneOverlay o;
+    o.quads.push_back({X_WS, -0.5 * probe.width, 0.5 * probe.width, 0, probe.depth, kImagePlaneColor});
+    sim::SceneOverlay::Polyline path{{}, false, kPathColor};
+    for (int r : path_rows) {
+      if (r > row) break;
+      if (probe_world[r].translation().allFinite()) path.points.push_back(probe_world[r].translation());
+    }
+    path.points.push_back(X_WS.translation());
+    o.polylines.push_back(std::move(path));
+    o.polylines.push_back({target_outline, true, kDesiredContour3d});
+    for (const auto& c : desired_contours_world) o.polylines.push_back({c, true, kDesiredContour3d});
+    for (const servo::Contour& c : current) o.polylines.push_back({to_world(X_WS, c), true, kCurrentContour3d});
+    return o;
+  }
+
+  std::vector<std::string> caption(int row) const {
+    const TraceRow& r = trace[row];
+    std::vector<std::string> lines;
+    if (!title.empty()) lines.push_back(title);
+    lines.push_back(format("t = %.2f s", r.time) + "   iteration " + std::to_string(r.iteration) + " (" +
+                    (r.phase == "move_away" ? "moving away" : r.phase) + ")");
+    lines.push_back(format("pose error %.3f mm  %.3f deg", r.position_error_mm, r.rotation_error_deg));
+    return lines;
+  }
+
+  sim::RgbImage compose(int row, VideoReport* report) {
+    row = std::clamp(row, 0, static_cast<int>(trace.size()) - 1);
+    const auto start = Clock::now();
+    // A row of a failed episode may hold a non-finite state: its panels stay empty.
+    const bool valid = trace[row].pose.allFinite() && trace[row].joints.allFinite();
+    servo::Section current;
+    if (valid) current = model.slicer.slice(servo::pose_from_vector(trace[row].pose)).contours;
+    const servo::BinaryImage image = sim::rasterize(current, model.config.probe);
+    const auto render_start = Clock::now();
+    sim::RgbImage view(layout.view.width, layout.view.height, kImageBackgroundColor);
+    if (valid) {
+      view = renderer->render(trace[row].joints, camera, overlay(row, current));
+    } else {
+      draw_text(view, view.width / 3, view.height / 2, "no finite arm state in this row", kTextColor, layout.text_scale);
+    }
+    const double render_s = seconds_since(render_start);
+
+    sim::RgbImage frame(layout.width, layout.height, kPanelColor);
+    blit(frame, view, layout.view.x, layout.view.y);
+    draw_caption(frame, layout, caption(row));
+    draw_ultrasound_panel(frame, layout, model.config.probe, image, current, desired);
+    chart->draw(frame, row);
+    if (report) {
+      report->render_s += render_s;
+      ++report->drawn;
+      report->compose_s += seconds_since(start) - render_s;
+    }
+    return frame;
+  }
+};
+
+EpisodeVideo::EpisodeVideo(const SceneModel& model, const std::vector<TraceRow>& trace,
+                           const VideoOptions& options, std::string title)
+    : impl_(std::make_unique<Impl>(model, trace, options, std::move(title))) {}
+EpisodeVideo::~EpisodeVideo() = default;
+
+int EpisodeVideo::frame_count() const { return impl_->frame_count(); }
+int EpisodeVideo::row_of_frame(int frame) const { return impl_->row_of_frame(frame); }
+const FrameLayout& EpisodeVideo::layout() const { return impl_->layout; }
+const FeatureErrorChart& EpisodeVideo::chart() const { return *impl_->chart; }
+const sim::CameraView& EpisodeVideo::camera() const { return impl_->camera; }
+const servo::Section& EpisodeVideo::desired_section() const { return impl_->desired; }
+
+servo::Section EpisodeVideo::section_at(int row) const {
+  const int r = std::clamp(row, 0, static_cast<int>(impl_->trace.size()) - 1);
+  return impl_->model.slicer.slice(servo::pose_from_vector(impl_->trace[r].pose)).contours;
+}
+
+sim::RgbImage EpisodeVideo::compose_row(int row, VideoReport* report) { return impl_->compose(row, report); }
+
+VideoReport write_episode_video(const SceneModel& model, const std::vector<TraceRow>& trace,
+                                const std::string& path, const VideoOptions& options, const std::string& title) {
+  check_video_options(options);
+  const auto start = Clock::now();
+  // ffmpeg first: its absence is found before anything is rendered.
+  if (sim::find_executable(options.encoder.ffmpeg).empty()) {
+    throw sim::EncoderError("video encoding needs ffmpeg: '" + options.encoder.ffmpeg +
+                            "' is not an executable on PATH (install it: apt-get install ffmpeg)");
+  }
+  if (!sim::rendering_available()) {
+    throw sim::RenderUnavailable("video rendering needs OSMesa, and usvs was built without it (install "
+                                 "libosmesa6-dev, then re-run cmake and rebuild)");
+  }
+  EpisodeVideo video(model, trace, options, title);
+  create_parent_directory(path);
+  sim::VideoEncoder encoder(path, options.width, options.height, options.fps, options.encoder);
+  VideoReport report;
+  report.path = path;
+  report.rows = static_cast<int>(trace.size());
+  const int frames = video.frame_count();
+  int last_row = -1;
+  sim::RgbImage frame;
+  for (int k = 0; k < frames; ++k) {
+    const int row = video.row_of_frame(k);
+    if (row != last_row) frame = video.compose_row(row, &report);  // a repeated row is not redrawn
+    last_row = row;
+    encoder.write(frame);
+  }
+  encoder.finish();
+  report.frames = encoder.frames_written();
+  report.wall_s = seconds_since(start);
+  return report;
+}
+
+void write_episode_still(const SceneModel& model, const std::vector<TraceRow>& trace, int row,
+                         const std::string& png_path, const VideoOptions& options, const std::string& title) {
+  check_video_options(options);
+  EpisodeVideo video(model, trace, options, title);
+  const int n = static_cast<int>(trace.size());
+  const int r = row < 0 ? n + row : row;
+  if (r < 0 || r >= n) {
+    throw InputError("command line", "--frame", std::to_string(row),
+                     "a trace row in [" + std::to_string(-n) + ", " + std::to_string(n - 1) + "]");
+  }
+  create_parent_directory(png_path);
+  sim::write_png(png_path, video.compose_row(r));
+}
+
+VideoReport write_episode_and_video(const std::string& directory, const EpisodeResult& result,
+                                    const SceneModel& model, const std::string& video_path,
+                                    const VideoOptions& options) {
+  write_episode(directory, result, model.config);
+  return write_episode_video(model, result.trace, video_path, options, episode_title(model.config, result));
+}
+
+SavedEpisode load_saved_episode(const std::string& directory) {
+  SavedEpisode saved;
+  const std::string summary_path = directory + "/summary.json";
+  std::ifstream in(summary_path);
+  if (!in) throw InputError(summary_path, "summary", "", "a summary.json written by usvs run");
+  try {
+    saved.summary = nlohmann::json::parse(in, nullptr, true, /*ignore_comments=*/true);
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(summary_path, "summary", "", std::string("valid JSON (") + e.what() + ")");
+  }
+  if (!saved.summary.is_object() || !saved.summary.contains("config") || !saved.summary["config"].is_object()) {
+    throw InputError(summary_path, "config", "", "the resolved scene object that usvs run writes");
+  }
+  saved.config = scene_from_json(saved.summary["config"], summary_path, "/");
+  saved.trace = read_trace_csv(directory + "/trace.csv");
+  if (saved.trace.empty()) {
+    throw InputError(directory + "/trace.csv", "trace", "no rows", "at least one iteration to render");
+  }
+  return saved;
+}
+
+std::string episode_title(const nlohmann::json& summary) {
+  std::string title = summary.value("scene", std::string());
+  if (summary.contains("status") && summary["status"].is_string()) {
+    title += (title.empty() ? "" : ": ") + summary["status"].get<std::string>();
+    if (summary.contains("iterations") && summary["iterations"].is_number_integer()) {
+      title += " after " + std::to_string(summary["iterations"].get<int>()) + " iterations";
+    }
+  }
+  return title;
+}
+
+std::string episode_title(const SceneConfig& config, const EpisodeResult& result) {
+  return config.name + ": " + status_name(result.status) + " after " + std::to_string(result.iterations) +
+         " iterations";
+}
+
+VideoReport render_saved_episode(const std::string& directory, const std::string& video_path,
+                                 const VideoOptions& options, const std::string& still_path, int still_row) {
+  check_video_options(options);
+  const SavedEpisode saved = load_saved_episode(directory);
+  const SceneModel model(saved.config);
+  const std::string title = episode_title(saved.summary);
+  VideoReport report;
+  if (!still_path.empty()) write_episode_still(model, saved.trace, still_row, still_path, options, title);
+  if (!video_path.empty()) report = write_episode_video(model, saved.trace, video_path, options, title);
+  return report;
+}
+
+}  // namespace usvs::bench

@@ -1,0 +1,70 @@
+#include "bench/cli/target_search.h"
+
+#include <gtest/gtest.h>
+
+namespace usvs::bench {
+namespace {
+
+SceneModel soft_tissue(const std::vector<std::string>& overrides = {}) {
+  return SceneModel(load_scene("soft-tissue", overrides));
+}
+
+TEST(TargetSearch, NoiseFreeSensingGivesZeroPoseNoise) {
+  const SceneModel model = soft_tissue({"sensing.noise_sigma=0", "sensing.jitter_sigma=0", "sensing.dropout=0"});
+  TargetCandidate c;
+  ASSERT_TRUE(evaluate_target(model, model.config.target, 20, 1, c));
+  // Identical images: only the rounding of their mean is left.
+  EXPECT_LT(c.position_noise_mm, 1e-9);
+  EXPECT_LT(c.rotation_noise_deg, 1e-9);
+  EXPECT_GT(c.min_singular_value, 0.1);
+  EXPECT_GT(c.sqrt_area_mm, 12.0);
+}
+
+TEST(TargetSearch, PoseNoiseScalesWithTheContourNoise) {
+  // White contour noise only: the features, and through L^-1 the pose, are linear in it to
+  // first order, so halving sigma halves the pose noise (within the sampling error of 300 images).
+  const std::vector<std::string> white = {"sensing.jitter_sigma=0", "sensing.dropout=0"};
+  auto with_sigma = [&](const char* sigma) {
+    std::vector<std::string> o = white;
+    o.push_back(std::string("sensing.noise_sigma=") + sigma);
+    return soft_tissue(o);
+  };
+  const SceneModel coarse = with_sigma("0.0003"), fine = with_sigma("0.00015");
+  TargetCandidate a, b;
+  ASSERT_TRUE(evaluate_target(coarse, coarse.config.target, 300, 3, a));
+  ASSERT_TRUE(evaluate_target(fine, fine.config.target, 300, 3, b));
+  EXPECT_NEAR(a.position_noise_mm / b.position_noise_mm, 2.0, 0.3);
+  EXPECT_NEAR(a.rotation_noise_deg / b.rotation_noise_deg, 2.0, 0.3);
+}
+
+TEST(TargetSearch, PlaneMissingTheObjectIsNotUsable) {
+  const SceneModel model = soft_tissue();
+  Eigen::Isometry3d far = model.config.target;
+  far.translation() += far.linear() * Eigen::Vector3d(0, 0, 0.2);  // 20 cm along the plane normal
+  TargetCandidate c;
+  EXPECT_FALSE(evaluate_target(model, far, 20, 1, c));
+}
+
+TEST(TargetSearch, CandidatesAreRankedAndDeterministic) {
+  const SceneModel model = soft_tissue();
+  TargetSearchOptions options;
+  options.candidates = 400;
+  options.noise_images = 30;
+  const std::vector<TargetCandidate> a = search_targets(model, options), b = search_targets(model, options);
+  ASSERT_GE(a.size(), 3u);
+  ASSERT_EQ(a.size(), b.size());
+  for (size_t k = 0; k < a.size(); ++k) {
+    EXPECT_TRUE(a[k].X_OS.isApprox(b[k].X_OS, 0)) << k;
+    EXPECT_EQ(a[k].score, b[k].score) << k;
+    if (k > 0) {
+      EXPECT_LE(a[k - 1].score, a[k].score) << k;
+    }
+    EXPECT_GE(a[k].min_singular_value, options.min_singular_value);
+    EXPECT_GE(a[k].sqrt_area_mm, 1e3 * options.min_sqrt_area);
+    EXPECT_DOUBLE_EQ(a[k].score, std::max(a[k].position_noise_mm / options.position_bound_mm,
+                                          a[k].rotation_noise_deg / options.rotation_bound_deg));
+  }
+}
+
+}  // namespace
+}  // namespace usvs::bench

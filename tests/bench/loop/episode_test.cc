@@ -1,0 +1,264 @@
+#include "bench/loop/episode.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "bench/loop/episode_log.h"
+#include "bench/loop/scene.h"
+#include "sim/mesh/mesh_io.h"
+#include "sim/mesh/mesh_shapes.h"
+
+namespace usvs::bench {
+namespace {
+
+EpisodeResult run_scene(const std::string& name, const std::vector<std::string>& overrides = {}) {
+  const SceneModel model(load_scene(name, overrides));
+  return run_episode(model);
+}
+
+// Least-squares slope and R^2 of log|e_k| against time over the servo rows where the error is
+// between 30 % and 0.1 % of its start: the exponential decay of eq. 55 is a line there.
+struct Decay {
+  double slope = 0, r2 = 0;
+  int points = 0;
+};
+Decay decay_of(const EpisodeResult& r, int k) {
+  std::vector<double> t, y;
+  double e0 = -1;
+  for (const TraceRow& row : r.trace) {
+    if (row.phase != "servo") continue;
+    const double e = std::abs(row.error[k]);
+    if (e0 < 0) e0 = e;
+    if (e < 0.3 * e0 && e > 1e-3 * e0) t.push_back(row.time), y.push_back(std::log(e));
+  }
+  Decay d;
+  d.points = static_cast<int>(t.size());
+  if (d.points < 5) return d;
+  double mt = 0, my = 0;
+  for (size_t i = 0; i < t.size(); ++i) mt += t[i] / t.size(), my += y[i] / t.size();
+  double stt = 0, sty = 0, syy = 0;
+  for (size_t i = 0; i < t.size(); ++i)
+    stt += (t[i] - mt) * (t[i] - mt), sty += (t[i] - mt) * (y[i] - my), syy += (y[i] - my) * (y[i] - my);
+  d.slope = sty / stt;
+  d.r2 = sty * sty / (stt * syy);
+  return d;
+}
+
+void expect_exponential_convergence(const std::string& scene, double gain) {
+  const SceneConfig config = load_scene(scene);
+  const EpisodeResult r = run_scene(scene);
+  ASSERT_EQ(r.status, EpisodeStatus::converged) << scene << ": " << r.reason;
+  EXPECT_TRUE(r.converged);
+  for (int k = 0; k < servo::kFeatureCount; ++k) {
+    if (!config.law.features[k]) continue;
+    const Decay d = decay_of(r, k);
+    if (d.points < 5) continue;  // this feature started (nearly) at its goal
+    // log|e| falls on a line of slope -lambda (1/s): within 25 %, and a good line.
+    EXPECT_NEAR(d.slope, -gain, 0.25 * gain) << scene << " " << servo::kFeatureNames[k];
+    EXPECT_GT(d.r2, 0.97) << scene << " " << servo::kFeatureNames[k];
+  }
+}
+
+TEST(Episode, ScenarioAEllipsoidConvergesExponentially) { expect_exponential_convergence("ellipsoid", 0.7); }
+TEST(Episode, ScenarioBCylinderConvergesExponentially) { expect_exponential_convergence("cylinder", 0.7); }
+TEST(Episode, AsymmetricConvergesExponentially) { expect_exponential_convergence("asymmetric", 0.7); }
+
+TEST(Episode, AsymmetricRecoversThePoseWithArmDynamics) {
+  const SceneConfig config = load_scene("asymmetric");
+  ASSERT_FALSE(config.arm.kinematic);
+  const EpisodeResult r = run_scene("asymmetric");
+  ASSERT_EQ(r.status, EpisodeStatus::converged) << r.reason;
+  EXPECT_TRUE(r.pose_recovered);
+  EXPECT_LT(r.position_error_mm, 0.01);
+  EXPECT_LT(r.rotation_error_deg, 0.01);
+  EXPECT_GT(r.min_singular_value_at_target, 0.05);  // a well-conditioned target
+}
+
+TEST(Episode, FiveFeaturesConvergeWithoutRecoveringThePose) {
+  // The cylinder's image does not change along its axis: the features converge, the pose does not.
+  const EpisodeResult r = run_scene("cylinder");
+  ASSERT_TRUE(r.converged);
+  EXPECT_FALSE(r.pose_recovered);
+}
+
+TEST(Episode, AchievedTwistFollowsTheCommand) {
+  const EpisodeResult r = run_scene("asymmetric");
+  // Over the servo phase, after the first iterations' transient: the twist achieved at the next
+  // image follows the command given at this one within a few percent of its size.
+  double residual = 0, size = 0;
+  for (size_t i = 5; i + 1 < r.trace.size(); ++i) {
+    if (r.trace[i].phase != "servo") continue;
+    residual += (r.trace[i + 1].v_achieved - r.trace[i].v_command).norm();
+    size += r.trace[i].v_command.norm();
+  }
+  ASSERT_GT(size, 0);
+  EXPECT_LT(residual / size, 0.05);
+}
+
+TEST(Episode, KinematicModeMatchesDynamicMode) {
+  const EpisodeResult dynamic = run_scene("asymmetric");
+  const EpisodeResult kinematic = run_scene("asymmetric", {"arm.mode=kinematic"});
+  ASSERT_TRUE(kinematic.converged) << kinematic.reason;
+  EXPECT_LT(kinematic.position_error_mm, 0.01);
+  EXPECT_NEAR(kinematic.iterations, dynamic.iterations, 0.1 * dynamic.iterations);
+}
+
+
+std::string read_file(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+TEST(Episode, SameSeedGivesByteIdenticalTraces) {
+  const SceneConfig config = load_scene("asymmetric", {"stop.max_iterations=120"});
+  const SceneModel model(config);
+  const std::string base = ::testing::TempDir() + "/usvs_determinism";
+  for (int run = 0; run < 2; ++run) write_episode(base + std::to_string(run), run_episode(model, {.seed = 3}), config);
+  const std::string a = read_file(base + "0/trace.csv"), b = read_file(base + "1/trace.csv");
+  EXPECT_GT(a.size(), 1000u);
+  EXPECT_EQ(a, b);
+}
+
+
+std::string temp_path(const std::string& name) {
+  const std::string dir = ::testing::TempDir() + "/usvs_episode_test";
+  std::filesystem::create_directories(dir);
+  return dir + "/" + name;
+}
+
+TEST(EpisodeFaults, UnstablePhysicsIsRecorded) {
+  // The bundled arm with unlimited motors and a joint derivative gain the 2 ms step cannot
+  // integrate (Kd dt = 100): MuJoCo's bad-acceleration warning ends the episode.
+  std::string xml = read_file(std::string(USVS_SOURCE_DIR) + "/scenes/arm.xml");
+  auto replace = [&](const std::string& from, const std::string& to) {
+    for (size_t at = xml.find(from); at != std::string::npos; at = xml.find(from, at + to.size())) xml.replace(at, from.size(), to);
+  };
+  replace("name=\"joint_kd\" data=\"120\"", "name=\"joint_kd\" data=\"50000\"");
+  replace("ctrllimited=\"true\"", "ctrllimited=\"false\"");
+  const std::string path = temp_path("arm_unstable.xml");
+  std::ofstream(path) << xml;
+  const EpisodeResult r = run_scene("asymmetric", {"arm.mjcf=\"" + path + "\""});
+  EXPECT_EQ(status_name(r.status), std::string("unstable")) << r.reason;
+  EXPECT_NE(r.reason.find("mjWARN_BADQACC"), std::string::npos) << r.reason;
+}
+
+TEST(EpisodeFaults, SectionSplittingIsRecorded) {
+  // Three 1 cm spheres: the target plane (object x = 4 mm) cuts the middle one only; a start
+  // turned 0.8 rad about the depth axis sweeps the plane through a side sphere as well.
+  sim::TriangleMesh mesh;
+  for (const Eigen::Vector3d& centre : {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(0.025, 0.02, 0), Eigen::Vector3d(0.025, -0.02, 0)}) {
+    const sim::TriangleMesh ball = sim::make_sphere(0.01, 3);
+    const int base = static_cast<int>(mesh.vertices.size());
+    for (const auto& v : ball.vertices) mesh.vertices.push_back(v + centre);
+    for (const auto& f : ball.faces) mesh.faces.push_back({f[0] + base, f[1] + base, f[2] + base});
+  }
+  const std::string path = temp_path("three_spheres.stl");
+  sim::save_mesh(mesh, path);
+  const EpisodeResult r = run_scene("asymmetric", {"object.mesh=\"" + path + "\"", "servo.features=\"xg,yg,sqrt_a\"",
+                                                   "target_pose=[0.004,0,0.06,-1.2092,1.2092,-1.2092]",
+                                                   "start.offset=[0,0,0,0,0.8,0]", "probe.width=0.12"});
+  EXPECT_EQ(status_name(r.status), std::string("section_split")) << r.reason;
+  EXPECT_NE(r.reason.find("1 at the target"), std::string::npos) << r.reason;
+}
+
+TEST(ModelFree, ScenarioCRecoversThePoseWithNoiseFreeSensing) {
+  const SceneConfig config = load_scene("asymmetric-model-free");
+  ASSERT_EQ(config.normals, NormalSource::estimated);
+  ASSERT_FALSE(config.noise.any());
+  const EpisodeResult r = run_scene("asymmetric-model-free");
+  ASSERT_EQ(r.status, EpisodeStatus::converged) << r.reason;
+  EXPECT_LT(r.position_error_mm, 0.05);
+  EXPECT_LT(r.rotation_error_deg, 0.05);
+  // The estimator against the truth, over the servo iterations: median normal error ~0.9 deg.
+  EXPECT_GT(r.normal_error_median_deg, 0.0);
+  EXPECT_LT(r.normal_error_median_deg, 2.0);
+  EXPECT_LT(r.normal_error_p95_deg, 4.0);
+}
+
+TEST(ModelFree, ScenarioDSphereConvergesInTheImage) {
+  const EpisodeResult r = run_scene("sphere");
+  ASSERT_EQ(r.status, EpisodeStatus::converged) << r.reason;
+  EXPECT_LT(r.final_normalized_error, 5e-5);
+}
+
+TEST(ModelFree, ScenarioEEndsWithinTheTargetBoundUnderContourNoise) {
+  // The bound for scenario E: within 0.3 mm and 0.5 degrees of the target (the norms of
+  // the position and theta-u errors averaged over the last 25 iterations), twice better than the
+  // paper's gelatin result (0.75 mm, 1.06 degrees). Measured over seeds 0-9: 0.017-0.27 mm and
+  // 0.06-0.39 degrees, limited by s* learnt from 25 noisy images; seeds 0-2: <= 0.07 mm, 0.15 deg.
+  const SceneConfig config = load_scene("soft-tissue");
+  ASSERT_TRUE(config.noise.any());
+  const SceneModel model(config);
+  for (const std::uint64_t seed : {0, 1, 2}) {
+    const EpisodeResult r = run_episode(model, {.seed = seed});
+    ASSERT_EQ(r.status, EpisodeStatus::converged) << "seed " << seed << ": " << r.reason;
+    EXPECT_LT(r.position_error_mm_last25, 0.3) << "seed " << seed;
+    EXPECT_LT(r.rotation_error_deg_last25, 0.5) << "seed " << seed;
+    EXPECT_TRUE(r.pose_recovered) << "seed " << seed;
+  }
+}
+
+TEST(ModelFree, NoisyEpisodesAreDeterministicPerSeed) {
+  const SceneConfig config = load_scene("soft-tissue", {"stop.max_iterations=150"});
+  const SceneModel model(config);
+  const EpisodeResult a = run_episode(model, {.seed = 4}), b = run_episode(model, {.seed = 4}),
+                      c = run_episode(model, {.seed = 5});
+  ASSERT_EQ(a.trace.size(), b.trace.size());
+  for (size_t k = 0; k < a.trace.size(); ++k) {
+    ASSERT_EQ(a.trace[k].s, b.trace[k].s) << k;
+    ASSERT_EQ(a.trace[k].v_command, b.trace[k].v_command) << k;
+  }
+  EXPECT_NE(a.trace.back().s, c.trace.back().s);  // another seed, other noise
+}
+
+struct FailureCase {
+  std::string scene;
+  std::vector<std::string> overrides;
+  EpisodeStatus expected;
+};
+
+// Names the case by its status in test listings.
+void PrintTo(const FailureCase& c, std::ostream* out) { *out << status_name(c.expected); }
+
+class EpisodeFailure : public ::testing::TestWithParam<FailureCase> {};
+
+TEST_P(EpisodeFailure, EndsWithItsStatusAndTheProbeAtRest) {
+  const FailureCase& c = GetParam();
+  const EpisodeResult r = run_scene(c.scene, c.overrides);
+  EXPECT_EQ(status_name(r.status), std::string(status_name(c.expected))) << r.reason;
+  EXPECT_FALSE(r.reason.empty());
+  EXPECT_FALSE(r.converged);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Triggers, EpisodeFailure,
+    ::testing::Values(
+        // Driven out of plane at constant velocity until the plane leaves the object.
+        FailureCase{"asymmetric", {"start.mode=velocity", "start.velocity=[0,0,0.02,0,0,0]", "start.iterations=200"},
+                    EpisodeStatus::target_lost},
+        // A narrow field of view (the section spans x in [-17, 15] mm): a lateral start leaves it.
+        FailureCase{"asymmetric", {"probe.width=0.04", "start.offset=[0.008,0,0,0,0,0]"}, EpisodeStatus::out_of_view},
+        // All six features on a sphere: its circular section has no orientation (I2 = 0).
+        FailureCase{"asymmetric", {"object.mesh=\"../meshes/sphere.stl\""}, EpisodeStatus::undefined_feature},
+        // A threshold no matrix passes.
+        FailureCase{"asymmetric", {"servo.singular_threshold=1.0"}, EpisodeStatus::singular_interaction},
+        // A gain past the discrete-time stability bound (lambda T > 2) makes the error grow.
+        FailureCase{"asymmetric", {"servo.gain=10", "servo.rate_hz=2.5", "arm.mode=kinematic", "stop.divergence_factor=3",
+                                   "start.offset=[0.0005,0,0,0,0,0]"},
+                    EpisodeStatus::diverged},
+        // Spinning about the depth axis winds a wrist joint into its limit.
+        FailureCase{"asymmetric", {"start.mode=velocity", "start.velocity=[0,0,0,0,1.5,0]", "start.iterations=400",
+                                   "stop.allow_split=true"},
+                    EpisodeStatus::joint_limit},
+        // A target out of the arm's reach.
+        FailureCase{"asymmetric", {"target_pose=[1.5,0,0,0,0,0]"}, EpisodeStatus::unreachable}),
+    [](const ::testing::TestParamInfo<FailureCase>& info) { return std::string(status_name(info.param.expected)); });
+
+}  // namespace
+}  // namespace usvs::bench

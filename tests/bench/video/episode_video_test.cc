@@ -1,0 +1,290 @@
+#include "bench/video/episode_video.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <set>
+
+#include "bench/loop/episode_log.h"
+#include "servo/se3.h"
+#include "sim/core/input_error.h"
+
+#include "tests/video_test_support.h"
+
+namespace usvs::bench {
+namespace {
+
+namespace fs = std::filesystem;
+
+// One short episode of the default scene, shared by the tests.
+struct Episode {
+  SceneModel model{load_scene("asymmetric", {"stop.max_iterations=20"})};
+  EpisodeResult result = run_episode(model);
+};
+const Episode& episode() {
+  static const Episode e;
+  return e;
+}
+
+std::string temp_dir(const std::string& name) {
+  const std::string dir = testing::TempDir() + "/episode_video_" + name;
+  fs::remove_all(dir);
+  return dir;
+}
+
+VideoOptions small(int width = 160, int height = 120) {
+  VideoOptions o;
+  o.width = width;
+  o.height = height;
+  o.quality = {.shadows = false, .reflections = false, .samples = 0};
+  o.encoder.preset = "ultrafast";
+  return o;
+}
+
+[[maybe_unused]] sim::Rgb pixel_at(const sim::RgbImage& frame, const Eigen::Vector2d& p) {
+  return frame.at(static_cast<int>(std::lround(p.x())), static_cast<int>(std::lround(p.y())));
+}
+
+// Distance from p to the closed polyline.
+[[maybe_unused]] double distance_to(const std::vector<Eigen::Vector2d>& polygon, const Eigen::Vector2d& p) {
+  double best = 1e300;
+  for (std::size_t k = 0; k < polygon.size(); ++k) {
+    const Eigen::Vector2d a = polygon[k], b = polygon[(k + 1) % polygon.size()];
+    const double t = std::clamp((p - a).dot(b - a) / std::max(1e-300, (b - a).squaredNorm()), 0.0, 1.0);
+    best = std::min(best, (a + t * (b - a) - p).norm());
+  }
+  return best;
+}
+
+TEST(EpisodeVideo, OptionsAreValidated) {
+  VideoOptions o;
+  parse_video_size("640x360", o);
+  EXPECT_EQ(o.width, 640);
+  EXPECT_EQ(o.height, 360);
+  for (const char* bad : {"641x360", "640x", "640x360x2", "big", "100x100", "8000x4000"}) {
+    try {
+      parse_video_size(bad, o);
+      FAIL() << bad;
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.field(), "--video-size") << bad;
+      EXPECT_EQ(e.file(), "command line");
+    }
+  }
+  o = VideoOptions{};
+  o.fps = 0;
+  EXPECT_THROW(check_video_options(o), InputError);
+  o.fps = 30;
+  EXPECT_NO_THROW(check_video_options(o));
+}
+
+TEST(EpisodeVideo, TitlesNameSceneAndStatus) {
+  const nlohmann::json summary = {{"scene", "asymmetric"}, {"status", "converged"}, {"iterations", 12}};
+  EXPECT_EQ(episode_title(summary), "asymmetric: converged after 12 iterations");
+  EXPECT_EQ(episode_title(nlohmann::json{{"scene", "x"}}), "x");
+}
+
+TEST(EpisodeVideo, SavedEpisodeErrorsNameTheFile) {
+  const std::string dir = temp_dir("broken");
+  fs::create_directories(dir);
+  EXPECT_THROW(load_saved_episode(dir), InputError);
+  { std::ofstream(dir + "/summary.json") << "{\"scene\": \"x\"}"; }
+  try {
+    load_saved_episode(dir);
+    FAIL();
+  } catch (const InputError& error) {
+    EXPECT_EQ(error.file(), dir + "/summary.json");
+    EXPECT_EQ(error.field(), "config");
+  }
+}
+
+TEST(EpisodeVideo, FramesSampleTheTraceInSimulatedTime) {
+  // At the 25 Hz servo rate: 25 fps is one frame per row, 50 fps each row twice, 12.5 every other.
+  EXPECT_EQ(video_frame_count(21, 25, 25), 21);
+  EXPECT_EQ(video_frame_count(21, 25, 50), 42);
+  EXPECT_EQ(video_frame_count(21, 25, 12.5), 11);
+  EXPECT_EQ(video_frame_count(1, 25, 1), 1);
+  for (int k = 0; k < 21; ++k) EXPECT_EQ(video_row_of_frame(k, 21, 25, 25), k);
+  EXPECT_EQ(video_row_of_frame(0, 21, 25, 50), 0);
+  EXPECT_EQ(video_row_of_frame(1, 21, 25, 50), 0);
+  EXPECT_EQ(video_row_of_frame(7, 21, 25, 50), 3);
+  EXPECT_EQ(video_row_of_frame(41, 21, 25, 50), 20);
+  EXPECT_EQ(video_row_of_frame(3, 21, 25, 12.5), 6);
+  EXPECT_EQ(video_row_of_frame(10, 21, 25, 12.5), 20);
+  EXPECT_EQ(video_row_of_frame(99, 21, 25, 12.5), 20);  // clamped
+}
+
+#ifndef USVS_HAS_OSMESA
+TEST(EpisodeVideo, WithoutOsmesaFailsClearlyAfterTheResultsAreWritten) {
+  if (!test::have_ffmpeg()) GTEST_SKIP() << "no ffmpeg";
+  const std::string dir = temp_dir("no_osmesa");
+  EXPECT_THROW(write_episode_and_video(dir, episode().result, episode().model, dir + "/video.mp4", small()),
+               sim::RenderUnavailable);
+  EXPECT_TRUE(fs::exists(dir + "/trace.csv"));
+  EXPECT_TRUE(fs::exists(dir + "/summary.json"));
+}
+#else
+
+TEST(EpisodeVideo, WritesOneH264FramePerTraceRow) {
+  if (!test::have_ffmpeg()) GTEST_SKIP() << "no ffmpeg";
+  const auto& e = episode();
+  ASSERT_GE(e.result.trace.size(), 20u);
+  const std::string dir = temp_dir("h264");
+  const VideoReport report = write_episode_video(e.model, e.result.trace, dir + "/episode.mp4", small(320, 180));
+  const int rows = static_cast<int>(e.result.trace.size());
+  EXPECT_EQ(report.frames, rows);
+  EXPECT_EQ(report.rows, rows);
+  EXPECT_GT(report.frames_per_second(), 0);
+  EXPECT_EQ(test::probe_video(dir + "/episode.mp4"), "h264,320,180,yuv420p," + std::to_string(rows));
+}
+
+TEST(EpisodeVideo, FrameRateSetsTheFrameCountOfTheFile) {
+  if (!test::have_ffmpeg()) GTEST_SKIP() << "no ffmpeg";
+  const auto& e = episode();
+  const int rows = static_cast<int>(e.result.trace.size());
+  VideoOptions fast = small();
+  fast.fps = 50;  // twice the 25 Hz servo rate: every row twice, real time
+  const std::string dir = temp_dir("fps50");
+  write_episode_video(e.model, e.result.trace, dir + "/fast.mp4", fast);
+  EXPECT_EQ(test::probe_video(dir + "/fast.mp4"), "h264,160,120,yuv420p," + std::to_string(2 * rows));
+}
+
+TEST(EpisodeVideo, UltrasoundPanelShowsGreenCurrentAndRedDesiredContours) {
+  const auto& e = episode();
+  EpisodeVideo video(e.model, e.result.trace, small(640, 360));
+  const FrameLayout& L = video.layout();
+  const sim::ProbeGeometry& probe = e.model.config.probe;
+  const int row = 0;  // at the start offset: the two sections differ most
+  const sim::RgbImage frame = video.compose_row(row);
+  ASSERT_EQ(frame.width, 640);
+  ASSERT_EQ(frame.height, 360);
+  // The sections computed here, independently of the video: at the trace's true pose and at the
+  // target.
+  const servo::Section current = e.model.slicer.slice(servo::pose_from_vector(e.result.trace[row].pose)).contours;
+  const servo::Section desired = e.model.slicer.slice(e.model.config.target).contours;
+  EXPECT_EQ(video.section_at(row).size(), current.size());
+  EXPECT_EQ(video.desired_section().size(), desired.size());
+  ASSERT_FALSE(current.empty());
+  ASSERT_FALSE(desired.empty());
+
+  int green = 0, checked = 0;
+  for (const servo::Contour& c : current)
+    for (const Eigen::Vector2d& p : c.points) {
+      if (!probe.contains(p)) continue;
+      ++checked;
+      green += pixel_at(frame, image_plane_to_pixel(L, probe, p)) == kCurrentContourColor;
+    }
+  ASSERT_GT(checked, 20);
+  EXPECT_EQ(green, checked);
+
+  // Desired contour points more than 2.5 pixels from the current contour are red.
+  std::vector<std::vector<Eigen::Vector2d>> current_pixels;
+  for (const servo::Contour& c : current) {
+    current_pixels.emplace_back();
+    for (const Eigen::Vector2d& p : c.points) current_pixels.back().push_back(image_plane_to_pixel(L, probe, p));
+  }
+  int red = 0, apart = 0;
+  for (const servo::Contour& c : desired)
+    for (const Eigen::Vector2d& p : c.points) {
+      const Eigen::Vector2d q = image_plane_to_pixel(L, probe, p);
+      double d = 1e300;
+      for (const auto& poly : current_pixels) d = std::min(d, distance_to(poly, q));
+      if (!probe.contains(p) || d < 2.5) continue;
+      ++apart;
+      red += pixel_at(frame, q) == kDesiredContourColor;
+    }
+  ASSERT_GT(apart, 10) << "the start and target sections should differ by a few pixels";
+  EXPECT_EQ(red, apart);
+
+  // The 3-D view is a picture, not a flat fill: many distinct colours.
+  std::set<int> colours;
+  for (int y = L.view.y; y < L.view.bottom(); y += 4)
+    for (int x = L.view.x; x < L.view.right(); x += 4) {
+      const sim::Rgb c = frame.at(x, y);
+      colours.insert((c.r << 16) | (c.g << 8) | c.b);
+    }
+  EXPECT_GT(colours.size(), 100u);
+  // The chart's cursor is at this row.
+  EXPECT_EQ(frame.at(video.chart().cursor_x(row), L.chart.y + L.chart.height / 2), (sim::Rgb{255, 255, 255}));
+}
+
+TEST(EpisodeVideo, MissingFfmpegFailsClearlyAfterTheResultsAreWritten) {
+  const auto& e = episode();
+  const std::string dir = temp_dir("no_ffmpeg");
+  VideoOptions o = small();
+  o.encoder.ffmpeg = "/nonexistent/ffmpeg";
+  try {
+    write_episode_and_video(dir, e.result, e.model, dir + "/video.mp4", o);
+    FAIL() << "expected EncoderError";
+  } catch (const sim::EncoderError& error) {
+    const std::string message = error.what();
+    EXPECT_NE(message.find("ffmpeg"), std::string::npos) << message;
+    EXPECT_NE(message.find("/nonexistent/ffmpeg"), std::string::npos) << message;
+  }
+  EXPECT_TRUE(fs::exists(dir + "/trace.csv"));
+  EXPECT_TRUE(fs::exists(dir + "/summary.json"));
+  EXPECT_FALSE(fs::exists(dir + "/video.mp4"));
+}
+
+TEST(EpisodeVideo, RendersASavedEpisodeAsTheEpisodeInMemory) {
+  if (!test::have_ffmpeg()) GTEST_SKIP() << "no ffmpeg";
+  const auto& e = episode();
+  const std::string dir = temp_dir("saved");
+  write_episode(dir, e.result, e.model.config);
+  const VideoReport report = render_saved_episode(dir, dir + "/replay.mp4", small(), dir + "/still.png", 5);
+  const int rows = static_cast<int>(e.result.trace.size());
+  EXPECT_EQ(report.frames, rows);
+  EXPECT_EQ(test::probe_video(dir + "/replay.mp4"), "h264,160,120,yuv420p," + std::to_string(rows));
+  EXPECT_TRUE(fs::exists(dir + "/still.png"));
+
+  // The trace and scene read back give the very frame the in-memory episode gives.
+  const SavedEpisode saved = load_saved_episode(dir);
+  ASSERT_EQ(saved.trace.size(), e.result.trace.size());
+  const SceneModel model(saved.config);
+  EpisodeVideo from_disk(model, saved.trace, small(), "title");
+  EpisodeVideo in_memory(e.model, e.result.trace, small(), "title");
+  EXPECT_EQ(from_disk.compose_row(7).pixels, in_memory.compose_row(7).pixels);
+}
+
+TEST(EpisodeVideo, ARowWithoutAFiniteStateIsDrawnEmpty) {
+  const auto& e = episode();
+  std::vector<TraceRow> trace = e.result.trace;
+  trace[4].joints[2] = std::nan("");
+  trace[4].pose[0] = std::nan("");
+  EpisodeVideo video(e.model, trace, small(320, 180));
+  const sim::RgbImage frame = video.compose_row(4);
+  const FrameLayout& L = video.layout();
+  EXPECT_EQ(frame.at(L.view.x + 2, L.view.bottom() - 2), kImageBackgroundColor);
+  // The ultrasound image is empty: no section pixels.
+  int section = 0;
+  for (int y = L.ultrasound_image.y; y < L.ultrasound_image.bottom(); ++y)
+    for (int x = L.ultrasound_image.x; x < L.ultrasound_image.right(); ++x)
+      section += frame.at(x, y) == kSectionFillColor || frame.at(x, y) == kCurrentContourColor;
+  EXPECT_EQ(section, 0);
+  EXPECT_NO_THROW(video.compose_row(5));
+}
+
+TEST(EpisodeVideo, RenderingLeavesTheEpisodeUnchanged) {
+  const auto& e = episode();
+  EpisodeVideo video(e.model, e.result.trace, small());
+  video.compose_row(3);
+  const EpisodeResult again = run_episode(e.model);
+  ASSERT_EQ(again.trace.size(), e.result.trace.size());
+  EXPECT_EQ(again.status, e.result.status);
+  for (std::size_t i = 0; i < again.trace.size(); ++i) {
+    EXPECT_EQ(again.trace[i].pose, e.result.trace[i].pose) << i;
+    EXPECT_EQ(again.trace[i].joints, e.result.trace[i].joints) << i;
+    EXPECT_EQ(again.trace[i].v_command, e.result.trace[i].v_command) << i;
+  }
+}
+
+#endif
+
+}  // namespace
+}  // namespace usvs::bench

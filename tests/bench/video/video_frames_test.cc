@@ -1,0 +1,160 @@
+#include "bench/video/video_frames.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "sim/imaging/imager.h"
+
+namespace usvs::bench {
+namespace {
+
+using sim::PixelRect;
+using sim::Rgb;
+using sim::RgbImage;
+
+bool inside(const PixelRect& inner, const PixelRect& outer) {
+  return inner.x >= outer.x && inner.y >= outer.y && inner.right() <= outer.right() && inner.bottom() <= outer.bottom();
+}
+
+bool overlap(const PixelRect& a, const PixelRect& b) {
+  return a.x < b.right() && b.x < a.right() && a.y < b.bottom() && b.y < a.bottom();
+}
+
+// A counter-clockwise square of side `side` centred on (cx, cy), image-plane metres.
+servo::Contour square(double cx, double cy, double side, int points_per_side = 10) {
+  servo::Contour c;
+  const double h = 0.5 * side;
+  const Eigen::Vector2d corners[4] = {{cx - h, cy - h}, {cx + h, cy - h}, {cx + h, cy + h}, {cx - h, cy + h}};
+  for (int k = 0; k < 4; ++k)
+    for (int i = 0; i < points_per_side; ++i)
+      c.points.push_back(corners[k] + (corners[(k + 1) % 4] - corners[k]) * i / points_per_side);
+  c.normals.assign(c.points.size(), Eigen::Vector3d::UnitX());
+  return c;
+}
+
+Rgb pixel_at(const RgbImage& frame, const Eigen::Vector2d& p) {
+  return frame.at(static_cast<int>(std::lround(p.x())), static_cast<int>(std::lround(p.y())));
+}
+
+TEST(VideoFrames, LayoutTilesTheFrame) {
+  const sim::ProbeGeometry probe;  // 8 x 12 cm
+  for (const auto& [w, h] : {std::pair{1280, 720}, std::pair{320, 180}, std::pair{640, 480}, std::pair{160, 120}}) {
+    const FrameLayout L = frame_layout(w, h, probe);
+    const PixelRect frame{0, 0, w, h};
+    EXPECT_TRUE(inside(L.view, frame));
+    EXPECT_TRUE(inside(L.ultrasound_panel, frame));
+    EXPECT_TRUE(inside(L.chart, frame));
+    EXPECT_TRUE(inside(L.ultrasound_image, L.ultrasound_panel)) << w << "x" << h;
+    EXPECT_FALSE(overlap(L.view, L.ultrasound_panel));
+    EXPECT_FALSE(overlap(L.view, L.chart));
+    EXPECT_FALSE(overlap(L.ultrasound_panel, L.chart));
+    EXPECT_EQ(L.view.width + L.ultrasound_panel.width, w);
+    EXPECT_EQ(L.view.height + L.chart.height, h);
+    EXPECT_EQ(L.chart.width, w);
+    // The image keeps the field of view's aspect ratio.
+    EXPECT_NEAR(static_cast<double>(L.ultrasound_image.width) / L.ultrasound_image.height, probe.width / probe.depth,
+                2.0 / L.ultrasound_image.height);
+    EXPECT_GT(L.view.width, w / 2);
+  }
+  EXPECT_THROW(frame_layout(100, 100, probe), std::invalid_argument);
+  const FrameLayout hd = frame_layout(1280, 720, probe);
+  EXPECT_EQ(hd.text_scale, 2);
+  EXPECT_EQ(hd.line_thickness, 2);
+}
+
+TEST(VideoFrames, ImagePlaneMapsOntoTheUltrasoundImage) {
+  const sim::ProbeGeometry probe;
+  const FrameLayout L = frame_layout(640, 360, probe);
+  const PixelRect& r = L.ultrasound_image;
+  const Eigen::Vector2d top_left = image_plane_to_pixel(L, probe, {-0.5 * probe.width, 0});
+  const Eigen::Vector2d bottom_right = image_plane_to_pixel(L, probe, {0.5 * probe.width, probe.depth});
+  EXPECT_DOUBLE_EQ(top_left.x(), r.x - 0.5);
+  EXPECT_DOUBLE_EQ(top_left.y(), r.y - 0.5);
+  EXPECT_DOUBLE_EQ(bottom_right.x(), r.right() - 0.5);
+  EXPECT_DOUBLE_EQ(bottom_right.y(), r.bottom() - 0.5);
+}
+
+TEST(VideoFrames, UltrasoundPanelShowsSectionAndContours) {
+  const sim::ProbeGeometry probe;
+  const FrameLayout L = frame_layout(640, 360, probe);
+  const servo::Section current = {square(0.0, 0.05, 0.03)};
+  const servo::Section desired = {square(0.01, 0.06, 0.03)};
+  RgbImage frame(640, 360);
+  draw_ultrasound_panel(frame, L, probe, sim::rasterize(current, probe), current, desired);
+  for (const Eigen::Vector2d& p : current[0].points) {
+    EXPECT_EQ(pixel_at(frame, image_plane_to_pixel(L, probe, p)), kCurrentContourColor);
+  }
+  int red = 0;
+  for (const Eigen::Vector2d& p : desired[0].points) {
+    // Away from the current square (which is drawn over the desired one).
+    const bool near_current = std::abs(p.x() - 0.0) < 0.0155 + 0.001 && std::abs(p.y() - 0.05) < 0.0155 + 0.001;
+    if (near_current) continue;
+    EXPECT_EQ(pixel_at(frame, image_plane_to_pixel(L, probe, p)), kDesiredContourColor);
+    ++red;
+  }
+  EXPECT_GT(red, 10);
+  EXPECT_EQ(pixel_at(frame, image_plane_to_pixel(L, probe, {-0.01, 0.04})), kSectionFillColor);  // inside
+  EXPECT_EQ(pixel_at(frame, image_plane_to_pixel(L, probe, {-0.03, 0.1})), kImageBackgroundColor);  // outside
+}
+
+TEST(VideoFrames, ContoursOutsideTheFieldOfViewAreClippedToIt) {
+  const sim::ProbeGeometry probe;
+  const FrameLayout L = frame_layout(640, 360, probe);
+  const servo::Section wide = {square(0.0, 0.05, 0.5)};  // far larger than the image
+  RgbImage frame(640, 360);
+  draw_ultrasound_panel(frame, L, probe, sim::rasterize(wide, probe), wide, {});
+  for (int y = 0; y < 360; ++y) {
+    for (int x = 0; x < 640; ++x) {
+      if (!L.ultrasound_panel.contains(x, y)) {
+        ASSERT_EQ(frame.at(x, y), (Rgb{0, 0, 0})) << x << "," << y;
+      }
+    }
+  }
+}
+
+TEST(VideoFrames, ChartShowsThePastBrightTheFutureDimAndACursor) {
+  std::vector<TraceRow> trace;
+  for (int i = 0; i < 50; ++i) {
+    TraceRow r;
+    r.iteration = i;
+    r.phase = i < 10 ? "move_away" : "servo";
+    r.time = 0.04 * i;
+    r.error.setConstant(std::exp(-0.1 * i));
+    r.error[servo::kYg] = -2 * std::exp(-0.1 * i);  // normalized by its own maximum
+    trace.push_back(r);
+  }
+  const FrameLayout L = frame_layout(640, 360, sim::ProbeGeometry{});
+  servo::FeatureMask features;
+  features.set(servo::kXg).set(servo::kYg);
+  const FeatureErrorChart chart(trace, features, L);
+  EXPECT_DOUBLE_EQ(chart.scale(servo::kXg), 1.0);
+  EXPECT_DOUBLE_EQ(chart.scale(servo::kYg), 2.0);
+  RgbImage frame(640, 360);
+  chart.draw(frame, 30);
+  const int cursor = chart.cursor_x(30);
+  EXPECT_GT(cursor, chart.cursor_x(29));
+  EXPECT_EQ(frame.at(cursor, L.chart.y + L.chart.height / 2), (Rgb{255, 255, 255}));
+  // xg at row 5 (normalized 0.61) is drawn in its colour; at row 45 dimmed.
+  EXPECT_EQ(pixel_at(frame, chart.point(servo::kXg, 5)), feature_color(servo::kXg));
+  const Rgb later = pixel_at(frame, chart.point(servo::kXg, 45));
+  EXPECT_NE(later, feature_color(servo::kXg));
+  EXPECT_LT(later.r + later.g + later.b, feature_color(servo::kXg).r + feature_color(servo::kXg).g + feature_color(servo::kXg).b);
+  // yg starts at -1 after normalization: the bottom of the plot.
+  EXPECT_GT(chart.point(servo::kYg, 0).y(), chart.point(servo::kXg, 0).y());
+  EXPECT_THROW(FeatureErrorChart({}, features, L), std::invalid_argument);
+}
+
+TEST(VideoFrames, CaptionIsDrawnOnTheView) {
+  const FrameLayout L = frame_layout(640, 360, sim::ProbeGeometry{});
+  RgbImage frame(640, 360, {100, 100, 100});
+  draw_caption(frame, L, {"t = 1.00 s", "iteration 25"});
+  int text = 0;
+  for (int y = 0; y < 40; ++y)
+    for (int x = 0; x < 100; ++x) text += frame.at(x, y) == kTextColor;
+  EXPECT_GT(text, 30);
+  EXPECT_EQ(frame.at(600, 300), (Rgb{100, 100, 100}));
+}
+
+}  // namespace
+}  // namespace usvs::bench

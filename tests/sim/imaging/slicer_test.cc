@@ -1,0 +1,201 @@
+#include "sim/imaging/slicer.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+#include <random>
+
+#include "servo/measurement.h"
+#include "servo/se3.h"
+#include "sim/mesh/mesh_shapes.h"
+
+namespace usvs::sim {
+namespace {
+
+using servo::Vector6d;
+
+Eigen::Isometry3d pose(double tx, double ty, double tz, double rx, double ry, double rz) {
+  return servo::pose_from_vector((Vector6d() << tx, ty, tz, rx, ry, rz).finished());
+}
+
+TEST(Slicer, EllipsoidAreaConvergesToTheEllipse) {
+  const double a = 0.01, b = 0.025, c = 0.04, z0 = 0.013;
+  const double exact = std::numbers::pi * a * b * (1 - z0 * z0 / (c * c));
+  double previous_error = 1;
+  for (int subdivisions : {3, 4, 5, 6}) {
+    const SlicingMesh mesh(make_ellipsoid(a, b, c, subdivisions), "ellipsoid");
+    const MeshSlicer slicer(mesh);
+    const PlaneSection s = slicer.slice(pose(0, 0, z0, 0, 0, 0));
+    ASSERT_EQ(s.contours.size(), 1u);
+    const double error = std::abs(servo::compute_moments(s.contours).m[0] - exact) / exact;
+    EXPECT_LT(error, 0.6 * previous_error) << subdivisions << " subdivisions";
+    previous_error = error;
+  }
+  EXPECT_LT(previous_error, 1e-3);
+}
+
+TEST(Slicer, ContoursAreClosedCounterClockwiseAndOnTheirFaces) {
+  const SlicingMesh mesh(make_kidney(4), "kidney");
+  const MeshSlicer slicer(mesh);
+  const Eigen::Isometry3d X = pose(0.003, -0.002, 0.001, 0.2, -0.3, 0.5);
+  const PlaneSection s = slicer.slice(X);
+  ASSERT_EQ(s.contours.size(), 1u);
+  EXPECT_GT(servo::signed_area(s.contours[0]), 0);
+  const auto& pts = s.contours[0].points;
+  for (size_t k = 0; k < pts.size(); ++k) {
+    // Both ends of segment k lie on the plane of face k.
+    const int f = s.faces[0][k];
+    const Eigen::Vector3d n = mesh.face_normal(f);
+    const Eigen::Vector3d v0 = mesh.vertices()[mesh.faces()[f][0]];
+    for (const auto& p : {pts[k], pts[(k + 1) % pts.size()]}) {
+      const Eigen::Vector3d p_O = X * Eigen::Vector3d(p.x(), p.y(), 0);
+      EXPECT_NEAR(n.dot(p_O - v0), 0, 1e-12);
+    }
+    // The stored normal is the face normal in the probe frame.
+    EXPECT_LT((s.contours[0].normals[k] - X.linear().transpose() * n).norm(), 1e-12);
+  }
+}
+
+TEST(Slicer, ComponentsAndHoles) {
+  // A hollow shell: an outer sphere and an inward-facing inner one. The section is an annulus:
+  // an outer counter-clockwise contour and a clockwise hole.
+  TriangleMesh shell = make_sphere(0.02, 4);
+  const TriangleMesh inner = make_sphere(0.01, 4);
+  const int offset = static_cast<int>(shell.vertices.size());
+  for (const auto& v : inner.vertices) shell.vertices.push_back(v);
+  for (const auto& f : inner.faces) shell.faces.push_back({f[0] + offset, f[2] + offset, f[1] + offset});
+  const SlicingMesh mesh(shell, "shell");
+  const MeshSlicer slicer(mesh);
+  const PlaneSection s = slicer.slice(pose(0, 0, 0.002, 0, 0, 0));
+  ASSERT_EQ(s.contours.size(), 2u);
+  const double a0 = servo::signed_area(s.contours[0]), a1 = servo::signed_area(s.contours[1]);
+  EXPECT_LT(a0 * a1, 0);  // one of each orientation
+  const double expected = std::numbers::pi * ((0.02 * 0.02 - 0.002 * 0.002) - (0.01 * 0.01 - 0.002 * 0.002));
+  EXPECT_NEAR(servo::compute_moments(s.contours).m[0], expected, 0.01 * expected);
+
+  // Two separate spheres: two counter-clockwise components.
+  TriangleMesh pair = make_sphere(0.01, 3);
+  const TriangleMesh second = make_sphere(0.01, 3);
+  const int base = static_cast<int>(pair.vertices.size());
+  for (const auto& v : second.vertices) pair.vertices.push_back(v + Eigen::Vector3d(0.03, 0, 0));
+  for (const auto& f : second.faces) pair.faces.push_back({f[0] + base, f[1] + base, f[2] + base});
+  const SlicingMesh two(pair, "two spheres");
+  const PlaneSection t = MeshSlicer(two).slice(pose(0, 0, 0.001, 0, 0, 0));
+  ASSERT_EQ(t.contours.size(), 2u);
+  EXPECT_GT(servo::signed_area(t.contours[0]), 0);
+  EXPECT_GT(servo::signed_area(t.contours[1]), 0);
+}
+
+TEST(Slicer, PlaneMissingTheObjectIsEmpty) {
+  const SlicingMesh mesh(make_sphere(0.02, 3), "sphere");
+  EXPECT_TRUE(MeshSlicer(mesh).slice(pose(0, 0, 0.021, 0, 0, 0)).empty());
+}
+
+TEST(Slicer, VertexOnThePlaneStillCloses) {
+  // The icosphere's poles are vertices: a plane through one passes exactly through it.
+  const SlicingMesh mesh(make_sphere(0.02, 3), "sphere");
+  const MeshSlicer slicer(mesh);
+  const Eigen::Vector3d v = mesh.vertices()[0];
+  const PlaneSection s = slicer.slice(pose(0, 0, v.z(), 0, 0, 0));
+  ASSERT_GE(s.contours.size(), 1u);
+  EXPECT_GT(servo::compute_moments(s.contours).m[0], 0);
+}
+
+TEST(Slicer, TrackedSliceEqualsFullSliceAlongATrajectory) {
+  const SlicingMesh mesh(make_kidney(5), "kidney");
+  const MeshSlicer slicer(mesh);
+  std::mt19937 rng(11);
+  std::normal_distribution<double> step(0, 1);
+  Eigen::Isometry3d X = pose(0.002, 0.001, 0.0, 0.3, 0.2, 0.1);
+  PlaneSection previous = slicer.slice(X);
+  for (int k = 0; k < 200; ++k) {
+    Vector6d v;
+    for (int i = 0; i < 3; ++i) v[i] = 4e-4 * step(rng), v[i + 3] = 0.01 * step(rng);
+    X = X * servo::twist_exp(v, 1.0);
+    const PlaneSection tracked = slicer.slice_near(X, previous.faces);
+    const PlaneSection full = slicer.slice(X);
+    ASSERT_EQ(tracked.contours.size(), full.contours.size()) << "step " << k;
+    const servo::Moments mt = servo::compute_moments(tracked.contours);
+    const servo::Moments mf = servo::compute_moments(full.contours);
+    // Same faces, maybe another start point: the moments agree to rounding.
+    for (int i = 0; i < servo::kMomentCount; ++i)
+      EXPECT_NEAR(mt.m[i], mf.m[i], 1e-12 * std::abs(mf.m[0]) * std::pow(0.05, i > 0 ? 1 : 0)) << "step " << k;
+    previous = tracked;
+  }
+}
+
+TEST(Slicer, SphereRowsMatchEquation40) {
+  // Sphere of radius R with centre (tx, ty, tz) in the probe frame: a = pi (R^2 - tz^2),
+  // L_a = 2 pi tz [0 0 1 yg -xg 0], L_xg = [-1 0 0 0 -tz yg], L_yg = [0 -1 0 tz 0 -xg].
+  const double R = 0.02;
+  const SlicingMesh mesh(make_sphere(R, 6), "sphere");
+  const MeshSlicer slicer(mesh);
+  const Eigen::Vector3d centre_S(0.004, 0.05, 0.007);
+  // Probe frame rotated arbitrarily about the sphere: X_OS maps probe to object coordinates.
+  const Eigen::Matrix3d R_OS = servo::rotation_from_vector(Eigen::Vector3d(0.3, -0.4, 0.2));
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.linear() = R_OS;
+  X.translation() = -R_OS * centre_S;  // object origin (sphere centre) at centre_S in the probe frame
+  const servo::SectionMeasurement m = servo::measure_section(slicer.slice(X).contours);
+  const double tz = centre_S.z(), xg = m.features.s[servo::kXg], yg = m.features.s[servo::kYg];
+  EXPECT_NEAR(xg, centre_S.x(), 2e-5);
+  EXPECT_NEAR(yg, centre_S.y(), 2e-5);
+  EXPECT_NEAR(m.integrals.moments.m[0], std::numbers::pi * (R * R - tz * tz), 2e-3 * R * R);
+  // L_a from L_sqrt_a: d(sqrt a) = da / (2 sqrt a).
+  const servo::Vector6d La = m.L.row(servo::kSqrtA).transpose() * 2 * m.features.s[servo::kSqrtA];
+  const servo::Vector6d La_exact = 2 * std::numbers::pi * tz * (Vector6d() << 0, 0, 1, yg, -xg, 0).finished();
+  EXPECT_LT((La - La_exact).norm(), 2e-2 * La_exact.norm()) << La.transpose() << "\n" << La_exact.transpose();
+  const Vector6d Lx_exact = (Vector6d() << -1, 0, 0, 0, -tz, yg).finished();
+  const Vector6d Ly_exact = (Vector6d() << 0, -1, 0, tz, 0, -xg).finished();
+  EXPECT_LT((m.L.row(servo::kXg).transpose() - Lx_exact).norm(), 2e-3) << m.L.row(0);
+  EXPECT_LT((m.L.row(servo::kYg).transpose() - Ly_exact).norm(), 2e-3) << m.L.row(1);
+}
+
+// Smallest distance from the plane of X to a vertex of a face the plane crosses.
+double vertex_clearance(const SlicingMesh& mesh, const PlaneSection& s, const Eigen::Isometry3d& X) {
+  double clearance = 1;
+  for (const auto& faces : s.faces)
+    for (int f : faces)
+      for (int v : mesh.faces()[f])
+        clearance = std::min(clearance, std::abs((X.inverse() * mesh.vertices()[v]).z()));
+  return clearance;
+}
+
+TEST(Slicer, AnalyticInteractionMatrixMatchesFiniteDifferences) {
+  // Central differences of the same feature function s = f(slice(X exp(h e_k))) under body
+  // twists, on seeded random poses of the asymmetric mesh; relative row error <= 1e-4.
+  const SlicingMesh mesh(make_kidney(4), "kidney");
+  const MeshSlicer slicer(mesh);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> offset(-0.004, 0.004), angle(-0.4, 0.4);
+  const double h = 1e-7;
+  int checked = 0;
+  for (int trial = 0; trial < 40 && checked < 10; ++trial) {
+    const Eigen::Isometry3d X = pose(offset(rng), offset(rng), offset(rng), angle(rng), angle(rng), angle(rng));
+    const PlaneSection s = slicer.slice(X);
+    if (s.contours.size() != 1 || vertex_clearance(mesh, s, X) < 3 * h) continue;
+    const servo::SectionMeasurement m = servo::measure_section(s.contours);
+    if (!m.features.defined(servo::FeatureMask(servo::kAllFeatures))) continue;
+    servo::Matrix6d fd;
+    for (int k = 0; k < 6; ++k) {
+      const Vector6d e = Vector6d::Unit(k);
+      const auto plus = servo::compute_features(servo::compute_moments(slicer.slice(X * servo::twist_exp(e, h)).contours));
+      const auto minus = servo::compute_features(servo::compute_moments(slicer.slice(X * servo::twist_exp(e, -h)).contours));
+      fd.col(k) = servo::feature_error(plus.s, minus.s) / (2 * h);
+    }
+    for (int r = 0; r < 6; ++r) {
+      const double rel = (m.L.row(r) - fd.row(r)).norm() / m.L.row(r).norm();
+      EXPECT_LT(rel, 1e-4) << servo::kFeatureNames[r] << " at trial " << trial << "\nL  " << m.L.row(r)
+                           << "\nFD " << fd.row(r);
+    }
+    // In-plane invariance: sqrt a, phi1, phi2 have zero (vx, vy, wz) columns.
+    for (int r : {servo::kSqrtA, servo::kPhi1, servo::kPhi2})
+      for (int c : {0, 1, 5}) EXPECT_NEAR(m.L(r, c), 0, 1e-9 * m.L.row(r).norm());
+    ++checked;
+  }
+  EXPECT_GE(checked, 8);
+}
+
+}  // namespace
+}  // namespace usvs::sim
