@@ -355,11 +355,18 @@ def title_lines(summary, servo_rows, rows, features, gain):
     status = summary.get("status", "?")
     reason = summary.get("reason", "")
     iterations = summary.get("iterations", servo_rows)
-    recovered = summary.get("pose_recovered")
     head = (f"{scene} — {status} after {iterations} iterations — final pose error "
             f"{fmt(summary.get('position_error_mm'))} mm, {fmt(summary.get('rotation_error_deg'))} deg")
-    if recovered is not None:
-        head += " (pose " + ("recovered)" if recovered else "NOT recovered)")
+    outcome = summary.get("outcome")
+    if outcome == "unobservable":
+        head += (f" (pose unobservable: rank {summary.get('interaction_rank_at_target')} of 6; observable error "
+                 f"{fmt(summary.get('observable_position_error_mm'))} mm, "
+                 f"{fmt(summary.get('observable_rotation_error_deg'))} deg)")
+    elif outcome is not None:
+        head += {"recovered": " (pose recovered)", "ambiguous": " (ambiguous: pose NOT recovered)"}.get(
+            outcome, " (failed)")
+    elif summary.get("pose_recovered") is not None:  # a summary written before outcomes existed
+        head += " (pose " + ("recovered)" if summary["pose_recovered"] else "NOT recovered)")
     details = []
     if reason and reason != status:
         details.append("reason: " + reason)

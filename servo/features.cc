@@ -8,6 +8,13 @@
 namespace usvs::servo {
 namespace {
 
+// a - b for axis orientations (defined modulo pi), in (-pi/2, pi/2].
+double orientation_difference(double a, double b) {
+  double d = std::remainder(a - b, std::numbers::pi);
+  if (d <= -std::numbers::pi / 2) d += std::numbers::pi;
+  return d;
+}
+
 // Relative thresholds under which I2 and I4 count as zero; both invariants are ratios of
 // quantities of the same dimension, so the thresholds are scale-free.
 constexpr double kInvariantEpsilon = 1e-12;
@@ -120,10 +127,24 @@ Features compute_features(const Moments& moments) {
 
 FeatureVector feature_error(const FeatureVector& s, const FeatureVector& s_desired) {
   FeatureVector e = s - s_desired;
-  // alpha is an axis orientation, defined modulo pi.
-  e[kAlpha] = std::remainder(e[kAlpha], std::numbers::pi);
-  if (e[kAlpha] <= -std::numbers::pi / 2) e[kAlpha] += std::numbers::pi;
+  e[kAlpha] = orientation_difference(s[kAlpha], s_desired[kAlpha]);
   return e;
+}
+
+void FeatureMean::add(const FeatureVector& s) {
+  if (count_ == 0) alpha_reference_ = s[kAlpha];
+  ++count_;
+  sum_ += s;
+  const double doubled = 2 * orientation_difference(s[kAlpha], alpha_reference_);
+  sin_sum_ += std::sin(doubled);
+  cos_sum_ += std::cos(doubled);
+}
+
+FeatureVector FeatureMean::mean() const {
+  if (count_ == 0) return FeatureVector::Zero();
+  FeatureVector m = sum_ / count_;
+  m[kAlpha] = orientation_difference(alpha_reference_ + 0.5 * std::atan2(sin_sum_, cos_sum_), 0.0);
+  return m;
 }
 
 }  // namespace usvs::servo

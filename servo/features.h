@@ -55,4 +55,21 @@ Features compute_features(const Moments& moments);
 // s - s*, with the alpha component taken modulo pi into (-pi/2, pi/2].
 FeatureVector feature_error(const FeatureVector& s, const FeatureVector& s_desired);
 
+// The mean of feature vectors (e.g. s* learnt from several noisy images): the arithmetic mean of
+// every feature but alpha, and for alpha, an axis orientation defined modulo pi, the circular mean
+// of the doubled angle, (1/2) atan2(sum sin 2 alpha, sum cos 2 alpha), in (-pi/2, pi/2]. The
+// arithmetic mean of alpha is wrong near +-pi/2: samples at 89 and -89 degrees average to 0, not
+// 90. Taken relative to the first sample, so that one sample is its own mean bit for bit.
+class FeatureMean {
+ public:
+  void add(const FeatureVector& s);
+  int count() const { return count_; }
+  FeatureVector mean() const;  // zero when nothing was added
+
+ private:
+  int count_ = 0;
+  FeatureVector sum_ = FeatureVector::Zero();
+  double alpha_reference_ = 0, sin_sum_ = 0, cos_sum_ = 0;
+};
+
 }  // namespace usvs::servo

@@ -54,12 +54,20 @@ PolarContour sample_polar(const Section& section, int angle_count) {
 }
 
 PolarContour sample_polar(const Section& section, const PolarRays& rays) {
+  const Eigen::Vector3d m = area_moments(section);
+  if (!(m[0] > 0)) {
+    PolarContour out;
+    out.samples.assign(rays.count(), PolarSample{});
+    return out;
+  }
+  return sample_polar(section, rays, Eigen::Vector2d(m[1] / m[0], m[2] / m[0]));
+}
+
+PolarContour sample_polar(const Section& section, const PolarRays& rays, const Eigen::Vector2d& origin) {
   const int angle_count = rays.count();
   PolarContour out;
   out.samples.assign(angle_count, PolarSample{});
-  const Eigen::Vector3d m = area_moments(section);
-  if (!(m[0] > 0)) return out;
-  const Eigen::Vector2d g(m[1] / m[0], m[2] / m[0]);
+  const Eigen::Vector2d g = origin;
   out.centre = g;
   const double step = rays.step();
   std::vector<double> best_t(angle_count, -1);

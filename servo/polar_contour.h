@@ -1,6 +1,7 @@
 // Contour points indexed by polar angle (paper section IV): a fixed set of angles
-// gamma_k = 2 pi k / N around the section's centre of gravity, counter-clockwise from the image x
-// axis, and the contour point on each ray. The model-free estimator follows each angle's point
+// gamma_k = 2 pi k / N around a centre (the section's centre of gravity, or in the loop the
+// previous image's observed one), counter-clockwise from the image x axis, and the contour point
+// on each ray. The model-free estimator follows each angle's point
 // from image to image.
 #pragma once
 
@@ -51,6 +52,11 @@ class PolarRays {
 // O(segments + rays).
 PolarContour sample_polar(const Section& section, const PolarRays& rays);
 PolarContour sample_polar(const Section& section, int angle_count);
+// The same on rays from a given origin (image plane, probe frame), e.g. the centre of gravity of
+// the previous image's observed contour, which is all a real system has: the true section's
+// centre is unknown to it. An origin outside the section leaves the rays that miss it invalid.
+PolarContour sample_polar(const Section& section, const PolarRays& rays, const Eigen::Vector2d& origin);
+
 
 // The in-plane tangent at sample k from its valid neighbours (central difference around the
 // contour), as a 3-D probe-frame vector with z = 0; zero when k has no valid neighbours.

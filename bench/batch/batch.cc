@@ -72,7 +72,7 @@ class Progress {
 
   void tick(const TrialRow& row) {
     ++done_;
-    recovered_ += row.pose_recovered;
+    succeeded_ += row.outcome == "recovered" || row.outcome == "unobservable";
     errors_ += row.status == "error";
     if (!enabled_) return;
     const auto now = Clock::now();
@@ -96,8 +96,8 @@ class Progress {
     const double eta = rate > 0 ? (total_ - done_) / rate : NAN;
     const double fraction = static_cast<double>(done_) / total_;
     char stats[256];
-    std::snprintf(stats, sizeof stats, "%ld/%ld %3.0f%% %.1f trials/s ETA %s | recovered %.1f%%%s", done_, total_,
-                  100 * fraction, rate, clock_text(eta).c_str(), 100.0 * recovered_ / done_,
+    std::snprintf(stats, sizeof stats, "%ld/%ld %3.0f%% %.1f trials/s ETA %s | success %.1f%%%s", done_, total_,
+                  100 * fraction, rate, clock_text(eta).c_str(), 100.0 * succeeded_ / done_,
                   errors_ ? (" | " + std::to_string(errors_) + " errors").c_str() : "");
     if (bar) {
       constexpr int width = 28;
@@ -116,7 +116,7 @@ class Progress {
   const long total_;
   const Clock::time_point t0_;
   Clock::time_point last_;
-  long done_ = 0, recovered_ = 0, errors_ = 0, printed_tenths_ = 0;
+  long done_ = 0, succeeded_ = 0, errors_ = 0, printed_tenths_ = 0;
 };
 
 // An exclusive lock on DIR/.lock for the lifetime of a run: two processes appending to one
@@ -210,12 +210,16 @@ TrialRow TrialRunner::row(long job, const SceneConfig& config, const EpisodeResu
   r.start_rotation_deg = 180 / std::numbers::pi * r.start.tail<3>().norm();
   r.converged = result.converged;
   r.pose_recovered = result.pose_recovered;
+  r.pose_observable = result.pose_observable;
+  r.outcome = outcome_label(result);
   r.status = status_name(result.status);
   r.reason = result.reason;
   r.iterations = result.iterations;
   r.final_feature_error = result.final_feature_error;
   r.position_error_mm = result.position_error_mm;
   r.rotation_error_deg = result.rotation_error_deg;
+  r.observable_position_error_mm = result.observable_position_error_mm;
+  r.observable_rotation_error_deg = result.observable_rotation_error_deg;
   r.sim_time_s = result.sim_time_s;
   r.wall_time_s = result.wall_time_s;
   return r;
@@ -248,6 +252,7 @@ TrialRow TrialRunner::run(long job, Worlds& worlds) const {
       r = row(job, SceneConfig{}, failed);
     }
     r.status = "error";
+    r.outcome = "error";
     r.wall_time_s = seconds_since(t0);
     return r;
   }
@@ -382,12 +387,20 @@ void retain_freed_memory() {
 #endif
 }
 
+namespace {
+const char* measure_word(const std::string& measure) {
+  return measure == "image_converged" ? "image" : measure == "mixed" ? "mixed" : "pose";
+}
+}  // namespace
+
 std::string summary_table(const nlohmann::json& s) {
   struct Line {
     std::vector<std::string> cells;
   };
-  std::vector<Line> lines{{{"scene", "method", "start", "sweep", "trials", "success [Wilson 95%]", "ambig", "failed",
-                            "med.iter"}}};
+  // "success" is the pose recovered, or for a scene whose pose the features cannot fix (L(s*) of
+  // rank < 6) the image converged, marked "image" in the "of" column.
+  std::vector<Line> lines{{{"scene", "method", "start", "sweep", "trials", "success [Wilson 95%]", "of", "recov",
+                            "unobs", "ambig", "failed", "med.iter"}}};
   for (const auto& c : s.at("configurations")) {
     std::string sweep;
     for (const auto& w : s.at("sweeps")) {  // in the suite's order
@@ -402,6 +415,8 @@ std::string summary_table(const nlohmann::json& s) {
     const auto& it = c.at("iterations").at("median");
     lines.push_back({{c.at("scene").get<std::string>(), c.at("method").get<std::string>(),
                       c.at("level_label").get<std::string>(), sweep.empty() ? "-" : sweep, std::to_string(n), rate,
+                      measure_word(c.at("success_measure").get<std::string>()),
+                      std::to_string(c.at("recovered").get<long>()), std::to_string(c.at("unobservable").get<long>()),
                       std::to_string(c.at("ambiguous").get<long>()), std::to_string(c.at("failed").get<long>()),
                       it.is_null() ? "-" : std::to_string(std::lround(it.get<double>()))}});
   }
@@ -413,7 +428,7 @@ std::string summary_table(const nlohmann::json& s) {
     for (size_t k = 0; k < l.cells.size(); ++k) {
       const std::string& cell = l.cells[k];
       const std::string pad(width[k] - cell.size(), ' ');
-      out += k >= 4 ? pad + cell : cell + pad;  // text left, numbers right
+      out += k >= 4 && k != 6 ? pad + cell : cell + pad;  // text left, numbers right
       out += k + 1 < l.cells.size() ? "  " : "\n";
     }
   }

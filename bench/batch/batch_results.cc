@@ -137,16 +137,18 @@ TrialRow job_row(const Suite& suite, long job) {
   r.scene = suite.scenes[key.scene];
   r.method = suite.methods[key.method].name;
   r.level = key.level;
+  r.level_label = suite.levels[key.level].label(suite.distribution);
   for (const nlohmann::json& v : suite.sweep_values(key.sweep_cell)) r.sweep.push_back(sweep_text(v));
   return r;
 }
 
 std::string results_header(const Suite& suite) {
-  std::string h = "job,trial,seed,scene,method,level";
+  std::string h = "job,trial,seed,scene,method,level,level_label";
   for (const SuiteSweep& s : suite.sweeps) put_text(h, s.key);
   for (const char* n : kStartNames) h += std::string(",") + n;
-  h += ",start_translation_mm,start_rotation_deg,converged,pose_recovered,status,reason,iterations,"
-       "final_feature_error,position_error_mm,rotation_error_deg,sim_time_s,wall_time_s";
+  h += ",start_translation_mm,start_rotation_deg,converged,pose_recovered,pose_observable,outcome,status,reason,"
+       "iterations,final_feature_error,position_error_mm,rotation_error_deg,observable_position_error_mm,"
+       "observable_rotation_error_deg,sim_time_s,wall_time_s";
   return h;
 }
 
@@ -155,18 +157,23 @@ std::string format_row(const TrialRow& r) {
   put_text(line, r.scene);
   put_text(line, r.method);
   line += "," + std::to_string(r.level);
+  put_text(line, r.level_label);
   for (const std::string& v : r.sweep) put_text(line, v);
   for (int k = 0; k < 6; ++k) put_number(line, r.start[k]);
   put_number(line, r.start_translation_mm);
   put_number(line, r.start_rotation_deg);
   line += r.converged ? ",1" : ",0";
   line += r.pose_recovered ? ",1" : ",0";
+  line += r.pose_observable ? ",1" : ",0";
+  put_text(line, r.outcome);
   put_text(line, r.status);
   put_text(line, r.reason);
   line += "," + std::to_string(r.iterations);
   put_number(line, r.final_feature_error);
   put_number(line, r.position_error_mm);
   put_number(line, r.rotation_error_deg);
+  put_number(line, r.observable_position_error_mm);
+  put_number(line, r.observable_rotation_error_deg);
   put_number(line, r.sim_time_s);
   put_number(line, r.wall_time_s);
   return line;
@@ -174,7 +181,7 @@ std::string format_row(const TrialRow& r) {
 
 TrialRow parse_row(const std::string& line, const Suite& suite, const std::string& file, long line_number) {
   std::vector<std::string> cells;
-  const size_t expected = 6 + suite.sweeps.size() + 6 + 2 + 10;
+  const size_t expected = 7 + suite.sweeps.size() + 6 + 2 + 14;
   if (!split_csv(line, cells) || cells.size() != expected)
     throw InputError(file, "line " + std::to_string(line_number), "'" + line.substr(0, 80) + "'",
                      "a row of " + std::to_string(expected) + " comma-separated cells");
@@ -194,6 +201,9 @@ TrialRow parse_row(const std::string& line, const Suite& suite, const std::strin
     c.fail("method " + suite.methods[key.method].name + " for job " + std::to_string(r.job));
   r.level = static_cast<int>(c.integer());
   if (r.level != key.level) c.fail("level " + std::to_string(key.level) + " for job " + std::to_string(r.job));
+  r.level_label = c.text();
+  const std::string level_label = suite.levels[key.level].label(suite.distribution);
+  if (r.level_label != level_label) c.fail("level label '" + level_label + "' for job " + std::to_string(r.job));
   const std::vector<nlohmann::json> values = suite.sweep_values(key.sweep_cell);
   for (size_t s = 0; s < suite.sweeps.size(); ++s) {
     r.sweep.push_back(c.text());
@@ -204,12 +214,16 @@ TrialRow parse_row(const std::string& line, const Suite& suite, const std::strin
   r.start_rotation_deg = c.number();
   r.converged = c.boolean();
   r.pose_recovered = c.boolean();
+  r.pose_observable = c.boolean();
+  r.outcome = c.text();
   r.status = c.text();
   r.reason = c.text();
   r.iterations = static_cast<int>(c.integer());
   r.final_feature_error = c.number();
   r.position_error_mm = c.number();
   r.rotation_error_deg = c.number();
+  r.observable_position_error_mm = c.number();
+  r.observable_rotation_error_deg = c.number();
   r.sim_time_s = c.number();
   r.wall_time_s = c.number();
   return r;
@@ -250,12 +264,8 @@ ResultsFile read_results(const std::string& path, const Suite& suite) {
   return out;
 }
 
-void sort_rows(const Suite& suite, std::vector<TrialRow>& rows) {
-  const long configurations = suite.configuration_count();
-  std::sort(rows.begin(), rows.end(), [&](const TrialRow& a, const TrialRow& b) {
-    const long ca = a.job % configurations, cb = b.job % configurations;
-    return ca != cb ? ca < cb : a.job < b.job;
-  });
+void sort_rows(const Suite&, std::vector<TrialRow>& rows) {
+  std::sort(rows.begin(), rows.end(), [](const TrialRow& a, const TrialRow& b) { return a.job < b.job; });
 }
 
 void write_results(const std::string& path, const Suite& suite, const std::vector<TrialRow>& rows) {

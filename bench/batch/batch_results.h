@@ -2,13 +2,17 @@
 // trials finish) and DIR/suite.json (the manifest: the suite as run, its fingerprint and shard),
 // read back for --resume, `usvs merge` and the summary.
 //
-// results.csv columns: job, trial, seed, scene, method, level, one column per sweep key (named by
-// the key), start_tx start_ty start_tz start_rx start_ry start_rz (the nominal start offset in
-// the target probe frame, t in m and theta*u in rad: the teleport offset, or for a velocity start
-// exp(v * iterations / rate_hz)), start_translation_mm, start_rotation_deg, converged,
-// pose_recovered, status, reason, iterations, final_feature_error, position_error_mm,
-// rotation_error_deg, sim_time_s, wall_time_s. Numbers have 17 significant digits (they read back
-// exactly); text is quoted as in RFC 4180 when it holds a comma, a quote or a line break.
+// results.csv columns: job, trial, seed (an unsigned 64-bit integer: read it as uint64, e.g.
+// pandas dtype={"seed": "uint64"}; a float or int64 column loses seeds above 2^53 or 2^63), scene,
+// method, level, level_label, one column per sweep key (named by the key), start_tx start_ty
+// start_tz start_rx start_ry start_rz (the nominal start offset in the target probe frame, t in m
+// and theta*u in rad: the teleport offset, or for a velocity start exp(v * iterations / rate_hz)),
+// start_translation_mm, start_rotation_deg, converged, pose_recovered, pose_observable, outcome
+// (recovered, unobservable, ambiguous, or the failure's status: bench/loop/episode.h), status,
+// reason, iterations, final_feature_error, position_error_mm, rotation_error_deg,
+// observable_position_error_mm, observable_rotation_error_deg, sim_time_s, wall_time_s. Numbers
+// have 17 significant digits (they read back exactly); text is quoted as in RFC 4180 when it holds
+// a comma, a quote or a line break.
 #pragma once
 
 #include <cstdint>
@@ -39,13 +43,16 @@ struct TrialRow {
   std::uint64_t seed = 0;
   std::string scene, method;
   int level = 0;
+  std::string level_label;         // the start level in words, e.g. "3 mm, 5 deg"
   std::vector<std::string> sweep;  // one text per sweep key: a string value bare, others as JSON
   servo::Vector6d start = servo::Vector6d::Zero();
   double start_translation_mm = 0, start_rotation_deg = 0;
-  bool converged = false, pose_recovered = false;
+  bool converged = false, pose_recovered = false, pose_observable = false;
+  std::string outcome = "failed";  // outcome_label of the episode; "error" when it threw
   std::string status, reason;
   int iterations = 0;
   double final_feature_error = 0, position_error_mm = 0, rotation_error_deg = 0;
+  double observable_position_error_mm = 0, observable_rotation_error_deg = 0;
   double sim_time_s = 0, wall_time_s = 0;
 };
 
@@ -71,7 +78,7 @@ struct ResultsFile {
 // Reads DIR/results.csv; a partially written last line (no newline) is reported, not parsed.
 // Throws InputError for a header of another suite or a malformed complete line.
 ResultsFile read_results(const std::string& path, const Suite& suite);
-// Canonical order: scene, method, cell (level, then sweep cell), trial: the suite's order.
+// Canonical order: by job (trial-major: every configuration of trial 0, then of trial 1, ...).
 void sort_rows(const Suite& suite, std::vector<TrialRow>& rows);
 // Writes header + rows to `path` atomically (a temporary file renamed over it).
 void write_results(const std::string& path, const Suite& suite, const std::vector<TrialRow>& rows);

@@ -30,26 +30,45 @@ nlohmann::json top_counts(const std::map<std::string, long>& counts, size_t limi
 }
 
 struct Tally {
-  long trials = 0, recovered = 0, ambiguous = 0, failed = 0, converged = 0;
+  long trials = 0, recovered = 0, unobservable = 0, ambiguous = 0, failed = 0, converged = 0;
+  long observable_targets = 0;  // trials whose L(s*) had full rank
   void add(const TrialRow& r) {
     ++trials;
     converged += r.converged;
-    if (r.pose_recovered) ++recovered;
-    else if (r.converged) ++ambiguous;
+    observable_targets += r.pose_observable;
+    if (r.outcome == "recovered") ++recovered;
+    else if (r.outcome == "unobservable") ++unobservable;
+    else if (r.outcome == "ambiguous") ++ambiguous;
     else ++failed;
   }
+  long successes() const { return recovered + unobservable; }
+  // What the success rate measures: the pose where the features can fix it, the image where they
+  // cannot (scenarios A, B, D), or both when the trials of one tally mix the two.
+  const char* success_measure() const {
+    if (unobservable == 0) return "pose_recovered";
+    return observable_targets == 0 ? "image_converged" : "mixed";
+  }
+  nlohmann::json rate(long k) const {
+    return trials ? nlohmann::json(static_cast<double>(k) / trials) : nlohmann::json();
+  }
   nlohmann::json to_json() const {
-    const Interval w = wilson_interval(recovered, trials);
+    const Interval w = wilson_interval(successes(), trials);
     return {{"trials", trials},
             {"recovered", recovered},
+            {"unobservable", unobservable},
             {"ambiguous", ambiguous},
             {"failed", failed},
             {"converged", converged},
-            {"success_rate", trials ? nlohmann::json(static_cast<double>(recovered) / trials) : nlohmann::json()},
+            {"success_measure", success_measure()},
+            {"success_rate", rate(successes())},
             {"success_wilson95", {w.low, w.high}},
-            {"ambiguous_rate", trials ? nlohmann::json(static_cast<double>(ambiguous) / trials) : nlohmann::json()}};
+            {"recovered_rate", rate(recovered)},
+            {"unobservable_rate", rate(unobservable)},
+            {"ambiguous_rate", rate(ambiguous)}};
   }
 };
+
+bool succeeded(const TrialRow& r) { return r.outcome == "recovered" || r.outcome == "unobservable"; }
 
 }  // namespace
 
@@ -109,15 +128,23 @@ nlohmann::json summarize(const Suite& suite, std::vector<TrialRow> rows, long jo
   s["jobs_done"] = rows.size();
   s["complete"] = static_cast<long>(rows.size()) >= jobs_expected;
   s["definitions"] = {
-      {"success", "pose_recovered: the final pose within the scene's success thresholds (success.position_mm, "
-                  "success.rotation_deg; default 1 mm, 1 deg)"},
-      {"ambiguous", "converged in the image but the pose not recovered (the same image from another pose)"},
-      {"failed", "neither converged nor recovered; counted by status and reason"},
+      {"outcome", "one per trial: recovered, unobservable, ambiguous, or failed (by status); no trial counts twice"},
+      {"recovered", "converged in the image, L(s*) of rank 6, and the final pose within the scene's success "
+                    "thresholds (success.position_mm, success.rotation_deg; default 1 mm, 1 deg)"},
+      {"unobservable", "converged in the image, but L(s*) has rank < 6 (fewer features than degrees of freedom, or "
+                       "a symmetric object): the features cannot fix the pose, whatever its error"},
+      {"ambiguous", "converged in the image with a full-rank L(s*), the pose outside the thresholds (the same image "
+                    "from another pose)"},
+      {"failed", "did not converge; counted by status and reason"},
+      {"success", "recovered + unobservable: the pose recovered where the features can fix it, the image converged "
+                  "where they cannot; success_measure says which (pose_recovered, image_converged, mixed)"},
+      {"observable_error", "the final pose error log(X*^-1 X), rotations scaled by servo.rotation_length, projected "
+                           "onto the row space of L(s*): the part of the error the features see"},
       {"success_wilson95", "Wilson score interval, 95 % (z = 1.96)"},
       {"quantiles", "linear interpolation between order statistics (numpy default); iterations over converged "
                     "trials, pose errors over all trials"},
       {"paired", "the same trials (start offsets and seeds) under two methods: both / only_a / only_b / neither "
-                 "recovered, and the two-sided exact McNemar p-value of only_a against only_b"}};
+                 "succeeded, and the two-sided exact McNemar p-value of only_a against only_b"}};
 
   Tally total;
   std::vector<Tally> by_method(suite.methods.size());
@@ -138,17 +165,19 @@ nlohmann::json summarize(const Suite& suite, std::vector<TrialRow> rows, long jo
 
     Tally t;
     std::map<std::string, long> statuses, failure_status, failure_reason;
-    std::vector<double> iterations, position, rotation, start_t, start_r;
+    std::vector<double> iterations, position, rotation, observable_position, observable_rotation, start_t, start_r;
     double wall = 0;
     for (const TrialRow* r : by_configuration[c]) {
       t.add(*r);
       total.add(*r);
       by_method[key.method].add(*r);
       ++statuses[r->status];
-      if (!r->pose_recovered && !r->converged) ++failure_status[r->status], ++failure_reason[r->reason];
+      if (!r->converged) ++failure_status[r->status], ++failure_reason[r->reason];
       if (r->converged) iterations.push_back(r->iterations);
       position.push_back(r->position_error_mm);
       rotation.push_back(r->rotation_error_deg);
+      observable_position.push_back(r->observable_position_error_mm);
+      observable_rotation.push_back(r->observable_rotation_error_deg);
       start_t.push_back(r->start_translation_mm);
       start_r.push_back(r->start_rotation_deg);
       wall += r->wall_time_s;
@@ -161,6 +190,8 @@ nlohmann::json summarize(const Suite& suite, std::vector<TrialRow> rows, long jo
     j["iterations"] = quantiles(iterations);
     j["position_error_mm"] = quantiles(position);
     j["rotation_error_deg"] = quantiles(rotation);
+    j["observable_position_error_mm"] = quantiles(observable_position);
+    j["observable_rotation_error_deg"] = quantiles(observable_rotation);
     j["start_translation_mm"] = spread(start_t);
     j["start_rotation_deg"] = spread(start_r);
     j["wall_time_s_mean"] = t.trials ? nlohmann::json(wall / t.trials) : nlohmann::json();
@@ -191,14 +222,14 @@ nlohmann::json summarize(const Suite& suite, std::vector<TrialRow> rows, long jo
             return suite.job_index(k);  // trial 0: the configuration number
           };
           std::map<int, bool> success_a;
-          for (const TrialRow* r : by_configuration[configuration(a)]) success_a[r->trial] = r->pose_recovered;
+          for (const TrialRow* r : by_configuration[configuration(a)]) success_a[r->trial] = succeeded(*r);
           long both = 0, only_a = 0, only_b = 0, neither = 0;
           for (const TrialRow* r : by_configuration[configuration(b)]) {
             const auto it = success_a.find(r->trial);
             if (it == success_a.end()) continue;
-            if (it->second && r->pose_recovered) ++both;
+            if (it->second && succeeded(*r)) ++both;
             else if (it->second) ++only_a;
-            else if (r->pose_recovered) ++only_b;
+            else if (succeeded(*r)) ++only_b;
             else ++neither;
           }
           const JobKey key = suite.job_key(configuration(a));

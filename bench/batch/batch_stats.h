@@ -1,10 +1,10 @@
 // Statistics of a batch: Wilson score intervals for success rates, percentiles, exact McNemar
 // tests for paired method comparisons, and DIR/summary.json.
 //
-// Outcomes of a trial (exclusive): success = the pose was recovered (within the scene's success
-// thresholds, default 1 mm and 1 degree); ambiguous = the features converged but the pose was
-// not recovered (the same image seen from another pose); failed = neither (with its status and
-// reason). The summary is a function of the suite and the rows alone, computed on the rows in
+// Outcomes of a trial (exclusive, bench/loop/episode.h): recovered, unobservable (converged, L(s*)
+// of rank < 6), ambiguous (converged, full rank, pose off), failed (with its status and reason).
+// A success is recovered or unobservable: the pose where the features can fix it, the image where
+// they cannot, and each configuration says which (success_measure). The summary is a function of the suite and the rows alone, computed on the rows in
 // canonical order, so any split of the work over threads, shards and resumed runs gives the same
 // summary except under the keys about time ("timing", and the per-configuration keys whose
 // names hold "wall" or "throughput").

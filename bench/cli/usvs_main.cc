@@ -85,10 +85,8 @@ int run_command(const std::string& scene, const std::string& out_dir, std::uint6
   const bench::EpisodeResult result = bench::run_episode(model, {.seed = seed});
   const std::string dir = out_dir.empty() ? "out/" + config.name : out_dir;
   bench::write_episode(dir, result, config);
-  std::printf("%s: %s after %d iterations (%s); pose error %.4f mm, %.4f deg; %s; %.0fx real time\n",
-              config.name.c_str(), bench::status_name(result.status), result.iterations, result.reason.c_str(),
-              result.position_error_mm, result.rotation_error_deg,
-              result.pose_recovered ? "pose recovered" : "pose NOT recovered", result.realtime_factor);
+  std::printf("%s: %s; %.0fx real time\n", config.name.c_str(), bench::outcome_line(result).c_str(),
+              result.realtime_factor);
   std::printf("wrote %s/trace.csv and %s/summary.json\n", dir.c_str(), dir.c_str());
   // The video is rendered from the result in memory, after the results are on disk.
   if (!video.empty())

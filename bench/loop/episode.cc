@@ -10,6 +10,7 @@
 #include "servo/control_law.h"
 #include "servo/measurement.h"
 #include "servo/normal_estimator.h"
+#include "servo/observability.h"
 #include "servo/polar_contour.h"
 #include "sim/imaging/contour_noise.h"
 #include "sim/imaging/imager.h"
@@ -83,6 +84,8 @@ class Episode {
   }
 
   bool teleport(const Eigen::Isometry3d& X_OS, const char* what) {
+    // After a jump the contour is seeded anew, as a user would re-seed a snake.
+    ray_origin_.reset();
     const double residual = arm_.teleport_to(model_.X_WO * X_OS);
     if (residual > 1e-8) {
       fail(EpisodeStatus::unreachable, std::string("inverse kinematics could not reach the ") + what +
@@ -129,8 +132,13 @@ class Episode {
     return out;
   }
 
+  // The rays start from the centre of gravity of the previous image's observed (noisy, smoothed)
+  // contour: a real system never knows the true section's centre. The first image after a start
+  // or a jump has no previous one; its rays start from the true centre, the seed point a user
+  // gives the paper's polar snake.
   void measure_polar(Observation& out, Normals normals) {
-    out.polar = servo::sample_polar(out.section.contours, rays_);
+    out.polar = ray_origin_ ? servo::sample_polar(out.section.contours, rays_, *ray_origin_)
+                            : servo::sample_polar(out.section.contours, rays_);
     if (!out.polar.star_shaped) ++result_.non_star_frames;
     noise_.apply(out.polar);
     servo::smooth_polar(out.polar, rays_, config_.smoothing_half_window);
@@ -141,12 +149,14 @@ class Episode {
     }
     if (normals != Normals::estimated) {
       out.measurement = servo::measure_section(servo::section_of(out.polar.polygon()));
+      remember_ray_origin(out.measurement);
       return;
     }
     const Eigen::Isometry3d X_BS = odometry();
     estimator_.update(out.polar, X_BS);
     const std::vector<Eigen::Vector3d> estimated = estimator_.normals(out.polar, X_BS);
     out.measurement = servo::measure_section(servo::section_of(out.polar.polygon(&estimated)));
+    remember_ray_origin(out.measurement);
     // Only traced episodes report it: ~360 angles and two selections per image, a few per cent
     // of an untraced batch trial that never writes it.
     if (!options_.record_trace) return;
@@ -163,6 +173,13 @@ class Episode {
     }
   }
 
+  // The observed contour's centre of gravity (xg, yg of its moments) for the next image's rays.
+  void remember_ray_origin(const servo::SectionMeasurement& m) {
+    const servo::Features& f = m.features;
+    if (f.defined(servo::kXg) && f.defined(servo::kYg)) ray_origin_ = Eigen::Vector2d(f.s[servo::kXg], f.s[servo::kYg]);
+    else ray_origin_.reset();
+  }
+
   void check_measurement(Observation& out, Normals normals) {
     if (!out.measurement.features.defined(config_.law.features)) {
       out.failure = EpisodeStatus::undefined_feature;
@@ -177,7 +194,7 @@ class Episode {
     // s*: the mean over `desired_average_frames` images at rest, as a real system learns its
     // target; L(s*) from the mesh normals (used by the desired and mean choices). The probe
     // does not move: one full slice finds every component, the other images track it.
-    servo::FeatureVector sum = servo::FeatureVector::Zero();
+    servo::FeatureMean mean;
     for (int k = 0; k < config_.desired_average_frames; ++k) {
       const Observation target = observe(k > 0, model_free() ? Normals::none : Normals::mesh);
       if (target.failure) {
@@ -188,21 +205,21 @@ class Episode {
         target_components_ = static_cast<int>(target.section.contours.size());
         L_desired_ = target.measurement.L;
       }
-      sum += target.measurement.features.s;
+      mean.add(target.measurement.features.s);
     }
-    s_desired_ = sum / config_.desired_average_frames;
+    s_desired_ = mean.mean();
     result_.s_desired = s_desired_;
-    if (!model_free()) {
-      const Eigen::VectorXd sv = servo::scaled_singular_values(L_desired_, config_.law.features, config_.law.rotation_length);
-      result_.min_singular_value_at_target = sv[sv.size() - 1];
-      result_.condition_number_at_target = sv[0] / sv[sv.size() - 1];
-    } else {
-      // The truth for the report only: the servo never sees it.
-      const servo::SectionMeasurement truth = servo::measure_section(model_.slicer.slice(probe_pose()).contours);
-      const Eigen::VectorXd sv = servo::scaled_singular_values(truth.L, config_.law.features, config_.law.rotation_length);
-      result_.min_singular_value_at_target = sv[sv.size() - 1];
-      result_.condition_number_at_target = sv[0] / sv[sv.size() - 1];
-    }
+    result_.target_captured = true;
+    // The truth for the report only (the servo never sees it): the exact L(s*) of the true
+    // section, from which the observable directions of the pose come (servo/observability.h).
+    const servo::SectionMeasurement truth = servo::measure_section(model_.slicer.slice(probe_pose()).contours);
+    observability_ = servo::observability(truth.L, config_.law.features, config_.law.rotation_length);
+    result_.interaction_rank_at_target = observability_.rank;
+    result_.pose_observable = observability_.pose_observable();
+    const Eigen::VectorXd sv = servo::scaled_singular_values(model_free() ? truth.L : L_desired_, config_.law.features,
+                                                             config_.law.rotation_length);
+    result_.min_singular_value_at_target = sv[sv.size() - 1];
+    result_.condition_number_at_target = sv[0] / sv[sv.size() - 1];
     return true;
   }
 
@@ -346,9 +363,19 @@ class Episode {
     const servo::PoseError pe = servo::pose_error(probe_pose(), config_.target);
     result_.position_error_mm = 1e3 * pe.position_norm();
     result_.rotation_error_deg = kDegrees * pe.rotation_norm();
-    result_.pose_recovered = result_.position_error_mm <= config_.success_position_mm &&
-                             result_.rotation_error_deg <= config_.success_rotation_deg &&
-                             result_.status != EpisodeStatus::unreachable;
+    if (result_.target_captured) {
+      const servo::ObservableError observable = servo::observable_pose_error(observability_, probe_pose(), config_.target);
+      result_.observable_position_error_mm = 1e3 * observable.position;
+      result_.observable_rotation_error_deg = kDegrees * observable.rotation;
+    }
+    // Only an episode that converged can have recovered the pose: a failed one may stop near the
+    // target (or never leave it) without the servo having brought it there.
+    result_.pose_recovered = result_.converged && result_.position_error_mm <= config_.success_position_mm &&
+                             result_.rotation_error_deg <= config_.success_rotation_deg;
+    result_.outcome = !result_.converged        ? Outcome::failed
+                      : !result_.pose_observable ? Outcome::unobservable
+                      : result_.pose_recovered   ? Outcome::recovered
+                                                 : Outcome::ambiguous;
     // The pose error averaged over the last 25 servo iterations: what a noisy steady state ends at.
     double position = 0, rotation = 0;
     int rows = 0;
@@ -371,6 +398,8 @@ class Episode {
   servo::NormalEstimator estimator_;
   EpisodeResult result_;
   sim::ContourFaces previous_faces_;  // the last image's cut, where the next one starts
+  std::optional<Eigen::Vector2d> ray_origin_;  // polar sensing: the previous observed centre
+  servo::Observability observability_;
   long frame_ = 0;
   int target_components_ = 0;
   servo::FeatureVector s_desired_ = servo::FeatureVector::Zero();
@@ -378,6 +407,20 @@ class Episode {
 };
 
 }  // namespace
+
+const char* outcome_name(Outcome outcome) {
+  switch (outcome) {
+    case Outcome::recovered: return "recovered";
+    case Outcome::unobservable: return "unobservable";
+    case Outcome::ambiguous: return "ambiguous";
+    case Outcome::failed: return "failed";
+  }
+  return "?";
+}
+
+std::string outcome_label(const EpisodeResult& r) {
+  return r.outcome == Outcome::failed ? status_name(r.status) : outcome_name(r.outcome);
+}
 
 const char* status_name(EpisodeStatus status) {
   switch (status) {

@@ -31,6 +31,18 @@ enum class EpisodeStatus {
 };
 const char* status_name(EpisodeStatus status);
 
+// What an episode achieved, one class per episode (summary.json "outcome", results.csv "outcome"):
+//   recovered     converged in the image, the pose observable (L(s*) of rank 6) and within the
+//                 scene's success thresholds;
+//   unobservable  converged in the image, but L(s*) has rank < 6 (fewer features than degrees of
+//                 freedom, or a symmetric object): the features cannot fix the pose, by design
+//                 (scenarios A, B, D), whatever the final pose error;
+//   ambiguous     converged in the image with a full-rank L(s*), the pose outside the
+//                 thresholds: another pose gives the same image;
+//   failed        did not converge (the status says how).
+enum class Outcome { recovered, unobservable, ambiguous, failed };
+const char* outcome_name(Outcome outcome);
+
 // One row of the trace: one servo iteration (or move-away iteration).
 struct TraceRow {
   int iteration = 0;
@@ -51,12 +63,21 @@ struct EpisodeResult {
   EpisodeStatus status = EpisodeStatus::max_iterations;
   std::string reason;
   bool converged = false;
-  bool pose_recovered = false;
+  bool pose_recovered = false;        // converged, and the pose within the success thresholds
+  Outcome outcome = Outcome::failed;
+  bool target_captured = false;       // s* was learnt (false: the episode failed at the target)
+  // Of the driving rows of the true L(s*) (rotations scaled): 6 = the pose is observable.
+  int interaction_rank_at_target = 0;
+  bool pose_observable = false;
   int iterations = 0;                 // servo iterations run
   double final_feature_error = 0;     // |s - s*| (2-norm over the driving features) at the end
   double final_normalized_error = 0;  // the convergence test's measure at the end (scene.h)
   double position_error_mm = 0;       // |t - t*| at the end
   double rotation_error_deg = 0;      // theta of R*^T R at the end
+  // The final pose error log(X*^-1 X) projected onto the row space of L(s*) (servo/observability.h):
+  // the part of the error the features can see. Equal to the full error (to first order in the
+  // twist) when the pose is observable.
+  double observable_position_error_mm = 0, observable_rotation_error_deg = 0;
   // Averaged over the last 25 servo iterations (traced episodes; else the final values).
   double position_error_mm_last25 = 0, rotation_error_deg_last25 = 0;
   double min_singular_value_at_target = 0;   // of L_s(s*), rotations scaled by 0.02 m
@@ -79,6 +100,9 @@ struct EpisodeOptions {
   std::uint64_t seed = 0;
   bool record_trace = true;
 };
+
+// The outcome as one word for tables: recovered, unobservable, ambiguous, or the failure's status.
+std::string outcome_label(const EpisodeResult& r);
 
 // Runs one episode. Never throws for what happens during the episode: it ends in a status.
 EpisodeResult run_episode(const SceneModel& model, const EpisodeOptions& options = {});

@@ -58,12 +58,17 @@ nlohmann::json summary_json(const EpisodeResult& r, const SceneConfig& config) {
   j["seed"] = r.seed;
   j["converged"] = r.converged;
   j["pose_recovered"] = r.pose_recovered;
+  j["outcome"] = outcome_name(r.outcome);
+  j["pose_observable"] = r.pose_observable;
+  j["interaction_rank_at_target"] = r.interaction_rank_at_target;
   j["status"] = status_name(r.status);
   j["reason"] = r.reason;
   j["iterations"] = r.iterations;
   j["final_feature_error"] = r.final_feature_error;
   j["position_error_mm"] = r.position_error_mm;
   j["rotation_error_deg"] = r.rotation_error_deg;
+  j["observable_position_error_mm"] = r.observable_position_error_mm;
+  j["observable_rotation_error_deg"] = r.observable_rotation_error_deg;
   j["final_normalized_error"] = r.final_normalized_error;
   j["position_error_mm_last25"] = r.position_error_mm_last25;
   j["rotation_error_deg_last25"] = r.rotation_error_deg_last25;
@@ -79,12 +84,33 @@ nlohmann::json summary_json(const EpisodeResult& r, const SceneConfig& config) {
   j["time_breakdown_s"] = {{"physics_and_control", r.time_physics_s},
                            {"sensing", r.time_sensing_s},
                            {"servo_law", r.time_servo_s}};
+  // null when the episode failed before s* was learnt (at the target pose).
   nlohmann::json sd = nlohmann::json::object();
   for (int k = 0; k < servo::kFeatureCount; ++k)
     if (config.law.features[k]) sd[servo::kFeatureNames[k]] = r.s_desired[k];
-  j["s_desired"] = sd;
+  j["s_desired"] = r.target_captured ? sd : nlohmann::json();
   j["config"] = config.to_json();
   return j;
+}
+
+std::string outcome_line(const EpisodeResult& r) {
+  char head[512];
+  std::snprintf(head, sizeof head, "%s after %d iterations (%s); pose error %.4f mm, %.4f deg; ", status_name(r.status),
+                r.iterations, r.reason.c_str(), r.position_error_mm, r.rotation_error_deg);
+  char tail[256];
+  switch (r.outcome) {
+    case Outcome::recovered: std::snprintf(tail, sizeof tail, "pose recovered"); break;
+    case Outcome::ambiguous:
+      std::snprintf(tail, sizeof tail, "pose NOT recovered (ambiguous: the image converged at another pose)");
+      break;
+    case Outcome::unobservable:
+      std::snprintf(tail, sizeof tail,
+                    "image converged, pose unobservable (L(s*) of rank %d of 6); observable error %.4f mm, %.4f deg",
+                    r.interaction_rank_at_target, r.observable_position_error_mm, r.observable_rotation_error_deg);
+      break;
+    case Outcome::failed: std::snprintf(tail, sizeof tail, "failed"); break;
+  }
+  return std::string(head) + tail;
 }
 
 void write_episode(const std::string& directory, const EpisodeResult& result, const SceneConfig& config) {

@@ -10,10 +10,16 @@
 
 namespace usvs::bench {
 
-// The summary keys: converged, pose_recovered, status, reason, iterations, final_feature_error,
-// position_error_mm, rotation_error_deg, wall_time_s, sim_time_s, realtime_factor,
-// min_singular_value_at_target, ... plus the resolved scene.
+// The summary keys: converged, pose_recovered, outcome, pose_observable,
+// interaction_rank_at_target, status, reason, iterations, final_feature_error, position_error_mm,
+// rotation_error_deg, observable_position_error_mm, observable_rotation_error_deg, wall_time_s,
+// sim_time_s, realtime_factor, min_singular_value_at_target, ... plus the resolved scene.
 nlohmann::json summary_json(const EpisodeResult& result, const SceneConfig& config);
+
+// One line for the console: "converged after 280 iterations (features converged); pose error
+// 0.0013 mm, 0.0052 deg; pose recovered", the outcome said in words (for an unobservable pose,
+// its rank and the observable error; for a failure, "failed").
+std::string outcome_line(const EpisodeResult& result);
 
 // Writes DIR/trace.csv and DIR/summary.json (creating DIR). Throws InputError naming the file
 // when it cannot be written.

@@ -146,5 +146,40 @@ TEST(Features, MaskParsing) {
   EXPECT_EQ(bad, "gamma");
 }
 
+TEST(FeatureMean, AlphaIsAveragedOnTheCircleModuloPi) {
+  // Orientations of 89 and -89 degrees are 2 degrees apart: their mean is 90 (= -90), not 0.
+  const double degree = std::numbers::pi / 180;
+  FeatureMean mean;
+  FeatureVector a = FeatureVector::Zero(), b = FeatureVector::Zero();
+  a[kAlpha] = 89 * degree, a[kXg] = 0.01;
+  b[kAlpha] = -89 * degree, b[kXg] = 0.03;
+  mean.add(a);
+  mean.add(b);
+  const FeatureVector m = mean.mean();
+  EXPECT_NEAR(std::abs(m[kAlpha]), 90 * degree, 1e-12);
+  EXPECT_NEAR(m[kXg], 0.02, 1e-15);  // the other features: arithmetic
+  // 80, 85 and -85 degrees: the circular mean is 1/2 atan2 of the doubled angles' sums.
+  FeatureMean three;
+  double sin_sum = 0, cos_sum = 0;
+  for (double deg : {80.0, 85.0, -85.0}) {
+    FeatureVector s = FeatureVector::Zero();
+    s[kAlpha] = deg * degree;
+    three.add(s);
+    sin_sum += std::sin(2 * deg * degree), cos_sum += std::cos(2 * deg * degree);
+  }
+  double expected = 0.5 * std::atan2(sin_sum, cos_sum);
+  EXPECT_NEAR(feature_error(three.mean(), FeatureVector::Unit(kAlpha) * expected)[kAlpha], 0, 1e-12);
+  EXPECT_GT(three.mean()[kAlpha], 80 * degree);  // within (-pi/2, pi/2], near +90 here
+}
+
+TEST(FeatureMean, OneSampleIsItsOwnMeanExactly) {
+  FeatureVector s;
+  s << 0.001, -0.002, 1.2345678901234567, 0.03, -0.57, 14.1;
+  FeatureMean mean;
+  mean.add(s);
+  EXPECT_EQ(mean.mean(), s);
+  EXPECT_EQ(FeatureMean().mean(), FeatureVector::Zero());
+}
+
 }  // namespace
 }  // namespace usvs::servo

@@ -104,6 +104,27 @@ TEST(PolarContour, RaysHitTheEllipseAtItsPolarRadius) {
   }
 }
 
+TEST(PolarContour, RaysFromAGivenOriginHitTheCircleWhereTheLineDoes) {
+  // A circle of radius R about c, rays from an origin o inside it: the crossing on ray u is at
+  // o + t u with t = -(d.u) + sqrt((d.u)^2 - |d|^2 + R^2), d = o - c.
+  const Eigen::Vector2d c(0.004, 0.06), o(0.009, 0.057);
+  const double R = 0.015;
+  const PolarContour p = sample_polar({ellipse(R, R, c)}, PolarRays(180), o);
+  EXPECT_EQ(p.valid_count(), 180);
+  EXPECT_EQ(p.centre, o);
+  const Eigen::Vector2d d = o - c;
+  for (int k = 0; k < 180; k += 5) {
+    const double g = 2 * std::numbers::pi * k / 180;
+    const Eigen::Vector2d u(std::cos(g), std::sin(g));
+    const double t = -d.dot(u) + std::sqrt(d.dot(u) * d.dot(u) - d.squaredNorm() + R * R);
+    EXPECT_LT((p.samples[k].point - (o + t * u)).norm(), 1e-6) << k;  // the polygon's chord error
+  }
+  // From the centre of gravity, the default: the same as passing it.
+  const PolarContour q = sample_polar({ellipse(R, R, c)}, PolarRays(180));
+  const PolarContour r = sample_polar({ellipse(R, R, c)}, PolarRays(180), q.centre);
+  for (int k = 0; k < 180; ++k) EXPECT_EQ(q.samples[k].point, r.samples[k].point);
+}
+
 TEST(PolarContour, NonStarShapedSectionIsFlaggedAndKeepsTheOutermostCrossing) {
   // A C-shaped (notched) polygon around its centroid: some rays cross it three times.
   Contour c;

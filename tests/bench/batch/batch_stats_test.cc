@@ -55,6 +55,8 @@ TEST(BatchStats, SummaryCountsOutcomesApartAndPairsMethods) {
     const JobKey k = suite.job_key(job);
     r.job = job, r.trial = k.trial, r.method = suite.methods[k.method].name, r.level = k.level;
     r.converged = converged, r.pose_recovered = recovered, r.status = status, r.reason = reason;
+    r.pose_observable = true;
+    r.outcome = recovered ? "recovered" : converged ? "ambiguous" : status;
     r.iterations = iterations, r.position_error_mm = position, r.wall_time_s = 0.5;
     rows.push_back(r);
   };
@@ -97,6 +99,52 @@ TEST(BatchStats, SummaryCountsOutcomesApartAndPairsMethods) {
   const nlohmann::json t = summarize(suite, rows, suite.job_count());
   EXPECT_NE(s, t);
   EXPECT_EQ(without_timing(s), without_timing(t));
+}
+
+// A scene whose L(s*) has rank < 6 succeeds on the image: its converged trials count once, as
+// unobservable, and the configuration says its success rate measures image convergence.
+TEST(BatchStats, UnobservableTrialsCountOnceAsImageConvergence) {
+  const Suite suite = tiny_suite();
+  std::vector<TrialRow> rows;
+  auto add = [&](long job, const std::string& outcome, bool observable) {
+    TrialRow r;
+    const JobKey k = suite.job_key(job);
+    r.job = job, r.trial = k.trial, r.method = suite.methods[k.method].name, r.level = k.level;
+    r.converged = outcome == "recovered" || outcome == "unobservable" || outcome == "ambiguous";
+    r.pose_recovered = outcome == "recovered";
+    r.status = r.converged ? "converged" : outcome;
+    r.outcome = outcome, r.pose_observable = observable;
+    r.observable_position_error_mm = r.converged ? 0.1 : 5;
+    r.position_error_mm = 3;  // far off: the free direction
+    rows.push_back(r);
+  };
+  const long C = suite.configuration_count();
+  add(0, "unobservable", false);
+  add(C, "unobservable", false);
+  add(2 * C, "max_iterations", false);
+  // Configuration 4: one observable and one unobservable trial (random targets could do that).
+  add(4, "recovered", true);
+  add(C + 4, "unobservable", false);
+  const nlohmann::json s = summarize(suite, rows, suite.job_count());
+  const nlohmann::json& c0 = s["configurations"][0];
+  EXPECT_EQ(c0["unobservable"], 2);
+  EXPECT_EQ(c0["recovered"], 0);
+  EXPECT_EQ(c0["ambiguous"], 0);
+  EXPECT_EQ(c0["failed"], 1);
+  EXPECT_EQ(c0["success_measure"], "image_converged");
+  EXPECT_DOUBLE_EQ(c0["success_rate"].get<double>(), 2.0 / 3.0);
+  EXPECT_EQ(c0["failures_by_status"]["max_iterations"], 1);
+  EXPECT_DOUBLE_EQ(c0["observable_position_error_mm"]["median"].get<double>(), 0.1);
+  EXPECT_DOUBLE_EQ(c0["position_error_mm"]["median"].get<double>(), 3);
+  const nlohmann::json& c4 = s["configurations"][4];
+  EXPECT_EQ(c4["success_measure"], "mixed");
+  EXPECT_DOUBLE_EQ(c4["success_rate"].get<double>(), 1.0);
+  EXPECT_EQ(s["configurations"][1]["success_measure"], "pose_recovered");  // no trials: the default
+  // No trial counted twice: the classes add up to the trials.
+  const nlohmann::json& total = s["totals"];
+  EXPECT_EQ(total["recovered"].get<long>() + total["unobservable"].get<long>() + total["ambiguous"].get<long>() +
+                total["failed"].get<long>(),
+            total["trials"].get<long>());
 }
 
 }  // namespace

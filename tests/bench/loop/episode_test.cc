@@ -79,10 +79,53 @@ TEST(Episode, AsymmetricRecoversThePoseWithArmDynamics) {
 }
 
 TEST(Episode, FiveFeaturesConvergeWithoutRecoveringThePose) {
-  // The cylinder's image does not change along its axis: the features converge, the pose does not.
+  // The cylinder's image does not change along its axis: the features converge, the pose does not,
+  // and the episode says so: L(s*) has rank 5, the outcome is "unobservable", and the error the
+  // features can see (all but the translation along the axis, a straight line in the log map) is
+  // far below the full error.
   const EpisodeResult r = run_scene("cylinder");
   ASSERT_TRUE(r.converged);
   EXPECT_FALSE(r.pose_recovered);
+  EXPECT_EQ(r.interaction_rank_at_target, 5);
+  EXPECT_FALSE(r.pose_observable);
+  EXPECT_EQ(r.outcome, Outcome::unobservable);
+  EXPECT_GT(r.position_error_mm, 1.0);
+  EXPECT_LT(r.observable_position_error_mm, 0.05 * r.position_error_mm);
+}
+
+TEST(Episode, RankAtTheTargetFollowsTheFeaturesAndTheObject) {
+  // Scenario A: five features on the ellipsoid; D: three on the sphere; C: all six on the
+  // asymmetric object, whose pose is then observable and recovered.
+  const EpisodeResult a = run_scene("ellipsoid");
+  EXPECT_EQ(a.interaction_rank_at_target, 5);
+  EXPECT_EQ(a.outcome, Outcome::unobservable);
+  const EpisodeResult d = run_scene("sphere", {"stop.max_iterations=5"});
+  EXPECT_EQ(d.interaction_rank_at_target, 3);
+  EXPECT_FALSE(d.pose_observable);
+  EXPECT_EQ(d.outcome, Outcome::failed);  // stopped at 5 iterations: not converged
+  const EpisodeResult c = run_scene("asymmetric");
+  EXPECT_EQ(c.interaction_rank_at_target, 6);
+  EXPECT_EQ(c.outcome, Outcome::recovered);
+  // Observable: the projection is the whole twist, so the errors agree to first order.
+  EXPECT_NEAR(c.observable_position_error_mm, c.position_error_mm, 0.1 * c.position_error_mm + 1e-6);
+}
+
+TEST(Episode, AFailureAtTheTargetIsNeverARecoveredPose) {
+  // A field of view narrower than the section: out of view at the target, before s* is learnt,
+  // with the probe still exactly there (pose error 0). Not "pose recovered"; no s* to report.
+  const SceneConfig config = load_scene("asymmetric", {"probe.width=0.01"});
+  const EpisodeResult r = run_episode(SceneModel(config));
+  EXPECT_EQ(r.status, EpisodeStatus::out_of_view);
+  EXPECT_LT(r.position_error_mm, 1e-6);
+  EXPECT_FALSE(r.pose_recovered);
+  EXPECT_FALSE(r.target_captured);
+  EXPECT_EQ(r.outcome, Outcome::failed);
+  EXPECT_EQ(outcome_label(r), "out_of_view");
+  const nlohmann::json summary = summary_json(r, config);
+  EXPECT_FALSE(summary["pose_recovered"].get<bool>());
+  EXPECT_TRUE(summary["s_desired"].is_null());
+  EXPECT_NE(outcome_line(r).find("failed"), std::string::npos);
+  EXPECT_EQ(outcome_line(r).find("recovered"), std::string::npos);
 }
 
 TEST(Episode, AchievedTwistFollowsTheCommand) {
@@ -234,6 +277,9 @@ TEST_P(EpisodeFailure, EndsWithItsStatusAndTheProbeAtRest) {
   EXPECT_EQ(status_name(r.status), std::string(status_name(c.expected))) << r.reason;
   EXPECT_FALSE(r.reason.empty());
   EXPECT_FALSE(r.converged);
+  EXPECT_FALSE(r.pose_recovered);
+  EXPECT_EQ(r.outcome, Outcome::failed);
+  EXPECT_EQ(outcome_label(r), status_name(c.expected));
 }
 
 INSTANTIATE_TEST_SUITE_P(
