@@ -104,8 +104,9 @@ endif()
 
 usvs_add_layer(usvs_loop bench/loop)
 target_link_libraries(usvs_loop PUBLIC usvs_imaging usvs_arm nlohmann_json::nlohmann_json)
-# Bundled scenes, meshes and suites are found in the source tree.
-target_compile_definitions(usvs_loop PUBLIC USVS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# Bundled scenes, meshes and suites are found in the source tree (bench/loop/bundled_data.cc).
+set_source_files_properties(${PROJECT_SOURCE_DIR}/bench/loop/bundled_data.cc PROPERTIES
+                            COMPILE_DEFINITIONS USVS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 usvs_add_layer(usvs_batch bench/batch)
 target_link_libraries(usvs_batch PUBLIC usvs_loop Threads::Threads)
@@ -118,6 +119,7 @@ target_link_libraries(usvs_cli PUBLIC usvs_loop)
 
 add_executable(usvs ${PROJECT_SOURCE_DIR}/bench/cli/usvs_main.cc)
 target_link_libraries(usvs PRIVATE usvs_cli usvs_batch usvs_video usvs_render CLI11::CLI11)
+target_compile_definitions(usvs PRIVATE USVS_VERSION="${PROJECT_VERSION}")
 
 if(USVS_BUILD_TESTS)
   enable_testing()
@@ -155,6 +157,11 @@ if(USVS_BUILD_TESTS)
       # Third-party leaks (assimp's OBJ importer, OSMesa's driver state) are suppressed by
       # tests/sanitizer/lsan.supp; every usvs leak still fails the test.
       set(test_environment "LSAN_OPTIONS=suppressions=${PROJECT_SOURCE_DIR}/tests/sanitizer/lsan.supp:print_suppressions=0")
+    endif()
+    if(role STREQUAL "cli")
+      # usvs_main_test runs the usvs program itself.
+      add_dependencies(cli_tests usvs)
+      target_compile_definitions(cli_tests PRIVATE USVS_VERSION_TEXT="${PROJECT_VERSION}")
     endif()
     gtest_discover_tests(${role}_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${folder}"
                          ENVIRONMENT "${test_environment}")

@@ -4,17 +4,30 @@
 Usage: scripts/plot_bench.py DIR [--out OUTDIR] [--pdf]
 
 Reads DIR/results.csv and DIR/summary.json (written by `usvs bench` or `usvs merge`) and writes
-into OUTDIR (default DIR):
-  domain.png    the convergence domain: per scene, the success rate (pose recovered) against the
-                initial offset for each method, with Wilson 95 % intervals; the "ambiguous" rate
-                (converged in the image, pose not recovered) dashed. With a single start level the
+into OUTDIR (default DIR). Each trial has one outcome (the `outcome` column):
+  recovered     converged in the image, L(s*) of rank 6, the final pose within tolerance;
+  unobservable  converged in the image, but L(s*) has rank < 6 (e.g. 5 or 3 features, a symmetric
+                object): the features cannot fix the pose by design, whatever its error;
+  ambiguous     converged in the image, full rank, the pose outside tolerance;
+  else the failure status (max_iterations, target_lost, out_of_view, ...).
+A trial succeeds when it is recovered or unobservable, as in summary.json's success_rate: the pose
+where the features can fix it, the image where they cannot. Files from before the outcome column
+still plot (recovered if pose_recovered, ambiguous if converged, else the status).
+  domain.png    the convergence domain: per scene, the success rate against the initial offset for
+                each method, with Wilson 95 % intervals; curves whose trials are all unobservable
+                say "(image converged: pose unobservable)" and have hollow markers, so they do not
+                read as pose recovery. The ambiguous rate is dashed. With a single start level the
                 trials are binned by their actual initial offset instead.
-  outcomes.png  per configuration, the share of trials recovered, ambiguous, and failed by status.
+  outcomes.png  per configuration, the share of trials recovered, converged with the pose
+                unobservable, ambiguous, and failed by status.
   errors.png    distributions (empirical CDFs) of the final position and rotation errors and of
-                the iterations to converge, per method (and scene when there are several).
+                the iterations to converge, per method (and scene when there are several). For
+                unobservable trials the error is its observable part (the pose error projected onto
+                the row space of L(s*): observable_position_error_mm, observable_rotation_error_deg)
+                when the file has it, and the legend says "observable".
   sweep.png     (suites with sweeps) the success rate against each swept value per method, pooled
                 over the other sweep keys and the start levels, with Wilson intervals; below it
-                the median final position error.
+                the median final position error (observable part for unobservable trials).
 --pdf also writes PDFs. Errors in the input print one line on stderr and exit with code 2.
 Needs only Debian's python3-matplotlib and python3-numpy.
 """
@@ -30,16 +43,25 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib.lines import Line2D  # noqa: E402
 import numpy as np  # noqa: E402
 
 Z95 = 1.959963984540054
 COLORS = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2", "#17becf"]
 STATUS_COLORS = {
-    "recovered": "#2ca02c", "ambiguous": "#f2c14e", "max_iterations": "#8c8c8c", "target_lost": "#d62728",
-    "out_of_view": "#ff7f0e", "section_split": "#9467bd", "undefined_feature": "#e377c2",
-    "singular_interaction": "#7f7f7f", "diverged": "#8c564b", "joint_limit": "#1f77b4", "unstable": "#17becf",
+    "recovered": "#2ca02c", "unobservable": "#4f8fd6", "ambiguous": "#f2c14e", "max_iterations": "#8c8c8c",
+    "target_lost": "#d62728", "out_of_view": "#ff7f0e", "section_split": "#9467bd", "undefined_feature": "#e377c2",
+    "singular_interaction": "#7f7f7f", "diverged": "#8c564b", "joint_limit": "#637939", "unstable": "#17becf",
     "unreachable": "#bcbd22", "error": "#000000",
 }
+OUTCOME_LABELS = {  # legend text of outcomes.png
+    "recovered": "recovered (pose within tolerance)",
+    "unobservable": "converged, pose unobservable",
+    "ambiguous": "ambiguous (converged, pose off)",
+}
+# What a success means for a set of trials, as summary.json's success_measure: a suffix for labels.
+MEASURE_NOTE = {"pose_recovered": "", "image_converged": " (image converged: pose unobservable)",
+                "mixed": " (mixed: pose recovered / image converged)"}
 
 
 def fail(message):
@@ -74,10 +96,16 @@ def load(directory):
         need = ["job", "trial", "scene", "method", "level", "converged", "pose_recovered", "status",
                 "iterations", "position_error_mm", "rotation_error_deg", "start_translation_mm",
                 "start_rotation_deg"]
-        missing = [c for c in need if c not in (reader.fieldnames or [])]
+        columns = reader.fieldnames or []
+        missing = [c for c in need if c not in columns]
         if missing:
             fail("%s: missing columns %s" % (csv_path, ", ".join(missing)))
+        # Optional (newer files): outcome, pose_observable and the observable part of the pose error.
+        has_observable = "pose_observable" in columns
+        observable_keys = [k for k in ("observable_position_error_mm", "observable_rotation_error_deg")
+                           if k in columns]
         for n, r in enumerate(reader, start=2):
+            # The seed (a 64-bit unsigned integer) stays text: it is never needed as a number.
             try:
                 r["level"] = int(r["level"])
                 r["trial"] = int(r["trial"])
@@ -86,8 +114,13 @@ def load(directory):
                 r["pose_recovered"] = r["pose_recovered"] == "1"
                 for k in ("position_error_mm", "rotation_error_deg", "start_translation_mm", "start_rotation_deg"):
                     r[k] = float(r[k])
+                for k in observable_keys:
+                    r[k] = float(r[k]) if r[k] not in (None, "") else None
             except (ValueError, TypeError) as e:
                 fail("%s: line %d: %s (a partial line? run `usvs bench ... --resume`)" % (csv_path, n, e))
+            r["outcome"] = outcome(r)
+            # Older files: no rank test, every target counts as observable (as they were plotted).
+            r["pose_observable"] = r.get("pose_observable") == "1" if has_observable else True
             rows.append(r)
     if not rows:
         fail("%s: no trials yet" % csv_path)
@@ -101,11 +134,35 @@ def load(directory):
 
 
 def outcome(r):
+    """The trial's outcome: the `outcome` column, or for older files without it, derived as they were
+    plotted (recovered, ambiguous when converged, else the status)."""
+    if r.get("outcome"):
+        return r["outcome"]
     if r["pose_recovered"]:
         return "recovered"
     if r["converged"]:
         return "ambiguous"
     return r["status"]
+
+
+def succeeded(r):
+    """Recovered, or converged where the pose is unobservable (summary.json's success_rate)."""
+    return outcome(r) in ("recovered", "unobservable")
+
+
+def success_measure(rows):
+    """What the success rate of these trials measures, as summary.json's success_measure."""
+    if not any(outcome(r) == "unobservable" for r in rows):
+        return "pose_recovered"
+    return "mixed" if any(r["pose_observable"] for r in rows) else "image_converged"
+
+
+def pose_error(r, key):
+    """The final pose error `key` (position_error_mm or rotation_error_deg) to plot, and whether it
+    is the observable part: for unobservable trials, when the file has it."""
+    if outcome(r) == "unobservable" and r.get("observable_" + key) is not None:
+        return r["observable_" + key], True
+    return r[key], False
 
 
 def ordered(values, order):
@@ -199,6 +256,16 @@ def plot_domain(summary, rows, out, pdf):
     n = len(panels)
     fig, axes = plt.subplots(1, n, figsize=(max(7.5, 5.4 * n), 4.8), squeeze=False, sharey=True)
     any_ambiguous = False
+    any_unobservable = any(outcome(r) == "unobservable" for r in rows)
+    # A curve's legend entry names what its success measures when that is the same in every panel;
+    # else (e.g. a method over observable and unobservable scenes) the panel titles and the hollow
+    # markers say it.
+    measures = {}
+    for scene, srows, *_ in panels:
+        for label in labels:
+            grow = [r for r in srows if label_of(r) == label]
+            if grow:
+                measures.setdefault(label, set()).add(success_measure(grow))
     for ax, (scene, srows, positions, ticklabels, xlabel, point) in zip(axes[0], panels):
         logx = min(positions) > 0 and max(positions) / min(positions) >= 8
         span = (max(positions) - min(positions)) if len(positions) > 1 else 1.0
@@ -215,8 +282,8 @@ def plot_domain(summary, rows, out, pdf):
                 if not sel:
                     continue
                 per_point.add(len(sel))
-                k = sum(r["pose_recovered"] for r in sel)
-                a = sum((not r["pose_recovered"]) and r["converged"] for r in sel)
+                k = sum(succeeded(r) for r in sel)
+                a = sum(outcome(r) == "ambiguous" for r in sel)
                 w = wilson(k, len(sel))
                 # Lines side by side: a small horizontal shift keeps the error bars apart.
                 shift = (g - (len(labels) - 1) / 2) * 0.012 * span
@@ -226,7 +293,10 @@ def plot_domain(summary, rows, out, pdf):
                 hi.append(w[1] - k / len(sel))
                 amb.append(a / len(sel))
             color = COLORS[g % len(COLORS)]
-            ax.errorbar(xs, ps, yerr=[lo, hi], color=color, marker="o", ms=5, lw=1.8, capsize=3, label=label)
+            measure = success_measure(grow)
+            # Hollow markers where the success is the image only: not to be read as pose recovery.
+            ax.errorbar(xs, ps, yerr=[lo, hi], color=color, marker="o", ms=5, lw=1.8, capsize=3,
+                        mfc="white" if measure == "image_converged" else color)
             if any(v > 0 for v in amb):
                 any_ambiguous = True
                 ax.plot(xs, amb, color=color, ls="--", lw=1, marker="x", ms=4, alpha=0.8)
@@ -236,24 +306,38 @@ def plot_domain(summary, rows, out, pdf):
         ax.set_xticks(positions)
         ax.set_xticklabels(ticklabels, fontsize=8)
         ax.minorticks_off()
-        ax.set_xlabel(xlabel + (" (log scale)" if logx else ""))
+        ax.set_xlabel(xlabel + ("\n(log scale)" if logx else ""))
         ax.set_ylim(-0.03, 1.03)
         ax.set_yticks(np.linspace(0, 1, 6))
         ax.set_yticklabels(["%d%%" % (100 * v) for v in np.linspace(0, 1, 6)])
         ax.grid(alpha=0.3)
-        ax.set_title("%s (%s trials per point)" % (scene, "/".join(str(c) for c in sorted(per_point))), fontsize=10)
-    axes[0][0].set_ylabel("pose recovered (Wilson 95 % interval)")
+        note = {"image_converged": "\nsuccess = image converged (pose unobservable)",
+                "mixed": "\nsuccess = pose recovered, or image converged where unobservable"}.get(
+                    success_measure(srows), "")
+        ax.set_title("%s (%s trials per point)%s" % (scene, "/".join(str(c) for c in sorted(per_point)), note),
+                     fontsize=10)
+    axes[0][0].set_ylabel("success (Wilson 95 % interval):\npose recovered, or image converged\nwhere the pose "
+                          "is unobservable" if any_unobservable else "pose recovered (Wilson 95 % interval)")
     handles, names = [], []
-    for ax in axes[0]:
-        for h, nm in zip(*ax.get_legend_handles_labels()):
-            if nm not in names:
-                handles.append(h)
-                names.append(nm)
+    for g, label in enumerate(labels):  # one entry per curve (colour), filled unless image-only everywhere
+        if label in measures:
+            m = measures[label]
+            color = COLORS[g % len(COLORS)]
+            handles.append(Line2D([], [], color=color, marker="o", ms=5, lw=1.8,
+                                  mfc="white" if m == {"image_converged"} else color))
+            names.append(label + (MEASURE_NOTE[next(iter(m))] if len(m) == 1 else ""))
+    if any(len(m) > 1 and "image_converged" in m for m in measures.values()):
+        handles.append(Line2D([], [], color="0.3", marker="o", mfc="white", lw=1.8))
+        names.append("hollow: image converged,\npose unobservable")
     if any_ambiguous:
-        from matplotlib.lines import Line2D
         handles.append(Line2D([], [], color="0.3", ls="--", marker="x", lw=1))
-        names.append("ambiguous: converged,\npose not recovered")
+        # "full rank" where the file tells rank-deficient targets apart (older files do not).
+        names.append("ambiguous: converged,%s\npose not recovered"
+                     % (" full rank," if any(not r["pose_observable"] for r in rows) else ""))
     axes[0][-1].legend(handles, names, fontsize=8, loc="upper left", bbox_to_anchor=(1.02, 1.0), frameon=False)
+    # Room for the legend beside the panels: about 0.065 in per character of its longest line.
+    longest = max((len(line) for nm in names for line in nm.split("\n")), default=0)
+    fig.set_size_inches(max(7.5, 4.4 * n + 1.2 + 0.065 * longest), 4.8)
     fig.suptitle("Convergence domain: suite %s%s" % (
         summary["suite"], "\n(sweep cells pooled: they reuse the same starts, so the intervals are optimistic)"
         if pool else ""), fontsize=11)
@@ -264,7 +348,8 @@ def plot_domain(summary, rows, out, pdf):
 
 def plot_outcomes(summary, rows, out, pdf):
     configurations = summary["configurations"]
-    cats = ["recovered", "ambiguous"] + sorted({outcome(r) for r in rows} - {"recovered", "ambiguous"})
+    first = ["recovered", "unobservable", "ambiguous"]  # then the failures, by status
+    cats = first + sorted({outcome(r) for r in rows} - set(first))
     labels, shares, counts = [], [], []
     for c in configurations:
         if c["trials"] == 0:
@@ -290,7 +375,7 @@ def plot_outcomes(summary, rows, out, pdf):
         if not v.any():
             continue
         ax.barh(y, v, left=left, color=STATUS_COLORS.get(k, COLORS[j % len(COLORS)]), edgecolor="white", lw=0.5,
-                label=k.replace("_", " "))
+                label=OUTCOME_LABELS.get(k, "failed: " + k.replace("_", " ")))
         left += v
     ax.set_yticks(y)
     ax.set_yticklabels(["%s  (n=%d)" % (l, n) for l, n in zip(labels, counts)], fontsize=7.5)
@@ -323,6 +408,7 @@ def plot_errors(summary, rows, out, pdf):
     series = [(s, m) for s in scenes for m in methods if any(r["scene"] == s and r["method"] == m for r in rows)]
     fig, axes = plt.subplots(1, 3, figsize=(14, 4.3))
     styles = ["-", "--", ":", "-."]
+    any_observable_part = False
     for i, (scene, method) in enumerate(series):
         sel = [r for r in rows if r["scene"] == scene and r["method"] == method]
         if len(scenes) > 1 and len(methods) > 1:
@@ -331,12 +417,20 @@ def plot_errors(summary, rows, out, pdf):
             color, ls = COLORS[i % len(COLORS)], "-"
         label = "%s / %s" % (scene, method) if len(scenes) > 1 and len(methods) > 1 else (
             scene if len(scenes) > 1 else method)
-        label += " (n=%d)" % len(sel)
+        # Unobservable trials: the observable part of the error (the rest the features cannot see).
+        position = [pose_error(r, "position_error_mm") for r in sel]
+        rotation = [pose_error(r, "rotation_error_deg") for r in sel]
+        k = sum(o for _, o in position)
+        any_observable_part = any_observable_part or k > 0
+        label += " (n=%d%s)" % (len(sel), "" if k == 0 else ", observable error" if k == len(sel) else
+                                ", observable error for %d unobservable" % k)
         floor = 1e-5
-        ecdf(axes[0], [max(r["position_error_mm"], floor) for r in sel], color, label, ls)
-        ecdf(axes[1], [max(r["rotation_error_deg"], floor) for r in sel], color, label, ls)
+        ecdf(axes[0], [max(e, floor) for e, _ in position], color, label, ls)
+        ecdf(axes[1], [max(e, floor) for e, _ in rotation], color, label, ls)
         ecdf(axes[2], [r["iterations"] for r in sel if r["converged"]], color, label, ls)
     for ax, xlabel in zip(axes[:2], ["final position error (mm)", "final rotation error (deg)"]):
+        if any_observable_part:
+            xlabel += "\n(unobservable trials: the observable part)"
         ax.set_xscale("log")
         ax.axvline(1.0, color="k", lw=0.8, ls=":")
         ax.text(1.0, 0.02, " 1 (default\n success)", fontsize=7, va="bottom")
@@ -367,8 +461,9 @@ def plot_sweeps(summary, rows, out, pdf):
         return False
     methods = ordered({r["method"] for r in rows}, [m["name"] for m in summary["methods"]])
     scenes = ordered({r["scene"] for r in rows}, summary["scenes"])
-    fig, axes = plt.subplots(2, len(sweeps), figsize=(5.2 * len(sweeps) + 0.6, 6.6), squeeze=False,
+    fig, axes = plt.subplots(2, len(sweeps), figsize=(max(7.5, 5.2 * len(sweeps) + 0.6), 6.6), squeeze=False,
                              sharex="col", gridspec_kw={"height_ratios": [3, 2]})
+    any_observable_part = False
     for col, sweep in enumerate(sweeps):
         key = sweep["key"]
         values = [sweep_text(v) for v in sweep["values"]]
@@ -388,16 +483,21 @@ def plot_sweeps(summary, rows, out, pdf):
                     cell = [r for r in sel if r["conf"]["sweep"].get(key) == v]
                     if not cell:
                         continue
-                    k = sum(r["pose_recovered"] for r in cell)
+                    k = sum(succeeded(r) for r in cell)
                     w = wilson(k, len(cell))
                     xs.append(pos)
                     ps.append(k / len(cell))
                     lo.append(k / len(cell) - w[0])
                     hi.append(w[1] - k / len(cell))
-                    med.append(max(float(np.median([r["position_error_mm"] for r in cell])), 1e-5))
+                    errors = [pose_error(r, "position_error_mm") for r in cell]
+                    any_observable_part = any_observable_part or any(o for _, o in errors)
+                    med.append(max(float(np.median([e for e, _ in errors])), 1e-5))
                 label = method if len(scenes) == 1 else "%s / %s" % (scene, method)
+                measure = success_measure(sel)
                 color = COLORS[g % len(COLORS)]
-                top.errorbar(xs, ps, yerr=[lo, hi], color=color, marker="o", ms=5, lw=1.6, capsize=3, label=label)
+                top.errorbar(xs, ps, yerr=[lo, hi], color=color, marker="o", ms=5, lw=1.6, capsize=3,
+                             mfc="white" if measure == "image_converged" else color,
+                             label=label + MEASURE_NOTE[measure])
                 bottom.plot(xs, med, color=color, marker="o", ms=4, lw=1.4)
                 g += 1
         top.set_ylim(-0.03, 1.03)
@@ -415,12 +515,15 @@ def plot_sweeps(summary, rows, out, pdf):
         bottom.set_xticks(positions)
         bottom.set_xticklabels(values, fontsize=8, rotation=30 if max(len(v) for v in values) > 6 else 0)
         bottom.minorticks_off()
-    axes[0][0].set_ylabel("pose recovered\n(Wilson 95 % interval)")
-    axes[1][0].set_ylabel("median final\nposition error (mm)")
+    any_unobservable = any(outcome(r) == "unobservable" for r in rows)
+    axes[0][0].set_ylabel("success (Wilson 95 % interval):\npose recovered, or image\nconverged where unobservable"
+                          if any_unobservable else "pose recovered\n(Wilson 95 % interval)")
+    axes[1][0].set_ylabel("median final\nposition error (mm)" + (
+        "\n(unobservable trials:\nthe observable part)" if any_observable_part else ""))
     axes[0][0].legend(fontsize=8, loc="lower left")
     pooled = len(sweeps) > 1 or len(summary["levels"]) > 1
     fig.suptitle("Sweeps: suite %s%s" % (summary["suite"], "\n(each point pools the other sweep keys and the start "
-                                         "levels; they reuse the same starts, so the intervals are optimistic)"
+                                         "levels;\nthey reuse the same starts, so the intervals are optimistic)"
                                          if pooled else ""), fontsize=11)
     fig.tight_layout()
     save(fig, os.path.join(out, "sweep.png"), pdf)

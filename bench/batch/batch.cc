@@ -21,6 +21,7 @@
 #include <thread>
 
 #include "bench/batch/batch_stats.h"
+#include "bench/loop/bundled_data.h"
 #include "bench/loop/json_fields.h"
 #include "servo/se3.h"
 #include "sim/core/input_error.h"
@@ -47,7 +48,7 @@ std::string scene_path(const std::string& entry, const std::string& suite_direct
     return (fs::path(suite_directory) / p).lexically_normal().string();
   if (pathlike && fs::is_regular_file(p)) return entry;
   if (!pathlike) {
-    const fs::path bundled = fs::path(USVS_SOURCE_DIR) / "scenes" / (entry + ".json");
+    const fs::path bundled = bundled_scene_file(entry);
     if (fs::exists(bundled)) return bundled.string();
   }
   load_scene(entry);  // throws the scene loader's error, naming the known scenes

@@ -8,6 +8,7 @@
 #include <set>
 
 #include "bench/loop/json_fields.h"
+#include "bench/loop/bundled_data.h"
 #include "bench/loop/scene.h"
 #include "sim/core/input_error.h"
 
@@ -18,11 +19,10 @@ namespace {
 constexpr std::uint64_t kGolden = 0x9e3779b97f4a7c15ull;
 constexpr double kRadians = std::numbers::pi / 180.0;
 
-fs::path suites_directory() { return fs::path(USVS_SOURCE_DIR) / "bench" / "suites"; }
 
 [[noreturn]] void bad(const JsonFields& f, const std::string& key, const nlohmann::json& value,
                       const std::string& expected) {
-  throw InputError(f.file(), f.field(key), value.dump(), expected);
+  throw InputError(f.file(), f.field(key), value.is_null() ? "(missing)" : value.dump(), expected);
 }
 
 // A key=value assignment as `usvs run --set` takes it.
@@ -84,6 +84,25 @@ StartLevel parse_level(const JsonFields& f, StartDistribution d, const StartLeve
       break;
   }
   return l;
+}
+
+// A drawn start needs its size: "sphere" without translation_mm or rotation_deg would start every
+// trial at the target and report 100 % success. The keys may stand in the level or, for levels,
+// in the start object as their defaults.
+void require_magnitude(const JsonFields& f, StartDistribution d, const JsonFields* defaults) {
+  std::vector<std::string> keys;
+  switch (d) {
+    case StartDistribution::scene:
+    case StartDistribution::around_scene: return;  // the scene's own start (times scale)
+    case StartDistribution::sphere:
+    case StartDistribution::ball:
+    case StartDistribution::box: keys = {"translation_mm", "rotation_deg"}; break;
+    case StartDistribution::velocity: keys = {"speed_mm_s", "angular_speed_deg_s"}; break;
+  }
+  for (const std::string& k : keys)
+    if (f.has(k) || (defaults && defaults->has(k))) return;
+  bad(f, keys[0], nlohmann::json(), keys[0] + " and/or " + keys[1] + " for distribution " + distribution_name(d) +
+                                        " (without them every trial starts at the target)");
 }
 
 Eigen::Vector3d unit_from(double ua, double ub) {
@@ -259,7 +278,7 @@ nlohmann::json start_fields(StartDistribution d, const StartLevel& l, const Star
   return {{"mode", "offset"}, {"offset", std::vector<double>(offset.data(), offset.data() + 6)}};
 }
 
-std::vector<std::string> bundled_suite_names() { return json_names_in(suites_directory().string()); }
+std::vector<std::string> bundled_suite_names() { return json_names_in(bundled_suites_directory()); }
 
 Suite suite_from_json(const nlohmann::json& root, const std::string& source, const std::string& base_directory) {
   const JsonFields f(root, source);
@@ -281,7 +300,10 @@ Suite suite_from_json(const nlohmann::json& root, const std::string& source, con
       s.scenes.push_back(v[k].get<std::string>());
     }
   } else {
-    s.scenes.push_back(f.text("scene", default_scene_name()));
+    // No silent default: a suite without its scene would run the default scene unasked.
+    if (!f.has("scene")) bad(f, "scene", nlohmann::json(), "a scene name or file (or \"scenes\": [...])");
+    s.scenes.push_back(f.text("scene", ""));
+    if (s.scenes.back().empty()) bad(f, "scene", "", "a scene name or file");
   }
   {
     std::set<std::string> seen;
@@ -310,9 +332,11 @@ Suite suite_from_json(const nlohmann::json& root, const std::string& source, con
       const JsonFields level(v[k], source, start.field("levels[" + std::to_string(k) + "]"));
       s.levels.push_back(parse_level(level, s.distribution, base));
       level.finish();
+      require_magnitude(level, s.distribution, &start);
     }
   }
   start.finish();
+  if (!start.has("levels")) require_magnitude(start, s.distribution, nullptr);
 
   // Methods: {"name": ["key=value", ...], ...} (ordered by name, as JSON objects are) or
   // [{"name": "...", "overrides": [...]}, ...] (in the order given).
@@ -370,7 +394,7 @@ Suite suite_from_json(const nlohmann::json& root, const std::string& source, con
 }
 
 Suite load_suite(const std::string& name_or_file, int trials_override) {
-  const std::string path = resolve_named_file(name_or_file, suites_directory().string(), "suite");
+  const std::string path = resolve_named_file(name_or_file, bundled_suites_directory(), "suite");
   nlohmann::json root = read_json_file(path);
   if (trials_override > 0 && root.is_object()) root["trials"] = trials_override;
   return suite_from_json(root, path, fs::path(path).parent_path().string());

@@ -8,6 +8,9 @@
 #include <iostream>
 
 #include "bench/batch/batch_command.h"
+#include "bench/batch/suite.h"
+#include "bench/loop/bundled_data.h"
+#include "bench/loop/json_fields.h"
 #include "bench/loop/episode.h"
 #include "bench/loop/episode_log.h"
 #include "bench/video/episode_video.h"
@@ -121,9 +124,33 @@ int target_search_command(const std::string& scene, const std::vector<std::strin
   return found.empty() ? 3 : 0;
 }
 
+// usvs list: the bundled scenes, suites and meshes, one line each.
+int list_command() {
+  auto description = [](const std::string& path) {
+    try {
+      const nlohmann::json j = bench::read_json_file(path);
+      return j.is_object() ? j.value("description", std::string()) : std::string();
+    } catch (const InputError&) {
+      return std::string("(unreadable)");
+    }
+  };
+  std::printf("scenes (usvs run NAME; default %s):\n", bench::default_scene_name().c_str());
+  for (const std::string& name : bench::bundled_scene_names())
+    std::printf("  %-24s %s\n", name.c_str(), description(bench::bundled_scene_file(name)).c_str());
+  std::printf("suites (usvs bench NAME):\n");
+  for (const std::string& name : bench::bundled_suite_names())
+    std::printf("  %-24s %s\n", name.c_str(), description(bench::bundled_suite_file(name)).c_str());
+  std::printf("meshes (usvs mesh NAME, or --mesh FILE):\n");
+  for (const std::string& name : sim::bundled_shape_names())
+    std::printf("  %-24s %s\n", name.c_str(), bench::bundled_mesh_file(name + ".stl").c_str());
+  return 0;
+}
+
 int main(int argc, char** argv) {
   CLI::App app{"usvs: 2-D ultrasound probe visual servoing with image moments (Mebarki, Krupa, Chaumette 2010)"};
   app.require_subcommand(1);
+  app.set_version_flag("--version", std::string("usvs ") + USVS_VERSION);
+  app.add_subcommand("list", "List the bundled scenes, suites and meshes");
 
   std::string mesh_path, pose_text, png_path;
   double scale = 1.0;
@@ -141,15 +168,15 @@ int main(int argc, char** argv) {
   std::string mesh_out = "meshes", mesh_format = "stl";
   auto* mesh = app.add_subcommand("mesh", "Generate the bundled meshes (ellipsoid, cylinder, sphere, kidney)");
   mesh->add_option("names", shapes, "Shapes to generate (default: all)");
-  mesh->add_option("--out", mesh_out, "Output directory");
-  mesh->add_option("--format", mesh_format, "stl, obj or ply")->check(CLI::IsMember({"stl", "obj", "ply"}));
+  mesh->add_option("--out", mesh_out, "Output directory")->capture_default_str();
+  mesh->add_option("--format", mesh_format, "stl, obj or ply")->check(CLI::IsMember({"stl", "obj", "ply"}))->capture_default_str();
 
   std::string scene, out_dir, run_mesh;
   std::uint64_t seed = 0;
   double run_scale = 1.0;
   std::vector<std::string> overrides;
   auto* run = app.add_subcommand("run", "Run one servoing episode of a scene; write DIR/trace.csv and DIR/summary.json");
-  run->add_option("scene", scene, "Scene name (scenes/NAME.json) or file; default: the default scene");
+  run->add_option("scene", scene, "Scene name (scenes/NAME.json) or file; default: " + bench::default_scene_name());
   run->add_option("--out", out_dir, "Output directory (default out/SCENE)");
   run->add_option("--seed", seed, "Seed of every random draw of the episode");
   run->add_option("--mesh", run_mesh, "Replace the scene's object mesh");
@@ -172,8 +199,9 @@ int main(int argc, char** argv) {
   bench::BenchArguments bench_args;
   auto* bench_cmd = app.add_subcommand("bench", "Run a suite of random trials (bench/suites/NAME.json); write DIR/results.csv and DIR/summary.json");
   bench_cmd->add_option("suite", bench_args.suite, "Suite name (bench/suites/NAME.json) or file")->required();
-  bench_cmd->add_option("--trials", bench_args.trials, "Trials per configuration (replaces the suite's)");
-  bench_cmd->add_option("--jobs,-j", bench_args.jobs, "Worker threads (default: all cores)");
+  bench_cmd->add_option("--trials", bench_args.trials, "Trials per configuration (replaces the suite's)")
+      ->check(CLI::Range(1, 10000000));
+  bench_cmd->add_option("--jobs,-j", bench_args.jobs, "Worker threads (default: all cores)")->check(CLI::Range(1, 4096));
   bench_cmd->add_option("--shard", bench_args.shard, "Run shard K of N (K/N, contiguous blocks of the job list)");
   bench_cmd->add_option("--out", bench_args.out, "Output directory (default out/bench/SUITE)");
   bench_cmd->add_flag("--resume", bench_args.resume, "Continue DIR/results.csv, skipping finished trials");
@@ -196,8 +224,21 @@ int main(int argc, char** argv) {
   search->add_option("--top", search_top, "Candidates to print")->check(CLI::Range(0, 1000000));
   search->add_option("--set", search_overrides, "Override a scene field: key=value");
 
-  CLI11_PARSE(app, argc, argv);
   try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    // Every bad command line is an input error: one line and exit 2, like a bad scene.
+    std::fprintf(stderr, "usvs: command line: %s (usvs --help, usvs COMMAND --help)\n", e.what());
+    return 2;
+  }
+  try {
+    if (app.got_subcommand("list")) return list_command();
     if (*slice) return slice_command(mesh_path, scale, pose_text, png_path, probe);
     if (*mesh) return mesh_command(shapes, mesh_out, mesh_format);
     if (*run) return run_command(scene, out_dir, seed, run_mesh, run_scale, overrides, run_video, video_options(video_size, fps));

@@ -11,6 +11,32 @@
 namespace usvs::bench {
 namespace {
 
+// Levenshtein distance, for "did you mean" on a misspelt key.
+size_t edit_distance(const std::string& a, const std::string& b) {
+  std::vector<size_t> row(b.size() + 1);
+  for (size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (size_t i = 1; i <= a.size(); ++i) {
+    size_t diagonal = row[0];
+    row[0] = i;
+    for (size_t j = 1; j <= b.size(); ++j) {
+      const size_t above = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      diagonal = above;
+    }
+  }
+  return row[b.size()];
+}
+
+// Line and column (from 1) of byte offset `byte` (nlohmann counts from 1 past the error) in text.
+std::string line_and_column(const std::string& text, size_t byte) {
+  size_t line = 1, column = 1;
+  for (size_t k = 0; k + 1 < byte && k < text.size(); ++k) {
+    if (text[k] == '\n') ++line, column = 1;
+    else ++column;
+  }
+  return "line " + std::to_string(line) + ", column " + std::to_string(column);
+}
+
 std::string range_text(double low, double high, bool low_open) {
   std::ostringstream out;
   out << "a number in " << (low_open ? "(" : "[") << low << ", " << high << "]";
@@ -107,9 +133,16 @@ void JsonFields::finish() const {
   if (!object_.is_object()) return;
   for (const auto& [key, value] : object_.items()) {
     if (read_.count(key)) continue;
-    std::string known;
-    for (const auto& k : read_) known += (known.empty() ? "" : ", ") + k;
-    throw InputError(file_, field(key), "(unknown key)", "one of the known keys: " + known);
+    std::string known, nearest;
+    size_t nearest_distance = 3;  // suggest only a key within two edits
+    for (const auto& k : read_) {
+      known += (known.empty() ? "" : ", ") + k;
+      const size_t d = edit_distance(key, k);
+      if (d < nearest_distance) nearest_distance = d, nearest = k;
+    }
+    throw InputError(file_, field(key), "(unknown key)",
+                     "one of the known keys: " + known +
+                         (nearest.empty() ? "" : " (did you mean " + field(nearest) + "?)"));
   }
 }
 
@@ -121,7 +154,8 @@ nlohmann::json read_json_file(const std::string& path) {
   try {
     return nlohmann::json::parse(text.str(), nullptr, /*allow_exceptions=*/true, /*ignore_comments=*/true);
   } catch (const nlohmann::json::parse_error& e) {
-    throw InputError(path, "json", "syntax error at byte " + std::to_string(e.byte), "valid JSON (comments allowed)");
+    throw InputError(path, "json", "syntax error at " + line_and_column(text.str(), e.byte),
+                     "valid JSON (comments allowed)");
   }
 }
 

@@ -2,6 +2,7 @@
 
 #include <filesystem>
 
+#include "bench/loop/bundled_data.h"
 #include "bench/loop/json_fields.h"
 #include "bench/loop/pose_text.h"
 #include "servo/se3.h"
@@ -18,6 +19,22 @@ std::string resolve(const std::string& path, const std::string& base) {
   return (p.is_absolute() ? p : fs::path(base) / p).lexically_normal().string();
 }
 
+// A data file a scene names (its mesh, its arm): as written when absolute; else relative to the
+// scene file; else, when that does not exist, the bundled file of the same name (meshes/FILE,
+// scenes/FILE), so that a scene copied out of the tree still finds kidney.stl and arm.xml. Errors
+// name the scene file, the field and the path as written.
+std::string resolve_data_file(const std::string& source, const std::string& field, const std::string& written,
+                              const std::string& base, const std::string& bundled_directory, const char* kind) {
+  if (written.empty()) throw InputError(source, field, "\"\"", std::string("a ") + kind + " file path");
+  const std::string beside = resolve(written, base);
+  if (fs::is_regular_file(beside)) return beside;
+  const fs::path bundled = fs::path(bundled_directory) / fs::path(written).filename();
+  if (!fs::path(written).is_absolute() && fs::is_regular_file(bundled)) return bundled.lexically_normal().string();
+  throw InputError(source, field, "\"" + written + "\"",
+                   std::string("an existing ") + kind + " file (not found at " + beside +
+                       (fs::path(written).is_absolute() ? "" : " nor among the bundled files in " + bundled_directory) + ")");
+}
+
 Eigen::Isometry3d pose_field(const JsonFields& f, const std::string& key, const std::vector<double>& fallback) {
   const std::vector<double> v = f.numbers(key, fallback, 6);
   return servo::pose_from_vector(Eigen::Map<const servo::Vector6d>(v.data()));
@@ -28,11 +45,9 @@ std::vector<double> as_vector(const Eigen::Isometry3d& X) {
   return {v.data(), v.data() + 6};
 }
 
-fs::path scenes_directory() { return fs::path(USVS_SOURCE_DIR) / "scenes"; }
-
 }  // namespace
 
-std::vector<std::string> bundled_scene_names() { return json_names_in(scenes_directory().string()); }
+std::vector<std::string> bundled_scene_names() { return json_names_in(bundled_scenes_directory()); }
 
 std::string default_scene_name() { return "asymmetric-model-free"; }
 
@@ -49,13 +64,12 @@ SceneConfig scene_from_json(const nlohmann::json& root, const std::string& sourc
   if (!original.empty()) c.source = original;
 
   const JsonFields object = f.object("object");
-  c.mesh_path = resolve(object.text("mesh", ""), base);
-  if (c.mesh_path.empty()) throw InputError(source, "object.mesh", "", "a mesh file path");
+  c.mesh_path = resolve_data_file(source, "object.mesh", object.text("mesh", ""), base, bundled_meshes_directory(), "mesh");
   c.mesh_scale = object.number("mesh_scale", 1.0, 0, 1e6, /*low_open=*/true);
   object.finish();
 
   const JsonFields arm = f.object("arm");
-  c.mjcf_path = resolve(arm.text("mjcf", "arm.xml"), base);
+  c.mjcf_path = resolve_data_file(source, "arm.mjcf", arm.text("mjcf", "arm.xml"), base, bundled_scenes_directory(), "MJCF");
   c.arm.kinematic = arm.choice("mode", "dynamic", {"dynamic", "kinematic"}) == "kinematic";
   c.arm.physics_dt = 1.0 / arm.number("physics_rate_hz", 500, 50, 20000);
   c.arm.dls_damping = arm.number("dls_damping", c.arm.dls_damping, 0, 1);
@@ -156,10 +170,21 @@ SceneConfig scene_from_json(const nlohmann::json& root, const std::string& sourc
 }
 
 SceneConfig load_scene(const std::string& name_or_file, const std::vector<std::string>& overrides) {
-  const std::string path = resolve_named_file(name_or_file, scenes_directory().string(), "scene");
+  const std::string path = resolve_named_file(name_or_file, bundled_scenes_directory(), "scene");
   nlohmann::json root = read_json_file(path);
-  for (const auto& o : overrides) apply_override(root, o, path);
-  return scene_from_json(root, path, fs::path(path).parent_path().string());
+  for (const auto& o : overrides) apply_override(root, o, "command line");
+  try {
+    return scene_from_json(root, path, fs::path(path).parent_path().string());
+  } catch (const InputError& e) {
+    // A field that an override set (or created) is the command line's fault, not the file's.
+    for (auto o = overrides.rbegin(); o != overrides.rend(); ++o) {
+      const std::string key = o->substr(0, o->find('='));
+      const std::string& field = e.field();
+      if (field == key || field.rfind(key + ".", 0) == 0 || field.rfind(key + "[", 0) == 0)
+        throw InputError("command line", "--set " + field, e.value(), e.expected());
+    }
+    throw;
+  }
 }
 
 nlohmann::json SceneConfig::to_json() const {

@@ -151,10 +151,12 @@ TEST(Batch, FailingTrialsAreRecordedWithTheirReasonAndTheSuiteGoesOn) {
   EXPECT_EQ(s["configurations"][2]["failed"], 3);
   EXPECT_EQ(s["configurations"][2]["level_label"], "60 mm, 0 deg");
 
-  // An exception inside a trial (here: a mesh that cannot be loaded) is a status too.
+  // An exception inside a trial (here: a mesh file that exists but cannot be loaded) is a status
+  // too. (A mesh that does not exist is refused before any trial runs, with the scene's field.)
+  const std::string garbage = write_file(scratch("garbage") / "no-such-mesh.stl", "solid x\nthis is not an STL\n");
   std::string text = kTinySuite;
   text.replace(text.find("{ \"name\": \"desired\""), 0,
-               "{ \"name\": \"broken\", \"overrides\": [\"object.mesh=\\\"no-such-mesh.stl\\\"\"] }, ");
+               "{ \"name\": \"broken\", \"overrides\": [\"object.mesh=\\\"" + garbage + "\\\"\"] }, ");
   const Suite broken = tiny_suite(text);
   const fs::path dir = scratch("broken");
   BatchOptions options = quiet(dir);

@@ -15,7 +15,12 @@ namespace {
 
 using test::input_error_of;
 
-Suite parse(const std::string& text) { return suite_from_json(nlohmann::json::parse(text), "s.json", "."); }
+// A suite from JSON text, its scene "asymmetric" unless the text names one.
+Suite parse(const std::string& text) {
+  nlohmann::json root = nlohmann::json::parse(text);
+  if (root.is_object() && !root.contains("scene") && !root.contains("scenes")) root["scene"] = "asymmetric";
+  return suite_from_json(root, "s.json", ".");
+}
 
 TEST(Suite, BundledSuitesParse) {
   const std::vector<std::string> names = bundled_suite_names();
@@ -78,6 +83,25 @@ TEST(Suite, ValidationErrorsNameTheField) {
   EXPECT_NE(input_error_of([] { load_suite("no-such-suite"); }).find("one of: "), std::string::npos);
   EXPECT_EQ(input_error_of([] { parse(R"({"methods": {"a": []}, "sweeps": [{"key": "servo.gain", "values": [1]}]})"); }),
             "no error");
+}
+
+TEST(Suite, ASuiteMustSayWhatItRunsAndHowFarItStarts) {
+  // No scene: refused rather than silently running the default scene.
+  EXPECT_EQ(input_error_of([] { suite_from_json(nlohmann::json::parse(R"({"trials": 3})"), "s.json", "."); }),
+            "s.json: scene = (missing): expected a scene name or file (or \"scenes\": [...])");
+  // A drawn start without its size would start every trial at the target (100 % success).
+  EXPECT_EQ(input_error_of([] { parse(R"({"start": {"distribution": "sphere"}})"); }),
+            "s.json: start.translation_mm = (missing): expected translation_mm and/or rotation_deg for distribution "
+            "sphere (without them every trial starts at the target)");
+  EXPECT_NE(input_error_of([] { parse(R"({"start": {"distribution": "velocity", "levels": [{"iterations": 5}]}})"); })
+                .find("start.levels[0].speed_mm_s = (missing)"),
+            std::string::npos);
+  // Sizes given in the level or as the start's defaults are enough.
+  EXPECT_EQ(input_error_of([] { parse(R"({"start": {"distribution": "ball", "rotation_deg": 2}})"); }), "no error");
+  EXPECT_EQ(input_error_of([] { parse(R"({"start": {"distribution": "sphere", "translation_mm": 1,
+                                                    "levels": [{"rotation_deg": 1}, {"rotation_deg": 2}]}})"); }),
+            "no error");
+  EXPECT_EQ(input_error_of([] { parse(R"({"start": {"distribution": "around_scene"}})"); }), "no error");
 }
 
 TEST(Suite, TrialSeedsFollowTheDocumentedFormula) {

@@ -187,7 +187,7 @@ TEST_F(HostileInput, UnknownNestedKeyIsNamedWithItsPath) {
   const std::string message = patched_error({{"servo", {{"gian", 0.5}}}});
   EXPECT_NE(message.find("scene.json: servo.gian = (unknown key): expected one of the known keys: "),
             std::string::npos) << message;
-  EXPECT_NE(message.find("gain"), std::string::npos) << message;
+  EXPECT_NE(message.find("(did you mean servo.gain?)"), std::string::npos) << message;
 }
 
 TEST_F(HostileInput, StringForANumberIsNamed) {

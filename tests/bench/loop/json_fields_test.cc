@@ -38,7 +38,9 @@ TEST(JsonFields, FileErrorsAndOverrides) {
   EXPECT_NE(input_error_of([] { read_json_file("/nonexistent/x.json"); }).find("/nonexistent/x.json: file"), std::string::npos);
   const std::string path = ::testing::TempDir() + "/bad.json";
   std::ofstream(path) << "{ // a comment is fine\n \"a\": 1,, }";
-  EXPECT_NE(input_error_of([&] { read_json_file(path); }).find("syntax error at byte"), std::string::npos);
+  // The second comma of line 2: line 2, column 9.
+  EXPECT_NE(input_error_of([&] { read_json_file(path); }).find("syntax error at line 2, column 9"), std::string::npos)
+      << input_error_of([&] { read_json_file(path); });
   nlohmann::json root = nlohmann::json::parse(R"({"servo": {"gain": 0.7}})");
   apply_override(root, "servo.gain=0.2", "cli");
   apply_override(root, "servo.features=xg,yg", "cli");

@@ -3,6 +3,10 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <fstream>
+
+#include "bench/loop/bundled_data.h"
+#include "tests/test_support.h"
 
 namespace usvs::bench {
 namespace {
@@ -41,6 +45,44 @@ TEST(Scene, BundledScenesLoadAndResolveTheirFiles) {
   }
   EXPECT_EQ(load_scene("ellipsoid").law.features.count(), 5u);
   EXPECT_DOUBLE_EQ(load_scene("asymmetric", {"servo.gain=0.25"}).law.gain, 0.25);
+}
+
+TEST(Scene, OverrideErrorsBlameTheCommandLineAndSuggestTheKey) {
+  const std::string message = test::input_error_of([] { load_scene("asymmetric", {"servo.gian=0.5"}); });
+  EXPECT_EQ(message.rfind("command line: --set servo.gian = (unknown key): expected one of the known keys: ", 0), 0u)
+      << message;
+  EXPECT_NE(message.find("(did you mean servo.gain?)"), std::string::npos) << message;
+  EXPECT_EQ(test::input_error_of([] { load_scene("asymmetric", {"servo.gain=-1"}); }),
+            "command line: --set servo.gain = -1: expected a number in (0, 10]");
+  // An error in the file itself still names the file.
+  EXPECT_EQ(test::input_error_of([] { load_scene("asymmetric", {"servo.gain=0.5"}); }), "no error");
+}
+
+class CopiedScene : public test::TempDirTest {
+ protected:
+  CopiedScene() : TempDirTest("usvs_copied_scene_") {}
+};
+
+TEST_F(CopiedScene, FindsTheBundledArmAndMeshByName) {
+  // scenes/asymmetric.json names "../meshes/kidney.stl" and the default arm.xml, neither of which
+  // is beside a copy: both resolve to the bundled files of the same name.
+  std::ifstream in(bundled_scene_file("asymmetric"));
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const SceneConfig c = load_scene(write("copy.json", text));
+  EXPECT_EQ(std::filesystem::path(c.mesh_path), std::filesystem::path(bundled_mesh_file("kidney.stl")).lexically_normal());
+  EXPECT_EQ(std::filesystem::path(c.mjcf_path).filename(), "arm.xml");
+  EXPECT_TRUE(std::filesystem::exists(c.mjcf_path));
+  // A file beside the scene wins over the bundled one.
+  std::filesystem::create_directories(directory_ / "../meshes");
+  std::filesystem::copy_file(bundled_mesh_file("sphere.stl"), directory_ / "sphere.stl");
+  const SceneConfig beside = load_scene(write("beside.json", R"({"object": {"mesh": "sphere.stl"}, "target_pose": [0,0,0,0,0,0]})"));
+  EXPECT_EQ(beside.mesh_path, (directory_ / "sphere.stl").lexically_normal().string());
+}
+
+TEST_F(CopiedScene, AMissingMeshNamesTheSceneTheFieldAndThePathAsWritten) {
+  const std::string scene = write("lost.json", R"({"object": {"mesh": "organs/liver.stl"}, "target_pose": [0,0,0,0,0,0]})");
+  const std::string message = test::input_error_of([&] { load_scene(scene); });
+  EXPECT_EQ(message.rfind(scene + ": object.mesh = \"organs/liver.stl\": expected an existing mesh file", 0), 0u) << message;
 }
 
 TEST(Scene, ResolvedConfigurationRoundTrips) {
