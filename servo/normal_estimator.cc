@@ -39,7 +39,7 @@ int NormalEstimator::initialize() {
   for (int k = 0; k < angle_count(); ++k) {
     const std::vector<Eigen::Vector3d> points(window_[k].begin(), window_[k].end());
     CurveParameters theta = CurveParameters::Zero();
-    if (fit_curve(points, theta, 1.0 / settings_.rls.f0)) {
+    if (fit_curve(points, theta, settings_.batch_prior ? 1.0 / settings_.rls.f0 : 0.0)) {
       ++fitted;
     } else if (!points.empty()) {
       // A straight line along iz through the last point: no slope information yet.

@@ -24,6 +24,9 @@ struct NormalEstimatorSettings {
   // moves out of plane; without the gate, forgetting (beta < 1) then lets image noise over
   // nearly equal depths drive the slope estimates (and the normals) anywhere. 0 disables it.
   double min_depth_step = 1e-4;  // m
+  // The batch fit of the initial estimate shrinks the curve towards zero with the recursive
+  // estimator's own prior, precision 1/f0 (fit_curve). The paper's batch fit has none: false.
+  bool batch_prior = true;
 };
 
 class NormalEstimator {

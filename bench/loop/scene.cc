@@ -123,6 +123,7 @@ SceneConfig scene_from_json(const nlohmann::json& root, const std::string& sourc
   c.estimator.rls.beta0 = estimator.number("beta0", 1.0 / (20 * c.estimator.rls.f0), 0, 1e300);
   c.estimator.window = estimator.integer("window", c.estimator.window, 3, 100000);
   c.estimator.min_depth_step = estimator.number("min_depth_step", c.estimator.min_depth_step, 0, 0.1);
+  c.estimator.batch_prior = estimator.boolean("batch_prior", c.estimator.batch_prior);
   estimator.finish();
   if (c.estimator.rls.beta0 > 1.0 / c.estimator.rls.f0)
     throw InputError(source, "estimator.f0", std::to_string(c.estimator.rls.f0), "0 < f0 <= 1/beta0 (paper section IV)");
@@ -210,7 +211,8 @@ nlohmann::json SceneConfig::to_json() const {
   const servo::Vector6d bias = servo::pose_to_vector(odometry_bias);
   j["odometry"] = {{"translation_bias", {bias[0], bias[1], bias[2]}}, {"rotation_bias", {bias[3], bias[4], bias[5]}}};
   j["estimator"] = {{"beta", estimator.rls.beta}, {"f0", estimator.rls.f0}, {"beta0", estimator.rls.beta0},
-                    {"window", estimator.window}, {"min_depth_step", estimator.min_depth_step}};
+                    {"window", estimator.window}, {"min_depth_step", estimator.min_depth_step},
+                    {"batch_prior", estimator.batch_prior}};
   j["target_pose"] = as_vector(target);
   j["start"] = {{"mode", start_mode_name(start_mode)},
                 {"offset", as_vector(start_offset)},
