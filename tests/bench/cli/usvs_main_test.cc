@@ -16,7 +16,11 @@ struct ProgramRun {
 };
 
 ProgramRun usvs(const std::string& arguments) {
-  const std::string command = std::string(USVS_BINARY_DIR) + "/usvs " + arguments + " 2>&1";
+  // Under the sanitizer build, LeakSanitizer would turn the program's exit code into its own
+  // (23) for a leak in a third-party library at exit; the in-process tests check usvs for leaks.
+  const std::string command =
+      "ASAN_OPTIONS=\"${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=0\" " + std::string(USVS_BINARY_DIR) + "/usvs " +
+      arguments + " 2>&1";
   ProgramRun r;
   FILE* pipe = popen(command.c_str(), "r");
   if (!pipe) return r;
