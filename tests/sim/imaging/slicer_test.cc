@@ -2,11 +2,14 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/SVD>
+
 #include <cmath>
 #include <numbers>
 #include <random>
 
 #include "servo/measurement.h"
+#include "servo/observability.h"
 #include "servo/se3.h"
 #include "sim/mesh/mesh_shapes.h"
 
@@ -195,6 +198,39 @@ TEST(Slicer, AnalyticInteractionMatrixMatchesFiniteDifferences) {
     ++checked;
   }
   EXPECT_GE(checked, 8);
+}
+
+TEST(Slicer, EllipsoidObservabilityMatchesABruteForceJacobian) {
+  // Scenario A's five features on the ellipsoid (semi-axes 1, 2.5, 4 cm) at its target: L(s*) has
+  // rank 5, and its row space is that of the features' Jacobian by central differences of the
+  // sliced mesh, so the one free direction, and the observable part of any pose error, agree.
+  const SlicingMesh mesh(make_ellipsoid(0.01, 0.025, 0.04, 5), "ellipsoid");
+  const MeshSlicer slicer(mesh);
+  const Eigen::Isometry3d X = pose(-0.007519, -0.006402, 0.058514, -0.859230, 1.279475, -1.399545);
+  servo::FeatureMask mask(servo::kAllFeatures);
+  mask.reset(servo::kPhi2);
+  const double rho = 0.02, h = 1e-7;
+  const servo::Observability o = servo::observability(servo::measure_section(slicer.slice(X).contours).L, mask, rho);
+  EXPECT_EQ(o.rank, 5);
+  Eigen::Matrix<double, 5, 6> J;
+  const int rows[5] = {servo::kXg, servo::kYg, servo::kAlpha, servo::kSqrtA, servo::kPhi1};
+  for (int k = 0; k < 6; ++k) {
+    const Vector6d e = Vector6d::Unit(k);
+    const auto plus = servo::compute_features(servo::compute_moments(slicer.slice(X * servo::twist_exp(e, h)).contours));
+    const auto minus = servo::compute_features(servo::compute_moments(slicer.slice(X * servo::twist_exp(e, -h)).contours));
+    const servo::FeatureVector d = servo::feature_error(plus.s, minus.s) / (2 * h);
+    for (int r = 0; r < 5; ++r) J(r, k) = d[rows[r]];
+  }
+  J.rightCols<3>() /= rho;
+  const Eigen::JacobiSVD<Eigen::Matrix<double, 5, 6>> svd(J, Eigen::ComputeFullV);
+  const Eigen::Matrix<double, 6, 5> V = svd.matrixV().leftCols<5>();
+  EXPECT_LT((V * V.transpose() - o.projector).norm(), 1e-4);
+  // The free direction: the features do not move along it (to first order), and it has no
+  // observable part.
+  Vector6d free = svd.matrixV().col(5);
+  free.tail<3>() /= rho;
+  EXPECT_LT(servo::observable_part(o, free).twist.norm(), 1e-4 * free.norm());
+  EXPECT_LT((J * svd.matrixV().col(5)).norm(), 1e-6 * J.norm());
 }
 
 }  // namespace
