@@ -55,6 +55,43 @@ std::string scene_path(const std::string& entry, const std::string& suite_direct
   return entry;
 }
 
+// The dotted path of the first field where two JSON values differ ("" when equal).
+std::string first_difference(const nlohmann::json& a, const nlohmann::json& b, const std::string& path = "") {
+  if (a == b) return "";
+  if (a.is_object() && b.is_object()) {
+    std::set<std::string> keys;
+    for (const auto& [k, v] : a.items()) keys.insert(k);
+    for (const auto& [k, v] : b.items()) keys.insert(k);
+    for (const std::string& k : keys) {
+      const std::string child = path.empty() ? k : path + "." + k;
+      if (!a.contains(k) || !b.contains(k)) return child;
+      const std::string d = first_difference(a[k], b[k], child);
+      if (!d.empty()) return d;
+    }
+  }
+  return path.empty() ? std::string() : path;
+}
+
+nlohmann::json without_trials(nlohmann::json j) {
+  if (j.is_object()) j.erase("trials");
+  return j;
+}
+
+// The value at a dotted path of objects, or null.
+const nlohmann::json* field_at(const nlohmann::json& root, const std::string& path) {
+  const nlohmann::json* node = &root;
+  std::size_t begin = 0;
+  while (!path.empty() && begin <= path.size()) {
+    const std::size_t dot = path.find('.', begin);
+    const std::string key = path.substr(begin, dot == std::string::npos ? std::string::npos : dot - begin);
+    if (!node->is_object() || !node->contains(key)) return nullptr;
+    node = &(*node)[key];
+    if (dot == std::string::npos) break;
+    begin = dot + 1;
+  }
+  return node;
+}
+
 std::string clock_text(double seconds) {
   if (!std::isfinite(seconds) || seconds < 0) return "--:--";
   const long s = std::lround(seconds);
@@ -171,6 +208,22 @@ TrialRunner::TrialRunner(const Suite& suite) : suite_(suite) {
       throw InputError(e.file(), e.field(), e.value(), e.expected() + " (suite " + suite_.source + ": " + where + ")");
     }
   }
+  // A setting that cannot act on a scene would make rows that differ only in name (an odometry
+  // bias sweep on a model-based scene): refused, naming where the suite sets it.
+  for (long c = 0; c < suite_.configuration_count(); ++c) {
+    const JobKey k = suite_.job_key(c);
+    const SceneConfig config = trial_config(c);
+    auto check = [&](const std::string& assignment, const std::string& field) {
+      const std::string key = assignment.substr(0, assignment.find('='));
+      const std::string why = inactive_setting(config, key);
+      if (!why.empty())
+        throw InputError(suite_.source, field, "\"" + key + "\"",
+                         "a setting that acts on scene " + suite_.scenes[k.scene] + " (" + why + ")");
+    };
+    for (const std::string& o : suite_.overrides) check(o, "overrides");
+    for (const std::string& o : suite_.methods[k.method].overrides) check(o, "methods." + suite_.methods[k.method].name);
+    for (size_t w = 0; w < suite_.sweeps.size(); ++w) check(suite_.sweeps[w].key, "sweeps[" + std::to_string(w) + "].key");
+  }
 }
 
 SceneConfig TrialRunner::trial_config(long job) const {
@@ -277,18 +330,38 @@ BatchReport run_batch(const Suite& suite, const BatchOptions& options) {
   const DirectoryLock lock(options.out);
   const std::string manifest_path = (fs::path(options.out) / "suite.json").string();
   const std::string results_path = (fs::path(options.out) / "results.csv").string();
+  if (options.force) {
+    // Start over: the files of a previous run go (nothing else in the folder is touched).
+    for (const char* name : {"results.csv", "results.csv.tmp", "summary.json", "suite.json"})
+      fs::remove(fs::path(options.out) / name);
+  }
   if (fs::exists(manifest_path)) {
     const Manifest m = read_manifest(manifest_path);
-    if (m.fingerprint != suite.fingerprint() || !(m.shard == options.shard))
-      throw InputError(manifest_path, "suite", m.suite.name + " (" + m.fingerprint + ") shard " +
-                                                   std::to_string(m.shard.index) + "/" + std::to_string(m.shard.count),
-                       "the same suite, --trials and --shard as this run (" + suite.fingerprint() + " shard " +
-                           std::to_string(options.shard.index) + "/" + std::to_string(options.shard.count) +
-                           "), or another --out");
+    const std::string shard_text = std::to_string(options.shard.index) + "/" + std::to_string(options.shard.count);
+    if (!(m.shard == options.shard))
+      throw InputError(manifest_path, "shard",
+                       std::to_string(m.shard.index) + "/" + std::to_string(m.shard.count),
+                       "--shard " + shard_text + " as this run, or another --out, or --force to start over");
+    if (m.fingerprint != suite.fingerprint()) {
+      // --resume may extend a run to more trials: the same jobs keep their numbers (trial-major),
+      // so the finished ones stay valid. Anything else differing is named.
+      const std::string field = first_difference(m.suite.raw, suite.raw);
+      const bool more_trials = field == "trials" && options.resume && options.shard.count == 1 &&
+                               suite.trials >= m.suite.trials &&
+                               first_difference(without_trials(m.suite.raw), without_trials(suite.raw)).empty();
+      if (!more_trials) {
+        const nlohmann::json* before = field_at(m.suite.raw, field);
+        throw InputError(manifest_path, "suite " + (field.empty() ? std::string("(content)") : field),
+                         before ? before->dump() : "(absent)",
+                         std::string("the same as this run's suite") +
+                             (field == "trials" ? " (--resume with a larger --trials extends an unsharded run)" : "") +
+                             ", or another --out, or --force to start over");
+      }
+    }
   }
   ResultsFile existing = read_results(results_path, suite);
   if ((!existing.rows.empty() || existing.partial_tail) && !options.resume)
-    throw InputError(results_path, "--resume", "", "--resume to continue this run, or another --out");
+    throw InputError(results_path, "--resume", "", "--resume to continue this run, --force to start over, or another --out");
 
   BatchReport report;
   const long first = options.shard.first_job(suite.job_count()), end = options.shard.end_job(suite.job_count());
@@ -393,6 +466,28 @@ const char* measure_word(const std::string& measure) {
   return measure == "image_converged" ? "image" : measure == "mixed" ? "mixed" : "pose";
 }
 }  // namespace
+
+ReplayedTrial replay_trial(const std::string& directory, long job) {
+  const std::string manifest_path = (fs::path(directory) / "suite.json").string();
+  if (!fs::exists(manifest_path))
+    throw InputError(manifest_path, "file", "", "the suite.json of a usvs bench output directory");
+  const Manifest m = read_manifest(manifest_path);
+  if (job < 0 || job >= m.suite.job_count())
+    throw InputError("command line", "--job", std::to_string(job),
+                     "a job of suite " + m.suite.name + " in [0, " + std::to_string(m.suite.job_count()) + ")");
+  const TrialRunner runner(m.suite);
+  ReplayedTrial out;
+  const SceneConfig config = runner.trial_config(job);
+  out.model = std::make_unique<SceneModel>(config);
+  EpisodeOptions options;
+  options.seed = trial_seed(m.suite.seed, m.suite.job_key(job).trial);
+  options.record_trace = true;
+  out.result = run_episode(*out.model, options);
+  out.row = runner.row(job, config, out.result);
+  for (const TrialRow& r : read_results((fs::path(directory) / "results.csv").string(), m.suite).rows)
+    if (r.job == job) out.recorded = true, out.recorded_row = r;
+  return out;
+}
 
 std::string summary_table(const nlohmann::json& s) {
   struct Line {

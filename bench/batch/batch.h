@@ -59,7 +59,9 @@ struct BatchOptions {
   int jobs = 1;                 // worker threads
   Shard shard;                  // which part of the jobs
   std::string out;              // the output directory
-  bool resume = false;          // continue DIR/results.csv (required when it holds rows)
+  bool resume = false;          // continue DIR/results.csv (required when it holds rows); with a
+                                // larger trial count, extends an unsharded run
+  bool force = false;           // discard a previous run in DIR (results, summary, manifest)
   long limit = -1;              // run at most this many trials now (>= 0), e.g. to test resuming
   bool progress = true;         // progress on stderr (a bar on a terminal, lines otherwise)
 };
@@ -78,8 +80,8 @@ struct BatchReport {
 };
 
 // Runs (or resumes) the shard's jobs of `suite` into options.out. Throws InputError for bad
-// options, an output directory of another suite or shard, or results.csv holding rows without
-// --resume.
+// options, an output directory of another suite or shard (naming the first field that differs),
+// or results.csv holding rows without --resume or --force.
 BatchReport run_batch(const Suite& suite, const BatchOptions& options);
 
 // Writes DIR/summary.json of `rows` (adds a "session" entry under "timing" when given).
@@ -91,6 +93,18 @@ nlohmann::json write_summary(const std::string& directory, const Suite& suite, c
 // the slices), and re-faulting those pages cost ~40 % of a 6-DOF episode's time. Process-wide;
 // `usvs bench` calls it. No effect without glibc.
 void retain_freed_memory();
+
+// One trial of a finished (or partial) batch run again, with its trace: the configuration and
+// seed of job `job` from DIR/suite.json, and the row results.csv recorded for it, if any.
+struct ReplayedTrial {
+  std::unique_ptr<SceneModel> model;  // kept for rendering the trace
+  EpisodeResult result;
+  TrialRow row;                       // the replay's own row
+  bool recorded = false;              // results.csv holds the job
+  TrialRow recorded_row;
+};
+// Throws InputError naming DIR/suite.json when it cannot be read, or --job when out of range.
+ReplayedTrial replay_trial(const std::string& directory, long job);
 
 // A one-line-per-configuration text table of a summary, for the terminal.
 std::string summary_table(const nlohmann::json& summary);

@@ -16,6 +16,8 @@ int bench_command(const BenchArguments& a) {
   options.jobs = a.jobs > 0 ? a.jobs : std::max(1u, std::thread::hardware_concurrency());
   options.shard = parse_shard(a.shard);
   options.resume = a.resume;
+  options.force = a.force;
+  if (a.force && a.resume) throw InputError("command line", "--force", "", "either --force or --resume, not both");
   options.limit = a.limit;
   options.out = a.out;
   if (options.out.empty()) {

@@ -14,6 +14,7 @@ struct BenchArguments {
   std::string shard = "0/1";
   std::string out;          // default out/bench/NAME (or out/bench/NAME-shard-K-of-N)
   bool resume = false;
+  bool force = false;
   long limit = -1;          // stop after this many trials (testing resume)
 };
 // Runs the suite; prints the summary table. Returns 0 (trial failures are results, not errors).

@@ -3,10 +3,12 @@
 // file, the field, the value and what was expected, and a non-zero exit.
 #include <CLI/CLI.hpp>
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
 
+#include "bench/batch/batch.h"
 #include "bench/batch/batch_command.h"
 #include "bench/batch/suite.h"
 #include "bench/loop/bundled_data.h"
@@ -78,24 +80,87 @@ int render_command(const std::string& dir, std::string video, const std::string&
   return 0;
 }
 
+// Writes an episode's trace and summary, says its outcome, then renders its video when asked (from
+// the result in memory, after the results are on disk). Exit 0 when it converged, else 3.
+int report_episode(const bench::SceneModel& model, const bench::EpisodeResult& result, const std::string& dir,
+                   const std::string& video, const bench::VideoOptions& video_opts) {
+  const bench::SceneConfig& config = model.config;
+  bench::write_episode(dir, result, config);
+  std::printf("%s: %s; %.0fx real time\n", config.name.c_str(), bench::outcome_line(result).c_str(),
+              result.realtime_factor);
+  std::printf("wrote %s/trace.csv and %s/summary.json\n", dir.c_str(), dir.c_str());
+  if (!video.empty())
+    print_video(bench::write_episode_video(model, result.trace, video, video_opts, bench::episode_title(config, result)),
+                video_opts);
+  return result.status == bench::EpisodeStatus::converged ? 0 : 3;
+}
+
+// A previous run's files in `dir` (what usvs run, its video and scripts/plot_trace.py write) are
+// removed, and said to be, so that no stale episode.png outlives the trace it was drawn from.
+void replace_previous_run(const std::string& dir) {
+  bool replaced = false;
+  for (const char* name : {"trace.csv", "summary.json", "episode.mp4", "episode.png", "episode.pdf"}) {
+    std::error_code ec;
+    replaced |= std::filesystem::remove(std::filesystem::path(dir) / name, ec);
+  }
+  if (replaced) std::fprintf(stderr, "usvs: replacing the previous run in %s\n", dir.c_str());
+}
+
+// --set values that cannot change this scene's episode are said, not silently ignored.
+void warn_inactive(const bench::SceneConfig& config, const std::vector<std::string>& overrides) {
+  for (const std::string& o : overrides) {
+    const std::string key = o.substr(0, o.find('='));
+    const std::string why = bench::inactive_setting(config, key);
+    if (!why.empty()) std::fprintf(stderr, "usvs: warning: --set %s has no effect here: %s\n", key.c_str(), why.c_str());
+  }
+}
+
+// A mesh far larger than the probe's field of view is most often one in millimetres read as
+// metres: say so before the episode reports a lost target.
+void warn_units(const bench::SceneModel& model) {
+  const double size = (model.mesh.upper() - model.mesh.lower()).norm();
+  const double view = std::hypot(model.config.probe.width, model.config.probe.depth);
+  if (size > 20 * view)
+    std::fprintf(stderr,
+                 "usvs: warning: %s: the mesh is %.3g m across, the probe's field of view %.3g m: a mesh in "
+                 "millimetres? try --mesh-scale 0.001\n",
+                 model.config.mesh_path.c_str(), size, view);
+}
+
 int run_command(const std::string& scene, const std::string& out_dir, std::uint64_t seed,
                 const std::string& mesh, double mesh_scale, std::vector<std::string> overrides,
                 const std::string& video = "", const bench::VideoOptions& video_opts = {}) {
   if (!mesh.empty()) overrides.push_back("object.mesh=\"" + std::filesystem::absolute(mesh).string() + "\"");
   if (mesh_scale != 1.0) overrides.push_back("object.mesh_scale=" + std::to_string(mesh_scale));
   const bench::SceneConfig config = bench::load_scene(scene.empty() ? bench::default_scene_name() : scene, overrides);
+  warn_inactive(config, overrides);
   const bench::SceneModel model(config);
+  warn_units(model);
   const bench::EpisodeResult result = bench::run_episode(model, {.seed = seed});
-  const std::string dir = out_dir.empty() ? "out/" + config.name : out_dir;
-  bench::write_episode(dir, result, config);
-  std::printf("%s: %s; %.0fx real time\n", config.name.c_str(), bench::outcome_line(result).c_str(),
-              result.realtime_factor);
-  std::printf("wrote %s/trace.csv and %s/summary.json\n", dir.c_str(), dir.c_str());
-  // The video is rendered from the result in memory, after the results are on disk.
-  if (!video.empty())
-    print_video(bench::write_episode_video(model, result.trace, video, video_opts, bench::episode_title(config, result)),
-                video_opts);
-  return result.status == bench::EpisodeStatus::converged ? 0 : 3;
+  // The default folder is named after the scene file (two files with one "name" do not collide).
+  const std::string dir = out_dir.empty() ? "out/" + std::filesystem::path(config.source).stem().string() : out_dir;
+  replace_previous_run(dir);
+  return report_episode(model, result, dir, video, video_opts);
+}
+
+// usvs replay DIR --job N: one trial of a batch run again, with its trace (and video).
+int replay_command(const std::string& bench_dir, long job, std::string out_dir, const std::string& video,
+                   const bench::VideoOptions& video_opts) {
+  const bench::ReplayedTrial replay = bench::replay_trial(bench_dir, job);
+  if (out_dir.empty()) out_dir = bench_dir + "/replay-job-" + std::to_string(job);
+  replace_previous_run(out_dir);
+  std::printf("job %ld: trial %d, seed %llu, scene %s, method %s, start %s\n", job, replay.row.trial,
+              static_cast<unsigned long long>(replay.row.seed), replay.row.scene.c_str(), replay.row.method.c_str(),
+              replay.row.level_label.c_str());
+  if (replay.recorded) {
+    const bench::TrialRow& a = replay.recorded_row;
+    const bench::TrialRow& b = replay.row;
+    const bool same = a.outcome == b.outcome && a.status == b.status && a.iterations == b.iterations &&
+                      a.position_error_mm == b.position_error_mm && a.rotation_error_deg == b.rotation_error_deg;
+    std::printf("%s\n", same ? "the replay matches the row in results.csv"
+                             : "usvs: warning: the replay differs from the row in results.csv (another build?)");
+  }
+  return report_episode(*replay.model, replay.result, out_dir, video, video_opts);
 }
 
 }  // namespace
@@ -177,7 +242,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> overrides;
   auto* run = app.add_subcommand("run", "Run one servoing episode of a scene; write DIR/trace.csv and DIR/summary.json");
   run->add_option("scene", scene, "Scene name (scenes/NAME.json) or file; default: " + bench::default_scene_name());
-  run->add_option("--out", out_dir, "Output directory (default out/SCENE)");
+  run->add_option("--out", out_dir, "Output directory (default out/STEM, STEM the scene file's name)");
   run->add_option("--seed", seed, "Seed of every random draw of the episode");
   run->add_option("--mesh", run_mesh, "Replace the scene's object mesh");
   run->add_option("--mesh-scale", run_scale, "Factor from the mesh file's units to metres");
@@ -204,8 +269,19 @@ int main(int argc, char** argv) {
   bench_cmd->add_option("--jobs,-j", bench_args.jobs, "Worker threads (default: all cores)")->check(CLI::Range(1, 4096));
   bench_cmd->add_option("--shard", bench_args.shard, "Run shard K of N (K/N, contiguous blocks of the job list)");
   bench_cmd->add_option("--out", bench_args.out, "Output directory (default out/bench/SUITE)");
-  bench_cmd->add_flag("--resume", bench_args.resume, "Continue DIR/results.csv, skipping finished trials");
+  bench_cmd->add_flag("--resume", bench_args.resume,
+                      "Continue DIR/results.csv, skipping finished trials (a larger --trials extends the run)");
+  bench_cmd->add_flag("--force", bench_args.force, "Discard a previous run in DIR and start over");
   bench_cmd->add_option("--limit", bench_args.limit, "Stop after this many trials (then --resume)");
+  std::string replay_dir, replay_out, replay_video;
+  long replay_job = -1;
+  auto* replay = app.add_subcommand("replay", "Re-run one trial of a usvs bench output (its configuration and seed) with its trace");
+  replay->add_option("dir", replay_dir, "Directory written by usvs bench (its suite.json)")->required();
+  replay->add_option("--job", replay_job, "The trial's job number (results.csv column job)")->required();
+  replay->add_option("--out", replay_out, "Output directory (default DIR/replay-job-N)");
+  replay->add_option("--video", replay_video, "Then render the episode to this H.264 video");
+  replay->add_option("--video-size", video_size, "Video frame size WIDTHxHEIGHT (default 1280x720)");
+  replay->add_option("--fps", fps, "Video frames per second (default 25)");
   std::vector<std::string> merge_inputs;
   std::string merge_out;
   auto* merge_cmd = app.add_subcommand("merge", "Merge shard outputs of usvs bench into one (as a single run)");
@@ -245,6 +321,7 @@ int main(int argc, char** argv) {
     if (*render) return render_command(render_dir, render_video, render_png, render_frame, video_options(video_size, fps));
     if (*bench_cmd) return bench::bench_command(bench_args);
     if (*merge_cmd) return bench::merge_command(merge_inputs, merge_out);
+    if (*replay) return replay_command(replay_dir, replay_job, replay_out, replay_video, video_options(video_size, fps));
     if (*search) return target_search_command(search_scene, search_overrides, search_options, search_top);
   } catch (const usvs::InputError& e) {
     std::fprintf(stderr, "usvs: %s\n", e.what());

@@ -47,6 +47,20 @@ std::vector<double> as_vector(const Eigen::Isometry3d& X) {
 
 }  // namespace
 
+std::string inactive_setting(const SceneConfig& c, const std::string& key) {
+  auto under = [&](const std::string& prefix) { return key == prefix || key.rfind(prefix + ".", 0) == 0; };
+  if (c.start_mode == StartMode::velocity && under("start.offset"))
+    return "start.mode is \"velocity\": the start is a move-away at start.velocity for start.iterations images";
+  if (c.start_mode == StartMode::offset && (under("start.velocity") || under("start.iterations")))
+    return "start.mode is \"offset\": the start is a jump to start.offset";
+  if (c.normals == NormalSource::mesh && (under("odometry") || under("estimator")))
+    return "servo.normals is \"mesh\": only the model-free estimator (servo.normals = \"estimated\") reads it";
+  if (c.contour == ContourSensing::exact &&
+      (under("sensing.polar_angles") || under("sensing.smoothing_half_window") || under("sensing.desired_average_frames")))
+    return "sensing.contour is \"exact\": only polar sensing reads it";
+  return "";
+}
+
 std::vector<std::string> bundled_scene_names() { return json_names_in(bundled_scenes_directory()); }
 
 std::string default_scene_name() { return "asymmetric-model-free"; }

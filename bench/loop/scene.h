@@ -99,6 +99,12 @@ SceneConfig load_scene(const std::string& name_or_file, const std::vector<std::s
 SceneConfig scene_from_json(const nlohmann::json& root, const std::string& source,
                             const std::string& base_directory);
 // Names of the bundled scenes.
+// Why setting `key` (a dotted path, as in --set) cannot change an episode of `config`, or "" when
+// it can act: e.g. start.offset in a scene that moves away at a velocity, odometry.* or
+// estimator.* in a model-based scene, polar-sampling fields with exact contours. `usvs run`
+// warns; a suite refuses such an override.
+std::string inactive_setting(const SceneConfig& config, const std::string& key);
+
 std::vector<std::string> bundled_scene_names();
 std::string default_scene_name();
 const char* start_mode_name(StartMode mode);

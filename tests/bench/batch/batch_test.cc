@@ -8,6 +8,7 @@
 #include <fstream>
 
 #include "tests/bench/batch/batch_fixture.h"
+#include "tests/test_support.h"
 #include "bench/loop/episode.h"
 #include "bench/batch/merge.h"
 #include "sim/core/input_error.h"
@@ -125,6 +126,51 @@ TEST(Batch, InterruptedRunResumesToTheSameResults) {
   for (size_t k = 0; k < on_disk.size(); ++k) EXPECT_EQ(on_disk[k].job, sorted[k].job);
   // Resuming a finished run runs nothing.
   EXPECT_EQ(run_batch(suite, options).run_now, 0);
+  // Rows of a complete run are in job order, as documented (trial-major).
+  for (size_t k = 0; k < on_disk.size(); ++k) EXPECT_EQ(on_disk[k].job, static_cast<long>(k));
+}
+
+TEST(Batch, ASweepThatCannotActIsRefused) {
+  // An odometry bias only reaches the model-free estimator: on the model-based tiny suite every
+  // cell would be the same episode under another name.
+  std::string text = kTinySuite;
+  text.replace(text.find("{ \"key\": \"servo.gain\""), 0,
+               "{ \"key\": \"odometry.translation_bias\", \"values\": [[0,0,0], [0.001,0,0]] }, ");
+  const Suite suite = tiny_suite(text);
+  const std::string message = test::input_error_of([&] { TrialRunner runner(suite); });
+  EXPECT_NE(message.find(": sweeps[0].key = \"odometry.translation_bias\": expected a setting that acts on scene "
+                         "asymmetric (servo.normals is \"mesh\""),
+            std::string::npos)
+      << message;
+}
+
+TEST(Batch, ResumeExtendsTheTrialsAndAnOtherSuiteIsNamedByItsField) {
+  // 2 trials, then --resume with 3: the first run's jobs are kept, the third trial's are added,
+  // and the result is the 3-trial reference run.
+  std::string two = kTinySuite;
+  two.replace(two.find("\"trials\": 3"), 11, "\"trials\": 2");
+  const Suite small = tiny_suite(two);
+  const fs::path dir = scratch("extend");
+  BatchOptions options = quiet(dir, 2);
+  EXPECT_EQ(run_batch(small, options).run_now, 16);
+  const Suite suite = tiny_suite();
+  options.resume = true;
+  const BatchReport extended = run_batch(suite, options);
+  EXPECT_EQ(extended.done_before, 16);
+  EXPECT_EQ(extended.run_now, 8);
+  EXPECT_EQ(timeless_rows(suite, dir), timeless_rows(suite, reference_run()));
+  // Another change: refused, naming the field and its old value.
+  std::string other = kTinySuite;
+  other.replace(other.find("\"seed\": 7"), 9, "\"seed\": 8");
+  const std::string message = test::input_error_of([&] { run_batch(tiny_suite(other), options); });
+  EXPECT_NE(message.find("suite.json: suite seed = 7: expected the same as this run's suite"), std::string::npos)
+      << message;
+  EXPECT_NE(message.find("--force"), std::string::npos) << message;
+  // --force starts over in the same folder.
+  options.resume = false;
+  options.force = true;
+  EXPECT_EQ(run_batch(small, options).run_now, 16);
+  EXPECT_EQ(read_results((dir / "results.csv").string(), small).rows.size(), 16u);
 }
 
 TEST(Batch, FailingTrialsAreRecordedWithTheirReasonAndTheSuiteGoesOn) {

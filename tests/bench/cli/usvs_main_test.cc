@@ -5,6 +5,7 @@
 
 #include <array>
 #include <cstdio>
+#include <cstdlib>
 #include <memory>
 #include <string>
 
@@ -78,6 +79,43 @@ TEST(UsvsProgram, AFailedRunSaysFailedAndExitsThree) {
   EXPECT_NE(r.output.find("out_of_view after 0 iterations"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("; failed;"), std::string::npos) << r.output;
   EXPECT_EQ(r.output.find("recovered"), std::string::npos) << r.output;
+}
+
+TEST(UsvsProgram, WarnsAboutSettingsThatCannotActAndMeshesInMillimetres) {
+  const std::string dir = ::testing::TempDir() + "/usvs_main_test_warnings";
+  // The default scene moves away at a velocity: a start offset does nothing there.
+  const ProgramRun offset = usvs("run --set stop.max_iterations=3 --set \"start.offset=[0.003,0,0,0,0,0.05]\" --out " + dir);
+  EXPECT_NE(offset.output.find("usvs: warning: --set start.offset has no effect here: start.mode is \"velocity\""),
+            std::string::npos)
+      << offset.output;
+  const ProgramRun bias = usvs("run asymmetric --set stop.max_iterations=3 --set \"odometry.translation_bias=[0.001,0,0]\" --out " + dir);
+  EXPECT_NE(bias.output.find("--set odometry.translation_bias has no effect here"), std::string::npos) << bias.output;
+  const ProgramRun big = usvs("run asymmetric --mesh-scale 1000 --out " + dir);
+  EXPECT_NE(big.output.find("a mesh in millimetres? try --mesh-scale 0.001"), std::string::npos) << big.output;
+  EXPECT_EQ(big.exit_code, 3);
+}
+
+TEST(UsvsProgram, RunReplacesItsPreviousFilesAndSaysSo) {
+  const std::string dir = ::testing::TempDir() + "/usvs_main_test_replace";
+  std::system(("mkdir -p " + dir + " && echo stale > " + dir + "/episode.png").c_str());
+  const ProgramRun r = usvs("run asymmetric --set stop.max_iterations=3 --out " + dir);
+  EXPECT_NE(r.output.find("usvs: replacing the previous run in " + dir), std::string::npos) << r.output;
+  EXPECT_NE(std::system(("test -e " + dir + "/episode.png").c_str()), 0);  // the stale plot is gone
+  EXPECT_EQ(std::system(("test -e " + dir + "/trace.csv").c_str()), 0);
+}
+
+TEST(UsvsProgram, ReplayReRunsOneTrialOfABenchRun) {
+  const std::string dir = ::testing::TempDir() + "/usvs_main_test_bench";
+  std::system(("rm -rf " + dir).c_str());
+  const ProgramRun bench = usvs("bench paper --trials 1 --jobs 2 --out " + dir);
+  ASSERT_EQ(bench.exit_code, 0) << bench.output;
+  const ProgramRun replay = usvs("replay " + dir + " --job 2");
+  EXPECT_EQ(replay.exit_code, 0) << replay.output;  // job 2: the asymmetric scene, which converges
+  EXPECT_NE(replay.output.find("the replay matches the row in results.csv"), std::string::npos) << replay.output;
+  EXPECT_EQ(std::system(("test -s " + dir + "/replay-job-2/trace.csv").c_str()), 0);
+  const ProgramRun outside = usvs("replay " + dir + " --job 6");
+  EXPECT_EQ(outside.exit_code, 2) << outside.output;
+  EXPECT_NE(outside.output.find("--job = 6: expected a job of suite paper in [0, 6)"), std::string::npos) << outside.output;
 }
 
 }  // namespace

@@ -85,6 +85,22 @@ TEST_F(CopiedScene, AMissingMeshNamesTheSceneTheFieldAndThePathAsWritten) {
   EXPECT_EQ(message.rfind(scene + ": object.mesh = \"organs/liver.stl\": expected an existing mesh file", 0), 0u) << message;
 }
 
+TEST(Scene, SettingsThatCannotActAreNamed) {
+  const SceneConfig model_free = load_scene("asymmetric-model-free");  // a velocity move-away
+  EXPECT_NE(inactive_setting(model_free, "start.offset").find("start.mode is \"velocity\""), std::string::npos);
+  EXPECT_EQ(inactive_setting(model_free, "start.velocity"), "");
+  EXPECT_EQ(inactive_setting(model_free, "odometry.translation_bias"), "");
+  const SceneConfig model_based = load_scene("asymmetric");  // exact contours, a jump to an offset
+  EXPECT_NE(inactive_setting(model_based, "odometry.translation_bias").find("servo.normals is \"mesh\""),
+            std::string::npos);
+  EXPECT_NE(inactive_setting(model_based, "estimator").find("servo.normals"), std::string::npos);
+  EXPECT_NE(inactive_setting(model_based, "start.iterations").find("start.mode is \"offset\""), std::string::npos);
+  EXPECT_NE(inactive_setting(model_based, "sensing.polar_angles").find("exact"), std::string::npos);
+  EXPECT_EQ(inactive_setting(model_based, "start.offset"), "");
+  EXPECT_EQ(inactive_setting(model_based, "servo.gain"), "");
+  EXPECT_EQ(inactive_setting(model_based, "start.offsets"), "");  // another key, not a child
+}
+
 TEST(Scene, ResolvedConfigurationRoundTrips) {
   // summary.json's "config" reloads into the same scene: what `usvs render` relies on.
   const SceneConfig a = load_scene("asymmetric", {"servo.gain=0.3", "arm.mode=kinematic"});
