@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <limits>
 
 #include "bench/batch/batch.h"
 #include "bench/batch/batch_command.h"
@@ -55,11 +56,18 @@ int mesh_command(const std::vector<std::string>& names, const std::string& out_d
   return 0;
 }
 
-// --video-size and --fps, checked before anything runs.
-bench::VideoOptions video_options(const std::string& size, double fps) {
+// The video options of run, render and replay, checked before anything runs.
+struct VideoArguments {
+  std::string size;
+  double fps = 25, speed = 1, from_s = 0, to_s = std::numeric_limits<double>::infinity();
+};
+bench::VideoOptions video_options(const VideoArguments& a) {
   bench::VideoOptions options;
-  if (!size.empty()) bench::parse_video_size(size, options);
-  options.fps = fps;
+  if (!a.size.empty()) bench::parse_video_size(a.size, options);
+  options.fps = a.fps;
+  options.speed = a.speed;
+  options.from_s = a.from_s;
+  options.to_s = a.to_s;
   bench::check_video_options(options);
   return options;
 }
@@ -75,7 +83,8 @@ int render_command(const std::string& dir, std::string video, const std::string&
                    const bench::VideoOptions& options) {
   if (video.empty() && png.empty()) video = dir + "/episode.mp4";
   const bench::VideoReport report = bench::render_saved_episode(dir, video, options, png, frame);
-  if (!png.empty()) std::printf("wrote %s\n", png.c_str());
+  if (!png.empty())
+    std::printf("wrote %s (trace row %d%s)\n", png.c_str(), frame, frame == -1 ? ": the last, the default" : "");
   if (!video.empty()) print_video(report, options);
   return 0;
 }
@@ -247,19 +256,14 @@ int main(int argc, char** argv) {
   run->add_option("--mesh", run_mesh, "Replace the scene's object mesh");
   run->add_option("--mesh-scale", run_scale, "Factor from the mesh file's units to metres");
   run->add_option("--set", overrides, "Override a scene field: key=value (e.g. servo.gain=0.5)");
-  std::string run_video, render_dir, render_video, render_png, video_size;
-  double fps = 25;
+  std::string run_video, render_dir, render_video, render_png;
   int render_frame = -1;
   run->add_option("--video", run_video, "Then render the episode to this H.264 video (needs OSMesa and ffmpeg)");
   auto* render = app.add_subcommand("render", "Render a saved episode (DIR/trace.csv, DIR/summary.json) to video, without simulating");
   render->add_option("dir", render_dir, "Directory written by usvs run")->required();
   render->add_option("--video", render_video, "H.264 video to write (default DIR/episode.mp4 unless --png)");
   render->add_option("--png", render_png, "Write one frame as PNG");
-  render->add_option("--frame", render_frame, "Trace row of the --png frame (negative: from the end)");
-  for (auto* command : {run, render}) {
-    command->add_option("--video-size", video_size, "Video frame size WIDTHxHEIGHT (default 1280x720)");
-    command->add_option("--fps", fps, "Video frames per second (default 25: one frame per 25 Hz servo iteration)");
-  }
+  render->add_option("--frame", render_frame, "Trace row of the --png frame (negative: from the end; default -1, the last)");
 
   bench::BenchArguments bench_args;
   auto* bench_cmd = app.add_subcommand("bench", "Run a suite of random trials (bench/suites/NAME.json); write DIR/results.csv and DIR/summary.json");
@@ -280,8 +284,15 @@ int main(int argc, char** argv) {
   replay->add_option("--job", replay_job, "The trial's job number (results.csv column job)")->required();
   replay->add_option("--out", replay_out, "Output directory (default DIR/replay-job-N)");
   replay->add_option("--video", replay_video, "Then render the episode to this H.264 video");
-  replay->add_option("--video-size", video_size, "Video frame size WIDTHxHEIGHT (default 1280x720)");
-  replay->add_option("--fps", fps, "Video frames per second (default 25)");
+  VideoArguments video_args;
+  for (auto* command : {run, render, replay}) {
+    command->add_option("--video-size", video_args.size, "Video frame size WIDTHxHEIGHT (default 1280x720)");
+    command->add_option("--fps", video_args.fps, "Video frames per second (default 25: one frame per 25 Hz servo iteration)");
+    command->add_option("--speed", video_args.speed,
+                        "Playback speed: simulated seconds per video second (default 1, real time; 10: ten times shorter)");
+    command->add_option("--from", video_args.from_s, "Show the trace from this simulated time, s (default 0)");
+    command->add_option("--to", video_args.to_s, "Show the trace up to this simulated time, s (default: the end)");
+  }
   std::vector<std::string> merge_inputs;
   std::string merge_out;
   auto* merge_cmd = app.add_subcommand("merge", "Merge shard outputs of usvs bench into one (as a single run)");
@@ -317,11 +328,11 @@ int main(int argc, char** argv) {
     if (app.got_subcommand("list")) return list_command();
     if (*slice) return slice_command(mesh_path, scale, pose_text, png_path, probe);
     if (*mesh) return mesh_command(shapes, mesh_out, mesh_format);
-    if (*run) return run_command(scene, out_dir, seed, run_mesh, run_scale, overrides, run_video, video_options(video_size, fps));
-    if (*render) return render_command(render_dir, render_video, render_png, render_frame, video_options(video_size, fps));
+    if (*run) return run_command(scene, out_dir, seed, run_mesh, run_scale, overrides, run_video, video_options(video_args));
+    if (*render) return render_command(render_dir, render_video, render_png, render_frame, video_options(video_args));
     if (*bench_cmd) return bench::bench_command(bench_args);
     if (*merge_cmd) return bench::merge_command(merge_inputs, merge_out);
-    if (*replay) return replay_command(replay_dir, replay_job, replay_out, replay_video, video_options(video_size, fps));
+    if (*replay) return replay_command(replay_dir, replay_job, replay_out, replay_video, video_options(video_args));
     if (*search) return target_search_command(search_scene, search_overrides, search_options, search_top);
   } catch (const usvs::InputError& e) {
     std::fprintf(stderr, "usvs: %s\n", e.what());

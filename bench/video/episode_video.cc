@@ -76,6 +76,23 @@ void check_video_options(const VideoOptions& o, const std::string& source) {
   if (!(o.fps > 0 && o.fps <= 240)) {
     throw InputError(source, "--fps", format("%g", o.fps), "a frame rate in (0, 240]");
   }
+  if (!(o.speed > 0 && o.speed <= 1000)) {
+    throw InputError(source, "--speed", format("%g", o.speed), "a playback speed in (0, 1000] (1: real time)");
+  }
+  if (!(o.from_s >= 0)) throw InputError(source, "--from", format("%g", o.from_s), "a time >= 0 s");
+  if (!(o.to_s > o.from_s)) {
+    throw InputError(source, "--to", format("%g", o.to_s), format("a time after --from (%g s)", o.from_s));
+  }
+}
+
+RowWindow video_row_window(const std::vector<TraceRow>& trace, const VideoOptions& options) {
+  RowWindow w;
+  const int n = static_cast<int>(trace.size());
+  while (w.first < n && trace[w.first].time < options.from_s - 1e-9) ++w.first;
+  int end = w.first;
+  while (end < n && trace[end].time <= options.to_s + 1e-9) ++end;
+  w.count = end - w.first;
+  return w;
 }
 
 int video_frame_count(int rows, double servo_rate_hz, double fps) {
@@ -91,6 +108,7 @@ struct EpisodeVideo::Impl {
   const SceneModel& model;
   const std::vector<TraceRow>& trace;
   VideoOptions options;
+  RowWindow window;  // the rows shown, per options.from_s and to_s
   std::string title;
   FrameLayout layout;
   std::unique_ptr<sim::SceneRenderer> renderer;
@@ -105,6 +123,12 @@ struct EpisodeVideo::Impl {
   Impl(const SceneModel& m, const std::vector<TraceRow>& t, const VideoOptions& o, std::string name)
       : model(m), trace(t), options(o), title(std::move(name)) {
     if (trace.empty()) throw std::invalid_argument("the episode has no trace rows: nothing to render");
+    window = video_row_window(trace, options);
+    if (window.count == 0) {
+      throw InputError("command line", "--from", format("%g", options.from_s),
+                       format("a window holding trace rows (the trace runs from %g to %g s)", trace.front().time,
+                              trace.back().time));
+    }
     const SceneConfig& config = model.config;
     const sim::ProbeGeometry& probe = config.probe;
     layout = frame_layout(options.width, options.height, probe);
@@ -156,11 +180,11 @@ struct EpisodeVideo::Impl {
   }
 
   int frame_count() const {
-    return video_frame_count(static_cast<int>(trace.size()), model.config.servo_rate_hz, options.fps);
+    return video_frame_count(window.count, model.config.servo_rate_hz * options.speed, options.fps);
   }
 
   int row_of_frame(int frame) const {
-    return video_row_of_frame(frame, static_cast<int>(trace.size()), model.config.servo_rate_hz, options.fps);
+    return window.first + video_row_of_frame(frame, window.count, model.config.servo_rate_hz * options.speed, options.fps);
   }
 
   sim::SceneOverlay overlay(int row, const servo::Section& current) const {

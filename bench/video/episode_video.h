@@ -11,6 +11,7 @@
 
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -29,16 +30,28 @@ struct VideoOptions {
   sim::VideoEncoderOptions encoder;
   double camera_azimuth_deg = 150;  // the free camera's direction (MuJoCo mjvCamera convention)
   double camera_elevation_deg = -22;
+  // Playback: `speed` simulated seconds per video second (1: real time; 10 makes a 53 s episode
+  // a 5.3 s video, rows skipped evenly); only the trace rows with time in [from_s, to_s].
+  double speed = 1;
+  double from_s = 0, to_s = std::numeric_limits<double>::infinity();
 };
+
+// The trace rows [first, first + count) whose time lies in [from_s, to_s]; count 0 when none.
+struct RowWindow {
+  int first = 0, count = 0;
+};
+RowWindow video_row_window(const std::vector<TraceRow>& trace, const VideoOptions& options);
 
 // Parses "WIDTHxHEIGHT" (--video-size) into options; throws InputError naming `source` and the
 // option, e.g. "command line: --video-size = 1281x720: expected WIDTHxHEIGHT, even, ...".
 void parse_video_size(const std::string& text, VideoOptions& options, const std::string& source = "command line");
-// Throws InputError for a size or fps out of range (fps in (0, 240]).
+// Throws InputError for a size or fps out of range (fps in (0, 240]), a speed outside (0, 1000]
+// or a window with from_s < 0 or to_s <= from_s.
 void check_video_options(const VideoOptions& options, const std::string& source = "command line");
 
 // Frames of a video of `rows` trace rows recorded at `servo_rate_hz`, played in real time at
-// `fps`: round(rows fps / rate), at least 1; frame k shows row floor(k rate / fps).
+// `fps`: round(rows fps / rate), at least 1; frame k shows row floor(k rate / fps). At a playback
+// speed, pass servo_rate_hz * speed (more rows per video second).
 int video_frame_count(int rows, double servo_rate_hz, double fps);
 int video_row_of_frame(int frame, int rows, double servo_rate_hz, double fps);
 

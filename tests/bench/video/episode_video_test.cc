@@ -120,6 +120,35 @@ TEST(EpisodeVideo, FramesSampleTheTraceInSimulatedTime) {
   EXPECT_EQ(video_row_of_frame(99, 21, 25, 12.5), 20);  // clamped
 }
 
+TEST(EpisodeVideo, SpeedAndWindowMakeShortVideos) {
+  // 1000 rows at 25 Hz (40 s): ten times faster is 100 frames at 25 fps, every tenth row.
+  EXPECT_EQ(video_frame_count(1000, 25 * 10.0, 25), 100);
+  EXPECT_EQ(video_row_of_frame(7, 1000, 25 * 10.0, 25), 70);
+  // The window keeps the rows with time in [from, to].
+  std::vector<TraceRow> trace(100);
+  for (int k = 0; k < 100; ++k) trace[k].time = 0.04 * k;
+  VideoOptions o;
+  o.from_s = 1.0, o.to_s = 2.0;
+  const RowWindow w = video_row_window(trace, o);
+  EXPECT_EQ(w.first, 25);
+  EXPECT_EQ(w.count, 26);  // t = 1.00, 1.04, ..., 2.00
+  o.from_s = 5;
+  o.to_s = 6;
+  EXPECT_EQ(video_row_window(trace, o).count, 0);
+  // Bad values are input errors naming the option.
+  VideoOptions bad;
+  bad.speed = 0;
+  EXPECT_THROW(check_video_options(bad), InputError);
+  bad = VideoOptions{};
+  bad.from_s = 2, bad.to_s = 1;
+  try {
+    check_video_options(bad);
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "--to");
+  }
+}
+
 #ifndef USVS_HAS_OSMESA
 TEST(EpisodeVideo, WithoutOsmesaFailsClearlyAfterTheResultsAreWritten) {
   if (!test::have_ffmpeg()) GTEST_SKIP() << "no ffmpeg";
