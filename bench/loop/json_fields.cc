@@ -156,6 +156,9 @@ nlohmann::json read_json_file(const std::string& path) {
   } catch (const nlohmann::json::parse_error& e) {
     throw InputError(path, "json", "syntax error at " + line_and_column(text.str(), e.byte),
                      "valid JSON (comments allowed)");
+  } catch (const nlohmann::json::out_of_range&) {
+    // The only range error of parsing: a number literal beyond a double (1e400).
+    throw InputError(path, "json", "a number too large for a double", "numbers within +-1.8e308");
   }
 }
 
@@ -194,6 +197,8 @@ void apply_override(nlohmann::json& root, const std::string& assignment, const s
     value = nlohmann::json::parse(text);
   } catch (const nlohmann::json::parse_error&) {
     value = text;  // a bare word: a string
+  } catch (const nlohmann::json::out_of_range&) {
+    throw InputError(source, "--set " + key, text, "a number within +-1.8e308");
   }
   nlohmann::json* node = &root;
   std::stringstream path(key);

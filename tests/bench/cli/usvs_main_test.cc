@@ -57,6 +57,12 @@ TEST(UsvsProgram, BadSceneValuesExitTwoNamingTheCommandLine) {
   EXPECT_NE(r.output.find("did you mean servo.gain?"), std::string::npos) << r.output;
 }
 
+TEST(UsvsProgram, ANumberBeyondADoubleIsAnInputError) {
+  const ProgramRun r = usvs("run asymmetric --set servo.gain=1e400");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_EQ(r.output, "usvs: command line: --set servo.gain = 1e400: expected a number within +-1.8e308\n");
+}
+
 TEST(UsvsProgram, VersionHelpAndList) {
   const ProgramRun version = usvs("--version");
   EXPECT_EQ(version.exit_code, 0);
