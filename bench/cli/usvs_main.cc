@@ -89,12 +89,21 @@ int render_command(const std::string& dir, std::string video, const std::string&
   return 0;
 }
 
+// After an episode with a drawn target, the model's configuration holds that target, so that the
+// video (and the saved scene) show the target the episode servoed to.
+void resolve_drawn_target(bench::SceneModel& model, const bench::EpisodeResult& result) {
+  if (!result.target_drawn) return;
+  model.config.target = result.target;
+  model.config.target_rule.reset();
+}
+
 // Writes an episode's trace and summary, says its outcome, then renders its video when asked (from
 // the result in memory, after the results are on disk). Exit 0 when it converged, else 3.
-int report_episode(const bench::SceneModel& model, const bench::EpisodeResult& result, const std::string& dir,
+int report_episode(bench::SceneModel& model, const bench::EpisodeResult& result, const std::string& dir,
                    const std::string& video, const bench::VideoOptions& video_opts) {
   const bench::SceneConfig& config = model.config;
   bench::write_episode(dir, result, config);
+  resolve_drawn_target(model, result);
   std::printf("%s: %s; %.0fx real time\n", config.name.c_str(), bench::outcome_line(result).c_str(),
               result.realtime_factor);
   std::printf("wrote %s/trace.csv and %s/summary.json\n", dir.c_str(), dir.c_str());
@@ -113,6 +122,16 @@ void replace_previous_run(const std::string& dir) {
     replaced |= std::filesystem::remove(std::filesystem::path(dir) / name, ec);
   }
   if (replaced) std::fprintf(stderr, "usvs: replacing the previous run in %s\n", dir.c_str());
+}
+
+// A scene's fixed target that misses a mesh given with --mesh is said at once, with the fix.
+void check_target_cuts(const bench::SceneModel& model, const std::string& mesh) {
+  if (model.config.target_rule) return;
+  const sim::PlaneSection section = model.slicer.slice(model.config.target);
+  if (section.contours.empty() || !sim::section_in_view(section.contours, model.config.probe))
+    throw InputError("command line", "--mesh", mesh,
+                     "a mesh that the scene's target_pose cuts in view (it does not: for another mesh draw a target "
+                     "with --set target_pose=auto, or choose one with usvs target-search)");
 }
 
 // --set values that cannot change this scene's episode are said, not silently ignored.
@@ -143,8 +162,9 @@ int run_command(const std::string& scene, const std::string& out_dir, std::uint6
   if (mesh_scale != 1.0) overrides.push_back("object.mesh_scale=" + std::to_string(mesh_scale));
   const bench::SceneConfig config = bench::load_scene(scene.empty() ? bench::default_scene_name() : scene, overrides);
   warn_inactive(config, overrides);
-  const bench::SceneModel model(config);
+  bench::SceneModel model(config);
   warn_units(model);
+  if (!mesh.empty()) check_target_cuts(model, mesh);
   const bench::EpisodeResult result = bench::run_episode(model, {.seed = seed});
   // The default folder is named after the scene file (two files with one "name" do not collide).
   const std::string dir = out_dir.empty() ? "out/" + std::filesystem::path(config.source).stem().string() : out_dir;
@@ -155,7 +175,7 @@ int run_command(const std::string& scene, const std::string& out_dir, std::uint6
 // usvs replay DIR --job N: one trial of a batch run again, with its trace (and video).
 int replay_command(const std::string& bench_dir, long job, std::string out_dir, const std::string& video,
                    const bench::VideoOptions& video_opts) {
-  const bench::ReplayedTrial replay = bench::replay_trial(bench_dir, job);
+  bench::ReplayedTrial replay = bench::replay_trial(bench_dir, job);
   if (out_dir.empty()) out_dir = bench_dir + "/replay-job-" + std::to_string(job);
   replace_previous_run(out_dir);
   std::printf("job %ld: trial %d, seed %llu, scene %s, method %s, start %s\n", job, replay.row.trial,

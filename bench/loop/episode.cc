@@ -55,7 +55,7 @@ class Episode {
  public:
   Episode(const SceneModel& model, const EpisodeOptions& options)
       : model_(model), config_(model.config), options_(options), arm_(model.arm),
-        X_OW_(model.X_WO.inverse()),
+        X_OW_(model.X_WO.inverse()), target_(model.config.target),
         noise_(config_.noise, options.seed, config_.polar_angles), rays_(config_.polar_angles),
         estimator_(config_.polar_angles, config_.estimator) {
     result_.seed = options.seed;
@@ -97,7 +97,21 @@ class Episode {
 
   bool place_at_target() {
     arm_.set_joint_positions(model_.arm.home_positions());
-    return teleport(config_.target, "target");
+    if (config_.target_rule) {
+      const std::optional<Eigen::Isometry3d> drawn =
+          draw_target(model_.slicer, model_.mesh.lower(), model_.mesh.upper(), config_.probe, probe_pose(),
+                      *config_.target_rule, target_seed(options_.seed));
+      if (!drawn) {
+        fail(EpisodeStatus::no_target, "no plane of " + std::to_string(config_.target_rule->attempts) +
+                                           " drawn by the target rule cuts the mesh in one in-view section of at "
+                                           "least " + std::to_string(config_.target_rule->min_area_cm2) + " cm^2");
+        return false;
+      }
+      target_ = *drawn;
+      result_.target_drawn = true;
+    }
+    result_.target = target_;
+    return teleport(target_, "target");
   }
 
   // Cuts, checks and samples the section at the current pose. `estimate` selects the normals
@@ -248,7 +262,7 @@ class Episode {
     const Eigen::Isometry3d X = probe_pose();
     row.pose = servo::pose_to_vector(X);
     row.joints = arm_.joint_positions();
-    const servo::PoseError pe = servo::pose_error(X, config_.target);
+    const servo::PoseError pe = servo::pose_error(X, target_);
     row.position_error_mm = 1e3 * pe.position_norm();
     row.rotation_error_deg = kDegrees * pe.rotation_norm();
     if (command) {
@@ -261,7 +275,7 @@ class Episode {
   }
 
   bool leave_target() {
-    if (config_.start_mode == StartMode::offset) return teleport(config_.target * config_.start_offset, "start");
+    if (config_.start_mode == StartMode::offset) return teleport(target_ * config_.start_offset, "start");
     // The learning phase: a constant twist away from the target; the estimator stores the polar
     // points of the last `window` images and fits its initial estimate from them.
     for (int k = 0; k < config_.start_iterations; ++k) {
@@ -360,11 +374,11 @@ class Episode {
   }
 
   void finish(Clock::time_point t0) {
-    const servo::PoseError pe = servo::pose_error(probe_pose(), config_.target);
+    const servo::PoseError pe = servo::pose_error(probe_pose(), target_);
     result_.position_error_mm = 1e3 * pe.position_norm();
     result_.rotation_error_deg = kDegrees * pe.rotation_norm();
     if (result_.target_captured) {
-      const servo::ObservableError observable = servo::observable_pose_error(observability_, probe_pose(), config_.target);
+      const servo::ObservableError observable = servo::observable_pose_error(observability_, probe_pose(), target_);
       result_.observable_position_error_mm = 1e3 * observable.position;
       result_.observable_rotation_error_deg = kDegrees * observable.rotation;
     }
@@ -393,6 +407,7 @@ class Episode {
   const EpisodeOptions options_;
   sim::ArmState arm_;
   const Eigen::Isometry3d X_OW_;
+  Eigen::Isometry3d target_;  // the scene's target, or the one drawn by its rule
   sim::ContourNoise noise_;
   const servo::PolarRays rays_;
   servo::NormalEstimator estimator_;
@@ -435,6 +450,7 @@ const char* status_name(EpisodeStatus status) {
     case EpisodeStatus::joint_limit: return "joint_limit";
     case EpisodeStatus::unstable: return "unstable";
     case EpisodeStatus::unreachable: return "unreachable";
+    case EpisodeStatus::no_target: return "no_target";
   }
   return "?";
 }

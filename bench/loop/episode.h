@@ -28,6 +28,7 @@ enum class EpisodeStatus {
   joint_limit,      // the arm reached a joint limit
   unstable,         // the physics warned (instability, non-finite state)
   unreachable,      // inverse kinematics could not place the probe at the target or start
+  no_target,        // "target_pose": "auto" and no draw of the rule gave a usable section
 };
 const char* status_name(EpisodeStatus status);
 
@@ -66,6 +67,8 @@ struct EpisodeResult {
   bool pose_recovered = false;        // converged, and the pose within the success thresholds
   Outcome outcome = Outcome::failed;
   bool target_captured = false;       // s* was learnt (false: the episode failed at the target)
+  Eigen::Isometry3d target = Eigen::Isometry3d::Identity();  // the target pose used (drawn or the scene's)
+  bool target_drawn = false;          // drawn by the scene's target rule
   // Of the driving rows of the true L(s*) (rotations scaled): 6 = the pose is observable.
   int interaction_rank_at_target = 0;
   bool pose_observable = false;

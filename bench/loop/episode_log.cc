@@ -90,6 +90,15 @@ nlohmann::json summary_json(const EpisodeResult& r, const SceneConfig& config) {
     if (config.law.features[k]) sd[servo::kFeatureNames[k]] = r.s_desired[k];
   j["s_desired"] = r.target_captured ? sd : nlohmann::json();
   j["config"] = config.to_json();
+  if (r.target_drawn) {
+    // The resolved scene holds the drawn target, so the saved episode renders and reloads as run;
+    // the rule it came from is kept beside it.
+    j["target_rule"] = j["config"]["target"];
+    j["config"].erase("target");
+    const servo::Vector6d t = servo::pose_to_vector(r.target);
+    j["config"]["target_pose"] = std::vector<double>(t.data(), t.data() + 6);
+  }
+  j["target_drawn"] = r.target_drawn;
   return j;
 }
 

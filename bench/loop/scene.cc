@@ -55,6 +55,8 @@ std::string inactive_setting(const SceneConfig& c, const std::string& key) {
     return "start.mode is \"offset\": the start is a jump to start.offset";
   if (c.normals == NormalSource::mesh && (under("odometry") || under("estimator")))
     return "servo.normals is \"mesh\": only the model-free estimator (servo.normals = \"estimated\") reads it";
+  if (!c.target_rule && under("target"))
+    return "target_pose is a fixed pose: the rule applies with target_pose = \"auto\"";
   if (c.contour == ContourSensing::exact &&
       (under("sensing.polar_angles") || under("sensing.smoothing_half_window") || under("sensing.desired_average_frames")))
     return "sensing.contour is \"exact\": only polar sensing reads it";
@@ -147,8 +149,27 @@ SceneConfig scene_from_json(const nlohmann::json& root, const std::string& sourc
     throw InputError(source, "servo.rate_hz", std::to_string(c.servo_rate_hz),
                      "a rate that divides arm.physics_rate_hz (" + std::to_string(physics_rate) + ")");
 
-  c.target = pose_field(f, "target_pose", {0, 0, 0, 0, 0, 0});
-  if (!f.has("target_pose")) throw InputError(source, "target_pose", "", "six numbers: the probe pose in the object frame");
+  if (!f.has("target_pose"))
+    throw InputError(source, "target_pose", "", "six numbers (the probe pose in the object frame) or \"auto\"");
+  const nlohmann::json& target_value = *f.value("target_pose");
+  if (target_value.is_string()) {
+    if (target_value.get<std::string>() != "auto")
+      throw InputError(source, "target_pose", target_value.dump(),
+                       "six numbers (the probe pose in the object frame) or \"auto\" (drawn by the neutral rule)");
+    const JsonFields rule = f.object("target");
+    TargetRule r;
+    r.tilt_deg = rule.number("tilt_deg", r.tilt_deg, 0, 90);
+    r.offset_fraction = rule.number("offset_fraction", r.offset_fraction, 0, 1);
+    r.min_area_cm2 = rule.number("min_area_cm2", r.min_area_cm2, 0, 1000);
+    r.attempts = rule.integer("attempts", r.attempts, 1, 10000000);
+    rule.finish();
+    c.target_rule = r;
+  } else {
+    c.target = pose_field(f, "target_pose", {0, 0, 0, 0, 0, 0});
+    if (f.has("target"))
+      throw InputError(source, "target", f.value("target")->dump(),
+                       "no \"target\" rule with a numeric target_pose (set \"target_pose\": \"auto\" to draw targets)");
+  }
 
   const JsonFields start = f.object("start");
   c.start_mode = start.choice("mode", "offset", {"offset", "velocity"}) == "offset" ? StartMode::offset : StartMode::velocity;
@@ -227,7 +248,13 @@ nlohmann::json SceneConfig::to_json() const {
   j["estimator"] = {{"beta", estimator.rls.beta}, {"f0", estimator.rls.f0}, {"beta0", estimator.rls.beta0},
                     {"window", estimator.window}, {"min_depth_step", estimator.min_depth_step},
                     {"batch_prior", estimator.batch_prior}};
-  j["target_pose"] = as_vector(target);
+  if (target_rule) {
+    j["target_pose"] = "auto";
+    j["target"] = {{"tilt_deg", target_rule->tilt_deg}, {"offset_fraction", target_rule->offset_fraction},
+                   {"min_area_cm2", target_rule->min_area_cm2}, {"attempts", target_rule->attempts}};
+  } else {
+    j["target_pose"] = as_vector(target);
+  }
   j["start"] = {{"mode", start_mode_name(start_mode)},
                 {"offset", as_vector(start_offset)},
                 {"velocity", std::vector<double>(start_velocity.data(), start_velocity.data() + 6)},

@@ -7,12 +7,14 @@
 #include <Eigen/Geometry>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "servo/control_law.h"
 #include "servo/features.h"
 #include "servo/normal_estimator.h"
+#include "bench/loop/target_rule.h"
 #include "sim/arm/arm.h"
 #include "sim/imaging/contour_noise.h"
 #include "sim/imaging/imager.h"
@@ -74,6 +76,9 @@ struct SceneConfig {
   servo::NormalEstimatorSettings estimator;
   // Protocol
   Eigen::Isometry3d target = Eigen::Isometry3d::Identity();  // probe pose in the object frame
+  // "target_pose": "auto": each episode draws its target by this rule from its seed (target_rule.h)
+  // and `target` is unused.
+  std::optional<TargetRule> target_rule;
   StartMode start_mode = StartMode::offset;
   Eigen::Isometry3d start_offset = Eigen::Isometry3d::Identity();  // in the target probe frame
   servo::Vector6d start_velocity = servo::Vector6d::Zero();        // body twist, m/s, rad/s

@@ -1,0 +1,98 @@
+#include "bench/loop/target_rule.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "bench/loop/episode.h"
+#include "bench/loop/episode_log.h"
+#include "bench/loop/scene.h"
+#include "servo/moments.h"
+#include "sim/arm/arm.h"
+#include "tests/test_support.h"
+
+namespace usvs::bench {
+namespace {
+
+Eigen::Isometry3d home_in_object(const SceneModel& model) {
+  sim::ArmState arm(model.arm);
+  arm.set_joint_positions(model.arm.home_positions());
+  return model.X_WO.inverse() * arm.probe_pose_world();
+}
+
+TEST(TargetRule, DrawsSectionsThatPassTheRuleAndNothingElse) {
+  const SceneModel model(load_scene("asymmetric", {"target_pose=\"auto\""}));
+  const Eigen::Isometry3d home = home_in_object(model);
+  const TargetRule rule;
+  const Eigen::Vector3d lower = model.mesh.lower(), upper = model.mesh.upper();
+  const Eigen::Vector3d centre = 0.5 * (lower + upper), half = 0.5 * (upper - lower);
+  for (std::uint64_t seed = 0; seed < 20; ++seed) {
+    const auto X = draw_target(model.slicer, lower, upper, model.config.probe, home, rule, target_seed(seed));
+    ASSERT_TRUE(X) << seed;
+    // The orientation within tilt_deg of home's.
+    const double turn = Eigen::AngleAxisd(home.linear().transpose() * X->linear()).angle();
+    EXPECT_LE(turn, rule.tilt_deg * std::numbers::pi / 180 + 1e-12) << seed;
+    // The image's mid-depth centre point inside the offset box around the mesh centre.
+    const Eigen::Vector3d point = *X * Eigen::Vector3d(0, 0.5 * model.config.probe.depth, 0);
+    for (int i = 0; i < 3; ++i) EXPECT_LE(std::abs(point[i] - centre[i]), rule.offset_fraction * half[i] + 1e-12);
+    // One in-view component of at least the area asked.
+    const sim::PlaneSection s = model.slicer.slice(*X);
+    ASSERT_EQ(s.contours.size(), 1u);
+    EXPECT_TRUE(sim::section_in_view(s.contours, model.config.probe));
+    EXPECT_GE(servo::area_moments(s.contours)[0], 1e-4 * rule.min_area_cm2);
+  }
+  // Deterministic per seed; another seed, another target.
+  const auto a = draw_target(model.slicer, lower, upper, model.config.probe, home, rule, 7);
+  const auto b = draw_target(model.slicer, lower, upper, model.config.probe, home, rule, 7);
+  const auto c = draw_target(model.slicer, lower, upper, model.config.probe, home, rule, 8);
+  EXPECT_TRUE(a->isApprox(*b, 0));
+  EXPECT_FALSE(a->isApprox(*c, 1e-6));
+  // An area no section of the kidney has: nothing is drawn.
+  TargetRule impossible;
+  impossible.min_area_cm2 = 100;
+  impossible.attempts = 50;
+  EXPECT_FALSE(draw_target(model.slicer, lower, upper, model.config.probe, home, impossible, 1));
+}
+
+TEST(TargetRule, EpisodesDrawTheirTargetFromTheirSeedAndSayWhenThereIsNone) {
+  const SceneConfig config = load_scene("asymmetric", {"target_pose=\"auto\"", "arm.mode=kinematic"});
+  ASSERT_TRUE(config.target_rule);
+  const SceneModel model(config);
+  const EpisodeResult a = run_episode(model, {.seed = 3, .record_trace = false});
+  const EpisodeResult b = run_episode(model, {.seed = 3, .record_trace = false});
+  const EpisodeResult c = run_episode(model, {.seed = 4, .record_trace = false});
+  EXPECT_TRUE(a.target_drawn);
+  EXPECT_TRUE(a.target.isApprox(b.target, 0));
+  EXPECT_FALSE(a.target.isApprox(c.target, 1e-6));
+  EXPECT_EQ(a.iterations, b.iterations);
+  // The saved scene holds the drawn target, and the rule beside it.
+  const nlohmann::json summary = summary_json(a, config);
+  EXPECT_TRUE(summary["target_drawn"].get<bool>());
+  EXPECT_TRUE(summary["config"]["target_pose"].is_array());
+  EXPECT_DOUBLE_EQ(summary["target_rule"]["tilt_deg"].get<double>(), 20);
+  const SceneConfig reloaded = scene_from_json(summary["config"], "summary.json", "/");
+  EXPECT_FALSE(reloaded.target_rule);
+  EXPECT_TRUE(reloaded.target.isApprox(a.target, 1e-12));
+
+  const SceneModel none(load_scene("asymmetric", {"target_pose=\"auto\"", "target.min_area_cm2=500", "target.attempts=20"}));
+  const EpisodeResult r = run_episode(none, {.seed = 1});
+  EXPECT_EQ(r.status, EpisodeStatus::no_target);
+  EXPECT_EQ(r.outcome, Outcome::failed);
+  EXPECT_NE(r.reason.find("500"), std::string::npos) << r.reason;
+}
+
+TEST(TargetRule, SceneFieldsAreValidated) {
+  EXPECT_NE(test::input_error_of([] { load_scene("asymmetric", {"target_pose=\"random\""}); })
+                .find("target_pose = \"random\": expected six numbers (the probe pose in the object frame) or \"auto\""),
+            std::string::npos);
+  EXPECT_NE(test::input_error_of([] { load_scene("asymmetric", {"target.tilt_deg=10"}); })
+                .find("no \"target\" rule with a numeric target_pose"),
+            std::string::npos);
+  EXPECT_NE(test::input_error_of([] { load_scene("asymmetric", {"target_pose=auto", "target.tilt_deg=100"}); })
+                .find("target.tilt_deg = 100: expected a number in [0, 90]"),
+            std::string::npos);
+}
+
+}  // namespace
+}  // namespace usvs::bench
