@@ -92,8 +92,18 @@ ControlCommand velocity_command(const Matrix6d& L_hat, const FeatureVector& erro
     return out;
   }
   // v = -lambda L^+ e: the minimum-norm solution in the plain metric of (m/s, rad/s).
-  out.velocity = -p.gain * minimum_norm_solution(L_hat, p.features, error);
+  const Vector6d v = -p.gain * minimum_norm_solution(L_hat, p.features, error);
+  out.velocity = limit_twist(v, p.max_translation_speed, p.max_rotation_speed);
+  out.limited = out.velocity != v;
   return out;
+}
+
+Vector6d limit_twist(const Vector6d& v, double max_translation_speed, double max_rotation_speed) {
+  const double translation = v.head<3>().norm(), rotation = v.tail<3>().norm();
+  double scale = 1;
+  if (translation > max_translation_speed) scale = std::min(scale, max_translation_speed / translation);
+  if (rotation > max_rotation_speed) scale = std::min(scale, max_rotation_speed / rotation);
+  return scale < 1 ? Vector6d(scale * v) : v;
 }
 
 }  // namespace usvs::servo

@@ -3,6 +3,7 @@
 // Locally asymptotically stable when L_s L_hat^+ > 0.
 #pragma once
 
+#include <limits>
 #include <string>
 
 #include "servo/features.h"
@@ -25,6 +26,7 @@ Matrix6d choose_interaction(InteractionChoice choice, const Matrix6d& L_current,
 
 struct ControlCommand {
   Vector6d velocity = Vector6d::Zero();  // v_c, probe frame [m/s, rad/s]
+  bool limited = false;                  // scaled down by the speed limits
   // Extreme singular values of the selected rows of L_hat with rotation columns divided by
   // `rotation_length` (see scale_rotation_columns), and their ratio.
   double min_singular_value = 0;
@@ -38,7 +40,15 @@ struct ControlLawParameters {
   FeatureMask features = FeatureMask(kAllFeatures);
   double rotation_length = 0.02;       // m, for the singular values
   double singular_threshold = 1e-7;    // smallest admissible scaled singular value
+  // A probe holder's speed limits (infinite: none, the paper's law). A command beyond either is
+  // scaled down as a whole, so its direction, and so the decrease of the error it aims at, is kept.
+  double max_translation_speed = std::numeric_limits<double>::infinity();  // m/s
+  double max_rotation_speed = std::numeric_limits<double>::infinity();     // rad/s
 };
+
+// The twist v scaled by min(1, v_max / |v|, w_max / |w|): the largest multiple of v, up to v
+// itself, within both speed limits.
+Vector6d limit_twist(const Vector6d& v, double max_translation_speed, double max_rotation_speed);
 
 // v_c = -lambda L_hat^+ e on the rows of `features`; `error` = feature_error(s, s*).
 ControlCommand velocity_command(const Matrix6d& L_hat, const FeatureVector& error,

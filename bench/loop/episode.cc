@@ -334,6 +334,7 @@ class Episode {
       result_.condition_number_final = command.condition_number;
       result_.time_servo_s += seconds_since(t0);
       record("servo", k, seen, error, command.velocity, &command);
+      result_.speed_limited_iterations += command.limited;
 
       // Converged when the normalized error, averaged over the last settle_iterations images,
       // is within the tolerance: the average lets a noisy error settle inside its noise band.

@@ -91,6 +91,7 @@ struct EpisodeResult {
   // error (degrees).
   double normal_error_median_deg = 0, normal_error_p95_deg = 0;
   int non_star_frames = 0;            // polar sensing: images where some ray crossed twice
+  int speed_limited_iterations = 0;   // commands scaled down by servo.max_*_s
   double wall_time_s = 0, sim_time_s = 0, realtime_factor = 0;
   // Where the wall time went, seconds.
   double time_physics_s = 0, time_sensing_s = 0, time_servo_s = 0;

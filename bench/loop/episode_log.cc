@@ -81,6 +81,7 @@ nlohmann::json summary_json(const EpisodeResult& r, const SceneConfig& config) {
   j["normal_error_median_deg"] = r.normal_error_median_deg;
   j["normal_error_p95_deg"] = r.normal_error_p95_deg;
   j["non_star_frames"] = r.non_star_frames;
+  j["speed_limited_iterations"] = r.speed_limited_iterations;
   j["time_breakdown_s"] = {{"physics_and_control", r.time_physics_s},
                            {"sensing", r.time_sensing_s},
                            {"servo_law", r.time_servo_s}};

@@ -1,6 +1,8 @@
 #include "bench/loop/scene.h"
 
+#include <cmath>
 #include <filesystem>
+#include <numbers>
 
 #include "bench/loop/bundled_data.h"
 #include "bench/loop/json_fields.h"
@@ -106,6 +108,11 @@ SceneConfig scene_from_json(const nlohmann::json& root, const std::string& sourc
                      "a comma-separated subset of xg, yg, alpha, sqrt_a, phi1, phi2, or 'all'");
   c.law.gain = law.number("gain", 0.7, 0, 10, /*low_open=*/true);
   c.law.singular_threshold = law.number("singular_threshold", c.law.singular_threshold, 0, 1);
+  // Speed limits of the probe holder (issue 13): absent or 0 = none (the paper's law).
+  const double max_mm_s = law.number("max_translation_mm_s", 0, 0, 1e6);
+  const double max_deg_s = law.number("max_rotation_deg_s", 0, 0, 1e6);
+  if (max_mm_s > 0) c.law.max_translation_speed = 1e-3 * max_mm_s;
+  if (max_deg_s > 0) c.law.max_rotation_speed = max_deg_s * std::numbers::pi / 180;
   servo::parse_interaction_choice(law.choice("interaction", "current", {"current", "desired", "mean"}), c.interaction);
   c.normals = law.choice("normals", "mesh", {"mesh", "estimated"}) == "mesh" ? NormalSource::mesh : NormalSource::estimated;
   c.servo_rate_hz = law.number("rate_hz", 25, 1, 1000);
@@ -234,6 +241,9 @@ nlohmann::json SceneConfig::to_json() const {
   j["probe"] = {{"width", probe.width}, {"depth", probe.depth}, {"pixel_size", probe.pixel_size}};
   j["servo"] = {{"features", servo::format_feature_mask(law.features)}, {"gain", law.gain},
                 {"singular_threshold", law.singular_threshold},
+                {"max_translation_mm_s", std::isfinite(law.max_translation_speed) ? 1e3 * law.max_translation_speed : 0.0},
+                {"max_rotation_deg_s",
+                 std::isfinite(law.max_rotation_speed) ? law.max_rotation_speed * 180 / std::numbers::pi : 0.0},
                 {"interaction", servo::interaction_choice_name(interaction)},
                 {"normals", normals == NormalSource::mesh ? "mesh" : "estimated"},
                 {"rate_hz", servo_rate_hz}, {"full_slice_period", full_slice_period},

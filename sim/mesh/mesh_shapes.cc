@@ -61,6 +61,8 @@ void scale_axes(TriangleMesh& mesh, double a, double b, double c) {
   for (auto& v : mesh.vertices) v = v.cwiseProduct(scale);
 }
 
+}  // namespace
+
 // Centroid of the enclosed volume (sum over the tetrahedra origin-face).
 Eigen::Vector3d volume_centroid(const TriangleMesh& mesh) {
   Eigen::Vector3d weighted = Eigen::Vector3d::Zero();
@@ -79,8 +81,6 @@ double spherical_gaussian(const Eigen::Vector3d& direction, const Eigen::Vector3
                           double width) {
   return std::exp(-(1.0 - direction.dot(centre)) / (width * width));
 }
-
-}  // namespace
 
 TriangleMesh make_ellipsoid(double a, double b, double c, int subdivisions) {
   TriangleMesh mesh = make_unit_icosphere(subdivisions);

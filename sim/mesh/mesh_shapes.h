@@ -26,6 +26,13 @@ TriangleMesh make_elliptic_cylinder(double a, double b, double length, int segme
 // every cross-section through the centroid's neighbourhood.
 TriangleMesh make_kidney(int subdivisions);
 
+// Shared with make_organ_shape (organ_shape.h), which builds on the same radial-profile scheme:
+// the centroid of the volume a closed, outward-oriented mesh encloses, and a smooth bump on the
+// unit sphere, 1 at unit direction `centre` and ~`width` radians wide.
+Eigen::Vector3d volume_centroid(const TriangleMesh& mesh);
+double spherical_gaussian(const Eigen::Vector3d& direction, const Eigen::Vector3d& centre,
+                          double width);
+
 // Names the `usvs mesh` command knows: "ellipsoid", "cylinder", "sphere", "kidney".
 std::vector<std::string> bundled_shape_names();
 // The bundled shape of that name at its bundled resolution; throws InputError for an unknown name.

@@ -82,5 +82,23 @@ TEST(ControlLaw, ChoicesParse) {
   EXPECT_EQ(choose_interaction(InteractionChoice::mean, a, b), 2 * Matrix6d::Identity());
 }
 
+TEST(ControlLaw, SpeedLimitsScaleTheWholeTwist) {
+  Vector6d v;
+  v << 0.03, -0.04, 0, 0.1, 0, 0;  // 50 mm/s, 0.1 rad/s
+  // Within both limits: unchanged.
+  EXPECT_EQ(limit_twist(v, 0.06, 0.2), v);
+  // 20 mm/s allowed: scaled by 0.4, direction kept; the rotation scales with it.
+  const Vector6d t = limit_twist(v, 0.02, 0.2);
+  EXPECT_NEAR(t.head<3>().norm(), 0.02, 1e-15);
+  EXPECT_NEAR(t[3], 0.04, 1e-15);
+  EXPECT_NEAR((t - 0.4 * v).norm(), 0, 1e-15);
+  // Both exceeded: the stricter one wins (0.05 rad/s: scale 0.5 over 0.4 for 20 mm/s -> 0.4).
+  EXPECT_NEAR((limit_twist(v, 0.02, 0.05) - 0.4 * v).norm(), 0, 1e-15);
+  EXPECT_NEAR((limit_twist(v, 0.04, 0.02) - 0.2 * v).norm(), 0, 1e-15);
+  // Infinite limits (the default): the paper's law.
+  const ControlLawParameters paper;
+  EXPECT_EQ(limit_twist(v, paper.max_translation_speed, paper.max_rotation_speed), v);
+}
+
 }  // namespace
 }  // namespace usvs::servo
