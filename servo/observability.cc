@@ -10,10 +10,16 @@ Observability observability(const Matrix6d& L, const FeatureMask& mask, double r
                             double relative_tolerance) {
   Observability o;
   o.rotation_length = rotation_length;
-  // Unselected rows zeroed: they add zero singular values and nothing to the row space.
+  // Unselected rows zeroed: they add zero singular values and nothing to the row space. Each
+  // selected row is made unit: the row space does not change, but the rank decision must not
+  // depend on the features' units (a near-circular section makes phi1 and phi2 hundreds, their
+  // rows thousands of times longer than those of xg and yg, and would read as rank-deficient).
   Matrix6d A = scale_rotation_columns(L, rotation_length);
-  for (int k = 0; k < kFeatureCount; ++k)
-    if (!mask[k]) A.row(k).setZero();
+  for (int k = 0; k < kFeatureCount; ++k) {
+    const double norm = A.row(k).norm();
+    if (!mask[k] || !(norm > 0)) A.row(k).setZero();
+    else A.row(k) /= norm;
+  }
   const Eigen::JacobiSVD<Matrix6d> svd(A, Eigen::ComputeFullV);
   const Vector6d& sigma = svd.singularValues();
   if (!(sigma[0] > 0)) return o;

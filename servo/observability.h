@@ -15,8 +15,9 @@
 namespace usvs::servo {
 
 struct Observability {
-  // Numerical rank of the driving rows of L(s*) (rotation columns scaled): the count of singular
-  // values above relative_tolerance times the largest. Six: the pose is observable.
+  // Numerical rank of the driving rows of L(s*) (rotation columns scaled, each row made unit): the
+  // count of singular values above relative_tolerance times the largest. Six: the pose is
+  // observable.
   int rank = 0;
   // Orthogonal projector onto the row space, in scaled twist coordinates (v, rho w).
   Matrix6d projector = Matrix6d::Zero();

@@ -25,6 +25,7 @@
 #include "sim/core/input_error.h"
 #include "sim/mesh/mesh_io.h"
 #include "sim/mesh/mesh_shapes.h"
+#include "sim/mesh/organ_shape.h"
 #include "sim/render/png_file.h"
 
 namespace {
@@ -42,16 +43,35 @@ int slice_command(const std::string& mesh_path, double scale, const std::string&
   return 0;
 }
 
-int mesh_command(const std::vector<std::string>& names, const std::string& out_dir, const std::string& format) {
+void save_and_describe(const sim::TriangleMesh& mesh, const std::string& name, const std::string& path) {
+  sim::save_mesh(mesh, path);
+  const sim::SlicingMesh check(mesh, name);
+  std::printf("%s: %zu faces, %zu vertices, volume %.6g m^3, bounds [%.4f %.4f %.4f]..[%.4f %.4f %.4f] m\n",
+              path.c_str(), mesh.faces.size(), mesh.vertices.size(), check.volume(), check.lower().x(),
+              check.lower().y(), check.lower().z(), check.upper().x(), check.upper().y(), check.upper().z());
+}
+
+// What `usvs mesh organ` asks for: a range of seeds of the procedural family.
+struct OrganArguments {
+  std::uint64_t seed = 0;
+  int count = 1;
+  sim::OrganShapeParameters shape;
+};
+
+int mesh_command(const std::vector<std::string>& names, const std::string& out_dir, const std::string& format,
+                 const OrganArguments& organ) {
   std::filesystem::create_directories(out_dir);
   for (const std::string& name : names.empty() ? sim::bundled_shape_names() : names) {
-    const sim::TriangleMesh mesh = sim::make_bundled_shape(name);
-    const std::string path = out_dir + "/" + name + "." + format;
-    sim::save_mesh(mesh, path);
-    const sim::SlicingMesh check(mesh, name);
-    std::printf("%s: %zu faces, %zu vertices, volume %.6g m^3, bounds [%.4f %.4f %.4f]..[%.4f %.4f %.4f] m\n",
-                path.c_str(), mesh.faces.size(), mesh.vertices.size(), check.volume(), check.lower().x(),
-                check.lower().y(), check.lower().z(), check.upper().x(), check.upper().y(), check.upper().z());
+    if (name == "organ") {
+      // Procedural organs: organ-SEED.FORMAT for seeds seed .. seed + count - 1.
+      for (int k = 0; k < organ.count; ++k) {
+        const std::uint64_t seed = organ.seed + static_cast<std::uint64_t>(k);
+        const std::string file = "organ-" + std::to_string(seed);
+        save_and_describe(sim::make_organ_shape(seed, organ.shape), file, out_dir + "/" + file + "." + format);
+      }
+      continue;
+    }
+    save_and_describe(sim::make_bundled_shape(name), name, out_dir + "/" + name + "." + format);
   }
   return 0;
 }
@@ -152,13 +172,18 @@ void warn_units(const bench::SceneModel& model) {
     std::fprintf(stderr,
                  "usvs: warning: %s: the mesh is %.3g m across, the probe's field of view %.3g m: a mesh in "
                  "millimetres? try --mesh-scale 0.001\n",
-                 model.config.mesh_path.c_str(), size, view);
+                 model.config.organ_seed ? ("organ " + std::to_string(*model.config.organ_seed)).c_str()
+                                         : model.config.mesh_path.c_str(),
+                 size, view);
 }
 
 int run_command(const std::string& scene, const std::string& out_dir, std::uint64_t seed,
                 const std::string& mesh, double mesh_scale, std::vector<std::string> overrides,
                 const std::string& video = "", const bench::VideoOptions& video_opts = {}) {
-  if (!mesh.empty()) overrides.push_back("object.mesh=\"" + std::filesystem::absolute(mesh).string() + "\"");
+  if (!mesh.empty()) {
+    overrides.push_back("object.mesh=\"" + std::filesystem::absolute(mesh).string() + "\"");
+    overrides.push_back("object.organ=null");  // a scene on a procedural organ takes the file instead
+  }
   if (mesh_scale != 1.0) overrides.push_back("object.mesh_scale=" + std::to_string(mesh_scale));
   const bench::SceneConfig config = bench::load_scene(scene.empty() ? bench::default_scene_name() : scene, overrides);
   warn_inactive(config, overrides);
@@ -260,8 +285,17 @@ int main(int argc, char** argv) {
 
   std::vector<std::string> shapes;
   std::string mesh_out = "meshes", mesh_format = "stl";
-  auto* mesh = app.add_subcommand("mesh", "Generate the bundled meshes (ellipsoid, cylinder, sphere, kidney)");
-  mesh->add_option("names", shapes, "Shapes to generate (default: all)");
+  OrganArguments organ;
+  auto* mesh = app.add_subcommand("mesh", "Generate the bundled meshes (ellipsoid, cylinder, sphere, kidney) or procedural organs (organ)");
+  mesh->add_option("names", shapes, "Shapes to generate (default: the bundled four; 'organ': random organ shapes)");
+  mesh->add_option("--seed", organ.seed, "organ: the first seed (default 0)");
+  mesh->add_option("--count", organ.count, "organ: how many seeds from --seed (default 1)")->check(CLI::Range(1, 100000));
+  mesh->add_option("--faces", organ.shape.target_faces, "organ: approximate face count (default 20000)")
+      ->check(CLI::Range(20, 2621440));
+  mesh->add_option("--size-mm", organ.shape.size_mm, "organ: longest bounding-box side, mm (default 60)")
+      ->check(CLI::Range(1.0, 2000.0));
+  mesh->add_option("--irregularity", organ.shape.irregularity, "organ: 0 an ellipsoid, 1 organ-like (default), up to 2")
+      ->check(CLI::Range(0.0, 2.0));
   mesh->add_option("--out", mesh_out, "Output directory")->capture_default_str();
   mesh->add_option("--format", mesh_format, "stl, obj or ply")->check(CLI::IsMember({"stl", "obj", "ply"}))->capture_default_str();
 
@@ -347,7 +381,7 @@ int main(int argc, char** argv) {
   try {
     if (app.got_subcommand("list")) return list_command();
     if (*slice) return slice_command(mesh_path, scale, pose_text, png_path, probe);
-    if (*mesh) return mesh_command(shapes, mesh_out, mesh_format);
+    if (*mesh) return mesh_command(shapes, mesh_out, mesh_format, organ);
     if (*run) return run_command(scene, out_dir, seed, run_mesh, run_scale, overrides, run_video, video_options(video_args));
     if (*render) return render_command(render_dir, render_video, render_png, render_frame, video_options(video_args));
     if (*bench_cmd) return bench::bench_command(bench_args);

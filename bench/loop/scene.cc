@@ -37,6 +37,14 @@ std::string resolve_data_file(const std::string& source, const std::string& fiel
                        (fs::path(written).is_absolute() ? "" : " nor among the bundled files in " + bundled_directory) + ")");
 }
 
+// The object's triangles: the mesh file, or the procedural organ of its seed, scaled.
+sim::TriangleMesh object_mesh(const SceneConfig& c) {
+  if (!c.organ_seed) return sim::load_mesh(c.mesh_path, {.scale = c.mesh_scale});
+  sim::TriangleMesh mesh = sim::make_organ_shape(*c.organ_seed, c.organ);
+  for (Eigen::Vector3d& v : mesh.vertices) v *= c.mesh_scale;
+  return mesh;
+}
+
 Eigen::Isometry3d pose_field(const JsonFields& f, const std::string& key, const std::vector<double>& fallback) {
   const std::vector<double> v = f.numbers(key, fallback, 6);
   return servo::pose_from_vector(Eigen::Map<const servo::Vector6d>(v.data()));
@@ -82,7 +90,22 @@ SceneConfig scene_from_json(const nlohmann::json& root, const std::string& sourc
   if (!original.empty()) c.source = original;
 
   const JsonFields object = f.object("object");
-  c.mesh_path = resolve_data_file(source, "object.mesh", object.text("mesh", ""), base, bundled_meshes_directory(), "mesh");
+  // "organ": null (what usvs run --mesh sets) is no organ.
+  const nlohmann::json* organ_value = object.value("organ");
+  if (organ_value && !organ_value->is_null()) {
+    if (const nlohmann::json* m = object.value("mesh"); m && !m->is_null())
+      throw InputError(source, "object.mesh", m->dump(), "either object.mesh or object.organ, not both");
+    const JsonFields organ = object.object("organ");
+    c.organ_seed = static_cast<std::uint64_t>(organ.number("seed", 0, 0, 9007199254740992.0));
+    if (static_cast<double>(*c.organ_seed) != organ.value("seed")->get<double>())
+      throw InputError(source, "object.organ.seed", organ.value("seed")->dump(), "a whole number >= 0");
+    c.organ.size_mm = organ.number("size_mm", c.organ.size_mm, 1, 2000);
+    c.organ.irregularity = organ.number("irregularity", c.organ.irregularity, 0, 2);
+    c.organ.target_faces = organ.integer("faces", c.organ.target_faces, 20, 2621440);
+    organ.finish();
+  } else {
+    c.mesh_path = resolve_data_file(source, "object.mesh", object.text("mesh", ""), base, bundled_meshes_directory(), "mesh");
+  }
   c.mesh_scale = object.number("mesh_scale", 1.0, 0, 1e6, /*low_open=*/true);
   object.finish();
 
@@ -235,7 +258,13 @@ nlohmann::json SceneConfig::to_json() const {
   j["name"] = name;
   j["source"] = source;
   j["description"] = description;
-  j["object"] = {{"mesh", mesh_path}, {"mesh_scale", mesh_scale}};
+  if (organ_seed) {
+    j["object"] = {{"organ", {{"seed", *organ_seed}, {"size_mm", organ.size_mm}, {"irregularity", organ.irregularity},
+                              {"faces", organ.target_faces}}},
+                   {"mesh_scale", mesh_scale}};
+  } else {
+    j["object"] = {{"mesh", mesh_path}, {"mesh_scale", mesh_scale}};
+  }
   j["arm"] = {{"mjcf", mjcf_path}, {"mode", arm.kinematic ? "kinematic" : "dynamic"},
               {"physics_rate_hz", 1.0 / arm.physics_dt}, {"dls_damping", arm.dls_damping}, {"gravity", arm.gravity}};
   j["probe"] = {{"width", probe.width}, {"depth", probe.depth}, {"pixel_size", probe.pixel_size}};
@@ -278,7 +307,7 @@ nlohmann::json SceneConfig::to_json() const {
 
 SceneModel::SceneModel(const SceneConfig& c)
     : config(c),
-      mesh(sim::load_mesh(c.mesh_path, {.scale = c.mesh_scale}), c.mesh_path),
+      mesh(object_mesh(c), c.organ_seed ? "organ " + std::to_string(*c.organ_seed) : c.mesh_path),
       slicer(mesh),
       arm(c.mjcf_path, sim::TriangleMesh{mesh.vertices(), mesh.faces()}, c.arm),
       X_WO(arm.object_pose_world()) {}

@@ -16,6 +16,7 @@
 #include "servo/normal_estimator.h"
 #include "bench/loop/target_rule.h"
 #include "sim/arm/arm.h"
+#include "sim/mesh/organ_shape.h"
 #include "sim/imaging/contour_noise.h"
 #include "sim/imaging/imager.h"
 #include "sim/mesh/mesh.h"
@@ -46,8 +47,12 @@ struct SceneConfig {
   std::string source;            // the file it was read from
   std::string description;
   // Object
-  std::string mesh_path;         // absolute after loading
+  std::string mesh_path;         // absolute after loading; empty for a procedural organ
   double mesh_scale = 1.0;       // file units -> metres
+  // "object": {"organ": {"seed": N, ...}} instead of a mesh file: sim::make_organ_shape (a shape
+  // nobody tuned on; a suite sweeps object.organ.seed to run over many).
+  std::optional<std::uint64_t> organ_seed;
+  sim::OrganShapeParameters organ;
   // Arm
   std::string mjcf_path;
   sim::ArmConfig arm;            // physics_dt from physics_rate_hz, kinematic from mode

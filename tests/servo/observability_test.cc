@@ -66,6 +66,25 @@ TEST(Observability, FullRankMatrixProjectsOntoEverything) {
   EXPECT_NEAR(e.position, xi.head<3>().norm(), 1e-14);
 }
 
+TEST(Observability, RankDoesNotDependOnTheFeaturesUnits) {
+  // Rows of very different lengths (phi1, phi2 of a near-circular section are hundreds): the rank
+  // is that of the row directions. Scaling one row by 1e7 keeps rank 6 and the projector.
+  std::mt19937_64 rng(4);
+  std::normal_distribution<double> n;
+  Matrix6d L;
+  for (int i = 0; i < 6; ++i)
+    for (int j = 0; j < 6; ++j) L(i, j) = n(rng);
+  Matrix6d long_row = L;
+  long_row.row(kPhi2) *= 1e7;
+  EXPECT_EQ(observability(long_row, FeatureMask(kAllFeatures), kRho).rank, 6);
+  // Two rows along one direction: rank 5 however long either is.
+  Matrix6d dependent = L;
+  dependent.row(kPhi1) = 300 * dependent.row(kXg);
+  const Observability o = observability(dependent, FeatureMask(kAllFeatures), kRho);
+  EXPECT_EQ(o.rank, 5);
+  EXPECT_NEAR((o.projector * o.projector - o.projector).norm(), 0, 1e-12);  // a projector
+}
+
 TEST(Observability, RankCountsTheDrivingFeatures) {
   const SectionMeasurement m = measure_section(sphere_section(sphere_target()));
   EXPECT_EQ(observability(m.L, sphere_features(), kRho).rank, 3);

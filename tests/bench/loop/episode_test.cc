@@ -110,6 +110,17 @@ TEST(Episode, RankAtTheTargetFollowsTheFeaturesAndTheObject) {
   EXPECT_NEAR(c.observable_position_error_mm, c.position_error_mm, 0.1 * c.position_error_mm + 1e-6);
 }
 
+TEST(Episode, AnatomyScenesServoOnARandomOrganAtADrawnTarget) {
+  // The bundled anatomy scenes: organ 0, the target of seed 0 drawn by the rule; the model-based
+  // scene recovers the pose, the model-free one converges in the image with a full-rank L(s*).
+  const EpisodeResult mb = run_scene("anatomy", {"arm.mode=kinematic"});
+  EXPECT_TRUE(mb.target_drawn);
+  EXPECT_EQ(mb.outcome, Outcome::recovered) << mb.reason;
+  const EpisodeResult mf = run_scene("anatomy-model-free", {"object.organ.seed=1"});
+  EXPECT_TRUE(mf.converged) << mf.reason;
+  EXPECT_EQ(mf.interaction_rank_at_target, 6);
+}
+
 TEST(Episode, AFailureAtTheTargetIsNeverARecoveredPose) {
   // A field of view narrower than the section: out of view at the target, before s* is learnt,
   // with the probe still exactly there (pose error 0). Not "pose recovered"; no s* to report.

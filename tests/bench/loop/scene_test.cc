@@ -6,6 +6,7 @@
 #include <fstream>
 
 #include "bench/loop/bundled_data.h"
+#include "sim/mesh/organ_shape.h"
 #include "tests/test_support.h"
 
 namespace usvs::bench {
@@ -99,6 +100,27 @@ TEST(Scene, SettingsThatCannotActAreNamed) {
   EXPECT_EQ(inactive_setting(model_based, "start.offset"), "");
   EXPECT_EQ(inactive_setting(model_based, "servo.gain"), "");
   EXPECT_EQ(inactive_setting(model_based, "start.offsets"), "");  // another key, not a child
+}
+
+TEST(Scene, AProceduralOrganStandsInForAMeshFile) {
+  const SceneConfig c = load_scene("anatomy", {"object.organ.seed=3", "arm.mode=kinematic"});
+  ASSERT_TRUE(c.organ_seed);
+  EXPECT_EQ(*c.organ_seed, 3u);
+  EXPECT_TRUE(c.mesh_path.empty());
+  EXPECT_TRUE(c.target_rule);
+  const SceneModel model(c);
+  const sim::TriangleMesh organ = sim::make_organ_shape(3, c.organ);
+  EXPECT_EQ(model.mesh.face_count(), static_cast<int>(organ.faces.size()));
+  EXPECT_NEAR((model.mesh.upper() - model.mesh.lower()).maxCoeff(), 0.060, 1e-9);
+  // The resolved scene round-trips, and a mesh file replaces the organ only when the organ goes.
+  const nlohmann::json again = scene_from_json(c.to_json(), "summary.json", "/").to_json();
+  for (const char* key : {"object", "target", "target_pose", "servo"}) EXPECT_EQ(again[key], c.to_json()[key]) << key;
+  EXPECT_NE(test::input_error_of([] { load_scene("anatomy", {"object.mesh=\"../meshes/kidney.stl\""}); })
+                .find("either object.mesh or object.organ, not both"),
+            std::string::npos);
+  EXPECT_EQ(load_scene("anatomy", {"object.mesh=\"../meshes/kidney.stl\"", "object.organ=null"}).organ_seed, std::nullopt);
+  EXPECT_NE(test::input_error_of([] { load_scene("anatomy", {"object.organ.seed=1.5"}); }).find("a whole number"),
+            std::string::npos);
 }
 
 TEST(Scene, ResolvedConfigurationRoundTrips) {
