@@ -72,6 +72,34 @@ TEST(NormalEstimator, NormalsApproachTheTruthAsTheProbeSweepsOutOfPlane) {
   EXPECT_LT(errors.back(), 2.5);
 }
 
+TEST(NormalEstimator, TheBatchPriorIsASettingThatReachesTheInitialFit) {
+  // estimator.batch_prior = false (the paper's batch fit) fits the curvature the prior shrinks:
+  // the initial normals differ, both close to the truth on exact contours.
+  NormalEstimatorSettings paper;
+  paper.batch_prior = false;
+  NormalEstimator with_prior(180, NormalEstimatorSettings{}), without(180, paper);
+  View last;
+  for (int k = 0; k < 60; ++k) {
+    last = view(0.004 + 1e-4 * k, 0.002 * k);
+    with_prior.observe(sample_polar(last.section, 180), last.X_BS);
+    without.observe(sample_polar(last.section, 180), last.X_BS);
+  }
+  ASSERT_EQ(with_prior.initialize(), 180);
+  ASSERT_EQ(without.initialize(), 180);
+  const PolarContour polar = sample_polar(last.section, 180);
+  const std::vector<Eigen::Vector3d> a = with_prior.normals(polar, last.X_BS), b = without.normals(polar, last.X_BS);
+  double largest_difference = 0, worst_a = 0, worst_b = 0;
+  for (int i = 0; i < 180; ++i) {
+    largest_difference = std::max(largest_difference, normal_angle(a[i], b[i]));
+    worst_a = std::max(worst_a, normal_angle(a[i], polar.samples[i].surface_normal));
+    worst_b = std::max(worst_b, normal_angle(b[i], polar.samples[i].surface_normal));
+  }
+  // On exact contours the unshrunk fit is the closer one (the prior pays off under noise only).
+  EXPECT_GT(largest_difference, 1e-6);
+  EXPECT_LT(worst_b, worst_a);
+  EXPECT_LT(worst_a * 180 / std::numbers::pi, 10);
+}
+
 TEST(NormalEstimator, ExcitationGateHoldsTheEstimateWhenTheProbeStops) {
   NormalEstimatorSettings settings;
   settings.rls.beta0 = 1e-24;
