@@ -28,7 +28,7 @@ struct FeatureTerms {
 
 // s(m): the one definition of the features (eq. 39, 50-51), for double and for AutoDiff scalars.
 template <class T>
-FeatureTerms<T> feature_terms(const std::array<T, kMomentCount>& m) {
+FeatureTerms<T> feature_terms(const std::array<T, kMomentCount>& m, ShapeInvariants invariants) {
   using std::atan2;
   using std::sqrt;
   const T& m00 = m[0];
@@ -48,9 +48,15 @@ FeatureTerms<T> feature_terms(const std::array<T, kMomentCount>& m) {
   f.I2 = 4.0 * mu11 * mu11 + (mu20 - mu02) * (mu20 - mu02);
   const T I3 = (mu30 - 3.0 * mu12) * (mu30 - 3.0 * mu12) + (3.0 * mu21 - mu03) * (3.0 * mu21 - mu03);
   f.I4 = (mu30 + mu12) * (mu30 + mu12) + (mu21 + mu03) * (mu21 + mu03);
-  f.phi1 = I1 / f.I2;
-  f.phi2 = I3 / f.I4;
   f.I2_scale = (mu20 + mu02) * (mu20 + mu02);
+  if (invariants == ShapeInvariants::paper) {
+    f.phi1 = I1 / f.I2;
+    f.phi2 = I3 / f.I4;
+  } else {
+    using std::pow;
+    f.phi1 = f.I2 / f.I2_scale;
+    f.phi2 = I3 / pow(mu20 + mu02, 2.5);
+  }
   f.I4_scale = f.I2_scale * m00;
   return f;
 }
@@ -96,7 +102,17 @@ std::string Features::undefined_explanation(const FeatureMask& mask) const {
   return "";
 }
 
-Features compute_features(const Moments& moments) {
+bool parse_shape_invariants(const std::string& text, ShapeInvariants& out) {
+  if (text == "paper") return out = ShapeInvariants::paper, true;
+  if (text == "bounded") return out = ShapeInvariants::bounded, true;
+  return false;
+}
+
+const char* shape_invariants_name(ShapeInvariants invariants) {
+  return invariants == ShapeInvariants::paper ? "paper" : "bounded";
+}
+
+Features compute_features(const Moments& moments, ShapeInvariants invariants) {
   using Derivative = Eigen::Matrix<double, kMomentCount, 1>;
   using Dual = Eigen::AutoDiffScalar<Derivative>;
   Features out;
@@ -106,17 +122,18 @@ Features compute_features(const Moments& moments) {
   }
   std::array<Dual, kMomentCount> m;
   for (int k = 0; k < kMomentCount; ++k) m[k] = Dual(moments.m[k], kMomentCount, k);
-  const FeatureTerms<Dual> f = feature_terms(m);
+  const FeatureTerms<Dual> f = feature_terms(m, invariants);
 
   const std::array<const Dual*, kFeatureCount> values = {&f.xg,     &f.yg,   &f.alpha,
                                                          &f.sqrt_a, &f.phi1, &f.phi2};
   const bool circular = !(f.I2.value() > kInvariantEpsilon * f.I2_scale.value());
   const bool symmetric = !(f.I4.value() > kInvariantEpsilon * f.I4_scale.value());
+  const bool paper = invariants == ShapeInvariants::paper;
   if (circular) {
     out.undefined_reason[kAlpha] = "circular second moments (I2 = 0): no main orientation";
-    out.undefined_reason[kPhi1] = "circular second moments (I2 = 0)";
+    if (paper) out.undefined_reason[kPhi1] = "circular second moments (I2 = 0)";
   }
-  if (symmetric) out.undefined_reason[kPhi2] = "centrally symmetric third moments (I4 = 0)";
+  if (symmetric && paper) out.undefined_reason[kPhi2] = "centrally symmetric third moments (I4 = 0)";
   for (int k = 0; k < kFeatureCount; ++k) {
     if (!out.defined(k)) continue;
     out.s[k] = values[k]->value();

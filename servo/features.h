@@ -6,6 +6,16 @@
 //   phi2 = I3/I4, I3 = (mu30 - 3 mu12)^2 + (3 mu21 - mu03)^2, I4 = (mu30 + mu12)^2 + (mu21 + mu03)^2
 // One templated function defines s(m); ds/dm is its forward-mode derivative, so the chain rule
 // L_s = (ds/dm) L_m of the paper is never written by hand twice.
+//
+// Both of the paper's shape invariants have a pole: phi1 where the second moments are circular
+// (I2 = 0), phi2 where the third moments are centrally symmetric (I4 = 0). On organs nobody chose
+// the sections near a pole are common (phi1 of -48 and phi2 of 330 at drawn targets), and the
+// exact L there throws the probe. ShapeInvariants::bounded replaces them by invariants with the
+// same invariance to in-plane motion and scale and no pole (denominators > 0 for any section):
+//   phi1 = I2 / (mu20 + mu02)^2                 in [0, 1]: ((l1 - l2) / (l1 + l2))^2, an eccentricity
+//   phi2 = I3 / (mu20 + mu02)^(5/2)             a third-order invariant normalised by the size
+// where l1, l2 are the eigenvalues of the second-moment matrix. The paper's pair stays the
+// default of every scene.
 #pragma once
 
 #include <Eigen/Core>
@@ -47,10 +57,14 @@ struct Features {
   std::string undefined_explanation(const FeatureMask& mask) const;
 };
 
+enum class ShapeInvariants { paper, bounded };
+bool parse_shape_invariants(const std::string& text, ShapeInvariants& out);
+const char* shape_invariants_name(ShapeInvariants invariants);
+
 // Features and ds/dm from the raw moments. Degenerate cases (never divided through):
-//   empty section (m00 <= 0): all undefined;  I2 ~ 0 (circular second moments): alpha and phi1;
-//   I4 ~ 0 (centrally symmetric third moments): phi2.
-Features compute_features(const Moments& moments);
+//   empty section (m00 <= 0): all undefined;  I2 ~ 0 (circular second moments): alpha, and
+//   phi1 of the paper; I4 ~ 0 (centrally symmetric third moments): phi2 of the paper.
+Features compute_features(const Moments& moments, ShapeInvariants invariants = ShapeInvariants::paper);
 
 // s - s*, with the alpha component taken modulo pi into (-pi/2, pi/2].
 FeatureVector feature_error(const FeatureVector& s, const FeatureVector& s_desired);

@@ -17,6 +17,6 @@ struct SectionMeasurement {
   bool tangent() const { return integrals.tangent_segments > 0; }
 };
 
-SectionMeasurement measure_section(const Section& section);
+SectionMeasurement measure_section(const Section& section, ShapeInvariants invariants = ShapeInvariants::paper);
 
 }  // namespace usvs::servo

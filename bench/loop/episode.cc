@@ -139,7 +139,7 @@ class Episode {
     } else if (polar()) {
       measure_polar(out, normals);
     } else {
-      out.measurement = servo::measure_section(out.section.contours);
+      out.measurement = servo::measure_section(out.section.contours, config_.shape_invariants);
     }
     if (!out.failure) check_measurement(out, normals);
     result_.time_sensing_s += seconds_since(t0);
@@ -162,14 +162,14 @@ class Episode {
       return;
     }
     if (normals != Normals::estimated) {
-      out.measurement = servo::measure_section(servo::section_of(out.polar.polygon()));
+      out.measurement = servo::measure_section(servo::section_of(out.polar.polygon()), config_.shape_invariants);
       remember_ray_origin(out.measurement);
       return;
     }
     const Eigen::Isometry3d X_BS = odometry();
     estimator_.update(out.polar, X_BS);
     const std::vector<Eigen::Vector3d> estimated = estimator_.normals(out.polar, X_BS);
-    out.measurement = servo::measure_section(servo::section_of(out.polar.polygon(&estimated)));
+    out.measurement = servo::measure_section(servo::section_of(out.polar.polygon(&estimated)), config_.shape_invariants);
     remember_ray_origin(out.measurement);
     // Only traced episodes report it: ~360 angles and two selections per image, a few per cent
     // of an untraced batch trial that never writes it.
@@ -226,7 +226,7 @@ class Episode {
     result_.target_captured = true;
     // The truth for the report only (the servo never sees it): the exact L(s*) of the true
     // section, from which the observable directions of the pose come (servo/observability.h).
-    const servo::SectionMeasurement truth = servo::measure_section(model_.slicer.slice(probe_pose()).contours);
+    const servo::SectionMeasurement truth = servo::measure_section(model_.slicer.slice(probe_pose()).contours, config_.shape_invariants);
     observability_ = servo::observability(truth.L, config_.law.features, config_.law.rotation_length);
     result_.interaction_rank_at_target = observability_.rank;
     result_.pose_observable = observability_.pose_observable();

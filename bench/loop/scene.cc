@@ -137,6 +137,7 @@ SceneConfig scene_from_json(const nlohmann::json& root, const std::string& sourc
   if (max_mm_s > 0) c.law.max_translation_speed = 1e-3 * max_mm_s;
   if (max_deg_s > 0) c.law.max_rotation_speed = max_deg_s * std::numbers::pi / 180;
   servo::parse_interaction_choice(law.choice("interaction", "current", {"current", "desired", "mean"}), c.interaction);
+  servo::parse_shape_invariants(law.choice("shape_invariants", "paper", {"paper", "bounded"}), c.shape_invariants);
   c.normals = law.choice("normals", "mesh", {"mesh", "estimated"}) == "mesh" ? NormalSource::mesh : NormalSource::estimated;
   c.servo_rate_hz = law.number("rate_hz", 25, 1, 1000);
   c.full_slice_period = law.integer("full_slice_period", c.full_slice_period, 1, 1000000);
@@ -274,6 +275,7 @@ nlohmann::json SceneConfig::to_json() const {
                 {"max_rotation_deg_s",
                  std::isfinite(law.max_rotation_speed) ? law.max_rotation_speed * 180 / std::numbers::pi : 0.0},
                 {"interaction", servo::interaction_choice_name(interaction)},
+                {"shape_invariants", servo::shape_invariants_name(shape_invariants)},
                 {"normals", normals == NormalSource::mesh ? "mesh" : "estimated"},
                 {"rate_hz", servo_rate_hz}, {"full_slice_period", full_slice_period},
                 {"latency_frames", latency_frames}, {"interaction_filter_frames", interaction_filter_frames}};

@@ -181,5 +181,48 @@ TEST(FeatureMean, OneSampleIsItsOwnMeanExactly) {
   EXPECT_EQ(FeatureMean().mean(), FeatureVector::Zero());
 }
 
+TEST(Features, BoundedInvariantsHaveClosedFormsAndNoPole) {
+  // An ellipse of semi-axes (a, b): second-moment eigenvalues proportional to a^2 and b^2, so the
+  // bounded phi1 = ((a^2 - b^2) / (a^2 + b^2))^2; its third central moments vanish: phi2 = 0.
+  // Sampled as a fine polygon, so to the polygon's accuracy.
+  auto ellipse = [](double a, double b, double angle, const Eigen::Vector2d& centre) {
+    std::vector<Eigen::Vector2d> p;
+    for (int k = 0; k < 4000; ++k) {
+      const double g = 2 * std::numbers::pi * k / 4000;
+      p.emplace_back(a * std::cos(g), b * std::sin(g));
+    }
+    return moved(p, angle, centre);
+  };
+  const double a = 0.02, b = 0.012;
+  const Features f = compute_features(compute_moments(section_of(polygon(ellipse(a, b, 0.4, {0.01, 0.05})))),
+                                      ShapeInvariants::bounded);
+  const double expected = std::pow((a * a - b * b) / (a * a + b * b), 2);
+  EXPECT_NEAR(f.s[kPhi1], expected, 1e-5);
+  EXPECT_NEAR(f.s[kPhi2], 0, 1e-6);
+  EXPECT_TRUE(f.defined(kPhi2));  // the paper's phi2 is 0/0 here
+  EXPECT_FALSE(compute_features(compute_moments(section_of(polygon(ellipse(a, b, 0.4, {0.01, 0.05})))))
+                   .defined(kPhi2));
+  // A circle: phi1 = 0 and defined (the paper's phi1 has its pole here); alpha stays undefined.
+  const Features circle = compute_features(compute_moments(section_of(polygon(ellipse(a, a, 0, {0, 0.05})))),
+                                           ShapeInvariants::bounded);
+  EXPECT_TRUE(circle.defined(kPhi1));
+  EXPECT_NEAR(circle.s[kPhi1], 0, 1e-9);
+  EXPECT_FALSE(circle.defined(kAlpha));
+  // Invariant to in-plane motion and to scale, like the paper's.
+  const std::vector<Eigen::Vector2d> shape = blob(0.0, 0.05);
+  const Features f0 = compute_features(compute_moments(section_of(polygon(shape))), ShapeInvariants::bounded);
+  std::vector<Eigen::Vector2d> scaled;
+  for (const auto& p : moved(shape, 0.9, {0.004, -0.003})) scaled.push_back(1.7 * p);
+  const Features f1 = compute_features(compute_moments(section_of(polygon(scaled))), ShapeInvariants::bounded);
+  EXPECT_NEAR(f1.s[kPhi1], f0.s[kPhi1], 1e-9);
+  EXPECT_NEAR(f1.s[kPhi2], f0.s[kPhi2], 1e-9 * std::abs(f0.s[kPhi2]) + 1e-12);
+  EXPECT_GE(f0.s[kPhi1], 0);
+  EXPECT_LE(f0.s[kPhi1], 1);
+  ShapeInvariants parsed;
+  EXPECT_TRUE(parse_shape_invariants("bounded", parsed));
+  EXPECT_EQ(parsed, ShapeInvariants::bounded);
+  EXPECT_FALSE(parse_shape_invariants("log", parsed));
+}
+
 }  // namespace
 }  // namespace usvs::servo

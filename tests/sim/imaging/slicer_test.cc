@@ -165,9 +165,13 @@ double vertex_clearance(const SlicingMesh& mesh, const PlaneSection& s, const Ei
   return clearance;
 }
 
-TEST(Slicer, AnalyticInteractionMatrixMatchesFiniteDifferences) {
+class InteractionMatrix : public ::testing::TestWithParam<servo::ShapeInvariants> {};
+
+TEST_P(InteractionMatrix, AnalyticMatchesFiniteDifferences) {
   // Central differences of the same feature function s = f(slice(X exp(h e_k))) under body
-  // twists, on seeded random poses of the asymmetric mesh; relative row error <= 1e-4.
+  // twists, on seeded random poses of the asymmetric mesh; relative row error <= 1e-4. For the
+  // paper's shape invariants and for the bounded ones (servo/features.h).
+  const servo::ShapeInvariants invariants = GetParam();
   const SlicingMesh mesh(make_kidney(4), "kidney");
   const MeshSlicer slicer(mesh);
   std::mt19937 rng(5);
@@ -178,13 +182,15 @@ TEST(Slicer, AnalyticInteractionMatrixMatchesFiniteDifferences) {
     const Eigen::Isometry3d X = pose(offset(rng), offset(rng), offset(rng), angle(rng), angle(rng), angle(rng));
     const PlaneSection s = slicer.slice(X);
     if (s.contours.size() != 1 || vertex_clearance(mesh, s, X) < 3 * h) continue;
-    const servo::SectionMeasurement m = servo::measure_section(s.contours);
+    const servo::SectionMeasurement m = servo::measure_section(s.contours, invariants);
     if (!m.features.defined(servo::FeatureMask(servo::kAllFeatures))) continue;
     servo::Matrix6d fd;
     for (int k = 0; k < 6; ++k) {
       const Vector6d e = Vector6d::Unit(k);
-      const auto plus = servo::compute_features(servo::compute_moments(slicer.slice(X * servo::twist_exp(e, h)).contours));
-      const auto minus = servo::compute_features(servo::compute_moments(slicer.slice(X * servo::twist_exp(e, -h)).contours));
+      const auto plus =
+          servo::compute_features(servo::compute_moments(slicer.slice(X * servo::twist_exp(e, h)).contours), invariants);
+      const auto minus =
+          servo::compute_features(servo::compute_moments(slicer.slice(X * servo::twist_exp(e, -h)).contours), invariants);
       fd.col(k) = servo::feature_error(plus.s, minus.s) / (2 * h);
     }
     for (int r = 0; r < 6; ++r) {
@@ -199,6 +205,12 @@ TEST(Slicer, AnalyticInteractionMatrixMatchesFiniteDifferences) {
   }
   EXPECT_GE(checked, 8);
 }
+
+INSTANTIATE_TEST_SUITE_P(ShapeInvariants, InteractionMatrix,
+                         ::testing::Values(servo::ShapeInvariants::paper, servo::ShapeInvariants::bounded),
+                         [](const ::testing::TestParamInfo<servo::ShapeInvariants>& info) {
+                           return std::string(servo::shape_invariants_name(info.param));
+                         });
 
 TEST(Slicer, EllipsoidObservabilityMatchesABruteForceJacobian) {
   // Scenario A's five features on the ellipsoid (semi-axes 1, 2.5, 4 cm) at its target: L(s*) has
