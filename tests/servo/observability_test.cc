@@ -51,12 +51,18 @@ Vector6d unit_twist(std::mt19937_64& rng, double translation, double rotation) {
   return (Vector6d() << translation * v.normalized(), rotation * w.normalized()).finished();
 }
 
-TEST(Observability, FullRankMatrixProjectsOntoEverything) {
-  std::mt19937_64 rng(3);
+// A 6 x 6 matrix of standard normal entries (full rank with probability 1).
+Matrix6d random_matrix(std::mt19937_64& rng) {
   std::normal_distribution<double> n;
   Matrix6d L;
   for (int i = 0; i < 6; ++i)
     for (int j = 0; j < 6; ++j) L(i, j) = n(rng);
+  return L;
+}
+
+TEST(Observability, FullRankMatrixProjectsOntoEverything) {
+  std::mt19937_64 rng(3);
+  const Matrix6d L = random_matrix(rng);
   const Observability o = observability(L, FeatureMask(kAllFeatures), kRho);
   EXPECT_EQ(o.rank, 6);
   EXPECT_TRUE(o.pose_observable());
@@ -68,12 +74,9 @@ TEST(Observability, FullRankMatrixProjectsOntoEverything) {
 
 TEST(Observability, RankDoesNotDependOnTheFeaturesUnits) {
   // Rows of very different lengths (phi1, phi2 of a near-circular section are hundreds): the rank
-  // is that of the row directions. Scaling one row by 1e7 keeps rank 6 and the projector.
+  // is that of the row directions. Scaling one row by 1e7 keeps rank 6.
   std::mt19937_64 rng(4);
-  std::normal_distribution<double> n;
-  Matrix6d L;
-  for (int i = 0; i < 6; ++i)
-    for (int j = 0; j < 6; ++j) L(i, j) = n(rng);
+  const Matrix6d L = random_matrix(rng);
   Matrix6d long_row = L;
   long_row.row(kPhi2) *= 1e7;
   EXPECT_EQ(observability(long_row, FeatureMask(kAllFeatures), kRho).rank, 6);
