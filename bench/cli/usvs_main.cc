@@ -240,6 +240,12 @@ int target_search_command(const std::string& scene, const std::vector<std::strin
   std::printf("%zu of %d candidate planes usable and robust; best first:\n", found.size(), options.candidates);
   for (int k = 0; k < top && k < static_cast<int>(found.size()); ++k)
     print_candidate(("#" + std::to_string(k + 1)).c_str(), found[k]);
+  if (found.empty())
+    std::fprintf(stderr,
+                 "usvs: no usable plane among %d candidates (one in-view section, defined features, robust to "
+                 "the scene's move-away): try --candidates %d, a larger probe (--set probe.width=..., probe.depth=...), "
+                 "or \"target_pose\": \"auto\" (a target drawn by the neutral rule, for any mesh)\n",
+                 options.candidates, 10 * options.candidates);
   return found.empty() ? 3 : 0;
 }
 

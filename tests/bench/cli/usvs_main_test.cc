@@ -63,6 +63,15 @@ TEST(UsvsProgram, ANumberBeyondADoubleIsAnInputError) {
   EXPECT_EQ(r.output, "usvs: command line: --set servo.gain = 1e400: expected a number within +-1.8e308\n");
 }
 
+TEST(UsvsProgram, TargetSearchWithoutAUsablePlaneSaysWhatToTry) {
+  // A 30 cm organ does not fit the 8 x 12 cm field of view: no candidate is usable.
+  const ProgramRun r = usvs("target-search asymmetric --candidates 2 --set object.mesh=null "
+                            "--set \"object.organ={\\\"seed\\\":0,\\\"size_mm\\\":300}\"");
+  EXPECT_EQ(r.exit_code, 3) << r.output;
+  EXPECT_NE(r.output.find("usvs: no usable plane among 2 candidates"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("\"target_pose\": \"auto\""), std::string::npos) << r.output;
+}
+
 TEST(UsvsProgram, VersionHelpAndList) {
   const ProgramRun version = usvs("--version");
   EXPECT_EQ(version.exit_code, 0);
