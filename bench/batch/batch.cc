@@ -110,7 +110,7 @@ class Progress {
 
   void tick(const TrialRow& row) {
     ++done_;
-    succeeded_ += row.outcome == "recovered" || row.outcome == "unobservable";
+    succeeded_ += trial_succeeded(row);
     errors_ += row.status == "error";
     if (!enabled_) return;
     const auto now = Clock::now();
@@ -198,21 +198,18 @@ TrialRunner::TrialRunner(const Suite& suite) : suite_(suite) {
   }
   // Every configuration, with trial 0's start: a bad override fails here, before any trial.
   for (long c = 0; c < suite_.configuration_count(); ++c) {
+    const JobKey k = suite_.job_key(c);
+    SceneConfig config;
     try {
-      trial_config(c);
+      config = trial_config(c);
     } catch (const InputError& e) {
-      const JobKey k = suite_.job_key(c);
       std::string where = "scene " + suite_.scenes[k.scene] + ", method " + suite_.methods[k.method].name;
       const std::vector<nlohmann::json> values = suite_.sweep_values(k.sweep_cell);
       for (size_t s = 0; s < suite_.sweeps.size(); ++s) where += ", " + suite_.sweeps[s].key + "=" + values[s].dump();
       throw InputError(e.file(), e.field(), e.value(), e.expected() + " (suite " + suite_.source + ": " + where + ")");
     }
-  }
-  // A setting that cannot act on a scene would make rows that differ only in name (an odometry
-  // bias sweep on a model-based scene): refused, naming where the suite sets it.
-  for (long c = 0; c < suite_.configuration_count(); ++c) {
-    const JobKey k = suite_.job_key(c);
-    const SceneConfig config = trial_config(c);
+    // A setting that cannot act on a scene would make rows that differ only in name (an odometry
+    // bias sweep on a model-based scene): refused, naming where the suite sets it.
     auto check = [&](const std::string& assignment, const std::string& field) {
       const std::string key = assignment.substr(0, assignment.find('='));
       const std::string why = inactive_setting(config, key);
@@ -347,8 +344,7 @@ BatchReport run_batch(const Suite& suite, const BatchOptions& options) {
       // so the finished ones stay valid. Anything else differing is named.
       const std::string field = first_difference(m.suite.raw, suite.raw);
       const bool more_trials = field == "trials" && options.resume && options.shard.count == 1 &&
-                               suite.trials >= m.suite.trials &&
-                               first_difference(without_trials(m.suite.raw), without_trials(suite.raw)).empty();
+                               suite.trials >= m.suite.trials && without_trials(m.suite.raw) == without_trials(suite.raw);
       if (!more_trials) {
         const nlohmann::json* before = field_at(m.suite.raw, field);
         throw InputError(manifest_path, "suite " + (field.empty() ? std::string("(content)") : field),

@@ -56,6 +56,10 @@ struct TrialRow {
   double sim_time_s = 0, wall_time_s = 0;
 };
 
+// A success: the pose recovered, or the image converged where the pose is unobservable
+// (bench/batch/batch_stats.h).
+inline bool trial_succeeded(const TrialRow& r) { return r.outcome == "recovered" || r.outcome == "unobservable"; }
+
 // A sweep value as written in its results.csv column.
 std::string sweep_text(const nlohmann::json& value);
 

@@ -68,7 +68,6 @@ struct Tally {
   }
 };
 
-bool succeeded(const TrialRow& r) { return r.outcome == "recovered" || r.outcome == "unobservable"; }
 
 }  // namespace
 
@@ -222,14 +221,14 @@ nlohmann::json summarize(const Suite& suite, std::vector<TrialRow> rows, long jo
             return suite.job_index(k);  // trial 0: the configuration number
           };
           std::map<int, bool> success_a;
-          for (const TrialRow* r : by_configuration[configuration(a)]) success_a[r->trial] = succeeded(*r);
+          for (const TrialRow* r : by_configuration[configuration(a)]) success_a[r->trial] = trial_succeeded(*r);
           long both = 0, only_a = 0, only_b = 0, neither = 0;
           for (const TrialRow* r : by_configuration[configuration(b)]) {
             const auto it = success_a.find(r->trial);
             if (it == success_a.end()) continue;
-            if (it->second && succeeded(*r)) ++both;
+            if (it->second && trial_succeeded(*r)) ++both;
             else if (it->second) ++only_a;
-            else if (succeeded(*r)) ++only_b;
+            else if (trial_succeeded(*r)) ++only_b;
             else ++neither;
           }
           const JobKey key = suite.job_key(configuration(a));

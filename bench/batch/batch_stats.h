@@ -4,10 +4,10 @@
 // Outcomes of a trial (exclusive, bench/loop/episode.h): recovered, unobservable (converged, L(s*)
 // of rank < 6), ambiguous (converged, full rank, pose off), failed (with its status and reason).
 // A success is recovered or unobservable: the pose where the features can fix it, the image where
-// they cannot, and each configuration says which (success_measure). The summary is a function of the suite and the rows alone, computed on the rows in
-// canonical order, so any split of the work over threads, shards and resumed runs gives the same
-// summary except under the keys about time ("timing", and the per-configuration keys whose
-// names hold "wall" or "throughput").
+// they cannot (trial_succeeded), and each configuration says which (success_measure). The summary
+// is a function of the suite and the rows alone, computed on the rows in job order, so any split
+// of the work over threads, shards and resumed runs gives the same summary except under the keys
+// about time ("timing", and the per-configuration keys whose names hold "wall" or "throughput").
 #pragma once
 
 #include <nlohmann/json.hpp>

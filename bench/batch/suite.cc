@@ -16,7 +16,6 @@ namespace usvs::bench {
 namespace fs = std::filesystem;
 namespace {
 
-constexpr std::uint64_t kGolden = 0x9e3779b97f4a7c15ull;
 constexpr double kRadians = std::numbers::pi / 180.0;
 
 
@@ -223,13 +222,6 @@ std::string Suite::fingerprint() const {
   return buffer;
 }
 
-std::uint64_t splitmix64(std::uint64_t x) {
-  x += kGolden;
-  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ull;
-  x = (x ^ (x >> 27)) * 0x94d049bb133111ebull;
-  return x ^ (x >> 31);
-}
-
 std::uint64_t trial_seed(std::uint64_t suite_seed, std::uint64_t index) {
   return splitmix64(splitmix64(suite_seed) ^ index);
 }
@@ -237,7 +229,7 @@ std::uint64_t trial_seed(std::uint64_t suite_seed, std::uint64_t index) {
 StartDraw start_draw(std::uint64_t seed) {
   StartDraw u;
   for (int k = 0; k < 6; ++k)
-    u[k] = static_cast<double>(splitmix64(seed + static_cast<std::uint64_t>(k) * kGolden) >> 11) * 0x1.0p-53;
+    u[k] = static_cast<double>(splitmix64(seed + static_cast<std::uint64_t>(k) * kSplitmixGamma) >> 11) * 0x1.0p-53;
   return u;
 }
 

@@ -20,6 +20,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/loop/seeds.h"
 #include "servo/se3.h"
 
 namespace usvs::bench {
@@ -106,8 +107,6 @@ Suite load_suite(const std::string& name_or_file, int trials_override = 0);
 Suite suite_from_json(const nlohmann::json& root, const std::string& source, const std::string& base_directory);
 std::vector<std::string> bundled_suite_names();
 
-// splitmix64 (Steele, Lea, Flood 2014): one step of the generator from state x.
-std::uint64_t splitmix64(std::uint64_t x);
 // The seed of trial `index`: splitmix64(splitmix64(suite_seed) ^ index).
 std::uint64_t trial_seed(std::uint64_t suite_seed, std::uint64_t index);
 // The six uniforms of a trial: u_k = (splitmix64(seed + (k + 1) * 0x9e3779b97f4a7c15) >> 11) * 2^-53.

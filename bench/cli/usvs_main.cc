@@ -172,9 +172,7 @@ void warn_units(const bench::SceneModel& model) {
     std::fprintf(stderr,
                  "usvs: warning: %s: the mesh is %.3g m across, the probe's field of view %.3g m: a mesh in "
                  "millimetres? try --mesh-scale 0.001\n",
-                 model.config.organ_seed ? ("organ " + std::to_string(*model.config.organ_seed)).c_str()
-                                         : model.config.mesh_path.c_str(),
-                 size, view);
+                 model.config.object_name().c_str(), size, view);
 }
 
 int run_command(const std::string& scene, const std::string& out_dir, std::uint64_t seed,

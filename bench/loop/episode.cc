@@ -209,6 +209,7 @@ class Episode {
     // target; L(s*) from the mesh normals (used by the desired and mean choices). The probe
     // does not move: one full slice finds every component, the other images track it.
     servo::FeatureMean mean;
+    sim::PlaneSection true_section;  // the first image's cut: the truth at the target
     for (int k = 0; k < config_.desired_average_frames; ++k) {
       const Observation target = observe(k > 0, model_free() ? Normals::none : Normals::mesh);
       if (target.failure) {
@@ -218,6 +219,7 @@ class Episode {
       if (k == 0) {
         target_components_ = static_cast<int>(target.section.contours.size());
         L_desired_ = target.measurement.L;
+        true_section = target.section;
       }
       mean.add(target.measurement.features.s);
     }
@@ -226,11 +228,13 @@ class Episode {
     result_.target_captured = true;
     // The truth for the report only (the servo never sees it): the exact L(s*) of the true
     // section, from which the observable directions of the pose come (servo/observability.h).
-    const servo::SectionMeasurement truth = servo::measure_section(model_.slicer.slice(probe_pose()).contours, config_.shape_invariants);
-    observability_ = servo::observability(truth.L, config_.law.features, config_.law.rotation_length);
+    // With exact contours it is the L just measured; polar samples (noisy or not) measure another.
+    const servo::Matrix6d L_true =
+        polar() ? servo::measure_section(true_section.contours, config_.shape_invariants).L : L_desired_;
+    observability_ = servo::observability(L_true, config_.law.features, config_.law.rotation_length);
     result_.interaction_rank_at_target = observability_.rank;
     result_.pose_observable = observability_.pose_observable();
-    const Eigen::VectorXd sv = servo::scaled_singular_values(model_free() ? truth.L : L_desired_, config_.law.features,
+    const Eigen::VectorXd sv = servo::scaled_singular_values(model_free() ? L_true : L_desired_, config_.law.features,
                                                              config_.law.rotation_length);
     result_.min_singular_value_at_target = sv[sv.size() - 1];
     result_.condition_number_at_target = sv[0] / sv[sv.size() - 1];

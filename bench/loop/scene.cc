@@ -309,7 +309,7 @@ nlohmann::json SceneConfig::to_json() const {
 
 SceneModel::SceneModel(const SceneConfig& c)
     : config(c),
-      mesh(object_mesh(c), c.organ_seed ? "organ " + std::to_string(*c.organ_seed) : c.mesh_path),
+      mesh(object_mesh(c), c.object_name()),
       slicer(mesh),
       arm(c.mjcf_path, sim::TriangleMesh{mesh.vertices(), mesh.faces()}, c.arm),
       X_WO(arm.object_pose_world()) {}

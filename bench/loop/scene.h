@@ -53,6 +53,8 @@ struct SceneConfig {
   // nobody tuned on; a suite sweeps object.organ.seed to run over many).
   std::optional<std::uint64_t> organ_seed;
   sim::OrganShapeParameters organ;
+  // The object as messages name it: the mesh file, or "organ N".
+  std::string object_name() const { return organ_seed ? "organ " + std::to_string(*organ_seed) : mesh_path; }
   // Arm
   std::string mjcf_path;
   sim::ArmConfig arm;            // physics_dt from physics_rate_hz, kinematic from mode

@@ -4,17 +4,14 @@
 #include <numbers>
 #include <random>
 
+#include "bench/loop/seeds.h"
 #include "servo/moments.h"
 
 namespace usvs::bench {
 
 std::uint64_t target_seed(std::uint64_t episode_seed) {
-  // splitmix64 of the seed xor "target" in ASCII: a stream apart from the noise's mt19937_64.
-  std::uint64_t x = episode_seed ^ 0x746172676574ull;
-  x += 0x9e3779b97f4a7c15ull;
-  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ull;
-  x = (x ^ (x >> 27)) * 0x94d049bb133111ebull;
-  return x ^ (x >> 31);
+  // The seed xor "target" in ASCII: a stream apart from the noise's mt19937_64 of the same seed.
+  return splitmix64(episode_seed ^ 0x746172676574ull);
 }
 
 std::optional<Eigen::Isometry3d> draw_target(const sim::MeshSlicer& slicer, const Eigen::Vector3d& lower,
