@@ -10,6 +10,7 @@
 #include "servo/se3.h"
 #include "sim/core/input_error.h"
 #include "sim/mesh/mesh_io.h"
+#include "sim/mesh/mesh_simplify.h"
 
 namespace usvs::bench {
 namespace fs = std::filesystem;
@@ -311,7 +312,7 @@ SceneModel::SceneModel(const SceneConfig& c)
     : config(c),
       mesh(object_mesh(c), c.object_name()),
       slicer(mesh),
-      arm(c.mjcf_path, sim::TriangleMesh{mesh.vertices(), mesh.faces()}, c.arm),
+      arm(c.mjcf_path, sim::physics_mesh(mesh), c.arm),
       X_WO(arm.object_pose_world()) {}
 
 }  // namespace usvs::bench

@@ -9,6 +9,11 @@
 //                                    sampled polygon: the model-free frame without its estimator
 //   BM_CgalPolygonMeshSlicer/<faces> CGAL::Polygon_mesh_slicer (own AABB tree, built once)
 //   BM_VtkPlaneCutter/<faces>        vtkPlaneCutter, only when VTK's headers are found
+//   BM_LoadAndIndex/<faces>          a binary STL of a kidney read, welded, validated, and its
+//                                    face tree built: the start-up a CT-sized mesh costs, by stage
+//
+// usvs's own benchmarks run up to 2 million faces (a CT-sized organ); the library comparisons
+// stop at 500k, to keep the run short.
 //
 // Every cutting benchmark runs through the same closed trajectory of kPoses probe poses around a
 // realistic, off-centre and tilted probe pose; consecutive poses differ by a small body twist
@@ -21,7 +26,9 @@
 #include <CGAL/Surface_mesh.h>
 
 #include <Eigen/Geometry>
+#include <chrono>
 #include <cmath>
+#include <filesystem>
 #include <iterator>
 #include <map>
 #include <memory>
@@ -32,6 +39,7 @@
 #include "servo/polar_contour.h"
 #include "servo/se3.h"
 #include "sim/mesh/mesh.h"
+#include "sim/mesh/mesh_io.h"
 #include "sim/mesh/mesh_shapes.h"
 #include "sim/imaging/slicer.h"
 
@@ -276,7 +284,44 @@ void BM_PolarSensing(benchmark::State& state) {
   });
 }
 
+// The kidney at `faces` faces as a binary STL in the temporary directory, written once.
+std::string kidney_file(int faces) {
+  const std::string file =
+      (std::filesystem::temp_directory_path() / ("usvs_bench_kidney_" + std::to_string(faces) + ".stl")).string();
+  if (!std::filesystem::exists(file)) usvs::sim::save_mesh(usvs::sim::make_kidney_with_faces(faces), file);
+  return file;
+}
+
+void BM_LoadAndIndex(benchmark::State& state) {
+  const std::string file = kidney_file(static_cast<int>(state.range(0)));
+  using Clock = std::chrono::steady_clock;
+  const auto since = [](Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); };
+  double read = 0, validate = 0, index = 0, bytes = 0, faces = 0;
+  for (auto _ : state) {
+    auto t = Clock::now();
+    usvs::sim::TriangleMesh loaded = usvs::sim::load_mesh(file);
+    read += since(t);
+    t = Clock::now();
+    const usvs::sim::SlicingMesh mesh(std::move(loaded), file);
+    validate += since(t);
+    t = Clock::now();
+    const MeshSlicer slicer(mesh);
+    index += since(t);
+    bytes = static_cast<double>(mesh.memory_bytes() + slicer.tree().memory_bytes());
+    faces = mesh.face_count();
+  }
+  const auto per_run = [&](double total) { return benchmark::Counter(total, benchmark::Counter::kAvgIterations); };
+  state.counters["faces"] = faces;
+  state.counters["read_weld_s"] = per_run(read);
+  state.counters["validate_adjacency_s"] = per_run(validate);
+  state.counters["index_s"] = per_run(index);
+  state.counters["bytes_per_face"] = bytes / faces;
+}
+
 void sizes(benchmark::internal::Benchmark* b) {
+  b->Arg(5'000)->Arg(50'000)->Arg(500'000)->Arg(2'000'000)->Unit(benchmark::kMicrosecond);
+}
+void comparison_sizes(benchmark::internal::Benchmark* b) {
   b->Arg(5'000)->Arg(50'000)->Arg(500'000)->Unit(benchmark::kMicrosecond);
 }
 
@@ -285,10 +330,11 @@ BENCHMARK(BM_SliceTracked)->Apply(sizes);
 BENCHMARK(BM_MomentsAndL)->Apply(sizes);
 BENCHMARK(BM_FullSensing)->Apply(sizes);
 BENCHMARK(BM_PolarSensing)->Apply(sizes);
-BENCHMARK(BM_CgalPolygonMeshSlicer)->Apply(sizes);
+BENCHMARK(BM_CgalPolygonMeshSlicer)->Apply(comparison_sizes);
 #ifdef USVS_HAVE_VTK
-BENCHMARK(BM_VtkPlaneCutter)->Apply(sizes);
+BENCHMARK(BM_VtkPlaneCutter)->Apply(comparison_sizes);
 #endif
+BENCHMARK(BM_LoadAndIndex)->Arg(500'000)->Arg(2'000'000)->Iterations(3)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

@@ -464,6 +464,11 @@ ArmModel::~ArmModel() = default;
 int ArmModel::dof() const { return kDof; }
 const ArmConfig& ArmModel::config() const { return impl_->config; }
 Eigen::Isometry3d ArmModel::object_pose_world() const { return impl_->X_WO; }
+
+int ArmModel::object_face_count() const {
+  const int mesh = mj_name2id(impl_->model, mjOBJ_MESH, "object");
+  return mesh < 0 ? 0 : impl_->model->mesh_facenum[mesh];
+}
 Eigen::VectorXd ArmModel::home_positions() const { return impl_->home; }
 Eigen::VectorXd ArmModel::lower_limits() const { return impl_->lower; }
 Eigen::VectorXd ArmModel::upper_limits() const { return impl_->upper; }

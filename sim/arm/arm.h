@@ -52,6 +52,9 @@ class ArmModel {
   int dof() const;                              // 6
   const ArmConfig& config() const;
   Eigen::Isometry3d object_pose_world() const;  // X_WO, from the MJCF body "object"
+  // Faces of the object mesh MuJoCo holds (the renderer draws): at most 200,000, MuJoCo 2.2's
+  // STL limit, so a larger object comes as its simplified copy (sim/mesh/mesh_simplify.h).
+  int object_face_count() const;
   Eigen::VectorXd home_positions() const;       // the MJCF keyframe "home" (or qpos0)
   Eigen::VectorXd lower_limits() const;
   Eigen::VectorXd upper_limits() const;

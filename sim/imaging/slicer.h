@@ -47,6 +47,7 @@ class MeshSlicer {
   PlaneSection slice_near(const Eigen::Isometry3d& X_OS, const ContourFaces& previous) const;
 
   const SlicingMesh& mesh() const { return mesh_; }
+  const FaceTree& tree() const { return tree_; }
 
  private:
   struct Plane;

@@ -1,57 +1,150 @@
 #include "sim/mesh/face_tree.h"
 
-#include <CGAL/AABB_traits.h>
-#include <CGAL/AABB_tree.h>
-#include <CGAL/AABB_triangle_primitive.h>
-#include <CGAL/Simple_cartesian.h>
-
 #include <algorithm>
-#include <iterator>
+#include <array>
+#include <cmath>
+#include <limits>
 
 namespace usvs::sim {
 namespace {
 
-// Plain double arithmetic: the tree only proposes candidate faces. MeshSlicer decides with its own
-// sign test which faces straddle the plane, and walks each contour through the mesh's adjacency
-// from any one of them, so a face misjudged by a rounding error is found by the walk anyway;
-// only a contour all of whose faces the tree misjudges (one of rounding-error size, a plane
-// grazing a vertex) could be missed. Epick's filtered predicates cost ~3x more per box test.
-using Kernel = CGAL::Simple_cartesian<double>;
-using Triangles = std::vector<Kernel::Triangle_3>;
-using Primitive = CGAL::AABB_triangle_primitive<Kernel, Triangles::const_iterator>;
-using Tree = CGAL::AABB_tree<CGAL::AABB_traits<Kernel, Primitive>>;
+// Floats that bound a double from below and from above: boxes rounded outwards still contain
+// their faces exactly, so the tree never drops a face the plane meets.
+float float_below(double x) {
+  const float f = static_cast<float>(x);
+  return static_cast<double>(f) > x ? std::nextafter(f, -std::numeric_limits<float>::infinity()) : f;
+}
+float float_above(double x) {
+  const float f = static_cast<float>(x);
+  return static_cast<double>(f) < x ? std::nextafter(f, std::numeric_limits<float>::infinity()) : f;
+}
 
-Kernel::Point_3 to_point(const Eigen::Vector3d& p) { return {p.x(), p.y(), p.z()}; }
+// The relative slack of the box test: the test's own rounding (a few ulps of its terms) must
+// never reject a box the plane touches; the leaves decide exactly anyway.
+constexpr double kBoxTestSlack = 1e-12;
 
 }  // namespace
 
-struct FaceTree::Impl {
-  Triangles triangles;
-  Tree tree;
-};
+FaceTree::FaceTree(const SlicingMesh& mesh) : mesh_(mesh) {
+  const auto& vertices = mesh.vertices();
+  const auto& faces = mesh.faces();
+  const int face_count = mesh.face_count();
+  // Faces in Morton (Z-curve) order of their centroids, 21 bits an axis over the mesh's box:
+  // one sort instead of a median search per level (5x faster to build at 2 million faces), and
+  // halving a range of the curve gives two spatially compact halves. Ties go by face index, so
+  // the tree depends only on the mesh.
+  const Eigen::Vector3d lower = mesh.lower();
+  const Eigen::Vector3d extent = (mesh.upper() - mesh.lower()).cwiseMax(Eigen::Vector3d::Constant(1e-300));
+  const auto spread_bits = [](std::uint64_t x) {  // 21 bits to every third of 63
+    x &= 0x1fffff;
+    x = (x | x << 32) & 0x1f00000000ffffULL;
+    x = (x | x << 16) & 0x1f0000ff0000ffULL;
+    x = (x | x << 8) & 0x100f00f00f00f00fULL;
+    x = (x | x << 4) & 0x10c30c30c30c30c3ULL;
+    x = (x | x << 2) & 0x1249249249249249ULL;
+    return x;
+  };
+  std::vector<std::pair<std::uint64_t, std::int32_t>> keyed(face_count);
+  for (int f = 0; f < face_count; ++f) {
+    const Eigen::Vector3d c = (vertices[faces[f][0]] + vertices[faces[f][1]] + vertices[faces[f][2]]) / 3.0;
+    std::uint64_t code = 0;
+    for (int a = 0; a < 3; ++a) {
+      const double unit = std::clamp((c[a] - lower[a]) / extent[a], 0.0, 1.0);
+      code |= spread_bits(static_cast<std::uint64_t>(unit * 2097151.0)) << a;
+    }
+    keyed[f] = {code, f};
+  }
+  std::sort(keyed.begin(), keyed.end());
+  order_.resize(face_count);
+  for (int f = 0; f < face_count; ++f) order_[f] = keyed[f].second;
+  keyed = {};
 
-FaceTree::FaceTree(const SlicingMesh& mesh) : impl_(std::make_unique<Impl>()) {
-  const auto& v = mesh.vertices();
-  impl_->triangles.reserve(mesh.faces().size());
-  for (const auto& f : mesh.faces())
-    impl_->triangles.emplace_back(to_point(v[f[0]]), to_point(v[f[1]]), to_point(v[f[2]]));
-  impl_->tree.insert(impl_->triangles.cbegin(), impl_->triangles.cend());
-  impl_->tree.build();
+  // Top down: each range split in two halves of whole leaves, so that leaves are full and the
+  // tree is balanced (depth ~log2(F / kLeafFaces)).
+  nodes_.reserve(2 * (static_cast<std::size_t>(face_count) / kLeafFaces + 1));
+  nodes_.push_back({{}, {}, 0, face_count});
+  struct Range { int node, begin, end; };
+  std::vector<Range> pending{{0, 0, face_count}};
+  while (!pending.empty()) {
+    const Range range = pending.back();
+    pending.pop_back();
+    const int size = range.end - range.begin;
+    if (size <= kLeafFaces) continue;
+    const int leaves = (size + kLeafFaces - 1) / kLeafFaces;
+    const int middle = range.begin + (leaves / 2) * kLeafFaces;
+    const int left = static_cast<int>(nodes_.size());
+    nodes_[range.node].first = left;
+    nodes_[range.node].count = 0;
+    nodes_.push_back({{}, {}, range.begin, middle - range.begin});
+    nodes_.push_back({{}, {}, middle, range.end - middle});
+    pending.push_back({left, range.begin, middle});
+    pending.push_back({left + 1, middle, range.end});
+  }
+
+  // Bottom up: children always come after their parent, so one backward pass sees them first.
+  for (auto node = nodes_.rbegin(); node != nodes_.rend(); ++node) {
+    if (node->count > 0) {
+      Eigen::Vector3d lo = vertices[faces[order_[node->first]][0]], hi = lo;
+      for (int i = node->first; i < node->first + node->count; ++i) {
+        for (int v : faces[order_[i]]) {
+          lo = lo.cwiseMin(vertices[v]);
+          hi = hi.cwiseMax(vertices[v]);
+        }
+      }
+      for (int a = 0; a < 3; ++a) {
+        node->lower[a] = float_below(lo[a]);
+        node->upper[a] = float_above(hi[a]);
+      }
+    } else {
+      const Node& l = nodes_[node->first];
+      const Node& r = nodes_[node->first + 1];
+      for (int a = 0; a < 3; ++a) {
+        node->lower[a] = std::min(l.lower[a], r.lower[a]);
+        node->upper[a] = std::max(l.upper[a], r.upper[a]);
+      }
+    }
+  }
 }
 
-FaceTree::~FaceTree() = default;
+std::size_t FaceTree::memory_bytes() const {
+  return nodes_.capacity() * sizeof(Node) + order_.capacity() * sizeof(std::int32_t);
+}
 
 std::vector<int> FaceTree::faces_meeting_plane(const Eigen::Vector3d& origin,
                                                const Eigen::Vector3d& normal) const {
-  const Kernel::Plane_3 plane(to_point(origin), Kernel::Vector_3(normal.x(), normal.y(), normal.z()));
-  std::vector<Primitive::Id> hits;
-  impl_->tree.all_intersected_primitives(plane, std::back_inserter(hits));
-  std::vector<int> faces;
-  faces.reserve(hits.size());
-  for (const auto& id : hits)
-    faces.push_back(static_cast<int>(std::distance(impl_->triangles.cbegin(), id)));
-  std::sort(faces.begin(), faces.end());
-  return faces;
+  const auto& vertices = mesh_.vertices();
+  const auto& faces = mesh_.faces();
+  const Eigen::Vector3d abs_normal = normal.cwiseAbs();
+  std::vector<int> hits;
+  // The tree is balanced (depth ~log2(F / kLeafFaces) + 1): 64 levels hold any int-sized mesh.
+  std::array<int, 64> stack;
+  int top = 0;
+  stack[top++] = 0;
+  while (top > 0) {
+    const Node& node = nodes_[stack[--top]];
+    // The plane meets the box iff the centre's distance is within the box's extent along normal.
+    Eigen::Vector3d centre, half;
+    for (int a = 0; a < 3; ++a) {
+      centre[a] = 0.5 * (static_cast<double>(node.lower[a]) + node.upper[a]);
+      half[a] = 0.5 * (static_cast<double>(node.upper[a]) - node.lower[a]);
+    }
+    const double distance = normal.dot(centre - origin);
+    const double reach = abs_normal.dot(half);
+    if (std::abs(distance) > reach + kBoxTestSlack * (std::abs(distance) + reach)) continue;
+    if (node.count == 0) {
+      stack[top++] = node.first;
+      stack[top++] = node.first + 1;
+      continue;
+    }
+    for (int i = node.first; i < node.first + node.count; ++i) {
+      const auto& f = faces[order_[i]];
+      const double a = normal.dot(vertices[f[0]] - origin), b = normal.dot(vertices[f[1]] - origin),
+                   c = normal.dot(vertices[f[2]] - origin);
+      if (std::min({a, b, c}) <= 0 && std::max({a, b, c}) >= 0) hits.push_back(order_[i]);
+    }
+  }
+  std::sort(hits.begin(), hits.end());
+  return hits;
 }
 
 }  // namespace usvs::sim

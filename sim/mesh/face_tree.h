@@ -1,10 +1,15 @@
-// An AABB tree over the faces of a SlicingMesh (CGAL), built once per mesh and shared read-only:
-// it answers "which faces does this plane touch" without visiting the whole mesh. CGAL types
-// stay inside face_tree.cc, the one translation unit that pays CGAL's compile time.
+// A bounding-volume hierarchy over the faces of a SlicingMesh, built once per mesh and shared
+// read-only: it answers "which faces does this plane touch" without visiting the whole mesh.
+//
+// Compact by design, for CT-sized meshes (millions of faces): flat arrays, float boxes rounded
+// outwards, 32-bit indices, leaves of up to kLeafFaces faces, about 20 bytes a face in all. CGAL's
+// AABB_tree, which this replaces, stored each triangle (72 bytes) and a double box with two
+// pointers per node (64 bytes): ~140 bytes a face, 280 MB at 2 million faces.
 #pragma once
 
 #include <Eigen/Core>
-#include <memory>
+#include <cstddef>
+#include <cstdint>
 #include <vector>
 
 #include "sim/mesh/mesh.h"
@@ -13,20 +18,34 @@ namespace usvs::sim {
 
 class FaceTree {
  public:
+  static constexpr int kLeafFaces = 4;
+
   // `mesh` must outlive the tree.
   explicit FaceTree(const SlicingMesh& mesh);
-  ~FaceTree();
   FaceTree(const FaceTree&) = delete;
   FaceTree& operator=(const FaceTree&) = delete;
 
   // Indices of the faces whose triangle meets the plane {p : normal . (p - origin) = 0}
-  // (object frame), sorted ascending.
+  // (object frame; a face touching it with a vertex counts), sorted ascending.
   std::vector<int> faces_meeting_plane(const Eigen::Vector3d& origin,
                                        const Eigen::Vector3d& normal) const;
 
+  std::size_t node_count() const { return nodes_.size(); }
+  // Bytes the tree holds (nodes and face order).
+  std::size_t memory_bytes() const;
+
  private:
-  struct Impl;
-  std::unique_ptr<Impl> impl_;
+  // A leaf holds faces order_[first, first + count); an inner node (count == 0) has its two
+  // children at nodes_[first] and nodes_[first + 1].
+  struct Node {
+    float lower[3], upper[3];
+    std::int32_t first;
+    std::int32_t count;
+  };
+
+  const SlicingMesh& mesh_;
+  std::vector<Node> nodes_;
+  std::vector<std::int32_t> order_;
 };
 
 }  // namespace usvs::sim

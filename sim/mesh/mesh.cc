@@ -5,7 +5,6 @@
 #include <cmath>
 #include <cstdint>
 #include <sstream>
-#include <unordered_map>
 
 #include "sim/core/input_error.h"
 
@@ -33,13 +32,16 @@ bool has_usable_area(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const E
   return twice_area > kCollinearRatio * longest_squared;
 }
 
-// One face's use of an undirected edge {low, high}, bucketed by `low`.
+// One face's use of an undirected edge {low, high}, bucketed by `low`: 8 bytes, so that a
+// CT-sized mesh (2 million faces, 6 million edge uses) needs 48 MB here, not 96.
 struct EdgeUse {
   int high;
-  int face;
-  int edge;           // k: the edge runs from face vertex k to vertex (k+1)%3
-  bool low_to_high;   // the direction the face runs the edge
+  std::uint32_t packed;  // face << 3 | edge << 1 | low_to_high
+  int face() const { return static_cast<int>(packed >> 3); }
+  int edge() const { return static_cast<int>((packed >> 1) & 3u); }  // the edge runs from face vertex k to (k+1)%3
+  bool low_to_high() const { return (packed & 1u) != 0; }             // the direction the face runs the edge
 };
+constexpr std::size_t kMaxFaces = std::size_t{1} << 29;  // what EdgeUse::packed can hold
 
 // Every use of every undirected edge, grouped by edge: uses of edge {low, high} are contiguous in
 // `uses`, ordered by `high` within bucket `low` (bucket `low` is uses[begin[low], begin[low+1])).
@@ -66,14 +68,16 @@ EdgeUses collect_edge_uses(const TriangleMesh& mesh) {
     if (!has_valid_distinct_indices(face, vertex_count)) continue;
     for (int k = 0; k < 3; ++k) {
       const int from = face[k], to = face[(k + 1) % 3];
-      result.uses[fill[std::min(from, to)]++] = {std::max(from, to), f, k, from < to};
+      const auto packed = static_cast<std::uint32_t>(f) << 3 | static_cast<std::uint32_t>(k) << 1 |
+                          static_cast<std::uint32_t>(from < to);
+      result.uses[fill[std::min(from, to)]++] = {std::max(from, to), packed};
     }
   }
   for (int v = 0; v < vertex_count; ++v) {
     // Sorting by face too keeps the grouping independent of anything but the input order.
     std::sort(result.uses.begin() + result.begin[v], result.uses.begin() + result.begin[v + 1],
               [](const EdgeUse& x, const EdgeUse& y) {
-                return x.high != y.high ? x.high < y.high : x.face < y.face;
+                return x.high != y.high ? x.high < y.high : x.packed < y.packed;
               });
   }
   return result;
@@ -97,40 +101,10 @@ void for_each_edge(const EdgeUses& edges, Visit visit) {
 
 // Grid cell of a coordinate; clamped so that huge coordinates over a tiny tolerance cannot
 // overflow (clamped cells still compare true distances, so welding stays correct, only slower).
-std::int64_t cell_of(double coordinate, double tolerance) {
-  constexpr double kLimit = 1e15;
-  return static_cast<std::int64_t>(std::clamp(std::floor(coordinate / tolerance), -kLimit, kLimit));
+constexpr double kCellLimit = 1e15;
+std::int64_t grid_cell(double coordinate, double cell_size) {
+  return static_cast<std::int64_t>(std::clamp(std::floor(coordinate / cell_size), -kCellLimit, kCellLimit));
 }
-
-struct Cell {
-  std::int64_t x, y, z;
-  bool operator==(const Cell&) const = default;
-};
-
-struct CellHash {
-  std::size_t operator()(const Cell& c) const {
-    std::uint64_t h = static_cast<std::uint64_t>(c.x) * 0x9E3779B97F4A7C15ULL;
-    h ^= static_cast<std::uint64_t>(c.y) * 0xC2B2AE3D27D4EB4FULL + (h << 6) + (h >> 2);
-    h ^= static_cast<std::uint64_t>(c.z) * 0x165667B19E3779F9ULL + (h << 6) + (h >> 2);
-    return static_cast<std::size_t>(h);
-  }
-};
-
-// The 27 cells around a cell, its own first: STL repeats each vertex exactly, so most lookups end
-// at the first probe.
-constexpr std::array<Cell, 27> make_neighbour_cells() {
-  std::array<Cell, 27> cells{};
-  int next = 1;
-  for (int dx = -1; dx <= 1; ++dx) {
-    for (int dy = -1; dy <= 1; ++dy) {
-      for (int dz = -1; dz <= 1; ++dz) {
-        if (dx != 0 || dy != 0 || dz != 0) cells[next++] = {dx, dy, dz};
-      }
-    }
-  }
-  return cells;
-}
-constexpr std::array<Cell, 27> kNeighbourCells = make_neighbour_cells();
 
 void append_count(std::ostringstream& out, int count, const char* singular, const char* plural) {
   if (count == 0) return;
@@ -152,60 +126,116 @@ std::string ManifoldReport::describe() const {
   return out.str();
 }
 
-// Vertices are visited in index order; each joins the first representative within `tolerance`
-// found in its grid cell or the 26 around it (probed in a fixed order), or becomes one itself, so
-// the result depends only on the input.
-// Non-finite vertices are kept apart (check_manifold reports them). Faces whose corners weld
-// together are dropped: they are slivers thinner than the tolerance and would otherwise break
-// the edge structure of an otherwise closed surface. A tolerance <= 0 merges exact duplicates only.
-TriangleMesh weld_vertices(const TriangleMesh& mesh, double tolerance) {
-  TriangleMesh welded;
-  std::vector<int> representative(mesh.vertices.size());
-  std::unordered_map<Cell, std::vector<int>, CellHash> grid;
-  grid.reserve(mesh.vertices.size());
-  // The grid only narrows the search (the distance test decides), so any positive cell size is
-  // correct; one tolerance wide keeps the candidates few.
-  constexpr double kExactMergeCellSize = 1e-9;
-  const double cell_size = tolerance > 0 ? tolerance : kExactMergeCellSize;
-  const double tolerance_squared = tolerance > 0 ? tolerance * tolerance : 0.0;
-  for (std::size_t i = 0; i < mesh.vertices.size(); ++i) {
-    const Eigen::Vector3d& p = mesh.vertices[i];
-    if (!p.allFinite()) {
-      representative[i] = static_cast<int>(welded.vertices.size());
-      welded.vertices.push_back(p);
-      continue;
-    }
-    const Cell cell{cell_of(p.x(), cell_size), cell_of(p.y(), cell_size), cell_of(p.z(), cell_size)};
-    int match = -1;
-    for (const Cell& offset : kNeighbourCells) {
-      const auto found = grid.find({cell.x + offset.x, cell.y + offset.y, cell.z + offset.z});
-      if (found == grid.end()) continue;
-      for (int candidate : found->second) {
-        if ((welded.vertices[candidate] - p).squaredNorm() <= tolerance_squared) {
-          match = candidate;
-          break;
+// The grid only narrows the search (the distance test decides), so any cell at least one
+// tolerance wide is correct. Four tolerances wide, a point needs the neighbour cell on one side
+// of an axis only when it lies within a tolerance of that side: most points probe their own cell
+// alone, where a one-tolerance grid would probe all 27.
+constexpr double kCellsPerTolerance = 4.0;
+constexpr double kExactMergeCellSize = 1e-9;
+
+VertexWelder::VertexWelder(double tolerance, std::size_t expected_vertices)
+    : cell_size_(tolerance > 0 ? kCellsPerTolerance * tolerance : kExactMergeCellSize),
+      tolerance_(std::max(tolerance, 0.0)),
+      tolerance_squared_(tolerance > 0 ? tolerance * tolerance : 0.0) {
+  vertices_.reserve(expected_vertices);
+  std::size_t slots = 64;
+  while (slots < 2 * expected_vertices) slots *= 2;
+  slots_.assign(slots, -1);
+}
+
+VertexWelder::Cell VertexWelder::cell_of(const Eigen::Vector3d& p) const {
+  return {grid_cell(p.x(), cell_size_), grid_cell(p.y(), cell_size_), grid_cell(p.z(), cell_size_)};
+}
+
+std::size_t VertexWelder::slot_of(const Cell& c) const {
+  std::uint64_t h = static_cast<std::uint64_t>(c[0]) * 0x9E3779B97F4A7C15ULL;
+  h ^= static_cast<std::uint64_t>(c[1]) * 0xC2B2AE3D27D4EB4FULL + (h << 6) + (h >> 2);
+  h ^= static_cast<std::uint64_t>(c[2]) * 0x165667B19E3779F9ULL + (h << 6) + (h >> 2);
+  h ^= h >> 29;
+  return static_cast<std::size_t>(h) & (slots_.size() - 1);
+}
+
+void VertexWelder::insert(int representative, const Cell& cell) {
+  // Linear probing without deletions: entries of one cell sit along its probe sequence in the
+  // order they were inserted, so a lookup meets them oldest first.
+  std::size_t slot = slot_of(cell);
+  while (slots_[slot] >= 0) slot = (slot + 1) & (slots_.size() - 1);
+  slots_[slot] = representative;
+}
+
+int VertexWelder::add(const Eigen::Vector3d& p) {
+  const int index = static_cast<int>(vertices_.size());
+  if (!p.allFinite()) {
+    vertices_.push_back(p);
+    return index;
+  }
+  const Cell cell = cell_of(p);
+  // The neighbour offsets along each axis that the tolerance ball around p reaches (own cell
+  // first); rounding in the fraction is covered by the margin, and clamped cells probe all.
+  std::array<std::array<int, 3>, 3> offsets{};
+  std::array<int, 3> counts{};
+  const double reach = tolerance_ / cell_size_ + 1e-6;
+  for (int a = 0; a < 3; ++a) {
+    const double scaled = p[a] / cell_size_;
+    const double fraction = scaled - std::floor(scaled);
+    const bool clamped = std::abs(scaled) >= kCellLimit;
+    offsets[a][counts[a]++] = 0;
+    if (clamped || fraction < reach) offsets[a][counts[a]++] = -1;
+    if (clamped || fraction > 1.0 - reach) offsets[a][counts[a]++] = 1;
+  }
+  for (int i = 0; i < counts[0]; ++i) {
+    for (int j = 0; j < counts[1]; ++j) {
+      for (int k = 0; k < counts[2]; ++k) {
+        const Cell probe{cell[0] + offsets[0][i], cell[1] + offsets[1][j], cell[2] + offsets[2][k]};
+        for (std::size_t slot = slot_of(probe); slots_[slot] >= 0; slot = (slot + 1) & (slots_.size() - 1)) {
+          const int candidate = slots_[slot];
+          if ((vertices_[candidate] - p).squaredNorm() <= tolerance_squared_) return candidate;
         }
       }
-      if (match >= 0) break;
     }
-    if (match < 0) {
-      match = static_cast<int>(welded.vertices.size());
-      welded.vertices.push_back(p);
-      grid[cell].push_back(match);
-    }
-    representative[i] = match;
   }
+  vertices_.push_back(p);
+  ++finite_count_;
+  if (2 * finite_count_ > slots_.size()) {
+    // Grow, re-inserting in index order so that the oldest-first order within a cell survives.
+    slots_.assign(2 * slots_.size(), -1);
+    for (int v = 0; v < static_cast<int>(vertices_.size()); ++v)
+      if (vertices_[v].allFinite()) insert(v, cell_of(vertices_[v]));
+  } else {
+    insert(index, cell);
+  }
+  return index;
+}
+
+std::vector<Eigen::Vector3d> VertexWelder::take_vertices() {
+  slots_.clear();
+  slots_.shrink_to_fit();
+  return std::move(vertices_);
+}
+
+bool append_unless_collapsed(const std::array<int, 3>& face, std::vector<std::array<int, 3>>& faces) {
+  if (face[0] == face[1] || face[1] == face[2] || face[0] == face[2]) return false;
+  faces.push_back(face);
+  return true;
+}
+
+TriangleMesh weld_vertices(const TriangleMesh& mesh, double tolerance) {
+  VertexWelder welder(tolerance, mesh.vertices.size() / 2);
+  std::vector<int> representative(mesh.vertices.size());
+  for (std::size_t i = 0; i < mesh.vertices.size(); ++i) representative[i] = welder.add(mesh.vertices[i]);
+  TriangleMesh welded;
   welded.faces.reserve(mesh.faces.size());
   for (const auto& face : mesh.faces) {
-    const std::array<int, 3> mapped{representative.at(face[0]), representative.at(face[1]),
-                                    representative.at(face[2])};
-    if (mapped[0] == mapped[1] || mapped[1] == mapped[2] || mapped[0] == mapped[2]) continue;
-    welded.faces.push_back(mapped);
+    append_unless_collapsed({representative.at(face[0]), representative.at(face[1]), representative.at(face[2])},
+                    welded.faces);
   }
+  welded.vertices = welder.take_vertices();
   return welded;
 }
 
-ManifoldReport check_manifold(const TriangleMesh& mesh) {
+namespace {
+
+ManifoldReport check_manifold(const TriangleMesh& mesh, const EdgeUses& edges) {
   ManifoldReport report;
   const int vertex_count = static_cast<int>(mesh.vertices.size());
   for (const auto& v : mesh.vertices) {
@@ -239,17 +269,21 @@ ManifoldReport check_manifold(const TriangleMesh& mesh) {
     i = j;
   }
 
-  for_each_edge(collect_edge_uses(mesh), [&](const EdgeUse* uses, int count) {
+  for_each_edge(edges, [&](const EdgeUse* uses, int count) {
     if (count == 1) {
       ++report.open_edges;
     } else if (count > 2) {
       ++report.non_manifold_edges;
-    } else if (uses[0].low_to_high == uses[1].low_to_high) {
+    } else if (uses[0].low_to_high() == uses[1].low_to_high()) {
       ++report.misoriented_edges;
     }
   });
   return report;
 }
+
+}  // namespace
+
+ManifoldReport check_manifold(const TriangleMesh& mesh) { return check_manifold(mesh, collect_edge_uses(mesh)); }
 
 // Sum of the signed volumes of the tetrahedra (origin, face). Face indices must be valid.
 double signed_volume(const TriangleMesh& mesh) {
@@ -263,36 +297,48 @@ double signed_volume(const TriangleMesh& mesh) {
 SlicingMesh::SlicingMesh(TriangleMesh mesh, const std::string& source) {
   constexpr const char* kExpected = "a closed, consistently oriented 2-manifold";
   if (mesh.faces.empty()) throw InputError(source, "mesh", "no faces", kExpected);
-  const ManifoldReport report = check_manifold(mesh);
+  if (mesh.faces.size() > kMaxFaces)
+    throw InputError(source, "mesh", std::to_string(mesh.faces.size()) + " faces",
+                     "at most " + std::to_string(kMaxFaces) + " faces");
+  // One edge table serves the check and the adjacency: the largest temporary of the build.
+  EdgeUses edges = collect_edge_uses(mesh);
+  const ManifoldReport report = check_manifold(mesh, edges);
   if (!report.closed_manifold()) throw InputError(source, "mesh", report.describe(), kExpected);
+
+  // The manifold check guarantees exactly two uses, in opposite directions, per edge.
+  neighbors_.assign(mesh.faces.size(), {-1, -1, -1});
+  for_each_edge(edges, [&](const EdgeUse* uses, int) {
+    neighbors_[uses[0].face()][uses[0].edge()] = uses[1].face();
+    neighbors_[uses[1].face()][uses[1].edge()] = uses[0].face();
+  });
+  edges = {};
 
   volume_ = signed_volume(mesh);
   if (volume_ < 0) {
+    // Inward faces: (a, b, c) becomes (a, c, b), whose edge 2 - k is the old edge k reversed.
     for (auto& face : mesh.faces) std::swap(face[1], face[2]);
+    for (auto& n : neighbors_) std::swap(n[0], n[2]);
     volume_ = -volume_;
   }
-  const EdgeUses edges = collect_edge_uses(mesh);
   vertices_ = std::move(mesh.vertices);
   faces_ = std::move(mesh.faces);
-
-  normals_.reserve(faces_.size());
-  for (const auto& face : faces_) {
-    const auto& a = vertices_[face[0]];
-    normals_.push_back((vertices_[face[1]] - a).cross(vertices_[face[2]] - a).normalized());
-  }
-
-  // The manifold check guarantees exactly two uses, in opposite directions, per edge.
-  neighbors_.assign(faces_.size(), {-1, -1, -1});
-  for_each_edge(edges, [&](const EdgeUse* uses, int) {
-    neighbors_[uses[0].face][uses[0].edge] = uses[1].face;
-    neighbors_[uses[1].face][uses[1].edge] = uses[0].face;
-  });
 
   lower_ = upper_ = vertices_.front();
   for (const auto& v : vertices_) {
     lower_ = lower_.cwiseMin(v);
     upper_ = upper_.cwiseMax(v);
   }
+}
+
+Eigen::Vector3d SlicingMesh::face_normal(int f) const {
+  const auto& face = faces_[f];
+  const auto& a = vertices_[face[0]];
+  return (vertices_[face[1]] - a).cross(vertices_[face[2]] - a).normalized();
+}
+
+std::size_t SlicingMesh::memory_bytes() const {
+  return vertices_.capacity() * sizeof(vertices_[0]) + faces_.capacity() * sizeof(faces_[0]) +
+         neighbors_.capacity() * sizeof(neighbors_[0]);
 }
 
 }  // namespace usvs::sim

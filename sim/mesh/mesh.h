@@ -5,6 +5,8 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <cstddef>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -32,8 +34,41 @@ struct ManifoldReport {
   std::string describe() const;
 };
 
-// Merges vertices closer than `tolerance` (metres) and re-indexes the faces; STL stores no shared
-// vertices, so without this no two faces would be adjacent. Deterministic (sorted grid hashing).
+// Welds vertices one at a time, in the order they are added: each joins the first earlier
+// representative within `tolerance` (metres) met in its grid cell or the neighbour cells its
+// tolerance ball reaches, probed in a fixed order, or becomes a representative itself; so the
+// result depends only on the input order. Non-finite points are kept apart (check_manifold reports
+// them). A tolerance <= 0 merges exact duplicates only. Memory: the representatives plus a flat
+// table of 32-bit indices (no per-vertex heap objects), so that a file reader can weld a CT-sized
+// mesh while streaming it, without ever holding the unwelded triangle soup.
+class VertexWelder {
+ public:
+  explicit VertexWelder(double tolerance, std::size_t expected_vertices = 0);
+  // The index of p's representative among the vertices added so far (p's own when new).
+  int add(const Eigen::Vector3d& p);
+  // The representatives, in index order; the welder is empty afterwards.
+  std::vector<Eigen::Vector3d> take_vertices();
+
+ private:
+  using Cell = std::array<std::int64_t, 3>;
+  Cell cell_of(const Eigen::Vector3d& p) const;
+  std::size_t slot_of(const Cell& c) const;
+  void insert(int representative, const Cell& cell);
+
+  double cell_size_, tolerance_, tolerance_squared_;
+  std::vector<Eigen::Vector3d> vertices_;
+  std::vector<std::int32_t> slots_;  // open addressing, linear probing; -1 empty
+  std::size_t finite_count_ = 0;
+};
+
+// Appends `face` (welded indices) to `faces` unless two of its corners welded together: such a
+// face is a sliver thinner than the tolerance and would break the edge structure of an otherwise
+// closed surface. Returns whether it was appended.
+bool append_unless_collapsed(const std::array<int, 3>& face, std::vector<std::array<int, 3>>& faces);
+
+// Merges vertices closer than `tolerance` (metres) and re-indexes the faces (VertexWelder, in
+// vertex order; faces that collapse are dropped); STL stores no shared vertices, so without this
+// no two faces would be adjacent.
 TriangleMesh weld_vertices(const TriangleMesh& mesh, double tolerance);
 
 // Counts every defect of `mesh` against a closed, consistently oriented 2-manifold.
@@ -52,8 +87,9 @@ class SlicingMesh {
 
   const std::vector<Eigen::Vector3d>& vertices() const { return vertices_; }
   const std::vector<std::array<int, 3>>& faces() const { return faces_; }
-  // Unit outward normal of face f.
-  const Eigen::Vector3d& face_normal(int f) const { return normals_[f]; }
+  // Unit outward normal of face f, computed on demand: the slicer asks for the few hundred faces
+  // of a section, and not storing them saves 24 bytes a face.
+  Eigen::Vector3d face_normal(int f) const;
   // The face across edge k of face f, where edge k runs from vertex k to vertex (k+1)%3.
   int neighbor(int f, int k) const { return neighbors_[f][k]; }
   int face_count() const { return static_cast<int>(faces_.size()); }
@@ -61,11 +97,12 @@ class SlicingMesh {
   const Eigen::Vector3d& lower() const { return lower_; }
   const Eigen::Vector3d& upper() const { return upper_; }
   double volume() const { return volume_; }
+  // Bytes held by the arrays above (vertices, faces, adjacency): about 36 bytes a face.
+  std::size_t memory_bytes() const;
 
  private:
   std::vector<Eigen::Vector3d> vertices_;
   std::vector<std::array<int, 3>> faces_;
-  std::vector<Eigen::Vector3d> normals_;
   std::vector<std::array<int, 3>> neighbors_;
   Eigen::Vector3d lower_, upper_;
   double volume_ = 0;

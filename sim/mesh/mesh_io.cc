@@ -10,6 +10,7 @@
 #include <cerrno>
 #include <cstdint>
 #include <cstdlib>
+#include <cstring>
 #include <limits>
 #include <vector>
 #include <cmath>
@@ -129,6 +130,71 @@ static void require_sound_ply_header(const std::string& path, std::uintmax_t fil
   throw InputError(path, "header", "no 'end_header' line", "a PLY header ending in an 'end_header' line");
 }
 
+namespace {
+
+constexpr std::uintmax_t kStlHeaderBytes = 84, kStlFaceBytes = 50;
+
+// A binary STL is an 80-byte header, a 32-bit face count and 50 bytes a face; its size says so
+// exactly. (The header may begin "solid" like an ASCII file's, so the text cannot tell.)
+bool is_binary_stl(const std::string& path, std::uintmax_t file_size) {
+  if (file_size < kStlHeaderBytes) return false;
+  std::ifstream in(path, std::ios::binary);
+  unsigned char count_bytes[4] = {};
+  in.seekg(80);
+  if (!in.read(reinterpret_cast<char*>(count_bytes), 4)) return false;
+  const std::uint32_t count = static_cast<std::uint32_t>(count_bytes[0]) | static_cast<std::uint32_t>(count_bytes[1]) << 8 |
+                              static_cast<std::uint32_t>(count_bytes[2]) << 16 | static_cast<std::uint32_t>(count_bytes[3]) << 24;
+  return file_size == kStlHeaderBytes + kStlFaceBytes * static_cast<std::uintmax_t>(count);
+}
+
+float little_endian_float(const unsigned char* p) {
+  const std::uint32_t bits = static_cast<std::uint32_t>(p[0]) | static_cast<std::uint32_t>(p[1]) << 8 |
+                             static_cast<std::uint32_t>(p[2]) << 16 | static_cast<std::uint32_t>(p[3]) << 24;
+  float value;
+  std::memcpy(&value, &bits, sizeof(value));
+  return value;
+}
+
+// Binary STL read directly and welded while streaming, a block of faces at a time: assimp would
+// hold the file, its own copy of every corner and the unwelded soup (about 360 bytes a face in
+// all); this holds the welded mesh and a 3 MB block. Corners are numbered as assimp numbers them
+// (face f's corner k is vertex 3f + k) so that both readers name a bad vertex alike.
+TriangleMesh read_binary_stl(const std::string& path, const MeshLoadOptions& options, std::uintmax_t file_size) {
+  const auto face_count = static_cast<std::size_t>((file_size - kStlHeaderBytes) / kStlFaceBytes);
+  if (face_count == 0) throw InputError(path, "faces", "0", "a mesh with at least one triangle");
+  std::ifstream in(path, std::ios::binary);
+  in.seekg(static_cast<std::streamoff>(kStlHeaderBytes));
+  // A closed mesh has about half as many vertices as faces.
+  VertexWelder welder(options.weld_tolerance, face_count / 2 + 8);
+  TriangleMesh mesh;
+  mesh.faces.reserve(face_count);
+  constexpr std::size_t kBlockFaces = 65536;
+  std::vector<unsigned char> block(kBlockFaces * kStlFaceBytes);
+  for (std::size_t first = 0; first < face_count; first += kBlockFaces) {
+    const std::size_t count = std::min(kBlockFaces, face_count - first);
+    if (!in.read(reinterpret_cast<char*>(block.data()), static_cast<std::streamsize>(count * kStlFaceBytes)))
+      throw InputError(path, "file", "truncated", "a binary STL of " + std::to_string(face_count) + " faces");
+    for (std::size_t f = 0; f < count; ++f) {
+      const unsigned char* record = block.data() + f * kStlFaceBytes + 12;  // after the stored normal
+      std::array<int, 3> face{};
+      for (int k = 0; k < 3; ++k) {
+        const Eigen::Vector3d p(options.scale * static_cast<double>(little_endian_float(record + 12 * k)),
+                                options.scale * static_cast<double>(little_endian_float(record + 12 * k + 4)),
+                                options.scale * static_cast<double>(little_endian_float(record + 12 * k + 8)));
+        if (!p.allFinite())
+          throw InputError(path, "vertex " + std::to_string(3 * (first + f) + k), format_point(p), "finite coordinates");
+        face[k] = welder.add(p);
+      }
+      append_unless_collapsed(face, mesh.faces);
+    }
+  }
+  mesh.vertices = welder.take_vertices();
+  mesh.faces.shrink_to_fit();
+  return mesh;
+}
+
+}  // namespace
+
 TriangleMesh load_mesh(const std::string& path, const MeshLoadOptions& options) {
   if (!std::isfinite(options.scale) || options.scale <= 0) {
     throw InputError(path, "mesh-scale", format_number(options.scale), "a finite number > 0");
@@ -145,6 +211,8 @@ TriangleMesh load_mesh(const std::string& path, const MeshLoadOptions& options) 
     throw InputError(path, "faces", "0 (empty file)", no_faces_expected);
   }
 
+  const std::uintmax_t file_size = std::filesystem::file_size(path);
+  if (extension == ".stl" && is_binary_stl(path, file_size)) return read_binary_stl(path, options, file_size);
   if (extension == ".ply") require_sound_ply_header(path, std::filesystem::file_size(path));
   if (extension == ".off") require_off_counts_fit(path, std::filesystem::file_size(path));
 

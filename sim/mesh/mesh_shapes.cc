@@ -190,7 +190,10 @@ TriangleMesh make_elliptic_cylinder(double a, double b, double length, int segme
 // slice), (5) a bend that shifts y by a function of x. The taper breaks the x mirror, the bend
 // and the hilum the y mirror, the hilum's tilt, the twist and the bump the z mirror; amplitudes
 // are kept small enough that the surface stays star-shaped about its centroid.
-TriangleMesh make_kidney(int subdivisions) {
+namespace {
+
+// Steps (1)-(5) above applied to a unit-sphere mesh, then centred on the volume centroid.
+TriangleMesh kidney_from_unit_sphere(TriangleMesh mesh) {
   constexpr double kHalfLength = 0.0275, kHalfWidth = 0.0153, kHalfThickness = 0.0122;
   // Depths and heights are fractions of the radius, widths radians on the unit sphere.
   constexpr double kHilumDepth = 0.30, kHilumWidth = 0.42;
@@ -202,7 +205,6 @@ TriangleMesh make_kidney(int subdivisions) {
   const Eigen::Vector3d hilum_direction = Eigen::Vector3d(0, 1, 0.4).normalized();
   const Eigen::Vector3d bump_direction = Eigen::Vector3d(0.55, -0.45, 0.70).normalized();
 
-  TriangleMesh mesh = make_unit_icosphere(subdivisions);
   for (auto& v : mesh.vertices) {
     const double radius = 1.0 - kHilumDepth * spherical_gaussian(v, hilum_direction, kHilumWidth) +
                           kBumpHeight * spherical_gaussian(v, bump_direction, kBumpWidth);
@@ -221,6 +223,14 @@ TriangleMesh make_kidney(int subdivisions) {
   const Eigen::Vector3d centroid = volume_centroid(mesh);
   for (auto& v : mesh.vertices) v -= centroid;
   return mesh;
+}
+
+}  // namespace
+
+TriangleMesh make_kidney(int subdivisions) { return kidney_from_unit_sphere(make_unit_icosphere(subdivisions)); }
+
+TriangleMesh make_kidney_with_faces(int target_faces) {
+  return kidney_from_unit_sphere(make_ellipsoid_with_faces(1.0, 1.0, 1.0, target_faces));
 }
 
 std::vector<std::string> bundled_shape_names() { return {"ellipsoid", "cylinder", "sphere", "kidney"}; }

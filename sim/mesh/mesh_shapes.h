@@ -25,6 +25,8 @@ TriangleMesh make_elliptic_cylinder(double a, double b, double length, int segme
 // tapered, twisted ellipsoid with a hilum dent. Smooth and star-shaped about its centroid in
 // every cross-section through the centroid's neighbourhood.
 TriangleMesh make_kidney(int subdivisions);
+// The same shape on a UV sphere of about `target_faces` faces (any size, e.g. CT-sized test meshes).
+TriangleMesh make_kidney_with_faces(int target_faces);
 
 // Shared with make_organ_shape (organ_shape.h), which builds on the same radial-profile scheme:
 // the centroid of the volume a closed, outward-oriented mesh encloses, and a smooth bump on the

@@ -15,6 +15,7 @@
 #include "sim/core/input_error.h"
 #include "tests/test_support.h"
 #include "sim/mesh/mesh_io.h"
+#include "sim/mesh/mesh_simplify.h"
 #include "sim/mesh/mesh_shapes.h"
 
 namespace usvs::bench {
@@ -148,15 +149,17 @@ TEST_F(HostileInput, ZeroAndNegativeMeshScaleNameTheSceneField) {
   }
 }
 
-TEST_F(HostileInput, MeshBeyondMujocosFaceLimitIsRefusedByTheArm) {
+TEST_F(HostileInput, MeshBeyondMujocosFaceLimitIsSlicedWholeAndGivesTheArmACoarseCopy) {
   const sim::TriangleMesh big = sim::make_ellipsoid_with_faces(0.01, 0.025, 0.04, 210000);
-  ASSERT_GT(big.faces.size(), 200000u);
+  ASSERT_GT(big.faces.size(), static_cast<std::size_t>(sim::kMaxPhysicsFaces));
   const std::string mesh = path("big.stl");
   sim::save_mesh(big, mesh);
-  const std::string mjcf = std::string(USVS_SOURCE_DIR) + "/scenes/arm.xml";
-  EXPECT_EQ(model_error(write_scene(scene_on(mesh))),
-            mjcf + ": object mesh = " + std::to_string(big.faces.size()) +
-                " faces: expected 1 to 200000 faces (MuJoCo 2.2's STL limit)");
+  // Before: refused with "object mesh = 210000 faces: expected 1 to 200000 faces". Now the
+  // slicer keeps every face, and the arm (MuJoCo) gets the simplified copy.
+  const SceneModel model(load_scene(write_scene(scene_on(mesh))));
+  EXPECT_EQ(model.mesh.face_count(), static_cast<int>(big.faces.size()));
+  EXPECT_LE(model.arm.object_face_count(), sim::kPhysicsFaceBudget);
+  EXPECT_GE(model.arm.object_face_count(), sim::kPhysicsFaceBudget / 2);
 }
 
 // --- the arm's MJCF ---

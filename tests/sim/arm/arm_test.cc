@@ -12,6 +12,7 @@
 #include <thread>
 
 #include "sim/core/input_error.h"
+#include "sim/mesh/mesh_shapes.h"
 
 namespace usvs::sim {
 namespace {
@@ -97,6 +98,20 @@ TEST(ArmModelTest, LoadsSceneWithSixJointsAndObject) {
   EXPECT_GT(margin_high.minCoeff(), 0.8);
   EXPECT_TRUE(model.object_pose_world().linear().isIdentity(1e-12));
   EXPECT_NEAR(model.object_pose_world().translation().z(), 0.10504263245655776, 1e-12);
+  EXPECT_EQ(model.object_face_count(), 8);  // the octahedron, as given
+}
+
+TEST(ArmModelTest, RefusesAnObjectBeyondMujocosStlLimitNamingTheCount) {
+  // The scene never hands the arm such a mesh (it passes the simplified copy); a direct caller
+  // gets the limit spelled out, not MuJoCo's message about a file that is not on disk.
+  const TriangleMesh big = make_ellipsoid_with_faces(0.01, 0.025, 0.04, 210000);
+  try {
+    const ArmModel model(kScene, big, ArmConfig{});
+    FAIL() << "accepted " << big.faces.size() << " faces";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()), kScene + ": object mesh = " + std::to_string(big.faces.size()) +
+                                         " faces: expected 1 to 200000 faces (MuJoCo 2.2's STL limit)");
+  }
 }
 
 TEST(ArmStateTest, HomeProbePointsDownSixCentimetresAboveObject) {

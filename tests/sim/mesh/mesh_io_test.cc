@@ -205,6 +205,55 @@ TEST_F(MeshIo, NonFiniteCoordinatesAreAnInputErrorNamingTheVertex) {
   expect_non_finite_vertex_error(load_error(ply), ply, "(nan, 0, 1)");
 }
 
+// Binary STL has its own reader (mesh_io.cc): it must give what the assimp path gives for the
+// same triangles, written as ASCII STL.
+TEST_F(MeshIo, BinaryStlReaderAgreesWithAssimpOnTheSameTriangles) {
+  const TriangleMesh kidney = make_kidney(3);
+  const std::string binary = path("kidney.stl");
+  save_mesh(kidney, binary);
+  // The same floats as text: %.9g round-trips a float exactly.
+  std::string ascii = "solid k\n";
+  char line[160];
+  for (const auto& f : kidney.faces) {
+    ascii += "facet normal 0 0 0\nouter loop\n";
+    for (int k : f) {
+      std::snprintf(line, sizeof(line), "vertex %.9g %.9g %.9g\n", static_cast<float>(kidney.vertices[k].x()),
+                    static_cast<float>(kidney.vertices[k].y()), static_cast<float>(kidney.vertices[k].z()));
+      ascii += line;
+    }
+    ascii += "endloop\nendfacet\n";
+  }
+  ascii += "endsolid k\n";
+  const std::string text = write("kidney_ascii.stl", ascii);
+  const MeshLoadOptions scaled{.scale = 1000.0, .weld_tolerance = 1e-6};
+  const TriangleMesh from_binary = load_mesh(binary, scaled), from_ascii = load_mesh(text, scaled);
+  EXPECT_EQ(from_binary.faces, from_ascii.faces);
+  ASSERT_EQ(from_binary.vertices.size(), from_ascii.vertices.size());
+  // assimp's ASCII parser may miss a float by an ulp (2e-6 mm at 20 mm); the binary reader is exact.
+  for (std::size_t v = 0; v < from_binary.vertices.size(); ++v)
+    EXPECT_LT((from_binary.vertices[v] - from_ascii.vertices[v]).norm(), 1e-5) << "vertex " << v;
+  EXPECT_EQ(from_binary.faces.size(), kidney.faces.size());
+  EXPECT_EQ(from_binary.vertices.size(), kidney.vertices.size());
+  EXPECT_TRUE(check_manifold(from_binary).closed_manifold());
+}
+
+TEST_F(MeshIo, BinaryStlWithANonFiniteCornerNamesItsVertex) {
+  TriangleMesh tetra;
+  tetra.vertices = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+  tetra.faces = {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}};
+  const std::string file = path("tetra.stl");
+  save_mesh(tetra, file);
+  // Corner 1 of face 2 (vertex 3 * 2 + 1 = 7, as assimp numbers STL corners) becomes NaN.
+  std::fstream patch(file, std::ios::in | std::ios::out | std::ios::binary);
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  patch.seekp(84 + 50 * 2 + 12 + 12 * 1);
+  patch.write(reinterpret_cast<const char*>(&nan), sizeof(nan));
+  patch.close();
+  const std::string message = load_error(file);
+  EXPECT_NE(message.find(file + ": vertex 7 = (nan, "), std::string::npos) << message;
+  EXPECT_NE(message.find("expected finite coordinates"), std::string::npos) << message;
+}
+
 TEST_F(MeshIo, ScaleThatOverflowsACoordinateIsCaught) {
   const std::string file = write("far.off", "OFF\n4 4 0\n0 0 0\n1e30 0 0\n0 1 0\n0 0 1\n"
                                             "3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n");

@@ -51,13 +51,24 @@ TEST(MeshWeld, CubeSoupWeldsToEightVerticesAndTwelveFaces) {
 
 TEST(MeshWeld, MergesAcrossGridCellBoundariesButNotBeyondTolerance) {
   const double tolerance = 1e-6;
-  TriangleMesh mesh;
-  // The first two straddle the grid line x = tolerance yet are 2e-8 apart; the third is 2e-6 away.
-  mesh.vertices = {{tolerance - 1e-8, 0, 0}, {tolerance + 1e-8, 0, 0}, {tolerance + 2e-6, 0, 0}};
-  const TriangleMesh welded = weld_vertices(mesh, tolerance);
-  ASSERT_EQ(welded.vertices.size(), 2u);
-  EXPECT_EQ(welded.vertices[0], mesh.vertices[0]);  // the first of a cluster represents it
-  EXPECT_EQ(welded.vertices[1], mesh.vertices[2]);
+  // 41 pairs 2e-8 apart along each axis, the pairs 3 tolerances apart and shifted by k/40 of a
+  // tolerance: wherever the welder's grid lines fall, some pairs straddle one, and every pair
+  // must merge with nothing else.
+  for (int axis = 0; axis < 3; ++axis) {
+    TriangleMesh mesh;
+    for (int k = 0; k <= 40; ++k) {
+      Eigen::Vector3d p = Eigen::Vector3d::Zero();
+      p[axis] = 3 * tolerance * k + tolerance * k / 40.0 - 1e-8;
+      mesh.vertices.push_back(p);
+      p[axis] += 2e-8;
+      mesh.vertices.push_back(p);
+    }
+    mesh.vertices.push_back(mesh.vertices.back() + Eigen::Vector3d::Unit(axis) * 2e-6);  // 2e-6 from the last
+    const TriangleMesh welded = weld_vertices(mesh, tolerance);
+    ASSERT_EQ(welded.vertices.size(), 42u) << "axis " << axis;
+    for (int k = 0; k <= 40; ++k) EXPECT_EQ(welded.vertices[k], mesh.vertices[2 * k]);  // the first of a pair represents it
+    EXPECT_EQ(welded.vertices[41], mesh.vertices.back());
+  }
 }
 
 TEST(MeshWeld, ZeroToleranceMergesOnlyExactDuplicates) {
