@@ -44,6 +44,12 @@ find_package(PNG REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(OSMESA IMPORTED_TARGET osmesa)
 
+# Install layout (scripts/cmake/usvs_install.cmake installs into it): share/usvs for the data,
+# lib/python3/dist-packages for the Python module (Debian's layout).
+include(GNUInstallDirs)
+set(USVS_INSTALL_DATADIR "${CMAKE_INSTALL_DATADIR}/usvs" CACHE STRING "Where the bundled data is installed, relative to the prefix")
+set(USVS_INSTALL_PYTHONDIR "lib/python3/dist-packages" CACHE STRING "Where the Python package usvs is installed, relative to the prefix")
+
 # GCC 12 raises false -Wmaybe-uninitialized and -Wrestrict inside Eigen and libstdc++ headers.
 add_compile_options(-Wall -Wextra -Wno-unused-parameter -Wno-maybe-uninitialized -Wno-restrict)
 
@@ -73,10 +79,12 @@ function(usvs_add_layer name folder)
   list(FILTER sources EXCLUDE REGEX ".*/(usvs_main|.*_benchmark)\\.cc$")
   if(sources)
     add_library(${name} STATIC ${sources})
-    target_include_directories(${name} PUBLIC ${PROJECT_SOURCE_DIR})
+    target_include_directories(${name} PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
+                                              $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/usvs>)
   else()
     add_library(${name} INTERFACE)
-    target_include_directories(${name} INTERFACE ${PROJECT_SOURCE_DIR})
+    target_include_directories(${name} INTERFACE $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
+                                                 $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/usvs>)
   endif()
   add_dependencies(${name} check_layering)
 endfunction()
@@ -104,9 +112,12 @@ endif()
 
 usvs_add_layer(usvs_loop bench/loop)
 target_link_libraries(usvs_loop PUBLIC usvs_imaging usvs_arm nlohmann_json::nlohmann_json)
-# Bundled scenes, meshes and suites are found in the source tree (bench/loop/bundled_data.cc).
+# Bundled scenes, meshes and suites (bench/loop/bundled_data.cc): $USVS_DATA, else the installed
+# share/usvs beside the binary (from bin/ or from the Python module's folder), else the source tree.
+file(RELATIVE_PATH usvs_data_from_bindir /p/${CMAKE_INSTALL_BINDIR} /p/${USVS_INSTALL_DATADIR})
+file(RELATIVE_PATH usvs_data_from_pythondir /p/${USVS_INSTALL_PYTHONDIR}/usvs /p/${USVS_INSTALL_DATADIR})
 set_source_files_properties(${PROJECT_SOURCE_DIR}/bench/loop/bundled_data.cc PROPERTIES
-                            COMPILE_DEFINITIONS USVS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+                            COMPILE_DEFINITIONS "USVS_SOURCE_DIR=\"${PROJECT_SOURCE_DIR}\";USVS_DATA_FROM_BINDIR=\"${usvs_data_from_bindir}\";USVS_DATA_FROM_PYTHONDIR=\"${usvs_data_from_pythondir}\"")
 
 usvs_add_layer(usvs_batch bench/batch)
 target_link_libraries(usvs_batch PUBLIC usvs_loop Threads::Threads)
@@ -120,6 +131,15 @@ target_link_libraries(usvs_cli PUBLIC usvs_loop)
 add_executable(usvs ${PROJECT_SOURCE_DIR}/bench/cli/usvs_main.cc)
 target_link_libraries(usvs PRIVATE usvs_cli usvs_batch usvs_video usvs_render CLI11::CLI11)
 target_compile_definitions(usvs PRIVATE USVS_VERSION="${PROJECT_VERSION}")
+
+# cmake --install, the CMake package usvs (find_package(usvs CONFIG)) and cpack -G DEB.
+include(${PROJECT_SOURCE_DIR}/scripts/cmake/usvs_install.cmake)
+
+# The Python module usvs (bench/python/): pybind11 bindings and the Gymnasium-style Env.
+option(USVS_BUILD_PYTHON "Build the Python module usvs (pybind11, bench/python/)" ON)
+if(USVS_BUILD_PYTHON)
+  add_subdirectory(bench/python)
+endif()
 
 if(USVS_BUILD_TESTS)
   enable_testing()
@@ -180,6 +200,16 @@ if(USVS_BUILD_TESTS)
   set_tests_properties(Layering.ThirdPartyInSimHeaderFails PROPERTIES WILL_FAIL TRUE)
   set_tests_properties(Layering.ThisTreePasses Layering.ServoIncludingSimFails
                        Layering.ThirdPartyInSimHeaderFails PROPERTIES LABELS "layering")
+
+  # The installed tree, a downstream find_package(usvs CONFIG) project and the Debian package
+  # (tests/install/). Not under the sanitizers: the installed libraries would need their flags.
+  if(NOT USVS_SANITIZE AND NOT USVS_FUZZ)
+    add_test(NAME Install.TreeAndDownstream
+             COMMAND ${PROJECT_SOURCE_DIR}/tests/install/install_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_BINARY_DIR}/install-test)
+    add_test(NAME Install.DebianPackage
+             COMMAND ${PROJECT_SOURCE_DIR}/tests/install/deb_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_BINARY_DIR}/deb-test)
+    set_tests_properties(Install.TreeAndDownstream Install.DebianPackage PROPERTIES LABELS "install" TIMEOUT 600)
+  endif()
 endif()
 
 if(USVS_BUILD_BENCHMARKS)

@@ -9,7 +9,7 @@
 #   OUT     output root: OUT/shard-K (one per shard), OUT/merged (the merged result and plots)
 #
 # Environment:
-#   USVS            the usvs binary (default: build/usvs of this checkout)
+#   USVS            the usvs binary (default: build/usvs of this checkout, or P/bin/usvs when installed)
 #   PARALLEL_JOBS   shards running at once (default: SHARDS)
 #   THREADS         worker threads per shard, --jobs (default 1)
 #   SSHLOGINFILE    a GNU parallel --sshloginfile to spread the shards over hosts; every host needs
@@ -25,7 +25,10 @@ if [ $# -lt 3 ]; then
   exit 2
 fi
 suite="$1"; shards="$2"; out="$3"; shift 3
-usvs="${USVS:-$here/build/usvs}"
+# The checkout's build, or the installed program when this script is installed (P/share/usvs/scripts).
+default_usvs="$here/build/usvs"
+[ -x "$default_usvs" ] || [ ! -x "$here/../../bin/usvs" ] || default_usvs="$(cd "$here/../../bin" && pwd)/usvs"
+usvs="${USVS:-$default_usvs}"
 [ -x "$usvs" ] || { echo "parallel_bench.sh: $usvs: not built (scripts/setup.sh)" >&2; exit 2; }
 command -v parallel >/dev/null || { echo "parallel_bench.sh: GNU parallel is not installed (apt-get install parallel)" >&2; exit 2; }
 [[ "$shards" =~ ^[1-9][0-9]*$ ]] || { echo "parallel_bench.sh: SHARDS = '$shards': expected a positive integer" >&2; exit 2; }

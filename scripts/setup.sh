@@ -13,6 +13,7 @@ packages=(
   nlohmann-json3-dev libcli11-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   python3 python3-matplotlib python3-numpy
+  pybind11-dev python3-dev            # the Python API (bench/python/)
 )
 
 missing=()

@@ -9,7 +9,7 @@
 #   CPUS=8 TIME=01:00:00 PARTITION=compute scripts/slurm_bench.sh domain 32 /scratch/$USER/domain --trials 1000
 #
 # Environment (submit time):
-#   USVS       the usvs binary (default: build/usvs of this checkout; it must be visible from the
+#   USVS       the usvs binary (default: build/usvs of this checkout, or P/bin/usvs when installed; visible from the
 #              compute nodes, as must OUT)
 #   CPUS       CPUs per array task = worker threads per shard (default 4)
 #   TIME       time limit per task (default 02:00:00)
@@ -50,7 +50,10 @@ if [ $# -lt 3 ]; then
 fi
 suite="$1"; shards="$2"; out="$3"; shift 3
 [[ "$shards" =~ ^[1-9][0-9]*$ ]] || { echo "slurm_bench.sh: SHARDS = '$shards': expected a positive integer" >&2; exit 2; }
-export USVS="${USVS:-$here/build/usvs}" USVS_ROOT="$here"
+# The checkout's build, or the installed program when this script is installed (P/share/usvs/scripts).
+default_usvs="$here/build/usvs"
+[ -x "$default_usvs" ] || [ ! -x "$here/../../bin/usvs" ] || default_usvs="$(cd "$here/../../bin" && pwd)/usvs"
+export USVS="${USVS:-$default_usvs}" USVS_ROOT="$here"
 [ -x "$USVS" ] || { echo "slurm_bench.sh: $USVS: not built (scripts/setup.sh)" >&2; exit 2; }
 command -v sbatch >/dev/null || { echo "slurm_bench.sh: sbatch not found (not a Slurm login node?)" >&2; exit 2; }
 # Fail now, not on the cluster: the suite must load (its scenes are checked when it runs).

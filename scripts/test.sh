@@ -2,6 +2,8 @@
 # Sets up everything (Debian packages, Release build with tests) and runs the whole test suite on
 # all cores, then again under AddressSanitizer + UndefinedBehaviorSanitizer (build-asan/).
 # Usage: scripts/test.sh [--no-sanitize] [ctest arguments...]   e.g. scripts/test.sh -L servo
+# After the Release tests it runs scripts/slurm_cluster_test.sh and scripts/parallel_cluster_test.sh
+# (about 20 s, 1.5 minutes the first time with the apt installs; USVS_TEST_CLUSTER=0 skips them).
 # The sanitizer stage adds about 15 minutes on 2 cores the first time (its own build), 3-4
 # minutes once built; --no-sanitize (or USVS_TEST_SANITIZE=0) skips it.
 set -euo pipefail
@@ -15,6 +17,14 @@ fi
 "$here/scripts/setup.sh"
 echo "== tests (Release, build/)"
 (cd "$here/build" && ctest --output-on-failure -j"$(nproc)" "$@")
+# The batch scripts on a real one-node Slurm cluster and with GNU parallel (~20 s; ~1.5 min with the
+# Debian packages to install; each skips with one line where it cannot run: not root, no apt).
+# USVS_TEST_CLUSTER=0 skips both; so do ctest arguments (a subset of the tests was asked for).
+if [[ "${USVS_TEST_CLUSTER:-1}" != "0" && $# -eq 0 ]]; then
+  echo "== cluster tests (scripts/slurm_cluster_test.sh, scripts/parallel_cluster_test.sh)"
+  USVS="$here/build/usvs" "$here/scripts/slurm_cluster_test.sh"
+  USVS="$here/build/usvs" "$here/scripts/parallel_cluster_test.sh"
+fi
 [[ "$sanitize" == "1" ]] || exit 0
 
 echo "== tests under ASan + UBSan (build-asan/)"

@@ -4,8 +4,10 @@
 #include <CLI/CLI.hpp>
 
 #include <cmath>
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <iostream>
 #include <limits>
 
@@ -35,9 +37,26 @@ using namespace usvs;
 int slice_command(const std::string& mesh_path, double scale, const std::string& pose_text,
                   const std::string& png_path, const sim::ProbeGeometry& probe) {
   const Eigen::Isometry3d X_OS = bench::parse_pose(pose_text, "command line", "--pose");
-  const sim::SlicingMesh mesh = sim::load_slicing_mesh(mesh_path, {.scale = scale});
+  // Each stage timed, so that a user with a CT-sized mesh sees where the start-up goes.
+  using Clock = std::chrono::steady_clock;
+  const auto seconds_since = [](Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); };
+  auto start = Clock::now();
+  sim::TriangleMesh loaded = sim::load_mesh(mesh_path, {.scale = scale});
+  const double read_s = seconds_since(start);
+  start = Clock::now();
+  const sim::SlicingMesh mesh(std::move(loaded), mesh_path);
+  const double validate_s = seconds_since(start);
+  start = Clock::now();
   const sim::MeshSlicer slicer(mesh);
-  const nlohmann::json report = bench::slice_report(slicer, X_OS, mesh_path);
+  const double index_s = seconds_since(start);
+  nlohmann::json report = bench::slice_report(slicer, X_OS, mesh_path);
+  report["mesh"] = {{"faces", mesh.face_count()},
+                    {"vertices", mesh.vertices().size()},
+                    {"read_weld_s", read_s},
+                    {"validate_adjacency_s", validate_s},
+                    {"index_s", index_s},
+                    {"mesh_bytes", mesh.memory_bytes()},
+                    {"index_bytes", slicer.tree().memory_bytes()}};
   if (!png_path.empty()) sim::write_png(png_path, sim::rasterize(slicer.slice(X_OS).contours, probe));
   std::cout << report.dump(2) << std::endl;
   return 0;
@@ -56,6 +75,7 @@ struct OrganArguments {
   std::uint64_t seed = 0;
   int count = 1;
   sim::OrganShapeParameters shape;
+  bool faces_given = false;  // --faces on the command line: kidney too is made at that size
 };
 
 int mesh_command(const std::vector<std::string>& names, const std::string& out_dir, const std::string& format,
@@ -63,6 +83,10 @@ int mesh_command(const std::vector<std::string>& names, const std::string& out_d
   std::filesystem::create_directories(out_dir);
   for (const std::string& name : names.empty() ? sim::bundled_shape_names() : names) {
     if (name == "organ") {
+      constexpr int kMaxOrganFaces = 2621440;  // the organ family's finest icosphere, twice over
+      if (organ.shape.target_faces > kMaxOrganFaces)
+        throw InputError("command line", "--faces", std::to_string(organ.shape.target_faces),
+                         "20 to 2621440 for organ (kidney takes up to 10000000)");
       // Procedural organs: organ-SEED.FORMAT for seeds seed .. seed + count - 1.
       for (int k = 0; k < organ.count; ++k) {
         const std::uint64_t seed = organ.seed + static_cast<std::uint64_t>(k);
@@ -71,7 +95,10 @@ int mesh_command(const std::vector<std::string>& names, const std::string& out_d
       }
       continue;
     }
-    save_and_describe(sim::make_bundled_shape(name), name, out_dir + "/" + name + "." + format);
+    // A kidney at any face count, e.g. a CT-sized test mesh: `usvs mesh kidney --faces 2000000`.
+    const bool sized_kidney = name == "kidney" && organ.faces_given;
+    save_and_describe(sized_kidney ? sim::make_kidney_with_faces(organ.shape.target_faces) : sim::make_bundled_shape(name),
+                      name, out_dir + "/" + name + "." + format);
   }
   return 0;
 }
@@ -257,6 +284,7 @@ int list_command() {
       return std::string("(unreadable)");
     }
   };
+  bench::bundled_data_directory();  // a bad USVS_DATA fails before anything is printed
   std::printf("scenes (usvs run NAME; default %s):\n", bench::default_scene_name().c_str());
   for (const std::string& name : bench::bundled_scene_names())
     std::printf("  %-24s %s\n", name.c_str(), description(bench::bundled_scene_file(name)).c_str());
@@ -272,7 +300,16 @@ int list_command() {
 int main(int argc, char** argv) {
   CLI::App app{"usvs: 2-D ultrasound probe visual servoing with image moments (Mebarki, Krupa, Chaumette 2010)"};
   app.require_subcommand(1);
-  app.set_version_flag("--version", std::string("usvs ") + USVS_VERSION);
+  // The version and the data folder in use (bench/loop/bundled_data.h: USVS_DATA, installed, source).
+  app.set_version_flag("--version", std::function<std::string()>([] {
+    std::string data;
+    try {
+      data = bench::bundled_data_directory();
+    } catch (const InputError& e) {
+      data = std::string("unusable: ") + e.what();
+    }
+    return std::string("usvs ") + USVS_VERSION + "\ndata: " + data;
+  }));
   app.add_subcommand("list", "List the bundled scenes, suites and meshes");
 
   std::string mesh_path, pose_text, png_path;
@@ -294,8 +331,9 @@ int main(int argc, char** argv) {
   mesh->add_option("names", shapes, "Shapes to generate (default: the bundled four; 'organ': random organ shapes)");
   mesh->add_option("--seed", organ.seed, "organ: the first seed (default 0)");
   mesh->add_option("--count", organ.count, "organ: how many seeds from --seed (default 1)")->check(CLI::Range(1, 100000));
-  mesh->add_option("--faces", organ.shape.target_faces, "organ: approximate face count (default 20000)")
-      ->check(CLI::Range(20, 2621440));
+  auto* faces_option = mesh->add_option("--faces", organ.shape.target_faces,
+                                        "organ and kidney: approximate face count (organ default 20000; kidney up to 10 million)")
+      ->check(CLI::Range(20, 10000000));
   mesh->add_option("--size-mm", organ.shape.size_mm, "organ: longest bounding-box side, mm (default 60)")
       ->check(CLI::Range(1.0, 2000.0));
   mesh->add_option("--irregularity", organ.shape.irregularity, "organ: 0 an ellipsoid, 1 organ-like (default), up to 2")
@@ -385,6 +423,7 @@ int main(int argc, char** argv) {
   try {
     if (app.got_subcommand("list")) return list_command();
     if (*slice) return slice_command(mesh_path, scale, pose_text, png_path, probe);
+    organ.faces_given = faces_option->count() > 0;
     if (*mesh) return mesh_command(shapes, mesh_out, mesh_format, organ);
     if (*run) return run_command(scene, out_dir, seed, run_mesh, run_scale, overrides, run_video, video_options(video_args));
     if (*render) return render_command(render_dir, render_video, render_png, render_frame, video_options(video_args));
