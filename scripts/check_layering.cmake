@@ -16,9 +16,11 @@
 #   bench/video/      as loop, plus sim/render and bench/loop
 #   bench/cli/        anything in the project (the usvs program), CLI11
 #   bench/perf/       anything (benchmark programs compare against third-party code)
+#   bench/python/     as batch, plus bench/batch; pybind11 and Python.h (the module usvs)
 #   tests/            not checked (a test reaches into whatever it tests)
 # Third-party headers not named in a role's list are refused, so a MuJoCo or CGAL type cannot leak
-# into the loop, and no adapter's header can pass one on to its users.
+# into the loop, and no adapter's header can pass one on to its users. pybind11 and Python.h are
+# refused everywhere but bench/python/, even in the roles that may include any third-party header.
 cmake_minimum_required(VERSION 3.22)
 if(NOT USVS_ROOT)
   message(FATAL_ERROR "check_layering: pass -DUSVS_ROOT=<source tree>")
@@ -36,11 +38,12 @@ set(rules
   "bench/batch|${loop_deps} bench/loop/ bench/batch/|nlohmann/"
   "bench/video|${loop_deps} sim/render/ bench/loop/ bench/video/|nlohmann/"
   "bench/cli|*|*"
-  "bench/perf|*|*")
+  "bench/perf|*|*"
+  "bench/python|${loop_deps} bench/loop/ bench/batch/ bench/python/|pybind11/ Python.h nlohmann/")
 
 # Every role builds on servo's Eigen types; every role but servo may call POSIX (processes, files).
 set(eigen_headers "Eigen/" "unsupported/Eigen/")
-set(posix_headers "unistd.h" "fcntl.h" "malloc.h" "pthread.h" "signal.h" "sys/")
+set(posix_headers "unistd.h" "fcntl.h" "malloc.h" "pthread.h" "signal.h" "dlfcn.h" "link.h" "sys/")
 
 set(violations "")
 foreach(rule IN LISTS rules)
@@ -77,6 +80,11 @@ foreach(rule IN LISTS rules)
           list(APPEND violations "${relative}: #include \"${target}\": ${folder}/ may include only ${named}")
         endif()
       else()
+        # The Python bindings stay in their folder: no other role may need an interpreter.
+        if(target MATCHES "^(pybind11/|Python\\.h$)" AND NOT folder STREQUAL "bench/python")
+          list(APPEND violations "${relative}: #include <${target}>: pybind11 and Python.h belong in bench/python/ only")
+          continue()
+        endif()
         # The standard library: no slash and no extension (<vector>, <cmath>).
         if(allowed_third_party STREQUAL "*" OR target MATCHES "^[a-z_]+$")
           set(ok TRUE)
@@ -111,7 +119,7 @@ endforeach()
 file(GLOB loose "${USVS_ROOT}/sim/*.h" "${USVS_ROOT}/sim/*.cc" "${USVS_ROOT}/bench/*.h" "${USVS_ROOT}/bench/*.cc")
 foreach(file IN LISTS loose)
   file(RELATIVE_PATH relative "${USVS_ROOT}" "${file}")
-  list(APPEND violations "${relative}: a source outside the role folders (sim/{core,mesh,imaging,arm,render}, bench/{loop,batch,video,cli,perf})")
+  list(APPEND violations "${relative}: a source outside the role folders (sim/{core,mesh,imaging,arm,render}, bench/{loop,batch,video,cli,perf,python})")
 endforeach()
 
 if(violations)

@@ -1,0 +1,159 @@
+#include "bench/loop/servo_env.h"
+
+#include <gtest/gtest.h>
+
+#include <stdexcept>
+
+#include "bench/loop/episode.h"
+#include "bench/loop/scene.h"
+#include "servo/features.h"
+#include "servo/se3.h"
+
+namespace usvs::bench {
+namespace {
+
+// Drives the env with the scene's own law and checks every servo image against run_episode's
+// trace of the same seed, bit for bit: the env composes the episode's parts in the same order.
+void expect_law_reproduces_episode(const std::string& scene, const std::vector<std::string>& overrides,
+                                   std::uint64_t seed) {
+  const SceneModel model(load_scene(scene, overrides));
+  const EpisodeResult episode = run_episode(model, {.seed = seed, .record_trace = true});
+  std::vector<const TraceRow*> servo_rows;
+  for (const TraceRow& row : episode.trace)
+    if (row.phase == "servo") servo_rows.push_back(&row);
+  ASSERT_FALSE(servo_rows.empty()) << episode.reason;
+
+  ServoEnv env(model);
+  ASSERT_TRUE(env.reset(seed)) << env.reason();
+  EXPECT_EQ(env.desired(), episode.s_desired);
+  size_t k = 0;
+  for (;; ++k) {
+    ASSERT_LT(k, servo_rows.size()) << "the env ran longer than the episode";
+    const TraceRow& row = *servo_rows[k];
+    ASSERT_EQ(env.features(), row.s) << "image " << k;
+    ASSERT_EQ(env.error(), row.error) << "image " << k;
+    ASSERT_EQ(servo::pose_to_vector(env.probe_pose()), row.pose) << "image " << k;
+    const servo::Vector6d v = env.control_law_twist();
+    ASSERT_EQ(v, row.v_command) << "image " << k;
+    if (env.done()) break;
+    env.step(v);
+  }
+  EXPECT_EQ(static_cast<int>(k) + 1, episode.iterations);
+  EXPECT_EQ(env.converged(), episode.converged);
+  ASSERT_TRUE(env.status().has_value());
+  EXPECT_STREQ(status_name(*env.status()), status_name(episode.status)) << env.reason() << " / " << episode.reason;
+  // A truncated episode still applies its last command; the env leaves that to the agent.
+  if (env.converged()) EXPECT_EQ(env.position_error_mm(), episode.position_error_mm);
+}
+
+TEST(ServoEnv, LawReproducesTheModelBasedEpisode) {
+  expect_law_reproduces_episode("asymmetric", {"arm.mode=kinematic"}, 3);
+}
+
+TEST(ServoEnv, LawReproducesTheModelFreeEpisodeWithItsMoveAwayAndNoise) {
+  // Polar sensing with noise, the estimator's learning phase, L filtering and latency.
+  expect_law_reproduces_episode("soft-tissue",
+                                {"stop.max_iterations=150", "servo.latency_frames=2", "arm.mode=kinematic"}, 11);
+}
+
+TEST(ServoEnv, LawConvergesToTheTargetPose) {
+  const SceneModel model(load_scene("asymmetric", {"arm.mode=kinematic"}));
+  ServoEnv env(model);
+  ASSERT_TRUE(env.reset(0)) << env.reason();
+  const double start_error = env.position_error_mm();
+  EXPECT_GT(start_error, 1.0);
+  while (!env.done()) env.step(env.control_law_twist());
+  EXPECT_TRUE(env.converged()) << env.reason();
+  EXPECT_LT(env.settled_error(), model.config.feature_tolerance);
+  EXPECT_LT(env.position_error_mm(), 0.05);
+  EXPECT_LT(env.rotation_error_deg(), 0.05);
+  EXPECT_LT(env.normalized_error().lpNorm<Eigen::Infinity>(), 1e-3);
+}
+
+TEST(ServoEnv, SameSeedReproducesTheObservationsAndAnotherSeedDoesNot) {
+  const SceneModel model(load_scene("soft-tissue", {"arm.mode=kinematic", "start.iterations=20"}));
+  auto run = [&](std::uint64_t seed) {
+    ServoEnv env(model);
+    EXPECT_TRUE(env.reset(seed)) << env.reason();
+    std::vector<servo::FeatureVector> seen{env.features()};
+    for (int k = 0; k < 15 && !env.done(); ++k) {
+      env.step(env.control_law_twist());
+      seen.push_back(env.features());
+    }
+    return seen;
+  };
+  const auto a = run(7), b = run(7), c = run(8);
+  ASSERT_EQ(a.size(), b.size());
+  for (size_t k = 0; k < a.size(); ++k) EXPECT_EQ(a[k], b[k]) << "image " << k;
+  EXPECT_NE(a.front(), c.front());  // the sensing noise differs
+
+  // Resetting one env again gives the first run back (no state leaks between episodes).
+  ServoEnv env(model);
+  ASSERT_TRUE(env.reset(9));
+  for (int k = 0; k < 10; ++k) env.step(servo::Vector6d::Constant(0.001));
+  ASSERT_TRUE(env.reset(7));
+  EXPECT_EQ(env.features(), a.front());
+}
+
+TEST(ServoEnv, StartOffsetOfZeroStartsAtTheTarget) {
+  const SceneModel model(load_scene("asymmetric", {"arm.mode=kinematic"}));
+  ServoEnv env(model);
+  ASSERT_TRUE(env.reset(0, servo::Vector6d::Zero()));
+  EXPECT_LT(env.position_error_mm(), 1e-6);
+  EXPECT_LT(env.error().norm(), 1e-9);
+  servo::Vector6d offset;
+  offset << 0.004, 0, 0, 0, 0, 0;  // 4 mm along the image x axis: xg moves by -4 mm
+  ASSERT_TRUE(env.reset(0, offset));
+  EXPECT_NEAR(env.position_error_mm(), 4.0, 1e-6);
+  EXPECT_NEAR(env.error()[servo::kXg], -0.004, 1e-7);
+  EXPECT_NEAR(env.error()[servo::kYg], 0, 1e-7);
+}
+
+TEST(ServoEnv, FeatureChangeOverOneStepIsTheInteractionMatrixTimesTheTwist) {
+  // A small twist for one servo period: s(t + dt) - s(t) = L v dt to first order.
+  const SceneModel model(load_scene("asymmetric", {"arm.mode=kinematic"}));
+  ServoEnv env(model);
+  const double dt = 1.0 / model.config.servo_rate_hz;
+  for (int axis = 0; axis < 6; ++axis) {
+    ASSERT_TRUE(env.reset(0));
+    servo::Vector6d v = servo::Vector6d::Zero();
+    v[axis] = axis < 3 ? 1e-4 / dt : 1e-3 / dt;  // 0.1 mm or 0.06 degree over the step
+    const servo::FeatureVector s0 = env.features();
+    const servo::Matrix6d L = env.interaction();
+    env.step(v);
+    ASSERT_FALSE(env.done()) << env.reason();
+    const servo::FeatureVector predicted = L * v * dt, measured = env.features() - s0;
+    for (int f = 0; f < 6; ++f)
+      EXPECT_NEAR(measured[f], predicted[f], 0.03 * predicted.cwiseAbs().maxCoeff() + 1e-9)
+          << "feature " << servo::kFeatureNames[f] << ", twist axis " << axis;
+  }
+}
+
+TEST(ServoEnv, EpisodeEndsAreReportedAndSteppingAfterThemThrows) {
+  const SceneModel model(load_scene("asymmetric", {"arm.mode=kinematic"}));
+  ServoEnv before(model);
+  EXPECT_TRUE(before.done());
+  EXPECT_THROW(before.step(servo::Vector6d::Zero()), std::logic_error);
+
+  ServoEnv env(model, {.max_steps = 3});
+  ASSERT_TRUE(env.reset(0));
+  EXPECT_THROW(env.step(servo::Vector6d::Constant(std::nan(""))), std::invalid_argument);
+  for (int k = 0; k < 3; ++k) env.step(servo::Vector6d::Zero());
+  EXPECT_TRUE(env.truncated());
+  EXPECT_FALSE(env.failed());
+  EXPECT_EQ(env.steps(), 3);
+  EXPECT_THROW(env.step(servo::Vector6d::Zero()), std::logic_error);
+
+  // Driving straight out of the image: a failure with the episode's status.
+  ASSERT_TRUE(env.reset(0));
+  servo::Vector6d away = servo::Vector6d::Zero();
+  away[0] = 0.1 * model.config.servo_rate_hz;  // 10 cm per step along x
+  env.step(away);
+  ASSERT_TRUE(env.failed());
+  const std::string status = status_name(*env.status());
+  EXPECT_TRUE(status == "out_of_view" || status == "target_lost" || status == "diverged") << status;
+  EXPECT_FALSE(env.reason().empty());
+}
+
+}  // namespace
+}  // namespace usvs::bench
