@@ -1,6 +1,11 @@
 #include "bench/video/episode_video.h"
 
 #include <algorithm>
+#include <condition_variable>
+#include <deque>
+#include <exception>
+#include <mutex>
+#include <thread>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -215,35 +220,50 @@ struct EpisodeVideo::Impl {
     return lines;
   }
 
-  sim::RgbImage compose(int row, VideoReport* report) {
-    row = std::clamp(row, 0, static_cast<int>(trace.size()) - 1);
+  // The 3-D half of a frame (the GL thread's work) and the section it shows.
+  struct RenderedView {
+    int row = 0;
+    servo::Section current;
+    sim::RgbImage view;
+    double seconds = 0;  // slicing + rendering
+  };
+
+  RenderedView render_view(int row) {
+    RenderedView out;
+    out.row = std::clamp(row, 0, static_cast<int>(trace.size()) - 1);
     const auto start = Clock::now();
     // A row of a failed episode may hold a non-finite state: its panels stay empty.
-    const bool valid = trace[row].pose.allFinite() && trace[row].joints.allFinite();
-    servo::Section current;
-    if (valid) current = model.slicer.slice(servo::pose_from_vector(trace[row].pose)).contours;
-    const servo::BinaryImage image = sim::rasterize(current, model.config.probe);
-    const auto render_start = Clock::now();
-    sim::RgbImage view(layout.view.width, layout.view.height, kImageBackgroundColor);
+    const bool valid = trace[out.row].pose.allFinite() && trace[out.row].joints.allFinite();
+    if (valid) out.current = model.slicer.slice(servo::pose_from_vector(trace[out.row].pose)).contours;
     if (valid) {
-      view = renderer->render(trace[row].joints, camera, overlay(row, current));
+      out.view = renderer->render(trace[out.row].joints, camera, overlay(out.row, out.current));
     } else {
-      draw_text(view, view.width / 3, view.height / 2, "no finite arm state in this row", kTextColor, layout.text_scale);
+      out.view = sim::RgbImage(layout.view.width, layout.view.height, kImageBackgroundColor);
+      draw_text(out.view, out.view.width / 3, out.view.height / 2, "no finite arm state in this row", kTextColor,
+                layout.text_scale);
     }
-    const double render_s = seconds_since(render_start);
+    out.seconds = seconds_since(start);
+    return out;
+  }
 
+  // The 2-D half: the view, caption, ultrasound panel and chart composed into the frame.
+  sim::RgbImage finish_frame(const RenderedView& rendered, VideoReport* report) {
+    const auto start = Clock::now();
+    const servo::BinaryImage image = sim::rasterize(rendered.current, model.config.probe);
     sim::RgbImage frame(layout.width, layout.height, kPanelColor);
-    blit(frame, view, layout.view.x, layout.view.y);
-    draw_caption(frame, layout, caption(row));
-    draw_ultrasound_panel(frame, layout, model.config.probe, image, current, desired);
-    chart->draw(frame, row);
+    blit(frame, rendered.view, layout.view.x, layout.view.y);
+    draw_caption(frame, layout, caption(rendered.row));
+    draw_ultrasound_panel(frame, layout, model.config.probe, image, rendered.current, desired);
+    chart->draw(frame, rendered.row);
     if (report) {
-      report->render_s += render_s;
+      report->render_s += rendered.seconds;
       ++report->drawn;
-      report->compose_s += seconds_since(start) - render_s;
+      report->compose_s += seconds_since(start);
     }
     return frame;
   }
+
+  sim::RgbImage compose(int row, VideoReport* report) { return finish_frame(render_view(row), report); }
 };
 
 EpisodeVideo::EpisodeVideo(const SceneModel& model, const std::vector<TraceRow>& trace,
@@ -265,6 +285,68 @@ servo::Section EpisodeVideo::section_at(int row) const {
 
 sim::RgbImage EpisodeVideo::compose_row(int row, VideoReport* report) { return impl_->compose(row, report); }
 
+// Two stages on two threads: this one composes and encodes frame k while the render thread draws
+// the 3-D view of the next row (MuJoCo and OSMesa stay on that one thread, which owns the GL
+// context from its first frame on). A queue of kRenderAhead views bounds the memory.
+void EpisodeVideo::write_frames(sim::VideoEncoder& encoder, VideoReport& report) {
+  constexpr std::size_t kRenderAhead = 3;
+  const int frames = frame_count();
+  // The rows to draw, in order; a row shown by several frames is drawn once.
+  std::vector<int> rows;
+  for (int k = 0; k < frames; ++k)
+    if (rows.empty() || rows.back() != row_of_frame(k)) rows.push_back(row_of_frame(k));
+
+  std::mutex mutex;
+  std::condition_variable changed;
+  std::deque<Impl::RenderedView> ready;
+  bool stop = false;
+  std::exception_ptr render_error;
+  std::thread renderer([&] {
+    try {
+      for (const int row : rows) {
+        Impl::RenderedView view = impl_->render_view(row);
+        std::unique_lock lock(mutex);
+        changed.wait(lock, [&] { return stop || ready.size() < kRenderAhead; });
+        if (stop) return;
+        ready.push_back(std::move(view));
+        changed.notify_all();
+      }
+    } catch (...) {
+      std::lock_guard lock(mutex);
+      render_error = std::current_exception();
+      changed.notify_all();
+    }
+  });
+  const auto next_view = [&]() {
+    std::unique_lock lock(mutex);
+    changed.wait(lock, [&] { return !ready.empty() || render_error; });
+    if (ready.empty()) std::rethrow_exception(render_error);
+    Impl::RenderedView view = std::move(ready.front());
+    ready.pop_front();
+    changed.notify_all();
+    return view;
+  };
+  try {
+    sim::RgbImage frame;
+    int last_row = -1;
+    for (int k = 0; k < frames; ++k) {
+      const int row = row_of_frame(k);
+      if (row != last_row) frame = impl_->finish_frame(next_view(), &report);
+      last_row = row;
+      encoder.write(frame);
+    }
+  } catch (...) {
+    {
+      std::lock_guard lock(mutex);
+      stop = true;
+      changed.notify_all();
+    }
+    renderer.join();
+    throw;
+  }
+  renderer.join();
+}
+
 VideoReport write_episode_video(const SceneModel& model, const std::vector<TraceRow>& trace,
                                 const std::string& path, const VideoOptions& options, const std::string& title) {
   check_video_options(options);
@@ -284,15 +366,7 @@ VideoReport write_episode_video(const SceneModel& model, const std::vector<Trace
   VideoReport report;
   report.path = path;
   report.rows = static_cast<int>(trace.size());
-  const int frames = video.frame_count();
-  int last_row = -1;
-  sim::RgbImage frame;
-  for (int k = 0; k < frames; ++k) {
-    const int row = video.row_of_frame(k);
-    if (row != last_row) frame = video.compose_row(row, &report);  // a repeated row is not redrawn
-    last_row = row;
-    encoder.write(frame);
-  }
+  video.write_frames(encoder, report);
   encoder.finish();
   report.frames = encoder.frames_written();
   report.wall_s = seconds_since(start);

@@ -85,6 +85,9 @@ class EpisodeVideo {
   const servo::Section& desired_section() const;
   // The whole frame showing trace row `row`. Adds the time it took to `report` when given.
   sim::RgbImage compose_row(int row, VideoReport* report = nullptr);
+  // Every frame into `encoder`, the 3-D views rendered on a second thread ahead of the frames
+  // being composed and encoded on this one (the times go to `report`).
+  void write_frames(sim::VideoEncoder& encoder, VideoReport& report);
 
  private:
   struct Impl;

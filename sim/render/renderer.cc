@@ -1,5 +1,7 @@
 #include "sim/render/renderer.h"
 
+#include "sim/render/edge_antialias.h"
+
 #include <algorithm>
 #include <cmath>
 #include <string>
@@ -270,6 +272,7 @@ RgbImage SceneRenderer::render(const Eigen::VectorXd& q, const CameraView& view,
       }
     }
   }
+  if (r.quality.edge_antialias) antialias_edges(image);
   return image;
 }
 

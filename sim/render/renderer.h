@@ -31,12 +31,17 @@ class RenderUnavailable : public std::runtime_error {
 // True when usvs was built with OSMesa (USVS_HAS_OSMESA).
 bool rendering_available();
 
-// Shadows cost a full pass of the scene per shadow-casting light, which on llvmpipe dominates the
-// frame time; by default only the model's first light (the key light) casts them.
+// Shadows cost a full pass of the scene per shadow-casting light and a shadow-map lookup per
+// fragment, which on llvmpipe dominate the frame time; by default only the model's first light
+// (the key light) casts them. Anti-aliasing is a CPU pass over the finished view by default
+// (sim/render/edge_antialias.h), not multisampling: llvmpipe shades every sample, and 4x
+// multisampling measured 10 s of CPU per 280 frames at 960x540 (about half the frame time)
+// against 0.6 s for the edge pass.
 struct RenderQuality {
   bool shadows = true;
   bool reflections = true;
-  int samples = 4;           // multisamples of the off-screen buffer (0: none)
+  int samples = 0;           // multisamples of the off-screen buffer (0: none)
+  bool edge_antialias = true;  // the CPU edge-blend pass on the rendered view
   int shadow_size = 2048;    // shadow map texture size
   int shadow_lights = 1;     // how many of the model's lights (in order) cast shadows
   // Width of the overlay's lines in pixels; 0: height / 250 (at least 1). MuJoCo 2.2.2 draws every
