@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <sstream>
 
 #include "sim/core/input_error.h"
@@ -141,6 +142,7 @@ VertexWelder::VertexWelder(double tolerance, std::size_t expected_vertices)
   std::size_t slots = 64;
   while (slots < 2 * expected_vertices) slots *= 2;
   slots_.assign(slots, -1);
+  recent_.resize(kRecentEntries);
 }
 
 VertexWelder::Cell VertexWelder::cell_of(const Eigen::Vector3d& p) const {
@@ -169,6 +171,19 @@ int VertexWelder::add(const Eigen::Vector3d& p) {
     vertices_.push_back(p);
     return index;
   }
+  // NaN never compares equal, so empty entries never match.
+  std::uint64_t bits[3];
+  std::memcpy(bits, p.data(), sizeof(bits));
+  Recent& recent = recent_[((bits[0] * 0x9E3779B97F4A7C15ULL) ^ (bits[1] * 0xC2B2AE3D27D4EB4FULL) ^
+                            (bits[2] * 0x165667B19E3779F9ULL)) >> 50];
+  if (recent.point == p) return recent.representative;
+  recent.point = p;
+  recent.representative = find_or_add(p);
+  return recent.representative;
+}
+
+int VertexWelder::find_or_add(const Eigen::Vector3d& p) {
+  const int index = static_cast<int>(vertices_.size());
   const Cell cell = cell_of(p);
   // The neighbour offsets along each axis that the tolerance ball around p reaches (own cell
   // first); rounding in the fraction is covered by the margin, and clamped cells probe all.
@@ -210,6 +225,7 @@ int VertexWelder::add(const Eigen::Vector3d& p) {
 std::vector<Eigen::Vector3d> VertexWelder::take_vertices() {
   slots_.clear();
   slots_.shrink_to_fit();
+  recent_.assign(kRecentEntries, Recent{});
   return std::move(vertices_);
 }
 

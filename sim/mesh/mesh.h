@@ -7,6 +7,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -37,7 +38,10 @@ struct ManifoldReport {
 // Welds vertices one at a time, in the order they are added: each joins the first earlier
 // representative within `tolerance` (metres) met in its grid cell or the neighbour cells its
 // tolerance ball reaches, probed in a fixed order, or becomes a representative itself; so the
-// result depends only on the input order. Non-finite points are kept apart (check_manifold reports
+// result depends only on the input order. A point equal to one of the recently added points
+// takes that point's representative straight from a small cache (STL repeats every corner about
+// six times, mostly within a few faces), which saves the table's cache misses and keeps the
+// copies of one corner together. Non-finite points are kept apart (check_manifold reports
 // them). A tolerance <= 0 merges exact duplicates only. Memory: the representatives plus a flat
 // table of 32-bit indices (no per-vertex heap objects), so that a file reader can weld a CT-sized
 // mesh while streaming it, without ever holding the unwelded triangle soup.
@@ -54,11 +58,19 @@ class VertexWelder {
   Cell cell_of(const Eigen::Vector3d& p) const;
   std::size_t slot_of(const Cell& c) const;
   void insert(int representative, const Cell& cell);
+  int find_or_add(const Eigen::Vector3d& p);  // the grid search (add() checks the recent points first)
 
   double cell_size_, tolerance_, tolerance_squared_;
   std::vector<Eigen::Vector3d> vertices_;
   std::vector<std::int32_t> slots_;  // open addressing, linear probing; -1 empty
   std::size_t finite_count_ = 0;
+  // Direct-mapped, by the point's bits: 16k entries of 32 bytes, in the L2 cache.
+  struct Recent {
+    Eigen::Vector3d point = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+    std::int32_t representative = -1;
+  };
+  static constexpr std::size_t kRecentEntries = 1 << 14;
+  std::vector<Recent> recent_;
 };
 
 // Appends `face` (welded indices) to `faces` unless two of its corners welded together: such a
