@@ -2,7 +2,7 @@ cmake_minimum_required(VERSION 3.22)
 project(usvs VERSION 0.1.0 LANGUAGES CXX)
 
 # usvs: 2-D ultrasound probe visual servoing with image moments (Mebarki, Krupa, Chaumette 2010).
-# Modules: servo/ (pure Eigen math) <- sim/ (MuJoCo, CGAL, assimp, OSMesa adapters) <- bench/ (episodes,
+# Modules: servo/ (pure Eigen math) <- sim/ (MuJoCo, assimp, OSMesa adapters) <- bench/ (episodes,
 # batches, videos, CLI). Each role folder inside them is one static library (the layer list below);
 # tests/ mirrors the tree with one executable per role.
 
@@ -35,7 +35,7 @@ endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(Threads REQUIRED)
-find_package(CGAL REQUIRED)
+find_package(CGAL REQUIRED)  # the reference slicer of bench/perf/sensing_benchmark
 find_package(assimp CONFIG REQUIRED)
 find_package(mujoco CONFIG REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
@@ -56,7 +56,7 @@ add_compile_options(-Wall -Wextra -Wno-unused-parameter -Wno-maybe-uninitialized
 # --- The layers, one library per role; each links only what that role needs. ---
 #   servo                           pure math on Eigen (moments, features, L, estimator, law)
 #   sim/core                        the input error every adapter throws (header only)
-#   sim/mesh    <- servo            meshes: welding and checks, files (assimp), shapes, face tree (CGAL)
+#   sim/mesh    <- servo            meshes: welding and checks, files (assimp), shapes, face tree, copies
 #   sim/imaging <- sim/mesh         the probe's image: slicer, imager, contour noise
 #   sim/arm     <- sim/mesh         the MuJoCo arm holding the probe
 #   sim/render  <- sim/arm          off-screen rendering (OSMesa + MuJoCo), 2-D canvas, PNG, ffmpeg
@@ -95,7 +95,7 @@ target_link_libraries(usvs_servo PUBLIC Eigen3::Eigen)
 usvs_add_layer(usvs_sim_core sim/core)
 
 usvs_add_layer(usvs_mesh sim/mesh)
-target_link_libraries(usvs_mesh PUBLIC usvs_servo usvs_sim_core PRIVATE CGAL::CGAL assimp::assimp)
+target_link_libraries(usvs_mesh PUBLIC usvs_servo usvs_sim_core PRIVATE assimp::assimp)
 
 usvs_add_layer(usvs_imaging sim/imaging)
 target_link_libraries(usvs_imaging PUBLIC usvs_mesh usvs_servo)
