@@ -246,7 +246,9 @@ SceneConfig TrialRunner::trial_config(long job) const {
 }
 
 std::string TrialRunner::world_key(const SceneConfig& config) {
-  const nlohmann::json j = config.to_json();
+  nlohmann::json j = config.to_json();
+  // The motion is the episode's, not the world's: one mesh and arm serve every motion setting.
+  j["object"].erase("motion");
   return j.at("object").dump() + "|" + j.at("arm").dump();
 }
 
@@ -273,6 +275,12 @@ TrialRow TrialRunner::row(long job, const SceneConfig& config, const EpisodeResu
   r.observable_rotation_error_deg = result.observable_rotation_error_deg;
   r.sim_time_s = result.sim_time_s;
   r.wall_time_s = result.wall_time_s;
+  const TrackingMetrics& t = result.tracking;
+  r.tracking_samples = t.samples;
+  r.tracking_rms_mm = t.rms_mm, r.tracking_rms_deg = t.rms_deg, r.tracking_p95_mm = t.p95_mm, r.tracking_p95_deg = t.p95_deg;
+  r.tracking_feature_rms = t.feature_rms;
+  r.still_probe_rms_mm = t.still_rms_mm, r.still_probe_rms_deg = t.still_rms_deg;
+  r.still_probe_p95_mm = t.still_p95_mm, r.still_probe_p95_deg = t.still_p95_deg;
   return r;
 }
 

@@ -138,6 +138,7 @@ TrialRow job_row(const Suite& suite, long job) {
   r.method = suite.methods[key.method].name;
   r.level = key.level;
   r.level_label = suite.levels[key.level].label(suite.distribution);
+  r.tracking = suite.tracking;
   for (const nlohmann::json& v : suite.sweep_values(key.sweep_cell)) r.sweep.push_back(sweep_text(v));
   return r;
 }
@@ -149,6 +150,9 @@ std::string results_header(const Suite& suite) {
   h += ",start_translation_mm,start_rotation_deg,converged,pose_recovered,pose_observable,outcome,status,reason,"
        "iterations,final_feature_error,position_error_mm,rotation_error_deg,observable_position_error_mm,"
        "observable_rotation_error_deg,sim_time_s,wall_time_s";
+  if (suite.tracking)
+    h += ",tracking_samples,tracking_rms_mm,tracking_rms_deg,tracking_p95_mm,tracking_p95_deg,tracking_feature_rms,"
+         "still_probe_rms_mm,still_probe_rms_deg,still_probe_p95_mm,still_probe_p95_deg";
   return h;
 }
 
@@ -176,12 +180,18 @@ std::string format_row(const TrialRow& r) {
   put_number(line, r.observable_rotation_error_deg);
   put_number(line, r.sim_time_s);
   put_number(line, r.wall_time_s);
+  if (r.tracking) {
+    line += "," + std::to_string(r.tracking_samples);
+    for (double v : {r.tracking_rms_mm, r.tracking_rms_deg, r.tracking_p95_mm, r.tracking_p95_deg, r.tracking_feature_rms,
+                     r.still_probe_rms_mm, r.still_probe_rms_deg, r.still_probe_p95_mm, r.still_probe_p95_deg})
+      put_number(line, v);
+  }
   return line;
 }
 
 TrialRow parse_row(const std::string& line, const Suite& suite, const std::string& file, long line_number) {
   std::vector<std::string> cells;
-  const size_t expected = 7 + suite.sweeps.size() + 6 + 2 + 14;
+  const size_t expected = 7 + suite.sweeps.size() + 6 + 2 + 14 + (suite.tracking ? 10 : 0);
   if (!split_csv(line, cells) || cells.size() != expected)
     throw InputError(file, "line " + std::to_string(line_number), "'" + line.substr(0, 80) + "'",
                      "a row of " + std::to_string(expected) + " comma-separated cells");
@@ -226,6 +236,14 @@ TrialRow parse_row(const std::string& line, const Suite& suite, const std::strin
   r.observable_rotation_error_deg = c.number();
   r.sim_time_s = c.number();
   r.wall_time_s = c.number();
+  if (suite.tracking) {
+    r.tracking = true;
+    r.tracking_samples = static_cast<int>(c.integer());
+    for (double* v : {&r.tracking_rms_mm, &r.tracking_rms_deg, &r.tracking_p95_mm, &r.tracking_p95_deg,
+                      &r.tracking_feature_rms, &r.still_probe_rms_mm, &r.still_probe_rms_deg, &r.still_probe_p95_mm,
+                      &r.still_probe_p95_deg})
+      *v = c.number();
+  }
   return r;
 }
 

@@ -54,11 +54,19 @@ struct TrialRow {
   double final_feature_error = 0, position_error_mm = 0, rotation_error_deg = 0;
   double observable_position_error_mm = 0, observable_rotation_error_deg = 0;
   double sim_time_s = 0, wall_time_s = 0;
+  // A tracking suite only: the moving-target metrics (0 for an episode that failed before them).
+  double tracking_rms_mm = 0, tracking_rms_deg = 0, tracking_p95_mm = 0, tracking_p95_deg = 0;
+  double tracking_feature_rms = 0;
+  double still_probe_rms_mm = 0, still_probe_rms_deg = 0, still_probe_p95_mm = 0, still_probe_p95_deg = 0;
+  int tracking_samples = 0;
+  bool tracking = false;  // the row has these columns
 };
 
 // A success: the pose recovered, or the image converged where the pose is unobservable
 // (bench/batch/batch_stats.h).
-inline bool trial_succeeded(const TrialRow& r) { return r.outcome == "recovered" || r.outcome == "unobservable"; }
+inline bool trial_succeeded(const TrialRow& r) {
+  return r.outcome == "recovered" || r.outcome == "unobservable" || r.outcome == "tracked";
+}
 
 // A sweep value as written in its results.csv column.
 std::string sweep_text(const nlohmann::json& value);

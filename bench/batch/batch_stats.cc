@@ -31,6 +31,7 @@ nlohmann::json top_counts(const std::map<std::string, long>& counts, size_t limi
 
 struct Tally {
   long trials = 0, recovered = 0, unobservable = 0, ambiguous = 0, failed = 0, converged = 0;
+  long tracked = 0;  // a moving target followed to the end (a success; the key appears only when > 0)
   long observable_targets = 0;  // trials whose L(s*) had full rank
   void add(const TrialRow& r) {
     ++trials;
@@ -39,9 +40,10 @@ struct Tally {
     if (r.outcome == "recovered") ++recovered;
     else if (r.outcome == "unobservable") ++unobservable;
     else if (r.outcome == "ambiguous") ++ambiguous;
+    else if (r.outcome == "tracked") ++tracked;
     else ++failed;
   }
-  long successes() const { return recovered + unobservable; }
+  long successes() const { return recovered + unobservable + tracked; }
   // What the success rate measures: the pose where the features can fix it, the image where they
   // cannot (scenarios A, B, D), or both when the trials of one tally mix the two.
   const char* success_measure() const {
@@ -53,7 +55,7 @@ struct Tally {
   }
   nlohmann::json to_json() const {
     const Interval w = wilson_interval(successes(), trials);
-    return {{"trials", trials},
+    nlohmann::json j = {{"trials", trials},
             {"recovered", recovered},
             {"unobservable", unobservable},
             {"ambiguous", ambiguous},
@@ -65,6 +67,8 @@ struct Tally {
             {"recovered_rate", rate(recovered)},
             {"unobservable_rate", rate(unobservable)},
             {"ambiguous_rate", rate(ambiguous)}};
+    if (tracked) j["tracked"] = tracked;
+    return j;
   }
 };
 
@@ -193,6 +197,21 @@ nlohmann::json summarize(const Suite& suite, std::vector<TrialRow> rows, long jo
     j["observable_rotation_error_deg"] = quantiles(observable_rotation);
     j["start_translation_mm"] = spread(start_t);
     j["start_rotation_deg"] = spread(start_r);
+    if (suite.tracking) {
+      const std::pair<const char*, double TrialRow::*> keys[] = {
+          {"tracking_rms_mm", &TrialRow::tracking_rms_mm},       {"tracking_rms_deg", &TrialRow::tracking_rms_deg},
+          {"tracking_p95_mm", &TrialRow::tracking_p95_mm},       {"tracking_p95_deg", &TrialRow::tracking_p95_deg},
+          {"tracking_feature_rms", &TrialRow::tracking_feature_rms},
+          {"still_probe_rms_mm", &TrialRow::still_probe_rms_mm}, {"still_probe_rms_deg", &TrialRow::still_probe_rms_deg},
+          {"still_probe_p95_mm", &TrialRow::still_probe_p95_mm}, {"still_probe_p95_deg", &TrialRow::still_probe_p95_deg}};
+      // Over the trials that tracked to the end (a failed one has no tracking window).
+      for (const auto& [name, member] : keys) {
+        std::vector<double> v;
+        for (const TrialRow* r : by_configuration[c])
+          if (r->outcome == "tracked") v.push_back(r->*member);
+        j[name] = quantiles(v);
+      }
+    }
     j["wall_time_s_mean"] = t.trials ? nlohmann::json(wall / t.trials) : nlohmann::json();
     j["throughput_trials_per_cpu_s"] = wall > 0 ? nlohmann::json(t.trials / wall) : nlohmann::json();
     list.push_back(std::move(j));

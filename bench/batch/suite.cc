@@ -307,6 +307,7 @@ Suite suite_from_json(const nlohmann::json& root, const std::string& source, con
   if (const auto* v = f.value("overrides")) s.overrides = assignments(f, "overrides", *v);
   s.seed = static_cast<std::uint64_t>(f.integer("seed", 1, 0, 2147483647));
   s.trials = f.integer("trials", 10, 1, 10000000);
+  s.tracking = f.boolean("tracking", false);
 
   const JsonFields start = f.object("start");
   s.distribution = parse_distribution(

@@ -85,6 +85,9 @@ struct Suite {
   std::vector<StartLevel> levels;      // at least one
   std::vector<SuiteMethod> methods;    // at least one
   std::vector<SuiteSweep> sweeps;
+  // "tracking": true: results.csv gets the moving-target columns (after the others) and the
+  // summary their quantiles per configuration (bench/loop/episode.h TrackingMetrics).
+  bool tracking = false;
   nlohmann::json raw;                  // the suite as read (comments stripped), trials resolved
 
   int sweep_cell_count() const;

@@ -28,6 +28,7 @@
 #include "sim/mesh/mesh_io.h"
 #include "sim/mesh/mesh_shapes.h"
 #include "sim/mesh/organ_shape.h"
+#include "sim/imaging/bmode.h"
 #include "sim/render/png_file.h"
 
 namespace {
@@ -35,7 +36,8 @@ namespace {
 using namespace usvs;
 
 int slice_command(const std::string& mesh_path, double scale, const std::string& pose_text,
-                  const std::string& png_path, const sim::ProbeGeometry& probe) {
+                  const std::string& png_path, const sim::ProbeGeometry& probe, const std::string& bmode_path,
+                  std::uint64_t bmode_seed) {
   const Eigen::Isometry3d X_OS = bench::parse_pose(pose_text, "command line", "--pose");
   // Each stage timed, so that a user with a CT-sized mesh sees where the start-up goes.
   using Clock = std::chrono::steady_clock;
@@ -58,6 +60,13 @@ int slice_command(const std::string& mesh_path, double scale, const std::string&
                     {"mesh_bytes", mesh.memory_bytes()},
                     {"index_bytes", slicer.tree().memory_bytes()}};
   if (!png_path.empty()) sim::write_png(png_path, sim::rasterize(slicer.slice(X_OS).contours, probe));
+  if (!bmode_path.empty()) {
+    // The default B-mode model (the paper's phantom: gelatin in water) on the same probe grid.
+    const sim::BmodeSimulator bmode(sim::BmodeParameters{}, probe, bmode_seed);
+    const sim::BmodeFrame frame = bmode.render(sim::elevation_cuts(slicer, X_OS, bmode.cut_offsets()), X_OS, 0);
+    const auto& px = frame.image.pixels;
+    sim::write_png(bmode_path, frame.image.cols(), frame.image.rows(), 1, std::vector<std::uint8_t>(px.data(), px.data() + px.size()));
+  }
   std::cout << report.dump(2) << std::endl;
   return 0;
 }
@@ -323,6 +332,10 @@ int main(int argc, char** argv) {
   slice->add_option("--probe-width", probe.width, "Field-of-view width for --png [m]");
   slice->add_option("--probe-depth", probe.depth, "Field-of-view depth for --png [m]");
   slice->add_option("--pixel-size", probe.pixel_size, "Pixel size for --png [m]");
+  std::string bmode_path;
+  std::uint64_t bmode_seed = 0;
+  slice->add_option("--bmode", bmode_path, "Write a simulated B-mode image (sim/imaging/bmode.h defaults) to this PNG");
+  slice->add_option("--bmode-seed", bmode_seed, "Seed of the B-mode scatterer field");
 
   std::vector<std::string> shapes;
   std::string mesh_out = "meshes", mesh_format = "stl";
@@ -422,7 +435,7 @@ int main(int argc, char** argv) {
   }
   try {
     if (app.got_subcommand("list")) return list_command();
-    if (*slice) return slice_command(mesh_path, scale, pose_text, png_path, probe);
+    if (*slice) return slice_command(mesh_path, scale, pose_text, png_path, probe, bmode_path, bmode_seed);
     organ.faces_given = faces_option->count() > 0;
     if (*mesh) return mesh_command(shapes, mesh_out, mesh_format, organ);
     if (*run) return run_command(scene, out_dir, seed, run_mesh, run_scale, overrides, run_video, video_options(video_args));

@@ -9,6 +9,7 @@
 
 #include "servo/control_law.h"
 #include "servo/measurement.h"
+#include "servo/motion_compensation.h"
 #include "servo/normal_estimator.h"
 #include "servo/observability.h"
 #include "servo/polar_contour.h"
@@ -49,6 +50,7 @@ struct Observation {
   std::optional<EpisodeStatus> failure;
   std::string reason;
   double normal_error_median_deg = 0, normal_error_p95_deg = 0;
+  SnakeReport snake;  // sensing.source bmode
 };
 
 class Episode {
@@ -57,8 +59,12 @@ class Episode {
       : model_(model), config_(model.config), options_(options), arm_(model.arm),
         X_OW_(model.X_WO.inverse()), target_(model.config.target),
         noise_(config_.noise, options.seed, config_.polar_angles), rays_(config_.polar_angles),
-        estimator_(config_.polar_angles, config_.estimator) {
+        estimator_(config_.polar_angles, config_.estimator),
+        motion_(config_.motion, options.seed,
+                (config_.start_iterations + config_.max_iterations + 1) / config_.servo_rate_hz + 1) {
     result_.seed = options.seed;
+    if (config_.sensing_source == SensingSource::bmode) bmode_.emplace(config_.bmode, config_.probe, options.seed);
+    result_.object_moving = motion_.moving();
   }
 
   EpisodeResult run() {
@@ -70,7 +76,11 @@ class Episode {
 
  private:
   // The truth: the simulated probe pose in the object frame.
-  Eigen::Isometry3d probe_pose() const { return X_OW_ * arm_.probe_pose_world(); }
+  // A moving object: X_OS(t) = X_WO(t)^-1 X_WS, X_WO(t) = X_WO(rest) M(t).
+  Eigen::Isometry3d probe_pose() const {
+    return motion_.moving() ? object_pose_world().inverse() * arm_.probe_pose_world() : X_OW_ * arm_.probe_pose_world();
+  }
+  Eigen::Isometry3d object_pose_world() const { return model_.X_WO * motion_.displacement(arm_.time()); }
   // What the robot reports: forward kinematics of the joints with the calibration bias.
   Eigen::Isometry3d odometry() const { return arm_.probe_pose_world() * config_.odometry_bias; }
   double servo_period() const { return 1.0 / config_.servo_rate_hz; }
@@ -86,7 +96,8 @@ class Episode {
   bool teleport(const Eigen::Isometry3d& X_OS, const char* what) {
     // After a jump the contour is seeded anew, as a user would re-seed a snake.
     ray_origin_.reset();
-    const double residual = arm_.teleport_to(model_.X_WO * X_OS);
+    if (bmode_) bmode_->reset();
+    const double residual = arm_.teleport_to((motion_.moving() ? object_pose_world() : model_.X_WO) * X_OS);
     if (residual > 1e-8) {
       fail(EpisodeStatus::unreachable, std::string("inverse kinematics could not reach the ") + what +
                                            " pose (residual " + std::to_string(residual) + ")");
@@ -151,10 +162,21 @@ class Episode {
   // or a jump has no previous one; its rays start from the true centre, the seed point a user
   // gives the paper's polar snake.
   void measure_polar(Observation& out, Normals normals) {
-    out.polar = ray_origin_ ? servo::sample_polar(out.section.contours, rays_, *ray_origin_)
-                            : servo::sample_polar(out.section.contours, rays_);
-    if (!out.polar.star_shaped) ++result_.non_star_frames;
-    noise_.apply(out.polar);
+    if (bmode_) {
+      // The snake on the B-mode image replaces the true samples and their noise model.
+      out.polar = bmode_->sense(model_.slicer, probe_pose(), out.section.contours, rays_, ray_origin_, out.snake);
+      if (out.snake.status != servo::SnakeStatus::ok) {
+        out.failure = EpisodeStatus::contour_lost;
+        out.reason = std::string("the snake's contour ") + servo::snake_status_name(out.snake.status) + " (" +
+                     std::to_string(out.snake.lost_rays) + " of " + std::to_string(config_.polar_angles) + " rays lost)";
+        return;
+      }
+    } else {
+      out.polar = ray_origin_ ? servo::sample_polar(out.section.contours, rays_, *ray_origin_)
+                              : servo::sample_polar(out.section.contours, rays_);
+      if (!out.polar.star_shaped) ++result_.non_star_frames;
+      noise_.apply(out.polar);
+    }
     servo::smooth_polar(out.polar, rays_, config_.smoothing_half_window);
     if (out.polar.valid_count() < 3) {
       out.failure = EpisodeStatus::target_lost;
@@ -225,6 +247,7 @@ class Episode {
     }
     s_desired_ = mean.mean();
     result_.s_desired = s_desired_;
+    X_WS_still_ = arm_.probe_pose_world();
     result_.target_captured = true;
     // The truth for the report only (the servo never sees it): the exact L(s*) of the true
     // section, from which the observable directions of the pose come (servo/observability.h).
@@ -275,6 +298,13 @@ class Episode {
     }
     row.normal_error_median_deg = seen.normal_error_median_deg;
     row.normal_error_p95_deg = seen.normal_error_p95_deg;
+    if (bmode_) {
+      row.snake_status = servo::snake_status_name(seen.snake.status);
+      row.snake_energy = seen.snake.energy;
+      row.snake_iterations = seen.snake.iterations;
+      row.snake_lost_rays = seen.snake.lost_rays;
+    }
+    if (motion_.moving()) row.object_pose = servo::pose_to_vector(object_pose_world());
     result_.trace.push_back(std::move(row));
   }
 
@@ -315,7 +345,24 @@ class Episode {
     std::deque<servo::Vector6d> pending(config_.latency_frames, servo::Vector6d::Zero());
     std::vector<double> normal_medians, normal_p95s;
     servo::Matrix6d L_filtered = servo::Matrix6d::Zero();
-    for (int k = 0; k < config_.max_iterations; ++k) {
+    const bool moving = motion_.moving();
+    // A moving target never settles: its episode servos for a fixed time (scene.h stop.tracking_*).
+    const int iterations =
+        moving ? std::min(config_.max_iterations,
+                          static_cast<int>(std::ceil((config_.tracking_after_s + config_.tracking_duration_s) *
+                                                     config_.servo_rate_hz - 1e-9)))
+               : config_.max_iterations;
+    std::optional<servo::PeriodicDisturbanceEstimator> compensator;
+    if (config_.compensation)
+      compensator.emplace(servo::PeriodicEstimatorSettings{
+          .period = config_.compensation_period_s > 0 ? config_.compensation_period_s : config_.motion.nominal_period(),
+          .harmonics = config_.compensation_harmonics,
+          .forgetting = std::exp(-1.0 / (config_.servo_rate_hz * config_.compensation_memory_s)),
+          .prior = 1});
+    std::optional<Eigen::Isometry3d> X_before;  // the odometry at the previous image (compensation)
+    servo::FeatureVector s_before = servo::FeatureVector::Zero();
+    servo::Matrix6d L_before = servo::Matrix6d::Zero();
+    for (int k = 0; k < iterations; ++k) {
       result_.iterations = k + 1;
       const Observation seen = observe(true, model_free() ? Normals::estimated : Normals::mesh);
       if (seen.failure) {
@@ -334,7 +381,21 @@ class Episode {
       const servo::Matrix6d L_now = servo::choose_interaction(config_.interaction, seen.measurement.L, L_desired_);
       L_filtered = k == 0 ? L_now : L_filtered + (L_now - L_filtered) / (1.0 + config_.interaction_filter_frames);
       const servo::Matrix6d& L_hat = L_filtered;
-      const servo::ControlCommand command = servo::velocity_command(L_hat, error, config_.law);
+      if (moving && k >= config_.tracking_after_s * config_.servo_rate_hz - 1e-9) track(error_norm);
+      // Feedforward: v = -L^+ (lambda e + d_hat) is the law's command for e + d_hat / lambda.
+      servo::FeatureVector driven = error;
+      if (compensator) {
+        const double dt = servo_period(), t = arm_.time();
+        const Eigen::Isometry3d X_now = odometry();
+        const servo::FeatureVector& s_now = seen.measurement.features.s;
+        if (X_before) {
+          const servo::Vector6d u = servo::twist_log(X_before->inverse() * X_now) / dt;
+          compensator->update(t - dt / 2, servo::feature_disturbance(s_now, s_before, 0.5 * (L_hat + L_before), u, dt, mask));
+        }
+        X_before = X_now, s_before = s_now, L_before = L_hat;
+        driven += masked(compensator->predict(t + dt * (0.5 + config_.latency_frames)), mask) / config_.law.gain;
+      }
+      const servo::ControlCommand command = servo::velocity_command(L_hat, driven, config_.law);
       result_.condition_number_final = command.condition_number;
       result_.time_servo_s += seconds_since(t0);
       record("servo", k, seen, error, command.velocity, &command);
@@ -347,14 +408,16 @@ class Episode {
       if (static_cast<int>(recent.size()) > config_.settle_iterations) window_sum -= recent.front(), recent.pop_front();
       const double settled_error = (window_sum / recent.size()).lpNorm<Eigen::Infinity>();
       result_.final_normalized_error = settled_error;
-      if (static_cast<int>(recent.size()) == config_.settle_iterations && settled_error < config_.feature_tolerance) {
+      if (!moving && static_cast<int>(recent.size()) == config_.settle_iterations &&
+          settled_error < config_.feature_tolerance) {
         result_.status = EpisodeStatus::converged;
         result_.converged = true;
         result_.reason = "features converged";
         arm_.command_twist(servo::Vector6d::Zero());
         break;
       }
-      if (error_norm > config_.divergence_factor * std::max(initial_error, 1e-3)) {
+      // A moving target's error is the motion's size, not a divergence (it fails by losing the section).
+      if (!moving && error_norm > config_.divergence_factor * std::max(initial_error, 1e-3)) {
         fail(EpisodeStatus::diverged, "feature error " + std::to_string(error_norm) + " grew past " +
                                           std::to_string(config_.divergence_factor) + " x its start");
         break;
@@ -369,13 +432,56 @@ class Episode {
       const servo::Vector6d applied = pending.front();
       pending.pop_front();
       if (!advance_arm(applied)) break;
-      if (k + 1 == config_.max_iterations) {
+      if (k + 1 == iterations && moving) {
+        result_.status = EpisodeStatus::tracked;
+        result_.reason = "moving target followed for " + std::to_string(iterations) + " images";
+      } else if (k + 1 == config_.max_iterations) {
         result_.status = EpisodeStatus::max_iterations;
         result_.reason = "iteration limit reached before convergence";
       }
     }
+    if (moving) finish_tracking();
     result_.normal_error_median_deg = percentile_in_place(normal_medians, 0.5);
     result_.normal_error_p95_deg = percentile_in_place(normal_p95s, 0.5);
+  }
+
+  // One image of the tracking window: the probe against the moving target, and the probe that
+  // does nothing (held where the target was at capture) against it.
+  void track(double feature_error_norm) {
+    const servo::PoseError pe = servo::pose_error(probe_pose(), target_);
+    track_mm_.push_back(1e3 * pe.position_norm());
+    track_deg_.push_back(kDegrees * pe.rotation_norm());
+    track_feature_sq_ += feature_error_norm * feature_error_norm;
+    const Eigen::Isometry3d X_still = object_pose_world().inverse() * X_WS_still_;
+    const servo::PoseError ps = servo::pose_error(X_still, target_);
+    still_mm_.push_back(1e3 * ps.position_norm());
+    still_deg_.push_back(kDegrees * ps.rotation_norm());
+    const sim::PlaneSection cut = model_.slicer.slice(X_still);
+    const servo::SectionMeasurement m =
+        cut.empty() ? servo::SectionMeasurement{} : servo::measure_section(cut.contours, config_.shape_invariants);
+    if (cut.empty() || !m.features.defined(config_.law.features)) {
+      ++result_.tracking.still_lost_frames;
+    } else {
+      still_feature_sq_ += masked(servo::feature_error(m.features.s, s_desired_), config_.law.features).squaredNorm();
+      ++still_feature_samples_;
+    }
+  }
+
+  static double rms(const std::vector<double>& v) {
+    double sum = 0;
+    for (double x : v) sum += x * x;
+    return v.empty() ? 0 : std::sqrt(sum / v.size());
+  }
+
+  void finish_tracking() {
+    TrackingMetrics& m = result_.tracking;
+    m.samples = static_cast<int>(track_mm_.size());
+    m.rms_mm = rms(track_mm_), m.rms_deg = rms(track_deg_);
+    m.still_rms_mm = rms(still_mm_), m.still_rms_deg = rms(still_deg_);
+    m.feature_rms = m.samples ? std::sqrt(track_feature_sq_ / m.samples) : 0;
+    m.still_feature_rms = still_feature_samples_ ? std::sqrt(still_feature_sq_ / still_feature_samples_) : 0;
+    m.p95_mm = percentile_in_place(track_mm_, 0.95), m.p95_deg = percentile_in_place(track_deg_, 0.95);
+    m.still_p95_mm = percentile_in_place(still_mm_, 0.95), m.still_p95_deg = percentile_in_place(still_deg_, 0.95);
   }
 
   void finish(Clock::time_point t0) {
@@ -391,7 +497,8 @@ class Episode {
     // target (or never leave it) without the servo having brought it there.
     result_.pose_recovered = result_.converged && result_.position_error_mm <= config_.success_position_mm &&
                              result_.rotation_error_deg <= config_.success_rotation_deg;
-    result_.outcome = !result_.converged        ? Outcome::failed
+    result_.outcome = result_.status == EpisodeStatus::tracked ? Outcome::tracked
+                      : !result_.converged        ? Outcome::failed
                       : !result_.pose_observable ? Outcome::unobservable
                       : result_.pose_recovered   ? Outcome::recovered
                                                  : Outcome::ambiguous;
@@ -416,6 +523,7 @@ class Episode {
   sim::ContourNoise noise_;
   const servo::PolarRays rays_;
   servo::NormalEstimator estimator_;
+  std::optional<BmodeSensing> bmode_;  // sensing.source bmode
   EpisodeResult result_;
   sim::ContourFaces previous_faces_;  // the last image's cut, where the next one starts
   std::optional<Eigen::Vector2d> ray_origin_;  // polar sensing: the previous observed centre
@@ -424,6 +532,11 @@ class Episode {
   int target_components_ = 0;
   servo::FeatureVector s_desired_ = servo::FeatureVector::Zero();
   servo::Matrix6d L_desired_ = servo::Matrix6d::Zero();
+  EpisodeMotion motion_;
+  Eigen::Isometry3d X_WS_still_ = Eigen::Isometry3d::Identity();  // the probe at the target, at capture
+  std::vector<double> track_mm_, track_deg_, still_mm_, still_deg_;
+  double track_feature_sq_ = 0, still_feature_sq_ = 0;
+  int still_feature_samples_ = 0;
 };
 
 }  // namespace
@@ -434,6 +547,7 @@ const char* outcome_name(Outcome outcome) {
     case Outcome::unobservable: return "unobservable";
     case Outcome::ambiguous: return "ambiguous";
     case Outcome::failed: return "failed";
+    case Outcome::tracked: return "tracked";
   }
   return "?";
 }
@@ -456,6 +570,8 @@ const char* status_name(EpisodeStatus status) {
     case EpisodeStatus::unstable: return "unstable";
     case EpisodeStatus::unreachable: return "unreachable";
     case EpisodeStatus::no_target: return "no_target";
+    case EpisodeStatus::contour_lost: return "contour_lost";
+    case EpisodeStatus::tracked: return "tracked";
   }
   return "?";
 }

@@ -29,6 +29,8 @@ enum class EpisodeStatus {
   unstable,         // the physics warned (instability, non-finite state)
   unreachable,      // inverse kinematics could not place the probe at the target or start
   no_target,        // "target_pose": "auto" and no draw of the rule gave a usable section
+  contour_lost,     // sensing.source bmode: the snake lost the contour, leaked or collapsed
+  tracked,          // a moving object (object.motion) followed for the whole tracking time, no failure
 };
 const char* status_name(EpisodeStatus status);
 
@@ -40,8 +42,10 @@ const char* status_name(EpisodeStatus status);
 //                 (scenarios A, B, D), whatever the final pose error;
 //   ambiguous     converged in the image with a full-rank L(s*), the pose outside the
 //                 thresholds: another pose gives the same image;
+//   tracked       a moving object followed to the end without a failure (status tracked): how
+//                 well is in the tracking metrics, not in the outcome;
 //   failed        did not converge (the status says how).
-enum class Outcome { recovered, unobservable, ambiguous, failed };
+enum class Outcome { recovered, unobservable, ambiguous, failed, tracked };
 const char* outcome_name(Outcome outcome);
 
 // One row of the trace: one servo iteration (or move-away iteration).
@@ -58,6 +62,24 @@ struct TraceRow {
   double min_singular_value = 0, condition_number = 0;    // of L_hat (scaled)
   // Model-free only: angle between the estimated and the true surface normals over the contour.
   double normal_error_median_deg = 0, normal_error_p95_deg = 0;
+  // A moving object only: its pose in the world X_WO(t) (t, theta u) at the image.
+  servo::Vector6d object_pose = servo::Vector6d::Zero();
+  // sensing.source bmode only (snake_iterations 0 otherwise): the polar snake's state.
+  std::string snake_status;
+  double snake_energy = 0;
+  int snake_iterations = 0, snake_lost_rays = 0;
+};
+
+// How well a moving target was followed, over the servo iterations after stop.tracking_after_s:
+// the true probe pose relative to the moving target, log-free (pose_error of X_OS(t) against the
+// target), root mean square and 95th percentile (nearest rank); the driving feature error |s - s*|
+// RMS; and the same for a probe that does nothing (held at the world pose where the target was at
+// capture): the motion's own size.
+struct TrackingMetrics {
+  int samples = 0;
+  double rms_mm = 0, rms_deg = 0, p95_mm = 0, p95_deg = 0, feature_rms = 0;
+  double still_rms_mm = 0, still_rms_deg = 0, still_p95_mm = 0, still_p95_deg = 0, still_feature_rms = 0;
+  int still_lost_frames = 0;  // images where the still probe's plane missed the object (no features)
 };
 
 struct EpisodeResult {
@@ -97,6 +119,8 @@ struct EpisodeResult {
   double time_physics_s = 0, time_sensing_s = 0, time_servo_s = 0;
   std::uint64_t seed = 0;
   servo::FeatureVector s_desired = servo::FeatureVector::Zero();
+  bool object_moving = false;         // the scene has object.motion: TraceRow::object_pose and tracking are set
+  TrackingMetrics tracking;
   std::vector<TraceRow> trace;
 };
 

@@ -1,5 +1,6 @@
 #include "bench/loop/episode_log.h"
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -30,7 +31,14 @@ void write_trace_csv(const std::string& path, const EpisodeResult& result, int j
     for (const char* v : kTwistNames) header += std::string(",") + prefix + v;
   for (const char* p : kPoseNames) header += std::string(",pose_") + p;
   for (int j = 0; j < joint_count; ++j) header += ",q" + std::to_string(j + 1);
-  header += ",position_error_mm,rotation_error_deg,min_singular_value,condition_number,normal_error_median_deg,normal_error_p95_deg\n";
+  header += ",position_error_mm,rotation_error_deg,min_singular_value,condition_number,normal_error_median_deg,normal_error_p95_deg";
+  // A moving object's pose in the world per image (its ground truth): after every other column.
+  if (result.object_moving)
+    for (const char* p : kPoseNames) header += std::string(",object_") + p;
+  // B-mode sensing only: the polar snake's state per image.
+  const bool snake = std::any_of(result.trace.begin(), result.trace.end(), [](const TraceRow& r) { return r.snake_iterations > 0; });
+  if (snake) header += ",snake_status,snake_energy,snake_iterations,snake_lost_rays";
+  header += "\n";
   out << header;
   for (const TraceRow& r : result.trace) {
     std::string line = std::to_string(r.iteration) + "," + r.phase;
@@ -46,6 +54,13 @@ void write_trace_csv(const std::string& path, const EpisodeResult& result, int j
     put(line, r.condition_number);
     put(line, r.normal_error_median_deg);
     put(line, r.normal_error_p95_deg);
+    if (result.object_moving)
+      for (int k = 0; k < 6; ++k) put(line, r.object_pose[k]);
+    if (snake) {
+      line += "," + r.snake_status;
+      put(line, r.snake_energy);
+      line += "," + std::to_string(r.snake_iterations) + "," + std::to_string(r.snake_lost_rays);
+    }
     line += '\n';
     out << line;
   }
@@ -100,6 +115,21 @@ nlohmann::json summary_json(const EpisodeResult& r, const SceneConfig& config) {
     j["config"]["target_pose"] = std::vector<double>(t.data(), t.data() + 6);
   }
   j["target_drawn"] = r.target_drawn;
+  if (r.object_moving) {
+    const TrackingMetrics& t = r.tracking;
+    j["tracking_samples"] = t.samples;
+    j["tracking_rms_mm"] = t.rms_mm;
+    j["tracking_rms_deg"] = t.rms_deg;
+    j["tracking_p95_mm"] = t.p95_mm;
+    j["tracking_p95_deg"] = t.p95_deg;
+    j["tracking_feature_rms"] = t.feature_rms;
+    j["still_probe_rms_mm"] = t.still_rms_mm;
+    j["still_probe_rms_deg"] = t.still_rms_deg;
+    j["still_probe_p95_mm"] = t.still_p95_mm;
+    j["still_probe_p95_deg"] = t.still_p95_deg;
+    j["still_probe_feature_rms"] = t.still_feature_rms;
+    j["still_probe_lost_frames"] = t.still_lost_frames;
+  }
   return j;
 }
 
@@ -119,6 +149,12 @@ std::string outcome_line(const EpisodeResult& r) {
                     r.interaction_rank_at_target, r.observable_position_error_mm, r.observable_rotation_error_deg);
       break;
     case Outcome::failed: std::snprintf(tail, sizeof tail, "failed"); break;
+    case Outcome::tracked:
+      std::snprintf(tail, sizeof tail,
+                    "tracking RMS %.3f mm, %.3f deg (p95 %.3f mm, %.3f deg); a still probe: RMS %.3f mm, %.3f deg",
+                    r.tracking.rms_mm, r.tracking.rms_deg, r.tracking.p95_mm, r.tracking.p95_deg,
+                    r.tracking.still_rms_mm, r.tracking.still_rms_deg);
+      break;
   }
   return std::string(head) + tail;
 }

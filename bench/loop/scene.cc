@@ -68,6 +68,8 @@ std::string inactive_setting(const SceneConfig& c, const std::string& key) {
     return "servo.normals is \"mesh\": only the model-free estimator (servo.normals = \"estimated\") reads it";
   if (!c.target_rule && under("target"))
     return "target_pose is a fixed pose: the rule applies with target_pose = \"auto\"";
+  if (!c.motion.moving() && (under("stop.tracking_after_s") || under("stop.tracking_duration_s")))
+    return "object.motion is absent: a still object's episode stops when the features converge";
   if (c.contour == ContourSensing::exact &&
       (under("sensing.polar_angles") || under("sensing.smoothing_half_window") || under("sensing.desired_average_frames")))
     return "sensing.contour is \"exact\": only polar sensing reads it";
@@ -108,6 +110,7 @@ SceneConfig scene_from_json(const nlohmann::json& root, const std::string& sourc
     c.mesh_path = resolve_data_file(source, "object.mesh", object.text("mesh", ""), base, bundled_meshes_directory(), "mesh");
   }
   c.mesh_scale = object.number("mesh_scale", 1.0, 0, 1e6, /*low_open=*/true);
+  if (const nlohmann::json* m = object.value("motion"); m && !m->is_null()) c.motion = parse_motion(object.object("motion"), base);
   object.finish();
 
   const JsonFields arm = f.object("arm");
@@ -122,6 +125,7 @@ SceneConfig scene_from_json(const nlohmann::json& root, const std::string& sourc
   c.probe.width = probe.number("width", c.probe.width, 0.005, 0.5);
   c.probe.depth = probe.number("depth", c.probe.depth, 0.005, 0.5);
   c.probe.pixel_size = probe.number("pixel_size", c.probe.pixel_size, 1e-5, 5e-3);
+  c.probe_frame_rate_hz = probe.number("frame_rate_hz", 0, 0, 100000);
   probe.finish();
 
   const JsonFields law = f.object("servo");
@@ -144,7 +148,21 @@ SceneConfig scene_from_json(const nlohmann::json& root, const std::string& sourc
   c.full_slice_period = law.integer("full_slice_period", c.full_slice_period, 1, 1000000);
   c.latency_frames = law.integer("latency_frames", c.latency_frames, 0, 1000);
   c.interaction_filter_frames = law.integer("interaction_filter_frames", 0, 0, 100000);
+  if (law.has("compensation")) {
+    const JsonFields comp = law.object("compensation");
+    c.compensation = comp.choice("mode", "fourier", {"none", "fourier"}) == "fourier";
+    c.compensation_period_s = comp.number("period_s", 0, 0, 1000);
+    c.compensation_harmonics = comp.integer("harmonics", c.compensation_harmonics, 0, 50);
+    c.compensation_memory_s = comp.number("memory_s", c.compensation_memory_s, 0, 1e6, /*low_open=*/true);
+    comp.finish();
+  }
   law.finish();
+  if (c.probe_frame_rate_hz > 0 && c.servo_rate_hz > c.probe_frame_rate_hz)
+    throw InputError(source, "servo.rate_hz", std::to_string(c.servo_rate_hz),
+                     "at most probe.frame_rate_hz (" + std::to_string(c.probe_frame_rate_hz) + "): one image per servo period");
+  if (c.compensation && c.compensation_period_s == 0 && c.motion.nominal_period() == 0)
+    throw InputError(source, "servo.compensation.period_s", "0",
+                     "a period > 0 s (0 takes the breathing period of object.motion, and there is none)");
 
   const JsonFields sensing = f.object("sensing");
   c.contour = sensing.choice("contour", "exact", {"exact", "polar"}) == "exact" ? ContourSensing::exact : ContourSensing::polar;
@@ -155,7 +173,10 @@ SceneConfig scene_from_json(const nlohmann::json& root, const std::string& sourc
   c.noise.jitter_correlation = sensing.number("jitter_correlation", c.noise.jitter_correlation, 0, 0.999999);
   c.noise.dropout = sensing.number("dropout", 0, 0, 0.5);
   c.desired_average_frames = sensing.integer("desired_average_frames", 1, 1, 100000);
+  read_bmode_sensing(sensing, c.sensing_source, c.bmode);
   sensing.finish();
+  if (c.sensing_source == SensingSource::bmode && c.contour != ContourSensing::polar)
+    throw InputError(source, "sensing.source", "\"bmode\"", "sensing.contour = \"polar\" (the snake gives polar contours)");
   if (c.noise.any() && c.contour != ContourSensing::polar)
     throw InputError(source, "sensing.contour", "\"exact\"", "\"polar\" when sensing noise is set (noise acts on polar samples)");
 
@@ -227,6 +248,8 @@ SceneConfig scene_from_json(const nlohmann::json& root, const std::string& sourc
   c.max_iterations = stop.integer("max_iterations", c.max_iterations, 1, 10000000);
   c.divergence_factor = stop.number("divergence_factor", c.divergence_factor, 1, 1e9);
   c.allow_split = stop.boolean("allow_split", c.allow_split);
+  c.tracking_after_s = stop.number("tracking_after_s", c.tracking_after_s, 0, 1e6);
+  c.tracking_duration_s = stop.number("tracking_duration_s", c.tracking_duration_s, 0, 1e6, /*low_open=*/true);
   stop.finish();
 
   const JsonFields success = f.object("success");
@@ -267,9 +290,12 @@ nlohmann::json SceneConfig::to_json() const {
   } else {
     j["object"] = {{"mesh", mesh_path}, {"mesh_scale", mesh_scale}};
   }
+  // New fields appear only when set, so a still scene's resolved configuration is as before.
+  if (motion.moving()) j["object"]["motion"] = motion.to_json();
   j["arm"] = {{"mjcf", mjcf_path}, {"mode", arm.kinematic ? "kinematic" : "dynamic"},
               {"physics_rate_hz", 1.0 / arm.physics_dt}, {"dls_damping", arm.dls_damping}, {"gravity", arm.gravity}};
   j["probe"] = {{"width", probe.width}, {"depth", probe.depth}, {"pixel_size", probe.pixel_size}};
+  if (probe_frame_rate_hz > 0) j["probe"]["frame_rate_hz"] = probe_frame_rate_hz;
   j["servo"] = {{"features", servo::format_feature_mask(law.features)}, {"gain", law.gain},
                 {"singular_threshold", law.singular_threshold},
                 {"max_translation_mm_s", std::isfinite(law.max_translation_speed) ? 1e3 * law.max_translation_speed : 0.0},
@@ -280,11 +306,19 @@ nlohmann::json SceneConfig::to_json() const {
                 {"normals", normals == NormalSource::mesh ? "mesh" : "estimated"},
                 {"rate_hz", servo_rate_hz}, {"full_slice_period", full_slice_period},
                 {"latency_frames", latency_frames}, {"interaction_filter_frames", interaction_filter_frames}};
+  if (compensation)
+    j["servo"]["compensation"] = {{"mode", "fourier"}, {"period_s", compensation_period_s},
+                                  {"harmonics", compensation_harmonics}, {"memory_s", compensation_memory_s}};
   j["sensing"] = {{"contour", contour == ContourSensing::exact ? "exact" : "polar"}, {"polar_angles", polar_angles},
                   {"smoothing_half_window", smoothing_half_window},
                   {"noise_sigma", noise.sigma}, {"jitter_sigma", noise.jitter_sigma},
                   {"jitter_correlation", noise.jitter_correlation}, {"dropout", noise.dropout},
                   {"desired_average_frames", desired_average_frames}};
+  // Only a B-mode scene lists its image and snake, so every other resolved scene is as before.
+  if (sensing_source == SensingSource::bmode) {
+    j["sensing"]["source"] = "bmode";
+    j["sensing"].update(bmode_sensing_json(sensing_source, bmode));
+  }
   const servo::Vector6d bias = servo::pose_to_vector(odometry_bias);
   j["odometry"] = {{"translation_bias", {bias[0], bias[1], bias[2]}}, {"rotation_bias", {bias[3], bias[4], bias[5]}}};
   j["estimator"] = {{"beta", estimator.rls.beta}, {"f0", estimator.rls.f0}, {"beta0", estimator.rls.beta0},
@@ -304,6 +338,10 @@ nlohmann::json SceneConfig::to_json() const {
   j["stop"] = {{"feature_tolerance", feature_tolerance}, {"settle_iterations", settle_iterations},
                {"max_iterations", max_iterations}, {"divergence_factor", divergence_factor},
                {"allow_split", allow_split}};
+  if (motion.moving()) {
+    j["stop"]["tracking_after_s"] = tracking_after_s;
+    j["stop"]["tracking_duration_s"] = tracking_duration_s;
+  }
   j["success"] = {{"position_mm", success_position_mm}, {"rotation_deg", success_rotation_deg}};
   return j;
 }

@@ -14,6 +14,8 @@
 #include "servo/control_law.h"
 #include "servo/features.h"
 #include "servo/normal_estimator.h"
+#include "bench/loop/object_motion.h"
+#include "bench/loop/bmode_sensing.h"
 #include "bench/loop/target_rule.h"
 #include "sim/arm/arm.h"
 #include "sim/mesh/organ_shape.h"
@@ -55,11 +57,15 @@ struct SceneConfig {
   sim::OrganShapeParameters organ;
   // The object as messages name it: the mesh file, or "organ N".
   std::string object_name() const { return organ_seed ? "organ " + std::to_string(*organ_seed) : mesh_path; }
+  // "object": {"motion": {...}}: the object moves (bench/loop/object_motion.h); absent: still.
+  MotionConfig motion;
   // Arm
   std::string mjcf_path;
   sim::ArmConfig arm;            // physics_dt from physics_rate_hz, kinematic from mode
   // Probe
   sim::ProbeGeometry probe;
+  // The probe's image rate: servo.rate_hz may not exceed it. Absent: no limit of its own.
+  double probe_frame_rate_hz = 0;
   // Servo
   servo::ControlLawParameters law;  // gain, features, singular threshold
   servo::InteractionChoice interaction = servo::InteractionChoice::current;
@@ -72,12 +78,22 @@ struct SceneConfig {
   // image's L carries that image's contour noise; without filtering, its occasional near-singular
   // draws command large velocities. 0: none (the paper's law).
   int interaction_filter_frames = 0;
+  // servo.compensation: feedforward of the periodic feature disturbance of a moving object
+  // (servo/motion_compensation.h). compensation_period_s 0: the nominal period of object.motion.
+  bool compensation = false;
+  double compensation_period_s = 0;
+  int compensation_harmonics = 2;
+  double compensation_memory_s = 1;  // RLS forgetting beta = exp(-1 / (rate_hz * memory_s))
   // Sensing
   ContourSensing contour = ContourSensing::exact;
   int polar_angles = 360;
   int smoothing_half_window = 0;    // rays on each side of the contour smoothing (0: none)
   sim::ContourNoiseSettings noise;
   int desired_average_frames = 1;   // s* = mean of s over this many images at the target
+  // sensing.source: the true section ("geometry") or the polar snake on simulated B-mode images
+  // ("bmode", bench/loop/bmode_sensing.h; needs polar contours; the noise model is then unused).
+  SensingSource sensing_source = SensingSource::geometry;
+  BmodeSensingSettings bmode;
   // Odometry: the pose the robot reports is FK(q) * bias, a constant calibration error
   Eigen::Isometry3d odometry_bias = Eigen::Isometry3d::Identity();
   // Model-free estimator (section IV)
@@ -98,6 +114,11 @@ struct SceneConfig {
   int settle_iterations = 10;
   int max_iterations = 2000;
   double divergence_factor = 20;     // diverged when |e| > factor * max(|e_0|, 1e-3)
+  // A moving object: the episode servos for tracking_after_s + tracking_duration_s seconds (no
+  // convergence stop; max_iterations still caps it); the tracking metrics are taken after
+  // tracking_after_s of servoing (the initial convergence window).
+  double tracking_after_s = 8;
+  double tracking_duration_s = 24;
   bool allow_split = false;          // a section of more components than at the target is a fault
   // Success: the pose counts as recovered within these
   double success_position_mm = 1.0;

@@ -8,6 +8,7 @@
 #include "bench/loop/target_rule.h"
 #include "servo/control_law.h"
 #include "servo/measurement.h"
+#include "sim/core/input_error.h"
 #include "sim/imaging/imager.h"
 
 namespace usvs::bench {
@@ -33,7 +34,12 @@ struct ServoEnv::Sensed {
 
 ServoEnv::ServoEnv(const SceneModel& model, const ServoEnvOptions& options)
     : model_(model), options_(options), X_OW_(model.X_WO.inverse()), rays_(model.config.polar_angles),
-      arm_(model.arm) {}
+      arm_(model.arm) {
+  // The stepping interface is for still objects; a moving one runs through run_episode.
+  if (model.config.motion.moving())
+    throw InputError(model.config.source, "object.motion", motion_model_name(model.config.motion.model),
+                     "a still object (no object.motion): usvs.Env does not move the object; use run_episode");
+}
 
 Eigen::Isometry3d ServoEnv::probe_pose() const { return X_OW_ * arm_.probe_pose_world(); }
 Eigen::Isometry3d ServoEnv::odometry() const { return arm_.probe_pose_world() * model_.config.odometry_bias; }

@@ -317,5 +317,52 @@ INSTANTIATE_TEST_SUITE_P(
         FailureCase{"asymmetric", {"target_pose=[1.5,0,0,0,0,0]"}, EpisodeStatus::unreachable}),
     [](const ::testing::TestParamInfo<FailureCase>& info) { return std::string(status_name(info.param.expected)); });
 
+// A moving object: the probe follows a target fixed in the organ; the trace carries the organ's
+// pose; a still probe sees the motion's full size; the compensated law tracks better than the
+// paper's law on the same seed; the same seed gives the same episode.
+EpisodeResult breathing_episode(const std::vector<std::string>& overrides, std::uint64_t seed = 1) {
+  std::vector<std::string> o = {"stop.tracking_after_s=6", "stop.tracking_duration_s=8",
+                                "object.motion.period_jitter=0", "object.motion.amplitude_jitter=0"};
+  o.insert(o.end(), overrides.begin(), overrides.end());
+  const SceneModel model(load_scene("breathing", o));
+  return run_episode(model, {.seed = seed, .record_trace = true});
+}
+
+TEST(EpisodeMotion, CompensatedLawTracksBetterThanThePapersLaw) {
+  const EpisodeResult plain = breathing_episode({});
+  const EpisodeResult compensated = breathing_episode({"servo.compensation.mode=fourier"});
+  ASSERT_EQ(plain.status, EpisodeStatus::tracked) << plain.reason;
+  ASSERT_EQ(compensated.status, EpisodeStatus::tracked) << compensated.reason;
+  EXPECT_EQ(plain.outcome, Outcome::tracked);
+  EXPECT_EQ(plain.tracking.samples, 8 * 25);
+  // The still probe's error is the motion's own: the same for both laws, and larger than either.
+  EXPECT_EQ(plain.tracking.still_rms_mm, compensated.tracking.still_rms_mm);
+  EXPECT_GT(plain.tracking.still_rms_mm, 3.0);
+  EXPECT_LT(plain.tracking.rms_mm, plain.tracking.still_rms_mm);
+  EXPECT_LT(compensated.tracking.rms_mm, 0.5 * plain.tracking.rms_mm);
+  EXPECT_LT(compensated.tracking.feature_rms, plain.tracking.feature_rms);
+  // The organ's pose is in the trace and moves by about the amplitude along object z.
+  double lo = 1e9, hi = -1e9;
+  for (const TraceRow& r : plain.trace) lo = std::min(lo, r.object_pose[2]), hi = std::max(hi, r.object_pose[2]);
+  EXPECT_GT(hi - lo, 0.010);
+}
+
+TEST(EpisodeMotion, DeterministicPerSeedWithJitter) {
+  const std::vector<std::string> jitter = {"object.motion.period_jitter=0.1", "object.motion.amplitude_jitter=0.1",
+                                           "servo.compensation.mode=fourier"};
+  const EpisodeResult a = breathing_episode(jitter, 5), b = breathing_episode(jitter, 5), c = breathing_episode(jitter, 6);
+  EXPECT_EQ(a.tracking.rms_mm, b.tracking.rms_mm);
+  EXPECT_EQ(a.position_error_mm, b.position_error_mm);
+  EXPECT_NE(a.tracking.still_rms_mm, c.tracking.still_rms_mm);
+}
+
+TEST(EpisodeMotion, AStillSceneHasNoMotionColumnsOrTrackingStatus) {
+  const SceneModel model(load_scene("asymmetric"));
+  const EpisodeResult r = run_episode(model, {.seed = 1, .record_trace = false});
+  EXPECT_FALSE(r.object_moving);
+  EXPECT_EQ(r.status, EpisodeStatus::converged);
+  EXPECT_EQ(r.tracking.samples, 0);
+}
+
 }  // namespace
 }  // namespace usvs::bench

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include "sim/core/input_error.h"
+
 #include <stdexcept>
 
 #include "bench/loop/episode.h"
@@ -43,7 +45,9 @@ void expect_law_reproduces_episode(const std::string& scene, const std::vector<s
   ASSERT_TRUE(env.status().has_value());
   EXPECT_STREQ(status_name(*env.status()), status_name(episode.status)) << env.reason() << " / " << episode.reason;
   // A truncated episode still applies its last command; the env leaves that to the agent.
-  if (env.converged()) EXPECT_EQ(env.position_error_mm(), episode.position_error_mm);
+  if (env.converged()) {
+    EXPECT_EQ(env.position_error_mm(), episode.position_error_mm);
+  }
 }
 
 TEST(ServoEnv, LawReproducesTheModelBasedEpisode) {
@@ -153,6 +157,16 @@ TEST(ServoEnv, EpisodeEndsAreReportedAndSteppingAfterThemThrows) {
   const std::string status = status_name(*env.status());
   EXPECT_TRUE(status == "out_of_view" || status == "target_lost" || status == "diverged") << status;
   EXPECT_FALSE(env.reason().empty());
+}
+
+TEST(ServoEnv, RefusesAMovingObject) {
+  const SceneModel model(load_scene("breathing"));
+  try {
+    ServoEnv env(model);
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "object.motion");
+  }
 }
 
 }  // namespace

@@ -1,0 +1,68 @@
+// Sensing from simulated B-mode images (sensing.source = "bmode"): each frame renders the probe's
+// B-mode image of the scene (sim/imaging/bmode.h, from the cut and its elevational neighbours) and
+// extracts the contour with the polar snake (servo/polar_snake.h), initialised from the previous
+// frame's contour, the first one from the seed point (the true section's centre, as a user
+// clicks inside the target). The snake's failures are statuses, never silently used.
+#pragma once
+
+#include <Eigen/Geometry>
+#include <cstdint>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+
+#include "bench/loop/json_fields.h"
+#include "servo/polar_contour.h"
+#include "servo/polar_snake.h"
+#include "sim/imaging/bmode.h"
+#include "sim/imaging/slicer.h"
+
+namespace usvs::bench {
+
+// Where the polar contour comes from.
+enum class SensingSource {
+  geometry,  // the true section sampled on the rays (with sensing noise): scenes A-E
+  bmode,     // the polar snake on the simulated B-mode image
+};
+
+struct BmodeSensingSettings {
+  sim::BmodeParameters image;
+  servo::PolarSnakeSettings snake;
+};
+
+// Reads sensing.source, sensing.bmode.* and sensing.snake.* (every field optional, defaults
+// from the headers). Throws InputError naming the field.
+void read_bmode_sensing(const JsonFields& sensing, SensingSource& source, BmodeSensingSettings& settings);
+// The resolved fields for the summary (empty when the source is geometry).
+nlohmann::json bmode_sensing_json(SensingSource source, const BmodeSensingSettings& settings);
+
+// The snake's state in one frame, for the trace.
+struct SnakeReport {
+  servo::SnakeStatus status = servo::SnakeStatus::ok;
+  double energy = 0;
+  int iterations = 0;
+  int lost_rays = 0;
+  double time_image_s = 0, time_snake_s = 0;
+};
+
+// Mutable, one per episode.
+class BmodeSensing {
+ public:
+  BmodeSensing(const BmodeSensingSettings& settings, const sim::ProbeGeometry& probe, std::uint64_t seed);
+  // The contour of the image at X_OS: `section` is the true cut (for the seed point and the
+  // truth normals the trace compares the estimator with), `origin` the previous observed centre
+  // (none: the first frame after a start or a jump).
+  servo::PolarContour sense(const sim::MeshSlicer& slicer, const Eigen::Isometry3d& X_OS, const servo::Section& section,
+                            const servo::PolarRays& rays, const std::optional<Eigen::Vector2d>& origin, SnakeReport& report);
+  // Forget the previous contour (a jump): the next frame starts from the seed point.
+  void reset() { previous_.reset(); }
+  const sim::BmodeSimulator& simulator() const { return simulator_; }
+
+ private:
+  BmodeSensingSettings settings_;
+  sim::BmodeSimulator simulator_;
+  std::optional<servo::PolarContour> previous_;
+  std::uint64_t frame_ = 0;
+};
+
+}  // namespace usvs::bench

@@ -1,0 +1,31 @@
+// An 8-bit grey-level ultrasound image (B-mode, after log compression) on the probe's pixel grid:
+// what a real system's polar snake reads (servo/polar_snake.h).
+#pragma once
+
+#include <Eigen/Core>
+#include <cmath>
+#include <cstdint>
+
+namespace usvs::servo {
+
+// Pixel (row r, column c) covers x in [x0 + c h, x0 + (c+1) h], y in [y0 + r h, y0 + (r+1) h]
+// of the image plane (probe frame, metres); row 0 is nearest the transducer (as BinaryImage).
+struct GrayImage {
+  Eigen::Array<std::uint8_t, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> pixels;  // 0..255
+  double pixel_size = 3e-4;  // h [m]
+  double x0 = 0, y0 = 0;     // corner of pixel (0, 0) [m]
+  int rows() const { return static_cast<int>(pixels.rows()); }
+  int cols() const { return static_cast<int>(pixels.cols()); }
+  // Bilinear grey level at an image-plane point [m]; 0 outside the image.
+  float sample(double x, double y) const {
+    const double u = (x - x0) / pixel_size - 0.5, v = (y - y0) / pixel_size - 0.5;
+    const int c = static_cast<int>(std::floor(u)), r = static_cast<int>(std::floor(v));
+    if (c < 0 || r < 0 || c + 1 >= cols() || r + 1 >= rows()) return 0;
+    const float fu = static_cast<float>(u - c), fv = static_cast<float>(v - r);
+    const float top = (1 - fu) * pixels(r, c) + fu * pixels(r, c + 1);
+    const float bottom = (1 - fu) * pixels(r + 1, c) + fu * pixels(r + 1, c + 1);
+    return (1 - fv) * top + fv * bottom;
+  }
+};
+
+}  // namespace usvs::servo

@@ -1,0 +1,67 @@
+// A polar active contour on a B-mode image (the paper's section V, after Collewet's polar snake,
+// ref. [20]): the contour is one radius per polar angle around a centre, r_k on ray
+// gamma_k = 2 pi k / N (servo::PolarRays), and minimises
+//   E = sum_k D_k(r_k) + smoothness * sum_k ((r_k - r_{k-1}) / radial_step)^2
+// with D_k the image energy along ray k: minus the step contrast between the mean linear
+// amplitude over `window` inside and over `window` outside r (a difference-of-boxes derivative
+// of the ray profile; the 8-bit image is first expanded back to amplitude through its known log
+// compression, where a blurred echogenic edge is symmetric about the boundary). The minimum over
+// the radii within +-search_band of the initial contour is global along the ring, by dynamic
+// programming (two open chains with their seams half a ring apart), repeated while the optimum
+// touches the band's edge. Initialised from the previous frame's contour; the first frame from
+// a seed point, searching [min_radius, max_radius].
+// Failures are reported, not used: rays whose contrast is below edge_threshold of the median are
+// lost (invalid samples); too many lost rays, an area grown (leak) or shrunk (collapse) by more
+// than max_area_change against the initial contour, are statuses.
+#pragma once
+
+#include <Eigen/Core>
+#include <vector>
+
+#include "servo/gray_image.h"
+#include "servo/polar_contour.h"
+
+namespace usvs::servo {
+
+struct PolarSnakeSettings {
+  double search_band = 0.0015;     // m: radii searched on each side of the initial contour
+  double radial_step = 1.5e-4;     // m: the radius grid (half a 0.3 mm pixel)
+  double window = 1.2e-3;          // m: each box of the step detector
+  double smoothness = 0.05;        // weight of a one-step radius change between neighbouring rays
+  int max_jump_steps = 4;          // largest radius change between neighbouring rays [steps]
+  double min_radius = 2e-3;        // m: first frame's search range, and the collapse limit
+  double max_radius = 0.05;        // m
+  double edge_threshold = 0.3;     // a ray whose contrast is below this x the median is lost
+  double min_contrast = 0.1;       // ... or below this amplitude step (x the unit speckle RMS)
+  double max_lost_fraction = 0.4;  // more lost rays: the contour is lost
+  double max_area_change = 0.25;   // relative to the initial contour: leak or collapse
+  int max_iterations = 4;          // band re-centrings
+  bool brighter_inside = true;     // echogenic object in an anechoic medium (the phantom)
+  // The image's log compression (sim/imaging/bmode.h): grey g is 10^((g/255 DR - DR + max)/20).
+  double dynamic_range_db = 50, max_db = 25;
+};
+
+enum class SnakeStatus { ok, lost, leaked, collapsed };
+const char* snake_status_name(SnakeStatus status);
+
+struct SnakeResult {
+  PolarContour contour;          // found rays valid (points, outward normals, crossings = 1)
+  std::vector<double> radius;    // every ray's radius [m], lost ones included (smoothness-filled)
+  SnakeStatus status = SnakeStatus::ok;
+  double energy = 0;             // E at the optimum (dimensionless: contrast over the median)
+  int iterations = 0;            // dynamic-programming passes run
+  int lost_rays = 0;
+  double area = 0;               // m^2, of the polar polygon of all rays
+};
+
+// `initial_radius`: one radius per ray from `centre` (the previous contour resampled), or empty
+// for the first frame (the search spans [min_radius, max_radius] around the seed `centre`).
+// Throws std::invalid_argument when initial_radius has another size than the rays.
+SnakeResult fit_polar_snake(const GrayImage& image, const PolarRays& rays, const Eigen::Vector2d& centre,
+                            const std::vector<double>& initial_radius, const PolarSnakeSettings& settings);
+
+// The previous contour's radius on each ray from a new centre (its polygon resampled; rays that
+// miss it take the mean radius): the next frame's initial contour.
+std::vector<double> radii_from(const PolarContour& previous, const PolarRays& rays, const Eigen::Vector2d& centre);
+
+}  // namespace usvs::servo

@@ -1,0 +1,399 @@
+#include "sim/imaging/bmode.h"
+
+#include <algorithm>
+#include <bit>
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <random>
+#include <string>
+
+#include "sim/core/input_error.h"
+
+namespace usvs::sim {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+constexpr double kFwhmPerSigma = 2.3548200450309493;  // 2 sqrt(2 ln 2)
+constexpr int kTableBits = 13;                        // 8192 complex lattice values: fits L1
+constexpr std::uint32_t kTableMask = (1u << kTableBits) - 1;
+constexpr int kNoiseBits = 16;
+constexpr std::uint32_t kNoiseMask = (1u << kNoiseBits) - 1;
+
+// dB/(cm MHz) at f0 -> one-way amplitude attenuation [Np/m].
+double nepers_per_metre(double db_cm_mhz, double f0_hz) { return db_cm_mhz * (f0_hz * 1e-6) * 100.0 / 8.685889638; }
+
+// One lattice point's table index: a multiply-xorshift mix of the three coordinates and the
+// seed, so the field has no period inside any probe's reach (2^32 lattice cells per axis).
+inline std::uint32_t lattice_index(std::int32_t i, std::int32_t j, std::int32_t k, std::uint32_t seed) {
+  std::uint32_t h = seed ^ (static_cast<std::uint32_t>(i) * 0x8da6b343u);
+  h = (h ^ (h >> 15)) * 0x2c1b3c6du;
+  h ^= static_cast<std::uint32_t>(j) * 0xd8163841u;
+  h = (h ^ (h >> 12)) * 0x297a2d39u;
+  h ^= static_cast<std::uint32_t>(k) * 0xcb1ab31fu;
+  h = (h ^ (h >> 15)) * 0x846ca68bu;
+  return (h ^ (h >> 16)) & kTableMask;
+}
+
+// log2 by the float's exponent and a quartic in its mantissa (error ~1e-4, 5e-4 dB): the
+// compression of ~10^5 pixels a frame would otherwise cost as much as the convolution.
+inline float fast_log2(float x) {
+  const std::uint32_t bits = std::bit_cast<std::uint32_t>(x);
+  const float e = static_cast<float>(static_cast<int>((bits >> 23) & 0xff) - 127);
+  const float m = std::bit_cast<float>((bits & 0x007fffffu) | 0x3f800000u);
+  return e + (-1.7417939f + (2.8212026f + (-1.4699568f + (0.44717955f - 0.056570851f * m) * m) * m) * m);
+}
+
+}  // namespace
+
+void validate(const BmodeParameters& p, const std::string& file, const std::string& prefix) {
+  auto check = [&](bool ok, const std::string& field, double value, const char* expected) {
+    if (!ok) throw InputError(file, prefix.empty() ? field : prefix + "." + field, std::to_string(value), expected);
+  };
+  check(p.centre_frequency_hz >= 5e5 && p.centre_frequency_hz <= 5e7, "centre_frequency_hz", p.centre_frequency_hz, "a frequency in [0.5, 50] MHz");
+  check(p.fractional_bandwidth > 0.05 && p.fractional_bandwidth <= 2, "fractional_bandwidth", p.fractional_bandwidth, "a number in (0.05, 2]");
+  check(p.speed_of_sound >= 1000 && p.speed_of_sound <= 4000, "speed_of_sound", p.speed_of_sound, "a speed in [1000, 4000] m/s");
+  check(p.aperture > 1e-3 && p.aperture <= 0.1, "aperture", p.aperture, "a length in (1 mm, 10 cm]");
+  check(p.min_f_number > 0.2 && p.min_f_number <= 10, "min_f_number", p.min_f_number, "a number in (0.2, 10]");
+  check(p.slice_thickness >= 0 && p.slice_thickness <= 0.02, "slice_thickness", p.slice_thickness, "a length in [0, 2 cm]");
+  check(p.elevation_cuts >= 1 && p.elevation_cuts <= 32, "elevation_cuts", p.elevation_cuts, "an integer in [1, 32]");
+  check(p.speckle_samples_per_cut >= 1 && p.speckle_samples_per_cut <= 16, "speckle_samples_per_cut", p.speckle_samples_per_cut, "an integer in [1, 16]");
+  check(p.scatterer_spacing >= 2e-5 && p.scatterer_spacing <= 5e-3, "scatterer_spacing", p.scatterer_spacing, "a length in [0.02, 5] mm");
+  for (const auto* t : {&p.object, &p.medium}) {
+    const char* name = t == &p.object ? "object" : "medium";
+    check(t->echogenicity >= 0 && t->echogenicity <= 100, std::string(name) + ".echogenicity", t->echogenicity, "a number in [0, 100]");
+    check(t->attenuation_db_cm_mhz >= 0 && t->attenuation_db_cm_mhz <= 20, std::string(name) + ".attenuation_db_cm_mhz", t->attenuation_db_cm_mhz, "a number in [0, 20]");
+    check(t->impedance_mrayl > 1e-4 && t->impedance_mrayl <= 100, std::string(name) + ".impedance_mrayl", t->impedance_mrayl, "a number in (0, 100]");
+  }
+  check(p.boundary_echo >= 0 && p.boundary_echo <= 1000, "boundary_echo", p.boundary_echo, "a number in [0, 1000]");
+  check(p.specular_exponent >= 0 && p.specular_exponent <= 100, "specular_exponent", p.specular_exponent, "a number in [0, 100]");
+  check(p.tgc_db_cm_mhz >= 0 && p.tgc_db_cm_mhz <= 20, "tgc_db_cm_mhz", p.tgc_db_cm_mhz, "a number in [0, 20]");
+  check(p.noise_floor >= 0 && p.noise_floor <= 100, "noise_floor", p.noise_floor, "a number in [0, 100]");
+  check(p.dynamic_range_db >= 10 && p.dynamic_range_db <= 120, "dynamic_range_db", p.dynamic_range_db, "a number in [10, 120]");
+  check(p.max_db >= -60 && p.max_db <= 120, "max_db", p.max_db, "a number in [-60, 120]");
+}
+
+BmodeSimulator::Kernel BmodeSimulator::gaussian_kernel(double fwhm_pixels) {
+  Kernel k;
+  const double sigma = std::max(fwhm_pixels, 1e-3) / kFwhmPerSigma;
+  k.radius = std::max(1, static_cast<int>(std::ceil(3 * sigma)));
+  k.taps.resize(2 * k.radius + 1);
+  double energy = 0;
+  for (int i = -k.radius; i <= k.radius; ++i) {
+    const double v = std::exp(-0.5 * i * i / (sigma * sigma));
+    k.taps[i + k.radius] = static_cast<float>(v);
+    energy += v * v;
+  }
+  // Unit L2 norm: white input keeps its variance, so speckle of any PSF width has the same RMS.
+  const float scale = static_cast<float>(1 / std::sqrt(energy));
+  k.sum = 0;
+  for (float& t : k.taps) t *= scale, k.sum += t;
+  return k;
+}
+
+double BmodeSimulator::axial_fwhm() const {
+  return 0.883 * p_.speed_of_sound / (2 * p_.fractional_bandwidth * p_.centre_frequency_hz);
+}
+
+double BmodeSimulator::lateral_fwhm(double depth) const {
+  const double wavelength = p_.speed_of_sound / p_.centre_frequency_hz;
+  return wavelength * std::max(depth / p_.aperture, p_.min_f_number);
+}
+
+BmodeSimulator::BmodeSimulator(const BmodeParameters& parameters, const ProbeGeometry& probe, std::uint64_t seed)
+    : p_(parameters), probe_(probe) {
+  validate(p_, "", "bmode");
+  rows_ = static_cast<int>(std::lround(probe.depth / probe.pixel_size));
+  cols_ = static_cast<int>(std::lround(probe.width / probe.pixel_size));
+  seed_ = static_cast<std::uint32_t>(seed ^ (seed >> 32)) * 0x9e3779b9u + 0x7f4a7c15u;
+  const double h = probe.pixel_size;
+
+  // The elevational beam: a Gaussian of FWHM slice_thickness, sampled over +-FWHM/2 by the cuts
+  // (labels) and, inside each cut, by the speckle elevations.
+  const int n = p_.elevation_cuts, m = p_.speckle_samples_per_cut;
+  const double spacing = p_.slice_thickness / n;
+  const double sigma_e = std::max(p_.slice_thickness, 1e-9) / kFwhmPerSigma;
+  double total = 0;
+  for (int c = 0; c < n; ++c) {
+    const double zc = (c - 0.5 * (n - 1)) * spacing;
+    cut_z_.push_back(zc);
+    std::vector<double> zs;
+    std::vector<float> ws;
+    double cut_total = 0;
+    for (int s = 0; s < m; ++s) {
+      const double z = zc + (s - 0.5 * (m - 1)) * spacing / m;
+      const double w = p_.slice_thickness > 0 ? std::exp(-0.5 * z * z / (sigma_e * sigma_e)) : 1.0;
+      zs.push_back(z);
+      ws.push_back(static_cast<float>(w));
+      cut_total += w;
+    }
+    sample_z_.push_back(zs);
+    sample_weight_.push_back(ws);
+    cut_weight_.push_back(cut_total);
+    total += cut_total;
+  }
+  for (double& w : cut_weight_) w /= total;
+
+  axial_ = gaussian_kernel(axial_fwhm() / h);
+  // Lateral kernels by row, shared between rows whose widths agree to a tenth of a pixel.
+  std::map<long, int> by_width;
+  lateral_of_row_.resize(rows_);
+  for (int r = 0; r < rows_; ++r) {
+    const long key = std::lround(10 * lateral_fwhm((r + 0.5) * h) / h);
+    auto [it, inserted] = by_width.emplace(key, static_cast<int>(lateral_.size()));
+    if (inserted) lateral_.push_back(gaussian_kernel(key / 10.0));
+    lateral_of_row_[r] = it->second;
+  }
+
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<float> normal(0.f, 1.f);
+  table_re_.resize(kTableMask + 1), table_im_.resize(kTableMask + 1);
+  for (std::uint32_t i = 0; i <= kTableMask; ++i) table_re_[i] = normal(rng), table_im_[i] = normal(rng);
+  // Complex noise of unit RMS modulus (each part of variance 1/2).
+  noise_re_.resize(kNoiseMask + 1), noise_im_.resize(kNoiseMask + 1);
+  for (std::uint32_t i = 0; i <= kNoiseMask; ++i)
+    noise_re_[i] = normal(rng) * static_cast<float>(M_SQRT1_2), noise_im_[i] = normal(rng) * static_cast<float>(M_SQRT1_2);
+
+  // Calibration: unit-echogenicity tissue over the whole view, no attenuation, boundaries or
+  // noise; its mean squared envelope away from the edges sets the scale (unit speckle RMS).
+  BmodeParameters flat = p_;
+  flat.object = {1.0, 0.0, 1.0};
+  flat.medium = flat.object;
+  flat.tgc_db_cm_mhz = 0;
+  flat.boundary_echo = 0;
+  servo::Contour all;
+  const double margin = 0.01;
+  all.points = {{-0.5 * probe.width - margin, -margin}, {0.5 * probe.width + margin, -margin},
+                {0.5 * probe.width + margin, probe.depth + margin}, {-0.5 * probe.width - margin, probe.depth + margin}};
+  all.normals.assign(4, Eigen::Vector3d::UnitZ());
+  const std::vector<servo::Section> cuts(n, servo::section_of(all));
+  boundary_gain_.assign(rows_, 0.f);
+  row_scale_.assign(rows_, 1.f);
+  BmodeFrame frame;
+  std::swap(p_, flat);
+  render_unnormalised(cuts, Eigen::Isometry3d::Identity(), 0, false, frame);
+  std::swap(p_, flat);
+  // Per row, since the scatterer lattice's own correlation makes the speckle power depend a little
+  // on the lateral PSF's width (so on depth); averaged over +-15 rows (the speckle of one row
+  // would leave ~15 % noise), the rows within the axial kernel of the top and bottom edges taking
+  // their nearest interior row's value.
+  const int edge = lateral_.back().radius;
+  std::vector<double> row_power(rows_, 0);
+  for (int r = 0; r < rows_; ++r) {
+    double power = 0;
+    for (int c = edge; c < cols_ - edge; ++c) power += double(frame.envelope(r, c)) * frame.envelope(r, c);
+    row_power[r] = power / std::max(1, cols_ - 2 * edge);
+  }
+  const int first = std::min(axial_.radius, rows_ - 1), last = std::max(first, rows_ - 1 - axial_.radius);
+  row_scale_.resize(rows_);
+  for (int r = 0; r < rows_; ++r) {
+    const int centre = std::clamp(r, first, last);
+    const int lo = std::max(first, centre - 15), hi = std::min(last, centre + 15);
+    double sum = 0;
+    for (int q = lo; q <= hi; ++q) sum += row_power[q];
+    const double mean = sum / (hi - lo + 1);
+    row_scale_[r] = mean > 0 ? static_cast<float>(1 / std::sqrt(mean)) : 1.f;
+  }
+  // A normal-incidence line of amplitude a per pixel peaks at a * lateral sum * axial centre tap.
+  for (int r = 0; r < rows_; ++r)
+    boundary_gain_[r] = static_cast<float>(p_.boundary_echo) /
+                        (row_scale_[r] * lateral_[lateral_of_row_[r]].sum * axial_.taps[axial_.radius]);
+}
+
+void BmodeSimulator::field(const Eigen::Vector3f& p, float& re, float& im) const {
+  const float fx = std::floor(p.x()), fy = std::floor(p.y()), fz = std::floor(p.z());
+  const auto i = static_cast<std::int32_t>(fx), j = static_cast<std::int32_t>(fy), k = static_cast<std::int32_t>(fz);
+  const float u = p.x() - fx, v = p.y() - fy, w = p.z() - fz;
+  float r = 0, q = 0;
+  for (int dk = 0; dk < 2; ++dk) {
+    const float wk = dk ? w : 1 - w;
+    for (int dj = 0; dj < 2; ++dj) {
+      const float wjk = wk * (dj ? v : 1 - v);
+      const std::uint32_t a = lattice_index(i, j + dj, k + dk, seed_);
+      const std::uint32_t b = lattice_index(i + 1, j + dj, k + dk, seed_);
+      r += wjk * ((1 - u) * table_re_[a] + u * table_re_[b]);
+      q += wjk * ((1 - u) * table_im_[a] + u * table_im_[b]);
+    }
+  }
+  re = r, im = q;
+}
+
+BmodeFrame BmodeSimulator::render(const std::vector<servo::Section>& cuts, const Eigen::Isometry3d& X_OS,
+                                  std::uint64_t frame) const {
+  BmodeFrame out;
+  render_unnormalised(cuts, X_OS, frame, true, out);
+  return out;
+}
+
+void BmodeSimulator::render_unnormalised(const std::vector<servo::Section>& cuts, const Eigen::Isometry3d& X_OS,
+                                         std::uint64_t frame, bool with_noise, BmodeFrame& out) const {
+  if (static_cast<int>(cuts.size()) != p_.elevation_cuts)
+    throw std::invalid_argument("BmodeSimulator::render: expected " + std::to_string(p_.elevation_cuts) +
+                                " elevational cuts, got " + std::to_string(cuts.size()));
+  const double h = probe_.pixel_size;
+  const double x0 = -0.5 * probe_.width;
+  const int rows = rows_, cols = cols_;
+  using Plane = Eigen::Array<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+  auto t0 = Clock::now();
+  std::vector<servo::BinaryImage> labels;
+  labels.reserve(cuts.size());
+  for (const servo::Section& s : cuts) labels.push_back(rasterize(s, probe_));
+  out.time_labels_s = seconds_since(t0);
+
+  // Tissue map: echogenicity x beam weight x the scatterer field, summed over the elevations.
+  t0 = Clock::now();
+  Plane re = Plane::Zero(rows, cols), im = Plane::Zero(rows, cols);
+  const float echo[2] = {static_cast<float>(p_.medium.echogenicity), static_cast<float>(p_.object.echogenicity)};
+  const Eigen::Matrix3f R = X_OS.linear().cast<float>();
+  const float inv_s = static_cast<float>(1 / p_.scatterer_spacing);
+  const Eigen::Vector3f step = R.col(0) * static_cast<float>(h) * inv_s;
+  for (size_t c = 0; c < cuts.size(); ++c) {
+    const auto& lab = labels[c].pixels;
+    for (size_t s = 0; s < sample_z_[c].size(); ++s) {
+      const float weight = sample_weight_[c][s];
+      for (int r = 0; r < rows; ++r) {
+        const Eigen::Vector3d p_S(x0 + 0.5 * h, (r + 0.5) * h, sample_z_[c][s]);
+        const Eigen::Vector3f start = (X_OS * p_S).cast<float>() * inv_s;
+        const std::uint8_t* lrow = &lab(r, 0);
+        float* rr = &re(r, 0);
+        float* ri = &im(r, 0);
+        for (int col = 0; col < cols; ++col) {
+          const float e = echo[lrow[col]];
+          if (e == 0) continue;
+          float fr, fi;
+          field(start + static_cast<float>(col) * step, fr, fi);
+          rr[col] += weight * e * fr;
+          ri[col] += weight * e * fi;
+        }
+      }
+    }
+  }
+  out.time_speckle_s = seconds_since(t0);
+
+  t0 = Clock::now();
+  // Specular boundaries: coherent (real) line echoes along every segment of every cut.
+  if (p_.boundary_echo > 0) {
+    const double ds_max = 0.5 * h;
+    for (size_t c = 0; c < cuts.size(); ++c) {
+      for (const servo::Contour& contour : cuts[c]) {
+        const size_t n = contour.points.size();
+        for (size_t k = 0; k < n; ++k) {
+          const Eigen::Vector2d& a = contour.points[k];
+          const Eigen::Vector2d& b = contour.points[k + 1 == n ? 0 : k + 1];
+          const Eigen::Vector3d& normal = contour.normals[k];
+          const double norm = normal.norm();
+          if (!(norm > 0)) continue;
+          const double cos_incidence = std::abs(normal.y()) / norm;
+          const double lobe = std::pow(cos_incidence, p_.specular_exponent);
+          if (lobe < 1e-4) continue;
+          const double length = (b - a).norm();
+          const int steps = std::max(1, static_cast<int>(std::ceil(length / ds_max)));
+          const double amplitude = lobe * cut_weight_[c] * (length / steps) / h;
+          for (int i = 0; i < steps; ++i) {
+            const Eigen::Vector2d q = a + (i + 0.5) / steps * (b - a);
+            const int col = static_cast<int>(std::floor((q.x() - x0) / h));
+            const int row = static_cast<int>(std::floor(q.y() / h));
+            if (row < 0 || row >= rows || col < 0 || col >= cols) continue;
+            re(row, col) += static_cast<float>(amplitude) * boundary_gain_[row];
+          }
+        }
+      }
+    }
+  }
+  // Attenuation, shadowing and TGC along each beam (a column), in the centre cut's labels.
+  {
+    const auto& lab = labels[labels.size() / 2].pixels;
+    const double f0 = p_.centre_frequency_hz;
+    const float loss[2] = {static_cast<float>(std::exp(-2 * nepers_per_metre(p_.medium.attenuation_db_cm_mhz, f0) * h)),
+                           static_cast<float>(std::exp(-2 * nepers_per_metre(p_.object.attenuation_db_cm_mhz, f0) * h))};
+    const double z1 = p_.medium.impedance_mrayl, z2 = p_.object.impedance_mrayl;
+    const double gamma = (z2 - z1) / (z2 + z1);
+    const float transmission = static_cast<float>(1 - gamma * gamma);
+    const double tgc = 2 * nepers_per_metre(p_.tgc_db_cm_mhz, f0);
+    std::vector<float> gain(cols, 1.f);
+    std::vector<std::uint8_t> previous(cols, 0);
+    for (int r = 0; r < rows; ++r) {
+      const std::uint8_t* lrow = &lab(r, 0);
+      // The echo from depth y travelled through half a pixel of its own row each way.
+      const float g_tgc = static_cast<float>(std::exp(tgc * (r + 0.5) * h));
+      float* rr = &re(r, 0);
+      float* ri = &im(r, 0);
+      for (int col = 0; col < cols; ++col) {
+        const std::uint8_t l = lrow[col];
+        if (r > 0 && l != previous[col]) gain[col] *= transmission;
+        previous[col] = l;
+        const float half = std::sqrt(loss[l]);
+        const float g = gain[col] * half * g_tgc;
+        rr[col] *= g;
+        ri[col] *= g;
+        gain[col] *= loss[l];
+      }
+    }
+  }
+  // The PSF: lateral (per-row kernel) then axial, 1-D convolutions with zero padding.
+  Plane lre = Plane::Zero(rows, cols), lim = Plane::Zero(rows, cols);
+  for (int r = 0; r < rows; ++r) {
+    const Kernel& k = lateral_[lateral_of_row_[r]];
+    const float* sr = &re(r, 0);
+    const float* si = &im(r, 0);
+    float* dr = &lre(r, 0);
+    float* di = &lim(r, 0);
+    for (int t = -k.radius; t <= k.radius; ++t) {
+      const float w = k.taps[t + k.radius];
+      const int begin = std::max(0, -t), end = std::min(cols, cols - t);
+      for (int col = begin; col < end; ++col) dr[col] += w * sr[col + t], di[col] += w * si[col + t];
+    }
+  }
+  Plane& are = re;
+  Plane& aim = im;
+  are.setZero(), aim.setZero();
+  for (int r = 0; r < rows; ++r) {
+    float* dr = &are(r, 0);
+    float* di = &aim(r, 0);
+    for (int t = -axial_.radius; t <= axial_.radius; ++t) {
+      const int src = r + t;
+      if (src < 0 || src >= rows) continue;
+      const float w = axial_.taps[t + axial_.radius];
+      const float* sr = &lre(src, 0);
+      const float* si = &lim(src, 0);
+      for (int col = 0; col < cols; ++col) dr[col] += w * sr[col], di[col] += w * si[col];
+    }
+  }
+  out.time_convolution_s = seconds_since(t0);
+
+  // Envelope, electronic noise, log compression to 8 bits.
+  t0 = Clock::now();
+  out.envelope.resize(rows, cols);
+  out.image.pixels.resize(rows, cols);
+  out.image.pixel_size = h;
+  out.image.x0 = x0;
+  out.image.y0 = 0;
+  const float noise = with_noise ? static_cast<float>(p_.noise_floor) : 0.f;
+  // 255 (10 log10(E^2) - (max - DR)) / DR, with 10 log10 = (10 log10 2) log2.
+  const float per_log2 = static_cast<float>(255 * 10 * std::log10(2.0) / p_.dynamic_range_db);
+  const float offset = static_cast<float>(-255 * (p_.max_db - p_.dynamic_range_db) / p_.dynamic_range_db);
+  std::uint32_t noise_offset = static_cast<std::uint32_t>((frame + 1) * 0x9e3779b97f4a7c15ull >> 40);
+  for (int r = 0; r < rows; ++r) {
+    const float* sr = &are(r, 0);
+    const float* si = &aim(r, 0);
+    const float scale = row_scale_[r];
+    float* env = &out.envelope(r, 0);
+    std::uint8_t* pix = &out.image.pixels(r, 0);
+    const std::uint32_t base = noise_offset + static_cast<std::uint32_t>(r) * 7919u;
+    for (int col = 0; col < cols; ++col) {
+      const std::uint32_t ni = (base + static_cast<std::uint32_t>(col) * 31u) & kNoiseMask;
+      const float zr = scale * sr[col] + noise * noise_re_[ni];
+      const float zi = scale * si[col] + noise * noise_im_[ni];
+      const float power = zr * zr + zi * zi;
+      env[col] = std::sqrt(power);
+      const float level = power > 0 ? per_log2 * fast_log2(power) + offset : 0.f;
+      pix[col] = static_cast<std::uint8_t>(std::clamp(level, 0.f, 255.f));
+    }
+  }
+  out.time_compression_s = seconds_since(t0);
+}
+
+}  // namespace usvs::sim

@@ -1,0 +1,147 @@
+// A B-mode ultrasound image of the probe's plane, from the geometry: the convolution model of
+// speckle (Bamber & Dickinson 1980; Gao et al. 2009, "COLE"), with the tissue labels, surface
+// normals and elevational cuts the mesh slicer gives. Pure CPU, seeded, deterministic.
+//
+//   tissue map   each of `elevation_cuts` parallel cuts (probe z = z_c across the slice
+//                thickness) is rasterised into labels (object / medium); every pixel of cut c
+//                collects w(z) * echogenicity * f(p_O) over `speckle_samples_per_cut`
+//                elevations z in the cut, f a complex Gaussian scatterer field fixed in the
+//                object frame (value noise on a hashed lattice of spacing `scatterer_spacing`,
+//                trilinearly interpolated: a small probe motion moves the speckle coherently, an
+//                out-of-plane one decorrelates it over the elevational beam);
+//   boundary     each contour segment of each cut is a specular reflector of peak envelope
+//                `boundary_echo` * |cos theta|^specular_exponent, theta between the beam (+y) and
+//                the 3-D surface normal (Burger et al. 2013, IEEE TMI 32(3), eq. 5-6);
+//   attenuation  along each beam (image column) exp(-2 alpha f0 y) in the labels it crosses,
+//                times the time-gain compensation exp(+2 alpha_tgc f0 y), times the two-way
+//                transmission (1 - Gamma^2) at each boundary crossed (acoustic shadowing behind
+//                strong reflectors; Gamma from the acoustic impedances);
+//   PSF          separable Gaussian pulse-echo point spread function (Jensen, Field II
+//                conventions: -6 dB widths): axial FWHM 0.883 c / (2 B), B = fractional
+//                bandwidth * f0; lateral FWHM lambda * F(y), F(y) = max(y / aperture, min_f_number)
+//                (dynamic receive focusing with a fixed aperture): lateral then axial 1-D
+//                convolutions of the complex (I/Q) tissue map;
+//   display      envelope |I + jQ| (plus a per-frame electronic noise floor), normalised so that
+//                echogenicity 1 has unit RMS envelope, log-compressed over `dynamic_range_db` to
+//                8 bits with `max_db` mapped to 255.
+// Units: SI (m, Hz, m/s); attenuation in dB/(cm MHz) and impedances in MRayl as the literature
+// quotes them. Defaults: the paper's phantom (gelatin object in water, section VI-E) seen by a
+// 3.5 MHz abdominal probe.
+#pragma once
+
+#include <Eigen/Geometry>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "servo/gray_image.h"
+#include "servo/section.h"
+#include "sim/imaging/imager.h"
+
+namespace usvs::sim {
+
+// One tissue class of the label map.
+struct TissueProperties {
+  // Backscatter amplitude relative to unit-echogenicity speckle (dimensionless; 0: anechoic).
+  double echogenicity = 1.0;
+  // Attenuation slope [dB/(cm MHz)]: soft tissue ~0.5, gelatin phantoms 0.1-0.6, water ~0.002
+  // (Szabo, Diagnostic Ultrasound Imaging, 2nd ed. 2014, table 4.1; Culjat et al. 2010, UMB 36(6)).
+  double attenuation_db_cm_mhz = 0.5;
+  // Acoustic impedance [MRayl]: water 1.48, gelatin ~1.52-1.60, soft tissue 1.63 (Szabo table B.1).
+  double impedance_mrayl = 1.6;
+};
+
+struct BmodeParameters {
+  double centre_frequency_hz = 3.5e6;  // f0: 2-5 MHz abdominal probe
+  double fractional_bandwidth = 0.6;   // -6 dB pulse-echo bandwidth / f0 (typical 0.5-0.8)
+  double speed_of_sound = 1540;        // c [m/s], soft tissue (the scanner's assumption)
+  double aperture = 0.02;              // active receive aperture [m] (dynamic focusing)
+  double min_f_number = 1.0;           // near-field limit of the receive F-number
+  double slice_thickness = 0.003;      // elevational beam FWHM [m] (2-4 mm at 3.5 MHz)
+  int elevation_cuts = 3;              // parallel label cuts across the slice thickness
+  int speckle_samples_per_cut = 2;     // scatterer-field elevations per cut (<= lattice spacing apart)
+  double scatterer_spacing = 5e-4;     // lattice of the scatterer field [m], object frame
+  TissueProperties object{1.0, 0.5, 1.60};    // gelatin with scatterers (the paper's phantom)
+  TissueProperties medium{0.0, 0.002, 1.48};  // water: anechoic
+  double boundary_echo = 3.0;          // specular peak envelope at normal incidence (x unit speckle RMS)
+  double specular_exponent = 2.0;      // lobe of |cos theta|^n (Burger et al. 2013)
+  // Time-gain compensation's assumed attenuation [dB/(cm MHz)]: set for the water tank (0.5, the
+  // soft-tissue preset, would brighten the phantom by 17 dB at 5 cm of water).
+  double tgc_db_cm_mhz = 0.002;
+  double noise_floor = 0.03;           // electronic noise RMS (x unit speckle RMS), new every frame
+  double dynamic_range_db = 50;        // log compression (40-60 dB on scanners)
+  double max_db = 25;                  // envelope level (dB re unit speckle RMS) shown as 255
+};
+
+// Throws usvs::InputError naming `file` and `prefix`.field for an inadmissible value.
+void validate(const BmodeParameters& p, const std::string& file, const std::string& prefix);
+
+// One simulated frame: the linear envelope (before compression, unit speckle RMS) and the 8-bit
+// image, on the probe's pixel grid (the BinaryImage's).
+struct BmodeFrame {
+  Eigen::Array<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> envelope;
+  servo::GrayImage image;
+  // Wall time of the stages [s]: labels (rasterising the cuts), speckle (scatterer field),
+  // convolution (boundaries, attenuation, PSF), compression (envelope, noise, log, 8 bits).
+  double time_labels_s = 0, time_speckle_s = 0, time_convolution_s = 0, time_compression_s = 0;
+};
+
+// Read-only after construction: one per scene, shared by every episode (render() is const).
+class BmodeSimulator {
+ public:
+  BmodeSimulator(const BmodeParameters& parameters, const ProbeGeometry& probe, std::uint64_t seed);
+
+  // Probe-frame z of the label cuts [m], symmetric about the image plane, spacing thickness / N.
+  const std::vector<double>& cut_offsets() const { return cut_z_; }
+
+  // `cuts[c]` is the section of the plane z = cut_offsets()[c] (X_OS * translation(0, 0, z_c)),
+  // in that plane's coordinates (x, y as the image's; normals in the probe frame). X_OS places
+  // the scatterer field; `frame` draws the electronic noise (one frame to the next differs).
+  BmodeFrame render(const std::vector<servo::Section>& cuts, const Eigen::Isometry3d& X_OS, std::uint64_t frame) const;
+
+  // The PSF's -6 dB widths at depth y [m].
+  double axial_fwhm() const;
+  double lateral_fwhm(double depth) const;
+  const BmodeParameters& parameters() const { return p_; }
+  const ProbeGeometry& probe() const { return probe_; }
+
+ private:
+  struct Kernel {
+    int radius = 0;
+    std::vector<float> taps;  // 2 radius + 1, unit L2 norm
+    float sum = 0;            // sum of the taps (a line's gain)
+  };
+  static Kernel gaussian_kernel(double fwhm_pixels);
+  // The complex scatterer field (object frame, lattice units) at p.
+  void field(const Eigen::Vector3f& p, float& re, float& im) const;
+  void render_unnormalised(const std::vector<servo::Section>& cuts, const Eigen::Isometry3d& X_OS,
+                           std::uint64_t frame, bool with_noise, BmodeFrame& out) const;
+
+  BmodeParameters p_;
+  ProbeGeometry probe_;
+  int rows_ = 0, cols_ = 0;
+  std::uint32_t seed_ = 0;
+  std::vector<double> cut_z_;
+  std::vector<double> cut_weight_;                 // label weight per cut, sum 1
+  std::vector<std::vector<double>> sample_z_;      // per cut: the speckle elevations
+  std::vector<std::vector<float>> sample_weight_;  // per cut: their beam weights
+  Kernel axial_;
+  std::vector<int> lateral_of_row_;     // index into lateral_ per row
+  std::vector<Kernel> lateral_;
+  std::vector<float> boundary_gain_;    // per row: amplitude per pixel of a normal-incidence line
+  std::vector<float> table_re_, table_im_;  // complex Gaussian lattice values
+  std::vector<float> noise_re_, noise_im_;  // electronic noise table
+  std::vector<float> row_scale_;        // per row: 1 / RMS envelope of unit echogenicity
+};
+
+// True section -> the elevational cuts render() takes: slices X_OS * translation(0, 0, z_c).
+template <class Slicer>
+std::vector<servo::Section> elevation_cuts(const Slicer& slicer, const Eigen::Isometry3d& X_OS,
+                                           const std::vector<double>& offsets) {
+  std::vector<servo::Section> cuts;
+  cuts.reserve(offsets.size());
+  for (double z : offsets) cuts.push_back(slicer.slice(X_OS * Eigen::Translation3d(0, 0, z)).contours);
+  return cuts;
+}
+
+}  // namespace usvs::sim

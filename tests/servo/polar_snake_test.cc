@@ -1,0 +1,120 @@
+#include "servo/polar_snake.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+namespace usvs::servo {
+namespace {
+
+// An ellipse of semi-axes (a, b) centred at c, echogenic (unit amplitude, blurred by a Gaussian
+// edge of width sigma, with multiplicative Rayleigh speckle of the given strength) in an
+// anechoic medium, log-compressed as the snake's settings say: a clean, high-SNR B-mode stand-in.
+struct Ellipse {
+  double a, b;
+  Eigen::Vector2d c;
+  // The boundary's radius along direction u from the centre.
+  double radius(const Eigen::Vector2d& u) const {
+    return 1 / std::sqrt(u.x() * u.x() / (a * a) + u.y() * u.y() / (b * b));
+  }
+};
+
+GrayImage draw(const Ellipse& e, double sigma, double speckle, unsigned seed, const PolarSnakeSettings& s) {
+  GrayImage im;
+  im.pixel_size = 3e-4;
+  im.x0 = -0.04;
+  im.y0 = 0;
+  im.pixels.resize(400, 267);
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> uniform(1e-9, 1.0);
+  for (int r = 0; r < im.rows(); ++r)
+    for (int col = 0; col < im.cols(); ++col) {
+      const Eigen::Vector2d p(im.x0 + (col + 0.5) * im.pixel_size, im.y0 + (r + 0.5) * im.pixel_size);
+      const Eigen::Vector2d d = p - e.c;
+      const double rho = d.norm();
+      const double signed_distance = rho - (rho > 0 ? e.radius(d / rho) : 0);  // radial, > 0 outside
+      double amp = 0.5 * std::erfc(signed_distance / (std::sqrt(2.0) * sigma));
+      // Rayleigh factor of unit RMS, blended with 1 by `speckle`.
+      amp *= (1 - speckle) + speckle * std::sqrt(-std::log(uniform(rng)));
+      const double level = amp > 0 ? 255 * (20 * std::log10(amp) - (s.max_db - s.dynamic_range_db)) / s.dynamic_range_db : 0;
+      im.pixels(r, col) = static_cast<std::uint8_t>(std::clamp(level, 0.0, 255.0));
+    }
+  return im;
+}
+
+// The largest radial distance of the valid samples from the true ellipse [m].
+double worst_error(const SnakeResult& res, const Ellipse& e) {
+  double worst = 0;
+  for (const PolarSample& p : res.contour.samples) {
+    if (!p.valid) continue;
+    const Eigen::Vector2d d = p.point - e.c;
+    worst = std::max(worst, std::abs(d.norm() - e.radius(d.normalized())));
+  }
+  return worst;
+}
+
+TEST(PolarSnake, FindsACleanContourWithinAPixelFromASeedPoint) {
+  const PolarSnakeSettings s;
+  const PolarRays rays(360);
+  const Ellipse e{0.02, 0.012, {0.003, 0.06}};
+  const GrayImage im = draw(e, 4e-4, 0.3, 1, s);
+  const SnakeResult res = fit_polar_snake(im, rays, e.c + Eigen::Vector2d(0.002, -0.001), {}, s);
+  EXPECT_EQ(res.status, SnakeStatus::ok);
+  EXPECT_EQ(res.lost_rays, 0);
+  EXPECT_LT(worst_error(res, e), im.pixel_size);
+  EXPECT_NEAR(res.area, std::numbers::pi * e.a * e.b, 0.02 * std::numbers::pi * e.a * e.b);
+  EXPECT_GE(res.iterations, 2);
+}
+
+TEST(PolarSnake, FollowsTheContourFromThePreviousFrame) {
+  const PolarSnakeSettings s;
+  const PolarRays rays(360);
+  const Ellipse e{0.02, 0.012, {0.003, 0.06}};
+  const SnakeResult first = fit_polar_snake(draw(e, 4e-4, 0.3, 1, s), rays, e.c, {}, s);
+  // The object moved by 0.6 mm and 0.4 mm, the image has new noise.
+  Ellipse moved = e;
+  moved.c += Eigen::Vector2d(6e-4, -4e-4);
+  const GrayImage im = draw(moved, 4e-4, 0.3, 2, s);
+  const Eigen::Vector2d centre = e.c + Eigen::Vector2d(1e-4, 0);
+  const SnakeResult next = fit_polar_snake(im, rays, centre, radii_from(first.contour, rays, centre), s);
+  EXPECT_EQ(next.status, SnakeStatus::ok);
+  EXPECT_LT(worst_error(next, moved), im.pixel_size);
+}
+
+TEST(PolarSnake, ReportsALostContour) {
+  const PolarSnakeSettings s;
+  const PolarRays rays(180);
+  // Nothing in the image: no edge anywhere.
+  GrayImage dark;
+  dark.pixels.setZero(400, 267);
+  dark.x0 = -0.04;
+  EXPECT_EQ(fit_polar_snake(dark, rays, {0, 0.06}, std::vector<double>(180, 0.01), s).status, SnakeStatus::lost);
+  // The object is far inside the band searched: its rays find no edge.
+  const Ellipse small{0.004, 0.004, {0, 0.06}};
+  const SnakeResult res = fit_polar_snake(draw(small, 4e-4, 0.3, 3, s), rays, small.c, std::vector<double>(180, 0.012), s);
+  EXPECT_EQ(res.status, SnakeStatus::lost);
+}
+
+TEST(PolarSnake, ReportsACollapseAndALeak) {
+  PolarSnakeSettings s;
+  const PolarRays rays(180);
+  // The object is 8 mm where the previous contour said 10: the band follows it in, area -36 %.
+  const Ellipse shrunk{0.008, 0.008, {0, 0.06}};
+  const SnakeResult in = fit_polar_snake(draw(shrunk, 4e-4, 0.3, 4, s), rays, shrunk.c, std::vector<double>(180, 0.01), s);
+  EXPECT_EQ(in.status, SnakeStatus::collapsed);
+  EXPECT_LT(worst_error(in, shrunk), 3e-4);
+  // 12.5 mm where it was 10: +56 %.
+  const Ellipse grown{0.0125, 0.0125, {0, 0.06}};
+  const SnakeResult out = fit_polar_snake(draw(grown, 4e-4, 0.3, 5, s), rays, grown.c, std::vector<double>(180, 0.01), s);
+  EXPECT_EQ(out.status, SnakeStatus::leaked);
+}
+
+TEST(PolarSnake, RejectsInitialRadiiOfAnotherSize) {
+  GrayImage im;
+  im.pixels.setZero(10, 10);
+  EXPECT_THROW(fit_polar_snake(im, PolarRays(36), {0, 0}, std::vector<double>(35, 0.01), {}), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace usvs::servo

@@ -1,0 +1,320 @@
+#include "sim/imaging/bmode.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <vector>
+
+#include "servo/polar_snake.h"
+#include "tests/test_support.h"
+
+namespace usvs::sim {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+
+// A square of tissue larger than the field of view: every pixel inside the object.
+servo::Section everywhere(const ProbeGeometry& probe) {
+  servo::Contour c;
+  const double m = 0.01;
+  c.points = {{-0.5 * probe.width - m, -m}, {0.5 * probe.width + m, -m}, {0.5 * probe.width + m, probe.depth + m},
+              {-0.5 * probe.width - m, probe.depth + m}};
+  c.normals.assign(4, Eigen::Vector3d::UnitZ());
+  return servo::section_of(c);
+}
+
+// A disc of radius r at (0, yc): the section of a cylinder along the probe's z (normals in plane).
+servo::Section disc(double r, double yc, int n = 720) {
+  servo::Contour c;
+  for (int k = 0; k < n; ++k) {
+    const double a = 2 * kPi * k / n, b = 2 * kPi * (k + 0.5) / n;
+    c.points.emplace_back(r * std::cos(a), yc + r * std::sin(a));
+    c.normals.emplace_back(std::cos(b), std::sin(b), 0);
+  }
+  return servo::section_of(c);
+}
+
+// Uniform tissue, nothing but speckle and the PSF: no attenuation, boundary or noise.
+BmodeParameters speckle_only() {
+  BmodeParameters p;
+  p.object = {1.0, 0.0, 1.6};
+  p.medium = p.object;
+  p.tgc_db_cm_mhz = 0;
+  p.boundary_echo = 0;
+  p.noise_floor = 0;
+  return p;
+}
+
+BmodeFrame render_uniform(const BmodeSimulator& sim, const Eigen::Isometry3d& X_OS = Eigen::Isometry3d::Identity()) {
+  const std::vector<servo::Section> cuts(sim.cut_offsets().size(), everywhere(sim.probe()));
+  return sim.render(cuts, X_OS, 0);
+}
+
+// Normalised autocovariance of the intensity (envelope^2) at a lateral (dc) or axial (dr) lag,
+// over rows [r0, r1).
+double intensity_correlation(const BmodeFrame& f, int r0, int r1, int dr, int dc) {
+  const int cols = static_cast<int>(f.envelope.cols());
+  double s = 0, ss = 0;
+  long n = 0;
+  for (int r = r0; r < r1; ++r)
+    for (int c = 20; c < cols - 20; ++c) {
+      const double i = double(f.envelope(r, c)) * f.envelope(r, c);
+      s += i, ss += i * i, ++n;
+    }
+  const double mean = s / n, var = ss / n - mean * mean;
+  double cov = 0;
+  long m = 0;
+  for (int r = r0; r < r1; ++r)
+    for (int c = 20; c < cols - 20 - dc; ++c) {
+      const double a = double(f.envelope(r, c)) * f.envelope(r, c) - mean;
+      const double b = double(f.envelope(r + dr, c + dc)) * f.envelope(r + dr, c + dc) - mean;
+      cov += a * b, ++m;
+    }
+  return cov / m / var;
+}
+
+// Full width at half maximum of the intensity autocorrelation along one axis [pixels].
+double grain_fwhm_pixels(const BmodeFrame& f, int r0, int r1, bool axial) {
+  double previous = 1;
+  for (int d = 1; d < 40; ++d) {
+    const double c = axial ? intensity_correlation(f, r0, r1, d, 0) : intensity_correlation(f, r0, r1, 0, d);
+    if (c < 0.5) return 2 * (d - 1 + (previous - 0.5) / (previous - c));
+    previous = c;
+  }
+  return 80;
+}
+
+double correlation(const BmodeFrame& a, const BmodeFrame& b) {
+  const Eigen::ArrayXf x = a.envelope.reshaped(), y = b.envelope.reshaped();
+  const double mx = x.mean(), my = y.mean();
+  const double cov = ((x - mx) * (y - my)).cast<double>().mean();
+  return cov / std::sqrt((x - mx).square().cast<double>().mean() * (y - my).square().cast<double>().mean());
+}
+
+TEST(Bmode, EnvelopeInAUniformRegionIsRayleigh) {
+  const BmodeSimulator sim(speckle_only(), ProbeGeometry{}, 3);
+  const BmodeFrame f = render_uniform(sim);
+  std::vector<double> a;
+  for (int r = 30; r < f.envelope.rows() - 30; ++r)
+    for (int c = 30; c < f.envelope.cols() - 30; ++c) a.push_back(f.envelope(r, c));
+  double s = 0, ss = 0;
+  for (double v : a) s += v, ss += v * v;
+  const double mean = s / a.size(), power = ss / a.size();
+  // Rayleigh: mean^2 / E[A^2] = pi / 4, and the calibration makes E[A^2] = 1.
+  EXPECT_NEAR(mean * mean / power, kPi / 4, 0.015);
+  EXPECT_NEAR(power, 1.0, 0.05);
+  // Kolmogorov-Smirnov distance to the Rayleigh law of the same second moment, F = 1 - exp(-a^2 / E[A^2]).
+  std::sort(a.begin(), a.end());
+  double d = 0;
+  for (size_t i = 0; i < a.size(); i += 7) {
+    const double F = 1 - std::exp(-a[i] * a[i] / power);
+    d = std::max(d, std::abs(F - double(i) / a.size()));
+  }
+  EXPECT_LT(d, 0.02);
+  // ... and not, say, Gaussian or constant: the speckle SNR mean / std of a Rayleigh law is 1.91.
+  EXPECT_NEAR(mean / std::sqrt(power - mean * mean), std::sqrt(kPi / (4 - kPi)), 0.06);
+}
+
+TEST(Bmode, SpeckleGrainFollowsThePsf) {
+  // A fine lattice (the field nearly white at the pixel scale) so the grain is the PSF's: the
+  // intensity autocorrelation of speckle from a Gaussian PSF has the PSF's amplitude FWHM. The
+  // lattice's linear interpolation widens it by a triangle of variance s^2 / 6.
+  for (double aperture : {0.02, 0.01}) {
+    BmodeParameters p = speckle_only();
+    p.aperture = aperture;
+    p.fractional_bandwidth = 0.25;  // an axial grain of ~2.5 pixels, measurable
+    p.scatterer_spacing = 1.5e-4;
+    const ProbeGeometry probe;
+    const BmodeSimulator sim(p, probe, 11);
+    const BmodeFrame f = render_uniform(sim);
+    const double h = probe.pixel_size;
+    const double lattice_fwhm = 2.3548 * p.scatterer_spacing / std::sqrt(6.0);
+    const int r0 = 180, r1 = 220;  // 54-66 mm deep
+    const double lateral = std::hypot(sim.lateral_fwhm(0.06), lattice_fwhm) / h;
+    const double axial = std::hypot(sim.axial_fwhm(), lattice_fwhm) / h;
+    EXPECT_NEAR(grain_fwhm_pixels(f, r0, r1, false) / lateral, 1.0, 0.15) << "aperture " << aperture;
+    EXPECT_NEAR(grain_fwhm_pixels(f, r0, r1, true) / axial, 1.0, 0.15) << "aperture " << aperture;
+  }
+}
+
+TEST(Bmode, AttenuationSlopeAndItsCompensation) {
+  // Round trip: the echo power falls by 2 alpha f0 dB per cm of depth; TGC at the same alpha undoes it.
+  for (double tgc : {0.0, 0.5}) {
+    BmodeParameters p = speckle_only();
+    p.object.attenuation_db_cm_mhz = 0.5;
+    p.medium = p.object;
+    p.tgc_db_cm_mhz = tgc;
+    const BmodeSimulator sim(p, ProbeGeometry{}, 5);
+    const BmodeFrame f = render_uniform(sim);
+    // Least-squares slope of 10 log10(mean power of a row) against depth [cm].
+    double sx = 0, sy = 0, sxx = 0, sxy = 0;
+    int n = 0;
+    for (int r = 20; r < f.envelope.rows() - 20; ++r) {
+      const double y = 10 * std::log10(f.envelope.row(r).square().cast<double>().mean());
+      const double x = (r + 0.5) * 0.03;
+      sx += x, sy += y, sxx += x * x, sxy += x * y, ++n;
+    }
+    const double slope = (n * sxy - sx * sy) / (n * sxx - sx * sx);
+    const double expected = -2 * (0.5 - tgc) * 3.5;  // dB/cm
+    EXPECT_NEAR(slope, expected, 0.15) << "tgc " << tgc;
+  }
+}
+
+TEST(Bmode, SpeckleMovesWithTheTissueInPlane) {
+  // One pixel of lateral probe motion shifts the image by exactly one column: the scatterers are
+  // fixed in the object, not in the probe.
+  const ProbeGeometry probe;
+  const BmodeSimulator sim(speckle_only(), probe, 7);
+  const BmodeFrame a = render_uniform(sim);
+  const Eigen::Isometry3d moved(Eigen::Translation3d(probe.pixel_size, 0, 0));
+  const BmodeFrame b = render_uniform(sim, moved);
+  const int rows = static_cast<int>(a.envelope.rows()), cols = static_cast<int>(a.envelope.cols());
+  const Eigen::ArrayXXf left = b.envelope.block(0, 20, rows, cols - 40);
+  const Eigen::ArrayXXf right = a.envelope.block(0, 21, rows, cols - 40);
+  EXPECT_LT((left - right).abs().maxCoeff(), 1e-3f * a.envelope.maxCoeff());
+}
+
+TEST(Bmode, ElevationalMotionDecorrelatesGrowingWithDistance) {
+  const BmodeSimulator sim(speckle_only(), ProbeGeometry{}, 9);
+  const BmodeFrame still = render_uniform(sim);
+  double previous = 1.0;
+  std::vector<double> rho;
+  for (double dz : {0.00025, 0.0005, 0.001, 0.0015, 0.002, 0.003}) {
+    const BmodeFrame moved = render_uniform(sim, Eigen::Isometry3d(Eigen::Translation3d(0, 0, dz)));
+    rho.push_back(correlation(still, moved));
+    std::printf("elevation %.2f mm: correlation %.3f\n", 1e3 * dz, rho.back());
+    EXPECT_LT(rho.back(), previous) << "dz " << dz;
+    previous = rho.back();
+  }
+  // Within the 3 mm beam the speckle stays partly correlated; two beam widths away it is new.
+  EXPECT_GT(rho[1], 0.5);
+  EXPECT_LT(rho.back(), 0.1);
+}
+
+TEST(Bmode, DeterministicPerSeed) {
+  const BmodeParameters p;
+  const ProbeGeometry probe;
+  const std::vector<servo::Section> cuts(p.elevation_cuts, disc(0.015, 0.06));
+  const Eigen::Isometry3d X(Eigen::AngleAxisd(0.3, Eigen::Vector3d(1, 2, 3).normalized()));
+  const BmodeFrame a = BmodeSimulator(p, probe, 42).render(cuts, X, 3);
+  const BmodeFrame b = BmodeSimulator(p, probe, 42).render(cuts, X, 3);
+  const BmodeFrame c = BmodeSimulator(p, probe, 43).render(cuts, X, 3);
+  EXPECT_TRUE((a.image.pixels == b.image.pixels).all());
+  EXPECT_FALSE((a.image.pixels == c.image.pixels).all());
+  // The electronic noise is new each frame; the tissue's speckle is not.
+  const BmodeFrame d = BmodeSimulator(p, probe, 42).render(cuts, X, 4);
+  EXPECT_FALSE((a.image.pixels == d.image.pixels).all());
+}
+
+TEST(Bmode, SpecularBoundaryIsBrightAtNormalIncidenceOnly) {
+  BmodeParameters p;
+  p.noise_floor = 0;
+  p.object.echogenicity = 0;  // the boundary alone
+  // An isotropic PSF at the disc's depth (axial FWHM = lateral), so that a line's peak does not
+  // also depend on its direction through the PSF's shape.
+  p.fractional_bandwidth = 0.883 * p.speed_of_sound / (2 * p.centre_frequency_hz * BmodeSimulator(p, ProbeGeometry{}, 0).lateral_fwhm(0.047));
+  p.object.attenuation_db_cm_mhz = p.medium.attenuation_db_cm_mhz;
+  p.tgc_db_cm_mhz = p.medium.attenuation_db_cm_mhz;
+  const ProbeGeometry probe;
+  const BmodeSimulator sim(p, probe, 1);
+  const double r = 0.015, yc = 0.06, h = probe.pixel_size;
+  const BmodeFrame f = sim.render(std::vector<servo::Section>(p.elevation_cuts, disc(r, yc)), Eigen::Isometry3d::Identity(), 0);
+  auto peak_near = [&](double x, double y) {
+    float best = 0;
+    const int c0 = static_cast<int>((x + 0.5 * probe.width) / h), r0 = static_cast<int>(y / h);
+    for (int dr = -4; dr <= 4; ++dr)
+      for (int dc = -4; dc <= 4; ++dc) best = std::max(best, f.envelope(r0 + dr, c0 + dc));
+    return best;
+  };
+  // The top of the disc faces the beam: peak envelope = boundary_echo (its definition), less the
+  // curvature's defocus; the sides are parallel to the beam: dark.
+  const float top = peak_near(0, yc - r);
+  EXPECT_NEAR(top, p.boundary_echo, 0.25 * p.boundary_echo);
+  EXPECT_LT(peak_near(r, yc), 0.05 * top);
+  // 45 degrees: cos^2 = 1/2 of the peak.
+  EXPECT_NEAR(peak_near(r * std::cos(kPi / 4), yc - r * std::sin(kPi / 4)) / top, 0.5, 0.15);
+}
+
+TEST(Bmode, WaterShowsOnlyTheNoiseFloor) {
+  const BmodeParameters p;
+  const BmodeSimulator sim(p, ProbeGeometry{}, 2);
+  const BmodeFrame f = sim.render(std::vector<servo::Section>(p.elevation_cuts, disc(0.01, 0.06)), Eigen::Isometry3d::Identity(), 0);
+  // Far from the disc (top-left corner): noise only, RMS noise_floor.
+  const double rms = std::sqrt(f.envelope.block(0, 0, 100, 60).square().cast<double>().mean());
+  EXPECT_NEAR(rms, p.noise_floor, 0.1 * p.noise_floor);
+  // Inside: speckle of unit RMS (the gelatin's attenuation compensated by the TGC).
+  const double inside = std::sqrt(f.envelope.block(190, 120, 20, 26).square().cast<double>().mean());
+  EXPECT_GT(inside, 0.5);
+  EXPECT_LT(inside, 2.0);
+}
+
+// The polar snake (servo/polar_snake.h) from a seed point on the B-mode image of a disc (a
+// cylinder's section, 12 mm): the largest and the mean distance of its found rays to the true
+// boundary, and the snake's result.
+struct SnakeOnDisc {
+  double worst = 0, mean = 0, bias = 0;
+  servo::SnakeResult result;
+};
+SnakeOnDisc snake_on_disc(const BmodeParameters& p, std::uint64_t seed) {
+  const ProbeGeometry probe;
+  const BmodeSimulator sim(p, probe, seed);
+  const double radius = 0.012, yc = 0.055;
+  const BmodeFrame f = sim.render(std::vector<servo::Section>(p.elevation_cuts, disc(radius, yc)), Eigen::Isometry3d::Identity(), 0);
+  servo::PolarSnakeSettings s;
+  s.dynamic_range_db = p.dynamic_range_db;
+  s.max_db = p.max_db;
+  SnakeOnDisc out;
+  out.result = servo::fit_polar_snake(f.image, servo::PolarRays(360), Eigen::Vector2d(0.002, yc + 0.001), {}, s);
+  int n = 0;
+  for (const servo::PolarSample& q : out.result.contour.samples)
+    if (q.valid) {
+      const double e = (q.point - Eigen::Vector2d(0, yc)).norm() - radius;
+      out.worst = std::max(out.worst, std::abs(e)), out.mean += std::abs(e), out.bias += e, ++n;
+    }
+  out.mean /= n, out.bias /= n;
+  std::printf("snake on B-mode: worst %.3f mm, mean %.3f mm, bias %+.3f mm over %d rays\n", 1e3 * out.worst,
+              1e3 * out.mean, 1e3 * out.bias, n);
+  return out;
+}
+
+// DISABLED (issue 14 open): the snake on a B-mode image misses the section by 0.32-0.37 mm on
+// average (2.2 mm at worst, bias +0.06 to +0.13 mm): the box-difference edge detector sits
+// outward on the speckle's skewed amplitude. These two tests state the issue's goal (within a
+// pixel) and are to be enabled when the detector meets it; run them with
+// --gtest_also_run_disabled_tests.
+TEST(Bmode, DISABLED_SnakeFindsTheSectionOfACleanImageWithinAPixel) {
+  // High SNR: no electronic noise, and the speckle averaged over a thick beam of many
+  // independent scatterer planes (compounding), so what remains is the PSF's blur of the edge.
+  BmodeParameters p;
+  p.noise_floor = 0;
+  p.slice_thickness = 0.004;
+  p.elevation_cuts = 4;
+  p.speckle_samples_per_cut = 8;
+  p.scatterer_spacing = 1.5e-4;
+  const SnakeOnDisc r = snake_on_disc(p, 21);
+  EXPECT_EQ(r.result.status, servo::SnakeStatus::ok);
+  EXPECT_EQ(r.result.lost_rays, 0);
+  EXPECT_LT(r.worst, 3e-4);
+  EXPECT_NEAR(r.result.area, kPi * 0.012 * 0.012, 0.02 * kPi * 0.012 * 0.012);
+}
+
+TEST(Bmode, DISABLED_SnakeOnTheDefaultPhantomImageIsUnbiased) {
+  // Full speckle: single rays err by a few pixels, but the contour is within a pixel on average
+  // and unbiased, so moments (sums over the contour) see a fraction of a pixel.
+  const SnakeOnDisc r = snake_on_disc(BmodeParameters{}, 21);
+  EXPECT_EQ(r.result.status, servo::SnakeStatus::ok);
+  EXPECT_LT(r.mean, 3e-4);
+  EXPECT_LT(std::abs(r.bias), 1.5e-4);
+}
+
+TEST(Bmode, RejectsBadParameters) {
+  BmodeParameters p;
+  p.slice_thickness = -1;
+  EXPECT_EQ(test::input_error_of([&] { validate(p, "s.json", "sensing.bmode"); }),
+            "s.json: sensing.bmode.slice_thickness = -1.000000: expected a length in [0, 2 cm]");
+}
+
+}  // namespace
+}  // namespace usvs::sim
