@@ -42,6 +42,13 @@ constexpr unsigned long kAllFeatures = 0b111111;
 // unknown name and sets `bad_name`.
 bool parse_feature_mask(const std::string& text, FeatureMask& mask, std::string& bad_name);
 std::string format_feature_mask(const FeatureMask& mask);
+// The driving features of `v`, the others zeroed.
+inline FeatureVector masked(const FeatureVector& v, const FeatureMask& mask) {
+  FeatureVector out = v;
+  for (int k = 0; k < kFeatureCount; ++k)
+    if (!mask[k]) out[k] = 0;
+  return out;
+}
 
 struct Features {
   FeatureVector s = FeatureVector::Zero();

@@ -1,8 +1,8 @@
 // Sensing from simulated B-mode images (sensing.source = "bmode"): each frame renders the probe's
 // B-mode image of the scene (sim/imaging/bmode.h, from the cut and its elevational neighbours) and
 // extracts the contour with the polar snake (servo/polar_snake.h), initialised from the previous
-// frame's contour, the first one from the seed point (the true section's centre, as a user
-// clicks inside the target). The snake's failures are statuses, never silently used.
+// frame's contour, the first one from the true section's outline (as an operator outlines the
+// object in the first image). The snake's failures are statuses, never silently used.
 #pragma once
 
 #include <Eigen/Geometry>
@@ -54,7 +54,7 @@ class BmodeSensing {
   // (none: the first frame after a start or a jump).
   servo::PolarContour sense(const sim::MeshSlicer& slicer, const Eigen::Isometry3d& X_OS, const servo::Section& section,
                             const servo::PolarRays& rays, const std::optional<Eigen::Vector2d>& origin, SnakeReport& report);
-  // Forget the previous contour (a jump): the next frame starts from the seed point.
+  // Forget the previous contour (a jump): the next frame starts from the true outline again.
   void reset() { previous_.reset(); }
   const sim::BmodeSimulator& simulator() const { return simulator_; }
 

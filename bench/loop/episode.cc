@@ -26,13 +26,6 @@ double seconds_since(Clock::time_point t0) {
 
 constexpr double kDegrees = 180.0 / std::numbers::pi;
 
-// The driving features of a feature vector (others zeroed).
-servo::FeatureVector masked(const servo::FeatureVector& v, const servo::FeatureMask& mask) {
-  servo::FeatureVector out = v;
-  for (int k = 0; k < servo::kFeatureCount; ++k)
-    if (!mask[k]) out[k] = 0;
-  return out;
-}
 
 // The q-th percentile (nearest rank) of v, reordering v.
 double percentile_in_place(std::vector<double>& v, double q) {
@@ -374,7 +367,7 @@ class Episode {
         normal_p95s.push_back(seen.normal_error_p95_deg);
       }
       const auto t0 = Clock::now();
-      const servo::FeatureVector error = masked(servo::feature_error(seen.measurement.features.s, s_desired_), mask);
+      const servo::FeatureVector error = servo::masked(servo::feature_error(seen.measurement.features.s, s_desired_), mask);
       const double error_norm = error.norm();
       if (initial_error < 0) initial_error = error_norm;
       result_.final_feature_error = error_norm;
@@ -393,7 +386,7 @@ class Episode {
           compensator->update(t - dt / 2, servo::feature_disturbance(s_now, s_before, 0.5 * (L_hat + L_before), u, dt, mask));
         }
         X_before = X_now, s_before = s_now, L_before = L_hat;
-        driven += masked(compensator->predict(t + dt * (0.5 + config_.latency_frames)), mask) / config_.law.gain;
+        driven += servo::masked(compensator->predict(t + dt * (0.5 + config_.latency_frames)), mask) / config_.law.gain;
       }
       const servo::ControlCommand command = servo::velocity_command(L_hat, driven, config_.law);
       result_.condition_number_final = command.condition_number;
@@ -462,7 +455,7 @@ class Episode {
     if (cut.empty() || !m.features.defined(config_.law.features)) {
       ++result_.tracking.still_lost_frames;
     } else {
-      still_feature_sq_ += masked(servo::feature_error(m.features.s, s_desired_), config_.law.features).squaredNorm();
+      still_feature_sq_ += servo::masked(servo::feature_error(m.features.s, s_desired_), config_.law.features).squaredNorm();
       ++still_feature_samples_;
     }
   }

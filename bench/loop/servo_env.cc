@@ -16,12 +16,6 @@ namespace {
 
 constexpr double kDegrees = 180.0 / std::numbers::pi;
 
-servo::FeatureVector masked(const servo::FeatureVector& v, const servo::FeatureMask& mask) {
-  servo::FeatureVector out = v;
-  for (int k = 0; k < servo::kFeatureCount; ++k)
-    if (!mask[k]) out[k] = 0;
-  return out;
-}
 
 }  // namespace
 
@@ -241,7 +235,7 @@ void ServoEnv::take_servo_image(const Sensed& seen) {
   if (options_.binary_image) image_ = sim::rasterize(section_.contours, config.probe);
   s_ = seen.measurement.features.s;
   L_ = seen.measurement.L;
-  error_ = masked(servo::feature_error(s_, s_desired_), config.law.features);
+  error_ = servo::masked(servo::feature_error(s_, s_desired_), config.law.features);
   const double error_norm = error_.norm();
   if (initial_error_ < 0) initial_error_ = error_norm;
   const servo::Matrix6d L_now = servo::choose_interaction(config.interaction, L_, L_desired_);

@@ -1,0 +1,70 @@
+#include "bench/loop/bmode_sensing.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "servo/moments.h"
+#include "servo/section.h"
+#include "sim/core/input_error.h"
+#include "sim/mesh/mesh_shapes.h"
+
+namespace usvs::bench {
+namespace {
+
+TEST(BmodeSensing, GeometryIsTheDefaultAndFieldsAreRead) {
+  SensingSource source = SensingSource::bmode;
+  BmodeSensingSettings settings;
+  read_bmode_sensing(JsonFields(nlohmann::json::object(), "scene.json", "sensing"), source, settings);
+  EXPECT_EQ(source, SensingSource::geometry);
+  EXPECT_TRUE(bmode_sensing_json(source, settings).is_null());
+
+  const auto fields = nlohmann::json::parse(R"({"source": "bmode", "bmode": {"slice_thickness": 0.004,
+      "dynamic_range_db": 60}, "snake": {"search_band": 0.002}})");
+  read_bmode_sensing(JsonFields(fields, "scene.json", "sensing"), source, settings);
+  EXPECT_EQ(source, SensingSource::bmode);
+  EXPECT_DOUBLE_EQ(settings.image.slice_thickness, 0.004);
+  EXPECT_DOUBLE_EQ(settings.snake.search_band, 0.002);
+  // The snake reads the image through the display's own compression.
+  EXPECT_DOUBLE_EQ(settings.snake.dynamic_range_db, 60);
+  EXPECT_EQ(bmode_sensing_json(source, settings)["bmode"]["slice_thickness"], 0.004);
+}
+
+TEST(BmodeSensing, BadFieldsAreInputErrorsNamingThem) {
+  SensingSource source;
+  BmodeSensingSettings settings;
+  const auto bad_source = nlohmann::json::parse(R"({"source": "mri"})");
+  EXPECT_THROW(read_bmode_sensing(JsonFields(bad_source, "scene.json", "sensing"), source, settings), InputError);
+  const auto bad_thickness = nlohmann::json::parse(R"({"source": "bmode", "bmode": {"slice_thickness": -1}})");
+  try {
+    read_bmode_sensing(JsonFields(bad_thickness, "scene.json", "sensing"), source, settings);
+    FAIL() << "accepted a negative slice thickness";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("slice_thickness"), std::string::npos) << e.what();
+  }
+}
+
+TEST(BmodeSensing, TheSnakeOnASphereImageFindsItsSection) {
+  // A sphere of radius 2 cm cut 5 mm off its centre: a disc of radius sqrt(20^2 - 5^2) = 19.4 mm,
+  // 4 cm deep in the image. Seeded from the true outline, the snake must end near the truth.
+  const sim::SlicingMesh sphere(sim::make_sphere(0.02, 5), "sphere");
+  const sim::MeshSlicer slicer(sphere);
+  sim::ProbeGeometry probe;
+  Eigen::Isometry3d X_OS = Eigen::Isometry3d::Identity();
+  X_OS.translation() = Eigen::Vector3d(0, -0.04, 0.005);
+  const servo::Section section = slicer.slice(X_OS).contours;
+  ASSERT_FALSE(section.empty());
+  BmodeSensing sensing(BmodeSensingSettings{}, probe, 7);
+  const servo::PolarRays rays(360);
+  SnakeReport report;
+  const servo::PolarContour contour = sensing.sense(slicer, X_OS, section, rays, std::nullopt, report);
+  EXPECT_EQ(report.status, servo::SnakeStatus::ok);
+  EXPECT_LT(report.lost_rays, 36);
+  const double true_area = std::numbers::pi * (0.02 * 0.02 - 0.005 * 0.005);
+  const double area = servo::area_moments(servo::section_of(contour.polygon()))[0];
+  EXPECT_NEAR(area, true_area, 0.08 * true_area);
+}
+
+}  // namespace
+}  // namespace usvs::bench
