@@ -120,6 +120,7 @@ struct EpisodeVideo::Impl {
   std::unique_ptr<FeatureErrorChart> chart;
   sim::CameraView camera;
   servo::Section desired;
+  std::vector<Eigen::Isometry3d> object_world;  // X_WO of every row (the scene's, or the motion's)
   std::vector<Eigen::Isometry3d> probe_world;  // X_WS of every row
   std::vector<int> path_rows;                  // the rows whose probe positions make the drawn path
   std::vector<Eigen::Vector3d> target_outline;
@@ -141,8 +142,15 @@ struct EpisodeVideo::Impl {
     chart = std::make_unique<FeatureErrorChart>(trace, config.law.features, layout);
     desired = model.slicer.slice(config.target).contours;
 
+    // A moving object (object.motion) is where the trace says at each row; the probe, its path
+    // and the target's outline move with it.
+    const bool moving = model.config.motion.moving();
+    object_world.reserve(trace.size());
     probe_world.reserve(trace.size());
-    for (const TraceRow& r : trace) probe_world.push_back(model.X_WO * servo::pose_from_vector(r.pose));
+    for (const TraceRow& r : trace) {
+      object_world.push_back(moving ? servo::pose_from_vector(r.object_pose) : model.X_WO);
+      probe_world.push_back(object_world.back() * servo::pose_from_vector(r.pose));
+    }
     const Eigen::Isometry3d X_WT = model.X_WO * config.target;
     auto fov_corners = [&](const Eigen::Isometry3d& X) {
       const double w = 0.5 * probe.width, d = probe.depth;
@@ -204,8 +212,16 @@ struct EpisodeVideo::Impl {
     }
     path.points.push_back(X_WS.translation());
     o.polylines.push_back(std::move(path));
-    o.polylines.push_back({target_outline, true, kDesiredContour3d});
-    for (const auto& c : desired_contours_world) o.polylines.push_back({c, true, kDesiredContour3d});
+    // The target is fixed in the object: drawn where the object is at this row.
+    const Eigen::Isometry3d moved = object_world[row] * model.X_WO.inverse();
+    const auto moved_points = [&](const std::vector<Eigen::Vector3d>& points) {
+      std::vector<Eigen::Vector3d> out;
+      out.reserve(points.size());
+      for (const auto& p : points) out.push_back(moved * p);
+      return out;
+    };
+    o.polylines.push_back({moved_points(target_outline), true, kDesiredContour3d});
+    for (const auto& c : desired_contours_world) o.polylines.push_back({moved_points(c), true, kDesiredContour3d});
     for (const servo::Contour& c : current) o.polylines.push_back({to_world(X_WS, c), true, kCurrentContour3d});
     return o;
   }
@@ -236,6 +252,7 @@ struct EpisodeVideo::Impl {
     const bool valid = trace[out.row].pose.allFinite() && trace[out.row].joints.allFinite();
     if (valid) out.current = model.slicer.slice(servo::pose_from_vector(trace[out.row].pose)).contours;
     if (valid) {
+      if (model.config.motion.moving()) renderer->set_object_pose(object_world[out.row]);
       out.view = renderer->render(trace[out.row].joints, camera, overlay(out.row, out.current));
     } else {
       out.view = sim::RgbImage(layout.view.width, layout.view.height, kImageBackgroundColor);

@@ -111,6 +111,8 @@ std::vector<TraceRow> parse_trace_csv(const std::string& text, const std::string
     bind(std::string("vc_") + kTwistNames[k], false, [k](TraceRow& r, double v) { r.v_command[k] = v; });
     bind(std::string("va_") + kTwistNames[k], false, [k](TraceRow& r, double v) { r.v_achieved[k] = v; });
     bind(std::string("pose_") + kPoseNames[k], true, [k](TraceRow& r, double v) { r.pose[k] = v; });
+    // A moving object's pose in the world (object.motion), for the video to move it.
+    bind(std::string("object_") + kPoseNames[k], false, [k](TraceRow& r, double v) { r.object_pose[k] = v; });
   }
   int joints = 0;
   while (index.count("q" + std::to_string(joints + 1))) ++joints;

@@ -226,6 +226,20 @@ int SceneRenderer::width() const { return impl_->width; }
 int SceneRenderer::height() const { return impl_->height; }
 double SceneRenderer::vertical_fov_deg() const { return impl_->m->vis.global.fovy; }
 
+void SceneRenderer::set_object_pose(const Eigen::Isometry3d& X_WO) {
+  Impl& r = *impl_;
+  const int body = mj_name2id(r.m, mjOBJ_BODY, "object");
+  if (body <= 0) return;
+  // A body without joints sits at body_pos / body_quat in its parent's frame: the world's here
+  // (sim/arm fixes the object in the world), so this is X_WO itself.
+  const Eigen::Quaterniond q(X_WO.linear());
+  for (int i = 0; i < 3; ++i) r.m->body_pos[3 * body + i] = X_WO.translation()[i];
+  r.m->body_quat[4 * body] = q.w();
+  r.m->body_quat[4 * body + 1] = q.x();
+  r.m->body_quat[4 * body + 2] = q.y();
+  r.m->body_quat[4 * body + 3] = q.z();
+}
+
 RgbImage SceneRenderer::render(const Eigen::VectorXd& q, const CameraView& view, const SceneOverlay& overlay) {
   Impl& r = *impl_;
   if (q.size() != r.m->nq) {
@@ -296,6 +310,7 @@ double SceneRenderer::vertical_fov_deg() const { return 45; }
 RgbImage SceneRenderer::render(const Eigen::VectorXd&, const CameraView&, const SceneOverlay&) {
   throw RenderUnavailable("video rendering needs OSMesa, and usvs was built without it");
 }
+void SceneRenderer::set_object_pose(const Eigen::Isometry3d&) {}
 
 #endif
 

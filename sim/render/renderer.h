@@ -115,6 +115,9 @@ class SceneRenderer {
   // The arm at joint positions q (the trace's q1..q6), seen from `camera`, with `overlay`.
   // Throws std::invalid_argument for a wrong joint count or non-finite values.
   RgbImage render(const Eigen::VectorXd& q, const CameraView& camera, const SceneOverlay& overlay = {});
+  // Places the MJCF body "object" at X_WO for the frames that follow (a moving organ); the
+  // model's own pose until called. Ignored when the model has no body "object".
+  void set_object_pose(const Eigen::Isometry3d& X_WO);
 
  private:
   struct Impl;

@@ -80,6 +80,23 @@ TEST(Renderer, WithoutOsmesaFailsWithAClearMessage) {
 }
 #else
 
+TEST(Renderer, AMovedObjectIsDrawnWhereItWasPut) {
+  SceneRenderer renderer(arm(), 96, 64);
+  const CameraView view = on_object(0.25);
+  const RgbImage at_rest = renderer.render(arm().home_positions(), view);
+  // 6 cm along world y (the sphere's radius is 3 cm): the view's centre is no longer the object.
+  Eigen::Isometry3d moved = arm().object_pose_world();
+  moved.translation().y() += 0.06;
+  renderer.set_object_pose(moved);
+  const RgbImage away = renderer.render(arm().home_positions(), view);
+  EXPECT_NE(away.pixels, at_rest.pixels);
+  const Rgb centre = away.at(48, 32);
+  EXPECT_FALSE(centre.r > centre.g + 20 && centre.r >= centre.b) << "the object is still in the middle";
+  // Back at its pose, the frame is the first one again.
+  renderer.set_object_pose(arm().object_pose_world());
+  EXPECT_EQ(renderer.render(arm().home_positions(), view).pixels, at_rest.pixels);
+}
+
 TEST(Renderer, DrawsTheObjectWhereTheCameraLooks) {
   ASSERT_TRUE(rendering_available());
   SceneRenderer renderer(arm(), 96, 64);
