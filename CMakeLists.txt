@@ -216,6 +216,8 @@ if(USVS_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
   add_executable(sensing_benchmark ${PROJECT_SOURCE_DIR}/bench/perf/sensing_benchmark.cc)
   target_link_libraries(sensing_benchmark PRIVATE usvs_imaging benchmark::benchmark CGAL::CGAL)
+  add_executable(bmode_benchmark ${PROJECT_SOURCE_DIR}/bench/perf/bmode_benchmark.cc)
+  target_link_libraries(bmode_benchmark PRIVATE usvs_loop benchmark::benchmark)
   add_executable(episode_benchmark ${PROJECT_SOURCE_DIR}/bench/perf/episode_benchmark.cc)
   target_link_libraries(episode_benchmark PRIVATE usvs_loop benchmark::benchmark mujoco::mujoco)
   # VTK stays optional: vtkPlaneCutter joins the slicing comparison only when it is installed.

@@ -1,0 +1,95 @@
+// One B-mode frame of the default probe (80 x 120 mm at 0.3 mm pixels: 400 x 267 pixels; speckle,
+// PSF, attenuation, 3 elevational cuts) and the polar snake on it, on one core: the issue-14
+// target is >= 200 frames/s for both together. Counters give the split per frame (ms):
+// labels (rasterising the cuts), speckle (the scatterer field), convolution (boundaries,
+// attenuation, PSF), compression (envelope, noise, log), and the snake.
+//
+//   BM_BmodeFrame      the image alone, the kidney at the soft-tissue target
+//   BM_BmodeAndSnake   the image and the snake tracked from the previous frame's contour
+#include <benchmark/benchmark.h>
+
+#include <chrono>
+#include <cstdint>
+
+#include "bench/loop/bundled_data.h"
+#include "servo/moments.h"
+#include "servo/polar_contour.h"
+#include "servo/polar_snake.h"
+#include "servo/se3.h"
+#include "sim/imaging/bmode.h"
+#include "sim/imaging/slicer.h"
+#include "sim/mesh/mesh_io.h"
+
+namespace {
+
+using namespace usvs;
+
+struct Fixture {
+  sim::SlicingMesh mesh{sim::load_slicing_mesh(bench::bundled_mesh_file("kidney.stl"))};
+  sim::MeshSlicer slicer{mesh};
+  sim::ProbeGeometry probe;
+  sim::BmodeSimulator simulator{sim::BmodeParameters{}, probe, 1};
+  // A transverse cut 4 cm below the probe, tilted a little (the soft-tissue scene's neighbourhood).
+  Eigen::Isometry3d X_OS = servo::pose_from_vector((servo::Vector6d() << 0, -0.04, 0.003, 0.05, -0.04, 0.02).finished());
+  std::vector<servo::Section> cuts = sim::elevation_cuts(slicer, X_OS, simulator.cut_offsets());
+};
+
+Fixture& fixture() {
+  static Fixture f;
+  return f;
+}
+
+void add_split(benchmark::State& state, double labels, double speckle, double convolution, double compression) {
+  const auto per_frame_ms = [&](double total) {
+    return benchmark::Counter(1e3 * total, benchmark::Counter::kAvgIterations);
+  };
+  state.counters["labels_ms"] = per_frame_ms(labels);
+  state.counters["speckle_ms"] = per_frame_ms(speckle);
+  state.counters["convolution_ms"] = per_frame_ms(convolution);
+  state.counters["compression_ms"] = per_frame_ms(compression);
+}
+
+void BM_BmodeFrame(benchmark::State& state) {
+  Fixture& f = fixture();
+  double labels = 0, speckle = 0, convolution = 0, compression = 0;
+  std::uint64_t frame = 0;
+  for (auto _ : state) {
+    const sim::BmodeFrame out = f.simulator.render(f.cuts, f.X_OS, frame++);
+    benchmark::DoNotOptimize(out.image.pixels.data());
+    labels += out.time_labels_s, speckle += out.time_speckle_s;
+    convolution += out.time_convolution_s, compression += out.time_compression_s;
+  }
+  state.SetItemsProcessed(state.iterations());
+  add_split(state, labels, speckle, convolution, compression);
+}
+
+void BM_BmodeAndSnake(benchmark::State& state) {
+  Fixture& f = fixture();
+  const servo::PolarRays rays(360);
+  const Eigen::Vector3d m = servo::area_moments(f.cuts[f.cuts.size() / 2]);
+  const Eigen::Vector2d centre(m[1] / m[0], m[2] / m[0]);
+  const servo::PolarSnakeSettings settings;
+  const std::vector<double> initial =
+      servo::radii_from(servo::sample_polar(f.cuts[f.cuts.size() / 2], rays, centre), rays, centre);
+  double labels = 0, speckle = 0, convolution = 0, compression = 0, snake = 0;
+  std::uint64_t frame = 0;
+  for (auto _ : state) {
+    const sim::BmodeFrame out = f.simulator.render(f.cuts, f.X_OS, frame++);
+    const auto start = std::chrono::steady_clock::now();
+    const servo::SnakeResult fit = servo::fit_polar_snake(out.image, rays, centre, initial, settings);
+    snake += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    benchmark::DoNotOptimize(fit.area);
+    labels += out.time_labels_s, speckle += out.time_speckle_s;
+    convolution += out.time_convolution_s, compression += out.time_compression_s;
+  }
+  state.SetItemsProcessed(state.iterations());
+  add_split(state, labels, speckle, convolution, compression);
+  state.counters["snake_ms"] = benchmark::Counter(1e3 * snake, benchmark::Counter::kAvgIterations);
+}
+
+BENCHMARK(BM_BmodeFrame)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_BmodeAndSnake)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();
