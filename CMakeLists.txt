@@ -55,6 +55,7 @@ add_compile_options(-Wall -Wextra -Wno-unused-parameter -Wno-maybe-uninitialized
 
 # --- The layers, one library per role; each links only what that role needs. ---
 #   servo                           pure math on Eigen (moments, features, L, estimator, law)
+#   servo/motion, servo/segmentation <- servo   organ motion and compensation; the polar snake
 #   sim/core                        the input error every adapter throws (header only)
 #   sim/mesh    <- servo            meshes: welding and checks, files (assimp), shapes, face tree, copies
 #   sim/imaging <- sim/mesh         the probe's image: slicer, imager, contour noise
@@ -91,6 +92,12 @@ endfunction()
 
 usvs_add_layer(usvs_servo servo)
 target_link_libraries(usvs_servo PUBLIC Eigen3::Eigen)
+# servo's two roles beyond the paper, pure math too: organ motion and its compensation, and
+# contours found in images (the polar snake).
+usvs_add_layer(usvs_servo_motion servo/motion)
+target_link_libraries(usvs_servo_motion PUBLIC usvs_servo)
+usvs_add_layer(usvs_servo_segmentation servo/segmentation)
+target_link_libraries(usvs_servo_segmentation PUBLIC usvs_servo)
 
 usvs_add_layer(usvs_sim_core sim/core)
 
@@ -111,7 +118,7 @@ if(OSMESA_FOUND)
 endif()
 
 usvs_add_layer(usvs_loop bench/loop)
-target_link_libraries(usvs_loop PUBLIC usvs_imaging usvs_arm nlohmann_json::nlohmann_json)
+target_link_libraries(usvs_loop PUBLIC usvs_imaging usvs_arm usvs_servo_motion usvs_servo_segmentation nlohmann_json::nlohmann_json)
 # Bundled scenes, meshes and suites (bench/loop/bundled_data.cc): $USVS_DATA, else the installed
 # share/usvs beside the binary (from bin/ or from the Python module's folder), else the source tree.
 file(RELATIVE_PATH usvs_data_from_bindir /p/${CMAKE_INSTALL_BINDIR} /p/${USVS_INSTALL_DATADIR})
@@ -150,8 +157,10 @@ if(USVS_BUILD_TESTS)
   #   role     folder under tests/   library       extra links
   set(test_roles
     "servo|servo|usvs_servo|"
+    "servo_motion|servo/motion|usvs_servo_motion|"
+    "servo_segmentation|servo/segmentation|usvs_servo_segmentation|"
     "mesh|sim/mesh|usvs_mesh|"
-    "imaging|sim/imaging|usvs_imaging|"
+    "imaging|sim/imaging|usvs_imaging|usvs_servo_segmentation"
     "arm|sim/arm|usvs_arm|mujoco::mujoco"
     "render|sim/render|usvs_render|"
     "loop|bench/loop|usvs_loop|"

@@ -1,4 +1,4 @@
-#!/usr/bin/env python3
+#!/usr/bin/python3
 """Exit 0 when two usvs bench outputs hold the same results, wall times aside.
 
     scripts/bench_outputs_equal.py DIR_A DIR_B

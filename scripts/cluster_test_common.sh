@@ -1,4 +1,13 @@
-# Helpers for scripts/slurm_cluster_test.sh and scripts/parallel_cluster_test.sh (sourced).
+# Helpers for scripts/slurm_cluster_test.sh and scripts/parallel_cluster_test.sh (sourced after
+# they set `here`, the project root, and `name`, the script's). Sourcing also honours
+# USVS_TEST_CLUSTER=0 (skip) and sets `usvs`, the program under test ($USVS, default build/usvs).
+
+skip() { echo "$name: skipped: $*"; exit 0; }
+fail() { echo "$name: FAILED: $*" >&2; exit 1; }
+
+[ "${USVS_TEST_CLUSTER:-1}" != 0 ] || skip "USVS_TEST_CLUSTER=0"
+usvs="${USVS:-$here/build/usvs}"
+[ -x "$usvs" ] || fail "$usvs: not built (scripts/setup.sh)"
 
 # install_debian_packages PKG...: installs the missing ones (apt-get update once, when needed).
 # Their services are not started: policy-rc.d refuses them during the install (unless the
@@ -33,7 +42,7 @@ wait_for() {
 
 # free_ports N: N free TCP ports on this host, on one line.
 free_ports() {
-  python3 - "$1" <<'PY'
+  /usr/bin/python3 - "$1" <<'PY'
 import socket, sys
 sockets = [socket.socket() for _ in range(int(sys.argv[1]))]
 for s in sockets:

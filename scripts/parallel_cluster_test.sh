@@ -11,12 +11,6 @@
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 name="parallel_cluster_test"
-skip() { echo "$name: skipped: $*"; exit 0; }
-fail() { echo "$name: FAILED: $*" >&2; exit 1; }
-
-[ "${USVS_TEST_CLUSTER:-1}" != 0 ] || skip "USVS_TEST_CLUSTER=0"
-usvs="${USVS:-$here/build/usvs}"
-[ -x "$usvs" ] || fail "$usvs: not built (scripts/setup.sh)"
 source "$here/scripts/cluster_test_common.sh"
 is_gnu_parallel() { command -v parallel > /dev/null && parallel --version 2> /dev/null | grep "GNU parallel" > /dev/null; }
 if ! is_gnu_parallel; then
@@ -39,6 +33,6 @@ USVS="$usvs" PARALLEL_JOBS=2 "$here/scripts/parallel_bench.sh" "${suite[0]}" "$s
   > "$tmp/parallel.log" 2>&1 || { tail -n 30 "$tmp/parallel.log" >&2; fail "parallel_bench.sh failed"; }
 "$usvs" bench "${suite[0]}" "${suite[@]:1}" --jobs 2 --out "$tmp/single" > "$tmp/single.log" 2>&1 ||
   { tail -n 30 "$tmp/single.log" >&2; fail "the single-process run failed"; }
-python3 "$here/scripts/bench_outputs_equal.py" "$tmp/out/merged" "$tmp/single" ||
+/usr/bin/python3 "$here/scripts/bench_outputs_equal.py" "$tmp/out/merged" "$tmp/single" ||
   fail "the merged GNU parallel run differs from the single run"
 echo "$name: passed: $shards GNU parallel shards ($(parallel --version | sed -n 1p)) and their merge equal the single-process run"

@@ -13,15 +13,9 @@
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 name="slurm_cluster_test"
-skip() { echo "$name: skipped: $*"; exit 0; }
-fail() { echo "$name: FAILED: $*" >&2; exit 1; }
-
-[ "${USVS_TEST_CLUSTER:-1}" != 0 ] || skip "USVS_TEST_CLUSTER=0"
+source "$here/scripts/cluster_test_common.sh"
 [ "$(id -u)" = 0 ] || skip "not root (it installs packages and starts munged, slurmctld and slurmd)"
 command -v apt-get > /dev/null && command -v dpkg-query > /dev/null || skip "not a Debian system (no apt-get)"
-usvs="${USVS:-$here/build/usvs}"
-[ -x "$usvs" ] || fail "$usvs: not built (scripts/setup.sh)"
-source "$here/scripts/cluster_test_common.sh"
 install_debian_packages slurmctld slurmd slurm-client munge || skip "apt-get cannot install slurmctld slurmd slurm-client munge"
 
 tmp="$(mktemp -d /tmp/usvs-slurm.XXXXXX)"
@@ -123,6 +117,6 @@ for k in $(seq 0 $((shards - 1))); do
 done
 state="$(scontrol -o show job "$merge_id" | grep -o 'JobState=[A-Z]*')"
 [ "$state" = "JobState=COMPLETED" ] || { cat "$tmp/out/logs/merge.log" >&2; fail "merge job: $state"; }
-python3 "$here/scripts/bench_outputs_equal.py" "$tmp/out/merged" "$tmp/single" ||
+/usr/bin/python3 "$here/scripts/bench_outputs_equal.py" "$tmp/out/merged" "$tmp/single" ||
   fail "the merged Slurm run differs from the single run"
 echo "$name: passed: $shards Slurm array tasks and their merge equal the single-process run"

@@ -1,5 +1,5 @@
 // An 8-bit grey-level ultrasound image (B-mode, after log compression) on the probe's pixel grid:
-// what a real system's polar snake reads (servo/polar_snake.h).
+// what a real system's polar snake reads (servo/segmentation/polar_snake.h).
 #pragma once
 
 #include <Eigen/Core>

@@ -1,6 +1,6 @@
 // Sensing from simulated B-mode images (sensing.source = "bmode"): each frame renders the probe's
 // B-mode image of the scene (sim/imaging/bmode.h, from the cut and its elevational neighbours) and
-// extracts the contour with the polar snake (servo/polar_snake.h), initialised from the previous
+// extracts the contour with the polar snake (servo/segmentation/polar_snake.h), initialised from the previous
 // frame's contour, the first one from the true section's outline (as an operator outlines the
 // object in the first image). The snake's failures are statuses, never silently used.
 #pragma once
@@ -13,7 +13,7 @@
 
 #include "bench/loop/json_fields.h"
 #include "servo/polar_contour.h"
-#include "servo/polar_snake.h"
+#include "servo/segmentation/polar_snake.h"
 #include "sim/imaging/bmode.h"
 #include "sim/imaging/slicer.h"
 

@@ -9,7 +9,7 @@
 
 #include "servo/control_law.h"
 #include "servo/measurement.h"
-#include "servo/motion_compensation.h"
+#include "servo/motion/motion_compensation.h"
 #include "servo/normal_estimator.h"
 #include "servo/observability.h"
 #include "servo/polar_contour.h"
@@ -129,17 +129,9 @@ class Episode {
     out.section = full ? model_.slicer.slice(X_OS) : model_.slicer.slice_near(X_OS, previous_faces_);
     ++frame_;
     previous_faces_ = out.section.faces;
-    if (out.section.empty()) {
-      out.failure = EpisodeStatus::target_lost;
-      out.reason = "the image plane no longer cuts the object";
-    } else if (!sim::section_in_view(out.section.contours, config_.probe)) {
-      out.failure = EpisodeStatus::out_of_view;
-      out.reason = "the section left the probe's field of view";
-    } else if (!config_.allow_split && target_components_ > 0 &&
-               static_cast<int>(out.section.contours.size()) > target_components_) {
-      out.failure = EpisodeStatus::section_split;
-      out.reason = "the section split into " + std::to_string(out.section.contours.size()) +
-                   " components (" + std::to_string(target_components_) + " at the target)";
+    if (const auto failure = unusable_section(out.section, config_, target_components_)) {
+      out.failure = failure->status;
+      out.reason = failure->reason;
     } else if (polar()) {
       measure_polar(out, normals);
     } else {
@@ -543,6 +535,18 @@ const char* outcome_name(Outcome outcome) {
     case Outcome::tracked: return "tracked";
   }
   return "?";
+}
+
+std::optional<SectionFailure> unusable_section(const sim::PlaneSection& section, const SceneConfig& config,
+                                               int target_components) {
+  if (section.empty()) return SectionFailure{EpisodeStatus::target_lost, "the image plane no longer cuts the object"};
+  if (!sim::section_in_view(section.contours, config.probe))
+    return SectionFailure{EpisodeStatus::out_of_view, "the section left the probe's field of view"};
+  if (!config.allow_split && target_components > 0 && static_cast<int>(section.contours.size()) > target_components)
+    return SectionFailure{EpisodeStatus::section_split, "the section split into " + std::to_string(section.contours.size()) +
+                                                            " components (" + std::to_string(target_components) +
+                                                            " at the target)"};
+  return std::nullopt;
 }
 
 std::string outcome_label(const EpisodeResult& r) {

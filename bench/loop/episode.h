@@ -5,12 +5,14 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "bench/loop/scene.h"
 #include "servo/features.h"
 #include "servo/se3.h"
+#include "sim/imaging/slicer.h"
 
 namespace usvs::bench {
 
@@ -128,6 +130,16 @@ struct EpisodeOptions {
   std::uint64_t seed = 0;
   bool record_trace = true;
 };
+
+// Why an image's section cannot be servoed on, if it cannot: target_lost (no cut), out_of_view,
+// section_split (more components than the target's `target_components`, unless the scene allows
+// it; 0: not known yet). The one check run_episode and ServoEnv share.
+struct SectionFailure {
+  EpisodeStatus status;
+  std::string reason;
+};
+std::optional<SectionFailure> unusable_section(const sim::PlaneSection& section, const SceneConfig& config,
+                                               int target_components);
 
 // The outcome as one word for tables: recovered, unobservable, ambiguous, or the failure's status.
 std::string outcome_label(const EpisodeResult& r);

@@ -1,6 +1,6 @@
 // The scene's object motion (object.motion) and its per-episode realisation: the configuration as
 // read from the scene, and the motion of one episode with its cycle-to-cycle jitter drawn from the
-// episode's seed. The math (Lujan breathing, drift, SE(3) interpolation) is servo/object_motion.h.
+// episode's seed. The math (Lujan breathing, drift, SE(3) interpolation) is servo/motion/object_motion.h.
 #pragma once
 
 #include <cstdint>
@@ -8,7 +8,7 @@
 #include <string>
 
 #include "bench/loop/json_fields.h"
-#include "servo/object_motion.h"
+#include "servo/motion/object_motion.h"
 
 namespace usvs::bench {
 

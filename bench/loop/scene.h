@@ -79,7 +79,7 @@ struct SceneConfig {
   // draws command large velocities. 0: none (the paper's law).
   int interaction_filter_frames = 0;
   // servo.compensation: feedforward of the periodic feature disturbance of a moving object
-  // (servo/motion_compensation.h). compensation_period_s 0: the nominal period of object.motion.
+  // (servo/motion/motion_compensation.h). compensation_period_s 0: the nominal period of object.motion.
   bool compensation = false;
   double compensation_period_s = 0;
   int compensation_harmonics = 2;

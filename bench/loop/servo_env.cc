@@ -75,18 +75,8 @@ bool ServoEnv::sense(bool tracked, Normals normals, Sensed& out) {
   out.section = full ? model_.slicer.slice(X_OS) : model_.slicer.slice_near(X_OS, previous_faces_);
   ++frame_;
   previous_faces_ = out.section.faces;
-  if (out.section.empty()) {
-    end(EpisodeStatus::target_lost, "the image plane no longer cuts the object");
-    return false;
-  }
-  if (!sim::section_in_view(out.section.contours, config.probe)) {
-    end(EpisodeStatus::out_of_view, "the section left the probe's field of view");
-    return false;
-  }
-  if (!config.allow_split && target_components_ > 0 &&
-      static_cast<int>(out.section.contours.size()) > target_components_) {
-    end(EpisodeStatus::section_split, "the section split into " + std::to_string(out.section.contours.size()) +
-                                          " components (" + std::to_string(target_components_) + " at the target)");
+  if (const auto failure = unusable_section(out.section, config, target_components_)) {
+    end(failure->status, failure->reason);
     return false;
   }
   if (polar()) {

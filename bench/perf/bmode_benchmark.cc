@@ -14,7 +14,7 @@
 #include "bench/loop/bundled_data.h"
 #include "servo/moments.h"
 #include "servo/polar_contour.h"
-#include "servo/polar_snake.h"
+#include "servo/segmentation/polar_snake.h"
 #include "servo/se3.h"
 #include "sim/imaging/bmode.h"
 #include "sim/imaging/slicer.h"

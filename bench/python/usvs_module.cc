@@ -344,6 +344,18 @@ py::list run_bench(const std::string& suite_name, int trials, int jobs, const st
     row["observable_rotation_error_deg"] = r.observable_rotation_error_deg;
     row["sim_time_s"] = r.sim_time_s;
     row["wall_time_s"] = r.wall_time_s;
+    if (r.tracking) {  // a tracking suite's moving-target columns, as in results.csv
+      row["tracking_samples"] = r.tracking_samples;
+      row["tracking_rms_mm"] = r.tracking_rms_mm;
+      row["tracking_rms_deg"] = r.tracking_rms_deg;
+      row["tracking_p95_mm"] = r.tracking_p95_mm;
+      row["tracking_p95_deg"] = r.tracking_p95_deg;
+      row["tracking_feature_rms"] = r.tracking_feature_rms;
+      row["still_probe_rms_mm"] = r.still_probe_rms_mm;
+      row["still_probe_rms_deg"] = r.still_probe_rms_deg;
+      row["still_probe_p95_mm"] = r.still_probe_p95_mm;
+      row["still_probe_p95_deg"] = r.still_probe_p95_deg;
+    }
     table.append(row);
   }
   return table;

@@ -14,10 +14,12 @@ include(CMakePackageConfigHelpers)
 # as it is instead of rebuilding whatever changed in the tree meanwhile.
 set(CMAKE_SKIP_INSTALL_ALL_DEPENDENCY TRUE)
 
-# Per-layer targets, exported as usvs::<name>: the library's folder. servo is one layer, so
-# usvs::servo is both the servo layer and its umbrella.
+# Per-layer targets, exported as usvs::<name>: the library's folder. usvs::servo is the paper's
+# math; usvs::servo_motion and usvs::servo_segmentation sit beside it.
 set(usvs_layer_exports
   "usvs_servo|servo|servo"
+  "usvs_servo_motion|servo_motion|servo/motion"
+  "usvs_servo_segmentation|servo_segmentation|servo/segmentation"
   "usvs_sim_core|sim_core|sim/core"
   "usvs_mesh|mesh|sim/mesh"
   "usvs_imaging|imaging|sim/imaging"

@@ -7,7 +7,7 @@
 #include <numbers>
 #include <vector>
 
-#include "servo/polar_snake.h"
+#include "servo/segmentation/polar_snake.h"
 #include "tests/test_support.h"
 
 namespace usvs::sim {
@@ -250,7 +250,7 @@ TEST(Bmode, WaterShowsOnlyTheNoiseFloor) {
   EXPECT_LT(inside, 2.0);
 }
 
-// The polar snake (servo/polar_snake.h) from a seed point on the B-mode image of a disc (a
+// The polar snake (servo/segmentation/polar_snake.h) from a seed point on the B-mode image of a disc (a
 // cylinder's section, 12 mm): the largest and the mean distance of its found rays to the true
 // boundary, and the snake's result.
 struct SnakeOnDisc {

@@ -1,4 +1,4 @@
-#include "servo/motion_compensation.h"
+#include "servo/motion/motion_compensation.h"
 
 #include <cmath>
 #include <numbers>

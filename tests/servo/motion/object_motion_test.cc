@@ -1,4 +1,4 @@
-#include "servo/object_motion.h"
+#include "servo/motion/object_motion.h"
 
 #include <gtest/gtest.h>
 

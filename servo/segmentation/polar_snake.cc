@@ -1,4 +1,4 @@
-#include "servo/polar_snake.h"
+#include "servo/segmentation/polar_snake.h"
 
 #include <algorithm>
 #include <array>
