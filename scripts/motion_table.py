@@ -1,42 +1,57 @@
 #!/usr/bin/python3
-"""Tables and a plot of a usvs motion suite (bench/suites/motion.json).
+"""Tables and a plot of a usvs motion suite (bench/suites/motion.json, motion-model-free.json).
 
     scripts/motion_table.py DIR [--plot FILE.png]
 
-Prints one markdown row per (method, amplitude, period): trials tracked to the end, the median
-over those trials of the tracking RMS and p95 (mm, deg), the feature-error RMS, and the still
-probe's RMS (the motion's own size). --plot draws the median tracking RMS (mm) against the
-amplitude, one line per method (Debian's matplotlib).
+Prints one markdown row per method and swept motion setting (every results.csv column named
+object.motion.*: amplitude, period, rotation, ...): trials tracked to the end, the median over
+those trials of the tracking RMS and p95 (mm, deg), the feature-error RMS, and the still probe's
+RMS (the motion's own size). --plot draws the median tracking RMS (mm) against the amplitude, one
+line per method and setting of the other swept keys at their most common value (Debian's
+matplotlib).
 """
 import csv
 import statistics
 import sys
-from collections import defaultdict
+from collections import Counter, defaultdict
+
+
+def short(key):
+    return key.replace("object.motion.", "")
 
 
 def main():
     directory = sys.argv[1]
     plot = sys.argv[sys.argv.index("--plot") + 1] if "--plot" in sys.argv else None
     rows = list(csv.DictReader(open(f"{directory}/results.csv", newline="")))
+    if not rows:
+        sys.exit(f"{directory}/results.csv: no rows")
+    keys = [k for k in rows[0] if k.startswith("object.motion.")]
     groups = defaultdict(list)
     for r in rows:
-        groups[(r["method"], float(r["object.motion.amplitude_mm"]), float(r["object.motion.period_s"]))].append(r)
-    print("| method | amplitude (mm) | period (s) | tracked | RMS mm | RMS deg | p95 mm | p95 deg | feature RMS | still probe RMS mm | still probe RMS deg | failures |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+        groups[(r["method"],) + tuple(float(r[k]) for k in keys)].append(r)
+    print("| method | " + " | ".join(short(k) for k in keys) +
+          " | tracked | RMS mm | RMS deg | p95 mm | p95 deg | feature RMS | still probe RMS mm | still probe RMS deg | failures |")
+    print("|---|" + "---|" * len(keys) + "---|---|---|---|---|---|---|---|---|")
+    # The plot's curves: amplitude on x, the other keys held at their most common value (period 4 s).
+    amplitude = "object.motion.amplitude_mm"
+    others = [k for k in keys if k != amplitude]
+    held = {k: Counter(float(r[k]) for r in rows).most_common(1)[0][0] for k in others}
+    if "object.motion.period_s" in held and any(float(r["object.motion.period_s"]) == 4 for r in rows):
+        held["object.motion.period_s"] = 4.0
     curves = defaultdict(dict)
-    for (method, amp, period), rs in sorted(groups.items()):
+    for group, rs in sorted(groups.items()):
+        method, values = group[0], dict(zip(keys, group[1:]))
         ok = [r for r in rs if r["outcome"] == "tracked"]
         med = lambda k: statistics.median(float(r[k]) for r in ok) if ok else float("nan")
-        fails = defaultdict(int)
-        for r in rs:
-            if r["outcome"] != "tracked":
-                fails[r["status"]] += 1
-        print(f"| {method} | {amp:g} | {period:g} | {len(ok)}/{len(rs)} | {med('tracking_rms_mm'):.3f} | "
+        fails = Counter(r["status"] for r in rs if r["outcome"] != "tracked")
+        print(f"| {method} | " + " | ".join(f"{values[k]:g}" for k in keys) +
+              f" | {len(ok)}/{len(rs)} | {med('tracking_rms_mm'):.3f} | "
               f"{med('tracking_rms_deg'):.3f} | {med('tracking_p95_mm'):.3f} | {med('tracking_p95_deg'):.3f} | "
               f"{med('tracking_feature_rms'):.2e} | {med('still_probe_rms_mm'):.3f} | {med('still_probe_rms_deg'):.3f} | "
               f"{', '.join(f'{k} {v}' for k, v in sorted(fails.items())) or '-'} |")
-        if period == 4:
-            curves[method][amp] = med("tracking_rms_mm")
+        if amplitude in values and all(values[k] == v for k, v in held.items()):
+            curves[method][values[amplitude]] = med("tracking_rms_mm")
     if plot:
         import matplotlib
         matplotlib.use("Agg")
@@ -45,9 +60,11 @@ def main():
         for method, c in sorted(curves.items()):
             a = sorted(c)
             ax.plot(a, [c[x] for x in a], marker="o", label=method)
-        ax.set_xlabel("breathing amplitude, peak to peak (mm), period 4 s")
+        held_text = ", ".join(f"{short(k)} {v:g}" for k, v in held.items())
+        ax.set_xlabel("breathing amplitude, peak to peak (mm)" + (f"; {held_text}" if held_text else ""))
         ax.set_ylabel("tracking RMS (mm), median over trials")
-        ax.grid(alpha=0.3)
+        ax.set_yscale("log")
+        ax.grid(alpha=0.3, which="both")
         ax.legend()
         fig.tight_layout()
         fig.savefig(plot, dpi=120)

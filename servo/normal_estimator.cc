@@ -55,6 +55,7 @@ int NormalEstimator::initialize() {
 }
 
 void NormalEstimator::update(const PolarContour& contour, const Eigen::Isometry3d& X_BS) {
+  if (!settings_.recursive) return;
   const Eigen::Isometry3d X_IS = image_to_initial(X_BS);
   for (int k = 0; k < angle_count(); ++k) {
     if (!contour.samples[k].valid) continue;

@@ -27,6 +27,11 @@ struct NormalEstimatorSettings {
   // The batch fit of the initial estimate shrinks the curve towards zero with the recursive
   // estimator's own prior, precision 1/f0 (fit_curve). The paper's batch fit has none: false.
   bool batch_prior = true;
+  // false: the batch fit of the learning phase is kept for the whole servo (update() is a no-op).
+  // The odometry places points in {Ri} as if the object were still; where it moves (a breathing
+  // organ), every recursive update fits the organ's motion into the curves, and keeping the
+  // estimate learned while it was still (a breath-hold) is the robust choice. The paper: true.
+  bool recursive = true;
 };
 
 class NormalEstimator {

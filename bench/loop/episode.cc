@@ -227,6 +227,10 @@ class Episode {
         target_components_ = static_cast<int>(target.section.contours.size());
         L_desired_ = target.measurement.L;
         true_section = target.section;
+        // The model-free servo knows no normal at the target yet: it keeps the target's contour
+        // and pose, and evaluates its estimated curves there every image (estimated_desired_L).
+        target_polar_ = target.polar;
+        X_B_target_ = odometry();
       }
       mean.add(target.measurement.features.s);
     }
@@ -312,6 +316,15 @@ class Episode {
     return true;
   }
 
+  // The model-free L(s*): the target's contour (captured at {Ri}, where the estimator's curves
+  // start) with the normals of the current curve estimates at it. The move-away's first images
+  // are near the target, so the curves are best known there; re-evaluated every image, it
+  // follows the estimator as it refines.
+  servo::Matrix6d estimated_desired_L() const {
+    const std::vector<Eigen::Vector3d> normals = estimator_.normals(target_polar_, X_B_target_);
+    return servo::measure_section(servo::section_of(target_polar_.polygon(&normals)), config_.shape_invariants).L;
+  }
+
   // Feature errors made comparable: lengths (xg, yg, sqrt a) over the target's sqrt(a*), alpha in
   // radians, phi1 and phi2 over max(|phi*|, 1).
   servo::FeatureVector normalized_error(const servo::FeatureVector& e) const {
@@ -363,6 +376,7 @@ class Episode {
       const double error_norm = error.norm();
       if (initial_error < 0) initial_error = error_norm;
       result_.final_feature_error = error_norm;
+      if (model_free() && config_.interaction != servo::InteractionChoice::current) L_desired_ = estimated_desired_L();
       const servo::Matrix6d L_now = servo::choose_interaction(config_.interaction, seen.measurement.L, L_desired_);
       L_filtered = k == 0 ? L_now : L_filtered + (L_now - L_filtered) / (1.0 + config_.interaction_filter_frames);
       const servo::Matrix6d& L_hat = L_filtered;
@@ -517,6 +531,8 @@ class Episode {
   int target_components_ = 0;
   servo::FeatureVector s_desired_ = servo::FeatureVector::Zero();
   servo::Matrix6d L_desired_ = servo::Matrix6d::Zero();
+  servo::PolarContour target_polar_;  // model-free: the target's contour and odometry pose
+  Eigen::Isometry3d X_B_target_ = Eigen::Isometry3d::Identity();
   EpisodeMotion motion_;
   Eigen::Isometry3d X_WS_still_ = Eigen::Isometry3d::Identity();  // the probe at the target, at capture
   std::vector<double> track_mm_, track_deg_, still_mm_, still_deg_;

@@ -71,6 +71,7 @@ MotionConfig parse_motion(const JsonFields& f, const std::string& base) {
                                                                              c.trajectory_file + ")");
     c.trajectory = read_trajectory_csv(c.trajectory_file);
   }
+  c.hold_s = f.number("hold_s", 0, 0, 1e6);
   f.finish();
   return c;
 }
@@ -125,7 +126,7 @@ std::vector<servo::BreathingCycle> draw_breathing_cycles(std::uint64_t seed, int
 std::uint64_t motion_seed(std::uint64_t episode_seed) { return splitmix64(episode_seed ^ 0x6d6f74696f6eull); }
 
 EpisodeMotion::EpisodeMotion(const MotionConfig& c, std::uint64_t episode_seed, double horizon_s)
-    : model_(c.model), breathing_(c.breathing), drift_(c.drift), trajectory_(c.trajectory) {
+    : model_(c.model), hold_s_(c.hold_s), breathing_(c.breathing), drift_(c.drift), trajectory_(c.trajectory) {
   if (model_ == MotionModel::breathing && (c.period_jitter > 0 || c.amplitude_jitter > 0)) {
     // Shortest cycle: 1 - 3 sigma of the period (at least 0.1): enough cycles to pass the horizon.
     const double shortest = c.breathing.lujan.period * std::max(0.1, 1 - 3 * c.period_jitter);
@@ -134,7 +135,8 @@ EpisodeMotion::EpisodeMotion(const MotionConfig& c, std::uint64_t episode_seed, 
   }
 }
 
-Eigen::Isometry3d EpisodeMotion::displacement(double t) const {
+Eigen::Isometry3d EpisodeMotion::displacement(double time) const {
+  const double t = std::max(0.0, time - hold_s_);
   switch (model_) {
     case MotionModel::none: return Eigen::Isometry3d::Identity();
     case MotionModel::breathing: return breathing_.displacement(t);
@@ -165,6 +167,7 @@ nlohmann::json MotionConfig::to_json() const {
   } else if (model == MotionModel::trajectory) {
     j["file"] = trajectory_file;
   }
+  if (hold_s > 0) j["hold_s"] = hold_s;
   return j;
 }
 

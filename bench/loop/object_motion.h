@@ -23,6 +23,10 @@ struct MotionConfig {
   servo::DriftMotion drift;
   servo::TrajectoryMotion trajectory;
   std::string trajectory_file;  // absolute after loading
+  // A breath-hold at the start: M(t) = M_model(max(0, t - hold_s)), so the object keeps its pose
+  // at t = 0 (exhale, for the default phase) for hold_s seconds, as a patient asked to hold their
+  // breath while the model-free estimator learns.
+  double hold_s = 0;
   bool moving() const { return model != MotionModel::none; }
   // The nominal period (breathing), else 0.
   double nominal_period() const { return model == MotionModel::breathing ? breathing.lujan.period : 0; }
@@ -55,6 +59,7 @@ class EpisodeMotion {
 
  private:
   MotionModel model_ = MotionModel::none;
+  double hold_s_ = 0;
   servo::BreathingMotion breathing_;
   servo::DriftMotion drift_;
   servo::TrajectoryMotion trajectory_;

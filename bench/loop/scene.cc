@@ -193,6 +193,7 @@ SceneConfig scene_from_json(const nlohmann::json& root, const std::string& sourc
   c.estimator.window = estimator.integer("window", c.estimator.window, 3, 100000);
   c.estimator.min_depth_step = estimator.number("min_depth_step", c.estimator.min_depth_step, 0, 0.1);
   c.estimator.batch_prior = estimator.boolean("batch_prior", c.estimator.batch_prior);
+  c.estimator.recursive = estimator.boolean("recursive", c.estimator.recursive);
   estimator.finish();
   if (c.estimator.rls.beta0 > 1.0 / c.estimator.rls.f0)
     throw InputError(source, "estimator.f0", std::to_string(c.estimator.rls.f0), "0 < f0 <= 1/beta0 (paper section IV)");
@@ -237,9 +238,6 @@ SceneConfig scene_from_json(const nlohmann::json& root, const std::string& sourc
     if (c.start_mode != StartMode::velocity || c.start_iterations < 3)
       throw InputError(source, "start.mode", start_mode_name(c.start_mode),
                        "\"velocity\" with iterations >= 3 for servo.normals = \"estimated\" (the move-away is the learning phase)");
-    if (c.interaction != servo::InteractionChoice::current)
-      throw InputError(source, "servo.interaction", servo::interaction_choice_name(c.interaction),
-                       "\"current\" for servo.normals = \"estimated\" (no normals are known at the target)");
   }
 
   const JsonFields stop = f.object("stop");
@@ -324,6 +322,7 @@ nlohmann::json SceneConfig::to_json() const {
   j["estimator"] = {{"beta", estimator.rls.beta}, {"f0", estimator.rls.f0}, {"beta0", estimator.rls.beta0},
                     {"window", estimator.window}, {"min_depth_step", estimator.min_depth_step},
                     {"batch_prior", estimator.batch_prior}};
+  if (!estimator.recursive) j["estimator"]["recursive"] = false;
   if (target_rule) {
     j["target_pose"] = "auto";
     j["target"] = {{"tilt_deg", target_rule->tilt_deg}, {"offset_fraction", target_rule->offset_fraction},

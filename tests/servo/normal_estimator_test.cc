@@ -124,5 +124,36 @@ TEST(NormalEstimator, ExcitationGateHoldsTheEstimateWhenTheProbeStops) {
   for (int i = 0; i < 90; ++i) EXPECT_EQ(before[i], after[i]);
 }
 
+TEST(NormalEstimator, WithoutRecursionTheLearnedEstimateIsKeptWhileARecursiveOneMoves) {
+  // The same learning sweep, then images from a displaced surface (what the odometry of a moving
+  // organ shows): the recursive fit follows them, the frozen one keeps the learned normals.
+  NormalEstimatorSettings recursive, frozen;
+  frozen.recursive = false;
+  NormalEstimator a(90, recursive), b(90, frozen);
+  for (int k = 0; k < 60; ++k) {
+    const View v = view(0.004 + 1e-4 * k, 0.0);
+    a.observe(sample_polar(v.section, 90), v.X_BS);
+    b.observe(sample_polar(v.section, 90), v.X_BS);
+  }
+  a.initialize(), b.initialize();
+  const View rest = view(0.0099, 0.0);
+  const PolarContour polar = sample_polar(rest.section, 90);
+  const std::vector<Eigen::Vector3d> learned = b.normals(polar, rest.X_BS);
+  for (int k = 0; k < 40; ++k) {
+    // The organ 3 mm further along z than the odometry says, the probe moving out of plane.
+    View v = view(0.0099 + 2e-4 * k, 0.0);
+    v.X_BS.translation().z() -= 0.003;
+    a.update(sample_polar(v.section, 90), v.X_BS);
+    b.update(sample_polar(v.section, 90), v.X_BS);
+  }
+  const std::vector<Eigen::Vector3d> kept = b.normals(polar, rest.X_BS), moved = a.normals(polar, rest.X_BS);
+  double largest_move = 0;
+  for (int i = 0; i < 90; ++i) {
+    EXPECT_EQ(learned[i], kept[i]);
+    if (learned[i].squaredNorm() > 0) largest_move = std::max(largest_move, normal_angle(learned[i], moved[i]));
+  }
+  EXPECT_GT(largest_move, 1e-3);  // the recursive fit did take the displaced points
+}
+
 }  // namespace
 }  // namespace usvs::servo

@@ -235,6 +235,17 @@ TEST(ModelFree, ScenarioCRecoversThePoseWithNoiseFreeSensing) {
   EXPECT_LT(r.normal_error_p95_deg, 4.0);
 }
 
+TEST(ModelFree, TheEstimatorsDesiredLRecoversScenarioCAsTheCurrentOneDoes) {
+  // servo.interaction desired / mean with estimated normals: L(s*) from the estimated curves at
+  // the target's contour (the move-away starts there). Same endpoint as the paper's current L.
+  for (const char* choice : {"desired", "mean"}) {
+    const EpisodeResult r = run_scene("asymmetric-model-free", {std::string("servo.interaction=") + choice});
+    ASSERT_EQ(r.status, EpisodeStatus::converged) << choice << ": " << r.reason;
+    EXPECT_LT(r.position_error_mm, 0.05) << choice;
+    EXPECT_LT(r.rotation_error_deg, 0.05) << choice;
+  }
+}
+
 TEST(ModelFree, ScenarioDSphereConvergesInTheImage) {
   const EpisodeResult r = run_scene("sphere");
   ASSERT_EQ(r.status, EpisodeStatus::converged) << r.reason;
@@ -345,6 +356,28 @@ TEST(EpisodeMotion, CompensatedLawTracksBetterThanThePapersLaw) {
   double lo = 1e9, hi = -1e9;
   for (const TraceRow& r : plain.trace) lo = std::min(lo, r.object_pose[2]), hi = std::max(hi, r.object_pose[2]);
   EXPECT_GT(hi - lo, 0.010);
+}
+
+TEST(EpisodeMotion, ModelFreeTracksAfterABreathHoldWithTheLearnedEstimateKept) {
+  // The paper's estimator fits the organ's motion into its curves and loses the organ; learning
+  // during a breath-hold and keeping that estimate (L(s*) of the learned curves) with the
+  // feedforward tracks 12 mm / 4 s breathing to within a millimetre.
+  auto episode = [](const std::vector<std::string>& extra) {
+    std::vector<std::string> o = {"object.motion.period_jitter=0", "object.motion.amplitude_jitter=0",
+                                  "object.motion.rotation_deg=0", "stop.tracking_after_s=8",
+                                  "stop.tracking_duration_s=8"};
+    o.insert(o.end(), extra.begin(), extra.end());
+    return run_episode(SceneModel(load_scene("breathing-model-free", o)), {.seed = 1});
+  };
+  const EpisodeResult paper = episode({});
+  const EpisodeResult robust = episode({"object.motion.hold_s=4", "estimator.recursive=false",
+                                        "servo.interaction=desired", "servo.compensation.mode=fourier",
+                                        "servo.gain=0.7"});
+  EXPECT_NE(paper.status, EpisodeStatus::tracked) << paper.reason;
+  ASSERT_EQ(robust.status, EpisodeStatus::tracked) << robust.reason;
+  EXPECT_GT(robust.tracking.still_rms_mm, 3.0);
+  EXPECT_LT(robust.tracking.rms_mm, 1.0);
+  EXPECT_LT(robust.tracking.rms_deg, 1.0);
 }
 
 TEST(EpisodeMotion, DeterministicPerSeedWithJitter) {

@@ -34,6 +34,25 @@ TEST(EpisodeMotion, SameSeedSameMotion) {
   EXPECT_TRUE(EpisodeMotion().displacement(5).isApprox(Eigen::Isometry3d::Identity(), 0));
 }
 
+TEST(EpisodeMotion, ABreathHoldDelaysTheMotionByItsLength) {
+  MotionConfig c;
+  c.model = MotionModel::breathing;
+  c.period_jitter = c.amplitude_jitter = 0.1;
+  c.breathing.lujan.phase = 0.3;  // not at exhale at t = 0: the hold keeps M(0), whatever it is
+  MotionConfig held = c;
+  held.hold_s = 4;
+  const EpisodeMotion free(c, 5, 60), holding(held, 5, 60);
+  for (double t : {0.0, 1.5, 3.999})
+    EXPECT_TRUE(holding.displacement(t).isApprox(free.displacement(0), 0)) << t;
+  for (double t : {4.0, 6.25, 13.7})
+    EXPECT_TRUE(holding.displacement(t).isApprox(free.displacement(t - 4), 0)) << t;
+  EXPECT_FALSE(free.displacement(0).isApprox(free.displacement(2), 1e-6));
+  const nlohmann::json j = {{"model", "drift"}, {"twist", {0, 0, 0.001, 0, 0, 0}}, {"hold_s", 2.5}};
+  EXPECT_EQ(parse_motion(JsonFields(j, "s.json", "object.motion"), "/").hold_s, 2.5);
+  EXPECT_THROW(parse_motion(JsonFields({{"model", "drift"}, {"hold_s", -1}}, "s.json", "object.motion"), "/"),
+               InputError);
+}
+
 TEST(MotionConfig, ParsesBreathingAndRejectsBadValues) {
   const nlohmann::json j = {{"model", "breathing"}, {"amplitude_mm", 10}, {"period_s", 3}, {"direction", {0, 2, 0}}};
   const MotionConfig c = parse_motion(JsonFields(j, "s.json", "object.motion"), "/");
