@@ -1,14 +1,14 @@
 #!/usr/bin/python3
 """Tables and a plot of a usvs motion suite (bench/suites/motion.json, motion-model-free.json).
 
-    scripts/motion_table.py DIR [--plot FILE.png]
+    scripts/motion_table.py DIR [--plot FILE.png] [--at KEY=VALUE ...]
 
 Prints one markdown row per method and swept motion setting (every results.csv column named
 object.motion.*: amplitude, period, rotation, ...): trials tracked to the end, the median over
 those trials of the tracking RMS and p95 (mm, deg), the feature-error RMS, and the still probe's
 RMS (the motion's own size). --plot draws the median tracking RMS (mm) against the amplitude, one
-line per method and setting of the other swept keys at their most common value (Debian's
-matplotlib).
+line per method, the other swept keys held at their most common value, period 4 s, or as given by
+--at (e.g. --at rotation_deg=3) (Debian's matplotlib).
 """
 import csv
 import statistics
@@ -39,6 +39,13 @@ def main():
     held = {k: Counter(float(r[k]) for r in rows).most_common(1)[0][0] for k in others}
     if "object.motion.period_s" in held and any(float(r["object.motion.period_s"]) == 4 for r in rows):
         held["object.motion.period_s"] = 4.0
+    for i, a in enumerate(sys.argv):
+        if a == "--at" and i + 1 < len(sys.argv):
+            key, _, value = sys.argv[i + 1].partition("=")
+            if "object.motion." + key not in held:
+                sys.exit(f"--at {sys.argv[i + 1]}: expected KEY=VALUE with KEY one of " +
+                         ", ".join(short(k) for k in others))
+            held["object.motion." + key] = float(value)
     curves = defaultdict(dict)
     for group, rs in sorted(groups.items()):
         method, values = group[0], dict(zip(keys, group[1:]))
@@ -58,8 +65,10 @@ def main():
         import matplotlib.pyplot as plt
         fig, ax = plt.subplots(figsize=(6, 4))
         for method, c in sorted(curves.items()):
-            a = sorted(c)
-            ax.plot(a, [c[x] for x in a], marker="o", label=method)
+            a = sorted(x for x in c if c[x] == c[x])
+            lost = sorted(x for x in c if c[x] != c[x])  # no trial tracked to the end
+            label = method + (f" (no trial tracked at {', '.join(f'{x:g}' for x in lost)} mm)" if lost else "")
+            ax.plot(a, [c[x] for x in a], marker="o", label=label)
         held_text = ", ".join(f"{short(k)} {v:g}" for k, v in held.items())
         ax.set_xlabel("breathing amplitude, peak to peak (mm)" + (f"; {held_text}" if held_text else ""))
         ax.set_ylabel("tracking RMS (mm), median over trials")
