@@ -100,6 +100,35 @@ TEST(NormalEstimator, TheBatchPriorIsASettingThatReachesTheInitialFit) {
   EXPECT_LT(worst_a * 180 / std::numbers::pi, 10);
 }
 
+TEST(NormalEstimator, AtTheFirstImageOfTheSweepOnlyTheUnshrunkFitKeepsTheCurvature) {
+  // The model-free L(s*) evaluates the batch fit at the target, the sweep's first image. There
+  // the prior's near-straight curve is a secant of the sweep and misses the tangent by the
+  // surface's curvature times half the sweep; the paper's unshrunk quadratic keeps it.
+  NormalEstimatorSettings paper;
+  paper.batch_prior = false;
+  paper.window = 60;
+  NormalEstimator with_prior(180, NormalEstimatorSettings{}), without(180, paper);
+  const View first = view(0.004, 0.0);
+  for (int k = 0; k < 60; ++k) {
+    const View v = view(0.004 + 1e-4 * k, 0.002 * k);
+    with_prior.observe(sample_polar(v.section, 180), v.X_BS);
+    without.observe(sample_polar(v.section, 180), v.X_BS);
+  }
+  ASSERT_EQ(with_prior.initialize(), 180);
+  ASSERT_EQ(without.initialize(), 180);
+  const PolarContour polar = sample_polar(first.section, 180);
+  const std::vector<Eigen::Vector3d> a = with_prior.normals(polar, first.X_BS), b = without.normals(polar, first.X_BS);
+  std::vector<double> ea, eb;
+  for (int i = 0; i < 180; ++i) {
+    ea.push_back(normal_angle(a[i], polar.samples[i].surface_normal) * 180 / std::numbers::pi);
+    eb.push_back(normal_angle(b[i], polar.samples[i].surface_normal) * 180 / std::numbers::pi);
+  }
+  std::sort(ea.begin(), ea.end()), std::sort(eb.begin(), eb.end());
+  EXPECT_LT(eb[90], 0.3);
+  EXPECT_LT(eb.back(), 1.0);
+  EXPECT_GT(ea[90], 3 * eb[90]);
+}
+
 TEST(NormalEstimator, ExcitationGateHoldsTheEstimateWhenTheProbeStops) {
   NormalEstimatorSettings settings;
   settings.rls.beta0 = 1e-24;

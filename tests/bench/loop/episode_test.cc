@@ -111,13 +111,14 @@ TEST(Episode, RankAtTheTargetFollowsTheFeaturesAndTheObject) {
 }
 
 TEST(Episode, AnatomyScenesServoOnARandomOrganAtADrawnTarget) {
-  // The bundled anatomy scenes: organ 0, the target of seed 0 drawn by the rule; the model-based
-  // scene recovers the pose, the model-free one converges in the image with a full-rank L(s*).
+  // The bundled anatomy scenes: organ 0, the target of seed 0 drawn by the rule; both the
+  // model-based and the model-free scene recover the pose, with a full-rank L(s*).
   const EpisodeResult mb = run_scene("anatomy", {"arm.mode=kinematic"});
   EXPECT_TRUE(mb.target_drawn);
   EXPECT_EQ(mb.outcome, Outcome::recovered) << mb.reason;
-  const EpisodeResult mf = run_scene("anatomy-model-free", {"object.organ.seed=1"});
-  EXPECT_TRUE(mf.converged) << mf.reason;
+  const EpisodeResult mf = run_scene("anatomy-model-free");
+  EXPECT_EQ(mf.outcome, Outcome::recovered) << mf.reason;
+  EXPECT_LT(mf.position_error_mm, 0.1);
   EXPECT_EQ(mf.interaction_rank_at_target, 6);
 }
 
