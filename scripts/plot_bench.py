@@ -20,6 +20,8 @@ still plot (recovered if pose_recovered, ambiguous if converged, else the status
                 trials are binned by their actual initial offset instead.
   outcomes.png  per configuration, the share of trials recovered, converged with the pose
                 unobservable, ambiguous, and failed by status.
+  methods.png   (suites with sweeps) the same per scene, method and start level, pooled over the
+                swept values, with the success rate and its Wilson 95 % interval.
   errors.png    distributions (empirical CDFs) of the final position and rotation errors and of
                 the iterations to converge, per method (and scene when there are several). For
                 unobservable trials the error is its observable part (the pose error projected onto
@@ -390,6 +392,56 @@ def plot_outcomes(summary, rows, out, pdf):
     save(fig, os.path.join(out, "outcomes.png"), pdf)
 
 
+def plot_methods(summary, rows, out, pdf):
+    """Per scene, method and start level, pooled over the sweeps: the outcome shares and the
+    success rate with its Wilson 95 % interval (the README's method tables, drawn). Only for suites
+    with sweeps, where outcomes.png has one bar per swept value."""
+    if not summary.get("sweeps"):
+        return
+    first = ["recovered", "unobservable", "ambiguous"]
+    cats = first + sorted({outcome(r) for r in rows} - set(first))
+    groups = {}
+    for c in summary["configurations"]:
+        key = (c["scene"], c["method"], c["level_label"] if len(summary["levels"]) > 1 else "")
+        groups.setdefault(key, set()).add(c["configuration"])
+    labels, shares, successes = [], [], []
+    for key, confs in groups.items():
+        sel = [r for r in rows if r["conf"]["configuration"] in confs]
+        if not sel:
+            continue
+        k = sum(succeeded(r) for r in sel)
+        lo, hi = wilson(k, len(sel))
+        labels.append("%s  (n=%d)" % (" | ".join(x for x in key if x), len(sel)))
+        shares.append([sum(outcome(r) == c for r in sel) / len(sel) for c in cats])
+        successes.append((k / len(sel), lo, hi))
+    if not labels:
+        return
+    fig, ax = plt.subplots(figsize=(10, max(3.2, 0.42 * len(labels) + 2.4)))
+    y = np.arange(len(labels))[::-1]
+    left = np.zeros(len(labels))
+    for j, c in enumerate(cats):
+        v = np.array([sh[j] for sh in shares])
+        if not v.any():
+            continue
+        ax.barh(y, v, left=left, height=0.7, color=STATUS_COLORS.get(c, COLORS[j % len(COLORS)]), edgecolor="white",
+                lw=0.5, label=OUTCOME_LABELS.get(c, "failed: " + c.replace("_", " ")))
+        left += v
+    for yi, (p, lo, hi) in zip(y, successes):
+        ax.errorbar([p], [yi], xerr=[[p - lo], [hi - p]], fmt="|", color="black", capsize=4, lw=1.2)
+        ax.text(1.01, yi, "%.0f %% [%.0f, %.0f]" % (100 * p, 100 * lo, 100 * hi), va="center", fontsize=8)
+    ax.set_yticks(y)
+    ax.set_yticklabels(labels, fontsize=8.5)
+    ax.set_xlim(0, 1)
+    ax.set_xticks(np.linspace(0, 1, 6))
+    ax.set_xticklabels(["%d%%" % (100 * v) for v in np.linspace(0, 1, 6)])
+    ax.set_xlabel("share of trials (black: success rate, Wilson 95 % interval)")
+    ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.12 - 0.9 / len(labels)), ncol=3, frameon=False)
+    ax.set_title("Outcomes per method, pooled over the sweeps: suite %s" % summary["suite"], fontsize=11)
+    ax.grid(axis="x", alpha=0.3)
+    fig.tight_layout()
+    save(fig, os.path.join(out, "methods.png"), pdf)
+
+
 def sweep_text(v):
     return v if isinstance(v, str) else json.dumps(v, separators=(",", ":"))
 
@@ -551,6 +603,7 @@ def main():
     os.makedirs(out, exist_ok=True)
     plot_domain(summary, rows, out, args.pdf)
     plot_outcomes(summary, rows, out, args.pdf)
+    plot_methods(summary, rows, out, args.pdf)
     plot_errors(summary, rows, out, args.pdf)
     plot_sweeps(summary, rows, out, args.pdf)
     if not summary.get("complete", True):
