@@ -98,6 +98,43 @@ ControlCommand velocity_command(const Matrix6d& L_hat, const FeatureVector& erro
   return out;
 }
 
+ControlCommand redundant_velocity_command(const Matrix6d& L_hat, const FeatureVector& error, const RedundantRows& rows,
+                                          const ControlLawParameters& p) {
+  if (rows.mask.none()) return velocity_command(L_hat, error, p);
+  constexpr int kRows = kFeatureCount + kRedundantCount;
+  using Stacked = Eigen::Matrix<double, kRows, 6>;
+  ControlCommand out;
+  // Unselected rows are zero rows: they add nothing to A^T A nor A^T b.
+  Stacked A = Stacked::Zero();
+  Eigen::Matrix<double, kRows, 1> b = Eigen::Matrix<double, kRows, 1>::Zero();
+  for (int k = 0; k < kFeatureCount; ++k)
+    if (p.features[k]) A.row(k) = rows.feature_weights[k] * L_hat.row(k), b[k] = rows.feature_weights[k] * error[k];
+  for (int k = 0; k < kRedundantCount; ++k)
+    if (rows.mask[k])
+      A.row(kFeatureCount + k) = rows.weights[k] * rows.L.row(k), b[kFeatureCount + k] = rows.weights[k] * rows.error[k];
+  if (!A.allFinite() || !b.allFinite()) {
+    out.singular = true;
+    return out;
+  }
+  A.rightCols<3>() *= 1.0 / p.rotation_length;
+  const Matrix6d AtA = A.transpose() * A;
+  const Eigen::SelfAdjointEigenSolver<Matrix6d> eigen(AtA, Eigen::EigenvaluesOnly);
+  const Eigen::Matrix<double, 6, 1> sv = eigen.eigenvalues().cwiseMax(0.0).cwiseSqrt();  // ascending
+  out.max_singular_value = sv[5];
+  out.min_singular_value = sv[0];
+  out.condition_number = sv[0] > 0 ? sv[5] / sv[0] : std::numeric_limits<double>::infinity();
+  if (!(out.min_singular_value >= p.singular_threshold)) {
+    out.singular = true;
+    return out;
+  }
+  Vector6d u = AtA.ldlt().solve(A.transpose() * b);
+  u.tail<3>() *= 1.0 / p.rotation_length;  // back from the scaled rotation columns
+  const Vector6d v = -p.gain * u;
+  out.velocity = limit_twist(v, p.max_translation_speed, p.max_rotation_speed);
+  out.limited = out.velocity != v;
+  return out;
+}
+
 Vector6d limit_twist(const Vector6d& v, double max_translation_speed, double max_rotation_speed) {
   const double translation = v.head<3>().norm(), rotation = v.tail<3>().norm();
   double scale = 1;

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "servo/features.h"
+#include "servo/interaction.h"
 #include "servo/se3.h"
 
 namespace usvs::servo {
@@ -53,6 +54,24 @@ Vector6d limit_twist(const Vector6d& v, double max_translation_speed, double max
 // v_c = -lambda L_hat^+ e on the rows of `features`; `error` = feature_error(s, s*).
 ControlCommand velocity_command(const Matrix6d& L_hat, const FeatureVector& error,
                                 const ControlLawParameters& parameters);
+
+// Redundant rows under the six features (servo.redundant_features): their L, their error and
+// which drive, and the weights that make every row's unit comparable in the least squares (W:
+// lengths over sqrt(a*), invariants over max(|s*|, 1); the square law does not depend on them).
+struct RedundantRows {
+  RedundantInteraction L = RedundantInteraction::Zero();
+  RedundantVector error = RedundantVector::Zero();
+  RedundantMask mask;
+  FeatureVector feature_weights = FeatureVector::Ones();
+  RedundantVector weights = RedundantVector::Ones();
+};
+
+// v_c = -lambda A^+ W e for the stacked rows A = W [L_s; L_r] (6 + k by 6): the least-squares
+// inverse of the redundant law (Chaumette & Hutchinson 2006, "Visual servo control I", eq. 4 with
+// more features than degrees of freedom), (A^T A)^-1 A^T with the rotation columns scaled as in
+// the singular values (reported for A). Without rows (mask empty) it is velocity_command.
+ControlCommand redundant_velocity_command(const Matrix6d& L_hat, const FeatureVector& error, const RedundantRows& rows,
+                                          const ControlLawParameters& parameters);
 
 // Singular values (descending) of the rows of `mask` of L with rotation columns scaled.
 // The paper's minimum-norm solution of L v = e over the selected rows, v = L^T (L L^T)^-1 e

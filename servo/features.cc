@@ -19,6 +19,26 @@ double orientation_difference(double a, double b) {
 // quantities of the same dimension, so the thresholds are scale-free.
 constexpr double kInvariantEpsilon = 1e-12;
 
+// The central moments mu20 .. mu03 of raw moments m (kMomentNames order) and the centre.
+template <class T>
+struct CentralMoments {
+  T xg, yg, mu20, mu11, mu02, mu30, mu21, mu12, mu03;
+};
+template <class T>
+CentralMoments<T> central_moments(const std::array<T, kMomentCount>& m) {
+  CentralMoments<T> c;
+  c.xg = m[1] / m[0];
+  c.yg = m[2] / m[0];
+  c.mu20 = m[3] - c.xg * m[1];
+  c.mu11 = m[4] - c.xg * m[2];
+  c.mu02 = m[5] - c.yg * m[2];
+  c.mu30 = m[6] - 3.0 * c.xg * m[3] + 2.0 * c.xg * c.xg * m[1];
+  c.mu21 = m[7] - 2.0 * c.xg * m[4] - c.yg * m[3] + 2.0 * c.xg * c.xg * m[2];
+  c.mu12 = m[8] - 2.0 * c.yg * m[4] - c.xg * m[5] + 2.0 * c.yg * c.yg * m[1];
+  c.mu03 = m[9] - 3.0 * c.yg * m[5] + 2.0 * c.yg * c.yg * m[2];
+  return c;
+}
+
 template <class T>
 struct FeatureTerms {
   T xg, yg, alpha, sqrt_a, phi1, phi2;
@@ -33,15 +53,11 @@ FeatureTerms<T> feature_terms(const std::array<T, kMomentCount>& m, ShapeInvaria
   using std::sqrt;
   const T& m00 = m[0];
   FeatureTerms<T> f;
-  f.xg = m[1] / m00;
-  f.yg = m[2] / m00;
-  const T mu20 = m[3] - f.xg * m[1];
-  const T mu11 = m[4] - f.xg * m[2];
-  const T mu02 = m[5] - f.yg * m[2];
-  const T mu30 = m[6] - 3.0 * f.xg * m[3] + 2.0 * f.xg * f.xg * m[1];
-  const T mu21 = m[7] - 2.0 * f.xg * m[4] - f.yg * m[3] + 2.0 * f.xg * f.xg * m[2];
-  const T mu12 = m[8] - 2.0 * f.yg * m[4] - f.xg * m[5] + 2.0 * f.yg * f.yg * m[1];
-  const T mu03 = m[9] - 3.0 * f.yg * m[5] + 2.0 * f.yg * f.yg * m[2];
+  const CentralMoments<T> c = central_moments(m);
+  f.xg = c.xg;
+  f.yg = c.yg;
+  const T &mu20 = c.mu20, &mu11 = c.mu11, &mu02 = c.mu02;
+  const T &mu30 = c.mu30, &mu21 = c.mu21, &mu12 = c.mu12, &mu03 = c.mu03;
   f.alpha = 0.5 * atan2(2.0 * mu11, mu20 - mu02);
   f.sqrt_a = sqrt(m00);
   const T I1 = mu11 * mu11 - mu20 * mu02;
@@ -61,7 +77,56 @@ FeatureTerms<T> feature_terms(const std::array<T, kMomentCount>& m, ShapeInvaria
   return f;
 }
 
+// The redundant invariants of features.h, for double and AutoDiff scalars.
+template <class T>
+std::array<T, kRedundantCount> redundant_terms(const std::array<T, kMomentCount>& m) {
+  using std::pow;
+  const CentralMoments<T> c = central_moments(m);
+  const T size = c.mu20 + c.mu02;
+  const T u = c.mu30 + c.mu12, w = c.mu21 + c.mu03;
+  const T p = c.mu30 - 3.0 * c.mu12, q = 3.0 * c.mu21 - c.mu03;
+  return {(u * u + w * w) / pow(size, 2.5),
+          ((c.mu20 - c.mu02) * (u * u - w * w) + 4.0 * c.mu11 * u * w) / pow(size, 3.5),
+          (p * u * (u * u - 3.0 * w * w) + q * w * (3.0 * u * u - w * w)) / pow(size, 5.0)};
+}
+
 }  // namespace
+
+RedundantFeatures compute_redundant_features(const Moments& moments) {
+  using Derivative = Eigen::Matrix<double, kMomentCount, 1>;
+  using Dual = Eigen::AutoDiffScalar<Derivative>;
+  RedundantFeatures out;
+  if (!(moments.m[0] > 0) || !moments.m.allFinite()) return out;
+  std::array<Dual, kMomentCount> m;
+  for (int k = 0; k < kMomentCount; ++k) m[k] = Dual(moments.m[k], kMomentCount, k);
+  const std::array<Dual, kRedundantCount> r = redundant_terms(m);
+  for (int k = 0; k < kRedundantCount; ++k) {
+    out.s[k] = r[k].value();
+    out.ds_dm.row(k) = r[k].derivatives().transpose();
+  }
+  out.defined = out.s.allFinite() && out.ds_dm.allFinite();
+  return out;
+}
+
+bool parse_redundant_mask(const std::string& text, RedundantMask& mask, std::string& bad_name) {
+  mask.reset();
+  std::stringstream in(text);
+  std::string name;
+  while (std::getline(in, name, ',')) {
+    bool found = false;
+    for (int k = 0; k < kRedundantCount; ++k)
+      if (name == kRedundantNames[k]) mask.set(k), found = true;
+    if (!found) return bad_name = name, false;
+  }
+  return true;
+}
+
+std::string format_redundant_mask(const RedundantMask& mask) {
+  std::string out;
+  for (int k = 0; k < kRedundantCount; ++k)
+    if (mask[k]) out += (out.empty() ? "" : ",") + std::string(kRedundantNames[k]);
+  return out;
+}
 
 bool parse_feature_mask(const std::string& text, FeatureMask& mask, std::string& bad_name) {
   mask.reset();

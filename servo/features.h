@@ -16,6 +16,16 @@
 //   phi2 = I3 / (mu20 + mu02)^(5/2)             a third-order invariant normalised by the size
 // where l1, l2 are the eigenvalues of the second-moment matrix. The paper's pair stays the
 // default of every scene.
+//
+// Redundant invariants (servo.redundant_features, beyond the paper): three more third-order
+// invariants to in-plane motion and scale, the remaining independent ones of Hu's set (Hu 1962,
+// "Visual pattern recognition by moment invariants", phi4-phi6; with c = mu20 + mu02,
+// u = mu30 + mu12, w = mu21 + mu03, p = mu30 - 3 mu12, q = 3 mu21 - mu03):
+//   phi3 = (u^2 + w^2) / c^(5/2)                                     Hu's phi4 (I4), bounded
+//   phi4 = ((mu20 - mu02)(u^2 - w^2) + 4 mu11 u w) / c^(7/2)           Hu's phi6
+//   phi5 = (p u (u^2 - 3 w^2) + q w (3 u^2 - w^2)) / c^5               Hu's phi5
+// Stacked under the six features they make L a 6 + k by 6 matrix, and the law its least-squares
+// inverse (control_law.h): another pose with the same six features rarely has the same nine.
 #pragma once
 
 #include <Eigen/Core>
@@ -63,6 +73,21 @@ struct Features {
   // The first undefined feature of `mask` and its reason, as "phi2: ...", or "" if all defined.
   std::string undefined_explanation(const FeatureMask& mask) const;
 };
+
+// The redundant invariants and their Jacobian with respect to the raw moments (same dual numbers).
+constexpr int kRedundantCount = 3;
+constexpr std::array<const char*, kRedundantCount> kRedundantNames = {"phi3", "phi4", "phi5"};
+using RedundantVector = Eigen::Matrix<double, kRedundantCount, 1>;
+using RedundantMask = std::bitset<kRedundantCount>;
+struct RedundantFeatures {
+  RedundantVector s = RedundantVector::Zero();
+  Eigen::Matrix<double, kRedundantCount, kMomentCount> ds_dm = Eigen::Matrix<double, kRedundantCount, kMomentCount>::Zero();
+  bool defined = false;  // false for an empty section (c = mu20 + mu02 > 0 otherwise)
+};
+RedundantFeatures compute_redundant_features(const Moments& moments);
+// Parses "phi3,phi4,phi5" (any subset) or "" (none); false on an unknown name (set in bad_name).
+bool parse_redundant_mask(const std::string& text, RedundantMask& mask, std::string& bad_name);
+std::string format_redundant_mask(const RedundantMask& mask);
 
 enum class ShapeInvariants { paper, bounded };
 bool parse_shape_invariants(const std::string& text, ShapeInvariants& out);

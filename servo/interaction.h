@@ -17,6 +17,8 @@
 namespace usvs::servo {
 
 using MomentInteraction = Eigen::Matrix<double, kMomentCount, 6>;
+// Rows of L for the redundant invariants (features.h), (d phi/dm) L_m like the six features'.
+using RedundantInteraction = Eigen::Matrix<double, kRedundantCount, 6>;
 
 // Rows L_mij for the ten moments m00 .. m03, in kMomentNames order.
 MomentInteraction moment_interaction(const SectionIntegrals& integrals);

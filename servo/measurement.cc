@@ -2,11 +2,15 @@
 
 namespace usvs::servo {
 
-SectionMeasurement measure_section(const Section& section, ShapeInvariants invariants) {
+SectionMeasurement measure_section(const Section& section, ShapeInvariants invariants, bool redundant) {
   SectionMeasurement out;
   out.integrals = integrate_section(section);
   out.features = compute_features(out.integrals.moments, invariants);
   out.L = feature_interaction(out.features, out.integrals);
+  if (redundant) {
+    out.redundant = compute_redundant_features(out.integrals.moments);
+    if (out.redundant.defined) out.L_redundant = out.redundant.ds_dm * moment_interaction(out.integrals);
+  }
   return out;
 }
 

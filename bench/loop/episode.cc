@@ -11,6 +11,7 @@
 #include "servo/measurement.h"
 #include "servo/motion/motion_compensation.h"
 #include "servo/normal_estimator.h"
+#include <cstdlib>
 #include "servo/observability.h"
 #include "servo/polar_contour.h"
 #include "sim/imaging/contour_noise.h"
@@ -46,6 +47,8 @@ struct Observation {
   SnakeReport snake;  // sensing.source bmode
 };
 
+constexpr double kRedundantWeightFloor = 1e-3;
+
 class Episode {
  public:
   Episode(const SceneModel& model, const EpisodeOptions& options)
@@ -79,6 +82,7 @@ class Episode {
   double servo_period() const { return 1.0 / config_.servo_rate_hz; }
   bool polar() const { return config_.contour == ContourSensing::polar; }
   bool model_free() const { return config_.normals == NormalSource::estimated; }
+  bool redundant() const { return config_.redundant.any(); }
 
   void fail(EpisodeStatus status, std::string reason) {
     result_.status = status;
@@ -135,7 +139,7 @@ class Episode {
     } else if (polar()) {
       measure_polar(out, normals);
     } else {
-      out.measurement = servo::measure_section(out.section.contours, config_.shape_invariants);
+      out.measurement = servo::measure_section(out.section.contours, config_.shape_invariants, redundant());
     }
     if (!out.failure) check_measurement(out, normals);
     result_.time_sensing_s += seconds_since(t0);
@@ -169,14 +173,14 @@ class Episode {
       return;
     }
     if (normals != Normals::estimated) {
-      out.measurement = servo::measure_section(servo::section_of(out.polar.polygon()), config_.shape_invariants);
+      out.measurement = servo::measure_section(servo::section_of(out.polar.polygon()), config_.shape_invariants, redundant());
       remember_ray_origin(out.measurement);
       return;
     }
     const Eigen::Isometry3d X_BS = odometry();
     estimator_.update(out.polar, X_BS);
     const std::vector<Eigen::Vector3d> estimated = estimator_.normals(out.polar, X_BS);
-    out.measurement = servo::measure_section(servo::section_of(out.polar.polygon(&estimated)), config_.shape_invariants);
+    out.measurement = servo::measure_section(servo::section_of(out.polar.polygon(&estimated)), config_.shape_invariants, redundant());
     remember_ray_origin(out.measurement);
     // Only traced episodes report it: ~360 angles and two selections per image, a few per cent
     // of an untraced batch trial that never writes it.
@@ -226,6 +230,7 @@ class Episode {
       if (k == 0) {
         target_components_ = static_cast<int>(target.section.contours.size());
         L_desired_ = target.measurement.L;
+        L_redundant_desired_ = target.measurement.L_redundant;
         true_section = target.section;
         // The model-free servo knows no normal at the target yet: it keeps the target's contour
         // and pose, and evaluates its estimated curves there every image (estimated_desired_L).
@@ -233,6 +238,7 @@ class Episode {
         X_B_target_ = odometry();
       }
       mean.add(target.measurement.features.s);
+      s_redundant_desired_ += target.measurement.redundant.s / config_.desired_average_frames;
     }
     s_desired_ = mean.mean();
     result_.s_desired = s_desired_;
@@ -320,9 +326,30 @@ class Episode {
   // start) with the normals of the current curve estimates at it. The move-away's first images
   // are near the target, so the curves are best known there; re-evaluated every image, it
   // follows the estimator as it refines.
-  servo::Matrix6d estimated_desired_L() const {
+  servo::SectionMeasurement estimated_desired_measurement() const {
     const std::vector<Eigen::Vector3d> normals = estimator_.normals(target_polar_, X_B_target_);
-    return servo::measure_section(servo::section_of(target_polar_.polygon(&normals)), config_.shape_invariants).L;
+    return servo::measure_section(servo::section_of(target_polar_.polygon(&normals)), config_.shape_invariants, redundant());
+  }
+
+  // The redundant invariants' rows for the least-squares law: their L chosen as the six's (current,
+  // desired or mean; no low-pass), their error to s_r*, and weights that make each a relative
+  // error, 1 / max(|s_r*|, kRedundantWeightFloor). The six keep normalized_error's weights. With
+  // the six's weight (1 / max(|s*|, 1)) the invariants, of order 1e-3..1e-1, barely enter the least
+  // squares and change nothing; as relative errors they remove most ambiguous convergences
+  // (README, "Anatomy nobody tuned"). The floor keeps an invariant near zero from dominating.
+  servo::RedundantRows redundant_rows(const servo::SectionMeasurement& m) const {
+    servo::RedundantRows rows;
+    rows.mask = config_.redundant;
+    if (!m.redundant.defined) rows.mask.reset();
+    rows.L = config_.interaction == servo::InteractionChoice::current ? m.L_redundant
+             : config_.interaction == servo::InteractionChoice::desired
+                 ? L_redundant_desired_
+                 : servo::RedundantInteraction(0.5 * (m.L_redundant + L_redundant_desired_));
+    rows.error = m.redundant.s - s_redundant_desired_;
+    rows.feature_weights = normalized_error(servo::FeatureVector::Ones());
+    for (int k = 0; k < servo::kRedundantCount; ++k)
+      rows.weights[k] = 1.0 / std::max(std::abs(s_redundant_desired_[k]), kRedundantWeightFloor);
+    return rows;
   }
 
   // Feature errors made comparable: lengths (xg, yg, sqrt a) over the target's sqrt(a*), alpha in
@@ -376,7 +403,11 @@ class Episode {
       const double error_norm = error.norm();
       if (initial_error < 0) initial_error = error_norm;
       result_.final_feature_error = error_norm;
-      if (model_free() && config_.interaction != servo::InteractionChoice::current) L_desired_ = estimated_desired_L();
+      if (model_free() && config_.interaction != servo::InteractionChoice::current) {
+        const servo::SectionMeasurement at_target = estimated_desired_measurement();
+        L_desired_ = at_target.L;
+        L_redundant_desired_ = at_target.L_redundant;
+      }
       const servo::Matrix6d L_now = servo::choose_interaction(config_.interaction, seen.measurement.L, L_desired_);
       L_filtered = k == 0 ? L_now : L_filtered + (L_now - L_filtered) / (1.0 + config_.interaction_filter_frames);
       const servo::Matrix6d& L_hat = L_filtered;
@@ -394,7 +425,9 @@ class Episode {
         X_before = X_now, s_before = s_now, L_before = L_hat;
         driven += servo::masked(compensator->predict(t + dt * (0.5 + config_.latency_frames)), mask) / config_.law.gain;
       }
-      const servo::ControlCommand command = servo::velocity_command(L_hat, driven, config_.law);
+      const servo::ControlCommand command =
+          redundant() ? servo::redundant_velocity_command(L_hat, driven, redundant_rows(seen.measurement), config_.law)
+                      : servo::velocity_command(L_hat, driven, config_.law);
       result_.condition_number_final = command.condition_number;
       result_.time_servo_s += seconds_since(t0);
       record("servo", k, seen, error, command.velocity, &command);
@@ -531,6 +564,8 @@ class Episode {
   int target_components_ = 0;
   servo::FeatureVector s_desired_ = servo::FeatureVector::Zero();
   servo::Matrix6d L_desired_ = servo::Matrix6d::Zero();
+  servo::RedundantVector s_redundant_desired_ = servo::RedundantVector::Zero();  // servo.redundant_features
+  servo::RedundantInteraction L_redundant_desired_ = servo::RedundantInteraction::Zero();
   servo::PolarContour target_polar_;  // model-free: the target's contour and odometry pose
   Eigen::Isometry3d X_B_target_ = Eigen::Isometry3d::Identity();
   EpisodeMotion motion_;

@@ -143,6 +143,11 @@ SceneConfig scene_from_json(const nlohmann::json& root, const std::string& sourc
   if (max_deg_s > 0) c.law.max_rotation_speed = max_deg_s * std::numbers::pi / 180;
   servo::parse_interaction_choice(law.choice("interaction", "current", {"current", "desired", "mean"}), c.interaction);
   servo::parse_shape_invariants(law.choice("shape_invariants", "paper", {"paper", "bounded"}), c.shape_invariants);
+  const std::string redundant = law.text("redundant_features", "");
+  std::string bad_redundant;
+  if (!servo::parse_redundant_mask(redundant, c.redundant, bad_redundant))
+    throw InputError(source, law.field("redundant_features"), "'" + redundant + "'",
+                     "a comma-separated list of phi3, phi4, phi5 (unknown '" + bad_redundant + "')");
   c.normals = law.choice("normals", "mesh", {"mesh", "estimated"}) == "mesh" ? NormalSource::mesh : NormalSource::estimated;
   c.servo_rate_hz = law.number("rate_hz", 25, 1, 1000);
   c.full_slice_period = law.integer("full_slice_period", c.full_slice_period, 1, 1000000);
@@ -304,6 +309,7 @@ nlohmann::json SceneConfig::to_json() const {
                 {"normals", normals == NormalSource::mesh ? "mesh" : "estimated"},
                 {"rate_hz", servo_rate_hz}, {"full_slice_period", full_slice_period},
                 {"latency_frames", latency_frames}, {"interaction_filter_frames", interaction_filter_frames}};
+  if (redundant.any()) j["servo"]["redundant_features"] = servo::format_redundant_mask(redundant);
   if (compensation)
     j["servo"]["compensation"] = {{"mode", "fourier"}, {"period_s", compensation_period_s},
                                   {"harmonics", compensation_harmonics}, {"memory_s", compensation_memory_s}};

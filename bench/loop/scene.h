@@ -70,6 +70,8 @@ struct SceneConfig {
   servo::ControlLawParameters law;  // gain, features, singular threshold
   servo::InteractionChoice interaction = servo::InteractionChoice::current;
   servo::ShapeInvariants shape_invariants = servo::ShapeInvariants::paper;  // phi1, phi2 (features.h)
+  // servo.redundant_features: invariants stacked under the six (features.h), the least-squares law.
+  servo::RedundantMask redundant;
   NormalSource normals = NormalSource::mesh;
   double servo_rate_hz = 25;     // images per second
   int full_slice_period = 25;    // a full (AABB-seeded) slice every N frames; tracked in between

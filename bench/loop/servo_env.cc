@@ -33,6 +33,9 @@ ServoEnv::ServoEnv(const SceneModel& model, const ServoEnvOptions& options)
   if (model.config.motion.moving())
     throw InputError(model.config.source, "object.motion", motion_model_name(model.config.motion.model),
                      "a still object (no object.motion): usvs.Env does not move the object; use run_episode");
+  if (model.config.redundant.any())
+    throw InputError(model.config.source, "servo.redundant_features", servo::format_redundant_mask(model.config.redundant),
+                     "none: usvs.Env observes the six features; use run_episode");
 }
 
 Eigen::Isometry3d ServoEnv::probe_pose() const { return X_OW_ * arm_.probe_pose_world(); }

@@ -45,6 +45,40 @@ TEST(ControlLaw, FewerFeaturesUseTheMinimumNormPseudoInverse) {
   EXPECT_LT((P * cmd.velocity - cmd.velocity).norm(), 1e-12);
 }
 
+TEST(ControlLaw, RedundantRowsGiveTheWeightedLeastSquaresSolution) {
+  const Matrix6d L = random_matrix(3);
+  std::mt19937 rng(4);
+  std::normal_distribution<double> n(0, 1);
+  RedundantRows rows;
+  for (int r = 0; r < kRedundantCount; ++r)
+    for (int c = 0; c < 6; ++c) rows.L(r, c) = n(rng);
+  rows.mask.set();
+  rows.feature_weights << 50, 50, 1, 50, 1, 2;
+  rows.weights << 10, 300, 1;
+  ControlLawParameters p;
+  p.gain = 0.7;
+  // Consistent errors (all rows the image of one twist): the exact twist, whatever the weights.
+  Vector6d v0;
+  v0 << 0.001, -0.002, 0.0005, 0.01, -0.03, 0.02;
+  const FeatureVector e = L * v0;
+  rows.error = rows.L * v0;
+  const ControlCommand exact = redundant_velocity_command(L, e, rows, p);
+  ASSERT_FALSE(exact.singular);
+  EXPECT_LT((exact.velocity + 0.7 * v0).norm(), 1e-12 * v0.norm());
+  // Inconsistent errors: the normal equations of the weighted rows, (A^T A) v = -lambda A^T b.
+  rows.error << 0.01, -0.003, 0.02;
+  const ControlCommand ls = redundant_velocity_command(L, e, rows, p);
+  Eigen::Matrix<double, 9, 6> A;
+  Eigen::Matrix<double, 9, 1> b;
+  A << rows.feature_weights.asDiagonal() * L, rows.weights.asDiagonal() * rows.L;
+  b << rows.feature_weights.cwiseProduct(e), rows.weights.cwiseProduct(rows.error);
+  const Vector6d v = -0.7 * A.colPivHouseholderQr().solve(b);
+  EXPECT_LT((ls.velocity - v).norm(), 1e-9 * v.norm());
+  // No redundant row selected: the paper's square law, bit for bit.
+  rows.mask.reset();
+  EXPECT_EQ(redundant_velocity_command(L, e, rows, p).velocity, velocity_command(L, e, p).velocity);
+}
+
 TEST(ControlLaw, SingularMatrixGivesZeroVelocity) {
   Matrix6d L = random_matrix(3);
   L.row(5) = 2 * L.row(4);

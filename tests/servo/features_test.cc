@@ -224,5 +224,47 @@ TEST(Features, BoundedInvariantsHaveClosedFormsAndNoPole) {
   EXPECT_FALSE(parse_shape_invariants("log", parsed));
 }
 
+TEST(RedundantFeatures, InvariantToInPlaneMotionAndScaleWithAnExactMomentJacobian) {
+  const auto base = blob(0.004, 0.055);
+  const RedundantFeatures r0 = compute_redundant_features(compute_moments({polygon(base)}));
+  ASSERT_TRUE(r0.defined);
+  for (int k = 0; k < kRedundantCount; ++k) EXPECT_GT(std::abs(r0.s[k]), 1e-12) << kRedundantNames[k];  // not vacuous
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> angle(-3, 3), shift(-0.02, 0.02), scale(0.5, 2);
+  for (int trial = 0; trial < 8; ++trial) {
+    const double k_scale = scale(rng);
+    std::vector<Eigen::Vector2d> p = moved(base, angle(rng), Eigen::Vector2d(shift(rng), shift(rng)));
+    for (auto& q : p) q *= k_scale;
+    const RedundantFeatures r = compute_redundant_features(compute_moments({polygon(p)}));
+    for (int k = 0; k < kRedundantCount; ++k)
+      EXPECT_NEAR(r.s[k], r0.s[k], 1e-8 * std::abs(r0.s[k])) << kRedundantNames[k] << " trial " << trial;
+  }
+  // ds/dm against central differences, relative to each row's largest term.
+  const Moments m = compute_moments({polygon(base)});
+  for (int k = 0; k < kMomentCount; ++k) {
+    const double h = 1e-6 * std::abs(m.m[k]) + 1e-30;
+    Moments plus = m, minus = m;
+    plus.m[k] += h;
+    minus.m[k] -= h;
+    const RedundantVector fd = (compute_redundant_features(plus).s - compute_redundant_features(minus).s) / (2 * h);
+    for (int r = 0; r < kRedundantCount; ++r) {
+      const double row_scale = r0.ds_dm.row(r).cwiseAbs().cwiseProduct(m.m.cwiseAbs().transpose()).maxCoeff() / std::abs(m.m[k]);
+      EXPECT_NEAR(r0.ds_dm(r, k), fd[r], 1e-4 * row_scale) << kRedundantNames[r] << " / " << kMomentNames[k];
+    }
+  }
+  EXPECT_FALSE(compute_redundant_features(Moments{}).defined);
+}
+
+TEST(RedundantFeatures, MaskParsing) {
+  RedundantMask mask;
+  std::string bad;
+  EXPECT_TRUE(parse_redundant_mask("", mask, bad));
+  EXPECT_TRUE(mask.none());
+  EXPECT_TRUE(parse_redundant_mask("phi5,phi3", mask, bad));
+  EXPECT_EQ(format_redundant_mask(mask), "phi3,phi5");
+  EXPECT_FALSE(parse_redundant_mask("phi3,phi6", mask, bad));
+  EXPECT_EQ(bad, "phi6");
+}
+
 }  // namespace
 }  // namespace usvs::servo

@@ -10,6 +10,7 @@
 #include "bench/loop/episode_log.h"
 #include "bench/loop/scene.h"
 #include "sim/mesh/mesh_io.h"
+#include "sim/core/input_error.h"
 #include "sim/mesh/mesh_shapes.h"
 
 namespace usvs::bench {
@@ -120,6 +121,27 @@ TEST(Episode, AnatomyScenesServoOnARandomOrganAtADrawnTarget) {
   EXPECT_EQ(mf.outcome, Outcome::recovered) << mf.reason;
   EXPECT_LT(mf.position_error_mm, 0.1);
   EXPECT_EQ(mf.interaction_rank_at_target, 6);
+}
+
+TEST(Episode, RedundantInvariantsLeaveAPoseWithTheTargetsSixFeatures) {
+  // A trial of suite anatomy-study (organ 14, 3 mm / 5 deg start): with the six features the law
+  // converges in the image at another pose; the three redundant invariants under them, by the
+  // least-squares law, tell that pose apart and recover the target.
+  auto episode = [](const std::string& redundant) {
+    const SceneConfig config = load_scene(
+        "anatomy", {"arm.mode=kinematic", "object.organ.seed=14", "servo.redundant_features=" + redundant,
+                    "start.offset=[0.00045342373427566501, 0.0013874508710751887, -0.0026209515442961193, "
+                    "0.06329644163067831, 0.0063509203796626966, -0.05973827735960445]"});
+    return run_episode(SceneModel(config), {.seed = 15896808418960037914ull});
+  };
+  const EpisodeResult six = episode(""), nine = episode("phi3,phi4,phi5");
+  ASSERT_TRUE(six.converged) << six.reason;
+  EXPECT_EQ(six.outcome, Outcome::ambiguous);
+  EXPECT_GT(six.position_error_mm, 0.5);
+  ASSERT_TRUE(nine.converged) << nine.reason;
+  EXPECT_EQ(nine.outcome, Outcome::recovered);
+  EXPECT_LT(nine.position_error_mm, 0.01);
+  EXPECT_THROW(load_scene("anatomy", {"servo.redundant_features=phi3,phi9"}), InputError);
 }
 
 TEST(Episode, AFailureAtTheTargetIsNeverARecoveredPose) {

@@ -169,5 +169,17 @@ TEST(ServoEnv, RefusesAMovingObject) {
   }
 }
 
+TEST(ServoEnv, RefusesRedundantFeaturesItDoesNotObserve) {
+  const SceneModel model(load_scene("anatomy", {"arm.mode=kinematic"}));
+  ASSERT_TRUE(model.config.redundant.any());
+  try {
+    ServoEnv env(model);
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "servo.redundant_features");
+  }
+  EXPECT_NO_THROW(ServoEnv(SceneModel(load_scene("anatomy", {"arm.mode=kinematic", "servo.redundant_features="}))));
+}
+
 }  // namespace
 }  // namespace usvs::bench

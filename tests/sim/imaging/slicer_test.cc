@@ -201,6 +201,25 @@ TEST_P(InteractionMatrix, AnalyticMatchesFiniteDifferences) {
     // In-plane invariance: sqrt a, phi1, phi2 have zero (vx, vy, wz) columns.
     for (int r : {servo::kSqrtA, servo::kPhi1, servo::kPhi2})
       for (int c : {0, 1, 5}) EXPECT_NEAR(m.L(r, c), 0, 1e-9 * m.L.row(r).norm());
+    // The redundant invariants' rows (servo.redundant_features) by the same differences.
+    if (invariants == servo::ShapeInvariants::bounded) {
+      const servo::SectionMeasurement mr = servo::measure_section(s.contours, invariants, true);
+      ASSERT_TRUE(mr.redundant.defined);
+      EXPECT_EQ(mr.L, m.L);
+      servo::RedundantInteraction fd_r;
+      for (int k = 0; k < 6; ++k) {
+        const Vector6d e = Vector6d::Unit(k);
+        const auto plus = servo::compute_redundant_features(servo::compute_moments(slicer.slice(X * servo::twist_exp(e, h)).contours));
+        const auto minus = servo::compute_redundant_features(servo::compute_moments(slicer.slice(X * servo::twist_exp(e, -h)).contours));
+        fd_r.col(k) = (plus.s - minus.s) / (2 * h);
+      }
+      for (int r = 0; r < servo::kRedundantCount; ++r) {
+        const double rel = (mr.L_redundant.row(r) - fd_r.row(r)).norm() / mr.L_redundant.row(r).norm();
+        EXPECT_LT(rel, 1e-4) << servo::kRedundantNames[r] << " at trial " << trial << "\nL  " << mr.L_redundant.row(r)
+                             << "\nFD " << fd_r.row(r);
+        for (int c : {0, 1, 5}) EXPECT_NEAR(mr.L_redundant(r, c), 0, 1e-9 * mr.L_redundant.row(r).norm());
+      }
+    }
     ++checked;
   }
   EXPECT_GE(checked, 8);
