@@ -4,6 +4,7 @@
 #include <bit>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <map>
 #include <random>
 #include <string>
@@ -26,13 +27,18 @@ constexpr std::uint32_t kNoiseMask = (1u << kNoiseBits) - 1;
 double nepers_per_metre(double db_cm_mhz, double f0_hz) { return db_cm_mhz * (f0_hz * 1e-6) * 100.0 / 8.685889638; }
 
 // One lattice point's table index: a multiply-xorshift mix of the three coordinates and the
-// seed, so the field has no period inside any probe's reach (2^32 lattice cells per axis).
-inline std::uint32_t lattice_index(std::int32_t i, std::int32_t j, std::int32_t k, std::uint32_t seed) {
-  std::uint32_t h = seed ^ (static_cast<std::uint32_t>(i) * 0x8da6b343u);
-  h = (h ^ (h >> 15)) * 0x2c1b3c6du;
-  h ^= static_cast<std::uint32_t>(j) * 0xd8163841u;
-  h = (h ^ (h >> 12)) * 0x297a2d39u;
-  h ^= static_cast<std::uint32_t>(k) * 0xcb1ab31fu;
+// seed, so the field has no period inside any probe's reach (2^32 lattice cells per axis). The
+// mix takes i, then j, then k, so the eight corners of a cell share their i and (i, j) stages.
+inline std::uint32_t hash_i(std::int32_t i, std::uint32_t seed) {
+  const std::uint32_t h = seed ^ (static_cast<std::uint32_t>(i) * 0x8da6b343u);
+  return (h ^ (h >> 15)) * 0x2c1b3c6du;
+}
+inline std::uint32_t hash_ij(std::uint32_t hi, std::int32_t j) {
+  const std::uint32_t h = hi ^ (static_cast<std::uint32_t>(j) * 0xd8163841u);
+  return (h ^ (h >> 12)) * 0x297a2d39u;
+}
+inline std::uint32_t hash_ijk(std::uint32_t hij, std::int32_t k) {
+  std::uint32_t h = hij ^ (static_cast<std::uint32_t>(k) * 0xcb1ab31fu);
   h = (h ^ (h >> 15)) * 0x846ca68bu;
   return (h ^ (h >> 16)) & kTableMask;
 }
@@ -202,19 +208,32 @@ BmodeSimulator::BmodeSimulator(const BmodeParameters& parameters, const ProbeGeo
                         (row_scale_[r] * lateral_[lateral_of_row_[r]].sum * axial_.taps[axial_.radius]);
 }
 
-void BmodeSimulator::field(const Eigen::Vector3f& p, float& re, float& im) const {
+void BmodeSimulator::corners(std::int32_t i, std::int32_t j, std::int32_t k, Cell& cell) const {
+  const std::uint32_t h[2] = {hash_i(i, seed_), hash_i(i + 1, seed_)};
+  for (int dk = 0; dk < 2; ++dk)
+    for (int dj = 0; dj < 2; ++dj)
+      for (int di = 0; di < 2; ++di) {
+        const std::uint32_t index = hash_ijk(hash_ij(h[di], j + dj), k + dk);
+        cell.re[4 * dk + 2 * dj + di] = table_re_[index];
+        cell.im[4 * dk + 2 * dj + di] = table_im_[index];
+      }
+  cell.i = i, cell.j = j, cell.k = k;
+}
+
+inline void BmodeSimulator::field(const Eigen::Vector3f& p, Cell& cell, float& re, float& im) const {
   const float fx = std::floor(p.x()), fy = std::floor(p.y()), fz = std::floor(p.z());
   const auto i = static_cast<std::int32_t>(fx), j = static_cast<std::int32_t>(fy), k = static_cast<std::int32_t>(fz);
+  // Neighbouring pixels of a row mostly fall in the same cell (0.3 mm pixels, 0.5 mm lattice).
+  if (i != cell.i || j != cell.j || k != cell.k) corners(i, j, k, cell);
   const float u = p.x() - fx, v = p.y() - fy, w = p.z() - fz;
   float r = 0, q = 0;
   for (int dk = 0; dk < 2; ++dk) {
     const float wk = dk ? w : 1 - w;
     for (int dj = 0; dj < 2; ++dj) {
       const float wjk = wk * (dj ? v : 1 - v);
-      const std::uint32_t a = lattice_index(i, j + dj, k + dk, seed_);
-      const std::uint32_t b = lattice_index(i + 1, j + dj, k + dk, seed_);
-      r += wjk * ((1 - u) * table_re_[a] + u * table_re_[b]);
-      q += wjk * ((1 - u) * table_im_[a] + u * table_im_[b]);
+      const int a = 4 * dk + 2 * dj;
+      r += wjk * ((1 - u) * cell.re[a] + u * cell.re[a + 1]);
+      q += wjk * ((1 - u) * cell.im[a] + u * cell.im[a + 1]);
     }
   }
   re = r, im = q;
@@ -250,21 +269,41 @@ void BmodeSimulator::render_unnormalised(const std::vector<servo::Section>& cuts
   const Eigen::Matrix3f R = X_OS.linear().cast<float>();
   const float inv_s = static_cast<float>(1 / p_.scatterer_spacing);
   const Eigen::Vector3f step = R.col(0) * static_cast<float>(h) * inv_s;
+  std::vector<int> span_begin(rows), span_end(rows);
+  // Rows holding any echo (tissue or boundary): the PSF of the others is zero and is skipped.
+  std::vector<std::uint8_t> live(rows, 0);
   for (size_t c = 0; c < cuts.size(); ++c) {
     const auto& lab = labels[c].pixels;
+    // Each row's span of echogenic labels (labels are 0 or 1; in an anechoic medium, the object's chord).
+    for (int r = 0; r < rows; ++r) {
+      const std::uint8_t* lrow = &lab(r, 0);
+      span_begin[r] = 0, span_end[r] = cols;
+      if (echo[0] != 0) continue;
+      const void* first = std::memchr(lrow, 1, cols);
+      if (!first) {
+        span_end[r] = 0;
+        continue;
+      }
+      span_begin[r] = static_cast<int>(static_cast<const std::uint8_t*>(first) - lrow);
+      span_end[r] = static_cast<int>(static_cast<const std::uint8_t*>(memrchr(lrow, 1, cols)) - lrow) + 1;
+    }
     for (size_t s = 0; s < sample_z_[c].size(); ++s) {
       const float weight = sample_weight_[c][s];
       for (int r = 0; r < rows; ++r) {
+        const std::uint8_t* lrow = &lab(r, 0);
+        const int begin = span_begin[r], end = span_end[r];
+        if (begin >= end) continue;
+        live[r] = 1;
         const Eigen::Vector3d p_S(x0 + 0.5 * h, (r + 0.5) * h, sample_z_[c][s]);
         const Eigen::Vector3f start = (X_OS * p_S).cast<float>() * inv_s;
-        const std::uint8_t* lrow = &lab(r, 0);
         float* rr = &re(r, 0);
         float* ri = &im(r, 0);
-        for (int col = 0; col < cols; ++col) {
+        Cell cell;
+        for (int col = begin; col < end; ++col) {
           const float e = echo[lrow[col]];
           if (e == 0) continue;
           float fr, fi;
-          field(start + static_cast<float>(col) * step, fr, fi);
+          field(start + static_cast<float>(col) * step, cell, fr, fi);
           rr[col] += weight * e * fr;
           ri[col] += weight * e * fi;
         }
@@ -298,6 +337,7 @@ void BmodeSimulator::render_unnormalised(const std::vector<servo::Section>& cuts
             const int row = static_cast<int>(std::floor(q.y() / h));
             if (row < 0 || row >= rows || col < 0 || col >= cols) continue;
             re(row, col) += static_cast<float>(amplitude) * boundary_gain_[row];
+            live[row] = 1;
           }
         }
       }
@@ -336,6 +376,7 @@ void BmodeSimulator::render_unnormalised(const std::vector<servo::Section>& cuts
   // The PSF: lateral (per-row kernel) then axial, 1-D convolutions with zero padding.
   Plane lre = Plane::Zero(rows, cols), lim = Plane::Zero(rows, cols);
   for (int r = 0; r < rows; ++r) {
+    if (!live[r]) continue;
     const Kernel& k = lateral_[lateral_of_row_[r]];
     const float* sr = &re(r, 0);
     const float* si = &im(r, 0);
@@ -355,7 +396,7 @@ void BmodeSimulator::render_unnormalised(const std::vector<servo::Section>& cuts
     float* di = &aim(r, 0);
     for (int t = -axial_.radius; t <= axial_.radius; ++t) {
       const int src = r + t;
-      if (src < 0 || src >= rows) continue;
+      if (src < 0 || src >= rows || !live[src]) continue;
       const float w = axial_.taps[t + axial_.radius];
       const float* sr = &lre(src, 0);
       const float* si = &lim(src, 0);

@@ -112,8 +112,14 @@ class BmodeSimulator {
     float sum = 0;            // sum of the taps (a line's gain)
   };
   static Kernel gaussian_kernel(double fwhm_pixels);
-  // The complex scatterer field (object frame, lattice units) at p.
-  void field(const Eigen::Vector3f& p, float& re, float& im) const;
+  // The lattice values at the eight corners of the cell (i, j, k), corner 4 dk + 2 dj + di.
+  struct Cell {
+    std::int32_t i = INT32_MIN, j = INT32_MIN, k = INT32_MIN;
+    float re[8], im[8];
+  };
+  void corners(std::int32_t i, std::int32_t j, std::int32_t k, Cell& cell) const;
+  // The complex scatterer field (object frame, lattice units) at p; `cell` caches the last cell's corners.
+  void field(const Eigen::Vector3f& p, Cell& cell, float& re, float& im) const;
   void render_unnormalised(const std::vector<servo::Section>& cuts, const Eigen::Isometry3d& X_OS,
                            std::uint64_t frame, bool with_noise, BmodeFrame& out) const;
 
