@@ -16,7 +16,7 @@ namespace {
 struct Grid {
   int states = 0;
   std::vector<int> base;
-  std::vector<float> cost, contrast;
+  std::vector<float> cost, contrast, step, inside;
 };
 
 // One open chain of the ring's dynamic programme from ray `start` round to start - 1: the states
@@ -52,6 +52,10 @@ std::vector<int> solve_chain(const Grid& g, int n, int start, double smoothness,
   return state;
 }
 
+// Intensity below which a box counts as the medium's darkness (x the unit speckle intensity):
+// keeps the relative contrast of two dark boxes near 0.
+constexpr float kFloor = 0.01f;
+
 double polar_area(const std::vector<double>& r, double angle_step) {
   double a = 0;
   const size_t n = r.size();
@@ -81,15 +85,29 @@ SnakeResult fit_polar_snake(const GrayImage& image, const PolarRays& rays, const
   const double step = s.radial_step;
   const int win = std::max(1, static_cast<int>(std::lround(s.window / step)));
   const int band = std::max(1, static_cast<int>(std::lround(s.search_band / step)));
-  // Grey level -> linear amplitude, inverting the display's log compression (in the log domain the
-  // edge's tail outside would pull the steepest step outward by ~1.5 PSF sigma).
-  std::array<float, 256> amplitude;
-  for (int g = 0; g < 256; ++g)
-    amplitude[g] = static_cast<float>(std::pow(10.0, (g / 255.0 * s.dynamic_range_db - s.dynamic_range_db + s.max_db) / 20));
+  // Grey level -> echo intensity (squared amplitude, unit speckle intensity), inverting the
+  // display's log compression, clipped at `intensity_clip`. Intensity, because the mean intensity
+  // of speckle behind a symmetric PSF is the tissue map blurred by |PSF|^2: half the tissue's at
+  // the boundary, so a symmetric detector is unbiased there (amplitude, its square root, rises
+  // steepest outside it). The clip keeps a specular line (~10x the speckle) from pulling the
+  // edge onto its outer flank, and speckle peaks from dominating the boxes.
+  std::array<float, 256> intensity;
+  for (int g = 0; g < 256; ++g) {
+    const double amplitude = std::pow(10.0, (g / 255.0 * s.dynamic_range_db - s.dynamic_range_db + s.max_db) / 20);
+    intensity[g] = static_cast<float>(std::min(amplitude * amplitude, s.intensity_clip));
+  }
   const float sign = s.brighter_inside ? 1.f : -1.f;
+  // The region score of a sample: +1 for tissue, -1 for the medium, linear over region_width_db
+  // about region_threshold_db (a dark speckle spot inside scores low only over its own length).
+  std::array<float, 256> tissue;
+  for (int g = 0; g < 256; ++g) {
+    const double db = g / 255.0 * s.dynamic_range_db - s.dynamic_range_db + s.max_db;
+    tissue[g] = sign * static_cast<float>(std::clamp((db - s.region_threshold_db) / (0.5 * s.region_width_db), -1.0, 1.0));
+  }
   const double x_lo = image.x0, x_hi = image.x0 + image.cols() * image.pixel_size;
   const double y_lo = image.y0, y_hi = image.y0 + image.rows() * image.pixel_size;
 
+  const int refine = std::max(0, static_cast<int>(std::lround(s.refine_band / step)));
   SnakeResult out;
   std::vector<double> around = initial_radius;
   std::vector<int> chosen(n);
@@ -110,26 +128,36 @@ SnakeResult fit_polar_snake(const GrayImage& image, const PolarRays& rays, const
     const int J = g.states;
     g.cost.assign(static_cast<size_t>(n) * J, 0.f);
     g.contrast.assign(static_cast<size_t>(n) * J, 0.f);
+    g.step.assign(static_cast<size_t>(n) * J, 0.f);
+    g.inside.assign(static_cast<size_t>(n) * J, 0.f);
     // Ray profiles at half-integer radii (m + 1/2) step, m from base - win, and their prefix sums.
-    std::vector<float> prefix(J + 2 * win + 1);
+    std::vector<float> prefix(J + 2 * win + 1), region(J + 2 * win + 1);
     std::vector<float> ray_max(n, 0.f);
     for (int k = 0; k < n; ++k) {
       const Eigen::Vector2d& u = rays.direction(k);
       const int m0 = g.base[k] - win;
-      prefix[0] = 0;
+      prefix[0] = 0, region[0] = 0;
       for (int i = 0; i < J + 2 * win; ++i) {
         const Eigen::Vector2d p = centre + (m0 + i + 0.5) * step * u;
-        const float grey = image.sample(p.x(), p.y());
-        prefix[i + 1] = prefix[i] + amplitude[static_cast<int>(grey + 0.5f)];
+        const int grey = static_cast<int>(image.sample(p.x(), p.y()) + 0.5f);
+        prefix[i + 1] = prefix[i] + intensity[grey];
+        region[i + 1] = region[i] + tissue[grey];
       }
       for (int j = 0; j < J; ++j) {
         // Boundary at radius (base + j) step: the box just inside against the box just outside.
         const float inside = prefix[j + win] - prefix[j], outside = prefix[j + 2 * win] - prefix[j + win];
         const Eigen::Vector2d p = centre + (g.base[k] + j) * step * u;
         const bool in_image = p.x() > x_lo && p.x() < x_hi && p.y() > y_lo && p.y() < y_hi;
-        const float c = in_image ? sign * (inside - outside) / win : 0.f;
+        // The DP's contrast is relative, (in - out) / (in + out): the same for an edge darkened by
+        // attenuation as for a bright one, and near 1 only where the outside is the medium's
+        // darkness, never at a dark patch of speckle inside. The step contrast locates the edge.
+        const float c = in_image ? sign * (inside - outside) / (inside + outside + kFloor * win) : 0.f;
         g.contrast[static_cast<size_t>(k) * J + j] = c;
+        g.step[static_cast<size_t>(k) * J + j] = in_image ? sign * (inside - outside) / win : 0.f;
+        g.inside[static_cast<size_t>(k) * J + j] = inside / win;
         ray_max[k] = std::max(ray_max[k], c);
+        // Region energy: minus the tissue score of the band inside the candidate radius.
+        g.cost[static_cast<size_t>(k) * J + j] = -(region[win + j] - region[win]);
       }
     }
     std::vector<float> sorted = ray_max;
@@ -139,14 +167,16 @@ SnakeResult fit_polar_snake(const GrayImage& image, const PolarRays& rays, const
       out.status = SnakeStatus::lost;
       break;
     }
-    for (size_t i = 0; i < g.cost.size(); ++i) g.cost[i] = -g.contrast[i] / static_cast<float>(reference);
     // The ring: two open chains whose seams lie half a ring apart, each used where it is far from its seam.
     const std::vector<int> a = solve_chain(g, n, 0, s.smoothness, s.max_jump_steps);
     const std::vector<int> b = solve_chain(g, n, n / 2, s.smoothness, s.max_jump_steps);
+    // Re-centred while an edge lies within the refinement's reach of the band's ends (a blurred
+    // edge just outside the band pulls its optimum a few steps in from the end).
     bool at_edge = false;
+    const int margin = std::max(1, refine);
     for (int k = 0; k < n; ++k) {
       chosen[k] = (k >= n / 4 && k < 3 * n / 4) ? a[k] : b[k];
-      at_edge |= !first && (chosen[k] == 0 || chosen[k] == J - 1);
+      at_edge |= !first && (chosen[k] < margin || chosen[k] > J - 1 - margin);
     }
     around.resize(n);
     for (int k = 0; k < n; ++k) around[k] = (g.base[k] + chosen[k]) * step;
@@ -170,6 +200,49 @@ SnakeResult fit_polar_snake(const GrayImage& image, const PolarRays& rays, const
     energy += s.smoothness * d * d;
   }
   out.energy = energy;
+  // Each ray's edge refined to the step contrast's maximum within +-refine_band of the DP's choice
+  // (the relative contrast peaks where the outside is darkest, a PSF width outside the boundary),
+  // to a fraction of a step by a parabola through the maximum and its neighbours.
+  for (int k = 0; k < n; ++k) {
+    const float* c = &g.step[static_cast<size_t>(k) * J];
+    int best = chosen[k];
+    for (int j = std::max(0, chosen[k] - refine); j <= std::min(J - 1, chosen[k] + refine); ++j)
+      if (c[j] > c[best]) best = j;
+    double offset = 0;
+    if (best > 0 && best < J - 1) {
+      const double curvature = c[best - 1] - 2.0 * c[best] + c[best + 1];
+      if (curvature < 0) offset = std::clamp(0.5 * (c[best - 1] - c[best + 1]) / curvature, -0.5, 0.5);
+    }
+    double edge = best + offset;
+    // A specular line (the boundary's own echo, centred on it) near the step's edge is where the
+    // boundary is: the step detector puts the edge on the line's outer flank.
+    if (s.line_ratio > 0 && s.brighter_inside) {
+      const int reach = std::max(1, static_cast<int>(std::lround(s.line_reach / step)));
+      std::vector<float> raw(2 * reach + 3);
+      for (int i = 0; i < static_cast<int>(raw.size()); ++i) {
+        const Eigen::Vector2d p = centre + (g.base[k] + best - reach - 1 + i) * step * rays.direction(k);
+        const double a = std::pow(10.0, (image.sample(p.x(), p.y()) / 255.0 * s.dynamic_range_db - s.dynamic_range_db + s.max_db) / 20);
+        raw[i] = static_cast<float>(a * a);
+      }
+      int peak = -1;
+      float peak_value = 0;
+      std::vector<float> smooth(raw.size(), 0.f);
+      for (int i = 1; i + 1 < static_cast<int>(raw.size()); ++i) {
+        smooth[i] = 0.25f * raw[i - 1] + 0.5f * raw[i] + 0.25f * raw[i + 1];
+      }
+      for (int i = 2; i + 2 < static_cast<int>(raw.size()); ++i)
+        if (smooth[i] > peak_value) peak_value = smooth[i], peak = i;
+      const float level = g.inside[static_cast<size_t>(k) * J + std::clamp(best, 0, J - 1)];
+      if (peak >= 0 && peak_value > s.line_ratio * std::max(level, 1e-3f) && peak_value >= smooth[peak - 1] &&
+          peak_value >= smooth[peak + 1]) {
+        const double curvature = smooth[peak - 1] - 2.0 * smooth[peak] + smooth[peak + 1];
+        const double frac = curvature < 0 ? std::clamp(0.5 * (smooth[peak - 1] - smooth[peak + 1]) / curvature, -0.5, 0.5) : 0;
+        edge = best - reach - 1 + peak + frac;
+      }
+    }
+    around[k] = (g.base[k] + edge) * step;
+  }
+  out.radius = around;
   out.area = polar_area(around, rays.step());
   for (int k = 0; k < n; ++k) {
     PolarSample& sample = out.contour.samples[k];

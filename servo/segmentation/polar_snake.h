@@ -37,6 +37,12 @@ struct PolarSnakeSettings {
   double max_area_change = 0.25;   // relative to the initial contour: leak or collapse
   int max_iterations = 4;          // band re-centrings
   bool brighter_inside = true;     // echogenic object in an anechoic medium (the phantom)
+  double region_threshold_db = -15;  // tissue / medium threshold of the region energy [dB re unit speckle]
+  double region_width_db = 20;     // the region score ramps from -1 to +1 over this [dB]
+  double intensity_clip = 4.0;     // echo intensity ceiling (x the unit speckle intensity)
+  double refine_band = 6e-4;       // m: each ray's edge refined within this of the ring's choice
+  double line_ratio = 3.0;         // a specular line: a peak this many times the inside's intensity ...
+  double line_reach = 6e-4;        // m: ... within this of the step's edge
   // The image's log compression (sim/imaging/bmode.h): grey g is 10^((g/255 DR - DR + max)/20).
   double dynamic_range_db = 50, max_db = 25;
 };

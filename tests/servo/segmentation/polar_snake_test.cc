@@ -8,9 +8,10 @@
 namespace usvs::servo {
 namespace {
 
-// An ellipse of semi-axes (a, b) centred at c, echogenic (unit amplitude, blurred by a Gaussian
-// edge of width sigma, with multiplicative Rayleigh speckle of the given strength) in an
-// anechoic medium, log-compressed as the snake's settings say: a clean, high-SNR B-mode stand-in.
+// An ellipse of semi-axes (a, b) centred at c, echogenic (unit intensity blurred by a Gaussian
+// edge of width sigma, as speckle's mean intensity is the tissue map blurred by the PSF; with
+// multiplicative Rayleigh speckle of the given strength on its amplitude) in an anechoic
+// medium, log-compressed as the snake's settings say: a clean, high-SNR B-mode stand-in.
 struct Ellipse {
   double a, b;
   Eigen::Vector2d c;
@@ -34,7 +35,7 @@ GrayImage draw(const Ellipse& e, double sigma, double speckle, unsigned seed, co
       const Eigen::Vector2d d = p - e.c;
       const double rho = d.norm();
       const double signed_distance = rho - (rho > 0 ? e.radius(d / rho) : 0);  // radial, > 0 outside
-      double amp = 0.5 * std::erfc(signed_distance / (std::sqrt(2.0) * sigma));
+      double amp = std::sqrt(0.5 * std::erfc(signed_distance / (std::sqrt(2.0) * sigma)));
       // Rayleigh factor of unit RMS, blended with 1 by `speckle`.
       amp *= (1 - speckle) + speckle * std::sqrt(-std::log(uniform(rng)));
       const double level = amp > 0 ? 255 * (20 * std::log10(amp) - (s.max_db - s.dynamic_range_db)) / s.dynamic_range_db : 0;
