@@ -91,9 +91,10 @@ SnakeResult fit_polar_snake(const GrayImage& image, const PolarRays& rays, const
   // the boundary, so a symmetric detector is unbiased there (amplitude, its square root, rises
   // steepest outside it). The clip keeps a specular line (~10x the speckle) from pulling the
   // edge onto its outer flank, and speckle peaks from dominating the boxes.
-  std::array<float, 256> intensity;
+  std::array<float, 256> intensity, raw_intensity;
   for (int g = 0; g < 256; ++g) {
     const double amplitude = std::pow(10.0, (g / 255.0 * s.dynamic_range_db - s.dynamic_range_db + s.max_db) / 20);
+    raw_intensity[g] = static_cast<float>(amplitude * amplitude);
     intensity[g] = static_cast<float>(std::min(amplitude * amplitude, s.intensity_clip));
   }
   const float sign = s.brighter_inside ? 1.f : -1.f;
@@ -203,8 +204,24 @@ SnakeResult fit_polar_snake(const GrayImage& image, const PolarRays& rays, const
   // Each ray's edge refined to the step contrast's maximum within +-refine_band of the DP's choice
   // (the relative contrast peaks where the outside is darkest, a PSF width outside the boundary),
   // to a fraction of a step by a parabola through the maximum and its neighbours.
+  // The step contrast is first averaged over the rays within +-tangential_width of the ray at the
+  // same radius (a 2-D box across the boundary: one ray's boxes hold about one lateral speckle
+  // grain, too few to place a blurred edge within a pixel).
+  std::vector<float> averaged(J);
+  const std::vector<double> ring = around;  // the DP's radii, for the boundary's direction
   for (int k = 0; k < n; ++k) {
-    const float* c = &g.step[static_cast<size_t>(k) * J];
+    const double arc = std::max(step, (g.base[k] + chosen[k]) * step * rays.step());
+    const int half = std::min(n / 8, static_cast<int>(std::lround(s.tangential_width / arc)));
+    std::fill(averaged.begin(), averaged.end(), 0.f);
+    std::vector<int> count(J, 0);
+    for (int d = -half; d <= half; ++d) {
+      const int q = ((k + d) % n + n) % n;
+      const int shift = g.base[k] - g.base[q];
+      const float* cq = &g.step[static_cast<size_t>(q) * J];
+      for (int j = std::max(0, -shift); j < std::min(J, J - shift); ++j) averaged[j] += cq[j + shift], ++count[j];
+    }
+    for (int j = 0; j < J; ++j) averaged[j] = count[j] ? averaged[j] / count[j] : 0.f;
+    const float* c = averaged.data();
     int best = chosen[k];
     for (int j = std::max(0, chosen[k] - refine); j <= std::min(J - 1, chosen[k] + refine); ++j)
       if (c[j] > c[best]) best = j;
@@ -215,29 +232,40 @@ SnakeResult fit_polar_snake(const GrayImage& image, const PolarRays& rays, const
     }
     double edge = best + offset;
     // A specular line (the boundary's own echo, centred on it) near the step's edge is where the
-    // boundary is: the step detector puts the edge on the line's outer flank.
-    if (s.line_ratio > 0 && s.brighter_inside) {
+    // boundary is: the step detector puts the edge on the line's outer flank. Looked for only where
+    // the boundary faces the beam (+y) within acos(line_min_cos), as specular echoes do.
+    const Eigen::Vector2d& u = rays.direction(k);
+    const double dr = (ring[(k + 1) % n] - ring[(k + n - 1) % n]) / (2 * rays.step());
+    const Eigen::Vector2d tangent = dr * u + ring[k] * Eigen::Vector2d(-u.y(), u.x());
+    const bool facing = std::abs(tangent.x()) >= s.line_min_cos * tangent.norm();
+    if (s.line_ratio > 0 && s.brighter_inside && facing) {
       const int reach = std::max(1, static_cast<int>(std::lround(s.line_reach / step)));
-      std::vector<float> raw(2 * reach + 3);
+      std::vector<float> raw(2 * reach + 5);
+      // Averaged across the ray over +-tangential_width (5 lines): the line runs along the
+      // boundary, a speckle peak does not.
+      const Eigen::Vector2d across = s.tangential_width / 2 * Eigen::Vector2d(-u.y(), u.x());
       for (int i = 0; i < static_cast<int>(raw.size()); ++i) {
-        const Eigen::Vector2d p = centre + (g.base[k] + best - reach - 1 + i) * step * rays.direction(k);
-        const double a = std::pow(10.0, (image.sample(p.x(), p.y()) / 255.0 * s.dynamic_range_db - s.dynamic_range_db + s.max_db) / 20);
-        raw[i] = static_cast<float>(a * a);
+        const Eigen::Vector2d p = centre + (g.base[k] + best - reach - 2 + i) * step * u;
+        raw[i] = 0;
+        for (int t = -2; t <= 2; ++t) {
+          const Eigen::Vector2d q = p + static_cast<double>(t) * across;
+          raw[i] += 0.2f * raw_intensity[static_cast<int>(image.sample(q.x(), q.y()) + 0.5f)];
+        }
       }
       int peak = -1;
       float peak_value = 0;
       std::vector<float> smooth(raw.size(), 0.f);
-      for (int i = 1; i + 1 < static_cast<int>(raw.size()); ++i) {
+      for (int i = 1; i + 1 < static_cast<int>(raw.size()); ++i)
         smooth[i] = 0.25f * raw[i - 1] + 0.5f * raw[i] + 0.25f * raw[i + 1];
-      }
-      for (int i = 2; i + 2 < static_cast<int>(raw.size()); ++i)
+      for (int i = 3; i + 3 < static_cast<int>(raw.size()); ++i)
         if (smooth[i] > peak_value) peak_value = smooth[i], peak = i;
-      const float level = g.inside[static_cast<size_t>(k) * J + std::clamp(best, 0, J - 1)];
+      // Against the tissue a box further in (the box just inside the edge holds the line itself).
+      const float level = g.inside[static_cast<size_t>(k) * J + std::clamp(best - win, 0, J - 1)];
       if (peak >= 0 && peak_value > s.line_ratio * std::max(level, 1e-3f) && peak_value >= smooth[peak - 1] &&
           peak_value >= smooth[peak + 1]) {
         const double curvature = smooth[peak - 1] - 2.0 * smooth[peak] + smooth[peak + 1];
         const double frac = curvature < 0 ? std::clamp(0.5 * (smooth[peak - 1] - smooth[peak + 1]) / curvature, -0.5, 0.5) : 0;
-        edge = best - reach - 1 + peak + frac;
+        edge = best - reach - 2 + peak + frac;
       }
     }
     around[k] = (g.base[k] + edge) * step;

@@ -2,17 +2,23 @@
 // ref. [20]): the contour is one radius per polar angle around a centre, r_k on ray
 // gamma_k = 2 pi k / N (servo::PolarRays), and minimises
 //   E = sum_k D_k(r_k) + smoothness * sum_k ((r_k - r_{k-1}) / radial_step)^2
-// with D_k the image energy along ray k: minus the step contrast between the mean linear
-// amplitude over `window` inside and over `window` outside r (a difference-of-boxes derivative
-// of the ray profile; the 8-bit image is first expanded back to amplitude through its known log
-// compression, where a blurred echogenic edge is symmetric about the boundary). The minimum over
-// the radii within +-search_band of the initial contour is global along the ring, by dynamic
-// programming (two open chains with their seams half a ring apart), repeated while the optimum
-// touches the band's edge. Initialised from the previous frame's contour; the first frame from
-// a seed point, searching [min_radius, max_radius].
-// Failures are reported, not used: rays whose contrast is below edge_threshold of the median are
-// lost (invalid samples); too many lost rays, an area grown (leak) or shrunk (collapse) by more
-// than max_area_change against the initial contour, are statuses.
+// with D_k a region energy along ray k: minus the summed tissue score of the band inside r (each
+// sample scores +1 as tissue, -1 as the medium, ramping over region_width_db about
+// region_threshold_db of the grey level's dB), so the ring balloons through speckle and stops at
+// the medium's darkness. The minimum over the radii within +-search_band of the initial contour
+// is global along the ring, by dynamic programming (two open chains with their seams half a ring
+// apart), repeated while the optimum comes near the band's ends. Each ray's edge is then located
+// to a fraction of a step: at the maximum, within +-refine_band, of the step contrast (inside box
+// minus outside box, `window` each) of the echo intensity (the 8-bit image expanded back through
+// its known log compression; speckle's mean intensity is the tissue blurred by |PSF|^2, half the
+// tissue's on the boundary) averaged over the rays within +-tangential_width; where the boundary
+// faces the beam, at the peak of its specular line if one stands out near that edge (the step
+// detector would sit on the line's outer flank). Initialised from the previous frame's contour;
+// the first frame from a seed point, searching [min_radius, max_radius].
+// Failures are reported, not used: rays whose relative contrast (in - out) / (in + out) at the
+// ring's radius is below edge_threshold of the median are lost (invalid samples); too many lost
+// rays, an area grown (leak) or shrunk (collapse) by more than max_area_change against the
+// initial contour, are statuses.
 #pragma once
 
 #include <Eigen/Core>
@@ -40,9 +46,11 @@ struct PolarSnakeSettings {
   double region_threshold_db = -15;  // tissue / medium threshold of the region energy [dB re unit speckle]
   double region_width_db = 20;     // the region score ramps from -1 to +1 over this [dB]
   double intensity_clip = 4.0;     // echo intensity ceiling (x the unit speckle intensity)
-  double refine_band = 6e-4;       // m: each ray's edge refined within this of the ring's choice
-  double line_ratio = 3.0;         // a specular line: a peak this many times the inside's intensity ...
-  double line_reach = 6e-4;        // m: ... within this of the step's edge
+  double refine_band = 6e-4;       // m: each ray's edge refined within this of the ring's choice ...
+  double tangential_width = 1.2e-3; // m: ... on the step contrast averaged over the rays this near
+  double line_ratio = 1.2;         // a specular line: a peak this many times the inside's intensity ...
+  double line_reach = 6e-4;        // m: ... within this of the step's edge ...
+  double line_min_cos = 0.7;       // ... where the boundary's normal is this near the beam (|cos|)
   // The image's log compression (sim/imaging/bmode.h): grey g is 10^((g/255 DR - DR + max)/20).
   double dynamic_range_db = 50, max_db = 25;
 };

@@ -4,7 +4,6 @@
 #include <bit>
 #include <chrono>
 #include <cmath>
-#include <cstring>
 #include <map>
 #include <random>
 #include <string>
@@ -21,6 +20,7 @@ constexpr double kFwhmPerSigma = 2.3548200450309493;  // 2 sqrt(2 ln 2)
 constexpr int kTableBits = 13;                        // 8192 complex lattice values: fits L1
 constexpr std::uint32_t kTableMask = (1u << kTableBits) - 1;
 constexpr int kNoiseBits = 16;
+constexpr int kCoverageLines = 4;                     // scanlines per pixel row of the tissue coverage
 constexpr std::uint32_t kNoiseMask = (1u << kNoiseBits) - 1;
 
 // dB/(cm MHz) at f0 -> one-way amplitude attenuation [Np/m].
@@ -50,6 +50,70 @@ inline float fast_log2(float x) {
   const float e = static_cast<float>(static_cast<int>((bits >> 23) & 0xff) - 127);
   const float m = std::bit_cast<float>((bits & 0x007fffffu) | 0x3f800000u);
   return e + (-1.7417939f + (2.8212026f + (-1.4699568f + (0.44717955f - 0.056570851f * m) * m) * m) * m);
+}
+
+using Plane = Eigen::Array<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+// The fraction of each pixel inside `section` (non-zero winding), from `sub` scanlines per pixel
+// row, each covering its pixels by the exact length of its inside intervals: the tissue map's
+// boundary sits where the section's is, not on the pixel centres' staircase (the binary labels'
+// half-pixel steps would move the B-mode edge, and the contour found in it, by up to 0.15 mm as
+// the section slides under the pixel grid). `begin`/`end`: each row's span of covered columns.
+void coverage(const servo::Section& section, int rows, int cols, double h, double x0, int sub, Plane& cover,
+              std::vector<int>& begin, std::vector<int>& end) {
+  cover.setZero(rows, cols);
+  begin.assign(rows, cols), end.assign(rows, 0);
+  struct Crossing {
+    double x;
+    int winding;
+  };
+  const int lines = rows * sub;
+  const double dy = h / sub;
+  std::vector<std::vector<Crossing>> crossings(lines);
+  for (const auto& c : section) {
+    const size_t n = c.points.size();
+    for (size_t k = 0; k < n; ++k) {
+      const Eigen::Vector2d& a = c.points[k];
+      const Eigen::Vector2d& b = c.points[(k + 1) % n];
+      if (a.y() == b.y()) continue;
+      const double y_low = std::min(a.y(), b.y()), y_high = std::max(a.y(), b.y());
+      const int q_begin = std::max(0, static_cast<int>(std::ceil(y_low / dy - 0.5)));
+      const int q_end = std::min(lines, static_cast<int>(std::ceil(y_high / dy - 0.5)));
+      for (int q = q_begin; q < q_end; ++q) {
+        const double t = ((q + 0.5) * dy - a.y()) / (b.y() - a.y());
+        crossings[q].push_back({a.x() + t * (b.x() - a.x()), b.y() > a.y() ? 1 : -1});
+      }
+    }
+  }
+  const float w = 1.f / static_cast<float>(sub);
+  for (int q = 0; q < lines; ++q) {
+    auto& xs = crossings[q];
+    if (xs.size() < 2) continue;
+    std::sort(xs.begin(), xs.end(), [](const Crossing& p, const Crossing& o) { return p.x < o.x; });
+    const int r = q / sub;
+    float* row = &cover(r, 0);
+    int winding = 0;
+    for (size_t k = 0; k + 1 < xs.size(); ++k) {
+      winding += xs[k].winding;
+      if (winding == 0) continue;
+      const double ua = std::clamp((xs[k].x - x0) / h, 0.0, double(cols)), ub = std::clamp((xs[k + 1].x - x0) / h, 0.0, double(cols));
+      if (!(ub > ua)) continue;
+      const int ca = std::min(cols - 1, static_cast<int>(ua)), cb = static_cast<int>(ub);
+      if (ca == cb || cb >= cols) {
+        if (ca == cb) row[ca] += w * static_cast<float>(ub - ua);
+        else {
+          row[ca] += w * static_cast<float>(ca + 1 - ua);
+          for (int c = ca + 1; c < cols; ++c) row[c] += w;
+        }
+      } else {
+        row[ca] += w * static_cast<float>(ca + 1 - ua);
+        for (int c = ca + 1; c < cb; ++c) row[c] += w;
+        row[cb] += w * static_cast<float>(ub - cb);
+      }
+      begin[r] = std::min(begin[r], ca);
+      end[r] = std::max(end[r], std::min(cols, cb + 1));
+    }
+  }
 }
 
 }  // namespace
@@ -254,45 +318,42 @@ void BmodeSimulator::render_unnormalised(const std::vector<servo::Section>& cuts
   const double h = probe_.pixel_size;
   const double x0 = -0.5 * probe_.width;
   const int rows = rows_, cols = cols_;
-  using Plane = Eigen::Array<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
-
   auto t0 = Clock::now();
-  std::vector<servo::BinaryImage> labels;
-  labels.reserve(cuts.size());
-  for (const servo::Section& s : cuts) labels.push_back(rasterize(s, probe_));
+  // Each cut's tissue coverage and its rows' spans of covered pixels (in an anechoic medium, the
+  // object's chord); binary labels of the centre cut for the attenuation.
+  const float echo[2] = {static_cast<float>(p_.medium.echogenicity), static_cast<float>(p_.object.echogenicity)};
+  std::vector<Plane> covers(cuts.size());
+  std::vector<std::vector<int>> span_begin(cuts.size()), span_end(cuts.size());
+  for (size_t c = 0; c < cuts.size(); ++c) {
+    coverage(cuts[c], rows, cols, h, x0, kCoverageLines, covers[c], span_begin[c], span_end[c]);
+    if (echo[0] != 0) span_begin[c].assign(rows, 0), span_end[c].assign(rows, cols);
+  }
+  const servo::BinaryImage centre_labels = rasterize(cuts[cuts.size() / 2], probe_);
   out.time_labels_s = seconds_since(t0);
 
   // Tissue map: echogenicity x beam weight x the scatterer field, summed over the elevations.
   t0 = Clock::now();
   Plane re = Plane::Zero(rows, cols), im = Plane::Zero(rows, cols);
-  const float echo[2] = {static_cast<float>(p_.medium.echogenicity), static_cast<float>(p_.object.echogenicity)};
   const Eigen::Matrix3f R = X_OS.linear().cast<float>();
   const float inv_s = static_cast<float>(1 / p_.scatterer_spacing);
   const Eigen::Vector3f step = R.col(0) * static_cast<float>(h) * inv_s;
-  std::vector<int> span_begin(rows), span_end(rows);
   // Rows holding any echo (tissue or boundary): the PSF of the others is zero and is skipped.
   std::vector<std::uint8_t> live(rows, 0);
+  // Speckle amplitude of a pixel of coverage f: the two tissues' intensities mix linearly.
+  const float e0 = echo[0] * echo[0], e1 = echo[1] * echo[1];
+  Plane amplitude(1, cols);
   for (size_t c = 0; c < cuts.size(); ++c) {
-    const auto& lab = labels[c].pixels;
-    // Each row's span of echogenic labels (labels are 0 or 1; in an anechoic medium, the object's chord).
-    for (int r = 0; r < rows; ++r) {
-      const std::uint8_t* lrow = &lab(r, 0);
-      span_begin[r] = 0, span_end[r] = cols;
-      if (echo[0] != 0) continue;
-      const void* first = std::memchr(lrow, 1, cols);
-      if (!first) {
-        span_end[r] = 0;
-        continue;
-      }
-      span_begin[r] = static_cast<int>(static_cast<const std::uint8_t*>(first) - lrow);
-      span_end[r] = static_cast<int>(static_cast<const std::uint8_t*>(memrchr(lrow, 1, cols)) - lrow) + 1;
-    }
     for (size_t s = 0; s < sample_z_[c].size(); ++s) {
       const float weight = sample_weight_[c][s];
       for (int r = 0; r < rows; ++r) {
-        const std::uint8_t* lrow = &lab(r, 0);
-        const int begin = span_begin[r], end = span_end[r];
+        const int begin = span_begin[c][r], end = span_end[c][r];
         if (begin >= end) continue;
+        const float* frow = &covers[c](r, 0);
+        float* lrow = amplitude.data();
+        for (int col = begin; col < end; ++col) {
+          const float f = frow[col];
+          lrow[col] = f >= 1.f ? echo[1] : f <= 0.f ? echo[0] : std::sqrt(f * e1 + (1 - f) * e0);
+        }
         live[r] = 1;
         const Eigen::Vector3d p_S(x0 + 0.5 * h, (r + 0.5) * h, sample_z_[c][s]);
         const Eigen::Vector3f start = (X_OS * p_S).cast<float>() * inv_s;
@@ -300,7 +361,7 @@ void BmodeSimulator::render_unnormalised(const std::vector<servo::Section>& cuts
         float* ri = &im(r, 0);
         Cell cell;
         for (int col = begin; col < end; ++col) {
-          const float e = echo[lrow[col]];
+          const float e = lrow[col];
           if (e == 0) continue;
           float fr, fi;
           field(start + static_cast<float>(col) * step, cell, fr, fi);
@@ -332,12 +393,20 @@ void BmodeSimulator::render_unnormalised(const std::vector<servo::Section>& cuts
           const int steps = std::max(1, static_cast<int>(std::ceil(length / ds_max)));
           const double amplitude = lobe * cut_weight_[c] * (length / steps) / h;
           for (int i = 0; i < steps; ++i) {
+            // Shared bilinearly between the four nearest pixel centres: the line's centroid is
+            // the boundary's, not its pixel's centre.
             const Eigen::Vector2d q = a + (i + 0.5) / steps * (b - a);
-            const int col = static_cast<int>(std::floor((q.x() - x0) / h));
-            const int row = static_cast<int>(std::floor(q.y() / h));
-            if (row < 0 || row >= rows || col < 0 || col >= cols) continue;
-            re(row, col) += static_cast<float>(amplitude) * boundary_gain_[row];
-            live[row] = 1;
+            const double u = (q.x() - x0) / h - 0.5, v = q.y() / h - 0.5;
+            const int c0 = static_cast<int>(std::floor(u)), r0 = static_cast<int>(std::floor(v));
+            const double fu = u - c0, fv = v - r0;
+            for (int dr = 0; dr < 2; ++dr)
+              for (int dc = 0; dc < 2; ++dc) {
+                const int row = r0 + dr, col = c0 + dc;
+                if (row < 0 || row >= rows || col < 0 || col >= cols) continue;
+                const double share = (dr ? fv : 1 - fv) * (dc ? fu : 1 - fu);
+                re(row, col) += static_cast<float>(amplitude * share) * boundary_gain_[row];
+                live[row] = 1;
+              }
           }
         }
       }
@@ -345,7 +414,7 @@ void BmodeSimulator::render_unnormalised(const std::vector<servo::Section>& cuts
   }
   // Attenuation, shadowing and TGC along each beam (a column), in the centre cut's labels.
   {
-    const auto& lab = labels[labels.size() / 2].pixels;
+    const auto& lab = centre_labels.pixels;
     const double f0 = p_.centre_frequency_hz;
     const float loss[2] = {static_cast<float>(std::exp(-2 * nepers_per_metre(p_.medium.attenuation_db_cm_mhz, f0) * h)),
                            static_cast<float>(std::exp(-2 * nepers_per_metre(p_.object.attenuation_db_cm_mhz, f0) * h))};

@@ -3,13 +3,17 @@
 // normals and elevational cuts the mesh slicer gives. Pure CPU, seeded, deterministic.
 //
 //   tissue map   each of `elevation_cuts` parallel cuts (probe z = z_c across the slice
-//                thickness) is rasterised into labels (object / medium); every pixel of cut c
-//                collects w(z) * echogenicity * f(p_O) over `speckle_samples_per_cut`
+//                thickness) is rasterised into the object's coverage of each pixel (4 scanlines a
+//                row, exact along them: the boundary is not moved to the pixel centres'
+//                staircase); every pixel of cut c collects w(z) * echogenicity * f(p_O) (the
+//                echogenicity of a partly covered pixel mixing the two tissues' intensities) over
+//                `speckle_samples_per_cut`
 //                elevations z in the cut, f a complex Gaussian scatterer field fixed in the
 //                object frame (value noise on a hashed lattice of spacing `scatterer_spacing`,
 //                trilinearly interpolated: a small probe motion moves the speckle coherently, an
 //                out-of-plane one decorrelates it over the elevational beam);
-//   boundary     each contour segment of each cut is a specular reflector of peak envelope
+//   boundary     each contour segment of each cut is a specular reflector (deposited between the
+//                four nearest pixel centres) of peak envelope
 //                `boundary_echo` * |cos theta|^specular_exponent, theta between the beam (+y) and
 //                the 3-D surface normal (Burger et al. 2013, IEEE TMI 32(3), eq. 5-6);
 //   attenuation  along each beam (image column) exp(-2 alpha f0 y) in the labels it crosses,

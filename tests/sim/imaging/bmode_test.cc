@@ -279,11 +279,10 @@ SnakeOnDisc snake_on_disc(const BmodeParameters& p, std::uint64_t seed) {
   return out;
 }
 
-// DISABLED (issue 14 open): the snake on a B-mode image misses the section by 0.32-0.37 mm on
-// average (2.2 mm at worst, bias +0.06 to +0.13 mm): the box-difference edge detector sits
-// outward on the speckle's skewed amplitude. These two tests state the issue's goal (within a
-// pixel) and are to be enabled when the detector meets it; run them with
-// --gtest_also_run_disabled_tests.
+// DISABLED (issue 14 open): on the clean image the snake's mean error is 0.19 mm and its bias
+// +0.10 mm, but single rays on the disc's lateral sides (lateral PSF FWHM 1.2 mm at this depth)
+// still err by up to 0.7 mm: the test states the issue's goal (every ray within a pixel) and is to
+// be enabled when the detector meets it; run it with --gtest_also_run_disabled_tests.
 TEST(Bmode, DISABLED_SnakeFindsTheSectionOfACleanImageWithinAPixel) {
   // High SNR: no electronic noise, and the speckle averaged over a thick beam of many
   // independent scatterer planes (compounding), so what remains is the PSF's blur of the edge.
@@ -300,7 +299,7 @@ TEST(Bmode, DISABLED_SnakeFindsTheSectionOfACleanImageWithinAPixel) {
   EXPECT_NEAR(r.result.area, kPi * 0.012 * 0.012, 0.02 * kPi * 0.012 * 0.012);
 }
 
-TEST(Bmode, DISABLED_SnakeOnTheDefaultPhantomImageIsUnbiased) {
+TEST(Bmode, SnakeOnTheDefaultPhantomImageIsUnbiased) {
   // Full speckle: single rays err by a few pixels, but the contour is within a pixel on average
   // and unbiased, so moments (sums over the contour) see a fraction of a pixel.
   const SnakeOnDisc r = snake_on_disc(BmodeParameters{}, 21);
