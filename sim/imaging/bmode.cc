@@ -64,12 +64,14 @@ void coverage(const servo::Section& section, int rows, int cols, double h, doubl
   cover.setZero(rows, cols);
   begin.assign(rows, cols), end.assign(rows, 0);
   struct Crossing {
-    double x;
+    int line;
     int winding;
+    double x;
   };
   const int lines = rows * sub;
   const double dy = h / sub;
-  std::vector<std::vector<Crossing>> crossings(lines);
+  // One flat list sorted by scanline then x (a few crossings per scanline, no list per scanline).
+  std::vector<Crossing> crossings;
   for (const auto& c : section) {
     const size_t n = c.points.size();
     for (size_t k = 0; k < n; ++k) {
@@ -81,22 +83,26 @@ void coverage(const servo::Section& section, int rows, int cols, double h, doubl
       const int q_end = std::min(lines, static_cast<int>(std::ceil(y_high / dy - 0.5)));
       for (int q = q_begin; q < q_end; ++q) {
         const double t = ((q + 0.5) * dy - a.y()) / (b.y() - a.y());
-        crossings[q].push_back({a.x() + t * (b.x() - a.x()), b.y() > a.y() ? 1 : -1});
+        crossings.push_back({q, b.y() > a.y() ? 1 : -1, a.x() + t * (b.x() - a.x())});
       }
     }
   }
+  std::sort(crossings.begin(), crossings.end(),
+            [](const Crossing& p, const Crossing& o) { return p.line != o.line ? p.line < o.line : p.x < o.x; });
   const float w = 1.f / static_cast<float>(sub);
-  for (int q = 0; q < lines; ++q) {
-    auto& xs = crossings[q];
-    if (xs.size() < 2) continue;
-    std::sort(xs.begin(), xs.end(), [](const Crossing& p, const Crossing& o) { return p.x < o.x; });
-    const int r = q / sub;
+  int winding = 0;
+  for (size_t k = 0; k + 1 < crossings.size(); ++k) {
+    winding += crossings[k].winding;
+    if (crossings[k + 1].line != crossings[k].line) {
+      winding = 0;
+      continue;
+    }
+    if (winding == 0) continue;
+    const int r = crossings[k].line / sub;
     float* row = &cover(r, 0);
-    int winding = 0;
-    for (size_t k = 0; k + 1 < xs.size(); ++k) {
-      winding += xs[k].winding;
-      if (winding == 0) continue;
-      const double ua = std::clamp((xs[k].x - x0) / h, 0.0, double(cols)), ub = std::clamp((xs[k + 1].x - x0) / h, 0.0, double(cols));
+    {
+      const double ua = std::clamp((crossings[k].x - x0) / h, 0.0, double(cols)),
+                   ub = std::clamp((crossings[k + 1].x - x0) / h, 0.0, double(cols));
       if (!(ub > ua)) continue;
       const int ca = std::min(cols - 1, static_cast<int>(ua)), cb = static_cast<int>(ub);
       if (ca == cb || cb >= cols) {

@@ -279,7 +279,7 @@ SnakeOnDisc snake_on_disc(const BmodeParameters& p, std::uint64_t seed) {
   return out;
 }
 
-// DISABLED (issue 14 open): on the clean image the snake's mean error is 0.19 mm and its bias
+// DISABLED (issue 14 open): on the clean image the snake's mean error is 0.20 mm and its bias
 // +0.10 mm, but single rays on the disc's lateral sides (lateral PSF FWHM 1.2 mm at this depth)
 // still err by up to 0.7 mm: the test states the issue's goal (every ray within a pixel) and is to
 // be enabled when the detector meets it; run it with --gtest_also_run_disabled_tests.
