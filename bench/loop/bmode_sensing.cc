@@ -52,6 +52,14 @@ void read_bmode_sensing(const JsonFields& sensing, SensingSource& source, BmodeS
     n.max_area_change = f.number("max_area_change", n.max_area_change, 0, 10, true);
     n.max_iterations = f.integer("max_iterations", n.max_iterations, 1, 100);
     n.brighter_inside = f.boolean("brighter_inside", n.brighter_inside);
+    n.region_threshold_db = f.number("region_threshold_db", n.region_threshold_db, -60, 40);
+    n.region_width_db = f.number("region_width_db", n.region_width_db, 0.1, 60);
+    n.intensity_clip = f.number("intensity_clip", n.intensity_clip, 0.01, 1e4);
+    n.refine_band = f.number("refine_band", n.refine_band, 0, 0.01);
+    n.tangential_width = f.number("tangential_width", n.tangential_width, 0, 0.01);
+    n.line_ratio = f.number("line_ratio", n.line_ratio, 0, 100);
+    n.line_reach = f.number("line_reach", n.line_reach, 0, 0.01);
+    n.line_min_cos = f.number("line_min_cos", n.line_min_cos, 0, 1);
     f.finish();
   }
   // The snake reads the image through the display's compression.
@@ -78,7 +86,11 @@ nlohmann::json bmode_sensing_json(SensingSource source, const BmodeSensingSettin
                      {"smoothness", n.smoothness}, {"max_jump_steps", n.max_jump_steps}, {"min_radius", n.min_radius},
                      {"max_radius", n.max_radius}, {"edge_threshold", n.edge_threshold}, {"min_contrast", n.min_contrast},
                      {"max_lost_fraction", n.max_lost_fraction}, {"max_area_change", n.max_area_change},
-                     {"max_iterations", n.max_iterations}, {"brighter_inside", n.brighter_inside}}}};
+                     {"max_iterations", n.max_iterations}, {"brighter_inside", n.brighter_inside},
+                     {"region_threshold_db", n.region_threshold_db}, {"region_width_db", n.region_width_db},
+                     {"intensity_clip", n.intensity_clip}, {"refine_band", n.refine_band},
+                     {"tangential_width", n.tangential_width}, {"line_ratio", n.line_ratio},
+                     {"line_reach", n.line_reach}, {"line_min_cos", n.line_min_cos}}}};
 }
 
 BmodeSensing::BmodeSensing(const BmodeSensingSettings& settings, const sim::ProbeGeometry& probe, std::uint64_t seed)

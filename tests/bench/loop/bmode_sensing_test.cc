@@ -21,11 +21,14 @@ TEST(BmodeSensing, GeometryIsTheDefaultAndFieldsAreRead) {
   EXPECT_TRUE(bmode_sensing_json(source, settings).is_null());
 
   const auto fields = nlohmann::json::parse(R"({"source": "bmode", "bmode": {"slice_thickness": 0.004,
-      "dynamic_range_db": 60}, "snake": {"search_band": 0.002}})");
+      "dynamic_range_db": 60}, "snake": {"search_band": 0.002, "region_threshold_db": -18, "line_min_cos": 0.5}})");
   read_bmode_sensing(JsonFields(fields, "scene.json", "sensing"), source, settings);
   EXPECT_EQ(source, SensingSource::bmode);
   EXPECT_DOUBLE_EQ(settings.image.slice_thickness, 0.004);
   EXPECT_DOUBLE_EQ(settings.snake.search_band, 0.002);
+  EXPECT_DOUBLE_EQ(settings.snake.region_threshold_db, -18);
+  EXPECT_DOUBLE_EQ(settings.snake.line_min_cos, 0.5);
+  EXPECT_DOUBLE_EQ(settings.snake.tangential_width, servo::PolarSnakeSettings{}.tangential_width);
   // The snake reads the image through the display's own compression.
   EXPECT_DOUBLE_EQ(settings.snake.dynamic_range_db, 60);
   EXPECT_EQ(bmode_sensing_json(source, settings)["bmode"]["slice_thickness"], 0.004);
