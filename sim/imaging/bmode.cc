@@ -20,19 +20,25 @@ constexpr double kFwhmPerSigma = 2.3548200450309493;  // 2 sqrt(2 ln 2)
 constexpr int kTableBits = 13;                        // 8192 complex lattice values: fits L1
 constexpr std::uint32_t kTableMask = (1u << kTableBits) - 1;
 constexpr int kNoiseBits = 16;
+constexpr int kCoverageLines = 4;                     // scanlines per pixel row of the tissue coverage
 constexpr std::uint32_t kNoiseMask = (1u << kNoiseBits) - 1;
 
 // dB/(cm MHz) at f0 -> one-way amplitude attenuation [Np/m].
 double nepers_per_metre(double db_cm_mhz, double f0_hz) { return db_cm_mhz * (f0_hz * 1e-6) * 100.0 / 8.685889638; }
 
 // One lattice point's table index: a multiply-xorshift mix of the three coordinates and the
-// seed, so the field has no period inside any probe's reach (2^32 lattice cells per axis).
-inline std::uint32_t lattice_index(std::int32_t i, std::int32_t j, std::int32_t k, std::uint32_t seed) {
-  std::uint32_t h = seed ^ (static_cast<std::uint32_t>(i) * 0x8da6b343u);
-  h = (h ^ (h >> 15)) * 0x2c1b3c6du;
-  h ^= static_cast<std::uint32_t>(j) * 0xd8163841u;
-  h = (h ^ (h >> 12)) * 0x297a2d39u;
-  h ^= static_cast<std::uint32_t>(k) * 0xcb1ab31fu;
+// seed, so the field has no period inside any probe's reach (2^32 lattice cells per axis). The
+// mix takes i, then j, then k, so the eight corners of a cell share their i and (i, j) stages.
+inline std::uint32_t hash_i(std::int32_t i, std::uint32_t seed) {
+  const std::uint32_t h = seed ^ (static_cast<std::uint32_t>(i) * 0x8da6b343u);
+  return (h ^ (h >> 15)) * 0x2c1b3c6du;
+}
+inline std::uint32_t hash_ij(std::uint32_t hi, std::int32_t j) {
+  const std::uint32_t h = hi ^ (static_cast<std::uint32_t>(j) * 0xd8163841u);
+  return (h ^ (h >> 12)) * 0x297a2d39u;
+}
+inline std::uint32_t hash_ijk(std::uint32_t hij, std::int32_t k) {
+  std::uint32_t h = hij ^ (static_cast<std::uint32_t>(k) * 0xcb1ab31fu);
   h = (h ^ (h >> 15)) * 0x846ca68bu;
   return (h ^ (h >> 16)) & kTableMask;
 }
@@ -44,6 +50,76 @@ inline float fast_log2(float x) {
   const float e = static_cast<float>(static_cast<int>((bits >> 23) & 0xff) - 127);
   const float m = std::bit_cast<float>((bits & 0x007fffffu) | 0x3f800000u);
   return e + (-1.7417939f + (2.8212026f + (-1.4699568f + (0.44717955f - 0.056570851f * m) * m) * m) * m);
+}
+
+using Plane = Eigen::Array<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+// The fraction of each pixel inside `section` (non-zero winding), from `sub` scanlines per pixel
+// row, each covering its pixels by the exact length of its inside intervals: the tissue map's
+// boundary sits where the section's is, not on the pixel centres' staircase (the binary labels'
+// half-pixel steps would move the B-mode edge, and the contour found in it, by up to 0.15 mm as
+// the section slides under the pixel grid). `begin`/`end`: each row's span of covered columns.
+void coverage(const servo::Section& section, int rows, int cols, double h, double x0, int sub, Plane& cover,
+              std::vector<int>& begin, std::vector<int>& end) {
+  cover.setZero(rows, cols);
+  begin.assign(rows, cols), end.assign(rows, 0);
+  struct Crossing {
+    int line;
+    int winding;
+    double x;
+  };
+  const int lines = rows * sub;
+  const double dy = h / sub;
+  // One flat list sorted by scanline then x (a few crossings per scanline, no list per scanline).
+  std::vector<Crossing> crossings;
+  for (const auto& c : section) {
+    const size_t n = c.points.size();
+    for (size_t k = 0; k < n; ++k) {
+      const Eigen::Vector2d& a = c.points[k];
+      const Eigen::Vector2d& b = c.points[(k + 1) % n];
+      if (a.y() == b.y()) continue;
+      const double y_low = std::min(a.y(), b.y()), y_high = std::max(a.y(), b.y());
+      const int q_begin = std::max(0, static_cast<int>(std::ceil(y_low / dy - 0.5)));
+      const int q_end = std::min(lines, static_cast<int>(std::ceil(y_high / dy - 0.5)));
+      for (int q = q_begin; q < q_end; ++q) {
+        const double t = ((q + 0.5) * dy - a.y()) / (b.y() - a.y());
+        crossings.push_back({q, b.y() > a.y() ? 1 : -1, a.x() + t * (b.x() - a.x())});
+      }
+    }
+  }
+  std::sort(crossings.begin(), crossings.end(),
+            [](const Crossing& p, const Crossing& o) { return p.line != o.line ? p.line < o.line : p.x < o.x; });
+  const float w = 1.f / static_cast<float>(sub);
+  int winding = 0;
+  for (size_t k = 0; k + 1 < crossings.size(); ++k) {
+    winding += crossings[k].winding;
+    if (crossings[k + 1].line != crossings[k].line) {
+      winding = 0;
+      continue;
+    }
+    if (winding == 0) continue;
+    const int r = crossings[k].line / sub;
+    float* row = &cover(r, 0);
+    {
+      const double ua = std::clamp((crossings[k].x - x0) / h, 0.0, double(cols)),
+                   ub = std::clamp((crossings[k + 1].x - x0) / h, 0.0, double(cols));
+      if (!(ub > ua)) continue;
+      const int ca = std::min(cols - 1, static_cast<int>(ua)), cb = static_cast<int>(ub);
+      if (ca == cb || cb >= cols) {
+        if (ca == cb) row[ca] += w * static_cast<float>(ub - ua);
+        else {
+          row[ca] += w * static_cast<float>(ca + 1 - ua);
+          for (int c = ca + 1; c < cols; ++c) row[c] += w;
+        }
+      } else {
+        row[ca] += w * static_cast<float>(ca + 1 - ua);
+        for (int c = ca + 1; c < cb; ++c) row[c] += w;
+        row[cb] += w * static_cast<float>(ub - cb);
+      }
+      begin[r] = std::min(begin[r], ca);
+      end[r] = std::max(end[r], std::min(cols, cb + 1));
+    }
+  }
 }
 
 }  // namespace
@@ -202,19 +278,32 @@ BmodeSimulator::BmodeSimulator(const BmodeParameters& parameters, const ProbeGeo
                         (row_scale_[r] * lateral_[lateral_of_row_[r]].sum * axial_.taps[axial_.radius]);
 }
 
-void BmodeSimulator::field(const Eigen::Vector3f& p, float& re, float& im) const {
+void BmodeSimulator::corners(std::int32_t i, std::int32_t j, std::int32_t k, Cell& cell) const {
+  const std::uint32_t h[2] = {hash_i(i, seed_), hash_i(i + 1, seed_)};
+  for (int dk = 0; dk < 2; ++dk)
+    for (int dj = 0; dj < 2; ++dj)
+      for (int di = 0; di < 2; ++di) {
+        const std::uint32_t index = hash_ijk(hash_ij(h[di], j + dj), k + dk);
+        cell.re[4 * dk + 2 * dj + di] = table_re_[index];
+        cell.im[4 * dk + 2 * dj + di] = table_im_[index];
+      }
+  cell.i = i, cell.j = j, cell.k = k;
+}
+
+inline void BmodeSimulator::field(const Eigen::Vector3f& p, Cell& cell, float& re, float& im) const {
   const float fx = std::floor(p.x()), fy = std::floor(p.y()), fz = std::floor(p.z());
   const auto i = static_cast<std::int32_t>(fx), j = static_cast<std::int32_t>(fy), k = static_cast<std::int32_t>(fz);
+  // Neighbouring pixels of a row mostly fall in the same cell (0.3 mm pixels, 0.5 mm lattice).
+  if (i != cell.i || j != cell.j || k != cell.k) corners(i, j, k, cell);
   const float u = p.x() - fx, v = p.y() - fy, w = p.z() - fz;
   float r = 0, q = 0;
   for (int dk = 0; dk < 2; ++dk) {
     const float wk = dk ? w : 1 - w;
     for (int dj = 0; dj < 2; ++dj) {
       const float wjk = wk * (dj ? v : 1 - v);
-      const std::uint32_t a = lattice_index(i, j + dj, k + dk, seed_);
-      const std::uint32_t b = lattice_index(i + 1, j + dj, k + dk, seed_);
-      r += wjk * ((1 - u) * table_re_[a] + u * table_re_[b]);
-      q += wjk * ((1 - u) * table_im_[a] + u * table_im_[b]);
+      const int a = 4 * dk + 2 * dj;
+      r += wjk * ((1 - u) * cell.re[a] + u * cell.re[a + 1]);
+      q += wjk * ((1 - u) * cell.im[a] + u * cell.im[a + 1]);
     }
   }
   re = r, im = q;
@@ -235,36 +324,53 @@ void BmodeSimulator::render_unnormalised(const std::vector<servo::Section>& cuts
   const double h = probe_.pixel_size;
   const double x0 = -0.5 * probe_.width;
   const int rows = rows_, cols = cols_;
-  using Plane = Eigen::Array<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
-
   auto t0 = Clock::now();
-  std::vector<servo::BinaryImage> labels;
-  labels.reserve(cuts.size());
-  for (const servo::Section& s : cuts) labels.push_back(rasterize(s, probe_));
+  // Each cut's tissue coverage and its rows' spans of covered pixels (in an anechoic medium, the
+  // object's chord); binary labels of the centre cut for the attenuation.
+  const float echo[2] = {static_cast<float>(p_.medium.echogenicity), static_cast<float>(p_.object.echogenicity)};
+  std::vector<Plane> covers(cuts.size());
+  std::vector<std::vector<int>> span_begin(cuts.size()), span_end(cuts.size());
+  for (size_t c = 0; c < cuts.size(); ++c) {
+    coverage(cuts[c], rows, cols, h, x0, kCoverageLines, covers[c], span_begin[c], span_end[c]);
+    if (echo[0] != 0) span_begin[c].assign(rows, 0), span_end[c].assign(rows, cols);
+  }
+  const servo::BinaryImage centre_labels = rasterize(cuts[cuts.size() / 2], probe_);
   out.time_labels_s = seconds_since(t0);
 
   // Tissue map: echogenicity x beam weight x the scatterer field, summed over the elevations.
   t0 = Clock::now();
   Plane re = Plane::Zero(rows, cols), im = Plane::Zero(rows, cols);
-  const float echo[2] = {static_cast<float>(p_.medium.echogenicity), static_cast<float>(p_.object.echogenicity)};
   const Eigen::Matrix3f R = X_OS.linear().cast<float>();
   const float inv_s = static_cast<float>(1 / p_.scatterer_spacing);
   const Eigen::Vector3f step = R.col(0) * static_cast<float>(h) * inv_s;
+  // Rows holding any echo (tissue or boundary): the PSF of the others is zero and is skipped.
+  std::vector<std::uint8_t> live(rows, 0);
+  // Speckle amplitude of a pixel of coverage f: the two tissues' intensities mix linearly.
+  const float e0 = echo[0] * echo[0], e1 = echo[1] * echo[1];
+  Plane amplitude(1, cols);
   for (size_t c = 0; c < cuts.size(); ++c) {
-    const auto& lab = labels[c].pixels;
     for (size_t s = 0; s < sample_z_[c].size(); ++s) {
       const float weight = sample_weight_[c][s];
       for (int r = 0; r < rows; ++r) {
+        const int begin = span_begin[c][r], end = span_end[c][r];
+        if (begin >= end) continue;
+        const float* frow = &covers[c](r, 0);
+        float* lrow = amplitude.data();
+        for (int col = begin; col < end; ++col) {
+          const float f = frow[col];
+          lrow[col] = f >= 1.f ? echo[1] : f <= 0.f ? echo[0] : std::sqrt(f * e1 + (1 - f) * e0);
+        }
+        live[r] = 1;
         const Eigen::Vector3d p_S(x0 + 0.5 * h, (r + 0.5) * h, sample_z_[c][s]);
         const Eigen::Vector3f start = (X_OS * p_S).cast<float>() * inv_s;
-        const std::uint8_t* lrow = &lab(r, 0);
         float* rr = &re(r, 0);
         float* ri = &im(r, 0);
-        for (int col = 0; col < cols; ++col) {
-          const float e = echo[lrow[col]];
+        Cell cell;
+        for (int col = begin; col < end; ++col) {
+          const float e = lrow[col];
           if (e == 0) continue;
           float fr, fi;
-          field(start + static_cast<float>(col) * step, fr, fi);
+          field(start + static_cast<float>(col) * step, cell, fr, fi);
           rr[col] += weight * e * fr;
           ri[col] += weight * e * fi;
         }
@@ -293,11 +399,20 @@ void BmodeSimulator::render_unnormalised(const std::vector<servo::Section>& cuts
           const int steps = std::max(1, static_cast<int>(std::ceil(length / ds_max)));
           const double amplitude = lobe * cut_weight_[c] * (length / steps) / h;
           for (int i = 0; i < steps; ++i) {
+            // Shared bilinearly between the four nearest pixel centres: the line's centroid is
+            // the boundary's, not its pixel's centre.
             const Eigen::Vector2d q = a + (i + 0.5) / steps * (b - a);
-            const int col = static_cast<int>(std::floor((q.x() - x0) / h));
-            const int row = static_cast<int>(std::floor(q.y() / h));
-            if (row < 0 || row >= rows || col < 0 || col >= cols) continue;
-            re(row, col) += static_cast<float>(amplitude) * boundary_gain_[row];
+            const double u = (q.x() - x0) / h - 0.5, v = q.y() / h - 0.5;
+            const int c0 = static_cast<int>(std::floor(u)), r0 = static_cast<int>(std::floor(v));
+            const double fu = u - c0, fv = v - r0;
+            for (int dr = 0; dr < 2; ++dr)
+              for (int dc = 0; dc < 2; ++dc) {
+                const int row = r0 + dr, col = c0 + dc;
+                if (row < 0 || row >= rows || col < 0 || col >= cols) continue;
+                const double share = (dr ? fv : 1 - fv) * (dc ? fu : 1 - fu);
+                re(row, col) += static_cast<float>(amplitude * share) * boundary_gain_[row];
+                live[row] = 1;
+              }
           }
         }
       }
@@ -305,7 +420,7 @@ void BmodeSimulator::render_unnormalised(const std::vector<servo::Section>& cuts
   }
   // Attenuation, shadowing and TGC along each beam (a column), in the centre cut's labels.
   {
-    const auto& lab = labels[labels.size() / 2].pixels;
+    const auto& lab = centre_labels.pixels;
     const double f0 = p_.centre_frequency_hz;
     const float loss[2] = {static_cast<float>(std::exp(-2 * nepers_per_metre(p_.medium.attenuation_db_cm_mhz, f0) * h)),
                            static_cast<float>(std::exp(-2 * nepers_per_metre(p_.object.attenuation_db_cm_mhz, f0) * h))};
@@ -336,6 +451,7 @@ void BmodeSimulator::render_unnormalised(const std::vector<servo::Section>& cuts
   // The PSF: lateral (per-row kernel) then axial, 1-D convolutions with zero padding.
   Plane lre = Plane::Zero(rows, cols), lim = Plane::Zero(rows, cols);
   for (int r = 0; r < rows; ++r) {
+    if (!live[r]) continue;
     const Kernel& k = lateral_[lateral_of_row_[r]];
     const float* sr = &re(r, 0);
     const float* si = &im(r, 0);
@@ -355,7 +471,7 @@ void BmodeSimulator::render_unnormalised(const std::vector<servo::Section>& cuts
     float* di = &aim(r, 0);
     for (int t = -axial_.radius; t <= axial_.radius; ++t) {
       const int src = r + t;
-      if (src < 0 || src >= rows) continue;
+      if (src < 0 || src >= rows || !live[src]) continue;
       const float w = axial_.taps[t + axial_.radius];
       const float* sr = &lre(src, 0);
       const float* si = &lim(src, 0);

@@ -3,13 +3,17 @@
 // normals and elevational cuts the mesh slicer gives. Pure CPU, seeded, deterministic.
 //
 //   tissue map   each of `elevation_cuts` parallel cuts (probe z = z_c across the slice
-//                thickness) is rasterised into labels (object / medium); every pixel of cut c
-//                collects w(z) * echogenicity * f(p_O) over `speckle_samples_per_cut`
+//                thickness) is rasterised into the object's coverage of each pixel (4 scanlines a
+//                row, exact along them: the boundary is not moved to the pixel centres'
+//                staircase); every pixel of cut c collects w(z) * echogenicity * f(p_O) (the
+//                echogenicity of a partly covered pixel mixing the two tissues' intensities) over
+//                `speckle_samples_per_cut`
 //                elevations z in the cut, f a complex Gaussian scatterer field fixed in the
 //                object frame (value noise on a hashed lattice of spacing `scatterer_spacing`,
 //                trilinearly interpolated: a small probe motion moves the speckle coherently, an
 //                out-of-plane one decorrelates it over the elevational beam);
-//   boundary     each contour segment of each cut is a specular reflector of peak envelope
+//   boundary     each contour segment of each cut is a specular reflector (deposited between the
+//                four nearest pixel centres) of peak envelope
 //                `boundary_echo` * |cos theta|^specular_exponent, theta between the beam (+y) and
 //                the 3-D surface normal (Burger et al. 2013, IEEE TMI 32(3), eq. 5-6);
 //   attenuation  along each beam (image column) exp(-2 alpha f0 y) in the labels it crosses,
@@ -112,8 +116,14 @@ class BmodeSimulator {
     float sum = 0;            // sum of the taps (a line's gain)
   };
   static Kernel gaussian_kernel(double fwhm_pixels);
-  // The complex scatterer field (object frame, lattice units) at p.
-  void field(const Eigen::Vector3f& p, float& re, float& im) const;
+  // The lattice values at the eight corners of the cell (i, j, k), corner 4 dk + 2 dj + di.
+  struct Cell {
+    std::int32_t i = INT32_MIN, j = INT32_MIN, k = INT32_MIN;
+    float re[8], im[8];
+  };
+  void corners(std::int32_t i, std::int32_t j, std::int32_t k, Cell& cell) const;
+  // The complex scatterer field (object frame, lattice units) at p; `cell` caches the last cell's corners.
+  void field(const Eigen::Vector3f& p, Cell& cell, float& re, float& im) const;
   void render_unnormalised(const std::vector<servo::Section>& cuts, const Eigen::Isometry3d& X_OS,
                            std::uint64_t frame, bool with_noise, BmodeFrame& out) const;
 
