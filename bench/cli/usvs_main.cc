@@ -163,9 +163,12 @@ int report_episode(bench::SceneModel& model, const bench::EpisodeResult& result,
   std::printf("%s: %s; %.0fx real time\n", config.name.c_str(), bench::outcome_line(result).c_str(),
               result.realtime_factor);
   std::printf("wrote %s/trace.csv and %s/summary.json\n", dir.c_str(), dir.c_str());
-  if (!video.empty())
-    print_video(bench::write_episode_video(model, result.trace, video, video_opts, bench::episode_title(config, result)),
+  if (!video.empty()) {
+    bench::VideoOptions with_seed = video_opts;
+    with_seed.episode_seed = result.seed;
+    print_video(bench::write_episode_video(model, result.trace, video, with_seed, bench::episode_title(config, result)),
                 video_opts);
+  }
   return result.status == bench::EpisodeStatus::converged ? 0 : 3;
 }
 

@@ -56,6 +56,8 @@ class BmodeSensing {
                             const servo::PolarRays& rays, const std::optional<Eigen::Vector2d>& origin, SnakeReport& report);
   // Forget the previous contour (a jump): the next frame starts from the true outline again.
   void reset() { previous_.reset(); }
+  // Images rendered so far: the last one's frame number is frames_rendered() - 1.
+  std::uint64_t frames_rendered() const { return frame_; }
   const sim::BmodeSimulator& simulator() const { return simulator_; }
 
  private:

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <deque>
+#include <limits>
 #include <numbers>
 #include <optional>
 
@@ -11,7 +12,6 @@
 #include "servo/measurement.h"
 #include "servo/motion/motion_compensation.h"
 #include "servo/normal_estimator.h"
-#include <cstdlib>
 #include "servo/observability.h"
 #include "servo/polar_contour.h"
 #include "sim/imaging/contour_noise.h"
@@ -298,6 +298,11 @@ class Episode {
       row.snake_energy = seen.snake.energy;
       row.snake_iterations = seen.snake.iterations;
       row.snake_lost_rays = seen.snake.lost_rays;
+      row.snake_frame = static_cast<long>(bmode_->frames_rendered()) - 1;
+      row.snake_centre = seen.polar.centre;
+      for (const servo::PolarSample& sample : seen.polar.samples)
+        row.snake_radii.push_back(sample.valid ? (sample.point - seen.polar.centre).norm()
+                                               : std::numeric_limits<double>::quiet_NaN());
     }
     if (motion_.moving()) row.object_pose = servo::pose_to_vector(object_pose_world());
     result_.trace.push_back(std::move(row));

@@ -1,6 +1,7 @@
 #include "bench/loop/episode_log.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -159,12 +160,33 @@ std::string outcome_line(const EpisodeResult& r) {
   return std::string(head) + tail;
 }
 
+void write_contour_csv(const std::string& path, const EpisodeResult& result) {
+  std::ofstream out(path);
+  if (!out) throw InputError(path, "contour", "", "a writable file");
+  out << "row,frame,centre_x_um,centre_y_um,radii_10um\n";
+  for (std::size_t i = 0; i < result.trace.size(); ++i) {
+    const TraceRow& r = result.trace[i];
+    if (r.snake_frame < 0) continue;
+    out << i << ',' << r.snake_frame << ',' << std::lround(1e6 * r.snake_centre.x()) << ','
+        << std::lround(1e6 * r.snake_centre.y()) << ',';
+    for (std::size_t k = 0; k < r.snake_radii.size(); ++k) {
+      if (k) out << ' ';
+      if (std::isfinite(r.snake_radii[k])) out << std::lround(1e5 * r.snake_radii[k]);
+      else out << '-';
+    }
+    out << '\n';
+  }
+}
+
 void write_episode(const std::string& directory, const EpisodeResult& result, const SceneConfig& config) {
   std::error_code ec;
   std::filesystem::create_directories(directory, ec);
   if (ec) throw InputError(directory, "--out", "", "a directory that can be created (" + ec.message() + ")");
   const int joints = result.trace.empty() ? 6 : static_cast<int>(result.trace.front().joints.size());
   write_trace_csv(directory + "/trace.csv", result, joints);
+  const bool contours = std::any_of(result.trace.begin(), result.trace.end(), [](const TraceRow& r) { return r.snake_frame >= 0; });
+  if (contours) write_contour_csv(directory + "/contour.csv", result);
+  else std::filesystem::remove(directory + "/contour.csv", ec);
   const std::string path = directory + "/summary.json";
   std::ofstream out(path);
   if (!out) throw InputError(path, "summary", "", "a writable file");

@@ -25,5 +25,11 @@ std::string outcome_line(const EpisodeResult& result);
 // when it cannot be written.
 void write_episode(const std::string& directory, const EpisodeResult& result, const SceneConfig& config);
 void write_trace_csv(const std::string& path, const EpisodeResult& result, int joint_count);
+// B-mode sensing only (rows with a snake_frame): DIR/contour.csv, a line per trace row,
+// "row,frame,centre_x_um,centre_y_um,radii_10um": the snake's polar contour (TraceRow), the centre
+// in micrometres and the radii, one per ray separated by spaces, in units of 10 micrometres (a
+// thirtieth of the default pixel: it is for display), "-" where a ray has no edge. write_episode
+// writes it when any row has one and removes a stale one otherwise.
+void write_contour_csv(const std::string& path, const EpisodeResult& result);
 
 }  // namespace usvs::bench

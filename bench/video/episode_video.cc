@@ -5,6 +5,7 @@
 #include <deque>
 #include <exception>
 #include <mutex>
+#include <optional>
 #include <thread>
 #include <chrono>
 #include <cmath>
@@ -15,6 +16,8 @@
 #include "bench/loop/episode_log.h"
 #include "bench/video/trace_reader.h"
 #include "servo/se3.h"
+#include "servo/polar_contour.h"
+#include "sim/imaging/bmode.h"
 #include "sim/imaging/imager.h"
 #include "sim/core/input_error.h"
 
@@ -125,6 +128,7 @@ struct EpisodeVideo::Impl {
   std::vector<int> path_rows;                  // the rows whose probe positions make the drawn path
   std::vector<Eigen::Vector3d> target_outline;
   std::vector<std::vector<Eigen::Vector3d>> desired_contours_world;
+  std::optional<sim::BmodeSimulator> bmode;  // sensing.source bmode: the panel's images
 
   Impl(const SceneModel& m, const std::vector<TraceRow>& t, const VideoOptions& o, std::string name)
       : model(m), trace(t), options(o), title(std::move(name)) {
@@ -141,6 +145,7 @@ struct EpisodeVideo::Impl {
     renderer = std::make_unique<sim::SceneRenderer>(model.arm, layout.view.width, layout.view.height, options.quality);
     chart = std::make_unique<FeatureErrorChart>(trace, config.law.features, layout);
     desired = model.slicer.slice(config.target).contours;
+    if (config.sensing_source == SensingSource::bmode) bmode.emplace(config.bmode.image, probe, options.episode_seed);
 
     // A moving object (object.motion) is where the trace says at each row; the probe, its path
     // and the target's outline move with it.
@@ -270,7 +275,22 @@ struct EpisodeVideo::Impl {
     sim::RgbImage frame(layout.width, layout.height, kPanelColor);
     blit(frame, rendered.view, layout.view.x, layout.view.y);
     draw_caption(frame, layout, caption(rendered.row));
-    draw_ultrasound_panel(frame, layout, model.config.probe, image, rendered.current, desired);
+    const TraceRow& row = trace[rendered.row];
+    if (bmode && row.snake_frame >= 0 && row.pose.allFinite()) {
+      // The image the snake saw at this row, and its contour.
+      const Eigen::Isometry3d X_OS = servo::pose_from_vector(row.pose);
+      const sim::BmodeFrame shown =
+          bmode->render(sim::elevation_cuts(model.slicer, X_OS, bmode->cut_offsets()), X_OS, row.snake_frame);
+      servo::Contour snake;
+      const servo::PolarRays rays(static_cast<int>(std::max<std::size_t>(3, row.snake_radii.size())));
+      for (std::size_t k = 0; k < row.snake_radii.size(); ++k)
+        if (std::isfinite(row.snake_radii[k]))
+          snake.points.push_back(row.snake_centre + row.snake_radii[k] * rays.direction(static_cast<int>(k)));
+      snake.normals.assign(snake.points.size(), Eigen::Vector3d::Zero());
+      draw_ultrasound_panel(frame, layout, model.config.probe, image, {snake}, desired, &shown.image);
+    } else {
+      draw_ultrasound_panel(frame, layout, model.config.probe, image, rendered.current, desired);
+    }
     chart->draw(frame, rendered.row);
     if (report) {
       report->render_s += rendered.seconds;
@@ -408,7 +428,9 @@ VideoReport write_episode_and_video(const std::string& directory, const EpisodeR
                                     const SceneModel& model, const std::string& video_path,
                                     const VideoOptions& options) {
   write_episode(directory, result, model.config);
-  return write_episode_video(model, result.trace, video_path, options, episode_title(model.config, result));
+  VideoOptions with_seed = options;
+  with_seed.episode_seed = result.seed;
+  return write_episode_video(model, result.trace, video_path, with_seed, episode_title(model.config, result));
 }
 
 SavedEpisode load_saved_episode(const std::string& directory) {
@@ -426,6 +448,7 @@ SavedEpisode load_saved_episode(const std::string& directory) {
   }
   saved.config = scene_from_json(saved.summary["config"], summary_path, "/");
   saved.trace = read_trace_csv(directory + "/trace.csv");
+  if (std::filesystem::exists(directory + "/contour.csv")) read_contour_csv(directory + "/contour.csv", saved.trace);
   if (saved.trace.empty()) {
     throw InputError(directory + "/trace.csv", "trace", "no rows", "at least one iteration to render");
   }
@@ -454,9 +477,12 @@ VideoReport render_saved_episode(const std::string& directory, const std::string
   const SavedEpisode saved = load_saved_episode(directory);
   const SceneModel model(saved.config);
   const std::string title = episode_title(saved.summary);
+  VideoOptions with_seed = options;
+  if (saved.summary.contains("seed") && saved.summary["seed"].is_number_unsigned())
+    with_seed.episode_seed = saved.summary["seed"].get<std::uint64_t>();
   VideoReport report;
-  if (!still_path.empty()) write_episode_still(model, saved.trace, still_row, still_path, options, title);
-  if (!video_path.empty()) report = write_episode_video(model, saved.trace, video_path, options, title);
+  if (!still_path.empty()) write_episode_still(model, saved.trace, still_row, still_path, with_seed, title);
+  if (!video_path.empty()) report = write_episode_video(model, saved.trace, video_path, with_seed, title);
   return report;
 }
 

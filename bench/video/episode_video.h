@@ -9,6 +9,7 @@
 // real time; at 25 fps and the 25 Hz servo rate that is one frame per row.
 #pragma once
 
+#include <cstdint>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <limits>
@@ -34,6 +35,10 @@ struct VideoOptions {
   // a 5.3 s video, rows skipped evenly); only the trace rows with time in [from_s, to_s].
   double speed = 1;
   double from_s = 0, to_s = std::numeric_limits<double>::infinity();
+  // The episode's seed. A B-mode scene's panel (sensing.source bmode) re-renders each shown row's
+  // image from it and the row's snake_frame (the speckle is fixed in the tissue, the noise drawn
+  // per frame: the image the snake saw, bit for bit) under the snake's contour (green).
+  std::uint64_t episode_seed = 0;
 };
 
 // The trace rows [first, first + count) whose time lies in [from_s, to_s]; count 0 when none.

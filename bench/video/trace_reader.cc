@@ -1,8 +1,10 @@
 #include "bench/video/trace_reader.h"
 
 #include <charconv>
+#include <cmath>
 #include <fstream>
 #include <functional>
+#include <limits>
 #include <map>
 #include <sstream>
 
@@ -156,6 +158,36 @@ std::vector<TraceRow> read_trace_csv(const std::string& path) {
   std::ostringstream text;
   text << in.rdbuf();
   return parse_trace_csv(text.str(), path);
+}
+
+void read_contour_csv(const std::string& path, std::vector<TraceRow>& trace) {
+  std::ifstream in(path);
+  if (!in) throw InputError(path, "contour", "", "a readable contour.csv written by usvs run");
+  std::string line;
+  int number = 0;
+  while (std::getline(in, line)) {
+    ++number;
+    if (number == 1 || line.empty()) continue;  // the header
+    const std::vector<std::string> fields = split(line);
+    const Where where{path, number};
+    if (fields.size() != 5)
+      throw InputError(where.file(), "line", "'" + line.substr(0, 60) + "'",
+                       "five fields: row,frame,centre_x_um,centre_y_um,radii_10um");
+    const double row = parse_number(fields[0], where, 0, "row"), frame = parse_number(fields[1], where, 1, "frame");
+    if (!(row >= 0 && row < static_cast<double>(trace.size())) || row != std::floor(row) || !(frame >= 0))
+      throw InputError(where.file(), "column 1 'row'", fields[0],
+                       "a trace row index below " + std::to_string(trace.size()) + " and a frame >= 0");
+    TraceRow& r = trace[static_cast<std::size_t>(row)];
+    r.snake_frame = static_cast<long>(frame);
+    r.snake_centre = 1e-6 * Eigen::Vector2d(parse_number(fields[2], where, 2, "centre_x_um"),
+                                            parse_number(fields[3], where, 3, "centre_y_um"));
+    r.snake_radii.clear();
+    std::istringstream radii(fields[4]);
+    std::string radius;
+    while (radii >> radius)
+      r.snake_radii.push_back(radius == "-" ? std::numeric_limits<double>::quiet_NaN()
+                                            : 1e-5 * parse_number(radius, where, 4, "radii_10um"));
+  }
 }
 
 }  // namespace usvs::bench

@@ -20,4 +20,8 @@ std::vector<TraceRow> read_trace_csv(const std::string& path);
 // The same from text already in memory; `source` names it in errors.
 std::vector<TraceRow> parse_trace_csv(const std::string& text, const std::string& source);
 
+// Reads DIR/contour.csv (bench/loop/episode_log.h write_contour_csv) into the rows' snake_frame and
+// snake_contour. Errors name file:line and what was expected (a row index within the trace).
+void read_contour_csv(const std::string& path, std::vector<TraceRow>& trace);
+
 }  // namespace usvs::bench

@@ -91,12 +91,12 @@ Eigen::Vector2d image_plane_to_pixel(const FrameLayout& layout, const sim::Probe
 
 void draw_ultrasound_panel(RgbImage& frame, const FrameLayout& layout, const sim::ProbeGeometry& probe,
                            const servo::BinaryImage& image, const servo::Section& current,
-                           const servo::Section& desired) {
+                           const servo::Section& desired, const servo::GrayImage* bmode) {
   const int s = layout.text_scale, m = margin(s), th = sim::text_height(s);
   const PixelRect& panel = layout.ultrasound_panel;
   const PixelRect& r = layout.ultrasound_image;
   fill_rect(frame, panel, kPanelColor);
-  draw_text(frame, panel.x + m, m, "ultrasound image", kTextColor, s);
+  draw_text(frame, panel.x + m, m, bmode ? "B-mode image" : "ultrasound image", kTextColor, s);
 
   // The binary image, resampled at the panel's pixel centres.
   RgbImage view(r.width, r.height, kImageBackgroundColor);
@@ -106,13 +106,25 @@ void draw_ultrasound_panel(RgbImage& frame, const FrameLayout& layout, const sim
     const double x = ((c + 0.5) / r.width - 0.5) * probe.width;
     column_of[c] = static_cast<int>(std::floor((x - image.x0) / image.pixel_size));
   }
-  for (int y = 0; y < r.height; ++y) {
-    const double depth = (y + 0.5) / r.height * probe.depth;
-    const int row = static_cast<int>(std::floor((depth - image.y0) / image.pixel_size));
-    if (row < 0 || row >= rows) continue;
-    for (int c = 0; c < r.width; ++c) {
-      const int col = column_of[c];
-      if (col >= 0 && col < cols && image.pixels(row, col)) view.set(c, y, kSectionFillColor);
+  if (bmode) {
+    // The grey levels, bilinear at the panel's pixel centres.
+    for (int y = 0; y < r.height; ++y) {
+      const double depth = (y + 0.5) / r.height * probe.depth;
+      for (int c = 0; c < r.width; ++c) {
+        const double x = ((c + 0.5) / r.width - 0.5) * probe.width;
+        const auto g = static_cast<std::uint8_t>(std::clamp(bmode->sample(x, depth), 0.0f, 255.0f));
+        view.set(c, y, Rgb{g, g, g});
+      }
+    }
+  } else {
+    for (int y = 0; y < r.height; ++y) {
+      const double depth = (y + 0.5) / r.height * probe.depth;
+      const int row = static_cast<int>(std::floor((depth - image.y0) / image.pixel_size));
+      if (row < 0 || row >= rows) continue;
+      for (int c = 0; c < r.width; ++c) {
+        const int col = column_of[c];
+        if (col >= 0 && col < cols && image.pixels(row, col)) view.set(c, y, kSectionFillColor);
+      }
     }
   }
   auto draw_section = [&](const servo::Section& section, Rgb color) {
@@ -144,7 +156,7 @@ void draw_ultrasound_panel(RgbImage& frame, const FrameLayout& layout, const sim
   const int dash = 3 * m;
   int x = panel.x + m;
   draw_line(frame, x, mid, x + dash, mid, kCurrentContourColor, layout.line_thickness);
-  x = draw_text(frame, x + dash + m / 2, legend_y, "current", kTextColor, s) + m;
+  x = draw_text(frame, x + dash + m / 2, legend_y, bmode ? "snake" : "current", kTextColor, s) + m;
   draw_line(frame, x, mid, x + dash, mid, kDesiredContourColor, layout.line_thickness);
   draw_text(frame, x + dash + m / 2, legend_y, "desired", kTextColor, s);
 }

@@ -17,6 +17,7 @@
 
 #include "bench/loop/episode.h"
 #include "servo/binary_image.h"
+#include "servo/gray_image.h"
 #include "servo/features.h"
 #include "servo/section.h"
 #include "sim/render/frame_canvas.h"
@@ -56,10 +57,12 @@ Eigen::Vector2d image_plane_to_pixel(const FrameLayout& layout, const sim::Probe
 
 // The ultrasound panel: `image` (sim::rasterize of the current section) scaled into the
 // layout's ultrasound image, the desired contours in red, then the current ones in green, a 1 cm
-// scale bar and the legend.
+// scale bar and the legend. With `bmode` (sensing.source bmode) the grey B-mode image is shown
+// instead of the binary one, `current` being the snake's contour.
 void draw_ultrasound_panel(sim::RgbImage& frame, const FrameLayout& layout,
                            const sim::ProbeGeometry& probe, const servo::BinaryImage& image,
-                           const servo::Section& current, const servo::Section& desired);
+                           const servo::Section& current, const servo::Section& desired,
+                           const servo::GrayImage* bmode = nullptr);
 
 // Each driving feature's error over the whole trace, divided by its largest magnitude, against
 // time; the move-away phase shaded. Drawn once (bright and dim copies); draw() shows the part up

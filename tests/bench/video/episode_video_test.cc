@@ -13,7 +13,9 @@
 #include <set>
 
 #include "bench/loop/episode_log.h"
+#include "servo/polar_contour.h"
 #include "servo/se3.h"
+#include "sim/imaging/bmode.h"
 #include "sim/core/input_error.h"
 
 #include "tests/video_test_support.h"
@@ -279,6 +281,74 @@ TEST(EpisodeVideo, RendersASavedEpisodeAsTheEpisodeInMemory) {
   EpisodeVideo from_disk(model, saved.trace, small(), "title");
   EpisodeVideo in_memory(e.model, e.result.trace, small(), "title");
   EXPECT_EQ(from_disk.compose_row(7).pixels, in_memory.compose_row(7).pixels);
+}
+
+TEST(EpisodeVideo, ABmodeSceneShowsTheImageTheSnakeSawAndItsContour) {
+  // A short soft-tissue-bmode episode: each row keeps its B-mode frame number and the snake's
+  // polar contour; the panel re-renders that frame from the episode's seed and draws the contour.
+  const SceneModel model(load_scene("soft-tissue-bmode", {"start.iterations=5", "stop.max_iterations=5"}));
+  const EpisodeResult result = run_episode(model, {.seed = 3, .record_trace = true});
+  ASSERT_GE(result.trace.size(), 8u) << result.reason;
+  const TraceRow& row = result.trace[6];
+  ASSERT_GE(row.snake_frame, 0);
+  ASSERT_EQ(static_cast<int>(row.snake_radii.size()), model.config.polar_angles);
+  EXPECT_EQ(result.trace[7].snake_frame, row.snake_frame + 1);  // one image per row, in order
+
+  VideoOptions options = small(640, 360);
+  options.episode_seed = 3;
+  EpisodeVideo video(model, result.trace, options);
+  const sim::RgbImage frame = video.compose_row(6);
+  const FrameLayout& L = video.layout();
+  const sim::ProbeGeometry& probe = model.config.probe;
+  // The image the snake saw, rendered here on its own, sampled where the panel shows it.
+  const sim::BmodeSimulator simulator(model.config.bmode.image, probe, 3);
+  const Eigen::Isometry3d X_OS = servo::pose_from_vector(row.pose);
+  const sim::BmodeFrame seen = simulator.render(sim::elevation_cuts(model.slicer, X_OS, simulator.cut_offsets()), X_OS,
+                                                static_cast<std::uint64_t>(row.snake_frame));
+  const sim::BmodeFrame other = simulator.render(sim::elevation_cuts(model.slicer, X_OS, simulator.cut_offsets()), X_OS,
+                                                 static_cast<std::uint64_t>(row.snake_frame + 100));
+  int same = 0, same_other = 0, grey = 0, checked = 0;
+  const servo::PolarRays rays(model.config.polar_angles);
+  std::vector<Eigen::Vector2d> contour;
+  for (std::size_t k = 0; k < row.snake_radii.size(); ++k)
+    if (std::isfinite(row.snake_radii[k])) contour.push_back(row.snake_centre + row.snake_radii[k] * rays.direction(k));
+  for (int y = L.ultrasound_image.y + 2; y < L.ultrasound_image.bottom() - 30; y += 3)
+    for (int x = L.ultrasound_image.x + 2; x < L.ultrasound_image.right() - 2; x += 3) {
+      const Eigen::Vector2d p((x - L.ultrasound_image.x + 0.5) / L.ultrasound_image.width * probe.width - 0.5 * probe.width,
+                              (y - L.ultrasound_image.y + 0.5) / L.ultrasound_image.height * probe.depth);
+      const sim::Rgb c = frame.at(x, y);
+      if (c.r != c.g || c.g != c.b) continue;  // a contour
+      ++checked;
+      grey += c.r > 20;
+      same += std::abs(c.r - seen.image.sample(p.x(), p.y())) <= 1.0f;
+      same_other += std::abs(c.r - other.image.sample(p.x(), p.y())) <= 1.0f;
+    }
+  ASSERT_GT(checked, 1000);
+  EXPECT_GT(grey, checked / 50);            // the tissue is drawn, not a binary fill
+  EXPECT_GT(same, 0.97 * checked);          // the very image the snake saw
+  EXPECT_LT(same_other, same - checked / 50);  // another frame's noise does not match as well
+  int green = 0;
+  for (const Eigen::Vector2d& p : contour) green += pixel_at(frame, image_plane_to_pixel(L, probe, p)) == kCurrentContourColor;
+  EXPECT_GT(green, 0.9 * contour.size());
+
+  // DIR/contour.csv keeps the frames and contours (radii to 10 micrometres) for usvs render.
+  const std::string dir = temp_dir("bmode");
+  write_episode(dir, result, model.config);
+  const SavedEpisode saved = load_saved_episode(dir);
+  ASSERT_EQ(saved.trace.size(), result.trace.size());
+  for (std::size_t i = 0; i < result.trace.size(); ++i) {
+    EXPECT_EQ(saved.trace[i].snake_frame, result.trace[i].snake_frame);
+    ASSERT_EQ(saved.trace[i].snake_radii.size(), result.trace[i].snake_radii.size());
+    EXPECT_LT((saved.trace[i].snake_centre - result.trace[i].snake_centre).norm(), 1e-6);
+    for (std::size_t k = 0; k < result.trace[i].snake_radii.size(); ++k) {
+      const double a = result.trace[i].snake_radii[k], b = saved.trace[i].snake_radii[k];
+      if (std::isfinite(a)) EXPECT_NEAR(a, b, 5.01e-6);
+      else EXPECT_TRUE(std::isnan(b));
+    }
+  }
+  // A geometry scene writes none, and removes a stale one.
+  write_episode(dir, episode().result, episode().model.config);
+  EXPECT_FALSE(fs::exists(dir + "/contour.csv"));
 }
 
 TEST(EpisodeVideo, ARowWithoutAFiniteStateIsDrawnEmpty) {
