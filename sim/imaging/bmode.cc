@@ -63,32 +63,7 @@ void coverage(const servo::Section& section, int rows, int cols, double h, doubl
               std::vector<int>& begin, std::vector<int>& end) {
   cover.setZero(rows, cols);
   begin.assign(rows, cols), end.assign(rows, 0);
-  struct Crossing {
-    int line;
-    int winding;
-    double x;
-  };
-  const int lines = rows * sub;
-  const double dy = h / sub;
-  // One flat list sorted by scanline then x (a few crossings per scanline, no list per scanline).
-  std::vector<Crossing> crossings;
-  for (const auto& c : section) {
-    const size_t n = c.points.size();
-    for (size_t k = 0; k < n; ++k) {
-      const Eigen::Vector2d& a = c.points[k];
-      const Eigen::Vector2d& b = c.points[(k + 1) % n];
-      if (a.y() == b.y()) continue;
-      const double y_low = std::min(a.y(), b.y()), y_high = std::max(a.y(), b.y());
-      const int q_begin = std::max(0, static_cast<int>(std::ceil(y_low / dy - 0.5)));
-      const int q_end = std::min(lines, static_cast<int>(std::ceil(y_high / dy - 0.5)));
-      for (int q = q_begin; q < q_end; ++q) {
-        const double t = ((q + 0.5) * dy - a.y()) / (b.y() - a.y());
-        crossings.push_back({q, b.y() > a.y() ? 1 : -1, a.x() + t * (b.x() - a.x())});
-      }
-    }
-  }
-  std::sort(crossings.begin(), crossings.end(),
-            [](const Crossing& p, const Crossing& o) { return p.line != o.line ? p.line < o.line : p.x < o.x; });
+  const std::vector<ScanlineCrossing> crossings = scanline_crossings(section, h / sub, rows * sub);
   const float w = 1.f / static_cast<float>(sub);
   int winding = 0;
   for (size_t k = 0; k + 1 < crossings.size(); ++k) {
