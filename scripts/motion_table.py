@@ -42,10 +42,14 @@ def main():
     for i, a in enumerate(sys.argv):
         if a == "--at" and i + 1 < len(sys.argv):
             key, _, value = sys.argv[i + 1].partition("=")
-            if "object.motion." + key not in held:
-                sys.exit(f"--at {sys.argv[i + 1]}: expected KEY=VALUE with KEY one of " +
+            try:
+                number = float(value)
+            except ValueError:
+                number = None
+            if "object.motion." + key not in held or number is None:
+                sys.exit(f"motion_table.py: --at {sys.argv[i + 1]}: expected KEY=NUMBER with KEY one of " +
                          ", ".join(short(k) for k in others))
-            held["object.motion." + key] = float(value)
+            held["object.motion." + key] = number
     curves = defaultdict(dict)
     for group, rs in sorted(groups.items()):
         method, values = group[0], dict(zip(keys, group[1:]))

@@ -396,8 +396,8 @@ def plot_methods(summary, rows, out, pdf):
     """Per scene, method and start level, pooled over the sweeps: the outcome shares and the
     success rate with its Wilson 95 % interval (the README's method tables, drawn). Only for suites
     with sweeps, where outcomes.png has one bar per swept value."""
-    if not summary.get("sweeps"):
-        return
+    if not summary.get("sweeps") or any(outcome(r) == "tracked" for r in rows):
+        return  # no sweeps: outcomes.png is per method already; tracking suites: scripts/motion_table.py
     first = ["recovered", "unobservable", "ambiguous"]
     cats = first + sorted({outcome(r) for r in rows} - set(first))
     groups = {}

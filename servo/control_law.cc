@@ -116,9 +116,16 @@ ControlCommand redundant_velocity_command(const Matrix6d& L_hat, const FeatureVe
     out.singular = true;
     return out;
   }
-  A.rightCols<3>() *= 1.0 / p.rotation_length;
-  const Matrix6d AtA = A.transpose() * A;
-  const Eigen::SelfAdjointEigenSolver<Matrix6d> eigen(AtA, Eigen::EigenvaluesOnly);
+  // The singular test on the rows inverted, unweighted (the threshold then means what it means for
+  // the six alone): [L_s; L_r] with the rotation columns scaled.
+  Stacked rows_unweighted = Stacked::Zero();
+  for (int k = 0; k < kFeatureCount; ++k)
+    if (p.features[k]) rows_unweighted.row(k) = L_hat.row(k);
+  for (int k = 0; k < kRedundantCount; ++k)
+    if (rows.mask[k]) rows_unweighted.row(kFeatureCount + k) = rows.L.row(k);
+  rows_unweighted.rightCols<3>() *= 1.0 / p.rotation_length;
+  const Eigen::SelfAdjointEigenSolver<Matrix6d> eigen(rows_unweighted.transpose() * rows_unweighted,
+                                                      Eigen::EigenvaluesOnly);
   const Eigen::Matrix<double, 6, 1> sv = eigen.eigenvalues().cwiseMax(0.0).cwiseSqrt();  // ascending
   out.max_singular_value = sv[5];
   out.min_singular_value = sv[0];
@@ -127,6 +134,8 @@ ControlCommand redundant_velocity_command(const Matrix6d& L_hat, const FeatureVe
     out.singular = true;
     return out;
   }
+  A.rightCols<3>() *= 1.0 / p.rotation_length;
+  const Matrix6d AtA = A.transpose() * A;
   Vector6d u = AtA.ldlt().solve(A.transpose() * b);
   u.tail<3>() *= 1.0 / p.rotation_length;  // back from the scaled rotation columns
   const Vector6d v = -p.gain * u;

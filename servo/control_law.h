@@ -56,8 +56,10 @@ ControlCommand velocity_command(const Matrix6d& L_hat, const FeatureVector& erro
                                 const ControlLawParameters& parameters);
 
 // Redundant rows under the six features (servo.redundant_features): their L, their error and
-// which drive, and the weights that make every row's unit comparable in the least squares (W:
-// lengths over sqrt(a*), invariants over max(|s*|, 1); the square law does not depend on them).
+// which drive, and the weights that make every row's unit comparable in the least squares (W; the
+// episode's: the six's as normalized_error, lengths over sqrt(a*), phi over max(|phi*|, 1), and the
+// redundant invariants' as relative errors, 1 / max(|s_r*|, 1e-3); the square law does not depend
+// on them).
 struct RedundantRows {
   RedundantInteraction L = RedundantInteraction::Zero();
   RedundantVector error = RedundantVector::Zero();
@@ -68,8 +70,11 @@ struct RedundantRows {
 
 // v_c = -lambda A^+ W e for the stacked rows A = W [L_s; L_r] (6 + k by 6): the least-squares
 // inverse of the redundant law (Chaumette & Hutchinson 2006, "Visual servo control I", eq. 4 with
-// more features than degrees of freedom), (A^T A)^-1 A^T with the rotation columns scaled as in
-// the singular values (reported for A). Without rows (mask empty) it is velocity_command.
+// more features than degrees of freedom), (A^T A)^-1 A^T with the rotation columns scaled. The
+// singular test and the reported singular values are those of the stacked rows unweighted,
+// [L_s; L_r] with the rotation columns scaled as in velocity_command, so the threshold compares
+// the same units with and without redundant rows. Needs all six features (scene.cc refuses
+// fewer). Without rows (mask empty) it is velocity_command.
 ControlCommand redundant_velocity_command(const Matrix6d& L_hat, const FeatureVector& error, const RedundantRows& rows,
                                           const ControlLawParameters& parameters);
 

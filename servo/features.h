@@ -21,7 +21,7 @@
 // invariants to in-plane motion and scale, the remaining independent ones of Hu's set (Hu 1962,
 // "Visual pattern recognition by moment invariants", phi4-phi6; with c = mu20 + mu02,
 // u = mu30 + mu12, w = mu21 + mu03, p = mu30 - 3 mu12, q = 3 mu21 - mu03):
-//   phi3 = (u^2 + w^2) / c^(5/2)                                     Hu's phi4 (I4), bounded
+//   phi3 = (u^2 + w^2) / c^(5/2)                                     Hu's phi4 (I4)
 //   phi4 = ((mu20 - mu02)(u^2 - w^2) + 4 mu11 u w) / c^(7/2)           Hu's phi6
 //   phi5 = (p u (u^2 - 3 w^2) + q w (3 u^2 - w^2)) / c^5               Hu's phi5
 // Stacked under the six features they make L a 6 + k by 6 matrix, and the law its least-squares

@@ -233,7 +233,9 @@ class Episode {
         L_redundant_desired_ = target.measurement.L_redundant;
         true_section = target.section;
         // The model-free servo knows no normal at the target yet: it keeps the target's contour
-        // and pose, and evaluates its estimated curves there every image (estimated_desired_L).
+        // and pose, and evaluates its estimated curves there every image
+        // (estimated_desired_measurement). The first image's contour: s* averages
+        // desired_average_frames images, L(s*) takes one (under noise, one noisy contour).
         target_polar_ = target.polar;
         X_B_target_ = odometry();
       }

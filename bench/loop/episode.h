@@ -71,7 +71,7 @@ struct TraceRow {
   double snake_energy = 0;
   int snake_iterations = 0, snake_lost_rays = 0;
   // The B-mode image's frame number (the electronic noise's draw; -1: none) and the snake's
-  // polar contour, its centre (probe frame, m) and one radius per ray k (gamma_k = 2 pi k / N; NaN:
+  // polar contour after the sensing's smoothing (what the servo measured), its centre (probe frame, m) and one radius per ray k (gamma_k = 2 pi k / N; NaN:
   // no edge on that ray): DIR/contour.csv, so a video can show the image the snake saw and what it
   // found (bench/video/episode_video.h).
   long snake_frame = -1;

@@ -148,6 +148,9 @@ SceneConfig scene_from_json(const nlohmann::json& root, const std::string& sourc
   if (!servo::parse_redundant_mask(redundant, c.redundant, bad_redundant))
     throw InputError(source, law.field("redundant_features"), "'" + redundant + "'",
                      "a comma-separated list of phi3, phi4, phi5 (unknown '" + bad_redundant + "')");
+  if (c.redundant.any() && c.law.features.count() != servo::kFeatureCount)
+    throw InputError(source, law.field("redundant_features"), "'" + redundant + "'",
+                     "none, or servo.features = \"all\": the redundant invariants stack under the six features");
   c.normals = law.choice("normals", "mesh", {"mesh", "estimated"}) == "mesh" ? NormalSource::mesh : NormalSource::estimated;
   c.servo_rate_hz = law.number("rate_hz", 25, 1, 1000);
   c.full_slice_period = law.integer("full_slice_period", c.full_slice_period, 1, 1000000);

@@ -33,6 +33,9 @@ ServoEnv::ServoEnv(const SceneModel& model, const ServoEnvOptions& options)
   if (model.config.motion.moving())
     throw InputError(model.config.source, "object.motion", motion_model_name(model.config.motion.model),
                      "a still object (no object.motion): usvs.Env does not move the object; use run_episode");
+  if (model.config.normals == NormalSource::estimated && model.config.interaction != servo::InteractionChoice::current)
+    throw InputError(model.config.source, "servo.interaction", servo::interaction_choice_name(model.config.interaction),
+                     "\"current\" with servo.normals = \"estimated\": usvs.Env has no model-free L(s*); use run_episode");
   if (model.config.redundant.any())
     throw InputError(model.config.source, "servo.redundant_features", servo::format_redundant_mask(model.config.redundant),
                      "none: usvs.Env observes the six features; use run_episode");

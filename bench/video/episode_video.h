@@ -37,7 +37,8 @@ struct VideoOptions {
   double from_s = 0, to_s = std::numeric_limits<double>::infinity();
   // The episode's seed. A B-mode scene's panel (sensing.source bmode) re-renders each shown row's
   // image from it and the row's snake_frame (the speckle is fixed in the tissue, the noise drawn
-  // per frame: the image the snake saw, bit for bit) under the snake's contour (green).
+  // per frame: the image the snake saw, up to the rounding of the traced pose) under the smoothed
+  // snake contour the servo measured (green).
   std::uint64_t episode_seed = 0;
 };
 

@@ -142,6 +142,7 @@ TEST(Episode, RedundantInvariantsLeaveAPoseWithTheTargetsSixFeatures) {
   EXPECT_EQ(nine.outcome, Outcome::recovered);
   EXPECT_LT(nine.position_error_mm, 0.01);
   EXPECT_THROW(load_scene("anatomy", {"servo.redundant_features=phi3,phi9"}), InputError);
+  EXPECT_THROW(load_scene("anatomy", {"servo.features=xg,yg,alpha,sqrt_a,phi1"}), InputError);  // needs all six
 }
 
 TEST(Episode, AFailureAtTheTargetIsNeverARecoveredPose) {

@@ -181,5 +181,18 @@ TEST(ServoEnv, RefusesRedundantFeaturesItDoesNotObserve) {
   EXPECT_NO_THROW(ServoEnv(SceneModel(load_scene("anatomy", {"arm.mode=kinematic", "servo.redundant_features="}))));
 }
 
+TEST(ServoEnv, RefusesTheModelFreeDesiredLItDoesNotEstimate) {
+  // run_episode evaluates the learned curves at the target (the model-free L(s*)); usvs.Env does
+  // not, so it takes the model-free servo with the current L only.
+  const SceneModel model(load_scene("asymmetric-model-free", {"servo.interaction=mean"}));
+  try {
+    ServoEnv env(model);
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "servo.interaction");
+  }
+  EXPECT_NO_THROW(ServoEnv(SceneModel(load_scene("asymmetric-model-free"))));
+}
+
 }  // namespace
 }  // namespace usvs::bench
