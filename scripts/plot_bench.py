@@ -348,10 +348,36 @@ def plot_domain(summary, rows, out, pdf):
     return True
 
 
+OUTCOME_ORDER = ["recovered", "unobservable", "ambiguous"]  # then the failures, by status
+
+
+def outcome_categories(rows):
+    return OUTCOME_ORDER + sorted({outcome(r) for r in rows} - set(OUTCOME_ORDER))
+
+
+def outcome_shares(sel, cats):
+    return [sum(outcome(r) == k for r in sel) / len(sel) for k in cats]
+
+
+def stacked_outcome_bars(ax, y, shares, cats, **bar_options):
+    """One horizontal bar per row of `shares`, split by outcome category; the share axis 0-100 %."""
+    left = np.zeros(len(y))
+    for j, k in enumerate(cats):
+        v = np.array([s[j] for s in shares])
+        if not v.any():
+            continue
+        ax.barh(y, v, left=left, color=STATUS_COLORS.get(k, COLORS[j % len(COLORS)]), edgecolor="white", lw=0.5,
+                label=OUTCOME_LABELS.get(k, "failed: " + k.replace("_", " ")), **bar_options)
+        left += v
+    ax.set_xlim(0, 1)
+    ax.set_xticks(np.linspace(0, 1, 6))
+    ax.set_xticklabels(["%d%%" % (100 * v) for v in np.linspace(0, 1, 6)])
+    ax.grid(axis="x", alpha=0.3)
+
+
 def plot_outcomes(summary, rows, out, pdf):
     configurations = summary["configurations"]
-    first = ["recovered", "unobservable", "ambiguous"]  # then the failures, by status
-    cats = first + sorted({outcome(r) for r in rows} - set(first))
+    cats = outcome_categories(rows)
     labels, shares, counts = [], [], []
     for c in configurations:
         if c["trials"] == 0:
@@ -364,30 +390,19 @@ def plot_outcomes(summary, rows, out, pdf):
             parts.append(c["level_label"])
         parts += ["%s=%s" % (k.split(".")[-1], sweep_text(v)) for k, v in c["sweep"].items()]
         labels.append(" | ".join(parts))
-        shares.append([sum(outcome(r) == k for r in sel) / len(sel) for k in cats])
+        shares.append(outcome_shares(sel, cats))
         counts.append(len(sel))
     if not labels:
         return
     h = max(2.6, 0.26 * len(labels) + 1.3)
     fig, ax = plt.subplots(figsize=(11, h))
     y = np.arange(len(labels))[::-1]
-    left = np.zeros(len(labels))
-    for j, k in enumerate(cats):
-        v = np.array([s[j] for s in shares])
-        if not v.any():
-            continue
-        ax.barh(y, v, left=left, color=STATUS_COLORS.get(k, COLORS[j % len(COLORS)]), edgecolor="white", lw=0.5,
-                label=OUTCOME_LABELS.get(k, "failed: " + k.replace("_", " ")))
-        left += v
+    stacked_outcome_bars(ax, y, shares, cats)
     ax.set_yticks(y)
     ax.set_yticklabels(["%s  (n=%d)" % (l, n) for l, n in zip(labels, counts)], fontsize=7.5)
-    ax.set_xlim(0, 1)
-    ax.set_xticks(np.linspace(0, 1, 6))
-    ax.set_xticklabels(["%d%%" % (100 * v) for v in np.linspace(0, 1, 6)])
     ax.set_xlabel("share of trials")
     ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
     ax.set_title("Outcomes per configuration: suite %s" % summary["suite"], fontsize=11)
-    ax.grid(axis="x", alpha=0.3)
     fig.tight_layout()
     save(fig, os.path.join(out, "outcomes.png"), pdf)
 
@@ -398,8 +413,7 @@ def plot_methods(summary, rows, out, pdf):
     with sweeps, where outcomes.png has one bar per swept value."""
     if not summary.get("sweeps") or any(outcome(r) == "tracked" for r in rows):
         return  # no sweeps: outcomes.png is per method already; tracking suites: scripts/motion_table.py
-    first = ["recovered", "unobservable", "ambiguous"]
-    cats = first + sorted({outcome(r) for r in rows} - set(first))
+    cats = outcome_categories(rows)
     groups = {}
     for c in summary["configurations"]:
         key = (c["scene"], c["method"], c["level_label"] if len(summary["levels"]) > 1 else "")
@@ -412,32 +426,21 @@ def plot_methods(summary, rows, out, pdf):
         k = sum(succeeded(r) for r in sel)
         lo, hi = wilson(k, len(sel))
         labels.append("%s  (n=%d)" % (" | ".join(x for x in key if x), len(sel)))
-        shares.append([sum(outcome(r) == c for r in sel) / len(sel) for c in cats])
+        shares.append(outcome_shares(sel, cats))
         successes.append((k / len(sel), lo, hi))
     if not labels:
         return
     fig, ax = plt.subplots(figsize=(10, max(3.2, 0.42 * len(labels) + 2.4)))
     y = np.arange(len(labels))[::-1]
-    left = np.zeros(len(labels))
-    for j, c in enumerate(cats):
-        v = np.array([sh[j] for sh in shares])
-        if not v.any():
-            continue
-        ax.barh(y, v, left=left, height=0.7, color=STATUS_COLORS.get(c, COLORS[j % len(COLORS)]), edgecolor="white",
-                lw=0.5, label=OUTCOME_LABELS.get(c, "failed: " + c.replace("_", " ")))
-        left += v
+    stacked_outcome_bars(ax, y, shares, cats, height=0.7)
     for yi, (p, lo, hi) in zip(y, successes):
         ax.errorbar([p], [yi], xerr=[[p - lo], [hi - p]], fmt="|", color="black", capsize=4, lw=1.2)
         ax.text(1.01, yi, "%.0f %% [%.0f, %.0f]" % (100 * p, 100 * lo, 100 * hi), va="center", fontsize=8)
     ax.set_yticks(y)
     ax.set_yticklabels(labels, fontsize=8.5)
-    ax.set_xlim(0, 1)
-    ax.set_xticks(np.linspace(0, 1, 6))
-    ax.set_xticklabels(["%d%%" % (100 * v) for v in np.linspace(0, 1, 6)])
     ax.set_xlabel("share of trials (black: success rate, Wilson 95 % interval)")
     ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.12 - 0.9 / len(labels)), ncol=3, frameon=False)
     ax.set_title("Outcomes per method, pooled over the sweeps: suite %s" % summary["suite"], fontsize=11)
-    ax.grid(axis="x", alpha=0.3)
     fig.tight_layout()
     save(fig, os.path.join(out, "methods.png"), pdf)
 

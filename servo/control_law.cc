@@ -20,6 +20,33 @@ Matrix6d zero_unselected_rows(const Matrix6d& L, const FeatureMask& mask) {
   return out;
 }
 
+template <class Rows>
+Rows chosen(InteractionChoice choice, const Rows& L_current, const Rows& L_desired) {
+  switch (choice) {
+    case InteractionChoice::current: return L_current;
+    case InteractionChoice::desired: return L_desired;
+    case InteractionChoice::mean: return Rows(0.5 * (L_current + L_desired));
+  }
+  return L_current;
+}
+
+// The singular values (max, min) into `out`; false, with out.singular, when the smallest is under
+// the threshold (the command stays zero).
+bool accept_singular_values(double max_sv, double min_sv, double threshold, ControlCommand& out) {
+  out.max_singular_value = max_sv;
+  out.min_singular_value = min_sv;
+  out.condition_number = min_sv > 0 ? max_sv / min_sv : std::numeric_limits<double>::infinity();
+  out.singular = !(min_sv >= threshold);
+  return !out.singular;
+}
+
+// v = -lambda u within the speed limits.
+void command_velocity(const Vector6d& u, const ControlLawParameters& p, ControlCommand& out) {
+  const Vector6d v = -p.gain * u;
+  out.velocity = limit_twist(v, p.max_translation_speed, p.max_rotation_speed);
+  out.limited = out.velocity != v;
+}
+
 }  // namespace
 
 bool parse_interaction_choice(const std::string& text, InteractionChoice& choice) {
@@ -40,12 +67,12 @@ const char* interaction_choice_name(InteractionChoice choice) {
 
 Matrix6d choose_interaction(InteractionChoice choice, const Matrix6d& L_current,
                             const Matrix6d& L_desired) {
-  switch (choice) {
-    case InteractionChoice::current: return L_current;
-    case InteractionChoice::desired: return L_desired;
-    case InteractionChoice::mean: return 0.5 * (L_current + L_desired);
-  }
-  return L_current;
+  return chosen(choice, L_current, L_desired);
+}
+
+RedundantInteraction choose_interaction(InteractionChoice choice, const RedundantInteraction& L_current,
+                                        const RedundantInteraction& L_desired) {
+  return chosen(choice, L_current, L_desired);
 }
 
 Vector6d minimum_norm_solution(const Matrix6d& L, const FeatureMask& mask, const FeatureVector& error) {
@@ -82,19 +109,9 @@ ControlCommand velocity_command(const Matrix6d& L_hat, const FeatureVector& erro
     return out;
   }
   const Eigen::VectorXd sv = scaled_singular_values(L_hat, p.features, p.rotation_length);
-  out.max_singular_value = sv[0];
-  out.min_singular_value = sv[sv.size() - 1];
-  out.condition_number = out.min_singular_value > 0
-                             ? out.max_singular_value / out.min_singular_value
-                             : std::numeric_limits<double>::infinity();
-  if (!(out.min_singular_value >= p.singular_threshold)) {
-    out.singular = true;
-    return out;
-  }
+  if (!accept_singular_values(sv[0], sv[sv.size() - 1], p.singular_threshold, out)) return out;
   // v = -lambda L^+ e: the minimum-norm solution in the plain metric of (m/s, rad/s).
-  const Vector6d v = -p.gain * minimum_norm_solution(L_hat, p.features, error);
-  out.velocity = limit_twist(v, p.max_translation_speed, p.max_rotation_speed);
-  out.limited = out.velocity != v;
+  command_velocity(minimum_norm_solution(L_hat, p.features, error), p, out);
   return out;
 }
 
@@ -104,43 +121,32 @@ ControlCommand redundant_velocity_command(const Matrix6d& L_hat, const FeatureVe
   constexpr int kRows = kFeatureCount + kRedundantCount;
   using Stacked = Eigen::Matrix<double, kRows, 6>;
   ControlCommand out;
-  // Unselected rows are zero rows: they add nothing to A^T A nor A^T b.
-  Stacked A = Stacked::Zero();
-  Eigen::Matrix<double, kRows, 1> b = Eigen::Matrix<double, kRows, 1>::Zero();
+  // The stacked rows [L_s; L_r] and errors, unselected rows zero (they add nothing to A^T A nor
+  // A^T b), and their weights W.
+  Stacked rows_L = Stacked::Zero();
+  Eigen::Matrix<double, kRows, 1> e = Eigen::Matrix<double, kRows, 1>::Zero(), w = e;
   for (int k = 0; k < kFeatureCount; ++k)
-    if (p.features[k]) A.row(k) = rows.feature_weights[k] * L_hat.row(k), b[k] = rows.feature_weights[k] * error[k];
+    if (p.features[k]) rows_L.row(k) = L_hat.row(k), e[k] = error[k], w[k] = rows.feature_weights[k];
   for (int k = 0; k < kRedundantCount; ++k)
     if (rows.mask[k])
-      A.row(kFeatureCount + k) = rows.weights[k] * rows.L.row(k), b[kFeatureCount + k] = rows.weights[k] * rows.error[k];
+      rows_L.row(kFeatureCount + k) = rows.L.row(k), e[kFeatureCount + k] = rows.error[k],
+                           w[kFeatureCount + k] = rows.weights[k];
+  Stacked A = w.asDiagonal() * rows_L;
+  const Eigen::Matrix<double, kRows, 1> b = w.cwiseProduct(e);
   if (!A.allFinite() || !b.allFinite()) {
     out.singular = true;
     return out;
   }
   // The singular test on the rows inverted, unweighted (the threshold then means what it means for
-  // the six alone): [L_s; L_r] with the rotation columns scaled.
-  Stacked rows_unweighted = Stacked::Zero();
-  for (int k = 0; k < kFeatureCount; ++k)
-    if (p.features[k]) rows_unweighted.row(k) = L_hat.row(k);
-  for (int k = 0; k < kRedundantCount; ++k)
-    if (rows.mask[k]) rows_unweighted.row(kFeatureCount + k) = rows.L.row(k);
-  rows_unweighted.rightCols<3>() *= 1.0 / p.rotation_length;
-  const Eigen::SelfAdjointEigenSolver<Matrix6d> eigen(rows_unweighted.transpose() * rows_unweighted,
-                                                      Eigen::EigenvaluesOnly);
+  // the six alone), with the rotation columns scaled.
+  rows_L.rightCols<3>() *= 1.0 / p.rotation_length;
+  const Eigen::SelfAdjointEigenSolver<Matrix6d> eigen(rows_L.transpose() * rows_L, Eigen::EigenvaluesOnly);
   const Eigen::Matrix<double, 6, 1> sv = eigen.eigenvalues().cwiseMax(0.0).cwiseSqrt();  // ascending
-  out.max_singular_value = sv[5];
-  out.min_singular_value = sv[0];
-  out.condition_number = sv[0] > 0 ? sv[5] / sv[0] : std::numeric_limits<double>::infinity();
-  if (!(out.min_singular_value >= p.singular_threshold)) {
-    out.singular = true;
-    return out;
-  }
+  if (!accept_singular_values(sv[5], sv[0], p.singular_threshold, out)) return out;
   A.rightCols<3>() *= 1.0 / p.rotation_length;
-  const Matrix6d AtA = A.transpose() * A;
-  Vector6d u = AtA.ldlt().solve(A.transpose() * b);
+  Vector6d u = (A.transpose() * A).ldlt().solve(A.transpose() * b);
   u.tail<3>() *= 1.0 / p.rotation_length;  // back from the scaled rotation columns
-  const Vector6d v = -p.gain * u;
-  out.velocity = limit_twist(v, p.max_translation_speed, p.max_rotation_speed);
-  out.limited = out.velocity != v;
+  command_velocity(u, p, out);
   return out;
 }
 

@@ -24,6 +24,9 @@ const char* interaction_choice_name(InteractionChoice choice);
 // Combines the current and desired estimates per `choice`.
 Matrix6d choose_interaction(InteractionChoice choice, const Matrix6d& L_current,
                             const Matrix6d& L_desired);
+// The same for the redundant invariants' rows (features.h).
+RedundantInteraction choose_interaction(InteractionChoice choice, const RedundantInteraction& L_current,
+                                        const RedundantInteraction& L_desired);
 
 struct ControlCommand {
   Vector6d velocity = Vector6d::Zero();  // v_c, probe frame [m/s, rad/s]

@@ -108,52 +108,50 @@ RedundantFeatures compute_redundant_features(const Moments& moments) {
   return out;
 }
 
-bool parse_redundant_mask(const std::string& text, RedundantMask& mask, std::string& bad_name) {
+namespace {
+
+// A comma-separated list of `names` into a mask; false on an unknown name (set in bad_name).
+template <std::size_t N>
+bool parse_names(const std::string& text, const std::array<const char*, N>& names, std::bitset<N>& mask,
+                 std::string& bad_name) {
   mask.reset();
   std::stringstream in(text);
   std::string name;
   while (std::getline(in, name, ',')) {
     bool found = false;
-    for (int k = 0; k < kRedundantCount; ++k)
-      if (name == kRedundantNames[k]) mask.set(k), found = true;
+    for (std::size_t k = 0; k < N; ++k)
+      if (name == names[k]) mask.set(k), found = true;
     if (!found) return bad_name = name, false;
   }
   return true;
 }
 
-std::string format_redundant_mask(const RedundantMask& mask) {
+template <std::size_t N>
+std::string format_names(const std::bitset<N>& mask, const std::array<const char*, N>& names) {
   std::string out;
-  for (int k = 0; k < kRedundantCount; ++k)
-    if (mask[k]) out += (out.empty() ? "" : ",") + std::string(kRedundantNames[k]);
+  for (std::size_t k = 0; k < N; ++k)
+    if (mask[k]) out += (out.empty() ? "" : ",") + std::string(names[k]);
   return out;
 }
 
+}  // namespace
+
+bool parse_redundant_mask(const std::string& text, RedundantMask& mask, std::string& bad_name) {
+  return parse_names(text, kRedundantNames, mask, bad_name);
+}
+
+std::string format_redundant_mask(const RedundantMask& mask) { return format_names(mask, kRedundantNames); }
+
 bool parse_feature_mask(const std::string& text, FeatureMask& mask, std::string& bad_name) {
-  mask.reset();
   if (text == "all") {
     mask = FeatureMask(kAllFeatures);
     return true;
   }
-  std::stringstream in(text);
-  std::string name;
-  while (std::getline(in, name, ',')) {
-    bool found = false;
-    for (int k = 0; k < kFeatureCount; ++k)
-      if (name == kFeatureNames[k]) mask.set(k), found = true;
-    if (!found) {
-      bad_name = name;
-      return false;
-    }
-  }
+  if (!parse_names(text, kFeatureNames, mask, bad_name)) return false;
   return mask.any() || (bad_name = text, false);
 }
 
-std::string format_feature_mask(const FeatureMask& mask) {
-  std::string out;
-  for (int k = 0; k < kFeatureCount; ++k)
-    if (mask[k]) out += (out.empty() ? "" : ",") + std::string(kFeatureNames[k]);
-  return out;
-}
+std::string format_feature_mask(const FeatureMask& mask) { return format_names(mask, kFeatureNames); }
 
 bool Features::defined(const FeatureMask& mask) const {
   for (int k = 0; k < kFeatureCount; ++k)

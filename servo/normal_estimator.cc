@@ -51,19 +51,23 @@ int NormalEstimator::initialize() {
     window_[k].clear();
   }
   initialized_ = true;
+  ++revision_;
   return fitted;
 }
 
 void NormalEstimator::update(const PolarContour& contour, const Eigen::Isometry3d& X_BS) {
   if (!settings_.recursive) return;
   const Eigen::Isometry3d X_IS = image_to_initial(X_BS);
+  bool changed = false;
   for (int k = 0; k < angle_count(); ++k) {
     if (!contour.samples[k].valid) continue;
     const Eigen::Vector3d p = to_initial(contour.samples[k].point, X_IS);
     if (std::abs(p.z() - last_depth_[k]) < settings_.min_depth_step) continue;
     rls_[k].update(p);
     last_depth_[k] = p.z();
+    changed = true;
   }
+  revision_ += changed;
 }
 
 std::vector<Eigen::Vector3d> NormalEstimator::normals(const PolarContour& contour,

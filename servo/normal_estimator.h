@@ -8,6 +8,7 @@
 #pragma once
 
 #include <Eigen/Geometry>
+#include <cstdint>
 #include <deque>
 #include <vector>
 
@@ -55,6 +56,9 @@ class NormalEstimator {
   std::vector<Eigen::Vector3d> normals(const PolarContour& contour, const Eigen::Isometry3d& X_BS) const;
 
   int angle_count() const { return static_cast<int>(rls_.size()); }
+  // Changes whenever the curves do (initialize, or an update some angle took): normals() of a
+  // fixed contour and pose are the same until it changes.
+  std::uint64_t revision() const { return revision_; }
 
  private:
   // The current image's frame in {Ri}, once per image, and an image point expressed in {Ri}.
@@ -68,6 +72,7 @@ class NormalEstimator {
   std::vector<CurveRls> rls_;
   std::vector<std::deque<Eigen::Vector3d>> window_;
   std::vector<double> last_depth_;  // iz of the last point each recursive fit took
+  std::uint64_t revision_ = 0;
 };
 
 // Angle between two normals regardless of sign and length, in radians, in [0, pi/2], and its

@@ -244,6 +244,10 @@ class Episode {
     }
     s_desired_ = mean.mean();
     result_.s_desired = s_desired_;
+    redundant_base_.mask = config_.redundant;
+    redundant_base_.feature_weights = normalized_error(servo::FeatureVector::Ones());
+    for (int k = 0; k < servo::kRedundantCount; ++k)
+      redundant_base_.weights[k] = 1.0 / std::max(std::abs(s_redundant_desired_[k]), kRedundantWeightFloor);
     X_WS_still_ = arm_.probe_pose_world();
     result_.target_captured = true;
     // The truth for the report only (the servo never sees it): the exact L(s*) of the true
@@ -345,17 +349,10 @@ class Episode {
   // squares and change nothing; as relative errors they remove most ambiguous convergences
   // (README, "Anatomy nobody tuned"). The floor keeps an invariant near zero from dominating.
   servo::RedundantRows redundant_rows(const servo::SectionMeasurement& m) const {
-    servo::RedundantRows rows;
-    rows.mask = config_.redundant;
+    servo::RedundantRows rows = redundant_base_;
     if (!m.redundant.defined) rows.mask.reset();
-    rows.L = config_.interaction == servo::InteractionChoice::current ? m.L_redundant
-             : config_.interaction == servo::InteractionChoice::desired
-                 ? L_redundant_desired_
-                 : servo::RedundantInteraction(0.5 * (m.L_redundant + L_redundant_desired_));
+    rows.L = servo::choose_interaction(config_.interaction, m.L_redundant, L_redundant_desired_);
     rows.error = m.redundant.s - s_redundant_desired_;
-    rows.feature_weights = normalized_error(servo::FeatureVector::Ones());
-    for (int k = 0; k < servo::kRedundantCount; ++k)
-      rows.weights[k] = 1.0 / std::max(std::abs(s_redundant_desired_[k]), kRedundantWeightFloor);
     return rows;
   }
 
@@ -410,10 +407,13 @@ class Episode {
       const double error_norm = error.norm();
       if (initial_error < 0) initial_error = error_norm;
       result_.final_feature_error = error_norm;
-      if (model_free() && config_.interaction != servo::InteractionChoice::current) {
+      // The model-free L(s*) follows the curves: evaluated again only when they changed.
+      if (model_free() && config_.interaction != servo::InteractionChoice::current &&
+          estimator_.revision() != desired_revision_) {
         const servo::SectionMeasurement at_target = estimated_desired_measurement();
         L_desired_ = at_target.L;
         L_redundant_desired_ = at_target.L_redundant;
+        desired_revision_ = estimator_.revision();
       }
       const servo::Matrix6d L_now = servo::choose_interaction(config_.interaction, seen.measurement.L, L_desired_);
       L_filtered = k == 0 ? L_now : L_filtered + (L_now - L_filtered) / (1.0 + config_.interaction_filter_frames);
@@ -575,6 +575,8 @@ class Episode {
   servo::RedundantInteraction L_redundant_desired_ = servo::RedundantInteraction::Zero();
   servo::PolarContour target_polar_;  // model-free: the target's contour and odometry pose
   Eigen::Isometry3d X_B_target_ = Eigen::Isometry3d::Identity();
+  std::optional<std::uint64_t> desired_revision_;  // the estimator's revision L_desired_ is of
+  servo::RedundantRows redundant_base_;  // what the redundant rows take from the target (mask, weights)
   EpisodeMotion motion_;
   Eigen::Isometry3d X_WS_still_ = Eigen::Isometry3d::Identity();  // the probe at the target, at capture
   std::vector<double> track_mm_, track_deg_, still_mm_, still_deg_;

@@ -63,37 +63,27 @@ void coverage(const servo::Section& section, int rows, int cols, double h, doubl
               std::vector<int>& begin, std::vector<int>& end) {
   cover.setZero(rows, cols);
   begin.assign(rows, cols), end.assign(rows, 0);
-  const std::vector<ScanlineCrossing> crossings = scanline_crossings(section, h / sub, rows * sub);
   const float w = 1.f / static_cast<float>(sub);
-  int winding = 0;
-  for (size_t k = 0; k + 1 < crossings.size(); ++k) {
-    winding += crossings[k].winding;
-    if (crossings[k + 1].line != crossings[k].line) {
-      winding = 0;
-      continue;
-    }
-    if (winding == 0) continue;
-    const int r = crossings[k].line / sub;
+  for (const ScanlineSpan& span : inside_spans(section, h / sub, rows * sub)) {
+    const int r = span.line / sub;
     float* row = &cover(r, 0);
-    {
-      const double ua = std::clamp((crossings[k].x - x0) / h, 0.0, double(cols)),
-                   ub = std::clamp((crossings[k + 1].x - x0) / h, 0.0, double(cols));
-      if (!(ub > ua)) continue;
-      const int ca = std::min(cols - 1, static_cast<int>(ua)), cb = static_cast<int>(ub);
-      if (ca == cb || cb >= cols) {
-        if (ca == cb) row[ca] += w * static_cast<float>(ub - ua);
-        else {
-          row[ca] += w * static_cast<float>(ca + 1 - ua);
-          for (int c = ca + 1; c < cols; ++c) row[c] += w;
-        }
-      } else {
+    const double ua = std::clamp((span.x_begin - x0) / h, 0.0, double(cols)),
+                 ub = std::clamp((span.x_end - x0) / h, 0.0, double(cols));
+    if (!(ub > ua)) continue;
+    const int ca = std::min(cols - 1, static_cast<int>(ua)), cb = static_cast<int>(ub);
+    if (ca == cb || cb >= cols) {
+      if (ca == cb) row[ca] += w * static_cast<float>(ub - ua);
+      else {
         row[ca] += w * static_cast<float>(ca + 1 - ua);
-        for (int c = ca + 1; c < cb; ++c) row[c] += w;
-        row[cb] += w * static_cast<float>(ub - cb);
+        for (int c = ca + 1; c < cols; ++c) row[c] += w;
       }
-      begin[r] = std::min(begin[r], ca);
-      end[r] = std::max(end[r], std::min(cols, cb + 1));
+    } else {
+      row[ca] += w * static_cast<float>(ca + 1 - ua);
+      for (int c = ca + 1; c < cb; ++c) row[c] += w;
+      row[cb] += w * static_cast<float>(ub - cb);
     }
+    begin[r] = std::min(begin[r], ca);
+    end[r] = std::max(end[r], std::min(cols, cb + 1));
   }
 }
 

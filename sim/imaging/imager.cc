@@ -13,8 +13,15 @@ bool section_in_view(const servo::Section& section, const ProbeGeometry& probe) 
   return true;
 }
 
-std::vector<ScanlineCrossing> scanline_crossings(const servo::Section& section, double spacing, int lines) {
-  std::vector<ScanlineCrossing> crossings;
+std::vector<ScanlineSpan> inside_spans(const servo::Section& section, double spacing, int lines) {
+  // Every segment's crossings of the lines it spans, with the direction it crosses them (+1
+  // upward in y, -1 downward) for the winding number, sorted by line then x.
+  struct Crossing {
+    int line;
+    int winding;
+    double x;
+  };
+  std::vector<Crossing> crossings;
   for (const auto& c : section) {
     const size_t n = c.points.size();
     for (size_t k = 0; k < n; ++k) {
@@ -30,10 +37,19 @@ std::vector<ScanlineCrossing> scanline_crossings(const servo::Section& section, 
       }
     }
   }
-  std::sort(crossings.begin(), crossings.end(), [](const ScanlineCrossing& p, const ScanlineCrossing& o) {
-    return p.line != o.line ? p.line < o.line : p.x < o.x;
-  });
-  return crossings;
+  std::sort(crossings.begin(), crossings.end(),
+            [](const Crossing& p, const Crossing& o) { return p.line != o.line ? p.line < o.line : p.x < o.x; });
+  std::vector<ScanlineSpan> spans;
+  int winding = 0;
+  for (size_t k = 0; k + 1 < crossings.size(); ++k) {
+    winding += crossings[k].winding;
+    if (crossings[k + 1].line != crossings[k].line) {
+      winding = 0;  // each line's crossings close their own windings
+      continue;
+    }
+    if (winding != 0) spans.push_back({crossings[k].line, crossings[k].x, crossings[k + 1].x});
+  }
+  return spans;
 }
 
 servo::BinaryImage rasterize(const servo::Section& section, const ProbeGeometry& probe) {
@@ -46,19 +62,11 @@ servo::BinaryImage rasterize(const servo::Section& section, const ProbeGeometry&
   image.pixels.setZero(rows, cols);
 
   const double h = probe.pixel_size;
-  const std::vector<ScanlineCrossing> xs = scanline_crossings(section, h, rows);
-  int winding = 0;
-  for (size_t k = 0; k + 1 < xs.size(); ++k) {
-    winding += xs[k].winding;
-    if (xs[k + 1].line != xs[k].line) {
-      winding = 0;
-      continue;
-    }
-    if (winding == 0) continue;
-    // Fill pixel centres x_c = x0 + (c + 0.5) h in [xs[k], xs[k+1]).
-    const int c_begin = std::max(0, static_cast<int>(std::ceil((xs[k].x - image.x0) / h - 0.5)));
-    const int c_end = std::min(cols, static_cast<int>(std::ceil((xs[k + 1].x - image.x0) / h - 0.5)));
-    for (int col = c_begin; col < c_end; ++col) image.pixels(xs[k].line, col) = 1;
+  for (const ScanlineSpan& span : inside_spans(section, h, rows)) {
+    // Fill pixel centres x_c = x0 + (c + 0.5) h in [x_begin, x_end).
+    const int c_begin = std::max(0, static_cast<int>(std::ceil((span.x_begin - image.x0) / h - 0.5)));
+    const int c_end = std::min(cols, static_cast<int>(std::ceil((span.x_end - image.x0) / h - 0.5)));
+    for (int col = c_begin; col < c_end; ++col) image.pixels(span.line, col) = 1;
   }
   return image;
 }

@@ -18,17 +18,16 @@ struct ProbeGeometry {
   }
 };
 
-// The crossings of a section's contours with the scanlines y = (q + 0.5) spacing, q in [0, lines):
-// each with its line, its winding (+1 where the contour goes up in y, -1 down) and its x, sorted by
-// line then x. A segment counts the lines with y_low <= y < y_high (half-open, so a vertex shared
-// by two segments counts once). rasterize fills between them by the winding number; the B-mode
-// tissue map (bmode.h) integrates each pixel's covered length from the same crossings.
-struct ScanlineCrossing {
+// The intervals [x_begin, x_end) of the scanlines y = (q + 0.5) spacing, q in [0, lines), that lie
+// inside the section (non-zero winding number), in line then x order. A segment crosses the
+// lines with y_low <= y < y_high (half-open, so a vertex shared by two segments counts once).
+// rasterize fills the pixel centres in them; the B-mode tissue map (bmode.h) integrates each
+// pixel's covered length from them.
+struct ScanlineSpan {
   int line;
-  int winding;
-  double x;
+  double x_begin, x_end;
 };
-std::vector<ScanlineCrossing> scanline_crossings(const servo::Section& section, double spacing, int lines);
+std::vector<ScanlineSpan> inside_spans(const servo::Section& section, double spacing, int lines);
 
 // True when every contour point of the section lies inside the field of view.
 bool section_in_view(const servo::Section& section, const ProbeGeometry& probe);
