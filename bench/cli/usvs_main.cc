@@ -37,7 +37,7 @@ using namespace usvs;
 
 int slice_command(const std::string& mesh_path, double scale, const std::string& pose_text,
                   const std::string& png_path, const sim::ProbeGeometry& probe, const std::string& bmode_path,
-                  std::uint64_t bmode_seed) {
+                  std::uint64_t bmode_seed, const std::string& bmode_array) {
   const Eigen::Isometry3d X_OS = bench::parse_pose(pose_text, "command line", "--pose");
   // Each stage timed, so that a user with a CT-sized mesh sees where the start-up goes.
   using Clock = std::chrono::steady_clock;
@@ -62,7 +62,9 @@ int slice_command(const std::string& mesh_path, double scale, const std::string&
   if (!png_path.empty()) sim::write_png(png_path, sim::rasterize(slicer.slice(X_OS).contours, probe));
   if (!bmode_path.empty()) {
     // The default B-mode model (the paper's phantom: gelatin in water) on the same probe grid.
-    const sim::BmodeSimulator bmode(sim::BmodeParameters{}, probe, bmode_seed);
+    sim::BmodeParameters parameters;
+    if (bmode_array == "convex") parameters.array = sim::ProbeArray::convex;
+    const sim::BmodeSimulator bmode(parameters, probe, bmode_seed);
     const sim::BmodeFrame frame = bmode.render(sim::elevation_cuts(slicer, X_OS, bmode.cut_offsets()), X_OS, 0);
     const auto& px = frame.image.pixels;
     sim::write_png(bmode_path, frame.image.cols(), frame.image.rows(), 1, std::vector<std::uint8_t>(px.data(), px.data() + px.size()));
@@ -339,6 +341,9 @@ int main(int argc, char** argv) {
   std::uint64_t bmode_seed = 0;
   slice->add_option("--bmode", bmode_path, "Write a simulated B-mode image (sim/imaging/bmode.h defaults) to this PNG");
   slice->add_option("--bmode-seed", bmode_seed, "Seed of the B-mode scatterer field");
+  std::string bmode_array = "linear";
+  slice->add_option("--bmode-array", bmode_array, "Transducer array of the B-mode image: linear, or convex (60 deg, 50 mm radius)")
+      ->check(CLI::IsMember({"linear", "convex"}));
 
   std::vector<std::string> shapes;
   std::string mesh_out = "meshes", mesh_format = "stl";
@@ -438,7 +443,7 @@ int main(int argc, char** argv) {
   }
   try {
     if (app.got_subcommand("list")) return list_command();
-    if (*slice) return slice_command(mesh_path, scale, pose_text, png_path, probe, bmode_path, bmode_seed);
+    if (*slice) return slice_command(mesh_path, scale, pose_text, png_path, probe, bmode_path, bmode_seed, bmode_array);
     organ.faces_given = faces_option->count() > 0;
     if (*mesh) return mesh_command(shapes, mesh_out, mesh_format, organ);
     if (*run) return run_command(scene, out_dir, seed, run_mesh, run_scale, overrides, run_video, video_options(video_args));

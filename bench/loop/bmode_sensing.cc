@@ -11,6 +11,10 @@ void read_bmode_sensing(const JsonFields& sensing, SensingSource& source, BmodeS
   if (sensing.has("bmode")) {
     const JsonFields b = sensing.object("bmode");
     sim::BmodeParameters& p = s.image;
+    p.array = b.choice("array", sim::probe_array_name(p.array), {"linear", "convex"}) == "convex" ? sim::ProbeArray::convex
+                                                                                                 : sim::ProbeArray::linear;
+    p.convex_radius = b.number("convex_radius", p.convex_radius, 5e-3, 0.5);
+    p.sector_deg = b.number("sector_deg", p.sector_deg, 0, 150, true);
     p.centre_frequency_hz = b.number("centre_frequency_hz", p.centre_frequency_hz, 5e5, 5e7);
     p.fractional_bandwidth = b.number("fractional_bandwidth", p.fractional_bandwidth, 0.05, 2, true);
     p.speed_of_sound = b.number("speed_of_sound", p.speed_of_sound, 1000, 4000);
@@ -75,7 +79,8 @@ nlohmann::json bmode_sensing_json(SensingSource source, const BmodeSensingSettin
                           {"impedance_mrayl", t.impedance_mrayl}};
   };
   const servo::PolarSnakeSettings& n = s.snake;
-  return {{"bmode", {{"centre_frequency_hz", p.centre_frequency_hz}, {"fractional_bandwidth", p.fractional_bandwidth},
+  return {{"bmode", {{"array", sim::probe_array_name(p.array)}, {"convex_radius", p.convex_radius}, {"sector_deg", p.sector_deg},
+                     {"centre_frequency_hz", p.centre_frequency_hz}, {"fractional_bandwidth", p.fractional_bandwidth},
                      {"speed_of_sound", p.speed_of_sound}, {"aperture", p.aperture}, {"min_f_number", p.min_f_number},
                      {"slice_thickness", p.slice_thickness}, {"elevation_cuts", p.elevation_cuts},
                      {"speckle_samples_per_cut", p.speckle_samples_per_cut}, {"scatterer_spacing", p.scatterer_spacing},

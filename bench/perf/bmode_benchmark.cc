@@ -6,6 +6,8 @@
 //
 //   BM_BmodeFrame      the image alone, the kidney at the soft-tissue target
 //   BM_BmodeAndSnake   the image and the snake tracked from the previous frame's contour
+// Argument 0: the linear array; 1: the convex one (60 deg, 50 mm radius), acquired on its beam
+// grid (400 samples x 384 beams) and scan-converted (then "compression" includes the conversion).
 #include <benchmark/benchmark.h>
 
 #include <chrono>
@@ -24,19 +26,26 @@ namespace {
 
 using namespace usvs;
 
+sim::BmodeParameters parameters_of(bool convex) {
+  sim::BmodeParameters p;
+  if (convex) p.array = sim::ProbeArray::convex;
+  return p;
+}
+
 struct Fixture {
+  explicit Fixture(bool convex) : simulator(parameters_of(convex), probe, 1) {}
   sim::SlicingMesh mesh{sim::load_slicing_mesh(bench::bundled_mesh_file("kidney.stl"))};
   sim::MeshSlicer slicer{mesh};
   sim::ProbeGeometry probe;
-  sim::BmodeSimulator simulator{sim::BmodeParameters{}, probe, 1};
+  sim::BmodeSimulator simulator;
   // A transverse cut 4 cm below the probe, tilted a little (the soft-tissue scene's neighbourhood).
   Eigen::Isometry3d X_OS = servo::pose_from_vector((servo::Vector6d() << 0, -0.04, 0.003, 0.05, -0.04, 0.02).finished());
   std::vector<servo::Section> cuts = sim::elevation_cuts(slicer, X_OS, simulator.cut_offsets());
 };
 
-Fixture& fixture() {
-  static Fixture f;
-  return f;
+Fixture& fixture(bool convex) {
+  static Fixture linear(false), fan(true);
+  return convex ? fan : linear;
 }
 
 void add_split(benchmark::State& state, double labels, double speckle, double convolution, double compression) {
@@ -50,7 +59,7 @@ void add_split(benchmark::State& state, double labels, double speckle, double co
 }
 
 void BM_BmodeFrame(benchmark::State& state) {
-  Fixture& f = fixture();
+  Fixture& f = fixture(state.range(0) != 0);
   double labels = 0, speckle = 0, convolution = 0, compression = 0;
   std::uint64_t frame = 0;
   for (auto _ : state) {
@@ -64,7 +73,7 @@ void BM_BmodeFrame(benchmark::State& state) {
 }
 
 void BM_BmodeAndSnake(benchmark::State& state) {
-  Fixture& f = fixture();
+  Fixture& f = fixture(state.range(0) != 0);
   const servo::PolarRays rays(360);
   const Eigen::Vector3d m = servo::area_moments(f.cuts[f.cuts.size() / 2]);
   const Eigen::Vector2d centre(m[1] / m[0], m[2] / m[0]);
@@ -87,8 +96,8 @@ void BM_BmodeAndSnake(benchmark::State& state) {
   state.counters["snake_ms"] = benchmark::Counter(1e3 * snake, benchmark::Counter::kAvgIterations);
 }
 
-BENCHMARK(BM_BmodeFrame)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_BmodeAndSnake)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_BmodeFrame)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_BmodeAndSnake)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

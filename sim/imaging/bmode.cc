@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <map>
+#include <numbers>
 #include <random>
 #include <string>
 
@@ -114,7 +115,11 @@ void validate(const BmodeParameters& p, const std::string& file, const std::stri
   check(p.noise_floor >= 0 && p.noise_floor <= 100, "noise_floor", p.noise_floor, "a number in [0, 100]");
   check(p.dynamic_range_db >= 10 && p.dynamic_range_db <= 120, "dynamic_range_db", p.dynamic_range_db, "a number in [10, 120]");
   check(p.max_db >= -60 && p.max_db <= 120, "max_db", p.max_db, "a number in [-60, 120]");
+  check(p.convex_radius >= 5e-3 && p.convex_radius <= 0.5, "convex_radius", p.convex_radius, "a length in [5 mm, 50 cm]");
+  check(p.sector_deg > 0 && p.sector_deg <= 150, "sector_deg", p.sector_deg, "an angle in (0, 150] deg");
 }
+
+const char* probe_array_name(ProbeArray array) { return array == ProbeArray::convex ? "convex" : "linear"; }
 
 BmodeSimulator::Kernel BmodeSimulator::gaussian_kernel(double fwhm_pixels) {
   Kernel k;
@@ -146,10 +151,48 @@ double BmodeSimulator::lateral_fwhm(double depth) const {
 BmodeSimulator::BmodeSimulator(const BmodeParameters& parameters, const ProbeGeometry& probe, std::uint64_t seed)
     : p_(parameters), probe_(probe) {
   validate(p_, "", "bmode");
-  rows_ = static_cast<int>(std::lround(probe.depth / probe.pixel_size));
-  cols_ = static_cast<int>(std::lround(probe.width / probe.pixel_size));
+  image_rows_ = static_cast<int>(std::lround(probe.depth / probe.pixel_size));
+  image_cols_ = static_cast<int>(std::lround(probe.width / probe.pixel_size));
   seed_ = static_cast<std::uint32_t>(seed ^ (seed >> 32)) * 0x9e3779b9u + 0x7f4a7c15u;
   const double h = probe.pixel_size;
+  convex_ = p_.array == ProbeArray::convex;
+  rows_ = image_rows_;
+  cols_ = image_cols_;
+  if (convex_) {
+    // Beams a pixel apart at mid-depth: at the deepest rows ~0.45 mm apart (the lateral PSF is
+    // 2.6 mm wide there), at the face ~0.15 mm.
+    const double sector = p_.sector_deg * std::numbers::pi / 180, R = p_.convex_radius;
+    cols_ = std::max(2, static_cast<int>(std::ceil(sector * (R + 0.5 * probe.depth) / h)));
+    dtheta_ = sector / cols_;
+    theta0_ = -0.5 * sector + 0.5 * dtheta_;
+    const double x0 = -0.5 * probe.width;
+    grid_x_.resize(static_cast<size_t>(rows_) * cols_), grid_y_.resize(grid_x_.size());
+    grid_sample_.resize(grid_x_.size());
+    auto sample_of = [](double u, double v, int rows, int cols) {
+      GridSample g;
+      const int c = static_cast<int>(std::floor(u)), r = static_cast<int>(std::floor(v));
+      if (c < 0 || r < 0 || c + 1 >= cols || r + 1 >= rows) return g;
+      g.index = r * cols + c;
+      g.fu = static_cast<float>(u - c), g.fv = static_cast<float>(v - r);
+      return g;
+    };
+    for (int r = 0; r < rows_; ++r)
+      for (int c = 0; c < cols_; ++c) {
+        const Eigen::Vector2d q = grid_point(r, c);
+        const size_t i = static_cast<size_t>(r) * cols_ + c;
+        grid_x_[i] = static_cast<float>(q.x()), grid_y_[i] = static_cast<float>(q.y());
+        grid_sample_[i] = sample_of((q.x() - x0) / h - 0.5, q.y() / h - 0.5, image_rows_, image_cols_);
+      }
+    // Scan conversion: every image pixel centre's place on the beam grid.
+    image_sample_.resize(static_cast<size_t>(image_rows_) * image_cols_);
+    for (int r = 0; r < image_rows_; ++r)
+      for (int c = 0; c < image_cols_; ++c) {
+        const double x = x0 + (c + 0.5) * h, y = (r + 0.5) * h;
+        const double theta = std::atan2(x, y + R), rho = std::hypot(x, y + R);
+        image_sample_[static_cast<size_t>(r) * image_cols_ + c] =
+            sample_of((theta - theta0_) / dtheta_, (rho - R) / h - 0.5, rows_, cols_);
+      }
+  }
 
   // The elevational beam: a Gaussian of FWHM slice_thickness, sampled over +-FWHM/2 by the cuts
   // (labels) and, inside each cut, by the speckle elevations.
@@ -182,7 +225,9 @@ BmodeSimulator::BmodeSimulator(const BmodeParameters& parameters, const ProbeGeo
   std::map<long, int> by_width;
   lateral_of_row_.resize(rows_);
   for (int r = 0; r < rows_; ++r) {
-    const long key = std::lround(10 * lateral_fwhm((r + 0.5) * h) / h);
+    // The kernel runs across the grid's columns: pixels, or beams (r dtheta apart at radius r).
+    const double spacing = convex_ ? (p_.convex_radius + (r + 0.5) * h) * dtheta_ : h;
+    const long key = std::lround(10 * lateral_fwhm((r + 0.5) * h) / spacing);
     auto [it, inserted] = by_width.emplace(key, static_cast<int>(lateral_.size()));
     if (inserted) lateral_.push_back(gaussian_kernel(key / 10.0));
     lateral_of_row_[r] = it->second;
@@ -213,8 +258,9 @@ BmodeSimulator::BmodeSimulator(const BmodeParameters& parameters, const ProbeGeo
   boundary_gain_.assign(rows_, 0.f);
   row_scale_.assign(rows_, 1.f);
   BmodeFrame frame;
+  Plane grid_envelope;
   std::swap(p_, flat);
-  render_unnormalised(cuts, Eigen::Isometry3d::Identity(), 0, false, frame);
+  render_unnormalised(cuts, Eigen::Isometry3d::Identity(), 0, false, frame, &grid_envelope);
   std::swap(p_, flat);
   // Per row, since the scatterer lattice's own correlation makes the speckle power depend a little
   // on the lateral PSF's width (so on depth); averaged over +-15 rows (the speckle of one row
@@ -224,8 +270,15 @@ BmodeSimulator::BmodeSimulator(const BmodeParameters& parameters, const ProbeGeo
   std::vector<double> row_power(rows_, 0);
   for (int r = 0; r < rows_; ++r) {
     double power = 0;
-    for (int c = edge; c < cols_ - edge; ++c) power += double(frame.envelope(r, c)) * frame.envelope(r, c);
-    row_power[r] = power / std::max(1, cols_ - 2 * edge);
+    int count = 0;
+    for (int c = edge; c < cols_ - edge; ++c) {
+      // Convex: only the beams whose kernel lies within the image (the tissue ends at its border).
+      if (convex_ && (grid_sample_[static_cast<size_t>(r) * cols_ + c - edge].index < 0 ||
+                      grid_sample_[static_cast<size_t>(r) * cols_ + c + edge].index < 0))
+        continue;
+      power += double(grid_envelope(r, c)) * grid_envelope(r, c), ++count;
+    }
+    row_power[r] = count > 0 ? power / count : 0;
   }
   const int first = std::min(axial_.radius, rows_ - 1), last = std::max(first, rows_ - 1 - axial_.radius);
   row_scale_.resize(rows_);
@@ -281,8 +334,16 @@ BmodeFrame BmodeSimulator::render(const std::vector<servo::Section>& cuts, const
   return out;
 }
 
+Eigen::Vector2d BmodeSimulator::grid_point(int r, int c) const {
+  const double h = probe_.pixel_size;
+  if (!convex_) return Eigen::Vector2d(-0.5 * probe_.width + (c + 0.5) * h, (r + 0.5) * h);
+  const double theta = theta0_ + c * dtheta_, rho = p_.convex_radius + (r + 0.5) * h;
+  return Eigen::Vector2d(rho * std::sin(theta), rho * std::cos(theta) - p_.convex_radius);
+}
+
 void BmodeSimulator::render_unnormalised(const std::vector<servo::Section>& cuts, const Eigen::Isometry3d& X_OS,
-                                         std::uint64_t frame, bool with_noise, BmodeFrame& out) const {
+                                         std::uint64_t frame, bool with_noise, BmodeFrame& out,
+                                         Plane* grid_envelope) const {
   if (static_cast<int>(cuts.size()) != p_.elevation_cuts)
     throw std::invalid_argument("BmodeSimulator::render: expected " + std::to_string(p_.elevation_cuts) +
                                 " elevational cuts, got " + std::to_string(cuts.size()));
@@ -295,11 +356,40 @@ void BmodeSimulator::render_unnormalised(const std::vector<servo::Section>& cuts
   const float echo[2] = {static_cast<float>(p_.medium.echogenicity), static_cast<float>(p_.object.echogenicity)};
   std::vector<Plane> covers(cuts.size());
   std::vector<std::vector<int>> span_begin(cuts.size()), span_end(cuts.size());
+  Plane image_cover;
+  std::vector<int> image_begin, image_end;
   for (size_t c = 0; c < cuts.size(); ++c) {
-    coverage(cuts[c], rows, cols, h, x0, kCoverageLines, covers[c], span_begin[c], span_end[c]);
+    if (!convex_) {
+      coverage(cuts[c], rows, cols, h, x0, kCoverageLines, covers[c], span_begin[c], span_end[c]);
+    } else {
+      // The beam grid's coverage: the image grid's exact coverage, sampled bilinearly.
+      coverage(cuts[c], image_rows_, image_cols_, h, x0, kCoverageLines, image_cover, image_begin, image_end);
+      covers[c].setZero(rows, cols);
+      span_begin[c].assign(rows, cols), span_end[c].assign(rows, 0);
+      const float* src = image_cover.data();
+      for (int r = 0; r < rows; ++r) {
+        float* row = &covers[c](r, 0);
+        for (int b = 0; b < cols; ++b) {
+          const GridSample& g = grid_sample_[static_cast<size_t>(r) * cols + b];
+          if (g.index < 0) continue;
+          const float* q = src + g.index;
+          const float top = q[0] + g.fu * (q[1] - q[0]), bottom = q[image_cols_] + g.fu * (q[image_cols_ + 1] - q[image_cols_]);
+          const float f = top + g.fv * (bottom - top);
+          if (f <= 0) continue;
+          row[b] = f;
+          span_begin[c][r] = std::min(span_begin[c][r], b);
+          span_end[c][r] = b + 1;
+        }
+      }
+    }
     if (echo[0] != 0) span_begin[c].assign(rows, 0), span_end[c].assign(rows, cols);
   }
-  const servo::BinaryImage centre_labels = rasterize(cuts[cuts.size() / 2], probe_);
+  servo::BinaryImage centre_labels;
+  if (!convex_) {
+    centre_labels = rasterize(cuts[cuts.size() / 2], probe_);
+  } else {
+    centre_labels.pixels = (covers[cuts.size() / 2] >= 0.5f).cast<std::uint8_t>();
+  }
   out.time_labels_s = seconds_since(t0);
 
   // Tissue map: echogenicity x beam weight x the scatterer field, summed over the elevations.
@@ -326,18 +416,34 @@ void BmodeSimulator::render_unnormalised(const std::vector<servo::Section>& cuts
           lrow[col] = f >= 1.f ? echo[1] : f <= 0.f ? echo[0] : std::sqrt(f * e1 + (1 - f) * e0);
         }
         live[r] = 1;
-        const Eigen::Vector3d p_S(x0 + 0.5 * h, (r + 0.5) * h, sample_z_[c][s]);
-        const Eigen::Vector3f start = (X_OS * p_S).cast<float>() * inv_s;
         float* rr = &re(r, 0);
         float* ri = &im(r, 0);
         Cell cell;
-        for (int col = begin; col < end; ++col) {
-          const float e = lrow[col];
-          if (e == 0) continue;
-          float fr, fi;
-          field(start + static_cast<float>(col) * step, cell, fr, fi);
-          rr[col] += weight * e * fr;
-          ri[col] += weight * e * fi;
+        if (!convex_) {
+          const Eigen::Vector3d p_S(x0 + 0.5 * h, (r + 0.5) * h, sample_z_[c][s]);
+          const Eigen::Vector3f start = (X_OS * p_S).cast<float>() * inv_s;
+          for (int col = begin; col < end; ++col) {
+            const float e = lrow[col];
+            if (e == 0) continue;
+            float fr, fi;
+            field(start + static_cast<float>(col) * step, cell, fr, fi);
+            rr[col] += weight * e * fr;
+            ri[col] += weight * e * fi;
+          }
+        } else {
+          // Along a grid row the samples follow an arc: each one's point from the grid's table.
+          const Eigen::Vector3f base = (X_OS * Eigen::Vector3d(0, 0, sample_z_[c][s])).cast<float>() * inv_s;
+          const Eigen::Vector3f ex = R.col(0) * inv_s, ey = R.col(1) * inv_s;
+          const float* gx = &grid_x_[static_cast<size_t>(r) * cols];
+          const float* gy = &grid_y_[static_cast<size_t>(r) * cols];
+          for (int col = begin; col < end; ++col) {
+            const float e = lrow[col];
+            if (e == 0) continue;
+            float fr, fi;
+            field(base + gx[col] * ex + gy[col] * ey, cell, fr, fi);
+            rr[col] += weight * e * fr;
+            ri[col] += weight * e * fi;
+          }
         }
       }
     }
@@ -357,17 +463,29 @@ void BmodeSimulator::render_unnormalised(const std::vector<servo::Section>& cuts
           const Eigen::Vector3d& normal = contour.normals[k];
           const double norm = normal.norm();
           if (!(norm > 0)) continue;
-          const double cos_incidence = std::abs(normal.y()) / norm;
-          const double lobe = std::pow(cos_incidence, p_.specular_exponent);
-          if (lobe < 1e-4) continue;
           const double length = (b - a).norm();
           const int steps = std::max(1, static_cast<int>(std::ceil(length / ds_max)));
+          // Linear: every beam runs along +y, one lobe per segment.
+          const double cos_incidence = std::abs(normal.y()) / norm;
+          const double lobe = std::pow(cos_incidence, p_.specular_exponent);
+          if (!convex_ && lobe < 1e-4) continue;
           const double amplitude = lobe * cut_weight_[c] * (length / steps) / h;
           for (int i = 0; i < steps; ++i) {
-            // Shared bilinearly between the four nearest pixel centres: the line's centroid is
-            // the boundary's, not its pixel's centre.
+            // Shared bilinearly between the four nearest pixel centres (grid samples): the line's
+            // centroid is the boundary's, not its pixel's centre.
             const Eigen::Vector2d q = a + (i + 0.5) / steps * (b - a);
-            const double u = (q.x() - x0) / h - 0.5, v = q.y() / h - 0.5;
+            double u = (q.x() - x0) / h - 0.5, v = q.y() / h - 0.5, weight = amplitude;
+            if (convex_) {
+              // The beam through q, from the centre of curvature: its angle, depth and direction.
+              const double Rc = p_.convex_radius, rho = std::hypot(q.x(), q.y() + Rc);
+              const double cos_beam = std::abs(normal.x() * q.x() + normal.y() * (q.y() + Rc)) / (norm * rho);
+              const double lobe_beam = std::pow(cos_beam, p_.specular_exponent);
+              if (lobe_beam < 1e-4) continue;
+              u = (std::atan2(q.x(), q.y() + Rc) - theta0_) / dtheta_;
+              v = (rho - Rc) / h - 0.5;
+              // Per grid sample across the beams, rho dtheta apart.
+              weight = lobe_beam * cut_weight_[c] * (length / steps) / (rho * dtheta_);
+            }
             const int c0 = static_cast<int>(std::floor(u)), r0 = static_cast<int>(std::floor(v));
             const double fu = u - c0, fv = v - r0;
             for (int dr = 0; dr < 2; ++dr)
@@ -375,7 +493,7 @@ void BmodeSimulator::render_unnormalised(const std::vector<servo::Section>& cuts
                 const int row = r0 + dr, col = c0 + dc;
                 if (row < 0 || row >= rows || col < 0 || col >= cols) continue;
                 const double share = (dr ? fv : 1 - fv) * (dc ? fu : 1 - fu);
-                re(row, col) += static_cast<float>(amplitude * share) * boundary_gain_[row];
+                re(row, col) += static_cast<float>(weight * share) * boundary_gain_[row];
                 live[row] = 1;
               }
           }
@@ -447,8 +565,6 @@ void BmodeSimulator::render_unnormalised(const std::vector<servo::Section>& cuts
 
   // Envelope, electronic noise, log compression to 8 bits.
   t0 = Clock::now();
-  out.envelope.resize(rows, cols);
-  out.image.pixels.resize(rows, cols);
   out.image.pixel_size = h;
   out.image.x0 = x0;
   out.image.y0 = 0;
@@ -456,13 +572,22 @@ void BmodeSimulator::render_unnormalised(const std::vector<servo::Section>& cuts
   // 255 (10 log10(E^2) - (max - DR)) / DR, with 10 log10 = (10 log10 2) log2.
   const float per_log2 = static_cast<float>(255 * 10 * std::log10(2.0) / p_.dynamic_range_db);
   const float offset = static_cast<float>(-255 * (p_.max_db - p_.dynamic_range_db) / p_.dynamic_range_db);
+  auto grey = [&](float power) {
+    const float level = power > 0 ? per_log2 * fast_log2(power) + offset : 0.f;
+    return static_cast<std::uint8_t>(std::clamp(level, 0.f, 255.f));
+  };
   std::uint32_t noise_offset = static_cast<std::uint32_t>((frame + 1) * 0x9e3779b97f4a7c15ull >> 40);
+  // The linear array's grid is the image: detected and compressed in one pass.
+  Plane convex_envelope;
+  Plane& env_grid = convex_ ? convex_envelope : out.envelope;
+  env_grid.resize(rows, cols);
+  if (!convex_) out.image.pixels.resize(rows, cols);
   for (int r = 0; r < rows; ++r) {
     const float* sr = &are(r, 0);
     const float* si = &aim(r, 0);
     const float scale = row_scale_[r];
-    float* env = &out.envelope(r, 0);
-    std::uint8_t* pix = &out.image.pixels(r, 0);
+    float* env = &env_grid(r, 0);
+    std::uint8_t* pix = convex_ ? nullptr : &out.image.pixels(r, 0);
     const std::uint32_t base = noise_offset + static_cast<std::uint32_t>(r) * 7919u;
     for (int col = 0; col < cols; ++col) {
       const std::uint32_t ni = (base + static_cast<std::uint32_t>(col) * 31u) & kNoiseMask;
@@ -470,9 +595,26 @@ void BmodeSimulator::render_unnormalised(const std::vector<servo::Section>& cuts
       const float zi = scale * si[col] + noise * noise_im_[ni];
       const float power = zr * zr + zi * zi;
       env[col] = std::sqrt(power);
-      const float level = power > 0 ? per_log2 * fast_log2(power) + offset : 0.f;
-      pix[col] = static_cast<std::uint8_t>(std::clamp(level, 0.f, 255.f));
+      if (pix) pix[col] = grey(power);
     }
+  }
+  if (grid_envelope) *grid_envelope = env_grid;
+  if (convex_) {
+    // Scan conversion: each pixel the bilinear envelope of its four grid neighbours; outside the
+    // sector, black.
+    out.envelope.setZero(image_rows_, image_cols_);
+    out.image.pixels.setZero(image_rows_, image_cols_);
+    const float* src = convex_envelope.data();
+    for (int r = 0; r < image_rows_; ++r)
+      for (int c = 0; c < image_cols_; ++c) {
+        const GridSample& g = image_sample_[static_cast<size_t>(r) * image_cols_ + c];
+        if (g.index < 0) continue;
+        const float* q = src + g.index;
+        const float top = q[0] + g.fu * (q[1] - q[0]), bottom = q[cols] + g.fu * (q[cols + 1] - q[cols]);
+        const float e = top + g.fv * (bottom - top);
+        out.envelope(r, c) = e;
+        out.image.pixels(r, c) = grey(e * e);
+      }
   }
   out.time_compression_s = seconds_since(t0);
 }

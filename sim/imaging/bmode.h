@@ -28,6 +28,13 @@
 //   display      envelope |I + jQ| (plus a per-frame electronic noise floor), normalised so that
 //                echogenicity 1 has unit RMS envelope, log-compressed over `dynamic_range_db` to
 //                8 bits with `max_db` mapped to 255.
+//   array        linear (parallel beams down the image's columns) or convex: beams fanning out
+//                from a centre of curvature `convex_radius` behind the face over `sector_deg`
+//                (an abdominal C5-2: ~50-60 mm, 60-70 deg). A convex image is acquired on its beam
+//                grid (one column per beam, one row per sample along it, so the attenuation runs
+//                along the beam, the lateral PSF across it and the specular lobe uses the beam's
+//                own direction), then scan-converted (bilinear, as scanners do) to the probe's
+//                pixel grid, black outside the sector.
 // Units: SI (m, Hz, m/s); attenuation in dB/(cm MHz) and impedances in MRayl as the literature
 // quotes them. Defaults: the paper's phantom (gelatin object in water, section VI-E) seen by a
 // 3.5 MHz abdominal probe.
@@ -55,7 +62,14 @@ struct TissueProperties {
   double impedance_mrayl = 1.6;
 };
 
+// The transducer array's geometry (BmodeParameters::array).
+enum class ProbeArray { linear, convex };
+const char* probe_array_name(ProbeArray array);
+
 struct BmodeParameters {
+  ProbeArray array = ProbeArray::linear;  // linear: the binary image's rectangular field of view
+  double convex_radius = 0.05;         // convex: radius of curvature of the face [m] (apex at y = -radius)
+  double sector_deg = 60;              // convex: angle between the outermost beams [deg]
   double centre_frequency_hz = 3.5e6;  // f0: 2-5 MHz abdominal probe
   double fractional_bandwidth = 0.6;   // -6 dB pulse-echo bandwidth / f0 (typical 0.5-0.8)
   double speed_of_sound = 1540;        // c [m/s], soft tissue (the scanner's assumption)
@@ -95,6 +109,13 @@ class BmodeSimulator {
  public:
   BmodeSimulator(const BmodeParameters& parameters, const ProbeGeometry& probe, std::uint64_t seed);
 
+  // The image-plane point of beam-grid sample (row r, beam c) [m]: the pixel centre for a linear
+  // array; for a convex one, the point at depth (r + 1/2) h along beam c from the face.
+  Eigen::Vector2d grid_point(int r, int c) const;
+  // The beam grid's size (a linear array's is the image's).
+  int grid_rows() const { return rows_; }
+  int grid_beams() const { return cols_; }
+
   // Probe-frame z of the label cuts [m], symmetric about the image plane, spacing thickness / N.
   const std::vector<double>& cut_offsets() const { return cut_z_; }
 
@@ -124,12 +145,26 @@ class BmodeSimulator {
   void corners(std::int32_t i, std::int32_t j, std::int32_t k, Cell& cell) const;
   // The complex scatterer field (object frame, lattice units) at p; `cell` caches the last cell's corners.
   void field(const Eigen::Vector3f& p, Cell& cell, float& re, float& im) const;
+  // `grid_envelope`: when not null, the beam grid's envelope before scan conversion (the calibration's).
   void render_unnormalised(const std::vector<servo::Section>& cuts, const Eigen::Isometry3d& X_OS,
-                           std::uint64_t frame, bool with_noise, BmodeFrame& out) const;
+                           std::uint64_t frame, bool with_noise, BmodeFrame& out,
+                           Eigen::Array<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>* grid_envelope = nullptr) const;
+  // Convex: the beam grid point's bilinear sample of an image-grid plane (its four pixel indices
+  // and weights; index -1 where it falls outside the image).
+  struct GridSample {
+    std::int32_t index = -1;
+    float fu = 0, fv = 0;
+  };
 
   BmodeParameters p_;
   ProbeGeometry probe_;
-  int rows_ = 0, cols_ = 0;
+  int rows_ = 0, cols_ = 0;              // the beam grid (a linear array's: the image)
+  int image_rows_ = 0, image_cols_ = 0;  // the probe's pixel grid
+  bool convex_ = false;
+  double theta0_ = 0, dtheta_ = 0;       // convex: first beam's angle from +y, and the beam spacing [rad]
+  std::vector<float> grid_x_, grid_y_;   // convex: each grid sample's image-plane point
+  std::vector<GridSample> grid_sample_;  // convex: where each grid sample falls on the image grid
+  std::vector<GridSample> image_sample_; // convex: where each image pixel falls on the beam grid (scan conversion)
   std::uint32_t seed_ = 0;
   std::vector<double> cut_z_;
   std::vector<double> cut_weight_;                 // label weight per cut, sum 1

@@ -40,7 +40,8 @@ int line_count(const std::string& text) {
 
 TEST(UsvsProgram, EveryBadCommandLineExitsTwoWithOneLine) {
   for (const std::string args : {"run --seed abc", "run --no-such-option", "", "bench paper --trials 0",
-                                 "bench paper --trials -5", "bench paper --jobs 0", "no-such-command"}) {
+                                 "bench paper --trials -5", "bench paper --jobs 0", "no-such-command",
+                                 "slice --mesh m.stl --pose '0 0 0 0 0 0' --bmode b.png --bmode-array phased"}) {
     const ProgramRun r = usvs(args);
     EXPECT_EQ(r.exit_code, 2) << "usvs " << args << "\n" << r.output;
     EXPECT_EQ(r.output.rfind("usvs: command line: ", 0), 0u) << "usvs " << args << "\n" << r.output;

@@ -32,6 +32,13 @@ TEST(BmodeSensing, GeometryIsTheDefaultAndFieldsAreRead) {
   // The snake reads the image through the display's own compression.
   EXPECT_DOUBLE_EQ(settings.snake.dynamic_range_db, 60);
   EXPECT_EQ(bmode_sensing_json(source, settings)["bmode"]["slice_thickness"], 0.004);
+  EXPECT_EQ(settings.image.array, sim::ProbeArray::linear);
+
+  const auto convex = nlohmann::json::parse(R"({"source": "bmode", "bmode": {"array": "convex", "sector_deg": 70}})");
+  read_bmode_sensing(JsonFields(convex, "scene.json", "sensing"), source, settings);
+  EXPECT_EQ(settings.image.array, sim::ProbeArray::convex);
+  EXPECT_DOUBLE_EQ(settings.image.sector_deg, 70);
+  EXPECT_EQ(bmode_sensing_json(source, settings)["bmode"]["array"], "convex");
 }
 
 TEST(BmodeSensing, BadFieldsAreInputErrorsNamingThem) {
@@ -39,6 +46,8 @@ TEST(BmodeSensing, BadFieldsAreInputErrorsNamingThem) {
   BmodeSensingSettings settings;
   const auto bad_source = nlohmann::json::parse(R"({"source": "mri"})");
   EXPECT_THROW(read_bmode_sensing(JsonFields(bad_source, "scene.json", "sensing"), source, settings), InputError);
+  const auto bad_array = nlohmann::json::parse(R"({"source": "bmode", "bmode": {"array": "phased"}})");
+  EXPECT_THROW(read_bmode_sensing(JsonFields(bad_array, "scene.json", "sensing"), source, settings), InputError);
   const auto bad_thickness = nlohmann::json::parse(R"({"source": "bmode", "bmode": {"slice_thickness": -1}})");
   try {
     read_bmode_sensing(JsonFields(bad_thickness, "scene.json", "sensing"), source, settings);
@@ -48,9 +57,12 @@ TEST(BmodeSensing, BadFieldsAreInputErrorsNamingThem) {
   }
 }
 
-TEST(BmodeSensing, TheSnakeOnASphereImageFindsItsSection) {
-  // A sphere of radius 2 cm cut 5 mm off its centre: a disc of radius sqrt(20^2 - 5^2) = 19.4 mm,
-  // 4 cm deep in the image. Seeded from the true outline, the snake must end near the truth.
+// A sphere of radius 2 cm cut 5 mm off its centre: a disc of radius sqrt(20^2 - 5^2) = 19.4 mm,
+// 4 cm deep in the image. Seeded from the true outline, the snake must end near the truth, with
+// either array.
+class SnakeOnASphere : public ::testing::TestWithParam<sim::ProbeArray> {};
+
+TEST_P(SnakeOnASphere, FindsItsSection) {
   const sim::SlicingMesh sphere(sim::make_sphere(0.02, 5), "sphere");
   const sim::MeshSlicer slicer(sphere);
   sim::ProbeGeometry probe;
@@ -58,7 +70,9 @@ TEST(BmodeSensing, TheSnakeOnASphereImageFindsItsSection) {
   X_OS.translation() = Eigen::Vector3d(0, -0.04, 0.005);
   const servo::Section section = slicer.slice(X_OS).contours;
   ASSERT_FALSE(section.empty());
-  BmodeSensing sensing(BmodeSensingSettings{}, probe, 7);
+  BmodeSensingSettings settings;
+  settings.image.array = GetParam();
+  BmodeSensing sensing(settings, probe, 7);
   const servo::PolarRays rays(360);
   SnakeReport report;
   const servo::PolarContour contour = sensing.sense(slicer, X_OS, section, rays, std::nullopt, report);
@@ -68,6 +82,9 @@ TEST(BmodeSensing, TheSnakeOnASphereImageFindsItsSection) {
   const double area = servo::area_moments(servo::section_of(contour.polygon()))[0];
   EXPECT_NEAR(area, true_area, 0.08 * true_area);
 }
+
+INSTANTIATE_TEST_SUITE_P(BmodeSensing, SnakeOnASphere, ::testing::Values(sim::ProbeArray::linear, sim::ProbeArray::convex),
+                         [](const auto& info) { return std::string(sim::probe_array_name(info.param)); });
 
 }  // namespace
 }  // namespace usvs::bench
