@@ -1,12 +1,13 @@
 #!/usr/bin/python3
-"""Draw a simulated B-mode frame of a mesh beside its binary section (the README's figure).
+"""Draw simulated B-mode frames of a mesh (linear and convex arrays) beside its binary section.
 
 Usage: scripts/bmode_figure.py [--usvs build/usvs] [--mesh meshes/kidney.stl]
                                [--pose 'tx ty tz rx ry rz'] [--seed N] [--out FILE.png]
 
-Runs `usvs slice --mesh M --pose P --png binary.png --bmode bmode.png --bmode-seed N` in a
-temporary directory and draws the two images side by side on the probe's field of view (mm,
-x across the probe, depth down). The default pose is the soft-tissue-bmode scene's target: a
+Runs `usvs slice --mesh M --pose P --png binary.png --bmode bmode.png --bmode-seed N` (and again
+with `--bmode-array convex`) in a temporary directory and draws the three images side by side on
+the probe's field of view (mm, x across the probe, depth down); the convex panel outlines its
+sector (60 deg from a centre of curvature 50 mm above the face), black in water. The default pose is the soft-tissue-bmode scene's target: a
 section of the bundled kidney about 4.7 cm deep. Errors (usvs missing or failing, unreadable
 images) print one line on stderr and exit with code 2. Needs only Debian's python3-matplotlib.
 """
@@ -45,15 +46,17 @@ def main():
         fail(f"{args.usvs}: not an executable (build the usvs target, or pass --usvs)")
 
     with tempfile.TemporaryDirectory() as tmp:
-        binary, bmode = os.path.join(tmp, "binary.png"), os.path.join(tmp, "bmode.png")
-        cmd = [args.usvs, "slice", "--mesh", args.mesh, "--pose", args.pose, "--png", binary,
-               "--bmode", bmode, "--bmode-seed", str(args.seed)]
-        run = subprocess.run(cmd, capture_output=True, text=True)
-        if run.returncode != 0:
-            fail(f"{' '.join(cmd)} exited with {run.returncode}: {run.stderr.strip()}")
+        binary, bmode, convex = (os.path.join(tmp, f) for f in ("binary.png", "bmode.png", "convex.png"))
+        runs = []
+        for extra in (["--png", binary, "--bmode", bmode], ["--bmode", convex, "--bmode-array", "convex"]):
+            cmd = [args.usvs, "slice", "--mesh", args.mesh, "--pose", args.pose, "--bmode-seed", str(args.seed)] + extra
+            run = subprocess.run(cmd, capture_output=True, text=True)
+            if run.returncode != 0:
+                fail(f"{' '.join(cmd)} exited with {run.returncode}: {run.stderr.strip()}")
+            runs.append(run)
         try:
-            section = json.loads(run.stdout)
-            images = [mpimg.imread(bmode), mpimg.imread(binary)]
+            section = json.loads(runs[0].stdout)
+            images = [mpimg.imread(bmode), mpimg.imread(convex), mpimg.imread(binary)]
         except (ValueError, OSError) as e:
             fail(f"unreadable usvs slice output: {e}")
 
@@ -62,20 +65,31 @@ def main():
     pixel_mm = 0.3
     width, depth = cols * pixel_mm, rows * pixel_mm
     extent = (-0.5 * width, 0.5 * width, depth, 0)
-    fig, axes = plt.subplots(1, 2, figsize=(6.4, 4.6), sharey=True)
-    titles = ["simulated B-mode (3.5 MHz, 3 mm slice)", "binary section (the geometry)"]
+    fig, axes = plt.subplots(1, 3, figsize=(9.0, 4.6), sharey=True)
+    titles = ["B-mode, linear array (3.5 MHz, 3 mm slice)", "B-mode, convex array", "binary section (the geometry)"]
     for ax, image, title in zip(axes, images, titles):
         ax.imshow(image, cmap="gray", vmin=0, vmax=1, extent=extent, interpolation="bilinear")
         ax.set_title(title, fontsize=9)
         ax.set_xlabel("x (mm)", fontsize=8)
         ax.tick_params(labelsize=7)
     axes[0].set_ylabel("depth (mm)", fontsize=8)
+    # The convex sector's outline: arcs at the face and the deepest sample, and the outer beams.
+    import numpy as np  # noqa: E402  (Debian's python3-numpy, a matplotlib dependency)
+    radius, half = 50.0, np.radians(30)
+    t = np.linspace(-half, half, 100)
+    for rho in (radius, radius + depth):
+        axes[1].plot(rho * np.sin(t), rho * np.cos(t) - radius, color="#4a90d9", lw=0.7, ls="--")
+    for side in (-half, half):
+        rho = np.array([radius, radius + depth])
+        axes[1].plot(rho * np.sin(side), rho * np.cos(side) - radius, color="#4a90d9", lw=0.7, ls="--")
+    axes[1].set_xlim(extent[0], extent[1])
+    axes[1].set_ylim(extent[2], extent[3])
     area_cm2 = 1e4 * section["area"]
     name = os.path.basename(args.mesh)
     where = "at the soft-tissue-bmode target" if args.pose == TARGET_POSE else f"at pose {args.pose}"
     fig.suptitle(f"{name}: section of {area_cm2:.2f} cm$^2$ {where} (seed {args.seed})", fontsize=8)
     fig.tight_layout()
-    fig.savefig(args.out, dpi=130)
+    fig.savefig(args.out, dpi=130, bbox_inches="tight")
     print(args.out)
 
 

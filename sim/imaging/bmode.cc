@@ -366,10 +366,32 @@ void BmodeSimulator::render_unnormalised(const std::vector<servo::Section>& cuts
       coverage(cuts[c], image_rows_, image_cols_, h, x0, kCoverageLines, image_cover, image_begin, image_end);
       covers[c].setZero(rows, cols);
       span_begin[c].assign(rows, cols), span_end[c].assign(rows, 0);
+      // Only the grid rows and beams that can reach the covered pixels' bounding box (one pixel
+      // wider): theta is extreme at its corners, rho at its corners or nearest the axis.
+      int r_lo = image_rows_, r_hi = -1, c_lo = image_cols_, c_hi = -1;
+      for (int r = 0; r < image_rows_; ++r)
+        if (image_begin[r] < image_end[r])
+          r_lo = std::min(r_lo, r), r_hi = r, c_lo = std::min(c_lo, image_begin[r]), c_hi = std::max(c_hi, image_end[r]);
+      // An empty cut leaves the grid uncovered (no rows: an empty loop below).
+      const bool empty = r_hi < 0;
+      if (empty) r_lo = r_hi = c_lo = c_hi = 0;
+      const double R = p_.convex_radius;
+      const double bx0 = x0 + (c_lo - 1) * h, bx1 = x0 + (c_hi + 1) * h, by0 = (r_lo - 1) * h, by1 = (r_hi + 2) * h;
+      double t_lo = 1e9, t_hi = -1e9, rho_hi = 0;
+      for (double bx : {bx0, bx1})
+        for (double by : {by0, by1}) {
+          const double t = std::atan2(bx, by + R);
+          t_lo = std::min(t_lo, t), t_hi = std::max(t_hi, t), rho_hi = std::max(rho_hi, std::hypot(bx, by + R));
+        }
+      const double rho_lo = std::hypot(std::clamp(0.0, bx0, bx1), std::max(by0, -R) + R);
+      const int g_r0 = std::max(0, static_cast<int>(std::floor((rho_lo - R) / h - 1))),
+                g_r1 = empty ? -1 : std::min(rows - 1, static_cast<int>(std::ceil((rho_hi - R) / h)));
+      const int g_b0 = std::max(0, static_cast<int>(std::floor((t_lo - theta0_) / dtheta_)) - 1),
+                g_b1 = std::min(cols - 1, static_cast<int>(std::ceil((t_hi - theta0_) / dtheta_)) + 1);
       const float* src = image_cover.data();
-      for (int r = 0; r < rows; ++r) {
+      for (int r = g_r0; r <= g_r1; ++r) {
         float* row = &covers[c](r, 0);
-        for (int b = 0; b < cols; ++b) {
+        for (int b = g_b0; b <= g_b1; ++b) {
           const GridSample& g = grid_sample_[static_cast<size_t>(r) * cols + b];
           if (g.index < 0) continue;
           const float* q = src + g.index;

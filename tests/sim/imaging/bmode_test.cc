@@ -405,6 +405,37 @@ TEST(Bmode, ConvexSpecularLobeFollowsEachBeam) {
   EXPECT_NEAR(peak(fl, 20) / peak(fl, 0), lobe, 0.04);
 }
 
+TEST(Bmode, ConvexAttenuationRunsAlongEachBeam) {
+  // On the beams 20-28 deg off the axis the echo power falls by 2 alpha f0 dB per cm of path along
+  // the beam (3.5 dB/cm), not per cm of depth below the face (which would give ~3.2 dB/cm of path).
+  BmodeParameters p = convex(speckle_only());
+  p.object.attenuation_db_cm_mhz = 0.5;
+  p.medium = p.object;
+  const BmodeSimulator sim(p, ProbeGeometry{}, 5);
+  const BmodeFrame f = render_uniform(sim);
+  std::vector<double> power(120, 0);
+  std::vector<int> count(120, 0);
+  for (int r = 0; r < f.envelope.rows(); ++r)
+    for (int c = 0; c < f.envelope.cols(); ++c) {
+      const double x = -0.04 + (c + 0.5) * 3e-4, y = (r + 0.5) * 3e-4;
+      const double angle = std::abs(std::atan2(x, y + 0.05)) * 180 / kPi;
+      const int bin = static_cast<int>((std::hypot(x, y + 0.05) - 0.05) / 1e-3);  // mm of path
+      if (angle < 20 || angle > 28 || bin < 5 || bin >= 120) continue;
+      power[bin] += double(f.envelope(r, c)) * f.envelope(r, c), ++count[bin];
+    }
+  double sx = 0, sy = 0, sxx = 0, sxy = 0;
+  int n = 0;
+  for (int b = 0; b < 120; ++b) {
+    if (count[b] < 50) continue;
+    const double x = (b + 0.5) * 0.1, y = 10 * std::log10(power[b] / count[b]);
+    sx += x, sy += y, sxx += x * x, sxy += x * y, ++n;
+  }
+  ASSERT_GT(n, 40);
+  const double slope = (n * sxy - sx * sy) / (n * sxx - sx * sx);
+  EXPECT_NEAR(slope, -2 * 0.5 * 3.5, 0.15) << "measured " << slope;
+  std::printf("convex attenuation along the beams: %.3f dB/cm\n", slope);
+}
+
 TEST(Bmode, SnakeOnAConvexImageIsUnbiased) {
   // The default phantom seen by the convex array: the snake on the scan-converted image as good as
   // on the linear one (mean within a pixel, no bias).
