@@ -339,11 +339,14 @@ int main(int argc, char** argv) {
   slice->add_option("--pixel-size", probe.pixel_size, "Pixel size for --png [m]");
   std::string bmode_path;
   std::uint64_t bmode_seed = 0;
-  slice->add_option("--bmode", bmode_path, "Write a simulated B-mode image (sim/imaging/bmode.h defaults) to this PNG");
+  CLI::Option* bmode_option =
+      slice->add_option("--bmode", bmode_path, "Write a simulated B-mode image (sim/imaging/bmode.h defaults) to this PNG");
   slice->add_option("--bmode-seed", bmode_seed, "Seed of the B-mode scatterer field");
   std::string bmode_array = "linear";
-  slice->add_option("--bmode-array", bmode_array, "Transducer array of the B-mode image: linear, or convex (60 deg, 50 mm radius)")
-      ->check(CLI::IsMember({"linear", "convex"}));
+  slice->add_option("--bmode-array", bmode_array,
+                    "Transducer array of the --bmode image: linear, or convex (the sim/imaging/bmode.h defaults: 60 deg, 50 mm radius)")
+      ->check(CLI::IsMember({"linear", "convex"}))
+      ->needs(bmode_option);
 
   std::vector<std::string> shapes;
   std::string mesh_out = "meshes", mesh_format = "stl";

@@ -55,6 +55,27 @@ inline float fast_log2(float x) {
 
 using Plane = Eigen::Array<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
+// The bilinear sample at continuous index (u, v) of a rows x cols grid (integers at the samples):
+// its top-left sample and fractions, or index -1 outside [0, cols - 1] x [0, rows - 1]. The last
+// row and column are inside (their fraction is 1 against the one before).
+template <class Sample>
+Sample bilinear_at(double u, double v, int rows, int cols) {
+  Sample g;
+  if (!(u >= 0 && v >= 0 && u <= cols - 1 && v <= rows - 1) || rows < 2 || cols < 2) return g;
+  const int c = std::min(static_cast<int>(u), cols - 2), r = std::min(static_cast<int>(v), rows - 2);
+  g.index = r * cols + c;
+  g.fu = static_cast<float>(u - c), g.fv = static_cast<float>(v - r);
+  return g;
+}
+
+// `data` (row stride `cols`) interpolated at a bilinear sample.
+template <class Sample>
+float interpolate(const float* data, int cols, const Sample& g) {
+  const float* q = data + g.index;
+  const float top = q[0] + g.fu * (q[1] - q[0]), bottom = q[cols] + g.fu * (q[cols + 1] - q[cols]);
+  return top + g.fv * (bottom - top);
+}
+
 // The fraction of each pixel inside `section` (non-zero winding), from `sub` scanlines per pixel
 // row, each covering its pixels by the exact length of its inside intervals: the tissue map's
 // boundary sits where the section's is, not on the pixel centres' staircase (the binary labels'
@@ -161,36 +182,26 @@ BmodeSimulator::BmodeSimulator(const BmodeParameters& parameters, const ProbeGeo
   if (convex_) {
     // Beams a pixel apart at mid-depth: at the deepest rows ~0.45 mm apart (the lateral PSF is
     // 2.6 mm wide there), at the face ~0.15 mm.
-    const double sector = p_.sector_deg * std::numbers::pi / 180, R = p_.convex_radius;
-    cols_ = std::max(2, static_cast<int>(std::ceil(sector * (R + 0.5 * probe.depth) / h)));
+    const double sector = p_.sector_deg * std::numbers::pi / 180;
+    cols_ = std::max(2, static_cast<int>(std::ceil(sector * (p_.convex_radius + 0.5 * probe.depth) / h)));
     dtheta_ = sector / cols_;
     theta0_ = -0.5 * sector + 0.5 * dtheta_;
     const double x0 = -0.5 * probe.width;
     grid_x_.resize(static_cast<size_t>(rows_) * cols_), grid_y_.resize(grid_x_.size());
     grid_sample_.resize(grid_x_.size());
-    auto sample_of = [](double u, double v, int rows, int cols) {
-      GridSample g;
-      const int c = static_cast<int>(std::floor(u)), r = static_cast<int>(std::floor(v));
-      if (c < 0 || r < 0 || c + 1 >= cols || r + 1 >= rows) return g;
-      g.index = r * cols + c;
-      g.fu = static_cast<float>(u - c), g.fv = static_cast<float>(v - r);
-      return g;
-    };
     for (int r = 0; r < rows_; ++r)
       for (int c = 0; c < cols_; ++c) {
         const Eigen::Vector2d q = grid_point(r, c);
         const size_t i = static_cast<size_t>(r) * cols_ + c;
         grid_x_[i] = static_cast<float>(q.x()), grid_y_[i] = static_cast<float>(q.y());
-        grid_sample_[i] = sample_of((q.x() - x0) / h - 0.5, q.y() / h - 0.5, image_rows_, image_cols_);
+        grid_sample_[i] = bilinear_at<GridSample>((q.x() - x0) / h - 0.5, q.y() / h - 0.5, image_rows_, image_cols_);
       }
     // Scan conversion: every image pixel centre's place on the beam grid.
     image_sample_.resize(static_cast<size_t>(image_rows_) * image_cols_);
     for (int r = 0; r < image_rows_; ++r)
       for (int c = 0; c < image_cols_; ++c) {
-        const double x = x0 + (c + 0.5) * h, y = (r + 0.5) * h;
-        const double theta = std::atan2(x, y + R), rho = std::hypot(x, y + R);
-        image_sample_[static_cast<size_t>(r) * image_cols_ + c] =
-            sample_of((theta - theta0_) / dtheta_, (rho - R) / h - 0.5, rows_, cols_);
+        const Eigen::Vector2d uv = beam_coordinates(Eigen::Vector2d(x0 + (c + 0.5) * h, (r + 0.5) * h));
+        image_sample_[static_cast<size_t>(r) * image_cols_ + c] = bilinear_at<GridSample>(uv.x(), uv.y(), rows_, cols_);
       }
   }
 
@@ -266,19 +277,13 @@ BmodeSimulator::BmodeSimulator(const BmodeParameters& parameters, const ProbeGeo
   // on the lateral PSF's width (so on depth); averaged over +-15 rows (the speckle of one row
   // would leave ~15 % noise), the rows within the axial kernel of the top and bottom edges taking
   // their nearest interior row's value.
-  const int edge = lateral_.back().radius;
+  int edge = 0;  // the widest lateral kernel's reach (a convex grid's is near the face)
+  for (const Kernel& k : lateral_) edge = std::max(edge, k.radius);
   std::vector<double> row_power(rows_, 0);
   for (int r = 0; r < rows_; ++r) {
     double power = 0;
-    int count = 0;
-    for (int c = edge; c < cols_ - edge; ++c) {
-      // Convex: only the beams whose kernel lies within the image (the tissue ends at its border).
-      if (convex_ && (grid_sample_[static_cast<size_t>(r) * cols_ + c - edge].index < 0 ||
-                      grid_sample_[static_cast<size_t>(r) * cols_ + c + edge].index < 0))
-        continue;
-      power += double(grid_envelope(r, c)) * grid_envelope(r, c), ++count;
-    }
-    row_power[r] = count > 0 ? power / count : 0;
+    for (int c = edge; c < cols_ - edge; ++c) power += double(grid_envelope(r, c)) * grid_envelope(r, c);
+    row_power[r] = power / std::max(1, cols_ - 2 * edge);
   }
   const int first = std::min(axial_.radius, rows_ - 1), last = std::max(first, rows_ - 1 - axial_.radius);
   row_scale_.resize(rows_);
@@ -289,6 +294,30 @@ BmodeSimulator::BmodeSimulator(const BmodeParameters& parameters, const ProbeGeo
     for (int q = lo; q <= hi; ++q) sum += row_power[q];
     const double mean = sum / (hi - lo + 1);
     row_scale_[r] = mean > 0 ? static_cast<float>(1 / std::sqrt(mean)) : 1.f;
+  }
+  if (convex_) {
+    // The scan conversion's interpolation averages neighbouring samples that are only partly
+    // alike, which darkens speckle by ~5 %: each grid row is brightened by the ratio of its power
+    // on the grid to the power of the image pixels it feeds (over +-15 rows, as above), measured
+    // on the same calibration frame. A boundary line keeps its peak (boundary_gain_ below divides
+    // by the same scale).
+    std::vector<double> image_power(rows_, 0);
+    std::vector<int> image_count(rows_, 0);
+    for (size_t i = 0; i < image_sample_.size(); ++i) {
+      const GridSample& g = image_sample_[i];
+      if (g.index < 0) continue;
+      const int r = g.index / cols_, c = g.index - r * cols_;
+      if (c < edge || c + 1 >= cols_ - edge) continue;
+      image_power[r] += double(frame.envelope.data()[i]) * frame.envelope.data()[i], ++image_count[r];
+    }
+    for (int r = 0; r < rows_; ++r) {
+      const int lo = std::max(0, r - 15), hi = std::min(rows_ - 1, r + 15);
+      double grid = 0, image = 0;
+      int count = 0;
+      for (int q = lo; q <= hi; ++q)
+        if (image_count[q] > 0) grid += row_power[q], image += image_power[q] / image_count[q], ++count;
+      if (count > 0 && image > 0 && grid > 0) row_scale_[r] *= static_cast<float>(std::sqrt(grid / image));
+    }
   }
   // A normal-incidence line of amplitude a per pixel peaks at a * lateral sum * axial centre tap.
   for (int r = 0; r < rows_; ++r)
@@ -334,6 +363,11 @@ BmodeFrame BmodeSimulator::render(const std::vector<servo::Section>& cuts, const
   return out;
 }
 
+Eigen::Vector2d BmodeSimulator::beam_coordinates(const Eigen::Vector2d& q) const {
+  const double radius = p_.convex_radius, rho = std::hypot(q.x(), q.y() + radius);
+  return Eigen::Vector2d((std::atan2(q.x(), q.y() + radius) - theta0_) / dtheta_, (rho - radius) / probe_.pixel_size - 0.5);
+}
+
 Eigen::Vector2d BmodeSimulator::grid_point(int r, int c) const {
   const double h = probe_.pixel_size;
   if (!convex_) return Eigen::Vector2d(-0.5 * probe_.width + (c + 0.5) * h, (r + 0.5) * h);
@@ -375,28 +409,24 @@ void BmodeSimulator::render_unnormalised(const std::vector<servo::Section>& cuts
       // An empty cut leaves the grid uncovered (no rows: an empty loop below).
       const bool empty = r_hi < 0;
       if (empty) r_lo = r_hi = c_lo = c_hi = 0;
-      const double R = p_.convex_radius;
       const double bx0 = x0 + (c_lo - 1) * h, bx1 = x0 + (c_hi + 1) * h, by0 = (r_lo - 1) * h, by1 = (r_hi + 2) * h;
-      double t_lo = 1e9, t_hi = -1e9, rho_hi = 0;
+      double u_lo = 1e9, u_hi = -1e9, v_hi = -1e9;
       for (double bx : {bx0, bx1})
         for (double by : {by0, by1}) {
-          const double t = std::atan2(bx, by + R);
-          t_lo = std::min(t_lo, t), t_hi = std::max(t_hi, t), rho_hi = std::max(rho_hi, std::hypot(bx, by + R));
+          const Eigen::Vector2d uv = beam_coordinates(Eigen::Vector2d(bx, by));
+          u_lo = std::min(u_lo, uv.x()), u_hi = std::max(u_hi, uv.x()), v_hi = std::max(v_hi, uv.y());
         }
-      const double rho_lo = std::hypot(std::clamp(0.0, bx0, bx1), std::max(by0, -R) + R);
-      const int g_r0 = std::max(0, static_cast<int>(std::floor((rho_lo - R) / h - 1))),
-                g_r1 = empty ? -1 : std::min(rows - 1, static_cast<int>(std::ceil((rho_hi - R) / h)));
-      const int g_b0 = std::max(0, static_cast<int>(std::floor((t_lo - theta0_) / dtheta_)) - 1),
-                g_b1 = std::min(cols - 1, static_cast<int>(std::ceil((t_hi - theta0_) / dtheta_)) + 1);
-      const float* src = image_cover.data();
+      const double v_lo = beam_coordinates(Eigen::Vector2d(std::clamp(0.0, bx0, bx1), by0)).y();
+      const int g_r0 = std::max(0, static_cast<int>(std::floor(v_lo)) - 1),
+                g_r1 = empty ? -1 : std::min(rows - 1, static_cast<int>(std::ceil(v_hi)) + 1);
+      const int g_b0 = std::max(0, static_cast<int>(std::floor(u_lo)) - 1),
+                g_b1 = std::min(cols - 1, static_cast<int>(std::ceil(u_hi)) + 1);
       for (int r = g_r0; r <= g_r1; ++r) {
         float* row = &covers[c](r, 0);
         for (int b = g_b0; b <= g_b1; ++b) {
           const GridSample& g = grid_sample_[static_cast<size_t>(r) * cols + b];
           if (g.index < 0) continue;
-          const float* q = src + g.index;
-          const float top = q[0] + g.fu * (q[1] - q[0]), bottom = q[image_cols_] + g.fu * (q[image_cols_ + 1] - q[image_cols_]);
-          const float f = top + g.fv * (bottom - top);
+          const float f = interpolate(image_cover.data(), image_cols_, g);
           if (f <= 0) continue;
           row[b] = f;
           span_begin[c][r] = std::min(span_begin[c][r], b);
@@ -487,10 +517,9 @@ void BmodeSimulator::render_unnormalised(const std::vector<servo::Section>& cuts
           if (!(norm > 0)) continue;
           const double length = (b - a).norm();
           const int steps = std::max(1, static_cast<int>(std::ceil(length / ds_max)));
-          // Linear: every beam runs along +y, one lobe per segment.
-          const double cos_incidence = std::abs(normal.y()) / norm;
-          const double lobe = std::pow(cos_incidence, p_.specular_exponent);
-          if (!convex_ && lobe < 1e-4) continue;
+          // Linear: every beam runs along +y, one lobe per segment (a convex array's, per sample below).
+          const double lobe = convex_ ? 1.0 : std::pow(std::abs(normal.y()) / norm, p_.specular_exponent);
+          if (lobe < 1e-4) continue;
           const double amplitude = lobe * cut_weight_[c] * (length / steps) / h;
           for (int i = 0; i < steps; ++i) {
             // Shared bilinearly between the four nearest pixel centres (grid samples): the line's
@@ -499,12 +528,13 @@ void BmodeSimulator::render_unnormalised(const std::vector<servo::Section>& cuts
             double u = (q.x() - x0) / h - 0.5, v = q.y() / h - 0.5, weight = amplitude;
             if (convex_) {
               // The beam through q, from the centre of curvature: its angle, depth and direction.
-              const double Rc = p_.convex_radius, rho = std::hypot(q.x(), q.y() + Rc);
-              const double cos_beam = std::abs(normal.x() * q.x() + normal.y() * (q.y() + Rc)) / (norm * rho);
+              const Eigen::Vector2d from_apex(q.x(), q.y() + p_.convex_radius);
+              const double rho = from_apex.norm();
+              const double cos_beam = std::abs(normal.x() * from_apex.x() + normal.y() * from_apex.y()) / (norm * rho);
               const double lobe_beam = std::pow(cos_beam, p_.specular_exponent);
               if (lobe_beam < 1e-4) continue;
-              u = (std::atan2(q.x(), q.y() + Rc) - theta0_) / dtheta_;
-              v = (rho - Rc) / h - 0.5;
+              const Eigen::Vector2d uv = beam_coordinates(q);
+              u = uv.x(), v = uv.y();
               // Per grid sample across the beams, rho dtheta apart.
               weight = lobe_beam * cut_weight_[c] * (length / steps) / (rho * dtheta_);
             }
@@ -631,9 +661,7 @@ void BmodeSimulator::render_unnormalised(const std::vector<servo::Section>& cuts
       for (int c = 0; c < image_cols_; ++c) {
         const GridSample& g = image_sample_[static_cast<size_t>(r) * image_cols_ + c];
         if (g.index < 0) continue;
-        const float* q = src + g.index;
-        const float top = q[0] + g.fu * (q[1] - q[0]), bottom = q[cols] + g.fu * (q[cols + 1] - q[cols]);
-        const float e = top + g.fv * (bottom - top);
+        const float e = interpolate(src, cols, g);
         out.envelope(r, c) = e;
         out.image.pixels(r, c) = grey(e * e);
       }

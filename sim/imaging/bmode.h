@@ -13,10 +13,10 @@
 //                trilinearly interpolated: a small probe motion moves the speckle coherently, an
 //                out-of-plane one decorrelates it over the elevational beam);
 //   boundary     each contour segment of each cut is a specular reflector (deposited between the
-//                four nearest pixel centres) of peak envelope
-//                `boundary_echo` * |cos theta|^specular_exponent, theta between the beam (+y) and
+//                four nearest samples of the grid below) of peak envelope
+//                `boundary_echo` * |cos theta|^specular_exponent, theta between the beam and
 //                the 3-D surface normal (Burger et al. 2013, IEEE TMI 32(3), eq. 5-6);
-//   attenuation  along each beam (image column) exp(-2 alpha f0 y) in the labels it crosses,
+//   attenuation  along each beam (a grid column) exp(-2 alpha f0 y) in the labels it crosses,
 //                times the time-gain compensation exp(+2 alpha_tgc f0 y), times the two-way
 //                transmission (1 - Gamma^2) at each boundary crossed (acoustic shadowing behind
 //                strong reflectors; Gamma from the acoustic impedances);
@@ -69,7 +69,7 @@ const char* probe_array_name(ProbeArray array);
 struct BmodeParameters {
   ProbeArray array = ProbeArray::linear;  // linear: the binary image's rectangular field of view
   double convex_radius = 0.05;         // convex: radius of curvature of the face [m] (apex at y = -radius)
-  double sector_deg = 60;              // convex: angle between the outermost beams [deg]
+  double sector_deg = 60;              // convex: the sector's angle [deg] (beams at its centre and +-(sector - one beam spacing)/2)
   double centre_frequency_hz = 3.5e6;  // f0: 2-5 MHz abdominal probe
   double fractional_bandwidth = 0.6;   // -6 dB pulse-echo bandwidth / f0 (typical 0.5-0.8)
   double speed_of_sound = 1540;        // c [m/s], soft tissue (the scanner's assumption)
@@ -149,8 +149,8 @@ class BmodeSimulator {
   void render_unnormalised(const std::vector<servo::Section>& cuts, const Eigen::Isometry3d& X_OS,
                            std::uint64_t frame, bool with_noise, BmodeFrame& out,
                            Eigen::Array<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>* grid_envelope = nullptr) const;
-  // Convex: the beam grid point's bilinear sample of an image-grid plane (its four pixel indices
-  // and weights; index -1 where it falls outside the image).
+  // A bilinear sample of another grid: the index of its top-left neighbour and the two fractions
+  // to the next column and row (index -1: outside that grid).
   struct GridSample {
     std::int32_t index = -1;
     float fu = 0, fv = 0;
@@ -165,6 +165,9 @@ class BmodeSimulator {
   std::vector<float> grid_x_, grid_y_;   // convex: each grid sample's image-plane point
   std::vector<GridSample> grid_sample_;  // convex: where each grid sample falls on the image grid
   std::vector<GridSample> image_sample_; // convex: where each image pixel falls on the beam grid (scan conversion)
+  // Convex: the beam-grid coordinates of an image-plane point (u: beam, v: sample along it;
+  // integers at the grid's samples).
+  Eigen::Vector2d beam_coordinates(const Eigen::Vector2d& q) const;
   std::uint32_t seed_ = 0;
   std::vector<double> cut_z_;
   std::vector<double> cut_weight_;                 // label weight per cut, sum 1
@@ -173,7 +176,7 @@ class BmodeSimulator {
   Kernel axial_;
   std::vector<int> lateral_of_row_;     // index into lateral_ per row
   std::vector<Kernel> lateral_;
-  std::vector<float> boundary_gain_;    // per row: amplitude per pixel of a normal-incidence line
+  std::vector<float> boundary_gain_;    // per grid row: amplitude per sample of a normal-incidence line
   std::vector<float> table_re_, table_im_;  // complex Gaussian lattice values
   std::vector<float> noise_re_, noise_im_;  // electronic noise table
   std::vector<float> row_scale_;        // per row: 1 / RMS envelope of unit echogenicity

@@ -6,6 +6,8 @@
 #include <array>
 #include <cstdio>
 #include <cstdlib>
+#include <fstream>
+#include <iterator>
 #include <memory>
 #include <string>
 
@@ -49,6 +51,25 @@ TEST(UsvsProgram, EveryBadCommandLineExitsTwoWithOneLine) {
   }
   const ProgramRun trials = usvs("bench paper --trials -5");
   EXPECT_NE(trials.output.find("--trials"), std::string::npos) << trials.output;
+}
+
+TEST(UsvsProgram, SliceWritesLinearAndConvexBmodeImages) {
+  const std::string dir = ::testing::TempDir() + "/usvs_main_test_bmode";
+  std::system(("rm -rf '" + dir + "' && mkdir -p '" + dir + "'").c_str());
+  const std::string slice = "slice --mesh " + std::string(USVS_SOURCE_DIR) + "/meshes/kidney.stl --pose '0 -0.05 0 0 0 0' --bmode ";
+  ASSERT_EQ(usvs(slice + dir + "/linear.png").exit_code, 0);
+  ASSERT_EQ(usvs(slice + dir + "/convex.png --bmode-array convex").exit_code, 0);
+  auto bytes = [](const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  };
+  const std::string linear = bytes(dir + "/linear.png"), convex = bytes(dir + "/convex.png");
+  EXPECT_GT(linear.size(), 1000u);
+  EXPECT_GT(convex.size(), 1000u);
+  EXPECT_NE(linear, convex);
+  // --bmode-array alone has no image to act on.
+  const ProgramRun alone = usvs("slice --mesh m.stl --pose '0 0 0 0 0 0' --bmode-array convex");
+  EXPECT_EQ(alone.exit_code, 2) << alone.output;
 }
 
 TEST(UsvsProgram, BadSceneValuesExitTwoNamingTheCommandLine) {

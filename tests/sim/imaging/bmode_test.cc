@@ -7,6 +7,7 @@
 #include <numbers>
 #include <vector>
 
+#include "servo/moments.h"
 #include "servo/segmentation/polar_snake.h"
 #include "tests/test_support.h"
 
@@ -26,11 +27,11 @@ servo::Section everywhere(const ProbeGeometry& probe) {
 }
 
 // A disc of radius r at (0, yc): the section of a cylinder along the probe's z (normals in plane).
-servo::Section disc(double r, double yc, int n = 720) {
+servo::Section disc(double r, double yc, int n = 720, double xc = 0) {
   servo::Contour c;
   for (int k = 0; k < n; ++k) {
     const double a = 2 * kPi * k / n, b = 2 * kPi * (k + 0.5) / n;
-    c.points.emplace_back(r * std::cos(a), yc + r * std::sin(a));
+    c.points.emplace_back(xc + r * std::cos(a), yc + r * std::sin(a));
     c.normals.emplace_back(std::cos(b), std::sin(b), 0);
   }
   return servo::section_of(c);
@@ -255,16 +256,17 @@ TEST(Bmode, WaterShowsOnlyTheNoiseFloor) {
 // boundary, and the snake's result.
 struct SnakeOnDisc {
   double worst = 0, mean = 0, bias = 0;
+  Eigen::Vector2d centroid = Eigen::Vector2d::Zero();  // of the snake's polygon, minus the disc's centre
   servo::SnakeResult result;
 };
 // The snake on a 12 mm disc 55 mm deep, seeded 2.2 mm off its centre. `compounded` > 1 averages
 // the echo intensity of that many frames of independent scatterer fields (incoherent compounding,
 // as spatial or frequency compounding does on a scanner) before the log compression: the speckle's
 // contrast falls as 1/sqrt(compounded) and what remains is the PSF's blur of the edge.
-SnakeOnDisc snake_on_disc(const BmodeParameters& p, std::uint64_t seed, int compounded = 1) {
+SnakeOnDisc snake_on_disc(const BmodeParameters& p, std::uint64_t seed, int compounded = 1, double xc = 0, double yc = 0.055) {
   const ProbeGeometry probe;
-  const double radius = 0.012, yc = 0.055;
-  const std::vector<servo::Section> cuts(p.elevation_cuts, disc(radius, yc));
+  const double radius = 0.012;
+  const std::vector<servo::Section> cuts(p.elevation_cuts, disc(radius, yc, 720, xc));
   servo::GrayImage image;
   if (compounded <= 1) {
     image = BmodeSimulator(p, probe, seed).render(cuts, Eigen::Isometry3d::Identity(), 0).image;
@@ -287,14 +289,16 @@ SnakeOnDisc snake_on_disc(const BmodeParameters& p, std::uint64_t seed, int comp
   s.dynamic_range_db = p.dynamic_range_db;
   s.max_db = p.max_db;
   SnakeOnDisc out;
-  out.result = servo::fit_polar_snake(image, servo::PolarRays(360), Eigen::Vector2d(0.002, yc + 0.001), {}, s);
+  out.result = servo::fit_polar_snake(image, servo::PolarRays(360), Eigen::Vector2d(xc + 0.002, yc + 0.001), {}, s);
   int n = 0;
   for (const servo::PolarSample& q : out.result.contour.samples)
     if (q.valid) {
-      const double e = (q.point - Eigen::Vector2d(0, yc)).norm() - radius;
+      const double e = (q.point - Eigen::Vector2d(xc, yc)).norm() - radius;
       out.worst = std::max(out.worst, std::abs(e)), out.mean += std::abs(e), out.bias += e, ++n;
     }
   out.mean /= n, out.bias /= n;
+  const Eigen::Vector3d m = servo::area_moments(servo::section_of(out.result.contour.polygon()));
+  out.centroid = Eigen::Vector2d(m[1] / m[0] - xc, m[2] / m[0] - yc);
   std::printf("snake on B-mode: worst %.3f mm, mean %.3f mm, bias %+.3f mm over %d rays\n", 1e3 * out.worst,
               1e3 * out.mean, 1e3 * out.bias, n);
   return out;
@@ -317,6 +321,15 @@ TEST(Bmode, SnakeOnACleanImageIsWithinHalfAPixelOnAverage) {
   EXPECT_LT(std::abs(r.bias), 5e-5);
   EXPECT_LT(r.worst, 4e-4);               // 4/3 pixel
   EXPECT_NEAR(r.result.area, kPi * 0.012 * 0.012, 0.01 * kPi * 0.012 * 0.012);
+}
+
+// DISABLED (issue 14 open): the issue's goal for the clean image, every ray within a pixel. The
+// worst rays (0.35 mm) are where the specular line is not taken (see the test above); run it with
+// --gtest_also_run_disabled_tests.
+TEST(Bmode, DISABLED_SnakeOnACleanImageHasEveryRayWithinAPixel) {
+  BmodeParameters p;
+  p.noise_floor = 0;
+  EXPECT_LT(snake_on_disc(p, 21, 32).worst, 3e-4);
 }
 
 TEST(Bmode, SnakeOnTheDefaultPhantomImageIsUnbiased) {
@@ -344,6 +357,9 @@ TEST(Bmode, ConvexImageIsTheSectorOfUnitSpeckle) {
   const BmodeFrame f = render_uniform(sim);
   ASSERT_EQ(f.image.rows(), 400);
   ASSERT_EQ(f.image.cols(), 267);
+  // The beam grid: 400 samples along 384 beams (a pixel apart at mid-depth, 60 deg x 110 mm).
+  EXPECT_EQ(sim.grid_rows(), 400);
+  EXPECT_EQ(sim.grid_beams(), 384);
   double power_shallow = 0, power_deep = 0;
   int n_shallow = 0, n_deep = 0, lit_outside = 0;
   for (int r = 0; r < f.image.rows(); ++r)
@@ -351,58 +367,70 @@ TEST(Bmode, ConvexImageIsTheSectorOfUnitSpeckle) {
       const double x = -0.04 + (c + 0.5) * 3e-4, y = (r + 0.5) * 3e-4;
       const double angle = std::atan2(x, y + 0.05) * 180 / kPi, depth = std::hypot(x, y + 0.05) - 0.05;
       const double e2 = double(f.envelope(r, c)) * f.envelope(r, c);
-      if (std::abs(angle) > 30.5 && depth > 1e-3) lit_outside += f.image.pixels(r, c) > 0;
+      if ((std::abs(angle) > 30.5 && depth > 1e-3) || depth > 0.1201) lit_outside += f.image.pixels(r, c) > 0;
       if (std::abs(angle) < 25 && std::abs(x) < 0.035) {
         if (depth > 0.01 && depth < 0.04) power_shallow += e2, ++n_shallow;
         if (depth > 0.08 && depth < 0.11) power_deep += e2, ++n_deep;
       }
     }
   EXPECT_EQ(lit_outside, 0);
-  EXPECT_NEAR(power_shallow / n_shallow, 1.0, 0.1);
-  EXPECT_NEAR(power_deep / n_deep, 1.0, 0.1);
+  // Unit speckle after the scan conversion too (its interpolation would darken it by ~5 %).
+  std::printf("convex speckle power: %.3f at 1-4 cm, %.3f at 8-11 cm\n", power_shallow / n_shallow, power_deep / n_deep);
+  EXPECT_NEAR(power_shallow / n_shallow, 1.0, 0.03);
+  EXPECT_NEAR(power_deep / n_deep, 1.0, 0.03);
 }
 
 TEST(Bmode, ConvexSpecularLobeFollowsEachBeam) {
   // A circle about the convex array's centre of curvature meets every beam at normal incidence:
-  // its echo is the same along the arc (the normal-incidence peak, boundary_echo), where a linear
-  // array, whose beams all run along +y, sees the arc 20 deg off its axis dimmer by the |cos|^2
-  // lobe, 0.88.
+  // its echo is the same along the arc (the normal-incidence peak, boundary_echo, as the linear
+  // array's on its axis), where a linear array, whose beams all run along +y, sees the arc 20 deg
+  // off its axis dimmer (0.93).
   BmodeParameters p = speckle_only();
   p.object.echogenicity = 0;
   p.medium.echogenicity = 0;
   p.boundary_echo = 3;
   p.elevation_cuts = 1;
   p.slice_thickness = 0;
-  // A long pulse (axial FWHM 1.3 mm): the 0.3 mm pixels sample the line's peak wherever it falls.
-  p.fractional_bandwidth = 0.15;
-  servo::Contour arc;
-  const int n = 3600;
-  for (int k = 0; k < n; ++k) {
-    const double a = 2 * kPi * k / n, b = 2 * kPi * (k + 0.5) / n;
-    arc.points.emplace_back(0.1 * std::sin(a), -0.05 + 0.1 * std::cos(a));
-    arc.normals.emplace_back(std::sin(b), std::cos(b), 0);
-  }
-  const std::vector<servo::Section> cuts{servo::section_of(arc)};
+  // A long pulse (axial FWHM 2.4 mm): the 0.3 mm pixels sample the line's peak wherever it falls
+  // (within 2 %).
+  p.fractional_bandwidth = 0.08;
   const ProbeGeometry probe;
-  // The envelope's peak within 3 mm of the arc along the beam at `deg` from the apex.
-  auto peak = [&](const BmodeFrame& f, double deg) {
-    const double t = deg * kPi / 180;
-    float best = 0;
-    for (double rho = 0.097; rho <= 0.103; rho += 5e-5) {
-      const int c = static_cast<int>(std::floor((rho * std::sin(t) + 0.04) / 3e-4));
-      const int r = static_cast<int>(std::floor((rho * std::cos(t) - 0.05) / 3e-4));
-      best = std::max(best, f.envelope(r, c));
+  for (const double rho0 : {0.1, 0.13}) {  // 50 and 80 mm deep on the axis
+    servo::Contour arc;
+    const int n = 3600;
+    for (int k = 0; k < n; ++k) {
+      const double a = 2 * kPi * k / n, b = 2 * kPi * (k + 0.5) / n;
+      arc.points.emplace_back(rho0 * std::sin(a), -0.05 + rho0 * std::cos(a));
+      arc.normals.emplace_back(std::sin(b), std::cos(b), 0);
     }
-    return best;
-  };
-  const BmodeFrame fc = BmodeSimulator(convex(p), probe, 1).render(cuts, Eigen::Isometry3d::Identity(), 0);
-  const BmodeFrame fl = BmodeSimulator(p, probe, 1).render(cuts, Eigen::Isometry3d::Identity(), 0);
-  std::printf("arc echo: convex %.2f at 0 deg, %.2f at 20 deg; linear %.2f, %.2f\n", peak(fc, 0), peak(fc, 20), peak(fl, 0), peak(fl, 20));
-  EXPECT_NEAR(peak(fc, 0), 3.0, 0.3);
-  EXPECT_NEAR(peak(fc, 20) / peak(fc, 0), 1.0, 0.03);
-  EXPECT_NEAR(peak(fl, 0), 3.0, 0.3);
-  const double lobe = std::pow(std::cos(20 * kPi / 180), 2);
-  EXPECT_NEAR(peak(fl, 20) / peak(fl, 0), lobe, 0.04);
+    const std::vector<servo::Section> cuts{servo::section_of(arc)};
+    // The envelope's peak within 3 mm of the arc along the beam at `deg` from the apex.
+    auto peak = [&](const BmodeFrame& f, double deg) {
+      const double t = deg * kPi / 180;
+      float best = 0;
+      for (double rho = rho0 - 0.003; rho <= rho0 + 0.003; rho += 5e-5) {
+        const int c = static_cast<int>(std::floor((rho * std::sin(t) + 0.04) / 3e-4));
+        const int r = static_cast<int>(std::floor((rho * std::cos(t) - 0.05) / 3e-4));
+        best = std::max(best, f.envelope(r, c));
+      }
+      return best;
+    };
+    const BmodeFrame fc = BmodeSimulator(convex(p), probe, 1).render(cuts, Eigen::Isometry3d::Identity(), 0);
+    const BmodeFrame fl = BmodeSimulator(p, probe, 1).render(cuts, Eigen::Isometry3d::Identity(), 0);
+    const double off = rho0 < 0.11 ? 20 : 12;  // off-axis beam still inside the 80 mm wide image
+    std::printf("arc %.0f mm deep: convex %.2f at 0 deg, %.2f at %.0f deg; linear %.2f, %.2f\n", 1e3 * (rho0 - 0.05),
+                peak(fc, 0), peak(fc, off), off, peak(fl, 0), peak(fl, off));
+    // The same normal-incidence echo as the linear array's on the axis, and along the arc.
+    EXPECT_NEAR(peak(fc, 0) / peak(fl, 0), 1.0, 0.03) << rho0;
+    EXPECT_NEAR(peak(fc, off) / peak(fc, 0), 1.0, 0.03) << rho0;
+    EXPECT_NEAR(peak(fl, 0), 3.0, 0.3) << rho0;
+    // The linear array's beams meet the arc `off` deg from its normal: the |cos|^2 lobe, times the
+    // longer path of the tilted line through each column (1 / cos) as far as the pulse is long
+    // against the line's tilt across the lateral PSF: between cos^2 and cos.
+    const double cos_off = std::cos(off * kPi / 180);
+    EXPECT_GT(peak(fl, off) / peak(fl, 0), cos_off * cos_off - 0.02) << rho0;
+    EXPECT_LT(peak(fl, off) / peak(fl, 0), cos_off + 0.02) << rho0;
+  }
 }
 
 TEST(Bmode, ConvexAttenuationRunsAlongEachBeam) {
@@ -438,11 +466,15 @@ TEST(Bmode, ConvexAttenuationRunsAlongEachBeam) {
 
 TEST(Bmode, SnakeOnAConvexImageIsUnbiased) {
   // The default phantom seen by the convex array: the snake on the scan-converted image as good as
-  // on the linear one (mean within a pixel, no bias).
-  const SnakeOnDisc r = snake_on_disc(convex(), 21);
-  EXPECT_EQ(r.result.status, servo::SnakeStatus::ok);
-  EXPECT_LT(r.mean, 3e-4);
-  EXPECT_LT(std::abs(r.bias), 1.5e-4);
+  // on the linear one (mean within a pixel, no bias), on the axis and 17 deg off it (a disc at
+  // x = 25, y = 30 mm), where a misplaced scan conversion would shift the whole outline.
+  for (const double xc : {0.0, 0.025}) {
+    const SnakeOnDisc r = snake_on_disc(convex(), 21, 1, xc, xc == 0 ? 0.055 : 0.03);
+    EXPECT_EQ(r.result.status, servo::SnakeStatus::ok) << xc;
+    EXPECT_LT(r.mean, 3e-4) << xc;
+    EXPECT_LT(std::abs(r.bias), 1.5e-4) << xc;
+    EXPECT_LT(r.centroid.norm(), 1e-4) << xc << ": centroid off by " << r.centroid.transpose();
+  }
 }
 
 TEST(Bmode, RejectsBadParameters) {
