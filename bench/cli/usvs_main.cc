@@ -63,7 +63,7 @@ int slice_command(const std::string& mesh_path, double scale, const std::string&
   if (!bmode_path.empty()) {
     // The default B-mode model (the paper's phantom: gelatin in water) on the same probe grid.
     sim::BmodeParameters parameters;
-    if (bmode_array == "convex") parameters.array = sim::ProbeArray::convex;
+    parameters.array = sim::probe_array_from_name(bmode_array);
     const sim::BmodeSimulator bmode(parameters, probe, bmode_seed);
     const sim::BmodeFrame frame = bmode.render(sim::elevation_cuts(slicer, X_OS, bmode.cut_offsets()), X_OS, 0);
     const auto& px = frame.image.pixels;
@@ -345,7 +345,7 @@ int main(int argc, char** argv) {
   std::string bmode_array = "linear";
   slice->add_option("--bmode-array", bmode_array,
                     "Transducer array of the --bmode image: linear, or convex (the sim/imaging/bmode.h defaults: 60 deg, 50 mm radius)")
-      ->check(CLI::IsMember({"linear", "convex"}))
+      ->check(CLI::IsMember(sim::probe_array_names()))
       ->needs(bmode_option);
 
   std::vector<std::string> shapes;

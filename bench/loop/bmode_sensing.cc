@@ -11,8 +11,7 @@ void read_bmode_sensing(const JsonFields& sensing, SensingSource& source, BmodeS
   if (sensing.has("bmode")) {
     const JsonFields b = sensing.object("bmode");
     sim::BmodeParameters& p = s.image;
-    p.array = b.choice("array", sim::probe_array_name(p.array), {"linear", "convex"}) == "convex" ? sim::ProbeArray::convex
-                                                                                                 : sim::ProbeArray::linear;
+    p.array = sim::probe_array_from_name(b.choice("array", sim::probe_array_name(p.array), sim::probe_array_names()));
     p.convex_radius = b.number("convex_radius", p.convex_radius, 5e-3, 0.5);
     p.sector_deg = b.number("sector_deg", p.sector_deg, 0, 150, true);
     p.centre_frequency_hz = b.number("centre_frequency_hz", p.centre_frequency_hz, 5e5, 5e7);

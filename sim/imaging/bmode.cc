@@ -140,7 +140,16 @@ void validate(const BmodeParameters& p, const std::string& file, const std::stri
   check(p.sector_deg > 0 && p.sector_deg <= 150, "sector_deg", p.sector_deg, "an angle in (0, 150] deg");
 }
 
-const char* probe_array_name(ProbeArray array) { return array == ProbeArray::convex ? "convex" : "linear"; }
+const std::vector<std::string>& probe_array_names() {
+  static const std::vector<std::string> names{"linear", "convex"};
+  return names;
+}
+
+const char* probe_array_name(ProbeArray array) { return probe_array_names()[static_cast<int>(array)].c_str(); }
+
+ProbeArray probe_array_from_name(const std::string& name) {
+  return name == probe_array_names()[1] ? ProbeArray::convex : ProbeArray::linear;
+}
 
 BmodeSimulator::Kernel BmodeSimulator::gaussian_kernel(double fwhm_pixels) {
   Kernel k;

@@ -65,6 +65,10 @@ struct TissueProperties {
 // The transducer array's geometry (BmodeParameters::array).
 enum class ProbeArray { linear, convex };
 const char* probe_array_name(ProbeArray array);
+// Every array's name, in enum order (for the callers' checks of a user's choice).
+const std::vector<std::string>& probe_array_names();
+// The array named `name` (one of probe_array_names(); any other is linear).
+ProbeArray probe_array_from_name(const std::string& name);
 
 struct BmodeParameters {
   ProbeArray array = ProbeArray::linear;  // linear: the binary image's rectangular field of view
