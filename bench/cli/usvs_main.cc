@@ -37,7 +37,7 @@ using namespace usvs;
 
 int slice_command(const std::string& mesh_path, double scale, const std::string& pose_text,
                   const std::string& png_path, const sim::ProbeGeometry& probe, const std::string& bmode_path,
-                  std::uint64_t bmode_seed, const std::string& bmode_array) {
+                  std::uint64_t bmode_seed, const sim::BmodeParameters& bmode_parameters) {
   const Eigen::Isometry3d X_OS = bench::parse_pose(pose_text, "command line", "--pose");
   // Each stage timed, so that a user with a CT-sized mesh sees where the start-up goes.
   using Clock = std::chrono::steady_clock;
@@ -61,10 +61,9 @@ int slice_command(const std::string& mesh_path, double scale, const std::string&
                     {"index_bytes", slicer.tree().memory_bytes()}};
   if (!png_path.empty()) sim::write_png(png_path, sim::rasterize(slicer.slice(X_OS).contours, probe));
   if (!bmode_path.empty()) {
-    // The default B-mode model (the paper's phantom: gelatin in water) on the same probe grid.
-    sim::BmodeParameters parameters;
-    parameters.array = sim::probe_array_from_name(bmode_array);
-    const sim::BmodeSimulator bmode(parameters, probe, bmode_seed);
+    // The default B-mode model (the paper's phantom: gelatin in water) on the same probe grid,
+    // with the command line's array and compounding.
+    const sim::BmodeSimulator bmode(bmode_parameters, probe, bmode_seed);
     const sim::BmodeFrame frame = bmode.render(sim::elevation_cuts(slicer, X_OS, bmode.cut_offsets()), X_OS, 0);
     const auto& px = frame.image.pixels;
     sim::write_png(bmode_path, frame.image.cols(), frame.image.rows(), 1, std::vector<std::uint8_t>(px.data(), px.data() + px.size()));
@@ -347,6 +346,16 @@ int main(int argc, char** argv) {
                     "Transducer array of the --bmode image: linear, or convex (the sim/imaging/bmode.h defaults: 60 deg, 50 mm radius)")
       ->check(CLI::IsMember(sim::probe_array_names()))
       ->needs(bmode_option);
+  sim::BmodeParameters bmode_parameters;
+  slice->add_option("--bmode-compound", bmode_parameters.compound_angles,
+                    "Steered frames compounded in the --bmode image (odd, 1-15; linear array; spread +-compound_max_deg, default 10)")
+      ->check(CLI::Validator(
+          [](std::string& text) {
+            const int n = std::atoi(text.c_str());
+            return n >= 1 && n <= 15 && n % 2 == 1 ? std::string() : "expected an odd integer in [1, 15], got " + text;
+          },
+          "ODD 1-15"))
+      ->needs(bmode_option);
 
   std::vector<std::string> shapes;
   std::string mesh_out = "meshes", mesh_format = "stl";
@@ -446,7 +455,16 @@ int main(int argc, char** argv) {
   }
   try {
     if (app.got_subcommand("list")) return list_command();
-    if (*slice) return slice_command(mesh_path, scale, pose_text, png_path, probe, bmode_path, bmode_seed, bmode_array);
+    if (*slice) {
+      bmode_parameters.array = sim::probe_array_from_name(bmode_array);
+      if (bmode_parameters.array != sim::ProbeArray::linear && bmode_parameters.compound_angles != 1)
+      {
+        std::fprintf(stderr, "usvs: command line: --bmode-compound %d: expected 1 with --bmode-array %s (compounding steers a linear array)\n",
+                     bmode_parameters.compound_angles, bmode_array.c_str());
+        return 2;
+      }
+      return slice_command(mesh_path, scale, pose_text, png_path, probe, bmode_path, bmode_seed, bmode_parameters);
+    }
     organ.faces_given = faces_option->count() > 0;
     if (*mesh) return mesh_command(shapes, mesh_out, mesh_format, organ);
     if (*run) return run_command(scene, out_dir, seed, run_mesh, run_scale, overrides, run_video, video_options(video_args));

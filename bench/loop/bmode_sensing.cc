@@ -6,7 +6,7 @@
 
 namespace usvs::bench {
 
-void read_bmode_sensing(const JsonFields& sensing, SensingSource& source, BmodeSensingSettings& s) {
+void read_bmode_sensing(const JsonFields& sensing, SensingSource& source, BmodeSensingSettings& s, double pixel_size) {
   source = sensing.choice("source", "geometry", {"geometry", "bmode"}) == "bmode" ? SensingSource::bmode : SensingSource::geometry;
   if (sensing.has("bmode")) {
     const JsonFields b = sensing.object("bmode");
@@ -14,6 +14,9 @@ void read_bmode_sensing(const JsonFields& sensing, SensingSource& source, BmodeS
     p.array = sim::probe_array_from_name(b.choice("array", sim::probe_array_name(p.array), sim::probe_array_names()));
     p.convex_radius = b.number("convex_radius", p.convex_radius, 5e-3, 0.5);
     p.sector_deg = b.number("sector_deg", p.sector_deg, 0, 150, true);
+    p.steering_deg = b.number("steering_deg", p.steering_deg, -30, 30);
+    p.compound_angles = b.integer("compound_angles", p.compound_angles, 1, 15);
+    p.compound_max_deg = b.number("compound_max_deg", p.compound_max_deg, 0, 30);
     p.centre_frequency_hz = b.number("centre_frequency_hz", p.centre_frequency_hz, 5e5, 5e7);
     p.fractional_bandwidth = b.number("fractional_bandwidth", p.fractional_bandwidth, 0.05, 2, true);
     p.speed_of_sound = b.number("speed_of_sound", p.speed_of_sound, 1000, 4000);
@@ -38,6 +41,8 @@ void read_bmode_sensing(const JsonFields& sensing, SensingSource& source, BmodeS
     p.dynamic_range_db = b.number("dynamic_range_db", p.dynamic_range_db, 10, 120);
     p.max_db = b.number("max_db", p.max_db, -60, 120);
     b.finish();
+    // The checks across fields (an odd compound_angles, steering only for a linear array).
+    sim::validate(p, sensing.file(), sensing.field("bmode"), pixel_size);
   }
   if (sensing.has("snake")) {
     const JsonFields f = sensing.object("snake");
@@ -79,6 +84,8 @@ nlohmann::json bmode_sensing_json(SensingSource source, const BmodeSensingSettin
   };
   const servo::PolarSnakeSettings& n = s.snake;
   return {{"bmode", {{"array", sim::probe_array_name(p.array)}, {"convex_radius", p.convex_radius}, {"sector_deg", p.sector_deg},
+                     {"steering_deg", p.steering_deg}, {"compound_angles", p.compound_angles},
+                     {"compound_max_deg", p.compound_max_deg},
                      {"centre_frequency_hz", p.centre_frequency_hz}, {"fractional_bandwidth", p.fractional_bandwidth},
                      {"speed_of_sound", p.speed_of_sound}, {"aperture", p.aperture}, {"min_f_number", p.min_f_number},
                      {"slice_thickness", p.slice_thickness}, {"elevation_cuts", p.elevation_cuts},

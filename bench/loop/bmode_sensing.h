@@ -32,7 +32,9 @@ struct BmodeSensingSettings {
 
 // Reads sensing.source, sensing.bmode.* and sensing.snake.* (every field optional, defaults
 // from the headers). Throws InputError naming the field.
-void read_bmode_sensing(const JsonFields& sensing, SensingSource& source, BmodeSensingSettings& settings);
+// `pixel_size`: the probe's (the steering it can sample).
+void read_bmode_sensing(const JsonFields& sensing, SensingSource& source, BmodeSensingSettings& settings,
+                        double pixel_size);
 // The resolved fields for the summary (empty when the source is geometry).
 nlohmann::json bmode_sensing_json(SensingSource source, const BmodeSensingSettings& settings);
 

@@ -181,7 +181,7 @@ SceneConfig scene_from_json(const nlohmann::json& root, const std::string& sourc
   c.noise.jitter_correlation = sensing.number("jitter_correlation", c.noise.jitter_correlation, 0, 0.999999);
   c.noise.dropout = sensing.number("dropout", 0, 0, 0.5);
   c.desired_average_frames = sensing.integer("desired_average_frames", 1, 1, 100000);
-  read_bmode_sensing(sensing, c.sensing_source, c.bmode);
+  read_bmode_sensing(sensing, c.sensing_source, c.bmode, c.probe.pixel_size);
   sensing.finish();
   if (c.sensing_source == SensingSource::bmode && c.contour != ContourSensing::polar)
     throw InputError(source, "sensing.source", "\"bmode\"", "sensing.contour = \"polar\" (the snake gives polar contours)");

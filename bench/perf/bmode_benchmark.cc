@@ -7,7 +7,9 @@
 //   BM_BmodeFrame      the image alone, the kidney at the soft-tissue target
 //   BM_BmodeAndSnake   the image and the snake tracked from the previous frame's contour
 // Argument 0: the linear array; 1: the convex one (60 deg, 50 mm radius), acquired on its beam
-// grid (400 samples x 384 beams) and scan-converted (then "compression" includes the conversion).
+// grid (400 samples x 384 beams) and scan-converted (then "compression" includes the conversion);
+// 2: the linear array compounding 5 angles over +-10 deg (five frames, four of them steered and
+// scan-converted; "compression" includes the compounding).
 #include <benchmark/benchmark.h>
 
 #include <chrono>
@@ -26,14 +28,17 @@ namespace {
 
 using namespace usvs;
 
-sim::BmodeParameters parameters_of(bool convex) {
+enum Array : int { kLinear = 0, kConvex = 1, kCompound5 = 2 };
+
+sim::BmodeParameters parameters_of(int array) {
   sim::BmodeParameters p;
-  if (convex) p.array = sim::ProbeArray::convex;
+  if (array == kConvex) p.array = sim::ProbeArray::convex;
+  if (array == kCompound5) p.compound_angles = 5, p.compound_max_deg = 10;
   return p;
 }
 
 struct Fixture {
-  explicit Fixture(bool convex) : simulator(parameters_of(convex), probe, 1) {}
+  explicit Fixture(int array) : simulator(parameters_of(array), probe, 1) {}
   sim::SlicingMesh mesh{sim::load_slicing_mesh(bench::bundled_mesh_file("kidney.stl"))};
   sim::MeshSlicer slicer{mesh};
   sim::ProbeGeometry probe;
@@ -43,9 +48,9 @@ struct Fixture {
   std::vector<servo::Section> cuts = sim::elevation_cuts(slicer, X_OS, simulator.cut_offsets());
 };
 
-Fixture& fixture(bool convex) {
-  static Fixture linear(false), fan(true);
-  return convex ? fan : linear;
+Fixture& fixture(std::int64_t array) {
+  static Fixture linear(kLinear), fan(kConvex), compound(kCompound5);
+  return array == kConvex ? fan : array == kCompound5 ? compound : linear;
 }
 
 void add_split(benchmark::State& state, double labels, double speckle, double convolution, double compression) {
@@ -59,7 +64,7 @@ void add_split(benchmark::State& state, double labels, double speckle, double co
 }
 
 void BM_BmodeFrame(benchmark::State& state) {
-  Fixture& f = fixture(state.range(0) != 0);
+  Fixture& f = fixture(state.range(0));
   double labels = 0, speckle = 0, convolution = 0, compression = 0;
   std::uint64_t frame = 0;
   for (auto _ : state) {
@@ -73,7 +78,7 @@ void BM_BmodeFrame(benchmark::State& state) {
 }
 
 void BM_BmodeAndSnake(benchmark::State& state) {
-  Fixture& f = fixture(state.range(0) != 0);
+  Fixture& f = fixture(state.range(0));
   const servo::PolarRays rays(360);
   const Eigen::Vector3d m = servo::area_moments(f.cuts[f.cuts.size() / 2]);
   const Eigen::Vector2d centre(m[1] / m[0], m[2] / m[0]);
@@ -96,8 +101,8 @@ void BM_BmodeAndSnake(benchmark::State& state) {
   state.counters["snake_ms"] = benchmark::Counter(1e3 * snake, benchmark::Counter::kAvgIterations);
 }
 
-BENCHMARK(BM_BmodeFrame)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_BmodeAndSnake)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_BmodeFrame)->Arg(kLinear)->Arg(kConvex)->Arg(kCompound5)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_BmodeAndSnake)->Arg(kLinear)->Arg(kConvex)->Arg(kCompound5)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

@@ -55,6 +55,22 @@ inline float fast_log2(float x) {
 
 using Plane = Eigen::Array<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
+// The display's log compression of an echo power (squared envelope) to 8 bits:
+// 255 (10 log10(E^2) - (max - DR)) / DR, with 10 log10 = (10 log10 2) log2.
+class LogCompression {
+ public:
+  explicit LogCompression(const BmodeParameters& p)
+      : per_log2_(static_cast<float>(255 * 10 * std::log10(2.0) / p.dynamic_range_db)),
+        offset_(static_cast<float>(-255 * (p.max_db - p.dynamic_range_db) / p.dynamic_range_db)) {}
+  std::uint8_t operator()(float power) const {
+    const float level = power > 0 ? per_log2_ * fast_log2(power) + offset_ : 0.f;
+    return static_cast<std::uint8_t>(std::clamp(level, 0.f, 255.f));
+  }
+
+ private:
+  float per_log2_, offset_;
+};
+
 // The bilinear sample at continuous index (u, v) of a rows x cols grid (integers at the samples):
 // its top-left sample and fractions, or index -1 outside [0, cols - 1] x [0, rows - 1]. The last
 // row and column are inside (their fraction is 1 against the one before).
@@ -111,7 +127,7 @@ void coverage(const servo::Section& section, int rows, int cols, double h, doubl
 
 }  // namespace
 
-void validate(const BmodeParameters& p, const std::string& file, const std::string& prefix) {
+void validate(const BmodeParameters& p, const std::string& file, const std::string& prefix, double pixel_size) {
   auto check = [&](bool ok, const std::string& field, double value, const char* expected) {
     if (!ok) throw InputError(file, prefix.empty() ? field : prefix + "." + field, std::to_string(value), expected);
   };
@@ -138,6 +154,25 @@ void validate(const BmodeParameters& p, const std::string& file, const std::stri
   check(p.max_db >= -60 && p.max_db <= 120, "max_db", p.max_db, "a number in [-60, 120]");
   check(p.convex_radius >= 5e-3 && p.convex_radius <= 0.5, "convex_radius", p.convex_radius, "a length in [5 mm, 50 cm]");
   check(p.sector_deg > 0 && p.sector_deg <= 150, "sector_deg", p.sector_deg, "an angle in (0, 150] deg");
+  check(std::abs(p.steering_deg) <= 30, "steering_deg", p.steering_deg, "an angle in [-30, 30] deg");
+  check(p.compound_angles >= 1 && p.compound_angles <= 15 && p.compound_angles % 2 == 1, "compound_angles",
+        p.compound_angles, "an odd integer in [1, 15]");
+  check(p.compound_max_deg >= 0 && std::abs(p.steering_deg) + p.compound_max_deg <= 30, "compound_max_deg",
+        p.compound_max_deg, "an angle in [0, 30 - |steering_deg|] deg");
+  if (pixel_size > 0) {
+    // A steered beam's carrier phase against the unsteered one, 2 k sin(steer) across the beams,
+    // must be sampled by them (one pixel apart): below pi per pixel, |steer| <= asin(lambda / 4 h).
+    const double limit = std::asin(std::min(1.0, p.speed_of_sound / p.centre_frequency_hz / (4 * pixel_size))) * 180 / std::numbers::pi;
+    const std::string expected = "|steering_deg| + compound_max_deg within " + std::to_string(limit) +
+                                 " deg, where the steered carrier phase is sampled by the pixels (asin(wavelength / 4 pixels))";
+    check(std::abs(p.steering_deg) <= limit, "steering_deg", p.steering_deg, expected.c_str());
+    check(p.compound_angles == 1 || std::abs(p.steering_deg) + p.compound_max_deg <= limit, "compound_max_deg",
+          p.compound_max_deg, expected.c_str());
+  }
+  if (p.array != ProbeArray::linear) {
+    check(p.steering_deg == 0, "steering_deg", p.steering_deg, "0 with a convex array (steering is a linear array's)");
+    check(p.compound_angles == 1, "compound_angles", p.compound_angles, "1 with a convex array (compounding steers a linear array)");
+  }
 }
 
 const std::vector<std::string>& probe_array_names() {
@@ -180,14 +215,25 @@ double BmodeSimulator::lateral_fwhm(double depth) const {
 
 BmodeSimulator::BmodeSimulator(const BmodeParameters& parameters, const ProbeGeometry& probe, std::uint64_t seed)
     : p_(parameters), probe_(probe) {
-  validate(p_, "", "bmode");
+  validate(p_, "", "bmode", probe.pixel_size);
   image_rows_ = static_cast<int>(std::lround(probe.depth / probe.pixel_size));
   image_cols_ = static_cast<int>(std::lround(probe.width / probe.pixel_size));
   seed_ = static_cast<std::uint32_t>(seed ^ (seed >> 32)) * 0x9e3779b9u + 0x7f4a7c15u;
   const double h = probe.pixel_size;
   convex_ = p_.array == ProbeArray::convex;
+  steered_ = !convex_ && p_.steering_deg != 0;
+  scan_converted_ = convex_ || steered_;
   rows_ = image_rows_;
   cols_ = image_cols_;
+  if (steered_) {
+    // Beams one pixel apart across them (h / cos along the face, over the face's width), each
+    // long enough to reach the image's depth.
+    steer_ = p_.steering_deg * std::numbers::pi / 180;
+    beam_pitch_ = h / std::cos(steer_);
+    cols_ = std::max(2, static_cast<int>(std::lround(probe.width / beam_pitch_)));
+    x_first_ = -0.5 * (cols_ - 1) * beam_pitch_;
+    rows_ = static_cast<int>(std::ceil(image_rows_ / std::cos(steer_) - 1e-9));
+  }
   if (convex_) {
     // Beams a pixel apart at mid-depth: at the deepest rows ~0.45 mm apart (the lateral PSF is
     // 2.6 mm wide there), at the face ~0.15 mm.
@@ -195,6 +241,8 @@ BmodeSimulator::BmodeSimulator(const BmodeParameters& parameters, const ProbeGeo
     cols_ = std::max(2, static_cast<int>(std::ceil(sector * (p_.convex_radius + 0.5 * probe.depth) / h)));
     dtheta_ = sector / cols_;
     theta0_ = -0.5 * sector + 0.5 * dtheta_;
+  }
+  if (scan_converted_) {
     const double x0 = -0.5 * probe.width;
     grid_x_.resize(static_cast<size_t>(rows_) * cols_), grid_y_.resize(grid_x_.size());
     grid_sample_.resize(grid_x_.size());
@@ -212,6 +260,17 @@ BmodeSimulator::BmodeSimulator(const BmodeParameters& parameters, const ProbeGeo
         const Eigen::Vector2d uv = beam_coordinates(Eigen::Vector2d(x0 + (c + 0.5) * h, (r + 0.5) * h));
         image_sample_[static_cast<size_t>(r) * image_cols_ + c] = bilinear_at<GridSample>(uv.x(), uv.y(), rows_, cols_);
       }
+  }
+  if (steered_) {
+    // The two-way carrier phase of a steered beam against the unsteered one at each grid sample:
+    // the scatterer field is the unsteered beam's baseband field.
+    const double k2 = 4 * std::numbers::pi * p_.centre_frequency_hz / p_.speed_of_sound;
+    const double dx = std::sin(steer_), dy = std::cos(steer_) - 1;
+    ramp_re_.resize(grid_x_.size()), ramp_im_.resize(grid_x_.size());
+    for (size_t i = 0; i < grid_x_.size(); ++i) {
+      const double phase = -k2 * (dx * grid_x_[i] + dy * grid_y_[i]);
+      ramp_re_[i] = static_cast<float>(std::cos(phase)), ramp_im_[i] = static_cast<float>(std::sin(phase));
+    }
   }
 
   // The elevational beam: a Gaussian of FWHM slice_thickness, sampled over +-FWHM/2 by the cuts
@@ -270,7 +329,8 @@ BmodeSimulator::BmodeSimulator(const BmodeParameters& parameters, const ProbeGeo
   flat.tgc_db_cm_mhz = 0;
   flat.boundary_echo = 0;
   servo::Contour all;
-  const double margin = 0.01;
+  // (A steered grid's last beams reach depth tan(steer) beyond the face's ends.)
+  const double margin = 0.01 + (steered_ ? probe.depth * std::abs(std::tan(steer_)) : 0.0);
   all.points = {{-0.5 * probe.width - margin, -margin}, {0.5 * probe.width + margin, -margin},
                 {0.5 * probe.width + margin, probe.depth + margin}, {-0.5 * probe.width - margin, probe.depth + margin}};
   all.normals.assign(4, Eigen::Vector3d::UnitZ());
@@ -304,7 +364,7 @@ BmodeSimulator::BmodeSimulator(const BmodeParameters& parameters, const ProbeGeo
     const double mean = sum / (hi - lo + 1);
     row_scale_[r] = mean > 0 ? static_cast<float>(1 / std::sqrt(mean)) : 1.f;
   }
-  if (convex_) {
+  if (scan_converted_) {
     // The scan conversion's interpolation averages neighbouring samples that are only partly
     // alike, which darkens speckle by ~5 %: each grid row is brightened by the ratio of its power
     // on the grid to the power of the image pixels it feeds (over +-15 rows, as above), measured
@@ -332,6 +392,16 @@ BmodeSimulator::BmodeSimulator(const BmodeParameters& parameters, const ProbeGeo
   for (int r = 0; r < rows_; ++r)
     boundary_gain_[r] = static_cast<float>(p_.boundary_echo) /
                         (row_scale_[r] * lateral_[lateral_of_row_[r]].sum * axial_.taps[axial_.radius]);
+
+  // Compounding: the other angles, evenly over +-compound_max_deg (this simulator is the centre one).
+  const int angles = p_.compound_angles;
+  for (int a = 0; a < angles; ++a) {
+    if (2 * a == angles - 1) continue;
+    BmodeParameters view = p_;
+    view.compound_angles = 1, view.compound_max_deg = 0;
+    view.steering_deg = p_.steering_deg + (2.0 * a / (angles - 1) - 1) * p_.compound_max_deg;
+    other_angles_.emplace_back(view, probe, seed);
+  }
 }
 
 void BmodeSimulator::corners(std::int32_t i, std::int32_t j, std::int32_t k, Cell& cell) const {
@@ -368,17 +438,53 @@ inline void BmodeSimulator::field(const Eigen::Vector3f& p, Cell& cell, float& r
 BmodeFrame BmodeSimulator::render(const std::vector<servo::Section>& cuts, const Eigen::Isometry3d& X_OS,
                                   std::uint64_t frame) const {
   BmodeFrame out;
-  render_unnormalised(cuts, X_OS, frame, true, out);
+  // Each angle's transmit has its own electronic noise: frame numbers angles apart.
+  const std::uint64_t angles = other_angles_.size() + 1;
+  render_unnormalised(cuts, X_OS, frame * angles, true, out);
+  if (other_angles_.empty()) return out;
+  // Compounding: the mean echo intensity of the angles that cover each pixel (a steered frame's
+  // parallelogram leaves the image's lower corners on one side uncovered).
+  const auto t0 = Clock::now();
+  Plane power = out.envelope.square(), looks = Plane::Ones(image_rows_, image_cols_);
+  out.time_compression_s += seconds_since(t0);
+  for (size_t a = 0; a < other_angles_.size(); ++a) {
+    const BmodeSimulator& view = other_angles_[a];
+    BmodeFrame f;
+    view.render_unnormalised(cuts, X_OS, frame * angles + a + 1, true, f);
+    out.time_labels_s += f.time_labels_s, out.time_speckle_s += f.time_speckle_s;
+    out.time_convolution_s += f.time_convolution_s, out.time_compression_s += f.time_compression_s;
+    const auto t1 = Clock::now();
+    const float* e = f.envelope.data();
+    float* sum = power.data();
+    float* n = looks.data();
+    for (size_t i = 0; i < view.image_sample_.size(); ++i)
+      if (view.image_sample_[i].index >= 0) sum[i] += e[i] * e[i], n[i] += 1;
+    out.time_compression_s += seconds_since(t1);
+  }
+  const auto t2 = Clock::now();
+  const LogCompression grey(p_);
+  power /= looks;
+  out.envelope = power.sqrt();
+  for (Eigen::Index i = 0; i < power.size(); ++i) out.image.pixels.data()[i] = grey(power.data()[i]);
+  out.time_compression_s += seconds_since(t2);
   return out;
 }
 
 Eigen::Vector2d BmodeSimulator::beam_coordinates(const Eigen::Vector2d& q) const {
+  if (steered_) {
+    const double along = q.y() / std::cos(steer_);  // the path from the face along the beam
+    return Eigen::Vector2d((q.x() - along * std::sin(steer_) - x_first_) / beam_pitch_, along / probe_.pixel_size - 0.5);
+  }
   const double radius = p_.convex_radius, rho = std::hypot(q.x(), q.y() + radius);
   return Eigen::Vector2d((std::atan2(q.x(), q.y() + radius) - theta0_) / dtheta_, (rho - radius) / probe_.pixel_size - 0.5);
 }
 
 Eigen::Vector2d BmodeSimulator::grid_point(int r, int c) const {
   const double h = probe_.pixel_size;
+  if (steered_) {
+    const double along = (r + 0.5) * h;
+    return Eigen::Vector2d(x_first_ + c * beam_pitch_ + along * std::sin(steer_), along * std::cos(steer_));
+  }
   if (!convex_) return Eigen::Vector2d(-0.5 * probe_.width + (c + 0.5) * h, (r + 0.5) * h);
   const double theta = theta0_ + c * dtheta_, rho = p_.convex_radius + (r + 0.5) * h;
   return Eigen::Vector2d(rho * std::sin(theta), rho * std::cos(theta) - p_.convex_radius);
@@ -402,7 +508,7 @@ void BmodeSimulator::render_unnormalised(const std::vector<servo::Section>& cuts
   Plane image_cover;
   std::vector<int> image_begin, image_end;
   for (size_t c = 0; c < cuts.size(); ++c) {
-    if (!convex_) {
+    if (!scan_converted_) {
       coverage(cuts[c], rows, cols, h, x0, kCoverageLines, covers[c], span_begin[c], span_end[c]);
     } else {
       // The beam grid's coverage: the image grid's exact coverage, sampled bilinearly.
@@ -446,7 +552,7 @@ void BmodeSimulator::render_unnormalised(const std::vector<servo::Section>& cuts
     if (echo[0] != 0) span_begin[c].assign(rows, 0), span_end[c].assign(rows, cols);
   }
   servo::BinaryImage centre_labels;
-  if (!convex_) {
+  if (!scan_converted_) {
     centre_labels = rasterize(cuts[cuts.size() / 2], probe_);
   } else {
     centre_labels.pixels = (covers[cuts.size() / 2] >= 0.5f).cast<std::uint8_t>();
@@ -480,7 +586,7 @@ void BmodeSimulator::render_unnormalised(const std::vector<servo::Section>& cuts
         float* rr = &re(r, 0);
         float* ri = &im(r, 0);
         Cell cell;
-        if (!convex_) {
+        if (!scan_converted_) {
           const Eigen::Vector3d p_S(x0 + 0.5 * h, (r + 0.5) * h, sample_z_[c][s]);
           const Eigen::Vector3f start = (X_OS * p_S).cast<float>() * inv_s;
           for (int col = begin; col < end; ++col) {
@@ -492,16 +598,23 @@ void BmodeSimulator::render_unnormalised(const std::vector<servo::Section>& cuts
             ri[col] += weight * e * fi;
           }
         } else {
-          // Along a grid row the samples follow an arc: each one's point from the grid's table.
+          // Along a grid row the samples follow an arc (convex) or a sheared line (steered): each
+          // one's point from the grid's table.
           const Eigen::Vector3f base = (X_OS * Eigen::Vector3d(0, 0, sample_z_[c][s])).cast<float>() * inv_s;
           const Eigen::Vector3f ex = R.col(0) * inv_s, ey = R.col(1) * inv_s;
           const float* gx = &grid_x_[static_cast<size_t>(r) * cols];
           const float* gy = &grid_y_[static_cast<size_t>(r) * cols];
+          const float* cr = steered_ ? &ramp_re_[static_cast<size_t>(r) * cols] : nullptr;
+          const float* ci = steered_ ? &ramp_im_[static_cast<size_t>(r) * cols] : nullptr;
           for (int col = begin; col < end; ++col) {
             const float e = lrow[col];
             if (e == 0) continue;
             float fr, fi;
             field(base + gx[col] * ex + gy[col] * ey, cell, fr, fi);
+            if (cr) {
+              const float t = fr * cr[col] - fi * ci[col];
+              fi = fr * ci[col] + fi * cr[col], fr = t;
+            }
             rr[col] += weight * e * fr;
             ri[col] += weight * e * fi;
           }
@@ -526,8 +639,11 @@ void BmodeSimulator::render_unnormalised(const std::vector<servo::Section>& cuts
           if (!(norm > 0)) continue;
           const double length = (b - a).norm();
           const int steps = std::max(1, static_cast<int>(std::ceil(length / ds_max)));
-          // Linear: every beam runs along +y, one lobe per segment (a convex array's, per sample below).
-          const double lobe = convex_ ? 1.0 : std::pow(std::abs(normal.y()) / norm, p_.specular_exponent);
+          // Linear: every beam runs along +y (steered: along (sin, cos) of the tilt), one lobe per
+          // segment (a convex array's, per sample below).
+          const double cos_beam = steered_ ? std::abs(normal.x() * std::sin(steer_) + normal.y() * std::cos(steer_)) / norm
+                                           : std::abs(normal.y()) / norm;
+          const double lobe = convex_ ? 1.0 : std::pow(cos_beam, p_.specular_exponent);
           if (lobe < 1e-4) continue;
           const double amplitude = lobe * cut_weight_[c] * (length / steps) / h;
           for (int i = 0; i < steps; ++i) {
@@ -546,6 +662,10 @@ void BmodeSimulator::render_unnormalised(const std::vector<servo::Section>& cuts
               u = uv.x(), v = uv.y();
               // Per grid sample across the beams, rho dtheta apart.
               weight = lobe_beam * cut_weight_[c] * (length / steps) / (rho * dtheta_);
+            } else if (steered_) {
+              // Its place on the sheared grid, whose cells are h x h like the pixels.
+              const Eigen::Vector2d uv = beam_coordinates(q);
+              u = uv.x(), v = uv.y();
             }
             const int c0 = static_cast<int>(std::floor(u)), r0 = static_cast<int>(std::floor(v));
             const double fu = u - c0, fv = v - r0;
@@ -630,25 +750,19 @@ void BmodeSimulator::render_unnormalised(const std::vector<servo::Section>& cuts
   out.image.x0 = x0;
   out.image.y0 = 0;
   const float noise = with_noise ? static_cast<float>(p_.noise_floor) : 0.f;
-  // 255 (10 log10(E^2) - (max - DR)) / DR, with 10 log10 = (10 log10 2) log2.
-  const float per_log2 = static_cast<float>(255 * 10 * std::log10(2.0) / p_.dynamic_range_db);
-  const float offset = static_cast<float>(-255 * (p_.max_db - p_.dynamic_range_db) / p_.dynamic_range_db);
-  auto grey = [&](float power) {
-    const float level = power > 0 ? per_log2 * fast_log2(power) + offset : 0.f;
-    return static_cast<std::uint8_t>(std::clamp(level, 0.f, 255.f));
-  };
+  const LogCompression grey(p_);
   std::uint32_t noise_offset = static_cast<std::uint32_t>((frame + 1) * 0x9e3779b97f4a7c15ull >> 40);
-  // The linear array's grid is the image: detected and compressed in one pass.
-  Plane convex_envelope;
-  Plane& env_grid = convex_ ? convex_envelope : out.envelope;
+  // The unsteered linear array's grid is the image: detected and compressed in one pass.
+  Plane beam_envelope;
+  Plane& env_grid = scan_converted_ ? beam_envelope : out.envelope;
   env_grid.resize(rows, cols);
-  if (!convex_) out.image.pixels.resize(rows, cols);
+  if (!scan_converted_) out.image.pixels.resize(rows, cols);
   for (int r = 0; r < rows; ++r) {
     const float* sr = &are(r, 0);
     const float* si = &aim(r, 0);
     const float scale = row_scale_[r];
     float* env = &env_grid(r, 0);
-    std::uint8_t* pix = convex_ ? nullptr : &out.image.pixels(r, 0);
+    std::uint8_t* pix = scan_converted_ ? nullptr : &out.image.pixels(r, 0);
     const std::uint32_t base = noise_offset + static_cast<std::uint32_t>(r) * 7919u;
     for (int col = 0; col < cols; ++col) {
       const std::uint32_t ni = (base + static_cast<std::uint32_t>(col) * 31u) & kNoiseMask;
@@ -660,12 +774,12 @@ void BmodeSimulator::render_unnormalised(const std::vector<servo::Section>& cuts
     }
   }
   if (grid_envelope) *grid_envelope = env_grid;
-  if (convex_) {
+  if (scan_converted_) {
     // Scan conversion: each pixel the bilinear envelope of its four grid neighbours; outside the
-    // sector, black.
+    // sector (a steered grid's parallelogram), black.
     out.envelope.setZero(image_rows_, image_cols_);
     out.image.pixels.setZero(image_rows_, image_cols_);
-    const float* src = convex_envelope.data();
+    const float* src = beam_envelope.data();
     for (int r = 0; r < image_rows_; ++r)
       for (int c = 0; c < image_cols_; ++c) {
         const GridSample& g = image_sample_[static_cast<size_t>(r) * image_cols_ + c];

@@ -35,6 +35,17 @@
 //                along the beam, the lateral PSF across it and the specular lobe uses the beam's
 //                own direction), then scan-converted (bilinear, as scanners do) to the probe's
 //                pixel grid, black outside the sector.
+//   steering     a linear array's beams tilted by `steering_deg` (towards +x): acquired on the
+//                sheared beam grid (beams one pixel apart across them, samples one pixel apart
+//                along them) and scan-converted like the convex grid; the echo of each scatterer
+//                takes the two-way carrier phase exp(-j 2 k (d - d0).q) of the beam direction d
+//                against the unsteered d0, which is what decorrelates the speckle between angles.
+//   compounding  `compound_angles` (odd) frames steered evenly over +-compound_max_deg about
+//                steering_deg, each detected on its own, averaged in intensity where they cover
+//                the pixel (spatial compound imaging: Jespersen, Wilhjelm & Sillesen 1998,
+//                Ultrason. Imaging 20(2); Entrekin et al. 2001, "SonoCT", Medicamundi 45(1):
+//                3-9 lines of sight within +-20 deg). Speckle of N independent looks has its
+//                intensity contrast down by sqrt(N); specular boundaries are seen at N angles.
 // Units: SI (m, Hz, m/s); attenuation in dB/(cm MHz) and impedances in MRayl as the literature
 // quotes them. Defaults: the paper's phantom (gelatin object in water, section VI-E) seen by a
 // 3.5 MHz abdominal probe.
@@ -74,6 +85,9 @@ struct BmodeParameters {
   ProbeArray array = ProbeArray::linear;  // linear: the binary image's rectangular field of view
   double convex_radius = 0.05;         // convex: radius of curvature of the face [m] (apex at y = -radius)
   double sector_deg = 60;              // convex: the sector's angle [deg] (beams at its centre and +-(sector - one beam spacing)/2)
+  double steering_deg = 0;             // linear: every beam tilted by this from +y towards +x [deg]
+  int compound_angles = 1;             // linear: steered frames compounded (odd; 1: no compounding)
+  double compound_max_deg = 10;        // ... the outermost ones' steering from steering_deg [deg]
   double centre_frequency_hz = 3.5e6;  // f0: 2-5 MHz abdominal probe
   double fractional_bandwidth = 0.6;   // -6 dB pulse-echo bandwidth / f0 (typical 0.5-0.8)
   double speed_of_sound = 1540;        // c [m/s], soft tissue (the scanner's assumption)
@@ -95,8 +109,9 @@ struct BmodeParameters {
   double max_db = 25;                  // envelope level (dB re unit speckle RMS) shown as 255
 };
 
-// Throws usvs::InputError naming `file` and `prefix`.field for an inadmissible value.
-void validate(const BmodeParameters& p, const std::string& file, const std::string& prefix);
+// Throws usvs::InputError naming `file` and `prefix`.field for an inadmissible value. With the
+// probe's pixel size, also the steering the pixels can sample.
+void validate(const BmodeParameters& p, const std::string& file, const std::string& prefix, double pixel_size = 0);
 
 // One simulated frame: the linear envelope (before compression, unit speckle RMS) and the 8-bit
 // image, on the probe's pixel grid (the BinaryImage's).
@@ -113,8 +128,9 @@ class BmodeSimulator {
  public:
   BmodeSimulator(const BmodeParameters& parameters, const ProbeGeometry& probe, std::uint64_t seed);
 
-  // The image-plane point of beam-grid sample (row r, beam c) [m]: the pixel centre for a linear
-  // array; for a convex one, the point at depth (r + 1/2) h along beam c from the face.
+  // The image-plane point of beam-grid sample (row r, beam c) [m]: the pixel centre for an
+  // unsteered linear array; otherwise the point (r + 1/2) h along beam c from the face (a
+  // compounding simulator's: its centre frame's).
   Eigen::Vector2d grid_point(int r, int c) const;
   // The beam grid's size (a linear array's is the image's).
   int grid_rows() const { return rows_; }
@@ -165,13 +181,19 @@ class BmodeSimulator {
   int rows_ = 0, cols_ = 0;              // the beam grid (a linear array's: the image)
   int image_rows_ = 0, image_cols_ = 0;  // the probe's pixel grid
   bool convex_ = false;
+  bool steered_ = false;                 // a linear array's beams tilted (steering_deg != 0)
+  bool scan_converted_ = false;          // convex or steered: the beam grid is not the image's
   double theta0_ = 0, dtheta_ = 0;       // convex: first beam's angle from +y, and the beam spacing [rad]
-  std::vector<float> grid_x_, grid_y_;   // convex: each grid sample's image-plane point
-  std::vector<GridSample> grid_sample_;  // convex: where each grid sample falls on the image grid
-  std::vector<GridSample> image_sample_; // convex: where each image pixel falls on the beam grid (scan conversion)
-  // Convex: the beam-grid coordinates of an image-plane point (u: beam, v: sample along it;
-  // integers at the grid's samples).
+  double steer_ = 0, beam_pitch_ = 0, x_first_ = 0;  // steered: tilt [rad], beam spacing along the face and first beam's x [m]
+  std::vector<float> grid_x_, grid_y_;   // scan-converted: each grid sample's image-plane point
+  std::vector<GridSample> grid_sample_;  // scan-converted: where each grid sample falls on the image grid
+  std::vector<GridSample> image_sample_; // scan-converted: where each image pixel falls on the beam grid (scan conversion)
+  std::vector<float> ramp_re_, ramp_im_; // steered: each grid sample's carrier phase against the unsteered beam
+  // Scan-converted: the beam-grid coordinates of an image-plane point (u: beam, v: sample along
+  // it; integers at the grid's samples).
   Eigen::Vector2d beam_coordinates(const Eigen::Vector2d& q) const;
+  // Compounding: the other steered frames (each a single-frame simulator on the same scatterers).
+  std::vector<BmodeSimulator> other_angles_;
   std::uint32_t seed_ = 0;
   std::vector<double> cut_z_;
   std::vector<double> cut_weight_;                 // label weight per cut, sum 1

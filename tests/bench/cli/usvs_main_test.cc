@@ -70,6 +70,17 @@ TEST(UsvsProgram, SliceWritesLinearAndConvexBmodeImages) {
   // --bmode-array alone has no image to act on.
   const ProgramRun alone = usvs("slice --mesh m.stl --pose '0 0 0 0 0 0' --bmode-array convex");
   EXPECT_EQ(alone.exit_code, 2) << alone.output;
+  // Compounding: another image of the same scatterers; an even count, or a convex array, is refused.
+  ASSERT_EQ(usvs(slice + dir + "/compound.png --bmode-compound 5").exit_code, 0);
+  const std::string compound = bytes(dir + "/compound.png");
+  EXPECT_GT(compound.size(), 1000u);
+  EXPECT_NE(compound, linear);
+  const ProgramRun even = usvs(slice + dir + "/even.png --bmode-compound 4");
+  EXPECT_EQ(even.exit_code, 2) << even.output;
+  EXPECT_NE(even.output.find("--bmode-compound: expected an odd integer in [1, 15], got 4"), std::string::npos) << even.output;
+  const ProgramRun fan = usvs(slice + dir + "/fan.png --bmode-array convex --bmode-compound 3");
+  EXPECT_EQ(fan.exit_code, 2) << fan.output;
+  EXPECT_EQ(fan.output, "usvs: command line: --bmode-compound 3: expected 1 with --bmode-array convex (compounding steers a linear array)\n");
 }
 
 TEST(UsvsProgram, BadSceneValuesExitTwoNamingTheCommandLine) {

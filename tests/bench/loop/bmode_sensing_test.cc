@@ -16,13 +16,13 @@ namespace {
 TEST(BmodeSensing, GeometryIsTheDefaultAndFieldsAreRead) {
   SensingSource source = SensingSource::bmode;
   BmodeSensingSettings settings;
-  read_bmode_sensing(JsonFields(nlohmann::json::object(), "scene.json", "sensing"), source, settings);
+  read_bmode_sensing(JsonFields(nlohmann::json::object(), "scene.json", "sensing"), source, settings, 3e-4);
   EXPECT_EQ(source, SensingSource::geometry);
   EXPECT_TRUE(bmode_sensing_json(source, settings).is_null());
 
   const auto fields = nlohmann::json::parse(R"({"source": "bmode", "bmode": {"slice_thickness": 0.004,
       "dynamic_range_db": 60}, "snake": {"search_band": 0.002, "region_threshold_db": -18, "line_min_cos": 0.5}})");
-  read_bmode_sensing(JsonFields(fields, "scene.json", "sensing"), source, settings);
+  read_bmode_sensing(JsonFields(fields, "scene.json", "sensing"), source, settings, 3e-4);
   EXPECT_EQ(source, SensingSource::bmode);
   EXPECT_DOUBLE_EQ(settings.image.slice_thickness, 0.004);
   EXPECT_DOUBLE_EQ(settings.snake.search_band, 0.002);
@@ -35,22 +35,52 @@ TEST(BmodeSensing, GeometryIsTheDefaultAndFieldsAreRead) {
   EXPECT_EQ(settings.image.array, sim::ProbeArray::linear);
 
   const auto convex = nlohmann::json::parse(R"({"source": "bmode", "bmode": {"array": "convex", "sector_deg": 70}})");
-  read_bmode_sensing(JsonFields(convex, "scene.json", "sensing"), source, settings);
+  read_bmode_sensing(JsonFields(convex, "scene.json", "sensing"), source, settings, 3e-4);
   EXPECT_EQ(settings.image.array, sim::ProbeArray::convex);
   EXPECT_DOUBLE_EQ(settings.image.sector_deg, 70);
   EXPECT_EQ(bmode_sensing_json(source, settings)["bmode"]["array"], "convex");
+
+  const auto compound = nlohmann::json::parse(R"({"source": "bmode", "bmode": {"compound_angles": 5, "compound_max_deg": 8}})");
+  settings = BmodeSensingSettings{};
+  read_bmode_sensing(JsonFields(compound, "scene.json", "sensing"), source, settings, 3e-4);
+  EXPECT_EQ(settings.image.compound_angles, 5);
+  EXPECT_DOUBLE_EQ(settings.image.compound_max_deg, 8);
+  EXPECT_EQ(bmode_sensing_json(source, settings)["bmode"]["compound_angles"], 5);
+}
+
+TEST(BmodeSensing, CompoundingErrorsNameTheFileAndField) {
+  SensingSource source;
+  BmodeSensingSettings settings;
+  auto error = [&](const char* text) {
+    settings = BmodeSensingSettings{};
+    try {
+      read_bmode_sensing(JsonFields(nlohmann::json::parse(text), "scene.json", "sensing"), source, settings, 3e-4);
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_EQ(error(R"({"bmode": {"compound_angles": 4}})"),
+            "scene.json: sensing.bmode.compound_angles = 4.000000: expected an odd integer in [1, 15]");
+  EXPECT_EQ(error(R"({"bmode": {"array": "convex", "compound_angles": 3}})"),
+            "scene.json: sensing.bmode.compound_angles = 3.000000: expected 1 with a convex array (compounding steers a linear array)");
+  // 3.5 MHz at 0.3 mm pixels: the steered carrier is sampled within asin(0.44 / 1.2) = 21.5 deg.
+  const std::string wide = error(R"({"bmode": {"compound_angles": 5, "compound_max_deg": 25}})");
+  EXPECT_EQ(wide.rfind("scene.json: sensing.bmode.compound_max_deg = 25.000000: expected |steering_deg| + compound_max_deg within 21.5", 0), 0u)
+      << wide;
+  EXPECT_EQ(error(R"({"bmode": {"compound_angles": 5, "compound_max_deg": 20}})"), "accepted");
 }
 
 TEST(BmodeSensing, BadFieldsAreInputErrorsNamingThem) {
   SensingSource source;
   BmodeSensingSettings settings;
   const auto bad_source = nlohmann::json::parse(R"({"source": "mri"})");
-  EXPECT_THROW(read_bmode_sensing(JsonFields(bad_source, "scene.json", "sensing"), source, settings), InputError);
+  EXPECT_THROW(read_bmode_sensing(JsonFields(bad_source, "scene.json", "sensing"), source, settings, 3e-4), InputError);
   const auto bad_array = nlohmann::json::parse(R"({"source": "bmode", "bmode": {"array": "phased"}})");
-  EXPECT_THROW(read_bmode_sensing(JsonFields(bad_array, "scene.json", "sensing"), source, settings), InputError);
+  EXPECT_THROW(read_bmode_sensing(JsonFields(bad_array, "scene.json", "sensing"), source, settings, 3e-4), InputError);
   const auto bad_thickness = nlohmann::json::parse(R"({"source": "bmode", "bmode": {"slice_thickness": -1}})");
   try {
-    read_bmode_sensing(JsonFields(bad_thickness, "scene.json", "sensing"), source, settings);
+    read_bmode_sensing(JsonFields(bad_thickness, "scene.json", "sensing"), source, settings, 3e-4);
     FAIL() << "accepted a negative slice thickness";
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("slice_thickness"), std::string::npos) << e.what();

@@ -477,6 +477,153 @@ TEST(Bmode, SnakeOnAConvexImageIsUnbiased) {
   }
 }
 
+// A linear array steered by `deg` (towards +x), and compounding over +-max_deg.
+BmodeParameters steered(double deg, BmodeParameters p = speckle_only()) {
+  p.steering_deg = deg;
+  return p;
+}
+BmodeParameters compounded(int angles, double max_deg, BmodeParameters p = {}) {
+  p.compound_angles = angles;
+  p.compound_max_deg = max_deg;
+  return p;
+}
+
+// Whether the image point (x, y) [m] of the 80 x 120 mm probe lies in the parallelogram that beams
+// steered `deg` sweep, `inset` inside its edges (negative: outside them).
+bool in_parallelogram(double x, double y, double deg, double inset) {
+  const double t = std::tan(deg * kPi / 180);
+  return x - y * t > -0.04 + inset && x - y * t < 0.04 - inset && y > inset && y < 0.12 - inset;
+}
+
+TEST(Bmode, SteeredImageIsUnitSpeckleInItsParallelogram) {
+  // Tissue everywhere, beams tilted 12 deg: the face's beams sweep a parallelogram; inside it unit
+  // speckle at every depth (the calibration holds on the sheared grid), outside it black.
+  const double deg = 12;
+  const BmodeSimulator sim(steered(deg), ProbeGeometry{}, 3);
+  EXPECT_EQ(sim.grid_beams(), 261);  // 80 mm cos 12 deg / 0.3 mm
+  EXPECT_EQ(sim.grid_rows(), 409);   // 120 mm / cos 12 deg / 0.3 mm
+  // Sample (r, c)'s point (r + 1/2) h along the tilted beam c.
+  const Eigen::Vector2d q = sim.grid_point(100, 0);
+  EXPECT_NEAR(q.y(), 100.5 * 3e-4 * std::cos(deg * kPi / 180), 1e-12);
+  const BmodeFrame f = render_uniform(sim);
+  double shallow = 0, deep = 0;
+  int n_shallow = 0, n_deep = 0, lit_outside = 0;
+  for (int r = 0; r < f.image.rows(); ++r)
+    for (int c = 0; c < f.image.cols(); ++c) {
+      const double x = -0.04 + (c + 0.5) * 3e-4, y = (r + 0.5) * 3e-4;
+      const double e2 = double(f.envelope(r, c)) * f.envelope(r, c);
+      if (!in_parallelogram(x, y, deg, -6e-4)) lit_outside += f.image.pixels(r, c) > 0;
+      if (!in_parallelogram(x, y, deg, 4e-3)) continue;
+      if (y > 0.01 && y < 0.04) shallow += e2, ++n_shallow;
+      if (y > 0.08 && y < 0.11) deep += e2, ++n_deep;
+    }
+  std::printf("steered speckle power: %.3f at 1-4 cm, %.3f at 8-11 cm\n", shallow / n_shallow, deep / n_deep);
+  EXPECT_EQ(lit_outside, 0);
+  EXPECT_GT(n_deep, 10000);
+  EXPECT_NEAR(shallow / n_shallow, 1.0, 0.03);
+  EXPECT_NEAR(deep / n_deep, 1.0, 0.03);
+}
+
+TEST(Bmode, SteeredSpecularLobeFollowsTheTilt) {
+  // A flat boundary 50 mm deep whose normal is tilted 12 deg from +y: beams steered 12 deg meet it
+  // at normal incidence (boundary_echo), unsteered beams at 12 deg (the cos^2 lobe and the line's
+  // tilt across the PSF: between cos^2 and cos of 12 deg), beams steered -12 deg at 24 deg.
+  BmodeParameters p = speckle_only();
+  p.object.echogenicity = 0;
+  p.medium.echogenicity = 0;
+  p.boundary_echo = 3;
+  p.elevation_cuts = 1;
+  p.slice_thickness = 0;
+  p.fractional_bandwidth = 0.08;  // a long pulse: the pixels sample the line's peak (as above)
+  const double t = 12 * kPi / 180;
+  const Eigen::Vector2d normal(-std::sin(t), -std::cos(t)), along(std::cos(t), -std::sin(t));
+  const Eigen::Vector2d centre(0, 0.05);
+  servo::Contour half;  // a 60 mm wide slab below the line, normals outward
+  const Eigen::Vector2d a = centre - 0.03 * along, b = centre + 0.03 * along;
+  half.points = {a, a - 0.02 * normal, b - 0.02 * normal, b};
+  const Eigen::Vector3d n3(normal.x(), normal.y(), 0);
+  half.normals = {-Eigen::Vector3d(along.x(), along.y(), 0), -n3, Eigen::Vector3d(along.x(), along.y(), 0), n3};
+  const std::vector<servo::Section> cuts{servo::section_of(half)};
+  auto peak = [&](double deg) {
+    const BmodeFrame f = BmodeSimulator(steered(deg, p), ProbeGeometry{}, 1).render(cuts, Eigen::Isometry3d::Identity(), 0);
+    float best = 0;  // over the line's middle 20 mm
+    for (double s = -0.01; s <= 0.01; s += 3e-4)
+      for (double d = -0.003; d <= 0.003; d += 5e-5) {
+        const Eigen::Vector2d q = centre + s * along + d * normal;
+        best = std::max(best, f.envelope(static_cast<int>(q.y() / 3e-4), static_cast<int>((q.x() + 0.04) / 3e-4)));
+      }
+    return best;
+  };
+  const double facing = peak(12), straight = peak(0), away = peak(-12);
+  std::printf("tilted line: steered 12 deg %.2f, unsteered %.2f, steered -12 deg %.2f\n", facing, straight, away);
+  EXPECT_NEAR(facing, 3.0, 0.3);
+  const double c1 = std::cos(t), c2 = std::cos(2 * t);
+  EXPECT_GT(straight / facing, c1 * c1 - 0.02);
+  EXPECT_LT(straight / facing, c1 + 0.02);
+  EXPECT_GT(away / facing, c2 * c2 - 0.03);
+  EXPECT_LT(away / facing, c2 + 0.02);
+}
+
+// The correlation of two frames' intensities over the pixels every steering in +-12 deg covers.
+double common_correlation(const BmodeFrame& a, const BmodeFrame& b) {
+  double sa = 0, sb = 0, saa = 0, sbb = 0, sab = 0;
+  long n = 0;
+  for (int r = 0; r < a.envelope.rows(); ++r)
+    for (int c = 0; c < a.envelope.cols(); ++c) {
+      const double x = -0.04 + (c + 0.5) * 3e-4, y = (r + 0.5) * 3e-4;
+      if (!in_parallelogram(x, y, 12, 4e-3) || !in_parallelogram(x, y, -12, 4e-3)) continue;
+      const double i = double(a.envelope(r, c)) * a.envelope(r, c), j = double(b.envelope(r, c)) * b.envelope(r, c);
+      sa += i, sb += j, saa += i * i, sbb += j * j, sab += i * j, ++n;
+    }
+  const double ma = sa / n, mb = sb / n;
+  return (sab / n - ma * mb) / std::sqrt((saa / n - ma * ma) * (sbb / n - mb * mb));
+}
+
+TEST(Bmode, CompoundingAveragesDecorrelatedSpeckle) {
+  // The same scatterers seen along beams steered apart: the speckle decorrelates with the angle
+  // (the two-way carrier phase and the PSF's orientation change), so the compound of 5 angles over
+  // +-10 deg has its intensity contrast (std / mean: 1 for fully developed speckle) below 1, its
+  // mean intensity still the unit speckle's. Measured: intensity correlation 0.81 at 2.5 deg, 0.55
+  // at 5, 0.31 at 10, 0.18 at 20 (the floor is the near field, where F = 1 and the PSF's lateral
+  // band is widest: the k-space shift 2 k sin(angle) decorrelates a band of width ~k / F); the
+  // compound's contrast 0.65, i.e. 2.4 independent looks of the 5.
+  const ProbeGeometry probe;
+  const BmodeFrame f0 = render_uniform(BmodeSimulator(steered(0), probe, 4));
+  const double c5 = common_correlation(f0, render_uniform(BmodeSimulator(steered(5), probe, 4)));
+  const double c10 = common_correlation(f0, render_uniform(BmodeSimulator(steered(10), probe, 4)));
+  const BmodeFrame fc = render_uniform(BmodeSimulator(compounded(5, 10, speckle_only()), probe, 4));
+  double s = 0, ss = 0;
+  long n = 0;
+  for (int r = 0; r < fc.envelope.rows(); ++r)
+    for (int c = 0; c < fc.envelope.cols(); ++c) {
+      const double x = -0.04 + (c + 0.5) * 3e-4, y = (r + 0.5) * 3e-4;
+      if (!in_parallelogram(x, y, 10, 4e-3) || !in_parallelogram(x, y, -10, 4e-3)) continue;
+      const double i = double(fc.envelope(r, c)) * fc.envelope(r, c);
+      s += i, ss += i * i, ++n;
+    }
+  const double mean = s / n, contrast = std::sqrt(ss / n - mean * mean) / mean;
+  std::printf("speckle correlation with the unsteered frame: %.3f at 5 deg, %.3f at 10 deg; "
+              "5-angle compound: mean intensity %.3f, contrast %.3f (1 / sqrt(5) = %.3f)\n",
+              c5, c10, mean, contrast, 1 / std::sqrt(5.0));
+  EXPECT_LT(c10, c5);
+  EXPECT_LT(c5, 0.7);
+  EXPECT_LT(c10, 0.45);
+  EXPECT_NEAR(mean, 1.0, 0.03);
+  EXPECT_LT(contrast, 0.75);
+  EXPECT_GT(contrast, 1 / std::sqrt(5.0) - 0.02);  // five looks at most
+}
+
+TEST(Bmode, SnakeOnACompoundedImageErrsLess) {
+  // The default phantom, one frame against the 5-angle compound: the snake's rays err less where
+  // the speckle is averaged, without a bias.
+  const SnakeOnDisc one = snake_on_disc(BmodeParameters{}, 21);
+  const SnakeOnDisc five = snake_on_disc(compounded(5, 10), 21);
+  EXPECT_EQ(five.result.status, servo::SnakeStatus::ok);
+  EXPECT_LT(five.mean, 0.75 * one.mean);
+  EXPECT_LT(std::abs(five.bias), 1e-4);
+  EXPECT_LT(five.centroid.norm(), 1e-4);
+}
+
 TEST(Bmode, RejectsBadParameters) {
   BmodeParameters p;
   p.slice_thickness = -1;
@@ -486,6 +633,17 @@ TEST(Bmode, RejectsBadParameters) {
   p.sector_deg = 170;
   EXPECT_EQ(test::input_error_of([&] { validate(p, "s.json", "sensing.bmode"); }),
             "s.json: sensing.bmode.sector_deg = 170.000000: expected an angle in (0, 150] deg");
+  p = BmodeParameters{};
+  p.compound_angles = 4;
+  EXPECT_EQ(test::input_error_of([&] { validate(p, "s.json", "sensing.bmode"); }),
+            "s.json: sensing.bmode.compound_angles = 4.000000: expected an odd integer in [1, 15]");
+  p = convex(compounded(3, 10));
+  EXPECT_EQ(test::input_error_of([&] { validate(p, "s.json", "sensing.bmode"); }),
+            "s.json: sensing.bmode.compound_angles = 3.000000: expected 1 with a convex array (compounding steers a linear array)");
+  p = compounded(5, 25);
+  p.steering_deg = 10;
+  EXPECT_EQ(test::input_error_of([&] { validate(p, "s.json", "sensing.bmode"); }),
+            "s.json: sensing.bmode.compound_max_deg = 25.000000: expected an angle in [0, 30 - |steering_deg|] deg");
 }
 
 }  // namespace
