@@ -136,6 +136,10 @@ class Episode {
     if (const auto failure = unusable_section(out.section, config_, target_components_)) {
       out.failure = failure->status;
       out.reason = failure->reason;
+    } else if (bmode_ && !bmode_->simulator().section_in_view(out.section.contours)) {
+      // A convex sector (or a steered frame) shows less than the probe's rectangle: its corners are black.
+      out.failure = EpisodeStatus::out_of_view;
+      out.reason = "the section left the B-mode image's field of view (outside the beams' reach)";
     } else if (polar()) {
       measure_polar(out, normals);
     } else {

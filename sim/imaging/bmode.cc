@@ -479,6 +479,20 @@ Eigen::Vector2d BmodeSimulator::beam_coordinates(const Eigen::Vector2d& q) const
   return Eigen::Vector2d((std::atan2(q.x(), q.y() + radius) - theta0_) / dtheta_, (rho - radius) / probe_.pixel_size - 0.5);
 }
 
+bool BmodeSimulator::shows(const Eigen::Vector2d& q) const {
+  if (!probe_.contains(q)) return false;
+  if (!scan_converted_) return true;
+  const Eigen::Vector2d uv = beam_coordinates(q);
+  return bilinear_at<GridSample>(uv.x(), uv.y(), rows_, cols_).index >= 0;
+}
+
+bool BmodeSimulator::section_in_view(const servo::Section& section) const {
+  for (const servo::Contour& contour : section)
+    for (const Eigen::Vector2d& q : contour.points)
+      if (!shows(q)) return false;
+  return true;
+}
+
 Eigen::Vector2d BmodeSimulator::grid_point(int r, int c) const {
   const double h = probe_.pixel_size;
   if (steered_) {

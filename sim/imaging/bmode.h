@@ -136,6 +136,13 @@ class BmodeSimulator {
   int grid_rows() const { return rows_; }
   int grid_beams() const { return cols_; }
 
+  // Whether the image shows the image-plane point q [m]: inside the probe's rectangle and the
+  // beam grid's reach (a convex sector; a steered frame's parallelogram; a compound's centre
+  // frame decides). Outside, the image is black whatever the tissue.
+  bool shows(const Eigen::Vector2d& q) const;
+  // Every contour point of the section shown (the field-of-view check of a B-mode scene).
+  bool section_in_view(const servo::Section& section) const;
+
   // Probe-frame z of the label cuts [m], symmetric about the image plane, spacing thickness / N.
   const std::vector<double>& cut_offsets() const { return cut_z_; }
 

@@ -624,6 +624,32 @@ TEST(Bmode, SnakeOnACompoundedImageErrsLess) {
   EXPECT_LT(five.centroid.norm(), 1e-4);
 }
 
+TEST(Bmode, TheFieldOfViewIsWhatTheBeamsReach) {
+  // shows() is exactly the lit part of the image: every pixel centre of a uniform-tissue frame is
+  // shown iff it has an echo, for the linear, convex and steered grids.
+  const ProbeGeometry probe;
+  for (const BmodeParameters& p : {speckle_only(), convex(speckle_only()), steered(12)}) {
+    const BmodeSimulator sim(p, probe, 2);
+    const BmodeFrame f = render_uniform(sim);
+    int disagree = 0, shown = 0;
+    for (int r = 0; r < f.envelope.rows(); ++r)
+      for (int c = 0; c < f.envelope.cols(); ++c) {
+        const bool lit = f.envelope(r, c) > 0, in = sim.shows(Eigen::Vector2d(-0.04 + (c + 0.5) * 3e-4, (r + 0.5) * 3e-4));
+        disagree += lit != in, shown += in;
+      }
+    EXPECT_EQ(disagree, 0) << probe_array_name(p.array) << " steered " << p.steering_deg;
+    EXPECT_GT(shown, 50000);
+  }
+  // A disc in the top corner: inside the rectangle, outside the convex sector (its beams reach
+  // +-30 deg from the apex 50 mm behind the face; the disc is 34 deg off the axis).
+  const servo::Section corner = disc(0.0025, 0.004, 72, -0.037);
+  EXPECT_TRUE(section_in_view(corner, probe));
+  EXPECT_TRUE(BmodeSimulator(speckle_only(), probe, 2).section_in_view(corner));
+  EXPECT_FALSE(BmodeSimulator(convex(speckle_only()), probe, 2).section_in_view(corner));
+  EXPECT_TRUE(BmodeSimulator(convex(speckle_only()), probe, 2).section_in_view(disc(0.01, 0.05)));
+  EXPECT_FALSE(BmodeSimulator(speckle_only(), probe, 2).shows(Eigen::Vector2d(0.041, 0.05)));
+}
+
 TEST(Bmode, RejectsBadParameters) {
   BmodeParameters p;
   p.slice_thickness = -1;
