@@ -341,6 +341,20 @@ TEST(Bmode, SnakeOnTheDefaultPhantomImageIsUnbiased) {
   EXPECT_LT(std::abs(r.bias), 1.5e-4);
 }
 
+// Nothing but the boundaries' specular lines (peak 3 x unit speckle at normal incidence) in one
+// cut, with a long pulse (axial FWHM 2.4 mm), so that the 0.3 mm pixels sample a line's peak
+// wherever it falls (within 2 %).
+BmodeParameters specular_lines_only() {
+  BmodeParameters p = speckle_only();
+  p.object.echogenicity = 0;
+  p.medium.echogenicity = 0;
+  p.boundary_echo = 3;
+  p.elevation_cuts = 1;
+  p.slice_thickness = 0;
+  p.fractional_bandwidth = 0.08;
+  return p;
+}
+
 // A convex array: 60 deg sector, 50 mm radius of curvature, apex at (0, -50 mm).
 BmodeParameters convex(BmodeParameters p = {}) {
   p.array = ProbeArray::convex;
@@ -385,15 +399,7 @@ TEST(Bmode, ConvexSpecularLobeFollowsEachBeam) {
   // its echo is the same along the arc (the normal-incidence peak, boundary_echo, as the linear
   // array's on its axis), where a linear array, whose beams all run along +y, sees the arc 20 deg
   // off its axis dimmer (0.93).
-  BmodeParameters p = speckle_only();
-  p.object.echogenicity = 0;
-  p.medium.echogenicity = 0;
-  p.boundary_echo = 3;
-  p.elevation_cuts = 1;
-  p.slice_thickness = 0;
-  // A long pulse (axial FWHM 2.4 mm): the 0.3 mm pixels sample the line's peak wherever it falls
-  // (within 2 %).
-  p.fractional_bandwidth = 0.08;
+  const BmodeParameters p = specular_lines_only();
   const ProbeGeometry probe;
   for (const double rho0 : {0.1, 0.13}) {  // 50 and 80 mm deep on the axis
     servo::Contour arc;
@@ -528,13 +534,7 @@ TEST(Bmode, SteeredSpecularLobeFollowsTheTilt) {
   // A flat boundary 50 mm deep whose normal is tilted 12 deg from +y: beams steered 12 deg meet it
   // at normal incidence (boundary_echo), unsteered beams at 12 deg (the cos^2 lobe and the line's
   // tilt across the PSF: between cos^2 and cos of 12 deg), beams steered -12 deg at 24 deg.
-  BmodeParameters p = speckle_only();
-  p.object.echogenicity = 0;
-  p.medium.echogenicity = 0;
-  p.boundary_echo = 3;
-  p.elevation_cuts = 1;
-  p.slice_thickness = 0;
-  p.fractional_bandwidth = 0.08;  // a long pulse: the pixels sample the line's peak (as above)
+  const BmodeParameters p = specular_lines_only();
   const double t = 12 * kPi / 180;
   const Eigen::Vector2d normal(-std::sin(t), -std::cos(t)), along(std::cos(t), -std::sin(t));
   const Eigen::Vector2d centre(0, 0.05);
