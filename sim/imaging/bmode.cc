@@ -4,6 +4,7 @@
 #include <bit>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <map>
 #include <numbers>
 #include <random>
@@ -157,17 +158,27 @@ void validate(const BmodeParameters& p, const std::string& file, const std::stri
   check(std::abs(p.steering_deg) <= 30, "steering_deg", p.steering_deg, "an angle in [-30, 30] deg");
   check(p.compound_angles >= 1 && p.compound_angles <= 15 && p.compound_angles % 2 == 1, "compound_angles",
         p.compound_angles, "an odd integer in [1, 15]");
-  check(p.compound_max_deg >= 0 && std::abs(p.steering_deg) + p.compound_max_deg <= 30, "compound_max_deg",
-        p.compound_max_deg, "an angle in [0, 30 - |steering_deg|] deg");
-  if (pixel_size > 0) {
-    // A steered beam's carrier phase against the unsteered one, 2 k sin(steer) across the beams,
-    // must be sampled by them (one pixel apart): below pi per pixel, |steer| <= asin(lambda / 4 h).
-    const double limit = std::asin(std::min(1.0, p.speed_of_sound / p.centre_frequency_hz / (4 * pixel_size))) * 180 / std::numbers::pi;
-    const std::string expected = "|steering_deg| + compound_max_deg within " + std::to_string(limit) +
-                                 " deg, where the steered carrier phase is sampled by the pixels (asin(wavelength / 4 pixels))";
-    check(std::abs(p.steering_deg) <= limit, "steering_deg", p.steering_deg, expected.c_str());
-    check(p.compound_angles == 1 || std::abs(p.steering_deg) + p.compound_max_deg <= limit, "compound_max_deg",
-          p.compound_max_deg, expected.c_str());
+  check(p.compound_max_deg >= 0 && p.compound_max_deg <= 30, "compound_max_deg", p.compound_max_deg, "an angle in [0, 30] deg");
+  check(p.compound_angles == 1 || p.compound_max_deg > 0, "compound_max_deg", p.compound_max_deg,
+        "an angle > 0 with compound_angles > 1 (frames steered apart)");
+  {
+    // The steering the image model represents. A beam steered by theta sees the scatterer field
+    // at the spatial frequency 2 sin(theta) / lambda across it (the carrier phase against the
+    // unsteered beam): it must lie within the lattice's band, 1 / (2 scatterer_spacing), or the
+    // frame sees only the trilinear interpolation's images of lower frequencies; and along a grid
+    // row (beams h / cos apart, a phase step of 2 k h tan) the pixels must sample it.
+    const double wavelength = p.speed_of_sound / p.centre_frequency_hz;
+    double limit = std::asin(std::min(1.0, wavelength / (4 * p.scatterer_spacing)));
+    if (pixel_size > 0) limit = std::min(limit, std::atan(wavelength / (4 * pixel_size)));
+    limit = std::min(30.0, limit * 180 / std::numbers::pi);
+    const bool compound = p.compound_angles > 1;
+    char expected[256];
+    std::snprintf(expected, sizeof expected,
+                  "|steering_deg|%s within %.1f deg, the widest steering the scatterer lattice (asin(wavelength / 4 "
+                  "scatterer_spacing))%s represents",
+                  compound ? " + compound_max_deg" : "", limit, pixel_size > 0 ? " and the pixels (atan(wavelength / 4 pixels))" : "");
+    check(std::abs(p.steering_deg) + (compound ? p.compound_max_deg : 0) <= limit + 1e-9, compound ? "compound_max_deg" : "steering_deg",
+          compound ? p.compound_max_deg : p.steering_deg, expected);
   }
   if (p.array != ProbeArray::linear) {
     check(p.steering_deg == 0, "steering_deg", p.steering_deg, "0 with a convex array (steering is a linear array's)");
@@ -329,8 +340,7 @@ BmodeSimulator::BmodeSimulator(const BmodeParameters& parameters, const ProbeGeo
   flat.tgc_db_cm_mhz = 0;
   flat.boundary_echo = 0;
   servo::Contour all;
-  // (A steered grid's last beams reach depth tan(steer) beyond the face's ends.)
-  const double margin = 0.01 + (steered_ ? probe.depth * std::abs(std::tan(steer_)) : 0.0);
+  const double margin = 0.01;
   all.points = {{-0.5 * probe.width - margin, -margin}, {0.5 * probe.width + margin, -margin},
                 {0.5 * probe.width + margin, probe.depth + margin}, {-0.5 * probe.width - margin, probe.depth + margin}};
   all.normals.assign(4, Eigen::Vector3d::UnitZ());
@@ -443,9 +453,22 @@ BmodeFrame BmodeSimulator::render(const std::vector<servo::Section>& cuts, const
   render_unnormalised(cuts, X_OS, frame * angles, true, out);
   if (other_angles_.empty()) return out;
   // Compounding: the mean echo intensity of the angles that cover each pixel (a steered frame's
-  // parallelogram leaves the image's lower corners on one side uncovered).
+  // parallelogram leaves the image's lower corners on one side uncovered; an unsteered one covers all).
   const auto t0 = Clock::now();
-  Plane power = out.envelope.square(), looks = Plane::Ones(image_rows_, image_cols_);
+  Plane power = Plane::Zero(image_rows_, image_cols_), looks = Plane::Zero(image_rows_, image_cols_);
+  auto add = [&](const BmodeSimulator& view, const BmodeFrame& f) {
+    const float* e = f.envelope.data();
+    float* sum = power.data();
+    float* n = looks.data();
+    const Eigen::Index pixels = power.size();
+    if (!view.scan_converted_) {
+      for (Eigen::Index i = 0; i < pixels; ++i) sum[i] += e[i] * e[i], n[i] += 1;
+    } else {
+      for (Eigen::Index i = 0; i < pixels; ++i)
+        if (view.image_sample_[i].index >= 0) sum[i] += e[i] * e[i], n[i] += 1;
+    }
+  };
+  add(*this, out);
   out.time_compression_s += seconds_since(t0);
   for (size_t a = 0; a < other_angles_.size(); ++a) {
     const BmodeSimulator& view = other_angles_[a];
@@ -454,16 +477,12 @@ BmodeFrame BmodeSimulator::render(const std::vector<servo::Section>& cuts, const
     out.time_labels_s += f.time_labels_s, out.time_speckle_s += f.time_speckle_s;
     out.time_convolution_s += f.time_convolution_s, out.time_compression_s += f.time_compression_s;
     const auto t1 = Clock::now();
-    const float* e = f.envelope.data();
-    float* sum = power.data();
-    float* n = looks.data();
-    for (size_t i = 0; i < view.image_sample_.size(); ++i)
-      if (view.image_sample_[i].index >= 0) sum[i] += e[i] * e[i], n[i] += 1;
+    add(view, f);
     out.time_compression_s += seconds_since(t1);
   }
   const auto t2 = Clock::now();
   const LogCompression grey(p_);
-  power /= looks;
+  power /= looks.max(1.f);  // no look: black
   out.envelope = power.sqrt();
   for (Eigen::Index i = 0; i < power.size(); ++i) out.image.pixels.data()[i] = grey(power.data()[i]);
   out.time_compression_s += seconds_since(t2);
@@ -677,7 +696,8 @@ void BmodeSimulator::render_unnormalised(const std::vector<servo::Section>& cuts
               // Per grid sample across the beams, rho dtheta apart.
               weight = lobe_beam * cut_weight_[c] * (length / steps) / (rho * dtheta_);
             } else if (steered_) {
-              // Its place on the sheared grid, whose cells are h x h like the pixels.
+              // Its place on the sheared grid, whose cells (h / cos along the face, h along the
+              // beam) have the pixels' area h^2.
               const Eigen::Vector2d uv = beam_coordinates(q);
               u = uv.x(), v = uv.y();
             }

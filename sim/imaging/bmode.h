@@ -40,6 +40,12 @@
 //                along them) and scan-converted like the convex grid; the echo of each scatterer
 //                takes the two-way carrier phase exp(-j 2 k (d - d0).q) of the beam direction d
 //                against the unsteered d0, which is what decorrelates the speckle between angles.
+//                That phase's spatial frequency, 2 sin(theta) / lambda, must lie within the
+//                scatterer lattice's band and be sampled along the grid's rows: |steering| <=
+//                min(asin(lambda / 4 scatterer_spacing), atan(lambda / 4 pixel)), 12.7 deg at the
+//                defaults (validate()). Approximation: the PSF's lateral axis stays the grid rows'
+//                (horizontal), not square to the tilted beam, so boundaries square to a steered
+//                beam blur a little more than they should (sigma^2 + (sigma_lateral sin theta)^2).
 //   compounding  `compound_angles` (odd) frames steered evenly over +-compound_max_deg about
 //                steering_deg, each detected on its own, averaged in intensity where they cover
 //                the pixel (spatial compound imaging: Jespersen, Wilhjelm & Sillesen 1998,
@@ -123,7 +129,8 @@ struct BmodeFrame {
   double time_labels_s = 0, time_speckle_s = 0, time_convolution_s = 0, time_compression_s = 0;
 };
 
-// Read-only after construction: one per scene, shared by every episode (render() is const).
+// Read-only after construction (render() is const and may serve several threads). A B-mode
+// episode builds its own (bench/loop/bmode_sensing.h), whose calibration renders one frame per angle.
 class BmodeSimulator {
  public:
   BmodeSimulator(const BmodeParameters& parameters, const ProbeGeometry& probe, std::uint64_t seed);

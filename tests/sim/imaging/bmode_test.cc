@@ -613,6 +613,27 @@ TEST(Bmode, CompoundingAveragesDecorrelatedSpeckle) {
   EXPECT_GT(contrast, 1 / std::sqrt(5.0) - 0.02);  // five looks at most
 }
 
+TEST(Bmode, ACompoundAveragesTheLooksEachPixelHas) {
+  // Steered 5 deg, 3 angles over +-5 deg: frames at 0, 5 and 10 deg. The bottom-left corner
+  // outside the 5 deg frame's parallelogram is seen by the unsteered frame alone: unit speckle
+  // there too, neither dimmed by the frames that miss it nor dropped because its frame is unsteered.
+  const BmodeFrame f = render_uniform(BmodeSimulator(compounded(3, 5, steered(5)), ProbeGeometry{}, 6));
+  double corner = 0, middle = 0;
+  int n_corner = 0, n_middle = 0;
+  for (int r = 0; r < f.envelope.rows(); ++r)
+    for (int c = 0; c < f.envelope.cols(); ++c) {
+      const double x = -0.04 + (c + 0.5) * 3e-4, y = (r + 0.5) * 3e-4;
+      const double e2 = double(f.envelope(r, c)) * f.envelope(r, c);
+      if (y > 0.06 && !in_parallelogram(x, y, 5, -1e-3) && x > -0.039) corner += e2, ++n_corner;
+      if (in_parallelogram(x, y, 10, 4e-3) && in_parallelogram(x, y, 0, 4e-3)) middle += e2, ++n_middle;
+    }
+  std::printf("compound 0/5/10 deg: unit speckle %.3f where all three look, %.3f where only 0 deg does (%d pixels)\n",
+              middle / n_middle, corner / n_corner, n_corner);
+  ASSERT_GT(n_corner, 2000);
+  EXPECT_NEAR(middle / n_middle, 1.0, 0.03);
+  EXPECT_NEAR(corner / n_corner, 1.0, 0.1);
+}
+
 TEST(Bmode, SnakeOnACompoundedImageErrsLess) {
   // The default phantom, one frame against the 5-angle compound: the snake's rays err less where
   // the speckle is averaged, without a bias.
@@ -666,10 +687,19 @@ TEST(Bmode, RejectsBadParameters) {
   p = convex(compounded(3, 10));
   EXPECT_EQ(test::input_error_of([&] { validate(p, "s.json", "sensing.bmode"); }),
             "s.json: sensing.bmode.compound_angles = 3.000000: expected 1 with a convex array (compounding steers a linear array)");
-  p = compounded(5, 25);
-  p.steering_deg = 10;
+  // 3.5 MHz on the 0.5 mm lattice: asin(0.44 / 2) = 12.7 deg of steering at most.
+  p = compounded(5, 8);
+  p.steering_deg = 5;
   EXPECT_EQ(test::input_error_of([&] { validate(p, "s.json", "sensing.bmode"); }),
-            "s.json: sensing.bmode.compound_max_deg = 25.000000: expected an angle in [0, 30 - |steering_deg|] deg");
+            "s.json: sensing.bmode.compound_max_deg = 8.000000: expected |steering_deg| + compound_max_deg within 12.7 deg, "
+            "the widest steering the scatterer lattice (asin(wavelength / 4 scatterer_spacing)) represents");
+  p = steered(15);
+  EXPECT_EQ(test::input_error_of([&] { validate(p, "s.json", "sensing.bmode", 3e-4); }),
+            "s.json: sensing.bmode.steering_deg = 15.000000: expected |steering_deg| within 12.7 deg, the widest steering "
+            "the scatterer lattice (asin(wavelength / 4 scatterer_spacing)) and the pixels (atan(wavelength / 4 pixels)) represents");
+  p = compounded(3, 0);
+  EXPECT_EQ(test::input_error_of([&] { validate(p, "s.json", "sensing.bmode"); }),
+            "s.json: sensing.bmode.compound_max_deg = 0.000000: expected an angle > 0 with compound_angles > 1 (frames steered apart)");
 }
 
 }  // namespace
