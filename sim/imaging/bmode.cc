@@ -233,7 +233,6 @@ BmodeSimulator::BmodeSimulator(const BmodeParameters& parameters, const ProbeGeo
   const double h = probe.pixel_size;
   convex_ = p_.array == ProbeArray::convex;
   steered_ = !convex_ && p_.steering_deg != 0;
-  scan_converted_ = convex_ || steered_;
   rows_ = image_rows_;
   cols_ = image_cols_;
   if (steered_) {
@@ -253,7 +252,7 @@ BmodeSimulator::BmodeSimulator(const BmodeParameters& parameters, const ProbeGeo
     dtheta_ = sector / cols_;
     theta0_ = -0.5 * sector + 0.5 * dtheta_;
   }
-  if (scan_converted_) {
+  if (scan_converted()) {
     const double x0 = -0.5 * probe.width;
     grid_x_.resize(static_cast<size_t>(rows_) * cols_), grid_y_.resize(grid_x_.size());
     grid_sample_.resize(grid_x_.size());
@@ -374,7 +373,7 @@ BmodeSimulator::BmodeSimulator(const BmodeParameters& parameters, const ProbeGeo
     const double mean = sum / (hi - lo + 1);
     row_scale_[r] = mean > 0 ? static_cast<float>(1 / std::sqrt(mean)) : 1.f;
   }
-  if (scan_converted_) {
+  if (scan_converted()) {
     // The scan conversion's interpolation averages neighbouring samples that are only partly
     // alike, which darkens speckle by ~5 %: each grid row is brightened by the ratio of its power
     // on the grid to the power of the image pixels it feeds (over +-15 rows, as above), measured
@@ -461,7 +460,7 @@ BmodeFrame BmodeSimulator::render(const std::vector<servo::Section>& cuts, const
     float* sum = power.data();
     float* n = looks.data();
     const Eigen::Index pixels = power.size();
-    if (!view.scan_converted_) {
+    if (!view.scan_converted()) {
       for (Eigen::Index i = 0; i < pixels; ++i) sum[i] += e[i] * e[i], n[i] += 1;
     } else {
       for (Eigen::Index i = 0; i < pixels; ++i)
@@ -500,7 +499,7 @@ Eigen::Vector2d BmodeSimulator::beam_coordinates(const Eigen::Vector2d& q) const
 
 bool BmodeSimulator::shows(const Eigen::Vector2d& q) const {
   if (!probe_.contains(q)) return false;
-  if (!scan_converted_) return true;
+  if (!scan_converted()) return true;
   const Eigen::Vector2d uv = beam_coordinates(q);
   return bilinear_at<GridSample>(uv.x(), uv.y(), rows_, cols_).index >= 0;
 }
@@ -541,7 +540,7 @@ void BmodeSimulator::render_unnormalised(const std::vector<servo::Section>& cuts
   Plane image_cover;
   std::vector<int> image_begin, image_end;
   for (size_t c = 0; c < cuts.size(); ++c) {
-    if (!scan_converted_) {
+    if (!scan_converted()) {
       coverage(cuts[c], rows, cols, h, x0, kCoverageLines, covers[c], span_begin[c], span_end[c]);
     } else {
       // The beam grid's coverage: the image grid's exact coverage, sampled bilinearly.
@@ -585,7 +584,7 @@ void BmodeSimulator::render_unnormalised(const std::vector<servo::Section>& cuts
     if (echo[0] != 0) span_begin[c].assign(rows, 0), span_end[c].assign(rows, cols);
   }
   servo::BinaryImage centre_labels;
-  if (!scan_converted_) {
+  if (!scan_converted()) {
     centre_labels = rasterize(cuts[cuts.size() / 2], probe_);
   } else {
     centre_labels.pixels = (covers[cuts.size() / 2] >= 0.5f).cast<std::uint8_t>();
@@ -619,7 +618,7 @@ void BmodeSimulator::render_unnormalised(const std::vector<servo::Section>& cuts
         float* rr = &re(r, 0);
         float* ri = &im(r, 0);
         Cell cell;
-        if (!scan_converted_) {
+        if (!scan_converted()) {
           const Eigen::Vector3d p_S(x0 + 0.5 * h, (r + 0.5) * h, sample_z_[c][s]);
           const Eigen::Vector3f start = (X_OS * p_S).cast<float>() * inv_s;
           for (int col = begin; col < end; ++col) {
@@ -788,15 +787,15 @@ void BmodeSimulator::render_unnormalised(const std::vector<servo::Section>& cuts
   std::uint32_t noise_offset = static_cast<std::uint32_t>((frame + 1) * 0x9e3779b97f4a7c15ull >> 40);
   // The unsteered linear array's grid is the image: detected and compressed in one pass.
   Plane beam_envelope;
-  Plane& env_grid = scan_converted_ ? beam_envelope : out.envelope;
+  Plane& env_grid = scan_converted() ? beam_envelope : out.envelope;
   env_grid.resize(rows, cols);
-  if (!scan_converted_) out.image.pixels.resize(rows, cols);
+  if (!scan_converted()) out.image.pixels.resize(rows, cols);
   for (int r = 0; r < rows; ++r) {
     const float* sr = &are(r, 0);
     const float* si = &aim(r, 0);
     const float scale = row_scale_[r];
     float* env = &env_grid(r, 0);
-    std::uint8_t* pix = scan_converted_ ? nullptr : &out.image.pixels(r, 0);
+    std::uint8_t* pix = scan_converted() ? nullptr : &out.image.pixels(r, 0);
     const std::uint32_t base = noise_offset + static_cast<std::uint32_t>(r) * 7919u;
     for (int col = 0; col < cols; ++col) {
       const std::uint32_t ni = (base + static_cast<std::uint32_t>(col) * 31u) & kNoiseMask;
@@ -808,7 +807,7 @@ void BmodeSimulator::render_unnormalised(const std::vector<servo::Section>& cuts
     }
   }
   if (grid_envelope) *grid_envelope = env_grid;
-  if (scan_converted_) {
+  if (scan_converted()) {
     // Scan conversion: each pixel the bilinear envelope of its four grid neighbours; outside the
     // sector (a steered grid's parallelogram), black.
     out.envelope.setZero(image_rows_, image_cols_);

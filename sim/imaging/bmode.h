@@ -196,9 +196,10 @@ class BmodeSimulator {
   int image_rows_ = 0, image_cols_ = 0;  // the probe's pixel grid
   bool convex_ = false;
   bool steered_ = false;                 // a linear array's beams tilted (steering_deg != 0)
-  bool scan_converted_ = false;          // convex or steered: the beam grid is not the image's
   double theta0_ = 0, dtheta_ = 0;       // convex: first beam's angle from +y, and the beam spacing [rad]
   double steer_ = 0, beam_pitch_ = 0, x_first_ = 0;  // steered: tilt [rad], beam spacing along the face and first beam's x [m]
+  // Convex or steered: the beam grid is not the image's, and is scan-converted to it.
+  bool scan_converted() const { return convex_ || steered_; }
   std::vector<float> grid_x_, grid_y_;   // scan-converted: each grid sample's image-plane point
   std::vector<GridSample> grid_sample_;  // scan-converted: where each grid sample falls on the image grid
   std::vector<GridSample> image_sample_; // scan-converted: where each image pixel falls on the beam grid (scan conversion)
