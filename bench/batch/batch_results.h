@@ -10,7 +10,9 @@
 // start_translation_mm, start_rotation_deg, converged, pose_recovered, pose_observable, outcome
 // (recovered, unobservable, ambiguous, or the failure's status: bench/loop/episode.h), status,
 // reason, iterations, final_feature_error, position_error_mm, rotation_error_deg,
-// observable_position_error_mm, observable_rotation_error_deg, sim_time_s, wall_time_s. Numbers
+// observable_position_error_mm, observable_rotation_error_deg, position_error_mm_last25,
+// rotation_error_deg_last25 (the pose error averaged over the last 25 servo iterations: the
+// goal's measure for a noisy steady state), sim_time_s, wall_time_s. Numbers
 // have 17 significant digits (they read back exactly); text is quoted as in RFC 4180 when it holds
 // a comma, a quote or a line break.
 #pragma once
@@ -53,6 +55,7 @@ struct TrialRow {
   int iterations = 0;
   double final_feature_error = 0, position_error_mm = 0, rotation_error_deg = 0;
   double observable_position_error_mm = 0, observable_rotation_error_deg = 0;
+  double position_error_mm_last25 = 0, rotation_error_deg_last25 = 0;
   double sim_time_s = 0, wall_time_s = 0;
   // A tracking suite only: the moving-target metrics (0 for an episode that failed before them).
   double tracking_rms_mm = 0, tracking_rms_deg = 0, tracking_p95_mm = 0, tracking_p95_deg = 0;

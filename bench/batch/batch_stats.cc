@@ -168,7 +168,7 @@ nlohmann::json summarize(const Suite& suite, std::vector<TrialRow> rows, long jo
 
     Tally t;
     std::map<std::string, long> statuses, failure_status, failure_reason;
-    std::vector<double> iterations, position, rotation, observable_position, observable_rotation, start_t, start_r;
+    std::vector<double> iterations, position, rotation, observable_position, observable_rotation, position_last25, rotation_last25, start_t, start_r;
     double wall = 0;
     for (const TrialRow* r : by_configuration[c]) {
       t.add(*r);
@@ -181,6 +181,8 @@ nlohmann::json summarize(const Suite& suite, std::vector<TrialRow> rows, long jo
       rotation.push_back(r->rotation_error_deg);
       observable_position.push_back(r->observable_position_error_mm);
       observable_rotation.push_back(r->observable_rotation_error_deg);
+      position_last25.push_back(r->position_error_mm_last25);
+      rotation_last25.push_back(r->rotation_error_deg_last25);
       start_t.push_back(r->start_translation_mm);
       start_r.push_back(r->start_rotation_deg);
       wall += r->wall_time_s;
@@ -195,6 +197,8 @@ nlohmann::json summarize(const Suite& suite, std::vector<TrialRow> rows, long jo
     j["rotation_error_deg"] = quantiles(rotation);
     j["observable_position_error_mm"] = quantiles(observable_position);
     j["observable_rotation_error_deg"] = quantiles(observable_rotation);
+    j["position_error_mm_last25"] = quantiles(position_last25);
+    j["rotation_error_deg_last25"] = quantiles(rotation_last25);
     j["start_translation_mm"] = spread(start_t);
     j["start_rotation_deg"] = spread(start_r);
     if (suite.tracking) {

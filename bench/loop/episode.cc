@@ -442,6 +442,7 @@ class Episode {
       result_.condition_number_final = command.condition_number;
       result_.time_servo_s += seconds_since(t0);
       record("servo", k, seen, error, command.velocity, &command);
+      remember_pose_error();
       result_.speed_limited_iterations += command.limited;
 
       // Converged when the normalized error, averaged over the last settle_iterations images,
@@ -486,6 +487,14 @@ class Episode {
     if (moving) finish_tracking();
     result_.normal_error_median_deg = percentile_in_place(normal_medians, 0.5);
     result_.normal_error_p95_deg = percentile_in_place(normal_p95s, 0.5);
+  }
+
+  // The pose error at this servo iteration's image (as its trace row has it), kept for the
+  // last-iterations mean whether or not the episode is traced: a batch's results.csv reports it.
+  void remember_pose_error() {
+    const servo::PoseError pe = servo::pose_error(probe_pose(), target_);
+    last_pose_errors_.emplace_back(1e3 * pe.position_norm(), kDegrees * pe.rotation_norm());
+    if (static_cast<int>(last_pose_errors_.size()) > kLastIterations) last_pose_errors_.pop_front();
   }
 
   // One image of the tracking window: the probe against the moving target, and the probe that
@@ -545,13 +554,12 @@ class Episode {
                       : !result_.pose_observable ? Outcome::unobservable
                       : result_.pose_recovered   ? Outcome::recovered
                                                  : Outcome::ambiguous;
-    // The pose error averaged over the last 25 servo iterations: what a noisy steady state ends at.
+    // The pose error averaged over the last servo iterations: what a noisy steady state ends at.
     double position = 0, rotation = 0;
-    int rows = 0;
-    for (auto it = result_.trace.rbegin(); it != result_.trace.rend() && rows < 25 && it->phase == "servo"; ++it, ++rows)
-      position += it->position_error_mm, rotation += it->rotation_error_deg;
-    result_.position_error_mm_last25 = rows ? position / rows : result_.position_error_mm;
-    result_.rotation_error_deg_last25 = rows ? rotation / rows : result_.rotation_error_deg;
+    for (const auto& [mm, deg] : last_pose_errors_) position += mm, rotation += deg;
+    const double rows = static_cast<double>(last_pose_errors_.size());
+    result_.position_error_mm_last25 = rows > 0 ? position / rows : result_.position_error_mm;
+    result_.rotation_error_deg_last25 = rows > 0 ? rotation / rows : result_.rotation_error_deg;
     result_.sim_time_s = arm_.time();
     result_.wall_time_s = seconds_since(t0);
     result_.realtime_factor = result_.wall_time_s > 0 ? result_.sim_time_s / result_.wall_time_s : 0;
@@ -570,6 +578,8 @@ class Episode {
   EpisodeResult result_;
   sim::ContourFaces previous_faces_;  // the last image's cut, where the next one starts
   std::optional<Eigen::Vector2d> ray_origin_;  // polar sensing: the previous observed centre
+  static constexpr int kLastIterations = 25;   // EpisodeResult::position_error_mm_last25
+  std::deque<std::pair<double, double>> last_pose_errors_;  // (mm, deg) of the last servo images
   servo::Observability observability_;
   long frame_ = 0;
   int target_components_ = 0;

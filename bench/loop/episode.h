@@ -112,7 +112,8 @@ struct EpisodeResult {
   // the part of the error the features can see. Equal to the full error (to first order in the
   // twist) when the pose is observable.
   double observable_position_error_mm = 0, observable_rotation_error_deg = 0;
-  // Averaged over the last 25 servo iterations (traced episodes; else the final values).
+  // Averaged over the last 25 servo iterations (traced or not; the final values when the episode
+  // ended before its first servo iteration).
   double position_error_mm_last25 = 0, rotation_error_deg_last25 = 0;
   double min_singular_value_at_target = 0;   // of L_s(s*), rotations scaled by 0.02 m
   double condition_number_at_target = 0;

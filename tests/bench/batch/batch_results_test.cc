@@ -45,6 +45,8 @@ TrialRow sample_row(const Suite& suite, long job) {
   r.reason = "feature error 0.5, \"big\", grew";
   r.iterations = 17;
   r.final_feature_error = 0.1 + 0.2;
+  r.position_error_mm = 0.5, r.position_error_mm_last25 = 0.7;
+  r.rotation_error_deg = 0.25, r.rotation_error_deg_last25 = 1.0 / 7;
   r.wall_time_s = 0.125;
   return r;
 }
@@ -59,6 +61,9 @@ TEST(BatchResults, RowsRoundTripExactlyWithQuoting) {
   EXPECT_EQ(back.reason, r.reason);
   EXPECT_EQ(back.start, r.start);
   EXPECT_EQ(back.final_feature_error, 0.1 + 0.2);
+  EXPECT_EQ(back.position_error_mm_last25, 0.7);  // each column read back into its own field
+  EXPECT_EQ(back.rotation_error_deg_last25, 1.0 / 7);
+  EXPECT_EQ(back.position_error_mm, 0.5);
   // A row that does not belong to the suite names the line.
   TrialRow wrong = r;
   wrong.method = "other";

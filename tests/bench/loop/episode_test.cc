@@ -306,6 +306,29 @@ TEST(ModelFree, NoisyEpisodesAreDeterministicPerSeed) {
   EXPECT_NE(a.trace.back().s, c.trace.back().s);  // another seed, other noise
 }
 
+TEST(ModelFree, TheLast25PoseErrorIsTheMeanOfTheLastServoRowsTracedOrNot) {
+  // A batch runs untraced; its results.csv reports the last-25 mean all the same, and it must be
+  // the mean of the last 25 servo rows of the same episode traced.
+  const SceneConfig config = load_scene("soft-tissue", {"stop.max_iterations=150"});
+  const SceneModel model(config);
+  const EpisodeResult traced = run_episode(model, {.seed = 4});
+  const EpisodeResult untraced = run_episode(model, {.seed = 4, .record_trace = false});
+  ASSERT_TRUE(untraced.trace.empty());
+  double mm = 0, deg = 0;
+  int rows = 0;
+  for (auto it = traced.trace.rbegin(); it != traced.trace.rend() && rows < 25; ++it, ++rows) {
+    ASSERT_EQ(it->phase, "servo");
+    mm += it->position_error_mm / 25, deg += it->rotation_error_deg / 25;
+  }
+  ASSERT_EQ(rows, 25);
+  EXPECT_NEAR(traced.position_error_mm_last25, mm, 1e-12);
+  EXPECT_NEAR(traced.rotation_error_deg_last25, deg, 1e-12);
+  EXPECT_EQ(untraced.position_error_mm_last25, traced.position_error_mm_last25);
+  EXPECT_EQ(untraced.rotation_error_deg_last25, traced.rotation_error_deg_last25);
+  // Still moving at 150 iterations: the mean is not the final value.
+  EXPECT_GT(std::abs(traced.position_error_mm_last25 - traced.position_error_mm), 1e-6);
+}
+
 struct FailureCase {
   std::string scene;
   std::vector<std::string> overrides;
