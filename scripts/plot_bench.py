@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Plot the results of a usvs benchmark suite.
 
-Usage: scripts/plot_bench.py DIR [--out OUTDIR] [--pdf]
+Usage: scripts/plot_bench.py DIR [--out OUTDIR] [--pdf] [--goal MM DEG]
 
 Reads DIR/results.csv and DIR/summary.json (written by `usvs bench` or `usvs merge`) and writes
 into OUTDIR (default DIR). Each trial has one outcome (the `outcome` column):
@@ -27,6 +27,15 @@ still plot (recovered if pose_recovered, ambiguous if converged, else the status
                 unobservable trials the error is its observable part (the pose error projected onto
                 the row space of L(s*): observable_position_error_mm, observable_rotation_error_deg)
                 when the file has it, and the legend says "observable".
+  paired.png    (suites with several methods) each trial's error under the first method against
+                its error under each other method, the same trial (start, seed, sweep cell) in
+                both: per scene and pair, position and rotation, log axes, the diagonal, coloured
+                by which of the two succeeded, and the count of trials each side of the diagonal.
+                The error is the mean over the last 25 servo iterations (position_error_mm_last25,
+                rotation_error_deg_last25) when the file has it, else the final one; a tracking
+                suite's is the tracking RMS (tracking_rms_mm, tracking_rms_deg). Errors below
+                0.001 are drawn at 0.001. --goal MM DEG draws a goal's lines and counts the trials
+                within both.
   sweep.png     (suites with sweeps) the success rate against each swept value per method, pooled
                 over the other sweep keys and the start levels, with Wilson intervals; below it
                 the median final position error (observable part for unobservable trials).
@@ -78,7 +87,8 @@ def wilson(k, n, z=Z95):
     d = 1 + z * z / n
     c = (p + z * z / (2 * n)) / d
     h = z / d * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n))
-    return max(0.0, c - h), min(1.0, c + h)
+    # The interval holds p; rounding would put p = 1's upper end a hair below it (a negative error bar).
+    return min(p, max(0.0, c - h)), max(p, min(1.0, c + h))
 
 
 def load(directory):
@@ -104,7 +114,9 @@ def load(directory):
             fail("%s: missing columns %s" % (csv_path, ", ".join(missing)))
         # Optional (newer files): outcome, pose_observable and the observable part of the pose error.
         has_observable = "pose_observable" in columns
-        observable_keys = [k for k in ("observable_position_error_mm", "observable_rotation_error_deg")
+        observable_keys = [k for k in ("observable_position_error_mm", "observable_rotation_error_deg",
+                                       "position_error_mm_last25", "rotation_error_deg_last25",
+                                       "tracking_rms_mm", "tracking_rms_deg")
                            if k in columns]
         for n, r in enumerate(reader, start=2):
             # The seed (a 64-bit unsigned integer) stays text: it is never needed as a number.
@@ -148,8 +160,9 @@ def outcome(r):
 
 
 def succeeded(r):
-    """Recovered, or converged where the pose is unobservable (summary.json's success_rate)."""
-    return outcome(r) in ("recovered", "unobservable")
+    """Recovered, converged where the pose is unobservable, or a moving target tracked to the end
+    (summary.json's success_rate)."""
+    return outcome(r) in ("recovered", "unobservable", "tracked")
 
 
 def success_measure(rows):
@@ -585,6 +598,74 @@ def plot_sweeps(summary, rows, out, pdf):
     return True
 
 
+PAIR_COLORS = {(True, True): ("#2ca02c", "both succeed"), (False, True): ("#1f77b4", "only the second"),
+               (True, False): ("#ff7f0e", "only the first"), (False, False): ("#d62728", "neither")}
+
+
+def plot_paired(summary, rows, out, pdf, goal=None):
+    """paired.png: per scene, the first method's error against each other method's, trial by trial."""
+    methods = ordered({r["method"] for r in rows}, [m["name"] for m in summary["methods"]])
+    if len(methods) < 2:
+        return False
+    scenes = ordered({r["scene"] for r in rows}, summary["scenes"])
+    # A moving target's error is its tracking RMS; a still one's the mean of its last 25 iterations
+    # (older files: the final error).
+    tracking = all(r.get("tracking_rms_mm") is not None for r in rows)
+    last25 = all(r.get("position_error_mm_last25") is not None for r in rows)
+    keys = (("tracking_rms_mm", "tracking_rms_deg") if tracking else
+            ("position_error_mm_last25", "rotation_error_deg_last25") if last25 else
+            ("position_error_mm", "rotation_error_deg"))
+    measure = ("RMS over the tracking window" if tracking else "mean of the last 25 iterations" if last25
+               else "final")
+    # The same trial under two methods: same scene, trial, start level and sweep cell.
+    def cell(r):
+        return (r["scene"], r["trial"], r["level"], json.dumps(r["conf"].get("sweep", {}), sort_keys=True))
+    by_method = {m: {cell(r): r for r in rows if r["method"] == m} for m in methods}
+    pairs = [(scene, methods[0], m) for scene in scenes for m in methods[1:]]
+    fig, axes = plt.subplots(len(pairs), 2, figsize=(10, 4.6 * len(pairs)), squeeze=False)
+    floor = 1e-3
+    for row_axes, (scene, first, second) in zip(axes, pairs):
+        common = [c for c in by_method[first] if c[0] == scene and c in by_method[second]]
+        for ax, key, unit, goal_value in zip(row_axes, keys, ("mm", "deg"), goal or (None, None)):
+            xs = np.array([max(by_method[first][c][key], floor) for c in common])
+            ys = np.array([max(by_method[second][c][key], floor) for c in common])
+            ok = [(succeeded(by_method[first][c]), succeeded(by_method[second][c])) for c in common]
+            for combination, (color, label) in PAIR_COLORS.items():
+                sel = [i for i, o in enumerate(ok) if o == combination]
+                if sel:
+                    ax.scatter(xs[sel], ys[sel], s=22, color=color, alpha=0.85, edgecolor="none",
+                               label="%s (%d)" % (label, len(sel)))
+            if len(common):
+                lo, hi = min(xs.min(), ys.min()) / 1.5, max(xs.max(), ys.max()) * 1.5
+                ax.plot([lo, hi], [lo, hi], color="k", lw=0.8)
+                ax.set_xlim(lo, hi)
+                ax.set_ylim(lo, hi)
+            text = "%s smaller: %d; %s smaller: %d" % (second, int(np.sum(ys < xs)), first, int(np.sum(xs < ys)))
+            if goal_value is not None:
+                ax.axvline(goal_value, color="k", lw=0.8, ls=":")
+                ax.axhline(goal_value, color="k", lw=0.8, ls=":")
+                # The goal holds for both errors at once.
+                within = [sum(r[keys[0]] <= goal[0] and r[keys[1]] <= goal[1] for r in (by_method[m][c] for c in common))
+                          for m in (first, second)]
+                text += "\nwithin %g mm and %g deg: %d (%s), %d (%s)" % (goal[0], goal[1], within[0], first,
+                                                                       within[1], second)
+            ax.text(0.02, 0.98, text, transform=ax.transAxes, fontsize=7.5, va="top")
+            ax.set_xscale("log")
+            ax.set_yscale("log")
+            ax.set_aspect("equal")
+            ax.grid(alpha=0.3, which="both")
+            what = "position" if unit == "mm" else "rotation"
+            ax.set_xlabel("%s error (%s), %s" % (what, unit, first))
+            ax.set_ylabel("%s error (%s), %s" % (what, unit, second))
+            ax.set_title("%s: %d paired trials" % (scene, len(common)), fontsize=9)
+        row_axes[0].legend(fontsize=7, loc="lower right", title="success", title_fontsize=7)
+    fig.suptitle("Paired trials: suite %s (pose error, %s; below the diagonal the second method ends nearer)"
+                 % (summary["suite"], measure), fontsize=10)
+    fig.tight_layout()
+    save(fig, os.path.join(out, "paired.png"), pdf)
+    return True
+
+
 def save(fig, path, pdf):
     fig.savefig(path, dpi=130)
     if pdf:
@@ -598,7 +679,11 @@ def main():
     parser.add_argument("dir", help="a usvs bench (or merge) output directory")
     parser.add_argument("--out", help="where to write the PNGs (default DIR)")
     parser.add_argument("--pdf", action="store_true", help="also write PDFs")
+    parser.add_argument("--goal", nargs=2, type=float, metavar=("MM", "DEG"),
+                        help="paired.png: draw this position and rotation goal and count the trials within it")
     args = parser.parse_args()
+    if args.goal and not all(v > 0 for v in args.goal):
+        fail("--goal %g %g: expected two positive numbers (mm, deg)" % tuple(args.goal))
     if not os.path.isdir(args.dir):
         fail("%s: not a directory" % args.dir)
     summary, rows = load(args.dir)
@@ -609,6 +694,7 @@ def main():
     plot_methods(summary, rows, out, args.pdf)
     plot_errors(summary, rows, out, args.pdf)
     plot_sweeps(summary, rows, out, args.pdf)
+    plot_paired(summary, rows, out, args.pdf, args.goal)
     if not summary.get("complete", True):
         print("note: the run is incomplete (%s of %s jobs)" % (summary.get("jobs_done"), summary.get("jobs_expected")))
 
