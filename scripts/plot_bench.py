@@ -649,7 +649,8 @@ def plot_paired(summary, rows, out, pdf, goal=None):
                           for m in (first, second)]
                 text += "\nwithin %g mm and %g deg: %d (%s), %d (%s)" % (goal[0], goal[1], within[0], first,
                                                                        within[1], second)
-            ax.text(0.02, 0.98, text, transform=ax.transAxes, fontsize=7.5, va="top")
+            ax.text(0.02, 0.98, text, transform=ax.transAxes, fontsize=7.5, va="top",
+                    bbox=dict(facecolor="white", alpha=0.85, edgecolor="none", pad=1.5))
             ax.set_xscale("log")
             ax.set_yscale("log")
             ax.set_aspect("equal")
