@@ -33,9 +33,12 @@ still plot (recovered if pose_recovered, ambiguous if converged, else the status
                 by which of the two succeeded, and the count of trials each side of the diagonal.
                 The error is the mean over the last 25 servo iterations (position_error_mm_last25,
                 rotation_error_deg_last25) when the file has it, else the final one; a tracking
-                suite's is the tracking RMS (tracking_rms_mm, tracking_rms_deg). Errors below
-                0.001 are drawn at 0.001. --goal MM DEG draws a goal's lines and counts the trials
-                within both.
+                suite's is the tracking RMS (tracking_rms_mm, tracking_rms_deg). It is the full
+                error, also for unobservable trials (errors.png shows their observable part).
+                Errors below 0.001 are drawn at 0.001; trials that threw, or tracking trials that
+                failed before their tracking window, are left out (they have no error), and so are
+                scene / method pairs with no trial in common. --goal MM DEG draws a goal's lines
+                and counts the trials within both.
   sweep.png     (suites with sweeps) the success rate against each swept value per method, pooled
                 over the other sweep keys and the start levels, with Wilson intervals; below it
                 the median final position error (observable part for unobservable trials).
@@ -112,12 +115,13 @@ def load(directory):
         missing = [c for c in need if c not in columns]
         if missing:
             fail("%s: missing columns %s" % (csv_path, ", ".join(missing)))
-        # Optional (newer files): outcome, pose_observable and the observable part of the pose error.
+        # Optional (newer files): outcome, pose_observable, and number columns: the observable part
+        # of the pose error, the last-25 means, a tracking suite's RMS and its sample count.
         has_observable = "pose_observable" in columns
-        observable_keys = [k for k in ("observable_position_error_mm", "observable_rotation_error_deg",
-                                       "position_error_mm_last25", "rotation_error_deg_last25",
-                                       "tracking_rms_mm", "tracking_rms_deg")
-                           if k in columns]
+        optional_number_keys = [k for k in ("observable_position_error_mm", "observable_rotation_error_deg",
+                                            "position_error_mm_last25", "rotation_error_deg_last25",
+                                            "tracking_rms_mm", "tracking_rms_deg", "tracking_samples")
+                                if k in columns]
         for n, r in enumerate(reader, start=2):
             # The seed (a 64-bit unsigned integer) stays text: it is never needed as a number.
             try:
@@ -128,7 +132,7 @@ def load(directory):
                 r["pose_recovered"] = r["pose_recovered"] == "1"
                 for k in ("position_error_mm", "rotation_error_deg", "start_translation_mm", "start_rotation_deg"):
                     r[k] = float(r[k])
-                for k in observable_keys:
+                for k in optional_number_keys:
                     r[k] = float(r[k]) if r[k] not in (None, "") else None
             except (ValueError, TypeError) as e:
                 fail("%s: line %d: %s (a partial line? run `usvs bench ... --resume`)" % (csv_path, n, e))
@@ -620,8 +624,15 @@ def plot_paired(summary, rows, out, pdf, goal=None):
     # The same trial under two methods: same scene, trial, start level and sweep cell.
     def cell(r):
         return (r["scene"], r["trial"], r["level"], json.dumps(r["conf"].get("sweep", {}), sort_keys=True))
-    by_method = {m: {cell(r): r for r in rows if r["method"] == m} for m in methods}
-    pairs = [(scene, methods[0], m) for scene in scenes for m in methods[1:]]
+    # A trial without an error to show is left out, not drawn as a perfect one: one that threw
+    # (status error: every column 0), or a tracking trial that failed before its tracking window.
+    def has_error(r):
+        return r["status"] != "error" and (not tracking or (r.get("tracking_samples") or 0) > 0)
+    by_method = {m: {cell(r): r for r in rows if r["method"] == m and has_error(r)} for m in methods}
+    pairs = [(scene, methods[0], m) for scene in scenes for m in methods[1:]
+             if any(c[0] == scene and c in by_method[m] for c in by_method[methods[0]])]
+    if not pairs:
+        return False
     fig, axes = plt.subplots(len(pairs), 2, figsize=(10, 4.6 * len(pairs)), squeeze=False)
     floor = 1e-3
     for row_axes, (scene, first, second) in zip(axes, pairs):

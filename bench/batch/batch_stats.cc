@@ -168,7 +168,8 @@ nlohmann::json summarize(const Suite& suite, std::vector<TrialRow> rows, long jo
 
     Tally t;
     std::map<std::string, long> statuses, failure_status, failure_reason;
-    std::vector<double> iterations, position, rotation, observable_position, observable_rotation, position_last25, rotation_last25, start_t, start_r;
+    std::vector<double> iterations, position, rotation, observable_position, observable_rotation;
+    std::vector<double> position_last25, rotation_last25, start_t, start_r;
     double wall = 0;
     for (const TrialRow* r : by_configuration[c]) {
       t.add(*r);

@@ -63,6 +63,9 @@ class SceneEpisodeTest(unittest.TestCase):
         for r in rows:
             self.assertIn(r["outcome"], ("recovered", "unobservable", "ambiguous", r["status"]))
             self.assertEqual(r["start"].shape, (6,))
+            # The goal's measure, kept for untraced batch episodes too (a mean, so near the final value).
+            self.assertGreaterEqual(r["position_error_mm_last25"], 0.0)
+            self.assertGreaterEqual(r["rotation_error_deg_last25"], 0.0)
         self.assertGreater(sum(r["converged"] for r in rows), len(rows) // 2)
         with self.assertRaises(FileNotFoundError):
             usvs.bench("no-such-suite", trials=1)
