@@ -629,35 +629,37 @@ def plot_paired(summary, rows, out, pdf, goal=None):
     def has_error(r):
         return r["status"] != "error" and (not tracking or (r.get("tracking_samples") or 0) > 0)
     by_method = {m: {cell(r): r for r in rows if r["method"] == m and has_error(r)} for m in methods}
-    pairs = [(scene, methods[0], m) for scene in scenes for m in methods[1:]
-             if any(c[0] == scene and c in by_method[m] for c in by_method[methods[0]])]
+    pairs = []  # (scene, first method, second method, the trials both have)
+    for scene in scenes:
+        for second in methods[1:]:
+            common = [c for c in by_method[methods[0]] if c[0] == scene and c in by_method[second]]
+            if common:
+                pairs.append((scene, methods[0], second, common))
     if not pairs:
         return False
     fig, axes = plt.subplots(len(pairs), 2, figsize=(10, 4.6 * len(pairs)), squeeze=False)
     floor = 1e-3
-    for row_axes, (scene, first, second) in zip(axes, pairs):
-        common = [c for c in by_method[first] if c[0] == scene and c in by_method[second]]
+    for row_axes, (scene, first, second, common) in zip(axes, pairs):
+        ok = [(succeeded(by_method[first][c]), succeeded(by_method[second][c])) for c in common]
+        if goal:  # the goal holds for both errors at once
+            within = [sum(r[keys[0]] <= goal[0] and r[keys[1]] <= goal[1] for r in (by_method[m][c] for c in common))
+                      for m in (first, second)]
         for ax, key, unit, goal_value in zip(row_axes, keys, ("mm", "deg"), goal or (None, None)):
             xs = np.array([max(by_method[first][c][key], floor) for c in common])
             ys = np.array([max(by_method[second][c][key], floor) for c in common])
-            ok = [(succeeded(by_method[first][c]), succeeded(by_method[second][c])) for c in common]
             for combination, (color, label) in PAIR_COLORS.items():
                 sel = [i for i, o in enumerate(ok) if o == combination]
                 if sel:
                     ax.scatter(xs[sel], ys[sel], s=22, color=color, alpha=0.85, edgecolor="none",
                                label="%s (%d)" % (label, len(sel)))
-            if len(common):
-                lo, hi = min(xs.min(), ys.min()) / 1.5, max(xs.max(), ys.max()) * 1.5
-                ax.plot([lo, hi], [lo, hi], color="k", lw=0.8)
-                ax.set_xlim(lo, hi)
-                ax.set_ylim(lo, hi)
+            lo, hi = min(xs.min(), ys.min()) / 1.5, max(xs.max(), ys.max()) * 1.5
+            ax.plot([lo, hi], [lo, hi], color="k", lw=0.8)
+            ax.set_xlim(lo, hi)
+            ax.set_ylim(lo, hi)
             text = "%s smaller: %d; %s smaller: %d" % (second, int(np.sum(ys < xs)), first, int(np.sum(xs < ys)))
             if goal_value is not None:
                 ax.axvline(goal_value, color="k", lw=0.8, ls=":")
                 ax.axhline(goal_value, color="k", lw=0.8, ls=":")
-                # The goal holds for both errors at once.
-                within = [sum(r[keys[0]] <= goal[0] and r[keys[1]] <= goal[1] for r in (by_method[m][c] for c in common))
-                          for m in (first, second)]
                 text += "\nwithin %g mm and %g deg: %d (%s), %d (%s)" % (goal[0], goal[1], within[0], first,
                                                                        within[1], second)
             ax.text(0.02, 0.98, text, transform=ax.transAxes, fontsize=7.5, va="top",
