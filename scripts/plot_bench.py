@@ -39,6 +39,12 @@ still plot (recovered if pose_recovered, ambiguous if converged, else the status
                 failed before their tracking window, are left out (they have no error), and so are
                 scene / method pairs with no trial in common. --goal MM DEG draws a goal's lines
                 and counts the trials within both.
+  sensitivity.png  (files with contour_error_position_mm) per method, each trial's position error
+                (mean of the last 25 iterations) against its target's sensitivity to a contour error:
+                the equilibrium's RMS pose error that a 0.1 mm contour error (independent over 1 mm)
+                causes there, first order (bench/loop/episode.h). Log axes, coloured by success, with
+                Spearman's rank correlation. Trials that threw or whose target's features were
+                undefined (nan) are left out.
   sweep.png     (suites with sweeps) the success rate against each swept value per method, pooled
                 over the other sweep keys and the start levels, with Wilson intervals; below it
                 the median final position error (observable part for unobservable trials).
@@ -120,7 +126,8 @@ def load(directory):
         has_observable = "pose_observable" in columns
         optional_number_keys = [k for k in ("observable_position_error_mm", "observable_rotation_error_deg",
                                             "position_error_mm_last25", "rotation_error_deg_last25",
-                                            "tracking_rms_mm", "tracking_rms_deg", "tracking_samples")
+                                            "tracking_rms_mm", "tracking_rms_deg", "tracking_samples",
+                                            "contour_error_position_mm", "contour_error_rotation_deg")
                                 if k in columns]
         for n, r in enumerate(reader, start=2):
             # The seed (a 64-bit unsigned integer) stays text: it is never needed as a number.
@@ -680,6 +687,60 @@ def plot_paired(summary, rows, out, pdf, goal=None):
     return True
 
 
+def spearman(xs, ys):
+    """Spearman's rank correlation (ties ranked by order: the errors are continuous)."""
+    rx = np.argsort(np.argsort(xs))
+    ry = np.argsort(np.argsort(ys))
+    return float(np.corrcoef(rx, ry)[0, 1]) if len(xs) > 2 else float("nan")
+
+
+def plot_sensitivity(summary, rows, out, pdf):
+    """sensitivity.png: per method, the trial's pose error against its target's contour-error sensitivity."""
+    key = "contour_error_position_mm"
+    usable = [r for r in rows if r.get(key) is not None and math.isfinite(r[key]) and r[key] > 0
+              and r["status"] != "error"]
+    if not usable:
+        return False
+    error_key = "position_error_mm_last25" if all(r.get("position_error_mm_last25") is not None for r in usable) \
+        else "position_error_mm"
+    methods = ordered({r["method"] for r in usable}, [m["name"] for m in summary["methods"]])
+    columns = min(4, len(methods))
+    lines = (len(methods) + columns - 1) // columns
+    fig, axes = plt.subplots(lines, columns, figsize=(3.6 * columns, 3.4 * lines), squeeze=False)
+    floor = 1e-3
+    xs_all = np.array([r[key] for r in usable])
+    ys_all = np.array([max(r[error_key], floor) for r in usable])
+    lo, hi = min(xs_all.min(), ys_all.min()) / 1.5, max(xs_all.max(), ys_all.max()) * 1.5
+    for ax, method in zip(axes.flat, methods):
+        sel = [r for r in usable if r["method"] == method]
+        xs = np.array([r[key] for r in sel])
+        ys = np.array([max(r[error_key], floor) for r in sel])
+        good = np.array([succeeded(r) for r in sel])
+        if good.any():
+            ax.scatter(xs[good], ys[good], s=20, color="#2ca02c", edgecolor="none", alpha=0.85, label="success")
+        if (~good).any():
+            ax.scatter(xs[~good], ys[~good], s=20, color="#d62728", edgecolor="none", alpha=0.85, label="failure")
+        ax.plot([lo, hi], [lo, hi], color="k", lw=0.8, ls=":")
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlim(lo, hi)
+        ax.set_ylim(lo, hi)
+        ax.grid(alpha=0.3, which="both")
+        ax.set_title("%s (%d trials, Spearman %.2f)" % (method, len(sel), spearman(xs, ys)), fontsize=8.5)
+        ax.set_xlabel("target's sensitivity: mm per 0.1 mm of contour error", fontsize=7.5)
+        ax.set_ylabel("position error (mm), %s" % ("last 25" if error_key.endswith("last25") else "final"),
+                      fontsize=7.5)
+        ax.tick_params(labelsize=7)
+    for ax in list(axes.flat)[len(methods):]:
+        ax.set_visible(False)
+    axes.flat[0].legend(fontsize=7, loc="upper left")
+    fig.suptitle("Suite %s: pose error against the target's sensitivity to contour error (dotted: equal)"
+                 % summary["suite"], fontsize=10)
+    fig.tight_layout()
+    save(fig, os.path.join(out, "sensitivity.png"), pdf)
+    return True
+
+
 def save(fig, path, pdf):
     fig.savefig(path, dpi=130)
     if pdf:
@@ -709,6 +770,7 @@ def main():
     plot_errors(summary, rows, out, args.pdf)
     plot_sweeps(summary, rows, out, args.pdf)
     plot_paired(summary, rows, out, args.pdf, args.goal)
+    plot_sensitivity(summary, rows, out, args.pdf)
     if not summary.get("complete", True):
         print("note: the run is incomplete (%s of %s jobs)" % (summary.get("jobs_done"), summary.get("jobs_expected")))
 

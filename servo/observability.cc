@@ -1,8 +1,12 @@
 #include "servo/observability.h"
 
 #include <Eigen/SVD>
+#include <Eigen/QR>
+#include <array>
+#include <cmath>
 
 #include "servo/interaction.h"
+#include "servo/moments.h"
 
 namespace usvs::servo {
 
@@ -45,6 +49,63 @@ ObservableError observable_part(const Observability& o, const Vector6d& body_twi
 ObservableError observable_pose_error(const Observability& o, const Eigen::Isometry3d& reached,
                                       const Eigen::Isometry3d& target) {
   return observable_part(o, twist_log(target.inverse() * reached));
+}
+
+namespace {
+
+// G_ab = sum over the contours of the closed integral of f_a f_b dl, f_a = x^i y^j of moment a
+// (moments.h order), by 4-point Gauss-Legendre on every segment: f_a f_b has degree <= 6 along a
+// straight segment, and the rule is exact to degree 7.
+Eigen::Matrix<double, kMomentCount, kMomentCount> boundary_gram(const Section& section) {
+  static constexpr std::array<double, 4> kNodes = {-0.8611363115940526, -0.3399810435848563, 0.3399810435848563,
+                                                   0.8611363115940526};
+  static constexpr std::array<double, 4> kWeights = {0.3478548451374538, 0.6521451548625461, 0.6521451548625461,
+                                                     0.3478548451374538};
+  Eigen::Matrix<double, kMomentCount, kMomentCount> G = Eigen::Matrix<double, kMomentCount, kMomentCount>::Zero();
+  Eigen::Matrix<double, kMomentCount, 1> f;
+  for (const Contour& contour : section) {
+    const size_t n = contour.points.size();
+    for (size_t k = 0; k < n; ++k) {
+      const Eigen::Vector2d& a = contour.points[k];
+      const Eigen::Vector2d& b = contour.points[(k + 1) % n];
+      const double half_length = 0.5 * (b - a).norm();
+      for (int q = 0; q < 4; ++q) {
+        const Eigen::Vector2d p = 0.5 * (a + b) + 0.5 * kNodes[q] * (b - a);
+        for (int order = 0; order <= 3; ++order)
+          for (int j = 0; j <= order; ++j)
+            f[moment_index(order - j, j)] = std::pow(p.x(), order - j) * std::pow(p.y(), j);
+        G.noalias() += kWeights[q] * half_length * f * f.transpose();
+      }
+    }
+  }
+  return G;
+}
+
+}  // namespace
+
+Matrix6d equilibrium_pose_covariance(const Matrix6d& L, const FeatureMask& mask, const Matrix6d& feature_covariance) {
+  // Unselected rows zeroed: their columns of the pseudo-inverse are zero, so their errors move
+  // nothing. For selected rows of full rank the pseudo-inverse is L^T (L L^T)^-1 on them.
+  Matrix6d A = L;
+  for (int k = 0; k < kFeatureCount; ++k)
+    if (!mask[k]) A.row(k).setZero();
+  const Matrix6d L_pinv = A.completeOrthogonalDecomposition().pseudoInverse();
+  return L_pinv * feature_covariance * L_pinv.transpose();
+}
+
+ContourErrorEffect contour_error_effect(const Section& section, const Matrix6d& L, const FeatureMask& mask,
+                                        ShapeInvariants invariants, double sigma, double correlation_length) {
+  ContourErrorEffect e;
+  const Features features = compute_features(compute_moments(section), invariants);
+  if (!features.defined(mask)) return e;
+  e.defined = true;
+  const Eigen::Matrix<double, kMomentCount, kMomentCount> moment_covariance =
+      sigma * sigma * correlation_length * boundary_gram(section);
+  e.feature_covariance = features.ds_dm * moment_covariance * features.ds_dm.transpose();
+  e.pose_covariance = equilibrium_pose_covariance(L, mask, e.feature_covariance);
+  e.position_rms = std::sqrt(e.pose_covariance.topLeftCorner<3, 3>().trace());
+  e.rotation_rms = std::sqrt(e.pose_covariance.bottomRightCorner<3, 3>().trace());
+  return e;
 }
 
 }  // namespace usvs::servo

@@ -10,6 +10,7 @@
 #pragma once
 
 #include "servo/features.h"
+#include "servo/section.h"
 #include "servo/se3.h"
 
 namespace usvs::servo {
@@ -41,5 +42,38 @@ ObservableError observable_pose_error(const Observability& o, const Eigen::Isome
                                       const Eigen::Isometry3d& target);
 // The same for a body twist given directly.
 ObservableError observable_part(const Observability& o, const Vector6d& body_twist);
+
+// How far from the target a contour error puts the servo's equilibrium, to first order.
+//
+// A segmentation error moves the measured boundary by delta(l) along its normal (l: arc length).
+// By Green's theorem (eq. 23-24) each moment moves by dm_ij = closed integral of x^i y^j delta dl.
+// For delta of zero mean and RMS sigma, independent between pieces of length
+// `correlation_length` of the contour (shorter than the contour changes over),
+//   Cov(dm_a, dm_b) = sigma^2 correlation_length G_ab,   G_ab = sum over contours of the closed
+//   integral of f_a f_b dl  (f_a = x^i y^j of moment a),
+// and the features' covariance is (ds/dm) Cov(dm) (ds/dm)^T. The law stops where the measured
+// features equal s*, that is where s(X) - s* = -(the error), and s(X* exp(xi)) - s* = L(s*) xi to
+// first order (eq. 2), so the pose's body twist at the equilibrium is xi = -L^+ (the error) with
+// L^+ the minimum-norm inverse of the driving rows (L^-1 for six features; for fewer the
+// unobservable directions get no error). Its covariance is L^+ Cov(s) L^+T.
+//
+// With speckle fixed in the tissue a B-mode contour's error is a fixed function of the pose, not
+// a noise that averages out over frames: the servo settles at one such xi. Both RMS values scale
+// with sigma * sqrt(correlation_length).
+// The covariance of the twist xi = -L^+ e that a feature error e of covariance C puts the law's
+// equilibrium at: L^+ C L^+T, with L^+ the minimum-norm inverse of the rows of `mask` (the
+// control law's, control_law.h; the pseudo-inverse when those rows lose rank).
+Matrix6d equilibrium_pose_covariance(const Matrix6d& L, const FeatureMask& mask, const Matrix6d& feature_covariance);
+
+struct ContourErrorEffect {
+  bool defined = false;                             // the features of `mask` are defined
+  Matrix6d feature_covariance = Matrix6d::Zero();  // Cov(s), feature units squared
+  Matrix6d pose_covariance = Matrix6d::Zero();     // Cov(xi), xi = (v [m], w [rad])
+  double position_rms = 0;                          // sqrt(trace of the v block) [m]
+  double rotation_rms = 0;                          // sqrt(trace of the w block) [rad]
+};
+
+ContourErrorEffect contour_error_effect(const Section& section, const Matrix6d& L, const FeatureMask& mask,
+                                        ShapeInvariants invariants, double sigma, double correlation_length);
 
 }  // namespace usvs::servo

@@ -275,6 +275,8 @@ TrialRow TrialRunner::row(long job, const SceneConfig& config, const EpisodeResu
   r.observable_rotation_error_deg = result.observable_rotation_error_deg;
   r.position_error_mm_last25 = result.position_error_mm_last25;
   r.rotation_error_deg_last25 = result.rotation_error_deg_last25;
+  r.contour_error_position_mm = result.contour_error_position_mm;
+  r.contour_error_rotation_deg = result.contour_error_rotation_deg;
   r.sim_time_s = result.sim_time_s;
   r.wall_time_s = result.wall_time_s;
   const TrackingMetrics& t = result.tracking;

@@ -149,7 +149,8 @@ std::string results_header(const Suite& suite) {
   for (const char* n : kStartNames) h += std::string(",") + n;
   h += ",start_translation_mm,start_rotation_deg,converged,pose_recovered,pose_observable,outcome,status,reason,"
        "iterations,final_feature_error,position_error_mm,rotation_error_deg,observable_position_error_mm,"
-       "observable_rotation_error_deg,position_error_mm_last25,rotation_error_deg_last25,sim_time_s,wall_time_s";
+       "observable_rotation_error_deg,position_error_mm_last25,rotation_error_deg_last25,contour_error_position_mm,"
+       "contour_error_rotation_deg,sim_time_s,wall_time_s";
   if (suite.tracking)
     h += ",tracking_samples,tracking_rms_mm,tracking_rms_deg,tracking_p95_mm,tracking_p95_deg,tracking_feature_rms,"
          "still_probe_rms_mm,still_probe_rms_deg,still_probe_p95_mm,still_probe_p95_deg";
@@ -180,6 +181,8 @@ std::string format_row(const TrialRow& r) {
   put_number(line, r.observable_rotation_error_deg);
   put_number(line, r.position_error_mm_last25);
   put_number(line, r.rotation_error_deg_last25);
+  put_number(line, r.contour_error_position_mm);
+  put_number(line, r.contour_error_rotation_deg);
   put_number(line, r.sim_time_s);
   put_number(line, r.wall_time_s);
   if (r.tracking) {
@@ -193,7 +196,7 @@ std::string format_row(const TrialRow& r) {
 
 TrialRow parse_row(const std::string& line, const Suite& suite, const std::string& file, long line_number) {
   std::vector<std::string> cells;
-  const size_t expected = 7 + suite.sweeps.size() + 6 + 2 + 16 + (suite.tracking ? 10 : 0);
+  const size_t expected = 7 + suite.sweeps.size() + 6 + 2 + 18 + (suite.tracking ? 10 : 0);
   if (!split_csv(line, cells) || cells.size() != expected)
     throw InputError(file, "line " + std::to_string(line_number), "'" + line.substr(0, 80) + "'",
                      "a row of " + std::to_string(expected) + " comma-separated cells");
@@ -238,6 +241,8 @@ TrialRow parse_row(const std::string& line, const Suite& suite, const std::strin
   r.observable_rotation_error_deg = c.number();
   r.position_error_mm_last25 = c.number();
   r.rotation_error_deg_last25 = c.number();
+  r.contour_error_position_mm = c.number();
+  r.contour_error_rotation_deg = c.number();
   r.sim_time_s = c.number();
   r.wall_time_s = c.number();
   if (suite.tracking) {

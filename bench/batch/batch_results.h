@@ -12,7 +12,9 @@
 // reason, iterations, final_feature_error, position_error_mm, rotation_error_deg,
 // observable_position_error_mm, observable_rotation_error_deg, position_error_mm_last25,
 // rotation_error_deg_last25 (the pose error averaged over the last 25 servo iterations: the
-// goal's measure for a noisy steady state), sim_time_s, wall_time_s. Numbers
+// goal's measure for a noisy steady state), contour_error_position_mm, contour_error_rotation_deg
+// (the equilibrium's RMS pose error that a 0.1 mm contour error causes at the trial's target:
+// bench/loop/episode.h; nan when its features are undefined), sim_time_s, wall_time_s. Numbers
 // have 17 significant digits (they read back exactly); text is quoted as in RFC 4180 when it holds
 // a comma, a quote or a line break.
 #pragma once
@@ -56,6 +58,7 @@ struct TrialRow {
   double final_feature_error = 0, position_error_mm = 0, rotation_error_deg = 0;
   double observable_position_error_mm = 0, observable_rotation_error_deg = 0;
   double position_error_mm_last25 = 0, rotation_error_deg_last25 = 0;
+  double contour_error_position_mm = 0, contour_error_rotation_deg = 0;
   double sim_time_s = 0, wall_time_s = 0;
   // A tracking suite only: the moving-target metrics (0 for an episode that failed before them).
   double tracking_rms_mm = 0, tracking_rms_deg = 0, tracking_p95_mm = 0, tracking_p95_deg = 0;

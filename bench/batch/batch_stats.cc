@@ -169,7 +169,7 @@ nlohmann::json summarize(const Suite& suite, std::vector<TrialRow> rows, long jo
     Tally t;
     std::map<std::string, long> statuses, failure_status, failure_reason;
     std::vector<double> iterations, position, rotation, observable_position, observable_rotation;
-    std::vector<double> position_last25, rotation_last25, start_t, start_r;
+    std::vector<double> position_last25, rotation_last25, start_t, start_r, contour_position, contour_rotation;
     double wall = 0;
     for (const TrialRow* r : by_configuration[c]) {
       t.add(*r);
@@ -184,6 +184,9 @@ nlohmann::json summarize(const Suite& suite, std::vector<TrialRow> rows, long jo
       observable_rotation.push_back(r->observable_rotation_error_deg);
       position_last25.push_back(r->position_error_mm_last25);
       rotation_last25.push_back(r->rotation_error_deg_last25);
+      // Only where the target was captured with defined features (0 and nan otherwise).
+      if (r->contour_error_position_mm > 0) contour_position.push_back(r->contour_error_position_mm);
+      if (r->contour_error_rotation_deg > 0) contour_rotation.push_back(r->contour_error_rotation_deg);
       start_t.push_back(r->start_translation_mm);
       start_r.push_back(r->start_rotation_deg);
       wall += r->wall_time_s;
@@ -200,6 +203,8 @@ nlohmann::json summarize(const Suite& suite, std::vector<TrialRow> rows, long jo
     j["observable_rotation_error_deg"] = quantiles(observable_rotation);
     j["position_error_mm_last25"] = quantiles(position_last25);
     j["rotation_error_deg_last25"] = quantiles(rotation_last25);
+    j["contour_error_position_mm"] = quantiles(contour_position);
+    j["contour_error_rotation_deg"] = quantiles(contour_rotation);
     j["start_translation_mm"] = spread(start_t);
     j["start_rotation_deg"] = spread(start_r);
     if (suite.tracking) {

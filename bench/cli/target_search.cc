@@ -8,6 +8,7 @@
 
 #include "servo/control_law.h"
 #include "servo/measurement.h"
+#include "servo/observability.h"
 #include "servo/polar_contour.h"
 #include "sim/imaging/contour_noise.h"
 #include "sim/imaging/imager.h"
@@ -68,12 +69,8 @@ bool evaluate_cut(const SceneModel& model, const Eigen::Isometry3d& X_OS, const 
     covariance += e * e.transpose();
   }
   covariance /= static_cast<double>(samples.size() - 1);
-  // Pose covariance of one image: L^+ C L^+T, with the control law's own minimum-norm L^+ over
-  // the scene's features (L^-1 for six; its columns of unselected features are zero).
-  servo::Matrix6d L_pinv;
-  for (int k = 0; k < servo::kFeatureCount; ++k)
-    L_pinv.col(k) = servo::minimum_norm_solution(truth.L, c.law.features, servo::FeatureVector::Unit(k));
-  const servo::Matrix6d pose_covariance = L_pinv * covariance * L_pinv.transpose();
+  // Pose covariance of one image: L^+ C L^+T over the scene's features (L^-1 for six).
+  const servo::Matrix6d pose_covariance = servo::equilibrium_pose_covariance(truth.L, c.law.features, covariance);
   out.X_OS = X_OS;
   out.position_noise_mm = 1e3 * std::sqrt(pose_covariance.topLeftCorner<3, 3>().trace());
   out.rotation_noise_deg = kDegrees * std::sqrt(pose_covariance.bottomRightCorner<3, 3>().trace());

@@ -264,6 +264,13 @@ class Episode {
     result_.pose_observable = observability_.pose_observable();
     const Eigen::VectorXd sv = servo::scaled_singular_values(model_free() ? L_true : L_desired_, config_.law.features,
                                                              config_.law.rotation_length);
+    const servo::ContourErrorEffect contour_error =
+        servo::contour_error_effect(true_section.contours, L_true, config_.law.features, config_.shape_invariants,
+                                    kReferenceContourError, kReferenceContourLength);
+    result_.contour_error_position_mm =
+        contour_error.defined ? 1e3 * contour_error.position_rms : std::numeric_limits<double>::quiet_NaN();
+    result_.contour_error_rotation_deg =
+        contour_error.defined ? kDegrees * contour_error.rotation_rms : std::numeric_limits<double>::quiet_NaN();
     result_.min_singular_value_at_target = sv[sv.size() - 1];
     result_.condition_number_at_target = sv[0] / sv[sv.size() - 1];
     return true;

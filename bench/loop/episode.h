@@ -91,6 +91,12 @@ struct TrackingMetrics {
   int still_lost_frames = 0;  // images where the still probe's plane missed the object (no features)
 };
 
+// The reference contour error of EpisodeResult::contour_error_*: 0.1 mm RMS, independent over
+// 1 mm of contour (about the polar snake's on the default phantom: 0.2 mm mean ray error, a
+// lateral speckle grain of about a millimetre).
+inline constexpr double kReferenceContourError = 1e-4;   // m
+inline constexpr double kReferenceContourLength = 1e-3;  // m
+
 struct EpisodeResult {
   EpisodeStatus status = EpisodeStatus::max_iterations;
   std::string reason;
@@ -115,6 +121,13 @@ struct EpisodeResult {
   // Averaged over the last 25 servo iterations (traced or not; the final values when the episode
   // ended before its first servo iteration).
   double position_error_mm_last25 = 0, rotation_error_deg_last25 = 0;
+  // The pose error at the servo's equilibrium (RMS, first order) that a contour error of
+  // kReferenceContourError RMS, independent between pieces of kReferenceContourLength of the
+  // contour, causes at this target: servo::contour_error_effect on the true section and the true
+  // L(s*). It scales with sigma * sqrt(length). Large where the features barely see some motion:
+  // a B-mode contour's error, fixed by the speckle, then leaves the probe far off. NaN when the
+  // target's features are undefined, 0 when the target was not captured.
+  double contour_error_position_mm = 0, contour_error_rotation_deg = 0;
   double min_singular_value_at_target = 0;   // of L_s(s*), rotations scaled by 0.02 m
   double condition_number_at_target = 0;
   double condition_number_final = 0;         // of L_hat at the last servo iteration (scaled)

@@ -91,6 +91,8 @@ nlohmann::json summary_json(const EpisodeResult& r, const SceneConfig& config) {
   j["wall_time_s"] = r.wall_time_s;
   j["sim_time_s"] = r.sim_time_s;
   j["realtime_factor"] = r.realtime_factor;
+  j["contour_error_position_mm"] = r.contour_error_position_mm;
+  j["contour_error_rotation_deg"] = r.contour_error_rotation_deg;
   j["min_singular_value_at_target"] = r.min_singular_value_at_target;
   j["condition_number_at_target"] = r.condition_number_at_target;
   j["condition_number_final"] = r.condition_number_final;
@@ -142,7 +144,11 @@ std::string outcome_line(const EpisodeResult& r) {
   switch (r.outcome) {
     case Outcome::recovered: std::snprintf(tail, sizeof tail, "pose recovered"); break;
     case Outcome::ambiguous:
-      std::snprintf(tail, sizeof tail, "pose NOT recovered (ambiguous: the image converged at another pose)");
+      // The target's sensitivity tells a contour error's share from a second pose with the same image.
+      std::snprintf(tail, sizeof tail,
+                    "pose NOT recovered (ambiguous: the image converged at another pose; a 0.1 mm contour error "
+                    "moves this target's equilibrium by %.2f mm, %.2f deg RMS)",
+                    r.contour_error_position_mm, r.contour_error_rotation_deg);
       break;
     case Outcome::unobservable:
       std::snprintf(tail, sizeof tail,

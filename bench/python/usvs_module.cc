@@ -344,6 +344,8 @@ py::list run_bench(const std::string& suite_name, int trials, int jobs, const st
     row["observable_rotation_error_deg"] = r.observable_rotation_error_deg;
     row["position_error_mm_last25"] = r.position_error_mm_last25;
     row["rotation_error_deg_last25"] = r.rotation_error_deg_last25;
+    row["contour_error_position_mm"] = r.contour_error_position_mm;
+    row["contour_error_rotation_deg"] = r.contour_error_rotation_deg;
     row["sim_time_s"] = r.sim_time_s;
     row["wall_time_s"] = r.wall_time_s;
     if (r.tracking) {  // a tracking suite's moving-target columns, as in results.csv

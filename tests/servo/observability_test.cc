@@ -5,10 +5,12 @@
 #include <Eigen/Geometry>
 #include <Eigen/SVD>
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 #include <random>
 
 #include "servo/measurement.h"
+#include "servo/moments.h"
 
 namespace usvs::servo {
 namespace {
@@ -170,6 +172,93 @@ TEST(Observability, SphereErrorIsTheComplementOfRotationsAboutTheCentre) {
     EXPECT_NEAR(e.position, residual.head<3>().norm(), 1e-8) << trial;
     EXPECT_NEAR(e.rotation, residual.tail<3>().norm(), 1e-6) << trial;
   }
+}
+
+// A closed polygon of n vertices r(g) = R (1 + sum of the harmonics) around c (normals unused).
+Section polar_shape(const Eigen::Vector2d& c, double R, double a2, double a3, double b1, int n) {
+  Contour contour;
+  for (int k = 0; k < n; ++k) {
+    const double g = 2 * std::numbers::pi * k / n;
+    const double r = R * (1 + a2 * std::cos(2 * g) + a3 * std::cos(3 * g) + b1 * std::sin(g));
+    contour.points.push_back(c + r * Eigen::Vector2d(std::cos(g), std::sin(g)));
+    contour.normals.emplace_back(0, 0, 1);
+  }
+  return section_of(contour);
+}
+
+TEST(ContourErrorEffect, CircleHasTheClosedFormFeatureVariances) {
+  // A circle of radius R: dm00 = closed integral of delta dl, so Var(m00) = sigma^2 l 2 pi R and
+  // Var(sqrt_a) = Var(m00) / (4 m00) = sigma^2 l / (2 R); dxg = dm10 / m00 about the centre, so
+  // Var(xg) = sigma^2 l (pi R^3) / (pi R^2)^2 = sigma^2 l / (pi R), the same for yg, and
+  // Cov(xg, yg) = 0. With L = I the twist is the features in order: xg, yg as vx, vy and sqrt_a
+  // as wx (the unselected alpha, phi1, phi2 give vz, wy, wz nothing).
+  const double R = 0.015, sigma = 1e-4, l = 1e-3;
+  const Section circle = polar_shape({0.003, 0.05}, R, 0, 0, 0, 4000);
+  const ContourErrorEffect e = contour_error_effect(circle, Matrix6d::Identity(), sphere_features(),
+                                                    ShapeInvariants::paper, sigma, l);
+  ASSERT_TRUE(e.defined);
+  EXPECT_NEAR(e.feature_covariance(kSqrtA, kSqrtA), sigma * sigma * l / (2 * R), 1e-4 * sigma * sigma * l / R);
+  EXPECT_NEAR(e.feature_covariance(kXg, kXg), sigma * sigma * l / (std::numbers::pi * R), 1e-4 * sigma * sigma * l / R);
+  EXPECT_NEAR(e.feature_covariance(kYg, kYg), sigma * sigma * l / (std::numbers::pi * R), 1e-4 * sigma * sigma * l / R);
+  EXPECT_NEAR(e.feature_covariance(kXg, kYg), 0, 1e-6 * sigma * sigma * l / R);
+  EXPECT_NEAR(e.position_rms, sigma * std::sqrt(2 * l / (std::numbers::pi * R)), 1e-4 * sigma);
+  EXPECT_NEAR(e.rotation_rms, sigma * std::sqrt(l / (2 * R)), 1e-4 * sigma);
+  // The circle's paper phi1 is undefined (I2 = 0): no effect is claimed.
+  EXPECT_FALSE(contour_error_effect(circle, Matrix6d::Identity(), FeatureMask(kAllFeatures), ShapeInvariants::paper,
+                                    sigma, l).defined);
+}
+
+TEST(ContourErrorEffect, MatchesMonteCarloOfAPerturbedContour) {
+  // Every vertex of a lopsided shape moved along its normal by a displacement drawn per piece of
+  // `l` of arc (independent N(0, sigma^2) between pieces): the sample covariance of the exact
+  // features of the moved polygons, and of the twists L^-1 ds, against the prediction. 4000
+  // draws: the sample variances are within about 2 sqrt(2 / 4000) = 4.5 % of the truth.
+  const double sigma = 2e-5, l = 1e-3;
+  const Section shape = polar_shape({0.004, 0.055}, 0.014, 0.25, 0.08, 0.05, 3000);
+  const std::vector<Eigen::Vector2d>& p = shape[0].points;
+  const int n = static_cast<int>(p.size());
+  std::vector<Eigen::Vector2d> normal(n);
+  std::vector<int> piece(n);
+  double arc = 0;
+  for (int k = 0; k < n; ++k) {
+    const Eigen::Vector2d t = p[(k + 1) % n] - p[(k + n - 1) % n];
+    normal[k] = Eigen::Vector2d(t.y(), -t.x()).normalized();  // outward for a counter-clockwise contour
+    piece[k] = static_cast<int>(arc / l);
+    arc += (p[(k + 1) % n] - p[k]).norm();
+  }
+  const int pieces = piece[n - 1] + 1;
+  std::mt19937_64 rng(17);
+  Matrix6d L = Matrix6d::Identity();  // any invertible L: the pose part is L^-1 ds
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  for (int r = 0; r < 6; ++r)
+    for (int c = 0; c < 6; ++c) L(r, c) += 0.3 * gauss(rng);
+  const FeatureMask all(kAllFeatures);
+  const ContourErrorEffect e = contour_error_effect(shape, L, all, ShapeInvariants::bounded, sigma, l);
+  ASSERT_TRUE(e.defined);
+  const FeatureVector s0 = compute_features(compute_moments(shape), ShapeInvariants::bounded).s;
+  const int draws = 4000;
+  Matrix6d feature_cov = Matrix6d::Zero(), pose_cov = Matrix6d::Zero();
+  std::vector<double> delta(pieces);
+  for (int d = 0; d < draws; ++d) {
+    for (double& x : delta) x = sigma * gauss(rng);
+    Section moved = shape;
+    for (int k = 0; k < n; ++k) moved[0].points[k] += delta[piece[k]] * normal[k];
+    const FeatureVector ds = feature_error(compute_features(compute_moments(moved), ShapeInvariants::bounded).s, s0);
+    const Vector6d xi = L.lu().solve(ds);
+    feature_cov += ds * ds.transpose() / draws;
+    pose_cov += xi * xi.transpose() / draws;
+  }
+  for (int k = 0; k < kFeatureCount; ++k)
+    EXPECT_NEAR(feature_cov(k, k) / e.feature_covariance(k, k), 1.0, 0.08) << kFeatureNames[k];
+  std::printf("Monte Carlo over predicted: position %.3f, rotation %.3f, variances", std::sqrt(pose_cov.topLeftCorner<3, 3>().trace()) / e.position_rms,
+              std::sqrt(pose_cov.bottomRightCorner<3, 3>().trace()) / e.rotation_rms);
+  for (int k = 0; k < kFeatureCount; ++k) std::printf(" %s %.3f", kFeatureNames[k], feature_cov(k, k) / e.feature_covariance(k, k));
+  std::printf("\n");
+  EXPECT_NEAR(std::sqrt(pose_cov.topLeftCorner<3, 3>().trace()) / e.position_rms, 1.0, 0.05);
+  EXPECT_NEAR(std::sqrt(pose_cov.bottomRightCorner<3, 3>().trace()) / e.rotation_rms, 1.0, 0.05);
+  // Linear in sigma^2 l.
+  const ContourErrorEffect doubled = contour_error_effect(shape, L, all, ShapeInvariants::bounded, 2 * sigma, 2 * l);
+  EXPECT_NEAR(doubled.position_rms / e.position_rms, std::sqrt(8.0), 1e-9);
 }
 
 }  // namespace

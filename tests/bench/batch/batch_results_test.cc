@@ -47,6 +47,7 @@ TrialRow sample_row(const Suite& suite, long job) {
   r.final_feature_error = 0.1 + 0.2;
   r.position_error_mm = 0.5, r.position_error_mm_last25 = 0.7;
   r.rotation_error_deg = 0.25, r.rotation_error_deg_last25 = 1.0 / 7;
+  r.contour_error_position_mm = 0.375, r.contour_error_rotation_deg = 2.0 / 3;
   r.wall_time_s = 0.125;
   return r;
 }
@@ -63,6 +64,8 @@ TEST(BatchResults, RowsRoundTripExactlyWithQuoting) {
   EXPECT_EQ(back.final_feature_error, 0.1 + 0.2);
   EXPECT_EQ(back.position_error_mm_last25, 0.7);  // each column read back into its own field
   EXPECT_EQ(back.rotation_error_deg_last25, 1.0 / 7);
+  EXPECT_EQ(back.contour_error_position_mm, 0.375);
+  EXPECT_EQ(back.contour_error_rotation_deg, 2.0 / 3);
   EXPECT_EQ(back.position_error_mm, 0.5);
   // A row that does not belong to the suite names the line.
   TrialRow wrong = r;

@@ -4,11 +4,14 @@
 
 #include <cmath>
 #include <filesystem>
+#include <numbers>
 #include <fstream>
 #include <sstream>
 
 #include "bench/loop/episode_log.h"
 #include "bench/loop/scene.h"
+#include "servo/measurement.h"
+#include "servo/observability.h"
 #include "sim/mesh/mesh_io.h"
 #include "sim/core/input_error.h"
 #include "sim/mesh/mesh_shapes.h"
@@ -327,6 +330,29 @@ TEST(ModelFree, TheLast25PoseErrorIsTheMeanOfTheLastServoRowsTracedOrNot) {
   EXPECT_EQ(untraced.rotation_error_deg_last25, traced.rotation_error_deg_last25);
   // Still moving at 150 iterations: the mean is not the final value.
   EXPECT_GT(std::abs(traced.position_error_mm_last25 - traced.position_error_mm), 1e-6);
+}
+
+TEST(ModelFree, ReportsTheTargetsSensitivityToContourError) {
+  // The episode's contour_error_* is servo::contour_error_effect at the reference error on the true
+  // section at the target, with the true L(s*) and the scene's features, in mm and degrees; it
+  // is the same with the noise model's contours (the servo's contours do not enter it).
+  const SceneConfig config = load_scene("soft-tissue", {"stop.max_iterations=5"});
+  const SceneModel model(config);
+  const EpisodeResult r = run_episode(model, {.seed = 4, .record_trace = false});
+  ASSERT_TRUE(r.target_captured);
+  const sim::PlaneSection section = model.slicer.slice(r.target);
+  const servo::Matrix6d L = servo::measure_section(section.contours, config.shape_invariants).L;
+  const servo::ContourErrorEffect e = servo::contour_error_effect(
+      section.contours, L, config.law.features, config.shape_invariants, kReferenceContourError, kReferenceContourLength);
+  ASSERT_TRUE(e.defined);
+  EXPECT_NEAR(r.contour_error_position_mm, 1e3 * e.position_rms, 1e-9);
+  EXPECT_NEAR(r.contour_error_rotation_deg, e.rotation_rms * 180 / std::numbers::pi, 1e-9);
+  EXPECT_GT(r.contour_error_position_mm, 0.01);  // a real kidney section: not degenerate
+  EXPECT_LT(r.contour_error_position_mm, 10);
+  // Noise-free contours of the same scene and target: the same number.
+  const SceneConfig exact = load_scene("soft-tissue", {"stop.max_iterations=5", "sensing.noise_sigma=0", "sensing.jitter_sigma=0"});
+  const EpisodeResult q = run_episode(SceneModel(exact), {.seed = 4, .record_trace = false});
+  EXPECT_NEAR(q.contour_error_position_mm, r.contour_error_position_mm, 1e-9);
 }
 
 struct FailureCase {

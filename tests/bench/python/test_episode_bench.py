@@ -66,6 +66,11 @@ class SceneEpisodeTest(unittest.TestCase):
             # The goal's measure, kept for untraced batch episodes too (a mean, so near the final value).
             self.assertGreaterEqual(r["position_error_mm_last25"], 0.0)
             self.assertGreaterEqual(r["rotation_error_deg_last25"], 0.0)
+            # The target's sensitivity to a 0.1 mm contour error (positive for every captured target,
+            # nan where its features are undefined).
+            self.assertIn("contour_error_position_mm", r)
+            self.assertIn("contour_error_rotation_deg", r)
+        self.assertGreater(sum(r["contour_error_position_mm"] > 0 for r in rows), len(rows) // 2)
         self.assertGreater(sum(r["converged"] for r in rows), len(rows) // 2)
         with self.assertRaises(FileNotFoundError):
             usvs.bench("no-such-suite", trials=1)

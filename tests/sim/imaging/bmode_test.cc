@@ -7,7 +7,9 @@
 #include <numbers>
 #include <vector>
 
+#include "servo/features.h"
 #include "servo/moments.h"
+#include "servo/observability.h"
 #include "servo/segmentation/polar_snake.h"
 #include "tests/test_support.h"
 
@@ -330,6 +332,72 @@ TEST(Bmode, DISABLED_SnakeOnACleanImageHasEveryRayWithinAPixel) {
   BmodeParameters p;
   p.noise_floor = 0;
   EXPECT_LT(snake_on_disc(p, 21, 32).worst, 3e-4);
+}
+
+// The snake's contour error on the default phantom (the 12 mm disc, 32 speckle seeds): its RMS,
+// and its integral scale along the contour (the sum of the ray errors' autocorrelation over lags
+// times the ray spacing, so that sigma^2 * scale is the error's spectral density, the "independent
+// over pieces of length l" of servo::contour_error_effect). That model, fed the measured sigma and
+// scale, must predict the features' spread over the seeds: the snake's error propagates to the
+// moments as the model says, and EpisodeResult::contour_error_* (for 0.1 mm over 1 mm) can be
+// scaled to the snake by sigma * sqrt(scale). Measured: RMS 0.28 mm, scale 1.3 mm.
+TEST(Bmode, SnakeErrorPropagatesToTheFeaturesAsTheContourErrorModelSays) {
+  const ProbeGeometry probe;
+  const BmodeParameters p;
+  const double radius = 0.012, yc = 0.055;
+  const std::vector<servo::Section> cuts(p.elevation_cuts, disc(radius, yc));
+  const int n = 360, seeds = 32, max_lag = 40;  // lags up to 8.4 mm of arc: the autocorrelation is gone by 2.5 mm
+  const servo::Section truth = disc(radius, yc, 3600);
+  const servo::ShapeInvariants invariants = servo::ShapeInvariants::bounded;
+  const servo::FeatureVector s_true = servo::compute_features(servo::compute_moments(truth), invariants).s;
+  std::vector<double> autocovariance(max_lag + 1, 0.0);
+  double square_sum = 0;
+  std::vector<servo::FeatureVector> feature_errors;
+  for (int seed = 0; seed < seeds; ++seed) {
+    const servo::GrayImage image = BmodeSimulator(p, probe, 100 + seed).render(cuts, Eigen::Isometry3d::Identity(), 0).image;
+    const servo::PolarRays rays(n);
+    const Eigen::Vector2d seed_point(0.002, yc + 0.001);
+    const servo::SnakeResult r = servo::fit_polar_snake(image, rays, seed_point, {}, servo::PolarSnakeSettings{});
+    ASSERT_EQ(r.status, servo::SnakeStatus::ok);
+    // Every ray's radius (a lost ray's is the ring's, filled by the smoothness); the features
+    // from the found rays only, as the servo takes them.
+    std::vector<double> e(n);
+    double mean = 0;
+    for (int k = 0; k < n; ++k)
+      mean += (e[k] = (seed_point + r.radius[k] * rays.direction(k) - Eigen::Vector2d(0, yc)).norm() - radius) / n;
+    for (int k = 0; k < n; ++k) square_sum += e[k] * e[k] / (n * seeds);
+    for (int lag = 0; lag <= max_lag; ++lag)
+      for (int k = 0; k < n; ++k) autocovariance[lag] += (e[k] - mean) * (e[(k + lag) % n] - mean) / (n * seeds);
+    const servo::Section found = servo::section_of(r.contour.polygon());
+    feature_errors.push_back(servo::feature_error(servo::compute_features(servo::compute_moments(found), invariants).s, s_true));
+  }
+  const double ray_spacing = 2 * kPi * radius / n;
+  double scale = autocovariance[0] * ray_spacing;
+  for (int lag = 1; lag <= max_lag; ++lag) scale += 2 * autocovariance[lag] * ray_spacing;
+  scale /= autocovariance[0];
+  const double rms = std::sqrt(square_sum);
+  servo::FeatureMask mask;  // the disc's alpha and shape invariants carry no information
+  mask.set(servo::kXg), mask.set(servo::kYg), mask.set(servo::kSqrtA);
+  const servo::ContourErrorEffect predicted =
+      servo::contour_error_effect(truth, servo::Matrix6d::Identity(), mask, invariants, rms, scale);
+  ASSERT_TRUE(predicted.defined);
+  double measured_variance = 0, predicted_variance = 0;
+  std::printf("snake error: RMS %.3f mm, integral scale %.2f mm; feature SD measured / predicted:", 1e3 * rms, 1e3 * scale);
+  for (int k : {servo::kXg, servo::kYg, servo::kSqrtA}) {
+    double mean = 0, variance = 0;
+    for (const servo::FeatureVector& d : feature_errors) mean += d[k] / seeds;
+    for (const servo::FeatureVector& d : feature_errors) variance += (d[k] - mean) * (d[k] - mean) / (seeds - 1);
+    measured_variance += variance, predicted_variance += predicted.feature_covariance(k, k);
+    std::printf(" %s %.4f / %.4f mm", servo::kFeatureNames[k], 1e3 * std::sqrt(variance),
+                1e3 * std::sqrt(predicted.feature_covariance(k, k)));
+  }
+  std::printf("\n");
+  // 93 degrees of freedom pooled: the variance ratio's standard error is about 15 %.
+  EXPECT_NEAR(measured_variance / predicted_variance, 1.0, 0.35);
+  // The error is correlated over about the lateral speckle grain (a PSF FWHM of 0.4-1.3 mm), and
+  // the +-1.2 mm averaging across rays: neither white nor a constant offset.
+  EXPECT_GT(scale, 3e-4);
+  EXPECT_LT(scale, 3e-3);
 }
 
 TEST(Bmode, SnakeOnTheDefaultPhantomImageIsUnbiased) {
