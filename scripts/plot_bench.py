@@ -42,9 +42,10 @@ still plot (recovered if pose_recovered, ambiguous if converged, else the status
   sensitivity.png  (files with contour_error_position_mm) per method, each trial's position error
                 (mean of the last 25 iterations) against its target's sensitivity to a contour error:
                 the equilibrium's RMS pose error that a 0.1 mm contour error (independent over 1 mm)
-                causes there, first order (bench/loop/episode.h). Log axes, coloured by success, with
-                Spearman's rank correlation. Trials that threw or whose target's features were
-                undefined (nan) are left out.
+                causes there, first order (bench/loop/episode.h). One panel per scene and method,
+                log axes, coloured by success, with Spearman's rank correlation. Left out: trials
+                that threw, whose target's features were undefined (nan), or whose pose is
+                unobservable (the sensitivity covers the observable part only).
   sweep.png     (suites with sweeps) the success rate against each swept value per method, pooled
                 over the other sweep keys and the start levels, with Wilson intervals; below it
                 the median final position error (observable part for unobservable trials).
@@ -698,21 +699,24 @@ def plot_sensitivity(summary, rows, out, pdf):
     """sensitivity.png: per method, the trial's pose error against its target's contour-error sensitivity."""
     key = "contour_error_position_mm"
     usable = [r for r in rows if r.get(key) is not None and math.isfinite(r[key]) and r[key] > 0
-              and r["status"] != "error"]
+              and r["status"] != "error" and r["pose_observable"]]
     if not usable:
         return False
     error_key = "position_error_mm_last25" if all(r.get("position_error_mm_last25") is not None for r in usable) \
         else "position_error_mm"
     methods = ordered({r["method"] for r in usable}, [m["name"] for m in summary["methods"]])
-    columns = min(4, len(methods))
-    lines = (len(methods) + columns - 1) // columns
-    fig, axes = plt.subplots(lines, columns, figsize=(3.6 * columns, 3.4 * lines), squeeze=False)
+    scenes = ordered({r["scene"] for r in usable}, summary["scenes"])
+    panels = [(scene, method) for scene in scenes for method in methods
+              if any(r["scene"] == scene and r["method"] == method for r in usable)]
+    columns = min(4, len(panels))
+    lines = (len(panels) + columns - 1) // columns
+    fig, axes = plt.subplots(lines, columns, figsize=(max(3.6 * columns, 7.5), 3.4 * lines + 0.4), squeeze=False)
     floor = 1e-3
     xs_all = np.array([r[key] for r in usable])
     ys_all = np.array([max(r[error_key], floor) for r in usable])
     lo, hi = min(xs_all.min(), ys_all.min()) / 1.5, max(xs_all.max(), ys_all.max()) * 1.5
-    for ax, method in zip(axes.flat, methods):
-        sel = [r for r in usable if r["method"] == method]
+    for ax, (scene, method) in zip(axes.flat, panels):
+        sel = [r for r in usable if r["scene"] == scene and r["method"] == method]
         xs = np.array([r[key] for r in sel])
         ys = np.array([max(r[error_key], floor) for r in sel])
         good = np.array([succeeded(r) for r in sel])
@@ -726,15 +730,17 @@ def plot_sensitivity(summary, rows, out, pdf):
         ax.set_xlim(lo, hi)
         ax.set_ylim(lo, hi)
         ax.grid(alpha=0.3, which="both")
-        ax.set_title("%s (%d trials, Spearman %.2f)" % (method, len(sel), spearman(xs, ys)), fontsize=8.5)
+        name = method if len(scenes) == 1 else "%s, %s" % (scene, method)
+        rank = ", Spearman %.2f" % spearman(xs, ys) if len(sel) > 2 else ""
+        ax.set_title("%s (%d trial%s%s)" % (name, len(sel), "" if len(sel) == 1 else "s", rank), fontsize=8.5)
         ax.set_xlabel("target's sensitivity: mm per 0.1 mm of contour error", fontsize=7.5)
         ax.set_ylabel("position error (mm), %s" % ("last 25" if error_key.endswith("last25") else "final"),
                       fontsize=7.5)
         ax.tick_params(labelsize=7)
-    for ax in list(axes.flat)[len(methods):]:
+    for ax in list(axes.flat)[len(panels):]:
         ax.set_visible(False)
     axes.flat[0].legend(fontsize=7, loc="upper left")
-    fig.suptitle("Suite %s: pose error against the target's sensitivity to contour error (dotted: equal)"
+    fig.suptitle("Suite %s: pose error against the target's sensitivity to contour error\n(dotted: equal)"
                  % summary["suite"], fontsize=10)
     fig.tight_layout()
     save(fig, os.path.join(out, "sensitivity.png"), pdf)

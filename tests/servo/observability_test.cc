@@ -250,9 +250,11 @@ TEST(ContourErrorEffect, MatchesMonteCarloOfAPerturbedContour) {
   }
   for (int k = 0; k < kFeatureCount; ++k)
     EXPECT_NEAR(feature_cov(k, k) / e.feature_covariance(k, k), 1.0, 0.08) << kFeatureNames[k];
-  std::printf("Monte Carlo over predicted: position %.3f, rotation %.3f, variances", std::sqrt(pose_cov.topLeftCorner<3, 3>().trace()) / e.position_rms,
+  std::printf("Monte Carlo over predicted: position %.3f, rotation %.3f, variances",
+              std::sqrt(pose_cov.topLeftCorner<3, 3>().trace()) / e.position_rms,
               std::sqrt(pose_cov.bottomRightCorner<3, 3>().trace()) / e.rotation_rms);
-  for (int k = 0; k < kFeatureCount; ++k) std::printf(" %s %.3f", kFeatureNames[k], feature_cov(k, k) / e.feature_covariance(k, k));
+  for (int k = 0; k < kFeatureCount; ++k)
+    std::printf(" %s %.3f", kFeatureNames[k], feature_cov(k, k) / e.feature_covariance(k, k));
   std::printf("\n");
   EXPECT_NEAR(std::sqrt(pose_cov.topLeftCorner<3, 3>().trace()) / e.position_rms, 1.0, 0.05);
   EXPECT_NEAR(std::sqrt(pose_cov.bottomRightCorner<3, 3>().trace()) / e.rotation_rms, 1.0, 0.05);

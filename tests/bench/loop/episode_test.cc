@@ -342,15 +342,17 @@ TEST(ModelFree, ReportsTheTargetsSensitivityToContourError) {
   ASSERT_TRUE(r.target_captured);
   const sim::PlaneSection section = model.slicer.slice(r.target);
   const servo::Matrix6d L = servo::measure_section(section.contours, config.shape_invariants).L;
-  const servo::ContourErrorEffect e = servo::contour_error_effect(
-      section.contours, L, config.law.features, config.shape_invariants, kReferenceContourError, kReferenceContourLength);
+  const servo::ContourErrorEffect e =
+      servo::contour_error_effect(section.contours, L, config.law.features, config.shape_invariants,
+                                  kReferenceContourError, kReferenceContourLength);
   ASSERT_TRUE(e.defined);
   EXPECT_NEAR(r.contour_error_position_mm, 1e3 * e.position_rms, 1e-9);
   EXPECT_NEAR(r.contour_error_rotation_deg, e.rotation_rms * 180 / std::numbers::pi, 1e-9);
   EXPECT_GT(r.contour_error_position_mm, 0.01);  // a real kidney section: not degenerate
   EXPECT_LT(r.contour_error_position_mm, 10);
   // Noise-free contours of the same scene and target: the same number.
-  const SceneConfig exact = load_scene("soft-tissue", {"stop.max_iterations=5", "sensing.noise_sigma=0", "sensing.jitter_sigma=0"});
+  const SceneConfig exact =
+      load_scene("soft-tissue", {"stop.max_iterations=5", "sensing.noise_sigma=0", "sensing.jitter_sigma=0"});
   const EpisodeResult q = run_episode(SceneModel(exact), {.seed = 4, .record_trace = false});
   EXPECT_NEAR(q.contour_error_position_mm, r.contour_error_position_mm, 1e-9);
 }

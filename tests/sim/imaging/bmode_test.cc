@@ -354,7 +354,8 @@ TEST(Bmode, SnakeErrorPropagatesToTheFeaturesAsTheContourErrorModelSays) {
   double square_sum = 0;
   std::vector<servo::FeatureVector> feature_errors;
   for (int seed = 0; seed < seeds; ++seed) {
-    const servo::GrayImage image = BmodeSimulator(p, probe, 100 + seed).render(cuts, Eigen::Isometry3d::Identity(), 0).image;
+    const servo::GrayImage image =
+        BmodeSimulator(p, probe, 100 + seed).render(cuts, Eigen::Isometry3d::Identity(), 0).image;
     const servo::PolarRays rays(n);
     const Eigen::Vector2d seed_point(0.002, yc + 0.001);
     const servo::SnakeResult r = servo::fit_polar_snake(image, rays, seed_point, {}, servo::PolarSnakeSettings{});
@@ -369,7 +370,8 @@ TEST(Bmode, SnakeErrorPropagatesToTheFeaturesAsTheContourErrorModelSays) {
     for (int lag = 0; lag <= max_lag; ++lag)
       for (int k = 0; k < n; ++k) autocovariance[lag] += (e[k] - mean) * (e[(k + lag) % n] - mean) / (n * seeds);
     const servo::Section found = servo::section_of(r.contour.polygon());
-    feature_errors.push_back(servo::feature_error(servo::compute_features(servo::compute_moments(found), invariants).s, s_true));
+    const servo::FeatureVector s_found = servo::compute_features(servo::compute_moments(found), invariants).s;
+    feature_errors.push_back(servo::feature_error(s_found, s_true));
   }
   const double ray_spacing = 2 * kPi * radius / n;
   double scale = autocovariance[0] * ray_spacing;
@@ -382,7 +384,8 @@ TEST(Bmode, SnakeErrorPropagatesToTheFeaturesAsTheContourErrorModelSays) {
       servo::contour_error_effect(truth, servo::Matrix6d::Identity(), mask, invariants, rms, scale);
   ASSERT_TRUE(predicted.defined);
   double measured_variance = 0, predicted_variance = 0;
-  std::printf("snake error: RMS %.3f mm, integral scale %.2f mm; feature SD measured / predicted:", 1e3 * rms, 1e3 * scale);
+  std::printf("snake error: RMS %.3f mm, integral scale %.2f mm; feature SD measured / predicted:", 1e3 * rms,
+              1e3 * scale);
   for (int k : {servo::kXg, servo::kYg, servo::kSqrtA}) {
     double mean = 0, variance = 0;
     for (const servo::FeatureVector& d : feature_errors) mean += d[k] / seeds;
