@@ -689,10 +689,10 @@ def plot_paired(summary, rows, out, pdf, goal=None):
 
 
 def spearman(xs, ys):
-    """Spearman's rank correlation (ties ranked by order: the errors are continuous)."""
+    """Spearman's rank correlation (ties ranked by order: the errors are continuous); needs 3 or more pairs."""
     rx = np.argsort(np.argsort(xs))
     ry = np.argsort(np.argsort(ys))
-    return float(np.corrcoef(rx, ry)[0, 1]) if len(xs) > 2 else float("nan")
+    return float(np.corrcoef(rx, ry)[0, 1])
 
 
 def plot_sensitivity(summary, rows, out, pdf):

@@ -83,28 +83,70 @@ Eigen::Matrix<double, kMomentCount, kMomentCount> boundary_gram(const Section& s
 
 }  // namespace
 
+PoseSpread pose_spread(const Matrix6d& pose_covariance) {
+  return {std::sqrt(pose_covariance.topLeftCorner<3, 3>().trace()),
+          std::sqrt(pose_covariance.bottomRightCorner<3, 3>().trace())};
+}
+
+namespace {
+
+constexpr int kStackedRows = kFeatureCount + kRedundantCount;
+using StackedRows = Eigen::Matrix<double, kStackedRows, 6>;
+using StackedVector = Eigen::Matrix<double, kStackedRows, 1>;
+using StackedCovariance = Eigen::Matrix<double, kStackedRows, kStackedRows>;
+
+// The covariance of xi = -(W L)^+ W e for stacked errors of covariance C: rows of weight 0 are
+// not driving (their columns of the map are zero). For six features or fewer without redundant
+// rows, any positive weights give L^+ (for full row rank, (W L)^+ W = L^T (L L^T)^-1).
+Matrix6d weighted_equilibrium_covariance(const StackedRows& L, const StackedVector& weights,
+                                         const StackedCovariance& C) {
+  const StackedRows A = weights.asDiagonal() * L;
+  const Eigen::Matrix<double, 6, kStackedRows> map = A.completeOrthogonalDecomposition().pseudoInverse() *
+                                                     weights.asDiagonal();
+  return map * C * map.transpose();
+}
+
+}  // namespace
+
 Matrix6d equilibrium_pose_covariance(const Matrix6d& L, const FeatureMask& mask, const Matrix6d& feature_covariance) {
-  // Unselected rows zeroed: their columns of the pseudo-inverse are zero, so their errors move
-  // nothing. For selected rows of full rank the pseudo-inverse is L^T (L L^T)^-1 on them.
-  Matrix6d A = L;
-  for (int k = 0; k < kFeatureCount; ++k)
-    if (!mask[k]) A.row(k).setZero();
-  const Matrix6d L_pinv = A.completeOrthogonalDecomposition().pseudoInverse();
-  return L_pinv * feature_covariance * L_pinv.transpose();
+  StackedRows rows = StackedRows::Zero();
+  StackedVector weights = StackedVector::Zero();
+  StackedCovariance C = StackedCovariance::Zero();
+  rows.topRows<kFeatureCount>() = L;
+  C.topLeftCorner<kFeatureCount, kFeatureCount>() = feature_covariance;
+  for (int k = 0; k < kFeatureCount; ++k) weights[k] = mask[k] ? 1.0 : 0.0;
+  return weighted_equilibrium_covariance(rows, weights, C);
 }
 
 ContourErrorEffect contour_error_effect(const Section& section, const Matrix6d& L, const FeatureMask& mask,
-                                        ShapeInvariants invariants, double sigma, double correlation_length) {
+                                        ShapeInvariants invariants, double sigma, double correlation_length,
+                                        const RedundantRows* redundant) {
   ContourErrorEffect e;
-  const Features features = compute_features(compute_moments(section), invariants);
-  if (!features.defined(mask)) return e;
+  const Moments moments = compute_moments(section);
+  const Features features = compute_features(moments, invariants);
+  const bool stacked = redundant != nullptr && redundant->mask.any();
+  const RedundantFeatures extra = stacked ? compute_redundant_features(moments) : RedundantFeatures{};
+  if (!features.defined(mask) || (stacked && !extra.defined)) return e;
   e.defined = true;
   const Eigen::Matrix<double, kMomentCount, kMomentCount> moment_covariance =
       sigma * sigma * correlation_length * boundary_gram(section);
-  e.feature_covariance = features.ds_dm * moment_covariance * features.ds_dm.transpose();
-  e.pose_covariance = equilibrium_pose_covariance(L, mask, e.feature_covariance);
-  e.position_rms = std::sqrt(e.pose_covariance.topLeftCorner<3, 3>().trace());
-  e.rotation_rms = std::sqrt(e.pose_covariance.bottomRightCorner<3, 3>().trace());
+  Eigen::Matrix<double, kStackedRows, kMomentCount> ds_dm = Eigen::Matrix<double, kStackedRows, kMomentCount>::Zero();
+  ds_dm.topRows<kFeatureCount>() = features.ds_dm;
+  StackedRows rows = StackedRows::Zero();
+  StackedVector weights = StackedVector::Zero();
+  rows.topRows<kFeatureCount>() = L;
+  for (int k = 0; k < kFeatureCount; ++k)
+    if (mask[k]) weights[k] = stacked ? redundant->feature_weights[k] : 1.0;
+  if (stacked) {
+    ds_dm.bottomRows<kRedundantCount>() = extra.ds_dm;
+    rows.bottomRows<kRedundantCount>() = redundant->L;
+    for (int k = 0; k < kRedundantCount; ++k)
+      if (redundant->mask[k]) weights[kFeatureCount + k] = redundant->weights[k];
+  }
+  const StackedCovariance C = ds_dm * moment_covariance * ds_dm.transpose();
+  e.feature_covariance = C.topLeftCorner<kFeatureCount, kFeatureCount>();
+  e.pose_covariance = weighted_equilibrium_covariance(rows, weights, C);
+  e.spread = pose_spread(e.pose_covariance);
   return e;
 }
 

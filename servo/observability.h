@@ -9,6 +9,7 @@
 // projection is orthogonal in those coordinates.
 #pragma once
 
+#include "servo/control_law.h"
 #include "servo/features.h"
 #include "servo/section.h"
 #include "servo/se3.h"
@@ -43,6 +44,18 @@ ObservableError observable_pose_error(const Observability& o, const Eigen::Isome
 // The same for a body twist given directly.
 ObservableError observable_part(const Observability& o, const Vector6d& body_twist);
 
+// The RMS of a pose covariance's translation and rotation blocks: sqrt of their traces.
+struct PoseSpread {
+  double position = 0;  // m
+  double rotation = 0;  // rad
+};
+PoseSpread pose_spread(const Matrix6d& pose_covariance);
+
+// The covariance of the twist xi = -L^+ e that a feature error e of covariance C puts the law's
+// equilibrium at: L^+ C L^+T, with L^+ the minimum-norm inverse of the rows of `mask` (the
+// control law's, control_law.h; the pseudo-inverse when those rows lose rank).
+Matrix6d equilibrium_pose_covariance(const Matrix6d& L, const FeatureMask& mask, const Matrix6d& feature_covariance);
+
 // How far from the target a contour error puts the servo's equilibrium, to first order.
 //
 // A segmentation error moves the measured boundary by delta(l) along its normal (l: arc length).
@@ -55,25 +68,25 @@ ObservableError observable_part(const Observability& o, const Vector6d& body_twi
 // features equal s*, that is where s(X) - s* = -(the error), and s(X* exp(xi)) - s* = L(s*) xi to
 // first order (eq. 2), so the pose's body twist at the equilibrium is xi = -L^+ (the error) with
 // L^+ the minimum-norm inverse of the driving rows (L^-1 for six features; for fewer the
-// unobservable directions get no error). Its covariance is L^+ Cov(s) L^+T.
+// unobservable directions get no error). Its covariance is L^+ Cov(s) L^+T. With redundant rows
+// (`redundant` with a non-empty mask) the law is the weighted least squares of
+// redundant_velocity_command, which stops where A^T W e = 0 for the stacked errors e, A = W L:
+// xi = -A^+ W e, with the true L standing for the law's L_hat (exact when they agree).
 //
 // With speckle fixed in the tissue a B-mode contour's error is a fixed function of the pose, not
 // a noise that averages out over frames: the servo settles at one such xi. Both RMS values scale
 // with sigma * sqrt(correlation_length).
-// The covariance of the twist xi = -L^+ e that a feature error e of covariance C puts the law's
-// equilibrium at: L^+ C L^+T, with L^+ the minimum-norm inverse of the rows of `mask` (the
-// control law's, control_law.h; the pseudo-inverse when those rows lose rank).
-Matrix6d equilibrium_pose_covariance(const Matrix6d& L, const FeatureMask& mask, const Matrix6d& feature_covariance);
-
 struct ContourErrorEffect {
-  bool defined = false;                             // the features of `mask` are defined
-  Matrix6d feature_covariance = Matrix6d::Zero();  // Cov(s), feature units squared
+  bool defined = false;                             // the features of `mask` (and redundant rows) are defined
+  Matrix6d feature_covariance = Matrix6d::Zero();  // Cov(s) of the six, feature units squared
   Matrix6d pose_covariance = Matrix6d::Zero();     // Cov(xi), xi = (v [m], w [rad])
-  double position_rms = 0;                          // sqrt(trace of the v block) [m]
-  double rotation_rms = 0;                          // sqrt(trace of the w block) [rad]
+  PoseSpread spread;                                // its RMS position [m] and rotation [rad]
 };
 
+// `redundant`: the redundant rows of the law (their L, mask and the weights of both the six and
+// them; the errors are not used), or nullptr for the six alone.
 ContourErrorEffect contour_error_effect(const Section& section, const Matrix6d& L, const FeatureMask& mask,
-                                        ShapeInvariants invariants, double sigma, double correlation_length);
+                                        ShapeInvariants invariants, double sigma, double correlation_length,
+                                        const RedundantRows* redundant = nullptr);
 
 }  // namespace usvs::servo

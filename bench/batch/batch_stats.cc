@@ -145,7 +145,11 @@ nlohmann::json summarize(const Suite& suite, std::vector<TrialRow> rows, long jo
                            "onto the row space of L(s*): the part of the error the features see"},
       {"success_wilson95", "Wilson score interval, 95 % (z = 1.96)"},
       {"quantiles", "linear interpolation between order statistics (numpy default); iterations over converged "
-                    "trials, pose errors over all trials"},
+                    "trials, pose errors over all trials, contour_error_* over the trials whose target was captured "
+                    "with defined features and full-rank driving rows"},
+      {"contour_error", "contour_error_position_mm, contour_error_rotation_deg: the RMS pose error at the servo's "
+                        "equilibrium that a contour error of 0.1 mm RMS, independent over 1 mm of contour, causes at "
+                        "the trial's target (first order; scales with sigma sqrt(length))"},
       {"paired", "the same trials (start offsets and seeds) under two methods: both / only_a / only_b / neither "
                  "succeeded, and the two-sided exact McNemar p-value of only_a against only_b"}};
 

@@ -72,8 +72,9 @@ bool evaluate_cut(const SceneModel& model, const Eigen::Isometry3d& X_OS, const 
   // Pose covariance of one image: L^+ C L^+T over the scene's features (L^-1 for six).
   const servo::Matrix6d pose_covariance = servo::equilibrium_pose_covariance(truth.L, c.law.features, covariance);
   out.X_OS = X_OS;
-  out.position_noise_mm = 1e3 * std::sqrt(pose_covariance.topLeftCorner<3, 3>().trace());
-  out.rotation_noise_deg = kDegrees * std::sqrt(pose_covariance.bottomRightCorner<3, 3>().trace());
+  const servo::PoseSpread spread = servo::pose_spread(pose_covariance);
+  out.position_noise_mm = 1e3 * spread.position;
+  out.rotation_noise_deg = kDegrees * spread.rotation;
   out.min_singular_value = cut.min_singular_value;
   out.sqrt_area_mm = 1e3 * truth.features.s[servo::kSqrtA];
   return true;

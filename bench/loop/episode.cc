@@ -257,20 +257,28 @@ class Episode {
     // The truth for the report only (the servo never sees it): the exact L(s*) of the true
     // section, from which the observable directions of the pose come (servo/observability.h).
     // With exact contours it is the L just measured; polar samples (noisy or not) measure another.
-    const servo::Matrix6d L_true =
-        polar() ? servo::measure_section(true_section.contours, config_.shape_invariants).L : L_desired_;
+    const servo::SectionMeasurement truth =
+        servo::measure_section(true_section.contours, config_.shape_invariants, config_.redundant.any());
+    const servo::Matrix6d L_true = polar() ? truth.L : L_desired_;
     observability_ = servo::observability(L_true, config_.law.features, config_.law.rotation_length);
     result_.interaction_rank_at_target = observability_.rank;
     result_.pose_observable = observability_.pose_observable();
     const Eigen::VectorXd sv = servo::scaled_singular_values(model_free() ? L_true : L_desired_, config_.law.features,
                                                              config_.law.rotation_length);
+    // The law's own rows at its equilibrium: the redundant ones too, with their weights, on the
+    // true L. Undefined (NaN) where the driving rows lose rank: a pseudo-inverse there would
+    // report round-off.
+    servo::RedundantRows redundant = redundant_base_;
+    redundant.L = truth.L_redundant;
     const servo::ContourErrorEffect contour_error =
-        servo::contour_error_effect(true_section.contours, L_true, config_.law.features, config_.shape_invariants,
-                                    kReferenceContourError, kReferenceContourLength);
+        servo::contour_error_effect(true_section.contours, truth.L, config_.law.features, config_.shape_invariants,
+                                    kReferenceContourError, kReferenceContourLength, &redundant);
+    const bool full_rank = observability_.rank == static_cast<int>(config_.law.features.count());
+    constexpr double kUndefined = std::numeric_limits<double>::quiet_NaN();
     result_.contour_error_position_mm =
-        contour_error.defined ? 1e3 * contour_error.position_rms : std::numeric_limits<double>::quiet_NaN();
+        contour_error.defined && full_rank ? 1e3 * contour_error.spread.position : kUndefined;
     result_.contour_error_rotation_deg =
-        contour_error.defined ? kDegrees * contour_error.rotation_rms : std::numeric_limits<double>::quiet_NaN();
+        contour_error.defined && full_rank ? kDegrees * contour_error.spread.rotation : kUndefined;
     result_.min_singular_value_at_target = sv[sv.size() - 1];
     result_.condition_number_at_target = sv[0] / sv[sv.size() - 1];
     return true;

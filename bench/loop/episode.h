@@ -123,10 +123,11 @@ struct EpisodeResult {
   double position_error_mm_last25 = 0, rotation_error_deg_last25 = 0;
   // The pose error at the servo's equilibrium (RMS, first order) that a contour error of
   // kReferenceContourError RMS, independent between pieces of kReferenceContourLength of the
-  // contour, causes at this target: servo::contour_error_effect on the true section and the true
-  // L(s*). It scales with sigma * sqrt(length). Large where the features barely see some motion:
-  // a B-mode contour's error, fixed by the speckle, then leaves the probe far off. NaN when the
-  // target's features are undefined, 0 when the target was not captured.
+  // contour, causes at this target: servo::contour_error_effect on the true section, the true
+  // L(s*) and the scene's law (its redundant rows and weights too). It scales with
+  // sigma * sqrt(length). Large where the features barely see some motion: a B-mode contour's
+  // error, fixed by the speckle, then leaves the probe far off. NaN when the target's features
+  // are undefined or the driving rows of L(s*) lose rank, 0 when the target was not captured.
   double contour_error_position_mm = 0, contour_error_rotation_deg = 0;
   double min_singular_value_at_target = 0;   // of L_s(s*), rotations scaled by 0.02 m
   double condition_number_at_target = 0;

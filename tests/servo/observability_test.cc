@@ -9,6 +9,7 @@
 #include <numbers>
 #include <random>
 
+#include "servo/control_law.h"
 #include "servo/measurement.h"
 #include "servo/moments.h"
 
@@ -201,8 +202,8 @@ TEST(ContourErrorEffect, CircleHasTheClosedFormFeatureVariances) {
   EXPECT_NEAR(e.feature_covariance(kXg, kXg), sigma * sigma * l / (std::numbers::pi * R), 1e-4 * sigma * sigma * l / R);
   EXPECT_NEAR(e.feature_covariance(kYg, kYg), sigma * sigma * l / (std::numbers::pi * R), 1e-4 * sigma * sigma * l / R);
   EXPECT_NEAR(e.feature_covariance(kXg, kYg), 0, 1e-6 * sigma * sigma * l / R);
-  EXPECT_NEAR(e.position_rms, sigma * std::sqrt(2 * l / (std::numbers::pi * R)), 1e-4 * sigma);
-  EXPECT_NEAR(e.rotation_rms, sigma * std::sqrt(l / (2 * R)), 1e-4 * sigma);
+  EXPECT_NEAR(e.spread.position, sigma * std::sqrt(2 * l / (std::numbers::pi * R)), 1e-4 * sigma);
+  EXPECT_NEAR(e.spread.rotation, sigma * std::sqrt(l / (2 * R)), 1e-4 * sigma);
   // The circle's paper phi1 is undefined (I2 = 0): no effect is claimed.
   EXPECT_FALSE(contour_error_effect(circle, Matrix6d::Identity(), FeatureMask(kAllFeatures), ShapeInvariants::paper,
                                     sigma, l).defined);
@@ -211,8 +212,10 @@ TEST(ContourErrorEffect, CircleHasTheClosedFormFeatureVariances) {
 TEST(ContourErrorEffect, MatchesMonteCarloOfAPerturbedContour) {
   // Every vertex of a lopsided shape moved along its normal by a displacement drawn per piece of
   // `l` of arc (independent N(0, sigma^2) between pieces): the sample covariance of the exact
-  // features of the moved polygons, and of the twists L^-1 ds, against the prediction. 4000
-  // draws: the sample variances are within about 2 sqrt(2 / 4000) = 4.5 % of the truth.
+  // features of the moved polygons, of the twists L^-1 ds, and of the redundant law's
+  // equilibrium -(W [L; L_r])^+ W [ds; ds_r], against the prediction. 4000 draws: a sample
+  // variance's standard error is sqrt(2 / 4000) = 2.2 % (of an RMS, half that); the tolerances
+  // are 3.6 and 4.5 of them, and a factor sqrt(2) anywhere fails.
   const double sigma = 2e-5, l = 1e-3;
   const Section shape = polar_shape({0.004, 0.055}, 0.014, 0.25, 0.08, 0.05, 3000);
   const std::vector<Eigen::Vector2d>& p = shape[0].points;
@@ -235,7 +238,25 @@ TEST(ContourErrorEffect, MatchesMonteCarloOfAPerturbedContour) {
   const FeatureMask all(kAllFeatures);
   const ContourErrorEffect e = contour_error_effect(shape, L, all, ShapeInvariants::bounded, sigma, l);
   ASSERT_TRUE(e.defined);
-  const FeatureVector s0 = compute_features(compute_moments(shape), ShapeInvariants::bounded).s;
+  // The redundant law: two of the three invariants, random rows, uneven weights.
+  RedundantRows redundant;
+  redundant.mask.set(0), redundant.mask.set(2);
+  for (int r = 0; r < kRedundantCount; ++r)
+    for (int c = 0; c < 6; ++c) redundant.L(r, c) = 0.5 * gauss(rng);
+  redundant.feature_weights << 2, 1, 0.5, 3, 1, 1.5;
+  redundant.weights << 40, 7, 25;
+  const ContourErrorEffect er = contour_error_effect(shape, L, all, ShapeInvariants::bounded, sigma, l, &redundant);
+  ASSERT_TRUE(er.defined);
+  Eigen::Matrix<double, 9, 6> stacked = Eigen::Matrix<double, 9, 6>::Zero();
+  Eigen::Matrix<double, 9, 1> w = Eigen::Matrix<double, 9, 1>::Zero();
+  stacked.topRows<6>() = L, w.head<6>() = redundant.feature_weights;
+  for (int k = 0; k < kRedundantCount; ++k)
+    if (redundant.mask[k]) stacked.row(6 + k) = redundant.L.row(k), w[6 + k] = redundant.weights[k];
+  const Eigen::Matrix<double, 9, 6> A = w.asDiagonal() * stacked;
+  const Moments m0 = compute_moments(shape);
+  const FeatureVector s0 = compute_features(m0, ShapeInvariants::bounded).s;
+  const RedundantVector r0 = compute_redundant_features(m0).s;
+  Matrix6d redundant_cov = Matrix6d::Zero();
   const int draws = 4000;
   Matrix6d feature_cov = Matrix6d::Zero(), pose_cov = Matrix6d::Zero();
   std::vector<double> delta(pieces);
@@ -243,24 +264,57 @@ TEST(ContourErrorEffect, MatchesMonteCarloOfAPerturbedContour) {
     for (double& x : delta) x = sigma * gauss(rng);
     Section moved = shape;
     for (int k = 0; k < n; ++k) moved[0].points[k] += delta[piece[k]] * normal[k];
-    const FeatureVector ds = feature_error(compute_features(compute_moments(moved), ShapeInvariants::bounded).s, s0);
+    const Moments m = compute_moments(moved);
+    const FeatureVector ds = feature_error(compute_features(m, ShapeInvariants::bounded).s, s0);
     const Vector6d xi = L.lu().solve(ds);
     feature_cov += ds * ds.transpose() / draws;
     pose_cov += xi * xi.transpose() / draws;
+    Eigen::Matrix<double, 9, 1> b;
+    b << ds, compute_redundant_features(m).s - r0;
+    const Vector6d xi_r = (A.transpose() * A).ldlt().solve(A.transpose() * w.asDiagonal() * b);
+    redundant_cov += xi_r * xi_r.transpose() / draws;
   }
   for (int k = 0; k < kFeatureCount; ++k)
     EXPECT_NEAR(feature_cov(k, k) / e.feature_covariance(k, k), 1.0, 0.08) << kFeatureNames[k];
-  std::printf("Monte Carlo over predicted: position %.3f, rotation %.3f, variances",
-              std::sqrt(pose_cov.topLeftCorner<3, 3>().trace()) / e.position_rms,
-              std::sqrt(pose_cov.bottomRightCorner<3, 3>().trace()) / e.rotation_rms);
+  std::printf("Monte Carlo over predicted: position %.3f, rotation %.3f, redundant law %.3f, %.3f, variances",
+              pose_spread(pose_cov).position / e.spread.position, pose_spread(pose_cov).rotation / e.spread.rotation,
+              pose_spread(redundant_cov).position / er.spread.position,
+              pose_spread(redundant_cov).rotation / er.spread.rotation);
   for (int k = 0; k < kFeatureCount; ++k)
     std::printf(" %s %.3f", kFeatureNames[k], feature_cov(k, k) / e.feature_covariance(k, k));
   std::printf("\n");
-  EXPECT_NEAR(std::sqrt(pose_cov.topLeftCorner<3, 3>().trace()) / e.position_rms, 1.0, 0.05);
-  EXPECT_NEAR(std::sqrt(pose_cov.bottomRightCorner<3, 3>().trace()) / e.rotation_rms, 1.0, 0.05);
+  EXPECT_NEAR(pose_spread(pose_cov).position / e.spread.position, 1.0, 0.05);
+  EXPECT_NEAR(pose_spread(pose_cov).rotation / e.spread.rotation, 1.0, 0.05);
+  EXPECT_NEAR(pose_spread(redundant_cov).position / er.spread.position, 1.0, 0.05);
+  EXPECT_NEAR(pose_spread(redundant_cov).rotation / er.spread.rotation, 1.0, 0.05);
+  // The redundant rows change the answer (else the comparison above would not test them).
+  EXPECT_GT(std::abs(er.spread.position / e.spread.position - 1), 0.1);
   // Linear in sigma^2 l.
   const ContourErrorEffect doubled = contour_error_effect(shape, L, all, ShapeInvariants::bounded, 2 * sigma, 2 * l);
-  EXPECT_NEAR(doubled.position_rms / e.position_rms, std::sqrt(8.0), 1e-9);
+  EXPECT_NEAR(doubled.spread.position / e.spread.position, std::sqrt(8.0), 1e-9);
+}
+
+TEST(ContourErrorEffect, EquilibriumCovarianceIsTheLawsMinimumNormInverse) {
+  // Three and five of the six features: L^+ C L^+T with the control law's own minimum-norm
+  // inverse, column by column (minimum_norm_solution, control_law.h); the unselected features'
+  // errors move nothing.
+  std::mt19937_64 rng(5);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  Matrix6d L, B;
+  for (int r = 0; r < 6; ++r)
+    for (int c = 0; c < 6; ++c) L(r, c) = gauss(rng), B(r, c) = gauss(rng);
+  const Matrix6d C = B * B.transpose();
+  for (const unsigned long bits : {0b001011ul, 0b011111ul}) {
+    const FeatureMask mask(bits);
+    Matrix6d L_pinv;
+    for (int k = 0; k < kFeatureCount; ++k) L_pinv.col(k) = minimum_norm_solution(L, mask, FeatureVector::Unit(k));
+    const Matrix6d expected = L_pinv * C * L_pinv.transpose();
+    EXPECT_LT((equilibrium_pose_covariance(L, mask, C) - expected).norm(), 1e-9 * expected.norm()) << bits;
+    Matrix6d only_unselected = Matrix6d::Zero();
+    for (int k = 0; k < kFeatureCount; ++k)
+      if (!mask[k]) only_unselected(k, k) = 1;
+    EXPECT_LT(equilibrium_pose_covariance(L, mask, only_unselected).norm(), 1e-12) << bits;
+  }
 }
 
 }  // namespace

@@ -346,8 +346,8 @@ TEST(ModelFree, ReportsTheTargetsSensitivityToContourError) {
       servo::contour_error_effect(section.contours, L, config.law.features, config.shape_invariants,
                                   kReferenceContourError, kReferenceContourLength);
   ASSERT_TRUE(e.defined);
-  EXPECT_NEAR(r.contour_error_position_mm, 1e3 * e.position_rms, 1e-9);
-  EXPECT_NEAR(r.contour_error_rotation_deg, e.rotation_rms * 180 / std::numbers::pi, 1e-9);
+  EXPECT_NEAR(r.contour_error_position_mm, 1e3 * e.spread.position, 1e-9);
+  EXPECT_NEAR(r.contour_error_rotation_deg, e.spread.rotation * 180 / std::numbers::pi, 1e-9);
   EXPECT_GT(r.contour_error_position_mm, 0.01);  // a real kidney section: not degenerate
   EXPECT_LT(r.contour_error_position_mm, 10);
   // Noise-free contours of the same scene and target: the same number.
@@ -355,6 +355,15 @@ TEST(ModelFree, ReportsTheTargetsSensitivityToContourError) {
       load_scene("soft-tissue", {"stop.max_iterations=5", "sensing.noise_sigma=0", "sensing.jitter_sigma=0"});
   const EpisodeResult q = run_episode(SceneModel(exact), {.seed = 4, .record_trace = false});
   EXPECT_NEAR(q.contour_error_position_mm, r.contour_error_position_mm, 1e-9);
+  // A law with redundant rows (anatomy-model-free's phi3-5) is propagated through them: another
+  // number than the six alone give at the same drawn target.
+  const auto anatomy = [](const char* redundant) {
+    const SceneConfig c = load_scene("anatomy-model-free", {"stop.max_iterations=1", redundant});
+    return run_episode(SceneModel(c), {.seed = 3, .record_trace = false}).contour_error_position_mm;
+  };
+  const double stacked = anatomy("servo.redundant_features=phi3,phi4,phi5"), six = anatomy("servo.redundant_features=");
+  ASSERT_TRUE(std::isfinite(stacked) && std::isfinite(six));
+  EXPECT_GT(std::abs(stacked / six - 1), 0.01);
 }
 
 struct FailureCase {

@@ -350,8 +350,7 @@ TEST(Bmode, SnakeErrorPropagatesToTheFeaturesAsTheContourErrorModelSays) {
   const servo::Section truth = disc(radius, yc, 3600);
   const servo::ShapeInvariants invariants = servo::ShapeInvariants::bounded;
   const servo::FeatureVector s_true = servo::compute_features(servo::compute_moments(truth), invariants).s;
-  std::vector<double> autocovariance(max_lag + 1, 0.0);
-  double square_sum = 0;
+  std::vector<std::vector<double>> ray_errors;
   std::vector<servo::FeatureVector> feature_errors;
   for (int seed = 0; seed < seeds; ++seed) {
     const servo::GrayImage image =
@@ -362,17 +361,21 @@ TEST(Bmode, SnakeErrorPropagatesToTheFeaturesAsTheContourErrorModelSays) {
     ASSERT_EQ(r.status, servo::SnakeStatus::ok);
     // Every ray's radius (a lost ray's is the ring's, filled by the smoothness); the features
     // from the found rays only, as the servo takes them.
-    std::vector<double> e(n);
-    double mean = 0;
-    for (int k = 0; k < n; ++k)
-      mean += (e[k] = (seed_point + r.radius[k] * rays.direction(k) - Eigen::Vector2d(0, yc)).norm() - radius) / n;
-    for (int k = 0; k < n; ++k) square_sum += e[k] * e[k] / (n * seeds);
-    for (int lag = 0; lag <= max_lag; ++lag)
-      for (int k = 0; k < n; ++k) autocovariance[lag] += (e[k] - mean) * (e[(k + lag) % n] - mean) / (n * seeds);
+    std::vector<double>& e = ray_errors.emplace_back(n);
+    for (int k = 0; k < n; ++k) e[k] = (seed_point + r.radius[k] * rays.direction(k) - Eigen::Vector2d(0, yc)).norm() - radius;
     const servo::Section found = servo::section_of(r.contour.polygon());
     const servo::FeatureVector s_found = servo::compute_features(servo::compute_moments(found), invariants).s;
     feature_errors.push_back(servo::feature_error(s_found, s_true));
   }
+  // About the mean over all seeds, not each seed's own: a seed's mean error is the lowest spatial
+  // frequency of its error, and it moves sqrt_a.
+  double mean = 0, square_sum = 0;
+  for (const std::vector<double>& e : ray_errors)
+    for (double x : e) mean += x / (n * seeds), square_sum += x * x / (n * seeds);
+  std::vector<double> autocovariance(max_lag + 1, 0.0);
+  for (const std::vector<double>& e : ray_errors)
+    for (int lag = 0; lag <= max_lag; ++lag)
+      for (int k = 0; k < n; ++k) autocovariance[lag] += (e[k] - mean) * (e[(k + lag) % n] - mean) / (n * seeds);
   const double ray_spacing = 2 * kPi * radius / n;
   double scale = autocovariance[0] * ray_spacing;
   for (int lag = 1; lag <= max_lag; ++lag) scale += 2 * autocovariance[lag] * ray_spacing;
