@@ -12,8 +12,10 @@ namespace usvs::bench {
 
 // The summary keys: converged, pose_recovered, outcome, pose_observable,
 // interaction_rank_at_target, status, reason, iterations, final_feature_error, position_error_mm,
-// rotation_error_deg, observable_position_error_mm, observable_rotation_error_deg, wall_time_s,
-// sim_time_s, realtime_factor, min_singular_value_at_target, ... plus the resolved scene.
+// rotation_error_deg, observable_position_error_mm, observable_rotation_error_deg,
+// position_error_mm_last25, rotation_error_deg_last25, contour_error_position_mm,
+// contour_error_rotation_deg (null when undefined), wall_time_s, sim_time_s, realtime_factor,
+// min_singular_value_at_target, ... plus the resolved scene.
 nlohmann::json summary_json(const EpisodeResult& result, const SceneConfig& config);
 
 // One line for the console: "converged after 280 iterations (features converged); pose error
