@@ -6,7 +6,6 @@
 #include <cmath>
 
 #include "servo/interaction.h"
-#include "servo/moments.h"
 
 namespace usvs::servo {
 
@@ -81,15 +80,6 @@ Eigen::Matrix<double, kMomentCount, kMomentCount> boundary_gram(const Section& s
   return G;
 }
 
-}  // namespace
-
-PoseSpread pose_spread(const Matrix6d& pose_covariance) {
-  return {std::sqrt(pose_covariance.topLeftCorner<3, 3>().trace()),
-          std::sqrt(pose_covariance.bottomRightCorner<3, 3>().trace())};
-}
-
-namespace {
-
 constexpr int kStackedRows = kFeatureCount + kRedundantCount;
 using StackedRows = Eigen::Matrix<double, kStackedRows, 6>;
 using StackedVector = Eigen::Matrix<double, kStackedRows, 1>;
@@ -108,6 +98,11 @@ Matrix6d weighted_equilibrium_covariance(const StackedRows& L, const StackedVect
 
 }  // namespace
 
+PoseSpread pose_spread(const Matrix6d& pose_covariance) {
+  return {std::sqrt(pose_covariance.topLeftCorner<3, 3>().trace()),
+          std::sqrt(pose_covariance.bottomRightCorner<3, 3>().trace())};
+}
+
 Matrix6d equilibrium_pose_covariance(const Matrix6d& L, const FeatureMask& mask, const Matrix6d& feature_covariance) {
   StackedRows rows = StackedRows::Zero();
   StackedVector weights = StackedVector::Zero();
@@ -118,28 +113,24 @@ Matrix6d equilibrium_pose_covariance(const Matrix6d& L, const FeatureMask& mask,
   return weighted_equilibrium_covariance(rows, weights, C);
 }
 
-ContourErrorEffect contour_error_effect(const Section& section, const Matrix6d& L, const FeatureMask& mask,
-                                        ShapeInvariants invariants, double sigma, double correlation_length,
-                                        const RedundantRows* redundant) {
+ContourErrorEffect contour_error_effect(const Section& section, const SectionMeasurement& truth, const FeatureMask& mask,
+                                        double sigma, double correlation_length, const RedundantRows* redundant) {
   ContourErrorEffect e;
-  const Moments moments = compute_moments(section);
-  const Features features = compute_features(moments, invariants);
   const bool stacked = redundant != nullptr && redundant->mask.any();
-  const RedundantFeatures extra = stacked ? compute_redundant_features(moments) : RedundantFeatures{};
-  if (!features.defined(mask) || (stacked && !extra.defined)) return e;
+  if (!truth.features.defined(mask) || (stacked && !truth.redundant.defined)) return e;
   e.defined = true;
   const Eigen::Matrix<double, kMomentCount, kMomentCount> moment_covariance =
       sigma * sigma * correlation_length * boundary_gram(section);
   Eigen::Matrix<double, kStackedRows, kMomentCount> ds_dm = Eigen::Matrix<double, kStackedRows, kMomentCount>::Zero();
-  ds_dm.topRows<kFeatureCount>() = features.ds_dm;
+  ds_dm.topRows<kFeatureCount>() = truth.features.ds_dm;
   StackedRows rows = StackedRows::Zero();
   StackedVector weights = StackedVector::Zero();
-  rows.topRows<kFeatureCount>() = L;
+  rows.topRows<kFeatureCount>() = truth.L;
   for (int k = 0; k < kFeatureCount; ++k)
     if (mask[k]) weights[k] = stacked ? redundant->feature_weights[k] : 1.0;
   if (stacked) {
-    ds_dm.bottomRows<kRedundantCount>() = extra.ds_dm;
-    rows.bottomRows<kRedundantCount>() = redundant->L;
+    ds_dm.bottomRows<kRedundantCount>() = truth.redundant.ds_dm;
+    rows.bottomRows<kRedundantCount>() = truth.L_redundant;
     for (int k = 0; k < kRedundantCount; ++k)
       if (redundant->mask[k]) weights[kFeatureCount + k] = redundant->weights[k];
   }

@@ -11,6 +11,7 @@
 
 #include "servo/control_law.h"
 #include "servo/features.h"
+#include "servo/measurement.h"
 #include "servo/section.h"
 #include "servo/se3.h"
 
@@ -77,16 +78,17 @@ Matrix6d equilibrium_pose_covariance(const Matrix6d& L, const FeatureMask& mask,
 // a noise that averages out over frames: the servo settles at one such xi. Both RMS values scale
 // with sigma * sqrt(correlation_length).
 struct ContourErrorEffect {
-  bool defined = false;                             // the features of `mask` (and redundant rows) are defined
+  bool defined = false;  // the features of `mask` (and the redundant rows) are defined
   Matrix6d feature_covariance = Matrix6d::Zero();  // Cov(s) of the six, feature units squared
   Matrix6d pose_covariance = Matrix6d::Zero();     // Cov(xi), xi = (v [m], w [rad])
   PoseSpread spread;                                // its RMS position [m] and rotation [rad]
 };
 
-// `redundant`: the redundant rows of the law (their L, mask and the weights of both the six and
-// them; the errors are not used), or nullptr for the six alone.
-ContourErrorEffect contour_error_effect(const Section& section, const Matrix6d& L, const FeatureMask& mask,
-                                        ShapeInvariants invariants, double sigma, double correlation_length,
+// `truth`: measure_section of `section` (its ds/dm and L; with redundant rows, measured with
+// them). `redundant`: which redundant rows the law stacks and the weights of both the six and
+// them (their L comes from `truth`, their errors are not used), or nullptr for the six alone.
+ContourErrorEffect contour_error_effect(const Section& section, const SectionMeasurement& truth, const FeatureMask& mask,
+                                        double sigma, double correlation_length,
                                         const RedundantRows* redundant = nullptr);
 
 }  // namespace usvs::servo

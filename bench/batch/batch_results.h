@@ -14,7 +14,8 @@
 // rotation_error_deg_last25 (the pose error averaged over the last 25 servo iterations: the
 // goal's measure for a noisy steady state), contour_error_position_mm, contour_error_rotation_deg
 // (the equilibrium's RMS pose error that a 0.1 mm contour error causes at the trial's target:
-// bench/loop/episode.h; nan when its features are undefined), sim_time_s, wall_time_s. Numbers
+// bench/loop/episode.h; nan when its features are undefined or L(s*) loses rank), sim_time_s,
+// wall_time_s. Numbers
 // have 17 significant digits (they read back exactly); text is quoted as in RFC 4180 when it holds
 // a comma, a quote or a line break.
 #pragma once

@@ -266,13 +266,11 @@ class Episode {
     const Eigen::VectorXd sv = servo::scaled_singular_values(model_free() ? L_true : L_desired_, config_.law.features,
                                                              config_.law.rotation_length);
     // The law's own rows at its equilibrium: the redundant ones too, with their weights, on the
-    // true L. Undefined (NaN) where the driving rows lose rank: a pseudo-inverse there would
+    // true L (truth is measured with the redundant rows when the law has them). Undefined (NaN) where the driving rows lose rank: a pseudo-inverse there would
     // report round-off.
-    servo::RedundantRows redundant = redundant_base_;
-    redundant.L = truth.L_redundant;
     const servo::ContourErrorEffect contour_error =
-        servo::contour_error_effect(true_section.contours, truth.L, config_.law.features, config_.shape_invariants,
-                                    kReferenceContourError, kReferenceContourLength, &redundant);
+        servo::contour_error_effect(true_section.contours, truth, config_.law.features, kReferenceContourError,
+                                    kReferenceContourLength, &redundant_base_);
     const bool full_rank = observability_.rank == static_cast<int>(config_.law.features.count());
     constexpr double kUndefined = std::numeric_limits<double>::quiet_NaN();
     result_.contour_error_position_mm =

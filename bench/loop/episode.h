@@ -92,8 +92,8 @@ struct TrackingMetrics {
 };
 
 // The reference contour error of EpisodeResult::contour_error_*: 0.1 mm RMS, independent over
-// 1 mm of contour (about the polar snake's on the default phantom: 0.2 mm mean ray error, a
-// lateral speckle grain of about a millimetre).
+// 1 mm of contour. A round unit: the polar snake's on the default phantom is 3.5 times it (RMS
+// 0.28 mm over an integral scale of 1.6 mm, Bmode.SnakeErrorPropagatesToTheFeatures...).
 inline constexpr double kReferenceContourError = 1e-4;   // m
 inline constexpr double kReferenceContourLength = 1e-3;  // m
 

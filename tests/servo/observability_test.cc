@@ -187,6 +187,16 @@ Section polar_shape(const Eigen::Vector2d& c, double R, double a2, double a3, do
   return section_of(contour);
 }
 
+// The measurement of `section` with its L replaced (the polygons carry no surface normals; any L
+// tests the propagation) and, with redundant rows, their L too.
+SectionMeasurement measured_with(const Section& section, ShapeInvariants invariants, const Matrix6d& L,
+                                 const RedundantInteraction* L_redundant = nullptr) {
+  SectionMeasurement m = measure_section(section, invariants, L_redundant != nullptr);
+  m.L = L;
+  if (L_redundant) m.L_redundant = *L_redundant;
+  return m;
+}
+
 TEST(ContourErrorEffect, CircleHasTheClosedFormFeatureVariances) {
   // A circle of radius R: dm00 = closed integral of delta dl, so Var(m00) = sigma^2 l 2 pi R and
   // Var(sqrt_a) = Var(m00) / (4 m00) = sigma^2 l / (2 R); dxg = dm10 / m00 about the centre, so
@@ -195,8 +205,8 @@ TEST(ContourErrorEffect, CircleHasTheClosedFormFeatureVariances) {
   // as wx (the unselected alpha, phi1, phi2 give vz, wy, wz nothing).
   const double R = 0.015, sigma = 1e-4, l = 1e-3;
   const Section circle = polar_shape({0.003, 0.05}, R, 0, 0, 0, 4000);
-  const ContourErrorEffect e = contour_error_effect(circle, Matrix6d::Identity(), sphere_features(),
-                                                    ShapeInvariants::paper, sigma, l);
+  const SectionMeasurement truth = measured_with(circle, ShapeInvariants::paper, Matrix6d::Identity());
+  const ContourErrorEffect e = contour_error_effect(circle, truth, sphere_features(), sigma, l);
   ASSERT_TRUE(e.defined);
   EXPECT_NEAR(e.feature_covariance(kSqrtA, kSqrtA), sigma * sigma * l / (2 * R), 1e-4 * sigma * sigma * l / R);
   EXPECT_NEAR(e.feature_covariance(kXg, kXg), sigma * sigma * l / (std::numbers::pi * R), 1e-4 * sigma * sigma * l / R);
@@ -205,8 +215,7 @@ TEST(ContourErrorEffect, CircleHasTheClosedFormFeatureVariances) {
   EXPECT_NEAR(e.spread.position, sigma * std::sqrt(2 * l / (std::numbers::pi * R)), 1e-4 * sigma);
   EXPECT_NEAR(e.spread.rotation, sigma * std::sqrt(l / (2 * R)), 1e-4 * sigma);
   // The circle's paper phi1 is undefined (I2 = 0): no effect is claimed.
-  EXPECT_FALSE(contour_error_effect(circle, Matrix6d::Identity(), FeatureMask(kAllFeatures), ShapeInvariants::paper,
-                                    sigma, l).defined);
+  EXPECT_FALSE(contour_error_effect(circle, truth, FeatureMask(kAllFeatures), sigma, l).defined);
 }
 
 TEST(ContourErrorEffect, MatchesMonteCarloOfAPerturbedContour) {
@@ -236,7 +245,8 @@ TEST(ContourErrorEffect, MatchesMonteCarloOfAPerturbedContour) {
   for (int r = 0; r < 6; ++r)
     for (int c = 0; c < 6; ++c) L(r, c) += 0.3 * gauss(rng);
   const FeatureMask all(kAllFeatures);
-  const ContourErrorEffect e = contour_error_effect(shape, L, all, ShapeInvariants::bounded, sigma, l);
+  const ContourErrorEffect e =
+      contour_error_effect(shape, measured_with(shape, ShapeInvariants::bounded, L), all, sigma, l);
   ASSERT_TRUE(e.defined);
   // The redundant law: two of the three invariants, random rows, uneven weights.
   RedundantRows redundant;
@@ -245,7 +255,8 @@ TEST(ContourErrorEffect, MatchesMonteCarloOfAPerturbedContour) {
     for (int c = 0; c < 6; ++c) redundant.L(r, c) = 0.5 * gauss(rng);
   redundant.feature_weights << 2, 1, 0.5, 3, 1, 1.5;
   redundant.weights << 40, 7, 25;
-  const ContourErrorEffect er = contour_error_effect(shape, L, all, ShapeInvariants::bounded, sigma, l, &redundant);
+  const ContourErrorEffect er = contour_error_effect(
+      shape, measured_with(shape, ShapeInvariants::bounded, L, &redundant.L), all, sigma, l, &redundant);
   ASSERT_TRUE(er.defined);
   Eigen::Matrix<double, 9, 6> stacked = Eigen::Matrix<double, 9, 6>::Zero();
   Eigen::Matrix<double, 9, 1> w = Eigen::Matrix<double, 9, 1>::Zero();
@@ -290,7 +301,8 @@ TEST(ContourErrorEffect, MatchesMonteCarloOfAPerturbedContour) {
   // The redundant rows change the answer (else the comparison above would not test them).
   EXPECT_GT(std::abs(er.spread.position / e.spread.position - 1), 0.1);
   // Linear in sigma^2 l.
-  const ContourErrorEffect doubled = contour_error_effect(shape, L, all, ShapeInvariants::bounded, 2 * sigma, 2 * l);
+  const ContourErrorEffect doubled =
+      contour_error_effect(shape, measured_with(shape, ShapeInvariants::bounded, L), all, 2 * sigma, 2 * l);
   EXPECT_NEAR(doubled.spread.position / e.spread.position, std::sqrt(8.0), 1e-9);
 }
 

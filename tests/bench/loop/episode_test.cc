@@ -341,10 +341,9 @@ TEST(ModelFree, ReportsTheTargetsSensitivityToContourError) {
   const EpisodeResult r = run_episode(model, {.seed = 4, .record_trace = false});
   ASSERT_TRUE(r.target_captured);
   const sim::PlaneSection section = model.slicer.slice(r.target);
-  const servo::Matrix6d L = servo::measure_section(section.contours, config.shape_invariants).L;
   const servo::ContourErrorEffect e =
-      servo::contour_error_effect(section.contours, L, config.law.features, config.shape_invariants,
-                                  kReferenceContourError, kReferenceContourLength);
+      servo::contour_error_effect(section.contours, servo::measure_section(section.contours, config.shape_invariants),
+                                  config.law.features, kReferenceContourError, kReferenceContourLength);
   ASSERT_TRUE(e.defined);
   EXPECT_NEAR(r.contour_error_position_mm, 1e3 * e.spread.position, 1e-9);
   EXPECT_NEAR(r.contour_error_rotation_deg, e.spread.rotation * 180 / std::numbers::pi, 1e-9);

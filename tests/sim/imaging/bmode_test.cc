@@ -9,6 +9,7 @@
 
 #include "servo/features.h"
 #include "servo/moments.h"
+#include "servo/measurement.h"
 #include "servo/observability.h"
 #include "servo/segmentation/polar_snake.h"
 #include "tests/test_support.h"
@@ -340,7 +341,7 @@ TEST(Bmode, DISABLED_SnakeOnACleanImageHasEveryRayWithinAPixel) {
 // over pieces of length l" of servo::contour_error_effect). That model, fed the measured sigma and
 // scale, must predict the features' spread over the seeds: the snake's error propagates to the
 // moments as the model says, and EpisodeResult::contour_error_* (for 0.1 mm over 1 mm) can be
-// scaled to the snake by sigma * sqrt(scale). Measured: RMS 0.28 mm, scale 1.3 mm.
+// scaled to the snake by sigma * sqrt(scale). Measured: RMS 0.28 mm, scale 1.6 mm.
 TEST(Bmode, SnakeErrorPropagatesToTheFeaturesAsTheContourErrorModelSays) {
   const ProbeGeometry probe;
   const BmodeParameters p;
@@ -383,8 +384,9 @@ TEST(Bmode, SnakeErrorPropagatesToTheFeaturesAsTheContourErrorModelSays) {
   const double rms = std::sqrt(square_sum);
   servo::FeatureMask mask;  // the disc's alpha and shape invariants carry no information
   mask.set(servo::kXg), mask.set(servo::kYg), mask.set(servo::kSqrtA);
-  const servo::ContourErrorEffect predicted =
-      servo::contour_error_effect(truth, servo::Matrix6d::Identity(), mask, invariants, rms, scale);
+  servo::SectionMeasurement measured = servo::measure_section(truth, invariants);
+  measured.L = servo::Matrix6d::Identity();  // the feature covariance is the point, not the pose's
+  const servo::ContourErrorEffect predicted = servo::contour_error_effect(truth, measured, mask, rms, scale);
   ASSERT_TRUE(predicted.defined);
   double measured_variance = 0, predicted_variance = 0;
   std::printf("snake error: RMS %.3f mm, integral scale %.2f mm; feature SD measured / predicted:", 1e3 * rms,
