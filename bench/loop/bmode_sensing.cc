@@ -68,6 +68,14 @@ void read_bmode_sensing(const JsonFields& sensing, SensingSource& source, BmodeS
     n.line_ratio = f.number("line_ratio", n.line_ratio, 0, 100);
     n.line_reach = f.number("line_reach", n.line_reach, 0, 0.01);
     n.line_min_cos = f.number("line_min_cos", n.line_min_cos, 0, 1);
+    n.edge_locator = f.choice("edge_locator", servo::edge_locator_name(n.edge_locator), servo::edge_locator_names()) == "likelihood"
+                         ? servo::EdgeLocator::likelihood
+                         : servo::EdgeLocator::step;
+    n.likelihood_width = f.number("likelihood_width", n.likelihood_width, 0, 0.01);
+    n.axial_blur = f.number("axial_blur", n.axial_blur, 1e-6, 0.01, true);
+    n.lateral_blur_per_depth = f.number("lateral_blur_per_depth", n.lateral_blur_per_depth, 0, 1);
+    n.min_lateral_blur = f.number("min_lateral_blur", n.min_lateral_blur, 1e-6, 0.01, true);
+    n.noise_intensity = f.number("noise_intensity", n.noise_intensity, 1e-6, 10, true);
     f.finish();
   }
   // The snake reads the image through the display's compression.
@@ -101,7 +109,10 @@ nlohmann::json bmode_sensing_json(SensingSource source, const BmodeSensingSettin
                      {"region_threshold_db", n.region_threshold_db}, {"region_width_db", n.region_width_db},
                      {"intensity_clip", n.intensity_clip}, {"refine_band", n.refine_band},
                      {"tangential_width", n.tangential_width}, {"line_ratio", n.line_ratio},
-                     {"line_reach", n.line_reach}, {"line_min_cos", n.line_min_cos}}}};
+                     {"line_reach", n.line_reach}, {"line_min_cos", n.line_min_cos},
+                     {"edge_locator", servo::edge_locator_name(n.edge_locator)}, {"likelihood_width", n.likelihood_width},
+                     {"axial_blur", n.axial_blur}, {"lateral_blur_per_depth", n.lateral_blur_per_depth},
+                     {"min_lateral_blur", n.min_lateral_blur}, {"noise_intensity", n.noise_intensity}}}};
 }
 
 BmodeSensing::BmodeSensing(const BmodeSensingSettings& settings, const sim::ProbeGeometry& probe, std::uint64_t seed)

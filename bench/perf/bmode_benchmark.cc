@@ -9,7 +9,8 @@
 // Argument 0: the linear array; 1: the convex one (60 deg, 50 mm radius), acquired on its beam
 // grid (400 samples x 384 beams) and scan-converted (then "compression" includes the conversion);
 // 2: the linear array compounding 5 angles over +-10 deg (five frames, four of them steered and
-// scan-converted; "compression" includes the compounding).
+// scan-converted; "compression" includes the compounding). BM_BmodeAndSnake's argument 1 is the
+// snake's edge locator: 0 step, 1 likelihood (soft-tissue-bmode's).
 #include <benchmark/benchmark.h>
 
 #include <chrono>
@@ -82,7 +83,8 @@ void BM_BmodeAndSnake(benchmark::State& state) {
   const servo::PolarRays rays(360);
   const Eigen::Vector3d m = servo::area_moments(f.cuts[f.cuts.size() / 2]);
   const Eigen::Vector2d centre(m[1] / m[0], m[2] / m[0]);
-  const servo::PolarSnakeSettings settings;
+  servo::PolarSnakeSettings settings;
+  settings.edge_locator = state.range(1) ? servo::EdgeLocator::likelihood : servo::EdgeLocator::step;
   const std::vector<double> initial =
       servo::radii_from(servo::sample_polar(f.cuts[f.cuts.size() / 2], rays, centre), rays, centre);
   double labels = 0, speckle = 0, convolution = 0, compression = 0, snake = 0;
@@ -102,7 +104,12 @@ void BM_BmodeAndSnake(benchmark::State& state) {
 }
 
 BENCHMARK(BM_BmodeFrame)->Arg(kLinear)->Arg(kConvex)->Arg(kCompound5)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_BmodeAndSnake)->Arg(kLinear)->Arg(kConvex)->Arg(kCompound5)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_BmodeAndSnake)
+    ->Args({kLinear, 0})
+    ->Args({kLinear, 1})
+    ->Args({kConvex, 0})
+    ->Args({kCompound5, 0})
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

@@ -17,6 +17,8 @@ struct Grid {
   int states = 0;
   std::vector<int> base;
   std::vector<float> cost, contrast, step, inside;
+  std::vector<float> samples;  // per ray, the clipped echo intensity at its profile's samples
+  int samples_per_ray = 0;
 };
 
 // One open chain of the ring's dynamic programme from ray `start` round to start - 1: the states
@@ -56,6 +58,54 @@ std::vector<int> solve_chain(const Grid& g, int n, int start, double smoothness,
 // keeps the relative contrast of two dark boxes near 0.
 constexpr float kFloor = 0.01f;
 
+// EdgeLocator::likelihood on one ray's profile pooled over its neighbours: at sample i (radius
+// (i + 1/2 - win) steps from candidate edge 0) the summed intensity sum[i] of count[i] samples.
+// Minus the log-likelihood of exponential intensities about mu_i = A Phi(-t_i) + floor, t_i the
+// sample's distance outside the edge over the blur (sigma_steps, along the ray), with A at its
+// maximum likelihood (multiplicative fixed point, from the mean of the samples well inside);
+// minimised over the candidates lo..hi and refined by a parabola. Returns the edge in steps.
+// The display's black (grey 0) is read as its own intensity, above the floor (see
+// PolarSnakeSettings::noise_intensity).
+double likelihood_edge(const std::vector<float>& sum, const std::vector<int>& count, int win, int lo, int hi,
+                       double sigma_steps, double floor) {
+  const int m = static_cast<int>(sum.size());
+  // Phi depends on the lag i - j only (the candidates are whole steps apart): one table per ray.
+  std::vector<double> phi_of_lag(m + hi - lo);
+  for (int lag = -hi; lag < m - lo; ++lag)
+    phi_of_lag[lag + hi] = 0.5 * std::erfc((lag + 0.5 - win) / sigma_steps / std::numbers::sqrt2);
+  std::vector<double> nll(hi - lo + 1);
+  for (int j = lo; j <= hi; ++j) {
+    const double* phi = &phi_of_lag[hi - j];
+    double s_in = 0, n_in = 0;
+    for (int i = 0; i < m; ++i)
+      if (phi[i] > 0.9) s_in += sum[i], n_in += count[i];
+    double A = n_in > 0 ? std::max(s_in / n_in, 10 * floor) : 1.0;
+    for (int it = 0; it < 4; ++it) {
+      double num = 0, den = 0;
+      for (int i = 0; i < m; ++i) {
+        if (!count[i]) continue;
+        const double mu = A * phi[i] + floor;
+        num += phi[i] * sum[i] / (mu * mu), den += phi[i] * count[i] / mu;
+      }
+      if (den > 0 && num > 0) A *= num / den;
+    }
+    double e = 0;
+    for (int i = 0; i < m; ++i) {
+      if (!count[i]) continue;
+      const double mu = A * phi[i] + floor;
+      e += count[i] * std::log(mu) + sum[i] / mu;
+    }
+    nll[j - lo] = e;
+  }
+  const int best = static_cast<int>(std::min_element(nll.begin(), nll.end()) - nll.begin());
+  double offset = 0;
+  if (best > 0 && best + 1 < static_cast<int>(nll.size())) {
+    const double curvature = nll[best - 1] - 2 * nll[best] + nll[best + 1];
+    if (curvature > 0) offset = std::clamp(0.5 * (nll[best - 1] - nll[best + 1]) / curvature, -0.5, 0.5);
+  }
+  return lo + best + offset;
+}
+
 double polar_area(const std::vector<double>& r, double angle_step) {
   double a = 0;
   const size_t n = r.size();
@@ -74,6 +124,12 @@ const char* snake_status_name(SnakeStatus status) {
   }
   return "?";
 }
+
+const std::vector<std::string>& edge_locator_names() {
+  static const std::vector<std::string> names{"step", "likelihood"};
+  return names;
+}
+const char* edge_locator_name(EdgeLocator locator) { return edge_locator_names()[static_cast<int>(locator)].c_str(); }
 
 SnakeResult fit_polar_snake(const GrayImage& image, const PolarRays& rays, const Eigen::Vector2d& centre,
                             const std::vector<double>& initial_radius, const PolarSnakeSettings& s) {
@@ -131,6 +187,8 @@ SnakeResult fit_polar_snake(const GrayImage& image, const PolarRays& rays, const
     g.contrast.assign(static_cast<size_t>(n) * J, 0.f);
     g.step.assign(static_cast<size_t>(n) * J, 0.f);
     g.inside.assign(static_cast<size_t>(n) * J, 0.f);
+    g.samples_per_ray = J + 2 * win;
+    g.samples.assign(static_cast<size_t>(n) * g.samples_per_ray, 0.f);
     // Ray profiles at half-integer radii (m + 1/2) step, m from base - win, and their prefix sums.
     std::vector<float> prefix(J + 2 * win + 1), region(J + 2 * win + 1);
     std::vector<float> ray_max(n, 0.f);
@@ -142,6 +200,7 @@ SnakeResult fit_polar_snake(const GrayImage& image, const PolarRays& rays, const
         const Eigen::Vector2d p = centre + (m0 + i + 0.5) * step * u;
         const int grey = static_cast<int>(image.sample(p.x(), p.y()) + 0.5f);
         prefix[i + 1] = prefix[i] + intensity[grey];
+        g.samples[static_cast<size_t>(k) * g.samples_per_ray + i] = intensity[grey];
         region[i + 1] = region[i] + tissue[grey];
       }
       for (int j = 0; j < J; ++j) {
@@ -231,12 +290,32 @@ SnakeResult fit_polar_snake(const GrayImage& image, const PolarRays& rays, const
       if (curvature < 0) offset = std::clamp(0.5 * (c[best - 1] - c[best + 1]) / curvature, -0.5, 0.5);
     }
     double edge = best + offset;
-    // A specular line (the boundary's own echo, centred on it) near the step's edge is where the
-    // boundary is: the step detector puts the edge on the line's outer flank. Looked for only where
-    // the boundary faces the beam (+y) within acos(line_min_cos), as specular echoes do.
     const Eigen::Vector2d& u = rays.direction(k);
     const double dr = (ring[(k + 1) % n] - ring[(k + n - 1) % n]) / (2 * rays.step());
     const Eigen::Vector2d tangent = dr * u + ring[k] * Eigen::Vector2d(-u.y(), u.x());
+    if (s.edge_locator == EdgeLocator::likelihood) {
+      const int M = g.samples_per_ray;
+      std::vector<float> sum(M, 0.f);
+      std::vector<int> cnt(M, 0);
+      const int pooled = std::min(n / 8, static_cast<int>(std::lround(s.likelihood_width / arc)));
+      for (int d = -pooled; d <= pooled; ++d) {
+        const int q = ((k + d) % n + n) % n;
+        const int shift = g.base[k] - g.base[q];
+        const float* sq = &g.samples[static_cast<size_t>(q) * M];
+        for (int i = std::max(0, -shift); i < std::min(M, M - shift); ++i) sum[i] += sq[i + shift], ++cnt[i];
+      }
+      const Eigen::Vector2d normal = Eigen::Vector2d(tangent.y(), -tangent.x()).normalized();
+      const double depth = (centre + ring[k] * u).y();
+      const double lateral = std::max(s.lateral_blur_per_depth * depth, s.min_lateral_blur);
+      const double sigma_n = std::hypot(s.axial_blur * normal.y(), lateral * normal.x());
+      const double cosine = std::max(0.3, std::abs(normal.dot(u)));
+      edge = likelihood_edge(sum, cnt, win, std::max(0, chosen[k] - refine), std::min(J - 1, chosen[k] + refine),
+                             sigma_n / cosine / step, s.noise_intensity);
+      best = std::clamp(static_cast<int>(std::lround(edge)), 0, J - 1);
+    }
+    // A specular line (the boundary's own echo, centred on it) near the step's edge is where the
+    // boundary is: the step detector puts the edge on the line's outer flank. Looked for only where
+    // the boundary faces the beam (+y) within acos(line_min_cos), as specular echoes do.
     const bool facing = std::abs(tangent.x()) >= s.line_min_cos * tangent.norm();
     if (s.line_ratio > 0 && s.brighter_inside && facing) {
       const int reach = std::max(1, static_cast<int>(std::lround(s.line_reach / step)));

@@ -13,7 +13,14 @@
 // its known log compression; speckle's mean intensity is the tissue blurred by |PSF|^2, half the
 // tissue's on the boundary) averaged over the rays within +-tangential_width; where the boundary
 // faces the beam, at the peak of its specular line if one stands out near that edge (the step
-// detector would sit on the line's outer flank). Initialised from the previous frame's contour;
+// detector would sit on the line's outer flank). With edge_locator = likelihood the edge is instead
+// the maximum likelihood one within +-refine_band: the echo intensity of fully developed speckle
+// is exponential about its mean, which falls through the edge as the PSF-blurred step (Goodman,
+// Speckle Phenomena in Optics, 2007, ch. 3; Wagner et al., IEEE Trans. Sonics Ultrason. 30(3),
+// 1983), so each sample counts by what it says of the edge, most in the darkening tail outside
+// it, where the box detector weighs it like any other. On the default phantom it halves the
+// features' spread. Its bias depends on the blur and floor it is told; it cancels in s - s*, as s*
+// comes from the same snake. Initialised from the previous frame's contour;
 // the first frame from a seed point, searching [min_radius, max_radius].
 // Failures are reported, not used: rays whose relative contrast (in - out) / (in + out) at the
 // ring's radius is below edge_threshold of the median are lost (invalid samples); too many lost
@@ -22,12 +29,22 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <string>
 #include <vector>
 
 #include "servo/gray_image.h"
 #include "servo/polar_contour.h"
 
 namespace usvs::servo {
+
+// How each ray's edge is placed after the ring's dynamic programme (PolarSnakeSettings::edge_locator).
+enum class EdgeLocator {
+  step,        // the step contrast's maximum (inside box minus outside box)
+  likelihood,  // the maximum likelihood edge of the speckle's intensity under a blurred step
+};
+const char* edge_locator_name(EdgeLocator locator);
+// Every locator's name, in enum order.
+const std::vector<std::string>& edge_locator_names();
 
 struct PolarSnakeSettings {
   double search_band = 0.0015;     // m: radii searched on each side of the initial contour
@@ -51,6 +68,22 @@ struct PolarSnakeSettings {
   double line_ratio = 1.2;         // a specular line: a peak this many times the inside's intensity ...
   double line_reach = 6e-4;        // m: ... within this of the step's edge ...
   double line_min_cos = 0.7;       // ... where the boundary's normal is this near the beam (|cos|)
+  EdgeLocator edge_locator = EdgeLocator::step;
+  // likelihood: the echo intensity I of fully developed speckle is exponential about its mean
+  // mu(d) = A Phi(-d / sigma) + noise_intensity at a distance d outside the boundary (A the
+  // tissue's local level, profiled out), sigma the mean intensity's edge blur along the normal:
+  // sigma^2 = (axial_blur n_beam)^2 + (lateral_blur n_across)^2, lateral_blur =
+  // max(lateral_blur_per_depth * depth, min_lateral_blur) (dynamic receive focusing). The
+  // defaults are the default 3.5 MHz probe's, measured on the mean of 64 speckle realisations of a
+  // disc 55 mm deep: 0.15 mm where the boundary faces the beam, 0.30 mm where it runs along it.
+  // The display's black (grey 0) is read as its intensity, 3.2e-3, above noise_intensity: where
+  // the tissue fades into black the edge is held out. (A likelihood censored at black, tried,
+  // lost the contour or the target in 3 of soft-tissue-bmode's seeds 0-9; why was not traced.)
+  double likelihood_width = 5e-4;        // m: the rays pooled, within +-this along the contour
+  double axial_blur = 1.5e-4;            // m
+  double lateral_blur_per_depth = 5.5e-3;  // m per m of depth
+  double min_lateral_blur = 1e-4;        // m
+  double noise_intensity = 2e-3;         // x the unit speckle intensity (below the display's black, 3.2e-3)
   // The image's log compression (sim/imaging/bmode.h): grey g is 10^((g/255 DR - DR + max)/20).
   double dynamic_range_db = 50, max_db = 25;
 };

@@ -46,6 +46,20 @@ TEST(BmodeSensing, GeometryIsTheDefaultAndFieldsAreRead) {
   EXPECT_EQ(settings.image.compound_angles, 5);
   EXPECT_DOUBLE_EQ(settings.image.compound_max_deg, 8);
   EXPECT_EQ(bmode_sensing_json(source, settings)["bmode"]["compound_angles"], 5);
+
+  // The edge locator and its blur model: read, and written back under the same keys.
+  EXPECT_EQ(settings.snake.edge_locator, servo::EdgeLocator::step);
+  const auto likelihood = nlohmann::json::parse(R"({"source": "bmode", "snake": {"edge_locator": "likelihood",
+      "axial_blur": 2e-4, "lateral_blur_per_depth": 0.004, "noise_intensity": 0.002}})");
+  read_bmode_sensing(JsonFields(likelihood, "scene.json", "sensing"), source, settings, 3e-4);
+  EXPECT_EQ(settings.snake.edge_locator, servo::EdgeLocator::likelihood);
+  EXPECT_DOUBLE_EQ(settings.snake.axial_blur, 2e-4);
+  EXPECT_DOUBLE_EQ(settings.snake.lateral_blur_per_depth, 0.004);
+  EXPECT_DOUBLE_EQ(settings.snake.noise_intensity, 0.002);
+  const nlohmann::json written = bmode_sensing_json(source, settings)["snake"];
+  EXPECT_EQ(written["edge_locator"], "likelihood");
+  EXPECT_EQ(written["axial_blur"], 2e-4);
+  EXPECT_EQ(written["likelihood_width"], servo::PolarSnakeSettings{}.likelihood_width);
 }
 
 TEST(BmodeSensing, CompoundingErrorsNameTheFileAndField) {
@@ -83,6 +97,14 @@ TEST(BmodeSensing, BadFieldsAreInputErrorsNamingThem) {
   EXPECT_THROW(read_bmode_sensing(JsonFields(bad_source, "scene.json", "sensing"), source, settings, 3e-4), InputError);
   const auto bad_array = nlohmann::json::parse(R"({"source": "bmode", "bmode": {"array": "phased"}})");
   EXPECT_THROW(read_bmode_sensing(JsonFields(bad_array, "scene.json", "sensing"), source, settings, 3e-4), InputError);
+  const auto bad_locator = nlohmann::json::parse(R"({"source": "bmode", "snake": {"edge_locator": "gradient"}})");
+  try {
+    read_bmode_sensing(JsonFields(bad_locator, "scene.json", "sensing"), source, settings, 3e-4);
+    FAIL() << "accepted an unknown edge locator";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("sensing.snake.edge_locator"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("likelihood"), std::string::npos) << e.what();
+  }
   const auto bad_thickness = nlohmann::json::parse(R"({"source": "bmode", "bmode": {"slice_thickness": -1}})");
   try {
     read_bmode_sensing(JsonFields(bad_thickness, "scene.json", "sensing"), source, settings, 3e-4);

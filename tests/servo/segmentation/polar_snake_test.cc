@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <random>
 
 namespace usvs::servo {
@@ -109,6 +110,48 @@ TEST(PolarSnake, ReportsACollapseAndALeak) {
   const Ellipse grown{0.0125, 0.0125, {0, 0.06}};
   const SnakeResult out = fit_polar_snake(draw(grown, 4e-4, 0.3, 5, s), rays, grown.c, std::vector<double>(180, 0.01), s);
   EXPECT_EQ(out.status, SnakeStatus::leaked);
+}
+
+// Fully developed speckle (speckle = 1: exponential intensity about the blurred tissue map, every
+// pixel independent) on a 12 mm disc, the likelihood locator told the edge's blur as the rays see
+// it: sigma, widened by the bilinear sampling of the pixels (a triangle one pixel wide each side,
+// variance h^2 / 6). Its rays must be steadier about their mean than the step contrast's (the box
+// detector ignores how the speckle's mean falls through the blurred edge's tail), and within half a
+// pixel of the edge on average. Its bias depends on the blur and the floor it is told (the display's
+// black is read as an intensity, not censored): -0.05 mm told sigma alone, -0.11 mm told the
+// widened blur; the servo does not see it, since s* comes from the same locator. Measured: step SD
+// 0.174 mm, bias -0.084; likelihood SD 0.147 mm, bias -0.114.
+TEST(PolarSnake, LikelihoodLocatorIsSteadierThanTheStepOnExponentialSpeckle) {
+  const double sigma = 2.5e-4, pixel = 3e-4;
+  PolarSnakeSettings step;
+  PolarSnakeSettings likelihood = step;
+  likelihood.edge_locator = EdgeLocator::likelihood;
+  likelihood.axial_blur = likelihood.min_lateral_blur = std::sqrt(sigma * sigma + pixel * pixel / 6);
+  likelihood.lateral_blur_per_depth = 0;
+  const PolarRays rays(360);
+  const Ellipse e{0.012, 0.012, {0.003, 0.06}};
+  double sum[2] = {0, 0}, square[2] = {0, 0};
+  int count = 0;
+  for (unsigned seed = 0; seed < 8; ++seed) {
+    const GrayImage im = draw(e, sigma, 1.0, 40 + seed, step);
+    ASSERT_DOUBLE_EQ(im.pixel_size, pixel);
+    const std::vector<double> initial(rays.count(), 0.0125);
+    for (int m = 0; m < 2; ++m) {
+      const SnakeResult res = fit_polar_snake(im, rays, e.c, initial, m ? likelihood : step);
+      ASSERT_EQ(res.status, SnakeStatus::ok);
+      for (int k = 0; k < rays.count(); ++k) {
+        const double error = res.radius[k] - e.a;
+        sum[m] += error, square[m] += error * error;
+      }
+    }
+    count += rays.count();
+  }
+  double bias[2], sd[2];
+  for (int m = 0; m < 2; ++m) bias[m] = sum[m] / count, sd[m] = std::sqrt(square[m] / count - bias[m] * bias[m]);
+  std::printf("ray error on exponential speckle: step SD %.3f mm, bias %+.3f mm; likelihood SD %.3f mm, bias %+.3f mm\n",
+              1e3 * sd[0], 1e3 * bias[0], 1e3 * sd[1], 1e3 * bias[1]);
+  EXPECT_LT(sd[1], 0.9 * sd[0]);
+  EXPECT_LT(std::abs(bias[1]), 0.5 * pixel);
 }
 
 TEST(PolarSnake, RejectsInitialRadiiOfAnotherSize) {

@@ -408,6 +408,47 @@ TEST(Bmode, SnakeErrorPropagatesToTheFeaturesAsTheContourErrorModelSays) {
   EXPECT_LT(scale, 3e-3);
 }
 
+// The snake's two edge locators on the default phantom (the 12 mm disc, the same 32 speckle seeds):
+// the features' spread about their mean over the seeds, pooled over x_g, y_g and sqrt_a (what the
+// servo sees: a bias the same at every pose cancels in s - s*). The likelihood locator weighs each
+// sample by how much it says about the edge under the PSF's blurred step, the darkening tail
+// outside most, so its spread must be well below the step contrast's. Measured: step 0.058 /
+// 0.044 / 0.059 mm, likelihood 0.026 / 0.031 / 0.034 mm (pooled ratio 0.56).
+TEST(Bmode, SnakeLikelihoodLocatorHalvesTheFeaturesSpread) {
+  const ProbeGeometry probe;
+  const BmodeParameters p;
+  const double radius = 0.012, yc = 0.055;
+  const std::vector<servo::Section> cuts(p.elevation_cuts, disc(radius, yc));
+  const servo::ShapeInvariants invariants = servo::ShapeInvariants::bounded;
+  const servo::FeatureVector s_true = servo::compute_features(servo::compute_moments(disc(radius, yc, 3600)), invariants).s;
+  const int seeds = 32;
+  double pooled[2] = {0, 0};
+  for (int m = 0; m < 2; ++m) {
+    servo::PolarSnakeSettings settings;
+    settings.edge_locator = m ? servo::EdgeLocator::likelihood : servo::EdgeLocator::step;
+    std::vector<servo::FeatureVector> errors;
+    for (int seed = 0; seed < seeds; ++seed) {
+      const servo::GrayImage image =
+          BmodeSimulator(p, probe, 100 + seed).render(cuts, Eigen::Isometry3d::Identity(), 0).image;
+      const servo::SnakeResult r =
+          servo::fit_polar_snake(image, servo::PolarRays(360), Eigen::Vector2d(0.002, yc + 0.001), {}, settings);
+      ASSERT_EQ(r.status, servo::SnakeStatus::ok);
+      const servo::Section found = servo::section_of(r.contour.polygon());
+      errors.push_back(servo::feature_error(servo::compute_features(servo::compute_moments(found), invariants).s, s_true));
+    }
+    std::printf("%s locator: feature SD", servo::edge_locator_name(settings.edge_locator));
+    for (int k : {servo::kXg, servo::kYg, servo::kSqrtA}) {
+      double mean = 0, variance = 0;
+      for (const servo::FeatureVector& d : errors) mean += d[k] / seeds;
+      for (const servo::FeatureVector& d : errors) variance += (d[k] - mean) * (d[k] - mean) / (seeds - 1);
+      pooled[m] += variance / 3;
+      std::printf(" %s %.4f", servo::kFeatureNames[k], 1e3 * std::sqrt(variance));
+    }
+    std::printf(" mm\n");
+  }
+  EXPECT_LT(std::sqrt(pooled[1] / pooled[0]), 0.7);
+}
+
 TEST(Bmode, SnakeOnTheDefaultPhantomImageIsUnbiased) {
   // Full speckle: single rays err by a few pixels, but the contour is within a pixel on average
   // and unbiased, so moments (sums over the contour) see a fraction of a pixel.
