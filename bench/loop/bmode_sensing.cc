@@ -3,6 +3,7 @@
 #include <chrono>
 
 #include "servo/moments.h"
+#include "sim/core/input_error.h"
 
 namespace usvs::bench {
 
@@ -68,9 +69,8 @@ void read_bmode_sensing(const JsonFields& sensing, SensingSource& source, BmodeS
     n.line_ratio = f.number("line_ratio", n.line_ratio, 0, 100);
     n.line_reach = f.number("line_reach", n.line_reach, 0, 0.01);
     n.line_min_cos = f.number("line_min_cos", n.line_min_cos, 0, 1);
-    n.edge_locator = f.choice("edge_locator", servo::edge_locator_name(n.edge_locator), servo::edge_locator_names()) == "likelihood"
-                         ? servo::EdgeLocator::likelihood
-                         : servo::EdgeLocator::step;
+    n.edge_locator = servo::edge_locator_from_name(
+        f.choice("edge_locator", servo::edge_locator_name(n.edge_locator), servo::edge_locator_names()));
     n.likelihood_width = f.number("likelihood_width", n.likelihood_width, 0, 0.01);
     n.axial_blur = f.number("axial_blur", n.axial_blur, 1e-6, 0.01, true);
     n.lateral_blur_per_depth = f.number("lateral_blur_per_depth", n.lateral_blur_per_depth, 0, 1);
@@ -78,6 +78,12 @@ void read_bmode_sensing(const JsonFields& sensing, SensingSource& source, BmodeS
     n.noise_intensity = f.number("noise_intensity", n.noise_intensity, 1e-6, 10, true);
     f.finish();
   }
+  // The likelihood locator's blur model has its beams along +y, depth along them.
+  const sim::BmodeParameters& p = s.image;
+  if (s.snake.edge_locator == servo::EdgeLocator::likelihood &&
+      (p.array == sim::ProbeArray::convex || p.steering_deg != 0 || p.compound_angles > 1))
+    throw InputError(sensing.file(), sensing.field("snake") + ".edge_locator", "\"likelihood\"",
+                     "\"step\" with a convex, steered or compounding array (the likelihood's blur model has its beams along +y)");
   // The snake reads the image through the display's compression.
   s.snake.dynamic_range_db = s.image.dynamic_range_db;
   s.snake.max_db = s.image.max_db;

@@ -60,14 +60,14 @@ constexpr float kFloor = 0.01f;
 
 // EdgeLocator::likelihood on one ray's profile pooled over its neighbours: at sample i (radius
 // (i + 1/2 - win) steps from candidate edge 0) the summed intensity sum[i] of count[i] samples.
-// Minus the log-likelihood of exponential intensities about mu_i = A Phi(-t_i) + floor, t_i the
+// Minus the log-likelihood of exponential intensities about mu_i = A Phi(-t_i) + noise, t_i the
 // sample's distance outside the edge over the blur (sigma_steps, along the ray), with A at its
 // maximum likelihood (multiplicative fixed point, from the mean of the samples well inside);
 // minimised over the candidates lo..hi and refined by a parabola. Returns the edge in steps.
-// The display's black (grey 0) is read as its own intensity, above the floor (see
+// The display's black (grey 0) is read as its own intensity, above the noise (see
 // PolarSnakeSettings::noise_intensity).
 double likelihood_edge(const std::vector<float>& sum, const std::vector<int>& count, int win, int lo, int hi,
-                       double sigma_steps, double floor) {
+                       double sigma_steps, double noise) {
   const int m = static_cast<int>(sum.size());
   // Phi depends on the lag i - j only (the candidates are whole steps apart): one table per ray.
   std::vector<double> phi_of_lag(m + hi - lo);
@@ -76,15 +76,18 @@ double likelihood_edge(const std::vector<float>& sum, const std::vector<int>& co
   std::vector<double> nll(hi - lo + 1);
   for (int j = lo; j <= hi; ++j) {
     const double* phi = &phi_of_lag[hi - j];
+    // A starts from the plateau's mean (Phi > 0.9: well inside this candidate's edge), at least an
+    // order of magnitude above the noise, and takes a fixed 4 fixed-point steps: every candidate's
+    // score is then computed alike (not iterated to convergence).
     double s_in = 0, n_in = 0;
     for (int i = 0; i < m; ++i)
       if (phi[i] > 0.9) s_in += sum[i], n_in += count[i];
-    double A = n_in > 0 ? std::max(s_in / n_in, 10 * floor) : 1.0;
+    double A = n_in > 0 ? std::max(s_in / n_in, 10 * noise) : 1.0;
     for (int it = 0; it < 4; ++it) {
       double num = 0, den = 0;
       for (int i = 0; i < m; ++i) {
         if (!count[i]) continue;
-        const double mu = A * phi[i] + floor;
+        const double mu = A * phi[i] + noise;
         num += phi[i] * sum[i] / (mu * mu), den += phi[i] * count[i] / mu;
       }
       if (den > 0 && num > 0) A *= num / den;
@@ -92,7 +95,7 @@ double likelihood_edge(const std::vector<float>& sum, const std::vector<int>& co
     double e = 0;
     for (int i = 0; i < m; ++i) {
       if (!count[i]) continue;
-      const double mu = A * phi[i] + floor;
+      const double mu = A * phi[i] + noise;
       e += count[i] * std::log(mu) + sum[i] / mu;
     }
     nll[j - lo] = e;
@@ -130,6 +133,9 @@ const std::vector<std::string>& edge_locator_names() {
   return names;
 }
 const char* edge_locator_name(EdgeLocator locator) { return edge_locator_names()[static_cast<int>(locator)].c_str(); }
+EdgeLocator edge_locator_from_name(const std::string& name) {
+  return name == "likelihood" ? EdgeLocator::likelihood : EdgeLocator::step;
+}
 
 SnakeResult fit_polar_snake(const GrayImage& image, const PolarRays& rays, const Eigen::Vector2d& centre,
                             const std::vector<double>& initial_radius, const PolarSnakeSettings& s) {
@@ -187,8 +193,9 @@ SnakeResult fit_polar_snake(const GrayImage& image, const PolarRays& rays, const
     g.contrast.assign(static_cast<size_t>(n) * J, 0.f);
     g.step.assign(static_cast<size_t>(n) * J, 0.f);
     g.inside.assign(static_cast<size_t>(n) * J, 0.f);
+    const bool keep_samples = s.edge_locator == EdgeLocator::likelihood;
     g.samples_per_ray = J + 2 * win;
-    g.samples.assign(static_cast<size_t>(n) * g.samples_per_ray, 0.f);
+    g.samples.assign(keep_samples ? static_cast<size_t>(n) * g.samples_per_ray : 0, 0.f);
     // Ray profiles at half-integer radii (m + 1/2) step, m from base - win, and their prefix sums.
     std::vector<float> prefix(J + 2 * win + 1), region(J + 2 * win + 1);
     std::vector<float> ray_max(n, 0.f);
@@ -200,7 +207,7 @@ SnakeResult fit_polar_snake(const GrayImage& image, const PolarRays& rays, const
         const Eigen::Vector2d p = centre + (m0 + i + 0.5) * step * u;
         const int grey = static_cast<int>(image.sample(p.x(), p.y()) + 0.5f);
         prefix[i + 1] = prefix[i] + intensity[grey];
-        g.samples[static_cast<size_t>(k) * g.samples_per_ray + i] = intensity[grey];
+        if (keep_samples) g.samples[static_cast<size_t>(k) * g.samples_per_ray + i] = intensity[grey];
         region[i + 1] = region[i] + tissue[grey];
       }
       for (int j = 0; j < J; ++j) {
@@ -260,57 +267,69 @@ SnakeResult fit_polar_snake(const GrayImage& image, const PolarRays& rays, const
     energy += s.smoothness * d * d;
   }
   out.energy = energy;
-  // Each ray's edge refined to the step contrast's maximum within +-refine_band of the DP's choice
+  // Each ray's edge refined within +-refine_band of the DP's choice: by the likelihood
+  // (likelihood_edge), or (step) to the step contrast's maximum
   // (the relative contrast peaks where the outside is darkest, a PSF width outside the boundary),
   // to a fraction of a step by a parabola through the maximum and its neighbours.
   // The step contrast is first averaged over the rays within +-tangential_width of the ray at the
   // same radius (a 2-D box across the boundary: one ray's boxes hold about one lateral speckle
   // grain, too few to place a blurred edge within a pixel).
   std::vector<float> averaged(J);
+  std::vector<int> count(J);
+  const int M = g.samples_per_ray;
+  std::vector<float> pooled_sum(M);
+  std::vector<int> pooled_count(M);
   const std::vector<double> ring = around;  // the DP's radii, for the boundary's direction
   for (int k = 0; k < n; ++k) {
     const double arc = std::max(step, (g.base[k] + chosen[k]) * step * rays.step());
-    const int half = std::min(n / 8, static_cast<int>(std::lround(s.tangential_width / arc)));
-    std::fill(averaged.begin(), averaged.end(), 0.f);
-    std::vector<int> count(J, 0);
-    for (int d = -half; d <= half; ++d) {
-      const int q = ((k + d) % n + n) % n;
-      const int shift = g.base[k] - g.base[q];
-      const float* cq = &g.step[static_cast<size_t>(q) * J];
-      for (int j = std::max(0, -shift); j < std::min(J, J - shift); ++j) averaged[j] += cq[j + shift], ++count[j];
-    }
-    for (int j = 0; j < J; ++j) averaged[j] = count[j] ? averaged[j] / count[j] : 0.f;
-    const float* c = averaged.data();
-    int best = chosen[k];
-    for (int j = std::max(0, chosen[k] - refine); j <= std::min(J - 1, chosen[k] + refine); ++j)
-      if (c[j] > c[best]) best = j;
-    double offset = 0;
-    if (best > 0 && best < J - 1) {
-      const double curvature = c[best - 1] - 2.0 * c[best] + c[best + 1];
-      if (curvature < 0) offset = std::clamp(0.5 * (c[best - 1] - c[best + 1]) / curvature, -0.5, 0.5);
-    }
-    double edge = best + offset;
     const Eigen::Vector2d& u = rays.direction(k);
     const double dr = (ring[(k + 1) % n] - ring[(k + n - 1) % n]) / (2 * rays.step());
     const Eigen::Vector2d tangent = dr * u + ring[k] * Eigen::Vector2d(-u.y(), u.x());
-    if (s.edge_locator == EdgeLocator::likelihood) {
-      const int M = g.samples_per_ray;
-      std::vector<float> sum(M, 0.f);
-      std::vector<int> cnt(M, 0);
+    int best = chosen[k];
+    double edge = best;
+    if (s.edge_locator == EdgeLocator::step) {
+      const int half = std::min(n / 8, static_cast<int>(std::lround(s.tangential_width / arc)));
+      std::fill(averaged.begin(), averaged.end(), 0.f);
+      std::fill(count.begin(), count.end(), 0);
+      for (int d = -half; d <= half; ++d) {
+        const int q = ((k + d) % n + n) % n;
+        const int shift = g.base[k] - g.base[q];
+        const float* cq = &g.step[static_cast<size_t>(q) * J];
+        for (int j = std::max(0, -shift); j < std::min(J, J - shift); ++j) averaged[j] += cq[j + shift], ++count[j];
+      }
+      for (int j = 0; j < J; ++j) averaged[j] = count[j] ? averaged[j] / count[j] : 0.f;
+      const float* c = averaged.data();
+      for (int j = std::max(0, chosen[k] - refine); j <= std::min(J - 1, chosen[k] + refine); ++j)
+        if (c[j] > c[best]) best = j;
+      double offset = 0;
+      if (best > 0 && best < J - 1) {
+        const double curvature = c[best - 1] - 2.0 * c[best] + c[best + 1];
+        if (curvature < 0) offset = std::clamp(0.5 * (c[best - 1] - c[best + 1]) / curvature, -0.5, 0.5);
+      }
+      edge = best + offset;
+    } else {
+      // The rays within +-likelihood_width pooled, each aligned by its own grid (the previous
+      // contour), as the step contrast's average is.
       const int pooled = std::min(n / 8, static_cast<int>(std::lround(s.likelihood_width / arc)));
+      std::fill(pooled_sum.begin(), pooled_sum.end(), 0.f);
+      std::fill(pooled_count.begin(), pooled_count.end(), 0);
       for (int d = -pooled; d <= pooled; ++d) {
         const int q = ((k + d) % n + n) % n;
         const int shift = g.base[k] - g.base[q];
         const float* sq = &g.samples[static_cast<size_t>(q) * M];
-        for (int i = std::max(0, -shift); i < std::min(M, M - shift); ++i) sum[i] += sq[i + shift], ++cnt[i];
+        for (int i = std::max(0, -shift); i < std::min(M, M - shift); ++i) pooled_sum[i] += sq[i + shift], ++pooled_count[i];
       }
+      // The blur along the normal, from the beam's direction (+y: a linear unsteered array) and the
+      // depth; along the ray it is that over |cos(ray, normal)|, taken no smaller than 0.3 (a ray
+      // grazing the boundary, where the ring's tangent is least sure, would be told a blur
+      // without bound).
       const Eigen::Vector2d normal = Eigen::Vector2d(tangent.y(), -tangent.x()).normalized();
       const double depth = (centre + ring[k] * u).y();
       const double lateral = std::max(s.lateral_blur_per_depth * depth, s.min_lateral_blur);
       const double sigma_n = std::hypot(s.axial_blur * normal.y(), lateral * normal.x());
       const double cosine = std::max(0.3, std::abs(normal.dot(u)));
-      edge = likelihood_edge(sum, cnt, win, std::max(0, chosen[k] - refine), std::min(J - 1, chosen[k] + refine),
-                             sigma_n / cosine / step, s.noise_intensity);
+      edge = likelihood_edge(pooled_sum, pooled_count, win, std::max(0, chosen[k] - refine),
+                             std::min(J - 1, chosen[k] + refine), sigma_n / cosine / step, s.noise_intensity);
       best = std::clamp(static_cast<int>(std::lround(edge)), 0, J - 1);
     }
     // A specular line (the boundary's own echo, centred on it) near the step's edge is where the

@@ -14,7 +14,8 @@
 // tissue's on the boundary) averaged over the rays within +-tangential_width; where the boundary
 // faces the beam, at the peak of its specular line if one stands out near that edge (the step
 // detector would sit on the line's outer flank). With edge_locator = likelihood the edge is instead
-// the maximum likelihood one within +-refine_band: the echo intensity of fully developed speckle
+// the maximum likelihood one within +-refine_band (the specular line's rule, after it, still
+// applies): the echo intensity of fully developed speckle
 // is exponential about its mean, which falls through the edge as the PSF-blurred step (Goodman,
 // Speckle Phenomena in Optics, 2007, ch. 3; Wagner et al., IEEE Trans. Sonics Ultrason. 30(3),
 // 1983), so each sample counts by what it says of the edge, most in the darkening tail outside
@@ -45,6 +46,8 @@ enum class EdgeLocator {
 const char* edge_locator_name(EdgeLocator locator);
 // Every locator's name, in enum order.
 const std::vector<std::string>& edge_locator_names();
+// The locator named `name` (one of edge_locator_names(); any other is step).
+EdgeLocator edge_locator_from_name(const std::string& name);
 
 struct PolarSnakeSettings {
   double search_band = 0.0015;     // m: radii searched on each side of the initial contour
@@ -73,7 +76,9 @@ struct PolarSnakeSettings {
   // mu(d) = A Phi(-d / sigma) + noise_intensity at a distance d outside the boundary (A the
   // tissue's local level, profiled out), sigma the mean intensity's edge blur along the normal:
   // sigma^2 = (axial_blur n_beam)^2 + (lateral_blur n_across)^2, lateral_blur =
-  // max(lateral_blur_per_depth * depth, min_lateral_blur) (dynamic receive focusing). The
+  // max(lateral_blur_per_depth * depth, min_lateral_blur) (dynamic receive focusing), for beams
+  // along +y (a linear unsteered array; the scene refuses it with a convex or steered one). The
+  // samples are the intensities clipped at intensity_clip, as the step's. The
   // defaults are the default 3.5 MHz probe's, measured on the mean of 64 speckle realisations of a
   // disc 55 mm deep: 0.15 mm where the boundary faces the beam, 0.30 mm where it runs along it.
   // The display's black (grey 0) is read as its intensity, 3.2e-3, above noise_intensity: where

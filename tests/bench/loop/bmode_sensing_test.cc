@@ -49,17 +49,22 @@ TEST(BmodeSensing, GeometryIsTheDefaultAndFieldsAreRead) {
 
   // The edge locator and its blur model: read, and written back under the same keys.
   EXPECT_EQ(settings.snake.edge_locator, servo::EdgeLocator::step);
+  settings = BmodeSensingSettings{};
   const auto likelihood = nlohmann::json::parse(R"({"source": "bmode", "snake": {"edge_locator": "likelihood",
-      "axial_blur": 2e-4, "lateral_blur_per_depth": 0.004, "noise_intensity": 0.002}})");
+      "axial_blur": 2e-4, "lateral_blur_per_depth": 0.004, "min_lateral_blur": 3e-4, "likelihood_width": 1e-3,
+      "noise_intensity": 0.002}})");
   read_bmode_sensing(JsonFields(likelihood, "scene.json", "sensing"), source, settings, 3e-4);
   EXPECT_EQ(settings.snake.edge_locator, servo::EdgeLocator::likelihood);
   EXPECT_DOUBLE_EQ(settings.snake.axial_blur, 2e-4);
   EXPECT_DOUBLE_EQ(settings.snake.lateral_blur_per_depth, 0.004);
   EXPECT_DOUBLE_EQ(settings.snake.noise_intensity, 0.002);
+  EXPECT_DOUBLE_EQ(settings.snake.min_lateral_blur, 3e-4);
+  EXPECT_DOUBLE_EQ(settings.snake.likelihood_width, 1e-3);
   const nlohmann::json written = bmode_sensing_json(source, settings)["snake"];
   EXPECT_EQ(written["edge_locator"], "likelihood");
   EXPECT_EQ(written["axial_blur"], 2e-4);
-  EXPECT_EQ(written["likelihood_width"], servo::PolarSnakeSettings{}.likelihood_width);
+  EXPECT_EQ(written["min_lateral_blur"], 3e-4);
+  EXPECT_EQ(written["likelihood_width"], 1e-3);
 }
 
 TEST(BmodeSensing, CompoundingErrorsNameTheFileAndField) {
@@ -104,6 +109,19 @@ TEST(BmodeSensing, BadFieldsAreInputErrorsNamingThem) {
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("sensing.snake.edge_locator"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("likelihood"), std::string::npos) << e.what();
+  }
+  // The likelihood's blur model has its beams along +y: refused with a convex or steered array.
+  for (const char* array : {R"("array": "convex")", R"("steering_deg": 5)", R"("compound_angles": 3)"}) {
+    const auto fanned = nlohmann::json::parse(std::string(R"({"source": "bmode", "bmode": {)") + array +
+                                              R"(}, "snake": {"edge_locator": "likelihood"}})");
+    settings = BmodeSensingSettings{};
+    try {
+      read_bmode_sensing(JsonFields(fanned, "scene.json", "sensing"), source, settings, 3e-4);
+      FAIL() << "accepted the likelihood locator with " << array;
+    } catch (const InputError& e) {
+      EXPECT_EQ(std::string(e.what()).rfind("scene.json: sensing.snake.edge_locator = \"likelihood\": expected \"step\"", 0), 0u)
+          << e.what();
+    }
   }
   const auto bad_thickness = nlohmann::json::parse(R"({"source": "bmode", "bmode": {"slice_thickness": -1}})");
   try {

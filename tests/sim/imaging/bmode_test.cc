@@ -414,7 +414,7 @@ TEST(Bmode, SnakeErrorPropagatesToTheFeaturesAsTheContourErrorModelSays) {
 // sample by how much it says about the edge under the PSF's blurred step, the darkening tail
 // outside most, so its spread must be well below the step contrast's. Measured: step 0.058 /
 // 0.044 / 0.059 mm, likelihood 0.026 / 0.031 / 0.034 mm (pooled ratio 0.56).
-TEST(Bmode, SnakeLikelihoodLocatorHalvesTheFeaturesSpread) {
+TEST(Bmode, SnakeLikelihoodLocatorNarrowsTheFeaturesSpread) {
   const ProbeGeometry probe;
   const BmodeParameters p;
   const double radius = 0.012, yc = 0.055;
