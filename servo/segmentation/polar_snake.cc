@@ -109,6 +109,22 @@ double likelihood_edge(const std::vector<float>& sum, const std::vector<int>& co
   return lo + best + offset;
 }
 
+// Ray k's neighbours within +-half rays summed per profile entry, each aligned by its own grid
+// base (centred on the previous contour, so the boundary's slope is followed): `values` holds
+// `width` entries per ray. Resets sum and count.
+void pool_neighbours(const std::vector<int>& base, int k, int half, const std::vector<float>& values, int width,
+                     std::vector<float>& sum, std::vector<int>& count) {
+  const int n = static_cast<int>(base.size());
+  std::fill(sum.begin(), sum.end(), 0.f);
+  std::fill(count.begin(), count.end(), 0);
+  for (int d = -half; d <= half; ++d) {
+    const int q = ((k + d) % n + n) % n;
+    const int shift = base[k] - base[q];
+    const float* v = &values[static_cast<size_t>(q) * width];
+    for (int i = std::max(0, -shift); i < std::min(width, width - shift); ++i) sum[i] += v[i + shift], ++count[i];
+  }
+}
+
 double polar_area(const std::vector<double>& r, double angle_step) {
   double a = 0;
   const size_t n = r.size();
@@ -289,14 +305,7 @@ SnakeResult fit_polar_snake(const GrayImage& image, const PolarRays& rays, const
     double edge = best;
     if (s.edge_locator == EdgeLocator::step) {
       const int half = std::min(n / 8, static_cast<int>(std::lround(s.tangential_width / arc)));
-      std::fill(averaged.begin(), averaged.end(), 0.f);
-      std::fill(count.begin(), count.end(), 0);
-      for (int d = -half; d <= half; ++d) {
-        const int q = ((k + d) % n + n) % n;
-        const int shift = g.base[k] - g.base[q];
-        const float* cq = &g.step[static_cast<size_t>(q) * J];
-        for (int j = std::max(0, -shift); j < std::min(J, J - shift); ++j) averaged[j] += cq[j + shift], ++count[j];
-      }
+      pool_neighbours(g.base, k, half, g.step, J, averaged, count);
       for (int j = 0; j < J; ++j) averaged[j] = count[j] ? averaged[j] / count[j] : 0.f;
       const float* c = averaged.data();
       for (int j = std::max(0, chosen[k] - refine); j <= std::min(J - 1, chosen[k] + refine); ++j)
@@ -308,17 +317,9 @@ SnakeResult fit_polar_snake(const GrayImage& image, const PolarRays& rays, const
       }
       edge = best + offset;
     } else {
-      // The rays within +-likelihood_width pooled, each aligned by its own grid (the previous
-      // contour), as the step contrast's average is.
+      // The rays within +-likelihood_width pooled, as the step contrast's average is.
       const int pooled = std::min(n / 8, static_cast<int>(std::lround(s.likelihood_width / arc)));
-      std::fill(pooled_sum.begin(), pooled_sum.end(), 0.f);
-      std::fill(pooled_count.begin(), pooled_count.end(), 0);
-      for (int d = -pooled; d <= pooled; ++d) {
-        const int q = ((k + d) % n + n) % n;
-        const int shift = g.base[k] - g.base[q];
-        const float* sq = &g.samples[static_cast<size_t>(q) * M];
-        for (int i = std::max(0, -shift); i < std::min(M, M - shift); ++i) pooled_sum[i] += sq[i + shift], ++pooled_count[i];
-      }
+      pool_neighbours(g.base, k, pooled, g.samples, M, pooled_sum, pooled_count);
       // The blur along the normal, from the beam's direction (+y: a linear unsteered array) and the
       // depth; along the ray it is that over |cos(ray, normal)|, taken no smaller than 0.3 (a ray
       // grazing the boundary, where the ring's tangent is least sure, would be told a blur
