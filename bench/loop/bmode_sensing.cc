@@ -45,6 +45,11 @@ void read_bmode_sensing(const JsonFields& sensing, SensingSource& source, BmodeS
     // The checks across fields (an odd compound_angles, steering only for a linear array).
     sim::validate(p, sensing.file(), sensing.field("bmode"), pixel_size);
   }
+  // The likelihood locator is told the simulated probe's PSF, unless the scene says otherwise.
+  const sim::EdgeBlur blur = sim::edge_blur(s.image);
+  s.snake.axial_blur = blur.axial;
+  s.snake.lateral_blur_per_depth = blur.lateral_per_depth;
+  s.snake.min_lateral_blur = blur.min_lateral;
   if (sensing.has("snake")) {
     const JsonFields f = sensing.object("snake");
     servo::PolarSnakeSettings& n = s.snake;
@@ -75,6 +80,7 @@ void read_bmode_sensing(const JsonFields& sensing, SensingSource& source, BmodeS
     n.axial_blur = f.number("axial_blur", n.axial_blur, 1e-6, 0.01, true);
     n.lateral_blur_per_depth = f.number("lateral_blur_per_depth", n.lateral_blur_per_depth, 0, 1);
     n.min_lateral_blur = f.number("min_lateral_blur", n.min_lateral_blur, 1e-6, 0.01, true);
+    n.likelihood_line = f.boolean("likelihood_line", n.likelihood_line);
     n.noise_intensity = f.number("noise_intensity", n.noise_intensity, 1e-6, 10, true);
     f.finish();
   }
@@ -118,7 +124,8 @@ nlohmann::json bmode_sensing_json(SensingSource source, const BmodeSensingSettin
                      {"line_reach", n.line_reach}, {"line_min_cos", n.line_min_cos},
                      {"edge_locator", servo::edge_locator_name(n.edge_locator)}, {"likelihood_width", n.likelihood_width},
                      {"axial_blur", n.axial_blur}, {"lateral_blur_per_depth", n.lateral_blur_per_depth},
-                     {"min_lateral_blur", n.min_lateral_blur}, {"noise_intensity", n.noise_intensity}}}};
+                     {"min_lateral_blur", n.min_lateral_blur}, {"likelihood_line", n.likelihood_line},
+                     {"noise_intensity", n.noise_intensity}}}};
 }
 
 BmodeSensing::BmodeSensing(const BmodeSensingSettings& settings, const sim::ProbeGeometry& probe, std::uint64_t seed)

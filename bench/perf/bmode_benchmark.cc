@@ -10,7 +10,8 @@
 // grid (400 samples x 384 beams) and scan-converted (then "compression" includes the conversion);
 // 2: the linear array compounding 5 angles over +-10 deg (five frames, four of them steered and
 // scan-converted; "compression" includes the compounding). BM_BmodeAndSnake's argument 1 is the
-// snake's edge locator: 0 step, 1 likelihood (soft-tissue-bmode's).
+// snake's edge locator: 0 step, 1 likelihood (soft-tissue-bmode's), 2 likelihood with the specular
+// line in its model.
 #include <benchmark/benchmark.h>
 
 #include <chrono>
@@ -85,6 +86,7 @@ void BM_BmodeAndSnake(benchmark::State& state) {
   const Eigen::Vector2d centre(m[1] / m[0], m[2] / m[0]);
   servo::PolarSnakeSettings settings;
   settings.edge_locator = state.range(1) ? servo::EdgeLocator::likelihood : servo::EdgeLocator::step;
+  settings.likelihood_line = state.range(1) == 2;
   const std::vector<double> initial =
       servo::radii_from(servo::sample_polar(f.cuts[f.cuts.size() / 2], rays, centre), rays, centre);
   double labels = 0, speckle = 0, convolution = 0, compression = 0, snake = 0;
@@ -107,6 +109,7 @@ BENCHMARK(BM_BmodeFrame)->Arg(kLinear)->Arg(kConvex)->Arg(kCompound5)->Unit(benc
 BENCHMARK(BM_BmodeAndSnake)
     ->Args({kLinear, 0})
     ->Args({kLinear, 1})
+    ->Args({kLinear, 2})
     ->Args({kConvex, 0})
     ->Args({kCompound5, 0})
     ->Unit(benchmark::kMillisecond);

@@ -7,6 +7,7 @@
 #include <numbers>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 namespace usvs::servo {
 namespace {
@@ -60,25 +61,93 @@ constexpr float kFloor = 0.01f;
 
 // EdgeLocator::likelihood on one ray's profile pooled over its neighbours: at sample i (radius
 // (i + 1/2 - win) steps from candidate edge 0) the summed intensity sum[i] of count[i] samples.
-// Minus the log-likelihood of exponential intensities about mu_i = A Phi(-t_i) + noise, t_i the
-// sample's distance outside the edge over the blur (sigma_steps, along the ray), with A at its
-// maximum likelihood (multiplicative fixed point, from the mean of the samples well inside);
-// minimised over the candidates lo..hi and refined by a parabola. Returns the edge in steps.
-// The display's black (grey 0) is read as its own intensity, above the noise (see
-// PolarSnakeSettings::noise_intensity).
-double likelihood_edge(const std::vector<float>& sum, const std::vector<int>& count, int win, int lo, int hi,
-                       double sigma_steps, double noise) {
-  const int m = static_cast<int>(sum.size());
-  // Phi depends on the lag i - j only (the candidates are whole steps apart): one table per ray.
-  std::vector<double> phi_of_lag(m + hi - lo);
-  for (int lag = -hi; lag < m - lo; ++lag)
-    phi_of_lag[lag + hi] = 0.5 * std::erfc((lag + 0.5 - win) / sigma_steps / std::numbers::sqrt2);
-  std::vector<double> nll(hi - lo + 1);
-  for (int j = lo; j <= hi; ++j) {
-    const double* phi = &phi_of_lag[hi - j];
-    // A starts from the plateau's mean (Phi > 0.9: well inside this candidate's edge), at least an
-    // order of magnitude above the noise, and takes a fixed 4 fixed-point steps: every candidate's
-    // score is then computed alike (not iterated to convergence).
+// Minus the log-likelihood of exponential intensities about
+//   mu_i = A Phi(-t_i) + B exp(-t_i^2 / 2) + noise,
+// t_i the sample's distance outside the edge over the blur (sigma_steps, along the ray), A the
+// tissue's level, B the specular line's (with_line; else B = 0). The line is the boundary's own
+// coherent echo: its mean intensity across the boundary is the squared PSF, whose standard
+// deviation is that of the edge's blur (the step's mean intensity is the tissue blurred by the
+// same |PSF|^2), so it needs no parameter of its own. Minimised over the candidate edges lo..hi
+// and refined by a parabola. Returns the edge in steps. The display's black (grey 0) is read as
+// its own intensity, above the noise (see PolarSnakeSettings::noise_intensity).
+class LikelihoodEdge {
+ public:
+  // Rounds of the coordinate ascent without a line: the ring's edge is within a step or two, and
+  // 88 % of the default phantom's rays stop after the second round (their best confirmed).
+  static constexpr int kLevelRounds = 3;
+
+  double locate(const std::vector<float>& sum, const std::vector<int>& count, int win, int start, int lo, int hi,
+                double sigma_steps, double noise, bool with_line) {
+    const int m = static_cast<int>(sum.size());
+    // Phi and the line depend on the lag i - j only (the candidates are whole steps apart): one
+    // table per ray, phi_of_lag_[i - j + hi] for sample i and candidate j.
+    const int lags = m + hi - lo;
+    phi_of_lag_.resize(lags), line_of_lag_.resize(lags), log_mu_.resize(lags), inv_mu_.resize(lags);
+    for (int lag = -hi; lag < m - lo; ++lag) {
+      const double t = (lag + 0.5 - win) / sigma_steps;
+      phi_of_lag_[lag + hi] = 0.5 * std::erfc(t / std::numbers::sqrt2);
+      line_of_lag_[lag + hi] = with_line ? std::exp(-0.5 * t * t) : 0.0;
+    }
+    nll_.assign(hi - lo + 1, 0.0);
+    int best = std::clamp(start, lo, hi);
+    if (with_line) {
+      // Each candidate with its own levels: a line fitted at one candidate is no line one or two
+      // steps away (it is a PSF wide), so the levels are not shared across candidates.
+      for (int j = lo; j <= hi; ++j) {
+        const double* phi = &phi_of_lag_[hi - j];
+        const double* line = &line_of_lag_[hi - j];
+        const auto [A, B] = levels_with_line(sum, count, phi, line, noise);
+        double e = 0;
+        for (int i = 0; i < m; ++i) {
+          if (!count[i]) continue;
+          const double mu = A * phi[i] + B * line[i] + noise;
+          e += count[i] * std::log(mu) + sum[i] / mu;
+        }
+        nll_[j - lo] = e;
+      }
+      best = lo + static_cast<int>(std::min_element(nll_.begin(), nll_.end()) - nll_.begin());
+    } else {
+      // Coordinate ascent: A at its maximum likelihood for the current edge, then every candidate
+      // scored at that A, until the best candidate stays. At a fixed A the scores need one
+      // logarithm and one division per lag, not per sample and candidate.
+      int at = best;
+      for (int round = 0; round < kLevelRounds; ++round) {
+        const double A = level(sum, count, &phi_of_lag_[hi - at], noise);
+        for (int lag = 0; lag < lags; ++lag) {
+          const double mu = A * phi_of_lag_[lag] + noise;
+          log_mu_[lag] = std::log(mu), inv_mu_[lag] = 1 / mu;
+        }
+        // nll_[j - lo] = sum_i count[i] log mu + sum[i] / mu at lag i - j + hi; the candidates
+        // innermost, each its own accumulator (a loop the compiler vectorises).
+        std::fill(nll_.begin(), nll_.end(), 0.0);
+        for (int i = 0; i < m; ++i) {
+          if (!count[i]) continue;
+          const double c = count[i], si = sum[i];
+          const double* l = &log_mu_[i + hi - lo];
+          const double* r = &inv_mu_[i + hi - lo];
+          for (int t = 0; t <= hi - lo; ++t) nll_[t] += c * l[-t] + si * r[-t];
+        }
+        best = lo + static_cast<int>(std::min_element(nll_.begin(), nll_.end()) - nll_.begin());
+        if (best == at) break;
+        at = best;
+      }
+    }
+    const int b = best - lo;
+    double offset = 0;
+    if (b > 0 && b + 1 < static_cast<int>(nll_.size())) {
+      const double curvature = nll_[b - 1] - 2 * nll_[b] + nll_[b + 1];
+      if (curvature > 0) offset = std::clamp(0.5 * (nll_[b - 1] - nll_[b + 1]) / curvature, -0.5, 0.5);
+    }
+    return best + offset;
+  }
+
+ private:
+  // The tissue's level A at the maximum likelihood for the edge whose Phi per sample is phi: from
+  // the plateau's mean (Phi > 0.9: well inside the edge), at least an order of magnitude above the
+  // noise, a fixed 4 steps of the fixed point A <- A sum(phi I / mu^2) / sum(phi n / mu) (the
+  // likelihood's stationary condition; not iterated to convergence).
+  static double level(const std::vector<float>& sum, const std::vector<int>& count, const double* phi, double noise) {
+    const int m = static_cast<int>(sum.size());
     double s_in = 0, n_in = 0;
     for (int i = 0; i < m; ++i)
       if (phi[i] > 0.9) s_in += sum[i], n_in += count[i];
@@ -87,27 +156,45 @@ double likelihood_edge(const std::vector<float>& sum, const std::vector<int>& co
       double num = 0, den = 0;
       for (int i = 0; i < m; ++i) {
         if (!count[i]) continue;
-        const double mu = A * phi[i] + noise;
-        num += phi[i] * sum[i] / (mu * mu), den += phi[i] * count[i] / mu;
+        const double inv_mu = 1 / (A * phi[i] + noise), weight = phi[i] * inv_mu;
+        num += weight * inv_mu * sum[i], den += weight * count[i];
       }
       if (den > 0 && num > 0) A *= num / den;
     }
-    double e = 0;
+    return A;
+  }
+
+  // The levels (A, B) of the tissue and the line at their maximum likelihood: A as level() does;
+  // B from the excess over A Phi + noise, by least squares against the line's profile (at least
+  // 1 % of A: a multiplicative step cannot leave 0); then both by the same multiplicative fixed
+  // point (each stays >= 0), kLineSteps steps.
+  static constexpr int kLineSteps = 4;
+  static std::pair<double, double> levels_with_line(const std::vector<float>& sum, const std::vector<int>& count,
+                                                    const double* phi, const double* line, double noise) {
+    const int m = static_cast<int>(sum.size());
+    double A = level(sum, count, phi, noise);
+    double excess = 0, norm = 0;
     for (int i = 0; i < m; ++i) {
-      if (!count[i]) continue;
-      const double mu = A * phi[i] + noise;
-      e += count[i] * std::log(mu) + sum[i] / mu;
+      excess += line[i] * (sum[i] - count[i] * (A * phi[i] + noise));
+      norm += line[i] * line[i] * count[i];
     }
-    nll[j - lo] = e;
+    double B = std::max(norm > 0 ? excess / norm : 0.0, 0.01 * A);
+    for (int it = 0; it < kLineSteps; ++it) {
+      double num_a = 0, den_a = 0, num_b = 0, den_b = 0;
+      for (int i = 0; i < m; ++i) {
+        if (!count[i]) continue;
+        const double inv_mu = 1 / (A * phi[i] + B * line[i] + noise), residual = inv_mu * inv_mu * sum[i];
+        num_a += phi[i] * residual, den_a += phi[i] * count[i] * inv_mu;
+        num_b += line[i] * residual, den_b += line[i] * count[i] * inv_mu;
+      }
+      if (den_a > 0 && num_a > 0) A *= num_a / den_a;
+      if (den_b > 0) B *= num_b / den_b;
+    }
+    return {A, B};
   }
-  const int best = static_cast<int>(std::min_element(nll.begin(), nll.end()) - nll.begin());
-  double offset = 0;
-  if (best > 0 && best + 1 < static_cast<int>(nll.size())) {
-    const double curvature = nll[best - 1] - 2 * nll[best] + nll[best + 1];
-    if (curvature > 0) offset = std::clamp(0.5 * (nll[best - 1] - nll[best + 1]) / curvature, -0.5, 0.5);
-  }
-  return lo + best + offset;
-}
+
+  std::vector<double> phi_of_lag_, line_of_lag_, log_mu_, inv_mu_, nll_;  // work buffers, reused across rays
+};
 
 // Ray k's neighbours within +-half rays summed per profile entry, each aligned by its own grid
 // base (centred on the previous contour, so the boundary's slope is followed): `values` holds
@@ -223,7 +310,11 @@ SnakeResult fit_polar_snake(const GrayImage& image, const PolarRays& rays, const
         const Eigen::Vector2d p = centre + (m0 + i + 0.5) * step * u;
         const int grey = static_cast<int>(image.sample(p.x(), p.y()) + 0.5f);
         prefix[i + 1] = prefix[i] + intensity[grey];
-        if (keep_samples) g.samples[static_cast<size_t>(k) * g.samples_per_ray + i] = intensity[grey];
+        // The likelihood's samples: clipped as the boxes' are, or, with the line in its model,
+        // raw (the clip would flatten the line's peak, and the exponential model expects the
+        // speckle's bright tail).
+        if (keep_samples)
+          g.samples[static_cast<size_t>(k) * g.samples_per_ray + i] = s.likelihood_line ? raw_intensity[grey] : intensity[grey];
         region[i + 1] = region[i] + tissue[grey];
       }
       for (int j = 0; j < J; ++j) {
@@ -295,6 +386,7 @@ SnakeResult fit_polar_snake(const GrayImage& image, const PolarRays& rays, const
   const int M = g.samples_per_ray;
   std::vector<float> pooled_sum(M);
   std::vector<int> pooled_count(M);
+  LikelihoodEdge likelihood;
   const std::vector<double> ring = around;  // the DP's radii, for the boundary's direction
   for (int k = 0; k < n; ++k) {
     const double arc = std::max(step, (g.base[k] + chosen[k]) * step * rays.step());
@@ -320,24 +412,32 @@ SnakeResult fit_polar_snake(const GrayImage& image, const PolarRays& rays, const
       // The rays within +-likelihood_width pooled, as the step contrast's average is.
       const int pooled = std::min(n / 8, static_cast<int>(std::lround(s.likelihood_width / arc)));
       pool_neighbours(g.base, k, pooled, g.samples, M, pooled_sum, pooled_count);
-      // The blur along the normal, from the beam's direction (+y: a linear unsteered array) and the
-      // depth; along the ray it is that over |cos(ray, normal)|, taken no smaller than 0.3 (a ray
-      // grazing the boundary, where the ring's tangent is least sure, would be told a blur
-      // without bound).
+      // The blur along the normal: the PSF's, from the beam's direction (+y: a linear unsteered
+      // array) and the depth, and the snake's own bilinear sampling of the pixels (a triangle
+      // one pixel wide each side, variance h^2 / 6). Along the ray it is that over
+      // |cos(ray, normal)|, taken no smaller than 0.3 (a ray grazing the boundary, where the
+      // ring's tangent is least sure, would be told a blur without bound).
       const Eigen::Vector2d normal = Eigen::Vector2d(tangent.y(), -tangent.x()).normalized();
       const double depth = (centre + ring[k] * u).y();
       const double lateral = std::max(s.lateral_blur_per_depth * depth, s.min_lateral_blur);
-      const double sigma_n = std::hypot(s.axial_blur * normal.y(), lateral * normal.x());
+      const double sigma_n = std::sqrt(std::pow(s.axial_blur * normal.y(), 2) + std::pow(lateral * normal.x(), 2) +
+                                       image.pixel_size * image.pixel_size / 6);
       const double cosine = std::max(0.3, std::abs(normal.dot(u)));
-      edge = likelihood_edge(pooled_sum, pooled_count, win, std::max(0, chosen[k] - refine),
-                             std::min(J - 1, chosen[k] + refine), sigma_n / cosine / step, s.noise_intensity);
+      // The specular line is modelled where the boundary faces the beam, as the line rule below
+      // looks for it.
+      const bool with_line = s.likelihood_line && std::abs(normal.y()) >= s.line_min_cos;
+      edge = likelihood.locate(pooled_sum, pooled_count, win, chosen[k], std::max(0, chosen[k] - refine),
+                               std::min(J - 1, chosen[k] + refine), sigma_n / cosine / step, s.noise_intensity,
+                               with_line);
       best = std::clamp(static_cast<int>(std::lround(edge)), 0, J - 1);
     }
     // A specular line (the boundary's own echo, centred on it) near the step's edge is where the
     // boundary is: the step detector puts the edge on the line's outer flank. Looked for only where
     // the boundary faces the beam (+y) within acos(line_min_cos), as specular echoes do.
     const bool facing = std::abs(tangent.x()) >= s.line_min_cos * tangent.norm();
-    if (s.line_ratio > 0 && s.brighter_inside && facing) {
+    // With the line in the likelihood's model (likelihood_line) the rule is not applied.
+    const bool line_modelled = s.edge_locator == EdgeLocator::likelihood && s.likelihood_line;
+    if (s.line_ratio > 0 && s.brighter_inside && facing && !line_modelled) {
       const int reach = std::max(1, static_cast<int>(std::lround(s.line_reach / step)));
       std::vector<float> raw(2 * reach + 5);
       // Averaged across the ray over +-tangential_width (5 lines): the line runs along the

@@ -20,8 +20,9 @@
 // Speckle Phenomena in Optics, 2007, ch. 3; Wagner et al., IEEE Trans. Sonics Ultrason. 30(3),
 // 1983), so each sample counts by what it says of the edge, most in the darkening tail outside
 // it, where the box detector weighs it like any other. On the default phantom it halves the
-// features' spread. Its bias depends on the blur and floor it is told; it cancels in s - s*, as s*
-// comes from the same snake. Initialised from the previous frame's contour;
+// features' spread. With likelihood_line the boundary's specular line is in its model too, and on
+// a clean image every ray is within a pixel. Its bias depends on the blur and floor it is told; it
+// cancels in s - s*, as s* comes from the same snake. Initialised from the previous frame's contour;
 // the first frame from a seed point, searching [min_radius, max_radius].
 // Failures are reported, not used: rays whose relative contrast (in - out) / (in + out) at the
 // ring's radius is below edge_threshold of the median are lost (invalid samples); too many lost
@@ -75,20 +76,26 @@ struct PolarSnakeSettings {
   // likelihood: the echo intensity I of fully developed speckle is exponential about its mean
   // mu(d) = A Phi(-d / sigma) + noise_intensity at a distance d outside the boundary (A the
   // tissue's local level, profiled out), sigma the mean intensity's edge blur along the normal:
-  // sigma^2 = (axial_blur n_beam)^2 + (lateral_blur n_across)^2, lateral_blur =
-  // max(lateral_blur_per_depth * depth, min_lateral_blur) (dynamic receive focusing), for beams
-  // along +y (a linear unsteered array; the scene refuses it with a convex or steered one). The
-  // samples are the intensities clipped at intensity_clip, as the step's. The
-  // defaults are the default 3.5 MHz probe's, measured on the mean of 64 speckle realisations of a
-  // disc 55 mm deep: 0.15 mm where the boundary faces the beam, 0.30 mm where it runs along it.
-  // The display's black (grey 0) is read as its intensity, 3.2e-3, above noise_intensity: where
-  // the tissue fades into black the edge is held out. (A likelihood censored at black, tried,
-  // lost the contour or the target in 3 of soft-tissue-bmode's seeds 0-9; why was not traced.)
-  double likelihood_width = 5e-4;        // m: the rays pooled, within +-this along the contour
-  double axial_blur = 1.5e-4;            // m
-  double lateral_blur_per_depth = 5.5e-3;  // m per m of depth
-  double min_lateral_blur = 1e-4;        // m
-  double noise_intensity = 2e-3;         // x the unit speckle intensity (below the display's black, 3.2e-3)
+  // sigma^2 = (axial_blur n_beam)^2 + (lateral_blur n_across)^2 + h^2 / 6, lateral_blur =
+  // max(lateral_blur_per_depth * depth, min_lateral_blur) (dynamic receive focusing), the last term
+  // the snake's own bilinear sampling of pixels h wide, for beams along +y (a linear unsteered
+  // array; the scene refuses it with a convex or steered one). The blur fields are the PSF's in
+  // intensity (the standard deviation of |PSF|^2): the defaults are the default 3.5 MHz probe's
+  // (sim::edge_blur of sim::BmodeParameters{}), and a B-mode scene tells the snake its own probe's.
+  // With likelihood_line, where the boundary faces the beam within acos(line_min_cos), the mean
+  // also holds the boundary's specular line, B exp(-d^2 / (2 sigma^2)) (its mean intensity is the
+  // squared PSF across the boundary, of the same sigma), B profiled out per candidate, the samples
+  // not clipped, and the line rule is not applied. The samples are otherwise the intensities
+  // clipped at intensity_clip, as the step's. The display's black (grey 0) is read as its
+  // intensity, 3.2e-3, above noise_intensity: where the tissue fades into black the edge is held
+  // out. (A likelihood censored at black, tried, lost the contour or the target in 3 of
+  // soft-tissue-bmode's seeds 0-9; why was not traced.)
+  double likelihood_width = 5e-4;          // m: the rays pooled, within +-this along the contour
+  double axial_blur = 9.7223e-5;           // m
+  double lateral_blur_per_depth = 6.6062e-3;  // m per m of depth
+  double min_lateral_blur = 1.3213e-4;     // m
+  bool likelihood_line = false;            // the specular line in the mean's model
+  double noise_intensity = 2e-3;           // x the unit speckle intensity (below the display's black, 3.2e-3)
   // The image's log compression (sim/imaging/bmode.h): grey g is 10^((g/255 DR - DR + max)/20).
   double dynamic_range_db = 50, max_db = 25;
 };

@@ -215,14 +215,25 @@ BmodeSimulator::Kernel BmodeSimulator::gaussian_kernel(double fwhm_pixels) {
   return k;
 }
 
-double BmodeSimulator::axial_fwhm() const {
-  return 0.883 * p_.speed_of_sound / (2 * p_.fractional_bandwidth * p_.centre_frequency_hz);
+double axial_fwhm(const BmodeParameters& p) {
+  return 0.883 * p.speed_of_sound / (2 * p.fractional_bandwidth * p.centre_frequency_hz);
 }
 
-double BmodeSimulator::lateral_fwhm(double depth) const {
-  const double wavelength = p_.speed_of_sound / p_.centre_frequency_hz;
-  return wavelength * std::max(depth / p_.aperture, p_.min_f_number);
+double lateral_fwhm(const BmodeParameters& p, double depth) {
+  const double wavelength = p.speed_of_sound / p.centre_frequency_hz;
+  return wavelength * std::max(depth / p.aperture, p.min_f_number);
 }
+
+EdgeBlur edge_blur(const BmodeParameters& p) {
+  const double to_sigma = 1 / (kFwhmPerSigma * std::numbers::sqrt2);
+  // lateral_fwhm is constant up to the depth aperture * min_f_number and proportional beyond it.
+  const double knee = p.aperture * p.min_f_number;
+  return {axial_fwhm(p) * to_sigma, lateral_fwhm(p, knee) / knee * to_sigma, lateral_fwhm(p, 0) * to_sigma};
+}
+
+double BmodeSimulator::axial_fwhm() const { return sim::axial_fwhm(p_); }
+
+double BmodeSimulator::lateral_fwhm(double depth) const { return sim::lateral_fwhm(p_, depth); }
 
 BmodeSimulator::BmodeSimulator(const BmodeParameters& parameters, const ProbeGeometry& probe, std::uint64_t seed)
     : p_(parameters), probe_(probe) {

@@ -158,7 +158,7 @@ class BmodeSimulator {
   // the scatterer field; `frame` draws the electronic noise (one frame to the next differs).
   BmodeFrame render(const std::vector<servo::Section>& cuts, const Eigen::Isometry3d& X_OS, std::uint64_t frame) const;
 
-  // The PSF's -6 dB widths at depth y [m].
+  // The PSF's -6 dB widths at depth y [m] (the free functions below, for this simulator's parameters).
   double axial_fwhm() const;
   double lateral_fwhm(double depth) const;
   const BmodeParameters& parameters() const { return p_; }
@@ -232,5 +232,22 @@ std::vector<servo::Section> elevation_cuts(const Slicer& slicer, const Eigen::Is
   for (double z : offsets) cuts.push_back(slicer.slice(X_OS * Eigen::Translation3d(0, 0, z)).contours);
   return cuts;
 }
+
+// The PSF's -6 dB widths of a probe with parameters p [m]: axial 0.883 c / (2 B), lateral
+// lambda * max(depth / aperture, min_f_number) (the header's PSF model).
+double axial_fwhm(const BmodeParameters& p);
+double lateral_fwhm(const BmodeParameters& p, double depth);
+
+// The mean echo intensity's blur across an ideal edge: the standard deviation of |PSF|^2, the PSF's
+// FWHM / (2 sqrt(2 ln 2) sqrt(2)) (speckle's mean intensity is the tissue map blurred by |PSF|^2),
+// axially, and laterally in lateral_fwhm's two regimes: per metre of depth, and its near-field
+// floor. The snake's likelihood locator is told these (servo::PolarSnakeSettings::axial_blur,
+// lateral_blur_per_depth, min_lateral_blur).
+struct EdgeBlur {
+  double axial = 0;              // m
+  double lateral_per_depth = 0;  // m per m of depth
+  double min_lateral = 0;        // m
+};
+EdgeBlur edge_blur(const BmodeParameters& p);
 
 }  // namespace usvs::sim

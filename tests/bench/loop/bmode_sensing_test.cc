@@ -52,7 +52,7 @@ TEST(BmodeSensing, GeometryIsTheDefaultAndFieldsAreRead) {
   settings = BmodeSensingSettings{};
   const auto likelihood = nlohmann::json::parse(R"({"source": "bmode", "snake": {"edge_locator": "likelihood",
       "axial_blur": 2e-4, "lateral_blur_per_depth": 0.004, "min_lateral_blur": 3e-4, "likelihood_width": 1e-3,
-      "noise_intensity": 0.002}})");
+      "noise_intensity": 0.002, "likelihood_line": true}})");
   read_bmode_sensing(JsonFields(likelihood, "scene.json", "sensing"), source, settings, 3e-4);
   EXPECT_EQ(settings.snake.edge_locator, servo::EdgeLocator::likelihood);
   EXPECT_DOUBLE_EQ(settings.snake.axial_blur, 2e-4);
@@ -60,11 +60,25 @@ TEST(BmodeSensing, GeometryIsTheDefaultAndFieldsAreRead) {
   EXPECT_DOUBLE_EQ(settings.snake.noise_intensity, 0.002);
   EXPECT_DOUBLE_EQ(settings.snake.min_lateral_blur, 3e-4);
   EXPECT_DOUBLE_EQ(settings.snake.likelihood_width, 1e-3);
+  EXPECT_TRUE(settings.snake.likelihood_line);
   const nlohmann::json written = bmode_sensing_json(source, settings)["snake"];
   EXPECT_EQ(written["edge_locator"], "likelihood");
   EXPECT_EQ(written["axial_blur"], 2e-4);
   EXPECT_EQ(written["min_lateral_blur"], 3e-4);
   EXPECT_EQ(written["likelihood_width"], 1e-3);
+  EXPECT_EQ(written["likelihood_line"], true);
+
+  // Unless the scene sets it, the blur is the simulated probe's: a 5 MHz probe with 80 %
+  // bandwidth has the axial blur 0.883 c / (2 B) / (2 sqrt(2 ln 2) sqrt(2)) and a 30 mm aperture
+  // the lateral lambda / aperture per depth, both in the same units.
+  settings = BmodeSensingSettings{};
+  const auto probe = nlohmann::json::parse(R"({"source": "bmode", "bmode": {"centre_frequency_hz": 5e6,
+      "fractional_bandwidth": 0.8, "aperture": 0.03}})");
+  read_bmode_sensing(JsonFields(probe, "scene.json", "sensing"), source, settings, 3e-4);
+  const double to_sigma = 1 / (2 * std::sqrt(2 * std::log(2.0)) * std::sqrt(2.0));
+  EXPECT_NEAR(settings.snake.axial_blur, 0.883 * 1540 / (2 * 0.8 * 5e6) * to_sigma, 1e-12);
+  EXPECT_NEAR(settings.snake.lateral_blur_per_depth, 1540 / 5e6 / 0.03 * to_sigma, 1e-12);
+  EXPECT_NEAR(settings.snake.min_lateral_blur, 1540 / 5e6 * 1.0 * to_sigma, 1e-12);
 }
 
 TEST(BmodeSensing, CompoundingErrorsNameTheFileAndField) {

@@ -113,31 +113,35 @@ TEST(PolarSnake, ReportsACollapseAndALeak) {
 }
 
 // Fully developed speckle (speckle = 1: exponential intensity about the blurred tissue map, every
-// pixel independent) on a 12 mm disc, the likelihood locator told the edge's blur as the rays see
-// it: sigma, widened by the bilinear sampling of the pixels (a triangle one pixel wide each side,
-// variance h^2 / 6). Its rays must be steadier about their mean than the step contrast's (the box
-// detector ignores how the speckle's mean falls through the blurred edge's tail), and within half a
-// pixel of the edge on average. Its bias depends on the blur and the floor it is told (the display's
-// black is read as an intensity, not censored): -0.05 mm told sigma alone, -0.11 mm told the
-// widened blur; the servo does not see it, since s* comes from the same locator. Measured: step SD
-// 0.174 mm, bias -0.084; likelihood SD 0.147 mm, bias -0.114.
+// pixel independent) on a 12 mm disc, the likelihood locator told the edge's blur sigma (the snake
+// adds its bilinear sampling's, variance h^2 / 6). Its rays must be steadier about their mean
+// than the step contrast's (the box detector ignores how the speckle's mean falls through the
+// blurred edge's tail), and within half a pixel of the edge on average; so must they with the
+// specular line in its model (likelihood_line), on an edge that has none: the line's level must
+// not take speckle for a line. The bias depends on the blur and the floor the locator is told
+// (the display's black is read as an intensity, not censored); the servo does not see it, since
+// s* comes from the same locator. Measured: step SD 0.174 mm, bias -0.084; likelihood SD 0.143 mm,
+// bias -0.091; with the line SD 0.089 mm, bias -0.088.
 TEST(PolarSnake, LikelihoodLocatorIsSteadierThanTheStepOnExponentialSpeckle) {
   const double sigma = 2.5e-4, pixel = 3e-4;
   PolarSnakeSettings step;
   PolarSnakeSettings likelihood = step;
   likelihood.edge_locator = EdgeLocator::likelihood;
-  likelihood.axial_blur = likelihood.min_lateral_blur = std::sqrt(sigma * sigma + pixel * pixel / 6);
+  likelihood.axial_blur = likelihood.min_lateral_blur = sigma;
   likelihood.lateral_blur_per_depth = 0;
+  PolarSnakeSettings with_line = likelihood;
+  with_line.likelihood_line = true;
+  const PolarSnakeSettings* locators[3] = {&step, &likelihood, &with_line};
   const PolarRays rays(360);
   const Ellipse e{0.012, 0.012, {0.003, 0.06}};
-  double sum[2] = {0, 0}, square[2] = {0, 0};
+  double sum[3] = {0, 0, 0}, square[3] = {0, 0, 0};
   int count = 0;
   for (unsigned seed = 0; seed < 8; ++seed) {
     const GrayImage im = draw(e, sigma, 1.0, 40 + seed, step);
     ASSERT_DOUBLE_EQ(im.pixel_size, pixel);
     const std::vector<double> initial(rays.count(), 0.0125);
-    for (int m = 0; m < 2; ++m) {
-      const SnakeResult res = fit_polar_snake(im, rays, e.c, initial, m ? likelihood : step);
+    for (int m = 0; m < 3; ++m) {
+      const SnakeResult res = fit_polar_snake(im, rays, e.c, initial, *locators[m]);
       ASSERT_EQ(res.status, SnakeStatus::ok);
       for (int k = 0; k < rays.count(); ++k) {
         const double error = res.radius[k] - e.a;
@@ -146,12 +150,15 @@ TEST(PolarSnake, LikelihoodLocatorIsSteadierThanTheStepOnExponentialSpeckle) {
     }
     count += rays.count();
   }
-  double bias[2], sd[2];
-  for (int m = 0; m < 2; ++m) bias[m] = sum[m] / count, sd[m] = std::sqrt(square[m] / count - bias[m] * bias[m]);
-  std::printf("ray error on exponential speckle: step SD %.3f mm, bias %+.3f mm; likelihood SD %.3f mm, bias %+.3f mm\n",
-              1e3 * sd[0], 1e3 * bias[0], 1e3 * sd[1], 1e3 * bias[1]);
-  EXPECT_LT(sd[1], 0.9 * sd[0]);
-  EXPECT_LT(std::abs(bias[1]), 0.5 * pixel);
+  double bias[3], sd[3];
+  for (int m = 0; m < 3; ++m) bias[m] = sum[m] / count, sd[m] = std::sqrt(square[m] / count - bias[m] * bias[m]);
+  std::printf("ray error on exponential speckle: step SD %.3f mm, bias %+.3f mm; likelihood SD %.3f mm, bias %+.3f mm; "
+              "with the line SD %.3f mm, bias %+.3f mm\n",
+              1e3 * sd[0], 1e3 * bias[0], 1e3 * sd[1], 1e3 * bias[1], 1e3 * sd[2], 1e3 * bias[2]);
+  for (int m = 1; m < 3; ++m) {
+    EXPECT_LT(sd[m], 0.9 * sd[0]) << "locator " << m;
+    EXPECT_LT(std::abs(bias[m]), 0.5 * pixel) << "locator " << m;
+  }
 }
 
 TEST(PolarSnake, RejectsInitialRadiiOfAnotherSize) {

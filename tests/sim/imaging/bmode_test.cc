@@ -254,6 +254,22 @@ TEST(Bmode, WaterShowsOnlyTheNoiseFloor) {
   EXPECT_LT(inside, 2.0);
 }
 
+// The snake's likelihood locator is told the probe's edge blur: its settings' defaults are the
+// default probe's (sim::edge_blur), which is the PSF's in intensity, FWHM / (2 sqrt(2 ln 2) sqrt 2).
+TEST(Bmode, EdgeBlurIsThePsfsInIntensityAndTheSnakesDefault) {
+  const BmodeParameters p;
+  const BmodeSimulator sim(p, ProbeGeometry{}, 0);
+  const EdgeBlur blur = edge_blur(p);
+  const double to_sigma = 1 / (2 * std::sqrt(2 * std::log(2.0)) * std::sqrt(2.0));
+  EXPECT_NEAR(blur.axial, sim.axial_fwhm() * to_sigma, 1e-12);
+  EXPECT_NEAR(blur.lateral_per_depth * 0.06, sim.lateral_fwhm(0.06) * to_sigma, 1e-12);  // beyond the knee
+  EXPECT_NEAR(blur.min_lateral, sim.lateral_fwhm(0.005) * to_sigma, 1e-12);              // within it
+  const servo::PolarSnakeSettings s;
+  EXPECT_NEAR(s.axial_blur, blur.axial, 1e-4 * blur.axial);
+  EXPECT_NEAR(s.lateral_blur_per_depth, blur.lateral_per_depth, 1e-4 * blur.lateral_per_depth);
+  EXPECT_NEAR(s.min_lateral_blur, blur.min_lateral, 1e-4 * blur.min_lateral);
+}
+
 // The polar snake (servo/segmentation/polar_snake.h) from a seed point on the B-mode image of a disc (a
 // cylinder's section, 12 mm): the largest and the mean distance of its found rays to the true
 // boundary, and the snake's result.
@@ -266,7 +282,8 @@ struct SnakeOnDisc {
 // the echo intensity of that many frames of independent scatterer fields (incoherent compounding,
 // as spatial or frequency compounding does on a scanner) before the log compression: the speckle's
 // contrast falls as 1/sqrt(compounded) and what remains is the PSF's blur of the edge.
-SnakeOnDisc snake_on_disc(const BmodeParameters& p, std::uint64_t seed, int compounded = 1, double xc = 0, double yc = 0.055) {
+SnakeOnDisc snake_on_disc(const BmodeParameters& p, std::uint64_t seed, int compounded = 1, double xc = 0, double yc = 0.055,
+                          servo::PolarSnakeSettings s = {}) {
   const ProbeGeometry probe;
   const double radius = 0.012;
   const std::vector<servo::Section> cuts(p.elevation_cuts, disc(radius, yc, 720, xc));
@@ -288,7 +305,6 @@ SnakeOnDisc snake_on_disc(const BmodeParameters& p, std::uint64_t seed, int comp
             std::clamp(255 * (db - (p.max_db - p.dynamic_range_db)) / p.dynamic_range_db, 0.0, 255.0));
       }
   }
-  servo::PolarSnakeSettings s;
   s.dynamic_range_db = p.dynamic_range_db;
   s.max_db = p.max_db;
   SnakeOnDisc out;
@@ -326,13 +342,25 @@ TEST(Bmode, SnakeOnACleanImageIsWithinHalfAPixelOnAverage) {
   EXPECT_NEAR(r.result.area, kPi * 0.012 * 0.012, 0.01 * kPi * 0.012 * 0.012);
 }
 
-// DISABLED (issue 14 open): the issue's goal for the clean image, every ray within a pixel. The
-// worst rays (0.35 mm) are where the specular line is not taken (see the test above); run it with
-// --gtest_also_run_disabled_tests.
-TEST(Bmode, DISABLED_SnakeOnACleanImageHasEveryRayWithinAPixel) {
+// The issue's goal for the clean image, every ray within a pixel, met by the likelihood locator
+// with the specular line in its model, told the probe's PSF (the settings' defaults are the
+// default probe's, sim::edge_blur): the line, which the step detector's maximum and the plain
+// likelihood sit on the outer flank of where the boundary is 20-45 deg from facing the beam, is
+// then where the boundary is. Measured: worst ray 0.153 mm, mean 0.059 mm, bias +0.016 mm (seeds
+// 100 and 200: 0.176 and 0.168 mm). Without the line, the likelihood's worst ray is 0.33 mm (and
+// the step's 0.35 mm, above).
+TEST(Bmode, SnakeOnACleanImageHasEveryRayWithinAPixelWithTheLineInTheLikelihood) {
   BmodeParameters p;
   p.noise_floor = 0;
-  EXPECT_LT(snake_on_disc(p, 21, 32).worst, 3e-4);
+  servo::PolarSnakeSettings s;
+  s.edge_locator = servo::EdgeLocator::likelihood;
+  s.likelihood_line = true;
+  const SnakeOnDisc r = snake_on_disc(p, 21, 32, 0, 0.055, s);
+  EXPECT_EQ(r.result.status, servo::SnakeStatus::ok);
+  EXPECT_EQ(r.result.lost_rays, 0);
+  EXPECT_LT(r.worst, 3e-4);
+  EXPECT_LT(r.mean, 1e-4);
+  EXPECT_LT(std::abs(r.bias), 5e-5);
 }
 
 // The snake's contour error on the default phantom (the 12 mm disc, 32 speckle seeds): its RMS,
@@ -408,12 +436,18 @@ TEST(Bmode, SnakeErrorPropagatesToTheFeaturesAsTheContourErrorModelSays) {
   EXPECT_LT(scale, 3e-3);
 }
 
-// The snake's two edge locators on the default phantom (the 12 mm disc, the same 32 speckle seeds):
+// The snake's edge locators on the default phantom (the 12 mm disc, the same 32 speckle seeds):
 // the features' spread about their mean over the seeds, pooled over x_g, y_g and sqrt_a (what the
-// servo sees: a bias the same at every pose cancels in s - s*). The likelihood locator weighs each
-// sample by how much it says about the edge under the PSF's blurred step, the darkening tail
-// outside most, so its spread must be well below the step contrast's. Measured: step 0.058 /
-// 0.044 / 0.059 mm, likelihood 0.026 / 0.031 / 0.034 mm (pooled ratio 0.56).
+// servo sees: a bias the same at every pose cancels in s - s*), and the rays' mean error. The
+// likelihood locator weighs each sample by how much it says about the edge under the PSF's
+// blurred step, the darkening tail outside most, so its spread must be well below the step
+// contrast's, with or without the specular line in its model. Told the probe's own blur (the
+// settings' defaults, sim::edge_blur), its rays must be unbiased: a blur told too narrow puts the
+// edge outside, into the tail the model says is darker than it is (told the earlier defaults,
+// 0.15 mm axially and 0.30 mm laterally at this depth, the sampling included, +0.065 mm; the
+// probe's PSF and the sampling make 0.16 and 0.38 mm). Measured: step 0.058 / 0.044 / 0.059 mm,
+// ray bias +0.035 mm; likelihood 0.028 / 0.033 / 0.035 mm, -0.006 mm; with the line 0.027 /
+// 0.025 / 0.034 mm, -0.002 mm.
 TEST(Bmode, SnakeLikelihoodLocatorNarrowsTheFeaturesSpread) {
   const ProbeGeometry probe;
   const BmodeParameters p;
@@ -421,22 +455,27 @@ TEST(Bmode, SnakeLikelihoodLocatorNarrowsTheFeaturesSpread) {
   const std::vector<servo::Section> cuts(p.elevation_cuts, disc(radius, yc));
   const servo::ShapeInvariants invariants = servo::ShapeInvariants::bounded;
   const servo::FeatureVector s_true = servo::compute_features(servo::compute_moments(disc(radius, yc, 3600)), invariants).s;
-  const int seeds = 32;
-  double pooled[2] = {0, 0};
-  for (int m = 0; m < 2; ++m) {
+  const int seeds = 32, n = 360;
+  const char* names[3] = {"step", "likelihood", "likelihood with the line"};
+  double pooled[3] = {0, 0, 0}, ray_bias[3] = {0, 0, 0};
+  for (int m = 0; m < 3; ++m) {
     servo::PolarSnakeSettings settings;
     settings.edge_locator = m ? servo::EdgeLocator::likelihood : servo::EdgeLocator::step;
+    settings.likelihood_line = m == 2;
     std::vector<servo::FeatureVector> errors;
+    const servo::PolarRays rays(n);
+    const Eigen::Vector2d seed_point(0.002, yc + 0.001);
     for (int seed = 0; seed < seeds; ++seed) {
       const servo::GrayImage image =
           BmodeSimulator(p, probe, 100 + seed).render(cuts, Eigen::Isometry3d::Identity(), 0).image;
-      const servo::SnakeResult r =
-          servo::fit_polar_snake(image, servo::PolarRays(360), Eigen::Vector2d(0.002, yc + 0.001), {}, settings);
+      const servo::SnakeResult r = servo::fit_polar_snake(image, rays, seed_point, {}, settings);
       ASSERT_EQ(r.status, servo::SnakeStatus::ok);
       const servo::Section found = servo::section_of(r.contour.polygon());
       errors.push_back(servo::feature_error(servo::compute_features(servo::compute_moments(found), invariants).s, s_true));
+      for (int k = 0; k < n; ++k)
+        ray_bias[m] += ((seed_point + r.radius[k] * rays.direction(k) - Eigen::Vector2d(0, yc)).norm() - radius) / (n * seeds);
     }
-    std::printf("%s locator: feature SD", servo::edge_locator_name(settings.edge_locator));
+    std::printf("%s locator: feature SD", names[m]);
     for (int k : {servo::kXg, servo::kYg, servo::kSqrtA}) {
       double mean = 0, variance = 0;
       for (const servo::FeatureVector& d : errors) mean += d[k] / seeds;
@@ -444,9 +483,12 @@ TEST(Bmode, SnakeLikelihoodLocatorNarrowsTheFeaturesSpread) {
       pooled[m] += variance / 3;
       std::printf(" %s %.4f", servo::kFeatureNames[k], 1e3 * std::sqrt(variance));
     }
-    std::printf(" mm\n");
+    std::printf(" mm, ray bias %+.4f mm\n", 1e3 * ray_bias[m]);
   }
-  EXPECT_LT(std::sqrt(pooled[1] / pooled[0]), 0.7);
+  for (int m = 1; m < 3; ++m) {
+    EXPECT_LT(std::sqrt(pooled[m] / pooled[0]), 0.7) << names[m];
+    EXPECT_LT(std::abs(ray_bias[m]), 3e-5) << names[m];
+  }
 }
 
 TEST(Bmode, SnakeOnTheDefaultPhantomImageIsUnbiased) {
