@@ -107,8 +107,10 @@ class LikelihoodEdge {
       }
       best = lo + static_cast<int>(std::min_element(nll_.begin(), nll_.end()) - nll_.begin());
     } else {
-      // Coordinate ascent: A at its maximum likelihood for the current edge, then every candidate
-      // scored at that A, until the best candidate stays. At a fixed A the scores need one
+      // Coordinate ascent: A near its maximum likelihood for the current edge (level()'s 4 steps),
+      // then every candidate scored at that A, until the best candidate stays. The parabola below
+      // is fitted to scores at one A, not each candidate's own, which shrinks the sub-step offset
+      // a little toward the grid (at most about 0.02 mm). At a fixed A the scores need one
       // logarithm and one division per lag, not per sample and candidate.
       int at = best;
       for (int round = 0; round < kLevelRounds; ++round) {

@@ -85,15 +85,15 @@ struct PolarSnakeSettings {
   // With likelihood_line, where the boundary faces the beam within acos(line_min_cos), the mean
   // also holds the boundary's specular line, B exp(-d^2 / (2 sigma^2)) (its mean intensity is the
   // squared PSF across the boundary, of the same sigma), B profiled out per candidate, the samples
-  // not clipped, and the line rule is not applied. The samples are otherwise the intensities
-  // clipped at intensity_clip, as the step's. The display's black (grey 0) is read as its
-  // intensity, 3.2e-3, above noise_intensity: where the tissue fades into black the edge is held
-  // out. (A likelihood censored at black, tried, lost the contour or the target in 3 of
-  // soft-tissue-bmode's seeds 0-9; why was not traced.)
+  // of every ray not clipped (also where the line is not modelled), and the line rule is not
+  // applied. The samples are otherwise the intensities clipped at intensity_clip, as the step's.
+  // The display's black (grey 0) is read as its intensity, 3.2e-3, above noise_intensity: where
+  // the tissue fades into black the edge is held out. (A likelihood censored at black, tried, lost
+  // the contour or the target in 3 of soft-tissue-bmode's seeds 0-9; why was not traced.)
   double likelihood_width = 5e-4;          // m: the rays pooled, within +-this along the contour
-  double axial_blur = 9.7223e-5;           // m
+  double axial_blur = 9.7221e-5;           // m
   double lateral_blur_per_depth = 6.6062e-3;  // m per m of depth
-  double min_lateral_blur = 1.3213e-4;     // m
+  double min_lateral_blur = 1.3212e-4;     // m
   bool likelihood_line = false;            // the specular line in the mean's model
   double noise_intensity = 2e-3;           // x the unit speckle intensity (below the display's black, 3.2e-3)
   // The image's log compression (sim/imaging/bmode.h): grey g is 10^((g/255 DR - DR + max)/20).
