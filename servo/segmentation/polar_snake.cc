@@ -299,6 +299,10 @@ SnakeResult fit_polar_snake(const GrayImage& image, const PolarRays& rays, const
     g.step.assign(static_cast<size_t>(n) * J, 0.f);
     g.inside.assign(static_cast<size_t>(n) * J, 0.f);
     const bool keep_samples = s.edge_locator == EdgeLocator::likelihood;
+    // The likelihood's samples: clipped as the boxes' are, or, with the line in its model, raw
+    // (the clip would flatten the line's peak, and the exponential model expects the speckle's
+    // bright tail).
+    const std::array<float, 256>& likelihood_samples = s.likelihood_line ? raw_intensity : intensity;
     g.samples_per_ray = J + 2 * win;
     g.samples.assign(keep_samples ? static_cast<size_t>(n) * g.samples_per_ray : 0, 0.f);
     // Ray profiles at half-integer radii (m + 1/2) step, m from base - win, and their prefix sums.
@@ -312,11 +316,7 @@ SnakeResult fit_polar_snake(const GrayImage& image, const PolarRays& rays, const
         const Eigen::Vector2d p = centre + (m0 + i + 0.5) * step * u;
         const int grey = static_cast<int>(image.sample(p.x(), p.y()) + 0.5f);
         prefix[i + 1] = prefix[i] + intensity[grey];
-        // The likelihood's samples: clipped as the boxes' are, or, with the line in its model,
-        // raw (the clip would flatten the line's peak, and the exponential model expects the
-        // speckle's bright tail).
-        if (keep_samples)
-          g.samples[static_cast<size_t>(k) * g.samples_per_ray + i] = s.likelihood_line ? raw_intensity[grey] : intensity[grey];
+        if (keep_samples) g.samples[static_cast<size_t>(k) * g.samples_per_ray + i] = likelihood_samples[grey];
         region[i + 1] = region[i] + tissue[grey];
       }
       for (int j = 0; j < J; ++j) {
@@ -377,7 +377,7 @@ SnakeResult fit_polar_snake(const GrayImage& image, const PolarRays& rays, const
   }
   out.energy = energy;
   // Each ray's edge refined within +-refine_band of the DP's choice: by the likelihood
-  // (likelihood_edge), or (step) to the step contrast's maximum
+  // (LikelihoodEdge), or (step) to the step contrast's maximum
   // (the relative contrast peaks where the outside is darkest, a PSF width outside the boundary),
   // to a fraction of a step by a parabola through the maximum and its neighbours.
   // The step contrast is first averaged over the rays within +-tangential_width of the ray at the
@@ -389,12 +389,17 @@ SnakeResult fit_polar_snake(const GrayImage& image, const PolarRays& rays, const
   std::vector<float> pooled_sum(M);
   std::vector<int> pooled_count(M);
   LikelihoodEdge likelihood;
+  // With the line in the likelihood's model the line rule below is not applied.
+  const bool line_modelled = s.edge_locator == EdgeLocator::likelihood && s.likelihood_line;
   const std::vector<double> ring = around;  // the DP's radii, for the boundary's direction
   for (int k = 0; k < n; ++k) {
     const double arc = std::max(step, (g.base[k] + chosen[k]) * step * rays.step());
     const Eigen::Vector2d& u = rays.direction(k);
     const double dr = (ring[(k + 1) % n] - ring[(k + n - 1) % n]) / (2 * rays.step());
     const Eigen::Vector2d tangent = dr * u + ring[k] * Eigen::Vector2d(-u.y(), u.x());
+    // Where the boundary faces the beam (+y) within acos(line_min_cos), as specular echoes do: the
+    // likelihood models the line there (likelihood_line), the line rule below looks for it.
+    const bool facing = std::abs(tangent.x()) >= s.line_min_cos * tangent.norm();
     int best = chosen[k];
     double edge = best;
     if (s.edge_locator == EdgeLocator::step) {
@@ -425,20 +430,14 @@ SnakeResult fit_polar_snake(const GrayImage& image, const PolarRays& rays, const
       const double sigma_n = std::sqrt(std::pow(s.axial_blur * normal.y(), 2) + std::pow(lateral * normal.x(), 2) +
                                        image.pixel_size * image.pixel_size / 6);
       const double cosine = std::max(0.3, std::abs(normal.dot(u)));
-      // The specular line is modelled where the boundary faces the beam, as the line rule below
-      // looks for it.
-      const bool with_line = s.likelihood_line && std::abs(normal.y()) >= s.line_min_cos;
       edge = likelihood.locate(pooled_sum, pooled_count, win, chosen[k], std::max(0, chosen[k] - refine),
                                std::min(J - 1, chosen[k] + refine), sigma_n / cosine / step, s.noise_intensity,
-                               with_line);
+                               s.likelihood_line && facing);
       best = std::clamp(static_cast<int>(std::lround(edge)), 0, J - 1);
     }
     // A specular line (the boundary's own echo, centred on it) near the step's edge is where the
     // boundary is: the step detector puts the edge on the line's outer flank. Looked for only where
-    // the boundary faces the beam (+y) within acos(line_min_cos), as specular echoes do.
-    const bool facing = std::abs(tangent.x()) >= s.line_min_cos * tangent.norm();
-    // With the line in the likelihood's model (likelihood_line) the rule is not applied.
-    const bool line_modelled = s.edge_locator == EdgeLocator::likelihood && s.likelihood_line;
+    // the boundary faces the beam.
     if (s.line_ratio > 0 && s.brighter_inside && facing && !line_modelled) {
       const int reach = std::max(1, static_cast<int>(std::lround(s.line_reach / step)));
       std::vector<float> raw(2 * reach + 5);
