@@ -106,6 +106,9 @@ target_link_libraries(usvs_mesh PUBLIC usvs_servo usvs_sim_core PRIVATE assimp::
 
 usvs_add_layer(usvs_imaging sim/imaging)
 target_link_libraries(usvs_imaging PUBLIC usvs_mesh usvs_servo)
+# The B-mode image's per-pixel loops (envelope, compression, attenuation) take square roots, which
+# the compiler vectorises only when they need not set errno; the values are the same either way.
+target_compile_options(usvs_imaging PRIVATE -fno-math-errno)
 
 usvs_add_layer(usvs_arm sim/arm)
 target_link_libraries(usvs_arm PUBLIC usvs_mesh usvs_servo usvs_sim_core PRIVATE mujoco::mujoco)

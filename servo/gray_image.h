@@ -6,6 +6,8 @@
 #include <cmath>
 #include <cstdint>
 
+#include "servo/floor_to_int.h"
+
 namespace usvs::servo {
 
 // Pixel (row r, column c) covers x in [x0 + c h, x0 + (c+1) h], y in [y0 + r h, y0 + (r+1) h]
@@ -19,7 +21,7 @@ struct GrayImage {
   // Bilinear grey level at an image-plane point [m]; 0 outside the image.
   float sample(double x, double y) const {
     const double u = (x - x0) / pixel_size - 0.5, v = (y - y0) / pixel_size - 0.5;
-    const int c = static_cast<int>(std::floor(u)), r = static_cast<int>(std::floor(v));
+    const int c = floor_to_int(u), r = floor_to_int(v);
     if (c < 0 || r < 0 || c + 1 >= cols() || r + 1 >= rows()) return 0;
     const float fu = static_cast<float>(u - c), fv = static_cast<float>(v - r);
     const float top = (1 - fu) * pixels(r, c) + fu * pixels(r, c + 1);

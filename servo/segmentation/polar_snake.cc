@@ -26,24 +26,37 @@ struct Grid {
 // minimising data + smoothness, as grid indices per ray.
 std::vector<int> solve_chain(const Grid& g, int n, int start, double smoothness, int max_jump) {
   const int J = g.states;
-  std::vector<float> cost(J), next(J);
+  std::vector<float> cost(J), next(J), best(J);
   std::vector<int> back(static_cast<size_t>(n) * J, 0);
+  // The smoothness of a jump of d steps, d in [-max_jump, max_jump].
+  std::vector<float> penalty(2 * max_jump + 1);
+  for (int d = -max_jump; d <= max_jump; ++d) {
+    const float fd = static_cast<float>(d);
+    penalty[d + max_jump] = static_cast<float>(smoothness) * fd * fd;
+  }
   for (int j = 0; j < J; ++j) cost[j] = g.cost[static_cast<size_t>(start) * J + j];
   for (int step = 1; step < n; ++step) {
     const int k = (start + step) % n, p = (start + step - 1) % n;
     const int offset = g.base[k] - g.base[p];  // candidate j of k is j + offset of p's grid
-    for (int j = 0; j < J; ++j) {
-      float best = std::numeric_limits<float>::infinity();
-      int arg = 0;
-      const int centre = j + offset;
-      for (int q = std::max(0, centre - max_jump); q <= std::min(J - 1, centre + max_jump); ++q) {
-        const float d = static_cast<float>(centre - q);
-        const float c = cost[q] + static_cast<float>(smoothness) * d * d;
-        if (c < best) best = c, arg = q;
+    // Candidate j's predecessor: the q = j + offset + dq, dq = -max_jump ... max_jump, in p's grid
+    // minimising cost[q] + penalty, the first (smallest q) of equals. The predecessors are tried
+    // in that order for all j at once (a loop over j the compiler vectorises).
+    int* arg = &back[static_cast<size_t>(step) * J];
+    std::fill(best.begin(), best.end(), std::numeric_limits<float>::infinity());
+    std::fill(arg, arg + J, 0);
+    for (int dq = -max_jump; dq <= max_jump; ++dq) {
+      const int shift = offset + dq;
+      const float pen = penalty[-dq + max_jump];
+      const int j_lo = std::max(0, -shift), j_hi = std::min(J, J - shift);
+      const float* from = cost.data() + shift;
+      for (int j = j_lo; j < j_hi; ++j) {
+        const float c = from[j] + pen, b = best[j];
+        const int better = -static_cast<int>(c < b);  // all ones where q is better (as a mask: vectorised)
+        best[j] = better ? c : b;
+        arg[j] = (arg[j] & ~better) | ((j + shift) & better);
       }
-      next[j] = best + g.cost[static_cast<size_t>(k) * J + j];
-      back[static_cast<size_t>(step) * J + j] = arg;
     }
+    for (int j = 0; j < J; ++j) next[j] = best[j] + g.cost[static_cast<size_t>(k) * J + j];
     std::swap(cost, next);
   }
   std::vector<int> state(n);
@@ -392,6 +405,7 @@ SnakeResult fit_polar_snake(const GrayImage& image, const PolarRays& rays, const
   // With the line in the likelihood's model the line rule below is not applied.
   const bool line_modelled = s.edge_locator == EdgeLocator::likelihood && s.likelihood_line;
   const std::vector<double> ring = around;  // the DP's radii, for the boundary's direction
+  std::vector<float> raw, smooth;           // the line rule's profile across the edge, reused across rays
   for (int k = 0; k < n; ++k) {
     const double arc = std::max(step, (g.base[k] + chosen[k]) * step * rays.step());
     const Eigen::Vector2d& u = rays.direction(k);
@@ -440,7 +454,7 @@ SnakeResult fit_polar_snake(const GrayImage& image, const PolarRays& rays, const
     // the boundary faces the beam.
     if (s.line_ratio > 0 && s.brighter_inside && facing && !line_modelled) {
       const int reach = std::max(1, static_cast<int>(std::lround(s.line_reach / step)));
-      std::vector<float> raw(2 * reach + 5);
+      raw.assign(2 * reach + 5, 0.f);
       // Averaged across the ray over +-tangential_width (5 lines): the line runs along the
       // boundary, a speckle peak does not.
       const Eigen::Vector2d across = s.tangential_width / 2 * Eigen::Vector2d(-u.y(), u.x());
@@ -454,7 +468,7 @@ SnakeResult fit_polar_snake(const GrayImage& image, const PolarRays& rays, const
       }
       int peak = -1;
       float peak_value = 0;
-      std::vector<float> smooth(raw.size(), 0.f);
+      smooth.assign(raw.size(), 0.f);
       for (int i = 1; i + 1 < static_cast<int>(raw.size()); ++i)
         smooth[i] = 0.25f * raw[i - 1] + 0.5f * raw[i] + 0.25f * raw[i + 1];
       for (int i = 3; i + 3 < static_cast<int>(raw.size()); ++i)

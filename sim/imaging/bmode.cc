@@ -10,6 +10,7 @@
 #include <random>
 #include <string>
 
+#include "servo/floor_to_int.h"
 #include "sim/core/input_error.h"
 
 namespace usvs::sim {
@@ -24,6 +25,10 @@ constexpr std::uint32_t kTableMask = (1u << kTableBits) - 1;
 constexpr int kNoiseBits = 16;
 constexpr int kCoverageLines = 4;                     // scanlines per pixel row of the tissue coverage
 constexpr std::uint32_t kNoiseMask = (1u << kNoiseBits) - 1;
+// The electronic noise's draw for pixel (r, col) strides through its table by these (mod 2^16).
+constexpr std::uint32_t kNoiseRowStride = 7919u, kNoiseColumnStride = 31u;
+constexpr std::uint32_t kInverseNoiseColumnStride = 31711u;  // 31 x 31711 = 1 mod 2^16
+static_assert(((kNoiseColumnStride * kInverseNoiseColumnStride) & kNoiseMask) == 1);
 
 // dB/(cm MHz) at f0 -> one-way amplitude attenuation [Np/m].
 double nepers_per_metre(double db_cm_mhz, double f0_hz) { return db_cm_mhz * (f0_hz * 1e-6) * 100.0 / 8.685889638; }
@@ -63,9 +68,14 @@ class LogCompression {
   explicit LogCompression(const BmodeParameters& p)
       : per_log2_(static_cast<float>(255 * 10 * std::log10(2.0) / p.dynamic_range_db)),
         offset_(static_cast<float>(-255 * (p.max_db - p.dynamic_range_db) / p.dynamic_range_db)) {}
+  // Branch-free, so that a loop of it vectorises. A power of 0 needs no case of its own:
+  // fast_log2(0) is -127, whose level is below 0 (black) for every valid range (at most
+  // 255 (10 log10 2 (-127) - (-60 - 120)) / 120 < -400 with max_db >= -60, dynamic_range_db <= 120).
   std::uint8_t operator()(float power) const {
-    const float level = power > 0 ? per_log2_ * fast_log2(power) + offset_ : 0.f;
-    return static_cast<std::uint8_t>(std::clamp(level, 0.f, 255.f));
+    float shown = per_log2_ * fast_log2(power) + offset_;
+    shown = shown < 0.f ? 0.f : shown;  // std::clamp's, as selects of values
+    shown = 255.f < shown ? 255.f : shown;
+    return static_cast<std::uint8_t>(shown);
   }
 
  private:
@@ -98,9 +108,12 @@ float interpolate(const float* data, int cols, const Sample& g) {
 // boundary sits where the section's is, not on the pixel centres' staircase (the binary labels'
 // half-pixel steps would move the B-mode edge, and the contour found in it, by up to 0.15 mm as
 // the section slides under the pixel grid). `begin`/`end`: each row's span of covered columns.
-void coverage(const servo::Section& section, int rows, int cols, double h, double x0, int sub, Plane& cover,
-              std::vector<int>& begin, std::vector<int>& end) {
-  cover.setZero(rows, cols);
+// Only the rows with a span are set unless `zero_all` (a caller reading only the spans skips
+// clearing the rest: most of the frame, for an object in an anechoic medium).
+void coverage(const servo::Section& section, int rows, int cols, double h, double x0, int sub, bool zero_all,
+              Plane& cover, std::vector<int>& begin, std::vector<int>& end) {
+  cover.resize(rows, cols);
+  if (zero_all) cover.setZero();
   begin.assign(rows, cols), end.assign(rows, 0);
   const float w = 1.f / static_cast<float>(sub);
   for (const ScanlineSpan& span : inside_spans(section, h / sub, rows * sub)) {
@@ -109,6 +122,7 @@ void coverage(const servo::Section& section, int rows, int cols, double h, doubl
     const double ua = std::clamp((span.x_begin - x0) / h, 0.0, double(cols)),
                  ub = std::clamp((span.x_end - x0) / h, 0.0, double(cols));
     if (!(ub > ua)) continue;
+    if (!zero_all && begin[r] == cols && end[r] == 0) std::fill(row, row + cols, 0.f);  // the row's first span
     const int ca = std::min(cols - 1, static_cast<int>(ua)), cb = static_cast<int>(ub);
     if (ca == cb || cb >= cols) {
       if (ca == cb) row[ca] += w * static_cast<float>(ub - ua);
@@ -335,12 +349,17 @@ BmodeSimulator::BmodeSimulator(const BmodeParameters& parameters, const ProbeGeo
 
   std::mt19937_64 rng(seed);
   std::normal_distribution<float> normal(0.f, 1.f);
-  table_re_.resize(kTableMask + 1), table_im_.resize(kTableMask + 1);
-  for (std::uint32_t i = 0; i <= kTableMask; ++i) table_re_[i] = normal(rng), table_im_[i] = normal(rng);
-  // Complex noise of unit RMS modulus (each part of variance 1/2).
+  lattice_.resize(kTableMask + 1);
+  for (LatticeValue& value : lattice_) value.re = normal(rng), value.im = normal(rng);
+  // Complex noise of unit RMS modulus (each part of variance 1/2). Pixel (r, col) of a frame takes
+  // draw (offset + kNoiseRowStride r + kNoiseColumnStride col) mod 2^16; stored at that index times
+  // the column stride's inverse, so a row's draws are consecutive entries (loads the compression
+  // loop vectorises, not a cache line per pixel).
   noise_re_.resize(kNoiseMask + 1), noise_im_.resize(kNoiseMask + 1);
-  for (std::uint32_t i = 0; i <= kNoiseMask; ++i)
-    noise_re_[i] = normal(rng) * static_cast<float>(M_SQRT1_2), noise_im_[i] = normal(rng) * static_cast<float>(M_SQRT1_2);
+  for (std::uint32_t i = 0; i <= kNoiseMask; ++i) {
+    const std::uint32_t at = (i * kInverseNoiseColumnStride) & kNoiseMask;
+    noise_re_[at] = normal(rng) * static_cast<float>(M_SQRT1_2), noise_im_[at] = normal(rng) * static_cast<float>(M_SQRT1_2);
+  }
 
   // Calibration: unit-echogenicity tissue over the whole view, no attenuation, boundaries or
   // noise; its mean squared envelope away from the edges sets the scale (unit speckle RMS).
@@ -425,22 +444,48 @@ BmodeSimulator::BmodeSimulator(const BmodeParameters& parameters, const ProbeGeo
 }
 
 void BmodeSimulator::corners(std::int32_t i, std::int32_t j, std::int32_t k, Cell& cell) const {
-  const std::uint32_t h[2] = {hash_i(i, seed_), hash_i(i + 1, seed_)};
-  for (int dk = 0; dk < 2; ++dk)
-    for (int dj = 0; dj < 2; ++dj)
-      for (int di = 0; di < 2; ++di) {
-        const std::uint32_t index = hash_ijk(hash_ij(h[di], j + dj), k + dk);
-        cell.re[4 * dk + 2 * dj + di] = table_re_[index];
-        cell.im[4 * dk + 2 * dj + di] = table_im_[index];
+  const auto lookup = [&](int corner, std::int32_t kk) {
+    const std::uint32_t index = hash_ijk(cell.h_ij[corner & 3], kk);
+    cell.re[corner] = lattice_[index].re, cell.im[corner] = lattice_[index].im;
+  };
+  const std::int64_t di = std::int64_t{i} - cell.i, dj = std::int64_t{j} - cell.j, dk = std::int64_t{k} - cell.k;
+  const std::int64_t moved = std::abs(di) + std::abs(dj) + std::abs(dk);
+  if (!cell.filled || moved != 1) {
+    for (int a = 0; a < 2; ++a) cell.h_i[a] = hash_i(i + a, seed_);
+    for (int b = 0; b < 2; ++b)
+      for (int a = 0; a < 2; ++a) cell.h_ij[2 * b + a] = hash_ij(cell.h_i[a], j + b);
+    for (int corner = 0; corner < 8; ++corner) lookup(corner, k + (corner >> 2));
+  } else {
+    // The axis crossed (its bit in the corner index) and the side of the cell that is new.
+    const int bit = di ? 1 : dj ? 2 : 4;
+    const int side = (di + dj + dk) > 0 ? 1 : 0;
+    // The shared face: the old cell's corners on the new side are the new cell's on the other.
+    for (int corner = 0; corner < 8; ++corner)
+      if (((corner & bit) != 0) != (side != 0)) {
+        const int from = corner ^ bit;
+        cell.re[corner] = cell.re[from], cell.im[corner] = cell.im[from];
       }
+    if (bit == 1) {
+      cell.h_i[1 - side] = cell.h_i[side];
+      cell.h_i[side] = hash_i(i + side, seed_);
+      for (int b = 0; b < 2; ++b) cell.h_ij[2 * b + 1 - side] = cell.h_ij[2 * b + side];
+      for (int b = 0; b < 2; ++b) cell.h_ij[2 * b + side] = hash_ij(cell.h_i[side], j + b);
+    } else if (bit == 2) {
+      for (int a = 0; a < 2; ++a) cell.h_ij[2 * (1 - side) + a] = cell.h_ij[2 * side + a];
+      for (int a = 0; a < 2; ++a) cell.h_ij[2 * side + a] = hash_ij(cell.h_i[a], j + side);
+    }
+    for (int corner = 0; corner < 8; ++corner)
+      if (((corner & bit) != 0) == (side != 0)) lookup(corner, k + (corner >> 2));
+  }
+  cell.filled = true;
   cell.i = i, cell.j = j, cell.k = k;
 }
 
 inline void BmodeSimulator::field(const Eigen::Vector3f& p, Cell& cell, float& re, float& im) const {
-  const float fx = std::floor(p.x()), fy = std::floor(p.y()), fz = std::floor(p.z());
-  const auto i = static_cast<std::int32_t>(fx), j = static_cast<std::int32_t>(fy), k = static_cast<std::int32_t>(fz);
+  const std::int32_t i = servo::floor_to_int(p.x()), j = servo::floor_to_int(p.y()), k = servo::floor_to_int(p.z());
+  const float fx = static_cast<float>(i), fy = static_cast<float>(j), fz = static_cast<float>(k);
   // Neighbouring pixels of a row mostly fall in the same cell (0.3 mm pixels, 0.5 mm lattice).
-  if (i != cell.i || j != cell.j || k != cell.k) corners(i, j, k, cell);
+  if (!cell.filled || i != cell.i || j != cell.j || k != cell.k) corners(i, j, k, cell);
   const float u = p.x() - fx, v = p.y() - fy, w = p.z() - fz;
   float r = 0, q = 0;
   for (int dk = 0; dk < 2; ++dk) {
@@ -552,10 +597,11 @@ void BmodeSimulator::render_unnormalised(const std::vector<servo::Section>& cuts
   std::vector<int> image_begin, image_end;
   for (size_t c = 0; c < cuts.size(); ++c) {
     if (!scan_converted()) {
-      coverage(cuts[c], rows, cols, h, x0, kCoverageLines, covers[c], span_begin[c], span_end[c]);
+      // Read only within the spans, unless the medium echoes too (then every row, whole).
+      coverage(cuts[c], rows, cols, h, x0, kCoverageLines, echo[0] != 0, covers[c], span_begin[c], span_end[c]);
     } else {
       // The beam grid's coverage: the image grid's exact coverage, sampled bilinearly.
-      coverage(cuts[c], image_rows_, image_cols_, h, x0, kCoverageLines, image_cover, image_begin, image_end);
+      coverage(cuts[c], image_rows_, image_cols_, h, x0, kCoverageLines, true, image_cover, image_begin, image_end);
       covers[c].setZero(rows, cols);
       span_begin[c].assign(rows, cols), span_end[c].assign(rows, 0);
       // Only the grid rows and beams that can reach the covered pixels' bounding box (one pixel
@@ -604,12 +650,18 @@ void BmodeSimulator::render_unnormalised(const std::vector<servo::Section>& cuts
 
   // Tissue map: echogenicity x beam weight x the scatterer field, summed over the elevations.
   t0 = Clock::now();
-  Plane re = Plane::Zero(rows, cols), im = Plane::Zero(rows, cols);
+  // A row of re/im is cleared when it first gets an echo (`live`); the others are never read.
+  Plane re(rows, cols), im(rows, cols);
+  std::vector<std::uint8_t> live(rows, 0);
+  const auto make_live = [&](int r) {
+    if (live[r]) return;
+    std::fill(&re(r, 0), &re(r, 0) + cols, 0.f), std::fill(&im(r, 0), &im(r, 0) + cols, 0.f);
+    live[r] = 1;
+  };
   const Eigen::Matrix3f R = X_OS.linear().cast<float>();
   const float inv_s = static_cast<float>(1 / p_.scatterer_spacing);
   const Eigen::Vector3f step = R.col(0) * static_cast<float>(h) * inv_s;
-  // Rows holding any echo (tissue or boundary): the PSF of the others is zero and is skipped.
-  std::vector<std::uint8_t> live(rows, 0);
+  // Rows holding any echo (tissue or boundary, `live`): the PSF of the others is zero and is skipped.
   // Speckle amplitude of a pixel of coverage f: the two tissues' intensities mix linearly.
   const float e0 = echo[0] * echo[0], e1 = echo[1] * echo[1];
   Plane amplitude(1, cols);
@@ -625,7 +677,7 @@ void BmodeSimulator::render_unnormalised(const std::vector<servo::Section>& cuts
           const float f = frow[col];
           lrow[col] = f >= 1.f ? echo[1] : f <= 0.f ? echo[0] : std::sqrt(f * e1 + (1 - f) * e0);
         }
-        live[r] = 1;
+        make_live(r);
         float* rr = &re(r, 0);
         float* ri = &im(r, 0);
         Cell cell;
@@ -718,8 +770,8 @@ void BmodeSimulator::render_unnormalised(const std::vector<servo::Section>& cuts
                 const int row = r0 + dr, col = c0 + dc;
                 if (row < 0 || row >= rows || col < 0 || col >= cols) continue;
                 const double share = (dr ? fv : 1 - fv) * (dc ? fu : 1 - fu);
+                make_live(row);
                 re(row, col) += static_cast<float>(weight * share) * boundary_gain_[row];
-                live[row] = 1;
               }
           }
         }
@@ -744,20 +796,25 @@ void BmodeSimulator::render_unnormalised(const std::vector<servo::Section>& cuts
       const float g_tgc = static_cast<float>(std::exp(tgc * (r + 0.5) * h));
       float* rr = &re(r, 0);
       float* ri = &im(r, 0);
+      const bool echoes = live[r];
       for (int col = 0; col < cols; ++col) {
         const std::uint8_t l = lrow[col];
         if (r > 0 && l != previous[col]) gain[col] *= transmission;
         previous[col] = l;
-        const float half = std::sqrt(loss[l]);
-        const float g = gain[col] * half * g_tgc;
-        rr[col] *= g;
-        ri[col] *= g;
+        if (echoes) {
+          const float half = std::sqrt(loss[l]);
+          const float g = gain[col] * half * g_tgc;
+          rr[col] *= g;
+          ri[col] *= g;
+        }
         gain[col] *= loss[l];
       }
     }
   }
-  // The PSF: lateral (per-row kernel) then axial, 1-D convolutions with zero padding.
-  Plane lre = Plane::Zero(rows, cols), lim = Plane::Zero(rows, cols);
+  // The PSF: lateral (per-row kernel) then axial, 1-D convolutions with zero padding. Each output
+  // row is cleared just before it is summed (and only the live rows of the lateral pass, the
+  // axial pass reading no other).
+  Plane lre(rows, cols), lim(rows, cols);
   for (int r = 0; r < rows; ++r) {
     if (!live[r]) continue;
     const Kernel& k = lateral_[lateral_of_row_[r]];
@@ -765,6 +822,7 @@ void BmodeSimulator::render_unnormalised(const std::vector<servo::Section>& cuts
     const float* si = &im(r, 0);
     float* dr = &lre(r, 0);
     float* di = &lim(r, 0);
+    std::fill(dr, dr + cols, 0.f), std::fill(di, di + cols, 0.f);
     for (int t = -k.radius; t <= k.radius; ++t) {
       const float w = k.taps[t + k.radius];
       const int begin = std::max(0, -t), end = std::min(cols, cols - t);
@@ -773,10 +831,10 @@ void BmodeSimulator::render_unnormalised(const std::vector<servo::Section>& cuts
   }
   Plane& are = re;
   Plane& aim = im;
-  are.setZero(), aim.setZero();
   for (int r = 0; r < rows; ++r) {
     float* dr = &are(r, 0);
     float* di = &aim(r, 0);
+    std::fill(dr, dr + cols, 0.f), std::fill(di, di + cols, 0.f);
     for (int t = -axial_.radius; t <= axial_.radius; ++t) {
       const int src = r + t;
       if (src < 0 || src >= rows || !live[src]) continue;
@@ -801,20 +859,34 @@ void BmodeSimulator::render_unnormalised(const std::vector<servo::Section>& cuts
   Plane& env_grid = scan_converted() ? beam_envelope : out.envelope;
   env_grid.resize(rows, cols);
   if (!scan_converted()) out.image.pixels.resize(rows, cols);
+  std::vector<float> power(cols);
   for (int r = 0; r < rows; ++r) {
     const float* sr = &are(r, 0);
     const float* si = &aim(r, 0);
     const float scale = row_scale_[r];
     float* env = &env_grid(r, 0);
-    std::uint8_t* pix = scan_converted() ? nullptr : &out.image.pixels(r, 0);
-    const std::uint32_t base = noise_offset + static_cast<std::uint32_t>(r) * 7919u;
-    for (int col = 0; col < cols; ++col) {
-      const std::uint32_t ni = (base + static_cast<std::uint32_t>(col) * 31u) & kNoiseMask;
-      const float zr = scale * sr[col] + noise * noise_re_[ni];
-      const float zi = scale * si[col] + noise * noise_im_[ni];
-      const float power = zr * zr + zi * zi;
-      env[col] = std::sqrt(power);
-      if (pix) pix[col] = grey(power);
+    // The row's noise draws: consecutive table entries from `first`, in two runs when they wrap.
+    const std::uint32_t first = ((noise_offset + static_cast<std::uint32_t>(r) * kNoiseRowStride) * kInverseNoiseColumnStride) & kNoiseMask;
+    for (int col = 0; col < cols;) {
+      const std::uint32_t at = (first + static_cast<std::uint32_t>(col)) & kNoiseMask;
+      const int run = std::min(cols - col, static_cast<int>(kNoiseMask + 1 - at));
+      const float* nr = &noise_re_[at];
+      const float* ni = &noise_im_[at];
+      float* pw = &power[col];
+      float* e = &env[col];
+      const float* ar = sr + col;
+      const float* ai = si + col;
+      for (int t = 0; t < run; ++t) {
+        const float zr = scale * ar[t] + noise * nr[t];
+        const float zi = scale * ai[t] + noise * ni[t];
+        pw[t] = zr * zr + zi * zi;
+        e[t] = std::sqrt(pw[t]);
+      }
+      col += run;
+    }
+    if (!scan_converted()) {
+      std::uint8_t* pix = &out.image.pixels(r, 0);
+      for (int col = 0; col < cols; ++col) pix[col] = grey(power[col]);
     }
   }
   if (grid_envelope) *grid_envelope = env_grid;

@@ -171,11 +171,16 @@ class BmodeSimulator {
     float sum = 0;            // sum of the taps (a line's gain)
   };
   static Kernel gaussian_kernel(double fwhm_pixels);
-  // The lattice values at the eight corners of the cell (i, j, k), corner 4 dk + 2 dj + di.
+  // The lattice values at the eight corners of the cell (i, j, k), corner 4 dk + 2 dj + di, and
+  // the hash's first two stages at them (hash_i of i + di; hash_ij of (i + di, j + dj) at 2 dj + di).
   struct Cell {
-    std::int32_t i = INT32_MIN, j = INT32_MIN, k = INT32_MIN;
+    bool filled = false;
+    std::int32_t i = 0, j = 0, k = 0;
     float re[8], im[8];
+    std::uint32_t h_i[2], h_ij[4];
   };
+  // `cell` moved to the cell (i, j, k). A step to a face neighbour (one index by one: almost
+  // every new cell along a row) keeps the four shared corners and hashes only the other four.
   void corners(std::int32_t i, std::int32_t j, std::int32_t k, Cell& cell) const;
   // The complex scatterer field (object frame, lattice units) at p; `cell` caches the last cell's corners.
   void field(const Eigen::Vector3f& p, Cell& cell, float& re, float& im) const;
@@ -218,7 +223,11 @@ class BmodeSimulator {
   std::vector<int> lateral_of_row_;     // index into lateral_ per row
   std::vector<Kernel> lateral_;
   std::vector<float> boundary_gain_;    // per grid row: amplitude per sample of a normal-incidence line
-  std::vector<float> table_re_, table_im_;  // complex Gaussian lattice values
+  // The complex Gaussian lattice values, each one's parts side by side (a lookup: one cache line).
+  struct LatticeValue {
+    float re, im;
+  };
+  std::vector<LatticeValue> lattice_;
   std::vector<float> noise_re_, noise_im_;  // electronic noise table
   std::vector<float> row_scale_;        // per row: 1 / RMS envelope of unit echogenicity
 };
