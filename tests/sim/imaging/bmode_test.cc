@@ -458,6 +458,11 @@ TEST(Bmode, SnakeLikelihoodLocatorNarrowsTheFeaturesSpread) {
   const int seeds = 32, n = 360;
   const char* names[3] = {"step", "likelihood", "likelihood with the line"};
   double pooled[3] = {0, 0, 0}, ray_bias[3] = {0, 0, 0};
+  // The bias where the boundary faces the beam (|normal.y| >= 0.7, the snake's line_min_cos) and
+  // where it runs along it (|normal.x| >= 0.7): the axial and lateral blurs differ 2-3 times, so
+  // one direction's bias could hide the other's of opposite sign in the mean over all rays.
+  double facing_bias[3] = {0, 0, 0}, along_bias[3] = {0, 0, 0};
+  int facing_rays[3] = {0, 0, 0}, along_rays[3] = {0, 0, 0};
   for (int m = 0; m < 3; ++m) {
     servo::PolarSnakeSettings settings;
     settings.edge_locator = m ? servo::EdgeLocator::likelihood : servo::EdgeLocator::step;
@@ -472,9 +477,16 @@ TEST(Bmode, SnakeLikelihoodLocatorNarrowsTheFeaturesSpread) {
       ASSERT_EQ(r.status, servo::SnakeStatus::ok);
       const servo::Section found = servo::section_of(r.contour.polygon());
       errors.push_back(servo::feature_error(servo::compute_features(servo::compute_moments(found), invariants).s, s_true));
-      for (int k = 0; k < n; ++k)
-        ray_bias[m] += ((seed_point + r.radius[k] * rays.direction(k) - Eigen::Vector2d(0, yc)).norm() - radius) / (n * seeds);
+      for (int k = 0; k < n; ++k) {
+        const Eigen::Vector2d from_centre = seed_point + r.radius[k] * rays.direction(k) - Eigen::Vector2d(0, yc);
+        const double error = from_centre.norm() - radius;
+        ray_bias[m] += error / (n * seeds);
+        const Eigen::Vector2d normal = from_centre.normalized();
+        if (std::abs(normal.y()) >= 0.7) facing_bias[m] += error, ++facing_rays[m];
+        if (std::abs(normal.x()) >= 0.7) along_bias[m] += error, ++along_rays[m];
+      }
     }
+    facing_bias[m] /= std::max(1, facing_rays[m]), along_bias[m] /= std::max(1, along_rays[m]);
     std::printf("%s locator: feature SD", names[m]);
     for (int k : {servo::kXg, servo::kYg, servo::kSqrtA}) {
       double mean = 0, variance = 0;
@@ -483,11 +495,19 @@ TEST(Bmode, SnakeLikelihoodLocatorNarrowsTheFeaturesSpread) {
       pooled[m] += variance / 3;
       std::printf(" %s %.4f", servo::kFeatureNames[k], 1e3 * std::sqrt(variance));
     }
-    std::printf(" mm, ray bias %+.4f mm\n", 1e3 * ray_bias[m]);
+    std::printf(" mm, ray bias %+.4f mm (facing the beam %+.4f, along it %+.4f)\n", 1e3 * ray_bias[m],
+                1e3 * facing_bias[m], 1e3 * along_bias[m]);
   }
   for (int m = 1; m < 3; ++m) {
     EXPECT_LT(std::sqrt(pooled[m] / pooled[0]), 0.7) << names[m];
     EXPECT_LT(std::abs(ray_bias[m]), 3e-5) << names[m];
+    // Measured: the likelihood +0.0004 mm facing the beam and -0.009 along it; with the line
+    // +0.019 and -0.022 (opposite, which the mean over all rays, -0.002, hides); the step +0.080
+    // facing the beam (where the line rule moves its edge), -0.007 along it.
+    EXPECT_LT(std::abs(facing_bias[m]), 3e-5) << names[m];
+    EXPECT_LT(std::abs(along_bias[m]), 3e-5) << names[m];
+    EXPECT_GT(facing_rays[m], n * seeds / 3) << names[m];
+    EXPECT_GT(along_rays[m], n * seeds / 3) << names[m];
   }
 }
 
