@@ -21,8 +21,9 @@ struct GrayImage {
   // Bilinear grey level at an image-plane point [m]; 0 outside the image.
   float sample(double x, double y) const {
     const double u = (x - x0) / pixel_size - 0.5, v = (y - y0) / pixel_size - 0.5;
+    // Inside: the four neighbours exist (and a NaN or infinite point is outside).
+    if (!(u >= 0 && v >= 0 && u < cols() - 1 && v < rows() - 1)) return 0;
     const int c = floor_to_int(u), r = floor_to_int(v);
-    if (c < 0 || r < 0 || c + 1 >= cols() || r + 1 >= rows()) return 0;
     const float fu = static_cast<float>(u - c), fv = static_cast<float>(v - r);
     const float top = (1 - fu) * pixels(r, c) + fu * pixels(r, c + 1);
     const float bottom = (1 - fu) * pixels(r + 1, c) + fu * pixels(r + 1, c + 1);

@@ -48,9 +48,8 @@ std::vector<int> solve_chain(const Grid& g, int n, int start, double smoothness,
       const int shift = offset + dq;
       const float pen = penalty[-dq + max_jump];
       const int j_lo = std::max(0, -shift), j_hi = std::min(J, J - shift);
-      const float* from = cost.data() + shift;
       for (int j = j_lo; j < j_hi; ++j) {
-        const float c = from[j] + pen, b = best[j];
+        const float c = cost[j + shift] + pen, b = best[j];
         const int better = -static_cast<int>(c < b);  // all ones where q is better (as a mask: vectorised)
         best[j] = better ? c : b;
         arg[j] = (arg[j] & ~better) | ((j + shift) & better);

@@ -68,13 +68,14 @@ class LogCompression {
   explicit LogCompression(const BmodeParameters& p)
       : per_log2_(static_cast<float>(255 * 10 * std::log10(2.0) / p.dynamic_range_db)),
         offset_(static_cast<float>(-255 * (p.max_db - p.dynamic_range_db) / p.dynamic_range_db)) {}
-  // Branch-free, so that a loop of it vectorises. A power of 0 needs no case of its own:
-  // fast_log2(0) is -127, whose level is below 0 (black) for every valid range (at most
-  // 255 (10 log10 2 (-127) - (-60 - 120)) / 120 < -400 with max_db >= -60, dynamic_range_db <= 120).
+  // Black unless the power is positive (also a NaN power, which an extreme TGC can make: its
+  // fast_log2 would be bright). Written as selects of values computed for any power, so that a
+  // loop of it vectorises.
   std::uint8_t operator()(float power) const {
     float shown = per_log2_ * fast_log2(power) + offset_;
-    shown = shown < 0.f ? 0.f : shown;  // std::clamp's, as selects of values
+    shown = shown < 0.f ? 0.f : shown;  // std::clamp's
     shown = 255.f < shown ? 255.f : shown;
+    shown = power > 0.f ? shown : 0.f;
     return static_cast<std::uint8_t>(shown);
   }
 

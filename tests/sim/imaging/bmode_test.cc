@@ -256,6 +256,23 @@ TEST(Bmode, WaterShowsOnlyTheNoiseFloor) {
 
 // The snake's likelihood locator is told the probe's edge blur: its settings' defaults are the
 // default probe's (sim::edge_blur), which is the PSF's in intensity, FWHM / (2 sqrt(2 ln 2) sqrt 2).
+TEST(Bmode, AnEnvelopeThatIsNotANumberIsShownBlack) {
+  // The strongest TGC validate() admits at 5 MHz overflows the gain below ~4 cm (float exp), and
+  // an anechoic pixel's 0 times it is not a number: the display shows such a pixel black (the
+  // branch-free compression keeps the select on a positive power for it).
+  BmodeParameters p;
+  p.centre_frequency_hz = 5e6;
+  p.tgc_db_cm_mhz = 20;
+  const ProbeGeometry probe;
+  const std::vector<servo::Section> cuts(p.elevation_cuts, disc(0.01, 0.06));
+  const BmodeFrame f = BmodeSimulator(p, probe, 5).render(cuts, Eigen::Isometry3d::Identity(), 0);
+  int not_a_number = 0, shown = 0;
+  for (Eigen::Index i = 0; i < f.envelope.size(); ++i)
+    if (std::isnan(f.envelope.data()[i])) ++not_a_number, shown += f.image.pixels.data()[i] != 0;
+  EXPECT_GT(not_a_number, 1000);
+  EXPECT_EQ(shown, 0);
+}
+
 TEST(Bmode, EdgeBlurIsThePsfsInIntensityAndTheSnakesDefault) {
   const BmodeParameters p;
   const BmodeSimulator sim(p, ProbeGeometry{}, 0);
