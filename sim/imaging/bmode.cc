@@ -445,39 +445,14 @@ BmodeSimulator::BmodeSimulator(const BmodeParameters& parameters, const ProbeGeo
 }
 
 void BmodeSimulator::corners(std::int32_t i, std::int32_t j, std::int32_t k, Cell& cell) const {
-  const auto lookup = [&](int corner, std::int32_t kk) {
-    const std::uint32_t index = hash_ijk(cell.h_ij[corner & 3], kk);
-    cell.re[corner] = lattice_[index].re, cell.im[corner] = lattice_[index].im;
-  };
-  const std::int64_t di = std::int64_t{i} - cell.i, dj = std::int64_t{j} - cell.j, dk = std::int64_t{k} - cell.k;
-  const std::int64_t moved = std::abs(di) + std::abs(dj) + std::abs(dk);
-  if (!cell.filled || moved != 1) {
-    for (int a = 0; a < 2; ++a) cell.h_i[a] = hash_i(i + a, seed_);
-    for (int b = 0; b < 2; ++b)
-      for (int a = 0; a < 2; ++a) cell.h_ij[2 * b + a] = hash_ij(cell.h_i[a], j + b);
-    for (int corner = 0; corner < 8; ++corner) lookup(corner, k + (corner >> 2));
-  } else {
-    // The axis crossed (its bit in the corner index) and the side of the cell that is new.
-    const int bit = di ? 1 : dj ? 2 : 4;
-    const int side = (di + dj + dk) > 0 ? 1 : 0;
-    // The shared face: the old cell's corners on the new side are the new cell's on the other.
-    for (int corner = 0; corner < 8; ++corner)
-      if (((corner & bit) != 0) != (side != 0)) {
-        const int from = corner ^ bit;
-        cell.re[corner] = cell.re[from], cell.im[corner] = cell.im[from];
+  const std::uint32_t h[2] = {hash_i(i, seed_), hash_i(i + 1, seed_)};
+  for (int dk = 0; dk < 2; ++dk)
+    for (int dj = 0; dj < 2; ++dj)
+      for (int di = 0; di < 2; ++di) {
+        const LatticeValue& value = lattice_[hash_ijk(hash_ij(h[di], j + dj), k + dk)];
+        cell.re[4 * dk + 2 * dj + di] = value.re;
+        cell.im[4 * dk + 2 * dj + di] = value.im;
       }
-    if (bit == 1) {
-      cell.h_i[1 - side] = cell.h_i[side];
-      cell.h_i[side] = hash_i(i + side, seed_);
-      for (int b = 0; b < 2; ++b) cell.h_ij[2 * b + 1 - side] = cell.h_ij[2 * b + side];
-      for (int b = 0; b < 2; ++b) cell.h_ij[2 * b + side] = hash_ij(cell.h_i[side], j + b);
-    } else if (bit == 2) {
-      for (int a = 0; a < 2; ++a) cell.h_ij[2 * (1 - side) + a] = cell.h_ij[2 * side + a];
-      for (int a = 0; a < 2; ++a) cell.h_ij[2 * side + a] = hash_ij(cell.h_i[a], j + side);
-    }
-    for (int corner = 0; corner < 8; ++corner)
-      if (((corner & bit) != 0) == (side != 0)) lookup(corner, k + (corner >> 2));
-  }
   cell.filled = true;
   cell.i = i, cell.j = j, cell.k = k;
 }

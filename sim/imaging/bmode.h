@@ -171,16 +171,12 @@ class BmodeSimulator {
     float sum = 0;            // sum of the taps (a line's gain)
   };
   static Kernel gaussian_kernel(double fwhm_pixels);
-  // The lattice values at the eight corners of the cell (i, j, k), corner 4 dk + 2 dj + di, and
-  // the hash's first two stages at them (hash_i of i + di; hash_ij of (i + di, j + dj) at 2 dj + di).
+  // The lattice values at the eight corners of the cell (i, j, k), corner 4 dk + 2 dj + di.
   struct Cell {
     bool filled = false;
     std::int32_t i = 0, j = 0, k = 0;
     float re[8], im[8];
-    std::uint32_t h_i[2], h_ij[4];
   };
-  // `cell` moved to the cell (i, j, k). A step to a face neighbour (one index by one: almost
-  // every new cell along a row) keeps the four shared corners and hashes only the other four.
   void corners(std::int32_t i, std::int32_t j, std::int32_t k, Cell& cell) const;
   // The complex scatterer field (object frame, lattice units) at p; `cell` caches the last cell's corners.
   void field(const Eigen::Vector3f& p, Cell& cell, float& re, float& im) const;
