@@ -444,36 +444,39 @@ BmodeSimulator::BmodeSimulator(const BmodeParameters& parameters, const ProbeGeo
   }
 }
 
-void BmodeSimulator::corners(std::int32_t i, std::int32_t j, std::int32_t k, Cell& cell) const {
-  const std::uint32_t h[2] = {hash_i(i, seed_), hash_i(i + 1, seed_)};
-  for (int dk = 0; dk < 2; ++dk)
-    for (int dj = 0; dj < 2; ++dj)
-      for (int di = 0; di < 2; ++di) {
-        const LatticeValue& value = lattice_[hash_ijk(hash_ij(h[di], j + dj), k + dk)];
-        cell.re[4 * dk + 2 * dj + di] = value.re;
-        cell.im[4 * dk + 2 * dj + di] = value.im;
-      }
-  cell.filled = true;
-  cell.i = i, cell.j = j, cell.k = k;
-}
-
-inline void BmodeSimulator::field(const Eigen::Vector3f& p, Cell& cell, float& re, float& im) const {
-  const std::int32_t i = servo::floor_to_int(p.x()), j = servo::floor_to_int(p.y()), k = servo::floor_to_int(p.z());
-  const float fx = static_cast<float>(i), fy = static_cast<float>(j), fz = static_cast<float>(k);
-  // Neighbouring pixels of a row mostly fall in the same cell (0.3 mm pixels, 0.5 mm lattice).
-  if (!cell.filled || i != cell.i || j != cell.j || k != cell.k) corners(i, j, k, cell);
-  const float u = p.x() - fx, v = p.y() - fy, w = p.z() - fz;
-  float r = 0, q = 0;
-  for (int dk = 0; dk < 2; ++dk) {
-    const float wk = dk ? w : 1 - w;
-    for (int dj = 0; dj < 2; ++dj) {
-      const float wjk = wk * (dj ? v : 1 - v);
-      const int a = 4 * dk + 2 * dj;
-      r += wjk * ((1 - u) * cell.re[a] + u * cell.re[a + 1]);
-      q += wjk * ((1 - u) * cell.im[a] + u * cell.im[a + 1]);
-    }
+void BmodeSimulator::field(const float* x, const float* y, const float* z, int count, float* re, float* im) const {
+  // The eight corners' table indices (corner 4 dk + 2 dj + di) and each point's place in its cell.
+  std::uint32_t index[8][kFieldBatch];
+  float u[kFieldBatch], v[kFieldBatch], w[kFieldBatch];
+  for (int t = 0; t < count; ++t) {
+    const std::int32_t i = servo::floor_to_int(x[t]), j = servo::floor_to_int(y[t]), k = servo::floor_to_int(z[t]);
+    u[t] = x[t] - static_cast<float>(i), v[t] = y[t] - static_cast<float>(j), w[t] = z[t] - static_cast<float>(k);
+    const std::uint32_t h0 = hash_i(i, seed_), h1 = hash_i(i + 1, seed_);
+    const std::uint32_t h00 = hash_ij(h0, j), h10 = hash_ij(h1, j), h01 = hash_ij(h0, j + 1), h11 = hash_ij(h1, j + 1);
+    index[0][t] = hash_ijk(h00, k), index[1][t] = hash_ijk(h10, k);
+    index[2][t] = hash_ijk(h01, k), index[3][t] = hash_ijk(h11, k);
+    index[4][t] = hash_ijk(h00, k + 1), index[5][t] = hash_ijk(h10, k + 1);
+    index[6][t] = hash_ijk(h01, k + 1), index[7][t] = hash_ijk(h11, k + 1);
   }
-  re = r, im = q;
+  float corner_re[8][kFieldBatch], corner_im[8][kFieldBatch];
+  for (int a = 0; a < 8; ++a)
+    for (int t = 0; t < count; ++t) {
+      const LatticeValue& value = lattice_[index[a][t]];
+      corner_re[a][t] = value.re, corner_im[a][t] = value.im;
+    }
+  for (int t = 0; t < count; ++t) {
+    float r = 0, q = 0;
+    for (int dk = 0; dk < 2; ++dk) {
+      const float wk = dk ? w[t] : 1 - w[t];
+      for (int dj = 0; dj < 2; ++dj) {
+        const float wjk = wk * (dj ? v[t] : 1 - v[t]);
+        const int a = 4 * dk + 2 * dj;
+        r += wjk * ((1 - u[t]) * corner_re[a][t] + u[t] * corner_re[a + 1][t]);
+        q += wjk * ((1 - u[t]) * corner_im[a][t] + u[t] * corner_im[a + 1][t]);
+      }
+    }
+    re[t] = r, im[t] = q;
+  }
 }
 
 BmodeFrame BmodeSimulator::render(const std::vector<servo::Section>& cuts, const Eigen::Isometry3d& X_OS,
@@ -640,54 +643,65 @@ void BmodeSimulator::render_unnormalised(const std::vector<servo::Section>& cuts
   // Rows holding any echo (tissue or boundary, `live`): the PSF of the others is zero and is skipped.
   // Speckle amplitude of a pixel of coverage f: the two tissues' intensities mix linearly.
   const float e0 = echo[0] * echo[0], e1 = echo[1] * echo[1];
-  Plane amplitude(1, cols);
+  // Per row of a cut: its pixels' speckle amplitude, and the pixels that echo, in order (the
+  // same for every elevation of the cut; a pixel's sums still take the elevations in order).
+  std::vector<float> amplitude(cols);
+  std::vector<int> echoing(cols);
+  int batch[kFieldBatch];
+  float px[kFieldBatch], py[kFieldBatch], pz[kFieldBatch], fr[kFieldBatch], fi[kFieldBatch];
   for (size_t c = 0; c < cuts.size(); ++c) {
-    for (size_t s = 0; s < sample_z_[c].size(); ++s) {
-      const float weight = sample_weight_[c][s];
-      for (int r = 0; r < rows; ++r) {
-        const int begin = span_begin[c][r], end = span_end[c][r];
-        if (begin >= end) continue;
-        const float* frow = &covers[c](r, 0);
-        float* lrow = amplitude.data();
-        for (int col = begin; col < end; ++col) {
-          const float f = frow[col];
-          lrow[col] = f >= 1.f ? echo[1] : f <= 0.f ? echo[0] : std::sqrt(f * e1 + (1 - f) * e0);
-        }
-        make_live(r);
-        float* rr = &re(r, 0);
-        float* ri = &im(r, 0);
-        Cell cell;
-        if (!scan_converted()) {
-          const Eigen::Vector3d p_S(x0 + 0.5 * h, (r + 0.5) * h, sample_z_[c][s]);
-          const Eigen::Vector3f start = (X_OS * p_S).cast<float>() * inv_s;
-          for (int col = begin; col < end; ++col) {
-            const float e = lrow[col];
-            if (e == 0) continue;
-            float fr, fi;
-            field(start + static_cast<float>(col) * step, cell, fr, fi);
-            rr[col] += weight * e * fr;
-            ri[col] += weight * e * fi;
-          }
-        } else {
-          // Along a grid row the samples follow an arc (convex) or a sheared line (steered): each
-          // one's point from the grid's table.
-          const Eigen::Vector3f base = (X_OS * Eigen::Vector3d(0, 0, sample_z_[c][s])).cast<float>() * inv_s;
-          const Eigen::Vector3f ex = R.col(0) * inv_s, ey = R.col(1) * inv_s;
-          const float* gx = &grid_x_[static_cast<size_t>(r) * cols];
-          const float* gy = &grid_y_[static_cast<size_t>(r) * cols];
-          const float* cr = steered_ ? &ramp_re_[static_cast<size_t>(r) * cols] : nullptr;
-          const float* ci = steered_ ? &ramp_im_[static_cast<size_t>(r) * cols] : nullptr;
-          for (int col = begin; col < end; ++col) {
-            const float e = lrow[col];
-            if (e == 0) continue;
-            float fr, fi;
-            field(base + gx[col] * ex + gy[col] * ey, cell, fr, fi);
-            if (cr) {
-              const float t = fr * cr[col] - fi * ci[col];
-              fi = fr * ci[col] + fi * cr[col], fr = t;
+    for (int r = 0; r < rows; ++r) {
+      const int begin = span_begin[c][r], end = span_end[c][r];
+      if (begin >= end) continue;
+      const float* frow = &covers[c](r, 0);
+      for (int col = begin; col < end; ++col) {
+        const float f = frow[col];
+        amplitude[col] = f >= 1.f ? echo[1] : f <= 0.f ? echo[0] : std::sqrt(f * e1 + (1 - f) * e0);
+      }
+      int echoes = 0;
+      for (int col = begin; col < end; ++col) echoing[echoes] = col, echoes += amplitude[col] != 0;
+      make_live(r);
+      float* rr = &re(r, 0);
+      float* ri = &im(r, 0);
+      // Along a linear array's grid row the samples lie on a line; along a convex or steered one
+      // they follow an arc or a sheared line, each point from the grid's table.
+      const float* gx = scan_converted() ? &grid_x_[static_cast<size_t>(r) * cols] : nullptr;
+      const float* gy = scan_converted() ? &grid_y_[static_cast<size_t>(r) * cols] : nullptr;
+      const float* cr = steered_ ? &ramp_re_[static_cast<size_t>(r) * cols] : nullptr;
+      const float* ci = steered_ ? &ramp_im_[static_cast<size_t>(r) * cols] : nullptr;
+      const Eigen::Vector3f ex = R.col(0) * inv_s, ey = R.col(1) * inv_s;
+      for (size_t s = 0; s < sample_z_[c].size(); ++s) {
+        const float weight = sample_weight_[c][s];
+        const Eigen::Vector3f start =
+            (X_OS * Eigen::Vector3d(x0 + 0.5 * h, (r + 0.5) * h, sample_z_[c][s])).cast<float>() * inv_s;
+        const Eigen::Vector3f base = (X_OS * Eigen::Vector3d(0, 0, sample_z_[c][s])).cast<float>() * inv_s;
+        // The echoing pixels a batch at a time: their points, the field at all of them, the sums.
+        for (int first = 0; first < echoes; first += kFieldBatch) {
+          const int count = std::min(kFieldBatch, echoes - first);
+          for (int t = 0; t < count; ++t) batch[t] = echoing[first + t];
+          if (!gx) {
+            for (int t = 0; t < count; ++t) {
+              const float along = static_cast<float>(batch[t]);
+              px[t] = start.x() + along * step.x(), py[t] = start.y() + along * step.y(), pz[t] = start.z() + along * step.z();
             }
-            rr[col] += weight * e * fr;
-            ri[col] += weight * e * fi;
+          } else {
+            for (int t = 0; t < count; ++t) {
+              const float a = gx[batch[t]], b = gy[batch[t]];
+              px[t] = base.x() + a * ex.x() + b * ey.x(), py[t] = base.y() + a * ex.y() + b * ey.y();
+              pz[t] = base.z() + a * ex.z() + b * ey.z();
+            }
+          }
+          field(px, py, pz, count, fr, fi);
+          if (cr) {
+            for (int t = 0; t < count; ++t) {
+              const float a = fr[t], b = fi[t];
+              fr[t] = a * cr[batch[t]] - b * ci[batch[t]], fi[t] = a * ci[batch[t]] + b * cr[batch[t]];
+            }
+          }
+          for (int t = 0; t < count; ++t) {
+            const int at = batch[t];
+            rr[at] += weight * amplitude[at] * fr[t];
+            ri[at] += weight * amplitude[at] * fi[t];
           }
         }
       }

@@ -171,15 +171,12 @@ class BmodeSimulator {
     float sum = 0;            // sum of the taps (a line's gain)
   };
   static Kernel gaussian_kernel(double fwhm_pixels);
-  // The lattice values at the eight corners of the cell (i, j, k), corner 4 dk + 2 dj + di.
-  struct Cell {
-    bool filled = false;
-    std::int32_t i = 0, j = 0, k = 0;
-    float re[8], im[8];
-  };
-  void corners(std::int32_t i, std::int32_t j, std::int32_t k, Cell& cell) const;
-  // The complex scatterer field (object frame, lattice units) at p; `cell` caches the last cell's corners.
-  void field(const Eigen::Vector3f& p, Cell& cell, float& re, float& im) const;
+  // The complex scatterer field (object frame, lattice units) at `count` <= kFieldBatch points
+  // (x[t], y[t], z[t]): trilinear in the lattice values at the eight corners of each point's cell.
+  // Branch-free over the batch (every point's corners hashed, none cached from its neighbour),
+  // so the compiler vectorises the hashing and the interpolation, and the lattice loads overlap.
+  static constexpr int kFieldBatch = 64;
+  void field(const float* x, const float* y, const float* z, int count, float* re, float* im) const;
   // `grid_envelope`: when not null, the beam grid's envelope before scan conversion (the calibration's).
   void render_unnormalised(const std::vector<servo::Section>& cuts, const Eigen::Isometry3d& X_OS,
                            std::uint64_t frame, bool with_noise, BmodeFrame& out,
