@@ -779,26 +779,27 @@ void BmodeSimulator::render_unnormalised(const std::vector<servo::Section>& cuts
     const float transmission = static_cast<float>(1 - gamma * gamma);
     const double tgc = 2 * nepers_per_metre(p_.tgc_db_cm_mhz, f0);
     std::vector<float> gain(cols, 1.f);
-    std::vector<std::uint8_t> previous(cols, 0);
+    // A pixel's own echo travelled through half of it each way (labels are 0 or 1).
+    const float half_loss[2] = {std::sqrt(loss[0]), std::sqrt(loss[1])};
     for (int r = 0; r < rows; ++r) {
       const std::uint8_t* lrow = &lab(r, 0);
-      // The echo from depth y travelled through half a pixel of its own row each way.
       const float g_tgc = static_cast<float>(std::exp(tgc * (r + 0.5) * h));
       float* rr = &re(r, 0);
       float* ri = &im(r, 0);
-      const bool echoes = live[r];
-      for (int col = 0; col < cols; ++col) {
-        const std::uint8_t l = lrow[col];
-        if (r > 0 && l != previous[col]) gain[col] *= transmission;
-        previous[col] = l;
-        if (echoes) {
-          const float half = std::sqrt(loss[l]);
-          const float g = gain[col] * half * g_tgc;
+      // Three loops of selects over the row (they vectorise): a boundary crossed into this row,
+      // the row's echoes, the loss through the row.
+      if (r > 0) {
+        const std::uint8_t* above = &lab(r - 1, 0);
+        for (int col = 0; col < cols; ++col) gain[col] = lrow[col] != above[col] ? gain[col] * transmission : gain[col];
+      }
+      if (live[r]) {
+        for (int col = 0; col < cols; ++col) {
+          const float g = gain[col] * (lrow[col] ? half_loss[1] : half_loss[0]) * g_tgc;
           rr[col] *= g;
           ri[col] *= g;
         }
-        gain[col] *= loss[l];
       }
+      for (int col = 0; col < cols; ++col) gain[col] *= lrow[col] ? loss[1] : loss[0];
     }
   }
   // The PSF: lateral (per-row kernel) then axial, 1-D convolutions with zero padding. Each output
