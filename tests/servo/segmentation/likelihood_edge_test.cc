@@ -138,8 +138,8 @@ TEST(LikelihoodEdge, WithTheLineAgreesWithTheBruteForceProfileLikelihood) {
   std::printf("likelihood edge with the line vs brute force: %d of %d within 0.1 step, |difference| RMS %.3f, "
               "worst %.3f steps\n",
               line.close, line.trials, line.rms, line.worst);
-  EXPECT_LT(line.rms, 0.15);
-  EXPECT_LT(line.worst, 0.4);
+  EXPECT_EQ(line.close, line.trials);
+  EXPECT_LT(line.rms, 0.02);
 }
 
 TEST(LikelihoodEdge, LevelIsTheMaximumLikelihoodTissueLevel) {

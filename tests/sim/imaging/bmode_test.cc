@@ -363,9 +363,10 @@ TEST(Bmode, SnakeOnACleanImageIsWithinHalfAPixelOnAverage) {
 // with the specular line in its model, told the probe's PSF (the settings' defaults are the
 // default probe's, sim::edge_blur): the line, which the step detector's maximum and the plain
 // likelihood sit on the outer flank of where the boundary is 20-45 deg from facing the beam, is
-// then where the boundary is. Measured: worst ray 0.153 mm, mean 0.059 mm, bias +0.016 mm (seeds
-// 100 and 200: 0.176 and 0.168 mm). Without the line, the likelihood's worst ray is 0.33 mm (and
-// the step's 0.35 mm, above).
+// then where the boundary is. Measured: worst ray 0.225 mm, mean 0.061 mm, bias +0.003 mm (the
+// line's first version, its levels not solved: 0.153, 0.059, +0.016 mm; seeds 100 and 200: 0.176
+// and 0.168 mm). Without the line, the likelihood's worst ray is 0.33 mm (and the step's 0.35 mm,
+// above).
 TEST(Bmode, SnakeOnACleanImageHasEveryRayWithinAPixelWithTheLineInTheLikelihood) {
   BmodeParameters p;
   p.noise_floor = 0;
@@ -464,7 +465,7 @@ TEST(Bmode, SnakeErrorPropagatesToTheFeaturesAsTheContourErrorModelSays) {
 // 0.15 mm axially and 0.30 mm laterally at this depth, the sampling included, +0.065 mm; the
 // probe's PSF and the sampling make 0.16 and 0.38 mm). Measured: step 0.058 / 0.044 / 0.059 mm,
 // ray bias +0.035 mm; likelihood 0.028 / 0.033 / 0.035 mm, -0.006 mm; with the line 0.027 /
-// 0.025 / 0.034 mm, -0.002 mm.
+// 0.025 / 0.035 mm, -0.016 mm (facing the beam -0.0006, along it -0.0296: at the bound below).
 TEST(Bmode, SnakeLikelihoodLocatorNarrowsTheFeaturesSpread) {
   const ProbeGeometry probe;
   const BmodeParameters p;
