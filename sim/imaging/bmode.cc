@@ -647,7 +647,6 @@ void BmodeSimulator::render_unnormalised(const std::vector<servo::Section>& cuts
   // same for every elevation of the cut; a pixel's sums still take the elevations in order).
   std::vector<float> amplitude(cols);
   std::vector<int> echoing(cols);
-  int batch[kFieldBatch];
   float px[kFieldBatch], py[kFieldBatch], pz[kFieldBatch], fr[kFieldBatch], fi[kFieldBatch];
   for (size_t c = 0; c < cuts.size(); ++c) {
     for (int r = 0; r < rows; ++r) {
@@ -672,23 +671,24 @@ void BmodeSimulator::render_unnormalised(const std::vector<servo::Section>& cuts
       const Eigen::Vector3f ex = R.col(0) * inv_s, ey = R.col(1) * inv_s;
       for (size_t s = 0; s < sample_z_[c].size(); ++s) {
         const float weight = sample_weight_[c][s];
-        const Eigen::Vector3f start =
-            (X_OS * Eigen::Vector3d(x0 + 0.5 * h, (r + 0.5) * h, sample_z_[c][s])).cast<float>() * inv_s;
-        const Eigen::Vector3f base = (X_OS * Eigen::Vector3d(0, 0, sample_z_[c][s])).cast<float>() * inv_s;
+        // In lattice units: the row's first pixel (linear), or the plane's origin (the grid's table).
+        const Eigen::Vector3d p_S = gx ? Eigen::Vector3d(0, 0, sample_z_[c][s])
+                                       : Eigen::Vector3d(x0 + 0.5 * h, (r + 0.5) * h, sample_z_[c][s]);
+        const Eigen::Vector3f origin = (X_OS * p_S).cast<float>() * inv_s;
         // The echoing pixels a batch at a time: their points, the field at all of them, the sums.
         for (int first = 0; first < echoes; first += kFieldBatch) {
           const int count = std::min(kFieldBatch, echoes - first);
-          for (int t = 0; t < count; ++t) batch[t] = echoing[first + t];
+          const int* batch = &echoing[first];
           if (!gx) {
             for (int t = 0; t < count; ++t) {
               const float along = static_cast<float>(batch[t]);
-              px[t] = start.x() + along * step.x(), py[t] = start.y() + along * step.y(), pz[t] = start.z() + along * step.z();
+              px[t] = origin.x() + along * step.x(), py[t] = origin.y() + along * step.y(), pz[t] = origin.z() + along * step.z();
             }
           } else {
             for (int t = 0; t < count; ++t) {
               const float a = gx[batch[t]], b = gy[batch[t]];
-              px[t] = base.x() + a * ex.x() + b * ey.x(), py[t] = base.y() + a * ex.y() + b * ey.y();
-              pz[t] = base.z() + a * ex.z() + b * ey.z();
+              px[t] = origin.x() + a * ex.x() + b * ey.x(), py[t] = origin.y() + a * ex.y() + b * ey.y();
+              pz[t] = origin.z() + a * ex.z() + b * ey.z();
             }
           }
           field(px, py, pz, count, fr, fi);
