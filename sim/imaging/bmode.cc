@@ -563,15 +563,45 @@ void BmodeSimulator::render_unnormalised(const std::vector<servo::Section>& cuts
   if (static_cast<int>(cuts.size()) != p_.elevation_cuts)
     throw std::invalid_argument("BmodeSimulator::render: expected " + std::to_string(p_.elevation_cuts) +
                                 " elevational cuts, got " + std::to_string(cuts.size()));
+  FrameBuffers w;
+  auto t0 = Clock::now();
+  cover_cuts(cuts, w);
+  out.time_labels_s = seconds_since(t0);
+  t0 = Clock::now();
+  add_speckle(X_OS, w);
+  out.time_speckle_s = seconds_since(t0);
+  t0 = Clock::now();
+  add_specular_boundaries(cuts, w);
+  attenuate(w);
+  convolve_psf(w);
+  out.time_convolution_s = seconds_since(t0);
+  t0 = Clock::now();
+  detect_and_compress(frame, with_noise, w, out, grid_envelope);
+  out.time_compression_s = seconds_since(t0);
+}
+
+std::array<float, 2> BmodeSimulator::echogenicities() const {
+  return {static_cast<float>(p_.medium.echogenicity), static_cast<float>(p_.object.echogenicity)};
+}
+
+void BmodeSimulator::FrameBuffers::make_live(int r) {
+  if (live[r]) return;
+  const Eigen::Index cols = re.cols();
+  std::fill(&re(r, 0), &re(r, 0) + cols, 0.f), std::fill(&im(r, 0), &im(r, 0) + cols, 0.f);
+  live[r] = 1;
+}
+
+void BmodeSimulator::cover_cuts(const std::vector<servo::Section>& cuts, FrameBuffers& w) const {
   const double h = probe_.pixel_size;
   const double x0 = -0.5 * probe_.width;
   const int rows = rows_, cols = cols_;
-  auto t0 = Clock::now();
   // Each cut's tissue coverage and its rows' spans of covered pixels (in an anechoic medium, the
   // object's chord); binary labels of the centre cut for the attenuation.
-  const float echo[2] = {static_cast<float>(p_.medium.echogenicity), static_cast<float>(p_.object.echogenicity)};
-  std::vector<Plane> covers(cuts.size());
-  std::vector<std::vector<int>> span_begin(cuts.size()), span_end(cuts.size());
+  const std::array<float, 2> echo = echogenicities();
+  std::vector<Plane>& covers = w.covers;
+  std::vector<std::vector<int>>& span_begin = w.span_begin;
+  std::vector<std::vector<int>>& span_end = w.span_end;
+  covers.resize(cuts.size()), span_begin.resize(cuts.size()), span_end.resize(cuts.size());
   Plane image_cover;
   std::vector<int> image_begin, image_end;
   for (size_t c = 0; c < cuts.size(); ++c) {
@@ -619,49 +649,45 @@ void BmodeSimulator::render_unnormalised(const std::vector<servo::Section>& cuts
     }
     if (echo[0] != 0) span_begin[c].assign(rows, 0), span_end[c].assign(rows, cols);
   }
-  servo::BinaryImage centre_labels;
   if (!scan_converted()) {
-    centre_labels = rasterize(cuts[cuts.size() / 2], probe_);
+    w.centre_labels = rasterize(cuts[cuts.size() / 2], probe_);
   } else {
-    centre_labels.pixels = (covers[cuts.size() / 2] >= 0.5f).cast<std::uint8_t>();
+    w.centre_labels.pixels = (covers[cuts.size() / 2] >= 0.5f).cast<std::uint8_t>();
   }
-  out.time_labels_s = seconds_since(t0);
+}
 
-  // Tissue map: echogenicity x beam weight x the scatterer field, summed over the elevations.
-  t0 = Clock::now();
-  // A row of re/im is cleared when it first gets an echo (`live`); the others are never read.
-  Plane re(rows, cols), im(rows, cols);
-  std::vector<std::uint8_t> live(rows, 0);
-  const auto make_live = [&](int r) {
-    if (live[r]) return;
-    std::fill(&re(r, 0), &re(r, 0) + cols, 0.f), std::fill(&im(r, 0), &im(r, 0) + cols, 0.f);
-    live[r] = 1;
-  };
+void BmodeSimulator::add_speckle(const Eigen::Isometry3d& X_OS, FrameBuffers& w) const {
+  const double h = probe_.pixel_size;
+  const double x0 = -0.5 * probe_.width;
+  const int rows = rows_, cols = cols_;
+  w.re.resize(rows, cols), w.im.resize(rows, cols);
+  w.live.assign(rows, 0);
   const Eigen::Matrix3f R = X_OS.linear().cast<float>();
   const float inv_s = static_cast<float>(1 / p_.scatterer_spacing);
   const Eigen::Vector3f step = R.col(0) * static_cast<float>(h) * inv_s;
   // Rows holding any echo (tissue or boundary, `live`): the PSF of the others is zero and is skipped.
   // Speckle amplitude of a pixel of coverage f: the two tissues' intensities mix linearly.
+  const std::array<float, 2> echo = echogenicities();
   const float e0 = echo[0] * echo[0], e1 = echo[1] * echo[1];
   // Per row of a cut: its pixels' speckle amplitude, and the pixels that echo, in order (the
   // same for every elevation of the cut; a pixel's sums still take the elevations in order).
   std::vector<float> amplitude(cols);
   std::vector<int> echoing(cols);
   float px[kFieldBatch], py[kFieldBatch], pz[kFieldBatch], fr[kFieldBatch], fi[kFieldBatch];
-  for (size_t c = 0; c < cuts.size(); ++c) {
+  for (size_t c = 0; c < w.covers.size(); ++c) {
     for (int r = 0; r < rows; ++r) {
-      const int begin = span_begin[c][r], end = span_end[c][r];
+      const int begin = w.span_begin[c][r], end = w.span_end[c][r];
       if (begin >= end) continue;
-      const float* frow = &covers[c](r, 0);
+      const float* frow = &w.covers[c](r, 0);
       for (int col = begin; col < end; ++col) {
         const float f = frow[col];
         amplitude[col] = f >= 1.f ? echo[1] : f <= 0.f ? echo[0] : std::sqrt(f * e1 + (1 - f) * e0);
       }
       int echoes = 0;
       for (int col = begin; col < end; ++col) echoing[echoes] = col, echoes += amplitude[col] != 0;
-      make_live(r);
-      float* rr = &re(r, 0);
-      float* ri = &im(r, 0);
+      w.make_live(r);
+      float* rr = &w.re(r, 0);
+      float* ri = &w.im(r, 0);
       // Along a linear array's grid row the samples lie on a line; along a convex or steered one
       // they follow an arc or a sheared line, each point from the grid's table.
       const float* gx = scan_converted() ? &grid_x_[static_cast<size_t>(r) * cols] : nullptr;
@@ -707,138 +733,147 @@ void BmodeSimulator::render_unnormalised(const std::vector<servo::Section>& cuts
       }
     }
   }
-  out.time_speckle_s = seconds_since(t0);
+}
 
-  t0 = Clock::now();
-  // Specular boundaries: coherent (real) line echoes along every segment of every cut.
-  if (p_.boundary_echo > 0) {
-    const double ds_max = 0.5 * h;
-    for (size_t c = 0; c < cuts.size(); ++c) {
-      for (const servo::Contour& contour : cuts[c]) {
-        const size_t n = contour.points.size();
-        for (size_t k = 0; k < n; ++k) {
-          const Eigen::Vector2d& a = contour.points[k];
-          const Eigen::Vector2d& b = contour.points[k + 1 == n ? 0 : k + 1];
-          const Eigen::Vector3d& normal = contour.normals[k];
-          const double norm = normal.norm();
-          if (!(norm > 0)) continue;
-          const double length = (b - a).norm();
-          const int steps = std::max(1, static_cast<int>(std::ceil(length / ds_max)));
-          // Linear: every beam runs along +y (steered: along (sin, cos) of the tilt), one lobe per
-          // segment (a convex array's, per sample below).
-          const double cos_beam = steered_ ? std::abs(normal.x() * std::sin(steer_) + normal.y() * std::cos(steer_)) / norm
-                                           : std::abs(normal.y()) / norm;
-          const double lobe = convex_ ? 1.0 : std::pow(cos_beam, p_.specular_exponent);
-          if (lobe < 1e-4) continue;
-          const double amplitude = lobe * cut_weight_[c] * (length / steps) / h;
-          for (int i = 0; i < steps; ++i) {
-            // Shared bilinearly between the four nearest pixel centres (grid samples): the line's
-            // centroid is the boundary's, not its pixel's centre.
-            const Eigen::Vector2d q = a + (i + 0.5) / steps * (b - a);
-            double u = (q.x() - x0) / h - 0.5, v = q.y() / h - 0.5, weight = amplitude;
-            if (convex_) {
-              // The beam through q, from the centre of curvature: its angle, depth and direction.
-              const Eigen::Vector2d from_apex(q.x(), q.y() + p_.convex_radius);
-              const double rho = from_apex.norm();
-              const double cos_beam = std::abs(normal.x() * from_apex.x() + normal.y() * from_apex.y()) / (norm * rho);
-              const double lobe_beam = std::pow(cos_beam, p_.specular_exponent);
-              if (lobe_beam < 1e-4) continue;
-              const Eigen::Vector2d uv = beam_coordinates(q);
-              u = uv.x(), v = uv.y();
-              // Per grid sample across the beams, rho dtheta apart.
-              weight = lobe_beam * cut_weight_[c] * (length / steps) / (rho * dtheta_);
-            } else if (steered_) {
-              // Its place on the sheared grid, whose cells (h / cos along the face, h along the
-              // beam) have the pixels' area h^2.
-              const Eigen::Vector2d uv = beam_coordinates(q);
-              u = uv.x(), v = uv.y();
-            }
-            const int c0 = static_cast<int>(std::floor(u)), r0 = static_cast<int>(std::floor(v));
-            const double fu = u - c0, fv = v - r0;
-            for (int dr = 0; dr < 2; ++dr)
-              for (int dc = 0; dc < 2; ++dc) {
-                const int row = r0 + dr, col = c0 + dc;
-                if (row < 0 || row >= rows || col < 0 || col >= cols) continue;
-                const double share = (dr ? fv : 1 - fv) * (dc ? fu : 1 - fu);
-                make_live(row);
-                re(row, col) += static_cast<float>(weight * share) * boundary_gain_[row];
-              }
+void BmodeSimulator::add_specular_boundaries(const std::vector<servo::Section>& cuts, FrameBuffers& w) const {
+  if (p_.boundary_echo <= 0) return;
+  const double h = probe_.pixel_size;
+  const double x0 = -0.5 * probe_.width;
+  const int rows = rows_, cols = cols_;
+  const double ds_max = 0.5 * h;
+  for (size_t c = 0; c < cuts.size(); ++c) {
+    for (const servo::Contour& contour : cuts[c]) {
+      const size_t n = contour.points.size();
+      for (size_t k = 0; k < n; ++k) {
+        const Eigen::Vector2d& a = contour.points[k];
+        const Eigen::Vector2d& b = contour.points[k + 1 == n ? 0 : k + 1];
+        const Eigen::Vector3d& normal = contour.normals[k];
+        const double norm = normal.norm();
+        if (!(norm > 0)) continue;
+        const double length = (b - a).norm();
+        const int steps = std::max(1, static_cast<int>(std::ceil(length / ds_max)));
+        // Linear: every beam runs along +y (steered: along (sin, cos) of the tilt), one lobe per
+        // segment (a convex array's, per sample below).
+        const double cos_beam = steered_ ? std::abs(normal.x() * std::sin(steer_) + normal.y() * std::cos(steer_)) / norm
+                                         : std::abs(normal.y()) / norm;
+        const double lobe = convex_ ? 1.0 : std::pow(cos_beam, p_.specular_exponent);
+        if (lobe < 1e-4) continue;
+        const double amplitude = lobe * cut_weight_[c] * (length / steps) / h;
+        for (int i = 0; i < steps; ++i) {
+          // Shared bilinearly between the four nearest pixel centres (grid samples): the line's
+          // centroid is the boundary's, not its pixel's centre.
+          const Eigen::Vector2d q = a + (i + 0.5) / steps * (b - a);
+          double u = (q.x() - x0) / h - 0.5, v = q.y() / h - 0.5, weight = amplitude;
+          if (convex_) {
+            // The beam through q, from the centre of curvature: its angle, depth and direction.
+            const Eigen::Vector2d from_apex(q.x(), q.y() + p_.convex_radius);
+            const double rho = from_apex.norm();
+            const double cos_beam = std::abs(normal.x() * from_apex.x() + normal.y() * from_apex.y()) / (norm * rho);
+            const double lobe_beam = std::pow(cos_beam, p_.specular_exponent);
+            if (lobe_beam < 1e-4) continue;
+            const Eigen::Vector2d uv = beam_coordinates(q);
+            u = uv.x(), v = uv.y();
+            // Per grid sample across the beams, rho dtheta apart.
+            weight = lobe_beam * cut_weight_[c] * (length / steps) / (rho * dtheta_);
+          } else if (steered_) {
+            // Its place on the sheared grid, whose cells (h / cos along the face, h along the
+            // beam) have the pixels' area h^2.
+            const Eigen::Vector2d uv = beam_coordinates(q);
+            u = uv.x(), v = uv.y();
           }
+          const int c0 = static_cast<int>(std::floor(u)), r0 = static_cast<int>(std::floor(v));
+          const double fu = u - c0, fv = v - r0;
+          for (int dr = 0; dr < 2; ++dr)
+            for (int dc = 0; dc < 2; ++dc) {
+              const int row = r0 + dr, col = c0 + dc;
+              if (row < 0 || row >= rows || col < 0 || col >= cols) continue;
+              const double share = (dr ? fv : 1 - fv) * (dc ? fu : 1 - fu);
+              w.make_live(row);
+              w.re(row, col) += static_cast<float>(weight * share) * boundary_gain_[row];
+            }
         }
       }
     }
   }
-  // Attenuation, shadowing and TGC along each beam (a column), in the centre cut's labels.
-  {
-    const auto& lab = centre_labels.pixels;
-    const double f0 = p_.centre_frequency_hz;
-    const float loss[2] = {static_cast<float>(std::exp(-2 * nepers_per_metre(p_.medium.attenuation_db_cm_mhz, f0) * h)),
-                           static_cast<float>(std::exp(-2 * nepers_per_metre(p_.object.attenuation_db_cm_mhz, f0) * h))};
-    const double z1 = p_.medium.impedance_mrayl, z2 = p_.object.impedance_mrayl;
-    const double gamma = (z2 - z1) / (z2 + z1);
-    const float transmission = static_cast<float>(1 - gamma * gamma);
-    const double tgc = 2 * nepers_per_metre(p_.tgc_db_cm_mhz, f0);
-    std::vector<float> gain(cols, 1.f);
-    // A pixel's own echo travelled through half of it each way (labels are 0 or 1).
-    const float half_loss[2] = {std::sqrt(loss[0]), std::sqrt(loss[1])};
-    for (int r = 0; r < rows; ++r) {
-      const std::uint8_t* lrow = &lab(r, 0);
-      const float g_tgc = static_cast<float>(std::exp(tgc * (r + 0.5) * h));
-      float* rr = &re(r, 0);
-      float* ri = &im(r, 0);
-      // Three loops of selects over the row (they vectorise): a boundary crossed into this row,
-      // the row's echoes, the loss through the row.
-      if (r > 0) {
-        const std::uint8_t* above = &lab(r - 1, 0);
-        for (int col = 0; col < cols; ++col) gain[col] = lrow[col] != above[col] ? gain[col] * transmission : gain[col];
-      }
-      if (live[r]) {
-        for (int col = 0; col < cols; ++col) {
-          const float g = gain[col] * (lrow[col] ? half_loss[1] : half_loss[0]) * g_tgc;
-          rr[col] *= g;
-          ri[col] *= g;
-        }
-      }
-      for (int col = 0; col < cols; ++col) gain[col] *= lrow[col] ? loss[1] : loss[0];
+}
+
+void BmodeSimulator::attenuate(FrameBuffers& w) const {
+  const double h = probe_.pixel_size;
+  const int rows = rows_, cols = cols_;
+  const auto& lab = w.centre_labels.pixels;
+  const double f0 = p_.centre_frequency_hz;
+  const float loss[2] = {static_cast<float>(std::exp(-2 * nepers_per_metre(p_.medium.attenuation_db_cm_mhz, f0) * h)),
+                         static_cast<float>(std::exp(-2 * nepers_per_metre(p_.object.attenuation_db_cm_mhz, f0) * h))};
+  const double z1 = p_.medium.impedance_mrayl, z2 = p_.object.impedance_mrayl;
+  const double gamma = (z2 - z1) / (z2 + z1);
+  const float transmission = static_cast<float>(1 - gamma * gamma);
+  const double tgc = 2 * nepers_per_metre(p_.tgc_db_cm_mhz, f0);
+  std::vector<float> gain(cols, 1.f);
+  // A pixel's own echo travelled through half of it each way (labels are 0 or 1).
+  const float half_loss[2] = {std::sqrt(loss[0]), std::sqrt(loss[1])};
+  for (int r = 0; r < rows; ++r) {
+    const std::uint8_t* lrow = &lab(r, 0);
+    const float g_tgc = static_cast<float>(std::exp(tgc * (r + 0.5) * h));
+    float* rr = &w.re(r, 0);
+    float* ri = &w.im(r, 0);
+    // Three loops of selects over the row (they vectorise): a boundary crossed into this row,
+    // the row's echoes, the loss through the row.
+    if (r > 0) {
+      const std::uint8_t* above = &lab(r - 1, 0);
+      for (int col = 0; col < cols; ++col) gain[col] = lrow[col] != above[col] ? gain[col] * transmission : gain[col];
     }
+    if (w.live[r]) {
+      for (int col = 0; col < cols; ++col) {
+        const float g = gain[col] * (lrow[col] ? half_loss[1] : half_loss[0]) * g_tgc;
+        rr[col] *= g;
+        ri[col] *= g;
+      }
+    }
+    for (int col = 0; col < cols; ++col) gain[col] *= lrow[col] ? loss[1] : loss[0];
   }
-  // The PSF: lateral (per-row kernel) then axial, 1-D convolutions with zero padding. Each output
-  // row is cleared just before it is summed (and only the live rows of the lateral pass, the
-  // axial pass reading no other).
+}
+
+void BmodeSimulator::convolve_psf(FrameBuffers& w) const {
+  const int rows = rows_, cols = cols_;
+  // Lateral (per-row kernel) then axial, 1-D convolutions with zero padding. Each output row is
+  // cleared just before it is summed (and only the live rows of the lateral pass, the axial pass
+  // reading no other).
   Plane lre(rows, cols), lim(rows, cols);
   for (int r = 0; r < rows; ++r) {
-    if (!live[r]) continue;
+    if (!w.live[r]) continue;
     const Kernel& k = lateral_[lateral_of_row_[r]];
-    const float* sr = &re(r, 0);
-    const float* si = &im(r, 0);
+    const float* sr = &w.re(r, 0);
+    const float* si = &w.im(r, 0);
     float* dr = &lre(r, 0);
     float* di = &lim(r, 0);
     std::fill(dr, dr + cols, 0.f), std::fill(di, di + cols, 0.f);
     for (int t = -k.radius; t <= k.radius; ++t) {
-      const float w = k.taps[t + k.radius];
+      const float tap = k.taps[t + k.radius];
       const int begin = std::max(0, -t), end = std::min(cols, cols - t);
-      for (int col = begin; col < end; ++col) dr[col] += w * sr[col + t], di[col] += w * si[col + t];
+      for (int col = begin; col < end; ++col) dr[col] += tap * sr[col + t], di[col] += tap * si[col + t];
     }
   }
-  Plane& are = re;
-  Plane& aim = im;
+  // The axial pass back into re and im (every row: the blur reaches rows without an echo).
   for (int r = 0; r < rows; ++r) {
-    float* dr = &are(r, 0);
-    float* di = &aim(r, 0);
+    float* dr = &w.re(r, 0);
+    float* di = &w.im(r, 0);
     std::fill(dr, dr + cols, 0.f), std::fill(di, di + cols, 0.f);
     for (int t = -axial_.radius; t <= axial_.radius; ++t) {
       const int src = r + t;
-      if (src < 0 || src >= rows || !live[src]) continue;
-      const float w = axial_.taps[t + axial_.radius];
+      if (src < 0 || src >= rows || !w.live[src]) continue;
+      const float tap = axial_.taps[t + axial_.radius];
       const float* sr = &lre(src, 0);
       const float* si = &lim(src, 0);
-      for (int col = 0; col < cols; ++col) dr[col] += w * sr[col], di[col] += w * si[col];
+      for (int col = 0; col < cols; ++col) dr[col] += tap * sr[col], di[col] += tap * si[col];
     }
   }
-  out.time_convolution_s = seconds_since(t0);
+}
 
-  // Envelope, electronic noise, log compression to 8 bits.
-  t0 = Clock::now();
+void BmodeSimulator::detect_and_compress(std::uint64_t frame, bool with_noise, const FrameBuffers& w, BmodeFrame& out,
+                                         Plane* grid_envelope) const {
+  const double h = probe_.pixel_size;
+  const double x0 = -0.5 * probe_.width;
+  const int rows = rows_, cols = cols_;
   out.image.pixel_size = h;
   out.image.x0 = x0;
   out.image.y0 = 0;
@@ -852,8 +887,8 @@ void BmodeSimulator::render_unnormalised(const std::vector<servo::Section>& cuts
   if (!scan_converted()) out.image.pixels.resize(rows, cols);
   std::vector<float> power(cols);
   for (int r = 0; r < rows; ++r) {
-    const float* sr = &are(r, 0);
-    const float* si = &aim(r, 0);
+    const float* sr = &w.re(r, 0);
+    const float* si = &w.im(r, 0);
     const float scale = row_scale_[r];
     float* env = &env_grid(r, 0);
     // The row's noise draws: consecutive table entries from `first`, in two runs when they wrap.
@@ -896,7 +931,6 @@ void BmodeSimulator::render_unnormalised(const std::vector<servo::Section>& cuts
         out.image.pixels(r, c) = grey(e * e);
       }
   }
-  out.time_compression_s = seconds_since(t0);
 }
 
 }  // namespace usvs::sim

@@ -58,6 +58,7 @@
 #pragma once
 
 #include <Eigen/Geometry>
+#include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -177,10 +178,39 @@ class BmodeSimulator {
   // so the compiler vectorises the hashing and the interpolation, and the lattice loads overlap.
   static constexpr int kFieldBatch = 64;
   void field(const float* x, const float* y, const float* z, int count, float* re, float* im) const;
-  // `grid_envelope`: when not null, the beam grid's envelope before scan conversion (the calibration's).
+  using Plane = Eigen::Array<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  // One frame on the beam grid, without compounding: the stages below in order, each timed into
+  // `out`. `grid_envelope`: when not null, the beam grid's envelope before scan conversion (the
+  // calibration's).
   void render_unnormalised(const std::vector<servo::Section>& cuts, const Eigen::Isometry3d& X_OS,
-                           std::uint64_t frame, bool with_noise, BmodeFrame& out,
-                           Eigen::Array<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>* grid_envelope = nullptr) const;
+                           std::uint64_t frame, bool with_noise, BmodeFrame& out, Plane* grid_envelope = nullptr) const;
+  // A frame's working planes on the beam grid, handed from stage to stage.
+  struct FrameBuffers {
+    std::vector<Plane> covers;                           // per cut: each sample's tissue coverage in [0, 1]
+    std::vector<std::vector<int>> span_begin, span_end;  // per cut and row: the samples to read
+    servo::BinaryImage centre_labels;                    // the centre cut's labels (attenuation, shadowing)
+    Plane re, im;                                        // the echo signal (complex baseband)
+    std::vector<std::uint8_t> live;                      // per row: holds an echo (the others are never read)
+    // Clears row r of re and im when it first gets an echo.
+    void make_live(int r);
+  };
+  // The stages. Labels: each cut's coverage (4 exact scanlines a pixel row), scan-converted onto
+  // a convex or steered grid, and the centre cut's binary labels.
+  void cover_cuts(const std::vector<servo::Section>& cuts, FrameBuffers& w) const;
+  // Speckle: echogenicity x elevational beam weight x the scatterer field, summed over each cut's
+  // elevations (allocates re, im and live).
+  void add_speckle(const Eigen::Isometry3d& X_OS, FrameBuffers& w) const;
+  // The specular boundaries' coherent line echoes, |cos|^specular_exponent of the incidence.
+  void add_specular_boundaries(const std::vector<servo::Section>& cuts, FrameBuffers& w) const;
+  // Attenuation, shadowing at the boundaries (1 - Gamma^2) and TGC along each beam.
+  void attenuate(FrameBuffers& w) const;
+  // The PSF: lateral (a kernel per depth) then axial, leaving the result in re and im.
+  void convolve_psf(FrameBuffers& w) const;
+  // Envelope, electronic noise, log compression to 8 bits; a convex or steered grid scan-converted.
+  void detect_and_compress(std::uint64_t frame, bool with_noise, const FrameBuffers& w, BmodeFrame& out,
+                           Plane* grid_envelope) const;
+  // The medium's [0] and the object's [1] echogenicity.
+  std::array<float, 2> echogenicities() const;
   // A bilinear sample of another grid: the index of its top-left neighbour and the two fractions
   // to the next column and row (index -1: outside that grid).
   struct GridSample {
