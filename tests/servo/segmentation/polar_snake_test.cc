@@ -121,7 +121,8 @@ TEST(PolarSnake, ReportsACollapseAndALeak) {
 // not take speckle for a line. The bias depends on the blur and the floor the locator is told
 // (the display's black is read as an intensity, not censored); the servo does not see it, since
 // s* comes from the same locator. Measured: step SD 0.174 mm, bias -0.084; likelihood SD 0.143 mm,
-// bias -0.091; with the line SD 0.089 mm, bias -0.088.
+// bias -0.091; with the line SD 0.102 mm, bias -0.111 (its levels solved; the first version's
+// 4 fixed-point steps gave 0.089 and -0.088).
 TEST(PolarSnake, LikelihoodLocatorIsSteadierThanTheStepOnExponentialSpeckle) {
   const double sigma = 2.5e-4, pixel = 3e-4;
   PolarSnakeSettings step;

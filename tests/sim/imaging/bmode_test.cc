@@ -520,8 +520,9 @@ TEST(Bmode, SnakeLikelihoodLocatorNarrowsTheFeaturesSpread) {
     EXPECT_LT(std::sqrt(pooled[m] / pooled[0]), 0.7) << names[m];
     EXPECT_LT(std::abs(ray_bias[m]), 3e-5) << names[m];
     // Measured: the likelihood +0.0004 mm facing the beam and -0.009 along it; with the line
-    // +0.019 and -0.022 (opposite, which the mean over all rays, -0.002, hides); the step +0.080
-    // facing the beam (where the line rule moves its edge), -0.007 along it.
+    // -0.0006 and -0.0296 (its first version's +0.019 and -0.022 were opposite, which the mean
+    // over all rays hid); the step +0.080 facing the beam (where the line rule moves its edge),
+    // -0.007 along it.
     EXPECT_LT(std::abs(facing_bias[m]), 3e-5) << names[m];
     EXPECT_LT(std::abs(along_bias[m]), 3e-5) << names[m];
     EXPECT_GT(facing_rays[m], n * seeds / 3) << names[m];
