@@ -20,8 +20,8 @@ Eigen::Vector3d unit_vector(const JsonFields& f, const std::string& key, const s
   const std::vector<double> v = f.numbers(key, fallback, 3);
   const Eigen::Vector3d u(v[0], v[1], v[2]);
   if (!(u.norm() > 1e-12))
-    throw InputError(f.file(), f.field(key), "[" + std::to_string(v[0]) + "," + std::to_string(v[1]) + "," +
-                                                 std::to_string(v[2]) + "]", "a non-zero direction (three numbers)");
+    throw InputError(f.file(), f.field(key), "[" + InputError::number(v[0]) + "," + InputError::number(v[1]) + "," +
+                                                 InputError::number(v[2]) + "]", "a non-zero direction (three numbers)");
   return u.normalized();
 }
 

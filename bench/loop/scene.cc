@@ -166,8 +166,8 @@ SceneConfig scene_from_json(const nlohmann::json& root, const std::string& sourc
   }
   law.finish();
   if (c.probe_frame_rate_hz > 0 && c.servo_rate_hz > c.probe_frame_rate_hz)
-    throw InputError(source, "servo.rate_hz", std::to_string(c.servo_rate_hz),
-                     "at most probe.frame_rate_hz (" + std::to_string(c.probe_frame_rate_hz) + "): one image per servo period");
+    throw InputError(source, "servo.rate_hz", InputError::number(c.servo_rate_hz),
+                     "at most probe.frame_rate_hz (" + InputError::number(c.probe_frame_rate_hz) + "): one image per servo period");
   if (c.compensation && c.compensation_period_s == 0 && c.motion.nominal_period() == 0)
     throw InputError(source, "servo.compensation.period_s", "0",
                      "a period > 0 s (0 takes the breathing period of object.motion, and there is none)");
@@ -204,12 +204,12 @@ SceneConfig scene_from_json(const nlohmann::json& root, const std::string& sourc
   c.estimator.recursive = estimator.boolean("recursive", c.estimator.recursive);
   estimator.finish();
   if (c.estimator.rls.beta0 > 1.0 / c.estimator.rls.f0)
-    throw InputError(source, "estimator.f0", std::to_string(c.estimator.rls.f0), "0 < f0 <= 1/beta0 (paper section IV)");
+    throw InputError(source, "estimator.f0", InputError::number(c.estimator.rls.f0), "0 < f0 <= 1/beta0 (paper section IV)");
   const double physics_rate = 1.0 / c.arm.physics_dt;
   const double substeps = physics_rate / c.servo_rate_hz;
   if (std::abs(substeps - std::round(substeps)) > 1e-9 || substeps < 1)
-    throw InputError(source, "servo.rate_hz", std::to_string(c.servo_rate_hz),
-                     "a rate that divides arm.physics_rate_hz (" + std::to_string(physics_rate) + ")");
+    throw InputError(source, "servo.rate_hz", InputError::number(c.servo_rate_hz),
+                     "a rate that divides arm.physics_rate_hz (" + InputError::number(physics_rate) + ")");
 
   if (!f.has("target_pose"))
     throw InputError(source, "target_pose", "", "six numbers (the probe pose in the object frame) or \"auto\"");

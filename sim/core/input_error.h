@@ -4,6 +4,7 @@
 //   meshes/kidney.stl: mesh-scale = -1: expected a finite number > 0
 #pragma once
 
+#include <cstdio>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -21,6 +22,14 @@ class InputError : public std::runtime_error {
   const std::string& field() const { return field_; }
   const std::string& value() const { return value_; }
   const std::string& expected() const { return expected_; }
+
+  // A number as an error shows it: the shortest of 9 significant digits (4, 0.0015, 1e+06, nan),
+  // not std::to_string's fixed six decimals (4.000000, 0.001500, 1000000.000000).
+  static std::string number(double value) {
+    char buffer[32];
+    std::snprintf(buffer, sizeof buffer, "%.9g", value);
+    return buffer;
+  }
 
  private:
   static std::string compose(const std::string& file, const std::string& field,

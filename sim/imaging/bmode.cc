@@ -145,7 +145,7 @@ void coverage(const servo::Section& section, int rows, int cols, double h, doubl
 
 void validate(const BmodeParameters& p, const std::string& file, const std::string& prefix, double pixel_size) {
   auto check = [&](bool ok, const std::string& field, double value, const char* expected) {
-    if (!ok) throw InputError(file, prefix.empty() ? field : prefix + "." + field, std::to_string(value), expected);
+    if (!ok) throw InputError(file, prefix.empty() ? field : prefix + "." + field, InputError::number(value), expected);
   };
   check(p.centre_frequency_hz >= 5e5 && p.centre_frequency_hz <= 5e7, "centre_frequency_hz", p.centre_frequency_hz, "a frequency in [0.5, 50] MHz");
   check(p.fractional_bandwidth > 0.05 && p.fractional_bandwidth <= 2, "fractional_bandwidth", p.fractional_bandwidth, "a number in (0.05, 2]");

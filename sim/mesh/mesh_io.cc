@@ -31,13 +31,6 @@ std::string lowercase_extension(const std::string& path) {
   return extension;
 }
 
-std::string format_number(double value) {
-  std::ostringstream out;
-  out.precision(17);
-  out << value;
-  return out.str();
-}
-
 std::string format_point(const Eigen::Vector3d& p) {
   std::ostringstream out;
   out.precision(17);
@@ -197,7 +190,7 @@ TriangleMesh read_binary_stl(const std::string& path, const MeshLoadOptions& opt
 
 TriangleMesh load_mesh(const std::string& path, const MeshLoadOptions& options) {
   if (!std::isfinite(options.scale) || options.scale <= 0) {
-    throw InputError(path, "mesh-scale", format_number(options.scale), "a finite number > 0");
+    throw InputError(path, "mesh-scale", InputError::number(options.scale), "a finite number > 0");
   }
   const std::string extension = lowercase_extension(path);
   if (extension != ".stl" && extension != ".obj" && extension != ".ply" && extension != ".off") {

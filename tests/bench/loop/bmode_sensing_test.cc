@@ -94,18 +94,18 @@ TEST(BmodeSensing, CompoundingErrorsNameTheFileAndField) {
     return std::string("accepted");
   };
   EXPECT_EQ(error(R"({"bmode": {"compound_angles": 4}})"),
-            "scene.json: sensing.bmode.compound_angles = 4.000000: expected an odd integer in [1, 15]");
+            "scene.json: sensing.bmode.compound_angles = 4: expected an odd integer in [1, 15]");
   EXPECT_EQ(error(R"({"bmode": {"array": "convex", "compound_angles": 3}})"),
-            "scene.json: sensing.bmode.compound_angles = 3.000000: expected 1 with a convex array (compounding steers a linear array)");
+            "scene.json: sensing.bmode.compound_angles = 3: expected 1 with a convex array (compounding steers a linear array)");
   // 3.5 MHz on the 0.5 mm lattice: 12.7 deg of steering at most (the pixels allow 20.1).
   const std::string wide = error(R"({"bmode": {"compound_angles": 5, "compound_max_deg": 20}})");
-  EXPECT_EQ(wide.rfind("scene.json: sensing.bmode.compound_max_deg = 20.000000: expected |steering_deg| + compound_max_deg within 12.7", 0), 0u)
+  EXPECT_EQ(wide.rfind("scene.json: sensing.bmode.compound_max_deg = 20: expected |steering_deg| + compound_max_deg within 12.7", 0), 0u)
       << wide;
   EXPECT_EQ(error(R"({"bmode": {"compound_angles": 5, "compound_max_deg": 12}})"), "accepted");
   // A finer lattice raises the bound to the pixels' atan(0.44 / 1.2) = 20.1 deg.
   EXPECT_EQ(error(R"({"bmode": {"compound_angles": 5, "compound_max_deg": 20, "scatterer_spacing": 2e-4}})"), "accepted");
   const std::string pixels = error(R"({"bmode": {"compound_angles": 5, "compound_max_deg": 21, "scatterer_spacing": 2e-4}})");
-  EXPECT_EQ(pixels.rfind("scene.json: sensing.bmode.compound_max_deg = 21.000000: expected |steering_deg| + compound_max_deg within 20.1", 0), 0u)
+  EXPECT_EQ(pixels.rfind("scene.json: sensing.bmode.compound_max_deg = 21: expected |steering_deg| + compound_max_deg within 20.1", 0), 0u)
       << pixels;
 }
 
