@@ -136,7 +136,7 @@ servo::PolarContour BmodeSensing::sense(const sim::MeshSlicer& slicer, const Eig
                                         const std::optional<Eigen::Vector2d>& origin, SnakeReport& report) {
   using Clock = std::chrono::steady_clock;
   auto t0 = Clock::now();
-  const sim::BmodeFrame frame = simulator_.render(sim::elevation_cuts(slicer, X_OS, simulator_.cut_offsets()), X_OS, frame_++);
+  sim::BmodeFrame frame = simulator_.render(sim::elevation_cuts(slicer, X_OS, simulator_.cut_offsets()), X_OS, frame_++);
   auto t1 = Clock::now();
   Eigen::Vector2d centre;
   std::vector<double> initial;
@@ -163,6 +163,7 @@ servo::PolarContour BmodeSensing::sense(const sim::MeshSlicer& slicer, const Eig
   for (int k = 0; k < rays.count(); ++k) fit.contour.samples[k].surface_normal = truth.samples[k].surface_normal;
   if (fit.status == servo::SnakeStatus::ok) previous_ = fit.contour;
   else previous_.reset();
+  image_ = std::move(frame.image);
   return fit.contour;
 }
 

@@ -61,12 +61,15 @@ class BmodeSensing {
   // Images rendered so far: the last one's frame number is frames_rendered() - 1.
   std::uint64_t frames_rendered() const { return frame_; }
   const sim::BmodeSimulator& simulator() const { return simulator_; }
+  // The last image rendered (8 bits, the probe's pixel grid; empty before the first).
+  const servo::GrayImage& image() const { return image_; }
 
  private:
   BmodeSensingSettings settings_;
   sim::BmodeSimulator simulator_;
   std::optional<servo::PolarContour> previous_;
   std::uint64_t frame_ = 0;
+  servo::GrayImage image_;
 };
 
 }  // namespace usvs::bench

@@ -41,6 +41,11 @@ ServoEnv::ServoEnv(const SceneModel& model, const ServoEnvOptions& options)
                      "none: usvs.Env observes the six features; use run_episode");
 }
 
+const servo::GrayImage& ServoEnv::bmode_image() const {
+  static const servo::GrayImage empty;
+  return bmode_ ? bmode_->image() : empty;
+}
+
 Eigen::Isometry3d ServoEnv::probe_pose() const { return X_OW_ * arm_.probe_pose_world(); }
 Eigen::Isometry3d ServoEnv::odometry() const { return arm_.probe_pose_world() * model_.config.odometry_bias; }
 
@@ -56,7 +61,9 @@ void ServoEnv::end(EpisodeStatus status, std::string reason) {
 }
 
 bool ServoEnv::teleport(const Eigen::Isometry3d& X_OS, const char* what) {
+  // After a jump the contour is seeded anew (run_episode's teleport).
   ray_origin_.reset();
+  if (bmode_) bmode_->reset();
   const double residual = arm_.teleport_to(model_.X_WO * X_OS);
   if (residual > 1e-8) {
     end(EpisodeStatus::unreachable, std::string("inverse kinematics could not reach the ") + what +
@@ -85,10 +92,25 @@ bool ServoEnv::sense(bool tracked, Normals normals, Sensed& out) {
     end(failure->status, failure->reason);
     return false;
   }
+  if (bmode_ && !bmode_->simulator().section_in_view(out.section.contours)) {
+    end(EpisodeStatus::out_of_view, "the section left the B-mode image's field of view (outside the beams' reach)");
+    return false;
+  }
   if (polar()) {
-    out.polar = ray_origin_ ? servo::sample_polar(out.section.contours, rays_, *ray_origin_)
-                            : servo::sample_polar(out.section.contours, rays_);
-    noise_->apply(out.polar);
+    if (bmode_) {
+      // The snake on the B-mode image replaces the true samples and their noise model.
+      out.polar = bmode_->sense(model_.slicer, X_OS, out.section.contours, rays_, ray_origin_, snake_);
+      if (snake_.status != servo::SnakeStatus::ok) {
+        end(EpisodeStatus::contour_lost, std::string("the snake's contour ") + servo::snake_status_name(snake_.status) +
+                                             " (" + std::to_string(snake_.lost_rays) + " of " +
+                                             std::to_string(config.polar_angles) + " rays lost)");
+        return false;
+      }
+    } else {
+      out.polar = ray_origin_ ? servo::sample_polar(out.section.contours, rays_, *ray_origin_)
+                              : servo::sample_polar(out.section.contours, rays_);
+      noise_->apply(out.polar);
+    }
     servo::smooth_polar(out.polar, rays_, config.smoothing_half_window);
     if (out.polar.valid_count() < 3) {
       end(EpisodeStatus::target_lost, "fewer than three contour points were seen");
@@ -141,6 +163,8 @@ bool ServoEnv::reset(std::uint64_t seed, const std::optional<servo::Vector6d>& s
   window_sum_.setZero();
   pending_.assign(config.latency_frames, servo::Vector6d::Zero());
   noise_ = std::make_unique<sim::ContourNoise>(config.noise, seed, config.polar_angles);
+  if (bmode()) bmode_.emplace(config.bmode, config.probe, seed);
+  snake_ = {};
   estimator_ = std::make_unique<servo::NormalEstimator>(config.polar_angles, config.estimator);
 
   // The target: the scene's, or drawn by its rule from the seed.

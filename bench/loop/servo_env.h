@@ -6,7 +6,8 @@
 // It composes the parts run_episode (episode.cc) uses, in the same order: the arm (sim::ArmState),
 // the slicer with temporal coherence, polar sampling with the scene's seeded noise, the model-free
 // normal estimator, servo::measure_section, the convergence and divergence tests and the
-// latency queue. Driven by control_law_twist() (the scene's law, eq. 55-56, with its L filter) it
+// latency queue; with sensing.source bmode, the B-mode image and the polar snake (BmodeSensing)
+// in place of the sampled section and its noise model. Driven by control_law_twist() (the scene's law, eq. 55-56, with its L filter) it
 // reproduces run_episode's trajectory bit for bit: tests/bench/loop/servo_env_test.cc checks it.
 // What the agent does not get from the episode: a singular L_hat is not a failure here (the
 // agent's twist does not depend on it; control_law_twist() is then zero).
@@ -21,6 +22,7 @@
 #include <optional>
 #include <string>
 
+#include "bench/loop/bmode_sensing.h"
 #include "bench/loop/episode.h"
 #include "bench/loop/scene.h"
 #include "servo/binary_image.h"
@@ -70,6 +72,10 @@ class ServoEnv {
   const servo::FeatureVector& desired() const { return s_desired_; }
   const servo::FeatureMask& driving_features() const { return model_.config.law.features; }
   const servo::BinaryImage& image() const { return image_; }            // empty unless binary_image
+  // sensing.source bmode: the B-mode image the snake read and the snake's state (else empty, ok).
+  bool bmode() const { return model_.config.sensing_source == SensingSource::bmode; }
+  const servo::GrayImage& bmode_image() const;
+  const SnakeReport& snake() const { return snake_; }
   const sim::PlaneSection& section() const { return section_; }          // the true cut
 
   // --- The episode. ---
@@ -113,6 +119,8 @@ class ServoEnv {
   sim::ArmState arm_;
   std::unique_ptr<sim::ContourNoise> noise_;
   std::unique_ptr<servo::NormalEstimator> estimator_;
+  std::optional<BmodeSensing> bmode_;  // sensing.source bmode, one per episode (seeded by reset)
+  SnakeReport snake_;
   std::uint64_t seed_ = 0;
   Eigen::Isometry3d target_ = Eigen::Isometry3d::Identity();
   std::optional<EpisodeStatus> status_ = EpisodeStatus::no_target;  // no episode before reset()

@@ -367,18 +367,33 @@ py::list run_bench(const std::string& suite_name, int trials, int jobs, const st
 
 // --- The environment. ---
 
+// What an observation holds besides the features.
+enum class EnvImage { none, binary, bmode };
+
+// The image mode usvs.Env(image=...) names; 'bmode' needs a scene that renders B-mode images.
+EnvImage image_kind(const std::string& image, const bench::SceneModel& model) {
+  if (image == "none") return EnvImage::none;
+  if (image == "binary") return EnvImage::binary;
+  if (image != "bmode") throw std::invalid_argument("usvs.Env: image = '" + image + "': expected None, 'binary' or 'bmode'");
+  if (model.config.sensing_source != bench::SensingSource::bmode)
+    throw InputError(model.config.source, "sensing.source", "\"geometry\"",
+                     "\"bmode\" for image='bmode' (the scene renders no B-mode image; overrides={'sensing.source': "
+                     "'bmode'} or the scene soft-tissue-bmode)");
+  return EnvImage::bmode;
+}
+
 // The compiled core of usvs.Env: observation = [s (6), s - s* (6)] (float64; the error on the
-// driving features, 0 elsewhere), optionally with the binary image (uint8, 0 or 255, row 0 at
-// the transducer). The action is the probe body twist (m/s, rad/s), or with `normalized` a
+// driving features, 0 elsewhere), optionally with an image (uint8, row 0 at the transducer): the
+// binary section (0 or 255), or the B-mode image the snake read (a sensing.source bmode scene). The action is the probe body twist (m/s, rad/s), or with `normalized` a
 // vector in [-1, 1]^6 scaled by the speed limits; it is clipped to the action bounds.
 // Reward: -|normalized error|_2 over the driving features, + success_bonus on convergence,
 // - failure_penalty on a failure (not on truncation).
 class PyEnv {
  public:
-  PyEnv(std::shared_ptr<PyScene> scene, bool binary_image, bool normalized_action, double max_translation_speed,
+  PyEnv(std::shared_ptr<PyScene> scene, const std::string& image, bool normalized_action, double max_translation_speed,
         double max_rotation_speed, double success_bonus, double failure_penalty, int max_steps, std::uint64_t seed)
-      : scene_(std::move(scene)), model_(scene_->model()),
-        env_(*model_, {.binary_image = binary_image, .max_steps = max_steps}), binary_image_(binary_image),
+      : scene_(std::move(scene)), model_(scene_->model()), image_(image_kind(image, *model_)),
+        env_(*model_, {.binary_image = image_ == EnvImage::binary, .max_steps = max_steps}),
         normalized_(normalized_action), success_bonus_(success_bonus), failure_penalty_(failure_penalty),
         base_seed_(seed) {
     for (int k = 0; k < 3; ++k) scale_[k] = max_translation_speed, scale_[k + 3] = max_rotation_speed;
@@ -455,7 +470,7 @@ class PyEnv {
     double* out = features.mutable_data();
     std::copy(env_.features().data(), env_.features().data() + 6, out);
     std::copy(env_.error().data(), env_.error().data() + 6, out + 6);
-    if (!binary_image_) return features;
+    if (image_ == EnvImage::none) return features;
     py::dict obs;
     obs["features"] = features;
     obs["image"] = image();
@@ -463,11 +478,13 @@ class PyEnv {
   }
 
   py::array_t<std::uint8_t> image() const {
-    const auto& px = env_.image().pixels;
+    const bool bmode = image_ == EnvImage::bmode;
+    const auto& px = bmode ? env_.bmode_image().pixels : env_.image().pixels;
     py::array_t<std::uint8_t> out({static_cast<py::ssize_t>(px.rows()), static_cast<py::ssize_t>(px.cols())});
     const std::uint8_t* in = px.data();
     std::uint8_t* o = out.mutable_data();
-    for (Eigen::Index k = 0; k < px.size(); ++k) o[k] = in[k] ? 255 : 0;
+    if (bmode) std::copy(in, in + px.size(), o);
+    else for (Eigen::Index k = 0; k < px.size(); ++k) o[k] = in[k] ? 255 : 0;
     return out;
   }
 
@@ -479,6 +496,16 @@ class PyEnv {
     d["converged"] = env_.converged();
     d["status"] = env_.status() ? py::str(bench::status_name(*env_.status())) : py::object(py::none());
     d["reason"] = env_.reason();
+    if (env_.bmode()) {
+      // The polar snake on the last image (the trace's snake_* columns).
+      const bench::SnakeReport& s = env_.snake();
+      py::dict snake;
+      snake["status"] = servo::snake_status_name(s.status);
+      snake["energy"] = s.energy;
+      snake["iterations"] = s.iterations;
+      snake["lost_rays"] = s.lost_rays;
+      d["snake"] = snake;
+    }
     return d;
   }
 
@@ -493,8 +520,9 @@ class PyEnv {
  private:
   std::shared_ptr<PyScene> scene_;
   std::shared_ptr<const bench::SceneModel> model_;
+  EnvImage image_;
   bench::ServoEnv env_;
-  bool binary_image_, normalized_;
+  bool normalized_;
   servo::Vector6d scale_;
   double success_bonus_, failure_penalty_;
   std::uint64_t base_seed_;
@@ -593,8 +621,8 @@ PYBIND11_MODULE(_usvs, m) {
   m.def("feature_names", [] { return std::vector<std::string>(servo::kFeatureNames.begin(), servo::kFeatureNames.end()); });
 
   py::class_<PyEnv>(m, "_Env")
-      .def(py::init<std::shared_ptr<PyScene>, bool, bool, double, double, double, double, int, std::uint64_t>(),
-           py::arg("scene"), py::arg("binary_image"), py::arg("normalized_action"), py::arg("max_translation_speed"),
+      .def(py::init<std::shared_ptr<PyScene>, std::string, bool, double, double, double, double, int, std::uint64_t>(),
+           py::arg("scene"), py::arg("image"), py::arg("normalized_action"), py::arg("max_translation_speed"),
            py::arg("max_rotation_speed"), py::arg("success_bonus"), py::arg("failure_penalty"), py::arg("max_steps"),
            py::arg("seed"))
       .def("_reset", &PyEnv::reset, py::arg("seed"), py::arg("start_offset"))

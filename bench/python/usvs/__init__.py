@@ -165,7 +165,9 @@ class Env(_usvs._Env):
     Observation: float64 array of 12: the features s (6, in FEATURE_NAMES order; 0 where
     undefined) then the error s - s* (6; alpha modulo pi; 0 for the features that do not drive
     the scene). With image="binary": a dict {"features": that array, "image": uint8 (rows, cols),
-    255 inside the section, row 0 at the transducer, pixel size scene probe.pixel_size}.
+    255 inside the section, row 0 at the transducer, pixel size scene probe.pixel_size}. With
+    image="bmode" (a scene with sensing.source "bmode", e.g. soft-tissue-bmode): the same dict
+    with the B-mode image the polar snake read (uint8 grey levels, the same grid).
     Action: the probe body twist (m/s, rad/s) within +-max_translation_speed, +-max_rotation_speed,
     clipped to those bounds; with normalized_action=True a vector in [-1, 1]^6 scaled by them.
     Reward: -|e_n|_2, with e_n the error normalised as the scene's convergence test (xg, yg,
@@ -173,7 +175,8 @@ class Env(_usvs._Env):
     the features converged (the scene's stop test) and minus failure_penalty when the episode
     failed (target lost, out of view, split section, undefined feature, diverged, joint limit...).
     terminated: converged or failed; truncated: max_steps steps (default the scene's
-    stop.max_iterations - 1). info: step, time, settled_error, converged, status, reason.
+    stop.max_iterations - 1). info: step, time, settled_error, converged, status, reason, and
+    in a B-mode scene snake: {status, energy, iterations, lost_rays} of the last image's snake.
     expert_action() is the paper's law (eq. 55-56) at the current image; interaction_matrix, the
     measured L; probe_pose, target_pose, position_error_mm, rotation_error_deg, the truth.
     The C++ step runs with the GIL released; the episode is seeded (reset(seed=...)).
@@ -185,21 +188,21 @@ class Env(_usvs._Env):
                  max_translation_speed=0.1, max_rotation_speed=1.0, success_bonus=10.0,
                  failure_penalty=10.0, max_steps=None, seed=0):
         scene = load_scene(scene, overrides)
-        if image not in (None, "binary"):
-            raise ValueError(f"Env: image = {image!r}: expected None or 'binary' (B-mode images do not exist yet)")
+        if image not in (None, "binary", "bmode"):
+            raise ValueError(f"Env: image = {image!r}: expected None, 'binary' or 'bmode'")
         for name, value in (("max_translation_speed", max_translation_speed),
                             ("max_rotation_speed", max_rotation_speed)):
             if not (_np.isfinite(value) and value > 0):
                 raise ValueError(f"Env: {name} = {value}: expected a finite speed > 0")
         if max_steps is not None and int(max_steps) < 1:
             raise ValueError(f"Env: max_steps = {max_steps}: expected a step count >= 1 (or None)")
-        super().__init__(scene, image == "binary", bool(normalized_action), float(max_translation_speed),
+        super().__init__(scene, image or "none", bool(normalized_action), float(max_translation_speed),
                          float(max_rotation_speed), float(success_bonus), float(failure_penalty),
                          -1 if max_steps is None else int(max_steps), int(seed))
         bound = 1.0 if normalized_action else self.scale
         self.action_space = Box(-bound, bound, (6,), _np.float64)
         features = Box(-_np.inf, _np.inf, (12,), _np.float64)
-        if image == "binary":
+        if image is not None:
             self.observation_space = Dict({"features": features, "image": Box(0, 255, self.image_shape, _np.uint8)})
         else:
             self.observation_space = features

@@ -10,6 +10,10 @@
 #include "bench/loop/scene.h"
 #include "servo/features.h"
 #include "servo/se3.h"
+#include "sim/imaging/imager.h"
+
+#include <algorithm>
+#include <cmath>
 
 namespace usvs::bench {
 namespace {
@@ -58,6 +62,45 @@ TEST(ServoEnv, LawReproducesTheModelFreeEpisodeWithItsMoveAwayAndNoise) {
   // Polar sensing with noise, the estimator's learning phase, L filtering and latency.
   expect_law_reproduces_episode("soft-tissue",
                                 {"stop.max_iterations=150", "servo.latency_frames=2", "arm.mode=kinematic"}, 11);
+}
+
+TEST(ServoEnv, LawReproducesTheBmodeEpisode) {
+  // The B-mode image and the snake in place of the sampled section (sensing.source bmode): the
+  // snake's state carries from frame to frame and is reseeded after the jump to the start.
+  expect_law_reproduces_episode("soft-tissue-bmode", {"stop.max_iterations=40", "arm.mode=kinematic"}, 2);
+}
+
+TEST(ServoEnv, BmodeImageIsTheFrameTheSnakeRead) {
+  const SceneModel model(load_scene("soft-tissue-bmode", {"arm.mode=kinematic"}));
+  ServoEnv env(model);
+  ASSERT_TRUE(env.bmode());
+  ASSERT_TRUE(env.reset(5)) << env.reason();
+  const servo::GrayImage& image = env.bmode_image();
+  ASSERT_EQ(image.rows(), static_cast<int>(std::lround(model.config.probe.depth / model.config.probe.pixel_size)));
+  ASSERT_EQ(image.cols(), static_cast<int>(std::lround(model.config.probe.width / model.config.probe.pixel_size)));
+  EXPECT_EQ(env.snake().status, servo::SnakeStatus::ok);
+  EXPECT_GT(env.snake().iterations, 0);
+  // The gelatin echoes, the water does not: the mean grey inside the true section far above outside.
+  const servo::BinaryImage inside = sim::rasterize(env.section().contours, model.config.probe);
+  double grey_in = 0, grey_out = 0;
+  long n_in = 0, n_out = 0;
+  for (int r = 0; r < image.rows(); ++r)
+    for (int c = 0; c < image.cols(); ++c)
+      if (inside.pixels(r, c)) grey_in += image.pixels(r, c), ++n_in;
+      else grey_out += image.pixels(r, c), ++n_out;
+  ASSERT_GT(n_in, 1000);
+  EXPECT_GT(grey_in / n_in, grey_out / n_out + 60) << grey_in / n_in << " inside, " << grey_out / n_out << " outside";
+  // A step renders the next frame: the electronic noise differs even where the probe barely moved.
+  const std::vector<std::uint8_t> before(image.pixels.data(), image.pixels.data() + image.pixels.size());
+  env.step(env.control_law_twist());
+  const servo::GrayImage& after = env.bmode_image();
+  EXPECT_FALSE(std::equal(before.begin(), before.end(), after.pixels.data()));
+  // A scene on the geometry has no B-mode image.
+  const SceneModel geometry(load_scene("soft-tissue", {"arm.mode=kinematic"}));
+  ServoEnv plain(geometry);
+  ASSERT_TRUE(plain.reset(5));
+  EXPECT_FALSE(plain.bmode());
+  EXPECT_EQ(plain.bmode_image().pixels.size(), 0);
 }
 
 TEST(ServoEnv, LawConvergesToTheTargetPose) {

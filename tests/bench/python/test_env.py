@@ -112,6 +112,33 @@ class EnvTest(unittest.TestCase):
         area = (image > 0).sum() * pixel**2
         self.assertAlmostEqual(area, env.features[3] ** 2, delta=0.02 * env.features[3] ** 2)
 
+    def test_bmode_image_observation_is_the_image_the_snake_read(self):
+        overrides = dict(KINEMATIC, **{"stop.max_iterations": 30})
+        env = usvs.Env("soft-tissue-bmode", overrides=overrides, image="bmode")
+        obs, info = env.reset(seed=1)
+        image = obs["image"]
+        self.assertEqual(image.dtype, np.uint8)
+        self.assertEqual(image.shape, env.observation_space["image"].shape)
+        self.assertTrue(env.observation_space.contains(obs))
+        self.assertEqual(info["snake"]["status"], "ok")
+        self.assertGreater(info["snake"]["iterations"], 0)
+        # Grey levels, not labels: speckle spans many of them. The gelatin echoes, the water does
+        # not: inside the true section (the binary image of the same scene and seed) it is bright.
+        self.assertGreater(len(np.unique(image)), 100)
+        binary = usvs.Env("soft-tissue-bmode", overrides=overrides, image="binary")
+        inside = binary.reset(seed=1)[0]["image"] > 0
+        self.assertGreater(image[inside].mean(), image[~inside].mean() + 60)
+        # The env's features are those of the episode, which sees the snake's contour.
+        episode = usvs.run_episode(usvs.load_scene("soft-tissue-bmode", overrides), seed=1)
+        servo = episode["trace"]["phase"] == "servo"
+        np.testing.assert_array_equal(obs["features"][:6], episode["trace"]["s"][servo][0])
+        obs2, _, _, _, info = env.step(env.expert_action())
+        self.assertFalse(np.array_equal(obs2["image"], image))
+        np.testing.assert_array_equal(obs2["features"][:6], episode["trace"]["s"][servo][1])
+        # A scene on the geometry has no B-mode image to give.
+        with self.assertRaisesRegex(ValueError, "sensing.source"):
+            usvs.Env("asymmetric", image="bmode")
+
     def test_episode_ends_and_bad_actions(self):
         env = usvs.Env("asymmetric", overrides=KINEMATIC, max_steps=2)
         env.reset(seed=0)
