@@ -21,14 +21,17 @@
 #include "bench/batch/batch.h"
 #include "bench/batch/batch_results.h"
 #include "bench/batch/suite.h"
+#include "bench/loop/bmode_sensing.h"
 #include "bench/loop/episode.h"
 #include "bench/loop/episode_log.h"
+#include "bench/loop/json_fields.h"
 #include "bench/loop/scene.h"
 #include "bench/loop/seeds.h"
 #include "bench/loop/servo_env.h"
 #include "servo/measurement.h"
 #include "servo/se3.h"
 #include "sim/core/input_error.h"
+#include "sim/imaging/bmode.h"
 #include "sim/imaging/imager.h"
 #include "sim/imaging/slicer.h"
 #include "sim/mesh/mesh.h"
@@ -365,6 +368,27 @@ py::list run_bench(const std::string& suite_name, int trials, int jobs, const st
   return table;
 }
 
+// The simulated B-mode image at a probe pose (`usvs slice --bmode`): `bmode_json` holds the fields
+// of a scene's sensing.bmode (validated as there), the default probe's grid.
+py::array_t<std::uint8_t> bmode_image(const PyMesh& mesh, const py::handle& pose, std::uint64_t seed,
+                                      std::uint64_t frame, const std::string& bmode_json) {
+  const Eigen::Isometry3d X_OS = pose_from_python(pose, "pose");
+  const nlohmann::json sensing = {{"bmode", nlohmann::json::parse(bmode_json)}};
+  bench::SensingSource source;
+  bench::BmodeSensingSettings settings;
+  const sim::ProbeGeometry probe;
+  bench::read_bmode_sensing(bench::JsonFields(sensing, "<python>"), source, settings, probe.pixel_size);
+  servo::GrayImage image;
+  {
+    py::gil_scoped_release release;
+    const sim::BmodeSimulator simulator(settings.image, probe, seed);
+    image = simulator.render(sim::elevation_cuts(mesh.slicer, X_OS, simulator.cut_offsets()), X_OS, frame).image;
+  }
+  py::array_t<std::uint8_t> out({static_cast<py::ssize_t>(image.rows()), static_cast<py::ssize_t>(image.cols())});
+  std::copy(image.pixels.data(), image.pixels.data() + image.pixels.size(), out.mutable_data());
+  return out;
+}
+
 // --- The environment. ---
 
 // What an observation holds besides the features.
@@ -596,6 +620,8 @@ PYBIND11_MODULE(_usvs, m) {
   m.def("mesh_from_arrays", &mesh_from_arrays, py::arg("vertices"), py::arg("faces"), py::arg("name") = "arrays",
         "A mesh from an (n, 3) float array of vertices (m) and an (m, 3) int array of faces "
         "(counter-clockwise seen from outside).");
+  m.def("_bmode_image", &bmode_image, py::arg("mesh"), py::arg("pose"), py::arg("seed"), py::arg("frame"),
+        py::arg("bmode_json"));
   m.def("slice", &slice_dict, py::arg("mesh"), py::arg("pose"),
         "The section of the probe's image plane at `pose` (six numbers tx ty tz rx ry rz, or 4x4).");
 

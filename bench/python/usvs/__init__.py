@@ -9,6 +9,7 @@ frame, m/s and rad/s. Features are ordered (xg, yg, alpha, sqrt_a, phi1, phi2).
     import usvs
     mesh = usvs.load_mesh("meshes/kidney.stl")
     cut = usvs.slice(mesh, [0, 0, 0, 0, 0, 0])       # area, moments, features, L (6x6), contours
+    image = usvs.bmode_image(mesh, [0, -0.05, 0, 0, 0, 0])  # uint8 (400, 267), as usvs slice --bmode
     scene = usvs.load_scene("asymmetric", overrides={"servo.gain": 0.5})
     result = usvs.run_episode(scene, seed=1)         # summary keys + result["trace"] columns
     rows = usvs.bench("paper", trials=2, jobs=2)     # one dict per trial
@@ -44,7 +45,7 @@ from . import _usvs
 FEATURE_NAMES = tuple(feature_names())
 
 __all__ = [
-    "Box", "Dict", "Env", "FEATURE_NAMES", "InputError", "Mesh", "Scene", "bench", "load_mesh",
+    "Box", "Dict", "Env", "FEATURE_NAMES", "InputError", "Mesh", "Scene", "bench", "bmode_image", "load_mesh",
     "load_scene", "mesh_from_arrays", "run_episode", "scene_names", "shape", "shape_names", "slice",
 ]
 
@@ -67,6 +68,15 @@ def _override_list(overrides):
     if isinstance(overrides, str):
         return [overrides]
     return [str(o) for o in overrides]
+
+
+def bmode_image(mesh, pose, seed=0, frame=0, bmode=None):
+    """The simulated B-mode image of `mesh` at probe pose `pose`, as `usvs slice --bmode` writes it:
+    uint8 grey levels (rows, cols) of the default probe (80 x 120 mm at 0.3 mm), row 0 at the
+    transducer. seed: the scatterer field fixed in the object; frame: the electronic noise's draw.
+    bmode: a dict of a scene's sensing.bmode fields (sim/imaging/bmode.h; the defaults are the
+    gelatin object in water), e.g. {"array": "convex"} or {"compound_angles": 5}."""
+    return _usvs._bmode_image(mesh, pose, int(seed), int(frame), _json.dumps(bmode or {}))
 
 
 def load_scene(name_or_path, overrides=None):

@@ -134,5 +134,44 @@ class MeshTest(unittest.TestCase):
             usvs.mesh_from_arrays(np.zeros((3, 3)), np.array([[0, 1, 7]]))
 
 
+
+class BmodeImageTest(unittest.TestCase):
+    POSE = [0, -0.04, 0.003, 0.05, -0.04, 0.02]
+
+    def cli_png(self, *args):
+        """The image `usvs slice --bmode` writes for the same mesh, pose and options."""
+        import subprocess
+        import tempfile
+        import matplotlib.image
+        binary = os.path.join(os.path.dirname(usvs.__file__), "..", "..", "usvs")
+        if not os.path.exists(binary):
+            self.skipTest("the usvs program is not beside the module (an installed module)")
+        with tempfile.TemporaryDirectory() as tmp:
+            png = os.path.join(tmp, "bmode.png")
+            subprocess.run([binary, "slice", "--mesh", os.path.join(SOURCE, "meshes", "kidney.stl"), "--pose",
+                            " ".join(map(str, self.POSE)), "--bmode", png, *args], check=True, capture_output=True)
+            return np.round(matplotlib.image.imread(png) * 255).astype(np.uint8)
+
+    def test_the_image_is_the_clis_and_follows_seed_frame_and_fields(self):
+        mesh = usvs.load_mesh(os.path.join(SOURCE, "meshes", "kidney.stl"))
+        image = usvs.bmode_image(mesh, self.POSE, seed=3)
+        self.assertEqual(image.dtype, np.uint8)
+        self.assertEqual(image.shape, (400, 267))
+        np.testing.assert_array_equal(image, self.cli_png("--bmode-seed", "3"))
+        convex = usvs.bmode_image(mesh, self.POSE, seed=3, bmode={"array": "convex"})
+        np.testing.assert_array_equal(convex, self.cli_png("--bmode-seed", "3", "--bmode-array", "convex"))
+        self.assertEqual(convex[0, 0], 0)  # outside the sector: black
+        # Another seed is another speckle; another frame only another electronic noise.
+        other_seed = usvs.bmode_image(mesh, self.POSE, seed=4)
+        other_frame = usvs.bmode_image(mesh, self.POSE, seed=3, frame=1)
+        tissue = image > 60
+        self.assertGreater(tissue.sum(), 2000)
+        seed_change = np.abs(other_seed.astype(int) - image)[tissue].mean()
+        frame_change = np.abs(other_frame.astype(int) - image)[tissue].mean()
+        self.assertGreater(seed_change, 10 * frame_change)
+        self.assertGreater(frame_change, 0)
+        with self.assertRaisesRegex(ValueError, "bmode.array"):
+            usvs.bmode_image(mesh, self.POSE, bmode={"array": "fan"})
+
 if __name__ == "__main__":
     unittest.main()
