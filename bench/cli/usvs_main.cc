@@ -268,6 +268,12 @@ void print_candidate(const char* label, const bench::TargetCandidate& c) {
 int target_search_command(const std::string& scene, const std::vector<std::string>& overrides,
                           const bench::TargetSearchOptions& options, int top) {
   const bench::SceneModel model(bench::load_scene(scene.empty() ? bench::default_scene_name() : scene, overrides));
+  // The ranking is the pose noise of the noise model's contours; a B-mode scene's contours come
+  // from the snake and it has no noise model, so every plane would score 0.
+  if (model.config.sensing_source == bench::SensingSource::bmode && !model.config.noise.any())
+    throw InputError(model.config.source, "sensing.source", "\"bmode\"",
+                     "a contour noise model for target-search, which ranks planes by the pose noise of noisy contours "
+                     "(a B-mode scene has none): --set sensing.noise_sigma=0.0003 (soft-tissue's), or search soft-tissue");
   bench::TargetCandidate current;
   if (bench::evaluate_target(model, model.config.target, options.noise_images, options.seed, current)) {
     print_candidate("current", current);

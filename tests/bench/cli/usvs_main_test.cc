@@ -105,6 +105,16 @@ TEST(UsvsProgram, TargetSearchWithoutAUsablePlaneSaysWhatToTry) {
   EXPECT_NE(r.output.find("\"target_pose\": \"auto\""), std::string::npos) << r.output;
 }
 
+TEST(UsvsProgram, TargetSearchRefusesABmodeSceneWithoutANoiseModel) {
+  // Every plane would score a pose noise of 0: the snake's contours are not what it ranks by.
+  const ProgramRun r = usvs("target-search soft-tissue-bmode --candidates 2");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("soft-tissue-bmode.json: sensing.source = \"bmode\": expected a contour noise model"),
+            std::string::npos) << r.output;
+  const ProgramRun noisy = usvs("target-search soft-tissue-bmode --candidates 2 --set sensing.noise_sigma=0.0003");
+  EXPECT_NE(noisy.exit_code, 2) << noisy.output;
+}
+
 TEST(UsvsProgram, VersionHelpAndList) {
   const ProgramRun version = usvs("--version");
   EXPECT_EQ(version.exit_code, 0);
