@@ -273,7 +273,8 @@ int target_search_command(const std::string& scene, const std::vector<std::strin
   if (model.config.sensing_source == bench::SensingSource::bmode && !model.config.noise.any())
     throw InputError(model.config.source, "sensing.source", "\"bmode\"",
                      "a contour noise model for target-search, which ranks planes by the pose noise of noisy contours "
-                     "(a B-mode scene has none): --set sensing.noise_sigma=0.0003 (soft-tissue's), or search soft-tissue");
+                     "(a B-mode scene has none): --set sensing.source=geometry --set sensing.noise_sigma=0.0003 "
+                     "(soft-tissue's white noise), or search soft-tissue");
   bench::TargetCandidate current;
   if (bench::evaluate_target(model, model.config.target, options.noise_images, options.seed, current)) {
     print_candidate("current", current);

@@ -73,6 +73,11 @@ std::string inactive_setting(const SceneConfig& c, const std::string& key) {
   if (c.contour == ContourSensing::exact &&
       (under("sensing.polar_angles") || under("sensing.smoothing_half_window") || under("sensing.desired_average_frames")))
     return "sensing.contour is \"exact\": only polar sensing reads it";
+  if (c.sensing_source == SensingSource::geometry && (under("sensing.bmode") || under("sensing.snake")))
+    return "sensing.source is \"geometry\": only B-mode sensing (sensing.source = \"bmode\") reads it";
+  if (c.sensing_source == SensingSource::bmode && (under("sensing.noise_sigma") || under("sensing.jitter_sigma") ||
+                                                   under("sensing.jitter_correlation") || under("sensing.dropout")))
+    return "sensing.source is \"bmode\": the snake's contours replace the noise model";
   return "";
 }
 

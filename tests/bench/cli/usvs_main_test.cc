@@ -111,7 +111,8 @@ TEST(UsvsProgram, TargetSearchRefusesABmodeSceneWithoutANoiseModel) {
   EXPECT_EQ(r.exit_code, 2) << r.output;
   EXPECT_NE(r.output.find("soft-tissue-bmode.json: sensing.source = \"bmode\": expected a contour noise model"),
             std::string::npos) << r.output;
-  const ProgramRun noisy = usvs("target-search soft-tissue-bmode --candidates 2 --set sensing.noise_sigma=0.0003");
+  const ProgramRun noisy = usvs("target-search soft-tissue-bmode --candidates 2 --set sensing.source=geometry "
+                                "--set sensing.noise_sigma=0.0003");
   EXPECT_NE(noisy.exit_code, 2) << noisy.output;
 }
 

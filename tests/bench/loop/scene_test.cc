@@ -100,6 +100,16 @@ TEST(Scene, SettingsThatCannotActAreNamed) {
   EXPECT_EQ(inactive_setting(model_based, "start.offset"), "");
   EXPECT_EQ(inactive_setting(model_based, "servo.gain"), "");
   EXPECT_EQ(inactive_setting(model_based, "start.offsets"), "");  // another key, not a child
+  // B-mode sensing: the image and the snake's fields act only with it, the noise model only without.
+  EXPECT_NE(inactive_setting(model_based, "sensing.bmode.tgc_db_cm_mhz").find("sensing.source is \"geometry\""),
+            std::string::npos);
+  EXPECT_NE(inactive_setting(model_based, "sensing.snake").find("sensing.source"), std::string::npos);
+  const SceneConfig bmode = load_scene("soft-tissue-bmode");
+  EXPECT_EQ(inactive_setting(bmode, "sensing.bmode.tgc_db_cm_mhz"), "");
+  EXPECT_EQ(inactive_setting(bmode, "sensing.snake.edge_locator"), "");
+  EXPECT_NE(inactive_setting(bmode, "sensing.noise_sigma").find("sensing.source is \"bmode\""), std::string::npos);
+  EXPECT_NE(inactive_setting(bmode, "sensing.dropout").find("noise model"), std::string::npos);
+  EXPECT_EQ(inactive_setting(bmode, "sensing.smoothing_half_window"), "");
 }
 
 TEST(Scene, AProceduralOrganStandsInForAMeshFile) {
