@@ -251,7 +251,8 @@ struct PyScene {
   std::shared_ptr<const bench::SceneModel> model_;
 };
 
-py::dict trace_columns(const std::vector<bench::TraceRow>& trace, int dof) {
+// `bmode`: the scene's contours come from the snake, whose state per row is traced too.
+py::dict trace_columns(const std::vector<bench::TraceRow>& trace, int dof, bool bmode) {
   const py::ssize_t n = static_cast<py::ssize_t>(trace.size());
   auto column = [&](auto get) {
     py::array_t<double> a(n);
@@ -287,6 +288,15 @@ py::dict trace_columns(const std::vector<bench::TraceRow>& trace, int dof) {
   out["condition_number"] = column([](const bench::TraceRow& r) { return r.condition_number; });
   out["normal_error_median_deg"] = column([](const bench::TraceRow& r) { return r.normal_error_median_deg; });
   out["normal_error_p95_deg"] = column([](const bench::TraceRow& r) { return r.normal_error_p95_deg; });
+  if (bmode) {
+    // trace.csv's snake_* columns (status "" on rows without an image the snake read).
+    py::list status;
+    for (const bench::TraceRow& r : trace) status.append(r.snake_status);
+    out["snake_status"] = py::module_::import("numpy").attr("array")(status, "U9");
+    out["snake_energy"] = column([](const bench::TraceRow& r) { return r.snake_energy; });
+    out["snake_iterations"] = column([](const bench::TraceRow& r) { return r.snake_iterations; });
+    out["snake_lost_rays"] = column([](const bench::TraceRow& r) { return r.snake_lost_rays; });
+  }
   return out;
 }
 
@@ -299,7 +309,8 @@ py::dict run_episode(PyScene& scene, std::uint64_t seed, bool trace) {
   }
   py::dict out = to_python(bench::summary_json(result, model->config));
   out["seed"] = py::int_(seed);
-  out["trace"] = trace_columns(result.trace, model->arm.dof());
+  out["trace"] = trace_columns(result.trace, model->arm.dof(),
+                              model->config.sensing_source == bench::SensingSource::bmode);
   return out;
 }
 

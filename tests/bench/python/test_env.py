@@ -132,6 +132,12 @@ class EnvTest(unittest.TestCase):
         episode = usvs.run_episode(usvs.load_scene("soft-tissue-bmode", overrides), seed=1)
         servo = episode["trace"]["phase"] == "servo"
         np.testing.assert_array_equal(obs["features"][:6], episode["trace"]["s"][servo][0])
+        # The episode's trace carries the snake's state per row, the env's info the same state.
+        self.assertEqual(episode["trace"]["snake_status"][servo][0], info["snake"]["status"])
+        self.assertEqual(episode["trace"]["snake_iterations"][servo][0], info["snake"]["iterations"])
+        self.assertEqual(episode["trace"]["snake_lost_rays"][servo][0], info["snake"]["lost_rays"])
+        self.assertEqual(episode["trace"]["snake_energy"][servo][0], info["snake"]["energy"])
+        self.assertNotIn("snake_status", usvs.run_episode(usvs.load_scene("asymmetric", KINEMATIC))["trace"])
         obs2, _, _, _, info = env.step(env.expert_action())
         self.assertFalse(np.array_equal(obs2["image"], image))
         np.testing.assert_array_equal(obs2["features"][:6], episode["trace"]["s"][servo][1])
