@@ -584,13 +584,6 @@ std::array<float, 2> BmodeSimulator::echogenicities() const {
   return {static_cast<float>(p_.medium.echogenicity), static_cast<float>(p_.object.echogenicity)};
 }
 
-void BmodeSimulator::FrameBuffers::make_live(int r) {
-  if (live[r]) return;
-  const Eigen::Index cols = re.cols();
-  std::fill(&re(r, 0), &re(r, 0) + cols, 0.f), std::fill(&im(r, 0), &im(r, 0) + cols, 0.f);
-  live[r] = 1;
-}
-
 void BmodeSimulator::cover_cuts(const std::vector<servo::Section>& cuts, FrameBuffers& w) const {
   const double h = probe_.pixel_size;
   const double x0 = -0.5 * probe_.width;
@@ -838,7 +831,9 @@ void BmodeSimulator::convolve_psf(FrameBuffers& w) const {
   // Lateral (per-row kernel) then axial, 1-D convolutions with zero padding. Each output row is
   // cleared just before it is summed (and only the live rows of the lateral pass, the axial pass
   // reading no other).
-  Plane lre(rows, cols), lim(rows, cols);
+  Plane& lre = w.lateral_re;
+  Plane& lim = w.lateral_im;
+  lre.resize(rows, cols), lim.resize(rows, cols);
   for (int r = 0; r < rows; ++r) {
     if (!w.live[r]) continue;
     const Kernel& k = lateral_[lateral_of_row_[r]];

@@ -58,6 +58,7 @@
 #pragma once
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <string>
@@ -190,9 +191,17 @@ class BmodeSimulator {
     std::vector<std::vector<int>> span_begin, span_end;  // per cut and row: the samples to read
     servo::BinaryImage centre_labels;                    // the centre cut's labels (attenuation, shadowing)
     Plane re, im;                                        // the echo signal (complex baseband)
+    // The PSF's lateral pass. Kept to the frame's end with the others: freed between the stages,
+    // the heap hands its pages back and the next stage faults them in again (~3 % of a frame).
+    Plane lateral_re, lateral_im;
     std::vector<std::uint8_t> live;                      // per row: holds an echo (the others are never read)
-    // Clears row r of re and im when it first gets an echo.
-    void make_live(int r);
+    // Clears row r of re and im when it first gets an echo. Inline: the boundary stage calls it
+    // for every deposit, and as a call it spilled that loop's registers (~40 us a frame).
+    void make_live(int r) {
+      if (live[r]) return;
+      std::fill(&re(r, 0), &re(r, 0) + re.cols(), 0.f), std::fill(&im(r, 0), &im(r, 0) + im.cols(), 0.f);
+      live[r] = 1;
+    }
   };
   // The stages. Labels: each cut's coverage (4 exact scanlines a pixel row), scan-converted onto
   // a convex or steered grid, and the centre cut's binary labels.
