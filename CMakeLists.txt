@@ -162,6 +162,7 @@ if(USVS_BUILD_TESTS)
     "servo|servo|usvs_servo|"
     "servo_motion|servo/motion|usvs_servo_motion|"
     "servo_segmentation|servo/segmentation|usvs_servo_segmentation|"
+    "core|sim/core|usvs_sim_core|"
     "mesh|sim/mesh|usvs_mesh|"
     "imaging|sim/imaging|usvs_imaging|usvs_servo_segmentation"
     "arm|sim/arm|usvs_arm|mujoco::mujoco"

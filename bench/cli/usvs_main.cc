@@ -201,6 +201,11 @@ void warn_inactive(const bench::SceneConfig& config, const std::vector<std::stri
     const std::string why = bench::inactive_setting(config, key);
     if (!why.empty()) std::fprintf(stderr, "usvs: warning: --set %s has no effect here: %s\n", key.c_str(), why.c_str());
   }
+  // A noise model from the scene file (soft-tissue --set sensing.source=bmode) is dropped too.
+  if (config.sensing_source == bench::SensingSource::bmode && config.noise.any())
+    std::fprintf(stderr, "usvs: warning: %s: the scene's contour noise model (sensing.noise_sigma, jitter_sigma, "
+                 "dropout) has no effect: sensing.source is \"bmode\", whose snake's contours replace it\n",
+                 config.source.c_str());
 }
 
 // A mesh far larger than the probe's field of view is most often one in millimetres read as
@@ -268,13 +273,12 @@ void print_candidate(const char* label, const bench::TargetCandidate& c) {
 int target_search_command(const std::string& scene, const std::vector<std::string>& overrides,
                           const bench::TargetSearchOptions& options, int top) {
   const bench::SceneModel model(bench::load_scene(scene.empty() ? bench::default_scene_name() : scene, overrides));
-  // The ranking is the pose noise of the noise model's contours; a B-mode scene's contours come
-  // from the snake and it has no noise model, so every plane would score 0.
-  if (model.config.sensing_source == bench::SensingSource::bmode && !model.config.noise.any())
-    throw InputError(model.config.source, "sensing.source", "\"bmode\"",
-                     "a contour noise model for target-search, which ranks planes by the pose noise of noisy contours "
-                     "(a B-mode scene has none): --set sensing.source=geometry --set sensing.noise_sigma=0.0003 "
-                     "(soft-tissue's white noise), or search soft-tissue");
+  // The ranking is the pose noise of the noise model's contours (whatever sensing.source says:
+  // a B-mode scene's episodes read the snake's instead). Without one every plane scores 0.
+  if (!model.config.noise.any())
+    std::fprintf(stderr, "usvs: note: %s has no contour noise model: every plane's pose noise is 0, so the usable "
+                 "planes below are not ranked; to rank them set one, e.g. --set sensing.contour=polar --set "
+                 "sensing.noise_sigma=0.0003 (soft-tissue's white noise)\n", model.config.source.c_str());
   bench::TargetCandidate current;
   if (bench::evaluate_target(model, model.config.target, options.noise_images, options.seed, current)) {
     print_candidate("current", current);

@@ -6,8 +6,8 @@
 // It composes the parts run_episode (episode.cc) uses, in the same order: the arm (sim::ArmState),
 // the slicer with temporal coherence, polar sampling with the scene's seeded noise, the model-free
 // normal estimator, servo::measure_section, the convergence and divergence tests and the
-// latency queue; with sensing.source bmode, the B-mode image and the polar snake (BmodeSensing)
-// in place of the sampled section and its noise model. Driven by control_law_twist() (the scene's law, eq. 55-56, with its L filter) it
+// latency queue; with sensing.source bmode, the B-mode image and the polar snake
+// (BmodeSensing) in place of the sampled section and its noise model. Driven by control_law_twist() (the scene's law, eq. 55-56, with its L filter) it
 // reproduces run_episode's trajectory bit for bit: tests/bench/loop/servo_env_test.cc checks it.
 // What the agent does not get from the episode: a singular L_hat is not a failure here (the
 // agent's twist does not depend on it; control_law_twist() is then zero).
@@ -75,6 +75,8 @@ class ServoEnv {
   // sensing.source bmode: the B-mode image the snake read and the snake's state (else empty, ok).
   bool bmode() const { return model_.config.sensing_source == SensingSource::bmode; }
   const servo::GrayImage& bmode_image() const;
+  // Its frame number in the episode (the electronic noise's draw: BmodeSimulator::render); -1: none.
+  long bmode_frame() const { return bmode_ ? static_cast<long>(bmode_->frames_rendered()) - 1 : -1; }
   const SnakeReport& snake() const { return snake_; }
   const sim::PlaneSection& section() const { return section_; }          // the true cut
 

@@ -289,10 +289,10 @@ py::dict trace_columns(const std::vector<bench::TraceRow>& trace, int dof, bool 
   out["normal_error_median_deg"] = column([](const bench::TraceRow& r) { return r.normal_error_median_deg; });
   out["normal_error_p95_deg"] = column([](const bench::TraceRow& r) { return r.normal_error_p95_deg; });
   if (bmode) {
-    // trace.csv's snake_* columns (status "" on rows without an image the snake read).
+    // trace.csv's snake_* columns.
     py::list status;
     for (const bench::TraceRow& r : trace) status.append(r.snake_status);
-    out["snake_status"] = py::module_::import("numpy").attr("array")(status, "U9");
+    out["snake_status"] = py::module_::import("numpy").attr("array")(status, py::arg("dtype") = "str");
     out["snake_energy"] = column([](const bench::TraceRow& r) { return r.snake_energy; });
     out["snake_iterations"] = column([](const bench::TraceRow& r) { return r.snake_iterations; });
     out["snake_lost_rays"] = column([](const bench::TraceRow& r) { return r.snake_lost_rays; });
@@ -384,7 +384,13 @@ py::list run_bench(const std::string& suite_name, int trials, int jobs, const st
 py::array_t<std::uint8_t> bmode_image(const PyMesh& mesh, const py::handle& pose, std::uint64_t seed,
                                       std::uint64_t frame, const std::string& bmode_json) {
   const Eigen::Isometry3d X_OS = pose_from_python(pose, "pose");
-  const nlohmann::json sensing = {{"bmode", nlohmann::json::parse(bmode_json)}};
+  nlohmann::json fields;
+  try {
+    fields = nlohmann::json::parse(bmode_json);
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError("<python>", "bmode", bmode_json, std::string("a dict of sensing.bmode fields (") + e.what() + ")");
+  }
+  const nlohmann::json sensing = {{"bmode", fields}};
   bench::SensingSource source;
   bench::BmodeSensingSettings settings;
   const sim::ProbeGeometry probe;
@@ -539,6 +545,7 @@ class PyEnv {
       snake["energy"] = s.energy;
       snake["iterations"] = s.iterations;
       snake["lost_rays"] = s.lost_rays;
+      snake["frame"] = env_.bmode_frame();
       d["snake"] = snake;
     }
     return d;

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdio>
+#include <cstdlib>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -23,11 +24,13 @@ class InputError : public std::runtime_error {
   const std::string& value() const { return value_; }
   const std::string& expected() const { return expected_; }
 
-  // A number as an error shows it: the shortest of 9 significant digits (4, 0.0015, 1e+06, nan),
-  // not std::to_string's fixed six decimals (4.000000, 0.001500, 1000000.000000).
+  // A number as an error shows it: 9 significant digits (4, 0.0015, 1000000, 1e+12, nan), not
+  // std::to_string's fixed six decimals (4.000000, 0.001500, 1000000.000000); 17 when 9 would
+  // not tell it from its neighbours (25.000000005 is not 25).
   static std::string number(double value) {
     char buffer[32];
     std::snprintf(buffer, sizeof buffer, "%.9g", value);
+    if (std::strtod(buffer, nullptr) != value && value == value) std::snprintf(buffer, sizeof buffer, "%.17g", value);
     return buffer;
   }
 

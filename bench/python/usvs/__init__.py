@@ -76,7 +76,11 @@ def bmode_image(mesh, pose, seed=0, frame=0, bmode=None):
     transducer. seed: the scatterer field fixed in the object; frame: the electronic noise's draw.
     bmode: a dict of a scene's sensing.bmode fields (sim/imaging/bmode.h; the defaults are the
     gelatin object in water), e.g. {"array": "convex"} or {"compound_angles": 5}."""
-    return _usvs._bmode_image(mesh, pose, int(seed), int(frame), _json.dumps(bmode or {}))
+    try:
+        text = _json.dumps(bmode or {}, allow_nan=False, default=lambda x: x.item() if hasattr(x, "item") else str(x))
+    except ValueError as e:
+        raise ValueError(f"bmode_image: bmode = {bmode!r}: expected finite numbers ({e})") from None
+    return _usvs._bmode_image(mesh, pose, int(seed), int(frame), text)
 
 
 def load_scene(name_or_path, overrides=None):
@@ -186,7 +190,8 @@ class Env(_usvs._Env):
     failed (target lost, out of view, split section, undefined feature, diverged, joint limit...).
     terminated: converged or failed; truncated: max_steps steps (default the scene's
     stop.max_iterations - 1). info: step, time, settled_error, converged, status, reason, and
-    in a B-mode scene snake: {status, energy, iterations, lost_rays} of the last image's snake.
+    in a B-mode scene snake: {status, energy, iterations, lost_rays, frame} of the last image's
+    snake (after a failure, the last image sensed: the observation keeps the image before it).
     expert_action() is the paper's law (eq. 55-56) at the current image; interaction_matrix, the
     measured L; probe_pose, target_pose, position_error_mm, rotation_error_deg, the truth.
     The C++ step runs with the GIL released; the episode is seeded (reset(seed=...)).

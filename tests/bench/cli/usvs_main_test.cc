@@ -4,6 +4,7 @@
 #include <sys/wait.h>
 
 #include <array>
+#include <filesystem>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
@@ -105,15 +106,22 @@ TEST(UsvsProgram, TargetSearchWithoutAUsablePlaneSaysWhatToTry) {
   EXPECT_NE(r.output.find("\"target_pose\": \"auto\""), std::string::npos) << r.output;
 }
 
-TEST(UsvsProgram, TargetSearchRefusesABmodeSceneWithoutANoiseModel) {
-  // Every plane would score a pose noise of 0: the snake's contours are not what it ranks by.
-  const ProgramRun r = usvs("target-search soft-tissue-bmode --candidates 2");
-  EXPECT_EQ(r.exit_code, 2) << r.output;
-  EXPECT_NE(r.output.find("soft-tissue-bmode.json: sensing.source = \"bmode\": expected a contour noise model"),
+TEST(UsvsProgram, TargetSearchSaysWhenItHasNoNoiseModelToRankBy) {
+  // Every plane scores a pose noise of 0 (a B-mode scene's snake is not what it ranks by).
+  const ProgramRun r = usvs("target-search soft-tissue-bmode --candidates 30");
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("soft-tissue-bmode.json has no contour noise model: every plane's pose noise is 0"),
             std::string::npos) << r.output;
-  const ProgramRun noisy = usvs("target-search soft-tissue-bmode --candidates 2 --set sensing.source=geometry "
-                                "--set sensing.noise_sigma=0.0003");
-  EXPECT_NE(noisy.exit_code, 2) << noisy.output;
+  const ProgramRun noisy = usvs("target-search soft-tissue-bmode --candidates 30 --set sensing.noise_sigma=0.0003");
+  EXPECT_EQ(noisy.exit_code, 0) << noisy.output;
+  EXPECT_EQ(noisy.output.find("no contour noise model"), std::string::npos) << noisy.output;
+}
+
+TEST(UsvsProgram, ABmodeSourceSaysItDropsTheScenesNoiseModel) {
+  const ProgramRun r = usvs("run soft-tissue --set sensing.source=bmode --set stop.max_iterations=1 --out " +
+                            (std::filesystem::temp_directory_path() / "usvs_bmode_noise_warning").string());
+  EXPECT_NE(r.output.find("the scene's contour noise model (sensing.noise_sigma, jitter_sigma, dropout) has no effect"),
+            std::string::npos) << r.output;
 }
 
 TEST(UsvsProgram, VersionHelpAndList) {

@@ -10,6 +10,7 @@
 #include "bench/loop/scene.h"
 #include "servo/features.h"
 #include "servo/se3.h"
+#include "sim/imaging/bmode.h"
 #include "sim/imaging/imager.h"
 
 #include <algorithm>
@@ -66,8 +67,13 @@ TEST(ServoEnv, LawReproducesTheModelFreeEpisodeWithItsMoveAwayAndNoise) {
 
 TEST(ServoEnv, LawReproducesTheBmodeEpisode) {
   // The B-mode image and the snake in place of the sampled section (sensing.source bmode): the
-  // snake's state carries from frame to frame and is reseeded after the jump to the start.
+  // snake's contour carries from frame to frame, through s*'s images and the move-away.
   expect_law_reproduces_episode("soft-tissue-bmode", {"stop.max_iterations=40", "arm.mode=kinematic"}, 2);
+  // A jump to the start instead (the snake reseeded from the true outline), the mesh's normals.
+  expect_law_reproduces_episode("soft-tissue-bmode",
+                                {"stop.max_iterations=40", "arm.mode=kinematic", "servo.normals=mesh",
+                                 "start.mode=offset", "start.offset=[0.002,-0.001,0.001,0.02,-0.01,0.01]"},
+                                3);
 }
 
 TEST(ServoEnv, BmodeImageIsTheFrameTheSnakeRead) {
@@ -76,6 +82,13 @@ TEST(ServoEnv, BmodeImageIsTheFrameTheSnakeRead) {
   ASSERT_TRUE(env.bmode());
   ASSERT_TRUE(env.reset(5)) << env.reason();
   const servo::GrayImage& image = env.bmode_image();
+  // The image of the episode's scatterers (seed 5) at the probe's pose and the env's frame number.
+  const sim::BmodeSimulator simulator(model.config.bmode.image, model.config.probe, 5);
+  const sim::BmodeFrame rendered = simulator.render(
+      sim::elevation_cuts(model.slicer, env.probe_pose(), simulator.cut_offsets()), env.probe_pose(), env.bmode_frame());
+  // s* takes 25 images, the move-away 137, then the first servo image.
+  EXPECT_EQ(env.bmode_frame(), model.config.desired_average_frames + model.config.start_iterations);
+  ASSERT_TRUE((rendered.image.pixels == image.pixels).all());
   ASSERT_EQ(image.rows(), static_cast<int>(std::lround(model.config.probe.depth / model.config.probe.pixel_size)));
   ASSERT_EQ(image.cols(), static_cast<int>(std::lround(model.config.probe.width / model.config.probe.pixel_size)));
   EXPECT_EQ(env.snake().status, servo::SnakeStatus::ok);
@@ -95,12 +108,16 @@ TEST(ServoEnv, BmodeImageIsTheFrameTheSnakeRead) {
   env.step(env.control_law_twist());
   const servo::GrayImage& after = env.bmode_image();
   EXPECT_FALSE(std::equal(before.begin(), before.end(), after.pixels.data()));
+  const sim::BmodeFrame next = simulator.render(
+      sim::elevation_cuts(model.slicer, env.probe_pose(), simulator.cut_offsets()), env.probe_pose(), env.bmode_frame());
+  EXPECT_TRUE((next.image.pixels == after.pixels).all());
   // A scene on the geometry has no B-mode image.
   const SceneModel geometry(load_scene("soft-tissue", {"arm.mode=kinematic"}));
   ServoEnv plain(geometry);
   ASSERT_TRUE(plain.reset(5));
   EXPECT_FALSE(plain.bmode());
   EXPECT_EQ(plain.bmode_image().pixels.size(), 0);
+  EXPECT_EQ(plain.bmode_frame(), -1);
 }
 
 TEST(ServoEnv, LawConvergesToTheTargetPose) {

@@ -122,6 +122,8 @@ class EnvTest(unittest.TestCase):
         self.assertTrue(env.observation_space.contains(obs))
         self.assertEqual(info["snake"]["status"], "ok")
         self.assertGreater(info["snake"]["iterations"], 0)
+        config = env.scene.config  # the images before this one: s*'s, then the move-away's
+        self.assertEqual(info["snake"]["frame"], config["sensing"]["desired_average_frames"] + config["start"]["iterations"])
         # Grey levels, not labels: speckle spans many of them. The gelatin echoes, the water does
         # not: inside the true section (the binary image of the same scene and seed) it is bright.
         self.assertGreater(len(np.unique(image)), 100)

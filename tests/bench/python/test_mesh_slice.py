@@ -142,7 +142,10 @@ class BmodeImageTest(unittest.TestCase):
         """The image `usvs slice --bmode` writes for the same mesh, pose and options."""
         import subprocess
         import tempfile
-        import matplotlib.image
+        try:
+            import matplotlib.image
+        except ImportError:
+            self.skipTest("matplotlib (python3-matplotlib) reads the PNG")
         binary = os.path.join(os.path.dirname(usvs.__file__), "..", "..", "usvs")
         if not os.path.exists(binary):
             self.skipTest("the usvs program is not beside the module (an installed module)")
@@ -172,6 +175,11 @@ class BmodeImageTest(unittest.TestCase):
         self.assertGreater(frame_change, 0)
         with self.assertRaisesRegex(ValueError, "bmode.array"):
             usvs.bmode_image(mesh, self.POSE, bmode={"array": "fan"})
+        with self.assertRaisesRegex(ValueError, "finite"):
+            usvs.bmode_image(mesh, self.POSE, bmode={"noise_floor": float("nan")})
+        # numpy scalars are numbers too.
+        np.testing.assert_array_equal(usvs.bmode_image(mesh, self.POSE, seed=3, bmode={"noise_floor": np.float64(0.03)}),
+                                      image)
 
 if __name__ == "__main__":
     unittest.main()
