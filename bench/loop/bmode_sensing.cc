@@ -128,6 +128,11 @@ nlohmann::json bmode_sensing_json(SensingSource source, const BmodeSensingSettin
                      {"noise_intensity", n.noise_intensity}}}};
 }
 
+std::string BmodeSensing::lost_contour_reason(const SnakeReport& report, int rays) {
+  return std::string("the snake's contour ") + servo::snake_status_name(report.status) + " (" +
+         std::to_string(report.lost_rays) + " of " + std::to_string(rays) + " rays lost)";
+}
+
 BmodeSensing::BmodeSensing(const BmodeSensingSettings& settings, const sim::ProbeGeometry& probe, std::uint64_t seed)
     : settings_(settings), simulator_(settings.image, probe, seed) {}
 

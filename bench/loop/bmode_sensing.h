@@ -50,6 +50,11 @@ struct SnakeReport {
 // Mutable, one per episode.
 class BmodeSensing {
  public:
+  // Why a frame cannot be servoed on (run_episode's and ServoEnv's out_of_view and contour_lost).
+  static constexpr const char* kOutOfViewReason =
+      "the section left the B-mode image's field of view (outside the beams' reach)";
+  static std::string lost_contour_reason(const SnakeReport& report, int rays);
+
   BmodeSensing(const BmodeSensingSettings& settings, const sim::ProbeGeometry& probe, std::uint64_t seed);
   // The contour of the image at X_OS: `section` is the true cut (for the seed point and the
   // truth normals the trace compares the estimator with), `origin` the previous observed centre

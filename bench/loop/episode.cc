@@ -139,7 +139,7 @@ class Episode {
     } else if (bmode_ && !bmode_->simulator().section_in_view(out.section.contours)) {
       // A convex sector (or a steered frame) shows less than the probe's rectangle: its corners are black.
       out.failure = EpisodeStatus::out_of_view;
-      out.reason = "the section left the B-mode image's field of view (outside the beams' reach)";
+      out.reason = BmodeSensing::kOutOfViewReason;
     } else if (polar()) {
       measure_polar(out, normals);
     } else {
@@ -160,8 +160,7 @@ class Episode {
       out.polar = bmode_->sense(model_.slicer, probe_pose(), out.section.contours, rays_, ray_origin_, out.snake);
       if (out.snake.status != servo::SnakeStatus::ok) {
         out.failure = EpisodeStatus::contour_lost;
-        out.reason = std::string("the snake's contour ") + servo::snake_status_name(out.snake.status) + " (" +
-                     std::to_string(out.snake.lost_rays) + " of " + std::to_string(config_.polar_angles) + " rays lost)";
+        out.reason = BmodeSensing::lost_contour_reason(out.snake, config_.polar_angles);
         return;
       }
     } else {

@@ -93,7 +93,7 @@ bool ServoEnv::sense(bool tracked, Normals normals, Sensed& out) {
     return false;
   }
   if (bmode_ && !bmode_->simulator().section_in_view(out.section.contours)) {
-    end(EpisodeStatus::out_of_view, "the section left the B-mode image's field of view (outside the beams' reach)");
+    end(EpisodeStatus::out_of_view, BmodeSensing::kOutOfViewReason);
     return false;
   }
   if (polar()) {
@@ -101,9 +101,7 @@ bool ServoEnv::sense(bool tracked, Normals normals, Sensed& out) {
       // The snake on the B-mode image replaces the true samples and their noise model.
       out.polar = bmode_->sense(model_.slicer, X_OS, out.section.contours, rays_, ray_origin_, snake_);
       if (snake_.status != servo::SnakeStatus::ok) {
-        end(EpisodeStatus::contour_lost, std::string("the snake's contour ") + servo::snake_status_name(snake_.status) +
-                                             " (" + std::to_string(snake_.lost_rays) + " of " +
-                                             std::to_string(config.polar_angles) + " rays lost)");
+        end(EpisodeStatus::contour_lost, BmodeSensing::lost_contour_reason(snake_, config.polar_angles));
         return false;
       }
     } else {

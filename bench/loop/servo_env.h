@@ -7,8 +7,9 @@
 // the slicer with temporal coherence, polar sampling with the scene's seeded noise, the model-free
 // normal estimator, servo::measure_section, the convergence and divergence tests and the
 // latency queue; with sensing.source bmode, the B-mode image and the polar snake
-// (BmodeSensing) in place of the sampled section and its noise model. Driven by control_law_twist() (the scene's law, eq. 55-56, with its L filter) it
-// reproduces run_episode's trajectory bit for bit: tests/bench/loop/servo_env_test.cc checks it.
+// (BmodeSensing) in place of the sampled section and its noise model. Driven by
+// control_law_twist() (the scene's law, eq. 55-56, with its L filter) it reproduces
+// run_episode's trajectory bit for bit: tests/bench/loop/servo_env_test.cc checks it.
 // What the agent does not get from the episode: a singular L_hat is not a failure here (the
 // agent's twist does not depend on it; control_law_twist() is then zero).
 //

@@ -59,7 +59,7 @@ inline float fast_log2(float x) {
   return e + (-1.7417939f + (2.8212026f + (-1.4699568f + (0.44717955f - 0.056570851f * m) * m) * m) * m);
 }
 
-using Plane = Eigen::Array<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+using Plane = BmodeSimulator::Plane;
 
 // The display's log compression of an echo power (squared envelope) to 8 bits:
 // 255 (10 log10(E^2) - (max - DR)) / DR, with 10 log10 = (10 log10 2) log2.

@@ -135,6 +135,7 @@ struct BmodeFrame {
 // episode builds its own (bench/loop/bmode_sensing.h), whose calibration renders one frame per angle.
 class BmodeSimulator {
  public:
+  using Plane = Eigen::Array<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;  // row-major, as images
   BmodeSimulator(const BmodeParameters& parameters, const ProbeGeometry& probe, std::uint64_t seed);
 
   // The image-plane point of beam-grid sample (row r, beam c) [m]: the pixel centre for an
@@ -179,7 +180,6 @@ class BmodeSimulator {
   // so the compiler vectorises the hashing and the interpolation, and the lattice loads overlap.
   static constexpr int kFieldBatch = 64;
   void field(const float* x, const float* y, const float* z, int count, float* re, float* im) const;
-  using Plane = Eigen::Array<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
   // One frame on the beam grid, without compounding: the stages below in order, each timed into
   // `out`. `grid_envelope`: when not null, the beam grid's envelope before scan conversion (the
   // calibration's).
