@@ -1,5 +1,6 @@
 #include "servo/features.h"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <sstream>
@@ -225,6 +226,14 @@ FeatureVector FeatureMean::mean() const {
   FeatureVector m = sum_ / count_;
   m[kAlpha] = orientation_difference(alpha_reference_ + 0.5 * std::atan2(sin_sum_, cos_sum_), 0.0);
   return m;
+}
+
+FeatureVector normalized_feature_error(const FeatureVector& error, const FeatureVector& s_desired) {
+  FeatureVector n = error;
+  const double size = s_desired[kSqrtA] > 0 ? s_desired[kSqrtA] : 1.0;
+  for (int k : {kXg, kYg, kSqrtA}) n[k] /= size;
+  for (int k : {kPhi1, kPhi2}) n[k] /= std::max(std::abs(s_desired[k]), 1.0);
+  return n;
 }
 
 }  // namespace usvs::servo

@@ -101,6 +101,11 @@ Features compute_features(const Moments& moments, ShapeInvariants invariants = S
 // s - s*, with the alpha component taken modulo pi into (-pi/2, pi/2].
 FeatureVector feature_error(const FeatureVector& s, const FeatureVector& s_desired);
 
+// Feature errors made comparable (the convergence test's measure and the least-squares law's
+// weights): lengths (xg, yg, sqrt a) over the target's sqrt(a*) (1 when it has none), alpha in
+// radians, phi1 and phi2 over max(|phi*|, 1).
+FeatureVector normalized_feature_error(const FeatureVector& error, const FeatureVector& s_desired);
+
 // The mean of feature vectors (e.g. s* learnt from several noisy images): the arithmetic mean of
 // every feature but alpha, and for alpha, an axis orientation defined modulo pi, the circular mean
 // of the doubled angle, (1/2) atan2(sum sin 2 alpha, sum cos 2 alpha), in (-pi/2, pi/2]. The

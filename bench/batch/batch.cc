@@ -33,12 +33,6 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
-// MuJoCo's XML loader is not documented as thread-safe: worlds are built one at a time.
-std::mutex& world_build_mutex() {
-  static std::mutex m;
-  return m;
-}
-
 // The scene file an entry names: a path (relative to the suite file, then to the working
 // directory) or a bundled scene name (scenes/NAME.json), as `usvs run` resolves it.
 std::string scene_path(const std::string& entry, const std::string& suite_directory) {
@@ -245,11 +239,27 @@ SceneConfig TrialRunner::trial_config(long job) const {
   return scene_from_json(root, path, fs::path(path).parent_path().string());
 }
 
-std::string TrialRunner::world_key(const SceneConfig& config) {
-  nlohmann::json j = config.to_json();
-  // The motion is the episode's, not the world's: one mesh and arm serve every motion setting.
-  j["object"].erase("motion");
-  return j.at("object").dump() + "|" + j.at("arm").dump();
+std::shared_ptr<const SceneWorld> TrialRunner::Worlds::get(const SceneConfig& config) {
+  const std::string key = SceneWorld::key(config);
+  const std::lock_guard<std::mutex> lock(mutex_);
+  std::shared_ptr<const SceneWorld>& world = worlds_[key];
+  if (!world) {
+    const auto t0 = Clock::now();
+    world = std::make_shared<const SceneWorld>(config);
+    ++built_;
+    build_seconds_ += seconds_since(t0);
+  }
+  return world;
+}
+
+int TrialRunner::Worlds::built() const {
+  const std::lock_guard<std::mutex> lock(mutex_);
+  return built_;
+}
+
+double TrialRunner::Worlds::build_seconds() const {
+  const std::lock_guard<std::mutex> lock(mutex_);
+  return build_seconds_;
 }
 
 TrialRow TrialRunner::row(long job, const SceneConfig& config, const EpisodeResult& result) const {
@@ -292,19 +302,11 @@ TrialRow TrialRunner::run(long job, Worlds& worlds) const {
   const auto t0 = Clock::now();
   try {
     const SceneConfig config = trial_config(job);
-    std::unique_ptr<SceneModel>& world = worlds.models[world_key(config)];
-    if (!world) {
-      const std::lock_guard<std::mutex> lock(world_build_mutex());
-      const auto tb = Clock::now();
-      world = std::make_unique<SceneModel>(config);
-      ++worlds.built;
-      worlds.build_seconds += seconds_since(tb);
-    }
-    world->config = config;  // same world (object, arm); this trial's servo, protocol, start
+    const SceneModel model(config, worlds.get(config));
     EpisodeOptions options;
     options.seed = trial_seed(suite_.seed, suite_.job_key(job).trial);
     options.record_trace = false;
-    return row(job, config, run_episode(*world, options));
+    return row(job, config, run_episode(model, options));
   } catch (const std::exception& e) {
     EpisodeResult failed;
     failed.reason = e.what();
@@ -405,11 +407,9 @@ BatchReport run_batch(const Suite& suite, const BatchOptions& options) {
   std::atomic<size_t> next{0};
   std::atomic<bool> stop{false};
   std::exception_ptr failure;
-  int worlds_built = 0;
-  double world_seconds = 0;
+  TrialRunner::Worlds worlds;
   const auto t0 = Clock::now();
   auto worker = [&] {
-    TrialRunner::Worlds worlds;
     while (!stop) {
       const size_t i = next++;
       if (i >= pending.size()) break;
@@ -423,9 +423,6 @@ BatchReport run_batch(const Suite& suite, const BatchOptions& options) {
       }
       progress.tick(row);
     }
-    const std::lock_guard<std::mutex> lock(write_mutex);
-    worlds_built += worlds.built;
-    world_seconds += worlds.build_seconds;
   };
   const int threads = std::max(1, std::min<int>(options.jobs, static_cast<int>(pending.size())));
   if (threads == 1) {
@@ -440,8 +437,8 @@ BatchReport run_batch(const Suite& suite, const BatchOptions& options) {
   if (failure) std::rethrow_exception(failure);
   report.elapsed_s = seconds_since(t0);
   report.run_now = static_cast<long>(std::min(next.load(), pending.size()));
-  report.worlds_built = worlds_built;
-  report.world_build_s = world_seconds;
+  report.worlds_built = worlds.built();
+  report.world_build_s = worlds.build_seconds();
 
   // Read back what is on disk: the summary and the canonical file come from the file alone.
   std::vector<TrialRow> rows = read_results(results_path, suite).rows;

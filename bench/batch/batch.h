@@ -2,17 +2,17 @@
 // flushed to DIR/results.csv (so an interrupted run loses no finished trial), --resume skipping
 // what is done, and DIR/summary.json at the end.
 //
-// Worlds: building a SceneModel (mesh welding, AABB tree, MuJoCo compile) costs more than a whole
-// episode, and every trial has its own start (so its own SceneConfig). Each worker thread
-// therefore keeps one SceneModel per distinct world — the resolved `object` and `arm` sections,
-// everything SceneModel's constructor reads — and before each trial replaces that model's
-// `config` with the trial's configuration (the world stays the same; nothing is shared between
-// threads). A test checks this gives exactly what a fresh SceneModel of the trial's configuration
-// gives; a run_episode(world, config, options) overload would let threads share one world.
+// Worlds: building a scene's world (mesh welding, face tree, MuJoCo compile) costs more than a
+// whole episode, and every trial has its own start (so its own SceneConfig). A batch therefore
+// builds one SceneWorld per distinct SceneWorld::key (the resolved object and arm sections) and
+// shares it, read-only, between all its worker threads; each trial is a SceneModel of its own
+// configuration over that world. A test checks this gives exactly what a fresh SceneModel of the
+// trial's configuration gives.
 #pragma once
 
 #include <cstdint>
 #include <map>
+#include <mutex>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -35,19 +35,26 @@ class TrialRunner {
   const Suite& suite() const { return suite_; }
   SceneConfig trial_config(long job) const;
 
-  // One thread's worlds, keyed by the resolved object and arm sections.
-  struct Worlds {
-    std::map<std::string, std::unique_ptr<SceneModel>> models;
-    int built = 0;
-    double build_seconds = 0;
+  // The worlds of a batch, shared by its worker threads: one per SceneWorld::key, built on first
+  // use (one at a time: MuJoCo's XML loader is not documented as thread-safe).
+  class Worlds {
+   public:
+    std::shared_ptr<const SceneWorld> get(const SceneConfig& config);
+    int built() const;
+    double build_seconds() const;
+
+   private:
+    mutable std::mutex mutex_;
+    std::map<std::string, std::shared_ptr<const SceneWorld>> worlds_;
+    int built_ = 0;
+    double build_seconds_ = 0;
   };
-  // Runs job `job`, reusing or building the thread's world. Never throws for what happens in the
-  // trial: an exception becomes status "error" with its message as the reason.
+  // Runs job `job` on its world (built if new). Never throws for what happens in the trial: an
+  // exception becomes status "error" with its message as the reason.
   TrialRow run(long job, Worlds& worlds) const;
 
   // The row of a finished episode.
   TrialRow row(long job, const SceneConfig& config, const EpisodeResult& result) const;
-  static std::string world_key(const SceneConfig& config);
 
  private:
   Suite suite_;
@@ -74,7 +81,7 @@ struct BatchReport {
   bool complete = false;
   bool truncated_tail = false;  // a partial last line was dropped
   double elapsed_s = 0;         // this call's wall time running trials
-  int worlds_built = 0;         // SceneModels built (over all threads)
+  int worlds_built = 0;         // SceneWorlds built (shared by all threads)
   double world_build_s = 0;     // their total build time
   nlohmann::json summary;
 };

@@ -146,28 +146,31 @@ int render_command(const std::string& dir, std::string video, const std::string&
   return 0;
 }
 
-// After an episode with a drawn target, the model's configuration holds that target, so that the
-// video (and the saved scene) show the target the episode servoed to.
-void resolve_drawn_target(bench::SceneModel& model, const bench::EpisodeResult& result) {
-  if (!result.target_drawn) return;
-  model.config.target = result.target;
-  model.config.target_rule.reset();
+// The scene as its episode ran: with a drawn target, that target in place of the rule, so that
+// the video shows the target the episode servoed to. It shares the model's world.
+bench::SceneModel as_run(const bench::SceneModel& model, const bench::EpisodeResult& result) {
+  bench::SceneConfig config = model.config;
+  if (result.target_drawn) {
+    config.target = result.target;
+    config.target_rule.reset();
+  }
+  return bench::SceneModel(config, model.world);
 }
 
 // Writes an episode's trace and summary, says its outcome, then renders its video when asked (from
 // the result in memory, after the results are on disk). Exit 0 when it converged, else 3.
-int report_episode(bench::SceneModel& model, const bench::EpisodeResult& result, const std::string& dir,
+int report_episode(const bench::SceneModel& model, const bench::EpisodeResult& result, const std::string& dir,
                    const std::string& video, const bench::VideoOptions& video_opts) {
   const bench::SceneConfig& config = model.config;
   bench::write_episode(dir, result, config);
-  resolve_drawn_target(model, result);
   std::printf("%s: %s; %.0fx real time\n", config.name.c_str(), bench::outcome_line(result).c_str(),
               result.realtime_factor);
   std::printf("wrote %s/trace.csv and %s/summary.json\n", dir.c_str(), dir.c_str());
   if (!video.empty()) {
     bench::VideoOptions with_seed = video_opts;
     with_seed.episode_seed = result.seed;
-    print_video(bench::write_episode_video(model, result.trace, video, with_seed, bench::episode_title(config, result)),
+    print_video(bench::write_episode_video(as_run(model, result), result.trace, video, with_seed,
+                                           bench::episode_title(config, result)),
                 video_opts);
   }
   return result.status == bench::EpisodeStatus::converged ? 0 : 3;
@@ -230,7 +233,7 @@ int run_command(const std::string& scene, const std::string& out_dir, std::uint6
   if (mesh_scale != 1.0) overrides.push_back("object.mesh_scale=" + std::to_string(mesh_scale));
   const bench::SceneConfig config = bench::load_scene(scene.empty() ? bench::default_scene_name() : scene, overrides);
   warn_inactive(config, overrides);
-  bench::SceneModel model(config);
+  const bench::SceneModel model(config);
   warn_units(model);
   if (!mesh.empty()) check_target_cuts(model, mesh);
   const bench::EpisodeResult result = bench::run_episode(model, {.seed = seed});

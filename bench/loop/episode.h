@@ -1,172 +1,189 @@
-// One episode of the paper's protocol (section VI): capture s* at the target pose, leave it
-// (teleport to an offset, or drive away at constant velocity), then servo until the features
-// converge, an iteration limit, or a failure with its reason. The episode owns all mutable state
-// (the arm's mjData, the previous section); the SceneModel it reads is shared and read-only.
+// The episode engine: one run of the paper's protocol (section VI) as reset / observe / step.
+// reset() places the probe at the target (the scene's or drawn by its rule), captures s* there,
+// leaves it (a teleport to the start offset, or the move-away at a constant twist, the model-free
+// estimator's learning phase) and senses the first servo image; each step applies one probe twist
+// for one servo period (after the scene's latency) and senses the next image, until the features
+// converge, a failure ends the episode with its reason, or the iteration limit.
+//
+// One servo image flows through the seams:
+//   the world's truth      the cut of the image plane (MeshSlicer, temporal coherence), the pose
+//   Sensor (sensing.h)      what the image shows: the exact cut, noisy polar points, or the snake
+//                           on a B-mode image; its failures (out of view, contour lost)
+//   normals                 the mesh's (model-based: the known model) or the estimator's (model-free)
+//   measurement             moments, features, L (servo/measurement.h)
+//   SceneLaw (servo_law.h)  L_hat, its filter, the compensation, the command (eq. 55-56)
+//   metrics                 the truth against the target, scored only (episode_metrics.h)
+// run_episode is a loop of step_law(); bench::ServoEnv, usvs.Env and target-search drive the same
+// engine, so every scene runs the same way from the CLI, a batch or Python.
+//
+// Read-only SceneModel, mutable Episode: one per episode and thread. The same seed gives the same
+// episode bit for bit.
 #pragma once
 
+#include <chrono>
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "bench/loop/episode_metrics.h"
+#include "bench/loop/episode_result.h"
+#include "bench/loop/object_motion.h"
 #include "bench/loop/scene.h"
+#include "bench/loop/sensing.h"
+#include "bench/loop/servo_law.h"
 #include "servo/features.h"
+#include "servo/measurement.h"
+#include "servo/normal_estimator.h"
+#include "servo/observability.h"
 #include "servo/se3.h"
+#include "sim/arm/arm.h"
 #include "sim/imaging/slicer.h"
 
 namespace usvs::bench {
 
-// How an episode ended. Everything but `converged` and `max_iterations` is a failure, after
-// which the probe was commanded to rest.
-enum class EpisodeStatus {
-  converged,        // the normalized error, averaged over settle_iterations images, within tolerance
-  max_iterations,   // still servoing at the iteration limit
-  target_lost,      // the image plane no longer cuts the object
-  out_of_view,      // the section left the probe's field of view
-  section_split,    // the section has more components than at the target
-  undefined_feature,// a driving feature is undefined (circle: phi1; symmetric: phi2) or tangency
-  singular_interaction,  // L_hat (nearly) singular
-  diverged,         // the feature error grew past divergence_factor times its start
-  joint_limit,      // the arm reached a joint limit
-  unstable,         // the physics warned (instability, non-finite state)
-  unreachable,      // inverse kinematics could not place the probe at the target or start
-  no_target,        // "target_pose": "auto" and no draw of the rule gave a usable section
-  contour_lost,     // sensing.source bmode: the snake lost the contour, leaked or collapsed
-  tracked,          // a moving object (object.motion) followed for the whole tracking time, no failure
+class Episode {
+ public:
+  // `model` must outlive the episode. `record_trace`: keep a TraceRow per image (and the
+  // model-free normal-error statistics, which cost a few per cent of an untraced trial).
+  explicit Episode(const SceneModel& model, bool record_trace = false);
+
+  // Starts an episode with `seed` (the sensing noise, the speckle, a drawn target, the motion's
+  // jitter). `start_offset` (t in m, theta u in rad, in the target probe frame) replaces the
+  // scene's start by a teleport to target * exp(offset). Returns false when the episode ended
+  // before its first servo image (unreachable, no target, a failure at the target or while
+  // moving away): status() and reason() say why.
+  bool reset(std::uint64_t seed, const std::optional<servo::Vector6d>& start_offset = std::nullopt);
+
+  // The scene's law at the current image: its command, singular values and speed limiting.
+  servo::ControlCommand law_command() const { return law_.command(); }
+  // One iteration of the scene's own law (run_episode): the command recorded and applied; a
+  // singular L_hat ends the episode.
+  void step_law();
+  // Commands the probe body twist v_S (probe frame, m/s and rad/s) for one servo period (after
+  // the scene's latency_frames), then senses the next image. Throws std::logic_error when the
+  // episode is over and std::invalid_argument for a non-finite twist.
+  void step(const servo::Vector6d& v_S);
+  // Ends the episode at the current image with the iteration-limit status (max_iterations, or
+  // tracked for a moving object): an agent's horizon.
+  void truncate();
+  // The episode's result with its final metrics (pose errors, outcome, wall time). Call once,
+  // when done() (or to stop early); the trace moves out with it.
+  EpisodeResult finish();
+
+  // --- The episode. ---
+  bool done() const { return status_.has_value(); }
+  std::optional<EpisodeStatus> status() const { return status_; }
+  const std::string& reason() const { return result_.reason; }
+  bool converged() const { return status_ == EpisodeStatus::converged; }
+  // Ended by the iteration limit (or, moving, the tracking time) rather than by a failure.
+  bool truncated() const { return status_ == EpisodeStatus::max_iterations || status_ == EpisodeStatus::tracked; }
+  bool failed() const { return done() && !converged() && !truncated(); }
+  int servo_images() const { return servo_images_; }
+  // Servo images an episode may take: stop.max_iterations, or a moving object's tracking time.
+  int image_limit() const { return image_limit_; }
+  std::uint64_t seed() const { return result_.seed; }
+  const EpisodeResult& result() const { return result_; }
+
+  // --- The current image (after reset or the last step). ---
+  const servo::FeatureVector& features() const { return s_; }          // 0 where undefined
+  const servo::FeatureVector& error() const { return error_; }         // s - s*, driving features only
+  const servo::FeatureVector& normalized_error() const { return normalized_; }
+  double settled_error() const { return settled_error_; }              // the convergence test's measure
+  const servo::SectionMeasurement& measurement() const { return measurement_; }
+  const servo::Matrix6d& interaction() const { return measurement_.L; }  // L measured at this image
+  const servo::Matrix6d& interaction_desired() const { return law_.L_desired(); }  // L(s*)
+  const servo::Matrix6d& interaction_hat() const { return law_.L_hat(); }  // what the law inverts
+  const servo::FeatureVector& desired() const { return s_desired_; }
+  const servo::RedundantVector& redundant_desired() const { return s_redundant_desired_; }
+  const sim::PlaneSection& section() const { return cut_; }            // the true cut
+  const Observation& observation() const { return observation_; }
+  const Sensor& sensor() const { return *sensor_; }
+
+  // --- The truth. ---
+  double time() const { return arm_->time(); }                       // s, simulated
+  Eigen::Isometry3d probe_pose() const;                               // X_OS
+  Eigen::Isometry3d object_pose_world() const;                        // X_WO(t)
+  const Eigen::Isometry3d& target() const { return target_; }
+  servo::Vector6d achieved_twist() const { return arm_->achieved_twist(); }
+  Eigen::VectorXd joint_positions() const { return arm_->joint_positions(); }
+  double position_error_mm() const;                                   // |t - t*|
+  double rotation_error_deg() const;                                  // theta of R*^T R
+  const SceneModel& model() const { return model_; }
+  const SceneConfig& config() const { return model_.config; }
+
+ private:
+  enum class Normals { none, mesh, estimated };
+  Eigen::Isometry3d odometry() const;
+  bool model_free() const { return model_.config.normals == NormalSource::estimated; }
+  double servo_period() const { return 1.0 / model_.config.servo_rate_hz; }
+  void end(EpisodeStatus status, std::string reason);
+  bool teleport(const Eigen::Isometry3d& X_OS, const char* what);
+  bool advance_arm(const servo::Vector6d& v);
+  // The protocol's phases (reset).
+  bool place_at_target();
+  bool capture_target();
+  bool leave_target(const std::optional<servo::Vector6d>& start_offset);
+  // Cuts, senses and measures the image at the current pose into the current image's members;
+  // false (failure in observation_) when it cannot be servoed on.
+  bool observe(bool tracked, Normals normals);
+  void measure_estimated();
+  // The servo's view of a new image: the error, the law's stages, the convergence and
+  // divergence tests; an image that ends the episode is recorded with the law's command.
+  void take_servo_image();
+  void record(const char* phase, int iteration, const servo::FeatureVector& error, const servo::Vector6d& v,
+              const servo::ControlCommand* command);
+  void apply(const servo::Vector6d& v);
+  servo::SectionMeasurement estimated_desired_measurement() const;
+  void track(double feature_error_norm);
+
+  const SceneModel& model_;
+  const bool record_trace_;
+  const Eigen::Isometry3d X_OW_;
+  std::optional<sim::ArmState> arm_;
+  std::unique_ptr<Sensor> sensor_;
+  std::optional<servo::NormalEstimator> estimator_;
+  EpisodeMotion motion_;
+  SceneLaw law_;
+  CommandDelay delay_;
+  EpisodeResult result_;
+  std::optional<EpisodeStatus> status_;
+  std::chrono::steady_clock::time_point started_;
+  Eigen::Isometry3d target_ = Eigen::Isometry3d::Identity();
+  int image_limit_ = 0;
+  // The world's truth of the current image, what the sensor made of it, and its measurement.
+  sim::PlaneSection cut_;
+  sim::ContourFaces previous_faces_;  // the last image's cut, where the next one starts
+  long frame_ = 0;
+  int target_components_ = 0;
+  Observation observation_;
+  servo::SectionMeasurement measurement_;
+  double normal_error_median_deg_ = 0, normal_error_p95_deg_ = 0;
+  // The target.
+  servo::FeatureVector s_desired_ = servo::FeatureVector::Zero();
+  servo::RedundantVector s_redundant_desired_ = servo::RedundantVector::Zero();
+  servo::PolarContour target_polar_;  // model-free: the target's contour and odometry pose
+  Eigen::Isometry3d X_B_target_ = Eigen::Isometry3d::Identity();
+  std::optional<std::uint64_t> desired_revision_;  // the estimator's revision L(s*) is of
+  servo::Observability observability_;
+  Eigen::Isometry3d X_WS_still_ = Eigen::Isometry3d::Identity();  // the probe at the target, at capture
+  // The servo's state.
+  int servo_images_ = 0;
+  servo::FeatureVector s_ = servo::FeatureVector::Zero(), error_ = servo::FeatureVector::Zero(),
+                       normalized_ = servo::FeatureVector::Zero();
+  double initial_error_ = -1, settled_error_ = 0;
+  std::deque<servo::FeatureVector> recent_;
+  servo::FeatureVector window_sum_ = servo::FeatureVector::Zero();
+  // Scoring.
+  static constexpr int kLastIterations = 25;  // EpisodeResult::position_error_mm_last25
+  RecentPoseErrors last_pose_errors_{kLastIterations};
+  TrackingRecorder tracking_;
+  std::vector<double> normal_medians_, normal_p95s_;
 };
-const char* status_name(EpisodeStatus status);
 
-// What an episode achieved, one class per episode (summary.json "outcome", results.csv "outcome"):
-//   recovered     converged in the image, the pose observable (L(s*) of rank 6) and within the
-//                 scene's success thresholds;
-//   unobservable  converged in the image, but L(s*) has rank < 6 (fewer features than degrees of
-//                 freedom, or a symmetric object): the features cannot fix the pose, by design
-//                 (scenarios A, B, D), whatever the final pose error;
-//   ambiguous     converged in the image with a full-rank L(s*), the pose outside the
-//                 thresholds: another pose gives the same image;
-//   tracked       a moving object followed to the end without a failure (status tracked): how
-//                 well is in the tracking metrics, not in the outcome;
-//   failed        did not converge (the status says how).
-enum class Outcome { recovered, unobservable, ambiguous, failed, tracked };
-const char* outcome_name(Outcome outcome);
-
-// One row of the trace: one servo iteration (or move-away iteration).
-struct TraceRow {
-  int iteration = 0;
-  std::string phase;               // "move_away" or "servo"
-  double time = 0;                 // s, simulated
-  servo::FeatureVector s, s_desired, error;
-  servo::Vector6d v_command = servo::Vector6d::Zero();   // probe frame
-  servo::Vector6d v_achieved = servo::Vector6d::Zero();  // probe frame, at the image
-  servo::Vector6d pose = servo::Vector6d::Zero();        // true probe pose X_OS (t, theta u)
-  Eigen::VectorXd joints;
-  double position_error_mm = 0, rotation_error_deg = 0;   // true pose against the target
-  double min_singular_value = 0, condition_number = 0;    // of L_hat (scaled)
-  // Model-free only: angle between the estimated and the true surface normals over the contour.
-  double normal_error_median_deg = 0, normal_error_p95_deg = 0;
-  // A moving object only: its pose in the world X_WO(t) (t, theta u) at the image.
-  servo::Vector6d object_pose = servo::Vector6d::Zero();
-  // sensing.source bmode only (snake_iterations 0 otherwise): the polar snake's state.
-  std::string snake_status;
-  double snake_energy = 0;
-  int snake_iterations = 0, snake_lost_rays = 0;
-  // The B-mode image's frame number (the electronic noise's draw; -1: none) and the snake's
-  // polar contour after the sensing's smoothing (what the servo measured), its centre (probe frame, m) and one radius per ray k (gamma_k = 2 pi k / N; NaN:
-  // no edge on that ray): DIR/contour.csv, so a video can show the image the snake saw and what it
-  // found (bench/video/episode_video.h).
-  long snake_frame = -1;
-  Eigen::Vector2d snake_centre = Eigen::Vector2d::Zero();
-  std::vector<double> snake_radii;
-};
-
-// How well a moving target was followed, over the servo iterations after stop.tracking_after_s:
-// the true probe pose relative to the moving target, log-free (pose_error of X_OS(t) against the
-// target), root mean square and 95th percentile (nearest rank); the driving feature error |s - s*|
-// RMS; and the same for a probe that does nothing (held at the world pose where the target was at
-// capture): the motion's own size.
-struct TrackingMetrics {
-  int samples = 0;
-  double rms_mm = 0, rms_deg = 0, p95_mm = 0, p95_deg = 0, feature_rms = 0;
-  double still_rms_mm = 0, still_rms_deg = 0, still_p95_mm = 0, still_p95_deg = 0, still_feature_rms = 0;
-  int still_lost_frames = 0;  // images where the still probe's plane missed the object (no features)
-};
-
-// The reference contour error of EpisodeResult::contour_error_*: 0.1 mm RMS, independent over
-// 1 mm of contour. A round unit: the polar snake's on the default phantom is 3.5 times it (RMS
-// 0.28 mm over an integral scale of 1.6 mm, Bmode.SnakeErrorPropagatesToTheFeatures...).
-inline constexpr double kReferenceContourError = 1e-4;   // m
-inline constexpr double kReferenceContourLength = 1e-3;  // m
-
-struct EpisodeResult {
-  EpisodeStatus status = EpisodeStatus::max_iterations;
-  std::string reason;
-  bool converged = false;
-  bool pose_recovered = false;        // converged, and the pose within the success thresholds
-  Outcome outcome = Outcome::failed;
-  bool target_captured = false;       // s* was learnt (false: the episode failed at the target)
-  Eigen::Isometry3d target = Eigen::Isometry3d::Identity();  // the target pose used (drawn or the scene's)
-  bool target_drawn = false;          // drawn by the scene's target rule
-  // Of the driving rows of the true L(s*) (rotations scaled): 6 = the pose is observable.
-  int interaction_rank_at_target = 0;
-  bool pose_observable = false;
-  int iterations = 0;                 // servo iterations run
-  double final_feature_error = 0;     // |s - s*| (2-norm over the driving features) at the end
-  double final_normalized_error = 0;  // the convergence test's measure at the end (scene.h)
-  double position_error_mm = 0;       // |t - t*| at the end
-  double rotation_error_deg = 0;      // theta of R*^T R at the end
-  // The final pose error log(X*^-1 X) projected onto the row space of L(s*) (servo/observability.h):
-  // the part of the error the features can see. Equal to the full error (to first order in the
-  // twist) when the pose is observable.
-  double observable_position_error_mm = 0, observable_rotation_error_deg = 0;
-  // Averaged over the last 25 servo iterations (traced or not; the final values when the episode
-  // ended before its first servo iteration).
-  double position_error_mm_last25 = 0, rotation_error_deg_last25 = 0;
-  // The pose error at the servo's equilibrium (RMS, first order) that a contour error of
-  // kReferenceContourError RMS, independent between pieces of kReferenceContourLength of the
-  // contour, causes at this target: servo::contour_error_effect on the true section, the true
-  // L(s*) and the scene's law (its redundant rows and weights too). It scales with
-  // sigma * sqrt(length). Large where the features barely see some motion: a B-mode contour's
-  // error, fixed by the speckle, then leaves the probe far off. NaN when the target's features
-  // are undefined or the driving rows of L(s*) lose rank, 0 when the target was not captured.
-  double contour_error_position_mm = 0, contour_error_rotation_deg = 0;
-  double min_singular_value_at_target = 0;   // of L_s(s*), rotations scaled by 0.02 m
-  double condition_number_at_target = 0;
-  double condition_number_final = 0;         // of L_hat at the last servo iteration (scaled)
-  // Model-free, traced episodes only (else 0): the estimator against the truth, medians over
-  // the servo iterations of the per-iteration median and 95th percentile of the normal angle
-  // error (degrees).
-  double normal_error_median_deg = 0, normal_error_p95_deg = 0;
-  int non_star_frames = 0;            // polar sensing: images where some ray crossed twice
-  int speed_limited_iterations = 0;   // commands scaled down by servo.max_*_s
-  double wall_time_s = 0, sim_time_s = 0, realtime_factor = 0;
-  // Where the wall time went, seconds.
-  double time_physics_s = 0, time_sensing_s = 0, time_servo_s = 0;
-  std::uint64_t seed = 0;
-  servo::FeatureVector s_desired = servo::FeatureVector::Zero();
-  bool object_moving = false;         // the scene has object.motion: TraceRow::object_pose and tracking are set
-  TrackingMetrics tracking;
-  std::vector<TraceRow> trace;
-};
-
-struct EpisodeOptions {
-  std::uint64_t seed = 0;
-  bool record_trace = true;
-};
-
-// Why an image's section cannot be servoed on, if it cannot: target_lost (no cut), out_of_view,
-// section_split (more components than the target's `target_components`, unless the scene allows
-// it; 0: not known yet). The one check run_episode and ServoEnv share.
-struct SectionFailure {
-  EpisodeStatus status;
-  std::string reason;
-};
-std::optional<SectionFailure> unusable_section(const sim::PlaneSection& section, const SceneConfig& config,
-                                               int target_components);
-
-// The outcome as one word for tables: recovered, unobservable, ambiguous, or the failure's status.
-std::string outcome_label(const EpisodeResult& r);
-
-// Runs one episode. Never throws for what happens during the episode: it ends in a status.
+// Runs one episode under the scene's own law. Never throws for what happens during the episode:
+// it ends in a status.
 EpisodeResult run_episode(const SceneModel& model, const EpisodeOptions& options = {});
 
 }  // namespace usvs::bench

@@ -359,11 +359,22 @@ nlohmann::json SceneConfig::to_json() const {
   return j;
 }
 
-SceneModel::SceneModel(const SceneConfig& c)
-    : config(c),
-      mesh(object_mesh(c), c.object_name()),
+SceneWorld::SceneWorld(const SceneConfig& c)
+    : mesh(object_mesh(c), c.object_name()),
       slicer(mesh),
       arm(c.mjcf_path, sim::physics_mesh(mesh), c.arm),
       X_WO(arm.object_pose_world()) {}
+
+std::string SceneWorld::key(const SceneConfig& config) {
+  nlohmann::json j = config.to_json();
+  // The motion is the episode's, not the world's: one mesh and arm serve every motion setting.
+  j["object"].erase("motion");
+  return j.at("object").dump() + "|" + j.at("arm").dump();
+}
+
+SceneModel::SceneModel(const SceneConfig& c) : SceneModel(c, std::make_shared<const SceneWorld>(c)) {}
+
+SceneModel::SceneModel(const SceneConfig& c, std::shared_ptr<const SceneWorld> w)
+    : config(c), world(std::move(w)), mesh(world->mesh), slicer(world->slicer), arm(world->arm), X_WO(world->X_WO) {}
 
 }  // namespace usvs::bench

@@ -145,14 +145,41 @@ std::vector<std::string> bundled_scene_names();
 std::string default_scene_name();
 const char* start_mode_name(StartMode mode);
 
-// The read-only world of a scene: mesh, slicer, arm model.
-struct SceneModel {
-  explicit SceneModel(const SceneConfig& config);
-  SceneConfig config;
+// The read-only world of a scene's object and arm: the mesh with its face tree, the slicer, the
+// arm's MuJoCo model (with the object as its collision body) and the object's rest pose. Built
+// once and shared, as std::shared_ptr<const SceneWorld>, by every episode and worker thread whose
+// configuration has the same object and arm (key()); nothing in it is written after construction.
+struct SceneWorld {
+  explicit SceneWorld(const SceneConfig& config);
+  SceneWorld(const SceneWorld&) = delete;
+  SceneWorld& operator=(const SceneWorld&) = delete;
+  // What a world is built from: the resolved "object" (without its motion, which is the
+  // episode's) and "arm" sections. Two configurations with one key can share a world.
+  static std::string key(const SceneConfig& config);
+
   sim::SlicingMesh mesh;
   sim::MeshSlicer slicer;
   sim::ArmModel arm;
-  Eigen::Isometry3d X_WO;  // object frame in the world
+  Eigen::Isometry3d X_WO;  // object frame in the world (at rest)
+};
+
+// A scene as an episode reads it: its configuration (servo, sensing, protocol) and its shared
+// world. Copying one copies the configuration and shares the world.
+struct SceneModel {
+  // Builds the configuration's own world.
+  explicit SceneModel(const SceneConfig& config);
+  // Shares `world`, which must have been built from a configuration of the same SceneWorld::key.
+  SceneModel(const SceneConfig& config, std::shared_ptr<const SceneWorld> world);
+  SceneModel(const SceneModel& other) : SceneModel(other.config, other.world) {}
+  SceneModel& operator=(const SceneModel&) = delete;
+
+  SceneConfig config;
+  std::shared_ptr<const SceneWorld> world;
+  // The world's parts, by the names episodes use.
+  const sim::SlicingMesh& mesh;
+  const sim::MeshSlicer& slicer;
+  const sim::ArmModel& arm;
+  const Eigen::Isometry3d& X_WO;
 };
 
 }  // namespace usvs::bench

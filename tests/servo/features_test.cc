@@ -268,3 +268,25 @@ TEST(RedundantFeatures, MaskParsing) {
 
 }  // namespace
 }  // namespace usvs::servo
+
+namespace usvs::servo {
+namespace {
+
+TEST(Features, NormalizedErrorScalesLengthsBySizeAndInvariantsByTheirTarget) {
+  FeatureVector s_desired;
+  s_desired << 0.01, -0.02, 0.3, 0.02, 0.5, -4.0;
+  FeatureVector e;
+  e << 0.001, 0.002, 0.1, -0.004, 0.25, 2.0;
+  const FeatureVector n = normalized_feature_error(e, s_desired);
+  EXPECT_DOUBLE_EQ(n[kXg], 0.05);     // 1 mm over sqrt(a*) = 20 mm
+  EXPECT_DOUBLE_EQ(n[kYg], 0.1);
+  EXPECT_DOUBLE_EQ(n[kAlpha], 0.1);   // radians as they are
+  EXPECT_DOUBLE_EQ(n[kSqrtA], -0.2);
+  EXPECT_DOUBLE_EQ(n[kPhi1], 0.25);   // |phi1*| < 1: over 1
+  EXPECT_DOUBLE_EQ(n[kPhi2], 0.5);    // over |phi2*| = 4
+  // No target size yet: lengths stay in metres.
+  EXPECT_DOUBLE_EQ(normalized_feature_error(e, FeatureVector::Zero())[kXg], 0.001);
+}
+
+}  // namespace
+}  // namespace usvs::servo

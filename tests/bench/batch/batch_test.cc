@@ -55,6 +55,7 @@ TEST(Batch, OneTrialIsTheSameAloneUnderTwoJobsAndInAShard) {
   const fs::path two = scratch("two_jobs");
   const BatchReport r2 = run_batch(suite, quiet(two, 2));
   EXPECT_TRUE(r2.complete);
+  EXPECT_EQ(r2.worlds_built, 1);  // the two worker threads share the one world
   EXPECT_EQ(row_of(two, suite, job), alone);
   EXPECT_EQ(timeless_rows(suite, two), timeless_rows(suite, reference));
   EXPECT_EQ(timeless_summary(two), timeless_summary(reference));
@@ -80,7 +81,7 @@ TEST(Batch, ReusedWorldGivesWhatAFreshSceneModelGives) {
     options.record_trace = false;
     EXPECT_EQ(timeless(runner.row(job, config, run_episode(fresh, options))), timeless(reused)) << job;
   }
-  EXPECT_EQ(worlds.built, 1);  // every configuration of the tiny suite shares one world
+  EXPECT_EQ(worlds.built(), 1);  // every configuration of the tiny suite shares one world
 }
 
 TEST(Batch, InterruptedRunResumesToTheSameResults) {

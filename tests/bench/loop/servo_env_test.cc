@@ -219,39 +219,45 @@ TEST(ServoEnv, EpisodeEndsAreReportedAndSteppingAfterThemThrows) {
   EXPECT_FALSE(env.reason().empty());
 }
 
-TEST(ServoEnv, RefusesAMovingObject) {
-  const SceneModel model(load_scene("breathing"));
-  try {
-    ServoEnv env(model);
-    FAIL();
-  } catch (const InputError& e) {
-    EXPECT_EQ(e.field(), "object.motion");
-  }
+// Every scene usvs run accepts runs through the env too, on the same engine: a moving object
+// (tracked for its whole time, with and without the compensation's feed-forward), the model-free
+// L(s*) that follows the estimator's curves, and the redundant invariants' least squares.
+TEST(ServoEnv, LawReproducesTheBreathingEpisodes) {
+  expect_law_reproduces_episode("breathing",
+                                {"arm.mode=kinematic", "stop.tracking_after_s=1", "stop.tracking_duration_s=2"}, 4);
+  expect_law_reproduces_episode("breathing",
+                                {"arm.mode=kinematic", "stop.tracking_after_s=1", "stop.tracking_duration_s=2",
+                                 "servo.compensation.mode=fourier"},
+                                5);
+  expect_law_reproduces_episode("breathing-model-free", {"arm.mode=kinematic", "stop.tracking_after_s=1",
+                                                         "stop.tracking_duration_s=2"},
+                                6);
 }
 
-TEST(ServoEnv, RefusesRedundantFeaturesItDoesNotObserve) {
+TEST(ServoEnv, LawReproducesTheAnatomyEpisodesWithRedundantFeaturesAndTheModelFreeDesiredL) {
+  const SceneConfig anatomy = load_scene("anatomy", {"arm.mode=kinematic"});
+  ASSERT_TRUE(anatomy.redundant.any());
+  expect_law_reproduces_episode("anatomy", {"arm.mode=kinematic", "stop.max_iterations=150"}, 2);
+  const SceneConfig model_free = load_scene("anatomy-model-free");
+  ASSERT_NE(model_free.interaction, servo::InteractionChoice::current);
+  expect_law_reproduces_episode("anatomy-model-free", {"arm.mode=kinematic", "stop.max_iterations=150"}, 3);
+}
+
+TEST(ServoEnv, ObservesTheRedundantInvariantsAndStopsAtTheAgentsHorizon) {
   const SceneModel model(load_scene("anatomy", {"arm.mode=kinematic"}));
-  ASSERT_TRUE(model.config.redundant.any());
-  try {
-    ServoEnv env(model);
-    FAIL();
-  } catch (const InputError& e) {
-    EXPECT_EQ(e.field(), "servo.redundant_features");
+  ServoEnv env(model, {.max_steps = 3});
+  ASSERT_TRUE(env.reset(1)) << env.reason();
+  EXPECT_NE(env.redundant_desired().norm(), 0);
+  EXPECT_NE(env.redundant_features(), env.redundant_desired());  // the start is off the target
+  for (int k = 0; k < 3; ++k) {
+    ASSERT_FALSE(env.done()) << env.reason();
+    env.step(env.control_law_twist());
   }
-  EXPECT_NO_THROW(ServoEnv(SceneModel(load_scene("anatomy", {"arm.mode=kinematic", "servo.redundant_features="}))));
-}
-
-TEST(ServoEnv, RefusesTheModelFreeDesiredLItDoesNotEstimate) {
-  // run_episode evaluates the learned curves at the target (the model-free L(s*)); usvs.Env does
-  // not, so it takes the model-free servo with the current L only.
-  const SceneModel model(load_scene("asymmetric-model-free", {"servo.interaction=mean"}));
-  try {
-    ServoEnv env(model);
-    FAIL();
-  } catch (const InputError& e) {
-    EXPECT_EQ(e.field(), "servo.interaction");
-  }
-  EXPECT_NO_THROW(ServoEnv(SceneModel(load_scene("asymmetric-model-free"))));
+  ASSERT_TRUE(env.done());
+  EXPECT_TRUE(env.truncated());
+  EXPECT_FALSE(env.failed());
+  EXPECT_EQ(env.steps(), 3);
+  EXPECT_THROW(env.step(servo::Vector6d::Zero()), std::logic_error);
 }
 
 }  // namespace

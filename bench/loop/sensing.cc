@@ -1,0 +1,70 @@
+#include "bench/loop/sensing.h"
+
+#include "sim/imaging/imager.h"
+
+namespace usvs::bench {
+
+std::optional<SectionFailure> unusable_section(const sim::PlaneSection& section, const SceneConfig& config,
+                                               int target_components) {
+  if (section.empty()) return SectionFailure{EpisodeStatus::target_lost, "the image plane no longer cuts the object"};
+  if (!sim::section_in_view(section.contours, config.probe))
+    return SectionFailure{EpisodeStatus::out_of_view, "the section left the probe's field of view"};
+  if (!config.allow_split && target_components > 0 && static_cast<int>(section.contours.size()) > target_components)
+    return SectionFailure{EpisodeStatus::section_split, "the section split into " + std::to_string(section.contours.size()) +
+                                                            " components (" + std::to_string(target_components) +
+                                                            " at the target)"};
+  return std::nullopt;
+}
+
+void require_three_points(Observation& out) {
+  if (out.polar.valid_count() >= 3) return;
+  out.failure = EpisodeStatus::target_lost;
+  out.reason = "fewer than three contour points were seen";
+}
+
+PolarSensor::PolarSensor(const SceneConfig& config, std::uint64_t seed)
+    : rays_(config.polar_angles), smoothing_half_window_(config.smoothing_half_window),
+      noise_(config.noise, seed, config.polar_angles) {}
+
+Observation PolarSensor::sense(const Eigen::Isometry3d&, const sim::PlaneSection& cut) {
+  Observation out;
+  out.polar = origin_ ? servo::sample_polar(cut.contours, rays_, *origin_) : servo::sample_polar(cut.contours, rays_);
+  if (!out.polar.star_shaped) ++non_star_frames_;
+  noise_.apply(out.polar);
+  servo::smooth_polar(out.polar, rays_, smoothing_half_window_);
+  require_three_points(out);
+  return out;
+}
+
+BmodeSensor::BmodeSensor(const SceneModel& model, std::uint64_t seed)
+    : slicer_(model.slicer), rays_(model.config.polar_angles),
+      smoothing_half_window_(model.config.smoothing_half_window), bmode_(model.config.bmode, model.config.probe, seed) {}
+
+Observation BmodeSensor::sense(const Eigen::Isometry3d& X_OS, const sim::PlaneSection& cut) {
+  Observation out;
+  if (!bmode_.simulator().section_in_view(cut.contours)) {
+    // A convex sector (or a steered frame) shows less than the probe's rectangle: its corners are black.
+    out.failure = EpisodeStatus::out_of_view;
+    out.reason = BmodeSensing::kOutOfViewReason;
+    return out;
+  }
+  // The snake on the B-mode image replaces the true samples and their noise model.
+  out.polar = bmode_.sense(slicer_, X_OS, cut.contours, rays_, origin_, out.snake);
+  if (out.snake.status != servo::SnakeStatus::ok) {
+    out.failure = EpisodeStatus::contour_lost;
+    out.reason = BmodeSensing::lost_contour_reason(out.snake, rays_.count());
+    return out;
+  }
+  servo::smooth_polar(out.polar, rays_, smoothing_half_window_);
+  require_three_points(out);
+  return out;
+}
+
+std::unique_ptr<Sensor> make_sensor(const SceneModel& model, std::uint64_t seed) {
+  const SceneConfig& config = model.config;
+  if (config.contour == ContourSensing::exact) return std::make_unique<ExactContourSensor>();
+  if (config.sensing_source == SensingSource::bmode) return std::make_unique<BmodeSensor>(model, seed);
+  return std::make_unique<PolarSensor>(config, seed);
+}
+
+}  // namespace usvs::bench

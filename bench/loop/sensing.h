@@ -1,0 +1,115 @@
+// The probe's sensing behind one interface: what an image shows the servo, given the probe pose
+// and the true cut of its plane (the simulator's truth, which only the sensor reads). A new imaging
+// model is one more Sensor and one line of make_sensor; the episode, the env and target-search
+// call the same sense().
+//   ExactContourSensor  the exact polygon of the cut (contour = exact: scenarios A and B)
+//   PolarSensor         points on rays from the previous contour's centre, with the scene's
+//                       seeded noise model (contour = polar: scenarios C-E)
+//   BmodeSensor         the polar snake on the simulated B-mode image (sensing.source = bmode)
+// Sensors are mutable (noise streams, the snake's previous contour): one per episode.
+#pragma once
+
+#include <Eigen/Geometry>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "bench/loop/bmode_sensing.h"
+#include "bench/loop/episode_result.h"
+#include "bench/loop/scene.h"
+#include "servo/gray_image.h"
+#include "servo/polar_contour.h"
+#include "sim/imaging/contour_noise.h"
+#include "sim/imaging/slicer.h"
+
+namespace usvs::bench {
+
+// What one image showed the servo, or why it cannot be servoed on.
+struct Observation {
+  // Polar sensing (geometry or B-mode): the contour points seen, smoothed as the scene asks.
+  // Exact sensing leaves it empty: the observed contour is the cut itself.
+  servo::PolarContour polar;
+  SnakeReport snake;  // sensing.source bmode: the snake's state in this image
+  std::optional<EpisodeStatus> failure;
+  std::string reason;
+  bool usable() const { return !failure.has_value(); }
+};
+
+// Why an image's section cannot be servoed on, if it cannot: target_lost (no cut), out_of_view,
+// section_split (more components than the target's `target_components`, unless the scene allows
+// it; 0: not known yet).
+struct SectionFailure {
+  EpisodeStatus status;
+  std::string reason;
+};
+std::optional<SectionFailure> unusable_section(const sim::PlaneSection& section, const SceneConfig& config,
+                                               int target_components);
+
+class Sensor {
+ public:
+  virtual ~Sensor() = default;
+  // The image at the probe pose X_OS whose plane cuts the object in `cut`.
+  virtual Observation sense(const Eigen::Isometry3d& X_OS, const sim::PlaneSection& cut) = 0;
+  // Polar sensors: where the next image's rays start, the centre of gravity (xg, yg) of the
+  // contour just measured (none: the true centre, the seed point a user gives). A real system
+  // never knows the true section's centre after the first image.
+  virtual void set_next_origin(const std::optional<Eigen::Vector2d>& centre) {}
+  // After a jump of the probe the contour is seeded anew, as a user re-seeds a snake.
+  virtual void restart() {}
+  // True when the observation carries polar contour points (else the exact cut is observed).
+  virtual bool polar() const { return false; }
+  // Images whose rays crossed the contour more than once (a non-star-shaped section).
+  virtual int non_star_frames() const { return 0; }
+  // B-mode: the last image (8 bits, the probe's pixel grid) and its frame number (-1: none).
+  virtual const servo::GrayImage* image() const { return nullptr; }
+  virtual long frame() const { return -1; }
+};
+
+class ExactContourSensor final : public Sensor {
+ public:
+  Observation sense(const Eigen::Isometry3d& X_OS, const sim::PlaneSection& cut) override { return {}; }
+};
+
+class PolarSensor final : public Sensor {
+ public:
+  PolarSensor(const SceneConfig& config, std::uint64_t seed);
+  Observation sense(const Eigen::Isometry3d& X_OS, const sim::PlaneSection& cut) override;
+  void set_next_origin(const std::optional<Eigen::Vector2d>& centre) override { origin_ = centre; }
+  void restart() override { origin_.reset(); }
+  bool polar() const override { return true; }
+  int non_star_frames() const override { return non_star_frames_; }
+
+ private:
+  const servo::PolarRays rays_;
+  const int smoothing_half_window_;
+  sim::ContourNoise noise_;
+  std::optional<Eigen::Vector2d> origin_;
+  int non_star_frames_ = 0;
+};
+
+class BmodeSensor final : public Sensor {
+ public:
+  BmodeSensor(const SceneModel& model, std::uint64_t seed);
+  Observation sense(const Eigen::Isometry3d& X_OS, const sim::PlaneSection& cut) override;
+  void set_next_origin(const std::optional<Eigen::Vector2d>& centre) override { origin_ = centre; }
+  void restart() override { origin_.reset(), bmode_.reset(); }
+  bool polar() const override { return true; }
+  const servo::GrayImage* image() const override { return &bmode_.image(); }
+  long frame() const override { return static_cast<long>(bmode_.frames_rendered()) - 1; }
+
+ private:
+  const sim::MeshSlicer& slicer_;
+  const servo::PolarRays rays_;
+  const int smoothing_half_window_;
+  BmodeSensing bmode_;
+  std::optional<Eigen::Vector2d> origin_;
+};
+
+// The scene's sensor (contour and sensing.source), seeded by the episode's seed.
+std::unique_ptr<Sensor> make_sensor(const SceneModel& model, std::uint64_t seed);
+
+// Polar sensors' common end: fewer than three points seen is a lost target.
+void require_three_points(Observation& out);
+
+}  // namespace usvs::bench

@@ -1,0 +1,98 @@
+#include "bench/loop/servo_law.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "servo/se3.h"
+
+namespace usvs::bench {
+namespace {
+
+// The floor of the redundant invariants' relative-error weights: an invariant near zero must not
+// dominate the least squares.
+constexpr double kRedundantWeightFloor = 1e-3;
+
+}  // namespace
+
+SceneLaw::SceneLaw(const SceneConfig& config) : config_(config) {}
+
+void SceneLaw::set_target(const servo::FeatureVector& s_desired, const servo::RedundantVector& s_redundant_desired,
+                          const servo::Matrix6d& L_desired, const servo::RedundantInteraction& L_redundant_desired) {
+  s_desired_ = s_desired;
+  s_redundant_desired_ = s_redundant_desired;
+  L_desired_ = L_desired;
+  L_redundant_desired_ = L_redundant_desired;
+  // The redundant invariants' rows as relative errors, 1 / max(|s_r*|, floor); the six keep
+  // normalized_feature_error's weights. With the six's weight (1 / max(|s*|, 1)) the invariants,
+  // of order 1e-3..1e-1, barely enter the least squares and change nothing; as relative errors
+  // they remove most ambiguous convergences (bench/suites/README.md, "Anatomy nobody tuned").
+  redundant_base_ = {};
+  redundant_base_.mask = config_.redundant;
+  redundant_base_.feature_weights = servo::normalized_feature_error(servo::FeatureVector::Ones(), s_desired);
+  for (int k = 0; k < servo::kRedundantCount; ++k)
+    redundant_base_.weights[k] = 1.0 / std::max(std::abs(s_redundant_desired[k]), kRedundantWeightFloor);
+  images_ = 0;
+  L_filtered_.setZero();
+  driven_.setZero();
+  X_before_.reset();
+  compensator_.reset();
+  if (config_.compensation)
+    compensator_.emplace(servo::PeriodicEstimatorSettings{
+        .period = config_.compensation_period_s > 0 ? config_.compensation_period_s : config_.motion.nominal_period(),
+        .harmonics = config_.compensation_harmonics,
+        .forgetting = std::exp(-1.0 / (config_.servo_rate_hz * config_.compensation_memory_s)),
+        .prior = 1});
+}
+
+void SceneLaw::set_desired_interaction(const servo::Matrix6d& L_desired,
+                                       const servo::RedundantInteraction& L_redundant_desired) {
+  L_desired_ = L_desired;
+  L_redundant_desired_ = L_redundant_desired;
+}
+
+void SceneLaw::observe(const servo::SectionMeasurement& measurement, const servo::FeatureVector& error, double time,
+                       const Eigen::Isometry3d& odometry) {
+  redundant_ = measurement.redundant;
+  L_redundant_ = measurement.L_redundant;
+  const servo::Matrix6d L_now = servo::choose_interaction(config_.interaction, measurement.L, L_desired_);
+  L_filtered_ = images_ == 0 ? L_now : L_filtered_ + (L_now - L_filtered_) / (1.0 + config_.interaction_filter_frames);
+  ++images_;
+  // Feed-forward: v = -L^+ (lambda e + d_hat) is the law's command for e + d_hat / lambda.
+  driven_ = error;
+  if (!compensator_) return;
+  const servo::FeatureMask& mask = config_.law.features;
+  const double dt = 1.0 / config_.servo_rate_hz;
+  const servo::FeatureVector& s_now = measurement.features.s;
+  if (X_before_) {
+    const servo::Vector6d u = servo::twist_log(X_before_->inverse() * odometry) / dt;
+    compensator_->update(time - dt / 2,
+                         servo::feature_disturbance(s_now, s_before_, 0.5 * (L_filtered_ + L_before_), u, dt, mask));
+  }
+  X_before_ = odometry, s_before_ = s_now, L_before_ = L_filtered_;
+  driven_ += servo::masked(compensator_->predict(time + dt * (0.5 + config_.latency_frames)), mask) / config_.law.gain;
+}
+
+// The redundant invariants' rows: their L chosen as the six's (current, desired or mean; no
+// low-pass), their error to s_r*, and the weights of set_target.
+servo::RedundantRows SceneLaw::redundant_rows() const {
+  servo::RedundantRows rows = redundant_base_;
+  if (!redundant_.defined) rows.mask.reset();
+  rows.L = servo::choose_interaction(config_.interaction, L_redundant_, L_redundant_desired_);
+  rows.error = redundant_.s - s_redundant_desired_;
+  return rows;
+}
+
+servo::ControlCommand SceneLaw::command() const {
+  if (images_ == 0) return {};
+  return config_.redundant.any() ? servo::redundant_velocity_command(L_filtered_, driven_, redundant_rows(), config_.law)
+                                 : servo::velocity_command(L_filtered_, driven_, config_.law);
+}
+
+servo::Vector6d CommandDelay::push(const servo::Vector6d& v) {
+  pending_.push_back(v);
+  const servo::Vector6d due = pending_.front();
+  pending_.pop_front();
+  return due;
+}
+
+}  // namespace usvs::bench

@@ -1,0 +1,100 @@
+#include "bench/loop/sensing.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "bench/loop/scene.h"
+#include "servo/polar_contour.h"
+
+namespace usvs::bench {
+namespace {
+
+// The sphere (scenario D) at its target: a disc of the sphere's section.
+SceneModel sphere(const std::vector<std::string>& overrides) { return SceneModel(load_scene("sphere", overrides)); }
+
+TEST(Sensing, TheFactoryBuildsTheScenesSensor) {
+  const SceneModel exact(load_scene("asymmetric"));
+  EXPECT_FALSE(make_sensor(exact, 0)->polar());
+  EXPECT_EQ(make_sensor(exact, 0)->image(), nullptr);
+  const SceneModel polar = sphere({});
+  EXPECT_NE(dynamic_cast<PolarSensor*>(make_sensor(polar, 0).get()), nullptr);
+  const SceneModel bmode(load_scene("soft-tissue-bmode"));
+  const std::unique_ptr<Sensor> sensor = make_sensor(bmode, 0);
+  ASSERT_NE(dynamic_cast<BmodeSensor*>(sensor.get()), nullptr);
+  EXPECT_EQ(sensor->frame(), -1);  // nothing rendered yet
+  const sim::PlaneSection cut = bmode.slicer.slice(bmode.config.target);
+  const Observation seen = sensor->sense(bmode.config.target, cut);
+  ASSERT_TRUE(seen.usable()) << seen.reason;
+  EXPECT_EQ(sensor->frame(), 0);
+  EXPECT_GT(sensor->image()->rows(), 0);
+  EXPECT_GT(seen.polar.valid_count(), 300);
+}
+
+TEST(Sensing, PolarSensorWithoutNoiseSamplesTheCutFromItsCentreThenFromTheGivenOrigin) {
+  const SceneModel model = sphere({});
+  PolarSensor sensor(model.config, 3);
+  const sim::PlaneSection cut = model.slicer.slice(model.config.target);
+  const servo::PolarRays rays(model.config.polar_angles);
+  const Observation first = sensor.sense(model.config.target, cut);
+  const servo::PolarContour truth = servo::sample_polar(cut.contours, rays);
+  ASSERT_EQ(first.polar.samples.size(), truth.samples.size());
+  for (size_t k = 0; k < truth.samples.size(); ++k) EXPECT_EQ(first.polar.samples[k].point, truth.samples[k].point);
+  // From a given origin the rays start there; restart() forgets it.
+  const Eigen::Vector2d origin = truth.centre + Eigen::Vector2d(0.003, -0.002);
+  sensor.set_next_origin(origin);
+  const Observation moved = sensor.sense(model.config.target, cut);
+  EXPECT_LT((moved.polar.centre - origin).norm(), 1e-12);
+  sensor.restart();
+  const Observation again = sensor.sense(model.config.target, cut);
+  EXPECT_LT((again.polar.centre - truth.centre).norm(), 1e-12);
+}
+
+TEST(Sensing, PolarSensorNoiseHasTheScenesSigmaAndItsSeed) {
+  const double sigma = 0.0004;
+  const SceneModel model = sphere({"sensing.noise_sigma=" + std::to_string(sigma)});
+  const sim::PlaneSection cut = model.slicer.slice(model.config.target);
+  const servo::PolarContour truth = servo::sample_polar(cut.contours, servo::PolarRays(model.config.polar_angles));
+  auto observe = [&](std::uint64_t seed) { return PolarSensor(model.config, seed).sense(model.config.target, cut); };
+  const Observation a = observe(1), b = observe(1), c = observe(2);
+  double sum_sq = 0;
+  int n = 0;
+  for (size_t k = 0; k < truth.samples.size(); ++k) {
+    ASSERT_EQ(a.polar.samples[k].point, b.polar.samples[k].point);  // same seed, same noise
+    sum_sq += (a.polar.samples[k].point - truth.samples[k].point).squaredNorm(), ++n;
+  }
+  EXPECT_NEAR(std::sqrt(sum_sq / n), sigma, 0.15 * sigma);  // 360 draws: the RMS within ~4 sigma of its spread
+  EXPECT_NE(a.polar.samples[0].point, c.polar.samples[0].point);
+}
+
+TEST(Sensing, FewerThanThreePointsIsALostTarget) {
+  Observation out;
+  out.polar.samples.resize(10);
+  for (int k = 0; k < 2; ++k) out.polar.samples[k].valid = true;
+  require_three_points(out);
+  ASSERT_FALSE(out.usable());
+  EXPECT_EQ(*out.failure, EpisodeStatus::target_lost);
+  Observation enough;
+  enough.polar.samples.resize(10);
+  for (int k = 0; k < 3; ++k) enough.polar.samples[k].valid = true;
+  require_three_points(enough);
+  EXPECT_TRUE(enough.usable());
+}
+
+TEST(Sensing, UnusableSectionNamesWhyTheCutCannotBeServoedOn) {
+  const SceneModel model(load_scene("asymmetric"));
+  const sim::PlaneSection cut = model.slicer.slice(model.config.target);
+  ASSERT_FALSE(cut.empty());
+  EXPECT_FALSE(unusable_section(cut, model.config, 1).has_value());
+  EXPECT_EQ(unusable_section(sim::PlaneSection{}, model.config, 1)->status, EpisodeStatus::target_lost);
+  sim::PlaneSection split = cut;
+  split.contours.push_back(cut.contours.front());
+  EXPECT_EQ(unusable_section(split, model.config, 1)->status, EpisodeStatus::section_split);
+  EXPECT_FALSE(unusable_section(split, model.config, 0).has_value());  // the target's count not known yet
+  SceneConfig narrow = model.config;
+  narrow.probe.width = 0.002;
+  EXPECT_EQ(unusable_section(cut, narrow, 1)->status, EpisodeStatus::out_of_view);
+}
+
+}  // namespace
+}  // namespace usvs::bench
