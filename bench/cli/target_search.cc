@@ -6,11 +6,11 @@
 #include <optional>
 #include <random>
 
+#include "bench/loop/sensing.h"
 #include "servo/control_law.h"
 #include "servo/measurement.h"
 #include "servo/observability.h"
 #include "servo/polar_contour.h"
-#include "sim/imaging/contour_noise.h"
 #include "sim/imaging/imager.h"
 
 namespace usvs::bench {
@@ -37,7 +37,7 @@ std::optional<Cut> usable_cut(const SceneModel& model, const Eigen::Isometry3d& 
   Cut cut;
   cut.section = model.slicer.slice(X_OS);
   if (cut.section.contours.size() != 1 || !sim::section_in_view(cut.section.contours, c.probe)) return std::nullopt;
-  cut.measurement = servo::measure_section(cut.section.contours);
+  cut.measurement = servo::measure_section(cut.section.contours, c.shape_invariants);
   if (!cut.measurement.features.defined(c.law.features) || cut.measurement.tangent()) return std::nullopt;
   const Eigen::VectorXd sv = servo::scaled_singular_values(cut.measurement.L, c.law.features, c.law.rotation_length);
   cut.min_singular_value = sv[sv.size() - 1];
@@ -51,14 +51,14 @@ bool evaluate_cut(const SceneModel& model, const Eigen::Isometry3d& X_OS, const 
   if (noise_images < 2) return false;
   const SceneConfig& c = model.config;
   const servo::SectionMeasurement& truth = cut.measurement;
-  sim::ContourNoise noise(c.noise, noise_seed, c.polar_angles);
-  const servo::PolarRays rays(c.polar_angles);
+  // The episodes' polar sensing (rays from the true centre, the scene's noise and smoothing), its
+  // noise model whatever sensing.source says: a B-mode scene is ranked on its geometry.
+  PolarSensor sensor(c, noise_seed);
   std::vector<servo::FeatureVector> samples;
   for (int k = 0; k < noise_images; ++k) {
-    servo::PolarContour polar = servo::sample_polar(cut.section.contours, rays);
-    noise.apply(polar);
-    servo::smooth_polar(polar, rays, c.smoothing_half_window);
-    samples.push_back(servo::measure_section(servo::section_of(polar.polygon())).features.s);
+    const Observation seen = sensor.sense(X_OS, cut.section);
+    if (!seen.usable()) return false;
+    samples.push_back(servo::measure_section(servo::section_of(seen.polar.polygon()), c.shape_invariants).features.s);
   }
   servo::FeatureVector mean = servo::FeatureVector::Zero();
   for (const auto& s : samples) mean += s;

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 namespace usvs::bench {
 namespace {
 
@@ -43,6 +45,18 @@ TEST(TargetSearch, PlaneMissingTheObjectIsNotUsable) {
   far.translation() += far.linear() * Eigen::Vector3d(0, 0, 0.2);  // 20 cm along the plane normal
   TargetCandidate c;
   EXPECT_FALSE(evaluate_target(model, far, 20, 1, c));
+}
+
+TEST(TargetSearch, UsesTheScenesShapeInvariants) {
+  // The same plane, images and noise draws: only phi1 and phi2 differ between the paper's pair
+  // and the bounded one, and with them the feature noise and L, so the pose noise differs.
+  const SceneModel paper = soft_tissue(), bounded = soft_tissue({"servo.shape_invariants=bounded"});
+  TargetCandidate a, b;
+  ASSERT_TRUE(evaluate_target(paper, paper.config.target, 50, 3, a));
+  ASSERT_TRUE(evaluate_target(bounded, bounded.config.target, 50, 3, b));
+  EXPECT_EQ(a.sqrt_area_mm, b.sqrt_area_mm);
+  EXPECT_GT(std::abs(a.rotation_noise_deg / b.rotation_noise_deg - 1), 0.01)
+      << a.rotation_noise_deg << " deg with either pair: the scene's invariants were not used";
 }
 
 TEST(TargetSearch, CandidatesAreRankedAndDeterministic) {
