@@ -4,7 +4,9 @@
 #include <cmath>
 #include <numbers>
 #include <sstream>
-#include <unsupported/Eigen/AutoDiff>
+#include <vector>
+
+#include "servo/feature_registry.h"
 
 namespace usvs::servo {
 namespace {
@@ -16,95 +18,15 @@ double orientation_difference(double a, double b) {
   return d;
 }
 
-// Relative thresholds under which I2 and I4 count as zero; both invariants are ratios of
-// quantities of the same dimension, so the thresholds are scale-free.
-constexpr double kInvariantEpsilon = 1e-12;
-
-// The central moments mu20 .. mu03 of raw moments m (kMomentNames order) and the centre.
-template <class T>
-struct CentralMoments {
-  T xg, yg, mu20, mu11, mu02, mu30, mu21, mu12, mu03;
-};
-template <class T>
-CentralMoments<T> central_moments(const std::array<T, kMomentCount>& m) {
-  CentralMoments<T> c;
-  c.xg = m[1] / m[0];
-  c.yg = m[2] / m[0];
-  c.mu20 = m[3] - c.xg * m[1];
-  c.mu11 = m[4] - c.xg * m[2];
-  c.mu02 = m[5] - c.yg * m[2];
-  c.mu30 = m[6] - 3.0 * c.xg * m[3] + 2.0 * c.xg * c.xg * m[1];
-  c.mu21 = m[7] - 2.0 * c.xg * m[4] - c.yg * m[3] + 2.0 * c.xg * c.xg * m[2];
-  c.mu12 = m[8] - 2.0 * c.yg * m[4] - c.xg * m[5] + 2.0 * c.yg * c.yg * m[1];
-  c.mu03 = m[9] - 3.0 * c.yg * m[5] + 2.0 * c.yg * c.yg * m[2];
-  return c;
-}
-
-template <class T>
-struct FeatureTerms {
-  T xg, yg, alpha, sqrt_a, phi1, phi2;
-  T I2, I4;                // denominators of phi1 and phi2
-  T I2_scale, I4_scale;    // same-dimension magnitudes that make their zero test relative
-};
-
-// s(m): the one definition of the features (eq. 39, 50-51), for double and for AutoDiff scalars.
-template <class T>
-FeatureTerms<T> feature_terms(const std::array<T, kMomentCount>& m, ShapeInvariants invariants) {
-  using std::atan2;
-  using std::sqrt;
-  const T& m00 = m[0];
-  FeatureTerms<T> f;
-  const CentralMoments<T> c = central_moments(m);
-  f.xg = c.xg;
-  f.yg = c.yg;
-  const T &mu20 = c.mu20, &mu11 = c.mu11, &mu02 = c.mu02;
-  const T &mu30 = c.mu30, &mu21 = c.mu21, &mu12 = c.mu12, &mu03 = c.mu03;
-  f.alpha = 0.5 * atan2(2.0 * mu11, mu20 - mu02);
-  f.sqrt_a = sqrt(m00);
-  const T I1 = mu11 * mu11 - mu20 * mu02;
-  f.I2 = 4.0 * mu11 * mu11 + (mu20 - mu02) * (mu20 - mu02);
-  const T I3 = (mu30 - 3.0 * mu12) * (mu30 - 3.0 * mu12) + (3.0 * mu21 - mu03) * (3.0 * mu21 - mu03);
-  f.I4 = (mu30 + mu12) * (mu30 + mu12) + (mu21 + mu03) * (mu21 + mu03);
-  f.I2_scale = (mu20 + mu02) * (mu20 + mu02);
-  if (invariants == ShapeInvariants::paper) {
-    f.phi1 = I1 / f.I2;
-    f.phi2 = I3 / f.I4;
-  } else {
-    using std::pow;
-    f.phi1 = f.I2 / f.I2_scale;
-    f.phi2 = I3 / pow(mu20 + mu02, 2.5);
-  }
-  f.I4_scale = f.I2_scale * m00;
-  return f;
-}
-
-// The redundant invariants of features.h, for double and AutoDiff scalars.
-template <class T>
-std::array<T, kRedundantCount> redundant_terms(const std::array<T, kMomentCount>& m) {
-  using std::pow;
-  const CentralMoments<T> c = central_moments(m);
-  const T size = c.mu20 + c.mu02;
-  const T u = c.mu30 + c.mu12, w = c.mu21 + c.mu03;
-  const T p = c.mu30 - 3.0 * c.mu12, q = 3.0 * c.mu21 - c.mu03;
-  return {(u * u + w * w) / pow(size, 2.5),
-          ((c.mu20 - c.mu02) * (u * u - w * w) + 4.0 * c.mu11 * u * w) / pow(size, 3.5),
-          (p * u * (u * u - 3.0 * w * w) + q * w * (3.0 * u * u - w * w)) / pow(size, 5.0)};
-}
-
 }  // namespace
 
 RedundantFeatures compute_redundant_features(const Moments& moments) {
-  using Derivative = Eigen::Matrix<double, kMomentCount, 1>;
-  using Dual = Eigen::AutoDiffScalar<Derivative>;
+  static const std::vector<const FeatureDefinition*> list = builtin_features().list("redundant");
   RedundantFeatures out;
   if (!(moments.m[0] > 0) || !moments.m.allFinite()) return out;
-  std::array<Dual, kMomentCount> m;
-  for (int k = 0; k < kMomentCount; ++k) m[k] = Dual(moments.m[k], kMomentCount, k);
-  const std::array<Dual, kRedundantCount> r = redundant_terms(m);
-  for (int k = 0; k < kRedundantCount; ++k) {
-    out.s[k] = r[k].value();
-    out.ds_dm.row(k) = r[k].derivatives().transpose();
-  }
+  const FeatureValues values = evaluate_features(list, moments);
+  out.s = values.s;
+  out.ds_dm = values.ds_dm;
   out.defined = out.s.allFinite() && out.ds_dm.allFinite();
   return out;
 }
@@ -177,32 +99,13 @@ const char* shape_invariants_name(ShapeInvariants invariants) {
 }
 
 Features compute_features(const Moments& moments, ShapeInvariants invariants) {
-  using Derivative = Eigen::Matrix<double, kMomentCount, 1>;
-  using Dual = Eigen::AutoDiffScalar<Derivative>;
+  static const std::vector<const FeatureDefinition*> paper = builtin_features().list("paper");
+  static const std::vector<const FeatureDefinition*> bounded = builtin_features().list("bounded");
+  const FeatureValues values = evaluate_features(invariants == ShapeInvariants::paper ? paper : bounded, moments);
   Features out;
-  if (!(moments.m[0] > 0) || !moments.m.allFinite()) {
-    out.undefined_reason.fill("empty section (m00 <= 0)");
-    return out;
-  }
-  std::array<Dual, kMomentCount> m;
-  for (int k = 0; k < kMomentCount; ++k) m[k] = Dual(moments.m[k], kMomentCount, k);
-  const FeatureTerms<Dual> f = feature_terms(m, invariants);
-
-  const std::array<const Dual*, kFeatureCount> values = {&f.xg,     &f.yg,   &f.alpha,
-                                                         &f.sqrt_a, &f.phi1, &f.phi2};
-  const bool circular = !(f.I2.value() > kInvariantEpsilon * f.I2_scale.value());
-  const bool symmetric = !(f.I4.value() > kInvariantEpsilon * f.I4_scale.value());
-  const bool paper = invariants == ShapeInvariants::paper;
-  if (circular) {
-    out.undefined_reason[kAlpha] = "circular second moments (I2 = 0): no main orientation";
-    if (paper) out.undefined_reason[kPhi1] = "circular second moments (I2 = 0)";
-  }
-  if (symmetric && paper) out.undefined_reason[kPhi2] = "centrally symmetric third moments (I4 = 0)";
-  for (int k = 0; k < kFeatureCount; ++k) {
-    if (!out.defined(k)) continue;
-    out.s[k] = values[k]->value();
-    out.ds_dm.row(k) = values[k]->derivatives().transpose();
-  }
+  out.s = values.s;
+  out.ds_dm = values.ds_dm;
+  for (int k = 0; k < kFeatureCount; ++k) out.undefined_reason[k] = values.undefined[k];
   return out;
 }
 
@@ -229,10 +132,17 @@ FeatureVector FeatureMean::mean() const {
 }
 
 FeatureVector normalized_feature_error(const FeatureVector& error, const FeatureVector& s_desired) {
+  static const std::vector<const FeatureDefinition*> paper = builtin_features().list("paper");
   FeatureVector n = error;
   const double size = s_desired[kSqrtA] > 0 ? s_desired[kSqrtA] : 1.0;
-  for (int k : {kXg, kYg, kSqrtA}) n[k] /= size;
-  for (int k : {kPhi1, kPhi2}) n[k] /= std::max(std::abs(s_desired[k]), 1.0);
+  for (int k = 0; k < kFeatureCount; ++k) {
+    switch (paper[k]->scale) {
+      case FeatureScale::length: n[k] /= size; break;
+      case FeatureScale::angle: break;
+      case FeatureScale::invariant: n[k] /= std::max(std::abs(s_desired[k]), 1.0); break;
+      case FeatureScale::relative: n[k] /= std::max(std::abs(s_desired[k]), 1e-3); break;
+    }
+  }
   return n;
 }
 

@@ -4,8 +4,10 @@
 //   alpha = 1/2 atan2(2 mu11, mu20 - mu02)              main orientation, in (-pi/2, pi/2]
 //   phi1 = I1/I2, I1 = mu11^2 - mu20 mu02, I2 = 4 mu11^2 + (mu20 - mu02)^2
 //   phi2 = I3/I4, I3 = (mu30 - 3 mu12)^2 + (3 mu21 - mu03)^2, I4 = (mu30 + mu12)^2 + (mu21 + mu03)^2
-// One templated function defines s(m); ds/dm is its forward-mode derivative, so the chain rule
-// L_s = (ds/dm) L_m of the paper is never written by hand twice.
+// Each feature is defined once, by name, on dual numbers in servo/feature_registry.h; ds/dm is
+// its forward-mode derivative, so the chain rule L_s = (ds/dm) L_m of the paper is never written
+// by hand. compute_features evaluates the registry's "paper" (or "bounded") list into the fixed
+// six-vector the servo loop carries; compute_redundant_features its "redundant" list.
 //
 // Both of the paper's shape invariants have a pole: phi1 where the second moments are circular
 // (I2 = 0), phi2 where the third moments are centrally symmetric (I4 = 0). On organs nobody chose
