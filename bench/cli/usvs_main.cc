@@ -21,6 +21,7 @@
 #include "bench/video/episode_video.h"
 #include "bench/loop/pose_text.h"
 #include "bench/loop/scene.h"
+#include "bench/loop/scene_fields.h"
 #include "bench/cli/slice_report.h"
 #include "bench/cli/target_search.h"
 #include "sim/imaging/imager.h"
@@ -338,6 +339,7 @@ int main(int argc, char** argv) {
     return std::string("usvs ") + USVS_VERSION + "\ndata: " + data;
   }));
   app.add_subcommand("list", "List the bundled scenes, suites and meshes");
+  app.add_subcommand("fields", "Print the reference of every scene field (Markdown; scenes/FIELDS.md is its copy)");
 
   std::string mesh_path, pose_text, png_path;
   double scale = 1.0;
@@ -469,6 +471,7 @@ int main(int argc, char** argv) {
   }
   try {
     if (app.got_subcommand("list")) return list_command();
+    if (app.got_subcommand("fields")) return std::fputs(bench::scene_field_reference().c_str(), stdout) < 0;
     if (*slice) {
       bmode_parameters.array = sim::probe_array_from_name(bmode_array);
       if (bmode_parameters.array != sim::ProbeArray::linear && bmode_parameters.compound_angles != 1)

@@ -1,49 +1,174 @@
 #include "bench/loop/bmode_sensing.h"
 
 #include <chrono>
+#include <type_traits>
+#include <vector>
 
 #include "servo/moments.h"
 #include "sim/core/input_error.h"
 
 namespace usvs::bench {
 
+namespace {
+
+#define USVS_MEMBER(Config, member)                                                   \
+  .get = [](const Config& c) { return static_cast<double>(c.member); },               \
+  .set = [](Config& c, double v) { c.member = static_cast<std::remove_reference_t<decltype(c.member)>>(v); }
+
+using B = BmodeSensingSettings;
+
+// A tissue's three properties under `block` (object or medium).
+#define USVS_TISSUE(block, what)                                                                                     \
+  {.key = "bmode." #block ".echogenicity", .kind = FieldKind::number,                                                \
+   .doc = what ": backscatter amplitude relative to unit speckle (0: anechoic)", .low = 0, .high = 100,              \
+   USVS_MEMBER(B, image.block.echogenicity)},                                                                        \
+  {.key = "bmode." #block ".attenuation_db_cm_mhz", .kind = FieldKind::number, .unit = "dB/(cm MHz)",                \
+   .doc = what ": attenuation slope", .low = 0, .high = 20, USVS_MEMBER(B, image.block.attenuation_db_cm_mhz)},      \
+  {.key = "bmode." #block ".impedance_mrayl", .kind = FieldKind::number, .unit = "MRayl",                            \
+   .doc = what ": acoustic impedance", .low = 1e-4, .high = 100, .low_open = true,                                   \
+   USVS_MEMBER(B, image.block.impedance_mrayl)}
+
+std::vector<Field<B>> bmode_fields() {
+  using K = FieldKind;
+  return {
+      {.key = "bmode.array", .kind = K::choice, .doc = "linear (the binary image's rectangle) or convex (a sector)",
+       .choices = sim::probe_array_names(),
+       .get_choice = [](const B& c) -> std::string { return sim::probe_array_name(c.image.array); },
+       .set_choice = [](B& c, const std::string& v) { c.image.array = sim::probe_array_from_name(v); }},
+      {.key = "bmode.convex_radius", .kind = K::number, .unit = "m", .doc = "convex: the face's radius of curvature",
+       .low = 5e-3, .high = 0.5, USVS_MEMBER(B, image.convex_radius)},
+      {.key = "bmode.sector_deg", .kind = K::number, .unit = "deg", .doc = "convex: the sector's angle", .low = 0,
+       .high = 150, .low_open = true, USVS_MEMBER(B, image.sector_deg)},
+      {.key = "bmode.steering_deg", .kind = K::number, .unit = "deg", .doc = "linear: every beam tilted from +y towards +x",
+       .low = -30, .high = 30, USVS_MEMBER(B, image.steering_deg)},
+      {.key = "bmode.compound_angles", .kind = K::integer, .doc = "linear: steered frames compounded (odd; 1: none)",
+       .low = 1, .high = 15, USVS_MEMBER(B, image.compound_angles)},
+      {.key = "bmode.compound_max_deg", .kind = K::number, .unit = "deg",
+       .doc = "the outermost compounded frames' steering from steering_deg", .low = 0, .high = 30,
+       USVS_MEMBER(B, image.compound_max_deg)},
+      {.key = "bmode.centre_frequency_hz", .kind = K::number, .unit = "Hz", .doc = "f0 (2-5 MHz: an abdominal probe)",
+       .low = 5e5, .high = 5e7, USVS_MEMBER(B, image.centre_frequency_hz)},
+      {.key = "bmode.fractional_bandwidth", .kind = K::number, .doc = "-6 dB pulse-echo bandwidth over f0", .low = 0.05,
+       .high = 2, .low_open = true, USVS_MEMBER(B, image.fractional_bandwidth)},
+      {.key = "bmode.speed_of_sound", .kind = K::number, .unit = "m/s", .doc = "the scanner's assumed c", .low = 1000,
+       .high = 4000, USVS_MEMBER(B, image.speed_of_sound)},
+      {.key = "bmode.aperture", .kind = K::number, .unit = "m", .doc = "active receive aperture (dynamic focusing)",
+       .low = 1e-3, .high = 0.1, .low_open = true, USVS_MEMBER(B, image.aperture)},
+      {.key = "bmode.min_f_number", .kind = K::number, .doc = "near-field limit of the receive F-number", .low = 0.2,
+       .high = 10, .low_open = true, USVS_MEMBER(B, image.min_f_number)},
+      {.key = "bmode.slice_thickness", .kind = K::number, .unit = "m", .doc = "elevational beam FWHM", .low = 0,
+       .high = 0.02, USVS_MEMBER(B, image.slice_thickness)},
+      {.key = "bmode.elevation_cuts", .kind = K::integer, .doc = "parallel label cuts across the slice thickness",
+       .low = 1, .high = 32, USVS_MEMBER(B, image.elevation_cuts)},
+      {.key = "bmode.speckle_samples_per_cut", .kind = K::integer, .doc = "scatterer-field elevations per cut",
+       .low = 1, .high = 16, USVS_MEMBER(B, image.speckle_samples_per_cut)},
+      {.key = "bmode.scatterer_spacing", .kind = K::number, .unit = "m", .doc = "lattice of the scatterer field (object frame)",
+       .low = 2e-5, .high = 5e-3, USVS_MEMBER(B, image.scatterer_spacing)},
+      USVS_TISSUE(object, "the object"),
+      USVS_TISSUE(medium, "the medium around it"),
+      {.key = "bmode.boundary_echo", .kind = K::number,
+       .doc = "specular peak envelope at normal incidence (x unit speckle RMS)", .low = 0, .high = 1000,
+       USVS_MEMBER(B, image.boundary_echo)},
+      {.key = "bmode.specular_exponent", .kind = K::number, .doc = "the specular lobe |cos theta|^n", .low = 0, .high = 100,
+       USVS_MEMBER(B, image.specular_exponent)},
+      {.key = "bmode.tgc_db_cm_mhz", .kind = K::number, .unit = "dB/(cm MHz)",
+       .doc = "time-gain compensation's assumed attenuation", .low = 0, .high = 20, USVS_MEMBER(B, image.tgc_db_cm_mhz)},
+      {.key = "bmode.noise_floor", .kind = K::number, .doc = "electronic noise RMS (x unit speckle RMS), new every frame",
+       .low = 0, .high = 100, USVS_MEMBER(B, image.noise_floor)},
+      {.key = "bmode.dynamic_range_db", .kind = K::number, .unit = "dB", .doc = "log compression", .low = 10, .high = 120,
+       USVS_MEMBER(B, image.dynamic_range_db)},
+      {.key = "bmode.max_db", .kind = K::number, .unit = "dB", .doc = "envelope level (re unit speckle RMS) shown as 255",
+       .low = -60, .high = 120, USVS_MEMBER(B, image.max_db)},
+      {.key = "snake.search_band", .kind = K::number, .unit = "m", .doc = "radii searched on each side of the initial contour",
+       .low = 1e-4, .high = 0.02, USVS_MEMBER(B, snake.search_band)},
+      {.key = "snake.radial_step", .kind = K::number, .unit = "m", .doc = "the radius grid", .low = 1e-5, .high = 2e-3,
+       USVS_MEMBER(B, snake.radial_step)},
+      {.key = "snake.window", .kind = K::number, .unit = "m", .doc = "each box of the step detector", .low = 1e-4,
+       .high = 0.01, USVS_MEMBER(B, snake.window)},
+      {.key = "snake.smoothness", .kind = K::number, .doc = "weight of a one-step radius change between neighbouring rays",
+       .low = 0, .high = 100, USVS_MEMBER(B, snake.smoothness)},
+      {.key = "snake.max_jump_steps", .kind = K::integer, .doc = "largest radius change between neighbouring rays, in steps",
+       .low = 0, .high = 100, USVS_MEMBER(B, snake.max_jump_steps)},
+      {.key = "snake.min_radius", .kind = K::number, .unit = "m", .doc = "the first frame's search range, and the collapse limit",
+       .low = 1e-4, .high = 0.05, USVS_MEMBER(B, snake.min_radius)},
+      {.key = "snake.max_radius", .kind = K::number, .unit = "m", .doc = "the first frame's search range", .low = 1e-3,
+       .high = 0.2, USVS_MEMBER(B, snake.max_radius)},
+      {.key = "snake.edge_threshold", .kind = K::number, .doc = "a ray whose contrast is below this times the median is lost",
+       .low = 0, .high = 1, USVS_MEMBER(B, snake.edge_threshold)},
+      {.key = "snake.min_contrast", .kind = K::number, .doc = "... or below this amplitude step (x unit speckle RMS)",
+       .low = 0, .high = 100, USVS_MEMBER(B, snake.min_contrast)},
+      {.key = "snake.max_lost_fraction", .kind = K::number, .doc = "more lost rays: the contour is lost", .low = 0,
+       .high = 1, USVS_MEMBER(B, snake.max_lost_fraction)},
+      {.key = "snake.max_area_change", .kind = K::number, .doc = "relative area change from the initial contour: leak or collapse",
+       .low = 0, .high = 10, .low_open = true, USVS_MEMBER(B, snake.max_area_change)},
+      {.key = "snake.max_iterations", .kind = K::integer, .doc = "band re-centrings", .low = 1, .high = 100,
+       USVS_MEMBER(B, snake.max_iterations)},
+      {.key = "snake.brighter_inside", .kind = K::boolean, .doc = "an echogenic object in a darker medium",
+       USVS_MEMBER(B, snake.brighter_inside)},
+      {.key = "snake.region_threshold_db", .kind = K::number, .unit = "dB",
+       .doc = "tissue / medium threshold of the region energy (re unit speckle)", .low = -60, .high = 40,
+       USVS_MEMBER(B, snake.region_threshold_db)},
+      {.key = "snake.region_width_db", .kind = K::number, .unit = "dB", .doc = "the region score ramps from -1 to +1 over this",
+       .low = 0.1, .high = 60, USVS_MEMBER(B, snake.region_width_db)},
+      {.key = "snake.intensity_clip", .kind = K::number, .doc = "echo intensity ceiling (x unit speckle intensity)",
+       .low = 0.01, .high = 1e4, USVS_MEMBER(B, snake.intensity_clip)},
+      {.key = "snake.refine_band", .kind = K::number, .unit = "m", .doc = "each ray's edge refined within this of the ring's choice",
+       .low = 0, .high = 0.01, USVS_MEMBER(B, snake.refine_band)},
+      {.key = "snake.tangential_width", .kind = K::number, .unit = "m",
+       .doc = "... on the step contrast averaged over the rays this near", .low = 0, .high = 0.01,
+       USVS_MEMBER(B, snake.tangential_width)},
+      {.key = "snake.line_ratio", .kind = K::number, .doc = "a specular line: a peak this many times the inside's intensity",
+       .low = 0, .high = 100, USVS_MEMBER(B, snake.line_ratio)},
+      {.key = "snake.line_reach", .kind = K::number, .unit = "m", .doc = "... within this of the step's edge", .low = 0,
+       .high = 0.01, USVS_MEMBER(B, snake.line_reach)},
+      {.key = "snake.line_min_cos", .kind = K::number, .doc = "... where the boundary's normal is this near the beam (|cos|)",
+       .low = 0, .high = 1, USVS_MEMBER(B, snake.line_min_cos)},
+      {.key = "snake.edge_locator", .kind = K::choice,
+       .doc = "step: the box contrast; likelihood: the blurred-step likelihood (linear, unsteered arrays only)",
+       .choices = servo::edge_locator_names(),
+       .get_choice = [](const B& c) -> std::string { return servo::edge_locator_name(c.snake.edge_locator); },
+       .set_choice = [](B& c, const std::string& v) { c.snake.edge_locator = servo::edge_locator_from_name(v); }},
+      {.key = "snake.likelihood_width", .kind = K::number, .unit = "m", .doc = "likelihood: the rays pooled along the contour",
+       .low = 0, .high = 0.01, USVS_MEMBER(B, snake.likelihood_width)},
+      {.key = "snake.axial_blur", .kind = K::number, .unit = "m",
+       .doc = "likelihood: the PSF's axial blur (default: the simulated probe's)", .low = 1e-6, .high = 0.01,
+       .low_open = true, USVS_MEMBER(B, snake.axial_blur)},
+      {.key = "snake.lateral_blur_per_depth", .kind = K::number, .unit = "m/m",
+       .doc = "likelihood: the lateral blur per depth (default: the simulated probe's)", .low = 0, .high = 1,
+       USVS_MEMBER(B, snake.lateral_blur_per_depth)},
+      {.key = "snake.min_lateral_blur", .kind = K::number, .unit = "m",
+       .doc = "likelihood: the lateral blur's floor (default: the simulated probe's)", .low = 1e-6, .high = 0.01,
+       .low_open = true, USVS_MEMBER(B, snake.min_lateral_blur)},
+      {.key = "snake.likelihood_line", .kind = K::boolean, .doc = "likelihood: the specular line in the mean's model",
+       USVS_MEMBER(B, snake.likelihood_line)},
+      {.key = "snake.noise_intensity", .kind = K::number, .doc = "likelihood: the noise intensity (x unit speckle intensity)",
+       .low = 1e-6, .high = 10, .low_open = true, USVS_MEMBER(B, snake.noise_intensity)},
+  };
+}
+
+}  // namespace
+
+const Schema<BmodeSensingSettings>& bmode_sensing_schema() {
+  static const Schema<BmodeSensingSettings> schema(bmode_fields());
+  return schema;
+}
+
 void read_bmode_sensing(const JsonFields& sensing, SensingSource& source, BmodeSensingSettings& s, double pixel_size) {
+  const Schema<BmodeSensingSettings>& schema = bmode_sensing_schema();
   source = sensing.choice("source", "geometry", {"geometry", "bmode"}) == "bmode" ? SensingSource::bmode : SensingSource::geometry;
   if (sensing.has("bmode")) {
     const JsonFields b = sensing.object("bmode");
-    sim::BmodeParameters& p = s.image;
-    p.array = sim::probe_array_from_name(b.choice("array", sim::probe_array_name(p.array), sim::probe_array_names()));
-    p.convex_radius = b.number("convex_radius", p.convex_radius, 5e-3, 0.5);
-    p.sector_deg = b.number("sector_deg", p.sector_deg, 0, 150, true);
-    p.steering_deg = b.number("steering_deg", p.steering_deg, -30, 30);
-    p.compound_angles = b.integer("compound_angles", p.compound_angles, 1, 15);
-    p.compound_max_deg = b.number("compound_max_deg", p.compound_max_deg, 0, 30);
-    p.centre_frequency_hz = b.number("centre_frequency_hz", p.centre_frequency_hz, 5e5, 5e7);
-    p.fractional_bandwidth = b.number("fractional_bandwidth", p.fractional_bandwidth, 0.05, 2, true);
-    p.speed_of_sound = b.number("speed_of_sound", p.speed_of_sound, 1000, 4000);
-    p.aperture = b.number("aperture", p.aperture, 1e-3, 0.1, true);
-    p.min_f_number = b.number("min_f_number", p.min_f_number, 0.2, 10, true);
-    p.slice_thickness = b.number("slice_thickness", p.slice_thickness, 0, 0.02);
-    p.elevation_cuts = b.integer("elevation_cuts", p.elevation_cuts, 1, 32);
-    p.speckle_samples_per_cut = b.integer("speckle_samples_per_cut", p.speckle_samples_per_cut, 1, 16);
-    p.scatterer_spacing = b.number("scatterer_spacing", p.scatterer_spacing, 2e-5, 5e-3);
-    for (auto [name, t] : {std::pair{"object", &p.object}, std::pair{"medium", &p.medium}}) {
-      if (!b.has(name)) continue;
-      const JsonFields f = b.object(name);
-      t->echogenicity = f.number("echogenicity", t->echogenicity, 0, 100);
-      t->attenuation_db_cm_mhz = f.number("attenuation_db_cm_mhz", t->attenuation_db_cm_mhz, 0, 20);
-      t->impedance_mrayl = f.number("impedance_mrayl", t->impedance_mrayl, 1e-4, 100, true);
-      f.finish();
-    }
-    p.boundary_echo = b.number("boundary_echo", p.boundary_echo, 0, 1000);
-    p.specular_exponent = b.number("specular_exponent", p.specular_exponent, 0, 100);
-    p.tgc_db_cm_mhz = b.number("tgc_db_cm_mhz", p.tgc_db_cm_mhz, 0, 20);
-    p.noise_floor = b.number("noise_floor", p.noise_floor, 0, 100);
-    p.dynamic_range_db = b.number("dynamic_range_db", p.dynamic_range_db, 10, 120);
-    p.max_db = b.number("max_db", p.max_db, -60, 120);
+    // The tissues' blocks are read where the image's fields list them (their order in errors).
+    schema.read(b, "bmode", s);
+    for (const char* tissue : {"object", "medium"})
+      if (b.has(tissue)) {
+        const JsonFields t = b.object(tissue);
+        schema.read(t, std::string("bmode.") + tissue, s);
+        t.finish();
+      }
     b.finish();
     // The checks across fields (an odd compound_angles, steering only for a linear array).
-    sim::validate(p, sensing.file(), sensing.field("bmode"), pixel_size);
+    sim::validate(s.image, sensing.file(), sensing.field("bmode"), pixel_size);
   }
   // The likelihood locator is told the simulated probe's PSF, unless the scene says otherwise.
   const sim::EdgeBlur blur = sim::edge_blur(s.image);
@@ -52,36 +177,7 @@ void read_bmode_sensing(const JsonFields& sensing, SensingSource& source, BmodeS
   s.snake.min_lateral_blur = blur.min_lateral;
   if (sensing.has("snake")) {
     const JsonFields f = sensing.object("snake");
-    servo::PolarSnakeSettings& n = s.snake;
-    n.search_band = f.number("search_band", n.search_band, 1e-4, 0.02);
-    n.radial_step = f.number("radial_step", n.radial_step, 1e-5, 2e-3);
-    n.window = f.number("window", n.window, 1e-4, 0.01);
-    n.smoothness = f.number("smoothness", n.smoothness, 0, 100);
-    n.max_jump_steps = f.integer("max_jump_steps", n.max_jump_steps, 0, 100);
-    n.min_radius = f.number("min_radius", n.min_radius, 1e-4, 0.05);
-    n.max_radius = f.number("max_radius", n.max_radius, 1e-3, 0.2);
-    n.edge_threshold = f.number("edge_threshold", n.edge_threshold, 0, 1);
-    n.min_contrast = f.number("min_contrast", n.min_contrast, 0, 100);
-    n.max_lost_fraction = f.number("max_lost_fraction", n.max_lost_fraction, 0, 1);
-    n.max_area_change = f.number("max_area_change", n.max_area_change, 0, 10, true);
-    n.max_iterations = f.integer("max_iterations", n.max_iterations, 1, 100);
-    n.brighter_inside = f.boolean("brighter_inside", n.brighter_inside);
-    n.region_threshold_db = f.number("region_threshold_db", n.region_threshold_db, -60, 40);
-    n.region_width_db = f.number("region_width_db", n.region_width_db, 0.1, 60);
-    n.intensity_clip = f.number("intensity_clip", n.intensity_clip, 0.01, 1e4);
-    n.refine_band = f.number("refine_band", n.refine_band, 0, 0.01);
-    n.tangential_width = f.number("tangential_width", n.tangential_width, 0, 0.01);
-    n.line_ratio = f.number("line_ratio", n.line_ratio, 0, 100);
-    n.line_reach = f.number("line_reach", n.line_reach, 0, 0.01);
-    n.line_min_cos = f.number("line_min_cos", n.line_min_cos, 0, 1);
-    n.edge_locator = servo::edge_locator_from_name(
-        f.choice("edge_locator", servo::edge_locator_name(n.edge_locator), servo::edge_locator_names()));
-    n.likelihood_width = f.number("likelihood_width", n.likelihood_width, 0, 0.01);
-    n.axial_blur = f.number("axial_blur", n.axial_blur, 1e-6, 0.01, true);
-    n.lateral_blur_per_depth = f.number("lateral_blur_per_depth", n.lateral_blur_per_depth, 0, 1);
-    n.min_lateral_blur = f.number("min_lateral_blur", n.min_lateral_blur, 1e-6, 0.01, true);
-    n.likelihood_line = f.boolean("likelihood_line", n.likelihood_line);
-    n.noise_intensity = f.number("noise_intensity", n.noise_intensity, 1e-6, 10, true);
+    schema.read(f, "snake", s);
     f.finish();
   }
   // The likelihood locator's blur model has its beams along +y, depth along them.
@@ -97,35 +193,16 @@ void read_bmode_sensing(const JsonFields& sensing, SensingSource& source, BmodeS
 
 nlohmann::json bmode_sensing_json(SensingSource source, const BmodeSensingSettings& s) {
   if (source != SensingSource::bmode) return nlohmann::json();
-  const sim::BmodeParameters& p = s.image;
-  auto tissue = [](const sim::TissueProperties& t) {
-    return nlohmann::json{{"echogenicity", t.echogenicity}, {"attenuation_db_cm_mhz", t.attenuation_db_cm_mhz},
-                          {"impedance_mrayl", t.impedance_mrayl}};
-  };
-  const servo::PolarSnakeSettings& n = s.snake;
-  return {{"bmode", {{"array", sim::probe_array_name(p.array)}, {"convex_radius", p.convex_radius}, {"sector_deg", p.sector_deg},
-                     {"steering_deg", p.steering_deg}, {"compound_angles", p.compound_angles},
-                     {"compound_max_deg", p.compound_max_deg},
-                     {"centre_frequency_hz", p.centre_frequency_hz}, {"fractional_bandwidth", p.fractional_bandwidth},
-                     {"speed_of_sound", p.speed_of_sound}, {"aperture", p.aperture}, {"min_f_number", p.min_f_number},
-                     {"slice_thickness", p.slice_thickness}, {"elevation_cuts", p.elevation_cuts},
-                     {"speckle_samples_per_cut", p.speckle_samples_per_cut}, {"scatterer_spacing", p.scatterer_spacing},
-                     {"object", tissue(p.object)}, {"medium", tissue(p.medium)}, {"boundary_echo", p.boundary_echo},
-                     {"specular_exponent", p.specular_exponent}, {"tgc_db_cm_mhz", p.tgc_db_cm_mhz},
-                     {"noise_floor", p.noise_floor}, {"dynamic_range_db", p.dynamic_range_db}, {"max_db", p.max_db}}},
-          {"snake", {{"search_band", n.search_band}, {"radial_step", n.radial_step}, {"window", n.window},
-                     {"smoothness", n.smoothness}, {"max_jump_steps", n.max_jump_steps}, {"min_radius", n.min_radius},
-                     {"max_radius", n.max_radius}, {"edge_threshold", n.edge_threshold}, {"min_contrast", n.min_contrast},
-                     {"max_lost_fraction", n.max_lost_fraction}, {"max_area_change", n.max_area_change},
-                     {"max_iterations", n.max_iterations}, {"brighter_inside", n.brighter_inside},
-                     {"region_threshold_db", n.region_threshold_db}, {"region_width_db", n.region_width_db},
-                     {"intensity_clip", n.intensity_clip}, {"refine_band", n.refine_band},
-                     {"tangential_width", n.tangential_width}, {"line_ratio", n.line_ratio},
-                     {"line_reach", n.line_reach}, {"line_min_cos", n.line_min_cos},
-                     {"edge_locator", servo::edge_locator_name(n.edge_locator)}, {"likelihood_width", n.likelihood_width},
-                     {"axial_blur", n.axial_blur}, {"lateral_blur_per_depth", n.lateral_blur_per_depth},
-                     {"min_lateral_blur", n.min_lateral_blur}, {"likelihood_line", n.likelihood_line},
-                     {"noise_intensity", n.noise_intensity}}}};
+  const Schema<BmodeSensingSettings>& schema = bmode_sensing_schema();
+  nlohmann::json bmode = nlohmann::json::object(), snake = nlohmann::json::object();
+  schema.write(s, "bmode", bmode);
+  for (const char* tissue : {"object", "medium"}) {
+    nlohmann::json t = nlohmann::json::object();
+    schema.write(s, std::string("bmode.") + tissue, t);
+    bmode[tissue] = t;
+  }
+  schema.write(s, "snake", snake);
+  return {{"bmode", bmode}, {"snake", snake}};
 }
 
 std::string BmodeSensing::lost_contour_reason(const SnakeReport& report, int rays) {

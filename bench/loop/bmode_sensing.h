@@ -11,6 +11,7 @@
 #include <optional>
 #include <string>
 
+#include "bench/loop/config_schema.h"
 #include "bench/loop/json_fields.h"
 #include "servo/polar_contour.h"
 #include "servo/segmentation/polar_snake.h"
@@ -37,6 +38,9 @@ void read_bmode_sensing(const JsonFields& sensing, SensingSource& source, BmodeS
                         double pixel_size);
 // The resolved fields for the summary (empty when the source is geometry).
 nlohmann::json bmode_sensing_json(SensingSource source, const BmodeSensingSettings& settings);
+// The fields of sensing.bmode.* and sensing.snake.* (keys relative to "sensing."), declared once
+// (config_schema.h): the two functions above read and write them through it.
+const Schema<BmodeSensingSettings>& bmode_sensing_schema();
 
 // The snake's state in one frame, for the trace.
 struct SnakeReport {
