@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <type_traits>
 
 #include "bench/loop/json_fields.h"
 #include "sim/core/input_error.h"
@@ -143,17 +144,69 @@ TrialRow job_row(const Suite& suite, long job) {
   return r;
 }
 
+namespace {
+
+#define USVS_COLUMN(member)                                              \
+  .get = [](const TrialRow& r) { return static_cast<double>(r.member); }, \
+  .set = [](TrialRow& r, double v) { r.member = static_cast<std::remove_reference_t<decltype(r.member)>>(v); }
+#define USVS_TEXT_COLUMN(member)                                                          \
+  .get_text = [](const TrialRow& r) -> const std::string& { return r.member; },            \
+  .set_text = [](TrialRow& r, const std::string& v) { r.member = v; }
+
+std::vector<ResultColumn> make_result_columns() {
+  using K = ColumnKind;
+  return {
+      {.name = "converged", .kind = K::boolean, .tracking = false, .doc = "the features converged in the image", USVS_COLUMN(converged)},
+      {.name = "pose_recovered", .kind = K::boolean, .tracking = false, .doc = "converged with the pose within the scene's success thresholds",
+       USVS_COLUMN(pose_recovered)},
+      {.name = "pose_observable", .kind = K::boolean, .tracking = false, .doc = "L(s*) has rank 6 over the driving features", USVS_COLUMN(pose_observable)},
+      {.name = "outcome", .kind = K::text, .tracking = false, .doc = "recovered, unobservable, ambiguous, tracked, or the failure's status",
+       USVS_TEXT_COLUMN(outcome)},
+      {.name = "status", .kind = K::text, .tracking = false, .doc = "how the episode ended (bench/loop/episode_result.h)", USVS_TEXT_COLUMN(status)},
+      {.name = "reason", .kind = K::text, .tracking = false, .doc = "the status in words", USVS_TEXT_COLUMN(reason)},
+      {.name = "iterations", .kind = K::integer, .tracking = false, .doc = "servo images", USVS_COLUMN(iterations)},
+      {.name = "final_feature_error", .kind = K::number, .tracking = false, .doc = "|s - s*| over the driving features at the end",
+       USVS_COLUMN(final_feature_error)},
+      {.name = "position_error_mm", .kind = K::number, .tracking = false, .doc = "|t - t*| at the end", USVS_COLUMN(position_error_mm)},
+      {.name = "rotation_error_deg", .kind = K::number, .tracking = false, .doc = "theta of R*^T R at the end", USVS_COLUMN(rotation_error_deg)},
+      {.name = "observable_position_error_mm", .kind = K::number, .tracking = false, .doc = "the part of the pose error the features see",
+       USVS_COLUMN(observable_position_error_mm)},
+      {.name = "observable_rotation_error_deg", .kind = K::number, .tracking = false, .doc = "... its rotation", USVS_COLUMN(observable_rotation_error_deg)},
+      {.name = "position_error_mm_last25", .kind = K::number, .tracking = false, .doc = "the pose error averaged over the last 25 servo images",
+       USVS_COLUMN(position_error_mm_last25)},
+      {.name = "rotation_error_deg_last25", .kind = K::number, .tracking = false, .doc = "... its rotation", USVS_COLUMN(rotation_error_deg_last25)},
+      {.name = "contour_error_position_mm", .kind = K::number, .tracking = false,
+       .doc = "RMS pose error a 0.1 mm contour error causes at the target (nan: undefined)", USVS_COLUMN(contour_error_position_mm)},
+      {.name = "contour_error_rotation_deg", .kind = K::number, .tracking = false, .doc = "... its rotation", USVS_COLUMN(contour_error_rotation_deg)},
+      {.name = "sim_time_s", .kind = K::number, .tracking = false, .doc = "simulated time", USVS_COLUMN(sim_time_s)},
+      {.name = "wall_time_s", .kind = K::number, .tracking = false, .doc = "wall time of the trial", USVS_COLUMN(wall_time_s)},
+      {.name = "tracking_samples", .kind = K::integer, .tracking = true, .doc = "images in the tracking window", USVS_COLUMN(tracking_samples)},
+      {.name = "tracking_rms_mm", .kind = K::number, .tracking = true, .doc = "the probe against the moving target, RMS", USVS_COLUMN(tracking_rms_mm)},
+      {.name = "tracking_rms_deg", .kind = K::number, .tracking = true, .doc = "... rotation", USVS_COLUMN(tracking_rms_deg)},
+      {.name = "tracking_p95_mm", .kind = K::number, .tracking = true, .doc = "... 95th percentile", USVS_COLUMN(tracking_p95_mm)},
+      {.name = "tracking_p95_deg", .kind = K::number, .tracking = true, .doc = "... rotation", USVS_COLUMN(tracking_p95_deg)},
+      {.name = "tracking_feature_rms", .kind = K::number, .tracking = true, .doc = "|s - s*| RMS over the window", USVS_COLUMN(tracking_feature_rms)},
+      {.name = "still_probe_rms_mm", .kind = K::number, .tracking = true, .doc = "a probe held still: the motion's own size, RMS", USVS_COLUMN(still_probe_rms_mm)},
+      {.name = "still_probe_rms_deg", .kind = K::number, .tracking = true, .doc = "... rotation", USVS_COLUMN(still_probe_rms_deg)},
+      {.name = "still_probe_p95_mm", .kind = K::number, .tracking = true, .doc = "... 95th percentile", USVS_COLUMN(still_probe_p95_mm)},
+      {.name = "still_probe_p95_deg", .kind = K::number, .tracking = true, .doc = "... rotation", USVS_COLUMN(still_probe_p95_deg)},
+  };
+}
+
+}  // namespace
+
+const std::vector<ResultColumn>& result_columns() {
+  static const std::vector<ResultColumn> columns = make_result_columns();
+  return columns;
+}
+
 std::string results_header(const Suite& suite) {
   std::string h = "job,trial,seed,scene,method,level,level_label";
   for (const SuiteSweep& s : suite.sweeps) put_text(h, s.key);
   for (const char* n : kStartNames) h += std::string(",") + n;
-  h += ",start_translation_mm,start_rotation_deg,converged,pose_recovered,pose_observable,outcome,status,reason,"
-       "iterations,final_feature_error,position_error_mm,rotation_error_deg,observable_position_error_mm,"
-       "observable_rotation_error_deg,position_error_mm_last25,rotation_error_deg_last25,contour_error_position_mm,"
-       "contour_error_rotation_deg,sim_time_s,wall_time_s";
-  if (suite.tracking)
-    h += ",tracking_samples,tracking_rms_mm,tracking_rms_deg,tracking_p95_mm,tracking_p95_deg,tracking_feature_rms,"
-         "still_probe_rms_mm,still_probe_rms_deg,still_probe_p95_mm,still_probe_p95_deg";
+  h += ",start_translation_mm,start_rotation_deg";
+  for (const ResultColumn& c : result_columns())
+    if (!c.tracking || suite.tracking) h += std::string(",") + c.name;
   return h;
 }
 
@@ -167,36 +220,22 @@ std::string format_row(const TrialRow& r) {
   for (int k = 0; k < 6; ++k) put_number(line, r.start[k]);
   put_number(line, r.start_translation_mm);
   put_number(line, r.start_rotation_deg);
-  line += r.converged ? ",1" : ",0";
-  line += r.pose_recovered ? ",1" : ",0";
-  line += r.pose_observable ? ",1" : ",0";
-  put_text(line, r.outcome);
-  put_text(line, r.status);
-  put_text(line, r.reason);
-  line += "," + std::to_string(r.iterations);
-  put_number(line, r.final_feature_error);
-  put_number(line, r.position_error_mm);
-  put_number(line, r.rotation_error_deg);
-  put_number(line, r.observable_position_error_mm);
-  put_number(line, r.observable_rotation_error_deg);
-  put_number(line, r.position_error_mm_last25);
-  put_number(line, r.rotation_error_deg_last25);
-  put_number(line, r.contour_error_position_mm);
-  put_number(line, r.contour_error_rotation_deg);
-  put_number(line, r.sim_time_s);
-  put_number(line, r.wall_time_s);
-  if (r.tracking) {
-    line += "," + std::to_string(r.tracking_samples);
-    for (double v : {r.tracking_rms_mm, r.tracking_rms_deg, r.tracking_p95_mm, r.tracking_p95_deg, r.tracking_feature_rms,
-                     r.still_probe_rms_mm, r.still_probe_rms_deg, r.still_probe_p95_mm, r.still_probe_p95_deg})
-      put_number(line, v);
+  for (const ResultColumn& c : result_columns()) {
+    if (c.tracking && !r.tracking) continue;
+    switch (c.kind) {
+      case ColumnKind::number: put_number(line, c.get(r)); break;
+      case ColumnKind::integer: line += "," + std::to_string(static_cast<long long>(c.get(r))); break;
+      case ColumnKind::boolean: line += c.get(r) != 0 ? ",1" : ",0"; break;
+      case ColumnKind::text: put_text(line, c.get_text(r)); break;
+    }
   }
   return line;
 }
 
 TrialRow parse_row(const std::string& line, const Suite& suite, const std::string& file, long line_number) {
   std::vector<std::string> cells;
-  const size_t expected = 7 + suite.sweeps.size() + 6 + 2 + 18 + (suite.tracking ? 10 : 0);
+  size_t expected = 7 + suite.sweeps.size() + 6 + 2;
+  for (const ResultColumn& column : result_columns()) expected += !column.tracking || suite.tracking;
   if (!split_csv(line, cells) || cells.size() != expected)
     throw InputError(file, "line " + std::to_string(line_number), "'" + line.substr(0, 80) + "'",
                      "a row of " + std::to_string(expected) + " comma-separated cells");
@@ -227,31 +266,15 @@ TrialRow parse_row(const std::string& line, const Suite& suite, const std::strin
   for (int k = 0; k < 6; ++k) r.start[k] = c.number();
   r.start_translation_mm = c.number();
   r.start_rotation_deg = c.number();
-  r.converged = c.boolean();
-  r.pose_recovered = c.boolean();
-  r.pose_observable = c.boolean();
-  r.outcome = c.text();
-  r.status = c.text();
-  r.reason = c.text();
-  r.iterations = static_cast<int>(c.integer());
-  r.final_feature_error = c.number();
-  r.position_error_mm = c.number();
-  r.rotation_error_deg = c.number();
-  r.observable_position_error_mm = c.number();
-  r.observable_rotation_error_deg = c.number();
-  r.position_error_mm_last25 = c.number();
-  r.rotation_error_deg_last25 = c.number();
-  r.contour_error_position_mm = c.number();
-  r.contour_error_rotation_deg = c.number();
-  r.sim_time_s = c.number();
-  r.wall_time_s = c.number();
-  if (suite.tracking) {
-    r.tracking = true;
-    r.tracking_samples = static_cast<int>(c.integer());
-    for (double* v : {&r.tracking_rms_mm, &r.tracking_rms_deg, &r.tracking_p95_mm, &r.tracking_p95_deg,
-                      &r.tracking_feature_rms, &r.still_probe_rms_mm, &r.still_probe_rms_deg, &r.still_probe_p95_mm,
-                      &r.still_probe_p95_deg})
-      *v = c.number();
+  r.tracking = suite.tracking;
+  for (const ResultColumn& column : result_columns()) {
+    if (column.tracking && !r.tracking) continue;
+    switch (column.kind) {
+      case ColumnKind::number: column.set(r, c.number()); break;
+      case ColumnKind::integer: column.set(r, static_cast<double>(c.integer())); break;
+      case ColumnKind::boolean: column.set(r, c.boolean()); break;
+      case ColumnKind::text: column.set_text(r, c.text()); break;
+    }
   }
   return r;
 }

@@ -7,17 +7,9 @@
 // method, level, level_label, one column per sweep key (named by the key), start_tx start_ty
 // start_tz start_rx start_ry start_rz (the nominal start offset in the target probe frame, t in m
 // and theta*u in rad: the teleport offset, or for a velocity start exp(v * iterations / rate_hz)),
-// start_translation_mm, start_rotation_deg, converged, pose_recovered, pose_observable, outcome
-// (recovered, unobservable, ambiguous, or the failure's status: bench/loop/episode.h), status,
-// reason, iterations, final_feature_error, position_error_mm, rotation_error_deg,
-// observable_position_error_mm, observable_rotation_error_deg, position_error_mm_last25,
-// rotation_error_deg_last25 (the pose error averaged over the last 25 servo iterations: the
-// goal's measure for a noisy steady state), contour_error_position_mm, contour_error_rotation_deg
-// (the equilibrium's RMS pose error that a 0.1 mm contour error causes at the trial's target:
-// bench/loop/episode.h; nan when its features are undefined or L(s*) loses rank), sim_time_s,
-// wall_time_s. Numbers
-// have 17 significant digits (they read back exactly); text is quoted as in RFC 4180 when it holds
-// a comma, a quote or a line break.
+// start_translation_mm, start_rotation_deg, then the outcome columns of result_columns() below,
+// each with its meaning. Numbers have 17 significant digits (they read back exactly); text is
+// quoted as in RFC 4180 when it holds a comma, a quote or a line break.
 #pragma once
 
 #include <cstdint>
@@ -68,6 +60,22 @@ struct TrialRow {
   int tracking_samples = 0;
   bool tracking = false;  // the row has these columns
 };
+
+// The outcome columns of results.csv after the identity and start columns, declared once: the
+// header, format_row, parse_row and Python's rows (usvs.bench) are made from this list.
+enum class ColumnKind { number, integer, boolean, text };
+struct ResultColumn {
+  const char* name;
+  ColumnKind kind;
+  bool tracking;  // a tracking suite's column only
+  const char* doc;
+  // number, integer, boolean: the value as a double (exact); text: the string.
+  double (*get)(const TrialRow&) = nullptr;
+  void (*set)(TrialRow&, double) = nullptr;
+  const std::string& (*get_text)(const TrialRow&) = nullptr;
+  void (*set_text)(TrialRow&, const std::string&) = nullptr;
+};
+const std::vector<ResultColumn>& result_columns();
 
 // A success: the pose recovered, or the image converged where the pose is unobservable
 // (bench/batch/batch_stats.h).

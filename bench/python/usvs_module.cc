@@ -344,35 +344,14 @@ py::list run_bench(const std::string& suite_name, int trials, int jobs, const st
     row["start"] = vector_array(r.start);
     row["start_translation_mm"] = r.start_translation_mm;
     row["start_rotation_deg"] = r.start_rotation_deg;
-    row["converged"] = r.converged;
-    row["pose_recovered"] = r.pose_recovered;
-    row["pose_observable"] = r.pose_observable;
-    row["outcome"] = r.outcome;
-    row["status"] = r.status;
-    row["reason"] = r.reason;
-    row["iterations"] = r.iterations;
-    row["final_feature_error"] = r.final_feature_error;
-    row["position_error_mm"] = r.position_error_mm;
-    row["rotation_error_deg"] = r.rotation_error_deg;
-    row["observable_position_error_mm"] = r.observable_position_error_mm;
-    row["observable_rotation_error_deg"] = r.observable_rotation_error_deg;
-    row["position_error_mm_last25"] = r.position_error_mm_last25;
-    row["rotation_error_deg_last25"] = r.rotation_error_deg_last25;
-    row["contour_error_position_mm"] = r.contour_error_position_mm;
-    row["contour_error_rotation_deg"] = r.contour_error_rotation_deg;
-    row["sim_time_s"] = r.sim_time_s;
-    row["wall_time_s"] = r.wall_time_s;
-    if (r.tracking) {  // a tracking suite's moving-target columns, as in results.csv
-      row["tracking_samples"] = r.tracking_samples;
-      row["tracking_rms_mm"] = r.tracking_rms_mm;
-      row["tracking_rms_deg"] = r.tracking_rms_deg;
-      row["tracking_p95_mm"] = r.tracking_p95_mm;
-      row["tracking_p95_deg"] = r.tracking_p95_deg;
-      row["tracking_feature_rms"] = r.tracking_feature_rms;
-      row["still_probe_rms_mm"] = r.still_probe_rms_mm;
-      row["still_probe_rms_deg"] = r.still_probe_rms_deg;
-      row["still_probe_p95_mm"] = r.still_probe_p95_mm;
-      row["still_probe_p95_deg"] = r.still_probe_p95_deg;
+    for (const bench::ResultColumn& c : bench::result_columns()) {
+      if (c.tracking && !r.tracking) continue;  // a tracking suite's moving-target columns, as in results.csv
+      switch (c.kind) {
+        case bench::ColumnKind::number: row[c.name] = c.get(r); break;
+        case bench::ColumnKind::integer: row[c.name] = static_cast<long long>(c.get(r)); break;
+        case bench::ColumnKind::boolean: row[c.name] = c.get(r) != 0; break;
+        case bench::ColumnKind::text: row[c.name] = c.get_text(r); break;
+      }
     }
     table.append(row);
   }
