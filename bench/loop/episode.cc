@@ -17,12 +17,27 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
+// Adds a scope's wall time to `total` when timing is on (EpisodeEngineOptions::time_stages).
+class StageTimer {
+ public:
+  StageTimer(bool on, double& total) : total_(on ? &total : nullptr), t0_(on ? Clock::now() : Clock::time_point{}) {}
+  StageTimer(const StageTimer&) = delete;
+  StageTimer& operator=(const StageTimer&) = delete;
+  ~StageTimer() {
+    if (total_) *total_ += seconds_since(t0_);
+  }
+
+ private:
+  double* total_;
+  Clock::time_point t0_;
+};
+
 constexpr double kDegrees = 180.0 / std::numbers::pi;
 
 }  // namespace
 
-Episode::Episode(const SceneModel& model, bool record_trace)
-    : model_(model), record_trace_(record_trace), X_OW_(model.X_WO.inverse()), law_(model.config),
+Episode::Episode(const SceneModel& model, const EpisodeEngineOptions& options)
+    : model_(model), options_(options), X_OW_(model.X_WO.inverse()), law_(model.config),
       delay_(model.config.latency_frames) {
   status_ = EpisodeStatus::no_target;
   result_.status = EpisodeStatus::no_target;
@@ -66,10 +81,12 @@ bool Episode::teleport(const Eigen::Isometry3d& X_OS, const char* what) {
 }
 
 bool Episode::advance_arm(const servo::Vector6d& v) {
-  const auto t0 = Clock::now();
-  arm_->command_twist(v);
-  const sim::ArmFaults faults = arm_->advance(servo_period());
-  result_.time_physics_s += seconds_since(t0);
+  sim::ArmFaults faults;
+  {
+    const StageTimer timer(options_.time_stages, result_.time_physics_s);
+    arm_->command_twist(v);
+    faults = arm_->advance(servo_period());
+  }
   if (faults.joint_limit) end(EpisodeStatus::joint_limit, "joint limit: " + faults.detail);
   else if (faults.unstable) end(EpisodeStatus::unstable, "physics: " + faults.detail);
   return !faults.any();
@@ -81,7 +98,8 @@ bool Episode::reset(std::uint64_t seed, const std::optional<servo::Vector6d>& st
   result_ = {};
   result_.seed = seed;
   status_.reset();
-  arm_.emplace(model_.arm);
+  if (arm_) arm_->reset();
+  else arm_.emplace(model_.arm);
   sensor_ = make_sensor(model_, seed);
   estimator_.emplace(config.polar_angles, config.estimator);
   motion_ = EpisodeMotion(config.motion, seed,
@@ -149,7 +167,7 @@ bool Episode::place_at_target() {
 
 bool Episode::observe(bool tracked, Normals normals) {
   const SceneConfig& config = model_.config;
-  const auto t0 = Clock::now();
+  const StageTimer timer(options_.time_stages, result_.time_sensing_s);
   const Eigen::Isometry3d X_OS = probe_pose();
   const bool full = !tracked || previous_faces_.empty() || frame_ % config.full_slice_period == 0;
   cut_ = full ? model_.slicer.slice(X_OS) : model_.slicer.slice_near(X_OS, previous_faces_);
@@ -188,7 +206,6 @@ bool Episode::observe(bool tracked, Normals normals) {
       observation_.reason = "the surface is tangent to the image plane along the contour";
     }
   }
-  result_.time_sensing_s += seconds_since(t0);
   result_.non_star_frames = sensor_->non_star_frames();
   return observation_.usable();
 }
@@ -204,7 +221,7 @@ void Episode::measure_estimated() {
                                         config.redundant.any());
   // Only traced episodes report it: ~360 angles and two selections per image, a few per cent
   // of an untraced batch trial that never writes it.
-  if (!record_trace_) return;
+  if (!options_.record_trace) return;
   // The estimator against the truth (the mesh normals the samples lie on). The angle falls as
   // its cosine rises: the q-th percentile of the angles is the acos of the q-th percentile of
   // the negated cosines.
@@ -315,7 +332,7 @@ void Episode::take_servo_image() {
     normal_medians_.push_back(normal_error_median_deg_);
     normal_p95s_.push_back(normal_error_p95_deg_);
   }
-  const auto t0 = Clock::now();
+  std::optional<StageTimer> timer(std::in_place, options_.time_stages, result_.time_servo_s);
   s_ = measurement_.features.s;
   error_ = servo::masked(servo::feature_error(s_, s_desired_), config.law.features);
   const double error_norm = error_.norm();
@@ -328,7 +345,7 @@ void Episode::take_servo_image() {
     law_.set_desired_interaction(at_target.L, at_target.L_redundant);
     desired_revision_ = estimator_->revision();
   }
-  law_.observe(measurement_, error_, arm_->time(), odometry());
+  law_.observe(measurement_, error_, arm_->time(), config.compensation ? odometry() : Eigen::Isometry3d::Identity());
   const bool moving = motion_.moving();
   if (moving && k >= config.tracking_after_s * config.servo_rate_hz - 1e-9) track(error_norm);
 
@@ -340,7 +357,7 @@ void Episode::take_servo_image() {
   if (static_cast<int>(recent_.size()) > config.settle_iterations) window_sum_ -= recent_.front(), recent_.pop_front();
   settled_error_ = (window_sum_ / recent_.size()).lpNorm<Eigen::Infinity>();
   result_.final_normalized_error = settled_error_;
-  result_.time_servo_s += seconds_since(t0);
+  timer.reset();
   // A moving target's error is the motion's size, neither convergence nor divergence (it fails
   // by losing the section).
   std::optional<EpisodeStatus> verdict;
@@ -357,19 +374,28 @@ void Episode::take_servo_image() {
   const servo::ControlCommand command = law_.command();
   result_.condition_number_final = command.condition_number;
   record("servo", k, error_, command.velocity, &command);
-  last_pose_errors_.add(position_error_mm(), rotation_error_deg());
+  remember_pose_error();
   result_.speed_limited_iterations += command.limited;
   end(*verdict, why);
 }
 
+// The pose error at this servo image (as its trace row has it), kept for the last-images mean
+// whether or not the episode is traced: results.csv reports it.
+void Episode::remember_pose_error() {
+  const servo::PoseError pe = servo::pose_error(probe_pose(), target_);
+  last_pose_errors_.add(1e3 * pe.position_norm(), kDegrees * pe.rotation_norm());
+}
+
 void Episode::step_law() {
   if (done()) throw std::logic_error("Episode::step_law: the episode is over (" + result_.reason + "): call reset()");
-  const auto t0 = Clock::now();
-  const servo::ControlCommand command = law_.command();
+  servo::ControlCommand command;
+  {
+    const StageTimer timer(options_.time_stages, result_.time_servo_s);
+    command = law_.command();
+  }
   result_.condition_number_final = command.condition_number;
-  result_.time_servo_s += seconds_since(t0);
   record("servo", servo_images_ - 1, error_, command.velocity, &command);
-  last_pose_errors_.add(position_error_mm(), rotation_error_deg());
+  remember_pose_error();
   result_.speed_limited_iterations += command.limited;
   if (command.singular) {
     end(EpisodeStatus::singular_interaction,
@@ -383,7 +409,7 @@ void Episode::step(const servo::Vector6d& v_S) {
   if (done()) throw std::logic_error("Episode::step: the episode is over (" + result_.reason + "): call reset()");
   if (!v_S.allFinite()) throw std::invalid_argument("Episode::step: the twist is not finite");
   record("servo", servo_images_ - 1, error_, v_S, nullptr);
-  last_pose_errors_.add(position_error_mm(), rotation_error_deg());
+  remember_pose_error();
   apply(v_S);
 }
 
@@ -434,7 +460,7 @@ void Episode::track(double feature_error_norm) {
 
 void Episode::record(const char* phase, int iteration, const servo::FeatureVector& error, const servo::Vector6d& v,
                      const servo::ControlCommand* command) {
-  if (!record_trace_) return;
+  if (!options_.record_trace) return;
   TraceRow row;
   row.iteration = iteration;
   row.phase = phase;
@@ -506,7 +532,7 @@ EpisodeResult Episode::finish() {
 }
 
 EpisodeResult run_episode(const SceneModel& model, const EpisodeOptions& options) {
-  Episode episode(model, options.record_trace);
+  Episode episode(model, {.record_trace = options.record_trace});
   if (episode.reset(options.seed))
     while (!episode.done()) episode.step_law();
   return episode.finish();

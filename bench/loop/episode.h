@@ -43,11 +43,19 @@
 
 namespace usvs::bench {
 
+struct EpisodeEngineOptions {
+  // Keep a TraceRow per image (and the model-free normal-error statistics, which cost a few per
+  // cent of an untraced trial).
+  bool record_trace = false;
+  // Time the stages (EpisodeResult::time_physics_s, time_sensing_s, time_servo_s): six clock
+  // reads an image, which an agent's env stepping at 50k steps/s skips.
+  bool time_stages = true;
+};
+
 class Episode {
  public:
-  // `model` must outlive the episode. `record_trace`: keep a TraceRow per image (and the
-  // model-free normal-error statistics, which cost a few per cent of an untraced trial).
-  explicit Episode(const SceneModel& model, bool record_trace = false);
+  // `model` must outlive the episode.
+  explicit Episode(const SceneModel& model, const EpisodeEngineOptions& options = {});
 
   // Starts an episode with `seed` (the sensing noise, the speckle, a drawn target, the motion's
   // jitter). `start_offset` (t in m, theta u in rad, in the target probe frame) replaces the
@@ -135,11 +143,12 @@ class Episode {
   void record(const char* phase, int iteration, const servo::FeatureVector& error, const servo::Vector6d& v,
               const servo::ControlCommand* command);
   void apply(const servo::Vector6d& v);
+  void remember_pose_error();
   servo::SectionMeasurement estimated_desired_measurement() const;
   void track(double feature_error_norm);
 
   const SceneModel& model_;
-  const bool record_trace_;
+  const EpisodeEngineOptions options_;
   const Eigen::Isometry3d X_OW_;
   std::optional<sim::ArmState> arm_;
   std::unique_ptr<Sensor> sensor_;

@@ -6,7 +6,7 @@
 
 namespace usvs::bench {
 
-ServoEnv::ServoEnv(const SceneModel& model, const ServoEnvOptions& options) : options_(options), episode_(model) {}
+ServoEnv::ServoEnv(const SceneModel& model, const ServoEnvOptions& options) : options_(options), episode_(model, {.record_trace = false, .time_stages = false}) {}
 
 const servo::GrayImage& ServoEnv::bmode_image() const {
   static const servo::GrayImage empty;

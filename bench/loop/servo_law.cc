@@ -52,8 +52,7 @@ void SceneLaw::set_desired_interaction(const servo::Matrix6d& L_desired,
 
 void SceneLaw::observe(const servo::SectionMeasurement& measurement, const servo::FeatureVector& error, double time,
                        const Eigen::Isometry3d& odometry) {
-  redundant_ = measurement.redundant;
-  L_redundant_ = measurement.L_redundant;
+  if (config_.redundant.any()) redundant_ = measurement.redundant, L_redundant_ = measurement.L_redundant;
   const servo::Matrix6d L_now = servo::choose_interaction(config_.interaction, measurement.L, L_desired_);
   L_filtered_ = images_ == 0 ? L_now : L_filtered_ + (L_now - L_filtered_) / (1.0 + config_.interaction_filter_frames);
   ++images_;

@@ -35,7 +35,8 @@ class SceneLaw {
   void set_desired_interaction(const servo::Matrix6d& L_desired, const servo::RedundantInteraction& L_redundant_desired);
 
   // One servo image: its measurement, its driving error s - s* (masked), the image's time and the
-  // odometry pose (what the robot reports; the compensation's probe twist comes from it).
+  // odometry pose (what the robot reports; the compensation's probe twist comes from it, and only
+  // the compensation reads it).
   void observe(const servo::SectionMeasurement& measurement, const servo::FeatureVector& error, double time,
                const Eigen::Isometry3d& odometry);
   // The law's command at the last observed image; zero before the first.

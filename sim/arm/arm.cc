@@ -521,6 +521,20 @@ struct ArmState::Impl {
     mj_deleteData(ref);
   }
 
+  // As constructed: both datas as mj_makeData leaves them (it ends with mj_resetData), no command,
+  // no segment, the kinematics cache empty.
+  void reset() {
+    mj_resetData(m, sim);
+    mj_resetData(m, ref);
+    command.setZero();
+    X_ref.setIdentity();
+    q_ref.setZero();
+    qdot_ref.setZero();
+    segment = Segment{};
+    kinematics_q.setConstant(std::numeric_limits<double>::quiet_NaN());
+    kinematics_J.setZero();
+  }
+
   Eigen::Map<Vector6d> qpos() { return Eigen::Map<Vector6d>(sim->qpos); }
   Eigen::Map<Vector6d> qvel() { return Eigen::Map<Vector6d>(sim->qvel); }
 
@@ -702,6 +716,11 @@ struct ArmState::Impl {
 
 ArmState::ArmState(const ArmModel& model) : impl_(std::make_unique<Impl>(*model.impl_)) {
   impl_->rest_at(model.impl_->home);
+}
+
+void ArmState::reset() {
+  impl_->reset();
+  impl_->rest_at(impl_->arm->home);
 }
 
 ArmState::~ArmState() = default;

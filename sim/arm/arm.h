@@ -77,6 +77,9 @@ class ArmModel {
 class ArmState {
  public:
   explicit ArmState(const ArmModel& model);
+  // Back to the state the constructor leaves, without allocating (time 0, at rest at home): an
+  // episode's reset.
+  void reset();
   ~ArmState();
   ArmState(ArmState&&) noexcept;
   ArmState(const ArmState&) = delete;

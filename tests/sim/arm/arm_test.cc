@@ -201,6 +201,27 @@ TEST(ArmStateTest, DynamicTwistTracksCommand) {
   EXPECT_LT(rotation_error(state.probe_pose_world(), expected), 1e-5);
 }
 
+// reset() returns the state to what the constructor leaves, bit for bit: the same motion follows.
+TEST(ArmStateTest, ResetIsAFreshStateWithoutAllocating) {
+  const ArmModel model(kScene, octahedron(0.03), ArmConfig{});
+  auto drive = [](ArmState& state) {
+    state.command_twist(test_twist());
+    EXPECT_FALSE(state.advance(0.2).any());
+    return std::make_pair(state.joint_positions(), state.time());
+  };
+  ArmState fresh(model);
+  const auto expected = drive(fresh);
+  ArmState reused(model);
+  reused.teleport_to(reused.probe_pose_world() * servo::twist_exp(test_twist(), 0.3));
+  drive(reused);  // somewhere else, later, with a command and a segment under way
+  reused.reset();
+  EXPECT_EQ(reused.time(), 0);
+  EXPECT_EQ(reused.joint_positions(), ArmState(model).joint_positions());
+  const auto again = drive(reused);
+  EXPECT_EQ(again.first, expected.first);
+  EXPECT_EQ(again.second, expected.second);
+}
+
 // The scene's geoms are all visual (contype = conaffinity = 0, explicit inertias): the arm is
 // stepped on a twin without them, which must move exactly as the full model, bit for bit.
 TEST(ArmModelTest, StepsWithoutVisualGeomsAndMovesIdentically) {
