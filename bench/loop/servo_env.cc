@@ -6,6 +6,23 @@
 
 namespace usvs::bench {
 
+servo::Vector6d AgentSpec::twist(const servo::Vector6d& action) const {
+  servo::Vector6d v = action;
+  for (int k = 0; k < 6; ++k) {
+    const double bound = normalized ? 1.0 : scale[k];
+    v[k] = std::clamp(v[k], -bound, bound);
+    if (normalized) v[k] *= scale[k];
+  }
+  return v;
+}
+
+double reward(const ServoEnv& env, const AgentSpec& agent) {
+  double r = -env.normalized_error().norm();
+  if (env.converged()) r += agent.success_bonus;
+  else if (env.failed()) r -= agent.failure_penalty;
+  return r;
+}
+
 ServoEnv::ServoEnv(const SceneModel& model, const ServoEnvOptions& options) : options_(options), episode_(model, {.record_trace = false, .time_stages = false}) {}
 
 const servo::GrayImage& ServoEnv::bmode_image() const {

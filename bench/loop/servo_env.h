@@ -30,6 +30,20 @@ struct ServoEnvOptions {
                               // (so that, like an episode, at most that many images are servoed)
 };
 
+// What an agent acts with and is paid by, the same for usvs.Env and usvs.VecEnv: the action is
+// the probe body twist (m/s, rad/s) clipped to +-scale, or with `normalized` a vector in
+// [-1, 1]^6 scaled by it; the reward is -|normalized error|_2 over the driving features, plus
+// success_bonus on convergence and minus failure_penalty on a failure (not on truncation).
+struct AgentSpec {
+  bool normalized = false;
+  servo::Vector6d scale = (servo::Vector6d() << 0.1, 0.1, 0.1, 1.0, 1.0, 1.0).finished();
+  double success_bonus = 10, failure_penalty = 10;
+  servo::Vector6d twist(const servo::Vector6d& action) const;
+};
+
+class ServoEnv;
+double reward(const ServoEnv& env, const AgentSpec& agent);
+
 class ServoEnv {
  public:
   // `model` must outlive the env.

@@ -28,6 +28,7 @@
 #include "bench/loop/scene.h"
 #include "bench/loop/seeds.h"
 #include "bench/loop/servo_env.h"
+#include "bench/loop/vec_env.h"
 #include "servo/measurement.h"
 #include "servo/se3.h"
 #include "sim/core/input_error.h"
@@ -402,6 +403,26 @@ EnvImage image_kind(const std::string& image, const bench::SceneModel& model) {
   return EnvImage::bmode;
 }
 
+bench::AgentSpec agent_spec(bool normalized, double max_translation_speed, double max_rotation_speed,
+                            double success_bonus, double failure_penalty) {
+  bench::AgentSpec a;
+  a.normalized = normalized;
+  for (int k = 0; k < 3; ++k) a.scale[k] = max_translation_speed, a.scale[k + 3] = max_rotation_speed;
+  a.success_bonus = success_bonus;
+  a.failure_penalty = failure_penalty;
+  return a;
+}
+
+// An env's current image into `out` (rows x cols bytes): the B-mode image as it is, or the binary
+// section as 0 / 255.
+void copy_image(const bench::ServoEnv& env, EnvImage kind, std::uint8_t* out) {
+  const bool bmode = kind == EnvImage::bmode;
+  const auto& px = bmode ? env.bmode_image().pixels : env.image().pixels;
+  const std::uint8_t* in = px.data();
+  if (bmode) std::copy(in, in + px.size(), out);
+  else for (Eigen::Index k = 0; k < px.size(); ++k) out[k] = in[k] ? 255 : 0;
+}
+
 // The compiled core of usvs.Env: observation = [s (6), s - s* (6)] (float64; the error on the
 // driving features, 0 elsewhere), optionally with an image (uint8, row 0 at the transducer): the
 // binary section (0 or 255), or the B-mode image the snake read (a sensing.source bmode scene). The action is the probe body twist (m/s, rad/s), or with `normalized` a
@@ -414,9 +435,8 @@ class PyEnv {
         double max_rotation_speed, double success_bonus, double failure_penalty, int max_steps, std::uint64_t seed)
       : scene_(std::move(scene)), model_(scene_->model()), image_(image_kind(image, *model_)),
         env_(*model_, {.binary_image = image_ == EnvImage::binary, .max_steps = max_steps}),
-        normalized_(normalized_action), success_bonus_(success_bonus), failure_penalty_(failure_penalty),
+        agent_(agent_spec(normalized_action, max_translation_speed, max_rotation_speed, success_bonus, failure_penalty)),
         base_seed_(seed) {
-    for (int k = 0; k < 3; ++k) scale_[k] = max_translation_speed, scale_[k + 3] = max_rotation_speed;
     const sim::ProbeGeometry& probe = model_->config.probe;
     const servo::BinaryImage blank = sim::rasterize({}, probe);
     image_rows_ = static_cast<int>(blank.pixels.rows());
@@ -442,12 +462,7 @@ class PyEnv {
   }
 
   py::tuple step(const py::handle& action) {
-    servo::Vector6d v = twist_from_python(action, "action");
-    for (int k = 0; k < 6; ++k) {
-      const double bound = normalized_ ? 1.0 : scale_[k];
-      v[k] = std::clamp(v[k], -bound, bound);
-      if (normalized_) v[k] *= scale_[k];
-    }
+    const servo::Vector6d v = agent_.twist(twist_from_python(action, "action"));
     if (env_.done())
       throw std::runtime_error("usvs.Env.step: the episode is over (" + env_.reason() + "): call reset()");
     {
@@ -478,12 +493,7 @@ class PyEnv {
     return resets;
   }
 
-  double reward() const {
-    double r = -env_.normalized_error().norm();
-    if (env_.converged()) r += success_bonus_;
-    else if (env_.failed()) r -= failure_penalty_;
-    return r;
-  }
+  double reward() const { return bench::reward(env_, agent_); }
 
   py::object observation() const {
     py::array_t<double> features(12);
@@ -501,10 +511,7 @@ class PyEnv {
     const bool bmode = image_ == EnvImage::bmode;
     const auto& px = bmode ? env_.bmode_image().pixels : env_.image().pixels;
     py::array_t<std::uint8_t> out({static_cast<py::ssize_t>(px.rows()), static_cast<py::ssize_t>(px.cols())});
-    const std::uint8_t* in = px.data();
-    std::uint8_t* o = out.mutable_data();
-    if (bmode) std::copy(in, in + px.size(), o);
-    else for (Eigen::Index k = 0; k < px.size(); ++k) o[k] = in[k] ? 255 : 0;
+    copy_image(env_, image_, out.mutable_data());
     return out;
   }
 
@@ -532,8 +539,8 @@ class PyEnv {
 
   bench::ServoEnv& env() { return env_; }
   const bench::ServoEnv& env() const { return env_; }
-  const servo::Vector6d& scale() const { return scale_; }
-  bool normalized() const { return normalized_; }
+  const servo::Vector6d& scale() const { return agent_.scale; }
+  bool normalized() const { return agent_.normalized; }
   int image_rows() const { return image_rows_; }
   int image_cols() const { return image_cols_; }
   const std::shared_ptr<PyScene>& scene() const { return scene_; }
@@ -543,11 +550,124 @@ class PyEnv {
   std::shared_ptr<const bench::SceneModel> model_;
   EnvImage image_;
   bench::ServoEnv env_;
-  bool normalized_;
-  servo::Vector6d scale_;
-  double success_bonus_, failure_penalty_;
+  bench::AgentSpec agent_;
   std::uint64_t base_seed_;
   std::uint64_t episodes_since_seed_ = 0;
+  int image_rows_ = 0, image_cols_ = 0;
+};
+
+// The compiled core of usvs.VecEnv: bench::VecServoEnv with numpy arrays in and out (the GIL
+// released while the envs step).
+class PyVecEnv {
+ public:
+  PyVecEnv(std::shared_ptr<PyScene> scene, int num_envs, int threads, const std::string& image, bool normalized_action,
+           double max_translation_speed, double max_rotation_speed, double success_bonus, double failure_penalty,
+           int max_steps)
+      : scene_(std::move(scene)), model_(scene_->model()), image_(image_kind(image, *model_)),
+        vec_(*model_, num_envs, threads, {.binary_image = image_ == EnvImage::binary, .max_steps = max_steps},
+             agent_spec(normalized_action, max_translation_speed, max_rotation_speed, success_bonus, failure_penalty)) {
+    const servo::BinaryImage blank = sim::rasterize({}, model_->config.probe);
+    image_rows_ = static_cast<int>(blank.pixels.rows());
+    image_cols_ = static_cast<int>(blank.pixels.cols());
+  }
+
+  py::tuple reset(const std::vector<std::uint64_t>& seeds) {
+    {
+      py::gil_scoped_release release;
+      vec_.reset(seeds);
+    }
+    return py::make_tuple(observations(), infos());
+  }
+
+  py::tuple step(const py::array_t<double, py::array::c_style | py::array::forcecast>& actions) {
+    const int n = vec_.num_envs();
+    if (actions.ndim() != 2 || actions.shape(0) != n || actions.shape(1) != 6)
+      throw std::invalid_argument("usvs.VecEnv.step: actions of shape " + shape_text(actions) + ": expected (" +
+                                  std::to_string(n) + ", 6)");
+    {
+      py::gil_scoped_release release;
+      vec_.step(actions.data());
+    }
+    py::array_t<double> rewards(n);
+    py::array_t<bool> terminated(n), truncated(n);
+    std::copy(vec_.rewards().begin(), vec_.rewards().end(), rewards.mutable_data());
+    for (int i = 0; i < n; ++i) {
+      terminated.mutable_data()[i] = vec_.terminated()[i] != 0;
+      truncated.mutable_data()[i] = vec_.truncated()[i] != 0;
+    }
+    return py::make_tuple(observations(), rewards, terminated, truncated, infos());
+  }
+
+  py::array_t<double> expert_actions() const {
+    py::array_t<double> out({static_cast<py::ssize_t>(vec_.num_envs()), static_cast<py::ssize_t>(6)});
+    double* data = out.mutable_data();
+    py::gil_scoped_release release;
+    vec_.expert_actions(data);
+    return out;
+  }
+
+  py::object observations() const {
+    const int n = vec_.num_envs();
+    py::array_t<double> features({static_cast<py::ssize_t>(n), static_cast<py::ssize_t>(bench::VecServoEnv::kObservationSize)});
+    std::copy(vec_.observations().begin(), vec_.observations().end(), features.mutable_data());
+    if (image_ == EnvImage::none) return features;
+    py::array_t<std::uint8_t> images({static_cast<py::ssize_t>(n), static_cast<py::ssize_t>(image_rows_),
+                                      static_cast<py::ssize_t>(image_cols_)});
+    std::uint8_t* out = images.mutable_data();
+    const size_t size = static_cast<size_t>(image_rows_) * image_cols_;
+    for (int i = 0; i < n; ++i) {
+      const bench::ServoEnv& env = vec_.env(i);
+      const auto& px = image_ == EnvImage::bmode ? env.bmode_image().pixels : env.image().pixels;
+      if (static_cast<size_t>(px.size()) == size) copy_image(env, image_, out + i * size);
+      else std::fill(out + i * size, out + (i + 1) * size, 0);
+    }
+    py::dict obs;
+    obs["features"] = features;
+    obs["image"] = images;
+    return obs;
+  }
+
+  // Per-env arrays: step, episode_seed, converged, settled_error, and the status words.
+  py::dict infos() const {
+    const int n = vec_.num_envs();
+    py::array_t<long> step(n);
+    py::array_t<std::uint64_t> seed(n);
+    py::array_t<bool> converged(n);
+    py::array_t<double> settled(n);
+    py::list status;
+    for (int i = 0; i < n; ++i) {
+      const bench::ServoEnv& env = vec_.env(i);
+      step.mutable_data()[i] = env.steps();
+      seed.mutable_data()[i] = env.seed();
+      converged.mutable_data()[i] = env.converged();
+      settled.mutable_data()[i] = env.settled_error();
+      status.append(env.status() ? py::str(bench::status_name(*env.status())) : py::object(py::none()));
+    }
+    py::dict d;
+    d["step"] = step;
+    d["episode_seed"] = seed;
+    d["converged"] = converged;
+    d["settled_error"] = settled;
+    d["status"] = status;
+    return d;
+  }
+
+  int num_envs() const { return vec_.num_envs(); }
+  int threads() const { return vec_.threads(); }
+  py::tuple image_shape() const { return py::make_tuple(image_rows_, image_cols_); }
+  const std::shared_ptr<PyScene>& scene() const { return scene_; }
+
+ private:
+  static std::string shape_text(const py::array& a) {
+    std::string text = "(";
+    for (py::ssize_t k = 0; k < a.ndim(); ++k) text += (k ? ", " : "") + std::to_string(a.shape(k));
+    return text + ")";
+  }
+
+  std::shared_ptr<PyScene> scene_;
+  std::shared_ptr<const bench::SceneModel> model_;
+  EnvImage image_;
+  bench::VecServoEnv vec_;
   int image_rows_ = 0, image_cols_ = 0;
 };
 
@@ -680,4 +800,18 @@ PYBIND11_MODULE(_usvs, m) {
         for (int k = 0; k < 6; ++k) mask.append(bool(e.env().driving_features()[k]));
         return mask;
       });
+
+  py::class_<PyVecEnv>(m, "_VecEnv")
+      .def(py::init<std::shared_ptr<PyScene>, int, int, std::string, bool, double, double, double, double, int>(),
+           py::arg("scene"), py::arg("num_envs"), py::arg("threads"), py::arg("image"), py::arg("normalized_action"),
+           py::arg("max_translation_speed"), py::arg("max_rotation_speed"), py::arg("success_bonus"),
+           py::arg("failure_penalty"), py::arg("max_steps"))
+      .def("_reset", &PyVecEnv::reset, py::arg("seeds"))
+      .def("step", &PyVecEnv::step, py::arg("actions"),
+           "Steps every env (autoreset in next-step mode): (obs, rewards, terminated, truncated, infos).")
+      .def("expert_actions", &PyVecEnv::expert_actions, "The scene's law at every env's current image, (num_envs, 6).")
+      .def_property_readonly("num_envs", &PyVecEnv::num_envs)
+      .def_property_readonly("threads", &PyVecEnv::threads)
+      .def_property_readonly("image_shape", &PyVecEnv::image_shape)
+      .def_property_readonly("scene", &PyVecEnv::scene);
 }

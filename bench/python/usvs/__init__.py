@@ -16,6 +16,9 @@ frame, m/s and rad/s. Features are ordered (xg, yg, alpha, sqrt_a, phi1, phi2).
     env = usvs.Env("asymmetric", overrides={"arm.mode": "kinematic"})
     obs, info = env.reset(seed=0)
     obs, reward, terminated, truncated, info = env.step(env.expert_action())
+    envs = usvs.VecEnv("asymmetric", num_envs=64, threads=2, overrides={"arm.mode": "kinematic"})
+    obs, infos = envs.reset(seed=0)                  # obs: (64, 12)
+    obs, rewards, terminated, truncated, infos = envs.step(envs.expert_actions())
 
 Bad input raises usvs.InputError (a ValueError) or FileNotFoundError whose message names the
 file, the field, the value and what was expected; the exception has those four as attributes.
@@ -45,7 +48,7 @@ from . import _usvs
 FEATURE_NAMES = tuple(feature_names())
 
 __all__ = [
-    "Box", "Dict", "Env", "FEATURE_NAMES", "InputError", "Mesh", "Scene", "bench", "bmode_image", "load_mesh",
+    "Box", "Dict", "Env", "FEATURE_NAMES", "VecEnv", "InputError", "Mesh", "Scene", "bench", "bmode_image", "load_mesh",
     "load_scene", "mesh_from_arrays", "run_episode", "scene_names", "shape", "shape_names", "slice",
 ]
 
@@ -203,14 +206,7 @@ class Env(_usvs._Env):
                  max_translation_speed=0.1, max_rotation_speed=1.0, success_bonus=10.0,
                  failure_penalty=10.0, max_steps=None, seed=0):
         scene = load_scene(scene, overrides)
-        if image not in (None, "binary", "bmode"):
-            raise ValueError(f"Env: image = {image!r}: expected None, 'binary' or 'bmode'")
-        for name, value in (("max_translation_speed", max_translation_speed),
-                            ("max_rotation_speed", max_rotation_speed)):
-            if not (_np.isfinite(value) and value > 0):
-                raise ValueError(f"Env: {name} = {value}: expected a finite speed > 0")
-        if max_steps is not None and int(max_steps) < 1:
-            raise ValueError(f"Env: max_steps = {max_steps}: expected a step count >= 1 (or None)")
+        _check_speeds("Env", max_translation_speed, max_rotation_speed, max_steps, image)
         super().__init__(scene, image or "none", bool(normalized_action), float(max_translation_speed),
                          float(max_rotation_speed), float(success_bonus), float(failure_penalty),
                          -1 if max_steps is None else int(max_steps), int(seed))
@@ -232,6 +228,80 @@ class Env(_usvs._Env):
         if unknown:
             raise ValueError(f"Env.reset: options {sorted(unknown)}: expected only 'start_offset'")
         return self._reset(None if seed is None else int(seed), options.get("start_offset"))
+
+    def close(self):
+        pass
+
+
+def _check_speeds(owner, max_translation_speed, max_rotation_speed, max_steps, image):
+    if image not in (None, "binary", "bmode"):
+        raise ValueError(f"{owner}: image = {image!r}: expected None, 'binary' or 'bmode'")
+    for name, value in (("max_translation_speed", max_translation_speed),
+                        ("max_rotation_speed", max_rotation_speed)):
+        if not (_np.isfinite(value) and value > 0):
+            raise ValueError(f"{owner}: {name} = {value}: expected a finite speed > 0")
+    if max_steps is not None and int(max_steps) < 1:
+        raise ValueError(f"{owner}: max_steps = {max_steps}: expected a step count >= 1 (or None)")
+
+
+class VecEnv(_usvs._VecEnv):
+    """num_envs episodes of one scene stepped together in C++ worker threads (numpy in and out).
+
+    The envs share the scene's world (one mesh, face tree and arm model); each has its own
+    episodes, seeded as usvs.Env's: env i starts from seed seed + i (or seeds[i]) and continues
+    its sequence with splitmix64. Results do not depend on `threads`.
+
+    reset(seed=None, seeds=None) -> (obs, infos); step(actions) -> (obs, rewards, terminated,
+    truncated, infos), actions of shape (num_envs, 6) in the units of usvs.Env's action. obs:
+    float64 (num_envs, 12), each row as usvs.Env's observation; with image="binary" or "bmode" a
+    dict {"features": that array, "image": uint8 (num_envs, rows, cols)}. rewards, terminated,
+    truncated: arrays of num_envs. infos: arrays of step, episode_seed, converged, settled_error,
+    and the list of statuses (None while running).
+    Autoreset is Gymnasium 1.x's next-step mode: the step that ends an env's episode returns its
+    last observation with terminated or truncated; that env's next step ignores its action,
+    starts its next episode and returns the first observation with reward 0 and both flags
+    false. An episode that ends before its first servo image is skipped for the next seed.
+    expert_actions() is every env's scene law (eq. 55-56) at its current image.
+    """
+
+    metadata = {"render_modes": [], "autoreset_mode": "NextStep"}
+
+    def __init__(self, scene, num_envs, overrides=None, threads=None, image=None, normalized_action=False,
+                 max_translation_speed=0.1, max_rotation_speed=1.0, success_bonus=10.0,
+                 failure_penalty=10.0, max_steps=None, seed=0):
+        if int(num_envs) < 1:
+            raise ValueError(f"VecEnv: num_envs = {num_envs}: expected >= 1")
+        _check_speeds("VecEnv", max_translation_speed, max_rotation_speed, max_steps, image)
+        threads = (_os.cpu_count() or 1) if threads is None else int(threads)
+        if threads < 1:
+            raise ValueError(f"VecEnv: threads = {threads}: expected >= 1")
+        scene = load_scene(scene, overrides)
+        super().__init__(scene, int(num_envs), threads, image or "none", bool(normalized_action),
+                         float(max_translation_speed), float(max_rotation_speed), float(success_bonus),
+                         float(failure_penalty), -1 if max_steps is None else int(max_steps))
+        self._seed = int(seed)
+        scale = _np.array([max_translation_speed] * 3 + [max_rotation_speed] * 3, dtype=_np.float64)
+        bound = _np.ones(6) if normalized_action else scale
+        self.single_action_space = Box(-bound, bound, (6,), _np.float64)
+        self.action_space = Box(_np.tile(-bound, (self.num_envs, 1)), _np.tile(bound, (self.num_envs, 1)),
+                                (self.num_envs, 6), _np.float64)
+        features = Box(-_np.inf, _np.inf, (12,), _np.float64)
+        if image is not None:
+            self.single_observation_space = Dict(
+                {"features": features, "image": Box(0, 255, self.image_shape, _np.uint8)})
+        else:
+            self.single_observation_space = features
+
+    def reset(self, seed=None, seeds=None, options=None):
+        """Starts every env: env i from seeds[i], or from seed + i (the constructor's seed when None)."""
+        if options:
+            raise ValueError(f"VecEnv.reset: options {sorted(options)}: none are taken")
+        if seeds is None:
+            base = self._seed if seed is None else int(seed)
+            seeds = [base + i for i in range(self.num_envs)]
+        elif len(seeds) != self.num_envs:
+            raise ValueError(f"VecEnv.reset: {len(seeds)} seeds: expected num_envs = {self.num_envs}")
+        return self._reset([int(s) for s in seeds])
 
     def close(self):
         pass

@@ -207,5 +207,49 @@ class EnvTest(unittest.TestCase):
         self.assertGreater(during, 0)
 
 
+class VecEnvTest(unittest.TestCase):
+    def test_rows_are_the_envs_of_their_seeds_and_threads_change_nothing(self):
+        one = usvs.VecEnv("asymmetric", num_envs=3, threads=1, overrides=KINEMATIC)
+        two = usvs.VecEnv("asymmetric", num_envs=3, threads=2, overrides=KINEMATIC)
+        obs1, infos = one.reset(seed=5)
+        obs2, _ = two.reset(seed=5)
+        self.assertEqual(obs1.shape, (3, 12))
+        np.testing.assert_array_equal(infos["episode_seed"], [5, 6, 7])
+        np.testing.assert_array_equal(obs1, obs2)
+        single = usvs.Env("asymmetric", overrides=KINEMATIC)
+        single.reset(seed=6)
+        np.testing.assert_array_equal(obs1[1, :6], single.features)
+        for _ in range(20):
+            actions = one.expert_actions()
+            np.testing.assert_array_equal(actions, two.expert_actions())
+            np.testing.assert_array_equal(actions[1], single.expert_action())
+            obs1, rewards, terminated, truncated, infos = one.step(actions)
+            obs2, rewards2, _, _, _ = two.step(actions)
+            expected, reward, _, _, _ = single.step(actions[1])
+            np.testing.assert_array_equal(obs1, obs2)
+            np.testing.assert_array_equal(rewards, rewards2)
+            np.testing.assert_array_equal(obs1[1], expected)
+            self.assertEqual(rewards[1], reward)
+        self.assertEqual(rewards.dtype, np.float64)
+        self.assertEqual(terminated.dtype, np.bool_)
+
+    def test_spaces_images_and_bad_input(self):
+        env = usvs.VecEnv("asymmetric", num_envs=2, threads=2, overrides=KINEMATIC, image="binary", max_steps=2)
+        obs, _ = env.reset()
+        self.assertEqual(obs["image"].shape, (2,) + env.image_shape)
+        self.assertTrue(env.single_observation_space.contains({"features": obs["features"][0], "image": obs["image"][0]}))
+        self.assertEqual(env.action_space.shape, (2, 6))
+        for _ in range(2):
+            obs, rewards, terminated, truncated, infos = env.step(np.zeros((2, 6)))
+        np.testing.assert_array_equal(truncated, [True, True])
+        obs, rewards, terminated, truncated, infos = env.step(np.zeros((2, 6)))  # the autoreset step
+        np.testing.assert_array_equal(rewards, [0, 0])
+        np.testing.assert_array_equal(truncated, [False, False])
+        with self.assertRaises(ValueError):
+            env.step(np.zeros((3, 6)))
+        with self.assertRaises(ValueError):
+            usvs.VecEnv("asymmetric", num_envs=0)
+
+
 if __name__ == "__main__":
     unittest.main()
