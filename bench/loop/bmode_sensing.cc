@@ -215,7 +215,8 @@ BmodeSensing::BmodeSensing(const BmodeSensingSettings& settings, const sim::Prob
 
 servo::PolarContour BmodeSensing::sense(const sim::MeshSlicer& slicer, const Eigen::Isometry3d& X_OS,
                                         const servo::Section& section, const servo::PolarRays& rays,
-                                        const std::optional<Eigen::Vector2d>& origin, SnakeReport& report) {
+                                        const std::optional<Eigen::Vector2d>& origin, SnakeReport& report,
+                                        std::vector<Eigen::Vector3d>* truth_normals) {
   using Clock = std::chrono::steady_clock;
   auto t0 = Clock::now();
   sim::BmodeFrame frame = simulator_.render(sim::elevation_cuts(slicer, X_OS, simulator_.cut_offsets()), X_OS, frame_++);
@@ -240,9 +241,12 @@ servo::PolarContour BmodeSensing::sense(const sim::MeshSlicer& slicer, const Eig
   report.lost_rays = fit.lost_rays;
   report.time_image_s = std::chrono::duration<double>(t1 - t0).count();
   report.time_snake_s = std::chrono::duration<double>(Clock::now() - t1).count();
-  // The truth normals on the same rays, for the trace's estimator check only.
-  const servo::PolarContour truth = servo::sample_polar(section, rays, centre);
-  for (int k = 0; k < rays.count(); ++k) fit.contour.samples[k].surface_normal = truth.samples[k].surface_normal;
+  // The mesh's normals on the same rays: the truth, apart from the contour.
+  if (truth_normals) {
+    const servo::PolarContour truth = servo::sample_polar(section, rays, centre);
+    truth_normals->resize(rays.count());
+    for (int k = 0; k < rays.count(); ++k) (*truth_normals)[k] = truth.samples[k].surface_normal;
+  }
   if (fit.status == servo::SnakeStatus::ok) previous_ = fit.contour;
   else previous_.reset();
   image_ = std::move(frame.image);

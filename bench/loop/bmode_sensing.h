@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "bench/loop/config_schema.h"
 #include "bench/loop/json_fields.h"
@@ -60,11 +61,13 @@ class BmodeSensing {
   static std::string lost_contour_reason(const SnakeReport& report, int rays);
 
   BmodeSensing(const BmodeSensingSettings& settings, const sim::ProbeGeometry& probe, std::uint64_t seed);
-  // The contour of the image at X_OS: `section` is the true cut (for the seed point and the
-  // truth normals the trace compares the estimator with), `origin` the previous observed centre
-  // (none: the first frame after a start or a jump).
+  // The contour of the image at X_OS (its samples carry no surface normal): `section` is the true
+  // cut (the first frame's seed outline), `origin` the previous observed centre (none: the first
+  // frame after a start or a jump). `truth_normals`, when given, gets the mesh's normals where the
+  // contour's rays meet the true section (the model-based normals and the estimator's check).
   servo::PolarContour sense(const sim::MeshSlicer& slicer, const Eigen::Isometry3d& X_OS, const servo::Section& section,
-                            const servo::PolarRays& rays, const std::optional<Eigen::Vector2d>& origin, SnakeReport& report);
+                            const servo::PolarRays& rays, const std::optional<Eigen::Vector2d>& origin, SnakeReport& report,
+                            std::vector<Eigen::Vector3d>* truth_normals = nullptr);
   // Forget the previous contour (a jump): the next frame starts from the true outline again.
   void reset() { previous_.reset(); }
   // Images rendered so far: the last one's frame number is frames_rendered() - 1.

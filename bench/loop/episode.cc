@@ -179,7 +179,7 @@ bool Episode::observe(bool tracked, Normals normals) {
     observation_.failure = failure->status;
     observation_.reason = failure->reason;
   } else {
-    observation_ = sensor_->sense(X_OS, cut_);
+    observation_ = sensor_->sense(X_OS, cut_, &truth_);
   }
   if (observation_.usable()) {
     const bool redundant = config.redundant.any();
@@ -188,8 +188,9 @@ bool Episode::observe(bool tracked, Normals normals) {
     } else if (normals == Normals::estimated) {
       measure_estimated();
     } else {
-      // The mesh's normals where the rays met the true section (the known model).
-      measurement_ = servo::measure_section(servo::section_of(observation_.polar.polygon()), config.shape_invariants, redundant);
+      // Model-based: the known model's normals where the rays meet the section.
+      measurement_ = servo::measure_section(servo::section_of(observation_.polar.polygon(&truth_.surface_normals)),
+                                            config.shape_invariants, redundant);
     }
     if (sensor_->polar()) {
       // The observed contour's centre of gravity starts the next image's rays.
@@ -228,7 +229,7 @@ void Episode::measure_estimated() {
   std::vector<double> negated_cosines;
   for (int k = 0; k < config.polar_angles; ++k)
     if (polar.samples[k].valid && estimated[k].squaredNorm() > 0)
-      negated_cosines.push_back(-servo::normal_cosine(estimated[k], polar.samples[k].surface_normal));
+      negated_cosines.push_back(-servo::normal_cosine(estimated[k], truth_.surface_normals[k]));
   if (!negated_cosines.empty()) {
     normal_error_median_deg_ = kDegrees * std::acos(-percentile_in_place(negated_cosines, 0.5));
     normal_error_p95_deg_ = kDegrees * std::acos(-percentile_in_place(negated_cosines, 0.95));

@@ -167,6 +167,7 @@ class Episode {
   long frame_ = 0;
   int target_components_ = 0;
   Observation observation_;
+  SensedTruth truth_;  // the model-based normals and the estimator's check only
   servo::SectionMeasurement measurement_;
   double normal_error_median_deg_ = 0, normal_error_p95_deg_ = 0;
   // The target.

@@ -16,6 +16,20 @@ std::optional<SectionFailure> unusable_section(const sim::PlaneSection& section,
   return std::nullopt;
 }
 
+namespace {
+
+// The samples' surface normals (what the sampled cut carries: the mesh's) moved out of the
+// observation into the truth record.
+void move_normals_to_truth(servo::PolarContour& polar, SensedTruth* truth) {
+  if (truth) truth->surface_normals.resize(polar.samples.size());
+  for (size_t k = 0; k < polar.samples.size(); ++k) {
+    if (truth) truth->surface_normals[k] = polar.samples[k].surface_normal;
+    polar.samples[k].surface_normal.setZero();
+  }
+}
+
+}  // namespace
+
 void require_three_points(Observation& out) {
   if (out.polar.valid_count() >= 3) return;
   out.failure = EpisodeStatus::target_lost;
@@ -26,9 +40,10 @@ PolarSensor::PolarSensor(const SceneConfig& config, std::uint64_t seed)
     : rays_(config.polar_angles), smoothing_half_window_(config.smoothing_half_window),
       noise_(config.noise, seed, config.polar_angles) {}
 
-Observation PolarSensor::sense(const Eigen::Isometry3d&, const sim::PlaneSection& cut) {
+Observation PolarSensor::sense(const Eigen::Isometry3d&, const sim::PlaneSection& cut, SensedTruth* truth) {
   Observation out;
   out.polar = origin_ ? servo::sample_polar(cut.contours, rays_, *origin_) : servo::sample_polar(cut.contours, rays_);
+  move_normals_to_truth(out.polar, truth);
   if (!out.polar.star_shaped) ++non_star_frames_;
   noise_.apply(out.polar);
   servo::smooth_polar(out.polar, rays_, smoothing_half_window_);
@@ -40,7 +55,7 @@ BmodeSensor::BmodeSensor(const SceneModel& model, std::uint64_t seed)
     : slicer_(model.slicer), rays_(model.config.polar_angles),
       smoothing_half_window_(model.config.smoothing_half_window), bmode_(model.config.bmode, model.config.probe, seed) {}
 
-Observation BmodeSensor::sense(const Eigen::Isometry3d& X_OS, const sim::PlaneSection& cut) {
+Observation BmodeSensor::sense(const Eigen::Isometry3d& X_OS, const sim::PlaneSection& cut, SensedTruth* truth) {
   Observation out;
   if (!bmode_.simulator().section_in_view(cut.contours)) {
     // A convex sector (or a steered frame) shows less than the probe's rectangle: its corners are black.
@@ -49,7 +64,8 @@ Observation BmodeSensor::sense(const Eigen::Isometry3d& X_OS, const sim::PlaneSe
     return out;
   }
   // The snake on the B-mode image replaces the true samples and their noise model.
-  out.polar = bmode_.sense(slicer_, X_OS, cut.contours, rays_, origin_, out.snake);
+  out.polar = bmode_.sense(slicer_, X_OS, cut.contours, rays_, origin_, out.snake,
+                           truth ? &truth->surface_normals : nullptr);
   if (out.snake.status != servo::SnakeStatus::ok) {
     out.failure = EpisodeStatus::contour_lost;
     out.reason = BmodeSensing::lost_contour_reason(out.snake, rays_.count());

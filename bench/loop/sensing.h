@@ -14,6 +14,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "bench/loop/bmode_sensing.h"
 #include "bench/loop/episode_result.h"
@@ -36,6 +37,15 @@ struct Observation {
   bool usable() const { return !failure.has_value(); }
 };
 
+// What the simulator knows of an image and a robot does not: read only by the model-based
+// normal source (the known model: the mesh's normals where the contour is) and by scoring (the
+// estimator's normal error), never by the sensor's consumer otherwise.
+struct SensedTruth {
+  // Polar sensing: per ray, the mesh's surface normal where the ray meets the true section (probe
+  // frame), zero where it meets none.
+  std::vector<Eigen::Vector3d> surface_normals;
+};
+
 // Why an image's section cannot be servoed on, if it cannot: target_lost (no cut), out_of_view,
 // section_split (more components than the target's `target_components`, unless the scene allows
 // it; 0: not known yet).
@@ -49,8 +59,10 @@ std::optional<SectionFailure> unusable_section(const sim::PlaneSection& section,
 class Sensor {
  public:
   virtual ~Sensor() = default;
-  // The image at the probe pose X_OS whose plane cuts the object in `cut`.
-  virtual Observation sense(const Eigen::Isometry3d& X_OS, const sim::PlaneSection& cut) = 0;
+  // The image at the probe pose X_OS whose plane cuts the object in `cut`. The observation's polar
+  // samples carry no surface normal; `truth`, when given, gets the mesh's.
+  virtual Observation sense(const Eigen::Isometry3d& X_OS, const sim::PlaneSection& cut,
+                            SensedTruth* truth = nullptr) = 0;
   // Polar sensors: where the next image's rays start, the centre of gravity (xg, yg) of the
   // contour just measured (none: the true centre, the seed point a user gives). A real system
   // never knows the true section's centre after the first image.
@@ -68,13 +80,13 @@ class Sensor {
 
 class ExactContourSensor final : public Sensor {
  public:
-  Observation sense(const Eigen::Isometry3d& X_OS, const sim::PlaneSection& cut) override { return {}; }
+  Observation sense(const Eigen::Isometry3d&, const sim::PlaneSection&, SensedTruth* = nullptr) override { return {}; }
 };
 
 class PolarSensor final : public Sensor {
  public:
   PolarSensor(const SceneConfig& config, std::uint64_t seed);
-  Observation sense(const Eigen::Isometry3d& X_OS, const sim::PlaneSection& cut) override;
+  Observation sense(const Eigen::Isometry3d& X_OS, const sim::PlaneSection& cut, SensedTruth* truth = nullptr) override;
   void set_next_origin(const std::optional<Eigen::Vector2d>& centre) override { origin_ = centre; }
   void restart() override { origin_.reset(); }
   bool polar() const override { return true; }
@@ -91,7 +103,7 @@ class PolarSensor final : public Sensor {
 class BmodeSensor final : public Sensor {
  public:
   BmodeSensor(const SceneModel& model, std::uint64_t seed);
-  Observation sense(const Eigen::Isometry3d& X_OS, const sim::PlaneSection& cut) override;
+  Observation sense(const Eigen::Isometry3d& X_OS, const sim::PlaneSection& cut, SensedTruth* truth = nullptr) override;
   void set_next_origin(const std::optional<Eigen::Vector2d>& centre) override { origin_ = centre; }
   void restart() override { origin_.reset(), bmode_.reset(); }
   bool polar() const override { return true; }

@@ -67,6 +67,29 @@ TEST(Sensing, PolarSensorNoiseHasTheScenesSigmaAndItsSeed) {
   EXPECT_NE(a.polar.samples[0].point, c.polar.samples[0].point);
 }
 
+// The mesh's normals are the simulator's truth: the observation carries none, the truth record
+// has one per ray, the cut's own where the ray meets it.
+TEST(Sensing, SurfaceNormalsGoToTheTruthRecordNotTheObservation) {
+  for (const char* scene : {"soft-tissue", "soft-tissue-bmode"}) {
+    const SceneModel model(load_scene(scene));
+    const std::unique_ptr<Sensor> sensor = make_sensor(model, 1);
+    const sim::PlaneSection cut = model.slicer.slice(model.config.target);
+    SensedTruth truth;
+    const Observation seen = sensor->sense(model.config.target, cut, &truth);
+    ASSERT_TRUE(seen.usable()) << scene << ": " << seen.reason;
+    ASSERT_EQ(truth.surface_normals.size(), seen.polar.samples.size()) << scene;
+    int with_normal = 0;
+    for (size_t k = 0; k < seen.polar.samples.size(); ++k) {
+      EXPECT_EQ(seen.polar.samples[k].surface_normal, Eigen::Vector3d::Zero()) << scene << " ray " << k;
+      if (seen.polar.samples[k].valid && truth.surface_normals[k].norm() > 0) {
+        EXPECT_NEAR(truth.surface_normals[k].norm(), 1.0, 1e-9);
+        ++with_normal;
+      }
+    }
+    EXPECT_GT(with_normal, 300) << scene;
+  }
+}
+
 TEST(Sensing, FewerThanThreePointsIsALostTarget) {
   Observation out;
   out.polar.samples.resize(10);
