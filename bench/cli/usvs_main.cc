@@ -10,6 +10,7 @@
 #include <functional>
 #include <iostream>
 #include <limits>
+#include <thread>
 
 #include "bench/batch/batch.h"
 #include "bench/batch/batch_command.h"
@@ -202,6 +203,7 @@ void check_target_cuts(const bench::SceneModel& model, const std::string& mesh) 
 void warn_inactive(const bench::SceneConfig& config, const std::vector<std::string>& overrides) {
   for (const std::string& o : overrides) {
     const std::string key = o.substr(0, o.find('='));
+    if (o.size() > key.size() && o.substr(key.size() + 1) == "null") continue;  // a removal acts
     const std::string why = bench::inactive_setting(config, key);
     if (!why.empty()) std::fprintf(stderr, "usvs: warning: --set %s has no effect here: %s\n", key.c_str(), why.c_str());
   }
@@ -224,14 +226,19 @@ void warn_units(const bench::SceneModel& model) {
                  model.config.object_name().c_str(), size, view);
 }
 
-int run_command(const std::string& scene, const std::string& out_dir, std::uint64_t seed,
-                const std::string& mesh, double mesh_scale, std::vector<std::string> overrides,
-                const std::string& video = "", const bench::VideoOptions& video_opts = {}) {
+// --mesh FILE and --mesh-scale S as the overrides they stand for (usvs run and target-search).
+void add_mesh_overrides(const std::string& mesh, double mesh_scale, std::vector<std::string>& overrides) {
   if (!mesh.empty()) {
     overrides.push_back("object.mesh=\"" + std::filesystem::absolute(mesh).string() + "\"");
     overrides.push_back("object.organ=null");  // a scene on a procedural organ takes the file instead
   }
-  if (mesh_scale != 1.0) overrides.push_back("object.mesh_scale=" + std::to_string(mesh_scale));
+  if (mesh_scale != 1.0) overrides.push_back("object.mesh_scale=" + InputError::number(mesh_scale));
+}
+
+int run_command(const std::string& scene, const std::string& out_dir, std::uint64_t seed,
+                const std::string& mesh, double mesh_scale, std::vector<std::string> overrides,
+                const std::string& video = "", const bench::VideoOptions& video_opts = {}) {
+  add_mesh_overrides(mesh, mesh_scale, overrides);
   const bench::SceneConfig config = bench::load_scene(scene.empty() ? bench::default_scene_name() : scene, overrides);
   warn_inactive(config, overrides);
   const bench::SceneModel model(config);
@@ -268,37 +275,92 @@ int replay_command(const std::string& bench_dir, long job, std::string out_dir, 
 
 void print_candidate(const char* label, const bench::TargetCandidate& c) {
   const servo::Vector6d p = servo::pose_to_vector(c.X_OS);
-  std::printf("%-8s pose noise per image %.3f mm %.3f deg, smallest scaled singular value %.3f, sqrt(a) %.1f mm\n"
-              "         \"target_pose\": [%.7f,%.7f,%.7f,%.6f,%.6f,%.6f]\n",
-              label, c.position_noise_mm, c.rotation_noise_deg, c.min_singular_value, c.sqrt_area_mm, p[0], p[1],
-              p[2], p[3], p[4], p[5]);
+  std::printf("%-8s pose noise per image %.3f mm %.3f deg, smallest scaled singular value %.3f, sqrt(a) %.1f mm",
+              label, c.position_noise_mm, c.rotation_noise_deg, c.min_singular_value, c.sqrt_area_mm);
+  if (c.episodes > 0) std::printf(", recovered %d of %d episodes", c.recovered, c.episodes);
+  std::printf("\n         \"target_pose\": [%.7f,%.7f,%.7f,%.6f,%.6f,%.6f]\n", p[0], p[1], p[2], p[3], p[4], p[5]);
 }
 
-int target_search_command(const std::string& scene, const std::vector<std::string>& overrides,
-                          const bench::TargetSearchOptions& options, int top) {
-  const bench::SceneModel model(bench::load_scene(scene.empty() ? bench::default_scene_name() : scene, overrides));
+nlohmann::json candidate_json(const bench::TargetCandidate& c) {
+  const servo::Vector6d p = servo::pose_to_vector(c.X_OS);
+  nlohmann::json j = {{"pose", std::vector<double>(p.data(), p.data() + 6)},
+                      {"score", c.score},
+                      {"position_noise_mm", c.position_noise_mm},
+                      {"rotation_noise_deg", c.rotation_noise_deg},
+                      {"min_singular_value", c.min_singular_value},
+                      {"sqrt_area_mm", c.sqrt_area_mm},
+                      {"robust", c.robust},
+                      {"episodes", c.episodes},
+                      {"recovered", c.recovered}};
+  j["recovery"] = c.episodes > 0 ? nlohmann::json(static_cast<double>(c.recovered) / c.episodes) : nlohmann::json();
+  return j;
+}
+
+int target_search_command(const std::string& scene, std::vector<std::string> overrides, const std::string& mesh,
+                          double mesh_scale, const bench::TargetSearchOptions& options, int top, bool json) {
+  add_mesh_overrides(mesh, mesh_scale, overrides);
+  const bench::SceneConfig config = bench::load_scene(scene.empty() ? bench::default_scene_name() : scene, overrides);
+  warn_inactive(config, overrides);
+  const bench::SceneModel model(config);
+  warn_units(model);
   // The ranking is the pose noise of the noise model's contours (whatever sensing.source says:
   // a B-mode scene's episodes read the snake's instead). Without one every plane scores 0.
-  if (!model.config.noise.any())
+  const bool noise = model.config.noise.any();
+  if (!noise)
     std::fprintf(stderr, "usvs: note: %s has no contour noise model: every plane's pose noise is 0, so the usable "
-                 "planes below are not ranked; to rank them set one, e.g. --set sensing.contour=polar --set "
-                 "sensing.noise_sigma=0.0003 (soft-tissue's white noise)\n", model.config.source.c_str());
-  bench::TargetCandidate current;
-  if (bench::evaluate_target(model, model.config.target, options.noise_images, options.seed, current)) {
-    print_candidate("current", current);
+                 "planes are ranked by their measured recovery, then their conditioning; to rank them by noise set "
+                 "one, e.g. --set sensing.contour=polar --set sensing.noise_sigma=0.0003 (soft-tissue's white noise)\n",
+                 model.config.source.c_str());
+  if (!json)
+    std::printf("thresholds: sqrt(a) >= %.1f mm (--min-sqrt-area-mm), smallest scaled singular value >= %.3g "
+                "(--min-singular-value), robust to %d perturbations of %.1f mm / %.1f deg (--perturbations), points "
+                "within %.2f of the mesh's half-extents around its centre (--centre-fraction); %d episodes at each of "
+                "the best %d (--verify, --verify-top)\n",
+                1e3 * options.min_sqrt_area, options.min_singular_value, options.perturbations,
+                1e3 * options.perturbation_translation, options.perturbation_rotation * 180 / std::numbers::pi,
+                options.centre_fraction, options.verify_episodes, options.verify_top);
+  // The scene's own target: whether it passes the same tests, and how it does.
+  nlohmann::json current_json;
+  if (model.config.target_rule) {
+    if (!json) std::printf("current  target_pose is \"auto\": each episode draws its own\n");
   } else {
-    std::printf("current  target_pose: the section there is not usable\n");
+    bench::TargetCandidate current;
+    const bool usable = bench::evaluate_target(model, model.config.target, options.noise_images, options.seed, current);
+    current.robust = usable && bench::robust_target(model, model.config.target, options, options.seed);
+    if (usable && options.verify_episodes > 0) bench::verify_target(model, current, options);
+    if (usable) current_json = candidate_json(current);
+    else current_json = {{"usable", false}};
+    if (!json) {
+      if (usable) print_candidate(current.robust ? "current" : "current*", current);
+      if (!usable) std::printf("current  target_pose: the section there is not usable\n");
+      else if (!current.robust)
+        std::printf("         (* not robust: it leaves the usable sections along the move-away or under the perturbations)\n");
+    }
   }
-  const std::vector<bench::TargetCandidate> found = bench::search_targets(model, options);
-  std::printf("%zu of %d candidate planes usable and robust; best first:\n", found.size(), options.candidates);
-  for (int k = 0; k < top && k < static_cast<int>(found.size()); ++k)
-    print_candidate(("#" + std::to_string(k + 1)).c_str(), found[k]);
+  bench::SearchCounts counts;
+  const std::vector<bench::TargetCandidate> found = bench::search_targets(model, options, &counts);
+  if (json) {
+    nlohmann::json out = {{"scene", model.config.name}, {"candidates_drawn", options.candidates},
+                          {"usable", found.size()}, {"noise_model", noise}, {"current", current_json},
+                          {"refused", {{"unusable", counts.unusable}, {"too_small", counts.too_small},
+                                       {"not_robust", counts.not_robust}}}};
+    out["candidates"] = nlohmann::json::array();
+    for (int k = 0; k < top && k < static_cast<int>(found.size()); ++k) out["candidates"].push_back(candidate_json(found[k]));
+    std::printf("%s\n", out.dump(2).c_str());
+  } else {
+    std::printf("%zu of %d candidate planes usable and robust (refused: %d unusable, %d with sqrt(a) under the "
+                "threshold, %d not robust); best first:\n",
+                found.size(), options.candidates, counts.unusable, counts.too_small, counts.not_robust);
+    for (int k = 0; k < top && k < static_cast<int>(found.size()); ++k)
+      print_candidate(("#" + std::to_string(k + 1)).c_str(), found[k]);
+  }
   if (found.empty())
     std::fprintf(stderr,
-                 "usvs: no usable plane among %d candidates (one in-view section, defined features, robust to "
-                 "the scene's move-away): try --candidates %d, a larger probe (--set probe.width=..., probe.depth=...), "
-                 "or \"target_pose\": \"auto\" (a target drawn by the neutral rule, for any mesh)\n",
-                 options.candidates, 10 * options.candidates);
+                 "usvs: no usable plane among %d candidates (one in-view section of sqrt(a) >= %.1f mm, defined features, "
+                 "robust to the scene's move-away): try --candidates %d, --min-sqrt-area-mm %.1f, a larger probe "
+                 "(--set probe.width=..., probe.depth=...), or \"target_pose\": \"auto\" (a target drawn by the "
+                 "neutral rule, for any mesh)\n",
+                 options.candidates, 1e3 * options.min_sqrt_area, 10 * options.candidates, 0.5e3 * options.min_sqrt_area);
   return found.empty() ? 3 : 0;
 }
 
@@ -400,7 +462,9 @@ int main(int argc, char** argv) {
   run->add_option("--seed", seed, "Seed of every random draw of the episode");
   run->add_option("--mesh", run_mesh, "Replace the scene's object mesh");
   run->add_option("--mesh-scale", run_scale, "Factor from the mesh file's units to metres");
-  run->add_option("--set", overrides, "Override a scene field: key=value (e.g. servo.gain=0.5)");
+  run->add_option("--set", overrides, "Override a scene field: key=value (e.g. servo.gain=0.5; key=null removes it)");
+  std::vector<std::string> unset_keys;
+  run->add_option("--unset", unset_keys, "Remove a scene field or block (as --set KEY=null), e.g. --unset target");
   std::string run_video, render_dir, render_video, render_png;
   int render_frame = -1;
   run->add_option("--video", run_video, "Then render the episode to this H.264 video (needs OSMesa and ffmpeg)");
@@ -447,6 +511,7 @@ int main(int argc, char** argv) {
   std::string search_scene;
   std::vector<std::string> search_overrides;
   bench::TargetSearchOptions search_options;
+  search_options.threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   int search_top = 10;
   auto* search = app.add_subcommand("target-search", "Rank candidate target poses of a scene by the pose noise one noisy image gives (L^-1 of the feature noise)");
   search->add_option("scene", search_scene, "Scene name or file (its object, sensing noise and move-away)");
@@ -454,7 +519,30 @@ int main(int argc, char** argv) {
   search->add_option("--seed", search_options.seed, "Seed of the candidate and noise draws");
   search->add_option("--images", search_options.noise_images, "Noisy images per candidate")->check(CLI::Range(2, 100000));
   search->add_option("--top", search_top, "Candidates to print")->check(CLI::Range(0, 1000000));
-  search->add_option("--set", search_overrides, "Override a scene field: key=value");
+  search->add_option("--set", search_overrides, "Override a scene field: key=value (key=null removes it)");
+  search->add_option("--unset", unset_keys, "Remove a scene field or block (as --set KEY=null)");
+  std::string search_mesh;
+  double search_scale = 1.0;
+  bool search_json = false;
+  double search_min_sqrt_area_mm = 1e3 * search_options.min_sqrt_area;
+  search->add_option("--mesh", search_mesh, "Replace the scene's object mesh (as usvs run --mesh)");
+  search->add_option("--mesh-scale", search_scale, "Factor from the mesh file's units to metres");
+  search->add_flag("--json", search_json, "Print the ranking as one JSON object (candidates with pose, score, recovery)");
+  search->add_option("--min-sqrt-area-mm", search_min_sqrt_area_mm, "Smallest section sqrt(area), mm")
+      ->capture_default_str()->check(CLI::Range(0.0, 1e4));
+  search->add_option("--min-singular-value", search_options.min_singular_value,
+                     "Smallest scaled singular value of L at a candidate")->capture_default_str();
+  search->add_option("--perturbations", search_options.perturbations, "Random perturbed poses that must stay usable")
+      ->capture_default_str()->check(CLI::Range(0, 100000));
+  search->add_option("--centre-fraction", search_options.centre_fraction,
+                     "Candidate points within this fraction of the mesh's half-extents around its centre")
+      ->capture_default_str()->check(CLI::Range(0.0, 1.0));
+  search->add_option("--verify", search_options.verify_episodes, "Episodes run at each verified candidate (0: none)")
+      ->capture_default_str()->check(CLI::Range(0, 10000));
+  search->add_option("--verify-top", search_options.verify_top, "How many of the best candidates are verified")
+      ->capture_default_str()->check(CLI::Range(0, 100000));
+  search->add_option("--jobs,-j", search_options.threads, "Worker threads for the verification episodes")
+      ->check(CLI::Range(1, 4096));
 
   try {
     app.parse(argc, argv);
@@ -484,12 +572,22 @@ int main(int argc, char** argv) {
     }
     organ.faces_given = faces_option->count() > 0;
     if (*mesh) return mesh_command(shapes, mesh_out, mesh_format, organ);
+    for (const std::string& key : unset_keys) {
+      bool known = false;
+      for (const auto& f : bench::scene_schema().fields()) known |= f.key == key || f.key.rfind(key + ".", 0) == 0;
+      if (!known) throw InputError("command line", "--unset", key, "a scene field or block (`usvs fields` lists them)");
+      (*run ? overrides : search_overrides).push_back(key + "=null");
+    }
     if (*run) return run_command(scene, out_dir, seed, run_mesh, run_scale, overrides, run_video, video_options(video_args));
     if (*render) return render_command(render_dir, render_video, render_png, render_frame, video_options(video_args));
     if (*bench_cmd) return bench::bench_command(bench_args);
     if (*merge_cmd) return bench::merge_command(merge_inputs, merge_out);
     if (*replay) return replay_command(replay_dir, replay_job, replay_out, replay_video, video_options(video_args));
-    if (*search) return target_search_command(search_scene, search_overrides, search_options, search_top);
+    if (*search) {
+      search_options.min_sqrt_area = 1e-3 * search_min_sqrt_area_mm;
+      return target_search_command(search_scene, search_overrides, search_mesh, search_scale, search_options,
+                                   search_top, search_json);
+    }
   } catch (const usvs::InputError& e) {
     std::fprintf(stderr, "usvs: %s\n", e.what());
     return 2;

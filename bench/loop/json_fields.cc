@@ -211,7 +211,9 @@ void apply_override(nlohmann::json& root, const std::string& assignment, const s
   }
   if (node->is_null()) *node = nlohmann::json::object();
   if (!node->is_object()) throw InputError(source, "--set " + key, text, "a path through JSON objects");
-  (*node)[parts.back()] = value;
+  // key=null removes the key: an optional block or field back to its absence (its default).
+  if (value.is_null()) node->erase(parts.back());
+  else (*node)[parts.back()] = value;
 }
 
 }  // namespace usvs::bench

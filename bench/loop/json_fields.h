@@ -60,8 +60,9 @@ std::vector<std::string> json_names_in(const std::string& directory);
 // ("scene", "suite") and listing the bundled names when neither exists.
 std::string resolve_named_file(const std::string& name_or_file, const std::string& directory, const std::string& kind);
 
-// Applies "a.b.c=value" to `root` (value parsed as JSON, else taken as a string). Throws
-// InputError when the assignment has no '='.
+// Applies "a.b.c=value" to `root` (value parsed as JSON, else taken as a string); "a.b.c=null"
+// removes a.b.c (an optional block or field back to its default). Throws InputError when the
+// assignment has no '='.
 void apply_override(nlohmann::json& root, const std::string& assignment, const std::string& source);
 
 }  // namespace usvs::bench

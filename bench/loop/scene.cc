@@ -176,9 +176,15 @@ SceneConfig scene_from_json(const nlohmann::json& root, const std::string& sourc
     rule.finish();
   } else {
     c.target = pose_field(f, "target_pose", {0, 0, 0, 0, 0, 0});
-    if (f.has("target"))
-      throw InputError(source, "target", f.value("target")->dump(),
-                       "no \"target\" rule with a numeric target_pose (set \"target_pose\": \"auto\" to draw targets)");
+    // A rule beside a fixed pose (a scene that draws its targets, given one with --set
+    // target_pose=[...]) is validated and unused; usvs run says so for its --set keys.
+    if (f.has("target")) {
+      SceneConfig unused;
+      unused.target_rule = TargetRule{};
+      const JsonFields rule = f.object("target");
+      schema.read(rule, "target", unused);
+      rule.finish();
+    }
   }
 
   const JsonFields start = f.object("start");

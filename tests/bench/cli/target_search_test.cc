@@ -1,8 +1,11 @@
 #include "bench/cli/target_search.h"
+#include "bench/loop/episode.h"
+#include "sim/mesh/mesh_io.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
 
 namespace usvs::bench {
 namespace {
@@ -64,6 +67,7 @@ TEST(TargetSearch, CandidatesAreRankedAndDeterministic) {
   TargetSearchOptions options;
   options.candidates = 400;
   options.noise_images = 30;
+  options.verify_episodes = 0;  // ranked by score alone
   const std::vector<TargetCandidate> a = search_targets(model, options), b = search_targets(model, options);
   ASSERT_GE(a.size(), 3u);
   ASSERT_EQ(a.size(), b.size());
@@ -78,6 +82,58 @@ TEST(TargetSearch, CandidatesAreRankedAndDeterministic) {
     EXPECT_DOUBLE_EQ(a[k].score, std::max(a[k].position_noise_mm / options.position_bound_mm,
                                           a[k].rotation_noise_deg / options.rotation_bound_deg));
   }
+}
+
+}  // namespace
+}  // namespace usvs::bench
+
+namespace usvs::bench {
+namespace {
+
+// The best candidates run episodes of the scene; their measured recovery orders them, and is what
+// usvs run at that target gives.
+TEST(TargetSearch, TheBestAreVerifiedByEpisodesAndOrderedByRecovery) {
+  const SceneModel model(load_scene("asymmetric", {"arm.mode=kinematic"}));
+  TargetSearchOptions options;
+  options.candidates = 300;
+  options.noise_images = 5;
+  options.verify_top = 4;
+  options.verify_episodes = 3;
+  options.threads = 2;
+  const std::vector<TargetCandidate> found = search_targets(model, options);
+  ASSERT_GE(found.size(), 5u);
+  for (size_t k = 0; k < found.size(); ++k) {
+    EXPECT_EQ(found[k].episodes, k < 4 ? 3 : 0) << k;
+    EXPECT_LE(found[k].recovered, found[k].episodes);
+    if (k > 0 && k < 4) EXPECT_GE(found[k - 1].recovered, found[k].recovered) << k;
+  }
+  SceneConfig at = model.config;
+  at.target = found[0].X_OS;
+  const SceneModel direct(at, model.world);
+  int recovered = 0;
+  for (std::uint64_t seed = 0; seed < 3; ++seed) recovered += run_episode(direct, {.seed = seed, .record_trace = false}).pose_recovered;
+  EXPECT_EQ(found[0].recovered, recovered);
+}
+
+// Candidates are drawn around the mesh's centre: the kidney in millimetres, left 300 mm from its
+// origin as a CT export would be, gets usable targets, and the best recovers.
+TEST(TargetSearch, FindsTargetsOnAMeshFarFromItsOrigin) {
+  sim::TriangleMesh kidney = sim::load_mesh(std::string(USVS_SOURCE_DIR) + "/meshes/kidney.stl");
+  for (Eigen::Vector3d& v : kidney.vertices) v = 1e3 * v + Eigen::Vector3d(120, -80, 300);
+  const std::string path = (std::filesystem::temp_directory_path() / "usvs_target_search_offset_kidney.stl").string();
+  sim::save_mesh(kidney, path);
+  const SceneModel model(load_scene("anatomy", {"arm.mode=kinematic", "object.organ=null",
+                                                "object.mesh=\"" + path + "\"", "object.mesh_scale=0.001"}));
+  TargetSearchOptions options;
+  options.candidates = 600;
+  options.noise_images = 3;
+  options.verify_top = 1;
+  options.verify_episodes = 2;
+  const std::vector<TargetCandidate> found = search_targets(model, options);
+  ASSERT_GE(found.size(), 3u);
+  EXPECT_NEAR(found[0].X_OS.translation().z(), 0.3, 0.08);  // around the mesh, not its origin
+  EXPECT_EQ(found[0].recovered, 2);
+  std::filesystem::remove(path);
 }
 
 }  // namespace

@@ -108,13 +108,39 @@ TEST(UsvsProgram, TargetSearchWithoutAUsablePlaneSaysWhatToTry) {
 
 TEST(UsvsProgram, TargetSearchSaysWhenItHasNoNoiseModelToRankBy) {
   // Every plane scores a pose noise of 0 (a B-mode scene's snake is not what it ranks by).
-  const ProgramRun r = usvs("target-search soft-tissue-bmode --candidates 30");
+  const ProgramRun r = usvs("target-search soft-tissue-bmode --candidates 30 --verify 0");
   EXPECT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("soft-tissue-bmode.json has no contour noise model: every plane's pose noise is 0"),
             std::string::npos) << r.output;
-  const ProgramRun noisy = usvs("target-search soft-tissue-bmode --candidates 30 --set sensing.noise_sigma=0.0003");
+  const ProgramRun noisy =
+      usvs("target-search soft-tissue-bmode --candidates 30 --verify 0 --set sensing.noise_sigma=0.0003");
   EXPECT_EQ(noisy.exit_code, 0) << noisy.output;
   EXPECT_EQ(noisy.output.find("no contour noise model"), std::string::npos) << noisy.output;
+}
+
+TEST(UsvsProgram, TargetSearchPrintsItsRankingAsJsonWithMeasuredRecovery) {
+  const ProgramRun r = usvs("target-search asymmetric --set arm.mode=kinematic --candidates 300 --images 3 "
+                            "--verify 2 --verify-top 2 --top 3 --json 2>/dev/null");
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  const size_t open = r.output.find('{');
+  ASSERT_NE(open, std::string::npos) << r.output;
+  // One JSON object: candidates with a six-number pose, a score and the measured recovery.
+  EXPECT_NE(r.output.find("\"candidates\": ["), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("\"recovery\": "), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("\"refused\": {"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("\"current\": {"), std::string::npos) << r.output;  // the scene's own target, scored too
+}
+
+TEST(UsvsProgram, UnsetRemovesABlockAndNamesAnUnknownKey) {
+  // anatomy draws its targets by a rule; with it removed a fixed target_pose runs alone.
+  const ProgramRun fixed = usvs("run anatomy --unset target --set \"target_pose=[0.005,-0.003,0.045,-0.9,1.2,-1.4]\" "
+                                "--set stop.max_iterations=3 --set arm.mode=kinematic --out out/tests/unset");
+  EXPECT_NE(fixed.exit_code, 2) << fixed.output;
+  EXPECT_EQ(fixed.output.find("warning"), std::string::npos) << fixed.output;
+  const ProgramRun bad = usvs("run anatomy --unset servo.gian");
+  EXPECT_EQ(bad.exit_code, 2) << bad.output;
+  EXPECT_EQ(line_count(bad.output), 1) << bad.output;
+  EXPECT_NE(bad.output.find("--unset = servo.gian"), std::string::npos) << bad.output;
 }
 
 TEST(UsvsProgram, ABmodeSourceSaysItDropsTheScenesNoiseModel) {

@@ -86,9 +86,18 @@ TEST(TargetRule, SceneFieldsAreValidated) {
   EXPECT_NE(test::input_error_of([] { load_scene("asymmetric", {"target_pose=\"random\""}); })
                 .find("target_pose = \"random\": expected six numbers (the probe pose in the object frame) or \"auto\""),
             std::string::npos);
-  EXPECT_NE(test::input_error_of([] { load_scene("asymmetric", {"target.tilt_deg=10"}); })
-                .find("no \"target\" rule with a numeric target_pose"),
+  // A rule beside a fixed pose is validated and unused (inactive_setting says so), so that a
+  // scene that draws its targets takes one with --set target_pose=[...].
+  const SceneConfig fixed = load_scene("anatomy", {"target_pose=[0.001,0.002,0.05,0.1,0.2,0.3]"});
+  EXPECT_FALSE(fixed.target_rule.has_value());
+  EXPECT_NEAR(fixed.target.translation().z(), 0.05, 1e-15);
+  EXPECT_NE(inactive_setting(fixed, "target.tilt_deg"), "");
+  EXPECT_NE(test::input_error_of([] { load_scene("asymmetric", {"target.tilt_deg=100"}); })
+                .find("target.tilt_deg = 100: expected a number in [0, 90]"),
             std::string::npos);
+  // key=null removes a block: the rule goes, and a drawn target needs it no more than a fixed one.
+  EXPECT_NO_THROW(load_scene("anatomy", {"target_pose=[0.001,0.002,0.05,0.1,0.2,0.3]", "target=null"}));
+  EXPECT_FALSE(load_scene("anatomy", {"target=null"}).target_rule->tilt_deg != TargetRule{}.tilt_deg);
   EXPECT_NE(test::input_error_of([] { load_scene("asymmetric", {"target_pose=auto", "target.tilt_deg=100"}); })
                 .find("target.tilt_deg = 100: expected a number in [0, 90]"),
             std::string::npos);
