@@ -37,6 +37,23 @@ namespace {
 
 using namespace usvs;
 
+// A mesh far larger or smaller than the probe's field of view is most often one in other units
+// than the scale given: the warning says what scale the numbers suggest ("" when none is odd).
+std::string units_warning(const std::string& name, double size, double view, double scale) {
+  char text[512];
+  if (size > 20 * view)
+    std::snprintf(text, sizeof text,
+                  "%s: the mesh is %.3g m across at --mesh-scale %g, the probe's field of view %.3g m: a mesh in "
+                  "millimetres? try --mesh-scale %g", name.c_str(), size, scale, view, scale * 1e-3);
+  else if (size < view / 200)
+    std::snprintf(text, sizeof text,
+                  "%s: the mesh is %.3g m across at --mesh-scale %g, the probe's field of view %.3g m: a mesh in "
+                  "metres read as millimetres? try --mesh-scale %g", name.c_str(), size, scale, view, scale * 1e3);
+  else
+    return "";
+  return text;
+}
+
 int slice_command(const std::string& mesh_path, double scale, const std::string& pose_text,
                   const std::string& png_path, const sim::ProbeGeometry& probe, const std::string& bmode_path,
                   std::uint64_t bmode_seed, const sim::BmodeParameters& bmode_parameters) {
@@ -61,7 +78,23 @@ int slice_command(const std::string& mesh_path, double scale, const std::string&
                     {"index_s", index_s},
                     {"mesh_bytes", mesh.memory_bytes()},
                     {"index_bytes", slicer.tree().memory_bytes()}};
-  if (!png_path.empty()) sim::write_png(png_path, sim::rasterize(slicer.slice(X_OS).contours, probe));
+  const std::string units = units_warning(mesh_path, (mesh.upper() - mesh.lower()).norm(),
+                                          std::hypot(probe.width, probe.depth), scale);
+  if (!units.empty()) std::fprintf(stderr, "usvs: warning: %s\n", units.c_str());
+  // The section against the probe's field of view: none of it in view is no image at all.
+  const sim::PlaneSection cut = slicer.slice(X_OS);
+  long points = 0, in_view = 0;
+  for (const servo::Contour& c : cut.contours)
+    for (const Eigen::Vector2d& p : c.points) ++points, in_view += probe.contains(p);
+  if (points > 0 && in_view == 0)
+    throw InputError("command line", "--pose", pose_text,
+                     "a pose whose section is in the probe's field of view (" + InputError::number(probe.width) + " x " +
+                         InputError::number(probe.depth) + " m, image y from 0 at the probe): the plane cuts the "
+                         "object, but outside the image");
+  if (in_view < points)
+    std::fprintf(stderr, "usvs: warning: %ld of %ld contour points of the section are outside the probe's field of "
+                 "view (%g x %g m): the image shows part of it\n", points - in_view, points, probe.width, probe.depth);
+  if (!png_path.empty()) sim::write_png(png_path, sim::rasterize(cut.contours, probe));
   if (!bmode_path.empty()) {
     // The default B-mode model (the paper's phantom: gelatin in water) on the same probe grid,
     // with the command line's array and compounding.
@@ -217,17 +250,16 @@ void warn_inactive(const bench::SceneConfig& config, const std::vector<std::stri
 // A mesh far larger than the probe's field of view is most often one in millimetres read as
 // metres: say so before the episode reports a lost target.
 void warn_units(const bench::SceneModel& model) {
-  const double size = (model.mesh.upper() - model.mesh.lower()).norm();
-  const double view = std::hypot(model.config.probe.width, model.config.probe.depth);
-  if (size > 20 * view)
-    std::fprintf(stderr,
-                 "usvs: warning: %s: the mesh is %.3g m across, the probe's field of view %.3g m: a mesh in "
-                 "millimetres? try --mesh-scale 0.001\n",
-                 model.config.object_name().c_str(), size, view);
+  const std::string units = units_warning(model.config.object_name(), (model.mesh.upper() - model.mesh.lower()).norm(),
+                                          std::hypot(model.config.probe.width, model.config.probe.depth),
+                                          model.config.mesh_scale);
+  if (!units.empty()) std::fprintf(stderr, "usvs: warning: %s\n", units.c_str());
 }
 
 // --mesh FILE and --mesh-scale S as the overrides they stand for (usvs run and target-search).
 void add_mesh_overrides(const std::string& mesh, double mesh_scale, std::vector<std::string>& overrides) {
+  if (!mesh.empty() && !std::filesystem::is_regular_file(mesh))
+    throw InputError("command line", "--mesh", mesh, "an existing mesh file (STL, OBJ, PLY, OFF)");
   if (!mesh.empty()) {
     overrides.push_back("object.mesh=\"" + std::filesystem::absolute(mesh).string() + "\"");
     overrides.push_back("object.organ=null");  // a scene on a procedural organ takes the file instead

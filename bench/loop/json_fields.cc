@@ -129,21 +129,35 @@ JsonFields JsonFields::object(const std::string& key) const {
   return JsonFields(v ? *v : nlohmann::json::object(), file_, field(key));
 }
 
+namespace {
+
+// The error for `key` of `fields`, listing `known` and the nearest of them within two edits.
+template <class Keys>
+[[noreturn]] void unknown_key(const JsonFields& fields, const std::string& key, const Keys& known_keys) {
+  std::string known, nearest;
+  size_t nearest_distance = 3;  // suggest only a key within two edits
+  for (const auto& k : known_keys) {
+    known += (known.empty() ? "" : ", ") + std::string(k);
+    const size_t d = edit_distance(key, k);
+    if (d < nearest_distance) nearest_distance = d, nearest = k;
+  }
+  throw InputError(fields.file(), fields.field(key), "(unknown key)",
+                   "one of the known keys: " + known +
+                       (nearest.empty() ? "" : " (did you mean " + fields.field(nearest) + "?)"));
+}
+
+}  // namespace
+
 void JsonFields::finish() const {
   if (!object_.is_object()) return;
-  for (const auto& [key, value] : object_.items()) {
-    if (read_.count(key)) continue;
-    std::string known, nearest;
-    size_t nearest_distance = 3;  // suggest only a key within two edits
-    for (const auto& k : read_) {
-      known += (known.empty() ? "" : ", ") + k;
-      const size_t d = edit_distance(key, k);
-      if (d < nearest_distance) nearest_distance = d, nearest = k;
-    }
-    throw InputError(file_, field(key), "(unknown key)",
-                     "one of the known keys: " + known +
-                         (nearest.empty() ? "" : " (did you mean " + field(nearest) + "?)"));
-  }
+  for (const auto& [key, value] : object_.items())
+    if (!read_.count(key)) unknown_key(*this, key, read_);
+}
+
+void JsonFields::expect_only(const std::vector<std::string>& keys) const {
+  if (!object_.is_object()) return;
+  for (const auto& [key, value] : object_.items())
+    if (std::find(keys.begin(), keys.end(), key) == keys.end()) unknown_key(*this, key, keys);
 }
 
 nlohmann::json read_json_file(const std::string& path) {
@@ -192,13 +206,14 @@ void apply_override(nlohmann::json& root, const std::string& assignment, const s
   if (eq == std::string::npos || eq == 0)
     throw InputError(source, "--set", "'" + assignment + "'", "key=value, e.g. servo.gain=0.5");
   const std::string key = assignment.substr(0, eq), text = assignment.substr(eq + 1);
+  const std::string label = source == "command line" ? "--set " + key : key;
   nlohmann::json value;
   try {
     value = nlohmann::json::parse(text);
   } catch (const nlohmann::json::parse_error&) {
     value = text;  // a bare word: a string
   } catch (const nlohmann::json::out_of_range&) {
-    throw InputError(source, "--set " + key, text, "a number within +-1.8e308");
+    throw InputError(source, label, text, "a number within +-1.8e308");
   }
   nlohmann::json* node = &root;
   std::stringstream path(key);
@@ -206,11 +221,11 @@ void apply_override(nlohmann::json& root, const std::string& assignment, const s
   std::vector<std::string> parts;
   while (std::getline(path, part, '.')) parts.push_back(part);
   for (size_t k = 0; k + 1 < parts.size(); ++k) {
-    if (!node->is_object()) throw InputError(source, "--set " + key, text, "a path through JSON objects");
+    if (!node->is_object()) throw InputError(source, label, text, "a path through JSON objects");
     node = &(*node)[parts[k]];
   }
   if (node->is_null()) *node = nlohmann::json::object();
-  if (!node->is_object()) throw InputError(source, "--set " + key, text, "a path through JSON objects");
+  if (!node->is_object()) throw InputError(source, label, text, "a path through JSON objects");
   // key=null removes the key: an optional block or field back to its absence (its default).
   if (value.is_null()) node->erase(parts.back());
   else (*node)[parts.back()] = value;

@@ -35,6 +35,9 @@ class JsonFields {
   JsonFields object(const std::string& key) const;
   // Throws for any key that was not read.
   void finish() const;
+  // Throws for the first key not among `keys`, before anything is read: a misspelt section is
+  // named as such instead of as the missing field it leaves.
+  void expect_only(const std::vector<std::string>& keys) const;
 
   const std::string& file() const { return file_; }
   std::string field(const std::string& key) const { return path_.empty() ? key : path_ + "." + key; }

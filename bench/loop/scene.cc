@@ -1,6 +1,8 @@
 #include "bench/loop/scene.h"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <numbers>
 
@@ -52,6 +54,19 @@ Eigen::Isometry3d pose_field(const JsonFields& f, const std::string& key, const 
   return servo::pose_from_vector(Eigen::Map<const servo::Vector6d>(v.data()));
 }
 
+// A pose written in millimetres and degrees (a 2 mm offset as 2, 5 degrees as 5) reaches the
+// arm as metres and radians and ends unreachable; said at once instead.
+void check_pose_units(const std::string& source, const char* field, const Eigen::Isometry3d& X, double max_translation) {
+  const servo::Vector6d v = servo::pose_to_vector(X);
+  const double t = v.head<3>().norm();
+  if (t <= max_translation) return;
+  char value[64];
+  std::snprintf(value, sizeof value, "%.3g m of translation", t);
+  throw InputError(source, field, value,
+                   "metres and radians (t of at most " + InputError::number(max_translation) +
+                       " m): numbers like these are millimetres and degrees; divide t by 1000 and theta u by 57.3");
+}
+
 std::vector<double> as_vector(const Eigen::Isometry3d& X) {
   const servo::Vector6d v = servo::pose_to_vector(X);
   return {v.data(), v.data() + 6};
@@ -70,6 +85,13 @@ const char* start_mode_name(StartMode mode) { return mode == StartMode::offset ?
 SceneConfig scene_from_json(const nlohmann::json& root, const std::string& source, const std::string& base) {
   const JsonFields f(root, source);
   const Schema<SceneConfig>& schema = scene_schema();
+  // The file's top-level keys: the schema's sections and fields, and the scene's own words.
+  std::vector<std::string> top_level = {"name", "description", "source"};
+  for (const auto& field : schema.fields()) {
+    const std::string first = field.key.substr(0, field.key.find('.'));
+    if (std::find(top_level.begin(), top_level.end(), first) == top_level.end()) top_level.push_back(first);
+  }
+  f.expect_only(top_level);
   SceneConfig c;
   c.source = source;
   c.name = f.text("name", fs::path(source).stem().string());
@@ -163,8 +185,14 @@ SceneConfig scene_from_json(const nlohmann::json& root, const std::string& sourc
     throw InputError(source, "servo.rate_hz", InputError::number(c.servo_rate_hz),
                      "a rate that divides arm.physics_rate_hz (" + InputError::number(physics_rate) + ")");
 
-  if (!f.has("target_pose"))
+  if (!f.has("target_pose")) {
+    // "target" holding the pose is the likely slip: say so rather than that the pose is missing.
+    const nlohmann::json* target = f.value("target");
+    if (target && target->is_array())
+      throw InputError(source, "target", target->dump(),
+                       "the target rule's fields (an object); the probe's target pose is \"target_pose\"");
     throw InputError(source, "target_pose", "", "six numbers (the probe pose in the object frame) or \"auto\"");
+  }
   const nlohmann::json& target_value = *f.value("target_pose");
   if (target_value.is_string()) {
     if (target_value.get<std::string>() != "auto")
@@ -176,6 +204,7 @@ SceneConfig scene_from_json(const nlohmann::json& root, const std::string& sourc
     rule.finish();
   } else {
     c.target = pose_field(f, "target_pose", {0, 0, 0, 0, 0, 0});
+    check_pose_units(source, "target_pose", c.target, 5.0);
     // A rule beside a fixed pose (a scene that draws its targets, given one with --set
     // target_pose=[...]) is validated and unused; usvs run says so for its --set keys.
     if (f.has("target")) {
@@ -190,6 +219,7 @@ SceneConfig scene_from_json(const nlohmann::json& root, const std::string& sourc
   const JsonFields start = f.object("start");
   schema.read(start, "start", c);
   c.start_offset = pose_field(start, "offset", {0, 0, 0, 0, 0, 0});
+  check_pose_units(source, "start.offset", c.start_offset, 0.2);
   const std::vector<double> v = start.numbers("velocity", {0, 0, 0, 0, 0, 0}, 6);
   c.start_velocity = Eigen::Map<const servo::Vector6d>(v.data());
   start.finish();
@@ -212,10 +242,13 @@ SceneConfig scene_from_json(const nlohmann::json& root, const std::string& sourc
   return c;
 }
 
-SceneConfig load_scene(const std::string& name_or_file, const std::vector<std::string>& overrides) {
+SceneConfig load_scene(const std::string& name_or_file, const std::vector<std::string>& overrides,
+                       const std::string& override_source) {
   const std::string path = resolve_named_file(name_or_file, bundled_scenes_directory(), "scene");
   nlohmann::json root = read_json_file(path);
-  for (const auto& o : overrides) apply_override(root, o, "command line");
+  // The command line's overrides are named as its options; others (Python's) by their key.
+  const std::string prefix = override_source == "command line" ? "--set " : "";
+  for (const auto& o : overrides) apply_override(root, o, override_source);
   try {
     return scene_from_json(root, path, fs::path(path).parent_path().string());
   } catch (const InputError& e) {
@@ -224,7 +257,7 @@ SceneConfig load_scene(const std::string& name_or_file, const std::vector<std::s
       const std::string key = o->substr(0, o->find('='));
       const std::string& field = e.field();
       if (field == key || field.rfind(key + ".", 0) == 0 || field.rfind(key + "[", 0) == 0)
-        throw InputError("command line", "--set " + field, e.value(), e.expected());
+        throw InputError(override_source, prefix + field, e.value(), e.expected());
     }
     throw;
   }

@@ -131,7 +131,9 @@ struct SceneConfig {
 
 // Resolves NAME (scenes/NAME.json in the source tree) or a file path, applies the --set
 // overrides, validates. Relative paths inside a scene are relative to the scene file.
-SceneConfig load_scene(const std::string& name_or_file, const std::vector<std::string>& overrides = {});
+// `override_source` names the overrides in errors ("command line": as --set KEY).
+SceneConfig load_scene(const std::string& name_or_file, const std::vector<std::string>& overrides = {},
+                       const std::string& override_source = "command line");
 SceneConfig scene_from_json(const nlohmann::json& root, const std::string& source,
                             const std::string& base_directory);
 // Names of the bundled scenes.

@@ -756,7 +756,7 @@ PYBIND11_MODULE(_usvs, m) {
       .def_property_readonly("servo_rate_hz", [](const PyScene& s) { return s.config.servo_rate_hz; })
       .def("__repr__", [](const PyScene& s) { return "<usvs.Scene " + s.config.name + " (" + s.config.source + ")>"; });
   m.def("_load_scene", [](const std::string& name, const std::vector<std::string>& overrides) {
-          return std::make_shared<PyScene>(bench::load_scene(name, overrides));
+          return std::make_shared<PyScene>(bench::load_scene(name, overrides, "usvs.load_scene overrides"));
         }, py::arg("name_or_path"), py::arg("overrides"));
   m.def("scene_names", &bench::bundled_scene_names);
   m.def("_run_episode", &run_episode, py::arg("scene"), py::arg("seed"), py::arg("trace"));

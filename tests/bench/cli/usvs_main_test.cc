@@ -183,9 +183,27 @@ TEST(UsvsProgram, WarnsAboutSettingsThatCannotActAndMeshesInMillimetres) {
       << offset.output;
   const ProgramRun bias = usvs("run asymmetric --set stop.max_iterations=3 --set \"odometry.translation_bias=[0.001,0,0]\" --out " + dir);
   EXPECT_NE(bias.output.find("--set odometry.translation_bias has no effect here"), std::string::npos) << bias.output;
+  // The kidney is in metres: read at 1000x it is 1000 times too large, at 0.001 1000 times too
+  // small; the suggestion undoes the scale given.
   const ProgramRun big = usvs("run asymmetric --mesh-scale 1000 --out " + dir);
-  EXPECT_NE(big.output.find("a mesh in millimetres? try --mesh-scale 0.001"), std::string::npos) << big.output;
+  EXPECT_NE(big.output.find("a mesh in millimetres? try --mesh-scale 1\n"), std::string::npos) << big.output;
   EXPECT_EQ(big.exit_code, 3);
+  const ProgramRun small = usvs("run asymmetric --mesh-scale 0.001 --out " + dir);
+  EXPECT_NE(small.output.find("a mesh in metres read as millimetres? try --mesh-scale 1\n"), std::string::npos)
+      << small.output;
+  // A start offset in millimetres and degrees is named as such, not as an unreachable pose.
+  const ProgramRun mm = usvs("run asymmetric --set \"start.offset=[2,-2,2.5,5,-6,4]\"");
+  EXPECT_EQ(mm.exit_code, 2) << mm.output;
+  EXPECT_NE(mm.output.find("numbers like these are millimetres and degrees"), std::string::npos) << mm.output;
+  // A missing --mesh is the option's fault; a misspelt section is named before what it leaves out.
+  const ProgramRun missing = usvs("run --mesh /nosuch.stl");
+  EXPECT_NE(missing.output.find("usvs: command line: --mesh = /nosuch.stl: expected an existing mesh file"),
+            std::string::npos) << missing.output;
+  const std::string typo = dir + "/typo.json";
+  std::ofstream(typo) << "{ \"objekt\": { \"mesh\": \"kidney.stl\" }, \"target_pose\": [0, 0, 0.05, 0, 0, 0] }";
+  const ProgramRun section = usvs("run " + typo);
+  EXPECT_NE(section.output.find("objekt = (unknown key)"), std::string::npos) << section.output;
+  EXPECT_NE(section.output.find("(did you mean object?)"), std::string::npos) << section.output;
 }
 
 TEST(UsvsProgram, RunReplacesItsPreviousFilesAndSaysSo) {

@@ -22,8 +22,9 @@ class SceneEpisodeTest(unittest.TestCase):
     def test_bad_scene_input_names_the_field_the_value_and_what_was_expected(self):
         with self.assertRaises(ValueError) as caught:
             usvs.load_scene("asymmetric", overrides={"servo.gain": -1})
-        self.assertEqual(str(caught.exception), "command line: --set servo.gain = -1: expected a number in (0, 10]")
-        self.assertEqual(caught.exception.field, "--set servo.gain")
+        # Python's overrides are named as such, by their key (not as the command line's --set).
+        self.assertEqual(str(caught.exception), "usvs.load_scene overrides: servo.gain = -1: expected a number in (0, 10]")
+        self.assertEqual(caught.exception.field, "servo.gain")
         with self.assertRaises(ValueError) as caught:
             usvs.load_scene("asymmetric", overrides={"servo.gian": 1})
         self.assertIn("did you mean servo.gain", str(caught.exception))
