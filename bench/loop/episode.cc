@@ -524,6 +524,8 @@ EpisodeResult Episode::finish() {
   std::tie(result_.position_error_mm_last25, result_.rotation_error_deg_last25) =
       last_pose_errors_.mean_or({result_.position_error_mm, result_.rotation_error_deg});
   if (motion_.moving()) result_.tracking = tracking_.metrics();
+  result_.compensation_period_s = law_.compensation_period();
+  result_.compensation_period_source = law_.compensation_period_source();
   result_.normal_error_median_deg = percentile_in_place(normal_medians_, 0.5);
   result_.normal_error_p95_deg = percentile_in_place(normal_p95s_, 0.5);
   result_.sim_time_s = arm_->time();

@@ -118,6 +118,10 @@ nlohmann::json summary_json(const EpisodeResult& r, const SceneConfig& config) {
     j["config"]["target_pose"] = std::vector<double>(t.data(), t.data() + 6);
   }
   j["target_drawn"] = r.target_drawn;
+  if (!r.compensation_period_source.empty()) {
+    j["compensation_period_s"] = r.compensation_period_s;
+    j["compensation_period_source"] = r.compensation_period_source;
+  }
   if (r.object_moving) {
     const TrackingMetrics& t = r.tracking;
     j["tracking_samples"] = t.samples;

@@ -140,6 +140,10 @@ struct EpisodeResult {
   std::uint64_t seed = 0;
   servo::FeatureVector s_desired = servo::FeatureVector::Zero();
   bool object_moving = false;         // the scene has object.motion: TraceRow::object_pose and tracking are set
+  // servo.compensation: the period its feed-forward used at the end (0: none found) and where it
+  // came from ("given", "sensor" or "estimated"; "" without compensation).
+  double compensation_period_s = 0;
+  std::string compensation_period_source;
   TrackingMetrics tracking;
   std::vector<TraceRow> trace;
 };

@@ -155,9 +155,11 @@ SceneConfig scene_from_json(const nlohmann::json& root, const std::string& sourc
   if (c.probe_frame_rate_hz > 0 && c.servo_rate_hz > c.probe_frame_rate_hz)
     throw InputError(source, "servo.rate_hz", InputError::number(c.servo_rate_hz),
                      "at most probe.frame_rate_hz (" + InputError::number(c.probe_frame_rate_hz) + "): one image per servo period");
-  if (c.compensation && c.compensation_period_s == 0 && c.motion.nominal_period() == 0)
-    throw InputError(source, "servo.compensation.period_s", "0",
-                     "a period > 0 s (0 takes the breathing period of object.motion, and there is none)");
+  if (c.compensation && c.compensation_period_s == 0 && c.compensation_period_source == SceneConfig::PeriodSource::sensor &&
+      c.motion.nominal_period() == 0)
+    throw InputError(source, "servo.compensation.period_source", "\"sensor\"",
+                     "\"estimated\", or a period_s > 0 (a respiratory sensor reads the breathing period of "
+                     "object.motion, and there is none)");
 
   const JsonFields sensing = f.object("sensing");
   schema.read(sensing, "sensing", c);

@@ -81,9 +81,14 @@ struct SceneConfig {
   // draws command large velocities. 0: none (the paper's law).
   int interaction_filter_frames = 0;
   // servo.compensation: feedforward of the periodic feature disturbance of a moving object
-  // (servo/motion/motion_compensation.h). compensation_period_s 0: the nominal period of object.motion.
+  // (servo/motion/motion_compensation.h).
   bool compensation = false;
-  double compensation_period_s = 0;
+  double compensation_period_s = 0;  // > 0: given; 0: from compensation_period_source
+  // Where the period comes from when not given: a respiratory sensor's (a belt's mean breathing
+  // period: object.motion's nominal one, without the cycles' jitter), or estimated from the
+  // feature disturbance itself (servo/motion/period_estimator.h), which needs no sensor.
+  enum class PeriodSource { estimated, sensor };
+  PeriodSource compensation_period_source = PeriodSource::sensor;
   int compensation_harmonics = 2;
   double compensation_memory_s = 1;  // RLS forgetting beta = exp(-1 / (rate_hz * memory_s))
   // Sensing

@@ -129,8 +129,19 @@ std::vector<Field<Scene>> scene_fields() {
        .get_choice = [](const Scene& c) -> std::string { return c.compensation ? "fourier" : "none"; },
        .set_choice = [](Scene& c, const std::string& v) { c.compensation = v == "fourier"; }},
       {.key = "servo.compensation.period_s", .kind = K::number, .unit = "s",
-       .doc = "the disturbance's period (0: object.motion's nominal period)", .low = 0, .high = 1000,
+       .doc = "the disturbance's period, given (0: from period_source)", .low = 0, .high = 1000,
        USVS_MEMBER(Scene, compensation_period_s)},
+      {.key = "servo.compensation.period_source", .kind = K::choice,
+       .doc = "with period_s 0: sensor, a respiratory sensor's mean period (object.motion's nominal one), or "
+              "estimated from the feature disturbance itself (no sensor)",
+       .choices = {"estimated", "sensor"},
+       .get_choice = [](const Scene& c) -> std::string {
+         return c.compensation_period_source == SceneConfig::PeriodSource::sensor ? "sensor" : "estimated";
+       },
+       .set_choice = [](Scene& c, const std::string& v) {
+         c.compensation_period_source =
+             v == "sensor" ? SceneConfig::PeriodSource::sensor : SceneConfig::PeriodSource::estimated;
+       }},
       {.key = "servo.compensation.harmonics", .kind = K::integer, .doc = "Fourier harmonics of the disturbance model",
        .low = 0, .high = 50, USVS_MEMBER(Scene, compensation_harmonics)},
       {.key = "servo.compensation.memory_s", .kind = K::number, .unit = "s",

@@ -11,6 +11,8 @@ namespace {
 // The floor of the redundant invariants' relative-error weights: an invariant near zero must not
 // dominate the least squares.
 constexpr double kRedundantWeightFloor = 1e-3;
+// The relative change of the estimated period that restarts the compensation's fit.
+constexpr double kRestart = 0.15;
 
 }  // namespace
 
@@ -36,12 +38,29 @@ void SceneLaw::set_target(const servo::FeatureVector& s_desired, const servo::Re
   driven_.setZero();
   X_before_.reset();
   compensator_.reset();
-  if (config_.compensation)
-    compensator_.emplace(servo::PeriodicEstimatorSettings{
-        .period = config_.compensation_period_s > 0 ? config_.compensation_period_s : config_.motion.nominal_period(),
-        .harmonics = config_.compensation_harmonics,
-        .forgetting = std::exp(-1.0 / (config_.servo_rate_hz * config_.compensation_memory_s)),
-        .prior = 1});
+  compensation_period_ = 0;
+  period_estimator_.reset();
+  images_since_estimate_ = 0;
+  if (!config_.compensation) return;
+  if (config_.compensation_period_s > 0) start_compensator(config_.compensation_period_s);
+  else if (config_.compensation_period_source == SceneConfig::PeriodSource::sensor)
+    start_compensator(config_.motion.nominal_period());
+  else period_estimator_.emplace(servo::PeriodEstimatorSettings{}, 1.0 / config_.servo_rate_hz);
+}
+
+void SceneLaw::start_compensator(double period) {
+  compensation_period_ = period;
+  compensator_.emplace(servo::PeriodicEstimatorSettings{
+      .period = period,
+      .harmonics = config_.compensation_harmonics,
+      .forgetting = std::exp(-1.0 / (config_.servo_rate_hz * config_.compensation_memory_s)),
+      .prior = 1});
+}
+
+const char* SceneLaw::compensation_period_source() const {
+  if (!config_.compensation) return "";
+  if (config_.compensation_period_s > 0) return "given";
+  return config_.compensation_period_source == SceneConfig::PeriodSource::sensor ? "sensor" : "estimated";
 }
 
 void SceneLaw::set_desired_interaction(const servo::Matrix6d& L_desired,
@@ -58,17 +77,30 @@ void SceneLaw::observe(const servo::SectionMeasurement& measurement, const servo
   ++images_;
   // Feed-forward: v = -L^+ (lambda e + d_hat) is the law's command for e + d_hat / lambda.
   driven_ = error;
-  if (!compensator_) return;
+  if (!config_.compensation) return;
   const servo::FeatureMask& mask = config_.law.features;
   const double dt = 1.0 / config_.servo_rate_hz;
   const servo::FeatureVector& s_now = measurement.features.s;
   if (X_before_) {
     const servo::Vector6d u = servo::twist_log(X_before_->inverse() * odometry) / dt;
-    compensator_->update(time - dt / 2,
-                         servo::feature_disturbance(s_now, s_before_, 0.5 * (L_filtered_ + L_before_), u, dt, mask));
+    const servo::FeatureVector d =
+        servo::feature_disturbance(s_now, s_before_, 0.5 * (L_filtered_ + L_before_), u, dt, mask);
+    if (period_estimator_) {
+      // Every second, the period from the disturbance so far; one kRestart off the one in use
+      // restarts the fit (a breath's own jitter, ~10 % cycle to cycle, moves the estimate less).
+      period_estimator_->add(servo::normalized_feature_error(d, s_desired_));
+      if (++images_since_estimate_ >= static_cast<int>(std::lround(config_.servo_rate_hz))) {
+        images_since_estimate_ = 0;
+        const std::optional<double> period = period_estimator_->period();
+        if (period && (!compensator_ || std::abs(*period - compensation_period_) > kRestart * compensation_period_))
+          start_compensator(*period);
+      }
+    }
+    if (compensator_) compensator_->update(time - dt / 2, d);
   }
   X_before_ = odometry, s_before_ = s_now, L_before_ = L_filtered_;
-  driven_ += servo::masked(compensator_->predict(time + dt * (0.5 + config_.latency_frames)), mask) / config_.law.gain;
+  if (compensator_)
+    driven_ += servo::masked(compensator_->predict(time + dt * (0.5 + config_.latency_frames)), mask) / config_.law.gain;
 }
 
 // The redundant invariants' rows: their L chosen as the six's (current, desired or mean; no

@@ -20,6 +20,7 @@
 #include "servo/features.h"
 #include "servo/measurement.h"
 #include "servo/motion/motion_compensation.h"
+#include "servo/motion/period_estimator.h"
 
 namespace usvs::bench {
 
@@ -49,9 +50,14 @@ class SceneLaw {
   // The redundant rows' weights: the six's by normalized_feature_error, the invariants' as
   // relative errors (see redundant_rows).
   const servo::RedundantRows& redundant_weights() const { return redundant_base_; }
+  // servo.compensation: the period the feed-forward uses now (0: none yet) and where it came
+  // from: "given" (servo.compensation.period_s), "sensor" or "estimated"; "" without compensation.
+  double compensation_period() const { return compensation_period_; }
+  const char* compensation_period_source() const;
 
  private:
   servo::RedundantRows redundant_rows() const;
+  void start_compensator(double period);
 
   const SceneConfig& config_;
   servo::FeatureVector s_desired_ = servo::FeatureVector::Zero();
@@ -67,6 +73,10 @@ class SceneLaw {
   servo::FeatureVector driven_ = servo::FeatureVector::Zero();
   // servo.compensation: the estimator and the previous image (odometry, s, L_hat).
   std::optional<servo::PeriodicDisturbanceEstimator> compensator_;
+  double compensation_period_ = 0;
+  // period_source estimated: the disturbance's period, re-estimated every second.
+  std::optional<servo::PeriodEstimator> period_estimator_;
+  int images_since_estimate_ = 0;
   std::optional<Eigen::Isometry3d> X_before_;
   servo::FeatureVector s_before_ = servo::FeatureVector::Zero();
   servo::Matrix6d L_before_ = servo::Matrix6d::Zero();

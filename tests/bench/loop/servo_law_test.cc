@@ -107,6 +107,34 @@ TEST(SceneLaw, CompensationPredictsAPeriodicDisturbance) {
   EXPECT_LT(worst, 1e-3 * A * w / config.law.gain);
 }
 
+// Without a given period the law finds it in the disturbance (period_source estimated), and says
+// where each came from.
+TEST(SceneLaw, CompensationEstimatesThePeriodFromTheDisturbanceItself) {
+  SceneConfig config;
+  config.compensation = true;
+  config.compensation_period_source = SceneConfig::PeriodSource::estimated;
+  const double dt = 1.0 / config.servo_rate_hz, period = 3.3;
+  SceneLaw law(config);
+  const servo::FeatureVector s_star = (servo::FeatureVector() << 0, 0.05, 0, 0.02, 0, 0).finished();
+  law.set_target(s_star, servo::RedundantVector::Zero(), servo::Matrix6d::Identity(), servo::RedundantInteraction::Zero());
+  EXPECT_STREQ(law.compensation_period_source(), "estimated");
+  for (int k = 0; k <= 400; ++k) {
+    servo::FeatureVector s = s_star;
+    s[servo::kYg] += 0.004 * std::pow(std::cos(std::numbers::pi * k * dt / period), 4);
+    law.observe(measured(s, servo::Matrix6d::Identity()), s - s_star, k * dt, Eigen::Isometry3d::Identity());
+    if (k == 50) EXPECT_EQ(law.compensation_period(), 0) << "no period from 2 s of samples";
+  }
+  EXPECT_NEAR(law.compensation_period(), period, 0.03 * period);
+  config.compensation_period_s = 2.5;
+  SceneLaw given(config);
+  given.set_target(s_star, servo::RedundantVector::Zero(), servo::Matrix6d::Identity(), servo::RedundantInteraction::Zero());
+  EXPECT_STREQ(given.compensation_period_source(), "given");
+  EXPECT_EQ(given.compensation_period(), 2.5);
+  config.compensation = false;
+  SceneLaw none(config);
+  EXPECT_STREQ(none.compensation_period_source(), "");
+}
+
 TEST(CommandDelay, DeliversEachTwistFramesLater) {
   CommandDelay delay(2);
   const servo::Vector6d a = servo::Vector6d::Constant(1), b = servo::Vector6d::Constant(2);
