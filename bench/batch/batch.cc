@@ -1,8 +1,5 @@
 #include "bench/batch/batch.h"
 
-#include <fcntl.h>
-#include <sys/file.h>
-#include <unistd.h>
 #ifdef __GLIBC__
 #include <malloc.h>
 #endif
@@ -20,7 +17,9 @@
 #include <set>
 #include <thread>
 
+#include "bench/batch/batch_progress.h"
 #include "bench/batch/batch_stats.h"
+#include "bench/batch/run_folder.h"
 #include "bench/loop/bundled_data.h"
 #include "bench/loop/json_fields.h"
 #include "servo/se3.h"
@@ -84,102 +83,6 @@ const nlohmann::json* field_at(const nlohmann::json& root, const std::string& pa
     begin = dot + 1;
   }
   return node;
-}
-
-std::string clock_text(double seconds) {
-  if (!std::isfinite(seconds) || seconds < 0) return "--:--";
-  const long s = std::lround(seconds);
-  char buffer[32];
-  if (s >= 3600) std::snprintf(buffer, sizeof buffer, "%ld:%02ld:%02ld", s / 3600, s / 60 % 60, s % 60);
-  else std::snprintf(buffer, sizeof buffer, "%ld:%02ld", s / 60, s % 60);
-  return buffer;
-}
-
-// Progress on stderr: a redrawn bar on a terminal, a plain line every 10 % (or 30 s) otherwise.
-class Progress {
- public:
-  Progress(bool enabled, const std::string& name, long total)
-      : enabled_(enabled && total > 0), tty_(isatty(STDERR_FILENO)), name_(name), total_(total),
-        t0_(Clock::now()), last_(t0_) {}
-
-  void tick(const TrialRow& row) {
-    ++done_;
-    succeeded_ += trial_succeeded(row);
-    errors_ += row.status == "error";
-    if (!enabled_) return;
-    const auto now = Clock::now();
-    const double since_last = std::chrono::duration<double>(now - last_).count();
-    if (tty_) {
-      if (since_last >= 0.1 || done_ == total_) draw(now, true);
-    } else if (done_ == total_ || since_last >= 30 || done_ * 10 / total_ > printed_tenths_) {
-      printed_tenths_ = done_ * 10 / total_;
-      draw(now, false);
-    }
-  }
-  void finish() {
-    if (enabled_ && tty_) std::fputc('\n', stderr);
-  }
-
- private:
-  void draw(Clock::time_point now, bool bar) {
-    last_ = now;
-    const double elapsed = std::chrono::duration<double>(now - t0_).count();
-    const double rate = elapsed > 0 ? done_ / elapsed : 0;
-    const double eta = rate > 0 ? (total_ - done_) / rate : NAN;
-    const double fraction = static_cast<double>(done_) / total_;
-    char stats[256];
-    std::snprintf(stats, sizeof stats, "%ld/%ld %3.0f%% %.1f trials/s ETA %s | success %.1f%%%s", done_, total_,
-                  100 * fraction, rate, clock_text(eta).c_str(), 100.0 * succeeded_ / done_,
-                  errors_ ? (" | " + std::to_string(errors_) + " errors").c_str() : "");
-    if (bar) {
-      constexpr int width = 28;
-      const int filled = static_cast<int>(fraction * width);
-      std::string b(filled, '#');
-      b.resize(width, '.');
-      std::fprintf(stderr, "\r\033[K%s [%s] %s", name_.c_str(), b.c_str(), stats);
-    } else {
-      std::fprintf(stderr, "%s: %s\n", name_.c_str(), stats);
-    }
-    std::fflush(stderr);
-  }
-
-  const bool enabled_, tty_;
-  const std::string name_;
-  const long total_;
-  const Clock::time_point t0_;
-  Clock::time_point last_;
-  long done_ = 0, succeeded_ = 0, errors_ = 0, printed_tenths_ = 0;
-};
-
-// An exclusive lock on DIR/.lock for the lifetime of a run: two processes appending to one
-// results.csv (a requeued cluster task while the old one still runs) would duplicate trials.
-class DirectoryLock {
- public:
-  explicit DirectoryLock(const fs::path& directory) {
-    const std::string path = (directory / ".lock").string();
-    fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
-    if (fd_ < 0) throw InputError(path, "lock", "", "a writable output directory");
-    if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
-      ::close(fd_);
-      throw InputError(directory.string(), "--out", "", "a directory no other usvs bench is writing to (it is locked)");
-    }
-  }
-  ~DirectoryLock() { ::close(fd_); }
-  DirectoryLock(const DirectoryLock&) = delete;
-  DirectoryLock& operator=(const DirectoryLock&) = delete;
-
- private:
-  int fd_ = -1;
-};
-
-void write_text_atomically(const std::string& path, const std::string& text) {
-  const std::string temporary = path + ".tmp";
-  {
-    std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
-    out << text;
-    if (!out) throw InputError(temporary, "output", "", "a writable file");
-  }
-  fs::rename(temporary, path);
 }
 
 }  // namespace
@@ -402,7 +305,7 @@ BatchReport run_batch(const Suite& suite, const BatchOptions& options) {
     std::fflush(out);
   }
 
-  Progress progress(options.progress, "bench " + suite.name, static_cast<long>(pending.size()));
+  BatchProgress progress(options.progress, "bench " + suite.name, static_cast<long>(pending.size()));
   std::mutex write_mutex;
   std::atomic<size_t> next{0};
   std::atomic<bool> stop{false};
