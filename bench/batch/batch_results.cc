@@ -9,6 +9,7 @@
 #include <sstream>
 #include <type_traits>
 
+#include "bench/loop/config_schema.h"
 #include "bench/loop/json_fields.h"
 #include "sim/core/input_error.h"
 
@@ -146,9 +147,6 @@ TrialRow job_row(const Suite& suite, long job) {
 
 namespace {
 
-#define USVS_COLUMN(member)                                              \
-  .get = [](const TrialRow& r) { return static_cast<double>(r.member); }, \
-  .set = [](TrialRow& r, double v) { r.member = static_cast<std::remove_reference_t<decltype(r.member)>>(v); }
 #define USVS_TEXT_COLUMN(member)                                                          \
   .get_text = [](const TrialRow& r) -> const std::string& { return r.member; },            \
   .set_text = [](TrialRow& r, const std::string& v) { r.member = v; }
@@ -156,40 +154,40 @@ namespace {
 std::vector<ResultColumn> make_result_columns() {
   using K = ColumnKind;
   return {
-      {.name = "converged", .kind = K::boolean, .tracking = false, .doc = "the features converged in the image", USVS_COLUMN(converged)},
+      {.name = "converged", .kind = K::boolean, .tracking = false, .doc = "the features converged in the image", USVS_FIELD_MEMBER(TrialRow, converged)},
       {.name = "pose_recovered", .kind = K::boolean, .tracking = false, .doc = "converged with the pose within the scene's success thresholds",
-       USVS_COLUMN(pose_recovered)},
-      {.name = "pose_observable", .kind = K::boolean, .tracking = false, .doc = "L(s*) has rank 6 over the driving features", USVS_COLUMN(pose_observable)},
+       USVS_FIELD_MEMBER(TrialRow, pose_recovered)},
+      {.name = "pose_observable", .kind = K::boolean, .tracking = false, .doc = "L(s*) has rank 6 over the driving features", USVS_FIELD_MEMBER(TrialRow, pose_observable)},
       {.name = "outcome", .kind = K::text, .tracking = false, .doc = "recovered, unobservable, ambiguous, tracked, or the failure's status",
        USVS_TEXT_COLUMN(outcome)},
       {.name = "status", .kind = K::text, .tracking = false, .doc = "how the episode ended (bench/loop/episode_result.h)", USVS_TEXT_COLUMN(status)},
       {.name = "reason", .kind = K::text, .tracking = false, .doc = "the status in words", USVS_TEXT_COLUMN(reason)},
-      {.name = "iterations", .kind = K::integer, .tracking = false, .doc = "servo images", USVS_COLUMN(iterations)},
+      {.name = "iterations", .kind = K::integer, .tracking = false, .doc = "servo images", USVS_FIELD_MEMBER(TrialRow, iterations)},
       {.name = "final_feature_error", .kind = K::number, .tracking = false, .doc = "|s - s*| over the driving features at the end",
-       USVS_COLUMN(final_feature_error)},
-      {.name = "position_error_mm", .kind = K::number, .tracking = false, .doc = "|t - t*| at the end", USVS_COLUMN(position_error_mm)},
-      {.name = "rotation_error_deg", .kind = K::number, .tracking = false, .doc = "theta of R*^T R at the end", USVS_COLUMN(rotation_error_deg)},
+       USVS_FIELD_MEMBER(TrialRow, final_feature_error)},
+      {.name = "position_error_mm", .kind = K::number, .tracking = false, .doc = "|t - t*| at the end", USVS_FIELD_MEMBER(TrialRow, position_error_mm)},
+      {.name = "rotation_error_deg", .kind = K::number, .tracking = false, .doc = "theta of R*^T R at the end", USVS_FIELD_MEMBER(TrialRow, rotation_error_deg)},
       {.name = "observable_position_error_mm", .kind = K::number, .tracking = false, .doc = "the part of the pose error the features see",
-       USVS_COLUMN(observable_position_error_mm)},
-      {.name = "observable_rotation_error_deg", .kind = K::number, .tracking = false, .doc = "... its rotation", USVS_COLUMN(observable_rotation_error_deg)},
+       USVS_FIELD_MEMBER(TrialRow, observable_position_error_mm)},
+      {.name = "observable_rotation_error_deg", .kind = K::number, .tracking = false, .doc = "... its rotation", USVS_FIELD_MEMBER(TrialRow, observable_rotation_error_deg)},
       {.name = "position_error_mm_last25", .kind = K::number, .tracking = false, .doc = "the pose error averaged over the last 25 servo images",
-       USVS_COLUMN(position_error_mm_last25)},
-      {.name = "rotation_error_deg_last25", .kind = K::number, .tracking = false, .doc = "... its rotation", USVS_COLUMN(rotation_error_deg_last25)},
+       USVS_FIELD_MEMBER(TrialRow, position_error_mm_last25)},
+      {.name = "rotation_error_deg_last25", .kind = K::number, .tracking = false, .doc = "... its rotation", USVS_FIELD_MEMBER(TrialRow, rotation_error_deg_last25)},
       {.name = "contour_error_position_mm", .kind = K::number, .tracking = false,
-       .doc = "RMS pose error a 0.1 mm contour error causes at the target (nan: undefined)", USVS_COLUMN(contour_error_position_mm)},
-      {.name = "contour_error_rotation_deg", .kind = K::number, .tracking = false, .doc = "... its rotation", USVS_COLUMN(contour_error_rotation_deg)},
-      {.name = "sim_time_s", .kind = K::number, .tracking = false, .doc = "simulated time", USVS_COLUMN(sim_time_s)},
-      {.name = "wall_time_s", .kind = K::number, .tracking = false, .doc = "wall time of the trial", USVS_COLUMN(wall_time_s)},
-      {.name = "tracking_samples", .kind = K::integer, .tracking = true, .doc = "images in the tracking window", USVS_COLUMN(tracking_samples)},
-      {.name = "tracking_rms_mm", .kind = K::number, .tracking = true, .doc = "the probe against the moving target, RMS", USVS_COLUMN(tracking_rms_mm)},
-      {.name = "tracking_rms_deg", .kind = K::number, .tracking = true, .doc = "... rotation", USVS_COLUMN(tracking_rms_deg)},
-      {.name = "tracking_p95_mm", .kind = K::number, .tracking = true, .doc = "... 95th percentile", USVS_COLUMN(tracking_p95_mm)},
-      {.name = "tracking_p95_deg", .kind = K::number, .tracking = true, .doc = "... rotation", USVS_COLUMN(tracking_p95_deg)},
-      {.name = "tracking_feature_rms", .kind = K::number, .tracking = true, .doc = "|s - s*| RMS over the window", USVS_COLUMN(tracking_feature_rms)},
-      {.name = "still_probe_rms_mm", .kind = K::number, .tracking = true, .doc = "a probe held still: the motion's own size, RMS", USVS_COLUMN(still_probe_rms_mm)},
-      {.name = "still_probe_rms_deg", .kind = K::number, .tracking = true, .doc = "... rotation", USVS_COLUMN(still_probe_rms_deg)},
-      {.name = "still_probe_p95_mm", .kind = K::number, .tracking = true, .doc = "... 95th percentile", USVS_COLUMN(still_probe_p95_mm)},
-      {.name = "still_probe_p95_deg", .kind = K::number, .tracking = true, .doc = "... rotation", USVS_COLUMN(still_probe_p95_deg)},
+       .doc = "RMS pose error a 0.1 mm contour error causes at the target (nan: undefined)", USVS_FIELD_MEMBER(TrialRow, contour_error_position_mm)},
+      {.name = "contour_error_rotation_deg", .kind = K::number, .tracking = false, .doc = "... its rotation", USVS_FIELD_MEMBER(TrialRow, contour_error_rotation_deg)},
+      {.name = "sim_time_s", .kind = K::number, .tracking = false, .doc = "simulated time", USVS_FIELD_MEMBER(TrialRow, sim_time_s)},
+      {.name = "wall_time_s", .kind = K::number, .tracking = false, .doc = "wall time of the trial", USVS_FIELD_MEMBER(TrialRow, wall_time_s)},
+      {.name = "tracking_samples", .kind = K::integer, .tracking = true, .doc = "images in the tracking window", USVS_FIELD_MEMBER(TrialRow, tracking_samples)},
+      {.name = "tracking_rms_mm", .kind = K::number, .tracking = true, .doc = "the probe against the moving target, RMS", USVS_FIELD_MEMBER(TrialRow, tracking_rms_mm)},
+      {.name = "tracking_rms_deg", .kind = K::number, .tracking = true, .doc = "... rotation", USVS_FIELD_MEMBER(TrialRow, tracking_rms_deg)},
+      {.name = "tracking_p95_mm", .kind = K::number, .tracking = true, .doc = "... 95th percentile", USVS_FIELD_MEMBER(TrialRow, tracking_p95_mm)},
+      {.name = "tracking_p95_deg", .kind = K::number, .tracking = true, .doc = "... rotation", USVS_FIELD_MEMBER(TrialRow, tracking_p95_deg)},
+      {.name = "tracking_feature_rms", .kind = K::number, .tracking = true, .doc = "|s - s*| RMS over the window", USVS_FIELD_MEMBER(TrialRow, tracking_feature_rms)},
+      {.name = "still_probe_rms_mm", .kind = K::number, .tracking = true, .doc = "a probe held still: the motion's own size, RMS", USVS_FIELD_MEMBER(TrialRow, still_probe_rms_mm)},
+      {.name = "still_probe_rms_deg", .kind = K::number, .tracking = true, .doc = "... rotation", USVS_FIELD_MEMBER(TrialRow, still_probe_rms_deg)},
+      {.name = "still_probe_p95_mm", .kind = K::number, .tracking = true, .doc = "... 95th percentile", USVS_FIELD_MEMBER(TrialRow, still_probe_p95_mm)},
+      {.name = "still_probe_p95_deg", .kind = K::number, .tracking = true, .doc = "... rotation", USVS_FIELD_MEMBER(TrialRow, still_probe_p95_deg)},
   };
 }
 

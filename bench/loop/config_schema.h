@@ -15,6 +15,7 @@
 #include <cstdio>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -23,6 +24,12 @@
 namespace usvs::bench {
 
 // section: a whole block (its rule covers every key under it); custom: read and written by code.
+// The accessors of a number, integer or boolean member of a configuration, read and written as a
+// double: `.get` and `.set` of a Field (or of any table entry with members of those names).
+#define USVS_FIELD_MEMBER(Config, member)                                 \
+  .get = [](const Config& c) { return static_cast<double>(c.member); }, \
+  .set = [](Config& c, double v) { c.member = static_cast<std::remove_reference_t<decltype(c.member)>>(v); }
+
 enum class FieldKind { number, integer, boolean, choice, custom, section };
 
 // Why a setting cannot change an episode of a configuration, and when that is so: a rule shared
