@@ -243,6 +243,16 @@ TEST(ServoEnv, LawReproducesTheAnatomyEpisodesWithRedundantFeaturesAndTheModelFr
   expect_law_reproduces_episode("anatomy-model-free", {"arm.mode=kinematic", "stop.max_iterations=150"}, 3);
 }
 
+// Every bundled scene, through the env under its own law, is its usvs run episode image for image.
+TEST(ServoEnv, LawReproducesEveryBundledScenesEpisode) {
+  for (const std::string& scene : bundled_scene_names()) {
+    SCOPED_TRACE(scene);
+    expect_law_reproduces_episode(scene, {"arm.mode=kinematic", "stop.max_iterations=40", "stop.tracking_after_s=0.5",
+                                          "stop.tracking_duration_s=1"},
+                                  1);
+  }
+}
+
 TEST(ServoEnv, ObservesTheRedundantInvariantsAndStopsAtTheAgentsHorizon) {
   const SceneModel model(load_scene("anatomy", {"arm.mode=kinematic"}));
   ServoEnv env(model, {.max_steps = 3});
