@@ -351,6 +351,7 @@ BatchReport run_batch(const Suite& suite, const BatchOptions& options) {
   report.done = static_cast<long>(rows.size());
   report.complete = report.done >= report.jobs_in_shard;
   if (report.complete) write_results(results_path, suite, rows);
+  report.rows = rows;
   const nlohmann::json session = {
       {"jobs", threads},
       {"trials_run", report.run_now},

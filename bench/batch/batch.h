@@ -82,6 +82,7 @@ struct BatchReport {
   bool truncated_tail = false;  // a partial last line was dropped
   double elapsed_s = 0;         // this call's wall time running trials
   int worlds_built = 0;         // SceneWorlds built (shared by all threads)
+  std::vector<TrialRow> rows;   // every row of the shard on disk, in canonical order (as results.csv)
   double world_build_s = 0;     // their total build time
   nlohmann::json summary;
 };

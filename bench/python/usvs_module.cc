@@ -327,9 +327,7 @@ py::list run_bench(const std::string& suite_name, int trials, int jobs, const st
   std::vector<bench::TrialRow> rows;
   {
     py::gil_scoped_release release;
-    bench::run_batch(suite, options);
-    rows = bench::read_results((std::filesystem::path(out) / "results.csv").string(), suite).rows;
-    bench::sort_rows(suite, rows);
+    rows = bench::run_batch(suite, options).rows;  // the rows as results.csv has them, without reading it back
   }
   py::list table;
   for (const bench::TrialRow& r : rows) {

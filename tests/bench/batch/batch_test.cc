@@ -56,6 +56,10 @@ TEST(Batch, OneTrialIsTheSameAloneUnderTwoJobsAndInAShard) {
   const BatchReport r2 = run_batch(suite, quiet(two, 2));
   EXPECT_TRUE(r2.complete);
   EXPECT_EQ(r2.worlds_built, 1);  // the two worker threads share the one world
+  // The report hands back the rows on disk, in results.csv's order, without a second read.
+  ASSERT_EQ(r2.rows.size(), static_cast<size_t>(suite.job_count()));
+  EXPECT_EQ(r2.rows[job].job, job);
+  EXPECT_EQ(timeless(r2.rows[job]), alone);
   EXPECT_EQ(row_of(two, suite, job), alone);
   EXPECT_EQ(timeless_rows(suite, two), timeless_rows(suite, reference));
   EXPECT_EQ(timeless_summary(two), timeless_summary(reference));
