@@ -51,7 +51,10 @@ set(USVS_INSTALL_DATADIR "${CMAKE_INSTALL_DATADIR}/usvs" CACHE STRING "Where the
 set(USVS_INSTALL_PYTHONDIR "lib/python3/dist-packages" CACHE STRING "Where the Python package usvs is installed, relative to the prefix")
 
 # GCC 12 raises false -Wmaybe-uninitialized and -Wrestrict inside Eigen and libstdc++ headers.
-add_compile_options(-Wall -Wextra -Wno-unused-parameter -Wno-maybe-uninitialized -Wno-restrict)
+# -Wmissing-field-initializers flags every member a designated initializer leaves to its default,
+# which the declared tables (bench/loop/config_schema.h) do by design.
+add_compile_options(-Wall -Wextra -Wno-unused-parameter -Wno-maybe-uninitialized -Wno-restrict
+                    -Wno-missing-field-initializers)
 
 # --- The layers, one library per role; each links only what that role needs. ---
 #   servo                           pure math on Eigen (moments, features, L, estimator, law)

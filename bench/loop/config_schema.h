@@ -42,13 +42,13 @@ struct InactiveRule {
 
 template <class Config>
 struct Field {
-  std::string key{};   // dotted path from the file's root, e.g. "servo.gain"
+  std::string key;   // dotted path from the file's root, e.g. "servo.gain"
   FieldKind kind = FieldKind::number;
-  std::string unit{};  // SI unless the key names another (mm, deg, dB)
-  std::string doc{};
+  std::string unit;  // SI unless the key names another (mm, deg, dB)
+  std::string doc;
   double low = 0, high = 0;  // number, integer: the closed range [low, high] ...
   bool low_open = false;     // ... or (low, high]
-  std::vector<std::string> choices{};
+  std::vector<std::string> choices;
   // number, integer, boolean: the value as a double (exact for integers and booleans).
   double (*get)(const Config&) = nullptr;
   void (*set)(Config&, double) = nullptr;

@@ -141,8 +141,8 @@ bool Episode::reset(std::uint64_t seed, const std::optional<servo::Vector6d>& st
     end(*observation_.failure, observation_.reason);
     return false;
   }
-  take_servo_image();
-  return !done();
+  take_servo_image();  // may end the episode at its first image (its verdict recorded)
+  return true;
 }
 
 bool Episode::place_at_target() {

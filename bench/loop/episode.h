@@ -61,7 +61,8 @@ class Episode {
   // jitter). `start_offset` (t in m, theta u in rad, in the target probe frame) replaces the
   // scene's start by a teleport to target * exp(offset). Returns false when the episode ended
   // before its first servo image (unreachable, no target, a failure at the target or while
-  // moving away): status() and reason() say why.
+  // moving away, a failure sensing that image): status() and reason() say why. True when the
+  // first servo image was sensed, even if its verdict ended the episode there (done()).
   bool reset(std::uint64_t seed, const std::optional<servo::Vector6d>& start_offset = std::nullopt);
 
   // The scene's law at the current image: its command, singular values and speed limiting.

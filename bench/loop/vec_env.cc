@@ -28,7 +28,8 @@ void VecServoEnv::start_episode(int i) {
   ServoEnv& env = *envs_[i];
   for (int attempt = 0; attempt < kResetAttempts; ++attempt) {
     const std::uint64_t k = episode_index_[i]++;
-    if (env.reset(k == 0 ? base_seed_[i] : splitmix64(base_seed_[i] + k))) return;
+    // An episode over at its first image leaves the agent nothing to step: the next seed.
+    if (env.reset(k == 0 ? base_seed_[i] : splitmix64(base_seed_[i] + k)) && !env.done()) return;
   }
   throw std::runtime_error("VecServoEnv: env " + std::to_string(i) + " started no episode in " +
                            std::to_string(kResetAttempts) + " seeds (the last: " + env.reason() + ")");
