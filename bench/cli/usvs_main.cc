@@ -606,7 +606,10 @@ int main(int argc, char** argv) {
     if (*mesh) return mesh_command(shapes, mesh_out, mesh_format, organ);
     for (const std::string& key : unset_keys) {
       bool known = false;
-      for (const auto& f : bench::scene_schema().fields()) known |= f.key == key || f.key.rfind(key + ".", 0) == 0;
+      // A field, a section holding fields, or a key inside a section the table declares whole
+      // (sensing.bmode.*, object.motion.*).
+      for (const auto& f : bench::scene_schema().fields())
+        known |= f.key == key || f.key.rfind(key + ".", 0) == 0 || key.rfind(f.key + ".", 0) == 0;
       if (!known) throw InputError("command line", "--unset", key, "a scene field or block (`usvs fields` lists them)");
       (*run ? overrides : search_overrides).push_back(key + "=null");
     }

@@ -222,6 +222,8 @@ void apply_override(nlohmann::json& root, const std::string& assignment, const s
   while (std::getline(path, part, '.')) parts.push_back(part);
   for (size_t k = 0; k + 1 < parts.size(); ++k) {
     if (!node->is_object()) throw InputError(source, label, text, "a path through JSON objects");
+    // Removing a key under a block that is absent removes nothing (and creates no block).
+    if (value.is_null() && !node->contains(parts[k])) return;
     node = &(*node)[parts[k]];
   }
   if (node->is_null()) *node = nlohmann::json::object();
