@@ -30,6 +30,7 @@
 #include "sim/mesh/mesh_io.h"
 #include "sim/mesh/mesh_shapes.h"
 #include "sim/mesh/organ_shape.h"
+#include "sim/mesh/shape_families.h"
 #include "sim/imaging/bmode.h"
 #include "sim/render/png_file.h"
 
@@ -120,6 +121,7 @@ struct OrganArguments {
   std::uint64_t seed = 0;
   int count = 1;
   sim::OrganShapeParameters shape;
+  std::string family = "organ";  // sim/mesh/shape_families.h
   bool faces_given = false;  // --faces on the command line: kidney too is made at that size
 };
 
@@ -129,14 +131,17 @@ int mesh_command(const std::vector<std::string>& names, const std::string& out_d
   for (const std::string& name : names.empty() ? sim::bundled_shape_names() : names) {
     if (name == "organ") {
       constexpr int kMaxOrganFaces = 2621440;  // the organ family's finest icosphere, twice over
-      if (organ.shape.target_faces > kMaxOrganFaces)
+      const sim::ShapeFamily family = sim::shape_family_from_name(organ.family);
+      const int min_faces = family == sim::ShapeFamily::organ ? 20 : 200;
+      if (organ.shape.target_faces > kMaxOrganFaces || organ.shape.target_faces < min_faces)
         throw InputError("command line", "--faces", std::to_string(organ.shape.target_faces),
-                         "20 to 2621440 for organ (kidney takes up to 10000000)");
-      // Procedural organs: organ-SEED.FORMAT for seeds seed .. seed + count - 1.
+                         std::to_string(min_faces) + " to 2621440 for organ --family " + organ.family +
+                             " (kidney takes up to 10000000)");
+      // Procedural shapes: FAMILY-SEED.FORMAT for seeds seed .. seed + count - 1.
       for (int k = 0; k < organ.count; ++k) {
         const std::uint64_t seed = organ.seed + static_cast<std::uint64_t>(k);
-        const std::string file = "organ-" + std::to_string(seed);
-        save_and_describe(sim::make_organ_shape(seed, organ.shape), file, out_dir + "/" + file + "." + format);
+        const std::string file = organ.family + "-" + std::to_string(seed);
+        save_and_describe(sim::make_family_shape(family, seed, organ.shape), file, out_dir + "/" + file + "." + format);
       }
       continue;
     }
@@ -473,6 +478,11 @@ int main(int argc, char** argv) {
   auto* mesh = app.add_subcommand("mesh", "Generate the bundled meshes (ellipsoid, cylinder, sphere, kidney) or procedural organs (organ)");
   mesh->add_option("names", shapes, "Shapes to generate (default: the bundled four; 'organ': random organ shapes)");
   mesh->add_option("--seed", organ.seed, "organ: the first seed (default 0)");
+  mesh->add_option("--family", organ.family,
+                   "organ: the shape family (organ: smooth organ blobs; bone: long bones; vessel: branching tubes; "
+                   "lobed: lobed organs; limbed: a trunk with limbs)")
+      ->check(CLI::IsMember(sim::shape_family_names()))
+      ->capture_default_str();
   mesh->add_option("--count", organ.count, "organ: how many seeds from --seed (default 1)")->check(CLI::Range(1, 100000));
   auto* faces_option = mesh->add_option("--faces", organ.shape.target_faces,
                                         "organ and kidney: approximate face count (organ default 20000; kidney up to 10 million)")

@@ -8,6 +8,7 @@
 #include <tuple>
 
 #include "bench/loop/target_rule.h"
+#include "sim/imaging/section_components.h"
 #include "servo/control_law.h"
 #include "servo/polar_contour.h"
 
@@ -116,6 +117,7 @@ bool Episode::reset(std::uint64_t seed, const std::optional<servo::Vector6d>& st
   target_ = config.target;
   cut_ = {};
   previous_faces_.clear();
+  followed_centres_.clear();
   frame_ = 0;
   target_components_ = 0;
   observation_ = {};
@@ -169,8 +171,19 @@ bool Episode::observe(bool tracked, Normals normals) {
   const SceneConfig& config = model_.config;
   const StageTimer timer(options_.time_stages, result_.time_sensing_s);
   const Eigen::Isometry3d X_OS = probe_pose();
+  const SectionComponents components = config.section_components();
   const bool full = !tracked || previous_faces_.empty() || frame_ % config.full_slice_period == 0;
   cut_ = full ? model_.slicer.slice(X_OS) : model_.slicer.slice_near(X_OS, previous_faces_);
+  // The walk follows the previous image's components only: another one entering the view is
+  // in this image, so the whole plane is cut again (a tracker masks it instead).
+  if (!full && components != SectionComponents::tracked &&
+      model_.slicer.crosses_elsewhere_in_view(X_OS, cut_, config.probe))
+    cut_ = model_.slicer.slice(X_OS);
+  cut_ = sim::components_in_view(std::move(cut_), config.probe);
+  if (components == SectionComponents::tracked) {
+    if (full) cut_ = sim::nearest_components(std::move(cut_), followed_centres_);
+    followed_centres_ = sim::component_centres(cut_.contours);
+  }
   ++frame_;
   previous_faces_ = cut_.faces;
   normal_error_median_deg_ = normal_error_p95_deg_ = 0;

@@ -165,6 +165,7 @@ class Episode {
   // The world's truth of the current image, what the sensor made of it, and its measurement.
   sim::PlaneSection cut_;
   sim::ContourFaces previous_faces_;  // the last image's cut, where the next one starts
+  std::vector<Eigen::Vector2d> followed_centres_;  // sensing.components tracked: the last image's components
   long frame_ = 0;
   int target_components_ = 0;
   Observation observation_;

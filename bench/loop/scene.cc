@@ -44,7 +44,7 @@ std::string resolve_data_file(const std::string& source, const std::string& fiel
 // The object's triangles: the mesh file, or the procedural organ of its seed, scaled.
 sim::TriangleMesh object_mesh(const SceneConfig& c) {
   if (!c.organ_seed) return sim::load_mesh(c.mesh_path, {.scale = c.mesh_scale});
-  sim::TriangleMesh mesh = sim::make_organ_shape(*c.organ_seed, c.organ);
+  sim::TriangleMesh mesh = sim::make_family_shape(c.organ_family, *c.organ_seed, c.organ);
   for (Eigen::Vector3d& v : mesh.vertices) v *= c.mesh_scale;
   return mesh;
 }
@@ -112,7 +112,8 @@ SceneConfig scene_from_json(const nlohmann::json& root, const std::string& sourc
       throw InputError(source, "object.organ.seed", organ.value("seed")->dump(), "a whole number >= 0");
     c.organ.size_mm = organ.number("size_mm", c.organ.size_mm, 1, 2000);
     c.organ.irregularity = organ.number("irregularity", c.organ.irregularity, 0, 2);
-    c.organ.target_faces = organ.integer("faces", c.organ.target_faces, 20, 2621440);
+    c.organ_family = sim::shape_family_from_name(organ.choice("family", "organ", sim::shape_family_names()));
+    c.organ.target_faces = organ.integer("faces", c.organ.target_faces, c.organ_family == sim::ShapeFamily::organ ? 20 : 200, 2621440);
     organ.finish();
   } else {
     c.mesh_path = resolve_data_file(source, "object.mesh", object.text("mesh", ""), base, bundled_meshes_directory(), "mesh");
@@ -167,6 +168,9 @@ SceneConfig scene_from_json(const nlohmann::json& root, const std::string& sourc
   sensing.finish();
   if (c.sensing_source == SensingSource::bmode && c.contour != ContourSensing::polar)
     throw InputError(source, "sensing.source", "\"bmode\"", "sensing.contour = \"polar\" (the snake gives polar contours)");
+  if (c.section_components() == SectionComponents::all && c.contour == ContourSensing::polar)
+    throw InputError(source, c.allow_split ? "stop.allow_split" : "sensing.components", c.allow_split ? "true" : "\"all\"",
+                     "sensing.contour = \"exact\" (a polar contour follows one component: use sensing.components = \"tracked\")");
   if (c.noise.any() && c.contour != ContourSensing::polar)
     throw InputError(source, "sensing.contour", "\"exact\"", "\"polar\" when sensing noise is set (noise acts on polar samples)");
 
@@ -274,7 +278,7 @@ nlohmann::json SceneConfig::to_json() const {
   j["object"] = nlohmann::json::object();
   if (organ_seed) {
     j["object"]["organ"] = {{"seed", *organ_seed}, {"size_mm", organ.size_mm}, {"irregularity", organ.irregularity},
-                            {"faces", organ.target_faces}};
+                            {"faces", organ.target_faces}, {"family", sim::shape_family_name(organ_family)}};
   } else {
     j["object"]["mesh"] = mesh_path;
   }

@@ -19,6 +19,7 @@
 #include "bench/loop/target_rule.h"
 #include "sim/arm/arm.h"
 #include "sim/mesh/organ_shape.h"
+#include "sim/mesh/shape_families.h"
 #include "sim/imaging/contour_noise.h"
 #include "sim/imaging/imager.h"
 #include "sim/mesh/mesh.h"
@@ -38,6 +39,14 @@ enum class ContourSensing {
   polar,  // points on `polar_angles` rays from the centre of gravity, with the sensing noise
 };
 
+// Which components of the section in the field of view the servo uses
+// (sim/imaging/section_components.h).
+enum class SectionComponents {
+  one,      // the paper: more components than at the target is a failure (section_split)
+  all,      // moments over every component in view: they add, and so does L's contour integral
+  tracked,  // the components nearest the previous image's, the others masked out
+};
+
 // Where the interaction matrix's surface normals come from.
 enum class NormalSource {
   mesh,       // exact: the normals of the mesh faces the contour lies on (model-based, A and B)
@@ -55,8 +64,11 @@ struct SceneConfig {
   // nobody tuned on; a suite sweeps object.organ.seed to run over many).
   std::optional<std::uint64_t> organ_seed;
   sim::OrganShapeParameters organ;
+  sim::ShapeFamily organ_family = sim::ShapeFamily::organ;  // object.organ.family (shape_families.h)
   // The object as messages name it: the mesh file, or "organ N".
-  std::string object_name() const { return organ_seed ? "organ " + std::to_string(*organ_seed) : mesh_path; }
+  std::string object_name() const {
+    return organ_seed ? sim::shape_family_name(organ_family) + " " + std::to_string(*organ_seed) : mesh_path;
+  }
   // "object": {"motion": {...}}: the object moves (bench/loop/object_motion.h); absent: still.
   MotionConfig motion;
   // Arm
@@ -97,6 +109,7 @@ struct SceneConfig {
   int smoothing_half_window = 0;    // rays on each side of the contour smoothing (0: none)
   sim::ContourNoiseSettings noise;
   int desired_average_frames = 1;   // s* = mean of s over this many images at the target
+  SectionComponents components = SectionComponents::one;
   // sensing.source: the true section ("geometry") or the polar snake on simulated B-mode images
   // ("bmode", bench/loop/bmode_sensing.h; needs polar contours; the noise model is then unused).
   SensingSource sensing_source = SensingSource::geometry;
@@ -126,7 +139,10 @@ struct SceneConfig {
   // tracking_after_s of servoing (the initial convergence window).
   double tracking_after_s = 8;
   double tracking_duration_s = 24;
-  bool allow_split = false;          // a section of more components than at the target is a fault
+  bool allow_split = false;          // true: as sensing.components = all
+  SectionComponents section_components() const {
+    return allow_split && components == SectionComponents::one ? SectionComponents::all : components;
+  }
   // Success: the pose counts as recovered within these
   double success_position_mm = 1.0;
   double success_rotation_deg = 1.0;

@@ -37,8 +37,9 @@ std::vector<Field<Scene>> scene_fields() {
       // object
       {.key = "object.mesh", .kind = K::custom, .doc = "the object's mesh file (STL, OBJ, PLY, OFF), relative to the "
                                                       "scene file or a bundled mesh's name; or object.organ"},
-      {.key = "object.organ", .kind = K::custom, .doc = "a procedural organ instead of a file: {\"seed\": N, \"size_mm\", "
-                                                       "\"irregularity\", \"faces\"} (`usvs mesh organ`); null: none"},
+      {.key = "object.organ", .kind = K::custom, .doc = "a procedural shape instead of a file: {\"seed\": N, \"family\" (organ, bone, "
+                                                       "vessel, lobed, limbed), \"size_mm\", \"irregularity\", \"faces\"} "
+                                                       "(`usvs mesh organ`); null: none"},
       {.key = "object.mesh_scale", .kind = K::number, .doc = "factor from the file's units to metres (0.001 for mm)",
        .low = 0, .high = 1e6, .low_open = true, USVS_FIELD_MEMBER(Scene, mesh_scale)},
       {.key = "object.motion", .kind = K::custom, .doc = "the object moves: {\"model\": \"breathing\", \"drift\" or "
@@ -150,6 +151,16 @@ std::vector<Field<Scene>> scene_fields() {
        .set_choice = [](Scene& c, const std::string& v) {
          c.contour = v == "exact" ? ContourSensing::exact : ContourSensing::polar;
        }},
+      {.key = "sensing.components", .kind = K::choice,
+       .doc = "components in view the servo uses: one (the paper: a split is a failure), all (moments over every "
+              "component), tracked (the nearest to the previous image's; sensing.contour exact or polar)",
+       .choices = {"one", "all", "tracked"},
+       .get_choice = [](const Scene& c) -> std::string {
+         return c.components == SectionComponents::one ? "one" : c.components == SectionComponents::all ? "all" : "tracked";
+       },
+       .set_choice = [](Scene& c, const std::string& v) {
+         c.components = v == "one" ? SectionComponents::one : v == "all" ? SectionComponents::all : SectionComponents::tracked;
+       }},
       {.key = "sensing.polar_angles", .kind = K::integer, .doc = "rays of polar sensing", .low = 8, .high = 100000,
        USVS_FIELD_MEMBER(Scene, polar_angles), .inactive = &kExactContour},
       {.key = "sensing.smoothing_half_window", .kind = K::integer,
@@ -236,7 +247,7 @@ std::vector<Field<Scene>> scene_fields() {
       {.key = "stop.divergence_factor", .kind = K::number, .doc = "diverged when |e| > factor max(|e_0|, 1e-3)", .low = 1,
        .high = 1e9, USVS_FIELD_MEMBER(Scene, divergence_factor)},
       {.key = "stop.allow_split", .kind = K::boolean,
-       .doc = "a section of more components than at the target is not a failure", USVS_FIELD_MEMBER(Scene, allow_split)},
+       .doc = "true: as sensing.components = all (a split is not a failure)", USVS_FIELD_MEMBER(Scene, allow_split)},
       {.key = "stop.tracking_after_s", .kind = K::number, .unit = "s",
        .doc = "a moving object: the tracking metrics start after this much servoing", .low = 0, .high = 1e6,
        USVS_FIELD_MEMBER(Scene, tracking_after_s), .written = [](const Scene& c) { return c.motion.moving(); },

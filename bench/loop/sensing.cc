@@ -9,7 +9,7 @@ std::optional<SectionFailure> unusable_section(const sim::PlaneSection& section,
   if (section.empty()) return SectionFailure{EpisodeStatus::target_lost, "the image plane no longer cuts the object"};
   if (!sim::section_in_view(section.contours, config.probe))
     return SectionFailure{EpisodeStatus::out_of_view, "the section left the probe's field of view"};
-  if (!config.allow_split && target_components > 0 && static_cast<int>(section.contours.size()) > target_components)
+  if (config.section_components() == SectionComponents::one && target_components > 0 && static_cast<int>(section.contours.size()) > target_components)
     return SectionFailure{EpisodeStatus::section_split, "the section split into " + std::to_string(section.contours.size()) +
                                                             " components (" + std::to_string(target_components) +
                                                             " at the target)"};

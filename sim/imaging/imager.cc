@@ -6,6 +6,22 @@
 
 namespace usvs::sim {
 
+bool segment_meets_view(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const ProbeGeometry& probe) {
+  // The parameter interval [t_low, t_high] of a + t (b - a) inside every half-plane of the
+  // rectangle, narrowed one side at a time; the segment meets it iff the interval stays non-empty.
+  const Eigen::Vector2d d = b - a;
+  double t_low = 0, t_high = 1;
+  const auto clip = [&](double p, double q) {  // keeps the t with p t <= q
+    if (p == 0) return q >= 0;
+    const double t = q / p;
+    if (p < 0) t_low = std::max(t_low, t);
+    else t_high = std::min(t_high, t);
+    return t_low <= t_high;
+  };
+  return clip(-d.x(), a.x() + 0.5 * probe.width) && clip(d.x(), 0.5 * probe.width - a.x()) && clip(-d.y(), a.y()) &&
+         clip(d.y(), probe.depth - a.y());
+}
+
 bool section_in_view(const servo::Section& section, const ProbeGeometry& probe) {
   for (const auto& c : section)
     for (const auto& p : c.points)

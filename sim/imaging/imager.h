@@ -29,6 +29,9 @@ struct ScanlineSpan {
 };
 std::vector<ScanlineSpan> inside_spans(const servo::Section& section, double spacing, int lines);
 
+// True when the segment ab meets the field of view (Liang-Barsky clipping).
+bool segment_meets_view(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const ProbeGeometry& probe);
+
 // True when every contour point of the section lies inside the field of view.
 bool section_in_view(const servo::Section& section, const ProbeGeometry& probe);
 

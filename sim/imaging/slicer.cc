@@ -1,5 +1,6 @@
 #include "sim/imaging/slicer.h"
 
+#include <array>
 #include <algorithm>
 #include <cmath>
 
@@ -156,6 +157,31 @@ PlaneSection MeshSlicer::slice_near(const Eigen::Isometry3d& X_OS,
     if (!seen) walk_contour(plane, seed, faces.size() + faces.size() / 8 + 8, out);
   }
   return out;
+}
+
+bool MeshSlicer::crosses_elsewhere_in_view(const Eigen::Isometry3d& X_OS, const PlaneSection& section,
+                                           const ProbeGeometry& probe) const {
+  const Plane plane{X_OS.linear().transpose(), X_OS.translation()};
+  std::vector<int> known;
+  for (const auto& faces : section.faces) known.insert(known.end(), faces.begin(), faces.end());
+  std::sort(known.begin(), known.end());
+  const FaceTree::PlaneWindow window{X_OS.translation(), X_OS.linear().col(2), X_OS.linear().col(0),
+                                     X_OS.linear().col(1), -0.5 * probe.width, 0.5 * probe.width, 0, probe.depth};
+  const auto& v = mesh_.vertices();
+  return tree_.find_face_near_window(window, [&](int face) {
+    if (!straddles(plane, face) || std::binary_search(known.begin(), known.end(), face)) return false;
+    // The face's crossing: the two points where its edges from above (height >= 0) to below meet
+    // the plane, computed as walk_contour computes them.
+    const auto& f = mesh_.faces()[face];
+    const std::array<Eigen::Vector3d, 3> p = {plane.to_probe(v[f[0]]), plane.to_probe(v[f[1]]), plane.to_probe(v[f[2]])};
+    std::array<Eigen::Vector2d, 2> ends;
+    int found = 0;
+    for (int k = 0; k < 3 && found < 2; ++k) {
+      const Eigen::Vector3d &a = p[k], &b = p[(k + 1) % 3];
+      if ((a.z() >= 0) != (b.z() >= 0)) ends[found++] = a.z() >= 0 ? crossing(a, b) : crossing(b, a);
+    }
+    return found == 2 && segment_meets_view(ends[0], ends[1], probe);
+  });
 }
 
 }  // namespace usvs::sim

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "servo/section.h"
+#include "sim/imaging/imager.h"
 #include "sim/mesh/face_tree.h"
 #include "sim/mesh/mesh.h"
 
@@ -42,9 +43,16 @@ class MeshSlicer {
   // The same section, seeded from `previous` (the faces of the cut of a nearby plane): each
   // previous contour is followed to the new plane by a short walk over the mesh. Falls back to
   // slice() when a contour cannot be followed. A component born between the two planes (the
-  // plane passing a local extremum of the surface) is not seen until the next full slice;
-  // episodes call slice() every `full_slice_period` frames to bound that.
+  // plane passing a local extremum of the surface) is not in it: crosses_elsewhere_in_view
+  // finds one, at the image where it appears.
   PlaneSection slice_near(const Eigen::Isometry3d& X_OS, const ContourFaces& previous) const;
+
+  // True when the plane of X_OS crosses a face on none of `section`'s contours with its
+  // crossing segment inside the probe's field of view: another component shows in the image.
+  // The face tree's box test prunes to the field of view and stops at the first such face, so
+  // it costs a fraction of slice() (bench/perf/sensing_benchmark.cc, BM_SplitCheck).
+  bool crosses_elsewhere_in_view(const Eigen::Isometry3d& X_OS, const PlaneSection& section,
+                                 const ProbeGeometry& probe) const;
 
   const SlicingMesh& mesh() const { return mesh_; }
   const FaceTree& tree() const { return tree_; }

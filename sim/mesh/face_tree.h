@@ -10,6 +10,7 @@
 #include <Eigen/Core>
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 #include "sim/mesh/mesh.h"
@@ -29,6 +30,18 @@ class FaceTree {
   // (object frame; a face touching it with a vertex counts), sorted ascending.
   std::vector<int> faces_meeting_plane(const Eigen::Vector3d& origin,
                                        const Eigen::Vector3d& normal) const;
+
+  // A rectangle of a plane: the points origin + a u + b v with a in [u_min, u_max] and b in
+  // [v_min, v_max]; u, v, normal orthonormal (object frame).
+  struct PlaneWindow {
+    Eigen::Vector3d origin, normal, u, v;
+    double u_min, u_max, v_min, v_max;
+  };
+  // Calls `visit` on the faces whose box meets both the plane and the window's slab (a superset
+  // of the faces whose triangle meets the window; `visit` decides) until it returns true; returns
+  // whether it did. The cheap question "does anything else cross the image?": an early exit at
+  // the first hit and no list, so the tree is the whole cost.
+  bool find_face_near_window(const PlaneWindow& window, const std::function<bool(int face)>& visit) const;
 
   std::size_t node_count() const { return nodes_.size(); }
   // Bytes the tree holds (nodes and face order).

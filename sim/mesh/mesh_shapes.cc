@@ -3,6 +3,7 @@
 #include <Eigen/Geometry>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <numbers>
 #include <stdexcept>
 #include <unordered_map>
@@ -64,6 +65,19 @@ void scale_axes(TriangleMesh& mesh, double a, double b, double c) {
 }  // namespace
 
 // Centroid of the enclosed volume (sum over the tetrahedra origin-face).
+void centre_and_fit(TriangleMesh& mesh, double longest_side) {
+  const Eigen::Vector3d centroid = volume_centroid(mesh);
+  Eigen::Vector3d lower = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
+  Eigen::Vector3d upper = -lower;
+  for (Eigen::Vector3d& v : mesh.vertices) {
+    v -= centroid;
+    lower = lower.cwiseMin(v);
+    upper = upper.cwiseMax(v);
+  }
+  const double scale = longest_side / (upper - lower).maxCoeff();
+  for (Eigen::Vector3d& v : mesh.vertices) v *= scale;
+}
+
 Eigen::Vector3d volume_centroid(const TriangleMesh& mesh) {
   Eigen::Vector3d weighted = Eigen::Vector3d::Zero();
   double six_volume = 0;

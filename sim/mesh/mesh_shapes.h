@@ -34,6 +34,9 @@ TriangleMesh make_kidney_with_faces(int target_faces);
 Eigen::Vector3d volume_centroid(const TriangleMesh& mesh);
 double spherical_gaussian(const Eigen::Vector3d& direction, const Eigen::Vector3d& centre,
                           double width);
+// Moves a closed mesh's volume centroid to the origin and scales it so that its longest
+// bounding-box side is `longest_side` (the procedural families' common last step).
+void centre_and_fit(TriangleMesh& mesh, double longest_side);
 
 // Names the `usvs mesh` command knows: "ellipsoid", "cylinder", "sphere", "kidney".
 std::vector<std::string> bundled_shape_names();

@@ -10,31 +10,12 @@
 #include <vector>
 
 #include "sim/mesh/mesh_shapes.h"
+#include "sim/mesh/shape_draws.h"
 
 namespace usvs::sim {
 namespace {
 
 constexpr int kMaxSubdivisions = 8;  // 1,310,720 faces; one more level is past any slicer's need
-
-// std::uniform_real_distribution's algorithm is left to the library; this is the same double on
-// every platform for the same engine output.
-class Draws {
- public:
-  explicit Draws(std::uint64_t seed) : engine_(seed) {}
-  double uniform(double lo, double hi) {
-    return lo + (hi - lo) * (static_cast<double>(engine_() >> 11) * 0x1.0p-53);
-  }
-  // Uniform on the unit sphere (Archimedes: z uniform in [-1, 1], longitude uniform).
-  Eigen::Vector3d direction() {
-    const double z = uniform(-1, 1);
-    const double longitude = uniform(0, 2 * std::numbers::pi);
-    const double ring = std::sqrt(std::max(0.0, 1 - z * z));
-    return {ring * std::cos(longitude), ring * std::sin(longitude), z};
-  }
-
- private:
-  std::mt19937_64 engine_;
-};
 
 struct Bump {
   Eigen::Vector3d direction;
@@ -67,7 +48,7 @@ TriangleMesh make_organ_shape(std::uint64_t seed, const OrganShapeParameters& p)
 
   // Every draw is made whatever the parameters, in a fixed order, so that irregularity and
   // resolution change the shape's amplitude and faceting, never which shape a seed is.
-  Draws draw(seed);
+  ShapeDraws draw(seed);
   const double b = draw.uniform(0.45, 0.85);       // middle semi-axis over the long one
   const double c = b * draw.uniform(0.5, 1.0);     // short over the long one
   const int bump_count = 3 + static_cast<int>(draw.uniform(0, 5));  // 3..7
@@ -119,16 +100,7 @@ TriangleMesh make_organ_shape(std::uint64_t seed, const OrganShapeParameters& p)
     v = q;
   }
 
-  const Eigen::Vector3d centroid = volume_centroid(mesh);
-  Eigen::Vector3d lower = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
-  Eigen::Vector3d upper = -lower;
-  for (Eigen::Vector3d& v : mesh.vertices) {
-    v -= centroid;
-    lower = lower.cwiseMin(v);
-    upper = upper.cwiseMax(v);
-  }
-  const double scale = p.size_mm * 1e-3 / (upper - lower).maxCoeff();
-  for (Eigen::Vector3d& v : mesh.vertices) v *= scale;
+  centre_and_fit(mesh, p.size_mm * 1e-3);
   return mesh;
 }
 

@@ -15,6 +15,7 @@
 #include "sim/mesh/mesh_io.h"
 #include "sim/core/input_error.h"
 #include "sim/mesh/mesh_shapes.h"
+#include "sim/imaging/section_components.h"
 
 namespace usvs::bench {
 namespace {
@@ -246,6 +247,70 @@ TEST(EpisodeFaults, SectionSplittingIsRecorded) {
                                                    "start.offset=[0,0,0,0,0.8,0]", "probe.width=0.12"});
   EXPECT_EQ(status_name(r.status), std::string("section_split")) << r.reason;
   EXPECT_NE(r.reason.find("1 at the target"), std::string::npos) << r.reason;
+}
+
+// Three 1 cm spheres as in SectionSplittingIsRecorded, the side ones 16 mm along the plane's
+// normal: a probe driven along its normal (object x) at 1.5 mm/s leaves the middle sphere's
+// cut in view while the plane enters the side spheres at x = 6 mm, 33 images in. The status is
+// declared at the first image whose plane shows a second component in view, not at the next
+// periodic full slice (servo.full_slice_period 25); sensing.components all and tracked servo on.
+std::string split_test_mesh() {
+  sim::TriangleMesh mesh;
+  for (const Eigen::Vector3d& centre : {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(0.016, 0.022, 0), Eigen::Vector3d(0.016, -0.022, 0)}) {
+    const sim::TriangleMesh ball = sim::make_sphere(0.01, 3);
+    const int base = static_cast<int>(mesh.vertices.size());
+    for (const auto& v : ball.vertices) mesh.vertices.push_back(v + centre);
+    for (const auto& f : ball.faces) mesh.faces.push_back({f[0] + base, f[1] + base, f[2] + base});
+  }
+  const std::string path = temp_path("split_spheres.stl");
+  sim::save_mesh(mesh, path);
+  return path;
+}
+
+struct DrivenEpisode {
+  EpisodeStatus status;
+  int images;             // servo images when it ended (or when driving stopped)
+  int first_split_image;  // the first image whose full cut shows two components in view (-1: none)
+};
+
+DrivenEpisode drive_along_the_normal(const std::string& components, int images) {
+  const SceneModel model(load_scene("asymmetric", {"object.mesh=\"" + split_test_mesh() + "\"",
+                                                   "servo.features=\"xg,yg,sqrt_a\"", "arm.mode=kinematic",
+                                                   "target_pose=[0.004,0,0.06,-1.2092,1.2092,-1.2092]",
+                                                   "start.offset=[0,0,0.0002,0,0,0]", "probe.width=0.12",
+                                                   "sensing.components=" + components}));
+  Episode episode(model);
+  EXPECT_TRUE(episode.reset(1));
+  // The body twist moving the plane along object +x.
+  servo::Vector6d v = servo::Vector6d::Zero();
+  v.head<3>() = episode.probe_pose().linear().transpose() * Eigen::Vector3d(0.0015, 0, 0);
+  DrivenEpisode out{EpisodeStatus::max_iterations, 0, -1};
+  while (!episode.done() && episode.servo_images() < images) {
+    episode.step(v);
+    const sim::PlaneSection shown = sim::components_in_view(model.slicer.slice(episode.probe_pose()), model.config.probe);
+    if (out.first_split_image < 0 && shown.contours.size() >= 2) out.first_split_image = episode.servo_images();
+    if (!episode.done() && components != "one") {
+      EXPECT_EQ(episode.section().contours.size(), components == "all" ? shown.contours.size() : 1u)
+          << "image " << episode.servo_images();
+    }
+  }
+  out.images = episode.servo_images();
+  if (episode.done()) out.status = *episode.status();
+  return out;
+}
+
+TEST(EpisodeFaults, ASplitIsDeclaredAtTheImageThatShowsIt) {
+  const DrivenEpisode one = drive_along_the_normal("one", 80);
+  ASSERT_GT(one.first_split_image, 1);
+  EXPECT_NE(one.first_split_image % 25, 0);  // not an image a periodic full slice would catch
+  EXPECT_EQ(status_name(one.status), std::string("section_split"));
+  EXPECT_EQ(one.images, one.first_split_image);
+  // Every component, or the one followed: the episode goes on past the split.
+  for (const std::string components : {"all", "tracked"}) {
+    const DrivenEpisode other = drive_along_the_normal(components, one.first_split_image + 10);
+    EXPECT_EQ(other.images, one.first_split_image + 10) << components << ": " << status_name(other.status);
+    EXPECT_EQ(other.first_split_image, one.first_split_image) << components;
+  }
 }
 
 TEST(ModelFree, ScenarioCRecoversThePoseWithNoiseFreeSensing) {

@@ -90,6 +90,36 @@ TEST(Slicer, ComponentsAndHoles) {
   EXPECT_GT(servo::signed_area(t.contours[1]), 0);
 }
 
+// Another component in the field of view, off the tracked contours: found when its crossing is
+// inside the view, not when it lies beyond the view's edge or the plane misses it.
+TEST(Slicer, CrossesElsewhereInViewFindsAnotherComponentInTheImageOnly) {
+  TriangleMesh pair = make_sphere(0.01, 3);
+  const TriangleMesh second = make_sphere(0.005, 3);
+  const int base = static_cast<int>(pair.vertices.size());
+  for (const auto& v : second.vertices) pair.vertices.push_back(v + Eigen::Vector3d(0.03, 0.06, 0));
+  for (const auto& f : second.faces) pair.faces.push_back({f[0] + base, f[1] + base, f[2] + base});
+  const SlicingMesh mesh(pair, "two spheres");
+  const MeshSlicer slicer(mesh);
+  const ProbeGeometry probe{.width = 0.08, .depth = 0.12};
+  // Probe frame = object frame moved 6 cm up: the big sphere at depth 6 cm, the small one 3 cm
+  // to its side at depth 12 cm (on the view's bottom edge: half of it in view).
+  const auto at = [](double z) { return pose(0, -0.06, z, 0, 0, 0); };
+  for (const double z : {0.0, 0.003, 0.0049, 0.0051, 0.008}) {
+    const PlaneSection whole = slicer.slice(at(z));
+    // The big sphere's contour alone, as a tracked walk would give it.
+    PlaneSection big;
+    for (size_t c = 0; c < whole.contours.size(); ++c)
+      if (whole.contours[c].points[0].x() < 0.015) big.contours.push_back(whole.contours[c]), big.faces.push_back(whole.faces[c]);
+    ASSERT_EQ(big.contours.size(), 1u) << z;
+    const bool small_cut = std::abs(z) < 0.005;
+    EXPECT_EQ(whole.contours.size(), small_cut ? 2u : 1u) << z;
+    EXPECT_EQ(slicer.crosses_elsewhere_in_view(at(z), big, probe), small_cut) << z;
+    EXPECT_FALSE(slicer.crosses_elsewhere_in_view(at(z), whole, probe)) << z;
+    // A view 4.5 cm wide ends 2.5 mm short of the small sphere.
+    EXPECT_FALSE(slicer.crosses_elsewhere_in_view(at(z), big, {.width = 0.045, .depth = 0.12})) << z;
+  }
+}
+
 TEST(Slicer, PlaneMissingTheObjectIsEmpty) {
   const SlicingMesh mesh(make_sphere(0.02, 3), "sphere");
   EXPECT_TRUE(MeshSlicer(mesh).slice(pose(0, 0, 0.021, 0, 0, 0)).empty());

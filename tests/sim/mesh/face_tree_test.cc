@@ -45,6 +45,46 @@ TEST(FaceTree, FindsExactlyTheFacesEveryRandomPlaneMeets) {
   EXPECT_GT(non_empty, 50);  // the planes did cut the organ, not only miss it
 }
 
+// The window query visits every face that meets the plane with a vertex inside the window's
+// slabs (a subset of the faces whose box reaches the window), and only faces meeting the plane's
+// slab boxes; stopping at a hit returns true.
+TEST(FaceTree, WindowQueryVisitsEveryFaceMeetingTheWindow) {
+  const SlicingMesh mesh(make_organ_shape(7, {.target_faces = 20000}), "organ 7");
+  const FaceTree tree(mesh);
+  std::mt19937_64 rng(5);
+  std::normal_distribution<double> gauss;
+  const Eigen::Vector3d centre = 0.5 * (mesh.lower() + mesh.upper());
+  const double size = (mesh.upper() - mesh.lower()).norm();
+  int pruned = 0;
+  for (int trial = 0; trial < 100; ++trial) {
+    const Eigen::Matrix3d R = Eigen::Quaterniond(gauss(rng), gauss(rng), gauss(rng), gauss(rng)).normalized().toRotationMatrix();
+    const FaceTree::PlaneWindow window{centre + 0.1 * size * Eigen::Vector3d(gauss(rng), gauss(rng), gauss(rng)),
+                                       R.col(2), R.col(0), R.col(1), -0.2 * size, 0.1 * size, 0, 0.15 * size};
+    std::vector<int> visited;
+    EXPECT_FALSE(tree.find_face_near_window(window, [&](int f) { return visited.push_back(f), false; }));
+    std::sort(visited.begin(), visited.end());
+    const std::vector<int> meeting = brute_force(mesh, window.origin, window.normal);
+    int inside = 0;
+    for (int f : meeting) {
+      bool vertex_inside = false;
+      for (int v : mesh.faces()[f]) {
+        const Eigen::Vector3d d = mesh.vertices()[v] - window.origin;
+        const double a = window.u.dot(d), b = window.v.dot(d);
+        vertex_inside |= a >= window.u_min && a <= window.u_max && b >= window.v_min && b <= window.v_max;
+      }
+      if (!vertex_inside) continue;
+      ++inside;
+      ASSERT_TRUE(std::binary_search(visited.begin(), visited.end(), f)) << "trial " << trial << " face " << f;
+    }
+    pruned += static_cast<int>(visited.size()) < static_cast<int>(meeting.size());
+    if (inside > 0) {
+      const int first = *std::min_element(visited.begin(), visited.end());
+      EXPECT_TRUE(tree.find_face_near_window(window, [&](int f) { return f == first; }));
+    }
+  }
+  EXPECT_GT(pruned, 20);  // the window does prune faces the whole plane meets
+}
+
 TEST(FaceTree, CountsAFaceThePlaneOnlyTouchesAtAVertex) {
   const SlicingMesh cube(make_ellipsoid(1, 1, 1, 1), "icosphere");
   const FaceTree tree(cube);
