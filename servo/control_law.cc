@@ -118,33 +118,38 @@ ControlCommand velocity_command(const Matrix6d& L_hat, const FeatureVector& erro
 ControlCommand redundant_velocity_command(const Matrix6d& L_hat, const FeatureVector& error, const RedundantRows& rows,
                                           const ControlLawParameters& p) {
   if (rows.mask.none()) return velocity_command(L_hat, error, p);
-  constexpr int kRows = kFeatureCount + kRedundantCount;
-  using Stacked = Eigen::Matrix<double, kRows, 6>;
-  ControlCommand out;
   // The stacked rows [L_s; L_r] and errors, unselected rows zero (they add nothing to A^T A nor
   // A^T b), and their weights W.
-  Stacked rows_L = Stacked::Zero();
-  Eigen::Matrix<double, kRows, 1> e = Eigen::Matrix<double, kRows, 1>::Zero(), w = e;
+  constexpr int kRows = kFeatureCount + kRedundantCount;
+  Eigen::MatrixXd rows_L = Eigen::MatrixXd::Zero(kRows, 6);
+  Eigen::VectorXd e = Eigen::VectorXd::Zero(kRows), w = e;
   for (int k = 0; k < kFeatureCount; ++k)
     if (p.features[k]) rows_L.row(k) = L_hat.row(k), e[k] = error[k], w[k] = rows.feature_weights[k];
   for (int k = 0; k < kRedundantCount; ++k)
     if (rows.mask[k])
       rows_L.row(kFeatureCount + k) = rows.L.row(k), e[kFeatureCount + k] = rows.error[k],
                            w[kFeatureCount + k] = rows.weights[k];
-  Stacked A = w.asDiagonal() * rows_L;
-  const Eigen::Matrix<double, kRows, 1> b = w.cwiseProduct(e);
+  return stacked_velocity_command(rows_L, e, w, p);
+}
+
+ControlCommand stacked_velocity_command(const Eigen::MatrixXd& L, const Eigen::VectorXd& error,
+                                        const Eigen::VectorXd& weights, const ControlLawParameters& p) {
+  ControlCommand out;
+  Eigen::MatrixXd A = weights.asDiagonal() * L;
+  const Eigen::VectorXd b = weights.cwiseProduct(error);
   if (!A.allFinite() || !b.allFinite()) {
     out.singular = true;
     return out;
   }
   // The singular test on the rows inverted, unweighted (the threshold then means what it means for
   // the six alone), with the rotation columns scaled.
-  rows_L.rightCols<3>() *= 1.0 / p.rotation_length;
-  const Eigen::SelfAdjointEigenSolver<Matrix6d> eigen(rows_L.transpose() * rows_L, Eigen::EigenvaluesOnly);
+  Eigen::MatrixXd scaled = L;
+  scaled.rightCols<3>() *= 1.0 / p.rotation_length;
+  const Eigen::SelfAdjointEigenSolver<Matrix6d> eigen(Matrix6d(scaled.transpose() * scaled), Eigen::EigenvaluesOnly);
   const Eigen::Matrix<double, 6, 1> sv = eigen.eigenvalues().cwiseMax(0.0).cwiseSqrt();  // ascending
   if (!accept_singular_values(sv[5], sv[0], p.singular_threshold, out)) return out;
   A.rightCols<3>() *= 1.0 / p.rotation_length;
-  Vector6d u = (A.transpose() * A).ldlt().solve(A.transpose() * b);
+  Vector6d u = Matrix6d(A.transpose() * A).ldlt().solve(A.transpose() * b);
   u.tail<3>() *= 1.0 / p.rotation_length;  // back from the scaled rotation columns
   command_velocity(u, p, out);
   return out;

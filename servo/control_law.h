@@ -81,6 +81,13 @@ struct RedundantRows {
 ControlCommand redundant_velocity_command(const Matrix6d& L_hat, const FeatureVector& error, const RedundantRows& rows,
                                           const ControlLawParameters& parameters);
 
+// v_c = -lambda A^+ W e for any stack of rows L (n by 6, n >= 6) with errors e and weights W:
+// the least-squares law of redundant_velocity_command for rows of any origin (the image planes
+// of a multi-plane probe, each plane's rows in the probe's twist). The singular test is on L
+// unweighted with the rotation columns scaled, as there.
+ControlCommand stacked_velocity_command(const Eigen::MatrixXd& L, const Eigen::VectorXd& error,
+                                        const Eigen::VectorXd& weights, const ControlLawParameters& parameters);
+
 // Singular values (descending) of the rows of `mask` of L with rotation columns scaled.
 // The paper's minimum-norm solution of L v = e over the selected rows, v = L^T (L L^T)^-1 e
 // (L^-1 e for six features); unselected rows of L and e are ignored. The selected rows must

@@ -82,4 +82,16 @@ PoseError pose_error(const Eigen::Isometry3d& reached, const Eigen::Isometry3d& 
   return e;
 }
 
+Matrix6d adjoint(const Eigen::Isometry3d& X_PS) {
+  const Eigen::Matrix3d& R = X_PS.linear();
+  const Eigen::Vector3d& t = X_PS.translation();
+  Eigen::Matrix3d t_cross;
+  t_cross << 0, -t.z(), t.y(), t.z(), 0, -t.x(), -t.y(), t.x(), 0;
+  Matrix6d Ad = Matrix6d::Zero();
+  Ad.topLeftCorner<3, 3>() = R;
+  Ad.topRightCorner<3, 3>() = t_cross * R;
+  Ad.bottomRightCorner<3, 3>() = R;
+  return Ad;
+}
+
 }  // namespace usvs::servo

@@ -27,6 +27,11 @@ Eigen::Isometry3d twist_exp(const Vector6d& v, double dt);
 // The body twist v with twist_exp(v, 1) = X (inverse of twist_exp).
 Vector6d twist_log(const Eigen::Isometry3d& X);
 
+// The adjoint of X_PS (frame S in frame P): the body twist of a frame P rigidly attached to S,
+// V_P = Ad(X_PS) V_S, with v_P = R v_S + t x (R w_S), w_P = R w_S for X_PS = (R, t). A feature
+// of P's image with L_P (s_dot = L_P V_P) has L_P Ad(X_PS) in S's twist (a multi-plane probe).
+Matrix6d adjoint(const Eigen::Isometry3d& X_PS);
+
 // Pose error of a reached pose against a target, both in the same frame: the translation
 // distance in metres and the theta-u angle of R_target^T R_reached in radians.
 struct PoseError {

@@ -8,7 +8,6 @@
 #include <tuple>
 
 #include "bench/loop/target_rule.h"
-#include "sim/imaging/section_components.h"
 #include "servo/control_law.h"
 #include "servo/polar_contour.h"
 
@@ -115,10 +114,9 @@ bool Episode::reset(std::uint64_t seed, const std::optional<servo::Vector6d>& st
                                                  1e-9)))
                                   : config.max_iterations;
   target_ = config.target;
-  cut_ = {};
-  previous_faces_.clear();
-  followed_centres_.clear();
-  frame_ = 0;
+  tracker_.reset();
+  planes_.clear();
+  for (const Eigen::Isometry3d& X_SP : config.extra_planes) planes_.emplace_back(X_SP);
   target_components_ = 0;
   observation_ = {};
   measurement_ = {};
@@ -132,7 +130,7 @@ bool Episode::reset(std::uint64_t seed, const std::optional<servo::Vector6d>& st
   s_.setZero(), error_.setZero(), normalized_.setZero();
   initial_error_ = -1, settled_error_ = 0;
   recent_.clear();
-  window_sum_.setZero();
+  window_sum_.setZero(servo::kFeatureCount * (config.extra_planes.size() + 1));
   last_pose_errors_.clear();
   tracking_.clear();
   normal_medians_.clear(), normal_p95s_.clear();
@@ -171,33 +169,19 @@ bool Episode::observe(bool tracked, Normals normals) {
   const SceneConfig& config = model_.config;
   const StageTimer timer(options_.time_stages, result_.time_sensing_s);
   const Eigen::Isometry3d X_OS = probe_pose();
-  const SectionComponents components = config.section_components();
-  const bool full = !tracked || previous_faces_.empty() || frame_ % config.full_slice_period == 0;
-  cut_ = full ? model_.slicer.slice(X_OS) : model_.slicer.slice_near(X_OS, previous_faces_);
-  // The walk follows the previous image's components only: another one entering the view is
-  // in this image, so the whole plane is cut again (a tracker masks it instead).
-  if (!full && components != SectionComponents::tracked &&
-      model_.slicer.crosses_elsewhere_in_view(X_OS, cut_, config.probe))
-    cut_ = model_.slicer.slice(X_OS);
-  cut_ = sim::components_in_view(std::move(cut_), config.probe);
-  if (components == SectionComponents::tracked) {
-    if (full) cut_ = sim::nearest_components(std::move(cut_), followed_centres_);
-    followed_centres_ = sim::component_centres(cut_.contours);
-  }
-  ++frame_;
-  previous_faces_ = cut_.faces;
+  const sim::PlaneSection& cut = tracker_.cut(model_.slicer, X_OS, config, tracked);
   normal_error_median_deg_ = normal_error_p95_deg_ = 0;
-  if (const auto failure = unusable_section(cut_, config, target_components_)) {
+  if (const auto failure = unusable_section(cut, config, target_components_)) {
     observation_ = {};
     observation_.failure = failure->status;
     observation_.reason = failure->reason;
   } else {
-    observation_ = sensor_->sense(X_OS, cut_, &truth_);
+    observation_ = sensor_->sense(X_OS, cut, &truth_);
   }
   if (observation_.usable()) {
     const bool redundant = config.redundant.any();
     if (!sensor_->polar()) {
-      measurement_ = servo::measure_section(cut_.contours, config.shape_invariants, redundant);
+      measurement_ = servo::measure_section(cut.contours, config.shape_invariants, redundant);
     } else if (normals == Normals::estimated) {
       measure_estimated();
     } else {
@@ -220,6 +204,14 @@ bool Episode::observe(bool tracked, Normals normals) {
       observation_.reason = "the surface is tangent to the image plane along the contour";
     }
   }
+  // The probe's other image planes (probe.planes): each its own section and measurement.
+  if (observation_.usable())
+    for (size_t p = 0; p < planes_.size(); ++p)
+      if (const auto failure = observe_plane(planes_[p], static_cast<int>(p) + 2, model_.slicer, X_OS, config, tracked)) {
+        observation_.failure = failure->status;
+        observation_.reason = failure->reason;
+        break;
+      }
   result_.non_star_frames = sensor_->non_star_frames();
   return observation_.usable();
 }
@@ -264,21 +256,27 @@ bool Episode::capture_target() {
       return false;
     }
     if (k == 0) {
-      target_components_ = static_cast<int>(cut_.contours.size());
+      target_components_ = static_cast<int>(tracker_.section().contours.size());
       L_desired = measurement_.L;
       L_redundant_desired = measurement_.L_redundant;
-      true_section = cut_;
+      true_section = tracker_.section();
       // The model-free servo knows no normal at the target yet: it keeps the target's contour
       // and pose, and evaluates its estimated curves there every image
       // (estimated_desired_measurement). The first image's contour: s* averages
       // desired_average_frames images, L(s*) takes one (under noise, one noisy contour).
       target_polar_ = observation_.polar;
       X_B_target_ = odometry();
+      for (ImagePlane& plane : planes_) {
+        plane.target_components = static_cast<int>(plane.tracker.section().contours.size());
+        plane.L_desired = plane.measurement.L;
+      }
     }
     mean.add(measurement_.features.s);
+    for (ImagePlane& plane : planes_) plane.desired_mean.add(plane.measurement.features.s);
     s_redundant_desired_ += measurement_.redundant.s / config.desired_average_frames;
   }
   s_desired_ = mean.mean();
+  for (ImagePlane& plane : planes_) plane.s_desired = plane.desired_mean.mean();
   result_.s_desired = s_desired_;
   law_.set_target(s_desired_, s_redundant_desired_, L_desired, L_redundant_desired);
   X_WS_still_ = arm_->probe_pose_world();
@@ -349,7 +347,12 @@ void Episode::take_servo_image() {
   std::optional<StageTimer> timer(std::in_place, options_.time_stages, result_.time_servo_s);
   s_ = measurement_.features.s;
   error_ = servo::masked(servo::feature_error(s_, s_desired_), config.law.features);
-  const double error_norm = error_.norm();
+  double error_squared = error_.squaredNorm();
+  for (ImagePlane& plane : planes_) {
+    plane.error = servo::masked(servo::feature_error(plane.measurement.features.s, plane.s_desired), config.law.features);
+    error_squared += plane.error.squaredNorm();
+  }
+  const double error_norm = planes_.empty() ? error_.norm() : std::sqrt(error_squared);
   if (initial_error_ < 0) initial_error_ = error_norm;
   result_.final_feature_error = error_norm;
   // The model-free L(s*) follows the curves: evaluated again only when they changed.
@@ -366,7 +369,13 @@ void Episode::take_servo_image() {
   // Converged when the normalized error, averaged over the last settle_iterations images, is
   // within the tolerance: the average lets a noisy error settle inside its noise band.
   normalized_ = servo::normalized_feature_error(error_, s_desired_);
-  recent_.push_back(normalized_);
+  // Every plane's features, normalized by its own s*, are held to the tolerance.
+  Eigen::VectorXd all_normalized(servo::kFeatureCount * (planes_.size() + 1));
+  all_normalized.head<servo::kFeatureCount>() = normalized_;
+  for (size_t p = 0; p < planes_.size(); ++p)
+    all_normalized.segment<servo::kFeatureCount>(servo::kFeatureCount * (p + 1)) =
+        servo::normalized_feature_error(planes_[p].error, planes_[p].s_desired);
+  recent_.push_back(std::move(all_normalized));
   window_sum_ += recent_.back();
   if (static_cast<int>(recent_.size()) > config.settle_iterations) window_sum_ -= recent_.front(), recent_.pop_front();
   settled_error_ = (window_sum_ / recent_.size()).lpNorm<Eigen::Infinity>();
@@ -385,7 +394,7 @@ void Episode::take_servo_image() {
   }
   if (!verdict) return;
   // The image that ends the episode is recorded with the command the law would have sent.
-  const servo::ControlCommand command = law_.command();
+  const servo::ControlCommand command = law_command();
   result_.condition_number_final = command.condition_number;
   record("servo", k, error_, command.velocity, &command);
   remember_pose_error();
@@ -400,12 +409,17 @@ void Episode::remember_pose_error() {
   last_pose_errors_.add(1e3 * pe.position_norm(), kDegrees * pe.rotation_norm());
 }
 
+servo::ControlCommand Episode::law_command() const {
+  if (planes_.empty()) return law_.command();
+  return multi_plane_command(model_.config, measurement_.L, law_.L_desired(), error_, s_desired_, planes_);
+}
+
 void Episode::step_law() {
   if (done()) throw std::logic_error("Episode::step_law: the episode is over (" + result_.reason + "): call reset()");
   servo::ControlCommand command;
   {
     const StageTimer timer(options_.time_stages, result_.time_servo_s);
-    command = law_.command();
+    command = law_command();
   }
   result_.condition_number_final = command.condition_number;
   record("servo", servo_images_ - 1, error_, command.velocity, &command);
@@ -482,6 +496,7 @@ void Episode::record(const char* phase, int iteration, const servo::FeatureVecto
   row.s = measurement_.features.s;
   row.s_desired = s_desired_;
   row.error = error;
+  for (const ImagePlane& plane : planes_) row.plane_errors.push_back(plane.error);
   row.v_command = v;
   row.v_achieved = arm_->achieved_twist();
   const Eigen::Isometry3d X = probe_pose();

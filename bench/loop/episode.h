@@ -30,7 +30,9 @@
 #include "bench/loop/episode_metrics.h"
 #include "bench/loop/episode_result.h"
 #include "bench/loop/object_motion.h"
+#include "bench/loop/probe_planes.h"
 #include "bench/loop/scene.h"
+#include "bench/loop/section_tracker.h"
 #include "bench/loop/sensing.h"
 #include "bench/loop/servo_law.h"
 #include "servo/features.h"
@@ -65,8 +67,9 @@ class Episode {
   // first servo image was sensed, even if its verdict ended the episode there (done()).
   bool reset(std::uint64_t seed, const std::optional<servo::Vector6d>& start_offset = std::nullopt);
 
-  // The scene's law at the current image: its command, singular values and speed limiting.
-  servo::ControlCommand law_command() const { return law_.command(); }
+  // The scene's law at the current image: its command, singular values and speed limiting (with
+  // probe.planes, the stacked rows of every plane).
+  servo::ControlCommand law_command() const;
   // One iteration of the scene's own law (run_episode): the command recorded and applied; a
   // singular L_hat ends the episode.
   void step_law();
@@ -106,7 +109,7 @@ class Episode {
   const servo::Matrix6d& interaction_hat() const { return law_.L_hat(); }  // what the law inverts
   const servo::FeatureVector& desired() const { return s_desired_; }
   const servo::RedundantVector& redundant_desired() const { return s_redundant_desired_; }
-  const sim::PlaneSection& section() const { return cut_; }            // the true cut
+  const sim::PlaneSection& section() const { return tracker_.section(); }            // the true cut
   const Observation& observation() const { return observation_; }
   const Sensor& sensor() const { return *sensor_; }
 
@@ -163,10 +166,8 @@ class Episode {
   Eigen::Isometry3d target_ = Eigen::Isometry3d::Identity();
   int image_limit_ = 0;
   // The world's truth of the current image, what the sensor made of it, and its measurement.
-  sim::PlaneSection cut_;
-  sim::ContourFaces previous_faces_;  // the last image's cut, where the next one starts
-  std::vector<Eigen::Vector2d> followed_centres_;  // sensing.components tracked: the last image's components
-  long frame_ = 0;
+  SectionTracker tracker_;  // the probe's own image plane
+  std::vector<ImagePlane> planes_;  // probe.planes: the other image planes
   int target_components_ = 0;
   Observation observation_;
   SensedTruth truth_;  // the model-based normals and the estimator's check only
@@ -185,8 +186,9 @@ class Episode {
   servo::FeatureVector s_ = servo::FeatureVector::Zero(), error_ = servo::FeatureVector::Zero(),
                        normalized_ = servo::FeatureVector::Zero();
   double initial_error_ = -1, settled_error_ = 0;
-  std::deque<servo::FeatureVector> recent_;
-  servo::FeatureVector window_sum_ = servo::FeatureVector::Zero();
+  // The convergence test's window: every plane's normalized error, the probe's own first.
+  std::deque<Eigen::VectorXd> recent_;
+  Eigen::VectorXd window_sum_;
   // Scoring.
   static constexpr int kLastIterations = 25;  // EpisodeResult::position_error_mm_last25
   RecentPoseErrors last_pose_errors_{kLastIterations};

@@ -39,6 +39,12 @@ void write_trace_csv(const std::string& path, const EpisodeResult& result, int j
   // B-mode sensing only: the polar snake's state per image.
   const bool snake = std::any_of(result.trace.begin(), result.trace.end(), [](const TraceRow& r) { return r.snake_iterations > 0; });
   if (snake) header += ",snake_status,snake_energy,snake_iterations,snake_lost_rays";
+  // A multi-plane probe (probe.planes): each further plane's feature errors, named by its plane
+  // (p2_e_xg: plane 2's xg - xg*; the probe's own plane is the e_ columns).
+  size_t planes = 0;
+  for (const TraceRow& r : result.trace) planes = std::max(planes, r.plane_errors.size());
+  for (size_t p = 0; p < planes; ++p)
+    for (const char* f : servo::kFeatureNames) header += ",p" + std::to_string(p + 2) + "_e_" + f;
   header += "\n";
   out << header;
   for (const TraceRow& r : result.trace) {
@@ -62,6 +68,8 @@ void write_trace_csv(const std::string& path, const EpisodeResult& result, int j
       put(line, r.snake_energy);
       line += "," + std::to_string(r.snake_iterations) + "," + std::to_string(r.snake_lost_rays);
     }
+    for (size_t p = 0; p < planes; ++p)
+      for (int k = 0; k < servo::kFeatureCount; ++k) put(line, p < r.plane_errors.size() ? r.plane_errors[p][k] : 0.0);
     line += '\n';
     out << line;
   }

@@ -52,6 +52,7 @@ struct TraceRow {
   std::string phase;               // "move_away" or "servo"
   double time = 0;                 // s, simulated
   servo::FeatureVector s, s_desired, error;
+  std::vector<servo::FeatureVector> plane_errors;  // probe.planes: s - s* of planes 2, 3, ...
   servo::Vector6d v_command = servo::Vector6d::Zero();   // probe frame
   servo::Vector6d v_achieved = servo::Vector6d::Zero();  // probe frame, at the image
   servo::Vector6d pose = servo::Vector6d::Zero();        // true probe pose X_OS (t, theta u)

@@ -1,5 +1,6 @@
 #include "bench/loop/scene.h"
 
+#include "bench/loop/probe_planes.h"
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -8,6 +9,7 @@
 
 #include "bench/loop/bundled_data.h"
 #include "bench/loop/json_fields.h"
+#include "bench/loop/probe_planes.h"
 #include "bench/loop/pose_text.h"
 #include "bench/loop/scene_fields.h"
 #include "servo/se3.h"
@@ -129,6 +131,30 @@ SceneConfig scene_from_json(const nlohmann::json& root, const std::string& sourc
 
   const JsonFields probe = f.object("probe");
   schema.read(probe, "probe", c);
+  if (const nlohmann::json* planes = probe.value("planes"); planes && !planes->is_null()) {
+    if (planes->is_string()) {
+      c.planes_layout = planes->get<std::string>();
+      c.extra_planes = probe_plane_layout(c.planes_layout);
+      if (c.planes_layout == "custom" || (c.extra_planes.empty() && c.planes_layout != "single"))
+        throw InputError(source, "probe.planes", planes->dump(),
+                         "\"single\", \"biplane\", \"triplane\" or a list of plane poses [tx ty tz rx ry rz] in the probe frame");
+    } else if (planes->is_array() && !planes->empty() && planes->size() <= 8) {
+      c.planes_layout = "custom";
+      for (size_t k = 0; k < planes->size(); ++k) {
+        const nlohmann::json& pose = (*planes)[k];
+        if (!pose.is_array() || pose.size() != 6 ||
+            !std::all_of(pose.begin(), pose.end(), [](const nlohmann::json& x) { return x.is_number() && std::isfinite(x.get<double>()); }))
+          throw InputError(source, "probe.planes[" + std::to_string(k) + "]", pose.dump(),
+                           "six numbers, the plane's pose in the probe frame (tx ty tz in m, rx ry rz in rad)");
+        servo::Vector6d v;
+        for (int i = 0; i < 6; ++i) v[i] = pose[i].get<double>();
+        c.extra_planes.push_back(servo::pose_from_vector(v));
+      }
+    } else {
+      throw InputError(source, "probe.planes", planes->dump(),
+                       "\"single\", \"biplane\", \"triplane\" or a list of 1 to 8 plane poses [tx ty tz rx ry rz] in the probe frame");
+    }
+  }
   probe.finish();
 
   const JsonFields law = f.object("servo");
@@ -171,6 +197,18 @@ SceneConfig scene_from_json(const nlohmann::json& root, const std::string& sourc
   if (c.section_components() == SectionComponents::all && c.contour == ContourSensing::polar)
     throw InputError(source, c.allow_split ? "stop.allow_split" : "sensing.components", c.allow_split ? "true" : "\"all\"",
                      "sensing.contour = \"exact\" (a polar contour follows one component: use sensing.components = \"tracked\")");
+  if (!c.extra_planes.empty()) {
+    // Every plane's L from the mesh normals at its exact cut; the stacked least-squares law.
+    const auto refuse = [&](const std::string& field, const std::string& value, const std::string& expected) {
+      throw InputError(source, field, value, expected + " with probe.planes " + c.planes_layout + " (a multi-plane probe)");
+    };
+    if (c.contour != ContourSensing::exact) refuse("sensing.contour", "\"polar\"", "\"exact\"");
+    if (c.sensing_source != SensingSource::geometry) refuse("sensing.source", "\"bmode\"", "\"geometry\"");
+    if (c.redundant.any()) refuse("servo.redundant_features", "a list of invariants", "none (an empty list)");
+    if (c.compensation) refuse("servo.compensation", "enabled", "none");
+    if (c.interaction_filter_frames != 0)
+      refuse("servo.interaction_filter_frames", std::to_string(c.interaction_filter_frames), "0");
+  }
   if (c.noise.any() && c.contour != ContourSensing::polar)
     throw InputError(source, "sensing.contour", "\"exact\"", "\"polar\" when sensing noise is set (noise acts on polar samples)");
 
@@ -289,6 +327,16 @@ nlohmann::json SceneConfig::to_json() const {
   schema.write(*this, "arm", j["arm"]);
   j["probe"] = nlohmann::json::object();
   schema.write(*this, "probe", j["probe"]);
+  if (planes_layout == "custom") {
+    nlohmann::json planes = nlohmann::json::array();
+    for (const Eigen::Isometry3d& X : extra_planes) {
+      const servo::Vector6d v = servo::pose_to_vector(X);
+      planes.push_back(std::vector<double>(v.data(), v.data() + 6));
+    }
+    j["probe"]["planes"] = planes;
+  } else {
+    j["probe"]["planes"] = planes_layout;
+  }
   j["servo"] = {{"features", servo::format_feature_mask(law.features)}};
   schema.write(*this, "servo", j["servo"]);
   if (redundant.any()) j["servo"]["redundant_features"] = servo::format_redundant_mask(redundant);

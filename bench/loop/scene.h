@@ -76,6 +76,13 @@ struct SceneConfig {
   sim::ArmConfig arm;            // physics_dt from physics_rate_hz, kinematic from mode
   // Probe
   sim::ProbeGeometry probe;
+  // probe.planes: the image planes beyond the probe's own (z = 0 of the probe frame), as poses in
+  // the probe frame; "biplane" adds the plane turned 90 degrees about the depth axis y (X-plane
+  // imaging of a matrix-array probe), "triplane" those turned 60 and 120 degrees. Empty: "single",
+  // the paper's probe. Each plane has its section, features and L (in its frame, Ad-transformed
+  // to the probe's twist); the stacked rows drive one twist (bench/loop/probe_planes.h).
+  std::string planes_layout = "single";  // single, biplane, triplane or custom (a list)
+  std::vector<Eigen::Isometry3d> extra_planes;
   // The probe's image rate: servo.rate_hz may not exceed it. Absent: no limit of its own.
   double probe_frame_rate_hz = 0;
   // Servo

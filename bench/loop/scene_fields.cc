@@ -58,6 +58,9 @@ std::vector<Field<Scene>> scene_fields() {
        .low = 0, .high = 1, USVS_FIELD_MEMBER(Scene, arm.dls_damping)},
       {.key = "arm.gravity", .kind = K::boolean, .doc = "gravity acts on the arm (dynamic mode)", USVS_FIELD_MEMBER(Scene, arm.gravity)},
       // probe
+      {.key = "probe.planes", .kind = K::custom,
+       .doc = "image planes: single (the paper), biplane (and the plane turned 90 deg about the depth axis), triplane "
+              "(and those at 60 and 120 deg), or a list of further planes' poses [tx ty tz rx ry rz] in the probe frame"},
       {.key = "probe.width", .kind = K::number, .unit = "m", .doc = "field of view, lateral (image x)",
        .low = 0.005, .high = 0.5, USVS_FIELD_MEMBER(Scene, probe.width)},
       {.key = "probe.depth", .kind = K::number, .unit = "m", .doc = "field of view, depth (image y)",

@@ -48,6 +48,20 @@ TEST(Se3, ExpIsTheFlowOfTheBodyTwist) {
   EXPECT_LT((X.linear() - exact.linear()).norm(), 1e-9);
 }
 
+// A frame P rigidly attached to S moves by X_SP^-1 exp([V_S] dt) X_SP: its body twist is the
+// finite difference of that motion's log, against the adjoint.
+TEST(Se3, AdjointGivesTheTwistOfAnAttachedFrame) {
+  const Eigen::Isometry3d X_SP = pose_from_vector((Vector6d() << 0.03, -0.01, 0.02, 0.4, -1.1, 0.7).finished());
+  const Vector6d V_S = (Vector6d() << 0.01, -0.02, 0.005, 0.3, 0.2, -0.4).finished();
+  const double dt = 1e-6;
+  const Vector6d finite = twist_log(X_SP.inverse() * twist_exp(V_S, dt) * X_SP) / dt;
+  const Vector6d V_P = adjoint(X_SP.inverse()) * V_S;
+  EXPECT_LT((V_P - finite).norm(), 1e-6 * V_S.norm());
+  // The identity leaves a twist alone; Ad(X) Ad(X^-1) is the identity.
+  EXPECT_LT((adjoint(Eigen::Isometry3d::Identity()) - Matrix6d::Identity()).norm(), 1e-15);
+  EXPECT_LT((adjoint(X_SP) * adjoint(X_SP.inverse()) - Matrix6d::Identity()).norm(), 1e-12);
+}
+
 TEST(Se3, PoseErrorIsThetaU) {
   const Eigen::Isometry3d target = pose_from_vector((Vector6d() << 0.1, 0.2, 0.3, 0.1, -0.2, 0.3).finished());
   const Eigen::Isometry3d reached = target * pose_from_vector((Vector6d() << 0, 0, 0, 0, 0, 0.01).finished());

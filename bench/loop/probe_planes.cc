@@ -1,0 +1,63 @@
+#include "bench/loop/probe_planes.h"
+
+#include <numbers>
+
+#include "servo/se3.h"
+
+namespace usvs::bench {
+
+std::vector<Eigen::Isometry3d> probe_plane_layout(const std::string& layout) {
+  const auto about_depth_axis = [](double degrees) {
+    Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+    X.linear() = Eigen::AngleAxisd(degrees * std::numbers::pi / 180, Eigen::Vector3d::UnitY()).toRotationMatrix();
+    return X;
+  };
+  if (layout == "biplane") return {about_depth_axis(90)};
+  if (layout == "triplane") return {about_depth_axis(60), about_depth_axis(120)};
+  return {};
+}
+
+ImagePlane::ImagePlane(const Eigen::Isometry3d& X_SP) : X_SP(X_SP), Ad_PS(servo::adjoint(X_SP.inverse())) {}
+
+std::optional<SectionFailure> observe_plane(ImagePlane& plane, int index, const sim::MeshSlicer& slicer,
+                                            const Eigen::Isometry3d& X_OS, const SceneConfig& config, bool tracked) {
+  const std::string name = "plane " + std::to_string(index) + ": ";
+  const sim::PlaneSection& cut = plane.tracker.cut(slicer, X_OS * plane.X_SP, config, tracked);
+  if (auto failure = unusable_section(cut, config, plane.target_components)) {
+    failure->reason = name + failure->reason;
+    return failure;
+  }
+  plane.measurement = servo::measure_section(cut.contours, config.shape_invariants);
+  if (!plane.measurement.features.defined(config.law.features))
+    return SectionFailure{EpisodeStatus::undefined_feature,
+                          name + plane.measurement.features.undefined_explanation(config.law.features)};
+  if (plane.measurement.tangent())
+    return SectionFailure{EpisodeStatus::undefined_feature, name + "the surface is tangent to the image plane along the contour"};
+  return std::nullopt;
+}
+
+servo::ControlCommand multi_plane_command(const SceneConfig& config, const servo::Matrix6d& L_current,
+                                          const servo::Matrix6d& L_desired, const servo::FeatureVector& error,
+                                          const servo::FeatureVector& s_desired, const std::vector<ImagePlane>& planes) {
+  const servo::FeatureMask& features = config.law.features;
+  const int per_plane = static_cast<int>(features.count());
+  const int rows = per_plane * static_cast<int>(planes.size() + 1);
+  Eigen::MatrixXd L(rows, 6);
+  Eigen::VectorXd e(rows), w(rows);
+  int row = 0;
+  const auto add = [&](const servo::Matrix6d& L_hat, const servo::FeatureVector& error_k, const servo::FeatureVector& s_star) {
+    const servo::FeatureVector weights = servo::normalized_feature_error(servo::FeatureVector::Ones(), s_star);
+    for (int f = 0; f < servo::kFeatureCount; ++f) {
+      if (!features[f]) continue;
+      L.row(row) = L_hat.row(f), e[row] = error_k[f], w[row] = weights[f];
+      ++row;
+    }
+  };
+  add(servo::choose_interaction(config.interaction, L_current, L_desired), error, s_desired);
+  for (const ImagePlane& plane : planes)
+    add(servo::choose_interaction(config.interaction, plane.measurement.L, plane.L_desired) * plane.Ad_PS, plane.error,
+        plane.s_desired);
+  return servo::stacked_velocity_command(L, e, w, config.law);
+}
+
+}  // namespace usvs::bench

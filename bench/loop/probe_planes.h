@@ -1,0 +1,60 @@
+// Multi-plane probes (probe.planes, issue 34): a probe whose transducer images several planes at
+// once, as the X-plane and tri-plane modes of matrix-array probes do. Nadeau & Krupa ("Intensity-
+// based ultrasound visual servoing: modeling and validation with 2-D and 3-D probes", IEEE T-RO
+// 29(4), 2013) servo a probe on its three orthogonal planes, and Mebarki, Krupa & Chaumette (the
+// paper, section VII) name several planes as the way to constrain the out-of-plane motion of a thin
+// section. Here each plane k has its own pose X_SP in the probe frame, its own section (tracked as
+// the probe's own, bench/loop/section_tracker.h), features and L_k (eq. 25-26 in its frame, from the
+// mesh normals); a feature of plane k moves as s_dot = L_k V_k = L_k Ad(X_PS) V_S (servo/se3.h), so
+// the rows of every plane, stacked, drive the probe's one twist by the least-squares law
+// (servo::stacked_velocity_command).
+//   single    the probe's own plane (the paper)
+//   biplane   and the plane turned 90 degrees about the depth axis y: both contain the beam axis
+//   triplane  and the planes turned 60 and 120 degrees about it
+#pragma once
+
+#include <Eigen/Geometry>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "bench/loop/scene.h"
+#include "bench/loop/section_tracker.h"
+#include "bench/loop/sensing.h"
+#include "servo/control_law.h"
+#include "servo/features.h"
+#include "servo/measurement.h"
+
+namespace usvs::bench {
+
+// The planes a layout adds to the probe's own, as poses in the probe frame: none for "single",
+// and none for a name that is no layout (the caller refuses it).
+std::vector<Eigen::Isometry3d> probe_plane_layout(const std::string& layout);
+
+// A plane beyond the probe's own, image after image.
+struct ImagePlane {
+  explicit ImagePlane(const Eigen::Isometry3d& X_SP);
+  Eigen::Isometry3d X_SP;    // the plane in the probe frame
+  servo::Matrix6d Ad_PS;     // its twist from the probe's: V_P = Ad_PS V_S
+  SectionTracker tracker;
+  int target_components = 0;
+  servo::SectionMeasurement measurement;  // at the current image (exact cut, mesh normals)
+  servo::FeatureMean desired_mean;        // s* over the target's images
+  servo::FeatureVector s_desired = servo::FeatureVector::Zero();
+  servo::Matrix6d L_desired = servo::Matrix6d::Zero();
+  servo::FeatureVector error = servo::FeatureVector::Zero();  // s - s*, the law's features
+};
+
+// Images plane `index` (2, 3, ...: the probe's own is plane 1) at probe pose X_OS: its section, or
+// why it cannot be servoed on (the reason names the plane). `tracked` as SectionTracker::cut.
+std::optional<SectionFailure> observe_plane(ImagePlane& plane, int index, const sim::MeshSlicer& slicer,
+                                            const Eigen::Isometry3d& X_OS, const SceneConfig& config, bool tracked);
+
+// The probe's twist from every plane: the probe's own rows (L_hat of the scene's interaction
+// choice from `L_current` and `L_desired`, error `error`, s* `s_desired`) and each plane's rows
+// Ad-transformed, each feature row weighted as normalized_feature_error weights it.
+servo::ControlCommand multi_plane_command(const SceneConfig& config, const servo::Matrix6d& L_current,
+                                          const servo::Matrix6d& L_desired, const servo::FeatureVector& error,
+                                          const servo::FeatureVector& s_desired, const std::vector<ImagePlane>& planes);
+
+}  // namespace usvs::bench

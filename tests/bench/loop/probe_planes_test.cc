@@ -1,0 +1,109 @@
+#include "bench/loop/probe_planes.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "bench/loop/episode.h"
+#include "servo/se3.h"
+#include "sim/core/input_error.h"
+
+namespace usvs::bench {
+namespace {
+
+TEST(ProbePlanes, LayoutsShareTheDepthAxis) {
+  EXPECT_TRUE(probe_plane_layout("single").empty());
+  EXPECT_TRUE(probe_plane_layout("quadplane").empty());
+  const auto bi = probe_plane_layout("biplane");
+  ASSERT_EQ(bi.size(), 1u);
+  EXPECT_LT((bi[0].linear().col(1) - Eigen::Vector3d::UnitY()).norm(), 1e-15);    // the beam axis shared
+  EXPECT_NEAR(bi[0].linear().col(2).dot(Eigen::Vector3d::UnitZ()), 0, 1e-15);     // orthogonal planes
+  const auto tri = probe_plane_layout("triplane");
+  ASSERT_EQ(tri.size(), 2u);
+  EXPECT_NEAR(std::acos(tri[0].linear().col(2).dot(Eigen::Vector3d::UnitZ())), std::numbers::pi / 3, 1e-12);
+  EXPECT_NEAR(std::acos(tri[1].linear().col(2).dot(Eigen::Vector3d::UnitZ())), 2 * std::numbers::pi / 3, 1e-12);
+}
+
+// A further plane's rows, Ad-transformed into the probe's twist, predict how its features move when
+// the probe moves: finite differences of the features of the plane's cut along a probe twist.
+TEST(ProbePlanes, APlanesRowsInTheProbesTwistMatchFiniteDifferences) {
+  const SceneModel model(load_scene("ellipsoid", {"probe.planes=triplane", "arm.mode=kinematic"}));
+  const Eigen::Isometry3d X_OS = model.config.target;
+  for (const Eigen::Isometry3d& X_SP : model.config.extra_planes) {
+    ImagePlane plane(X_SP);
+    ASSERT_FALSE(observe_plane(plane, 2, model.slicer, X_OS, model.config, false).has_value());
+    const servo::Matrix6d L = plane.measurement.L * plane.Ad_PS;
+    const servo::FeatureVector s0 = plane.measurement.features.s;
+    for (int axis = 0; axis < 6; ++axis) {
+      servo::Vector6d v = servo::Vector6d::Zero();
+      v[axis] = axis < 3 ? 1e-3 : 1e-2;  // 1 mm/s, 0.57 deg/s
+      const double dt = 0.01;
+      ImagePlane moved(X_SP);
+      ASSERT_FALSE(observe_plane(moved, 2, model.slicer, X_OS * servo::twist_exp(v, dt), model.config, false).has_value());
+      const servo::FeatureVector finite = (moved.measurement.features.s - s0) / dt;
+      const servo::FeatureVector predicted = L * v;
+      for (int f = 0; f < servo::kFeatureCount; ++f) {
+        if (!model.config.law.features[f]) continue;
+        EXPECT_NEAR(finite[f], predicted[f], 0.02 * L.row(f).norm() * v.norm() + 1e-7)
+            << "feature " << servo::kFeatureNames[f] << ", twist axis " << axis;
+      }
+    }
+  }
+}
+
+// The probe's own plane twice: the stacked least squares of duplicated rows is the plane's own law.
+TEST(ProbePlanes, ACopyOfTheProbesPlaneLeavesItsLawUnchanged) {
+  SceneConfig config = load_scene("asymmetric");
+  const SceneModel model(config);
+  const Eigen::Isometry3d X_OS = config.target * servo::pose_from_vector((servo::Vector6d() << 0.002, -0.001, 0.001, 0.03, -0.02, 0.04).finished());
+  const servo::SectionMeasurement own = servo::measure_section(model.slicer.slice(X_OS).contours, config.shape_invariants);
+  const servo::SectionMeasurement target = servo::measure_section(model.slicer.slice(config.target).contours, config.shape_invariants);
+  std::vector<ImagePlane> planes;
+  planes.emplace_back(Eigen::Isometry3d::Identity());
+  ASSERT_FALSE(observe_plane(planes[0], 2, model.slicer, X_OS, config, false).has_value());
+  planes[0].s_desired = target.features.s;
+  planes[0].L_desired = target.L;
+  const servo::FeatureVector error = servo::masked(servo::feature_error(own.features.s, target.features.s), config.law.features);
+  planes[0].error = error;
+  const servo::ControlCommand stacked = multi_plane_command(config, own.L, target.L, error, target.features.s, planes);
+  const servo::ControlCommand single =
+      servo::velocity_command(servo::choose_interaction(config.interaction, own.L, target.L), error, config.law);
+  ASSERT_FALSE(stacked.singular);
+  EXPECT_LT((stacked.velocity - single.velocity).norm(), 1e-9 * single.velocity.norm());
+}
+
+TEST(ProbePlanes, ATriplaneProbeConvergesExponentiallyAndRecoversThePose) {
+  const SceneModel model(load_scene("ellipsoid", {"probe.planes=triplane", "arm.mode=kinematic"}));
+  EpisodeResult r = run_episode(model, {.seed = 1, .record_trace = true});
+  ASSERT_EQ(status_name(r.status), std::string("converged")) << r.reason;
+  EXPECT_LT(r.position_error_mm, 0.05);
+  EXPECT_LT(r.rotation_error_deg, 0.05);
+  // The stacked error falls by about exp(-lambda t): within a factor 2 of it after one second.
+  std::vector<double> norms;
+  for (const TraceRow& row : r.trace) {
+    if (row.phase != "servo") continue;
+    double squared = row.error.squaredNorm();
+    ASSERT_EQ(row.plane_errors.size(), 2u);
+    for (const auto& e : row.plane_errors) squared += e.squaredNorm();
+    norms.push_back(std::sqrt(squared));
+  }
+  ASSERT_GT(norms.size(), 30u);
+  const double ratio = norms[25] / norms[0], expected = std::exp(-0.7 * 1.0);
+  EXPECT_GT(ratio, 0.5 * expected);
+  EXPECT_LT(ratio, 2 * expected);
+}
+
+TEST(ProbePlanes, AMultiPlaneProbeNeedsExactContoursAndModelNormals) {
+  EXPECT_THROW(load_scene("asymmetric-model-free", {"probe.planes=biplane"}), InputError);
+  EXPECT_THROW(load_scene("anatomy", {"probe.planes=biplane"}), InputError);  // redundant invariants
+  EXPECT_THROW(load_scene("asymmetric", {"probe.planes=quadplane"}), InputError);
+  EXPECT_THROW(load_scene("asymmetric", {"probe.planes=[[0,0,0,0,0]]"}), InputError);
+  const SceneConfig custom = load_scene("asymmetric", {"probe.planes=[[0,0,0,0,1.5707963267948966,0]]"});
+  ASSERT_EQ(custom.extra_planes.size(), 1u);
+  EXPECT_EQ(custom.to_json()["probe"]["planes"].size(), 1u);
+  EXPECT_EQ(load_scene("asymmetric", {"probe.planes=biplane"}).to_json()["probe"]["planes"], "biplane");
+}
+
+}  // namespace
+}  // namespace usvs::bench
