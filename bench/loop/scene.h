@@ -117,6 +117,11 @@ struct SceneConfig {
   sim::ContourNoiseSettings noise;
   int desired_average_frames = 1;   // s* = mean of s over this many images at the target
   SectionComponents components = SectionComponents::one;
+  // Another component entering the view is looked for every N images between full slices: 1
+  // declares every split at the image that shows it; the look costs about a full slice
+  // (bench/perf/sensing_benchmark.cc, BM_ImageSensing), which a CT-sized mesh may trade for a
+  // split seen up to N - 1 images late.
+  int split_check_period = 1;
   // sensing.source: the true section ("geometry") or the polar snake on simulated B-mode images
   // ("bmode", bench/loop/bmode_sensing.h; needs polar contours; the noise model is then unused).
   SensingSource sensing_source = SensingSource::geometry;

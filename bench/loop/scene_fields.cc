@@ -164,6 +164,10 @@ std::vector<Field<Scene>> scene_fields() {
        .set_choice = [](Scene& c, const std::string& v) {
          c.components = v == "one" ? SectionComponents::one : v == "all" ? SectionComponents::all : SectionComponents::tracked;
        }},
+      {.key = "sensing.split_check_period", .kind = K::integer,
+       .doc = "look for another component entering the view every N images (1: every split at the image that shows "
+              "it; each look costs about a full slice)", .low = 1, .high = 1000000,
+       USVS_FIELD_MEMBER(Scene, split_check_period)},
       {.key = "sensing.polar_angles", .kind = K::integer, .doc = "rays of polar sensing", .low = 8, .high = 100000,
        USVS_FIELD_MEMBER(Scene, polar_angles), .inactive = &kExactContour},
       {.key = "sensing.smoothing_half_window", .kind = K::integer,

@@ -18,7 +18,8 @@ const sim::PlaneSection& SectionTracker::cut(const sim::MeshSlicer& slicer, cons
   cut_ = full ? slicer.slice(X_OP) : slicer.slice_near(X_OP, previous_faces_);
   // The walk follows the previous image's components only: another one entering the view is
   // in this image, so the whole plane is cut again (a tracker masks it instead).
-  if (!full && components != SectionComponents::tracked && slicer.crosses_elsewhere_in_view(X_OP, cut_, config.probe))
+  if (!full && components != SectionComponents::tracked && frame_ % config.split_check_period == 0 &&
+      slicer.crosses_elsewhere_in_view(X_OP, cut_, config.probe))
     cut_ = slicer.slice(X_OP);
   cut_ = sim::components_in_view(std::move(cut_), config.probe);
   if (components == SectionComponents::tracked) {

@@ -5,6 +5,9 @@
 //   BM_SliceTracked/<faces>          MeshSlicer::slice_near from the previous frame's cut
 //   BM_MomentsAndL/<faces>           servo::measure_section on a precomputed section
 //   BM_FullSensing/<faces>           slice_near + measure_section: one servo frame
+//   BM_ImageSensing/<faces>          what the loop does per image plane: slice_near, the check for
+//                                    another component in view, the components in view, measure_section
+//   BM_TriplaneSensing/<faces>       the same for a triplane probe's three planes (probe.planes)
 //   BM_PolarSensing/<faces>          slice_near + 360-ray polar sampling + moments and L of the
 //                                    sampled polygon: the model-free frame without its estimator
 //   BM_CgalPolygonMeshSlicer/<faces> CGAL::Polygon_mesh_slicer (own AABB tree, built once)
@@ -41,6 +44,7 @@
 #include "sim/mesh/mesh.h"
 #include "sim/mesh/mesh_io.h"
 #include "sim/mesh/mesh_shapes.h"
+#include "sim/imaging/section_components.h"
 #include "sim/imaging/slicer.h"
 
 #ifdef USVS_HAVE_VTK  // set by CMake when find_package(VTK) succeeds
@@ -222,6 +226,40 @@ void BM_FullSensing(benchmark::State& state) {
   });
 }
 
+// One image plane's sensing as SectionTracker does it, for each plane of `planes` (in the probe frame).
+void sense_planes(benchmark::State& state, const std::vector<Eigen::Isometry3d>& planes) {
+  Model& m = model(static_cast<int>(state.range(0)));
+  const usvs::sim::ProbeGeometry probe;
+  std::vector<PlaneSection> previous;
+  for (const auto& X_SP : planes) previous.push_back(m.slicer.slice(m.poses[0] * X_SP));
+  double segments = 0, contours = 0;
+  int k = 1;
+  for (auto _ : state) {
+    for (size_t p = 0; p < planes.size(); ++p) {
+      const Eigen::Isometry3d X = m.poses[k] * planes[p];
+      PlaneSection s = m.slicer.slice_near(X, previous[p].faces);
+      if (m.slicer.crosses_elsewhere_in_view(X, s, probe)) s = m.slicer.slice(X);
+      s = usvs::sim::components_in_view(std::move(s), probe);
+      const auto measurement = usvs::servo::measure_section(s.contours);
+      benchmark::DoNotOptimize(measurement.L.data());
+      segments += s.segment_count();
+      contours += static_cast<double>(s.contours.size());
+      previous[p] = std::move(s);
+    }
+    k = (k + 1) % kPoses;
+  }
+  common_counters(state, m, segments, contours);
+}
+
+void BM_ImageSensing(benchmark::State& state) { sense_planes(state, {Eigen::Isometry3d::Identity()}); }
+
+void BM_TriplaneSensing(benchmark::State& state) {
+  std::vector<Eigen::Isometry3d> planes(3, Eigen::Isometry3d::Identity());
+  for (int p = 1; p < 3; ++p)
+    planes[p].linear() = Eigen::AngleAxisd(p * std::numbers::pi / 3, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  sense_planes(state, planes);
+}
+
 void BM_CgalPolygonMeshSlicer(benchmark::State& state) {
   Model& m = model(static_cast<int>(state.range(0)));
   CgalModel& c = m.cgal_model();
@@ -329,6 +367,8 @@ BENCHMARK(BM_SliceFull)->Apply(sizes);
 BENCHMARK(BM_SliceTracked)->Apply(sizes);
 BENCHMARK(BM_MomentsAndL)->Apply(sizes);
 BENCHMARK(BM_FullSensing)->Apply(sizes);
+BENCHMARK(BM_ImageSensing)->Apply(sizes);
+BENCHMARK(BM_TriplaneSensing)->Apply(sizes);
 BENCHMARK(BM_PolarSensing)->Apply(sizes);
 BENCHMARK(BM_CgalPolygonMeshSlicer)->Apply(comparison_sizes);
 #ifdef USVS_HAVE_VTK

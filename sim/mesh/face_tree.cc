@@ -19,10 +19,6 @@ float float_above(double x) {
   return static_cast<double>(f) < x ? std::nextafter(f, std::numeric_limits<float>::infinity()) : f;
 }
 
-// The relative slack of the box test: the test's own rounding (a few ulps of its terms) must
-// never reject a box the plane touches; the leaves decide exactly anyway.
-constexpr double kBoxTestSlack = 1e-12;
-
 }  // namespace
 
 FaceTree::FaceTree(const SlicingMesh& mesh) : mesh_(mesh) {
@@ -147,38 +143,5 @@ std::vector<int> FaceTree::faces_meeting_plane(const Eigen::Vector3d& origin,
   return hits;
 }
 
-bool FaceTree::find_face_near_window(const PlaneWindow& window, const std::function<bool(int)>& visit) const {
-  const Eigen::Vector3d abs_normal = window.normal.cwiseAbs(), abs_u = window.u.cwiseAbs(), abs_v = window.v.cwiseAbs();
-  // A box's centre c and half-extent h reach [d - r, d + r] along an axis a, d = a.(c - o),
-  // r = |a|.h: it misses the plane when |d| > r, the window's slab when [d - r, d + r] misses
-  // [a_min, a_max] (with the same relative slack as faces_meeting_plane's test, outwards).
-  auto reaches = [](double distance, double reach, double low, double high) {
-    const double slack = kBoxTestSlack * (std::abs(distance) + reach + std::abs(low) + std::abs(high));
-    return distance + reach >= low - slack && distance - reach <= high + slack;
-  };
-  std::array<int, 64> stack;
-  int top = 0;
-  stack[top++] = 0;
-  while (top > 0) {
-    const Node& node = nodes_[stack[--top]];
-    Eigen::Vector3d centre, half;
-    for (int a = 0; a < 3; ++a) {
-      centre[a] = 0.5 * (static_cast<double>(node.lower[a]) + node.upper[a]);
-      half[a] = 0.5 * (static_cast<double>(node.upper[a]) - node.lower[a]);
-    }
-    const Eigen::Vector3d offset = centre - window.origin;
-    if (!reaches(window.normal.dot(offset), abs_normal.dot(half), 0, 0)) continue;
-    if (!reaches(window.u.dot(offset), abs_u.dot(half), window.u_min, window.u_max)) continue;
-    if (!reaches(window.v.dot(offset), abs_v.dot(half), window.v_min, window.v_max)) continue;
-    if (node.count == 0) {
-      stack[top++] = node.first;
-      stack[top++] = node.first + 1;
-      continue;
-    }
-    for (int i = node.first; i < node.first + node.count; ++i)
-      if (visit(order_[i])) return true;
-  }
-  return false;
-}
 
 }  // namespace usvs::sim

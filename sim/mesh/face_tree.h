@@ -8,9 +8,9 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
-#include <functional>
 #include <vector>
 
 #include "sim/mesh/mesh.h"
@@ -40,8 +40,9 @@ class FaceTree {
   // Calls `visit` on the faces whose box meets both the plane and the window's slab (a superset
   // of the faces whose triangle meets the window; `visit` decides) until it returns true; returns
   // whether it did. The cheap question "does anything else cross the image?": an early exit at
-  // the first hit and no list, so the tree is the whole cost.
-  bool find_face_near_window(const PlaneWindow& window, const std::function<bool(int face)>& visit) const;
+  // the first hit and no list. A template: the visitor is inlined into the traversal.
+  template <class Visit>
+  bool find_face_near_window(const PlaneWindow& window, Visit&& visit) const;
 
   std::size_t node_count() const { return nodes_.size(); }
   // Bytes the tree holds (nodes and face order).
@@ -56,9 +57,48 @@ class FaceTree {
     std::int32_t count;
   };
 
+  // The relative slack of the box test: the test's own rounding (a few ulps of its terms) must
+  // never reject a box the plane touches; the leaves decide exactly anyway.
+  static constexpr double kBoxTestSlack = 1e-12;
+
   const SlicingMesh& mesh_;
   std::vector<Node> nodes_;
   std::vector<std::int32_t> order_;
 };
+
+template <class Visit>
+bool FaceTree::find_face_near_window(const PlaneWindow& window, Visit&& visit) const {
+  const Eigen::Vector3d abs_normal = window.normal.cwiseAbs(), abs_u = window.u.cwiseAbs(), abs_v = window.v.cwiseAbs();
+  // A box's centre c and half-extent h reach [d - r, d + r] along an axis a, d = a.(c - o),
+  // r = |a|.h: it misses the plane when |d| > r, the window's slab when [d - r, d + r] misses
+  // [a_min, a_max] (with faces_meeting_plane's relative slack, outwards).
+  const auto reaches = [](double distance, double reach, double low, double high) {
+    const double slack = kBoxTestSlack * (std::abs(distance) + reach + std::abs(low) + std::abs(high));
+    return distance + reach >= low - slack && distance - reach <= high + slack;
+  };
+  std::int32_t stack[64];
+  int top = 0;
+  stack[top++] = 0;
+  while (top > 0) {
+    const Node& node = nodes_[stack[--top]];
+    Eigen::Vector3d centre, half;
+    for (int a = 0; a < 3; ++a) {
+      centre[a] = 0.5 * (static_cast<double>(node.lower[a]) + node.upper[a]);
+      half[a] = 0.5 * (static_cast<double>(node.upper[a]) - node.lower[a]);
+    }
+    const Eigen::Vector3d offset = centre - window.origin;
+    if (!reaches(window.normal.dot(offset), abs_normal.dot(half), 0, 0)) continue;
+    if (!reaches(window.u.dot(offset), abs_u.dot(half), window.u_min, window.u_max)) continue;
+    if (!reaches(window.v.dot(offset), abs_v.dot(half), window.v_min, window.v_max)) continue;
+    if (node.count == 0) {
+      stack[top++] = node.first;
+      stack[top++] = node.first + 1;
+      continue;
+    }
+    for (std::int32_t i = node.first; i < node.first + node.count; ++i)
+      if (visit(static_cast<int>(order_[i]))) return true;
+  }
+  return false;
+}
 
 }  // namespace usvs::sim
