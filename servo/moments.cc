@@ -105,6 +105,24 @@ Moments moments_from(const MonomialVector& area) {
   return out;
 }
 
+// A border segment a -> b into the fixed-edge integrals: 3-point Gauss-Legendre in the segment's
+// parameter, exact for the degree-4 monomials.
+void add_fixed_edge(const Eigen::Vector2d& a, const Eigen::Vector2d& b, FixedEdgeIntegrals& out) {
+  out.any = true;
+  const Eigen::Vector2d d = b - a;
+  for (int q = 0; q < 3; ++q) {
+    const Eigen::Vector2d p = a + kNodes[q] * d;
+    double x_power = 1;
+    for (int i = 0; i <= 4; ++i, x_power *= p.x()) {
+      double monomial = x_power;
+      for (int j = 0; i + j <= 4; ++j, monomial *= p.y()) {
+        out.dy[i][j] += kWeights[q] * monomial * d.y();
+        out.dx[i][j] += kWeights[q] * monomial * d.x();
+      }
+    }
+  }
+}
+
 }  // namespace
 
 CentralMoments central_moments(const Moments& mo) {
@@ -154,6 +172,10 @@ SectionIntegrals integrate_section(const Section& section) {
     // (Kx, Ky) of eq. 19-20, constant along a segment because it lies on one face; zero on a
     // tangent segment, where K is unbounded: it is left out of the normal integrals.
     sums.add_contour(c, [&](size_t k) -> Eigen::Vector2d {
+      if (c.border_segment(k)) {  // on the image's border: does not move with the tissue
+        add_fixed_edge(c.points[k], c.points[k + 1 == c.points.size() ? 0 : k + 1], out.fixed_edges);
+        return Eigen::Vector2d::Zero();
+      }
       const Eigen::Vector3d& f = c.normals[k];
       const double in_plane = f.x() * f.x() + f.y() * f.y();
       if (!(in_plane > kTangentRatio * f.squaredNorm())) {

@@ -52,10 +52,22 @@ struct NormalIntegrals {
   }
 };
 
+// The segments on the image's border (Contour::on_border, section.h): their share of the closed
+// integrals that give the in-plane columns of L in closed form (eq. 25-26 assume every segment
+// moves with the tissue), dy[i][j] = integral of x^i y^j dy and dx[i][j] = integral of x^i y^j dx
+// over them, i + j <= 4 (moment_interaction subtracts what those segments would have moved).
+struct FixedEdgeIntegrals {
+  bool any = false;
+  std::array<std::array<double, 5>, 5> dy{}, dx{};
+  double along_y(int i, int j) const { return (i < 0 || j < 0 || i + j > 4) ? 0.0 : dy[i][j]; }
+  double along_x(int i, int j) const { return (i < 0 || j < 0 || i + j > 4) ? 0.0 : dx[i][j]; }
+};
+
 // The whole sensing integral of a section in one pass over its segments.
 struct SectionIntegrals {
   Moments moments;
   NormalIntegrals normal_integrals;
+  FixedEdgeIntegrals fixed_edges;
   // Segments whose surface normal lies (within 1e-9 rad) along the image normal: the surface is
   // tangent to the image plane there, K is unbounded and the out-of-plane columns are undefined.
   // Such segments are left out of the normal integrals, never divided through.

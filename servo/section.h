@@ -15,6 +15,11 @@ namespace usvs::servo {
 struct Contour {
   std::vector<Eigen::Vector2d> points;
   std::vector<Eigen::Vector3d> normals;
+  // on_border[k]: segment k lies on the image's border, where a section partly outside the field
+  // of view was clipped; it bounds the region the image shows but does not move with the tissue,
+  // so it enters the moments and not their rates (moments.h, FixedEdgeIntegrals). Empty: none.
+  std::vector<char> on_border;
+  bool border_segment(size_t k) const { return !on_border.empty() && on_border[k]; }
 };
 
 using Section = std::vector<Contour>;

@@ -181,7 +181,7 @@ bool Episode::observe(bool tracked, Normals normals) {
   if (observation_.usable()) {
     const bool redundant = config.redundant.any();
     if (!sensor_->polar()) {
-      measurement_ = servo::measure_section(cut.contours, config.shape_invariants, redundant);
+      measurement_ = servo::measure_section(measured_contours(cut, config), config.shape_invariants, redundant);
     } else if (normals == Normals::estimated) {
       measure_estimated();
     } else {

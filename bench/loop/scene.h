@@ -122,6 +122,10 @@ struct SceneConfig {
   // (bench/perf/sensing_benchmark.cc, BM_ImageSensing), which a CT-sized mesh may trade for a
   // split seen up to N - 1 images late.
   int split_check_period = 1;
+  // sensing.partial_view: a section partly outside the field of view ends the episode
+  // (out_of_view, the paper's protocol), or its part in view is servoed on ("clip": the moments of
+  // the clipped region, whose edges on the image border do not move with the tissue; exact contours).
+  bool clip_to_view = false;
   // sensing.source: the true section ("geometry") or the polar snake on simulated B-mode images
   // ("bmode", bench/loop/bmode_sensing.h; needs polar contours; the noise model is then unused).
   SensingSource sensing_source = SensingSource::geometry;

@@ -168,6 +168,11 @@ std::vector<Field<Scene>> scene_fields() {
        .doc = "look for another component entering the view every N images (1: every split at the image that shows "
               "it; each look costs about a full slice)", .low = 1, .high = 1000000,
        USVS_FIELD_MEMBER(Scene, split_check_period)},
+      {.key = "sensing.partial_view", .kind = K::choice,
+       .doc = "a section partly out of view: fail (out_of_view, the paper) or clip (servo on its part in view; "
+              "exact contours)", .choices = {"fail", "clip"},
+       .get_choice = [](const Scene& c) -> std::string { return c.clip_to_view ? "clip" : "fail"; },
+       .set_choice = [](Scene& c, const std::string& v) { c.clip_to_view = v == "clip"; }},
       {.key = "sensing.polar_angles", .kind = K::integer, .doc = "rays of polar sensing", .low = 8, .high = 100000,
        USVS_FIELD_MEMBER(Scene, polar_angles), .inactive = &kExactContour},
       {.key = "sensing.smoothing_half_window", .kind = K::integer,

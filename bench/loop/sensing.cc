@@ -1,13 +1,14 @@
 #include "bench/loop/sensing.h"
 
 #include "sim/imaging/imager.h"
+#include "sim/imaging/section_components.h"
 
 namespace usvs::bench {
 
 std::optional<SectionFailure> unusable_section(const sim::PlaneSection& section, const SceneConfig& config,
                                                int target_components) {
   if (section.empty()) return SectionFailure{EpisodeStatus::target_lost, "the image plane no longer cuts the object"};
-  if (!sim::section_in_view(section.contours, config.probe))
+  if (!config.clip_to_view && !sim::section_in_view(section.contours, config.probe))
     return SectionFailure{EpisodeStatus::out_of_view, "the section left the probe's field of view"};
   if (config.section_components() == SectionComponents::one && target_components > 0 && static_cast<int>(section.contours.size()) > target_components)
     return SectionFailure{EpisodeStatus::section_split, "the section split into " + std::to_string(section.contours.size()) +
@@ -29,6 +30,10 @@ void move_normals_to_truth(servo::PolarContour& polar, SensedTruth* truth) {
 }
 
 }  // namespace
+
+servo::Section measured_contours(const sim::PlaneSection& cut, const SceneConfig& config) {
+  return config.clip_to_view ? sim::clip_to_view(cut.contours, config.probe) : cut.contours;
+}
 
 void require_three_points(Observation& out) {
   if (out.polar.valid_count() >= 3) return;

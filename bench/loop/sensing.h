@@ -121,6 +121,10 @@ class BmodeSensor final : public Sensor {
 // The scene's sensor (contour and sensing.source), seeded by the episode's seed.
 std::unique_ptr<Sensor> make_sensor(const SceneModel& model, std::uint64_t seed);
 
+// The exact contours the image gives the servo: the cut, or under sensing.partial_view "clip" its
+// part in the field of view (sim/imaging/section_components.h, clip_to_view).
+servo::Section measured_contours(const sim::PlaneSection& cut, const SceneConfig& config);
+
 // Polar sensors' common end: fewer than three points seen is a lost target.
 void require_three_points(Observation& out);
 

@@ -1,6 +1,9 @@
 #include "sim/imaging/section_components.h"
 
 #include <algorithm>
+#include <array>
+#include <cmath>
+#include <utility>
 #include <limits>
 
 #include "servo/moments.h"
@@ -40,6 +43,50 @@ PlaneSection components_in_view(PlaneSection section, const ProbeGeometry& probe
     kept.faces.push_back(std::move(section.faces[c]));
   }
   return kept;
+}
+
+servo::Section clip_to_view(const servo::Section& section, const ProbeGeometry& probe) {
+  // The view as four half-planes a.x <= b (x <= w/2, -x <= w/2, y <= depth, -y <= 0).
+  const std::array<std::pair<Eigen::Vector2d, double>, 4> sides = {{{{1, 0}, 0.5 * probe.width},
+                                                                      {{-1, 0}, 0.5 * probe.width},
+                                                                      {{0, 1}, probe.depth},
+                                                                      {{0, -1}, 0.0}}};
+  servo::Section out;
+  for (const servo::Contour& contour : section) {
+    bool inside = true;
+    for (const auto& p : contour.points) inside = inside && probe.contains(p);
+    if (inside) {
+      out.push_back(contour);
+      continue;
+    }
+    // points[k] starts the edge of normal normals[k]; each side keeps the edges' inside parts and
+    // closes every exit-entry gap with a piece of itself (on the border, normal zero).
+    servo::Contour clipped = contour;
+    clipped.on_border.assign(clipped.points.size(), 0);
+    for (const auto& [a, b] : sides) {
+      servo::Contour next;
+      const size_t n = clipped.points.size();
+      const auto add = [&](const Eigen::Vector2d& p, const Eigen::Vector3d& normal, char border) {
+        next.points.push_back(p), next.normals.push_back(normal), next.on_border.push_back(border);
+      };
+      for (size_t k = 0; k < n; ++k) {
+        const Eigen::Vector2d& P = clipped.points[k];
+        const Eigen::Vector2d& Q = clipped.points[(k + 1) % n];
+        const double hp = a.dot(P) - b, hq = a.dot(Q) - b;  // <= 0: inside
+        const auto crossing = [&] { return Eigen::Vector2d(P + (hp / (hp - hq)) * (Q - P)); };
+        if (hp <= 0) {
+          add(P, clipped.normals[k], clipped.on_border[k]);
+          if (hq > 0) add(crossing(), Eigen::Vector3d::Zero(), 1);
+        } else if (hq <= 0) {
+          add(crossing(), clipped.normals[k], clipped.on_border[k]);
+        }
+      }
+      clipped = std::move(next);
+      if (clipped.points.size() < 3) break;
+    }
+    if (clipped.points.size() >= 3 && std::abs(servo::signed_area(clipped)) > 0) out.push_back(std::move(clipped));
+  }
+  return out;
 }
 
 std::vector<Eigen::Vector2d> component_centres(const servo::Section& section) {

@@ -22,6 +22,13 @@ bool contour_meets_view(const servo::Contour& contour, const ProbeGeometry& prob
 // The section without the contours that do not meet the field of view.
 PlaneSection components_in_view(PlaneSection section, const ProbeGeometry& probe);
 
+// The part of the section inside the field of view, as the image shows it: each contour clipped
+// to the view's rectangle (Sutherland-Hodgman against its four sides), the clipped pieces of the
+// border marked (servo::Contour::on_border: they bound the region but do not move with the
+// tissue, so L leaves them out) with a zero normal. A contour wholly inside is unchanged; one wholly outside, or
+// clipped to less than a triangle, is dropped.
+servo::Section clip_to_view(const servo::Section& section, const ProbeGeometry& probe);
+
 // Centres of area of each contour (probe frame; a degenerate contour's vertex mean).
 std::vector<Eigen::Vector2d> component_centres(const servo::Section& section);
 

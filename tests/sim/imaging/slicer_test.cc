@@ -11,6 +11,7 @@
 #include "servo/measurement.h"
 #include "servo/observability.h"
 #include "servo/se3.h"
+#include "sim/imaging/section_components.h"
 #include "sim/mesh/mesh_shapes.h"
 
 namespace usvs::sim {
@@ -193,6 +194,73 @@ double vertex_clearance(const SlicingMesh& mesh, const PlaneSection& s, const Ei
       for (int v : mesh.faces()[f])
         clearance = std::min(clearance, std::abs((X.inverse() * mesh.vertices()[v]).z()));
   return clearance;
+}
+
+// A section partly outside the field of view, clipped to it (sensing.partial_view clip): L of the
+// clipped region (the border's pieces fixed in the image, servo/moments.h FixedEdgeIntegrals)
+// against central differences of the clipped region's features. A 16 mm wide view clips the
+// kidney's sections on both sides and at the transducer face (y = 0 runs through the object).
+TEST(Slicer, ClippedSectionsInteractionMatchesFiniteDifferences) {
+  const SlicingMesh mesh(make_kidney(4), "kidney");
+  const MeshSlicer slicer(mesh);
+  const ProbeGeometry view{.width = 0.016, .depth = 0.12};
+  const auto clipped = [&](const Eigen::Isometry3d& X) { return clip_to_view(slicer.slice(X).contours, view); };
+  std::mt19937 rng(9);
+  std::uniform_real_distribution<double> offset(-0.004, 0.004), angle(-0.4, 0.4);
+  const double h = 1e-7;
+  int checked = 0, fixed_edges = 0;
+  for (int trial = 0; trial < 40 && checked < 10; ++trial) {
+    const Eigen::Isometry3d X = pose(offset(rng), 0.003 + offset(rng), offset(rng), angle(rng), angle(rng), angle(rng));
+    const PlaneSection s = slicer.slice(X);
+    if (s.contours.size() != 1 || vertex_clearance(mesh, s, X) < 3 * h) continue;
+    const servo::Section region = clipped(X);
+    if (region.size() != 1) continue;
+    const servo::SectionMeasurement m = servo::measure_section(region);
+    if (!m.features.defined(servo::FeatureMask(servo::kAllFeatures))) continue;
+    fixed_edges += m.integrals.fixed_edges.any;
+    servo::Matrix6d fd;
+    for (int k = 0; k < 6; ++k) {
+      const Vector6d e = Vector6d::Unit(k);
+      const auto plus = servo::compute_features(servo::compute_moments(clipped(X * servo::twist_exp(e, h))));
+      const auto minus = servo::compute_features(servo::compute_moments(clipped(X * servo::twist_exp(e, -h))));
+      fd.col(k) = servo::feature_error(plus.s, minus.s) / (2 * h);
+    }
+    for (int r = 0; r < 6; ++r) {
+      const double rel = (m.L.row(r) - fd.row(r)).norm() / m.L.row(r).norm();
+      EXPECT_LT(rel, 1e-4) << servo::kFeatureNames[r] << " at trial " << trial << "\nL  " << m.L.row(r)
+                           << "\nFD " << fd.row(r);
+    }
+    ++checked;
+  }
+  EXPECT_GE(checked, 5);
+  EXPECT_EQ(fixed_edges, checked);  // every checked section was clipped
+}
+
+TEST(SectionComponents, ClippingACircleKeepsItsSegmentInViewWithTheBorderFixed) {
+  // A circle of radius 1 cm centred on the view's right edge: half of it in view.
+  servo::Contour circle;
+  for (int k = 0; k < 720; ++k) {
+    const double t = 2 * std::numbers::pi * k / 720;
+    circle.points.push_back(Eigen::Vector2d(0.04 + 0.01 * std::cos(t), 0.06 + 0.01 * std::sin(t)));
+    circle.normals.push_back(Eigen::Vector3d(std::cos(t), std::sin(t), 0.3));
+  }
+  const servo::Section region = clip_to_view(servo::section_of(circle), {.width = 0.08, .depth = 0.12});
+  ASSERT_EQ(region.size(), 1u);
+  EXPECT_NEAR(servo::signed_area(region[0]), 0.5 * std::numbers::pi * 1e-4, 1e-4 * 1e-4);
+  int border = 0;
+  for (size_t k = 0; k < region[0].points.size(); ++k) {
+    const bool on_border = region[0].border_segment(k);
+    border += on_border;
+    if (on_border) EXPECT_NEAR(region[0].points[k].x(), 0.04, 1e-12);
+  }
+  EXPECT_EQ(border, 1);  // one piece of the right edge closes it
+  // Wholly outside: nothing; wholly inside: unchanged.
+  servo::Contour far = circle;
+  for (auto& p : far.points) p.x() += 0.1;
+  EXPECT_TRUE(clip_to_view(servo::section_of(far), {.width = 0.08, .depth = 0.12}).empty());
+  servo::Contour near = circle;
+  for (auto& p : near.points) p.x() -= 0.04;
+  EXPECT_EQ(clip_to_view(servo::section_of(near), {.width = 0.08, .depth = 0.12})[0].points, near.points);
 }
 
 class InteractionMatrix : public ::testing::TestWithParam<servo::ShapeInvariants> {};
