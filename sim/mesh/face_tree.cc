@@ -120,10 +120,7 @@ std::vector<int> FaceTree::faces_meeting_plane(const Eigen::Vector3d& origin,
     const Node& node = nodes_[stack[--top]];
     // The plane meets the box iff the centre's distance is within the box's extent along normal.
     Eigen::Vector3d centre, half;
-    for (int a = 0; a < 3; ++a) {
-      centre[a] = 0.5 * (static_cast<double>(node.lower[a]) + node.upper[a]);
-      half[a] = 0.5 * (static_cast<double>(node.upper[a]) - node.lower[a]);
-    }
+    box_of(node, centre, half);
     const double distance = normal.dot(centre - origin);
     const double reach = abs_normal.dot(half);
     if (std::abs(distance) > reach + kBoxTestSlack * (std::abs(distance) + reach)) continue;

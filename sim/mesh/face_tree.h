@@ -57,6 +57,13 @@ class FaceTree {
     std::int32_t count;
   };
 
+  // A node's box as centre and half-extents, in double.
+  static void box_of(const Node& node, Eigen::Vector3d& centre, Eigen::Vector3d& half) {
+    for (int a = 0; a < 3; ++a) {
+      centre[a] = 0.5 * (static_cast<double>(node.lower[a]) + node.upper[a]);
+      half[a] = 0.5 * (static_cast<double>(node.upper[a]) - node.lower[a]);
+    }
+  }
   // The relative slack of the box test: the test's own rounding (a few ulps of its terms) must
   // never reject a box the plane touches; the leaves decide exactly anyway.
   static constexpr double kBoxTestSlack = 1e-12;
@@ -82,10 +89,7 @@ bool FaceTree::find_face_near_window(const PlaneWindow& window, Visit&& visit) c
   while (top > 0) {
     const Node& node = nodes_[stack[--top]];
     Eigen::Vector3d centre, half;
-    for (int a = 0; a < 3; ++a) {
-      centre[a] = 0.5 * (static_cast<double>(node.lower[a]) + node.upper[a]);
-      half[a] = 0.5 * (static_cast<double>(node.upper[a]) - node.lower[a]);
-    }
+    box_of(node, centre, half);
     const Eigen::Vector3d offset = centre - window.origin;
     if (!reaches(window.normal.dot(offset), abs_normal.dot(half), 0, 0)) continue;
     if (!reaches(window.u.dot(offset), abs_u.dot(half), window.u_min, window.u_max)) continue;

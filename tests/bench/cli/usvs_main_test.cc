@@ -150,6 +150,21 @@ TEST(UsvsProgram, ABmodeSourceSaysItDropsTheScenesNoiseModel) {
             std::string::npos) << r.output;
 }
 
+TEST(UsvsProgram, MeshOrganWritesAShapeFamilyAndRefusesTooFewFaces) {
+  const std::string dir = ::testing::TempDir() + "/usvs_mesh_family";
+  const ProgramRun bone = usvs("mesh organ --family bone --seed 4 --faces 3000 --size-mm 200 --out " + dir);
+  ASSERT_EQ(bone.exit_code, 0) << bone.output;
+  EXPECT_NE(bone.output.find("bone-4.stl"), std::string::npos) << bone.output;
+  // The file is a closed mesh of the longest side asked for: it slices through its middle.
+  const ProgramRun slice = usvs("slice --mesh " + dir + "/bone-4.stl --pose \"0 0 0 0 1.5707963 0\"");
+  EXPECT_EQ(slice.exit_code, 0) << slice.output;
+  const ProgramRun few = usvs("mesh organ --family vessel --faces 100 --out " + dir);
+  EXPECT_EQ(few.exit_code, 2) << few.output;
+  EXPECT_EQ(line_count(few.output), 1) << few.output;
+  EXPECT_NE(few.output.find("--faces"), std::string::npos) << few.output;
+  EXPECT_NE(usvs("mesh organ --family kidney --out " + dir).exit_code, 0);
+}
+
 TEST(UsvsProgram, VersionHelpAndList) {
   const ProgramRun version = usvs("--version");
   EXPECT_EQ(version.exit_code, 0);

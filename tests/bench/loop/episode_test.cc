@@ -214,6 +214,20 @@ std::string temp_path(const std::string& name) {
   return dir + "/" + name;
 }
 
+// Three 1 cm spheres: one at the origin, two at object x = side_x, y = +-side_y; written to `name`.
+std::string three_spheres_file(const std::string& name, double side_x, double side_y = 0.02) {
+  sim::TriangleMesh mesh;
+  for (const Eigen::Vector3d& centre : {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(side_x, side_y, 0), Eigen::Vector3d(side_x, -side_y, 0)}) {
+    const sim::TriangleMesh ball = sim::make_sphere(0.01, 3);
+    const int base = static_cast<int>(mesh.vertices.size());
+    for (const auto& v : ball.vertices) mesh.vertices.push_back(v + centre);
+    for (const auto& f : ball.faces) mesh.faces.push_back({f[0] + base, f[1] + base, f[2] + base});
+  }
+  const std::string path = temp_path(name);
+  sim::save_mesh(mesh, path);
+  return path;
+}
+
 TEST(EpisodeFaults, UnstablePhysicsIsRecorded) {
   // The bundled arm with unlimited motors and a joint derivative gain the 2 ms step cannot
   // integrate (Kd dt = 100): MuJoCo's bad-acceleration warning ends the episode.
@@ -233,15 +247,7 @@ TEST(EpisodeFaults, UnstablePhysicsIsRecorded) {
 TEST(EpisodeFaults, SectionSplittingIsRecorded) {
   // Three 1 cm spheres: the target plane (object x = 4 mm) cuts the middle one only; a start
   // turned 0.8 rad about the depth axis sweeps the plane through a side sphere as well.
-  sim::TriangleMesh mesh;
-  for (const Eigen::Vector3d& centre : {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(0.025, 0.02, 0), Eigen::Vector3d(0.025, -0.02, 0)}) {
-    const sim::TriangleMesh ball = sim::make_sphere(0.01, 3);
-    const int base = static_cast<int>(mesh.vertices.size());
-    for (const auto& v : ball.vertices) mesh.vertices.push_back(v + centre);
-    for (const auto& f : ball.faces) mesh.faces.push_back({f[0] + base, f[1] + base, f[2] + base});
-  }
-  const std::string path = temp_path("three_spheres.stl");
-  sim::save_mesh(mesh, path);
+  const std::string path = three_spheres_file("three_spheres.stl", 0.025);
   const EpisodeResult r = run_scene("asymmetric", {"object.mesh=\"" + path + "\"", "servo.features=\"xg,yg,sqrt_a\"",
                                                    "target_pose=[0.004,0,0.06,-1.2092,1.2092,-1.2092]",
                                                    "start.offset=[0,0,0,0,0.8,0]", "probe.width=0.12"});
@@ -254,18 +260,7 @@ TEST(EpisodeFaults, SectionSplittingIsRecorded) {
 // cut in view while the plane enters the side spheres at x = 6 mm, 33 images in. The status is
 // declared at the first image whose plane shows a second component in view, not at the next
 // periodic full slice (servo.full_slice_period 25); sensing.components all and tracked servo on.
-std::string split_test_mesh() {
-  sim::TriangleMesh mesh;
-  for (const Eigen::Vector3d& centre : {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(0.016, 0.022, 0), Eigen::Vector3d(0.016, -0.022, 0)}) {
-    const sim::TriangleMesh ball = sim::make_sphere(0.01, 3);
-    const int base = static_cast<int>(mesh.vertices.size());
-    for (const auto& v : ball.vertices) mesh.vertices.push_back(v + centre);
-    for (const auto& f : ball.faces) mesh.faces.push_back({f[0] + base, f[1] + base, f[2] + base});
-  }
-  const std::string path = temp_path("split_spheres.stl");
-  sim::save_mesh(mesh, path);
-  return path;
-}
+std::string split_test_mesh() { return three_spheres_file("split_spheres.stl", 0.016, 0.022); }
 
 struct DrivenEpisode {
   EpisodeStatus status;
