@@ -129,8 +129,11 @@ bool Episode::reset(std::uint64_t seed, const std::optional<servo::Vector6d>& st
   servo_images_ = 0;
   s_.setZero(), error_.setZero(), normalized_.setZero();
   initial_error_ = -1, settled_error_ = 0;
-  recent_.clear();
-  window_sum_.setZero(servo::kFeatureCount * (config.extra_planes.size() + 1));
+  const int stacked_rows = servo::kFeatureCount * static_cast<int>(config.extra_planes.size() + 1);
+  window_.setZero(stacked_rows, config.settle_iterations);
+  window_sum_.setZero(stacked_rows);
+  newest_.setZero(stacked_rows);
+  window_count_ = window_next_ = 0;
   last_pose_errors_.clear();
   tracking_.clear();
   normal_medians_.clear(), normal_p95s_.clear();
@@ -181,7 +184,7 @@ bool Episode::observe(bool tracked, Normals normals) {
   if (observation_.usable()) {
     const bool redundant = config.redundant.any();
     if (!sensor_->polar()) {
-      measurement_ = servo::measure_section(measured_contours(cut, config), config.shape_invariants, redundant);
+      measurement_ = measure_exact_cut(cut, config, redundant);
     } else if (normals == Normals::estimated) {
       measure_estimated();
     } else {
@@ -347,12 +350,13 @@ void Episode::take_servo_image() {
   std::optional<StageTimer> timer(std::in_place, options_.time_stages, result_.time_servo_s);
   s_ = measurement_.features.s;
   error_ = servo::masked(servo::feature_error(s_, s_desired_), config.law.features);
+  // |e| over every plane (Eigen's norm() is the root of squaredNorm(): one plane gives its norm).
   double error_squared = error_.squaredNorm();
   for (ImagePlane& plane : planes_) {
     plane.error = servo::masked(servo::feature_error(plane.measurement.features.s, plane.s_desired), config.law.features);
     error_squared += plane.error.squaredNorm();
   }
-  const double error_norm = planes_.empty() ? error_.norm() : std::sqrt(error_squared);
+  const double error_norm = std::sqrt(error_squared);
   if (initial_error_ < 0) initial_error_ = error_norm;
   result_.final_feature_error = error_norm;
   // The model-free L(s*) follows the curves: evaluated again only when they changed.
@@ -369,23 +373,25 @@ void Episode::take_servo_image() {
   // Converged when the normalized error, averaged over the last settle_iterations images, is
   // within the tolerance: the average lets a noisy error settle inside its noise band.
   normalized_ = servo::normalized_feature_error(error_, s_desired_);
-  // Every plane's features, normalized by its own s*, are held to the tolerance.
-  Eigen::VectorXd all_normalized(servo::kFeatureCount * (planes_.size() + 1));
-  all_normalized.head<servo::kFeatureCount>() = normalized_;
+  // Every plane's features, normalized by its own s*, are held to the tolerance. The window is a
+  // ring of columns allocated at reset: no allocation per image.
+  newest_.head<servo::kFeatureCount>() = normalized_;
   for (size_t p = 0; p < planes_.size(); ++p)
-    all_normalized.segment<servo::kFeatureCount>(servo::kFeatureCount * (p + 1)) =
+    newest_.segment<servo::kFeatureCount>(servo::kFeatureCount * (p + 1)) =
         servo::normalized_feature_error(planes_[p].error, planes_[p].s_desired);
-  recent_.push_back(std::move(all_normalized));
-  window_sum_ += recent_.back();
-  if (static_cast<int>(recent_.size()) > config.settle_iterations) window_sum_ -= recent_.front(), recent_.pop_front();
-  settled_error_ = (window_sum_ / recent_.size()).lpNorm<Eigen::Infinity>();
+  window_sum_ += newest_;
+  if (window_count_ == config.settle_iterations) window_sum_ -= window_.col(window_next_);  // the oldest image
+  window_.col(window_next_) = newest_;
+  window_next_ = (window_next_ + 1) % config.settle_iterations;
+  window_count_ = std::min(window_count_ + 1, config.settle_iterations);
+  settled_error_ = (window_sum_ / window_count_).lpNorm<Eigen::Infinity>();
   result_.final_normalized_error = settled_error_;
   timer.reset();
   // A moving target's error is the motion's size, neither convergence nor divergence (it fails
   // by losing the section).
   std::optional<EpisodeStatus> verdict;
   std::string why;
-  if (!moving && static_cast<int>(recent_.size()) == config.settle_iterations &&
+  if (!moving && window_count_ == config.settle_iterations &&
       settled_error_ < config.feature_tolerance) {
     verdict = EpisodeStatus::converged, why = "features converged";
   } else if (!moving && error_norm > config.divergence_factor * std::max(initial_error_, 1e-3)) {

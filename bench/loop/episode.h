@@ -187,8 +187,9 @@ class Episode {
                        normalized_ = servo::FeatureVector::Zero();
   double initial_error_ = -1, settled_error_ = 0;
   // The convergence test's window: every plane's normalized error, the probe's own first.
-  std::deque<Eigen::VectorXd> recent_;
-  Eigen::VectorXd window_sum_;
+  Eigen::MatrixXd window_;       // one column per image of the last settle_iterations
+  Eigen::VectorXd window_sum_, newest_;
+  int window_count_ = 0, window_next_ = 0;
   // Scoring.
   static constexpr int kLastIterations = 25;  // EpisodeResult::position_error_mm_last25
   RecentPoseErrors last_pose_errors_{kLastIterations};

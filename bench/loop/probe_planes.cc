@@ -27,7 +27,7 @@ std::optional<SectionFailure> observe_plane(ImagePlane& plane, int index, const 
     failure->reason = name + failure->reason;
     return failure;
   }
-  plane.measurement = servo::measure_section(measured_contours(cut, config), config.shape_invariants);
+  plane.measurement = measure_exact_cut(cut, config, false);
   if (!plane.measurement.features.defined(config.law.features))
     return SectionFailure{EpisodeStatus::undefined_feature,
                           name + plane.measurement.features.undefined_explanation(config.law.features)};

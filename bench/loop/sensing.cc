@@ -31,8 +31,9 @@ void move_normals_to_truth(servo::PolarContour& polar, SensedTruth* truth) {
 
 }  // namespace
 
-servo::Section measured_contours(const sim::PlaneSection& cut, const SceneConfig& config) {
-  return config.clip_to_view ? sim::clip_to_view(cut.contours, config.probe) : cut.contours;
+servo::SectionMeasurement measure_exact_cut(const sim::PlaneSection& cut, const SceneConfig& config, bool redundant) {
+  if (!config.clip_to_view) return servo::measure_section(cut.contours, config.shape_invariants, redundant);
+  return servo::measure_section(sim::clip_to_view(cut.contours, config.probe), config.shape_invariants, redundant);
 }
 
 void require_three_points(Observation& out) {

@@ -20,6 +20,7 @@
 #include "bench/loop/episode_result.h"
 #include "bench/loop/scene.h"
 #include "servo/gray_image.h"
+#include "servo/measurement.h"
 #include "servo/polar_contour.h"
 #include "sim/imaging/contour_noise.h"
 #include "sim/imaging/slicer.h"
@@ -121,9 +122,10 @@ class BmodeSensor final : public Sensor {
 // The scene's sensor (contour and sensing.source), seeded by the episode's seed.
 std::unique_ptr<Sensor> make_sensor(const SceneModel& model, std::uint64_t seed);
 
-// The exact contours the image gives the servo: the cut, or under sensing.partial_view "clip" its
-// part in the field of view (sim/imaging/section_components.h, clip_to_view).
-servo::Section measured_contours(const sim::PlaneSection& cut, const SceneConfig& config);
+// The moments and L of the exact contours the image gives the servo: the cut, or under
+// sensing.partial_view "clip" its part in the field of view (sim/imaging/section_components.h,
+// clip_to_view); the scene's shape invariants, its redundant ones when `redundant`.
+servo::SectionMeasurement measure_exact_cut(const sim::PlaneSection& cut, const SceneConfig& config, bool redundant);
 
 // Polar sensors' common end: fewer than three points seen is a lost target.
 void require_three_points(Observation& out);

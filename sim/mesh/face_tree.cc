@@ -112,33 +112,22 @@ std::vector<int> FaceTree::faces_meeting_plane(const Eigen::Vector3d& origin,
   const auto& faces = mesh_.faces();
   const Eigen::Vector3d abs_normal = normal.cwiseAbs();
   std::vector<int> hits;
-  // The tree is balanced (depth ~log2(F / kLeafFaces) + 1): 64 levels hold any int-sized mesh.
-  std::array<int, 64> stack;
-  int top = 0;
-  stack[top++] = 0;
-  while (top > 0) {
-    const Node& node = nodes_[stack[--top]];
-    // The plane meets the box iff the centre's distance is within the box's extent along normal.
-    Eigen::Vector3d centre, half;
-    box_of(node, centre, half);
-    const double distance = normal.dot(centre - origin);
-    const double reach = abs_normal.dot(half);
-    if (std::abs(distance) > reach + kBoxTestSlack * (std::abs(distance) + reach)) continue;
-    if (node.count == 0) {
-      stack[top++] = node.first;
-      stack[top++] = node.first + 1;
-      continue;
-    }
-    for (int i = node.first; i < node.first + node.count; ++i) {
-      const auto& f = faces[order_[i]];
-      const double a = normal.dot(vertices[f[0]] - origin), b = normal.dot(vertices[f[1]] - origin),
-                   c = normal.dot(vertices[f[2]] - origin);
-      if (std::min({a, b, c}) <= 0 && std::max({a, b, c}) >= 0) hits.push_back(order_[i]);
-    }
-  }
+  visit_faces(
+      // The plane meets the box iff the centre's distance is within the box's extent along normal.
+      [&](const Eigen::Vector3d& centre, const Eigen::Vector3d& half) {
+        const double distance = normal.dot(centre - origin);
+        const double reach = abs_normal.dot(half);
+        return !(std::abs(distance) > reach + kBoxTestSlack * (std::abs(distance) + reach));
+      },
+      [&](int face) {
+        const auto& f = faces[face];
+        const double a = normal.dot(vertices[f[0]] - origin), b = normal.dot(vertices[f[1]] - origin),
+                     c = normal.dot(vertices[f[2]] - origin);
+        if (std::min({a, b, c}) <= 0 && std::max({a, b, c}) >= 0) hits.push_back(face);
+        return false;
+      });
   std::sort(hits.begin(), hits.end());
   return hits;
 }
-
 
 }  // namespace usvs::sim

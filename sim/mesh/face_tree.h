@@ -57,6 +57,10 @@ class FaceTree {
     std::int32_t count;
   };
 
+  // Depth-first over the nodes whose box passes box_meets(centre, half), calling visit(face) on
+  // their leaves' faces until it returns true; returns whether it did.
+  template <class BoxTest, class Visit>
+  bool visit_faces(BoxTest&& box_meets, Visit&& visit) const;
   // A node's box as centre and half-extents, in double.
   static void box_of(const Node& node, Eigen::Vector3d& centre, Eigen::Vector3d& half) {
     for (int a = 0; a < 3; ++a) {
@@ -73,6 +77,28 @@ class FaceTree {
   std::vector<std::int32_t> order_;
 };
 
+template <class BoxTest, class Visit>
+bool FaceTree::visit_faces(BoxTest&& box_meets, Visit&& visit) const {
+  // The tree is balanced (depth ~log2(F / kLeafFaces) + 1): 64 levels hold any int-sized mesh.
+  std::int32_t stack[64];
+  int top = 0;
+  stack[top++] = 0;
+  while (top > 0) {
+    const Node& node = nodes_[stack[--top]];
+    Eigen::Vector3d centre, half;
+    box_of(node, centre, half);
+    if (!box_meets(centre, half)) continue;
+    if (node.count == 0) {
+      stack[top++] = node.first;
+      stack[top++] = node.first + 1;
+      continue;
+    }
+    for (std::int32_t i = node.first; i < node.first + node.count; ++i)
+      if (visit(static_cast<int>(order_[i]))) return true;
+  }
+  return false;
+}
+
 template <class Visit>
 bool FaceTree::find_face_near_window(const PlaneWindow& window, Visit&& visit) const {
   const Eigen::Vector3d abs_normal = window.normal.cwiseAbs(), abs_u = window.u.cwiseAbs(), abs_v = window.v.cwiseAbs();
@@ -83,26 +109,14 @@ bool FaceTree::find_face_near_window(const PlaneWindow& window, Visit&& visit) c
     const double slack = kBoxTestSlack * (std::abs(distance) + reach + std::abs(low) + std::abs(high));
     return distance + reach >= low - slack && distance - reach <= high + slack;
   };
-  std::int32_t stack[64];
-  int top = 0;
-  stack[top++] = 0;
-  while (top > 0) {
-    const Node& node = nodes_[stack[--top]];
-    Eigen::Vector3d centre, half;
-    box_of(node, centre, half);
-    const Eigen::Vector3d offset = centre - window.origin;
-    if (!reaches(window.normal.dot(offset), abs_normal.dot(half), 0, 0)) continue;
-    if (!reaches(window.u.dot(offset), abs_u.dot(half), window.u_min, window.u_max)) continue;
-    if (!reaches(window.v.dot(offset), abs_v.dot(half), window.v_min, window.v_max)) continue;
-    if (node.count == 0) {
-      stack[top++] = node.first;
-      stack[top++] = node.first + 1;
-      continue;
-    }
-    for (std::int32_t i = node.first; i < node.first + node.count; ++i)
-      if (visit(static_cast<int>(order_[i]))) return true;
-  }
-  return false;
+  return visit_faces(
+      [&](const Eigen::Vector3d& centre, const Eigen::Vector3d& half) {
+        const Eigen::Vector3d offset = centre - window.origin;
+        return reaches(window.normal.dot(offset), abs_normal.dot(half), 0, 0) &&
+               reaches(window.u.dot(offset), abs_u.dot(half), window.u_min, window.u_max) &&
+               reaches(window.v.dot(offset), abs_v.dot(half), window.v_min, window.v_max);
+      },
+      visit);
 }
 
 }  // namespace usvs::sim
