@@ -52,19 +52,23 @@ set(USVS_INSTALL_PYTHONDIR "lib/python3/dist-packages" CACHE STRING "Where the P
 
 # GCC 12 raises false -Wmaybe-uninitialized and -Wrestrict inside Eigen and libstdc++ headers.
 # -Wmissing-field-initializers flags every member a designated initializer leaves to its default,
-# which the declared tables (bench/loop/config_schema.h) do by design.
+# which the declared tables (bench/scene/config_schema.h) do by design.
 add_compile_options(-Wall -Wextra -Wno-unused-parameter -Wno-maybe-uninitialized -Wno-restrict
                     -Wno-missing-field-initializers)
 
 # --- The layers, one library per role; each links only what that role needs. ---
-#   servo                           pure math on Eigen (moments, features, L, estimator, law)
-#   servo/motion, servo/segmentation <- servo   organ motion and compensation; the polar snake
+#   servo                           pure math on Eigen (moments, features, L, law)
+#   servo/estimation, servo/motion, servo/segmentation <- servo
+#                                   the model-free normal estimator; organ motion and compensation;
+#                                   the polar snake
 #   sim/core                        the input error every adapter throws (header only)
 #   sim/mesh    <- servo            meshes: welding and checks, files (assimp), shapes, face tree, copies
 #   sim/imaging <- sim/mesh         the probe's image: slicer, imager, contour noise
 #   sim/arm     <- sim/mesh         the MuJoCo arm holding the probe
 #   sim/render  <- sim/arm          off-screen rendering (OSMesa + MuJoCo), 2-D canvas, PNG, ffmpeg
-#   bench/loop  <- imaging, arm     scenes, episodes and their logs (the closed loop; no OSMesa)
+#   bench/scene <- imaging, arm     scenes: their fields, schema, targets, motion, bundled data
+#   bench/loop  <- bench/scene      the closed loop: sensing, law, episodes and their logs (no OSMesa)
+#   bench/env   <- bench/loop       the agent's view: one env, vectorised envs, the worker pool
 #   bench/batch <- bench/loop       suites, batches, results, statistics, merge
 #   bench/video <- loop, render     episode videos and the trace reader
 #   bench/cli   <- everything       the usvs program and its subcommands' glue
@@ -95,8 +99,10 @@ endfunction()
 
 usvs_add_layer(usvs_servo servo)
 target_link_libraries(usvs_servo PUBLIC Eigen3::Eigen)
-# servo's two roles beyond the paper, pure math too: organ motion and its compensation, and
-# contours found in images (the polar snake).
+# servo's roles beyond the paper's closed forms, pure math too: the model-free estimate of the
+# normals (section V), organ motion and its compensation, and contours found in images (the polar snake).
+usvs_add_layer(usvs_servo_estimation servo/estimation)
+target_link_libraries(usvs_servo_estimation PUBLIC usvs_servo)
 usvs_add_layer(usvs_servo_motion servo/motion)
 target_link_libraries(usvs_servo_motion PUBLIC usvs_servo)
 usvs_add_layer(usvs_servo_segmentation servo/segmentation)
@@ -123,13 +129,18 @@ if(OSMESA_FOUND)
   target_compile_definitions(usvs_render PUBLIC USVS_HAS_OSMESA=1)
 endif()
 
+usvs_add_layer(usvs_scene bench/scene)
+target_link_libraries(usvs_scene PUBLIC usvs_imaging usvs_arm usvs_servo_estimation usvs_servo_motion usvs_servo_segmentation
+                      nlohmann_json::nlohmann_json)
 usvs_add_layer(usvs_loop bench/loop)
-target_link_libraries(usvs_loop PUBLIC usvs_imaging usvs_arm usvs_servo_motion usvs_servo_segmentation nlohmann_json::nlohmann_json)
-# Bundled scenes, meshes and suites (bench/loop/bundled_data.cc): $USVS_DATA, else the installed
+target_link_libraries(usvs_loop PUBLIC usvs_scene)
+usvs_add_layer(usvs_env bench/env)
+target_link_libraries(usvs_env PUBLIC usvs_loop Threads::Threads)
+# Bundled scenes, meshes and suites (bench/scene/bundled_data.cc): $USVS_DATA, else the installed
 # share/usvs beside the binary (from bin/ or from the Python module's folder), else the source tree.
 file(RELATIVE_PATH usvs_data_from_bindir /p/${CMAKE_INSTALL_BINDIR} /p/${USVS_INSTALL_DATADIR})
 file(RELATIVE_PATH usvs_data_from_pythondir /p/${USVS_INSTALL_PYTHONDIR}/usvs /p/${USVS_INSTALL_DATADIR})
-set_source_files_properties(${PROJECT_SOURCE_DIR}/bench/loop/bundled_data.cc PROPERTIES
+set_source_files_properties(${PROJECT_SOURCE_DIR}/bench/scene/bundled_data.cc PROPERTIES
                             COMPILE_DEFINITIONS "USVS_SOURCE_DIR=\"${PROJECT_SOURCE_DIR}\";USVS_DATA_FROM_BINDIR=\"${usvs_data_from_bindir}\";USVS_DATA_FROM_PYTHONDIR=\"${usvs_data_from_pythondir}\"")
 
 usvs_add_layer(usvs_batch bench/batch)
@@ -139,7 +150,7 @@ usvs_add_layer(usvs_video bench/video)
 target_link_libraries(usvs_video PUBLIC usvs_loop usvs_render)
 
 usvs_add_layer(usvs_cli bench/cli)
-target_link_libraries(usvs_cli PUBLIC usvs_loop)
+target_link_libraries(usvs_cli PUBLIC usvs_env)
 
 add_executable(usvs ${PROJECT_SOURCE_DIR}/bench/cli/usvs_main.cc)
 target_link_libraries(usvs PRIVATE usvs_cli usvs_batch usvs_video usvs_render CLI11::CLI11)
@@ -163,6 +174,7 @@ if(USVS_BUILD_TESTS)
   #   role     folder under tests/   library       extra links
   set(test_roles
     "servo|servo|usvs_servo|"
+    "servo_estimation|servo/estimation|usvs_servo_estimation|"
     "servo_motion|servo/motion|usvs_servo_motion|"
     "servo_segmentation|servo/segmentation|usvs_servo_segmentation|"
     "core|sim/core|usvs_sim_core|"
@@ -170,7 +182,9 @@ if(USVS_BUILD_TESTS)
     "imaging|sim/imaging|usvs_imaging|usvs_servo_segmentation"
     "arm|sim/arm|usvs_arm|mujoco::mujoco"
     "render|sim/render|usvs_render|"
+    "scene|bench/scene|usvs_scene|"
     "loop|bench/loop|usvs_loop|"
+    "env|bench/env|usvs_env|"
     "batch|bench/batch|usvs_batch|"
     "video|bench/video|usvs_video|"
     "cli|bench/cli|usvs_cli|")

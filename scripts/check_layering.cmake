@@ -12,12 +12,14 @@
 #   sim/imaging/      servo, sim/core, sim/mesh
 #   sim/arm/          servo, sim/core, sim/mesh; MuJoCo in .cc files only
 #   sim/render/       servo, sim/core, sim/mesh, sim/arm; MuJoCo, OSMesa, libpng in .cc files only
-#   bench/loop/       servo, sim/{core,mesh,imaging,arm}; nlohmann-json
+#   bench/scene/      servo, sim/{core,mesh,imaging,arm}; nlohmann-json
+#   bench/loop/       as scene, plus bench/scene
+#   bench/env/        as loop, plus bench/loop
 #   bench/batch/      as loop, plus bench/loop
 #   bench/video/      as loop, plus sim/render and bench/loop
 #   bench/cli/        anything in the project (the usvs program), CLI11
 #   bench/perf/       anything (benchmark programs compare against third-party code)
-#   bench/python/     as batch, plus bench/batch; pybind11 and Python.h (the module usvs)
+#   bench/python/     as batch, plus bench/env and bench/batch; pybind11 and Python.h (the module usvs)
 #   tests/            not checked (a test reaches into whatever it tests)
 # Third-party headers not named in a role's list are refused, so a MuJoCo or CGAL type cannot leak
 # into the loop, and no adapter's header can pass one on to its users. pybind11 and Python.h are
@@ -27,7 +29,8 @@ if(NOT USVS_ROOT)
   message(FATAL_ERROR "check_layering: pass -DUSVS_ROOT=<source tree>")
 endif()
 
-set(loop_deps "servo/ sim/core/ sim/mesh/ sim/imaging/ sim/arm/")
+set(scene_deps "servo/ sim/core/ sim/mesh/ sim/imaging/ sim/arm/")
+set(loop_deps "${scene_deps} bench/scene/")
 set(rules
   "servo|servo/|"
   "sim/core|sim/core/|"
@@ -35,12 +38,14 @@ set(rules
   "sim/imaging|servo/ sim/core/ sim/mesh/ sim/imaging/|"
   "sim/arm|servo/ sim/core/ sim/mesh/ sim/arm/|mujoco/"
   "sim/render|servo/ sim/core/ sim/mesh/ sim/arm/ sim/render/|mujoco/ GL/ png.h"
+  "bench/scene|${scene_deps} bench/scene/|nlohmann/"
   "bench/loop|${loop_deps} bench/loop/|nlohmann/"
+  "bench/env|${loop_deps} bench/loop/ bench/env/|nlohmann/"
   "bench/batch|${loop_deps} bench/loop/ bench/batch/|nlohmann/"
   "bench/video|${loop_deps} sim/render/ bench/loop/ bench/video/|nlohmann/"
   "bench/cli|*|*"
   "bench/perf|*|*"
-  "bench/python|${loop_deps} bench/loop/ bench/batch/ bench/python/|pybind11/ Python.h nlohmann/")
+  "bench/python|${loop_deps} bench/loop/ bench/env/ bench/batch/ bench/python/|pybind11/ Python.h nlohmann/")
 
 # Every role builds on servo's Eigen types; every role but servo may call POSIX (processes, files).
 set(eigen_headers "Eigen/" "unsupported/Eigen/")
@@ -120,7 +125,7 @@ endforeach()
 file(GLOB loose "${USVS_ROOT}/sim/*.h" "${USVS_ROOT}/sim/*.cc" "${USVS_ROOT}/bench/*.h" "${USVS_ROOT}/bench/*.cc")
 foreach(file IN LISTS loose)
   file(RELATIVE_PATH relative "${USVS_ROOT}" "${file}")
-  list(APPEND violations "${relative}: a source outside the role folders (sim/{core,mesh,imaging,arm,render}, bench/{loop,batch,video,cli,perf,python})")
+  list(APPEND violations "${relative}: a source outside the role folders (sim/{core,mesh,imaging,arm,render}, bench/{scene,loop,env,batch,video,cli,perf,python})")
 endforeach()
 
 if(violations)

@@ -20,8 +20,8 @@
 #include "bench/batch/batch_progress.h"
 #include "bench/batch/batch_stats.h"
 #include "bench/batch/run_folder.h"
-#include "bench/loop/bundled_data.h"
-#include "bench/loop/json_fields.h"
+#include "bench/scene/bundled_data.h"
+#include "bench/scene/json_fields.h"
 #include "servo/se3.h"
 #include "sim/core/input_error.h"
 

@@ -20,7 +20,7 @@
 
 #include "bench/batch/batch_results.h"
 #include "bench/loop/episode.h"
-#include "bench/loop/scene.h"
+#include "bench/scene/scene.h"
 #include "bench/batch/suite.h"
 
 namespace usvs::bench {

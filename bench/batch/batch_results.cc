@@ -9,8 +9,8 @@
 #include <sstream>
 #include <type_traits>
 
-#include "bench/loop/config_schema.h"
-#include "bench/loop/json_fields.h"
+#include "bench/scene/config_schema.h"
+#include "bench/scene/json_fields.h"
 #include "sim/core/input_error.h"
 
 namespace usvs::bench {

@@ -7,9 +7,9 @@
 #include <numbers>
 #include <set>
 
-#include "bench/loop/json_fields.h"
-#include "bench/loop/bundled_data.h"
-#include "bench/loop/scene.h"
+#include "bench/scene/json_fields.h"
+#include "bench/scene/bundled_data.h"
+#include "bench/scene/scene.h"
 #include "sim/core/input_error.h"
 
 namespace usvs::bench {

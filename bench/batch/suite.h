@@ -20,7 +20,7 @@
 #include <string>
 #include <vector>
 
-#include "bench/loop/seeds.h"
+#include "bench/scene/seeds.h"
 #include "servo/se3.h"
 
 namespace usvs::bench {

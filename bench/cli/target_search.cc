@@ -8,7 +8,7 @@
 
 #include "bench/loop/episode.h"
 #include "bench/loop/sensing.h"
-#include "bench/loop/worker_pool.h"
+#include "bench/env/worker_pool.h"
 #include "servo/control_law.h"
 #include "servo/measurement.h"
 #include "servo/observability.h"

@@ -18,7 +18,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "bench/loop/scene.h"
+#include "bench/scene/scene.h"
 
 namespace usvs::bench {
 

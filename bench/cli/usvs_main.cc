@@ -15,14 +15,14 @@
 #include "bench/batch/batch.h"
 #include "bench/batch/batch_command.h"
 #include "bench/batch/suite.h"
-#include "bench/loop/bundled_data.h"
-#include "bench/loop/json_fields.h"
+#include "bench/scene/bundled_data.h"
+#include "bench/scene/json_fields.h"
 #include "bench/loop/episode.h"
 #include "bench/loop/episode_log.h"
 #include "bench/video/episode_video.h"
-#include "bench/loop/pose_text.h"
-#include "bench/loop/scene.h"
-#include "bench/loop/scene_fields.h"
+#include "bench/scene/pose_text.h"
+#include "bench/scene/scene.h"
+#include "bench/scene/scene_fields.h"
 #include "bench/cli/slice_report.h"
 #include "bench/cli/target_search.h"
 #include "sim/imaging/imager.h"
@@ -427,7 +427,7 @@ int list_command() {
 int main(int argc, char** argv) {
   CLI::App app{"usvs: 2-D ultrasound probe visual servoing with image moments (Mebarki, Krupa, Chaumette 2010)"};
   app.require_subcommand(1);
-  // The version and the data folder in use (bench/loop/bundled_data.h: USVS_DATA, installed, source).
+  // The version and the data folder in use (bench/scene/bundled_data.h: USVS_DATA, installed, source).
   app.set_version_flag("--version", std::function<std::string()>([] {
     std::string data;
     try {

@@ -12,36 +12,13 @@
 #include <string>
 #include <vector>
 
-#include "bench/loop/config_schema.h"
-#include "bench/loop/json_fields.h"
+#include "bench/scene/bmode_settings.h"
 #include "servo/polar_contour.h"
 #include "servo/segmentation/polar_snake.h"
 #include "sim/imaging/bmode.h"
 #include "sim/imaging/slicer.h"
 
 namespace usvs::bench {
-
-// Where the polar contour comes from.
-enum class SensingSource {
-  geometry,  // the true section sampled on the rays (with sensing noise): scenes A-E
-  bmode,     // the polar snake on the simulated B-mode image
-};
-
-struct BmodeSensingSettings {
-  sim::BmodeParameters image;
-  servo::PolarSnakeSettings snake;
-};
-
-// Reads sensing.source, sensing.bmode.* and sensing.snake.* (every field optional, defaults
-// from the headers). Throws InputError naming the field.
-// `pixel_size`: the probe's (the steering it can sample).
-void read_bmode_sensing(const JsonFields& sensing, SensingSource& source, BmodeSensingSettings& settings,
-                        double pixel_size);
-// The resolved fields for the summary (empty when the source is geometry).
-nlohmann::json bmode_sensing_json(SensingSource source, const BmodeSensingSettings& settings);
-// The fields of sensing.bmode.* and sensing.snake.* (keys relative to "sensing."), declared once
-// (config_schema.h): the two functions above read and write them through it.
-const Schema<BmodeSensingSettings>& bmode_sensing_schema();
 
 // The snake's state in one frame, for the trace.
 struct SnakeReport {

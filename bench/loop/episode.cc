@@ -7,7 +7,7 @@
 #include <stdexcept>
 #include <tuple>
 
-#include "bench/loop/target_rule.h"
+#include "bench/scene/target_rule.h"
 #include "servo/control_law.h"
 #include "servo/polar_contour.h"
 

@@ -6,7 +6,7 @@
 #include <string>
 
 #include "bench/loop/episode.h"
-#include "bench/loop/scene.h"
+#include "bench/scene/scene.h"
 
 namespace usvs::bench {
 

@@ -1,21 +1,8 @@
 #include "bench/loop/probe_planes.h"
 
-#include <numbers>
-
 #include "servo/se3.h"
 
 namespace usvs::bench {
-
-std::vector<Eigen::Isometry3d> probe_plane_layout(const std::string& layout) {
-  const auto about_depth_axis = [](double degrees) {
-    Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
-    X.linear() = Eigen::AngleAxisd(degrees * std::numbers::pi / 180, Eigen::Vector3d::UnitY()).toRotationMatrix();
-    return X;
-  };
-  if (layout == "biplane") return {about_depth_axis(90)};
-  if (layout == "triplane") return {about_depth_axis(60), about_depth_axis(120)};
-  return {};
-}
 
 ImagePlane::ImagePlane(const Eigen::Isometry3d& X_SP) : X_SP(X_SP), Ad_PS(servo::adjoint(X_SP.inverse())) {}
 

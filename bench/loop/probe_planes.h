@@ -18,7 +18,8 @@
 #include <string>
 #include <vector>
 
-#include "bench/loop/scene.h"
+#include "bench/scene/plane_layout.h"
+#include "bench/scene/scene.h"
 #include "bench/loop/section_tracker.h"
 #include "bench/loop/sensing.h"
 #include "servo/control_law.h"
@@ -26,10 +27,6 @@
 #include "servo/measurement.h"
 
 namespace usvs::bench {
-
-// The planes a layout adds to the probe's own, as poses in the probe frame: none for "single",
-// and none for a name that is no layout (the caller refuses it).
-std::vector<Eigen::Isometry3d> probe_plane_layout(const std::string& layout);
 
 // A plane beyond the probe's own, image after image.
 struct ImagePlane {

@@ -8,7 +8,7 @@
 #include <Eigen/Geometry>
 #include <vector>
 
-#include "bench/loop/scene.h"
+#include "bench/scene/scene.h"
 #include "sim/imaging/slicer.h"
 
 namespace usvs::bench {

@@ -18,7 +18,7 @@
 
 #include "bench/loop/bmode_sensing.h"
 #include "bench/loop/episode_result.h"
-#include "bench/loop/scene.h"
+#include "bench/scene/scene.h"
 #include "servo/gray_image.h"
 #include "servo/measurement.h"
 #include "servo/polar_contour.h"

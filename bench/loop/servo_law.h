@@ -15,7 +15,7 @@
 #include <deque>
 #include <optional>
 
-#include "bench/loop/scene.h"
+#include "bench/scene/scene.h"
 #include "servo/control_law.h"
 #include "servo/features.h"
 #include "servo/measurement.h"

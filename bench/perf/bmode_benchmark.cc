@@ -17,7 +17,7 @@
 #include <chrono>
 #include <cstdint>
 
-#include "bench/loop/bundled_data.h"
+#include "bench/scene/bundled_data.h"
 #include "servo/moments.h"
 #include "servo/polar_contour.h"
 #include "servo/segmentation/polar_snake.h"

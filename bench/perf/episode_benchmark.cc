@@ -13,7 +13,7 @@
 #include <vector>
 
 #include "bench/loop/episode.h"
-#include "bench/loop/scene.h"
+#include "bench/scene/scene.h"
 
 namespace {
 

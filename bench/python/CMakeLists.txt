@@ -1,5 +1,5 @@
 # The Python module usvs: pybind11 bindings of the scenes, slicer, episodes, suites and a
-# Gymnasium-style Env (bench/loop/servo_env.h). The compiled part, _usvs, goes to
+# Gymnasium-style Env (bench/env/servo_env.h). The compiled part, _usvs, goes to
 # ${PROJECT_BINARY_DIR}/python/usvs/ next to the pure-Python usvs/__init__.py, so that
 #   PYTHONPATH=build/python /usr/bin/python3 -c "import usvs"
 # works from the build tree; `cmake --install` puts the package in lib/python3/dist-packages/usvs.
@@ -27,12 +27,12 @@ endif()
 message(STATUS "usvs Python module: ${Python_EXECUTABLE} (Python ${Python_VERSION}), pybind11 ${pybind11_VERSION}")
 
 # The static layers end up in a shared module: they need position-independent code.
-set_property(TARGET usvs_servo usvs_servo_motion usvs_servo_segmentation usvs_mesh usvs_imaging usvs_arm usvs_loop usvs_batch
+set_property(TARGET usvs_servo usvs_servo_estimation usvs_servo_motion usvs_servo_segmentation usvs_mesh usvs_imaging usvs_arm usvs_scene usvs_loop usvs_env usvs_batch
              PROPERTY POSITION_INDEPENDENT_CODE ON)
 
 set(usvs_python_dir ${PROJECT_BINARY_DIR}/python/usvs)
 pybind11_add_module(usvs_python MODULE ${CMAKE_CURRENT_SOURCE_DIR}/usvs_module.cc)
-target_link_libraries(usvs_python PRIVATE usvs_batch usvs_loop)
+target_link_libraries(usvs_python PRIVATE usvs_batch usvs_env)
 add_dependencies(usvs_python check_layering)
 set_target_properties(usvs_python PROPERTIES OUTPUT_NAME _usvs
                       LIBRARY_OUTPUT_DIRECTORY ${usvs_python_dir})

@@ -17,7 +17,7 @@
 #include <vector>
 
 #include "bench/loop/episode.h"
-#include "bench/loop/scene.h"
+#include "bench/scene/scene.h"
 #include "bench/video/video_frames.h"
 #include "sim/render/renderer.h"
 #include "sim/render/video_encoder.h"

@@ -5,7 +5,7 @@
 #   P/bin/usvs                                   the program (finds P/share/usvs from its own path)
 #   P/lib/libusvs_*.a                            the layer libraries
 #   P/include/usvs/{servo,sim/...,bench/...}/*.h the public headers (#include "sim/imaging/slicer.h")
-#   P/share/usvs/{scenes,meshes,suites}          the bundled data (bench/loop/bundled_data.h)
+#   P/share/usvs/{scenes,meshes,suites}          the bundled data (bench/scene/bundled_data.h)
 #   P/share/usvs/scripts/                        slurm_bench.sh, parallel_bench.sh, plot_*.py
 #   P/lib/cmake/usvs/                            usvsConfig.cmake and the exported targets
 include(CMakePackageConfigHelpers)
@@ -18,6 +18,7 @@ set(CMAKE_SKIP_INSTALL_ALL_DEPENDENCY TRUE)
 # math; usvs::servo_motion and usvs::servo_segmentation sit beside it.
 set(usvs_layer_exports
   "usvs_servo|servo|servo"
+  "usvs_servo_estimation|servo_estimation|servo/estimation"
   "usvs_servo_motion|servo_motion|servo/motion"
   "usvs_servo_segmentation|servo_segmentation|servo/segmentation"
   "usvs_sim_core|sim_core|sim/core"
@@ -25,7 +26,9 @@ set(usvs_layer_exports
   "usvs_imaging|imaging|sim/imaging"
   "usvs_arm|arm|sim/arm"
   "usvs_render|render|sim/render"
+  "usvs_scene|scene|bench/scene"
   "usvs_loop|loop|bench/loop"
+  "usvs_env|env|bench/env"
   "usvs_batch|batch|bench/batch"
   "usvs_video|video|bench/video"
   "usvs_cli|cli|bench/cli")
@@ -47,7 +50,7 @@ endforeach()
 add_library(usvs_sim_umbrella INTERFACE)
 target_link_libraries(usvs_sim_umbrella INTERFACE usvs_sim_core usvs_mesh usvs_imaging usvs_arm usvs_render)
 add_library(usvs_bench_umbrella INTERFACE)
-target_link_libraries(usvs_bench_umbrella INTERFACE usvs_sim_umbrella usvs_loop usvs_batch usvs_video usvs_cli)
+target_link_libraries(usvs_bench_umbrella INTERFACE usvs_sim_umbrella usvs_scene usvs_loop usvs_env usvs_batch usvs_video usvs_cli)
 set_target_properties(usvs_sim_umbrella PROPERTIES EXPORT_NAME sim)
 set_target_properties(usvs_bench_umbrella PROPERTIES EXPORT_NAME bench)
 add_library(usvs::sim ALIAS usvs_sim_umbrella)

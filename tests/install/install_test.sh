@@ -18,7 +18,7 @@ prefix="$work/prefix"
 data="$prefix/share/usvs"
 for f in bin/usvs share/usvs/scenes/asymmetric.json share/usvs/scenes/arm.xml share/usvs/meshes/kidney.stl \
          share/usvs/suites/domain.json share/usvs/scripts/slurm_bench.sh share/usvs/scripts/parallel_bench.sh \
-         include/usvs/sim/imaging/slicer.h include/usvs/servo/moments.h include/usvs/bench/loop/scene.h \
+         include/usvs/sim/imaging/slicer.h include/usvs/servo/moments.h include/usvs/bench/scene/scene.h \
          lib/cmake/usvs/usvsConfig.cmake lib/cmake/usvs/usvsTargets.cmake; do
   [ -e "$prefix/$f" ] || fail "$f is not installed"
 done

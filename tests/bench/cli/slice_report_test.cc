@@ -5,7 +5,7 @@
 #include <cmath>
 #include <numbers>
 
-#include "bench/loop/pose_text.h"
+#include "bench/scene/pose_text.h"
 #include "sim/core/input_error.h"
 #include "sim/mesh/mesh_shapes.h"
 

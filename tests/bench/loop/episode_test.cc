@@ -9,7 +9,7 @@
 #include <sstream>
 
 #include "bench/loop/episode_log.h"
-#include "bench/loop/scene.h"
+#include "bench/scene/scene.h"
 #include "servo/measurement.h"
 #include "servo/observability.h"
 #include "sim/mesh/mesh_io.h"
@@ -541,4 +541,31 @@ TEST(EpisodeMotion, AStillSceneHasNoMotionColumnsOrTrackingStatus) {
 }
 
 }  // namespace
+TEST(EpisodeTarget, EpisodesDrawTheirTargetFromTheirSeedAndSayWhenThereIsNone) {
+  const SceneConfig config = load_scene("asymmetric", {"target_pose=\"auto\"", "arm.mode=kinematic"});
+  ASSERT_TRUE(config.target_rule);
+  const SceneModel model(config);
+  const EpisodeResult a = run_episode(model, {.seed = 3, .record_trace = false});
+  const EpisodeResult b = run_episode(model, {.seed = 3, .record_trace = false});
+  const EpisodeResult c = run_episode(model, {.seed = 4, .record_trace = false});
+  EXPECT_TRUE(a.target_drawn);
+  EXPECT_TRUE(a.target.isApprox(b.target, 0));
+  EXPECT_FALSE(a.target.isApprox(c.target, 1e-6));
+  EXPECT_EQ(a.iterations, b.iterations);
+  // The saved scene holds the drawn target, and the rule beside it.
+  const nlohmann::json summary = summary_json(a, config);
+  EXPECT_TRUE(summary["target_drawn"].get<bool>());
+  EXPECT_TRUE(summary["config"]["target_pose"].is_array());
+  EXPECT_DOUBLE_EQ(summary["target_rule"]["tilt_deg"].get<double>(), 20);
+  const SceneConfig reloaded = scene_from_json(summary["config"], "summary.json", "/");
+  EXPECT_FALSE(reloaded.target_rule);
+  EXPECT_TRUE(reloaded.target.isApprox(a.target, 1e-12));
+
+  const SceneModel none(load_scene("asymmetric", {"target_pose=\"auto\"", "target.min_area_cm2=500", "target.attempts=20"}));
+  const EpisodeResult r = run_episode(none, {.seed = 1});
+  EXPECT_EQ(r.status, EpisodeStatus::no_target);
+  EXPECT_EQ(r.outcome, Outcome::failed);
+  EXPECT_NE(r.reason.find("500"), std::string::npos) << r.reason;
+}
+
 }  // namespace usvs::bench

@@ -11,7 +11,7 @@
 #include <string>
 
 #include "bench/loop/episode.h"
-#include "bench/loop/scene.h"
+#include "bench/scene/scene.h"
 #include "sim/core/input_error.h"
 #include "tests/test_support.h"
 #include "sim/mesh/mesh_io.h"

@@ -4,7 +4,7 @@
 
 #include <cmath>
 
-#include "bench/loop/scene.h"
+#include "bench/scene/scene.h"
 #include "servo/polar_contour.h"
 
 namespace usvs::bench {

@@ -4,9 +4,9 @@
 #include <cstdio>
 #include <string>
 
-#include "bench/loop/bundled_data.h"
+#include "bench/scene/bundled_data.h"
 #include "bench/loop/episode.h"
-#include "bench/loop/scene.h"
+#include "bench/scene/scene.h"
 #include "servo/moments.h"
 #include "sim/imaging/slicer.h"
 #include "sim/mesh/mesh_io.h"

@@ -1,0 +1,37 @@
+// The B-mode sensing's settings (sensing.source, sensing.bmode.*, sensing.snake.*): the image
+// model's parameters (sim/imaging/bmode.h) and the polar snake's (servo/segmentation/polar_snake.h),
+// declared once (config_schema.h). The sensor that uses them is bench/loop/bmode_sensing.h.
+#pragma once
+
+#include <nlohmann/json.hpp>
+
+#include "bench/scene/config_schema.h"
+#include "bench/scene/json_fields.h"
+#include "servo/segmentation/polar_snake.h"
+#include "sim/imaging/bmode.h"
+
+namespace usvs::bench {
+
+// Where the polar contour comes from.
+enum class SensingSource {
+  geometry,  // the true section sampled on the rays (with sensing noise): scenes A-E
+  bmode,     // the polar snake on the simulated B-mode image
+};
+
+struct BmodeSensingSettings {
+  sim::BmodeParameters image;
+  servo::PolarSnakeSettings snake;
+};
+
+// Reads sensing.source, sensing.bmode.* and sensing.snake.* (every field optional, defaults
+// from the headers). Throws InputError naming the field.
+// `pixel_size`: the probe's (the steering it can sample).
+void read_bmode_sensing(const JsonFields& sensing, SensingSource& source, BmodeSensingSettings& settings,
+                        double pixel_size);
+// The resolved fields for the summary (empty when the source is geometry).
+nlohmann::json bmode_sensing_json(SensingSource source, const BmodeSensingSettings& settings);
+// The fields of sensing.bmode.* and sensing.snake.* (keys relative to "sensing."), declared once
+// (config_schema.h): the two functions above read and write them through it.
+const Schema<BmodeSensingSettings>& bmode_sensing_schema();
+
+}  // namespace usvs::bench

@@ -1,0 +1,299 @@
+#include "bench/scene/scene_fields.h"
+
+#include <cmath>
+#include <numbers>
+#include <type_traits>
+
+namespace usvs::bench {
+namespace {
+
+
+using Scene = SceneConfig;
+using Rule = InactiveRule<SceneConfig>;
+
+const Rule kVelocityStart{
+    "start.mode is \"velocity\": the start is a move-away at start.velocity for start.iterations images",
+    [](const Scene& c) { return c.start_mode == StartMode::velocity; }};
+const Rule kOffsetStart{"start.mode is \"offset\": the start is a jump to start.offset",
+                        [](const Scene& c) { return c.start_mode == StartMode::offset; }};
+const Rule kModelBased{"servo.normals is \"mesh\": only the model-free estimator (servo.normals = \"estimated\") reads it",
+                       [](const Scene& c) { return c.normals == NormalSource::mesh; }};
+const Rule kFixedTarget{"target_pose is a fixed pose: the rule applies with target_pose = \"auto\"",
+                        [](const Scene& c) { return !c.target_rule.has_value(); }};
+const Rule kStill{"object.motion is absent: a still object's episode stops when the features converge",
+                  [](const Scene& c) { return !c.motion.moving(); }};
+const Rule kExactContour{"sensing.contour is \"exact\": only polar sensing reads it",
+                         [](const Scene& c) { return c.contour == ContourSensing::exact; }};
+const Rule kGeometry{"sensing.source is \"geometry\": only B-mode sensing (sensing.source = \"bmode\") reads it",
+                     [](const Scene& c) { return c.sensing_source == SensingSource::geometry; }};
+const Rule kBmodeNoise{"sensing.source is \"bmode\": the snake's contours replace the noise model",
+                       [](const Scene& c) { return c.sensing_source == SensingSource::bmode; }};
+
+constexpr double kDegreesPerRadian = 180 / std::numbers::pi;
+
+std::vector<Field<Scene>> scene_fields() {
+  using K = FieldKind;
+  return {
+      // object
+      {.key = "object.mesh", .kind = K::custom, .doc = "the object's mesh file (STL, OBJ, PLY, OFF), relative to the "
+                                                      "scene file or a bundled mesh's name; or object.organ"},
+      {.key = "object.organ", .kind = K::custom, .doc = "a procedural shape instead of a file: {\"seed\": N, \"family\" (organ, bone, "
+                                                       "vessel, lobed, limbed), \"size_mm\", \"irregularity\", \"faces\"} "
+                                                       "(`usvs mesh organ`); null: none"},
+      {.key = "object.mesh_scale", .kind = K::number, .doc = "factor from the file's units to metres (0.001 for mm)",
+       .low = 0, .high = 1e6, .low_open = true, USVS_FIELD_MEMBER(Scene, mesh_scale)},
+      {.key = "object.motion", .kind = K::custom, .doc = "the object moves: {\"model\": \"breathing\", \"drift\" or "
+                                                        "\"trajectory\", ...} (bench/scene/object_motion.h); absent: still"},
+      // arm
+      {.key = "arm.mjcf", .kind = K::custom, .doc = "the arm's MJCF file (default the bundled arm.xml)"},
+      {.key = "arm.mode", .kind = K::choice, .doc = "dynamic: MuJoCo joint dynamics under a joint controller; kinematic: "
+                                                   "the joints follow the command exactly",
+       .choices = {"dynamic", "kinematic"},
+       .get_choice = [](const Scene& c) -> std::string { return c.arm.kinematic ? "kinematic" : "dynamic"; },
+       .set_choice = [](Scene& c, const std::string& v) { c.arm.kinematic = v == "kinematic"; }},
+      {.key = "arm.physics_rate_hz", .kind = K::number, .unit = "Hz", .doc = "physics steps per second (a multiple of servo.rate_hz)",
+       .low = 50, .high = 20000, .get = [](const Scene& c) { return 1.0 / c.arm.physics_dt; },
+       .set = [](Scene& c, double v) { c.arm.physics_dt = 1.0 / v; }},
+      {.key = "arm.dls_damping", .kind = K::number, .doc = "damping of the probe Jacobian's damped least-squares inverse",
+       .low = 0, .high = 1, USVS_FIELD_MEMBER(Scene, arm.dls_damping)},
+      {.key = "arm.gravity", .kind = K::boolean, .doc = "gravity acts on the arm (dynamic mode)", USVS_FIELD_MEMBER(Scene, arm.gravity)},
+      // probe
+      {.key = "probe.planes", .kind = K::custom,
+       .doc = "image planes: single (the paper), biplane (and the plane turned 90 deg about the depth axis), triplane "
+              "(and those at 60 and 120 deg), or a list of further planes' poses [tx ty tz rx ry rz] in the probe frame"},
+      {.key = "probe.width", .kind = K::number, .unit = "m", .doc = "field of view, lateral (image x)",
+       .low = 0.005, .high = 0.5, USVS_FIELD_MEMBER(Scene, probe.width)},
+      {.key = "probe.depth", .kind = K::number, .unit = "m", .doc = "field of view, depth (image y)",
+       .low = 0.005, .high = 0.5, USVS_FIELD_MEMBER(Scene, probe.depth)},
+      {.key = "probe.pixel_size", .kind = K::number, .unit = "m", .doc = "image pixel (binary and B-mode images)",
+       .low = 1e-5, .high = 5e-3, USVS_FIELD_MEMBER(Scene, probe.pixel_size)},
+      {.key = "probe.frame_rate_hz", .kind = K::number, .unit = "Hz",
+       .doc = "the probe's image rate, an upper bound of servo.rate_hz (0: no limit of its own)", .low = 0,
+       .high = 100000, USVS_FIELD_MEMBER(Scene, probe_frame_rate_hz),
+       .written = [](const Scene& c) { return c.probe_frame_rate_hz > 0; }},
+      // servo
+      {.key = "servo.features", .kind = K::custom,
+       .doc = "the driving features: a comma-separated subset of xg, yg, alpha, sqrt_a, phi1, phi2, or \"all\" (default)"},
+      {.key = "servo.gain", .kind = K::number, .unit = "1/s", .doc = "lambda of the law v = -lambda L^+ (s - s*) (eq. 55)",
+       .low = 0, .high = 10, .low_open = true, USVS_FIELD_MEMBER(Scene, law.gain)},
+      {.key = "servo.singular_threshold", .kind = K::number,
+       .doc = "smallest admissible scaled singular value of L_hat (below: singular_interaction)", .low = 0, .high = 1,
+       USVS_FIELD_MEMBER(Scene, law.singular_threshold)},
+      {.key = "servo.max_translation_mm_s", .kind = K::number, .unit = "mm/s",
+       .doc = "the probe holder's speed limit, translation (0: none, the paper's law); a command beyond it is scaled down whole",
+       .low = 0, .high = 1e6,
+       .get = [](const Scene& c) { return std::isfinite(c.law.max_translation_speed) ? 1e3 * c.law.max_translation_speed : 0.0; },
+       .set = [](Scene& c, double v) {
+         if (v > 0) c.law.max_translation_speed = 1e-3 * v;
+       }},
+      {.key = "servo.max_rotation_deg_s", .kind = K::number, .unit = "deg/s",
+       .doc = "the probe holder's speed limit, rotation (0: none)", .low = 0, .high = 1e6,
+       .get = [](const Scene& c) {
+         return std::isfinite(c.law.max_rotation_speed) ? c.law.max_rotation_speed * kDegreesPerRadian : 0.0;
+       },
+       .set = [](Scene& c, double v) {
+         if (v > 0) c.law.max_rotation_speed = v * std::numbers::pi / 180;
+       }},
+      {.key = "servo.interaction", .kind = K::choice,
+       .doc = "L_hat: current L(s), desired L(s*) or their mean (section V)", .choices = {"current", "desired", "mean"},
+       .get_choice = [](const Scene& c) -> std::string { return servo::interaction_choice_name(c.interaction); },
+       .set_choice = [](Scene& c, const std::string& v) { servo::parse_interaction_choice(v, c.interaction); }},
+      {.key = "servo.shape_invariants", .kind = K::choice,
+       .doc = "phi1, phi2: the paper's (eq. 50-51) or the bounded pair without a pole (servo/features.h)",
+       .choices = {"paper", "bounded"},
+       .get_choice = [](const Scene& c) -> std::string { return servo::shape_invariants_name(c.shape_invariants); },
+       .set_choice = [](Scene& c, const std::string& v) { servo::parse_shape_invariants(v, c.shape_invariants); }},
+      {.key = "servo.redundant_features", .kind = K::custom,
+       .doc = "invariants stacked under the six for a least-squares law: a subset of phi3, phi4, phi5 (needs features \"all\")"},
+      {.key = "servo.normals", .kind = K::choice,
+       .doc = "the normals of L: the mesh's (model-based) or the online estimator's (model-free, section IV)",
+       .choices = {"mesh", "estimated"},
+       .get_choice = [](const Scene& c) -> std::string { return c.normals == NormalSource::mesh ? "mesh" : "estimated"; },
+       .set_choice = [](Scene& c, const std::string& v) {
+         c.normals = v == "mesh" ? NormalSource::mesh : NormalSource::estimated;
+       }},
+      {.key = "servo.rate_hz", .kind = K::number, .unit = "Hz", .doc = "servo images per second", .low = 1, .high = 1000,
+       USVS_FIELD_MEMBER(Scene, servo_rate_hz)},
+      {.key = "servo.full_slice_period", .kind = K::integer,
+       .doc = "a full slice every N images; the face walk of the previous cut in between", .low = 1, .high = 1000000,
+       USVS_FIELD_MEMBER(Scene, full_slice_period)},
+      {.key = "servo.latency_frames", .kind = K::integer, .doc = "the command of image k reaches the arm after image k + N",
+       .low = 0, .high = 1000, USVS_FIELD_MEMBER(Scene, latency_frames)},
+      {.key = "servo.interaction_filter_frames", .kind = K::integer,
+       .doc = "low-pass of L_hat over images, L_f <- L_f + (L - L_f) / (1 + N) (0: none, the paper's)", .low = 0,
+       .high = 100000, USVS_FIELD_MEMBER(Scene, interaction_filter_frames)},
+      {.key = "servo.compensation", .kind = K::section,
+       .doc = "feed-forward of a moving object's periodic feature disturbance (servo/motion/motion_compensation.h)"},
+      {.key = "servo.compensation.mode", .kind = K::choice, .doc = "fourier (the default when the block is given) or none",
+       .choices = {"none", "fourier"},
+       .get_choice = [](const Scene& c) -> std::string { return c.compensation ? "fourier" : "none"; },
+       .set_choice = [](Scene& c, const std::string& v) { c.compensation = v == "fourier"; }},
+      {.key = "servo.compensation.period_s", .kind = K::number, .unit = "s",
+       .doc = "the disturbance's period, given (0: from period_source)", .low = 0, .high = 1000,
+       USVS_FIELD_MEMBER(Scene, compensation_period_s)},
+      {.key = "servo.compensation.period_source", .kind = K::choice,
+       .doc = "with period_s 0: sensor, a respiratory sensor's mean period (object.motion's nominal one), or "
+              "estimated from the feature disturbance itself (no sensor)",
+       .choices = {"estimated", "sensor"},
+       .get_choice = [](const Scene& c) -> std::string {
+         return c.compensation_period_source == SceneConfig::PeriodSource::sensor ? "sensor" : "estimated";
+       },
+       .set_choice = [](Scene& c, const std::string& v) {
+         c.compensation_period_source =
+             v == "sensor" ? SceneConfig::PeriodSource::sensor : SceneConfig::PeriodSource::estimated;
+       }},
+      {.key = "servo.compensation.harmonics", .kind = K::integer, .doc = "Fourier harmonics of the disturbance model",
+       .low = 0, .high = 50, USVS_FIELD_MEMBER(Scene, compensation_harmonics)},
+      {.key = "servo.compensation.memory_s", .kind = K::number, .unit = "s",
+       .doc = "RLS memory: forgetting beta = exp(-1 / (rate_hz memory_s))", .low = 0, .high = 1e6, .low_open = true,
+       USVS_FIELD_MEMBER(Scene, compensation_memory_s)},
+      // sensing
+      {.key = "sensing.contour", .kind = K::choice,
+       .doc = "exact: the cut's polygon; polar: points on rays from the previous contour's centre", .choices = {"exact", "polar"},
+       .get_choice = [](const Scene& c) -> std::string { return c.contour == ContourSensing::exact ? "exact" : "polar"; },
+       .set_choice = [](Scene& c, const std::string& v) {
+         c.contour = v == "exact" ? ContourSensing::exact : ContourSensing::polar;
+       }},
+      {.key = "sensing.components", .kind = K::choice,
+       .doc = "components in view the servo uses: one (the paper: a split is a failure), all (moments over every "
+              "component), tracked (the nearest to the previous image's; sensing.contour exact or polar)",
+       .choices = {"one", "all", "tracked"},
+       .get_choice = [](const Scene& c) -> std::string {
+         return c.components == SectionComponents::one ? "one" : c.components == SectionComponents::all ? "all" : "tracked";
+       },
+       .set_choice = [](Scene& c, const std::string& v) {
+         c.components = v == "one" ? SectionComponents::one : v == "all" ? SectionComponents::all : SectionComponents::tracked;
+       }},
+      {.key = "sensing.split_check_period", .kind = K::integer,
+       .doc = "look for another component entering the view every N images (1: every split at the image that shows "
+              "it; each look costs about a full slice)", .low = 1, .high = 1000000,
+       USVS_FIELD_MEMBER(Scene, split_check_period)},
+      {.key = "sensing.partial_view", .kind = K::choice,
+       .doc = "a section partly out of view: fail (out_of_view, the paper) or clip (servo on its part in view; "
+              "exact contours)", .choices = {"fail", "clip"},
+       .get_choice = [](const Scene& c) -> std::string { return c.clip_to_view ? "clip" : "fail"; },
+       .set_choice = [](Scene& c, const std::string& v) { c.clip_to_view = v == "clip"; }},
+      {.key = "sensing.polar_angles", .kind = K::integer, .doc = "rays of polar sensing", .low = 8, .high = 100000,
+       USVS_FIELD_MEMBER(Scene, polar_angles), .inactive = &kExactContour},
+      {.key = "sensing.smoothing_half_window", .kind = K::integer,
+       .doc = "rays on each side of the polar contour's smoothing (at most polar_angles / 4; 0: none)", .low = 0,
+       USVS_FIELD_MEMBER(Scene, smoothing_half_window),
+       .high_of = [](const Scene& c) { return static_cast<double>(c.polar_angles / 4); }, .inactive = &kExactContour},
+      {.key = "sensing.noise_sigma", .kind = K::number, .unit = "m", .doc = "white noise along the contour normal, per point",
+       .low = 0, .high = 0.01, USVS_FIELD_MEMBER(Scene, noise.sigma), .inactive = &kBmodeNoise},
+      {.key = "sensing.jitter_sigma", .kind = K::number, .unit = "m",
+       .doc = "a per-ray offset correlated from image to image (AR(1))", .low = 0, .high = 0.01,
+       USVS_FIELD_MEMBER(Scene, noise.jitter_sigma), .inactive = &kBmodeNoise},
+      {.key = "sensing.jitter_correlation", .kind = K::number, .doc = "the jitter's correlation per image", .low = 0,
+       .high = 0.999999, USVS_FIELD_MEMBER(Scene, noise.jitter_correlation), .inactive = &kBmodeNoise},
+      {.key = "sensing.dropout", .kind = K::number, .doc = "probability that a point is missing, per point and image",
+       .low = 0, .high = 0.5, USVS_FIELD_MEMBER(Scene, noise.dropout), .inactive = &kBmodeNoise},
+      {.key = "sensing.desired_average_frames", .kind = K::integer, .doc = "s* is the mean of s over this many images at the target",
+       .low = 1, .high = 100000, USVS_FIELD_MEMBER(Scene, desired_average_frames), .inactive = &kExactContour},
+      {.key = "sensing.source", .kind = K::custom,
+       .doc = "geometry: the true section (with the noise model); bmode: the polar snake on simulated B-mode images"},
+      {.key = "sensing.bmode", .kind = K::section, .doc = "the B-mode image (rows sensing.bmode.* below)", .inactive = &kGeometry},
+      {.key = "sensing.snake", .kind = K::section, .doc = "the polar snake (rows sensing.snake.* below)", .inactive = &kGeometry},
+      // odometry
+      {.key = "odometry", .kind = K::section, .doc = "the pose the robot reports is FK(q) * bias, a calibration error",
+       .inactive = &kModelBased},
+      {.key = "odometry.translation_bias", .kind = K::custom, .unit = "m", .doc = "three numbers (probe frame)",
+       .inactive = &kModelBased},
+      {.key = "odometry.rotation_bias", .kind = K::custom, .unit = "rad", .doc = "three numbers, theta u", .inactive = &kModelBased},
+      // estimator
+      {.key = "estimator", .kind = K::section, .doc = "the model-free normal estimator (section IV)", .inactive = &kModelBased},
+      {.key = "estimator.beta", .kind = K::number, .doc = "RLS forgetting factor (eq. 46-47)", .low = 0, .high = 1,
+       .low_open = true, USVS_FIELD_MEMBER(Scene, estimator.rls.beta), .inactive = &kModelBased},
+      {.key = "estimator.f0", .kind = K::number, .doc = "initial covariance f0 I (0 < f0 <= 1 / beta0)", .low = 0,
+       .high = 1e300, .low_open = true, USVS_FIELD_MEMBER(Scene, estimator.rls.f0), .inactive = &kModelBased},
+      {.key = "estimator.beta0", .kind = K::number, .doc = "the covariance's floor term (default 1 / (20 f0))", .low = 0,
+       .high = 1e300, USVS_FIELD_MEMBER(Scene, estimator.rls.beta0),
+       .fallback = [](const Scene& c) { return 1.0 / (20 * c.estimator.rls.f0); }, .inactive = &kModelBased},
+      {.key = "estimator.window", .kind = K::integer, .doc = "images of the move-away's batch fit (the initial estimate)",
+       .low = 3, .high = 100000, USVS_FIELD_MEMBER(Scene, estimator.window), .inactive = &kModelBased},
+      {.key = "estimator.min_depth_step", .kind = K::number, .unit = "m",
+       .doc = "a ray's fit takes a new point only once it moved this far out of plane (0: every point)", .low = 0,
+       .high = 0.1, USVS_FIELD_MEMBER(Scene, estimator.min_depth_step), .inactive = &kModelBased},
+      {.key = "estimator.batch_prior", .kind = K::boolean,
+       .doc = "the batch fit shrinks towards 0 with the recursive prior (the paper's has none: false)",
+       USVS_FIELD_MEMBER(Scene, estimator.batch_prior), .inactive = &kModelBased},
+      {.key = "estimator.recursive", .kind = K::boolean,
+       .doc = "false: keep the move-away's fit for the whole servo (no recursive update)",
+       USVS_FIELD_MEMBER(Scene, estimator.recursive), .written = [](const Scene& c) { return !c.estimator.recursive; },
+       .inactive = &kModelBased},
+      // target
+      {.key = "target_pose", .kind = K::custom,
+       .doc = "the probe pose in the object frame (six numbers, m and theta u in rad), or \"auto\": drawn by the rule below"},
+      {.key = "target", .kind = K::section, .doc = "the neutral target rule of target_pose = \"auto\" (bench/scene/target_rule.h)",
+       .inactive = &kFixedTarget},
+      {.key = "target.tilt_deg", .kind = K::number, .unit = "deg", .doc = "largest turn from the home orientation", .low = 0,
+       .high = 90, USVS_FIELD_MEMBER(Scene, target_rule->tilt_deg), .inactive = &kFixedTarget},
+      {.key = "target.offset_fraction", .kind = K::number,
+       .doc = "the plane's point within this fraction of the mesh's half-extents around its centre", .low = 0, .high = 1,
+       USVS_FIELD_MEMBER(Scene, target_rule->offset_fraction), .inactive = &kFixedTarget},
+      {.key = "target.min_area_cm2", .kind = K::number, .unit = "cm^2", .doc = "smallest section area", .low = 0,
+       .high = 1000, USVS_FIELD_MEMBER(Scene, target_rule->min_area_cm2), .inactive = &kFixedTarget},
+      {.key = "target.attempts", .kind = K::integer, .doc = "draws before no_target", .low = 1, .high = 10000000,
+       USVS_FIELD_MEMBER(Scene, target_rule->attempts), .inactive = &kFixedTarget},
+      // start
+      {.key = "start.mode", .kind = K::choice, .doc = "offset: a jump to target * offset; velocity: a move-away at a constant twist",
+       .choices = {"offset", "velocity"},
+       .get_choice = [](const Scene& c) -> std::string { return start_mode_name(c.start_mode); },
+       .set_choice = [](Scene& c, const std::string& v) {
+         c.start_mode = v == "offset" ? StartMode::offset : StartMode::velocity;
+       }},
+      {.key = "start.offset", .kind = K::custom, .unit = "m, rad", .doc = "six numbers in the target probe frame (t, theta u)",
+       .inactive = &kVelocityStart},
+      {.key = "start.velocity", .kind = K::custom, .unit = "m/s, rad/s", .doc = "the move-away's body twist (six numbers)",
+       .inactive = &kOffsetStart},
+      {.key = "start.iterations", .kind = K::integer, .doc = "images of the move-away (the estimator's learning phase)",
+       .low = 0, .high = 1000000, USVS_FIELD_MEMBER(Scene, start_iterations), .inactive = &kOffsetStart},
+      // stop
+      {.key = "stop.feature_tolerance", .kind = K::number,
+       .doc = "converged when max_i |mean e_i| / scale_i is below it over settle_iterations images", .low = 0, .high = 1,
+       .low_open = true, USVS_FIELD_MEMBER(Scene, feature_tolerance)},
+      {.key = "stop.settle_iterations", .kind = K::integer, .doc = "images the convergence test averages", .low = 1,
+       .high = 100000, USVS_FIELD_MEMBER(Scene, settle_iterations)},
+      {.key = "stop.max_iterations", .kind = K::integer, .doc = "servo images before max_iterations", .low = 1,
+       .high = 10000000, USVS_FIELD_MEMBER(Scene, max_iterations)},
+      {.key = "stop.divergence_factor", .kind = K::number, .doc = "diverged when |e| > factor max(|e_0|, 1e-3)", .low = 1,
+       .high = 1e9, USVS_FIELD_MEMBER(Scene, divergence_factor)},
+      {.key = "stop.allow_split", .kind = K::boolean,
+       .doc = "true: as sensing.components = all (a split is not a failure)", USVS_FIELD_MEMBER(Scene, allow_split)},
+      {.key = "stop.tracking_after_s", .kind = K::number, .unit = "s",
+       .doc = "a moving object: the tracking metrics start after this much servoing", .low = 0, .high = 1e6,
+       USVS_FIELD_MEMBER(Scene, tracking_after_s), .written = [](const Scene& c) { return c.motion.moving(); },
+       .inactive = &kStill},
+      {.key = "stop.tracking_duration_s", .kind = K::number, .unit = "s",
+       .doc = "a moving object: servoed for tracking_after_s + this", .low = 0, .high = 1e6, .low_open = true,
+       USVS_FIELD_MEMBER(Scene, tracking_duration_s), .written = [](const Scene& c) { return c.motion.moving(); },
+       .inactive = &kStill},
+      // success
+      {.key = "success.position_mm", .kind = K::number, .unit = "mm", .doc = "a converged pose within this counts as recovered",
+       .low = 0, .high = 1000, .low_open = true, USVS_FIELD_MEMBER(Scene, success_position_mm)},
+      {.key = "success.rotation_deg", .kind = K::number, .unit = "deg", .doc = "and within this", .low = 0, .high = 180,
+       .low_open = true, USVS_FIELD_MEMBER(Scene, success_rotation_deg)},
+  };
+}
+
+}  // namespace
+
+const Schema<SceneConfig>& scene_schema() {
+  static const Schema<SceneConfig> schema(scene_fields());
+  return schema;
+}
+
+std::string scene_field_reference() {
+  const std::string header = "| field | type | default | range | unit | meaning |\n|---|---|---|---|---|---|\n";
+  SceneConfig defaults;
+  defaults.target_rule = TargetRule{};  // the rule's defaults
+  return "# Scene fields\n\n"
+         "Every field of a scene file (`scenes/*.json`), generated by `usvs fields` from the table the parser reads "
+         "(bench/scene/scene_fields.cc), so it cannot drift. Units are SI unless the key names another. A field that "
+         "cannot act in a scene says when; `usvs run --set` warns about it and a suite refuses it.\n\n" +
+         header + scene_schema().reference(defaults) +
+         "\n## B-mode sensing (`sensing.source` = \"bmode\")\n\n" + header +
+         bmode_sensing_schema().reference(BmodeSensingSettings{}, "sensing.");
+}
+
+}  // namespace usvs::bench

@@ -1,0 +1,152 @@
+#include "bench/scene/scene.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "bench/scene/bundled_data.h"
+#include "sim/mesh/organ_shape.h"
+#include "tests/test_support.h"
+
+namespace usvs::bench {
+namespace {
+
+TEST(Scene, UnknownKeysAndBadValuesNameTheField) {
+  auto message = [](const std::vector<std::string>& overrides) {
+    try {
+      load_scene("asymmetric", overrides);
+    } catch (const std::exception& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(message({"servo.gian=0.5"}).find("servo.gian"), std::string::npos);
+  EXPECT_NE(message({"servo.gain=-1"}).find("servo.gain = -1: expected a number in (0, 10]"), std::string::npos);
+  EXPECT_NE(message({"servo.features=\"xg,foo\""}).find("servo.features"), std::string::npos);
+  EXPECT_NE(message({"servo.rate_hz=30"}).find("divides arm.physics_rate_hz"), std::string::npos);
+  EXPECT_NE(message({"arm.mode=\"floppy\""}).find("one of dynamic, kinematic"), std::string::npos);
+  EXPECT_NE(message({"target_pose=[1,2]"}).find("target_pose"), std::string::npos);
+  EXPECT_NE(message({"object.mesh_scale=0"}).find("object.mesh_scale = 0"), std::string::npos);
+  EXPECT_NE(message({}).find("no error"), std::string::npos);
+  try {
+    load_scene("no-such-scene");
+    FAIL();
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("asymmetric"), std::string::npos);  // lists the known ones
+  }
+}
+
+TEST(Scene, BundledScenesLoadAndResolveTheirFiles) {
+  for (const std::string name : {"ellipsoid", "cylinder", "asymmetric"}) {
+    const SceneConfig c = load_scene(name);
+    EXPECT_EQ(c.name, name);
+    EXPECT_TRUE(std::filesystem::exists(c.mesh_path)) << c.mesh_path;
+    EXPECT_TRUE(std::filesystem::exists(c.mjcf_path)) << c.mjcf_path;
+  }
+  EXPECT_EQ(load_scene("ellipsoid").law.features.count(), 5u);
+  EXPECT_DOUBLE_EQ(load_scene("asymmetric", {"servo.gain=0.25"}).law.gain, 0.25);
+}
+
+TEST(Scene, OverrideErrorsBlameTheCommandLineAndSuggestTheKey) {
+  const std::string message = test::input_error_of([] { load_scene("asymmetric", {"servo.gian=0.5"}); });
+  EXPECT_EQ(message.rfind("command line: --set servo.gian = (unknown key): expected one of the known keys: ", 0), 0u)
+      << message;
+  EXPECT_NE(message.find("(did you mean servo.gain?)"), std::string::npos) << message;
+  EXPECT_EQ(test::input_error_of([] { load_scene("asymmetric", {"servo.gain=-1"}); }),
+            "command line: --set servo.gain = -1: expected a number in (0, 10]");
+  // An error in the file itself still names the file.
+  EXPECT_EQ(test::input_error_of([] { load_scene("asymmetric", {"servo.gain=0.5"}); }), "no error");
+}
+
+class CopiedScene : public test::TempDirTest {
+ protected:
+  CopiedScene() : TempDirTest("usvs_copied_scene_") {}
+};
+
+TEST_F(CopiedScene, FindsTheBundledArmAndMeshByName) {
+  // scenes/asymmetric.json names "../meshes/kidney.stl" and the default arm.xml, neither of which
+  // is beside a copy: both resolve to the bundled files of the same name.
+  std::ifstream in(bundled_scene_file("asymmetric"));
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const SceneConfig c = load_scene(write("copy.json", text));
+  EXPECT_EQ(std::filesystem::path(c.mesh_path), std::filesystem::path(bundled_mesh_file("kidney.stl")).lexically_normal());
+  EXPECT_EQ(std::filesystem::path(c.mjcf_path).filename(), "arm.xml");
+  EXPECT_TRUE(std::filesystem::exists(c.mjcf_path));
+  // A file beside the scene wins over the bundled one.
+  std::filesystem::create_directories(directory_ / "../meshes");
+  std::filesystem::copy_file(bundled_mesh_file("sphere.stl"), directory_ / "sphere.stl");
+  const SceneConfig beside = load_scene(write("beside.json", R"({"object": {"mesh": "sphere.stl"}, "target_pose": [0,0,0,0,0,0]})"));
+  EXPECT_EQ(beside.mesh_path, (directory_ / "sphere.stl").lexically_normal().string());
+}
+
+TEST_F(CopiedScene, AMissingMeshNamesTheSceneTheFieldAndThePathAsWritten) {
+  const std::string scene = write("lost.json", R"({"object": {"mesh": "organs/liver.stl"}, "target_pose": [0,0,0,0,0,0]})");
+  const std::string message = test::input_error_of([&] { load_scene(scene); });
+  EXPECT_EQ(message.rfind(scene + ": object.mesh = \"organs/liver.stl\": expected an existing mesh file", 0), 0u) << message;
+}
+
+TEST(Scene, SettingsThatCannotActAreNamed) {
+  const SceneConfig model_free = load_scene("asymmetric-model-free");  // a velocity move-away
+  EXPECT_NE(inactive_setting(model_free, "start.offset").find("start.mode is \"velocity\""), std::string::npos);
+  EXPECT_EQ(inactive_setting(model_free, "start.velocity"), "");
+  EXPECT_EQ(inactive_setting(model_free, "odometry.translation_bias"), "");
+  const SceneConfig model_based = load_scene("asymmetric");  // exact contours, a jump to an offset
+  EXPECT_NE(inactive_setting(model_based, "odometry.translation_bias").find("servo.normals is \"mesh\""),
+            std::string::npos);
+  EXPECT_NE(inactive_setting(model_based, "estimator").find("servo.normals"), std::string::npos);
+  EXPECT_NE(inactive_setting(model_based, "start.iterations").find("start.mode is \"offset\""), std::string::npos);
+  EXPECT_NE(inactive_setting(model_based, "sensing.polar_angles").find("exact"), std::string::npos);
+  EXPECT_EQ(inactive_setting(model_based, "start.offset"), "");
+  EXPECT_EQ(inactive_setting(model_based, "servo.gain"), "");
+  EXPECT_EQ(inactive_setting(model_based, "start.offsets"), "");  // another key, not a child
+  // B-mode sensing: the image and the snake's fields act only with it, the noise model only without.
+  EXPECT_NE(inactive_setting(model_based, "sensing.bmode.tgc_db_cm_mhz").find("sensing.source is \"geometry\""),
+            std::string::npos);
+  EXPECT_NE(inactive_setting(model_based, "sensing.snake").find("sensing.source"), std::string::npos);
+  const SceneConfig bmode = load_scene("soft-tissue-bmode");
+  EXPECT_EQ(inactive_setting(bmode, "sensing.bmode.tgc_db_cm_mhz"), "");
+  EXPECT_EQ(inactive_setting(bmode, "sensing.snake.edge_locator"), "");
+  EXPECT_NE(inactive_setting(bmode, "sensing.noise_sigma").find("sensing.source is \"bmode\""), std::string::npos);
+  EXPECT_NE(inactive_setting(bmode, "sensing.dropout").find("noise model"), std::string::npos);
+  EXPECT_EQ(inactive_setting(bmode, "sensing.smoothing_half_window"), "");
+}
+
+TEST(Scene, AProceduralOrganStandsInForAMeshFile) {
+  const SceneConfig c = load_scene("anatomy", {"object.organ.seed=3", "arm.mode=kinematic"});
+  ASSERT_TRUE(c.organ_seed);
+  EXPECT_EQ(*c.organ_seed, 3u);
+  EXPECT_TRUE(c.mesh_path.empty());
+  EXPECT_TRUE(c.target_rule);
+  const SceneModel model(c);
+  const sim::TriangleMesh organ = sim::make_organ_shape(3, c.organ);
+  EXPECT_EQ(model.mesh.face_count(), static_cast<int>(organ.faces.size()));
+  EXPECT_NEAR((model.mesh.upper() - model.mesh.lower()).maxCoeff(), 0.060, 1e-9);
+  // The resolved scene round-trips, and a mesh file replaces the organ only when the organ goes.
+  const nlohmann::json again = scene_from_json(c.to_json(), "summary.json", "/").to_json();
+  for (const char* key : {"object", "target", "target_pose", "servo"}) EXPECT_EQ(again[key], c.to_json()[key]) << key;
+  EXPECT_NE(test::input_error_of([] { load_scene("anatomy", {"object.mesh=\"../meshes/kidney.stl\""}); })
+                .find("either object.mesh or object.organ, not both"),
+            std::string::npos);
+  EXPECT_EQ(load_scene("anatomy", {"object.mesh=\"../meshes/kidney.stl\"", "object.organ=null"}).organ_seed, std::nullopt);
+  EXPECT_NE(test::input_error_of([] { load_scene("anatomy", {"object.organ.seed=1.5"}); }).find("a whole number"),
+            std::string::npos);
+}
+
+TEST(Scene, ResolvedConfigurationRoundTrips) {
+  // summary.json's "config" reloads into the same scene: what `usvs render` relies on.
+  const SceneConfig a = load_scene("asymmetric", {"servo.gain=0.3", "arm.mode=kinematic"});
+  const SceneConfig b = scene_from_json(a.to_json(), "summary.json", "/");
+  nlohmann::json ja = a.to_json(), jb = b.to_json();
+  // Poses pass through a rotation matrix: equal to rounding.
+  for (auto* path : {"/target_pose", "/start/offset"}) {
+    const nlohmann::json::json_pointer p(path);
+    for (int k = 0; k < 6; ++k) EXPECT_NEAR(ja[p][k].get<double>(), jb[p][k].get<double>(), 1e-14) << path;
+    ja[p] = jb[p] = nullptr;
+  }
+  EXPECT_EQ(ja.dump(), jb.dump());
+  EXPECT_EQ(b.source, a.source);
+}
+
+}  // namespace
+}  // namespace usvs::bench
