@@ -4,6 +4,7 @@
 
 #include <Eigen/Core>
 #include <cmath>
+#include <array>
 #include <cstdint>
 
 #include "servo/floor_to_int.h"
@@ -27,6 +28,17 @@ struct GrayImage {
     const float fu = static_cast<float>(u - c), fv = static_cast<float>(v - r);
     const float top = (1 - fu) * pixels(r, c) + fu * pixels(r, c + 1);
     const float bottom = (1 - fu) * pixels(r + 1, c) + fu * pixels(r + 1, c + 1);
+    return (1 - fv) * top + fv * bottom;
+  }
+  // Bilinear in table[grey] (e.g. the echo intensity a grey level displays) instead of the grey
+  // level: the mean of a quantity is kept where the grey level's would not be (log compression).
+  float sample_through(double x, double y, const std::array<float, 256>& table) const {
+    const double u = (x - x0) / pixel_size - 0.5, v = (y - y0) / pixel_size - 0.5;
+    if (!(u >= 0 && v >= 0 && u < cols() - 1 && v < rows() - 1)) return table[0];
+    const int c = floor_to_int(u), r = floor_to_int(v);
+    const float fu = static_cast<float>(u - c), fv = static_cast<float>(v - r);
+    const float top = (1 - fu) * table[pixels(r, c)] + fu * table[pixels(r, c + 1)];
+    const float bottom = (1 - fu) * table[pixels(r + 1, c)] + fu * table[pixels(r + 1, c + 1)];
     return (1 - fv) * top + fv * bottom;
   }
 };

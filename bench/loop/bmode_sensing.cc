@@ -1,6 +1,8 @@
 #include "bench/loop/bmode_sensing.h"
 
 #include <chrono>
+#include <cmath>
+#include <numbers>
 #include <type_traits>
 #include <vector>
 
@@ -15,7 +17,7 @@ std::string BmodeSensing::lost_contour_reason(const SnakeReport& report, int ray
 }
 
 BmodeSensing::BmodeSensing(const BmodeSensingSettings& settings, const sim::ProbeGeometry& probe, std::uint64_t seed)
-    : settings_(settings), simulator_(settings.image, probe, seed) {}
+    : settings_(settings), snake_(settings.snake), simulator_(settings.image, probe, seed) {}
 
 servo::PolarContour BmodeSensing::sense(const sim::MeshSlicer& slicer, const Eigen::Isometry3d& X_OS,
                                         const servo::Section& section, const servo::PolarRays& rays,
@@ -27,18 +29,45 @@ servo::PolarContour BmodeSensing::sense(const sim::MeshSlicer& slicer, const Eig
   auto t1 = Clock::now();
   Eigen::Vector2d centre;
   std::vector<double> initial;
+  std::optional<servo::PolarSnakeSettings> first_search;
   if (origin && previous_) {
     centre = *origin;
     initial = servo::radii_from(*previous_, rays, centre);
   } else {
     // The first image (and the first after a teleport): the snake starts from the outline of the
-    // true section, as the operator outlines the object in the first image of a real sequence;
-    // it then fits the image within its search band, and is tracked from frame to frame alone.
+    // true section, as the operator outlines the object in the first image of a real sequence,
+    // or (seed = point) from a point inside it, as a click, searching every radius; it then fits
+    // the image within its search band, and is tracked from frame to frame alone.
     const Eigen::Vector3d m = servo::area_moments(section);
     centre = Eigen::Vector2d(m[1] / m[0], m[2] / m[0]);
-    initial = servo::radii_from(servo::sample_polar(section, rays, centre), rays, centre);
+    const double rough_radius = std::sqrt(std::abs(m[0]) / std::numbers::pi);
+    if (settings_.seed == SnakeSeed::outline) initial = servo::radii_from(servo::sample_polar(section, rays, centre), rays, centre);
+    // likelihood_ratio: the two populations' means from the episode's first image, inside and
+    // around the seed's rough radius, kept for the episode (the organ and its surroundings stay).
+    if (settings_.snake.region == servo::RegionModel::likelihood_ratio && !means_learned_) {
+      const servo::RegionMeans means = servo::learn_region_means(frame.image, centre, rough_radius, settings_.snake);
+      snake_.inside_intensity = means.inside;
+      snake_.outside_intensity = means.outside;
+      means_learned_ = true;
+    }
+    // A click's rough radius is good to a factor of two: the first search spans that.
+    if (settings_.seed == SnakeSeed::point) {
+      first_search = snake_;
+      first_search->min_radius = std::max(snake_.min_radius, 0.5 * rough_radius);
+      first_search->max_radius = std::max(first_search->min_radius + 2 * snake_.radial_step, 2 * rough_radius);
+    }
   }
-  servo::SnakeResult fit = servo::fit_polar_snake(frame.image, rays, centre, initial, settings_.snake);
+  const bool means_usable = snake_.region != servo::RegionModel::likelihood_ratio ||
+                            (snake_.inside_intensity > 0 && snake_.outside_intensity > 0 &&
+                             std::abs(std::log(snake_.inside_intensity / snake_.outside_intensity)) > 1e-3);
+  servo::SnakeResult fit;
+  if (means_usable) fit = servo::fit_polar_snake(frame.image, rays, centre, initial, first_search ? *first_search : snake_);
+  else {  // the seed's inside and outside look alike: nothing to segment
+    fit.status = servo::SnakeStatus::lost;
+    fit.lost_rays = rays.count();
+    fit.contour.centre = centre;
+    fit.contour.samples.assign(rays.count(), servo::PolarSample{});
+  }
   report.status = fit.status;
   report.energy = fit.energy;
   report.iterations = fit.iterations;

@@ -2,7 +2,9 @@
 // B-mode image of the scene (sim/imaging/bmode.h, from the cut and its elevational neighbours) and
 // extracts the contour with the polar snake (servo/segmentation/polar_snake.h), initialised from the previous
 // frame's contour, the first one from the true section's outline (as an operator outlines the
-// object in the first image). The snake's failures are statuses, never silently used.
+// object in the first image) or from a point inside it (snake.seed = point). With the snake's
+// likelihood_ratio region the inside's and outside's speckle means are learned from the episode's
+// first image around that seed. The snake's failures are statuses, never silently used.
 #pragma once
 
 #include <Eigen/Geometry>
@@ -55,6 +57,8 @@ class BmodeSensing {
 
  private:
   BmodeSensingSettings settings_;
+  servo::PolarSnakeSettings snake_;  // settings_.snake with the learned region means
+  bool means_learned_ = false;
   sim::BmodeSimulator simulator_;
   std::optional<servo::PolarContour> previous_;
   std::uint64_t frame_ = 0;

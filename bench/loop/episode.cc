@@ -7,6 +7,7 @@
 #include <stdexcept>
 #include <tuple>
 
+#include "bench/scene/seeds.h"
 #include "bench/scene/target_rule.h"
 #include "servo/control_law.h"
 #include "servo/polar_contour.h"
@@ -71,6 +72,7 @@ void Episode::end(EpisodeStatus status, std::string reason) {
 
 bool Episode::teleport(const Eigen::Isometry3d& X_OS, const char* what) {
   sensor_->restart();
+  for (ImagePlane& plane : planes_) plane.sensor->restart();
   const double residual = arm_->teleport_to(object_pose_world() * X_OS);
   if (residual > 1e-8) {
     end(EpisodeStatus::unreachable, std::string("inverse kinematics could not reach the ") + what + " pose (residual " +
@@ -116,7 +118,9 @@ bool Episode::reset(std::uint64_t seed, const std::optional<servo::Vector6d>& st
   target_ = config.target;
   tracker_.reset();
   planes_.clear();
-  for (const Eigen::Isometry3d& X_SP : config.extra_planes) planes_.emplace_back(X_SP);
+  // Each plane its own sensor (its own noise stream, snake and image), seeded apart from the probe's own.
+  for (const Eigen::Isometry3d& X_SP : config.extra_planes)
+    planes_.emplace_back(X_SP, make_sensor(model_, splitmix64(seed ^ splitmix64(planes_.size() + 1))));
   target_components_ = 0;
   observation_ = {};
   measurement_ = {};
@@ -183,22 +187,10 @@ bool Episode::observe(bool tracked, Normals normals) {
   }
   if (observation_.usable()) {
     const bool redundant = config.redundant.any();
-    if (!sensor_->polar()) {
-      measurement_ = measure_exact_cut(cut, config, redundant);
-    } else if (normals == Normals::estimated) {
-      measure_estimated();
-    } else {
-      // Model-based: the known model's normals where the rays meet the section.
-      measurement_ = servo::measure_section(servo::section_of(observation_.polar.polygon(&truth_.surface_normals)),
-                                            config.shape_invariants, redundant);
-    }
-    if (sensor_->polar()) {
-      // The observed contour's centre of gravity starts the next image's rays.
-      const servo::Features& f = measurement_.features;
-      sensor_->set_next_origin(f.defined(servo::kXg) && f.defined(servo::kYg)
-                                   ? std::optional<Eigen::Vector2d>(Eigen::Vector2d(f.s[servo::kXg], f.s[servo::kYg]))
-                                   : std::nullopt);
-    }
+    // Model-based: the known model's normals where the rays meet the section.
+    if (sensor_->polar() && normals == Normals::estimated) measure_estimated();
+    else measurement_ = measure_with_model_normals(*sensor_, observation_, truth_, cut, config, redundant);
+    if (sensor_->polar()) start_next_rays_at_centre(*sensor_, measurement_.features);
     if (!measurement_.features.defined(config.law.features)) {
       observation_.failure = EpisodeStatus::undefined_feature;
       observation_.reason = measurement_.features.undefined_explanation(config.law.features);

@@ -4,7 +4,8 @@
 
 namespace usvs::bench {
 
-ImagePlane::ImagePlane(const Eigen::Isometry3d& X_SP) : X_SP(X_SP), Ad_PS(servo::adjoint(X_SP.inverse())) {}
+ImagePlane::ImagePlane(const Eigen::Isometry3d& X_SP, std::unique_ptr<Sensor> sensor)
+    : X_SP(X_SP), Ad_PS(servo::adjoint(X_SP.inverse())), sensor(std::move(sensor)) {}
 
 std::optional<SectionFailure> observe_plane(ImagePlane& plane, int index, const sim::MeshSlicer& slicer,
                                             const Eigen::Isometry3d& X_OS, const SceneConfig& config, bool tracked) {
@@ -14,7 +15,10 @@ std::optional<SectionFailure> observe_plane(ImagePlane& plane, int index, const 
     failure->reason = name + failure->reason;
     return failure;
   }
-  plane.measurement = measure_exact_cut(cut, config, false);
+  const Observation observation = plane.sensor->sense(X_OS * plane.X_SP, cut, &plane.truth);
+  if (!observation.usable()) return SectionFailure{*observation.failure, name + observation.reason};
+  plane.measurement = measure_with_model_normals(*plane.sensor, observation, plane.truth, cut, config, false);
+  if (plane.sensor->polar()) start_next_rays_at_centre(*plane.sensor, plane.measurement.features);
   if (!plane.measurement.features.defined(config.law.features))
     return SectionFailure{EpisodeStatus::undefined_feature,
                           name + plane.measurement.features.undefined_explanation(config.law.features)};

@@ -4,8 +4,9 @@
 // 29(4), 2013) servo a probe on its three orthogonal planes, and Mebarki, Krupa & Chaumette (the
 // paper, section VII) name several planes as the way to constrain the out-of-plane motion of a thin
 // section. Here each plane k has its own pose X_SP in the probe frame, its own section (tracked as
-// the probe's own, bench/loop/section_tracker.h), features and L_k (eq. 25-26 in its frame, from the
-// mesh normals); a feature of plane k moves as s_dot = L_k V_k = L_k Ad(X_PS) V_S (servo/se3.h), so
+// the probe's own, bench/loop/section_tracker.h), its own sensor (the scene's: the exact cut, polar
+// samples with their own noise stream, or its own B-mode image and snake), features and L_k
+// (eq. 25-26 in its frame, from the mesh normals where its contour lies: model-based); a feature of plane k moves as s_dot = L_k V_k = L_k Ad(X_PS) V_S (servo/se3.h), so
 // the rows of every plane, stacked, drive the probe's one twist by the least-squares law
 // (servo::stacked_velocity_command).
 //   single    the probe's own plane (the paper)
@@ -14,6 +15,7 @@
 #pragma once
 
 #include <Eigen/Geometry>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -30,12 +32,15 @@ namespace usvs::bench {
 
 // A plane beyond the probe's own, image after image.
 struct ImagePlane {
-  explicit ImagePlane(const Eigen::Isometry3d& X_SP);
+  // `sensor`: the scene's sensing on this plane (make_sensor, seeded apart from the probe's own).
+  ImagePlane(const Eigen::Isometry3d& X_SP, std::unique_ptr<Sensor> sensor);
   Eigen::Isometry3d X_SP;    // the plane in the probe frame
   servo::Matrix6d Ad_PS;     // its twist from the probe's: V_P = Ad_PS V_S
   SectionTracker tracker;
+  std::unique_ptr<Sensor> sensor;  // the scene's sensing, on this plane (make_sensor)
+  SensedTruth truth;               // its mesh normals (the model-based L), apart from the observation
   int target_components = 0;
-  servo::SectionMeasurement measurement;  // at the current image (exact cut, mesh normals)
+  servo::SectionMeasurement measurement;  // at the current image (the scene's sensing, mesh normals)
   servo::FeatureMean desired_mean;        // s* over the target's images
   servo::FeatureVector s_desired = servo::FeatureVector::Zero();
   servo::Matrix6d L_desired = servo::Matrix6d::Zero();

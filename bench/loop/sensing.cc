@@ -36,6 +36,20 @@ servo::SectionMeasurement measure_exact_cut(const sim::PlaneSection& cut, const 
   return servo::measure_section(sim::clip_to_view(cut.contours, config.probe), config.shape_invariants, redundant);
 }
 
+servo::SectionMeasurement measure_with_model_normals(const Sensor& sensor, const Observation& observation,
+                                                     const SensedTruth& truth, const sim::PlaneSection& cut,
+                                                     const SceneConfig& config, bool redundant) {
+  if (!sensor.polar()) return measure_exact_cut(cut, config, redundant);
+  return servo::measure_section(servo::section_of(observation.polar.polygon(&truth.surface_normals)), config.shape_invariants,
+                                redundant);
+}
+
+void start_next_rays_at_centre(Sensor& sensor, const servo::Features& f) {
+  sensor.set_next_origin(f.defined(servo::kXg) && f.defined(servo::kYg)
+                             ? std::optional<Eigen::Vector2d>(Eigen::Vector2d(f.s[servo::kXg], f.s[servo::kYg]))
+                             : std::nullopt);
+}
+
 void require_three_points(Observation& out) {
   if (out.polar.valid_count() >= 3) return;
   out.failure = EpisodeStatus::target_lost;

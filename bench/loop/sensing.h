@@ -127,6 +127,16 @@ std::unique_ptr<Sensor> make_sensor(const SceneModel& model, std::uint64_t seed)
 // clip_to_view); the scene's shape invariants, its redundant ones when `redundant`.
 servo::SectionMeasurement measure_exact_cut(const sim::PlaneSection& cut, const SceneConfig& config, bool redundant);
 
+// What an image gives the model-based servo (the known model's normals): the exact cut's moments
+// and L (measure_exact_cut) under exact sensing, else the observed polar contour's, each point
+// with the mesh normal where its ray meets the true section (truth.surface_normals).
+servo::SectionMeasurement measure_with_model_normals(const Sensor& sensor, const Observation& observation,
+                                                     const SensedTruth& truth, const sim::PlaneSection& cut,
+                                                     const SceneConfig& config, bool redundant);
+// Polar sensors: the next image's rays start at the centre of gravity just measured (none when
+// features leave it undefined: the true centre, as a user's seed).
+void start_next_rays_at_centre(Sensor& sensor, const servo::Features& features);
+
 // Polar sensors' common end: fewer than three points seen is a lost target.
 void require_three_points(Observation& out);
 

@@ -105,6 +105,21 @@ std::vector<Field<B>> bmode_fields() {
        USVS_FIELD_MEMBER(B, snake.region_threshold_db)},
       {.key = "snake.region_width_db", .kind = K::number, .unit = "dB", .doc = "the region score ramps from -1 to +1 over this",
        .low = 0.1, .high = 60, USVS_FIELD_MEMBER(B, snake.region_width_db)},
+      {.key = "snake.region", .kind = K::choice,
+       .doc = "threshold: tissue against an anechoic medium; likelihood_ratio: two speckle populations, their means "
+              "learned from the first image (tissue in tissue)",
+       .choices = servo::region_model_names(),
+       .get_choice = [](const B& c) -> std::string { return servo::region_model_name(c.snake.region); },
+       .set_choice = [](B& c, const std::string& v) { c.snake.region = servo::region_model_from_name(v); }},
+      {.key = "snake.region_pool_width", .kind = K::number, .unit = "m",
+       .doc = "likelihood_ratio: the region score averaged over the rays this near", .low = 0, .high = 0.01,
+       USVS_FIELD_MEMBER(B, snake.region_pool_width)},
+      {.key = "snake.seed", .kind = K::choice,
+       .doc = "the first image's seed: the true outline (an operator's tracing), or a point inside the section and "
+              "its rough radius (a click; the snake searches min_radius..max_radius)",
+       .choices = snake_seed_names(),
+       .get_choice = [](const B& c) -> std::string { return snake_seed_name(c.seed); },
+       .set_choice = [](B& c, const std::string& v) { c.seed = snake_seed_from_name(v); }},
       {.key = "snake.intensity_clip", .kind = K::number, .doc = "echo intensity ceiling (x unit speckle intensity)",
        .low = 0.01, .high = 1e4, USVS_FIELD_MEMBER(B, snake.intensity_clip)},
       {.key = "snake.refine_band", .kind = K::number, .unit = "m", .doc = "each ray's edge refined within this of the ring's choice",
@@ -142,6 +157,13 @@ std::vector<Field<B>> bmode_fields() {
 }
 
 }  // namespace
+
+const std::vector<std::string>& snake_seed_names() {
+  static const std::vector<std::string> names{"outline", "point"};
+  return names;
+}
+const char* snake_seed_name(SnakeSeed seed) { return snake_seed_names()[static_cast<int>(seed)].c_str(); }
+SnakeSeed snake_seed_from_name(const std::string& name) { return name == "point" ? SnakeSeed::point : SnakeSeed::outline; }
 
 const Schema<BmodeSensingSettings>& bmode_sensing_schema() {
   static const Schema<BmodeSensingSettings> schema(bmode_fields());

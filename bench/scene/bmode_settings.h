@@ -4,6 +4,8 @@
 #pragma once
 
 #include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
 
 #include "bench/scene/config_schema.h"
 #include "bench/scene/json_fields.h"
@@ -18,9 +20,19 @@ enum class SensingSource {
   bmode,     // the polar snake on the simulated B-mode image
 };
 
+// How the snake is seeded on the first image (and the first after a jump).
+enum class SnakeSeed {
+  outline,  // the true section's outline, as an operator traces the object (the paper's experiment)
+  point,    // a point inside the section (its centre of gravity) and a rough radius (sqrt(area / pi))
+};
+const std::vector<std::string>& snake_seed_names();
+const char* snake_seed_name(SnakeSeed seed);
+SnakeSeed snake_seed_from_name(const std::string& name);
+
 struct BmodeSensingSettings {
   sim::BmodeParameters image;
   servo::PolarSnakeSettings snake;
+  SnakeSeed seed = SnakeSeed::outline;
 };
 
 // Reads sensing.source, sensing.bmode.* and sensing.snake.* (every field optional, defaults

@@ -200,12 +200,13 @@ SceneConfig scene_from_json(const nlohmann::json& root, const std::string& sourc
     throw InputError(source, c.allow_split ? "stop.allow_split" : "sensing.components", c.allow_split ? "true" : "\"all\"",
                      "sensing.contour = \"exact\" (a polar contour follows one component: use sensing.components = \"tracked\")");
   if (!c.extra_planes.empty()) {
-    // Every plane's L from the mesh normals at its exact cut; the stacked least-squares law.
+    // Every plane sensed as the scene says (exact, polar or B-mode), its L from the mesh normals
+    // where its contour lies (model-based); the stacked least-squares law.
     const auto refuse = [&](const std::string& field, const std::string& value, const std::string& expected) {
       throw InputError(source, field, value, expected + " with probe.planes " + c.planes_layout + " (a multi-plane probe)");
     };
-    if (c.contour != ContourSensing::exact) refuse("sensing.contour", "\"polar\"", "\"exact\"");
-    if (c.sensing_source != SensingSource::geometry) refuse("sensing.source", "\"bmode\"", "\"geometry\"");
+    if (c.normals != NormalSource::mesh)
+      refuse("servo.normals", "\"estimated\"", "\"mesh\" (the model-free estimator is built for one plane)");
     if (c.redundant.any()) refuse("servo.redundant_features", "a list of invariants", "none (an empty list)");
     if (c.compensation) refuse("servo.compensation", "enabled", "none");
     if (c.interaction_filter_frames != 0)

@@ -1,5 +1,7 @@
 #include "bench/scene/scene_fields.h"
 
+#include "bench/scene/plane_layout.h"
+
 #include <cmath>
 #include <numbers>
 #include <type_traits>
@@ -235,6 +237,16 @@ std::vector<Field<Scene>> scene_fields() {
        .high = 1000, USVS_FIELD_MEMBER(Scene, target_rule->min_area_cm2), .inactive = &kFixedTarget},
       {.key = "target.attempts", .kind = K::integer, .doc = "draws before no_target", .low = 1, .high = 10000000,
        USVS_FIELD_MEMBER(Scene, target_rule->attempts), .inactive = &kFixedTarget},
+      {.key = "target.also_in_view", .kind = K::choice,
+       .doc = "single: the probe's plane shows the target section; biplane, triplane: so do that layout's other planes "
+              "(the same targets for single- and multi-plane methods)",
+       .choices = {"single", "biplane", "triplane"},
+       .get_choice = [](const Scene& c) -> std::string { return c.target_rule->also_in_view; },
+       .set_choice = [](Scene& c, const std::string& v) {
+         c.target_rule->also_in_view = v;
+         c.target_rule->also_in_view_planes = probe_plane_layout(v);
+       },
+       .inactive = &kFixedTarget},
       // start
       {.key = "start.mode", .kind = K::choice, .doc = "offset: a jump to target * offset; velocity: a move-away at a constant twist",
        .choices = {"offset", "velocity"},

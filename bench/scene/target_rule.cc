@@ -32,10 +32,15 @@ std::optional<Eigen::Isometry3d> draw_target(const sim::MeshSlicer& slicer, cons
     Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
     X.linear() = home.linear() * Eigen::AngleAxisd(angle, axis.normalized()).toRotationMatrix();
     X.translation() = point - X.linear() * Eigen::Vector3d(0, 0.5 * probe.depth, 0);
-    const sim::PlaneSection section = slicer.slice(X);
-    if (section.contours.size() != 1 || !sim::section_in_view(section.contours, probe)) continue;
-    if (servo::area_moments(section.contours)[0] < 1e-4 * rule.min_area_cm2) continue;
-    return X;
+    const auto shows = [&](const Eigen::Isometry3d& X_plane) {
+      const sim::PlaneSection section = slicer.slice(X_plane);
+      return section.contours.size() == 1 && sim::section_in_view(section.contours, probe) &&
+             servo::area_moments(section.contours)[0] >= 1e-4 * rule.min_area_cm2;
+    };
+    if (!shows(X)) continue;
+    bool every_plane = true;
+    for (const Eigen::Isometry3d& X_SP : rule.also_in_view_planes) every_plane = every_plane && shows(X * X_SP);
+    if (every_plane) return X;
   }
   return std::nullopt;
 }

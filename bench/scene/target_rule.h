@@ -6,7 +6,8 @@
 //   - the plane: through a point uniform in the box of +-offset_fraction of the mesh's half-extents
 //     around its bounding-box centre, that point at the image's lateral centre and mid-depth;
 //   - accepted when the section is one component, entirely in the field of view, of area at least
-//     min_area_cm2; the first accepted draw of up to `attempts` is the target.
+//     min_area_cm2 (and so is the section of every plane of also_in_view's layout); the first
+//     accepted draw of up to `attempts` is the target.
 // Nothing about the features, their conditioning or the servo's success enters the rule.
 #pragma once
 
@@ -14,6 +15,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "sim/imaging/imager.h"
 #include "sim/imaging/slicer.h"
@@ -25,6 +27,11 @@ struct TargetRule {
   double offset_fraction = 0.25;  // of the mesh's half-extents, around its bounding-box centre
   double min_area_cm2 = 1.5;      // smallest section area
   int attempts = 1000;
+  // Planes of a multi-plane layout (bench/scene/plane_layout.h) that must show the section too,
+  // each as one in-view component of at least min_area_cm2: "single" adds none. Method-neutral:
+  // the same targets whether the probe images those planes or not.
+  std::string also_in_view = "single";
+  std::vector<Eigen::Isometry3d> also_in_view_planes;
 };
 
 // The seed of an episode's target draw, apart from its sensing noise: splitmix64(seed ^ "target").

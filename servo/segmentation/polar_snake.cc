@@ -108,6 +108,15 @@ const char* snake_status_name(SnakeStatus status) {
   return "?";
 }
 
+const std::vector<std::string>& region_model_names() {
+  static const std::vector<std::string> names{"threshold", "likelihood_ratio"};
+  return names;
+}
+const char* region_model_name(RegionModel model) { return region_model_names()[static_cast<int>(model)].c_str(); }
+RegionModel region_model_from_name(const std::string& name) {
+  return name == "likelihood_ratio" ? RegionModel::likelihood_ratio : RegionModel::threshold;
+}
+
 const std::vector<std::string>& edge_locator_names() {
   static const std::vector<std::string> names{"step", "likelihood"};
   return names;
@@ -133,15 +142,26 @@ SnakeResult fit_polar_snake(const GrayImage& image, const PolarRays& rays, const
   // the boundary, so a symmetric detector is unbiased there (amplitude, its square root, rises
   // steepest outside it). The clip keeps a specular line (~10x the speckle) from pulling the
   // edge onto its outer flank, and speckle peaks from dominating the boxes.
+  // likelihood_ratio: the ceiling is relative to the brighter population's mean (a medium brighter
+  // than unit speckle would otherwise be clipped flat).
+  const bool ratio = s.region == RegionModel::likelihood_ratio;
+  const double clip = s.intensity_clip * (ratio ? std::max({1.0, s.inside_intensity, s.outside_intensity}) : 1.0);
   std::array<float, 256> intensity, raw_intensity;
   for (int g = 0; g < 256; ++g) {
     const double amplitude = std::pow(10.0, (g / 255.0 * s.dynamic_range_db - s.dynamic_range_db + s.max_db) / 20);
     raw_intensity[g] = static_cast<float>(amplitude * amplitude);
-    intensity[g] = static_cast<float>(std::min(amplitude * amplitude, s.intensity_clip));
+    intensity[g] = static_cast<float>(std::min(amplitude * amplitude, clip));
   }
-  const float sign = s.brighter_inside ? 1.f : -1.f;
+  if (ratio && !(s.inside_intensity > 0 && s.outside_intensity > 0 && s.inside_intensity != s.outside_intensity))
+    throw std::invalid_argument("fit_polar_snake: likelihood_ratio needs two different positive means, got " +
+                                std::to_string(s.inside_intensity) + " and " + std::to_string(s.outside_intensity));
+  const bool brighter = ratio ? s.inside_intensity > s.outside_intensity : s.brighter_inside;
+  const float sign = brighter ? 1.f : -1.f;
   // The region score of a sample: +1 for tissue, -1 for the medium, linear over region_width_db
-  // about region_threshold_db (a dark speckle spot inside scores low only over its own length).
+  // about region_threshold_db (a dark speckle spot inside scores low only over its own length);
+  // or the log-likelihood ratio of the two speckle populations (the header's formula).
+  const double llr_offset = ratio ? std::log(s.outside_intensity / s.inside_intensity) : 0;
+  const double llr_slope = ratio ? 1 / s.outside_intensity - 1 / s.inside_intensity : 0;
   std::array<float, 256> tissue;
   for (int g = 0; g < 256; ++g) {
     const double db = g / 255.0 * s.dynamic_range_db - s.dynamic_range_db + s.max_db;
@@ -183,6 +203,9 @@ SnakeResult fit_polar_snake(const GrayImage& image, const PolarRays& rays, const
     // Ray profiles at half-integer radii (m + 1/2) step, m from base - win, and their prefix sums.
     std::vector<float> prefix(J + 2 * win + 1), region(J + 2 * win + 1);
     std::vector<float> ray_max(n, 0.f);
+    // likelihood_ratio: each sample's score, pooled across the rays before it enters the cost.
+    const int width = J + 2 * win;
+    std::vector<float> region_samples(ratio ? static_cast<size_t>(n) * width : 0);
     for (int k = 0; k < n; ++k) {
       const Eigen::Vector2d& u = rays.direction(k);
       const int m0 = g.base[k] - win;
@@ -193,6 +216,10 @@ SnakeResult fit_polar_snake(const GrayImage& image, const PolarRays& rays, const
         prefix[i + 1] = prefix[i] + intensity[grey];
         if (keep_samples) g.samples[static_cast<size_t>(k) * g.samples_per_ray + i] = likelihood_samples[grey];
         region[i + 1] = region[i] + tissue[grey];
+        // The likelihood ratio is affine in the intensity: interpolated in intensity, its mean is kept.
+        if (ratio)
+          region_samples[static_cast<size_t>(k) * width + i] = static_cast<float>(
+              std::clamp(llr_offset + llr_slope * image.sample_through(p.x(), p.y(), raw_intensity), -1.0, 1.0));
       }
       for (int j = 0; j < J; ++j) {
         // Boundary at radius (base + j) step: the box just inside against the box just outside.
@@ -210,6 +237,34 @@ SnakeResult fit_polar_snake(const GrayImage& image, const PolarRays& rays, const
         // Region energy: minus the tissue score of the band inside the candidate radius.
         g.cost[static_cast<size_t>(k) * J + j] = -(region[win + j] - region[win]);
       }
+    }
+    if (ratio) {
+      // Two speckle populations a few dB apart differ little sample by sample: the region score
+      // and the relative contrast are averaged over the rays within +-region_pool_width and
+      // +-tangential_width of arc (at the radius searched about), as the step contrast is below.
+      double mean_radius = 0;
+      for (int k = 0; k < n; ++k) mean_radius += (g.base[k] + 0.5 * J) * step / n;
+      const double arc = std::max(step, mean_radius * rays.step());
+      const int region_half = std::min(n / 8, static_cast<int>(std::lround(s.region_pool_width / arc)));
+      const int contrast_half = std::min(n / 8, static_cast<int>(std::lround(s.tangential_width / arc)));
+      std::vector<float> sum(width), contrast(g.contrast.size());
+      std::vector<int> count(width);
+      for (int k = 0; k < n; ++k) {
+        pool_neighbours(g.base, k, region_half, region_samples, width, sum, count);
+        float cumulative = 0;
+        // The cost at state j: minus the pooled score of the samples from the band's start to j.
+        for (int i = win; i < win + J; ++i) {
+          g.cost[static_cast<size_t>(k) * J + (i - win)] = -cumulative;
+          cumulative += count[i] ? sum[i] / count[i] : 0.f;
+        }
+        pool_neighbours(g.base, k, contrast_half, g.contrast, J, sum, count);
+        ray_max[k] = 0;
+        for (int j = 0; j < J; ++j) {
+          contrast[static_cast<size_t>(k) * J + j] = count[j] ? sum[j] / count[j] : 0.f;
+          ray_max[k] = std::max(ray_max[k], contrast[static_cast<size_t>(k) * J + j]);
+        }
+      }
+      g.contrast = std::move(contrast);
     }
     std::vector<float> sorted = ray_max;
     std::nth_element(sorted.begin(), sorted.begin() + n / 2, sorted.end());
@@ -314,7 +369,7 @@ SnakeResult fit_polar_snake(const GrayImage& image, const PolarRays& rays, const
     // A specular line (the boundary's own echo, centred on it) near the step's edge is where the
     // boundary is: the step detector puts the edge on the line's outer flank. Looked for only where
     // the boundary faces the beam.
-    if (s.line_ratio > 0 && s.brighter_inside && facing && !line_modelled) {
+    if (s.line_ratio > 0 && brighter && facing && !line_modelled) {
       const int reach = std::max(1, static_cast<int>(std::lround(s.line_reach / step)));
       raw.assign(2 * reach + 5, 0.f);
       // Averaged across the ray over +-tangential_width (5 lines): the line runs along the
@@ -371,6 +426,24 @@ SnakeResult fit_polar_snake(const GrayImage& image, const PolarRays& rays, const
     out.status = SnakeStatus::collapsed;
   else if (out.area > (1 + s.max_area_change) * initial_area)
     out.status = SnakeStatus::leaked;
+  return out;
+}
+
+RegionMeans learn_region_means(const GrayImage& image, const Eigen::Vector2d& centre, double radius,
+                               const PolarSnakeSettings& s, double inner_fraction, double outer_from, double outer_to) {
+  RegionMeans out;
+  double inside = 0, outside = 0;
+  for (int r = 0; r < image.rows(); ++r)
+    for (int c = 0; c < image.cols(); ++c) {
+      const Eigen::Vector2d p(image.x0 + (c + 0.5) * image.pixel_size, image.y0 + (r + 0.5) * image.pixel_size);
+      const double d = (p - centre).norm() / radius;
+      const int grey = image.pixels(r, c);
+      const double amplitude = std::pow(10.0, (grey / 255.0 * s.dynamic_range_db - s.dynamic_range_db + s.max_db) / 20);
+      if (d <= inner_fraction) inside += amplitude * amplitude, ++out.inside_pixels;
+      else if (d >= outer_from && d <= outer_to && grey > 0) outside += amplitude * amplitude, ++out.outside_pixels;
+    }
+  if (out.inside_pixels) out.inside = inside / out.inside_pixels;
+  if (out.outside_pixels) out.outside = outside / out.outside_pixels;
   return out;
 }
 

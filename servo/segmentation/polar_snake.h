@@ -5,7 +5,15 @@
 // with D_k a region energy along ray k: minus the summed tissue score of the band inside r (each
 // sample scores +1 as tissue, -1 as the medium, ramping over region_width_db about
 // region_threshold_db of the grey level's dB), so the ring balloons through speckle and stops at
-// the medium's darkness. The minimum over the radii within +-search_band of the initial contour
+// the medium's darkness. With region = likelihood_ratio the medium is tissue too (an organ in fat,
+// a lesion in liver): each sample scores its log-likelihood ratio, inside against outside, of two
+// fully developed speckle populations whose echo intensity is exponential about the means
+// inside_intensity and outside_intensity (learned from the first image, learn_region_means),
+//   score(I) = ln(mu_out / mu_in) + I (1 / mu_out - 1 / mu_in), clamped to +-1,
+// so the ring grows while the band is likelier inside than out, at any contrast and either sign
+// (Goodman, Speckle Phenomena in Optics, 2007, ch. 3: the intensity of developed speckle is
+// exponential; the region term of Chan-Vese-like statistical snakes, e.g. Sarti et al., IEEE TMI
+// 24(6), 2005, "Maximum likelihood segmentation of ultrasound images with Rayleigh distribution"). The minimum over the radii within +-search_band of the initial contour
 // is global along the ring, by dynamic programming (two open chains with their seams half a ring
 // apart), repeated while the optimum comes near the band's ends. Each ray's edge is then located
 // to a fraction of a step: at the maximum, within +-refine_band, of the step contrast (inside box
@@ -50,6 +58,15 @@ const std::vector<std::string>& edge_locator_names();
 // The locator named `name` (one of edge_locator_names(); any other is step).
 EdgeLocator edge_locator_from_name(const std::string& name);
 
+// The region energy's sample score (PolarSnakeSettings::region).
+enum class RegionModel {
+  threshold,         // +1 above region_threshold_db, -1 below (tissue in an anechoic medium)
+  likelihood_ratio,  // the log-likelihood ratio of the inside's and the outside's speckle (tissue in tissue)
+};
+const char* region_model_name(RegionModel model);
+const std::vector<std::string>& region_model_names();
+RegionModel region_model_from_name(const std::string& name);
+
 struct PolarSnakeSettings {
   double search_band = 0.0015;     // m: radii searched on each side of the initial contour
   double radial_step = 1.5e-4;     // m: the radius grid (half a 0.3 mm pixel)
@@ -66,6 +83,13 @@ struct PolarSnakeSettings {
   bool brighter_inside = true;     // echogenic object in an anechoic medium (the phantom)
   double region_threshold_db = -15;  // tissue / medium threshold of the region energy [dB re unit speckle]
   double region_width_db = 20;     // the region score ramps from -1 to +1 over this [dB]
+  RegionModel region = RegionModel::threshold;
+  // likelihood_ratio: the mean echo intensities inside and outside (x unit speckle intensity; the
+  // contrast's sign replaces brighter_inside).
+  double inside_intensity = 1, outside_intensity = 0.25;
+  // likelihood_ratio: the sample scores are averaged over the rays within +-this of arc, and the
+  // relative contrast (the lost-ray test) over +-tangential_width [m].
+  double region_pool_width = 1.5e-3;
   double intensity_clip = 4.0;     // echo intensity ceiling (x the unit speckle intensity)
   double refine_band = 6e-4;       // m: each ray's edge refined within this of the ring's choice ...
   double tangential_width = 1.2e-3; // m: ... on the step contrast averaged over the rays this near
@@ -118,6 +142,18 @@ struct SnakeResult {
 // Throws std::invalid_argument when initial_radius has another size than the rays.
 SnakeResult fit_polar_snake(const GrayImage& image, const PolarRays& rays, const Eigen::Vector2d& centre,
                             const std::vector<double>& initial_radius, const PolarSnakeSettings& settings);
+
+// The mean echo intensities (x unit speckle intensity, through the display's log compression) of
+// a user's seed: inside, the pixels within inner_fraction * radius of `centre`; outside, the
+// pixels shown (grey > 0) in the ring [outer_from, outer_to] * radius: the likelihood_ratio
+// model's means, learned from the first image. Zero for a region with no pixel.
+struct RegionMeans {
+  double inside = 0, outside = 0;
+  int inside_pixels = 0, outside_pixels = 0;
+};
+RegionMeans learn_region_means(const GrayImage& image, const Eigen::Vector2d& centre, double radius,
+                               const PolarSnakeSettings& settings, double inner_fraction = 0.6,
+                               double outer_from = 1.4, double outer_to = 2.0);
 
 // The previous contour's radius on each ray from a new centre (its polygon resampled; rays that
 // miss it take the mean radius): the next frame's initial contour.

@@ -6,6 +6,7 @@
 #include <numbers>
 
 #include "bench/loop/episode.h"
+#include "bench/loop/sensing.h"
 #include "servo/se3.h"
 #include "sim/core/input_error.h"
 
@@ -31,7 +32,7 @@ TEST(ProbePlanes, APlanesRowsInTheProbesTwistMatchFiniteDifferences) {
   const SceneModel model(load_scene("ellipsoid", {"probe.planes=triplane", "arm.mode=kinematic"}));
   const Eigen::Isometry3d X_OS = model.config.target;
   for (const Eigen::Isometry3d& X_SP : model.config.extra_planes) {
-    ImagePlane plane(X_SP);
+    ImagePlane plane(X_SP, std::make_unique<ExactContourSensor>());
     ASSERT_FALSE(observe_plane(plane, 2, model.slicer, X_OS, model.config, false).has_value());
     const servo::Matrix6d L = plane.measurement.L * plane.Ad_PS;
     const servo::FeatureVector s0 = plane.measurement.features.s;
@@ -39,7 +40,7 @@ TEST(ProbePlanes, APlanesRowsInTheProbesTwistMatchFiniteDifferences) {
       servo::Vector6d v = servo::Vector6d::Zero();
       v[axis] = axis < 3 ? 1e-3 : 1e-2;  // 1 mm/s, 0.57 deg/s
       const double dt = 0.01;
-      ImagePlane moved(X_SP);
+      ImagePlane moved(X_SP, std::make_unique<ExactContourSensor>());
       ASSERT_FALSE(observe_plane(moved, 2, model.slicer, X_OS * servo::twist_exp(v, dt), model.config, false).has_value());
       const servo::FeatureVector finite = (moved.measurement.features.s - s0) / dt;
       const servo::FeatureVector predicted = L * v;
@@ -60,7 +61,7 @@ TEST(ProbePlanes, ACopyOfTheProbesPlaneLeavesItsLawUnchanged) {
   const servo::SectionMeasurement own = servo::measure_section(model.slicer.slice(X_OS).contours, config.shape_invariants);
   const servo::SectionMeasurement target = servo::measure_section(model.slicer.slice(config.target).contours, config.shape_invariants);
   std::vector<ImagePlane> planes;
-  planes.emplace_back(Eigen::Isometry3d::Identity());
+  planes.emplace_back(Eigen::Isometry3d::Identity(), std::make_unique<ExactContourSensor>());
   ASSERT_FALSE(observe_plane(planes[0], 2, model.slicer, X_OS, config, false).has_value());
   planes[0].s_desired = target.features.s;
   planes[0].L_desired = target.L;
@@ -94,8 +95,47 @@ TEST(ProbePlanes, ATriplaneProbeConvergesExponentiallyAndRecoversThePose) {
   EXPECT_LT(ratio, 2 * expected);
 }
 
-TEST(ProbePlanes, AMultiPlaneProbeNeedsExactContoursAndModelNormals) {
-  EXPECT_THROW(load_scene("asymmetric-model-free", {"probe.planes=biplane"}), InputError);
+// Each plane is sensed as the scene says, on its own: polar samples of its own cut (here with
+// the scene's noise model, each plane its own stream), their L from the mesh normals where the
+// plane's rays meet its section.
+TEST(ProbePlanes, EachPlaneIsSensedAsTheSceneSaysWithItsOwnNoise) {
+  const SceneConfig config = load_scene("ellipsoid", {"probe.planes=biplane", "arm.mode=kinematic", "sensing.contour=polar"});
+  const SceneModel model(config);
+  const Eigen::Isometry3d X_OS = config.target;
+  ImagePlane exact(config.extra_planes[0], std::make_unique<ExactContourSensor>());
+  ImagePlane polar(config.extra_planes[0], make_sensor(model, 3));
+  ASSERT_FALSE(observe_plane(exact, 2, model.slicer, X_OS, config, false).has_value());
+  ASSERT_FALSE(observe_plane(polar, 2, model.slicer, X_OS, config, false).has_value());
+  ASSERT_TRUE(polar.sensor->polar());
+  const servo::FeatureVector ds = polar.measurement.features.s - exact.measurement.features.s;
+  EXPECT_GT(ds.norm(), 0);  // the polygon of the rays, not the cut
+  EXPECT_LT(std::abs(ds[servo::kSqrtA]), 0.01 * exact.measurement.features.s[servo::kSqrtA]);
+  // (phi2's row is left out: this section is near the invariant's pole, where its row is ~1e4.)
+  EXPECT_LT((polar.measurement.L - exact.measurement.L).topRows<5>().norm(), 0.05 * exact.measurement.L.topRows<5>().norm());
+
+  const SceneConfig noisy = load_scene("ellipsoid", {"probe.planes=biplane", "arm.mode=kinematic", "sensing.contour=polar",
+                                                     "sensing.noise_sigma=0.0003"});
+  const SceneModel noisy_model(noisy);
+  ImagePlane a(noisy.extra_planes[0], make_sensor(noisy_model, 3)), b(noisy.extra_planes[0], make_sensor(noisy_model, 4));
+  ASSERT_FALSE(observe_plane(a, 2, noisy_model.slicer, X_OS, noisy, false).has_value());
+  ASSERT_FALSE(observe_plane(b, 2, noisy_model.slicer, X_OS, noisy, false).has_value());
+  EXPECT_GT((a.measurement.features.s - b.measurement.features.s).norm(), 0);
+
+  // The whole loop on both planes' polar contours converges to the pose.
+  const EpisodeResult r = run_episode(model, {.seed = 1, .record_trace = false});
+  ASSERT_EQ(status_name(r.status), std::string("converged")) << r.reason;
+  EXPECT_LT(r.position_error_mm, 0.5);
+  EXPECT_LT(r.rotation_error_deg, 0.5);
+}
+
+TEST(ProbePlanes, AMultiPlaneProbeNeedsModelNormals) {
+  try {
+    load_scene("asymmetric-model-free", {"probe.planes=biplane"});
+    FAIL() << "accepted estimated normals with a biplane probe";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("servo.normals"), std::string::npos) << e.what();
+  }
+  EXPECT_NO_THROW(load_scene("asymmetric", {"probe.planes=biplane", "sensing.contour=polar"}));
   EXPECT_THROW(load_scene("anatomy", {"probe.planes=biplane"}), InputError);  // redundant invariants
   EXPECT_THROW(load_scene("asymmetric", {"probe.planes=quadplane"}), InputError);
   EXPECT_THROW(load_scene("asymmetric", {"probe.planes=[[0,0,0,0,0]]"}), InputError);

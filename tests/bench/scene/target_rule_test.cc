@@ -53,6 +53,37 @@ TEST(TargetRule, DrawsSectionsThatPassTheRuleAndNothingElse) {
   EXPECT_FALSE(draw_target(model.slicer, lower, upper, model.config.probe, home, impossible, 1));
 }
 
+// also_in_view = biplane: the layout's other plane shows the section too, as one in-view component
+// of at least the area asked, on every target drawn; some single-plane targets would fail it.
+TEST(TargetRule, EveryPlaneOfTheLayoutShowsTheTarget) {
+  const SceneConfig config =
+      load_scene("anatomy", {"object.organ.family=vessel", "object.organ.size_mm=100", "target.also_in_view=biplane"});
+  ASSERT_TRUE(config.target_rule);
+  ASSERT_EQ(config.target_rule->also_in_view_planes.size(), 1u);
+  EXPECT_EQ(config.to_json()["target"]["also_in_view"], "biplane");
+  const SceneModel model(config);
+  const Eigen::Isometry3d home = home_in_object(model);
+  const Eigen::Vector3d lower = model.mesh.lower(), upper = model.mesh.upper();
+  const Eigen::Isometry3d X_SP = config.target_rule->also_in_view_planes[0];
+  const auto second_plane_shows = [&](const Eigen::Isometry3d& X) {
+    const sim::PlaneSection s = model.slicer.slice(X * X_SP);
+    return s.contours.size() == 1 && sim::section_in_view(s.contours, config.probe) &&
+           servo::area_moments(s.contours)[0] >= 1e-4 * config.target_rule->min_area_cm2;
+  };
+  TargetRule single = *config.target_rule;
+  single.also_in_view_planes.clear();
+  int single_failing = 0;
+  for (std::uint64_t seed = 0; seed < 20; ++seed) {
+    const auto X = draw_target(model.slicer, lower, upper, config.probe, home, *config.target_rule, target_seed(seed));
+    ASSERT_TRUE(X) << seed;
+    EXPECT_TRUE(second_plane_shows(*X)) << seed;
+    const auto Y = draw_target(model.slicer, lower, upper, config.probe, home, single, target_seed(seed));
+    ASSERT_TRUE(Y) << seed;
+    single_failing += !second_plane_shows(*Y);
+  }
+  EXPECT_GT(single_failing, 0);
+}
+
 TEST(TargetRule, SceneFieldsAreValidated) {
   EXPECT_NE(test::input_error_of([] { load_scene("asymmetric", {"target_pose=\"random\""}); })
                 .find("target_pose = \"random\": expected six numbers (the probe pose in the object frame) or \"auto\""),

@@ -168,5 +168,87 @@ TEST(PolarSnake, RejectsInitialRadiiOfAnotherSize) {
   EXPECT_THROW(fit_polar_snake(im, PolarRays(36), {0, 0}, std::vector<double>(35, 0.01), {}), std::invalid_argument);
 }
 
+// Tissue in tissue: fully developed speckle (exponential intensity per pixel) of mean mu_in inside
+// the ellipse and mu_out outside, the mean blurred across the edge by sigma, log-compressed as the
+// snake's settings say.
+GrayImage draw_in_tissue(const Ellipse& e, double mu_in, double mu_out, double sigma, unsigned seed,
+                         const PolarSnakeSettings& s) {
+  GrayImage im;
+  im.pixel_size = 3e-4;
+  im.x0 = -0.04;
+  im.y0 = 0;
+  im.pixels.resize(400, 267);
+  std::mt19937 rng(seed);
+  std::exponential_distribution<double> speckle(1.0);
+  for (int r = 0; r < im.rows(); ++r)
+    for (int col = 0; col < im.cols(); ++col) {
+      const Eigen::Vector2d p(im.x0 + (col + 0.5) * im.pixel_size, im.y0 + (r + 0.5) * im.pixel_size);
+      const Eigen::Vector2d d = p - e.c;
+      const double rho = d.norm();
+      const double signed_distance = rho - (rho > 0 ? e.radius(d / rho) : 0);
+      const double inside = 0.5 * std::erfc(signed_distance / (std::sqrt(2.0) * sigma));
+      const double intensity = (mu_out + (mu_in - mu_out) * inside) * speckle(rng);
+      const double level = 255 * (10 * std::log10(intensity) - (s.max_db - s.dynamic_range_db)) / s.dynamic_range_db;
+      im.pixels(r, col) = static_cast<std::uint8_t>(std::clamp(level, 0.0, 255.0));
+    }
+  return im;
+}
+
+// The mean radial distance of the valid samples from the true ellipse [m].
+double mean_error(const SnakeResult& res, const Ellipse& e) {
+  double sum = 0;
+  int count = 0;
+  for (const PolarSample& p : res.contour.samples) {
+    if (!p.valid) continue;
+    const Eigen::Vector2d d = p.point - e.c;
+    sum += std::abs(d.norm() - e.radius(d.normalized())), ++count;
+  }
+  return count ? sum / count : 1.0;
+}
+
+TEST(PolarSnake, LearnsTheRegionMeansOfASeed) {
+  const PolarSnakeSettings s;
+  const Ellipse e{0.02, 0.015, {0.0, 0.06}};
+  const GrayImage im = draw_in_tissue(e, 1.0, 2.0, 4e-4, 3, s);
+  // A user's seed: a point inside and a rough radius.
+  const RegionMeans means = learn_region_means(im, e.c + Eigen::Vector2d(0.001, 0.001), 0.016, s);
+  EXPECT_GT(means.inside_pixels, 1000);
+  EXPECT_GT(means.outside_pixels, 1000);
+  EXPECT_NEAR(means.inside, 1.0, 0.1);
+  EXPECT_NEAR(means.outside, 2.0, 0.2);
+}
+
+// At 3 dB between two speckle populations (either sign), the threshold model, made for tissue in
+// an anechoic medium, finds no edge; the likelihood ratio of the means learned from the seed does.
+TEST(PolarSnake, LikelihoodRatioRegionSegmentsTissueInTissueAtThreeDecibels) {
+  const PolarRays rays(180);
+  const Ellipse e{0.018, 0.013, {0.002, 0.055}};
+  for (const double outside : {2.0, 0.5}) {
+    PolarSnakeSettings s;
+    s.max_radius = 0.035;
+    const GrayImage im = draw_in_tissue(e, 1.0, outside, 4e-4, 7, s);
+    const Eigen::Vector2d seed = e.c + Eigen::Vector2d(-0.001, 0.0015);
+    const SnakeResult threshold = fit_polar_snake(im, rays, seed, {}, s);
+    const RegionMeans means = learn_region_means(im, seed, 0.015, s);
+    s.region = RegionModel::likelihood_ratio;
+    s.inside_intensity = means.inside;
+    s.outside_intensity = means.outside;
+    const SnakeResult ratio = fit_polar_snake(im, rays, seed, {}, s);
+    EXPECT_LT(mean_error(ratio, e), 1e-3) << "outside " << outside;
+    EXPECT_NEAR(ratio.area, std::numbers::pi * e.a * e.b, 0.15 * std::numbers::pi * e.a * e.b) << "outside " << outside;
+    EXPECT_GT(std::abs(threshold.area - std::numbers::pi * e.a * e.b), 0.3 * std::numbers::pi * e.a * e.b)
+        << "outside " << outside;
+  }
+}
+
+TEST(PolarSnake, LikelihoodRatioNeedsTwoDifferentMeans) {
+  PolarSnakeSettings s;
+  s.region = RegionModel::likelihood_ratio;
+  s.inside_intensity = s.outside_intensity = 1;
+  GrayImage im;
+  im.pixels.setZero(10, 10);
+  EXPECT_THROW(fit_polar_snake(im, PolarRays(36), {0, 0}, {}, s), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace usvs::servo
