@@ -31,7 +31,9 @@ set_property(TARGET usvs_servo usvs_servo_estimation usvs_servo_motion usvs_serv
              PROPERTY POSITION_INDEPENDENT_CODE ON)
 
 set(usvs_python_dir ${PROJECT_BINARY_DIR}/python/usvs)
-pybind11_add_module(usvs_python MODULE ${CMAKE_CURRENT_SOURCE_DIR}/usvs_module.cc)
+# The module by area: usvs_module.cc (the module, errors), conversions, mesh, scene and env bindings.
+file(GLOB usvs_python_bindings CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
+pybind11_add_module(usvs_python MODULE ${usvs_python_bindings})
 target_link_libraries(usvs_python PRIVATE usvs_batch usvs_env)
 add_dependencies(usvs_python check_layering)
 set_target_properties(usvs_python PROPERTIES OUTPUT_NAME _usvs

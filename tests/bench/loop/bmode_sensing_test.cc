@@ -12,18 +12,27 @@
 namespace usvs::bench {
 namespace {
 
+// A sphere of radius 2 cm and the probe pose that cuts it 5 mm off its centre, 4 cm deep in the
+// image: a disc of radius sqrt(20^2 - 5^2) = 19.4 mm.
+struct SphereCut {
+  sim::SlicingMesh sphere{sim::make_sphere(0.02, 5), "sphere"};
+  sim::MeshSlicer slicer{sphere};
+  Eigen::Isometry3d X_OS = Eigen::Isometry3d(Eigen::Translation3d(0, -0.04, 0.005));
+  servo::Section section = slicer.slice(X_OS).contours;
+  double area = std::numbers::pi * (0.02 * 0.02 - 0.005 * 0.005);
+};
+
 // A sphere of radius 2 cm cut 5 mm off its centre: a disc of radius sqrt(20^2 - 5^2) = 19.4 mm,
 // 4 cm deep in the image. Seeded from the true outline, the snake must end near the truth, with
 // either array.
 class SnakeOnASphere : public ::testing::TestWithParam<sim::ProbeArray> {};
 
 TEST_P(SnakeOnASphere, FindsItsSection) {
-  const sim::SlicingMesh sphere(sim::make_sphere(0.02, 5), "sphere");
-  const sim::MeshSlicer slicer(sphere);
+  const SphereCut cut;
+  const sim::MeshSlicer& slicer = cut.slicer;
+  const Eigen::Isometry3d& X_OS = cut.X_OS;
+  const servo::Section& section = cut.section;
   sim::ProbeGeometry probe;
-  Eigen::Isometry3d X_OS = Eigen::Isometry3d::Identity();
-  X_OS.translation() = Eigen::Vector3d(0, -0.04, 0.005);
-  const servo::Section section = slicer.slice(X_OS).contours;
   ASSERT_FALSE(section.empty());
   BmodeSensingSettings settings;
   settings.image.array = GetParam();
@@ -33,7 +42,7 @@ TEST_P(SnakeOnASphere, FindsItsSection) {
   const servo::PolarContour contour = sensing.sense(slicer, X_OS, section, rays, std::nullopt, report);
   EXPECT_EQ(report.status, servo::SnakeStatus::ok);
   EXPECT_LT(report.lost_rays, 36);
-  const double true_area = std::numbers::pi * (0.02 * 0.02 - 0.005 * 0.005);
+  const double true_area = cut.area;
   const double area = servo::area_moments(servo::section_of(contour.polygon()))[0];
   EXPECT_NEAR(area, true_area, 0.08 * true_area);
 }
@@ -45,13 +54,12 @@ INSTANTIATE_TEST_SUITE_P(BmodeSensing, SnakeOnASphere, ::testing::Values(sim::Pr
 // centre. Seeded by a point and a rough radius, the likelihood-ratio snake must find the disc; the
 // threshold region, made for an anechoic medium, cannot tell the two tissues apart.
 TEST(BmodeSensing, ALikelihoodRatioSnakeFromAPointFindsAnOrganInTissue) {
-  const sim::SlicingMesh sphere(sim::make_sphere(0.02, 5), "sphere");
-  const sim::MeshSlicer slicer(sphere);
+  const SphereCut cut;
+  const sim::MeshSlicer& slicer = cut.slicer;
+  const Eigen::Isometry3d& X_OS = cut.X_OS;
+  const servo::Section& section = cut.section;
+  const double true_area = cut.area;
   sim::ProbeGeometry probe;
-  Eigen::Isometry3d X_OS = Eigen::Isometry3d::Identity();
-  X_OS.translation() = Eigen::Vector3d(0, -0.04, 0.005);
-  const servo::Section section = slicer.slice(X_OS).contours;
-  const double true_area = std::numbers::pi * (0.02 * 0.02 - 0.005 * 0.005);
   BmodeSensingSettings settings;
   settings.image.medium = {2.0, 0.5, 1.38};
   settings.image.tgc_db_cm_mhz = 0.5;

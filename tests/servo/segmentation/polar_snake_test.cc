@@ -22,12 +22,18 @@ struct Ellipse {
   }
 };
 
-GrayImage draw(const Ellipse& e, double sigma, double speckle, unsigned seed, const PolarSnakeSettings& s) {
+// The default probe's pixel grid (0.3 mm pixels, 8 cm x 12 cm), every pixel black.
+GrayImage blank_image() {
   GrayImage im;
   im.pixel_size = 3e-4;
   im.x0 = -0.04;
   im.y0 = 0;
-  im.pixels.resize(400, 267);
+  im.pixels.setZero(400, 267);
+  return im;
+}
+
+GrayImage draw(const Ellipse& e, double sigma, double speckle, unsigned seed, const PolarSnakeSettings& s) {
+  GrayImage im = blank_image();
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> uniform(1e-9, 1.0);
   for (int r = 0; r < im.rows(); ++r)
@@ -173,11 +179,7 @@ TEST(PolarSnake, RejectsInitialRadiiOfAnotherSize) {
 // snake's settings say.
 GrayImage draw_in_tissue(const Ellipse& e, double mu_in, double mu_out, double sigma, unsigned seed,
                          const PolarSnakeSettings& s) {
-  GrayImage im;
-  im.pixel_size = 3e-4;
-  im.x0 = -0.04;
-  im.y0 = 0;
-  im.pixels.resize(400, 267);
+  GrayImage im = blank_image();
   std::mt19937 rng(seed);
   std::exponential_distribution<double> speckle(1.0);
   for (int r = 0; r < im.rows(); ++r)
