@@ -9,28 +9,55 @@
 
 namespace usvs::servo {
 
-Observability observability(const Matrix6d& L, const FeatureMask& mask, double rotation_length,
-                            double relative_tolerance) {
+namespace {
+
+// The rank and row-space projector of rows already scaled (rotation columns over rho) and made
+// unit (zero rows add zero singular values and nothing to the row space). Fixed-size 6 x 6 or
+// dynamic n x 6: the same steps.
+template <class Rows>
+Observability observability_of_scaled(const Rows& A, double rotation_length, double relative_tolerance) {
   Observability o;
   o.rotation_length = rotation_length;
-  // Unselected rows zeroed: they add zero singular values and nothing to the row space. Each
-  // selected row is made unit: the row space does not change, but the rank decision must not
-  // depend on the features' units (a near-circular section makes phi1 and phi2 hundreds, their
-  // rows thousands of times longer than those of xg and yg, and would read as rank-deficient).
-  Matrix6d A = scale_rotation_columns(L, rotation_length);
-  for (int k = 0; k < kFeatureCount; ++k) {
-    const double norm = A.row(k).norm();
-    if (!mask[k] || !(norm > 0)) A.row(k).setZero();
-    else A.row(k) /= norm;
-  }
-  const Eigen::JacobiSVD<Matrix6d> svd(A, Eigen::ComputeFullV);
-  const Vector6d& sigma = svd.singularValues();
+  if (A.rows() == 0) return o;
+  const Eigen::JacobiSVD<Rows> svd(A, Eigen::ComputeFullV);
+  const auto& sigma = svd.singularValues();
   if (!(sigma[0] > 0)) return o;
-  for (int k = 0; k < kFeatureCount; ++k)
+  for (int k = 0; k < sigma.size(); ++k)
     if (sigma[k] > relative_tolerance * sigma[0]) ++o.rank;
   const auto V = svd.matrixV().leftCols(o.rank);
   o.projector = V * V.transpose();
   return o;
+}
+
+// Each row made unit: the row space does not change, but the rank decision must not depend on
+// the features' units (a near-circular section makes phi1 and phi2 hundreds, their rows thousands
+// of times longer than those of xg and yg, and would read as rank-deficient).
+template <class Rows>
+void make_rows_unit(Rows& A) {
+  for (int k = 0; k < A.rows(); ++k) {
+    const double norm = A.row(k).norm();
+    if (!(norm > 0)) A.row(k).setZero();
+    else A.row(k) /= norm;
+  }
+}
+
+}  // namespace
+
+Observability observability(const Matrix6d& L, const FeatureMask& mask, double rotation_length,
+                            double relative_tolerance) {
+  // Unselected rows zeroed: they add zero singular values and nothing to the row space.
+  Matrix6d A = scale_rotation_columns(L, rotation_length);
+  for (int k = 0; k < kFeatureCount; ++k)
+    if (!mask[k]) A.row(k).setZero();
+  make_rows_unit(A);
+  return observability_of_scaled(A, rotation_length, relative_tolerance);
+}
+
+Observability observability_of_rows(const Eigen::MatrixXd& rows, double rotation_length, double relative_tolerance) {
+  Eigen::MatrixXd A = rows;
+  A.rightCols<3>() *= 1.0 / rotation_length;  // as scale_rotation_columns
+  make_rows_unit(A);
+  return observability_of_scaled(A, rotation_length, relative_tolerance);
 }
 
 ObservableError observable_part(const Observability& o, const Vector6d& body_twist) {

@@ -31,6 +31,9 @@ struct Observability {
 // The observability of the pose from the rows of `mask` of L (columns vx vy vz wx wy wz).
 Observability observability(const Matrix6d& L, const FeatureMask& mask, double rotation_length,
                             double relative_tolerance = 1e-6);
+// The same from any stack of driving rows (n x 6, in the probe's twist): the rows of every plane of
+// a multi-plane probe, each plane's L Ad-transformed, its unselected rows left out.
+Observability observability_of_rows(const Eigen::MatrixXd& rows, double rotation_length, double relative_tolerance = 1e-6);
 
 struct ObservableError {
   Vector6d twist = Vector6d::Zero();  // the projected body twist (v, w), unscaled

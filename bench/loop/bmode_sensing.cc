@@ -36,7 +36,7 @@ servo::PolarContour BmodeSensing::sense(const sim::MeshSlicer& slicer, const Eig
   } else {
     // The first image (and the first after a teleport): the snake starts from the outline of the
     // true section, as the operator outlines the object in the first image of a real sequence,
-    // or (seed = point) from a point inside it, as a click, searching every radius; it then fits
+    // or (seed = point) from a point inside it and a rough radius, as a click; it then fits
     // the image within its search band, and is tracked from frame to frame alone.
     const Eigen::Vector3d m = servo::area_moments(section);
     centre = Eigen::Vector2d(m[1] / m[0], m[2] / m[0]);

@@ -283,6 +283,21 @@ bool Episode::capture_target() {
       servo::measure_section(true_section.contours, config.shape_invariants, config.redundant.any());
   const servo::Matrix6d L_true = sensor_->polar() ? truth.L : L_desired;
   observability_ = servo::observability(L_true, config.law.features, config.law.rotation_length);
+  if (!planes_.empty()) {
+    // A multi-plane probe observes the pose through every plane's rows: the true L of each plane's
+    // section at the target, in the probe's twist, stacked under the probe's own.
+    const int driving = static_cast<int>(config.law.features.count());
+    Eigen::MatrixXd rows(driving * static_cast<int>(planes_.size() + 1), 6);
+    int row = 0;
+    const auto add = [&](const servo::Matrix6d& L) {
+      for (int k = 0; k < servo::kFeatureCount; ++k)
+        if (config.law.features[k]) rows.row(row++) = L.row(k);
+    };
+    add(L_true);
+    for (const ImagePlane& plane : planes_)
+      add(servo::measure_section(plane.tracker.section().contours, config.shape_invariants).L * plane.Ad_PS);
+    observability_ = servo::observability_of_rows(rows, config.law.rotation_length);
+  }
   result_.interaction_rank_at_target = observability_.rank;
   result_.pose_observable = observability_.pose_observable();
   const Eigen::VectorXd sv = servo::scaled_singular_values(model_free() ? L_true : L_desired, config.law.features,

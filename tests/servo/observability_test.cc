@@ -100,6 +100,40 @@ TEST(Observability, RankCountsTheDrivingFeatures) {
   EXPECT_FALSE(observability(m.L, sphere_features(), kRho).pose_observable());
 }
 
+// Any stack of rows: the six-row form's rank and projector from its selected rows alone, and a
+// second plane's rows that see what the first does not make the pose observable.
+TEST(Observability, StackedRowsAgreeWithTheSixRowFormAndAddWhatTheyObserve) {
+  std::mt19937 rng(5);
+  std::normal_distribution<double> normal(0, 1);
+  Matrix6d L;
+  for (int r = 0; r < 6; ++r)
+    for (int c = 0; c < 6; ++c) L(r, c) = normal(rng);
+  FeatureMask mask;
+  mask.set();
+  mask[kPhi1] = false;  // five rows: rank 5
+  const Observability six = observability(L, mask, 0.02);
+  Eigen::MatrixXd rows(5, 6);
+  for (int k = 0, r = 0; k < 6; ++k)
+    if (mask[k]) rows.row(r++) = L.row(k);
+  const Observability stacked = observability_of_rows(rows, 0.02);
+  EXPECT_EQ(six.rank, 5);
+  EXPECT_EQ(stacked.rank, 5);
+  EXPECT_LT((six.projector - stacked.projector).norm(), 1e-12);
+  EXPECT_FALSE(stacked.pose_observable());
+  // A second plane's five rows: its L is another section's, moved into the probe's twist.
+  Matrix6d L2;
+  for (int r = 0; r < 6; ++r)
+    for (int c = 0; c < 6; ++c) L2(r, c) = normal(rng);
+  Eigen::MatrixXd both(10, 6);
+  both.topRows(5) = rows;
+  for (int k = 0, r = 5; k < 6; ++k)
+    if (mask[k]) both.row(r++) = L2.row(k);
+  const Observability two = observability_of_rows(both, 0.02);
+  EXPECT_EQ(two.rank, 6);
+  EXPECT_TRUE(two.pose_observable());
+  EXPECT_LT((two.projector - Matrix6d::Identity()).norm(), 1e-9);
+}
+
 TEST(Observability, RotationsAboutTheSphereCentreAreInvisible) {
   // Any rotation about the centre leaves the sphere, and so the image, as it was: its observable
   // error is zero, however large, while its full error is not.
