@@ -55,10 +55,18 @@ def main():
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--image", default="none", choices=["none", "binary", "bmode"],
                         help="the observation's image (bmode: a sensing.source bmode scene)")
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                        help="a scene override, as usvs run --set (e.g. sensing.split_check_period=25)")
     args = parser.parse_args()
     if hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})  # one core
-    env = usvs.Env(args.scene, overrides={"arm.mode": args.mode}, max_steps=10**7,
+    overrides = {"arm.mode": args.mode}
+    for item in args.set:
+        key, sep, value = item.partition("=")
+        if not sep:
+            parser.error(f"--set {item}: expected KEY=VALUE")
+        overrides[key] = value
+    env = usvs.Env(args.scene, overrides=overrides, max_steps=10**7,
                    image=None if args.image == "none" else args.image)
     constant = np.array([1e-4, 0, 0, 0, 0, 1e-3])  # slow enough to stay in view over the run
     print(f"usvs {usvs.__version__}: scene {args.scene}, arm {args.mode}, image {args.image}, {args.steps} steps, "
