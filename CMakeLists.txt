@@ -231,6 +231,14 @@ if(USVS_BUILD_TESTS)
   set_tests_properties(Layering.ThisTreePasses Layering.ServoIncludingSimFails
                        Layering.ThirdPartyInSimHeaderFails PROPERTIES LABELS "layering")
 
+  # The headline figures the docs state, rerun (tests/results/check_results.py, about a minute on
+  # 2 cores). Not under the sanitizers: B-mode episodes there run ten times slower.
+  if(NOT USVS_SANITIZE AND NOT USVS_FUZZ AND EXISTS /usr/bin/python3)
+    add_test(NAME Results.DocumentedFigures
+             COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/results/check_results.py ${PROJECT_BINARY_DIR})
+    set_tests_properties(Results.DocumentedFigures PROPERTIES LABELS "results" TIMEOUT 600)
+  endif()
+
   # The installed tree, a downstream find_package(usvs CONFIG) project and the Debian package
   # (tests/install/). Not under the sanitizers: the installed libraries would need their flags.
   if(NOT USVS_SANITIZE AND NOT USVS_FUZZ)

@@ -1,0 +1,69 @@
+#!/usr/bin/python3
+"""The headline figures the docs state, rerun and checked (ctest -L results).
+
+Each claim runs `usvs run SCENE --seed K` for its seeds (in parallel, one process per core) and
+counts the episodes whose pose error, the mean over the last 25 servo images, is within a bound:
+
+  soft-tissue-bmode, seeds 0-9 (scenes/README.md, sim/imaging/README.md "In short"): all 10 within
+  the paper's gelatin result (0.75 mm, 1.06 deg), at least 8 within the stretch goal (0.3 mm, 0.5 deg).
+
+A claim that no longer holds fails the test with the seeds' errors, so a change that moves a
+documented figure says so instead of leaving the docs wrong.
+
+  tests/results/check_results.py BUILD_DIR [--jobs N]
+"""
+import argparse
+import concurrent.futures
+import json
+import os
+import subprocess
+import sys
+import tempfile
+
+CLAIMS = [
+    {
+        "scene": "soft-tissue-bmode",
+        "seeds": range(10),
+        "bounds": [  # (position mm, rotation deg, at least this many of the seeds)
+            (0.75, 1.06, 10),
+            (0.3, 0.5, 8),
+        ],
+    },
+]
+
+
+def run_one(usvs, scene, seed, out_dir):
+    out = os.path.join(out_dir, f"{scene}-{seed}")
+    done = subprocess.run([usvs, "run", scene, "--seed", str(seed), "--out", out],
+                          stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    if done.returncode not in (0, 3):
+        raise RuntimeError(f"usvs run {scene} --seed {seed}: exit {done.returncode}: {done.stderr.strip()}")
+    with open(os.path.join(out, "summary.json")) as f:
+        s = json.load(f)
+    return seed, s["status"], s["position_error_mm_last25"], s["rotation_error_deg_last25"]
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("build_dir")
+    parser.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
+    args = parser.parse_args()
+    usvs = os.path.join(args.build_dir, "usvs")
+    failed = False
+    with tempfile.TemporaryDirectory(prefix="usvs-results-") as out_dir:
+        for claim in CLAIMS:
+            with concurrent.futures.ThreadPoolExecutor(max_workers=args.jobs) as pool:
+                rows = sorted(pool.map(lambda k: run_one(usvs, claim["scene"], k, out_dir), claim["seeds"]))
+            for seed, status, mm, deg in rows:
+                print(f"{claim['scene']} seed {seed}: {status}, {mm:.3f} mm, {deg:.3f} deg (last 25 images)")
+            for mm_bound, deg_bound, at_least in claim["bounds"]:
+                within = sum(1 for _, _, mm, deg in rows if mm <= mm_bound and deg <= deg_bound)
+                ok = within >= at_least
+                failed |= not ok
+                print(f"{'ok' if ok else 'FAILED'}: {within} of {len(rows)} within {mm_bound} mm and {deg_bound} deg "
+                      f"(the docs say at least {at_least})")
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
