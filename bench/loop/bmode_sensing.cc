@@ -58,8 +58,7 @@ servo::PolarContour BmodeSensing::sense(const sim::MeshSlicer& slicer, const Eig
     }
   }
   const bool means_usable = snake_.region != servo::RegionModel::likelihood_ratio ||
-                            (snake_.inside_intensity > 0 && snake_.outside_intensity > 0 &&
-                             std::abs(std::log(snake_.inside_intensity / snake_.outside_intensity)) > 1e-3);
+                            servo::distinct_region_means(snake_.inside_intensity, snake_.outside_intensity);
   servo::SnakeResult fit;
   if (means_usable) fit = servo::fit_polar_snake(frame.image, rays, centre, initial, first_search ? *first_search : snake_);
   else {  // the seed's inside and outside look alike: nothing to segment

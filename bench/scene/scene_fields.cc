@@ -1,7 +1,5 @@
 #include "bench/scene/scene_fields.h"
 
-#include "bench/scene/plane_layout.h"
-
 #include <cmath>
 #include <numbers>
 #include <type_traits>
@@ -242,10 +240,7 @@ std::vector<Field<Scene>> scene_fields() {
               "(the same targets for single- and multi-plane methods)",
        .choices = {"single", "biplane", "triplane"},
        .get_choice = [](const Scene& c) -> std::string { return c.target_rule->also_in_view; },
-       .set_choice = [](Scene& c, const std::string& v) {
-         c.target_rule->also_in_view = v;
-         c.target_rule->also_in_view_planes = probe_plane_layout(v);
-       },
+       .set_choice = [](Scene& c, const std::string& v) { c.target_rule->also_in_view = v; },
        .inactive = &kFixedTarget},
       // start
       {.key = "start.mode", .kind = K::choice, .doc = "offset: a jump to target * offset; velocity: a move-away at a constant twist",

@@ -4,6 +4,7 @@
 #include <numbers>
 #include <random>
 
+#include "bench/scene/plane_layout.h"
 #include "bench/scene/seeds.h"
 #include "servo/moments.h"
 
@@ -23,6 +24,7 @@ std::optional<Eigen::Isometry3d> draw_target(const sim::MeshSlicer& slicer, cons
   std::normal_distribution<double> normal(0.0, 1.0);
   const Eigen::Vector3d centre = 0.5 * (lower + upper), half = 0.5 * (upper - lower);
   const double tilt = rule.tilt_deg * std::numbers::pi / 180;
+  const std::vector<Eigen::Isometry3d> other_planes = probe_plane_layout(rule.also_in_view);
   for (int attempt = 0; attempt < rule.attempts; ++attempt) {
     Eigen::Vector3d axis(normal(rng), normal(rng), normal(rng));
     if (!(axis.norm() > 1e-12)) axis = Eigen::Vector3d::UnitZ();
@@ -39,7 +41,7 @@ std::optional<Eigen::Isometry3d> draw_target(const sim::MeshSlicer& slicer, cons
     };
     if (!shows(X)) continue;
     bool every_plane = true;
-    for (const Eigen::Isometry3d& X_SP : rule.also_in_view_planes) every_plane = every_plane && shows(X * X_SP);
+    for (const Eigen::Isometry3d& X_SP : other_planes) every_plane = every_plane && shows(X * X_SP);
     if (every_plane) return X;
   }
   return std::nullopt;

@@ -15,7 +15,6 @@
 #include <cstdint>
 #include <optional>
 #include <string>
-#include <vector>
 
 #include "sim/imaging/imager.h"
 #include "sim/imaging/slicer.h"
@@ -27,11 +26,10 @@ struct TargetRule {
   double offset_fraction = 0.25;  // of the mesh's half-extents, around its bounding-box centre
   double min_area_cm2 = 1.5;      // smallest section area
   int attempts = 1000;
-  // Planes of a multi-plane layout (bench/scene/plane_layout.h) that must show the section too,
+  // The multi-plane layout (bench/scene/plane_layout.h) whose other planes must show the section too,
   // each as one in-view component of at least min_area_cm2: "single" adds none. Method-neutral:
   // the same targets whether the probe images those planes or not.
   std::string also_in_view = "single";
-  std::vector<Eigen::Isometry3d> also_in_view_planes;
 };
 
 // The seed of an episode's target draw, apart from its sensing noise: splitmix64(seed ^ "target").

@@ -89,6 +89,17 @@ void pool_neighbours(const std::vector<int>& base, int k, int half, const std::v
   }
 }
 
+// The echo intensity (x unit speckle intensity) each grey level displays: the inverse of the
+// image's log compression, grey g at 10^((g / 255 DR - DR + max) / 20) in amplitude.
+std::array<double, 256> displayed_intensity(const PolarSnakeSettings& s) {
+  std::array<double, 256> out;
+  for (int g = 0; g < 256; ++g) {
+    const double amplitude = std::pow(10.0, (g / 255.0 * s.dynamic_range_db - s.dynamic_range_db + s.max_db) / 20);
+    out[g] = amplitude * amplitude;
+  }
+  return out;
+}
+
 double polar_area(const std::vector<double>& r, double angle_step) {
   double a = 0;
   const size_t n = r.size();
@@ -146,13 +157,13 @@ SnakeResult fit_polar_snake(const GrayImage& image, const PolarRays& rays, const
   // than unit speckle would otherwise be clipped flat).
   const bool ratio = s.region == RegionModel::likelihood_ratio;
   const double clip = s.intensity_clip * (ratio ? std::max({1.0, s.inside_intensity, s.outside_intensity}) : 1.0);
+  const std::array<double, 256> displayed = displayed_intensity(s);
   std::array<float, 256> intensity, raw_intensity;
   for (int g = 0; g < 256; ++g) {
-    const double amplitude = std::pow(10.0, (g / 255.0 * s.dynamic_range_db - s.dynamic_range_db + s.max_db) / 20);
-    raw_intensity[g] = static_cast<float>(amplitude * amplitude);
-    intensity[g] = static_cast<float>(std::min(amplitude * amplitude, clip));
+    raw_intensity[g] = static_cast<float>(displayed[g]);
+    intensity[g] = static_cast<float>(std::min(displayed[g], clip));
   }
-  if (ratio && !(s.inside_intensity > 0 && s.outside_intensity > 0 && s.inside_intensity != s.outside_intensity))
+  if (ratio && !distinct_region_means(s.inside_intensity, s.outside_intensity))
     throw std::invalid_argument("fit_polar_snake: likelihood_ratio needs two different positive means, got " +
                                 std::to_string(s.inside_intensity) + " and " + std::to_string(s.outside_intensity));
   const bool brighter = ratio ? s.inside_intensity > s.outside_intensity : s.brighter_inside;
@@ -215,7 +226,7 @@ SnakeResult fit_polar_snake(const GrayImage& image, const PolarRays& rays, const
         const int grey = static_cast<int>(image.sample(p.x(), p.y()) + 0.5f);
         prefix[i + 1] = prefix[i] + intensity[grey];
         if (keep_samples) g.samples[static_cast<size_t>(k) * g.samples_per_ray + i] = likelihood_samples[grey];
-        region[i + 1] = region[i] + tissue[grey];
+        if (!ratio) region[i + 1] = region[i] + tissue[grey];
         // The likelihood ratio is affine in the intensity: interpolated in intensity, its mean is kept.
         if (ratio)
           region_samples[static_cast<size_t>(k) * width + i] = static_cast<float>(
@@ -234,8 +245,9 @@ SnakeResult fit_polar_snake(const GrayImage& image, const PolarRays& rays, const
         g.step[static_cast<size_t>(k) * J + j] = in_image ? sign * (inside - outside) / win : 0.f;
         g.inside[static_cast<size_t>(k) * J + j] = inside / win;
         ray_max[k] = std::max(ray_max[k], c);
-        // Region energy: minus the tissue score of the band inside the candidate radius.
-        g.cost[static_cast<size_t>(k) * J + j] = -(region[win + j] - region[win]);
+        // Region energy: minus the tissue score of the band inside the candidate radius (the
+        // likelihood ratio's, pooled across rays, below).
+        if (!ratio) g.cost[static_cast<size_t>(k) * J + j] = -(region[win + j] - region[win]);
       }
     }
     if (ratio) {
@@ -429,18 +441,22 @@ SnakeResult fit_polar_snake(const GrayImage& image, const PolarRays& rays, const
   return out;
 }
 
+bool distinct_region_means(double inside, double outside) {
+  return inside > 0 && outside > 0 && std::abs(std::log(inside / outside)) > 1e-3;
+}
+
 RegionMeans learn_region_means(const GrayImage& image, const Eigen::Vector2d& centre, double radius,
                                const PolarSnakeSettings& s, double inner_fraction, double outer_from, double outer_to) {
   RegionMeans out;
+  const std::array<double, 256> displayed = displayed_intensity(s);
   double inside = 0, outside = 0;
   for (int r = 0; r < image.rows(); ++r)
     for (int c = 0; c < image.cols(); ++c) {
       const Eigen::Vector2d p(image.x0 + (c + 0.5) * image.pixel_size, image.y0 + (r + 0.5) * image.pixel_size);
       const double d = (p - centre).norm() / radius;
       const int grey = image.pixels(r, c);
-      const double amplitude = std::pow(10.0, (grey / 255.0 * s.dynamic_range_db - s.dynamic_range_db + s.max_db) / 20);
-      if (d <= inner_fraction) inside += amplitude * amplitude, ++out.inside_pixels;
-      else if (d >= outer_from && d <= outer_to && grey > 0) outside += amplitude * amplitude, ++out.outside_pixels;
+      if (d <= inner_fraction) inside += displayed[grey], ++out.inside_pixels;
+      else if (d >= outer_from && d <= outer_to && grey > 0) outside += displayed[grey], ++out.outside_pixels;
     }
   if (out.inside_pixels) out.inside = inside / out.inside_pixels;
   if (out.outside_pixels) out.outside = outside / out.outside_pixels;

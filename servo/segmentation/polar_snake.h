@@ -151,6 +151,9 @@ struct RegionMeans {
   double inside = 0, outside = 0;
   int inside_pixels = 0, outside_pixels = 0;
 };
+// Whether two means make a likelihood-ratio region: both positive and apart by more than 0.1 %
+// (fit_polar_snake throws on any other pair).
+bool distinct_region_means(double inside, double outside);
 RegionMeans learn_region_means(const GrayImage& image, const Eigen::Vector2d& centre, double radius,
                                const PolarSnakeSettings& settings, double inner_fraction = 0.6,
                                double outer_from = 1.4, double outer_to = 2.0);

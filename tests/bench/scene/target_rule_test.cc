@@ -5,6 +5,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "bench/scene/plane_layout.h"
 #include "bench/scene/scene.h"
 #include "servo/moments.h"
 #include "sim/arm/arm.h"
@@ -59,19 +60,20 @@ TEST(TargetRule, EveryPlaneOfTheLayoutShowsTheTarget) {
   const SceneConfig config =
       load_scene("anatomy", {"object.organ.family=vessel", "object.organ.size_mm=100", "target.also_in_view=biplane"});
   ASSERT_TRUE(config.target_rule);
-  ASSERT_EQ(config.target_rule->also_in_view_planes.size(), 1u);
+  const std::vector<Eigen::Isometry3d> other_planes = probe_plane_layout(config.target_rule->also_in_view);
+  ASSERT_EQ(other_planes.size(), 1u);
   EXPECT_EQ(config.to_json()["target"]["also_in_view"], "biplane");
   const SceneModel model(config);
   const Eigen::Isometry3d home = home_in_object(model);
   const Eigen::Vector3d lower = model.mesh.lower(), upper = model.mesh.upper();
-  const Eigen::Isometry3d X_SP = config.target_rule->also_in_view_planes[0];
+  const Eigen::Isometry3d X_SP = other_planes[0];
   const auto second_plane_shows = [&](const Eigen::Isometry3d& X) {
     const sim::PlaneSection s = model.slicer.slice(X * X_SP);
     return s.contours.size() == 1 && sim::section_in_view(s.contours, config.probe) &&
            servo::area_moments(s.contours)[0] >= 1e-4 * config.target_rule->min_area_cm2;
   };
   TargetRule single = *config.target_rule;
-  single.also_in_view_planes.clear();
+  single.also_in_view = "single";
   int single_failing = 0;
   for (std::uint64_t seed = 0; seed < 20; ++seed) {
     const auto X = draw_target(model.slicer, lower, upper, config.probe, home, *config.target_rule, target_seed(seed));
