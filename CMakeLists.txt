@@ -35,7 +35,7 @@ endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(Threads REQUIRED)
-find_package(CGAL REQUIRED)  # the reference slicer of bench/perf/sensing_benchmark
+find_package(CGAL REQUIRED)  # mesh repair (sim/mesh/mesh_repair.cc) and the reference slicer of bench/perf/sensing_benchmark
 find_package(assimp CONFIG REQUIRED)
 find_package(mujoco CONFIG REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
@@ -111,7 +111,7 @@ target_link_libraries(usvs_servo_segmentation PUBLIC usvs_servo)
 usvs_add_layer(usvs_sim_core sim/core)
 
 usvs_add_layer(usvs_mesh sim/mesh)
-target_link_libraries(usvs_mesh PUBLIC usvs_servo usvs_sim_core PRIVATE assimp::assimp)
+target_link_libraries(usvs_mesh PUBLIC usvs_servo usvs_sim_core PRIVATE assimp::assimp CGAL::CGAL)
 
 usvs_add_layer(usvs_imaging sim/imaging)
 target_link_libraries(usvs_imaging PUBLIC usvs_mesh usvs_servo)

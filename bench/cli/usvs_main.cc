@@ -23,6 +23,7 @@
 #include "bench/scene/pose_text.h"
 #include "bench/scene/scene.h"
 #include "bench/scene/scene_fields.h"
+#include "bench/cli/mesh_report.h"
 #include "bench/cli/slice_report.h"
 #include "bench/cli/target_search.h"
 #include "sim/imaging/imager.h"
@@ -493,6 +494,21 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.0, 2.0));
   mesh->add_option("--out", mesh_out, "Output directory")->capture_default_str();
   mesh->add_option("--format", mesh_format, "stl, obj or ply")->check(CLI::IsMember({"stl", "obj", "ply"}))->capture_default_str();
+  std::string info_path, repair_in, repair_out;
+  double info_scale = 1.0;
+  bool info_json = false;
+  sim::MeshRepairOptions repair_options;
+  auto* mesh_info = mesh->add_subcommand("info", "Print a mesh file's faces, bounds, centre, volume, closedness and the unit its size suggests");
+  mesh_info->add_option("file", info_path, "Mesh file (STL, OBJ, PLY, OFF)")->required();
+  mesh_info->add_option("--mesh-scale", info_scale, "Factor from the file's units to metres")->capture_default_str();
+  mesh_info->add_flag("--json", info_json, "Print one JSON object instead of lines");
+  auto* mesh_repair = mesh->add_subcommand("repair", "Close small holes, stitch borders and orient a mesh outward (CGAL); write a copy");
+  mesh_repair->add_option("in", repair_in, "Mesh file to repair")->required();
+  mesh_repair->add_option("out", repair_out, "Repaired copy (.stl, .obj or .ply; the file's units kept)")->required();
+  mesh_repair->add_option("--max-hole-edges", repair_options.max_hole_edges,
+                          "Holes with more border edges stay open (a cut-off end rather than a gap)")
+      ->check(CLI::Range(3, 1000000))
+      ->capture_default_str();
 
   std::string scene, out_dir, run_mesh;
   std::uint64_t seed = 0;
@@ -613,6 +629,13 @@ int main(int argc, char** argv) {
       return slice_command(mesh_path, scale, pose_text, png_path, probe, bmode_path, bmode_seed, bmode_parameters);
     }
     organ.faces_given = faces_option->count() > 0;
+    if (*mesh_info) {
+      const sim::MeshInfo info = sim::mesh_info(sim::load_mesh(info_path, {.scale = info_scale}));
+      if (info_json) std::printf("%s\n", bench::mesh_info_json(info, info_path, info_scale).dump(2).c_str());
+      else std::fputs(bench::mesh_info_text(info, info_path, info_scale).c_str(), stdout);
+      return 0;
+    }
+    if (*mesh_repair) return bench::mesh_repair_command(repair_in, repair_out, repair_options);
     if (*mesh) return mesh_command(shapes, mesh_out, mesh_format, organ);
     for (const std::string& key : unset_keys) {
       bool known = false;

@@ -319,7 +319,9 @@ SlicingMesh::SlicingMesh(TriangleMesh mesh, const std::string& source) {
   // One edge table serves the check and the adjacency: the largest temporary of the build.
   EdgeUses edges = collect_edge_uses(mesh);
   const ManifoldReport report = check_manifold(mesh, edges);
-  if (!report.closed_manifold()) throw InputError(source, "mesh", report.describe(), kExpected);
+  if (!report.closed_manifold())
+    throw InputError(source, "mesh", report.describe(),
+                     std::string(kExpected) + " (`usvs mesh repair` closes small holes and orients the faces)");
 
   // The manifold check guarantees exactly two uses, in opposite directions, per edge.
   neighbors_.assign(mesh.faces.size(), {-1, -1, -1});

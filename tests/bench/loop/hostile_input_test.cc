@@ -97,7 +97,8 @@ TEST_F(HostileInput, SceneOnOpenMeshNamesTheOpenEdges) {
   const std::string mesh = write("open.obj", "v 0 0 0\nv 0.01 0 0\nv 0 0.01 0\nv 0 0 0.01\n"
                                              "f 1 3 2\nf 1 2 4\nf 1 4 3\n");
   EXPECT_EQ(model_error(write_scene(scene_on(mesh))),
-            mesh + ": mesh = 3 open edges: expected a closed, consistently oriented 2-manifold");
+            mesh + ": mesh = 3 open edges: expected a closed, consistently oriented 2-manifold "
+              "(`usvs mesh repair` closes small holes and orients the faces)");
 }
 
 TEST_F(HostileInput, SceneOnNonManifoldMeshNamesTheNonManifoldEdges) {
@@ -126,7 +127,7 @@ TEST_F(HostileInput, SceneOnMeshWithDuplicateFaceNamesIt) {
   const std::string mesh = write("duplicate.obj", obj_tetrahedron("f 2 3 4\n"));
   EXPECT_EQ(model_error(write_scene(scene_on(mesh))),
             mesh + ": mesh = 3 non-manifold edges, 2 duplicate faces: expected a closed, consistently "
-                   "oriented 2-manifold");
+                   "oriented 2-manifold (`usvs mesh repair` closes small holes and orients the faces)");
 }
 
 TEST_F(HostileInput, SceneOnMeshWithNanCoordinatesNamesTheVertex) {

@@ -289,7 +289,8 @@ TEST_F(MeshIo, LoadSlicingMeshRejectsAnOpenSurfaceNamingTheFile) {
     FAIL() << "an open surface was accepted";
   } catch (const InputError& error) {
     EXPECT_EQ(std::string(error.what()),
-              file + ": mesh = 3 open edges: expected a closed, consistently oriented 2-manifold");
+              file + ": mesh = 3 open edges: expected a closed, consistently oriented 2-manifold "
+              "(`usvs mesh repair` closes small holes and orients the faces)");
   }
 }
 

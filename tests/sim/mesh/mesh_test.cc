@@ -193,7 +193,8 @@ TEST(SlicingMesh, RejectsAnOpenMeshNamingTheSource) {
     FAIL() << "an open mesh was accepted";
   } catch (const InputError& error) {
     EXPECT_EQ(std::string(error.what()),
-              "organ.stl: mesh = 3 open edges: expected a closed, consistently oriented 2-manifold");
+              "organ.stl: mesh = 3 open edges: expected a closed, consistently oriented 2-manifold "
+              "(`usvs mesh repair` closes small holes and orients the faces)");
   }
 }
 
