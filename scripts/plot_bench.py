@@ -8,7 +8,10 @@ into OUTDIR (default DIR). Each trial has one outcome (the `outcome` column):
   recovered     converged in the image, L(s*) of rank 6, the final pose within tolerance;
   unobservable  converged in the image, but L(s*) has rank < 6 (e.g. 5 or 3 features, a symmetric
                 object): the features cannot fix the pose by design, whatever its error;
-  ambiguous     converged in the image, full rank, the pose outside tolerance;
+  imprecise     converged in the image, full rank, the pose outside tolerance by a miss of precision
+                (the true image off the target's, or the pose off along motions the image barely sees);
+  ambiguous     converged in the image, full rank, the pose outside tolerance at another pose with
+                the same true image;
   else the failure status (max_iterations, target_lost, out_of_view, ...).
 A trial succeeds when it is recovered or unobservable, as in summary.json's success_rate: the pose
 where the features can fix it, the image where they cannot. Files from before the outcome column
@@ -19,7 +22,7 @@ still plot (recovered if pose_recovered, ambiguous if converged, else the status
                 read as pose recovery. The ambiguous rate is dashed. With a single start level the
                 trials are binned by their actual initial offset instead.
   outcomes.png  per configuration, the share of trials recovered, converged with the pose
-                unobservable, ambiguous, and failed by status.
+                unobservable, imprecise, ambiguous, and failed by status.
   methods.png   (suites with sweeps) the same per scene, method and start level, pooled over the
                 swept values, with the success rate and its Wilson 95 % interval.
   errors.png    distributions (empirical CDFs) of the final position and rotation errors and of
@@ -70,7 +73,7 @@ import numpy as np  # noqa: E402
 Z95 = 1.959963984540054
 COLORS = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2", "#17becf"]
 STATUS_COLORS = {
-    "recovered": "#2ca02c", "unobservable": "#4f8fd6", "ambiguous": "#f2c14e", "max_iterations": "#8c8c8c",
+    "recovered": "#2ca02c", "unobservable": "#4f8fd6", "imprecise": "#b5cf6b", "ambiguous": "#f2c14e", "max_iterations": "#8c8c8c",
     "target_lost": "#d62728", "out_of_view": "#ff7f0e", "section_split": "#9467bd", "undefined_feature": "#e377c2",
     "singular_interaction": "#7f7f7f", "diverged": "#8c564b", "joint_limit": "#637939", "unstable": "#17becf",
     "unreachable": "#bcbd22", "error": "#000000",
@@ -78,7 +81,8 @@ STATUS_COLORS = {
 OUTCOME_LABELS = {  # legend text of outcomes.png
     "recovered": "recovered (pose within tolerance)",
     "unobservable": "converged, pose unobservable",
-    "ambiguous": "ambiguous (converged, pose off)",
+    "imprecise": "imprecise (converged, pose off: precision)",
+    "ambiguous": "ambiguous (converged, another pose)",
 }
 # What a success means for a set of trials, as summary.json's success_measure: a suffix for labels.
 MEASURE_NOTE = {"pose_recovered": "", "image_converged": " (image converged: pose unobservable)",
@@ -373,7 +377,7 @@ def plot_domain(summary, rows, out, pdf):
     return True
 
 
-OUTCOME_ORDER = ["recovered", "unobservable", "ambiguous"]  # then the failures, by status
+OUTCOME_ORDER = ["recovered", "unobservable", "imprecise", "ambiguous"]  # then the failures, by status
 
 
 def outcome_categories(rows):

@@ -363,7 +363,8 @@ def title_lines(summary, servo_rows, rows, features, gain):
                  f"{fmt(summary.get('observable_position_error_mm'))} mm, "
                  f"{fmt(summary.get('observable_rotation_error_deg'))} deg)")
     elif outcome is not None:
-        head += {"recovered": " (pose recovered)", "ambiguous": " (ambiguous: pose NOT recovered)"}.get(
+        head += {"recovered": " (pose recovered)", "ambiguous": " (ambiguous: pose NOT recovered)",
+                 "imprecise": " (imprecise: pose NOT recovered)"}.get(
             outcome, " (failed)")
     elif summary.get("pose_recovered") is not None:  # a summary written before outcomes existed
         head += " (pose " + ("recovered)" if summary["pose_recovered"] else "NOT recovered)")

@@ -190,6 +190,8 @@ TrialRow TrialRunner::row(long job, const SceneConfig& config, const EpisodeResu
   r.rotation_error_deg_last25 = result.rotation_error_deg_last25;
   r.contour_error_position_mm = result.contour_error_position_mm;
   r.contour_error_rotation_deg = result.contour_error_rotation_deg;
+  r.true_image_error = result.true_image_error;
+  r.linear_image_error = result.linear_image_error;
   r.sim_time_s = result.sim_time_s;
   r.wall_time_s = result.wall_time_s;
   const TrackingMetrics& t = result.tracking;
@@ -405,7 +407,7 @@ std::string summary_table(const nlohmann::json& s) {
   // "success" is the pose recovered, or for a scene whose pose the features cannot fix (L(s*) of
   // rank < 6) the image converged, marked "image" in the "of" column.
   std::vector<Line> lines{{{"scene", "method", "start", "sweep", "trials", "success [Wilson 95%]", "of", "recov",
-                            "unobs", "ambig", "failed", "med.iter"}}};
+                            "unobs", "impr", "ambig", "failed", "med.iter"}}};
   for (const auto& c : s.at("configurations")) {
     std::string sweep;
     for (const auto& w : s.at("sweeps")) {  // in the suite's order
@@ -422,7 +424,8 @@ std::string summary_table(const nlohmann::json& s) {
                       c.at("level_label").get<std::string>(), sweep.empty() ? "-" : sweep, std::to_string(n), rate,
                       measure_word(c.at("success_measure").get<std::string>()),
                       std::to_string(c.at("recovered").get<long>()), std::to_string(c.at("unobservable").get<long>()),
-                      std::to_string(c.at("ambiguous").get<long>()), std::to_string(c.at("failed").get<long>()),
+                      std::to_string(c.at("imprecise").get<long>()), std::to_string(c.at("ambiguous").get<long>()),
+                      std::to_string(c.at("failed").get<long>()),
                       it.is_null() ? "-" : std::to_string(std::lround(it.get<double>()))}});
   }
   std::vector<size_t> width(lines[0].cells.size(), 0);

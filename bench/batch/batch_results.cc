@@ -176,6 +176,14 @@ std::vector<ResultColumn> make_result_columns() {
       {.name = "contour_error_position_mm", .kind = K::number, .tracking = false,
        .doc = "RMS pose error a 0.1 mm contour error causes at the target (nan: undefined)", USVS_FIELD_MEMBER(TrialRow, contour_error_position_mm)},
       {.name = "contour_error_rotation_deg", .kind = K::number, .tracking = false, .doc = "... its rotation", USVS_FIELD_MEMBER(TrialRow, contour_error_rotation_deg)},
+      {.name = "true_image_error", .kind = K::number, .tracking = false,
+       .doc = "a converged trial: the convergence measure between the true images at the final and target poses "
+              "(small: another pose, same image; large: the sensing held it off)",
+       USVS_FIELD_MEMBER(TrialRow, true_image_error)},
+      {.name = "linear_image_error", .kind = K::number, .tracking = false,
+       .doc = "a converged trial: the same measure of L(s*) times the final pose error (what the target's image "
+              "sees of it, to first order)",
+       USVS_FIELD_MEMBER(TrialRow, linear_image_error)},
       {.name = "sim_time_s", .kind = K::number, .tracking = false, .doc = "simulated time", USVS_FIELD_MEMBER(TrialRow, sim_time_s)},
       {.name = "wall_time_s", .kind = K::number, .tracking = false, .doc = "wall time of the trial", USVS_FIELD_MEMBER(TrialRow, wall_time_s)},
       {.name = "tracking_samples", .kind = K::integer, .tracking = true, .doc = "images in the tracking window", USVS_FIELD_MEMBER(TrialRow, tracking_samples)},

@@ -52,6 +52,7 @@ struct TrialRow {
   double observable_position_error_mm = 0, observable_rotation_error_deg = 0;
   double position_error_mm_last25 = 0, rotation_error_deg_last25 = 0;
   double contour_error_position_mm = 0, contour_error_rotation_deg = 0;
+  double true_image_error = 0, linear_image_error = 0;
   double sim_time_s = 0, wall_time_s = 0;
   // A tracking suite only: the moving-target metrics (0 for an episode that failed before them).
   double tracking_rms_mm = 0, tracking_rms_deg = 0, tracking_p95_mm = 0, tracking_p95_deg = 0;

@@ -30,7 +30,7 @@ nlohmann::json top_counts(const std::map<std::string, long>& counts, size_t limi
 }
 
 struct Tally {
-  long trials = 0, recovered = 0, unobservable = 0, ambiguous = 0, failed = 0, converged = 0;
+  long trials = 0, recovered = 0, unobservable = 0, imprecise = 0, ambiguous = 0, failed = 0, converged = 0;
   long tracked = 0;  // a moving target followed to the end (a success; the key appears only when > 0)
   long observable_targets = 0;  // trials whose L(s*) had full rank
   void add(const TrialRow& r) {
@@ -39,6 +39,7 @@ struct Tally {
     observable_targets += r.pose_observable;
     if (r.outcome == "recovered") ++recovered;
     else if (r.outcome == "unobservable") ++unobservable;
+    else if (r.outcome == "imprecise") ++imprecise;
     else if (r.outcome == "ambiguous") ++ambiguous;
     else if (r.outcome == "tracked") ++tracked;
     else ++failed;
@@ -58,6 +59,7 @@ struct Tally {
     nlohmann::json j = {{"trials", trials},
             {"recovered", recovered},
             {"unobservable", unobservable},
+            {"imprecise", imprecise},
             {"ambiguous", ambiguous},
             {"failed", failed},
             {"converged", converged},
@@ -66,6 +68,7 @@ struct Tally {
             {"success_wilson95", {w.low, w.high}},
             {"recovered_rate", rate(recovered)},
             {"unobservable_rate", rate(unobservable)},
+            {"imprecise_rate", rate(imprecise)},
             {"ambiguous_rate", rate(ambiguous)}};
     if (tracked) j["tracked"] = tracked;
     return j;
@@ -131,13 +134,19 @@ nlohmann::json summarize(const Suite& suite, std::vector<TrialRow> rows, long jo
   s["jobs_done"] = rows.size();
   s["complete"] = static_cast<long>(rows.size()) >= jobs_expected;
   s["definitions"] = {
-      {"outcome", "one per trial: recovered, unobservable, ambiguous, or failed (by status); no trial counts twice"},
+      {"outcome", "one per trial: recovered, unobservable, imprecise, ambiguous, or failed (by status); no trial counts "
+                  "twice"},
       {"recovered", "converged in the image, L(s*) of rank 6, and the final pose within the scene's success "
                     "thresholds (success.position_mm, success.rotation_deg; default 1 mm, 1 deg)"},
       {"unobservable", "converged in the image, but L(s*) has rank < 6 (fewer features than degrees of freedom, or "
                        "a symmetric object): the features cannot fix the pose, whatever its error"},
-      {"ambiguous", "converged in the image with a full-rank L(s*), the pose outside the thresholds (the same image "
-                    "from another pose)"},
+      {"imprecise", "converged in the image with a full-rank L(s*), the pose outside the thresholds, and either "
+                    "the true image at the final pose differs from the target's (true_image_error above "
+                    "success.same_image_within, default 3, times stop.feature_tolerance: the sensing held the probe "
+                    "off) or to first order it should not (linear_image_error within that: the pose is off along "
+                    "motions the image barely sees); not a success"},
+      {"ambiguous", "converged in the image with a full-rank L(s*), the pose outside the thresholds, the true images "
+                    "the same although L(s*) says they should differ: another pose gives the same image"},
       {"failed", "did not converge; counted by status and reason"},
       {"success", "recovered + unobservable: the pose recovered where the features can fix it, the image converged "
                   "where they cannot; success_measure says which (pose_recovered, image_converged, mixed)"},

@@ -2,7 +2,9 @@
 // tests for paired method comparisons, and DIR/summary.json.
 //
 // Outcomes of a trial (exclusive, bench/loop/episode.h): recovered, unobservable (converged, L(s*)
-// of rank < 6), ambiguous (converged, full rank, pose off), failed (with its status and reason).
+// of rank < 6), imprecise (converged, full rank, pose off by the sensing's error or along motions
+// the image barely sees), ambiguous (converged, full rank, pose off at another pose with the same
+// image), failed (with its status and reason).
 // A success is recovered or unobservable: the pose where the features can fix it, the image where
 // they cannot (trial_succeeded), and each configuration says which (success_measure). The summary
 // is a function of the suite and the rows alone, computed on the rows in job order, so any split

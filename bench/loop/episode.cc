@@ -9,6 +9,7 @@
 
 #include "bench/scene/seeds.h"
 #include "bench/scene/target_rule.h"
+#include "servo/se3.h"
 #include "servo/control_law.h"
 #include "servo/polar_contour.h"
 
@@ -264,6 +265,10 @@ bool Episode::capture_target() {
       for (ImagePlane& plane : planes_) {
         plane.target_components = static_cast<int>(plane.tracker.section().contours.size());
         plane.L_desired = plane.measurement.L;
+        const servo::SectionMeasurement plane_truth =
+            servo::measure_section(plane.tracker.section().contours, config.shape_invariants);
+        plane.s_true_desired = plane_truth.features.s;
+        plane.L_true_desired = plane_truth.L * plane.Ad_PS;
       }
     }
     mean.add(measurement_.features.s);
@@ -281,6 +286,8 @@ bool Episode::capture_target() {
   // With exact contours it is the L just measured; polar samples (noisy or not) measure another.
   const servo::SectionMeasurement truth =
       servo::measure_section(true_section.contours, config.shape_invariants, config.redundant.any());
+  s_true_desired_ = truth.features.s;
+  L_true_desired_ = truth.L;
   const servo::Matrix6d L_true = sensor_->polar() ? truth.L : L_desired;
   observability_ = servo::observability(L_true, config.law.features, config.law.rotation_length);
   if (!planes_.empty()) {
@@ -341,6 +348,33 @@ bool Episode::leave_target(const std::optional<servo::Vector6d>& start_offset) {
 // start) with the normals of the current curve estimates at it. The move-away's first images
 // are near the target, so the curves are best known there; re-evaluated whenever they change,
 // it follows the estimator as it refines.
+// The convergence test's measure of a feature difference `ds` on one plane (its true s*).
+double Episode::image_difference(const servo::FeatureVector& ds, const servo::FeatureVector& s_true_desired) const {
+  return servo::masked(servo::normalized_feature_error(ds, s_true_desired), model_.config.law.features)
+      .lpNorm<Eigen::Infinity>();
+}
+
+double Episode::true_image_error() const {
+  const SceneConfig& config = model_.config;
+  const auto plane_error = [&](const sim::PlaneSection& section, const servo::FeatureVector& s_true_desired) {
+    const servo::Features now = servo::measure_section(section.contours, config.shape_invariants).features;
+    if (!now.defined(config.law.features)) return std::numeric_limits<double>::quiet_NaN();
+    return image_difference(servo::feature_error(now.s, s_true_desired), s_true_desired);
+  };
+  double error = plane_error(tracker_.section(), s_true_desired_);
+  for (const ImagePlane& plane : planes_) error = std::max(error, plane_error(plane.tracker.section(), plane.s_true_desired));
+  return error;
+}
+
+double Episode::linear_image_error() const {
+  // s(X* exp(xi)) = s* + L(s*) xi to first order (eq. 2), xi the body twist from the target.
+  const servo::Vector6d xi = servo::twist_log(target_.inverse() * probe_pose());
+  double error = image_difference(L_true_desired_ * xi, s_true_desired_);
+  for (const ImagePlane& plane : planes_)
+    error = std::max(error, image_difference(plane.L_true_desired * xi, plane.s_true_desired));
+  return error;
+}
+
 servo::SectionMeasurement Episode::estimated_desired_measurement() const {
   const std::vector<Eigen::Vector3d> normals = estimator_->normals(target_polar_, X_B_target_);
   return servo::measure_section(servo::section_of(target_polar_.polygon(&normals)), model_.config.shape_invariants,
@@ -556,11 +590,14 @@ EpisodeResult Episode::finish() {
   // target (or never leave it) without the servo having brought it there.
   result_.pose_recovered = result_.converged && result_.position_error_mm <= config.success_position_mm &&
                            result_.rotation_error_deg <= config.success_rotation_deg;
-  result_.outcome = result_.status == EpisodeStatus::tracked ? Outcome::tracked
-                    : !result_.converged                     ? Outcome::failed
-                    : !result_.pose_observable               ? Outcome::unobservable
-                    : result_.pose_recovered                 ? Outcome::recovered
-                                                             : Outcome::ambiguous;
+  if (result_.converged) {
+    result_.true_image_error = true_image_error();
+    result_.linear_image_error = linear_image_error();
+  }
+  result_.outcome = classify_outcome(result_, {.position_mm = config.success_position_mm,
+                                               .rotation_deg = config.success_rotation_deg,
+                                               .feature_tolerance = config.feature_tolerance,
+                                               .same_image_within = config.success_same_image_within});
   // The pose error averaged over the last servo iterations: what a noisy steady state ends at.
   std::tie(result_.position_error_mm_last25, result_.rotation_error_deg_last25) =
       last_pose_errors_.mean_or({result_.position_error_mm, result_.rotation_error_deg});

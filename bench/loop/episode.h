@@ -149,6 +149,10 @@ class Episode {
   void apply(const servo::Vector6d& v);
   void remember_pose_error();
   servo::SectionMeasurement estimated_desired_measurement() const;
+  // EpisodeResult::true_image_error at the last image, and linear_image_error at the final pose.
+  double true_image_error() const;
+  double linear_image_error() const;
+  double image_difference(const servo::FeatureVector& ds, const servo::FeatureVector& s_true_desired) const;
   void track(double feature_error_norm);
 
   const SceneModel& model_;
@@ -176,6 +180,9 @@ class Episode {
   // The target.
   servo::FeatureVector s_desired_ = servo::FeatureVector::Zero();
   servo::RedundantVector s_redundant_desired_ = servo::RedundantVector::Zero();
+  // The true section's features and L at the target (scoring only).
+  servo::FeatureVector s_true_desired_ = servo::FeatureVector::Zero();
+  servo::Matrix6d L_true_desired_ = servo::Matrix6d::Zero();
   servo::PolarContour target_polar_;  // model-free: the target's contour and odometry pose
   Eigen::Isometry3d X_B_target_ = Eigen::Isometry3d::Identity();
   std::optional<std::uint64_t> desired_revision_;  // the estimator's revision L(s*) is of

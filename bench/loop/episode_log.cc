@@ -101,6 +101,8 @@ nlohmann::json summary_json(const EpisodeResult& r, const SceneConfig& config) {
   j["realtime_factor"] = r.realtime_factor;
   j["contour_error_position_mm"] = r.contour_error_position_mm;
   j["contour_error_rotation_deg"] = r.contour_error_rotation_deg;
+  j["true_image_error"] = r.true_image_error;
+  j["linear_image_error"] = r.linear_image_error;
   j["min_singular_value_at_target"] = r.min_singular_value_at_target;
   j["condition_number_at_target"] = r.condition_number_at_target;
   j["condition_number_final"] = r.condition_number_final;
@@ -158,9 +160,15 @@ std::string outcome_line(const EpisodeResult& r) {
     case Outcome::ambiguous:
       // The target's sensitivity tells a contour error's share from a second pose with the same image.
       std::snprintf(tail, sizeof tail,
-                    "pose NOT recovered (ambiguous: the image converged at another pose; a 0.1 mm contour error "
-                    "moves this target's equilibrium by %.2f mm, %.2f deg RMS)",
+                    "pose NOT recovered (ambiguous: the true image converged too, at another pose; a 0.1 mm contour "
+                    "error moves this target's equilibrium by %.2f mm, %.2f deg RMS)",
                     r.contour_error_position_mm, r.contour_error_rotation_deg);
+      break;
+    case Outcome::imprecise:
+      std::snprintf(tail, sizeof tail,
+                    "pose NOT recovered (imprecise: the sensed image converged, the true one is off by %.3g, the "
+                    "sensing's error; a 0.1 mm contour error moves this target's equilibrium by %.2f mm, %.2f deg RMS)",
+                    r.true_image_error, r.contour_error_position_mm, r.contour_error_rotation_deg);
       break;
     case Outcome::unobservable:
       std::snprintf(tail, sizeof tail,

@@ -29,8 +29,21 @@ const char* outcome_name(Outcome outcome) {
     case Outcome::ambiguous: return "ambiguous";
     case Outcome::failed: return "failed";
     case Outcome::tracked: return "tracked";
+    case Outcome::imprecise: return "imprecise";
   }
   return "?";
+}
+
+Outcome classify_outcome(const EpisodeResult& r, const OutcomeThresholds& t) {
+  if (r.status == EpisodeStatus::tracked) return Outcome::tracked;
+  if (!r.converged) return Outcome::failed;
+  if (!r.pose_observable) return Outcome::unobservable;
+  if (r.position_error_mm <= t.position_mm && r.rotation_error_deg <= t.rotation_deg) return Outcome::recovered;
+  const double same = t.same_image_within * t.feature_tolerance;
+  // Written to be false on NaN: an undefined truth does not make a miss imprecise.
+  const bool true_images_differ = r.true_image_error > same;
+  const bool linear_images_same = r.linear_image_error <= same;
+  return true_images_differ || linear_images_same ? Outcome::imprecise : Outcome::ambiguous;
 }
 
 std::string outcome_label(const EpisodeResult& r) {

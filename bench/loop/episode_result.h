@@ -38,12 +38,21 @@ const char* status_name(EpisodeStatus status);
 //   unobservable  converged in the image, but L(s*) has rank < 6 (fewer features than degrees of
 //                 freedom, or a symmetric object): the features cannot fix the pose, by design
 //                 (scenarios A, B, D), whatever the final pose error;
+//   imprecise     converged in the image with a full-rank L(s*), the pose outside the
+//                 thresholds, and either the true image at the final pose differs from the
+//                 target's (true_image_error above success.same_image_within times
+//                 stop.feature_tolerance: the sensed contour's error held the probe off), or to
+//                 first order it should not differ (linear_image_error within that: the pose is
+//                 off along motions the image barely sees, as far as the tolerance and the
+//                 contour's noise allow through L^-1);
 //   ambiguous     converged in the image with a full-rank L(s*), the pose outside the
-//                 thresholds: another pose gives the same image;
+//                 thresholds, the true images at both poses the same although L(s*) says they
+//                 should differ: another pose, beyond the target's linear range, gives the same
+//                 image;
 //   tracked       a moving object followed to the end without a failure (status tracked): how
 //                 well is in the tracking metrics, not in the outcome;
 //   failed        did not converge (the status says how).
-enum class Outcome { recovered, unobservable, ambiguous, failed, tracked };
+enum class Outcome { recovered, unobservable, ambiguous, failed, tracked, imprecise };
 const char* outcome_name(Outcome outcome);
 
 // One row of the trace: one servo iteration (or move-away iteration).
@@ -126,6 +135,17 @@ struct EpisodeResult {
   // error, fixed by the speckle, then leaves the probe far off. NaN when the target's features
   // are undefined or the driving rows of L(s*) lose rank, 0 when the target was not captured.
   double contour_error_position_mm = 0, contour_error_rotation_deg = 0;
+  // The convergence test's measure (normalized_feature_error, infinity norm over the driving
+  // features of every plane) between the true sections' features at the final pose and at the
+  // target: what the image would show with perfect sensing. Below the tolerance when the servo
+  // stopped at another pose with the same image; above it when the sensed contour's error made
+  // the image look converged. Scoring only: the servo never sees it. 0 until the episode ends
+  // converged; NaN when a feature is undefined at either pose.
+  double true_image_error = 0;
+  // The same measure of L(s*) xi, the first-order change of the true image from the target to
+  // the final pose (xi = log(X*^-1 X)): what the target's image sees of the pose error. 0 until
+  // the episode ends converged.
+  double linear_image_error = 0;
   double min_singular_value_at_target = 0;   // of L_s(s*), rotations scaled by 0.02 m
   double condition_number_at_target = 0;
   double condition_number_final = 0;         // of L_hat at the last servo iteration (scaled)
@@ -153,6 +173,18 @@ struct EpisodeOptions {
   std::uint64_t seed = 0;
   bool record_trace = true;
 };
+
+// What the rules for `recovered`, `imprecise` and `ambiguous` above compare.
+struct OutcomeThresholds {
+  double position_mm = 1, rotation_deg = 1;  // success.position_mm, success.rotation_deg
+  double feature_tolerance = 1e-3;           // stop.feature_tolerance
+  double same_image_within = 3;              // success.same_image_within
+};
+
+// The outcome of a finished episode from its status, convergence, observability, final pose error,
+// true_image_error and linear_image_error (a NaN true_image_error, a feature undefined at the
+// final pose, does not make a miss imprecise).
+Outcome classify_outcome(const EpisodeResult& result, const OutcomeThresholds& thresholds);
 
 // The outcome as one word for tables: recovered, unobservable, ambiguous, or the failure's status.
 std::string outcome_label(const EpisodeResult& r);

@@ -43,6 +43,9 @@ struct ImagePlane {
   servo::SectionMeasurement measurement;  // at the current image (the scene's sensing, mesh normals)
   servo::FeatureMean desired_mean;        // s* over the target's images
   servo::FeatureVector s_desired = servo::FeatureVector::Zero();
+  // The true section's features at the target and its L in the probe's twist (scoring only).
+  servo::FeatureVector s_true_desired = servo::FeatureVector::Zero();
+  servo::Matrix6d L_true_desired = servo::Matrix6d::Zero();
   servo::Matrix6d L_desired = servo::Matrix6d::Zero();
   servo::FeatureVector error = servo::FeatureVector::Zero();  // s - s*, the law's features
 };

@@ -162,6 +162,9 @@ struct SceneConfig {
   // Success: the pose counts as recovered within these
   double success_position_mm = 1.0;
   double success_rotation_deg = 1.0;
+  // Where a converged, observable pose outside those is `imprecise` or `ambiguous`, in multiples of
+  // feature_tolerance (episode_result.h).
+  double success_same_image_within = 3.0;
 
   nlohmann::json to_json() const;  // the resolved configuration, for the summary
 };

@@ -280,6 +280,11 @@ std::vector<Field<Scene>> scene_fields() {
        .low = 0, .high = 1000, .low_open = true, USVS_FIELD_MEMBER(Scene, success_position_mm)},
       {.key = "success.rotation_deg", .kind = K::number, .unit = "deg", .doc = "and within this", .low = 0, .high = 180,
        .low_open = true, USVS_FIELD_MEMBER(Scene, success_rotation_deg)},
+      {.key = "success.same_image_within", .kind = K::number, .unit = "",
+       .doc = "a converged, observable pose outside those thresholds is imprecise when its true image differs "
+              "from the target's by more than this many times stop.feature_tolerance, or to first order should "
+              "differ by less; else ambiguous (another pose with the same image)",
+       .low = 0, .high = 1e6, .low_open = true, USVS_FIELD_MEMBER(Scene, success_same_image_within)},
   };
 }
 

@@ -457,8 +457,15 @@ SavedEpisode load_saved_episode(const std::string& directory) {
 
 std::string episode_title(const nlohmann::json& summary) {
   std::string title = summary.value("scene", std::string());
-  if (summary.contains("status") && summary["status"].is_string()) {
-    title += (title.empty() ? "" : ": ") + summary["status"].get<std::string>();
+  // The outcome, which tells a recovered pose from a converged image at the wrong pose; the
+  // status for a failure (and for a summary written without outcomes).
+  std::string word;
+  if (summary.contains("outcome") && summary["outcome"].is_string() && summary["outcome"] != "failed")
+    word = summary["outcome"].get<std::string>();
+  else if (summary.contains("status") && summary["status"].is_string())
+    word = summary["status"].get<std::string>();
+  if (!word.empty()) {
+    title += (title.empty() ? "" : ": ") + word;
     if (summary.contains("iterations") && summary["iterations"].is_number_integer()) {
       title += " after " + std::to_string(summary["iterations"].get<int>()) + " iterations";
     }
@@ -467,8 +474,7 @@ std::string episode_title(const nlohmann::json& summary) {
 }
 
 std::string episode_title(const SceneConfig& config, const EpisodeResult& result) {
-  return config.name + ": " + status_name(result.status) + " after " + std::to_string(result.iterations) +
-         " iterations";
+  return config.name + ": " + outcome_label(result) + " after " + std::to_string(result.iterations) + " iterations";
 }
 
 VideoReport render_saved_episode(const std::string& directory, const std::string& video_path,

@@ -92,7 +92,7 @@ set(CPACK_PACKAGING_INSTALL_PREFIX /usr)
 set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
 set(CPACK_DEBIAN_PACKAGE_SECTION science)
 set(CPACK_DEBIAN_PACKAGE_DEPENDS
-    "libc6 (>= 2.34), libstdc++6 (>= 12), libgcc-s1, libassimp5 (>= 5.2), libmujoco2.2.2, libosmesa6, libpng16-16")
+    "libc6 (>= 2.34), libstdc++6 (>= 12), libgcc-s1, libassimp5 (>= 5.2), libmujoco2.2.2, libosmesa6, libpng16-16, libgmp10")
 set(CPACK_DEBIAN_PACKAGE_RECOMMENDS "ffmpeg, python3-matplotlib, python3-numpy")
 set(CPACK_DEBIAN_PACKAGE_SUGGESTS
     "cmake, libeigen3-dev, libcgal-dev, libassimp-dev, libmujoco-dev, libqhull-dev, nlohmann-json3-dev, libpng-dev, libosmesa6-dev, pkg-config, slurm-client, parallel")

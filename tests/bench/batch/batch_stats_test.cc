@@ -110,7 +110,7 @@ TEST(BatchStats, UnobservableTrialsCountOnceAsImageConvergence) {
     TrialRow r;
     const JobKey k = suite.job_key(job);
     r.job = job, r.trial = k.trial, r.method = suite.methods[k.method].name, r.level = k.level;
-    r.converged = outcome == "recovered" || outcome == "unobservable" || outcome == "ambiguous";
+    r.converged = outcome == "recovered" || outcome == "unobservable" || outcome == "ambiguous" || outcome == "imprecise";
     r.pose_recovered = outcome == "recovered";
     r.status = r.converged ? "converged" : outcome;
     r.outcome = outcome, r.pose_observable = observable;
@@ -125,6 +125,7 @@ TEST(BatchStats, UnobservableTrialsCountOnceAsImageConvergence) {
   // Configuration 4: one observable and one unobservable trial (random targets could do that).
   add(4, "recovered", true);
   add(C + 4, "unobservable", false);
+  add(2 * C + 4, "imprecise", true);
   const nlohmann::json s = summarize(suite, rows, suite.job_count());
   const nlohmann::json& c0 = s["configurations"][0];
   EXPECT_EQ(c0["unobservable"], 2);
@@ -138,12 +139,14 @@ TEST(BatchStats, UnobservableTrialsCountOnceAsImageConvergence) {
   EXPECT_DOUBLE_EQ(c0["position_error_mm"]["median"].get<double>(), 3);
   const nlohmann::json& c4 = s["configurations"][4];
   EXPECT_EQ(c4["success_measure"], "mixed");
-  EXPECT_DOUBLE_EQ(c4["success_rate"].get<double>(), 1.0);
+  EXPECT_EQ(c4["imprecise"], 1);  // converged, but not a success
+  EXPECT_DOUBLE_EQ(c4["success_rate"].get<double>(), 2.0 / 3.0);
+  EXPECT_DOUBLE_EQ(c4["imprecise_rate"].get<double>(), 1.0 / 3.0);
   EXPECT_EQ(s["configurations"][1]["success_measure"], "pose_recovered");  // no trials: the default
   // No trial counted twice: the classes add up to the trials.
   const nlohmann::json& total = s["totals"];
-  EXPECT_EQ(total["recovered"].get<long>() + total["unobservable"].get<long>() + total["ambiguous"].get<long>() +
-                total["failed"].get<long>(),
+  EXPECT_EQ(total["recovered"].get<long>() + total["unobservable"].get<long>() + total["imprecise"].get<long>() +
+                total["ambiguous"].get<long>() + total["failed"].get<long>(),
             total["trials"].get<long>());
 }
 

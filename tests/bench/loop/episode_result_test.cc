@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <limits>
 #include <set>
 #include <string>
 
@@ -17,6 +18,66 @@ TEST(EpisodeResult, StatusAndOutcomeNamesAreDistinctWords) {
   EXPECT_EQ(names.count("?"), 0u);
   EXPECT_STREQ(status_name(EpisodeStatus::section_split), "section_split");
   EXPECT_STREQ(outcome_name(Outcome::ambiguous), "ambiguous");
+  EXPECT_STREQ(outcome_name(Outcome::imprecise), "imprecise");
+  std::set<std::string> outcomes;
+  for (int k = 0; k <= static_cast<int>(Outcome::imprecise); ++k)
+    EXPECT_TRUE(outcomes.insert(outcome_name(static_cast<Outcome>(k))).second) << k;
+}
+
+// A converged, observable episode 2 mm / 2 deg off its target: the true image there is the
+// target's (0.002), though to first order it should differ by 0.05: another pose, same image.
+EpisodeResult converged_at_another_pose() {
+  EpisodeResult r;
+  r.status = EpisodeStatus::converged;
+  r.converged = true;
+  r.pose_observable = true;
+  r.position_error_mm = 2;
+  r.rotation_error_deg = 2;
+  r.true_image_error = 0.002;
+  r.linear_image_error = 0.05;
+  return r;
+}
+
+constexpr OutcomeThresholds kThresholds{.feature_tolerance = 1e-3, .same_image_within = 3};
+
+TEST(EpisodeResult, AnotherPoseWithTheSameTrueImageIsAmbiguous) {
+  EXPECT_EQ(classify_outcome(converged_at_another_pose(), kThresholds), Outcome::ambiguous);
+}
+
+TEST(EpisodeResult, ATrueImageOffTheTargetsIsImprecise) {
+  EpisodeResult r = converged_at_another_pose();
+  r.true_image_error = 3.1e-3;  // just over 3 x 1e-3: the sensed image converged, the true one did not
+  EXPECT_EQ(classify_outcome(r, kThresholds), Outcome::imprecise);
+  r.true_image_error = 2.9e-3;
+  EXPECT_EQ(classify_outcome(r, kThresholds), Outcome::ambiguous);
+  EXPECT_EQ(classify_outcome(r, {.feature_tolerance = 1e-3, .same_image_within = 2}), Outcome::imprecise);
+}
+
+TEST(EpisodeResult, APoseErrorTheTargetsImageBarelySeesIsImprecise) {
+  EpisodeResult r = converged_at_another_pose();
+  r.linear_image_error = 2.9e-3;  // L(s*) xi within 3 x 1e-3: the image cannot tell the two poses apart
+  EXPECT_EQ(classify_outcome(r, kThresholds), Outcome::imprecise);
+  r.linear_image_error = 3.1e-3;
+  EXPECT_EQ(classify_outcome(r, kThresholds), Outcome::ambiguous);
+}
+
+TEST(EpisodeResult, UndefinedTrueImageDoesNotMakeAMissImprecise) {
+  EpisodeResult r = converged_at_another_pose();
+  r.true_image_error = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(classify_outcome(r, kThresholds), Outcome::ambiguous);
+}
+
+TEST(EpisodeResult, OutcomeOrderTrackedFailedUnobservableRecoveredBeforeTheMisses) {
+  EpisodeResult r = converged_at_another_pose();
+  r.position_error_mm = r.rotation_error_deg = 0.5;
+  EXPECT_EQ(classify_outcome(r, {}), Outcome::recovered);
+  r.pose_observable = false;
+  EXPECT_EQ(classify_outcome(r, {}), Outcome::unobservable);
+  r.converged = false;
+  r.status = EpisodeStatus::max_iterations;
+  EXPECT_EQ(classify_outcome(r, {}), Outcome::failed);
+  r.status = EpisodeStatus::tracked;
+  EXPECT_EQ(classify_outcome(r, {}), Outcome::tracked);
 }
 
 TEST(EpisodeResult, OutcomeLabelNamesTheFailureItself) {

@@ -86,10 +86,27 @@ TEST(EpisodeVideo, OptionsAreValidated) {
   EXPECT_NO_THROW(check_video_options(o));
 }
 
-TEST(EpisodeVideo, TitlesNameSceneAndStatus) {
-  const nlohmann::json summary = {{"scene", "asymmetric"}, {"status", "converged"}, {"iterations", 12}};
-  EXPECT_EQ(episode_title(summary), "asymmetric: converged after 12 iterations");
+TEST(EpisodeVideo, TitlesNameSceneAndOutcome) {
+  // The outcome, not "converged": a converged image at the wrong pose is not a success.
+  nlohmann::json summary = {{"scene", "asymmetric"}, {"status", "converged"}, {"outcome", "ambiguous"}, {"iterations", 12}};
+  EXPECT_EQ(episode_title(summary), "asymmetric: ambiguous after 12 iterations");
+  summary["outcome"] = "recovered";
+  EXPECT_EQ(episode_title(summary), "asymmetric: recovered after 12 iterations");
+  // A failure by its status.
+  summary["outcome"] = "failed";
+  summary["status"] = "target_lost";
+  EXPECT_EQ(episode_title(summary), "asymmetric: target_lost after 12 iterations");
+  // A summary without outcomes: the status.
+  EXPECT_EQ(episode_title(nlohmann::json{{"scene", "x"}, {"status", "converged"}, {"iterations", 3}}),
+            "x: converged after 3 iterations");
   EXPECT_EQ(episode_title(nlohmann::json{{"scene", "x"}}), "x");
+  SceneConfig config;
+  config.name = "kidney";
+  EpisodeResult result;
+  result.status = EpisodeStatus::converged;
+  result.outcome = Outcome::imprecise;
+  result.iterations = 40;
+  EXPECT_EQ(episode_title(config, result), "kidney: imprecise after 40 iterations");
 }
 
 TEST(EpisodeVideo, SavedEpisodeErrorsNameTheFile) {
