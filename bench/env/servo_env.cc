@@ -1,6 +1,7 @@
 #include "bench/env/servo_env.h"
 
 #include <algorithm>
+#include <stdexcept>
 
 #include "sim/imaging/imager.h"
 
@@ -38,6 +39,7 @@ void ServoEnv::take_image() {
 
 bool ServoEnv::reset(std::uint64_t seed, const std::optional<servo::Vector6d>& start_offset) {
   steps_ = 0;
+  result_.reset();
   image_ = {};
   started_ = true;
   const bool started = episode_.reset(seed, start_offset);
@@ -51,6 +53,12 @@ void ServoEnv::step(const servo::Vector6d& v_S) {
   ++steps_;
   take_image();
   if (!episode_.done() && steps_ >= max_steps_) episode_.truncate();
+}
+
+const EpisodeResult& ServoEnv::result() {
+  if (!episode_.done()) throw std::logic_error("ServoEnv::result: the episode is not over");
+  if (!result_) result_ = episode_.finish();
+  return *result_;
 }
 
 }  // namespace usvs::bench

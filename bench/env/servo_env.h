@@ -102,6 +102,9 @@ class ServoEnv {
   double rotation_error_deg() const { return episode_.rotation_error_deg(); }
   const SceneConfig& config() const { return episode_.config(); }
   const Episode& episode() const { return episode_; }
+  // The episode's result once it is over (done()), as run_episode returns it and summary.json
+  // holds it: the outcome, pose errors, observability. Throws std::logic_error before the end.
+  const EpisodeResult& result();
 
  private:
   void take_image();
@@ -111,6 +114,7 @@ class ServoEnv {
   bool started_ = false;
   int steps_ = 0, max_steps_ = 0;
   servo::BinaryImage image_;
+  std::optional<EpisodeResult> result_;  // finished once per episode
 };
 
 }  // namespace usvs::bench

@@ -12,6 +12,7 @@
 
 #include "bench/env/servo_env.h"
 #include "bench/env/vec_env.h"
+#include "bench/loop/episode_log.h"
 #include "bench/scene/seeds.h"
 #include "bench/python/conversions.h"
 #include "bench/python/scene_bindings.h"
@@ -317,6 +318,12 @@ void bind_envs(py::module_& m) {
       .def("step", &PyEnv::step, py::arg("action"),
            "Applies the action for one servo period: (obs, reward, terminated, truncated, info).")
       .def("_step_repeatedly", &PyEnv::step_repeatedly, py::arg("action"), py::arg("count"))
+      .def("episode_summary", [](PyEnv& e) {
+             if (!e.env().done()) throw std::runtime_error("usvs.Env.episode_summary: the episode is not over: step until it ends");
+             return to_python(bench::summary_json(e.env().result(), e.env().config()));
+           },
+           "After the episode ended: what summary.json of usvs run holds (outcome, status, pose errors, "
+           "observability, the resolved scene).")
       .def("expert_action", [](const PyEnv& e) {
              servo::Vector6d v = e.env().control_law_twist();
              if (e.normalized()) v = v.cwiseQuotient(e.scale());

@@ -197,6 +197,8 @@ class Env(_usvs._Env):
     snake (after a failure, the last image sensed: the observation keeps the image before it).
     expert_action() is the paper's law (eq. 55-56) at the current image; interaction_matrix, the
     measured L; probe_pose, target_pose, position_error_mm, rotation_error_deg, the truth.
+    episode_summary(), once the episode ended, is the dict usvs run writes to summary.json
+    (outcome, status, pose errors, observability), so an agent is scored as the laws are.
     The C++ step runs with the GIL released; the episode is seeded (reset(seed=...)).
     """
 

@@ -65,6 +65,28 @@ class EnvTest(unittest.TestCase):
             seen.append(obs[:6])
         self.assertEqual(len(seen), episode["iterations"])
         np.testing.assert_array_equal(np.array(seen), s_trace)
+        # The env's episode is scored as usvs run scores it: the same summary.
+        summary = env.episode_summary()
+        for key in ("outcome", "status", "iterations", "position_error_mm", "rotation_error_deg",
+                    "interaction_rank_at_target", "true_image_error", "linear_image_error"):
+            self.assertEqual(summary[key], episode[key], key)
+        self.assertEqual(summary["outcome"], "recovered")
+
+    def test_episode_summary_only_after_the_end_and_for_the_agents_own_run(self):
+        env = usvs.Env("asymmetric", overrides=KINEMATIC, max_steps=3)
+        env.reset(seed=1)
+        with self.assertRaises(RuntimeError):
+            env.episode_summary()
+        for _ in range(3):
+            *_, terminated, truncated, _ = env.step(np.zeros(6))
+        self.assertTrue(truncated and not terminated)
+        summary = env.episode_summary()
+        self.assertEqual(summary["outcome"], "failed")
+        self.assertEqual(summary["iterations"], 4)  # the images servoed: the first, then one per step
+        self.assertAlmostEqual(summary["position_error_mm"], env.position_error_mm, places=9)
+        env.reset(seed=1)  # a new episode: no summary until it ends
+        with self.assertRaises(RuntimeError):
+            env.episode_summary()
 
     def test_same_seed_reproduces_the_observations(self):
         env = usvs.Env("soft-tissue", overrides={"arm.mode": "kinematic", "start.iterations": 20})

@@ -1,0 +1,183 @@
+#!/usr/bin/python3
+"""Trains a learned baseline for a usvs scene: a small policy imitating the scene's moment law.
+
+    PYTHONPATH=build/python /usr/bin/python3 scripts/train_policy.py [--scene anatomy]
+        [--minutes 12] [--envs 64] [--threads 2] [--out out/policy/anatomy.pt] [--seed 0]
+
+The policy sees what usvs.Env observes (the features s and the error s - s*, 12 numbers) and
+outputs the probe twist. It is trained by DAgger (Ross et al. 2011): the first round rolls the
+scene's law out (usvs.VecEnv.expert_actions()), each later round rolls the current policy out and
+labels every state it visits with the law's twist, so that the policy learns to recover from its
+own mistakes; the network is refitted on everything gathered so far (mean squared error on twists
+scaled to unit spread). A plain MLP (12 -> 256 -> 256 -> 6, tanh), PyTorch from Debian's
+python3-torch (`apt install python3-torch`).
+
+Training organs are procedural organs with seeds from --organ-seed-base (10000) on, one VecEnv
+per organ (the envs of a VecEnv share its world), so the organs and targets the evaluator scores
+(scripts/evaluate_policy.py: seeds 0-19, like `usvs bench anatomy`) are never seen in training.
+The file written holds the weights, the observation and action normalisation and how it was
+trained; scripts/evaluate_policy.py reads it.
+"""
+import argparse
+import json
+import os
+import sys
+import time
+
+try:
+    import numpy as np
+    import torch
+    from torch import nn
+except ImportError as e:  # a python3 other than Debian's, or python3-torch not installed
+    print(f"train_policy.py: {e}: run with /usr/bin/python3 after `apt install python3-torch python3-numpy`",
+          file=sys.stderr)
+    sys.exit(2)
+
+import usvs
+
+OBSERVATION_SIZE, ACTION_SIZE = 12, 6
+
+
+class Policy(nn.Module):
+    """The twist from the observation, both normalised by statistics of the law's own rollouts."""
+
+    def __init__(self, hidden=256):
+        super().__init__()
+        self.net = nn.Sequential(nn.Linear(OBSERVATION_SIZE, hidden), nn.Tanh(), nn.Linear(hidden, hidden), nn.Tanh(),
+                                 nn.Linear(hidden, ACTION_SIZE))
+        for name in ("obs_mean", "obs_std", "act_std"):
+            self.register_buffer(name, torch.ones(OBSERVATION_SIZE if name.startswith("obs") else ACTION_SIZE))
+        self.obs_mean.zero_()
+
+    def forward(self, obs):  # normalised twist
+        return self.net((obs - self.obs_mean) / self.obs_std)
+
+    def twist(self, obs):
+        """numpy (n, 12) -> numpy (n, 6) probe twists (m/s, rad/s)."""
+        with torch.no_grad():
+            return (self(torch.as_tensor(obs, dtype=torch.float32)) * self.act_std).double().numpy()
+
+
+def save(policy, path, meta):
+    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+    torch.save({"state_dict": policy.state_dict(), "hidden": policy.net[0].out_features, "meta": meta}, path)
+
+
+def load(path):
+    data = torch.load(path)
+    policy = Policy(data["hidden"])
+    policy.load_state_dict(data["state_dict"])
+    policy.eval()
+    return policy, data["meta"]
+
+
+def rollout(vec, policy, steps, rng, beta):
+    """Steps `vec` for `steps` steps acting with the law (probability beta per step and env) or the
+    policy; returns the visited observations and the law's twists there, and episode counts."""
+    obs, _ = vec.reset(seed=int(rng.integers(2**62)))
+    xs, ys = [], []
+    fresh = np.ones(vec.num_envs, dtype=bool)  # obs is an episode's (not an autoreset's ignored step)
+    ended = converged = 0
+    for _ in range(steps):
+        expert = vec.expert_actions()
+        xs.append(obs[fresh])
+        ys.append(expert[fresh])
+        act = expert if policy is None else policy.twist(obs)
+        if policy is not None and beta > 0:
+            use_expert = rng.random(vec.num_envs) < beta
+            act[use_expert] = expert[use_expert]
+        obs, _, terminated, truncated, infos = vec.step(act)
+        done = terminated | truncated
+        ended += int(done.sum())
+        converged += int((done & infos["converged"]).sum())
+        # The step after an end is the autoreset: its action is ignored, its obs a new episode's.
+        fresh = ~done
+    return np.concatenate(xs), np.concatenate(ys), ended, converged
+
+
+def fit(policy, xs, ys, epochs, rng, batch=1024, lr=1e-3):
+    x = torch.as_tensor(xs, dtype=torch.float32)
+    y = torch.as_tensor(ys, dtype=torch.float32) / policy.act_std
+    opt = torch.optim.Adam(policy.parameters(), lr=lr)
+    n = len(x)
+    loss = float("nan")
+    for _ in range(epochs):
+        order = torch.as_tensor(rng.permutation(n))
+        for k in range(0, n, batch):
+            idx = order[k:k + batch]
+            opt.zero_grad()
+            l = ((policy(x[idx]) - y[idx]) ** 2).mean()
+            l.backward()
+            opt.step()
+            loss = float(l)
+    return loss
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--scene", default="anatomy")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="scene overrides")
+    ap.add_argument("--minutes", type=float, default=12.0, help="wall-time budget (default 12)")
+    ap.add_argument("--envs", type=int, default=64)
+    ap.add_argument("--threads", type=int, default=os.cpu_count() or 1)
+    ap.add_argument("--organs", type=int, default=16, help="training organs, one VecEnv each (default 16)")
+    ap.add_argument("--organ-seed-base", type=int, default=10000)
+    ap.add_argument("--steps", type=int, default=300, help="steps per VecEnv per round (default 300)")
+    ap.add_argument("--epochs", type=int, default=4, help="passes over the data per round (default 4)")
+    ap.add_argument("--beta", type=float, default=0.5, help="law's share of actions after round 1 (decays x0.5)")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--out", default="out/policy/anatomy.pt")
+    args = ap.parse_args()
+
+    torch.manual_seed(args.seed)
+    torch.set_num_threads(max(1, args.threads))
+    rng = np.random.default_rng(args.seed)
+    overrides = dict(kv.split("=", 1) for kv in args.set)
+    started = time.time()
+    vecs = []
+    for k in range(args.organs):
+        o = dict(overrides)
+        o["object.organ.seed"] = str(args.organ_seed_base + k)
+        vecs.append(usvs.VecEnv(args.scene, args.envs, overrides=o, threads=args.threads))
+    print(f"train_policy: {args.organs} organs x {args.envs} envs of {args.scene}, budget {args.minutes:g} min",
+          flush=True)
+
+    policy = Policy()
+    xs_all, ys_all = [], []
+    beta, rnd = 1.0, 0
+    history = []
+    while True:
+        rnd += 1
+        t0 = time.time()
+        ended = converged = 0
+        for vec in vecs:
+            x, y, e, c = rollout(vec, None if rnd == 1 else policy, args.steps, rng, beta)
+            xs_all.append(x), ys_all.append(y)
+            ended, converged = ended + e, converged + c
+        xs, ys = np.concatenate(xs_all), np.concatenate(ys_all)
+        if rnd == 1:  # normalisation from the law's own states and twists
+            policy.obs_mean.copy_(torch.as_tensor(xs.mean(0), dtype=torch.float32))
+            policy.obs_std.copy_(torch.as_tensor(xs.std(0) + 1e-9, dtype=torch.float32))
+            policy.act_std.copy_(torch.as_tensor(ys.std(0) + 1e-12, dtype=torch.float32))
+        loss = fit(policy, xs, ys, args.epochs, rng)
+        rate = converged / ended if ended else float("nan")
+        history.append({"round": rnd, "samples": len(xs), "beta": beta, "episodes_ended": ended,
+                        "converged_rate": rate, "loss": loss, "seconds": time.time() - t0})
+        print(f"  round {rnd}: {'law' if rnd == 1 else 'policy (law %.0f %%)' % (100 * beta)} rollouts, "
+              f"{ended} episodes ended, {100 * rate:.0f} % converged; {len(xs)} samples, loss {loss:.4f}, "
+              f"{time.time() - t0:.0f} s", flush=True)
+        beta = args.beta if rnd == 1 else beta * 0.5
+        elapsed = (time.time() - started) / 60
+        if elapsed + (time.time() - t0) / 60 * 1.2 > args.minutes:
+            break
+    meta = {"scene": args.scene, "overrides": overrides, "organ_seeds": [args.organ_seed_base, args.organ_seed_base +
+                                                                         args.organs - 1],
+            "envs": args.envs, "rounds": history, "minutes": (time.time() - started) / 60, "seed": args.seed,
+            "observation": "usvs.Env's 12: features s then the error s - s*", "action": "probe twist, m/s and rad/s"}
+    save(policy, args.out, meta)
+    print(f"wrote {args.out} after {meta['minutes']:.1f} min ({rnd} rounds, {len(xs)} samples)")
+    print(json.dumps(history[-1]))
+
+
+if __name__ == "__main__":
+    main()
