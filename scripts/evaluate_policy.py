@@ -22,17 +22,7 @@ import os
 import sys
 import time
 
-try:
-    import numpy as np
-    import torch  # noqa: F401  (train_policy.load needs it)
-except ImportError as e:
-    print(f"evaluate_policy.py: {e}: run with /usr/bin/python3 after `apt install python3-torch python3-numpy`",
-          file=sys.stderr)
-    sys.exit(2)
-
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import train_policy  # noqa: E402
-import usvs  # noqa: E402
 
 Z95 = 1.959963984540054
 COLUMNS = ["job", "trial", "seed", "scene", "method", "object.organ.seed", "converged", "pose_recovered",
@@ -83,6 +73,13 @@ def main():
     ap.add_argument("--seed", type=int, default=17, help="the trials' base seed (default 17)")
     ap.add_argument("--out", default="out/policy/eval")
     args = ap.parse_args()
+    try:
+        import train_policy  # PyTorch, for the policy file
+        import usvs
+    except ImportError as e:
+        print(f"evaluate_policy.py: {e}: run with /usr/bin/python3 after `apt install python3-torch python3-numpy`, "
+              "with PYTHONPATH=build/python", file=sys.stderr)
+        sys.exit(2)
 
     policy, meta = train_policy.load(args.policy)
     scene = args.scene or meta["scene"]

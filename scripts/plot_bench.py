@@ -674,8 +674,6 @@ def plot_paired(summary, rows, out, pdf, goal=None):
                 ax.axhline(goal_value, color="k", lw=0.8, ls=":")
                 text += "\nwithin %g mm and %g deg: %d (%s), %d (%s)" % (goal[0], goal[1], within[0], first,
                                                                        within[1], second)
-            ax.text(0.02, 0.98, text, transform=ax.transAxes, fontsize=7.5, va="top",
-                    bbox=dict(facecolor="white", alpha=0.85, edgecolor="none", pad=1.5))
             ax.set_xscale("log")
             ax.set_yscale("log")
             ax.set_aspect("equal")
@@ -683,7 +681,9 @@ def plot_paired(summary, rows, out, pdf, goal=None):
             what = "position" if unit == "mm" else "rotation"
             ax.set_xlabel("%s error (%s), %s" % (what, unit, first))
             ax.set_ylabel("%s error (%s), %s" % (what, unit, second))
-            ax.set_title("%s: %d paired trials" % (scene, len(common)), fontsize=9)
+            # The counts above the panel, not inside it: top left is where "only the first
+            # succeeds" falls.
+            ax.set_title("%s: %d paired trials\n%s" % (scene, len(common), text), fontsize=8)
         row_axes[0].legend(fontsize=7, loc="lower right", title="success", title_fontsize=7)
     fig.suptitle("Paired trials: suite %s (pose error, %s; below the diagonal the second method ends nearer)"
                  % (summary["suite"], measure), fontsize=10)
@@ -743,7 +743,10 @@ def plot_sensitivity(summary, rows, out, pdf):
         ax.tick_params(labelsize=7)
     for ax in list(axes.flat)[len(panels):]:
         ax.set_visible(False)
-    axes.flat[0].legend(fontsize=7, loc="upper left")
+    # Both classes in the legend whatever the first panel holds (proxies, not that panel's points).
+    handles = [Line2D([], [], ls="", marker="o", ms=5, color=c, alpha=0.85, label=l)
+               for c, l in (("#2ca02c", "success"), ("#d62728", "failure"))]
+    axes.flat[0].legend(handles=handles, fontsize=7, loc="upper left")
     fig.suptitle("Suite %s: pose error against the target's sensitivity to contour error\n(dotted: equal)"
                  % summary["suite"], fontsize=10)
     fig.tight_layout()

@@ -29,59 +29,105 @@ try:
     import torch
     from torch import nn
 except ImportError as e:  # a python3 other than Debian's, or python3-torch not installed
+    if __name__ != "__main__":
+        raise
     print(f"train_policy.py: {e}: run with /usr/bin/python3 after `apt install python3-torch python3-numpy`",
           file=sys.stderr)
     sys.exit(2)
-
-import usvs
 
 OBSERVATION_SIZE, ACTION_SIZE = 12, 6
 
 
 class Policy(nn.Module):
-    """The twist from the observation, both normalised by statistics of the law's own rollouts."""
+    """The twist from the observation (s, e), normalised by statistics of the law's own rollouts.
 
-    def __init__(self, hidden=256):
+    architecture "gain" (default): twist = M(s, s*) e, a 6x6 gain the network computes from the
+    features and the target's (s* = s - e): linear in the error like the moment laws (whose gain
+    is -lambda L_hat^+), so the twist vanishes at the target and the policy can settle within the
+    convergence tolerance. "mlp": twist = f(s, e), the plain network RL papers use; it learns the
+    twist's size too, and its error near e = 0 keeps the probe moving.
+    """
+
+    def __init__(self, hidden=128, architecture="gain"):
         super().__init__()
+        if architecture not in ("gain", "mlp"):
+            raise ValueError(f"architecture = {architecture!r}: expected 'gain' or 'mlp'")
+        self.architecture = architecture
+        out = ACTION_SIZE * ACTION_SIZE if architecture == "gain" else ACTION_SIZE
         self.net = nn.Sequential(nn.Linear(OBSERVATION_SIZE, hidden), nn.Tanh(), nn.Linear(hidden, hidden), nn.Tanh(),
-                                 nn.Linear(hidden, ACTION_SIZE))
-        for name in ("obs_mean", "obs_std", "act_std"):
+                                 nn.Linear(hidden, out))
+        for name in ("obs_mean", "obs_std", "err_std", "act_std"):
             self.register_buffer(name, torch.ones(OBSERVATION_SIZE if name.startswith("obs") else ACTION_SIZE))
         self.obs_mean.zero_()
+        self._numpy = None
+
+    def inputs(self, obs):
+        """The network's input: (s, e) for mlp, (s, s*) for gain, normalised."""
+        if self.architecture == "gain":
+            obs = torch.cat([obs[:, :6], obs[:, :6] - obs[:, 6:]], dim=1)
+        return (obs - self.obs_mean) / self.obs_std
 
     def forward(self, obs):  # normalised twist
-        return self.net((obs - self.obs_mean) / self.obs_std)
+        out = self.net(self.inputs(obs))
+        if self.architecture == "mlp":
+            return out
+        gain = out.reshape(-1, ACTION_SIZE, ACTION_SIZE)
+        error = obs[:, 6:] / self.err_std  # the error in units of its spread under the law
+        return torch.bmm(gain, error.unsqueeze(2)).squeeze(2)
+
+    def refresh(self):
+        """Caches the weights as numpy arrays for twist(): a torch call per step on a batch of 64
+        costs ~2 ms, the same product in numpy ~0.05 ms."""
+        layers = [m for m in self.net if isinstance(m, nn.Linear)]
+        self._numpy = ([(m.weight.detach().double().numpy().T.copy(), m.bias.detach().double().numpy().copy())
+                        for m in layers], self.obs_mean.double().numpy().copy(), self.obs_std.double().numpy().copy(),
+                       self.err_std.double().numpy().copy(), self.act_std.double().numpy().copy())
 
     def twist(self, obs):
         """numpy (n, 12) -> numpy (n, 6) probe twists (m/s, rad/s)."""
-        with torch.no_grad():
-            return (self(torch.as_tensor(obs, dtype=torch.float32)) * self.act_std).double().numpy()
+        if self._numpy is None:
+            self.refresh()
+        layers, mean, std, err_std, act_std = self._numpy
+        obs = np.asarray(obs, dtype=np.float64)
+        x = np.concatenate([obs[:, :6], obs[:, :6] - obs[:, 6:]], axis=1) if self.architecture == "gain" else obs
+        x = (x - mean) / std
+        for k, (w, b) in enumerate(layers):
+            x = x @ w + b
+            if k + 1 < len(layers):
+                x = np.tanh(x)
+        if self.architecture == "gain":
+            x = np.einsum("nij,nj->ni", x.reshape(-1, ACTION_SIZE, ACTION_SIZE), obs[:, 6:] / err_std)
+        return x * act_std
 
 
 def save(policy, path, meta):
     os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
-    torch.save({"state_dict": policy.state_dict(), "hidden": policy.net[0].out_features, "meta": meta}, path)
+    torch.save({"state_dict": policy.state_dict(), "hidden": policy.net[0].out_features,
+                "architecture": policy.architecture, "meta": meta}, path)
 
 
 def load(path):
     data = torch.load(path)
-    policy = Policy(data["hidden"])
+    policy = Policy(data["hidden"], data.get("architecture", "mlp"))
     policy.load_state_dict(data["state_dict"])
     policy.eval()
+    policy.refresh()
     return policy, data["meta"]
 
 
-def rollout(vec, policy, steps, rng, beta):
+def rollout(vec, policy, steps, rng, beta, keep_every, bound):
     """Steps `vec` for `steps` steps acting with the law (probability beta per step and env) or the
-    policy; returns the visited observations and the law's twists there, and episode counts."""
+    policy; returns every keep_every-th step's observations with the law's twists there (clipped to
+    the env's action bounds, what the env would apply), and episode counts."""
     obs, _ = vec.reset(seed=int(rng.integers(2**62)))
     xs, ys = [], []
     fresh = np.ones(vec.num_envs, dtype=bool)  # obs is an episode's (not an autoreset's ignored step)
     ended = converged = 0
-    for _ in range(steps):
-        expert = vec.expert_actions()
-        xs.append(obs[fresh])
-        ys.append(expert[fresh])
+    for k in range(steps):
+        expert = np.clip(vec.expert_actions(), -bound, bound)
+        if k % keep_every == 0:
+            xs.append(obs[fresh])
+            ys.append(expert[fresh])
         act = expert if policy is None else policy.twist(obs)
         if policy is not None and beta > 0:
             use_expert = rng.random(vec.num_envs) < beta
@@ -100,20 +146,25 @@ def fit(policy, xs, ys, epochs, rng, batch=1024, lr=1e-3):
     y = torch.as_tensor(ys, dtype=torch.float32) / policy.act_std
     opt = torch.optim.Adam(policy.parameters(), lr=lr)
     n = len(x)
-    loss = float("nan")
+    total, batches = 0.0, 0
     for _ in range(epochs):
         order = torch.as_tensor(rng.permutation(n))
         for k in range(0, n, batch):
             idx = order[k:k + batch]
             opt.zero_grad()
-            l = ((policy(x[idx]) - y[idx]) ** 2).mean()
-            l.backward()
+            # Huber: the law's twist is large and rare far from the target; squares would let those
+            # few samples set the fit.
+            loss = nn.functional.smooth_l1_loss(policy(x[idx]), y[idx])
+            loss.backward()
             opt.step()
-            loss = float(l)
-    return loss
+            total, batches = total + float(loss), batches + 1
+    policy.refresh()
+    return total / max(batches, 1)
 
 
 def main():
+    import usvs
+
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--scene", default="anatomy")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="scene overrides")
@@ -123,8 +174,12 @@ def main():
     ap.add_argument("--organs", type=int, default=16, help="training organs, one VecEnv each (default 16)")
     ap.add_argument("--organ-seed-base", type=int, default=10000)
     ap.add_argument("--steps", type=int, default=300, help="steps per VecEnv per round (default 300)")
-    ap.add_argument("--epochs", type=int, default=4, help="passes over the data per round (default 4)")
+    ap.add_argument("--epochs", type=int, default=2, help="passes over the data per round (default 2)")
+    ap.add_argument("--keep-every", type=int, default=4, help="label every k-th step (default 4)")
+    ap.add_argument("--max-samples", type=int, default=600000, help="the newest samples kept (default 600000)")
     ap.add_argument("--beta", type=float, default=0.5, help="law's share of actions after round 1 (decays x0.5)")
+    ap.add_argument("--architecture", default="gain", choices=["gain", "mlp"],
+                    help="gain: twist = M(s, s*) e (default); mlp: twist = f(s, e)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", default="out/policy/anatomy.pt")
     args = ap.parse_args()
@@ -142,7 +197,8 @@ def main():
     print(f"train_policy: {args.organs} organs x {args.envs} envs of {args.scene}, budget {args.minutes:g} min",
           flush=True)
 
-    policy = Policy()
+    policy = Policy(architecture=args.architecture)
+    bound = np.array([0.1] * 3 + [1.0] * 3)  # usvs.Env's default action bounds (m/s, rad/s)
     xs_all, ys_all = [], []
     beta, rnd = 1.0, 0
     history = []
@@ -151,13 +207,18 @@ def main():
         t0 = time.time()
         ended = converged = 0
         for vec in vecs:
-            x, y, e, c = rollout(vec, None if rnd == 1 else policy, args.steps, rng, beta)
+            x, y, e, c = rollout(vec, None if rnd == 1 else policy, args.steps, rng, beta, args.keep_every, bound)
             xs_all.append(x), ys_all.append(y)
             ended, converged = ended + e, converged + c
         xs, ys = np.concatenate(xs_all), np.concatenate(ys_all)
+        if len(xs) > args.max_samples:  # the newest: states of the latest policies
+            xs, ys = xs[-args.max_samples:], ys[-args.max_samples:]
+            xs_all, ys_all = [xs], [ys]
         if rnd == 1:  # normalisation from the law's own states and twists
-            policy.obs_mean.copy_(torch.as_tensor(xs.mean(0), dtype=torch.float32))
-            policy.obs_std.copy_(torch.as_tensor(xs.std(0) + 1e-9, dtype=torch.float32))
+            inputs = np.concatenate([xs[:, :6], xs[:, :6] - xs[:, 6:]], 1) if args.architecture == "gain" else xs
+            policy.obs_mean.copy_(torch.as_tensor(inputs.mean(0), dtype=torch.float32))
+            policy.obs_std.copy_(torch.as_tensor(inputs.std(0) + 1e-9, dtype=torch.float32))
+            policy.err_std.copy_(torch.as_tensor(xs[:, 6:].std(0) + 1e-9, dtype=torch.float32))
             policy.act_std.copy_(torch.as_tensor(ys.std(0) + 1e-12, dtype=torch.float32))
         loss = fit(policy, xs, ys, args.epochs, rng)
         rate = converged / ended if ended else float("nan")

@@ -2,7 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <utility>
 
 #include "sim/imaging/imager.h"
 
@@ -96,6 +98,25 @@ TEST(VideoFrames, UltrasoundPanelShowsSectionAndContours) {
   EXPECT_GT(red, 10);
   EXPECT_EQ(pixel_at(frame, image_plane_to_pixel(L, probe, {-0.01, 0.04})), kSectionFillColor);  // inside
   EXPECT_EQ(pixel_at(frame, image_plane_to_pixel(L, probe, {-0.03, 0.1})), kImageBackgroundColor);  // outside
+}
+
+TEST(VideoFrames, ContourLegendFitsTheUltrasoundPanelAtEverySize) {
+  // At 960x540 the legend once ran past the frame's edge ("desirec").
+  const sim::ProbeGeometry probe;
+  for (const auto& [w, h] : {std::pair{640, 360}, {960, 540}, {1280, 720}, {1920, 1080}}) {
+    const FrameLayout L = frame_layout(w, h, probe);
+    RgbImage frame(w, h);
+    const servo::Section section = {square(0.0, 0.05, 0.03)};
+    draw_ultrasound_panel(frame, L, probe, sim::rasterize(section, probe), section, section);
+    const PixelRect& panel = L.ultrasound_panel;
+    const int top = L.ultrasound_image.bottom() + 1, bottom = std::min(h, panel.bottom());
+    int rightmost_text = -1;
+    for (int y = top; y < bottom; ++y)
+      for (int x = panel.x; x < panel.right(); ++x)
+        if (frame.at(x, y) == kTextColor) rightmost_text = std::max(rightmost_text, x);
+    ASSERT_GE(rightmost_text, 0) << w << "x" << h << ": no legend drawn";
+    EXPECT_LT(rightmost_text, panel.right() - 2) << w << "x" << h << ": the legend reaches the panel's edge";
+  }
 }
 
 TEST(VideoFrames, ContoursOutsideTheFieldOfViewAreClippedToIt) {
