@@ -152,9 +152,16 @@ def fit(policy, xs, ys, epochs, rng, batch=1024, lr=1e-3):
         for k in range(0, n, batch):
             idx = order[k:k + batch]
             opt.zero_grad()
+            residual = policy(x[idx]) - y[idx]
+            if policy.architecture == "gain":
+                # The gain itself is what must be right: a residual relative to the error's size, so
+                # that the states near the target (small twists, where precision is decided) weigh as
+                # much as the far ones.
+                size = (x[idx, 6:] / policy.err_std).norm(dim=1, keepdim=True)
+                residual = residual / (size + 0.05)
             # Huber: the law's twist is large and rare far from the target; squares would let those
             # few samples set the fit.
-            loss = nn.functional.smooth_l1_loss(policy(x[idx]), y[idx])
+            loss = nn.functional.smooth_l1_loss(residual, torch.zeros_like(residual))
             loss.backward()
             opt.step()
             total, batches = total + float(loss), batches + 1
@@ -229,7 +236,8 @@ def main():
               f"{time.time() - t0:.0f} s", flush=True)
         beta = args.beta if rnd == 1 else beta * 0.5
         elapsed = (time.time() - started) / 60
-        if elapsed + (time.time() - t0) / 60 * 1.2 > args.minutes:
+        longest = max(h["seconds"] for h in history) / 60
+        if elapsed + longest > args.minutes:
             break
     meta = {"scene": args.scene, "overrides": overrides, "organ_seeds": [args.organ_seed_base, args.organ_seed_base +
                                                                          args.organs - 1],

@@ -117,6 +117,15 @@ bool Episode::reset(std::uint64_t seed, const std::optional<servo::Vector6d>& st
                                                  1e-9)))
                                   : config.max_iterations;
   target_ = config.target;
+  model_placement_.reset();
+  if (config.registration.active()) {
+    model_placement_ = draw_model_placement(config.registration, 0.5 * (model_.mesh.lower() + model_.mesh.upper()), seed);
+    Eigen::Isometry3d placement = Eigen::Isometry3d::Identity();
+    placement.linear() = model_placement_->rotation;
+    placement.translation() = model_placement_->offset;
+    result_.model_placement = servo::pose_to_vector(placement);
+    result_.model_scale = model_placement_->scale;
+  }
   tracker_.reset();
   planes_.clear();
   // Each plane its own sensor (its own noise stream, snake and image), seeded apart from the probe's own.
@@ -191,6 +200,10 @@ bool Episode::observe(bool tracked, Normals normals) {
     // Model-based: the known model's normals where the rays meet the section.
     if (sensor_->polar() && normals == Normals::estimated) measure_estimated();
     else measurement_ = measure_with_model_normals(*sensor_, observation_, truth_, cut, config, redundant);
+    // A registration error: the features from the image, L from the model where it is believed.
+    if (model_placement_ && normals == Normals::mesh)
+      measurement_ = with_model_interaction(measurement_, model_section(model_.slicer, *model_placement_, X_OS), config,
+                                            redundant);
     if (sensor_->polar()) start_next_rays_at_centre(*sensor_, measurement_.features);
     if (!measurement_.features.defined(config.law.features)) {
       observation_.failure = EpisodeStatus::undefined_feature;

@@ -29,6 +29,7 @@
 
 #include "bench/loop/episode_metrics.h"
 #include "bench/loop/episode_result.h"
+#include "bench/loop/model_registration.h"
 #include "bench/scene/object_motion.h"
 #include "bench/loop/probe_planes.h"
 #include "bench/scene/scene.h"
@@ -180,6 +181,8 @@ class Episode {
   // The target.
   servo::FeatureVector s_desired_ = servo::FeatureVector::Zero();
   servo::RedundantVector s_redundant_desired_ = servo::RedundantVector::Zero();
+  // servo.registration: where this episode's model-based servo believes the object is.
+  std::optional<ModelPlacement> model_placement_;
   // The true section's features and L at the target (scoring only).
   servo::FeatureVector s_true_desired_ = servo::FeatureVector::Zero();
   servo::Matrix6d L_true_desired_ = servo::Matrix6d::Zero();

@@ -103,6 +103,9 @@ nlohmann::json summary_json(const EpisodeResult& r, const SceneConfig& config) {
   j["contour_error_rotation_deg"] = r.contour_error_rotation_deg;
   j["true_image_error"] = r.true_image_error;
   j["linear_image_error"] = r.linear_image_error;
+  if (config.registration.active())
+    j["model_registration"] = {{"placement", std::vector<double>(r.model_placement.data(), r.model_placement.data() + 6)},
+                               {"scale", r.model_scale}};
   j["min_singular_value_at_target"] = r.min_singular_value_at_target;
   j["condition_number_at_target"] = r.condition_number_at_target;
   j["condition_number_final"] = r.condition_number_final;

@@ -146,6 +146,10 @@ struct EpisodeResult {
   // the final pose (xi = log(X*^-1 X)): what the target's image sees of the pose error. 0 until
   // the episode ends converged.
   double linear_image_error = 0;
+  // servo.registration: the model's placement this episode drew, x -> model_scale R x + offset,
+  // as (offset, theta u) of R and offset, and the scale (identity and 1 without an error).
+  servo::Vector6d model_placement = servo::Vector6d::Zero();
+  double model_scale = 1;
   double min_singular_value_at_target = 0;   // of L_s(s*), rotations scaled by 0.02 m
   double condition_number_at_target = 0;
   double condition_number_final = 0;         // of L_hat at the last servo iteration (scaled)

@@ -177,6 +177,11 @@ SceneConfig scene_from_json(const nlohmann::json& root, const std::string& sourc
     schema.read(comp, "servo.compensation", c);
     comp.finish();
   }
+  if (law.has("registration")) {
+    const JsonFields registration = law.object("registration");
+    schema.read(registration, "servo.registration", c);
+    registration.finish();
+  }
   law.finish();
   if (c.probe_frame_rate_hz > 0 && c.servo_rate_hz > c.probe_frame_rate_hz)
     throw InputError(source, "servo.rate_hz", InputError::number(c.servo_rate_hz),
@@ -214,6 +219,15 @@ SceneConfig scene_from_json(const nlohmann::json& root, const std::string& sourc
   }
   if (c.noise.any() && c.contour != ContourSensing::polar)
     throw InputError(source, "sensing.contour", "\"exact\"", "\"polar\" when sensing noise is set (noise acts on polar samples)");
+  if (c.registration.active()) {
+    const std::string field = c.registration.translation > 0 ? "servo.registration.translation_mm"
+                              : c.registration.rotation > 0   ? "servo.registration.rotation_deg"
+                                                              : "servo.registration.scale";
+    if (c.normals != NormalSource::mesh)
+      throw InputError(source, field, "non-zero", "0 with servo.normals = \"estimated\" (the model-free servo has no model)");
+    if (!c.extra_planes.empty())
+      throw InputError(source, field, "non-zero", "0 with probe.planes " + c.planes_layout + " (one plane only)");
+  }
 
   const JsonFields odometry = f.object("odometry");
   const std::vector<double> tb = odometry.numbers("translation_bias", {0, 0, 0}, 3);
@@ -343,6 +357,10 @@ nlohmann::json SceneConfig::to_json() const {
   j["servo"] = {{"features", servo::format_feature_mask(law.features)}};
   schema.write(*this, "servo", j["servo"]);
   if (redundant.any()) j["servo"]["redundant_features"] = servo::format_redundant_mask(redundant);
+  if (registration.active()) {  // only a misplaced model is written: the exact one is the default
+    j["servo"]["registration"] = nlohmann::json::object();
+    schema.write(*this, "servo.registration", j["servo"]["registration"]);
+  }
   if (compensation) {
     j["servo"]["compensation"] = nlohmann::json::object();
     schema.write(*this, "servo.compensation", j["servo"]["compensation"]);

@@ -99,6 +99,16 @@ struct SceneConfig {
   // image's L carries that image's contour noise; without filtering, its occasional near-singular
   // draws command large velocities. 0: none (the paper's law).
   int interaction_filter_frames = 0;
+  // servo.registration: how far the model-based servo's model is from where the object is (a
+  // registration error), drawn per episode: a translation of this length and a rotation of this
+  // angle about the mesh's centre, in random directions, and a scale 1 +- `scale`. All zero: the
+  // exact model (the paper's assumption). bench/loop/model_registration.h.
+  struct RegistrationError {
+    double translation = 0;  // m
+    double rotation = 0;     // rad
+    double scale = 0;        // relative
+    bool active() const { return translation > 0 || rotation > 0 || scale > 0; }
+  } registration;
   // servo.compensation: feedforward of the periodic feature disturbance of a moving object
   // (servo/motion/motion_compensation.h).
   bool compensation = false;

@@ -34,6 +34,7 @@ TEST(SceneFields, EveryNumericFieldRoundTripsThroughTheFileAndToJson) {
     if (f.key.rfind("stop.tracking", 0) == 0) overrides.push_back("object.motion={\"model\":\"drift\"}");
     if (f.key.rfind("servo.compensation", 0) == 0)
       overrides.push_back("object.motion={\"model\":\"breathing\"}"), overrides.push_back("servo.compensation={}");
+    if (f.key.rfind("servo.registration", 0) == 0) overrides.push_back("servo.normals=mesh");  // a model to misplace
     const SceneConfig base = load_scene("soft-tissue", overrides);
     const double current = f.get(base);
     // Values that keep the scene valid where other fields constrain them.
