@@ -86,11 +86,12 @@ def main():
     overrides = dict(meta.get("overrides", {}))
     overrides.update(dict(kv.split("=", 1) for kv in args.set))
     organs = seed_range(args.organ_seeds)
-    trained = meta.get("organ_seeds", [None, None])
-    if trained[0] is not None and any(trained[0] <= o <= trained[1] for o in organs):
-        print(f"evaluate_policy.py: --organ-seeds {args.organ_seeds} overlaps the training organs "
-              f"{trained[0]}-{trained[1]}", file=sys.stderr)
-        sys.exit(2)
+    for what, key in (("training", "organ_seeds"), ("validation", "validation_organ_seeds")):
+        seen = meta.get(key)
+        if seen and any(seen[0] <= o <= seen[1] for o in organs):
+            print(f"evaluate_policy.py: --organ-seeds {args.organ_seeds} overlaps the {what} organs "
+                  f"{seen[0]}-{seen[1]}", file=sys.stderr)
+            sys.exit(2)
     methods = {"law": lambda env, obs: env.expert_action(),
                "learned": lambda env, obs: policy.twist(obs[None, :])[0]}
     os.makedirs(args.out, exist_ok=True)

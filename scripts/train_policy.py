@@ -141,6 +141,17 @@ def rollout(vec, policy, steps, rng, beta, keep_every, bound):
     return np.concatenate(xs), np.concatenate(ys), ended, converged
 
 
+def validate(vecs, policy, steps, rng):
+    """Episodes the policy alone brings to convergence on the validation VecEnvs in `steps` steps."""
+    converged = 0
+    for vec in vecs:
+        obs, _ = vec.reset(seed=int(rng.integers(2**62)))
+        for _ in range(steps):
+            obs, _, terminated, truncated, infos = vec.step(policy.twist(obs))
+            converged += int((terminated & infos["converged"]).sum())
+    return converged
+
+
 def fit(policy, xs, ys, epochs, rng, batch=1024, lr=1e-3):
     x = torch.as_tensor(xs, dtype=torch.float32)
     y = torch.as_tensor(ys, dtype=torch.float32) / policy.act_std
@@ -179,11 +190,14 @@ def main():
     ap.add_argument("--envs", type=int, default=64)
     ap.add_argument("--threads", type=int, default=os.cpu_count() or 1)
     ap.add_argument("--organs", type=int, default=16, help="training organs, one VecEnv each (default 16)")
-    ap.add_argument("--organ-seed-base", type=int, default=10000)
+    ap.add_argument("--organ-seed-base", type=int, default=10000,
+                    help="training organs from this seed on, validation organs from it + 5000 (default 10000)")
+    ap.add_argument("--validation-organs", type=int, default=2, help="organs the kept round is chosen on (default 2)")
     ap.add_argument("--steps", type=int, default=300, help="steps per VecEnv per round (default 300)")
     ap.add_argument("--epochs", type=int, default=2, help="passes over the data per round (default 2)")
     ap.add_argument("--keep-every", type=int, default=4, help="label every k-th step (default 4)")
-    ap.add_argument("--max-samples", type=int, default=600000, help="the newest samples kept (default 600000)")
+    ap.add_argument("--max-samples", type=int, default=1000000,
+                    help="policy-state samples kept besides the law's own, the newest (default 1000000)")
     ap.add_argument("--beta", type=float, default=0.5, help="law's share of actions after round 1 (decays x0.5)")
     ap.add_argument("--architecture", default="gain", choices=["gain", "mlp"],
                     help="gain: twist = M(s, s*) e (default); mlp: twist = f(s, e)")
@@ -204,6 +218,12 @@ def main():
     print(f"train_policy: {args.organs} organs x {args.envs} envs of {args.scene}, budget {args.minutes:g} min",
           flush=True)
 
+    validation = []
+    for k in range(args.validation_organs):
+        o = dict(overrides)
+        o["object.organ.seed"] = str(args.organ_seed_base + 5000 + k)
+        validation.append(usvs.VecEnv(args.scene, args.envs, overrides=o, threads=args.threads))
+    best_score, best_round, best_state = -1, 0, None
     policy = Policy(architecture=args.architecture)
     bound = np.array([0.1] * 3 + [1.0] * 3)  # usvs.Env's default action bounds (m/s, rad/s)
     xs_all, ys_all = [], []
@@ -213,38 +233,57 @@ def main():
         rnd += 1
         t0 = time.time()
         ended = converged = 0
+        gathered_x, gathered_y = [], []
         for vec in vecs:
             x, y, e, c = rollout(vec, None if rnd == 1 else policy, args.steps, rng, beta, args.keep_every, bound)
-            xs_all.append(x), ys_all.append(y)
+            gathered_x.append(x), gathered_y.append(y)
             ended, converged = ended + e, converged + c
-        xs, ys = np.concatenate(xs_all), np.concatenate(ys_all)
-        if len(xs) > args.max_samples:  # the newest: states of the latest policies
-            xs, ys = xs[-args.max_samples:], ys[-args.max_samples:]
-            xs_all, ys_all = [xs], [ys]
-        if rnd == 1:  # normalisation from the law's own states and twists
-            inputs = np.concatenate([xs[:, :6], xs[:, :6] - xs[:, 6:]], 1) if args.architecture == "gain" else xs
+        if rnd == 1:  # the law's own rollouts: always kept
+            law_x, law_y = np.concatenate(gathered_x), np.concatenate(gathered_y)
+            inputs = np.concatenate([law_x[:, :6], law_x[:, :6] - law_x[:, 6:]], 1) if args.architecture == "gain" \
+                else law_x
+            # normalisation from the law's own states and twists
             policy.obs_mean.copy_(torch.as_tensor(inputs.mean(0), dtype=torch.float32))
             policy.obs_std.copy_(torch.as_tensor(inputs.std(0) + 1e-9, dtype=torch.float32))
-            policy.err_std.copy_(torch.as_tensor(xs[:, 6:].std(0) + 1e-9, dtype=torch.float32))
-            policy.act_std.copy_(torch.as_tensor(ys.std(0) + 1e-12, dtype=torch.float32))
+            policy.err_std.copy_(torch.as_tensor(law_x[:, 6:].std(0) + 1e-9, dtype=torch.float32))
+            policy.act_std.copy_(torch.as_tensor(law_y.std(0) + 1e-12, dtype=torch.float32))
+        else:  # DAgger aggregates: the policy's states, labelled by the law, the newest up to the cap
+            xs_all.extend(gathered_x), ys_all.extend(gathered_y)
+            if sum(len(x) for x in xs_all) > args.max_samples:
+                px, py = np.concatenate(xs_all)[-args.max_samples:], np.concatenate(ys_all)[-args.max_samples:]
+                xs_all, ys_all = [px], [py]
+        xs = np.concatenate([law_x] + xs_all)
+        ys = np.concatenate([law_y] + ys_all)
         loss = fit(policy, xs, ys, args.epochs, rng)
+        # Model selection on validation organs (seeds apart from the training and the evaluation
+        # ones): the policy alone, the round whose policy converges most is kept.
+        score = validate(validation, policy, args.steps, np.random.default_rng(args.seed + 7))
+        if score > best_score:
+            best_score, best_round = score, rnd
+            best_state = {k: v.clone() for k, v in policy.state_dict().items()}
         rate = converged / ended if ended else float("nan")
         history.append({"round": rnd, "samples": len(xs), "beta": beta, "episodes_ended": ended,
-                        "converged_rate": rate, "loss": loss, "seconds": time.time() - t0})
+                        "converged_rate": rate, "loss": loss, "validation_converged": score,
+                        "seconds": time.time() - t0})
         print(f"  round {rnd}: {'law' if rnd == 1 else 'policy (law %.0f %%)' % (100 * beta)} rollouts, "
-              f"{ended} episodes ended, {100 * rate:.0f} % converged; {len(xs)} samples, loss {loss:.4f}, "
-              f"{time.time() - t0:.0f} s", flush=True)
+              f"{ended} episodes ended, {100 * rate:.0f} % converged; {len(xs)} samples, loss {loss:.4f}; "
+              f"validation: the policy alone converged {score} episodes; {time.time() - t0:.0f} s", flush=True)
         beta = args.beta if rnd == 1 else beta * 0.5
         elapsed = (time.time() - started) / 60
         longest = max(h["seconds"] for h in history) / 60
         if elapsed + longest > args.minutes:
             break
-    meta = {"scene": args.scene, "overrides": overrides, "organ_seeds": [args.organ_seed_base, args.organ_seed_base +
-                                                                         args.organs - 1],
-            "envs": args.envs, "rounds": history, "minutes": (time.time() - started) / 60, "seed": args.seed,
-            "observation": "usvs.Env's 12: features s then the error s - s*", "action": "probe twist, m/s and rad/s"}
+    policy.load_state_dict(best_state)
+    policy.refresh()
+    meta = {"scene": args.scene, "overrides": overrides, "architecture": args.architecture,
+            "organ_seeds": [args.organ_seed_base, args.organ_seed_base + args.organs - 1],
+            "validation_organ_seeds": [args.organ_seed_base + 5000, args.organ_seed_base + 5000 + args.validation_organs - 1],
+            "kept_round": best_round, "envs": args.envs, "rounds": history, "minutes": (time.time() - started) / 60,
+            "seed": args.seed, "observation": "usvs.Env's 12: features s then the error s - s*",
+            "action": "probe twist, m/s and rad/s"}
     save(policy, args.out, meta)
-    print(f"wrote {args.out} after {meta['minutes']:.1f} min ({rnd} rounds, {len(xs)} samples)")
+    print(f"wrote {args.out} after {meta['minutes']:.1f} min ({rnd} rounds, {len(xs)} samples; kept round "
+          f"{best_round}, whose policy converged {best_score} validation episodes)")
     print(json.dumps(history[-1]))
 
 

@@ -79,7 +79,8 @@ class PolicyTest(unittest.TestCase):
         with tempfile.TemporaryDirectory() as tmp:
             path = os.path.join(tmp, "p.pt")
             subprocess.run([sys.executable, os.path.join(SCRIPTS, "train_policy.py"), "--minutes", "0.01",
-                            "--organs", "1", "--envs", "4", "--steps", "40", "--threads", "1", "--out", path],
+                            "--organs", "1", "--validation-organs", "1", "--envs", "4", "--steps", "40", "--threads", "1",
+                            "--out", path],
                            check=True, env=env, capture_output=True, text=True)
             out = os.path.join(tmp, "eval")
             run = subprocess.run([sys.executable, os.path.join(SCRIPTS, "evaluate_policy.py"), path,
@@ -100,6 +101,11 @@ class PolicyTest(unittest.TestCase):
                                  text=True)
             self.assertEqual(bad.returncode, 2)
             self.assertIn("overlaps the training organs", bad.stderr)
+            # ... and the validation organs the kept round was chosen on.
+            bad = subprocess.run([sys.executable, os.path.join(SCRIPTS, "evaluate_policy.py"), path,
+                                  "--organ-seeds", "15000", "--out", out], env=env, capture_output=True, text=True)
+            self.assertEqual(bad.returncode, 2)
+            self.assertIn("overlaps the validation organs", bad.stderr)
 
 
 if __name__ == "__main__":
