@@ -2,14 +2,15 @@
 """Scores a learned policy against the scene's moment law on the same trials.
 
     PYTHONPATH=build/python /usr/bin/python3 scripts/evaluate_policy.py out/policy/anatomy.pt
-        [--scene anatomy] [--organ-seeds 0-19] [--trials 5] [--seed 17] [--family organ]
+        [--scene anatomy] [--set KEY=VALUE]... [--organ-seeds 0-19] [--trials 5] [--seed 17]
         [--out out/policy/eval]
 
 Each trial is one organ (object.organ.seed), one target drawn by the scene's rule and one start,
 all fixed by the env's episode seed; both methods run that same trial in usvs.Env, the law through
 Env.expert_action() (which reproduces `usvs run` bit for bit) and the policy on the observation.
 Every trial is scored by the episode itself (Env.episode_summary(): the outcome of summary.json),
-so `recovered` means here what it means in `usvs bench`. Writes OUT/results.csv (one row per
+so `recovered` means here what it means in `usvs bench`; the success rate counts `recovered` and
+`unobservable` as usvs bench's does. Writes OUT/results.csv (one row per
 trial and method, the columns named as usvs bench's results.csv) and OUT/summary.json (per
 method: trials, outcomes, success rate with its Wilson 95 % interval; paired: the exact McNemar
 test of the two methods on the same trials), and prints the table.
@@ -126,17 +127,20 @@ def main():
     by = {m: {r["trial"]: r for r in rows if r["method"] == m} for m in methods}
     for m in methods:
         rs = list(by[m].values())
-        k = sum(r["outcome"] == "recovered" for r in rs)
+        k = sum(r["outcome"] in ("recovered", "unobservable") for r in rs)  # usvs bench's success
         outcomes = {}
         for r in rs:
             word = r["outcome"] if r["outcome"] != "failed" else r["status"]
             outcomes[word] = outcomes.get(word, 0) + 1
         errs = sorted(r["position_error_mm"] for r in rs)
-        summary["methods"][m] = {"trials": len(rs), "recovered": k, "success_rate": k / len(rs) if rs else None,
+        summary["methods"][m] = {"trials": len(rs), "recovered": sum(r["outcome"] == "recovered" for r in rs),
+                                 "successes": k, "success_rate": k / len(rs) if rs else None,
                                  "success_wilson95": wilson(k, len(rs)), "outcomes": outcomes,
                                  "median_position_error_mm": errs[len(errs) // 2] if errs else None}
-    b = sum(by["law"][t]["outcome"] == "recovered" and by["learned"][t]["outcome"] != "recovered" for t in by["law"])
-    c = sum(by["law"][t]["outcome"] != "recovered" and by["learned"][t]["outcome"] == "recovered" for t in by["law"])
+    def success(r):
+        return r["outcome"] in ("recovered", "unobservable")
+    b = sum(success(by["law"][t]) and not success(by["learned"][t]) for t in by["law"])
+    c = sum(not success(by["law"][t]) and success(by["learned"][t]) for t in by["law"])
     summary["paired"] = {"method_a": "law", "method_b": "learned", "only_a": b, "only_b": c,
                          "mcnemar_exact_p": mcnemar_exact(b, c)}
     with open(os.path.join(args.out, "summary.json"), "w") as f:
@@ -145,10 +149,10 @@ def main():
     for m, s in summary["methods"].items():
         lo, hi = s["success_wilson95"]
         top = ", ".join(f"{v} {k}" for k, v in sorted(s["outcomes"].items(), key=lambda kv: -kv[1]))
-        print(f"  {m:8s} recovered {s['recovered']:3d}/{s['trials']}  {100 * s['success_rate']:5.1f} % "
+        print(f"  {m:8s} success {s['successes']:3d}/{s['trials']}  {100 * s['success_rate']:5.1f} % "
               f"[{100 * lo:4.1f}, {100 * hi:5.1f}]  median error {s['median_position_error_mm']:.2f} mm  ({top})")
     p = summary["paired"]
-    print(f"  paired: {p['only_a']} trials only the law recovers, {p['only_b']} only the policy; "
+    print(f"  paired: {p['only_a']} trials only the law succeeds, {p['only_b']} only the policy; "
           f"exact McNemar p = {p['mcnemar_exact_p']:.3g}")
     print(f"wrote {args.out}/results.csv and {args.out}/summary.json")
 

@@ -19,7 +19,7 @@ still plot (recovered if pose_recovered, ambiguous if converged, else the status
   domain.png    the convergence domain: per scene, the success rate against the initial offset for
                 each method, with Wilson 95 % intervals; curves whose trials are all unobservable
                 say "(image converged: pose unobservable)" and have hollow markers, so they do not
-                read as pose recovery. The ambiguous rate is dashed. With a single start level the
+                read as pose recovery. The rate of converged misses (ambiguous or imprecise) is dashed. With a single start level the
                 trials are binned by their actual initial offset instead.
   outcomes.png  per configuration, the share of trials recovered, converged with the pose
                 unobservable, imprecise, ambiguous, and failed by status.
@@ -314,7 +314,7 @@ def plot_domain(summary, rows, out, pdf):
                     continue
                 per_point.add(len(sel))
                 k = sum(succeeded(r) for r in sel)
-                a = sum(outcome(r) == "ambiguous" for r in sel)
+                a = sum(outcome(r) in ("ambiguous", "imprecise") for r in sel)  # converged, pose off
                 w = wilson(k, len(sel))
                 # Lines side by side: a small horizontal shift keeps the error bars apart.
                 shift = (g - (len(labels) - 1) / 2) * 0.012 * span
@@ -363,7 +363,7 @@ def plot_domain(summary, rows, out, pdf):
     if any_ambiguous:
         handles.append(Line2D([], [], color="0.3", ls="--", marker="x", lw=1))
         # "full rank" where the file tells rank-deficient targets apart (older files do not).
-        names.append("ambiguous: converged,%s\npose not recovered"
+        names.append("converged,%s\npose not recovered\n(ambiguous or imprecise)"
                      % (" full rank," if any(not r["pose_observable"] for r in rows) else ""))
     axes[0][-1].legend(handles, names, fontsize=8, loc="upper left", bbox_to_anchor=(1.02, 1.0), frameon=False)
     # Room for the legend beside the panels: about 0.065 in per character of its longest line.

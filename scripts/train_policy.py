@@ -6,15 +6,20 @@
 
 The policy sees what usvs.Env observes (the features s and the error s - s*, 12 numbers) and
 outputs the probe twist. It is trained by DAgger (Ross et al. 2011): the first round rolls the
-scene's law out (usvs.VecEnv.expert_actions()), each later round rolls the current policy out and
-labels every state it visits with the law's twist, so that the policy learns to recover from its
-own mistakes; the network is refitted on everything gathered so far (mean squared error on twists
-scaled to unit spread). A plain MLP (12 -> 256 -> 256 -> 6, tanh), PyTorch from Debian's
-python3-torch (`apt install python3-torch`).
+scene's law out (usvs.VecEnv.expert_actions()), each later round rolls the current policy out (with
+a share --beta of the law's actions, halved every round) and labels every state it visits with the
+law's twist, so that the policy learns to recover from its own mistakes. Each round refits the
+network on the law's own rollouts and the newest --max-samples policy states (Huber loss on twists
+scaled to the law's spread; for the gain policy, relative to the error's size). Architectures:
+"gain" (default), twist = M(s, s*) e with M from a 12 -> 128 -> 128 -> 36 tanh network, linear in
+the error like the moment laws; "mlp", twist = f(s, e), 12 -> 128 -> 128 -> 6. PyTorch from
+Debian's python3-torch (`apt install python3-torch`).
 
 Training organs are procedural organs with seeds from --organ-seed-base (10000) on, one VecEnv
-per organ (the envs of a VecEnv share its world), so the organs and targets the evaluator scores
-(scripts/evaluate_policy.py: seeds 0-19, like `usvs bench anatomy`) are never seen in training.
+per organ (the envs of a VecEnv share its world); the round kept is the one whose policy, alone,
+converges most episodes on validation organs (from --organ-seed-base + 5000). The organs the
+evaluator scores (scripts/evaluate_policy.py: seeds 0-19, like `usvs bench anatomy`) are never
+seen in training or validation.
 The file written holds the weights, the observation and action normalisation and how it was
 trained; scripts/evaluate_policy.py reads it.
 """

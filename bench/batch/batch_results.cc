@@ -158,7 +158,7 @@ std::vector<ResultColumn> make_result_columns() {
       {.name = "pose_recovered", .kind = K::boolean, .tracking = false, .doc = "converged with the pose within the scene's success thresholds",
        USVS_FIELD_MEMBER(TrialRow, pose_recovered)},
       {.name = "pose_observable", .kind = K::boolean, .tracking = false, .doc = "L(s*) has rank 6 over the driving features", USVS_FIELD_MEMBER(TrialRow, pose_observable)},
-      {.name = "outcome", .kind = K::text, .tracking = false, .doc = "recovered, unobservable, ambiguous, tracked, or the failure's status",
+      {.name = "outcome", .kind = K::text, .tracking = false, .doc = "recovered, unobservable, imprecise, ambiguous, tracked, or the failure's status",
        USVS_TEXT_COLUMN(outcome)},
       {.name = "status", .kind = K::text, .tracking = false, .doc = "how the episode ended (bench/loop/episode_result.h)", USVS_TEXT_COLUMN(status)},
       {.name = "reason", .kind = K::text, .tracking = false, .doc = "the status in words", USVS_TEXT_COLUMN(reason)},

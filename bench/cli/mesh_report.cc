@@ -58,8 +58,8 @@ std::string mesh_info_text(const sim::MeshInfo& info, const std::string& file, d
   if (info.suggested_scale != 1) {
     std::snprintf(line, sizeof line, ": use --mesh-scale %g", info.suggested_scale * scale);
     out << line;
-  } else {
-    out << (scale == 1 ? ": --mesh-scale 1 (the default)" : "");
+  } else if (scale == 1 && info.longest_side >= 0.005 && info.longest_side <= 1) {
+    out << ": --mesh-scale 1 (the default)";
   }
   if (!info.manifold.closed_manifold())
     out << "\n  next    the slicer needs a closed surface: usvs mesh repair " << file << " REPAIRED.stl";

@@ -89,7 +89,8 @@ class ServoEnv {
   bool truncated() const { return episode_.truncated(); }
   bool failed() const { return episode_.failed(); }
   std::optional<EpisodeStatus> status() const { return episode_.status(); }
-  const std::string& reason() const { return episode_.reason(); }
+  // After result() the episode's result has moved here: the reason with it.
+  const std::string& reason() const { return result_ ? result_->reason : episode_.reason(); }
   int steps() const { return steps_; }
   int max_steps() const { return max_steps_; }
   std::uint64_t seed() const { return episode_.seed(); }

@@ -202,8 +202,8 @@ bool Episode::observe(bool tracked, Normals normals) {
     else measurement_ = measure_with_model_normals(*sensor_, observation_, truth_, cut, config, redundant);
     // A registration error: the features from the image, L from the model where it is believed.
     if (model_placement_ && normals == Normals::mesh)
-      measurement_ = with_model_interaction(measurement_, model_section(model_.slicer, *model_placement_, X_OS), config,
-                                            redundant);
+      measurement_ = with_model_interaction(
+          measurement_, model_section(model_.slicer, *model_placement_, X_OS, config.probe), cut, config, redundant);
     if (sensor_->polar()) start_next_rays_at_centre(*sensor_, measurement_.features);
     if (!measurement_.features.defined(config.law.features)) {
       observation_.failure = EpisodeStatus::undefined_feature;
@@ -301,7 +301,8 @@ bool Episode::capture_target() {
       servo::measure_section(true_section.contours, config.shape_invariants, config.redundant.any());
   s_true_desired_ = truth.features.s;
   L_true_desired_ = truth.L;
-  const servo::Matrix6d L_true = sensor_->polar() ? truth.L : L_desired;
+  // With a misplaced model (servo.registration) L_desired is the model's, not the truth.
+  const servo::Matrix6d L_true = sensor_->polar() || model_placement_ ? truth.L : L_desired;
   observability_ = servo::observability(L_true, config.law.features, config.law.rotation_length);
   if (!planes_.empty()) {
     // A multi-plane probe observes the pose through every plane's rows: the true L of each plane's
@@ -374,8 +375,12 @@ double Episode::true_image_error() const {
     if (!now.defined(config.law.features)) return std::numeric_limits<double>::quiet_NaN();
     return image_difference(servo::feature_error(now.s, s_true_desired), s_true_desired);
   };
+  // The largest over the planes, NaN when any plane's is (std::max would drop a NaN second).
   double error = plane_error(tracker_.section(), s_true_desired_);
-  for (const ImagePlane& plane : planes_) error = std::max(error, plane_error(plane.tracker.section(), plane.s_true_desired));
+  for (const ImagePlane& plane : planes_) {
+    const double e = plane_error(plane.tracker.section(), plane.s_true_desired);
+    error = std::isnan(e) || e > error ? e : error;
+  }
   return error;
 }
 

@@ -169,9 +169,10 @@ std::string outcome_line(const EpisodeResult& r) {
       break;
     case Outcome::imprecise:
       std::snprintf(tail, sizeof tail,
-                    "pose NOT recovered (imprecise: the sensed image converged, the true one is off by %.3g, the "
-                    "sensing's error; a 0.1 mm contour error moves this target's equilibrium by %.2f mm, %.2f deg RMS)",
-                    r.true_image_error, r.contour_error_position_mm, r.contour_error_rotation_deg);
+                    "pose NOT recovered (imprecise: off by what the image resolves; the true image differs from the "
+                    "target's by %.3g, to first order by %.3g; a 0.1 mm contour error moves this target's equilibrium "
+                    "by %.2f mm, %.2f deg RMS)",
+                    r.true_image_error, r.linear_image_error, r.contour_error_position_mm, r.contour_error_rotation_deg);
       break;
     case Outcome::unobservable:
       std::snprintf(tail, sizeof tail,

@@ -190,7 +190,8 @@ struct OutcomeThresholds {
 // final pose, does not make a miss imprecise).
 Outcome classify_outcome(const EpisodeResult& result, const OutcomeThresholds& thresholds);
 
-// The outcome as one word for tables: recovered, unobservable, ambiguous, or the failure's status.
+// The outcome as one word for tables: recovered, unobservable, imprecise, ambiguous, tracked, or the
+// failure's status.
 std::string outcome_label(const EpisodeResult& r);
 
 }  // namespace usvs::bench

@@ -1,11 +1,11 @@
 #include "bench/loop/model_registration.h"
 
 #include <cmath>
-#include <limits>
 #include <numbers>
 #include <random>
 
 #include "bench/loop/sensing.h"
+#include "sim/imaging/section_components.h"
 
 namespace usvs::bench {
 namespace {
@@ -36,7 +36,7 @@ ModelPlacement draw_model_placement(const SceneConfig::RegistrationError& error,
 }
 
 sim::PlaneSection model_section(const sim::MeshSlicer& slicer, const ModelPlacement& placement,
-                                const Eigen::Isometry3d& X_OS) {
+                                const Eigen::Isometry3d& X_OS, const sim::ProbeGeometry& probe) {
   // A point p of the plane X' (z = 0) lies on M at q = X' p; the model's point there is
   // s R q + offset = R_OS (s p) + t_OS: the point s p of the image plane X_OS. The normal
   // s R n / |.| = R n, in the plane's frame R_OS^T R n = R'^T n: unchanged.
@@ -46,28 +46,24 @@ sim::PlaneSection model_section(const sim::MeshSlicer& slicer, const ModelPlacem
   sim::PlaneSection section = slicer.slice(X_prime);
   for (servo::Contour& contour : section.contours)
     for (Eigen::Vector2d& p : contour.points) p *= placement.scale;
-  return section;
+  return sim::components_in_view(std::move(section), probe);
 }
 
 servo::SectionMeasurement with_model_interaction(const servo::SectionMeasurement& measured,
-                                                 const sim::PlaneSection& model_cut, const SceneConfig& config,
+                                                 const sim::PlaneSection& model_cut,
+                                                 const sim::PlaneSection& image_cut, const SceneConfig& config,
                                                  bool redundant) {
-  if (model_cut.empty()) return measured;
-  sim::PlaneSection chosen;
-  if (config.section_components() == SectionComponents::all) {
-    chosen.contours = model_cut.contours;
-  } else {
-    // The model's component that the image's contour is: the nearest by centre of gravity.
-    const Eigen::Vector2d centre(measured.features.s[servo::kXg], measured.features.s[servo::kYg]);
-    double best = std::numeric_limits<double>::infinity();
-    for (const servo::Contour& contour : model_cut.contours) {
-      const servo::Features f = servo::measure_section({contour}, config.shape_invariants).features;
-      const double d = (Eigen::Vector2d(f.s[servo::kXg], f.s[servo::kYg]) - centre).norm();
-      if (d < best) best = d, chosen.contours = {contour};
-    }
+  servo::SectionMeasurement out = measured;
+  const sim::PlaneSection chosen =
+      config.section_components() == SectionComponents::all
+          ? model_cut
+          : sim::nearest_components(model_cut, sim::component_centres(image_cut.contours));
+  if (chosen.empty()) {
+    out.L.setZero();
+    out.L_redundant.setZero();
+    return out;
   }
   const servo::SectionMeasurement model = measure_exact_cut(chosen, config, redundant);
-  servo::SectionMeasurement out = measured;
   out.L = model.L;
   out.L_redundant = model.L_redundant;
   return out;

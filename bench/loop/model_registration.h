@@ -32,18 +32,22 @@ struct ModelPlacement {
 ModelPlacement draw_model_placement(const SceneConfig::RegistrationError& error, const Eigen::Vector3d& centre,
                                     std::uint64_t seed);
 
-// The model's section by the image plane X_OS (the probe in the object frame): the section of
-// scale * R M + offset by that plane is `scale` times the mesh M's section by the plane
-// X' = (R^T R_OS, R^T (t_OS - offset) / scale), its normals (in the plane's frame) the same.
+// The model's section by the image plane X_OS (the probe in the object frame) as the image would
+// show it: the section of scale * R M + offset by that plane is `scale` times the mesh M's section
+// by the plane X' = (R^T R_OS, R^T (t_OS - offset) / scale), its normals (in the plane's frame) the
+// same; the contours outside the field of view dropped (sim::components_in_view), as from the
+// true cut.
 sim::PlaneSection model_section(const sim::MeshSlicer& slicer, const ModelPlacement& placement,
-                                const Eigen::Isometry3d& X_OS);
+                                const Eigen::Isometry3d& X_OS, const sim::ProbeGeometry& probe);
 
 // The servo's measurement with the model's L: `measured` (from the image) with its L and
-// redundant L replaced by those of the model's section: of every component in view with
-// sensing.components = all, else of the model component whose centre is nearest the image's.
-// Unchanged (the image's own L) when the model's plane misses the model.
+// redundant L replaced by those of the model's section: of every model component in view with
+// sensing.components = all, else, per component of the image's cut `image_cut`, the model's
+// component whose centre is nearest it. Where the model shows nothing (its plane misses it in
+// view) the model gives no L: zero, as a model-based system without a model section has none.
 servo::SectionMeasurement with_model_interaction(const servo::SectionMeasurement& measured,
-                                                 const sim::PlaneSection& model_cut, const SceneConfig& config,
+                                                 const sim::PlaneSection& model_cut,
+                                                 const sim::PlaneSection& image_cut, const SceneConfig& config,
                                                  bool redundant);
 
 }  // namespace usvs::bench

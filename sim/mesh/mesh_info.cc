@@ -40,7 +40,7 @@ MeshInfo mesh_info(const TriangleMesh& mesh) {
   info.suggested_scale = suggested_mesh_scale(info.longest_side);
   char reason[160];
   if (info.suggested_scale != 1)
-    std::snprintf(reason, sizeof reason, "%.4g units across: %.4g m in %s", info.longest_side,
+    std::snprintf(reason, sizeof reason, "%.4g units across: %.4g m if the units are %s", info.longest_side,
                   info.longest_side * info.suggested_scale, info.suggested_scale == 0.001 ? "millimetres" : "centimetres");
   else if (anatomical(info.longest_side))
     std::snprintf(reason, sizeof reason, "%.4g units across: an anatomical size in metres", info.longest_side);

@@ -24,8 +24,9 @@ struct MeshInfo {
   std::string unit_reason;
 };
 
-// The unit a longest bounding-box side (in file units) suggests: the one of metres, centimetres
-// and millimetres that makes it an anatomical size (5 mm to 1 m), metres when none or several do.
+// The unit a longest bounding-box side (in file units) suggests: metres when it is an anatomical
+// size (5 mm to 1 m) in metres, else millimetres when it is one in millimetres (CT exports are),
+// else centimetres when it is one in those, else metres (no unit explains it).
 double suggested_mesh_scale(double longest_side);
 
 // Summarises `mesh` (already scaled: lengths are in the same units as its vertices).

@@ -95,19 +95,21 @@ TriangleMesh repair_mesh(const TriangleMesh& mesh, const MeshRepairOptions& opti
     }
     std::vector<boost::graph_traits<Surface>::face_descriptor> patch;
     PMP::triangulate_hole(surface, h, std::back_inserter(patch));
-    ++r.holes_filled;
+    if (patch.empty()) r.holes_left.push_back(edges);  // no triangulation found: still open
+    else ++r.holes_filled;
   }
   std::sort(r.holes_left.rbegin(), r.holes_left.rend());
 
-  // Outward: by the enclosed volume's sign when closed, by the extreme vertex per component when not.
-  const double volume_before = signed_volume(triangles_of(surface));
+  // Outward by the volume it bounds; CGAL orients only a closed surface (an open one keeps the
+  // soup step's consistent orientation, and the report says it is still open).
   if (CGAL::is_closed(surface)) PMP::orient_to_bound_a_volume(surface);
-  else PMP::orient(surface);
   surface.collect_garbage();
   TriangleMesh repaired = triangles_of(surface);
-  r.reoriented = volume_before * signed_volume(repaired) < 0;
   // Judged as a reader of the written file sees it: vertices at one position are one vertex.
   r.after = check_manifold(weld_vertices(repaired, 0));
+  // Against the input, so that flips by the soup step count too: an inward input (a small hole
+  // aside) has a negative signed volume. Only a closed result bounds a volume to compare.
+  r.reoriented = r.after.closed_manifold() && signed_volume(mesh) * signed_volume(repaired) < 0;
   r.faces_after = repaired.faces.size();
   return repaired;
 }

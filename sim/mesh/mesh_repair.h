@@ -5,10 +5,10 @@
 // The steps, in order: the polygon soup is cleaned (duplicate points merged; degenerate,
 // duplicate and unused elements removed), oriented consistently (a vertex where the surface is
 // not manifold is split), and made a halfedge mesh; coincident borders are stitched, and a border
-// that touches itself at a vertex is split there into simple holes; every hole
-// of at most `max_hole_edges` border edges is triangulated; the result is oriented outward
-// (orient_to_bound_a_volume when it is closed). Self-intersections are not removed: a mesh that
-// crosses itself stays refused by the slicer's checks with the reason.
+// that touches itself at a vertex is split there into simple holes; every hole of at most
+// `max_hole_edges` border edges is triangulated (one CGAL cannot triangulate stays open); a
+// closed result is oriented outward (orient_to_bound_a_volume; an open one keeps the soup step's
+// consistent orientation). Self-intersections are not removed.
 #pragma once
 
 #include <string>
@@ -28,7 +28,7 @@ struct MeshRepairReport {
   std::size_t stitched_edges = 0;    // border halfedge pairs joined
   int holes_filled = 0;
   std::vector<int> holes_left;       // border edges of each hole left open (larger than the option)
-  bool reoriented = false;           // faces were flipped to point outward
+  bool reoriented = false;           // an inward closed input came out outward
   bool closed() const { return after.closed_manifold(); }
   // One line: what was done and, when the output is still not closed, why.
   std::string describe(const MeshRepairOptions& options) const;

@@ -8,6 +8,7 @@
 #include "bench/loop/episode.h"
 #include "bench/loop/episode_log.h"
 #include "sim/core/input_error.h"
+#include "sim/imaging/section_components.h"
 #include "sim/mesh/mesh_shapes.h"
 
 namespace usvs::bench {
@@ -44,13 +45,42 @@ TEST(ModelRegistration, ModelSectionIsTheSectionOfTheMovedMesh) {
   Eigen::Isometry3d X_OS = Eigen::Isometry3d::Identity();
   X_OS.linear() = Eigen::AngleAxisd(0.2, Eigen::Vector3d::UnitY()).toRotationMatrix();
   X_OS.translation() = Eigen::Vector3d(0.001, -0.03, 0.002);
-  const servo::SectionMeasurement expected = servo::measure_section(moved_slicer.slice(X_OS).contours);
-  const servo::SectionMeasurement got = servo::measure_section(model_section(slicer, placement, X_OS).contours);
+  const sim::ProbeGeometry probe;
+  const servo::SectionMeasurement expected =
+      servo::measure_section(sim::components_in_view(moved_slicer.slice(X_OS), probe).contours);
+  const servo::SectionMeasurement got = servo::measure_section(model_section(slicer, placement, X_OS, probe).contours);
   ASSERT_GT(expected.integrals.moments(0, 0), 1e-5);
   EXPECT_NEAR(got.integrals.moments(0, 0), expected.integrals.moments(0, 0), 1e-9 * expected.integrals.moments(0, 0));
   EXPECT_TRUE(got.features.s.isApprox(expected.features.s, 1e-7)) << got.features.s.transpose() << "\n"
                                                                    << expected.features.s.transpose();
   EXPECT_TRUE(got.L.isApprox(expected.L, 1e-6)) << got.L << "\n\n" << expected.L;
+}
+
+TEST(ModelRegistration, AModelOutOfViewGivesNoInteraction) {
+  // The plane still cuts the model, but beside the field of view: the image would show none of it.
+  const sim::TriangleMesh kidney = sim::make_kidney(3);
+  const sim::SlicingMesh mesh(kidney, "kidney");
+  const sim::MeshSlicer slicer(mesh);
+  const sim::ProbeGeometry probe;
+  Eigen::Isometry3d X_OS = Eigen::Isometry3d::Identity();
+  X_OS.translation() = Eigen::Vector3d(0.2, 0, 0);  // the view spans x in [-w/2, w/2] of the probe
+  const ModelPlacement identity;
+  ASSERT_FALSE(slicer.slice(X_OS).empty());
+  const sim::PlaneSection model = model_section(slicer, identity, X_OS, probe);
+  EXPECT_TRUE(model.empty());
+  // The image's measurement keeps its features; the model gives no L.
+  X_OS.translation() = Eigen::Vector3d(0, -0.03, 0);
+  const sim::PlaneSection image = sim::components_in_view(slicer.slice(X_OS), probe);
+  ASSERT_FALSE(image.empty());
+  const SceneConfig config = load_scene("asymmetric");
+  const servo::SectionMeasurement measured = servo::measure_section(image.contours);
+  const servo::SectionMeasurement none = with_model_interaction(measured, model, image, config, false);
+  EXPECT_TRUE(none.L.isZero());
+  EXPECT_EQ(none.features.s, measured.features.s);
+  // With the model where the object is, its L is the image's.
+  const servo::SectionMeasurement same =
+      with_model_interaction(measured, model_section(slicer, identity, X_OS, probe), image, config, false);
+  EXPECT_TRUE(same.L.isApprox(measured.L, 1e-12));
 }
 
 EpisodeResult run(const std::vector<std::string>& overrides, std::uint64_t seed = 3) {

@@ -30,7 +30,9 @@ TEST(MeshInfo, SuggestedScaleIsTheUnitThatMakesAnAnatomicalSize) {
   EXPECT_EQ(suggested_mesh_scale(600), 0.001);  // 60 cm in mm: a whole torso
   EXPECT_EQ(suggested_mesh_scale(3000), 1);     // 3 m in mm: no unit makes it an organ
   EXPECT_EQ(suggested_mesh_scale(1e-4), 1);     // 0.1 mm in metres: none either
-  EXPECT_EQ(suggested_mesh_scale(0.4), 1);      // metres first where several units would fit
+  EXPECT_EQ(suggested_mesh_scale(0.4), 1);      // 40 cm in metres
+  EXPECT_EQ(suggested_mesh_scale(30), 0.001);    // 30 mm or 30 cm: millimetres first, as CT exports
+  EXPECT_EQ(suggested_mesh_scale(1500), 1);      // 1.5 m in mm, 15 m in cm: none
 }
 
 TEST(MeshInfo, MillimetreMeshIsSaidToBeInMillimetres) {
