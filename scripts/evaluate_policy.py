@@ -24,21 +24,16 @@ import sys
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import plot_bench  # noqa: E402  (its Wilson interval: one for the scripts)
 
-Z95 = 1.959963984540054
 COLUMNS = ["job", "trial", "seed", "scene", "method", "object.organ.seed", "converged", "pose_recovered",
            "pose_observable", "outcome", "status", "reason", "iterations", "position_error_mm", "rotation_error_deg",
            "true_image_error", "linear_image_error"]
 
 
 def wilson(k, n):
-    if n == 0:
-        return (float("nan"), float("nan"))
-    p = k / n
-    d = 1 + Z95 ** 2 / n
-    c = (p + Z95 ** 2 / (2 * n)) / d
-    h = Z95 * math.sqrt(p * (1 - p) / n + Z95 ** 2 / (4 * n * n)) / d
-    return (max(0.0, c - h), min(1.0, c + h))
+    """plot_bench's Wilson 95 % interval; undefined (NaN) without trials."""
+    return (float("nan"), float("nan")) if n == 0 else plot_bench.wilson(k, n)
 
 
 def mcnemar_exact(b, c):

@@ -43,6 +43,13 @@ except ImportError as e:  # a python3 other than Debian's, or python3-torch not 
 OBSERVATION_SIZE, ACTION_SIZE = 12, 6
 
 
+def network_input(obs, architecture):
+    """numpy (n, 12) observations -> the network's input before normalisation: (s, e) for mlp,
+    (s, s*) with s* = s - e for gain."""
+    obs = np.asarray(obs, dtype=np.float64)
+    return np.concatenate([obs[:, :6], obs[:, :6] - obs[:, 6:]], axis=1) if architecture == "gain" else obs
+
+
 class Policy(nn.Module):
     """The twist from the observation (s, e), normalised by statistics of the law's own rollouts.
 
@@ -94,8 +101,7 @@ class Policy(nn.Module):
             self.refresh()
         layers, mean, std, err_std, act_std = self._numpy
         obs = np.asarray(obs, dtype=np.float64)
-        x = np.concatenate([obs[:, :6], obs[:, :6] - obs[:, 6:]], axis=1) if self.architecture == "gain" else obs
-        x = (x - mean) / std
+        x = (network_input(obs, self.architecture) - mean) / std
         for k, (w, b) in enumerate(layers):
             x = x @ w + b
             if k + 1 < len(layers):
@@ -245,8 +251,7 @@ def main():
             ended, converged = ended + e, converged + c
         if rnd == 1:  # the law's own rollouts: always kept
             law_x, law_y = np.concatenate(gathered_x), np.concatenate(gathered_y)
-            inputs = np.concatenate([law_x[:, :6], law_x[:, :6] - law_x[:, 6:]], 1) if args.architecture == "gain" \
-                else law_x
+            inputs = network_input(law_x, args.architecture)
             # normalisation from the law's own states and twists
             policy.obs_mean.copy_(torch.as_tensor(inputs.mean(0), dtype=torch.float32))
             policy.obs_std.copy_(torch.as_tensor(inputs.std(0) + 1e-9, dtype=torch.float32))

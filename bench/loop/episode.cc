@@ -358,10 +358,6 @@ bool Episode::leave_target(const std::optional<servo::Vector6d>& start_offset) {
   return true;
 }
 
-// The model-free L(s*): the target's contour (captured at {Ri}, where the estimator's curves
-// start) with the normals of the current curve estimates at it. The move-away's first images
-// are near the target, so the curves are best known there; re-evaluated whenever they change,
-// it follows the estimator as it refines.
 // The convergence test's measure of a feature difference `ds` on one plane (its true s*).
 double Episode::image_difference(const servo::FeatureVector& ds, const servo::FeatureVector& s_true_desired) const {
   return servo::masked(servo::normalized_feature_error(ds, s_true_desired), model_.config.law.features)
@@ -393,6 +389,10 @@ double Episode::linear_image_error() const {
   return error;
 }
 
+// The model-free L(s*): the target's contour (captured at {Ri}, where the estimator's curves
+// start) with the normals of the current curve estimates at it. The move-away's first images
+// are near the target, so the curves are best known there; re-evaluated whenever they change,
+// it follows the estimator as it refines.
 servo::SectionMeasurement Episode::estimated_desired_measurement() const {
   const std::vector<Eigen::Vector3d> normals = estimator_->normals(target_polar_, X_B_target_);
   return servo::measure_section(servo::section_of(target_polar_.polygon(&normals)), model_.config.shape_invariants,
