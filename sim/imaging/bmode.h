@@ -52,9 +52,7 @@
 //                Ultrason. Imaging 20(2); Entrekin et al. 2001, "SonoCT", Medicamundi 45(1):
 //                3-9 lines of sight within +-20 deg). Speckle of N independent looks has its
 //                intensity contrast down by sqrt(N); specular boundaries are seen at N angles.
-// Units: SI (m, Hz, m/s); attenuation in dB/(cm MHz) and impedances in MRayl as the literature
-// quotes them. Defaults: the paper's phantom (gelatin object in water, section VI-E) seen by a
-// 3.5 MHz abdominal probe.
+// The parameters, their units and defaults: bmode_parameters.h.
 #pragma once
 
 #include <Eigen/Geometry>
@@ -66,60 +64,10 @@
 
 #include "servo/gray_image.h"
 #include "servo/section.h"
+#include "sim/imaging/bmode_parameters.h"
 #include "sim/imaging/imager.h"
 
 namespace usvs::sim {
-
-// One tissue class of the label map.
-struct TissueProperties {
-  // Backscatter amplitude relative to unit-echogenicity speckle (dimensionless; 0: anechoic).
-  double echogenicity = 1.0;
-  // Attenuation slope [dB/(cm MHz)]: soft tissue ~0.5, gelatin phantoms 0.1-0.6, water ~0.002
-  // (Szabo, Diagnostic Ultrasound Imaging, 2nd ed. 2014, table 4.1; Culjat et al. 2010, UMB 36(6)).
-  double attenuation_db_cm_mhz = 0.5;
-  // Acoustic impedance [MRayl]: water 1.48, gelatin ~1.52-1.60, soft tissue 1.63 (Szabo table B.1).
-  double impedance_mrayl = 1.6;
-};
-
-// The transducer array's geometry (BmodeParameters::array).
-enum class ProbeArray { linear, convex };
-const char* probe_array_name(ProbeArray array);
-// Every array's name, in enum order (for the callers' checks of a user's choice).
-const std::vector<std::string>& probe_array_names();
-// The array named `name` (one of probe_array_names(); any other is linear).
-ProbeArray probe_array_from_name(const std::string& name);
-
-struct BmodeParameters {
-  ProbeArray array = ProbeArray::linear;  // linear: the binary image's rectangular field of view
-  double convex_radius = 0.05;         // convex: radius of curvature of the face [m] (apex at y = -radius)
-  double sector_deg = 60;              // convex: the sector's angle [deg] (beams at its centre and +-(sector - one beam spacing)/2)
-  double steering_deg = 0;             // linear: every beam tilted by this from +y towards +x [deg]
-  int compound_angles = 1;             // linear: steered frames compounded (odd; 1: no compounding)
-  double compound_max_deg = 10;        // ... the outermost ones' steering from steering_deg [deg]
-  double centre_frequency_hz = 3.5e6;  // f0: 2-5 MHz abdominal probe
-  double fractional_bandwidth = 0.6;   // -6 dB pulse-echo bandwidth / f0 (typical 0.5-0.8)
-  double speed_of_sound = 1540;        // c [m/s], soft tissue (the scanner's assumption)
-  double aperture = 0.02;              // active receive aperture [m] (dynamic focusing)
-  double min_f_number = 1.0;           // near-field limit of the receive F-number
-  double slice_thickness = 0.003;      // elevational beam FWHM [m] (2-4 mm at 3.5 MHz)
-  int elevation_cuts = 3;              // parallel label cuts across the slice thickness
-  int speckle_samples_per_cut = 2;     // scatterer-field elevations per cut (<= lattice spacing apart)
-  double scatterer_spacing = 5e-4;     // lattice of the scatterer field [m], object frame
-  TissueProperties object{1.0, 0.5, 1.60};    // gelatin with scatterers (the paper's phantom)
-  TissueProperties medium{0.0, 0.002, 1.48};  // water: anechoic
-  double boundary_echo = 3.0;          // specular peak envelope at normal incidence (x unit speckle RMS)
-  double specular_exponent = 2.0;      // lobe of |cos theta|^n (Burger et al. 2013)
-  // Time-gain compensation's assumed attenuation [dB/(cm MHz)]: set for the water tank (0.5, the
-  // soft-tissue preset, would brighten the phantom by 17 dB at 5 cm of water).
-  double tgc_db_cm_mhz = 0.002;
-  double noise_floor = 0.03;           // electronic noise RMS (x unit speckle RMS), new every frame
-  double dynamic_range_db = 50;        // log compression (40-60 dB on scanners)
-  double max_db = 25;                  // envelope level (dB re unit speckle RMS) shown as 255
-};
-
-// Throws usvs::InputError naming `file` and `prefix`.field for an inadmissible value. With the
-// probe's pixel size, also the steering the pixels can sample.
-void validate(const BmodeParameters& p, const std::string& file, const std::string& prefix, double pixel_size = 0);
 
 // One simulated frame: the linear envelope (before compression, unit speckle RMS) and the 8-bit
 // image, on the probe's pixel grid (the BinaryImage's).
@@ -273,22 +221,5 @@ std::vector<servo::Section> elevation_cuts(const Slicer& slicer, const Eigen::Is
   for (double z : offsets) cuts.push_back(slicer.slice(X_OS * Eigen::Translation3d(0, 0, z)).contours);
   return cuts;
 }
-
-// The PSF's -6 dB widths of a probe with parameters p [m]: axial 0.883 c / (2 B), lateral
-// lambda * max(depth / aperture, min_f_number) (the header's PSF model).
-double axial_fwhm(const BmodeParameters& p);
-double lateral_fwhm(const BmodeParameters& p, double depth);
-
-// The mean echo intensity's blur across an ideal edge: the standard deviation of |PSF|^2, the PSF's
-// FWHM / (2 sqrt(2 ln 2) sqrt(2)) (speckle's mean intensity is the tissue map blurred by |PSF|^2),
-// axially, and laterally in lateral_fwhm's two regimes: per metre of depth, and its near-field
-// floor. The snake's likelihood locator is told these (servo::PolarSnakeSettings::axial_blur,
-// lateral_blur_per_depth, min_lateral_blur).
-struct EdgeBlur {
-  double axial = 0;              // m
-  double lateral_per_depth = 0;  // m per m of depth
-  double min_lateral = 0;        // m
-};
-EdgeBlur edge_blur(const BmodeParameters& p);
 
 }  // namespace usvs::sim
