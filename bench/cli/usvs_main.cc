@@ -23,6 +23,7 @@
 #include "bench/scene/pose_text.h"
 #include "bench/scene/scene.h"
 #include "bench/scene/scene_fields.h"
+#include "bench/scene/target_rule.h"
 #include "bench/cli/mesh_report.h"
 #include "bench/cli/slice_report.h"
 #include "bench/cli/target_search.h"
@@ -104,6 +105,52 @@ int slice_command(const std::string& mesh_path, double scale, const std::string&
     const sim::BmodeFrame frame = bmode.render(sim::elevation_cuts(slicer, X_OS, bmode.cut_offsets()), X_OS, 0);
     const auto& px = frame.image.pixels;
     sim::write_png(bmode_path, frame.image.cols(), frame.image.rows(), 1, std::vector<std::uint8_t>(px.data(), px.data() + px.size()));
+  }
+  std::cout << report.dump(2) << std::endl;
+  return 0;
+}
+
+// usvs slice --scene: the scene's object cut at its target (drawn for episode seed `seed` under a
+// target rule) or at --pose, imaged by the scene's probe: the binary image and the B-mode image of
+// its own settings (medium, structures, array).
+int slice_scene_command(const std::string& scene, const std::vector<std::string>& overrides, std::uint64_t seed,
+                        const std::string& pose_text, const std::string& png_path, const std::string& bmode_path,
+                        std::uint64_t bmode_seed) {
+  const bench::SceneModel model(bench::load_scene(scene, overrides));
+  const bench::SceneConfig& config = model.config;
+  Eigen::Isometry3d X_OS = config.target;
+  std::string where = "target_pose";
+  if (!pose_text.empty()) {
+    X_OS = bench::parse_pose(pose_text, "command line", "--pose");
+    where = "--pose";
+  } else if (config.target_rule) {
+    sim::ArmState arm(model.arm);
+    arm.set_joint_positions(model.arm.home_positions());
+    const std::optional<Eigen::Isometry3d> drawn =
+        bench::draw_target(model.slicer, model.mesh.lower(), model.mesh.upper(), config.probe,
+                           model.X_WO.inverse() * arm.probe_pose_world(), *config.target_rule, bench::target_seed(seed));
+    if (!drawn)
+      throw InputError("command line", "--seed", std::to_string(seed),
+                       "a seed whose target draw finds a plane (the scene's target rule found none in " +
+                           std::to_string(config.target_rule->attempts) + " attempts)");
+    X_OS = *drawn;
+    where = "drawn by the target rule for episode seed " + std::to_string(seed);
+  }
+  nlohmann::json report = bench::slice_report(model.slicer, X_OS, config.object_name());
+  report["scene"] = config.name;
+  report["pose"] = bench::format_pose(X_OS);
+  report["pose_from"] = where;
+  const sim::PlaneSection cut = model.slicer.slice(X_OS);
+  if (!png_path.empty()) sim::write_png(png_path, sim::rasterize(cut.contours, config.probe));
+  if (!bmode_path.empty()) {
+    const sim::BmodeSimulator bmode(config.bmode.image, config.probe, bmode_seed);
+    const sim::BmodeFrame frame =
+        bmode.render(sim::bmode_cuts(model.slicer, model.world->structure_slicers(), X_OS, bmode.cut_offsets()), X_OS, 0);
+    const auto& px = frame.image.pixels;
+    sim::write_png(bmode_path, frame.image.cols(), frame.image.rows(), 1, std::vector<std::uint8_t>(px.data(), px.data() + px.size()));
+    nlohmann::json shown = nlohmann::json::array();
+    for (const bench::TissueStructure& s : config.bmode.structures) shown.push_back(s.name);
+    report["bmode"] = {{"file", bmode_path}, {"structures", shown}};
   }
   std::cout << report.dump(2) << std::endl;
   return 0;
@@ -445,9 +492,19 @@ int main(int argc, char** argv) {
   double scale = 1.0;
   sim::ProbeGeometry probe;
   auto* slice = app.add_subcommand("slice", "Cut a mesh with the image plane of a probe pose; print moments, features and L_s as JSON");
-  slice->add_option("--mesh", mesh_path, "Mesh file (STL, OBJ, PLY, OFF)")->required();
+  std::string slice_scene;
+  std::vector<std::string> slice_overrides;
+  std::uint64_t slice_seed = 0;
+  auto* slice_mesh = slice->add_option("--mesh", mesh_path, "Mesh file (STL, OBJ, PLY, OFF); or --scene");
   slice->add_option("--mesh-scale", scale, "Factor from file units to metres");
-  slice->add_option("--pose", pose_text, "Probe pose in the object frame: 'tx ty tz rx ry rz' (m, rad)")->required();
+  slice->add_option("--pose", pose_text, "Probe pose in the object frame: 'tx ty tz rx ry rz' (m, rad); with --scene, instead of its target");
+  auto* slice_scene_option = slice->add_option("--scene", slice_scene,
+                                               "A scene (name or file) instead of --mesh: its object at its target, its probe, "
+                                               "its B-mode settings (medium, structures) for --bmode")
+                                 ->excludes(slice_mesh);
+  slice->add_option("--set", slice_overrides, "With --scene: override a scene field (key=value)")->needs(slice_scene_option);
+  slice->add_option("--seed", slice_seed, "With --scene and a target rule: the episode seed whose target is cut (default 0)")
+      ->needs(slice_scene_option);
   slice->add_option("--png", png_path, "Write the binary cross-section image (field of view) to this PNG");
   slice->add_option("--probe-width", probe.width, "Field-of-view width for --png [m]");
   slice->add_option("--probe-depth", probe.depth, "Field-of-view depth for --png [m]");
@@ -619,6 +676,11 @@ int main(int argc, char** argv) {
     if (app.got_subcommand("list")) return list_command();
     if (app.got_subcommand("fields")) return std::fputs(bench::scene_field_reference().c_str(), stdout) < 0;
     if (*slice) {
+      if (!slice_scene.empty()) return slice_scene_command(slice_scene, slice_overrides, slice_seed, pose_text, png_path, bmode_path, bmode_seed);
+      if (mesh_path.empty() || pose_text.empty()) {
+        std::fprintf(stderr, "usvs: command line: slice: expected --mesh FILE and --pose 'tx ty tz rx ry rz', or --scene NAME\n");
+        return 2;
+      }
       bmode_parameters.array = sim::probe_array_from_name(bmode_array);
       if (bmode_parameters.array != sim::ProbeArray::linear && bmode_parameters.compound_angles != 1)
       {

@@ -16,8 +16,13 @@ std::string BmodeSensing::lost_contour_reason(const SnakeReport& report, int ray
          std::to_string(report.lost_rays) + " of " + std::to_string(rays) + " rays lost)";
 }
 
-BmodeSensing::BmodeSensing(const BmodeSensingSettings& settings, const sim::ProbeGeometry& probe, std::uint64_t seed)
-    : settings_(settings), snake_(settings.snake), simulator_(settings.image, probe, seed) {}
+BmodeSensing::BmodeSensing(const BmodeSensingSettings& settings, const sim::ProbeGeometry& probe, std::uint64_t seed,
+                           std::vector<const sim::MeshSlicer*> structures)
+    : settings_(settings), snake_(settings.snake), simulator_(settings.image, probe, seed), structures_(std::move(structures)) {
+  if (structures_.size() != settings.image.structures.size())
+    throw std::invalid_argument("BmodeSensing: " + std::to_string(settings.image.structures.size()) +
+                                " structures' tissues, " + std::to_string(structures_.size()) + " slicers");
+}
 
 servo::PolarContour BmodeSensing::sense(const sim::MeshSlicer& slicer, const Eigen::Isometry3d& X_OS,
                                         const servo::Section& section, const servo::PolarRays& rays,
@@ -25,7 +30,7 @@ servo::PolarContour BmodeSensing::sense(const sim::MeshSlicer& slicer, const Eig
                                         std::vector<Eigen::Vector3d>* truth_normals) {
   using Clock = std::chrono::steady_clock;
   auto t0 = Clock::now();
-  sim::BmodeFrame frame = simulator_.render(sim::elevation_cuts(slicer, X_OS, simulator_.cut_offsets()), X_OS, frame_++);
+  sim::BmodeFrame frame = simulator_.render(sim::bmode_cuts(slicer, structures_, X_OS, simulator_.cut_offsets()), X_OS, frame_++);
   auto t1 = Clock::now();
   Eigen::Vector2d centre;
   std::vector<double> initial;

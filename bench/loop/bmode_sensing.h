@@ -39,7 +39,10 @@ class BmodeSensing {
       "the section left the B-mode image's field of view (outside the beams' reach)";
   static std::string lost_contour_reason(const SnakeReport& report, int rays);
 
-  BmodeSensing(const BmodeSensingSettings& settings, const sim::ProbeGeometry& probe, std::uint64_t seed);
+  // `structures`: the slicers of the scene's other tissues (settings.structures, in order; they
+  // must outlive this), which the images show beside the object.
+  BmodeSensing(const BmodeSensingSettings& settings, const sim::ProbeGeometry& probe, std::uint64_t seed,
+               std::vector<const sim::MeshSlicer*> structures = {});
   // The contour of the image at X_OS (its samples carry no surface normal): `section` is the true
   // cut (the first frame's seed outline), `origin` the previous observed centre (none: the first
   // frame after a start or a jump). `truth_normals`, when given, gets the mesh's normals where the
@@ -60,6 +63,7 @@ class BmodeSensing {
   servo::PolarSnakeSettings snake_;  // settings_.snake with the learned region means
   bool means_learned_ = false;
   sim::BmodeSimulator simulator_;
+  std::vector<const sim::MeshSlicer*> structures_;
   std::optional<servo::PolarContour> previous_;
   std::uint64_t frame_ = 0;
   servo::GrayImage image_;

@@ -73,7 +73,7 @@ Observation PolarSensor::sense(const Eigen::Isometry3d&, const sim::PlaneSection
 
 BmodeSensor::BmodeSensor(const SceneModel& model, std::uint64_t seed)
     : slicer_(model.slicer), rays_(model.config.polar_angles),
-      smoothing_half_window_(model.config.smoothing_half_window), bmode_(model.config.bmode, model.config.probe, seed) {}
+      smoothing_half_window_(model.config.smoothing_half_window), bmode_(model.config.bmode, model.config.probe, seed, model.world->structure_slicers()) {}
 
 Observation BmodeSensor::sense(const Eigen::Isometry3d& X_OS, const sim::PlaneSection& cut, SensedTruth* truth) {
   Observation out;

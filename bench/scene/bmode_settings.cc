@@ -64,12 +64,26 @@ std::vector<Field<B>> bmode_fields() {
       {.key = "bmode.boundary_echo", .kind = K::number,
        .doc = "specular peak envelope at normal incidence (x unit speckle RMS)", .low = 0, .high = 1000,
        USVS_FIELD_MEMBER(B, image.boundary_echo)},
+      {.key = "bmode.structures", .kind = K::custom,
+       .doc = "other tissues in the image, painted over the object in order: [{\"name\", \"shape\" (cylinder: "
+              "size_mm = radii across and length along z; ellipsoid: semi-axes; mesh: \"mesh\" file and \"mesh_scale\"), "
+              "\"pose\" (six numbers, the shape's frame in the object frame, m and rad), \"tissue\" (a preset: soft_tissue, "
+              "fat, blood, bone, gas, water; or {echogenicity, attenuation_db_cm_mhz, impedance_mrayl})}]: vessels, a rib "
+              "and its shadow, gas. The servo's geometry is the object's alone"},
+      {.key = "bmode.reflection_echo", .kind = K::number,
+       .doc = "a structure's boundary echoes this x |Gamma| against the medium at normal incidence (x unit speckle RMS; "
+              "77: the phantom's |Gamma| 0.039 echoes boundary_echo 3)",
+       .low = 0, .high = 10000, USVS_FIELD_MEMBER(B, image.reflection_echo)},
       {.key = "bmode.specular_exponent", .kind = K::number, .doc = "the specular lobe |cos theta|^n", .low = 0, .high = 100,
        USVS_FIELD_MEMBER(B, image.specular_exponent)},
       {.key = "bmode.tgc_db_cm_mhz", .kind = K::number, .unit = "dB/(cm MHz)",
        .doc = "time-gain compensation's assumed attenuation", .low = 0, .high = 20, USVS_FIELD_MEMBER(B, image.tgc_db_cm_mhz)},
       {.key = "bmode.noise_floor", .kind = K::number, .doc = "electronic noise RMS (x unit speckle RMS), new every frame",
        .low = 0, .high = 100, USVS_FIELD_MEMBER(B, image.noise_floor)},
+      {.key = "bmode.noise_before_tgc", .kind = K::boolean,
+       .doc = "the noise enters before the TGC (a receiver's: amplified with depth, a penetration depth "
+              "ln(1 / noise_floor) / (2 alpha_tgc f0)); false: after it (a display floor)",
+       USVS_FIELD_MEMBER(B, image.noise_before_tgc)},
       {.key = "bmode.dynamic_range_db", .kind = K::number, .unit = "dB", .doc = "log compression", .low = 10, .high = 120,
        USVS_FIELD_MEMBER(B, image.dynamic_range_db)},
       {.key = "bmode.max_db", .kind = K::number, .unit = "dB", .doc = "envelope level (re unit speckle RMS) shown as 255",
@@ -170,7 +184,8 @@ const Schema<BmodeSensingSettings>& bmode_sensing_schema() {
   return schema;
 }
 
-void read_bmode_sensing(const JsonFields& sensing, SensingSource& source, BmodeSensingSettings& s, double pixel_size) {
+void read_bmode_sensing(const JsonFields& sensing, SensingSource& source, BmodeSensingSettings& s, double pixel_size,
+                        const std::string& base_directory) {
   const Schema<BmodeSensingSettings>& schema = bmode_sensing_schema();
   source = sensing.choice("source", "geometry", {"geometry", "bmode"}) == "bmode" ? SensingSource::bmode : SensingSource::geometry;
   if (sensing.has("bmode")) {
@@ -183,6 +198,9 @@ void read_bmode_sensing(const JsonFields& sensing, SensingSource& source, BmodeS
         schema.read(t, std::string("bmode.") + tissue, s);
         t.finish();
       }
+    s.structures = read_tissue_structures(b, "structures", base_directory);
+    s.image.structures.clear();
+    for (const TissueStructure& structure : s.structures) s.image.structures.push_back(structure.tissue);
     b.finish();
     // The checks across fields (an odd compound_angles, steering only for a linear array).
     sim::validate(s.image, sensing.file(), sensing.field("bmode"), pixel_size);
@@ -218,6 +236,7 @@ nlohmann::json bmode_sensing_json(SensingSource source, const BmodeSensingSettin
     schema.write(s, std::string("bmode.") + tissue, t);
     bmode[tissue] = t;
   }
+  if (!s.structures.empty()) bmode["structures"] = tissue_structures_json(s.structures);
   schema.write(s, "snake", snake);
   return {{"bmode", bmode}, {"snake", snake}};
 }

@@ -9,6 +9,7 @@
 
 #include "bench/scene/config_schema.h"
 #include "bench/scene/json_fields.h"
+#include "bench/scene/tissue_structures.h"
 #include "servo/segmentation/polar_snake.h"
 #include "sim/imaging/bmode.h"
 
@@ -30,16 +31,18 @@ const char* snake_seed_name(SnakeSeed seed);
 SnakeSeed snake_seed_from_name(const std::string& name);
 
 struct BmodeSensingSettings {
-  sim::BmodeParameters image;
+  sim::BmodeParameters image;  // image.structures: the tissues of `structures`, in order
+  std::vector<TissueStructure> structures;
   servo::PolarSnakeSettings snake;
   SnakeSeed seed = SnakeSeed::outline;
 };
 
 // Reads sensing.source, sensing.bmode.* and sensing.snake.* (every field optional, defaults
 // from the headers). Throws InputError naming the field.
-// `pixel_size`: the probe's (the steering it can sample).
+// `pixel_size`: the probe's (the steering it can sample); `base_directory`: where the structures'
+// mesh files are found.
 void read_bmode_sensing(const JsonFields& sensing, SensingSource& source, BmodeSensingSettings& settings,
-                        double pixel_size);
+                        double pixel_size, const std::string& base_directory = "");
 // The resolved fields for the summary (empty when the source is geometry).
 nlohmann::json bmode_sensing_json(SensingSource source, const BmodeSensingSettings& settings);
 // The fields of sensing.bmode.* and sensing.snake.* (keys relative to "sensing."), declared once

@@ -194,7 +194,7 @@ SceneConfig scene_from_json(const nlohmann::json& root, const std::string& sourc
 
   const JsonFields sensing = f.object("sensing");
   schema.read(sensing, "sensing", c);
-  read_bmode_sensing(sensing, c.sensing_source, c.bmode, c.probe.pixel_size);
+  read_bmode_sensing(sensing, c.sensing_source, c.bmode, c.probe.pixel_size, base);
   sensing.finish();
   if (c.sensing_source == SensingSource::bmode && c.contour != ContourSensing::polar)
     throw InputError(source, "sensing.source", "\"bmode\"", "sensing.contour = \"polar\" (the snake gives polar contours)");
@@ -397,13 +397,22 @@ SceneWorld::SceneWorld(const SceneConfig& c)
     : mesh(object_mesh(c), c.object_name()),
       slicer(mesh),
       arm(c.mjcf_path, sim::physics_mesh(mesh), c.arm),
-      X_WO(arm.object_pose_world()) {}
+      X_WO(arm.object_pose_world()) {
+  for (const TissueStructure& s : c.bmode.structures)
+    structures.push_back(std::make_unique<const Structure>(structure_mesh(s), s.mesh_path.empty() ? s.name : s.mesh_path));
+}
+
+std::vector<const sim::MeshSlicer*> SceneWorld::structure_slicers() const {
+  std::vector<const sim::MeshSlicer*> out;
+  for (const auto& s : structures) out.push_back(&s->slicer);
+  return out;
+}
 
 std::string SceneWorld::key(const SceneConfig& config) {
   nlohmann::json j = config.to_json();
   // The motion is the episode's, not the world's: one mesh and arm serve every motion setting.
   j["object"].erase("motion");
-  return j.at("object").dump() + "|" + j.at("arm").dump();
+  return j.at("object").dump() + "|" + j.at("arm").dump() + "|" + tissue_structures_json(config.bmode.structures).dump();
 }
 
 SceneModel::SceneModel(const SceneConfig& c) : SceneModel(c, std::make_shared<const SceneWorld>(c)) {}

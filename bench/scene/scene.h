@@ -213,6 +213,15 @@ struct SceneWorld {
   sim::MeshSlicer slicer;
   sim::ArmModel arm;
   Eigen::Isometry3d X_WO;  // object frame in the world (at rest)
+  // The other tissues of the scene's B-mode images (sensing.bmode.structures), in order: what
+  // they show besides the object (never the servo's geometry).
+  struct Structure {
+    Structure(sim::TriangleMesh triangles, const std::string& name) : mesh(std::move(triangles), name), slicer(mesh) {}
+    sim::SlicingMesh mesh;
+    sim::MeshSlicer slicer;
+  };
+  std::vector<std::unique_ptr<const Structure>> structures;
+  std::vector<const sim::MeshSlicer*> structure_slicers() const;
 };
 
 // A scene as an episode reads it: its configuration (servo, sensing, protocol) and its shared

@@ -280,7 +280,8 @@ struct EpisodeVideo::Impl {
       // The image the snake saw at this row, and its contour.
       const Eigen::Isometry3d X_OS = servo::pose_from_vector(row.pose);
       const sim::BmodeFrame shown =
-          bmode->render(sim::elevation_cuts(model.slicer, X_OS, bmode->cut_offsets()), X_OS, row.snake_frame);
+          bmode->render(sim::bmode_cuts(model.slicer, model.world->structure_slicers(), X_OS, bmode->cut_offsets()), X_OS,
+                        row.snake_frame);
       servo::Contour snake;
       const servo::PolarRays rays(static_cast<int>(std::max<std::size_t>(3, row.snake_radii.size())));
       for (std::size_t k = 0; k < row.snake_radii.size(); ++k)

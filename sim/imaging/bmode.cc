@@ -281,6 +281,7 @@ BmodeSimulator::BmodeSimulator(const BmodeParameters& parameters, const ProbeGeo
   BmodeParameters flat = p_;
   flat.object = {1.0, 0.0, 1.0};
   flat.medium = flat.object;
+  flat.structures.clear();
   flat.tgc_db_cm_mhz = 0;
   flat.boundary_echo = 0;
   servo::Contour all;
@@ -288,9 +289,10 @@ BmodeSimulator::BmodeSimulator(const BmodeParameters& parameters, const ProbeGeo
   all.points = {{-0.5 * probe.width - margin, -margin}, {0.5 * probe.width + margin, -margin},
                 {0.5 * probe.width + margin, probe.depth + margin}, {-0.5 * probe.width - margin, probe.depth + margin}};
   all.normals.assign(4, Eigen::Vector3d::UnitZ());
-  const std::vector<servo::Section> cuts(n, servo::section_of(all));
+  const BmodeCuts cuts{std::vector<servo::Section>(n, servo::section_of(all)), {}};
   boundary_gain_.assign(rows_, 0.f);
   row_scale_.assign(rows_, 1.f);
+  tgc_gain_.assign(rows_, 1.f);
   BmodeFrame frame;
   Plane grid_envelope;
   std::swap(p_, flat);
@@ -343,9 +345,20 @@ BmodeSimulator::BmodeSimulator(const BmodeParameters& parameters, const ProbeGeo
     }
   }
   // A normal-incidence line of amplitude a per pixel peaks at a * lateral sum * axial centre tap.
-  for (int r = 0; r < rows_; ++r)
-    boundary_gain_[r] = static_cast<float>(p_.boundary_echo) /
-                        (row_scale_[r] * lateral_[lateral_of_row_[r]].sum * axial_.taps[axial_.radius]);
+  unit_boundary_gain_.resize(rows_);
+  for (int r = 0; r < rows_; ++r) {
+    const float peak = row_scale_[r] * lateral_[lateral_of_row_[r]].sum * axial_.taps[axial_.radius];
+    boundary_gain_[r] = static_cast<float>(p_.boundary_echo) / peak;
+    unit_boundary_gain_[r] = 1.f / peak;
+  }
+  for (const TissueProperties& structure : p_.structures) {
+    const float echo = static_cast<float>(p_.reflection_echo * std::abs(reflection_coefficient(p_.medium, structure)));
+    structure_boundary_gain_.emplace_back(rows_);
+    for (int r = 0; r < rows_; ++r) structure_boundary_gain_.back()[r] = echo * unit_boundary_gain_[r];
+  }
+  // The TGC's gain by depth (a convex grid's rows are depths along its beams).
+  const double tgc = 2 * nepers_per_metre(p_.tgc_db_cm_mhz, p_.centre_frequency_hz);
+  for (int r = 0; r < rows_; ++r) tgc_gain_[r] = static_cast<float>(std::exp(tgc * (r + 0.5) * h));
 
   // Compounding: the other angles, evenly over +-compound_max_deg (this simulator is the centre one).
   const int angles = p_.compound_angles;
@@ -395,6 +408,10 @@ void BmodeSimulator::field(const float* x, const float* y, const float* z, int c
 
 BmodeFrame BmodeSimulator::render(const std::vector<servo::Section>& cuts, const Eigen::Isometry3d& X_OS,
                                   std::uint64_t frame) const {
+  return render(BmodeCuts{cuts, {}}, X_OS, frame);
+}
+
+BmodeFrame BmodeSimulator::render(const BmodeCuts& cuts, const Eigen::Isometry3d& X_OS, std::uint64_t frame) const {
   BmodeFrame out;
   // Each angle's transmit has its own electronic noise: frame numbers angles apart.
   const std::uint64_t angles = other_angles_.size() + 1;
@@ -471,12 +488,19 @@ Eigen::Vector2d BmodeSimulator::grid_point(int r, int c) const {
   return Eigen::Vector2d(rho * std::sin(theta), rho * std::cos(theta) - p_.convex_radius);
 }
 
-void BmodeSimulator::render_unnormalised(const std::vector<servo::Section>& cuts, const Eigen::Isometry3d& X_OS,
+void BmodeSimulator::render_unnormalised(const BmodeCuts& cuts, const Eigen::Isometry3d& X_OS,
                                          std::uint64_t frame, bool with_noise, BmodeFrame& out,
                                          Plane* grid_envelope) const {
-  if (static_cast<int>(cuts.size()) != p_.elevation_cuts)
+  if (static_cast<int>(cuts.object.size()) != p_.elevation_cuts)
     throw std::invalid_argument("BmodeSimulator::render: expected " + std::to_string(p_.elevation_cuts) +
-                                " elevational cuts, got " + std::to_string(cuts.size()));
+                                " elevational cuts, got " + std::to_string(cuts.object.size()));
+  if (!cuts.structures.empty() && cuts.structures.size() != p_.structures.size())
+    throw std::invalid_argument("BmodeSimulator::render: expected the cuts of " + std::to_string(p_.structures.size()) +
+                                " structures, got " + std::to_string(cuts.structures.size()));
+  for (const std::vector<servo::Section>& structure : cuts.structures)
+    if (static_cast<int>(structure.size()) != p_.elevation_cuts)
+      throw std::invalid_argument("BmodeSimulator::render: expected " + std::to_string(p_.elevation_cuts) +
+                                  " elevational cuts of each structure, got " + std::to_string(structure.size()));
   FrameBuffers w;
   auto t0 = Clock::now();
   cover_cuts(cuts, w);
@@ -498,68 +522,96 @@ std::array<float, 2> BmodeSimulator::echogenicities() const {
   return {static_cast<float>(p_.medium.echogenicity), static_cast<float>(p_.object.echogenicity)};
 }
 
-void BmodeSimulator::cover_cuts(const std::vector<servo::Section>& cuts, FrameBuffers& w) const {
+void BmodeSimulator::grid_coverage(const servo::Section& section, Plane& cover, std::vector<int>& span_begin,
+                                   std::vector<int>& span_end) const {
+  const double h = probe_.pixel_size;
+  const double x0 = -0.5 * probe_.width;
+  const int rows = rows_, cols = cols_;
+  Plane image_cover;
+  std::vector<int> image_begin, image_end;
+  coverage(section, image_rows_, image_cols_, h, x0, kCoverageLines, true, image_cover, image_begin, image_end);
+  cover.setZero(rows, cols);
+  span_begin.assign(rows, cols), span_end.assign(rows, 0);
+  // Only the grid rows and beams that can reach the covered pixels' bounding box (one pixel
+  // wider): theta is extreme at its corners, rho at its corners or nearest the axis.
+  int r_lo = image_rows_, r_hi = -1, c_lo = image_cols_, c_hi = -1;
+  for (int r = 0; r < image_rows_; ++r)
+    if (image_begin[r] < image_end[r])
+      r_lo = std::min(r_lo, r), r_hi = r, c_lo = std::min(c_lo, image_begin[r]), c_hi = std::max(c_hi, image_end[r]);
+  // An empty cut leaves the grid uncovered (no rows: an empty loop below).
+  const bool empty = r_hi < 0;
+  if (empty) r_lo = r_hi = c_lo = c_hi = 0;
+  const double bx0 = x0 + (c_lo - 1) * h, bx1 = x0 + (c_hi + 1) * h, by0 = (r_lo - 1) * h, by1 = (r_hi + 2) * h;
+  double u_lo = 1e9, u_hi = -1e9, v_hi = -1e9;
+  for (double bx : {bx0, bx1})
+    for (double by : {by0, by1}) {
+      const Eigen::Vector2d uv = beam_coordinates(Eigen::Vector2d(bx, by));
+      u_lo = std::min(u_lo, uv.x()), u_hi = std::max(u_hi, uv.x()), v_hi = std::max(v_hi, uv.y());
+    }
+  const double v_lo = beam_coordinates(Eigen::Vector2d(std::clamp(0.0, bx0, bx1), by0)).y();
+  const int g_r0 = std::max(0, static_cast<int>(std::floor(v_lo)) - 1),
+            g_r1 = empty ? -1 : std::min(rows - 1, static_cast<int>(std::ceil(v_hi)) + 1);
+  const int g_b0 = std::max(0, static_cast<int>(std::floor(u_lo)) - 1),
+            g_b1 = std::min(cols - 1, static_cast<int>(std::ceil(u_hi)) + 1);
+  for (int r = g_r0; r <= g_r1; ++r) {
+    float* row = &cover(r, 0);
+    for (int b = g_b0; b <= g_b1; ++b) {
+      const GridSample& g = grid_sample_[static_cast<size_t>(r) * cols + b];
+      if (g.index < 0) continue;
+      const float f = interpolate(image_cover.data(), image_cols_, g);
+      if (f <= 0) continue;
+      row[b] = f;
+      span_begin[r] = std::min(span_begin[r], b);
+      span_end[r] = b + 1;
+    }
+  }
+}
+
+void BmodeSimulator::cover_cuts(const BmodeCuts& cuts, FrameBuffers& w) const {
   const double h = probe_.pixel_size;
   const double x0 = -0.5 * probe_.width;
   const int rows = rows_, cols = cols_;
   // Each cut's tissue coverage and its rows' spans of covered pixels (in an anechoic medium, the
-  // object's chord); binary labels of the centre cut for the attenuation.
+  // object's and the structures' chords); labels of the centre cut for the attenuation.
   const std::array<float, 2> echo = echogenicities();
+  const size_t n = cuts.object.size(), structures = cuts.structures.size();
   std::vector<Plane>& covers = w.covers;
   std::vector<std::vector<int>>& span_begin = w.span_begin;
   std::vector<std::vector<int>>& span_end = w.span_end;
-  covers.resize(cuts.size()), span_begin.resize(cuts.size()), span_end.resize(cuts.size());
-  Plane image_cover;
-  std::vector<int> image_begin, image_end;
-  for (size_t c = 0; c < cuts.size(); ++c) {
+  covers.resize(n), span_begin.resize(n), span_end.resize(n);
+  w.structure_covers.assign(structures, std::vector<Plane>(n));
+  std::vector<int> begin, end;
+  for (size_t c = 0; c < n; ++c) {
     if (!scan_converted()) {
-      // Read only within the spans, unless the medium echoes too (then every row, whole).
-      coverage(cuts[c], rows, cols, h, x0, kCoverageLines, echo[0] != 0, covers[c], span_begin[c], span_end[c]);
+      // Read only within the spans, unless the medium echoes too (then every row, whole); with
+      // structures the spans widen to theirs, so the object's coverage is cleared everywhere.
+      coverage(cuts.object[c], rows, cols, h, x0, kCoverageLines, echo[0] != 0 || structures > 0, covers[c],
+               span_begin[c], span_end[c]);
     } else {
-      // The beam grid's coverage: the image grid's exact coverage, sampled bilinearly.
-      coverage(cuts[c], image_rows_, image_cols_, h, x0, kCoverageLines, true, image_cover, image_begin, image_end);
-      covers[c].setZero(rows, cols);
-      span_begin[c].assign(rows, cols), span_end[c].assign(rows, 0);
-      // Only the grid rows and beams that can reach the covered pixels' bounding box (one pixel
-      // wider): theta is extreme at its corners, rho at its corners or nearest the axis.
-      int r_lo = image_rows_, r_hi = -1, c_lo = image_cols_, c_hi = -1;
-      for (int r = 0; r < image_rows_; ++r)
-        if (image_begin[r] < image_end[r])
-          r_lo = std::min(r_lo, r), r_hi = r, c_lo = std::min(c_lo, image_begin[r]), c_hi = std::max(c_hi, image_end[r]);
-      // An empty cut leaves the grid uncovered (no rows: an empty loop below).
-      const bool empty = r_hi < 0;
-      if (empty) r_lo = r_hi = c_lo = c_hi = 0;
-      const double bx0 = x0 + (c_lo - 1) * h, bx1 = x0 + (c_hi + 1) * h, by0 = (r_lo - 1) * h, by1 = (r_hi + 2) * h;
-      double u_lo = 1e9, u_hi = -1e9, v_hi = -1e9;
-      for (double bx : {bx0, bx1})
-        for (double by : {by0, by1}) {
-          const Eigen::Vector2d uv = beam_coordinates(Eigen::Vector2d(bx, by));
-          u_lo = std::min(u_lo, uv.x()), u_hi = std::max(u_hi, uv.x()), v_hi = std::max(v_hi, uv.y());
-        }
-      const double v_lo = beam_coordinates(Eigen::Vector2d(std::clamp(0.0, bx0, bx1), by0)).y();
-      const int g_r0 = std::max(0, static_cast<int>(std::floor(v_lo)) - 1),
-                g_r1 = empty ? -1 : std::min(rows - 1, static_cast<int>(std::ceil(v_hi)) + 1);
-      const int g_b0 = std::max(0, static_cast<int>(std::floor(u_lo)) - 1),
-                g_b1 = std::min(cols - 1, static_cast<int>(std::ceil(u_hi)) + 1);
-      for (int r = g_r0; r <= g_r1; ++r) {
-        float* row = &covers[c](r, 0);
-        for (int b = g_b0; b <= g_b1; ++b) {
-          const GridSample& g = grid_sample_[static_cast<size_t>(r) * cols + b];
-          if (g.index < 0) continue;
-          const float f = interpolate(image_cover.data(), image_cols_, g);
-          if (f <= 0) continue;
-          row[b] = f;
-          span_begin[c][r] = std::min(span_begin[c][r], b);
-          span_end[c][r] = b + 1;
-        }
-      }
+      grid_coverage(cuts.object[c], covers[c], span_begin[c], span_end[c]);
+    }
+    for (size_t s = 0; s < structures; ++s) {
+      Plane& cover = w.structure_covers[s][c];
+      if (!scan_converted()) coverage(cuts.structures[s][c], rows, cols, h, x0, kCoverageLines, true, cover, begin, end);
+      else grid_coverage(cuts.structures[s][c], cover, begin, end);
+      for (int r = 0; r < rows; ++r)
+        if (begin[r] < end[r])
+          span_begin[c][r] = std::min(span_begin[c][r], begin[r]), span_end[c][r] = std::max(span_end[c][r], end[r]);
     }
     if (echo[0] != 0) span_begin[c].assign(rows, 0), span_end[c].assign(rows, cols);
   }
+  const size_t centre = n / 2;
   if (!scan_converted()) {
-    w.centre_labels = rasterize(cuts[cuts.size() / 2], probe_);
+    w.centre_labels = rasterize(cuts.object[centre], probe_);
+    for (size_t s = 0; s < structures; ++s) {
+      const servo::BinaryImage inside = rasterize(cuts.structures[s][centre], probe_);
+      w.centre_labels.pixels = (inside.pixels != 0).select(static_cast<std::uint8_t>(2 + s), w.centre_labels.pixels);
+    }
   } else {
-    w.centre_labels.pixels = (covers[cuts.size() / 2] >= 0.5f).cast<std::uint8_t>();
+    w.centre_labels.pixels = (covers[centre] >= 0.5f).cast<std::uint8_t>();
+    for (size_t s = 0; s < structures; ++s)
+      w.centre_labels.pixels =
+          (w.structure_covers[s][centre] >= 0.5f).select(static_cast<std::uint8_t>(2 + s), w.centre_labels.pixels);
   }
 }
 
@@ -589,6 +641,15 @@ void BmodeSimulator::add_speckle(const Eigen::Isometry3d& X_OS, FrameBuffers& w)
       for (int col = begin; col < end; ++col) {
         const float f = frow[col];
         amplitude[col] = f >= 1.f ? echo[1] : f <= 0.f ? echo[0] : std::sqrt(f * e1 + (1 - f) * e0);
+      }
+      // A structure's tissue over what lies under it (painted in order; intensities mix linearly).
+      for (size_t s = 0; s < w.structure_covers.size(); ++s) {
+        const float* grow = &w.structure_covers[s][c](r, 0);
+        const float es = static_cast<float>(p_.structures[s].echogenicity);
+        for (int col = begin; col < end; ++col) {
+          const float g = grow[col];
+          if (g > 0.f) amplitude[col] = g >= 1.f ? es : std::sqrt(g * es * es + (1 - g) * amplitude[col] * amplitude[col]);
+        }
       }
       int echoes = 0;
       for (int col = begin; col < end; ++col) echoing[echoes] = col, echoes += amplitude[col] != 0;
@@ -642,8 +703,13 @@ void BmodeSimulator::add_speckle(const Eigen::Isometry3d& X_OS, FrameBuffers& w)
   }
 }
 
-void BmodeSimulator::add_specular_boundaries(const std::vector<servo::Section>& cuts, FrameBuffers& w) const {
-  if (p_.boundary_echo <= 0) return;
+void BmodeSimulator::add_specular_boundaries(const BmodeCuts& cuts, FrameBuffers& w) const {
+  if (p_.boundary_echo > 0) add_layer_boundaries(cuts.object, boundary_gain_.data(), w);
+  for (size_t s = 0; s < cuts.structures.size(); ++s)
+    if (p_.reflection_echo > 0) add_layer_boundaries(cuts.structures[s], structure_boundary_gain_[s].data(), w);
+}
+
+void BmodeSimulator::add_layer_boundaries(const std::vector<servo::Section>& cuts, const float* gain, FrameBuffers& w) const {
   const double h = probe_.pixel_size;
   const double x0 = -0.5 * probe_.width;
   const int rows = rows_, cols = cols_;
@@ -696,7 +762,7 @@ void BmodeSimulator::add_specular_boundaries(const std::vector<servo::Section>& 
               if (row < 0 || row >= rows || col < 0 || col >= cols) continue;
               const double share = (dr ? fv : 1 - fv) * (dc ? fu : 1 - fu);
               w.make_live(row);
-              w.re(row, col) += static_cast<float>(weight * share) * boundary_gain_[row];
+              w.re(row, col) += static_cast<float>(weight * share) * gain[row];
             }
         }
       }
@@ -709,34 +775,64 @@ void BmodeSimulator::attenuate(FrameBuffers& w) const {
   const int rows = rows_, cols = cols_;
   const auto& lab = w.centre_labels.pixels;
   const double f0 = p_.centre_frequency_hz;
-  const float loss[2] = {static_cast<float>(std::exp(-2 * nepers_per_metre(p_.medium.attenuation_db_cm_mhz, f0) * h)),
-                         static_cast<float>(std::exp(-2 * nepers_per_metre(p_.object.attenuation_db_cm_mhz, f0) * h))};
-  const double z1 = p_.medium.impedance_mrayl, z2 = p_.object.impedance_mrayl;
-  const double gamma = (z2 - z1) / (z2 + z1);
-  const float transmission = static_cast<float>(1 - gamma * gamma);
-  const double tgc = 2 * nepers_per_metre(p_.tgc_db_cm_mhz, f0);
+  // Per label (0 the medium, 1 the object, 2 + s structure s): the two-way loss through a pixel,
+  // and between two labels the two-way amplitude transmission of their boundary, 1 - Gamma^2.
+  std::vector<const TissueProperties*> tissues{&p_.medium, &p_.object};
+  for (const TissueProperties& t : p_.structures) tissues.push_back(&t);
+  const size_t labels = tissues.size();
+  std::vector<float> loss(labels), half_loss(labels), transmission(labels * labels, 1.f);
+  for (size_t a = 0; a < labels; ++a) {
+    loss[a] = static_cast<float>(std::exp(-2 * nepers_per_metre(tissues[a]->attenuation_db_cm_mhz, f0) * h));
+    // A pixel's own echo travelled through half of it each way.
+    half_loss[a] = std::sqrt(loss[a]);
+    for (size_t b = 0; b < labels; ++b) {
+      const double gamma = reflection_coefficient(*tissues[a], *tissues[b]);
+      if (a != b) transmission[a * labels + b] = static_cast<float>(1 - gamma * gamma);
+    }
+  }
   std::vector<float> gain(cols, 1.f);
-  // A pixel's own echo travelled through half of it each way (labels are 0 or 1).
-  const float half_loss[2] = {std::sqrt(loss[0]), std::sqrt(loss[1])};
+  if (labels == 2) {
+    // The object in its medium: labels 0 and 1, three loops of selects over each row (they
+    // vectorise): a boundary crossed into this row, the row's echoes, the loss through the row.
+    const float crossing = transmission[1];
+    for (int r = 0; r < rows; ++r) {
+      const std::uint8_t* lrow = &lab(r, 0);
+      const float g_tgc = tgc_gain_[r];
+      float* rr = &w.re(r, 0);
+      float* ri = &w.im(r, 0);
+      if (r > 0) {
+        const std::uint8_t* above = &lab(r - 1, 0);
+        for (int col = 0; col < cols; ++col) gain[col] = lrow[col] != above[col] ? gain[col] * crossing : gain[col];
+      }
+      if (w.live[r]) {
+        for (int col = 0; col < cols; ++col) {
+          const float g = gain[col] * (lrow[col] ? half_loss[1] : half_loss[0]) * g_tgc;
+          rr[col] *= g;
+          ri[col] *= g;
+        }
+      }
+      for (int col = 0; col < cols; ++col) gain[col] *= lrow[col] ? loss[1] : loss[0];
+    }
+    return;
+  }
+  // With structures: the same by table lookups.
   for (int r = 0; r < rows; ++r) {
     const std::uint8_t* lrow = &lab(r, 0);
-    const float g_tgc = static_cast<float>(std::exp(tgc * (r + 0.5) * h));
+    const float g_tgc = tgc_gain_[r];
     float* rr = &w.re(r, 0);
     float* ri = &w.im(r, 0);
-    // Three loops of selects over the row (they vectorise): a boundary crossed into this row,
-    // the row's echoes, the loss through the row.
     if (r > 0) {
       const std::uint8_t* above = &lab(r - 1, 0);
-      for (int col = 0; col < cols; ++col) gain[col] = lrow[col] != above[col] ? gain[col] * transmission : gain[col];
+      for (int col = 0; col < cols; ++col) gain[col] *= transmission[above[col] * labels + lrow[col]];
     }
     if (w.live[r]) {
       for (int col = 0; col < cols; ++col) {
-        const float g = gain[col] * (lrow[col] ? half_loss[1] : half_loss[0]) * g_tgc;
+        const float g = gain[col] * half_loss[lrow[col]] * g_tgc;
         rr[col] *= g;
         ri[col] *= g;
       }
     }
-    for (int col = 0; col < cols; ++col) gain[col] *= lrow[col] ? loss[1] : loss[0];
+    for (int col = 0; col < cols; ++col) gain[col] *= loss[lrow[col]];
   }
 }
 
@@ -799,6 +895,8 @@ void BmodeSimulator::detect_and_compress(std::uint64_t frame, bool with_noise, c
     const float* sr = &w.re(r, 0);
     const float* si = &w.im(r, 0);
     const float scale = row_scale_[r];
+    // A receiver's noise enters before the TGC, which amplifies it with depth.
+    const float row_noise = p_.noise_before_tgc ? noise * tgc_gain_[r] : noise;
     float* env = &env_grid(r, 0);
     // The row's noise draws: consecutive table entries from `first`, in two runs when they wrap.
     const std::uint32_t first = ((noise_offset + static_cast<std::uint32_t>(r) * kNoiseRowStride) * kInverseNoiseColumnStride) & kNoiseMask;
@@ -812,8 +910,8 @@ void BmodeSimulator::detect_and_compress(std::uint64_t frame, bool with_noise, c
       const float* ar = sr + col;
       const float* ai = si + col;
       for (int t = 0; t < run; ++t) {
-        const float zr = scale * ar[t] + noise * nr[t];
-        const float zi = scale * ai[t] + noise * ni[t];
+        const float zr = scale * ar[t] + row_noise * nr[t];
+        const float zi = scale * ai[t] + row_noise * ni[t];
         pw[t] = zr * zr + zi * zi;
         e[t] = std::sqrt(pw[t]);
       }

@@ -79,6 +79,13 @@ struct BmodeFrame {
   double time_labels_s = 0, time_speckle_s = 0, time_convolution_s = 0, time_compression_s = 0;
 };
 
+// The sections of one frame's elevational cuts (BmodeSimulator::cut_offsets()): the object's, and
+// each structure's (BmodeParameters::structures, in order; none, or one list per structure).
+struct BmodeCuts {
+  std::vector<servo::Section> object;
+  std::vector<std::vector<servo::Section>> structures;
+};
+
 // Read-only after construction (render() is const and may serve several threads). A B-mode
 // episode builds its own (bench/loop/bmode_sensing.h), whose calibration renders one frame per angle.
 class BmodeSimulator {
@@ -108,6 +115,8 @@ class BmodeSimulator {
   // in that plane's coordinates (x, y as the image's; normals in the probe frame). X_OS places
   // the scatterer field; `frame` draws the electronic noise (one frame to the next differs).
   BmodeFrame render(const std::vector<servo::Section>& cuts, const Eigen::Isometry3d& X_OS, std::uint64_t frame) const;
+  // The same with the structures' cuts beside the object's.
+  BmodeFrame render(const BmodeCuts& cuts, const Eigen::Isometry3d& X_OS, std::uint64_t frame) const;
 
   // The PSF's -6 dB widths at depth y [m] (the free functions below, for this simulator's parameters).
   double axial_fwhm() const;
@@ -131,13 +140,15 @@ class BmodeSimulator {
   // One frame on the beam grid, without compounding: the stages below in order, each timed into
   // `out`. `grid_envelope`: when not null, the beam grid's envelope before scan conversion (the
   // calibration's).
-  void render_unnormalised(const std::vector<servo::Section>& cuts, const Eigen::Isometry3d& X_OS,
+  void render_unnormalised(const BmodeCuts& cuts, const Eigen::Isometry3d& X_OS,
                            std::uint64_t frame, bool with_noise, BmodeFrame& out, Plane* grid_envelope = nullptr) const;
   // A frame's working planes on the beam grid, handed from stage to stage.
   struct FrameBuffers {
     std::vector<Plane> covers;                           // per cut: each sample's tissue coverage in [0, 1]
+    std::vector<std::vector<Plane>> structure_covers;    // per structure and cut: its coverage (the whole grid)
     std::vector<std::vector<int>> span_begin, span_end;  // per cut and row: the samples to read
-    servo::BinaryImage centre_labels;                    // the centre cut's labels (attenuation, shadowing)
+    // The centre cut's labels (attenuation, shadowing): 0 the medium, 1 the object, 2 + s structure s.
+    servo::BinaryImage centre_labels;
     Plane re, im;                                        // the echo signal (complex baseband)
     // The PSF's lateral pass. Kept to the frame's end with the others: freed between the stages,
     // the heap hands its pages back and the next stage faults them in again (~3 % of a frame).
@@ -153,12 +164,18 @@ class BmodeSimulator {
   };
   // The stages. Labels: each cut's coverage (4 exact scanlines a pixel row), scan-converted onto
   // a convex or steered grid, and the centre cut's binary labels.
-  void cover_cuts(const std::vector<servo::Section>& cuts, FrameBuffers& w) const;
+  void cover_cuts(const BmodeCuts& cuts, FrameBuffers& w) const;
+  // One section's coverage of a scan-converted beam grid (the image grid's exact coverage sampled
+  // bilinearly) and its rows' spans.
+  void grid_coverage(const servo::Section& section, Plane& cover, std::vector<int>& begin, std::vector<int>& end) const;
   // Speckle: echogenicity x elevational beam weight x the scatterer field, summed over each cut's
   // elevations (allocates re, im and live).
   void add_speckle(const Eigen::Isometry3d& X_OS, FrameBuffers& w) const;
   // The specular boundaries' coherent line echoes, |cos|^specular_exponent of the incidence.
-  void add_specular_boundaries(const std::vector<servo::Section>& cuts, FrameBuffers& w) const;
+  // The object's echo boundary_echo; a structure's reflection_echo |Gamma| against the medium.
+  void add_specular_boundaries(const BmodeCuts& cuts, FrameBuffers& w) const;
+  // One layer's boundaries (its cuts), each sample's deposit scaled by gain[row].
+  void add_layer_boundaries(const std::vector<servo::Section>& cuts, const float* gain, FrameBuffers& w) const;
   // Attenuation, shadowing at the boundaries (1 - Gamma^2) and TGC along each beam.
   void attenuate(FrameBuffers& w) const;
   // The PSF: lateral (a kernel per depth) then axial, leaving the result in re and im.
@@ -202,7 +219,10 @@ class BmodeSimulator {
   Kernel axial_;
   std::vector<int> lateral_of_row_;     // index into lateral_ per row
   std::vector<Kernel> lateral_;
-  std::vector<float> boundary_gain_;    // per grid row: amplitude per sample of a normal-incidence line
+  std::vector<float> boundary_gain_;    // per grid row: amplitude per sample of the object's normal-incidence line
+  std::vector<float> unit_boundary_gain_;  // ... of a line of unit peak envelope
+  std::vector<std::vector<float>> structure_boundary_gain_;  // ... of each structure's line
+  std::vector<float> tgc_gain_;         // per grid row: the time-gain compensation's amplitude gain
   // The complex Gaussian lattice values, each one's parts side by side (a lookup: one cache line).
   struct LatticeValue {
     float re, im;
@@ -219,6 +239,15 @@ std::vector<servo::Section> elevation_cuts(const Slicer& slicer, const Eigen::Is
   std::vector<servo::Section> cuts;
   cuts.reserve(offsets.size());
   for (double z : offsets) cuts.push_back(slicer.slice(X_OS * Eigen::Translation3d(0, 0, z)).contours);
+  return cuts;
+}
+// ... and every structure's (`structures`: their slicers, in BmodeParameters::structures' order,
+// meshes in the object frame).
+template <class Slicer>
+BmodeCuts bmode_cuts(const Slicer& object, const std::vector<const Slicer*>& structures, const Eigen::Isometry3d& X_OS,
+                     const std::vector<double>& offsets) {
+  BmodeCuts cuts{elevation_cuts(object, X_OS, offsets), {}};
+  for (const Slicer* structure : structures) cuts.structures.push_back(elevation_cuts(*structure, X_OS, offsets));
   return cuts;
 }
 

@@ -30,6 +30,15 @@ void validate(const BmodeParameters& p, const std::string& file, const std::stri
     check(t->attenuation_db_cm_mhz >= 0 && t->attenuation_db_cm_mhz <= 20, std::string(name) + ".attenuation_db_cm_mhz", t->attenuation_db_cm_mhz, "a number in [0, 20]");
     check(t->impedance_mrayl > 1e-4 && t->impedance_mrayl <= 100, std::string(name) + ".impedance_mrayl", t->impedance_mrayl, "a number in (0, 100]");
   }
+  for (size_t i = 0; i < p.structures.size(); ++i) {
+    const TissueProperties& t = p.structures[i];
+    const std::string name = "structures[" + std::to_string(i) + "].tissue";
+    check(t.echogenicity >= 0 && t.echogenicity <= 100, name + ".echogenicity", t.echogenicity, "a number in [0, 100]");
+    check(t.attenuation_db_cm_mhz >= 0 && t.attenuation_db_cm_mhz <= 50, name + ".attenuation_db_cm_mhz", t.attenuation_db_cm_mhz, "a number in [0, 50]");
+    check(t.impedance_mrayl > 1e-5 && t.impedance_mrayl <= 100, name + ".impedance_mrayl", t.impedance_mrayl, "a number in (1e-05, 100]");
+  }
+  check(p.structures.size() <= 16, "structures", static_cast<double>(p.structures.size()), "at most 16 structures");
+  check(p.reflection_echo >= 0 && p.reflection_echo <= 10000, "reflection_echo", p.reflection_echo, "a number in [0, 10000]");
   check(p.boundary_echo >= 0 && p.boundary_echo <= 1000, "boundary_echo", p.boundary_echo, "a number in [0, 1000]");
   check(p.specular_exponent >= 0 && p.specular_exponent <= 100, "specular_exponent", p.specular_exponent, "a number in [0, 100]");
   check(p.tgc_db_cm_mhz >= 0 && p.tgc_db_cm_mhz <= 20, "tgc_db_cm_mhz", p.tgc_db_cm_mhz, "a number in [0, 20]");
@@ -67,6 +76,26 @@ void validate(const BmodeParameters& p, const std::string& file, const std::stri
     check(p.steering_deg == 0, "steering_deg", p.steering_deg, "0 with a convex array (steering is a linear array's)");
     check(p.compound_angles == 1, "compound_angles", p.compound_angles, "1 with a convex array (compounding steers a linear array)");
   }
+}
+
+const std::vector<std::string>& tissue_preset_names() {
+  static const std::vector<std::string> names{"soft_tissue", "fat", "blood", "bone", "gas", "water"};
+  return names;
+}
+
+std::optional<TissueProperties> tissue_preset(const std::string& name) {
+  // {echogenicity, attenuation [dB/(cm MHz)], impedance [MRayl]}
+  if (name == "soft_tissue") return TissueProperties{1.0, 0.5, 1.63};
+  if (name == "fat") return TissueProperties{1.0, 0.6, 1.38};
+  if (name == "blood") return TissueProperties{0.0, 0.18, 1.61};
+  if (name == "bone") return TissueProperties{1.0, 20.0, 7.8};
+  if (name == "gas") return TissueProperties{0.0, 12.0, 4e-4};
+  if (name == "water") return TissueProperties{0.0, 0.002, 1.48};
+  return std::nullopt;
+}
+
+double reflection_coefficient(const TissueProperties& a, const TissueProperties& b) {
+  return (b.impedance_mrayl - a.impedance_mrayl) / (b.impedance_mrayl + a.impedance_mrayl);
 }
 
 const std::vector<std::string>& probe_array_names() {

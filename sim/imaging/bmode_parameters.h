@@ -5,6 +5,7 @@
 // seen by a 3.5 MHz abdominal probe.
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -20,6 +21,16 @@ struct TissueProperties {
   // Acoustic impedance [MRayl]: water 1.48, gelatin ~1.52-1.60, soft tissue 1.63 (Szabo table B.1).
   double impedance_mrayl = 1.6;
 };
+
+// Named tissues, as the literature quotes them (Szabo 2014, tables 4.1 and B.1; Culjat et al.
+// 2010, UMB 36(6)): soft_tissue, fat, blood (anechoic), bone (cortical: a strong reflector that
+// attenuates ~20 dB/(cm MHz), so it shadows what lies behind it), gas (air: |Gamma| ~ 1, nothing
+// passes), water. Echogenicity is relative to unit speckle, a display choice: the presets' are the
+// typical look (blood and gas anechoic, tissues 1).
+const std::vector<std::string>& tissue_preset_names();
+std::optional<TissueProperties> tissue_preset(const std::string& name);
+// The amplitude reflection coefficient (Z2 - Z1) / (Z2 + Z1) of a boundary from tissue a into b.
+double reflection_coefficient(const TissueProperties& a, const TissueProperties& b);
 
 // The transducer array's geometry (BmodeParameters::array).
 enum class ProbeArray { linear, convex };
@@ -47,12 +58,25 @@ struct BmodeParameters {
   double scatterer_spacing = 5e-4;     // lattice of the scatterer field [m], object frame
   TissueProperties object{1.0, 0.5, 1.60};    // gelatin with scatterers (the paper's phantom)
   TissueProperties medium{0.0, 0.002, 1.48};  // water: anechoic
-  double boundary_echo = 3.0;          // specular peak envelope at normal incidence (x unit speckle RMS)
+  double boundary_echo = 3.0;          // the object's specular peak envelope at normal incidence (x unit speckle RMS)
+  // Other tissues in the image (vessels, bone, gas), each a label of its own painted over the
+  // object's in this order; their sections are BmodeCuts::structures. Their boundaries echo
+  // reflection_echo * |Gamma| against the medium, and shadow what lies behind them by the two-way
+  // transmission (1 - Gamma^2) at every boundary and their attenuation.
+  std::vector<TissueProperties> structures;
+  // Specular peak envelope of a boundary of |Gamma| = 1 at normal incidence (x unit speckle RMS):
+  // 77 makes the phantom's gelatin/water boundary (|Gamma| = 0.039) echo its boundary_echo, 3.
+  double reflection_echo = 77.0;
   double specular_exponent = 2.0;      // lobe of |cos theta|^n (Burger et al. 2013)
   // Time-gain compensation's assumed attenuation [dB/(cm MHz)]: set for the water tank (0.5, the
   // soft-tissue preset, would brighten the phantom by 17 dB at 5 cm of water).
   double tgc_db_cm_mhz = 0.002;
   double noise_floor = 0.03;           // electronic noise RMS (x unit speckle RMS), new every frame
+  // Where the electronic noise enters: false, after the time-gain compensation (a display floor,
+  // the same at every depth); true, before it, as a receiver's does, so that the TGC amplifies it
+  // with depth and the image fades into noise at the penetration depth
+  // ln(1 / noise_floor) / (2 alpha_tgc f0), where the compensated echo falls to the noise.
+  bool noise_before_tgc = false;
   double dynamic_range_db = 50;        // log compression (40-60 dB on scanners)
   double max_db = 25;                  // envelope level (dB re unit speckle RMS) shown as 255
 };

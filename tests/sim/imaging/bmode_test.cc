@@ -241,6 +241,127 @@ TEST(Bmode, SpecularBoundaryIsBrightAtNormalIncidenceOnly) {
   EXPECT_NEAR(peak_near(r * std::cos(kPi / 4), yc - r * std::sin(kPi / 4)) / top, 0.5, 0.15);
 }
 
+// A rectangle x0..x1, y0..y1 [m] of the image plane (normals in plane, outward).
+servo::Section slab(double x0, double x1, double y0, double y1) {
+  servo::Contour c;
+  c.points = {{x0, y0}, {x1, y0}, {x1, y1}, {x0, y1}};
+  c.normals = {Eigen::Vector3d(0, -1, 0), Eigen::Vector3d(1, 0, 0), Eigen::Vector3d(0, 1, 0), Eigen::Vector3d(-1, 0, 0)};
+  return servo::section_of(c);
+}
+
+// Mean echo power of the envelope over x0..x1, y0..y1 [m].
+double mean_power(const BmodeFrame& f, const ProbeGeometry& probe, double x0, double x1, double y0, double y1) {
+  const double h = probe.pixel_size;
+  const int c0 = static_cast<int>((x0 + 0.5 * probe.width) / h), c1 = static_cast<int>((x1 + 0.5 * probe.width) / h);
+  const int r0 = static_cast<int>(y0 / h), r1 = static_cast<int>(y1 / h);
+  return f.envelope.block(r0, c0, r1 - r0, c1 - c0).square().cast<double>().mean();
+}
+
+// Tissue everywhere and one structure, a slab from x = -30 to -10 mm at 20-30 mm depth, whose
+// boundaries do not echo (reflection_echo 0): what reaches the tissue below it.
+BmodeFrame under_a_slab(const TissueProperties& structure, BmodeParameters p, const ProbeGeometry& probe) {
+  p.reflection_echo = 0;
+  p.structures = {structure};
+  const BmodeSimulator sim(p, probe, 4);
+  const int n = p.elevation_cuts;
+  const BmodeCuts cuts{std::vector<servo::Section>(n, everywhere(probe)),
+                       {std::vector<servo::Section>(n, slab(-0.03, -0.01, 0.02, 0.03))}};
+  return sim.render(cuts, Eigen::Isometry3d::Identity(), 0);
+}
+
+TEST(Bmode, AStructureTransmitsOneMinusGammaSquaredEachWayAtEachBoundary) {
+  // A lossless slab of the tissue's echogenicity and 5 MRayl in 1.6 MRayl tissue: each boundary
+  // passes 1 - Gamma^2 of the amplitude both ways, so below the slab the echo power is
+  // (1 - Gamma^2)^4 of the power beside it: -5.4 dB.
+  const ProbeGeometry probe;
+  const BmodeParameters p = speckle_only();
+  const BmodeFrame f = under_a_slab({1.0, 0.0, 5.0}, p, probe);
+  const double gamma = (5.0 - 1.6) / (5.0 + 1.6);
+  const double expected_db = 40 * std::log10(1 - gamma * gamma);
+  const double below = mean_power(f, probe, -0.027, -0.013, 0.04, 0.11), beside = mean_power(f, probe, 0.013, 0.027, 0.04, 0.11);
+  EXPECT_NEAR(10 * std::log10(below / beside), expected_db, 0.6);
+  // Inside the slab its own speckle, one boundary in: (1 - Gamma^2)^2.
+  const double inside = mean_power(f, probe, -0.027, -0.013, 0.0225, 0.0275);
+  const double level = mean_power(f, probe, 0.013, 0.027, 0.0225, 0.0275);
+  EXPECT_NEAR(10 * std::log10(inside / level), 20 * std::log10(1 - gamma * gamma), 1.0);
+}
+
+TEST(Bmode, ABoneShadowsTheTissueBehindItByMoreThan20dB) {
+  // Cortical bone (7.8 MRayl, 20 dB/(cm MHz)) 10 mm thick in soft tissue with a soft-tissue TGC:
+  // behind it only the electronic noise is left.
+  const ProbeGeometry probe;
+  BmodeParameters p;
+  p.object = *tissue_preset("soft_tissue");
+  p.medium = p.object;
+  p.tgc_db_cm_mhz = p.object.attenuation_db_cm_mhz;
+  const BmodeFrame f = under_a_slab(*tissue_preset("bone"), p, probe);
+  const double below = mean_power(f, probe, -0.027, -0.013, 0.04, 0.08), beside = mean_power(f, probe, 0.013, 0.027, 0.04, 0.08);
+  EXPECT_LT(10 * std::log10(below / beside), -20);
+  // What is left is the noise floor, amplified as the TGC amplifies everything after it.
+  const double tgc_60mm = std::exp(2 * 0.5 * 3.5 * 6 / 8.685889638);
+  EXPECT_LT(below, 2 * std::pow(p.noise_floor, 2) * tgc_60mm * tgc_60mm + 1e-4);
+}
+
+TEST(Bmode, AStructuresBoundaryEchoesReflectionEchoTimesGamma) {
+  // A blood vessel (1.61 MRayl, anechoic) in water: its top faces the beam, the peak envelope is
+  // reflection_echo |Gamma|, Gamma from the two impedances.
+  BmodeParameters p;
+  p.noise_floor = 0;
+  p.fractional_bandwidth = 0.883 * p.speed_of_sound / (2 * p.centre_frequency_hz * BmodeSimulator(p, ProbeGeometry{}, 0).lateral_fwhm(0.047));
+  p.tgc_db_cm_mhz = p.medium.attenuation_db_cm_mhz;
+  const TissueProperties blood = *tissue_preset("blood");
+  p.structures = {blood};
+  const ProbeGeometry probe;
+  const BmodeSimulator sim(p, probe, 1);
+  const double r = 0.015, yc = 0.06, h = probe.pixel_size;
+  const int n = p.elevation_cuts;
+  const servo::Section nothing;
+  const BmodeFrame f = sim.render(BmodeCuts{std::vector<servo::Section>(n, nothing), {std::vector<servo::Section>(n, disc(r, yc))}},
+                                  Eigen::Isometry3d::Identity(), 0);
+  float top = 0;
+  const int c0 = static_cast<int>(0.5 * probe.width / h), r0 = static_cast<int>((yc - r) / h);
+  for (int dr = -4; dr <= 4; ++dr)
+    for (int dc = -4; dc <= 4; ++dc) top = std::max(top, f.envelope(r0 + dr, c0 + dc));
+  const double gamma = std::abs(reflection_coefficient(p.medium, blood));
+  EXPECT_NEAR(top, p.reflection_echo * gamma, 0.25 * p.reflection_echo * gamma);
+  // Inside the vessel: anechoic, nothing but (here no) noise.
+  EXPECT_LT(f.envelope.block(static_cast<int>(yc / h) - 5, c0 - 5, 10, 10).maxCoeff(), 0.05 * top);
+}
+
+TEST(Bmode, NoiseBeforeTheTgcSetsAPenetrationDepth) {
+  // Tissue attenuating as the TGC assumes: the compensated speckle has unit RMS at every depth,
+  // while a receiver's noise (before the TGC) grows as the TGC's gain, exp(2 alpha f0 y): the two
+  // meet at the penetration depth ln(1 / noise_floor) / (2 alpha f0).
+  const ProbeGeometry probe;
+  BmodeParameters p = speckle_only();
+  p.object.attenuation_db_cm_mhz = 1.0;
+  p.medium = p.object;
+  p.tgc_db_cm_mhz = 1.0;
+  p.noise_floor = 0.01;
+  p.noise_before_tgc = true;
+  const double alpha = 1.0 * 3.5 * 100 / 8.685889638;  // Np/m at 3.5 MHz
+  const double penetration = std::log(1 / p.noise_floor) / (2 * alpha);  // 57 mm
+  ASSERT_LT(penetration + 0.03, probe.depth);
+  // Noise alone (anechoic tissue): its power follows the TGC's gain squared.
+  BmodeParameters noise_only = p;
+  noise_only.object.echogenicity = noise_only.medium.echogenicity = 0;
+  const BmodeFrame n = render_uniform(BmodeSimulator(noise_only, probe, 3));
+  for (double y : {0.02, 0.05, 0.08}) {
+    const double expected = std::pow(p.noise_floor * std::exp(2 * alpha * y), 2);
+    EXPECT_NEAR(mean_power(n, probe, -0.03, 0.03, y - 0.002, y + 0.002) / expected, 1.0, 0.12) << "depth " << y;
+  }
+  // With the tissue: signal-to-noise 1 (twice the speckle's power) at the penetration depth, and the
+  // image is the noise's beyond it.
+  const BmodeFrame f = render_uniform(BmodeSimulator(p, probe, 3));
+  EXPECT_NEAR(mean_power(f, probe, -0.03, 0.03, penetration - 0.002, penetration + 0.002), 2.0, 0.3);
+  EXPECT_NEAR(mean_power(f, probe, -0.03, 0.03, 0.02, 0.024), 1.0, 0.12);
+  // After the TGC (the default) the noise is the same at every depth.
+  BmodeParameters after = noise_only;
+  after.noise_before_tgc = false;
+  const BmodeFrame a = render_uniform(BmodeSimulator(after, probe, 3));
+  for (double y : {0.02, 0.08}) EXPECT_NEAR(mean_power(a, probe, -0.03, 0.03, y - 0.002, y + 0.002), std::pow(p.noise_floor, 2), 2e-5);
+}
+
 TEST(Bmode, WaterShowsOnlyTheNoiseFloor) {
   const BmodeParameters p;
   const BmodeSimulator sim(p, ProbeGeometry{}, 2);
