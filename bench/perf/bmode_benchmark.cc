@@ -5,6 +5,7 @@
 // attenuation, PSF), compression (envelope, noise, log), and the snake.
 //
 //   BM_BmodeFrame      the image alone, the kidney at the soft-tissue target
+//   BM_BmodeFrameInTissue  the kidney in fat, alone (0) or with a rib and a vessel in the image (1)
 //   BM_BmodeAndSnake   the image and the snake tracked from the previous frame's contour
 // Argument 0: the linear array; 1: the convex one (60 deg, 50 mm radius), acquired on its beam
 // grid (400 samples x 384 beams) and scan-converted (then "compression" includes the conversion);
@@ -15,7 +16,9 @@
 #include <benchmark/benchmark.h>
 
 #include <chrono>
+#include <array>
 #include <cstdint>
+#include <memory>
 
 #include "bench/scene/bundled_data.h"
 #include "servo/moments.h"
@@ -25,6 +28,7 @@
 #include "sim/imaging/bmode.h"
 #include "sim/imaging/slicer.h"
 #include "sim/mesh/mesh_io.h"
+#include "sim/mesh/mesh_shapes.h"
 
 namespace {
 
@@ -79,6 +83,56 @@ void BM_BmodeFrame(benchmark::State& state) {
   add_split(state, labels, speckle, convolution, compression);
 }
 
+// The kidney in fat (speckle 6 dB brighter than the organ's, soft-tissue TGC: every pixel holds
+// speckle), alone (argument 0) or with a rib above its side and a vessel beside it (1: two
+// structures, bone and blood, each cut three times a frame; their cuts are made outside the loop
+// like the kidney's).
+struct TissueFixture {
+  explicit TissueFixture(bool structures) : simulator(parameters(structures), probe, 1) {
+    if (!structures) {
+      cuts.object = sim::elevation_cuts(kidney.slicer, kidney.X_OS, simulator.cut_offsets());
+      return;
+    }
+    // Along the object's z (the probe's elevation): the rib 15 mm deep and 25 mm to the side, the vessel 30 mm to the other.
+    for (const auto& [x, y, a, b] : {std::array<double, 4>{-0.025, -0.025, 0.007, 0.005}, {0.03, 0.0, 0.004, 0.004}}) {
+      sim::TriangleMesh m = sim::make_elliptic_cylinder(a, b, 0.16, 96, 32);
+      for (Eigen::Vector3d& v : m.vertices) v += Eigen::Vector3d(x, y, 0);
+      meshes.emplace_back(std::make_unique<sim::SlicingMesh>(std::move(m), "structure"));
+      slicers.emplace_back(std::make_unique<sim::MeshSlicer>(*meshes.back()));
+    }
+    cuts = sim::bmode_cuts<sim::MeshSlicer>(kidney.slicer, {slicers[0].get(), slicers[1].get()}, kidney.X_OS,
+                                            simulator.cut_offsets());
+  }
+  static sim::BmodeParameters parameters(bool structures) {
+    sim::BmodeParameters p;
+    p.medium = {2.0, 0.5, 1.38};
+    p.tgc_db_cm_mhz = 0.5;
+    if (structures) p.structures = {*sim::tissue_preset("bone"), *sim::tissue_preset("blood")};
+    return p;
+  }
+  Fixture& kidney = fixture(kLinear);
+  sim::ProbeGeometry probe;
+  sim::BmodeSimulator simulator;
+  std::vector<std::unique_ptr<sim::SlicingMesh>> meshes;
+  std::vector<std::unique_ptr<sim::MeshSlicer>> slicers;
+  sim::BmodeCuts cuts;
+};
+
+void BM_BmodeFrameInTissue(benchmark::State& state) {
+  static TissueFixture alone(false), beside(true);
+  TissueFixture& f = state.range(0) ? beside : alone;
+  double labels = 0, speckle = 0, convolution = 0, compression = 0;
+  std::uint64_t frame = 0;
+  for (auto _ : state) {
+    const sim::BmodeFrame out = f.simulator.render(f.cuts, f.kidney.X_OS, frame++);
+    benchmark::DoNotOptimize(out.image.pixels.data());
+    labels += out.time_labels_s, speckle += out.time_speckle_s;
+    convolution += out.time_convolution_s, compression += out.time_compression_s;
+  }
+  state.SetItemsProcessed(state.iterations());
+  add_split(state, labels, speckle, convolution, compression);
+}
+
 void BM_BmodeAndSnake(benchmark::State& state) {
   Fixture& f = fixture(state.range(0));
   const servo::PolarRays rays(360);
@@ -106,6 +160,7 @@ void BM_BmodeAndSnake(benchmark::State& state) {
 }
 
 BENCHMARK(BM_BmodeFrame)->Arg(kLinear)->Arg(kConvex)->Arg(kCompound5)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_BmodeFrameInTissue)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_BmodeAndSnake)
     ->Args({kLinear, 0})
     ->Args({kLinear, 1})
