@@ -55,6 +55,10 @@ std::vector<Field<B>> bmode_fields() {
        .high = 0.02, USVS_FIELD_MEMBER(B, image.slice_thickness)},
       {.key = "bmode.elevation_cuts", .kind = K::integer, .doc = "parallel label cuts across the slice thickness",
        .low = 1, .high = 32, USVS_FIELD_MEMBER(B, image.elevation_cuts)},
+      {.key = "bmode.elevation_extent", .kind = K::number,
+       .doc = "the sampled elevation in slice thicknesses (1: +-FWHM/2; 2.2: the Gaussian beam's decorrelation, with cuts "
+              "and samples <= scatterer_spacing apart)",
+       .low = 0.25, .high = 4, USVS_FIELD_MEMBER(B, image.elevation_extent)},
       {.key = "bmode.speckle_samples_per_cut", .kind = K::integer, .doc = "scatterer-field elevations per cut",
        .low = 1, .high = 16, USVS_FIELD_MEMBER(B, image.speckle_samples_per_cut)},
       {.key = "bmode.scatterer_spacing", .kind = K::number, .unit = "m", .doc = "lattice of the scatterer field (object frame)",

@@ -223,10 +223,10 @@ BmodeSimulator::BmodeSimulator(const BmodeParameters& parameters, const ProbeGeo
     }
   }
 
-  // The elevational beam: a Gaussian of FWHM slice_thickness, sampled over +-FWHM/2 by the cuts
-  // (labels) and, inside each cut, by the speckle elevations.
+  // The elevational beam: a Gaussian of FWHM slice_thickness, sampled over +-elevation_extent
+  // FWHM/2 by the cuts (labels) and, inside each cut, by the speckle elevations.
   const int n = p_.elevation_cuts, m = p_.speckle_samples_per_cut;
-  const double spacing = p_.slice_thickness / n;
+  const double spacing = p_.elevation_extent * p_.slice_thickness / n;
   const double sigma_e = std::max(p_.slice_thickness, 1e-9) / kFwhmPerSigma;
   double total = 0;
   for (int c = 0; c < n; ++c) {

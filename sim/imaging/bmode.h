@@ -108,7 +108,7 @@ class BmodeSimulator {
   // Every contour point of the section shown (the field-of-view check of a B-mode scene).
   bool section_in_view(const servo::Section& section) const;
 
-  // Probe-frame z of the label cuts [m], symmetric about the image plane, spacing thickness / N.
+  // Probe-frame z of the label cuts [m], symmetric about the image plane, elevation_extent x thickness / N apart.
   const std::vector<double>& cut_offsets() const { return cut_z_; }
 
   // `cuts[c]` is the section of the plane z = cut_offsets()[c] (X_OS * translation(0, 0, z_c)),

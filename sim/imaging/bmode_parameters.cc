@@ -22,6 +22,7 @@ void validate(const BmodeParameters& p, const std::string& file, const std::stri
   check(p.min_f_number > 0.2 && p.min_f_number <= 10, "min_f_number", p.min_f_number, "a number in (0.2, 10]");
   check(p.slice_thickness >= 0 && p.slice_thickness <= 0.02, "slice_thickness", p.slice_thickness, "a length in [0, 2 cm]");
   check(p.elevation_cuts >= 1 && p.elevation_cuts <= 32, "elevation_cuts", p.elevation_cuts, "an integer in [1, 32]");
+  check(p.elevation_extent >= 0.25 && p.elevation_extent <= 4, "elevation_extent", p.elevation_extent, "a number in [0.25, 4] (slice thicknesses)");
   check(p.speckle_samples_per_cut >= 1 && p.speckle_samples_per_cut <= 16, "speckle_samples_per_cut", p.speckle_samples_per_cut, "an integer in [1, 16]");
   check(p.scatterer_spacing >= 2e-5 && p.scatterer_spacing <= 5e-3, "scatterer_spacing", p.scatterer_spacing, "a length in [0.02, 5] mm");
   for (const auto* t : {&p.object, &p.medium}) {

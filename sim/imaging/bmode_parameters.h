@@ -53,8 +53,14 @@ struct BmodeParameters {
   double aperture = 0.02;              // active receive aperture [m] (dynamic focusing)
   double min_f_number = 1.0;           // near-field limit of the receive F-number
   double slice_thickness = 0.003;      // elevational beam FWHM [m] (2-4 mm at 3.5 MHz)
-  int elevation_cuts = 3;              // parallel label cuts across the slice thickness
+  int elevation_cuts = 3;              // parallel label cuts across the sampled elevation
   int speckle_samples_per_cut = 2;     // scatterer-field elevations per cut (<= lattice spacing apart)
+  // The sampled elevation, in slice thicknesses: the cuts span +-elevation_extent * FWHM / 2 of the
+  // Gaussian beam profile. 1 (+-FWHM/2, +-1.18 sigma) leaves out the profile's tails, so speckle
+  // decorrelates out of plane faster than a Gaussian beam's (intensity correlation 0.49 at 1 mm
+  // of a 3 mm beam, against exp(-d^2 / 2 sigma^2) = 0.74); 2.2 (+-2.6 sigma) follows the closed
+  // form, with cuts and samples enough to keep the samples <= scatterer_spacing apart (e.g. 5 x 3).
+  double elevation_extent = 1.0;
   double scatterer_spacing = 5e-4;     // lattice of the scatterer field [m], object frame
   TissueProperties object{1.0, 0.5, 1.60};    // gelatin with scatterers (the paper's phantom)
   TissueProperties medium{0.0, 0.002, 1.48};  // water: anechoic

@@ -197,6 +197,37 @@ TEST(Bmode, ElevationalMotionDecorrelatesGrowingWithDistance) {
   EXPECT_LT(rho.back(), 0.1);
 }
 
+// Normalised covariance of two frames' intensities (envelope^2), away from the edges.
+double intensity_correlation_between(const BmodeFrame& a, const BmodeFrame& b) {
+  const int rows = static_cast<int>(a.envelope.rows()), cols = static_cast<int>(a.envelope.cols());
+  const Eigen::ArrayXXd x = a.envelope.block(20, 20, rows - 40, cols - 40).cast<double>().square();
+  const Eigen::ArrayXXd y = b.envelope.block(20, 20, rows - 40, cols - 40).cast<double>().square();
+  const double mx = x.mean(), my = y.mean();
+  return ((x - mx) * (y - my)).mean() / std::sqrt((x - mx).square().mean() * (y - my).square().mean());
+}
+
+TEST(Bmode, ElevationalDecorrelationIsTheGaussianBeamsWhenItsTailsAreSampled) {
+  // Speckle of a Gaussian elevation profile (sigma = FWHM / 2.355) seen from planes d apart: the
+  // complex echoes correlate as exp(-d^2 / 4 sigma^2), their intensities as its square,
+  // exp(-d^2 / 2 sigma^2) (Wagner et al. 1983 for the lateral case; the same integral across the slice).
+  BmodeParameters p = speckle_only();
+  p.elevation_extent = 2.2;
+  p.elevation_cuts = 5;
+  p.speckle_samples_per_cut = 3;  // 0.44 mm apart, within the 0.5 mm lattice
+  const BmodeSimulator sim(p, ProbeGeometry{}, 9);
+  const BmodeFrame still = render_uniform(sim);
+  const double sigma = p.slice_thickness / 2.3548200450309493;
+  for (double d : {0.0005, 0.001, 0.0015, 0.002}) {
+    const BmodeFrame moved = render_uniform(sim, Eigen::Isometry3d(Eigen::Translation3d(0, 0, d)));
+    EXPECT_NEAR(intensity_correlation_between(still, moved), std::exp(-d * d / (2 * sigma * sigma)), 0.05) << "d " << d;
+  }
+  // The default samples only +-FWHM/2: the tails are cut off and the speckle decorrelates faster.
+  const BmodeSimulator narrow(speckle_only(), ProbeGeometry{}, 9);
+  const double rho = intensity_correlation_between(render_uniform(narrow),
+                                                   render_uniform(narrow, Eigen::Isometry3d(Eigen::Translation3d(0, 0, 0.001))));
+  EXPECT_LT(rho, std::exp(-1e-6 / (2 * sigma * sigma)) - 0.15);
+}
+
 TEST(Bmode, DeterministicPerSeed) {
   const BmodeParameters p;
   const ProbeGeometry probe;
