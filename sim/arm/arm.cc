@@ -5,32 +5,29 @@
 #include <Eigen/Cholesky>
 #include <algorithm>
 #include <array>
-#include <bit>
 #include <cmath>
 #include <cstdint>
-#include <cstring>
-#include <filesystem>
-#include <fstream>
 #include <limits>
 #include <memory>
-#include <mutex>
 #include <sstream>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "sim/arm/mujoco_loading.h"
 #include "sim/core/input_error.h"
 
 namespace usvs::sim {
 namespace {
 
+using mujoco_loading::kExpectedModel;
+using mujoco_loading::last_warning;
+using mujoco_loading::one_line;
+
 using servo::Matrix6d;
 using servo::Vector6d;
 
 constexpr int kDof = 6;
-// The file name under which the MJCF asset mesh "object" expects the object (see scenes/arm.xml).
-constexpr char kObjectFile[] = "object.stl";
-constexpr char kExpectedModel[] = "a MuJoCo 2.2 MJCF model with site 'probe' and six hinge joints";
 // Gains of the computed-torque joint loop when neither the config nor the MJCF (custom numeric
 // joint_kp / joint_kd) sets them: 60 rad/s natural frequency, critically damped.
 constexpr double kDefaultKp = 3600.0;
@@ -50,216 +47,6 @@ constexpr std::array<const char*, mjNWARNING> kWarningNames = {
     "bad qvel (mjWARN_BADQVEL)",
     "bad qacc (mjWARN_BADQACC)",
     "bad ctrl (mjWARN_BADCTRL)"};
-
-// MuJoCo's last warning text on this thread. MuJoCo's default handler prints it (and its
-// default error handler exits), which a batch of parallel episodes must never do.
-thread_local std::string t_last_warning;
-
-void throw_mujoco_error(const char* message) {
-  throw std::runtime_error(std::string("MuJoCo error: ") + message);
-}
-
-void record_mujoco_warning(const char* message) { t_last_warning = message; }
-
-void install_mujoco_handlers() {
-  static std::once_flag once;
-  std::call_once(once, [] {
-    mju_user_error = throw_mujoco_error;
-    mju_user_warning = record_mujoco_warning;
-  });
-}
-
-// MuJoCo's messages span several lines; an InputError is one line.
-std::string one_line(const std::string& text) {
-  std::string out;
-  for (char c : text) {
-    if (c == '\n' || c == '\r') {
-      if (!out.empty() && out.back() != ' ') out += ' ';
-    } else {
-      out += c;
-    }
-  }
-  while (!out.empty() && out.back() == ' ') out.pop_back();
-  return out;
-}
-
-// Binary STL (little-endian floats, which is what MuJoCo's loader reads).
-std::vector<char> binary_stl(const TriangleMesh& mesh) {
-  static_assert(std::endian::native == std::endian::little, "binary STL needs little-endian");
-  const auto n_vertices = static_cast<int>(mesh.vertices.size());
-  std::vector<char> out(84 + 50 * mesh.faces.size(), 0);
-  const auto n_faces = static_cast<std::uint32_t>(mesh.faces.size());
-  std::memcpy(out.data() + 80, &n_faces, 4);
-  char* p = out.data() + 84;
-  for (const auto& f : mesh.faces) {
-    for (int k : f) {
-      if (k < 0 || k >= n_vertices) {
-        throw std::invalid_argument("object mesh: face index " + std::to_string(k) +
-                                    " outside [0, " + std::to_string(n_vertices) + ")");
-      }
-    }
-    const Eigen::Vector3d& a = mesh.vertices[f[0]];
-    const Eigen::Vector3d& b = mesh.vertices[f[1]];
-    const Eigen::Vector3d& c = mesh.vertices[f[2]];
-    const Eigen::Vector3d n = (b - a).cross(c - a).normalized();
-    float values[12];
-    for (int i = 0; i < 3; ++i) {
-      values[i] = static_cast<float>(n[i]);
-      values[3 + i] = static_cast<float>(a[i]);
-      values[6 + i] = static_cast<float>(b[i]);
-      values[9 + i] = static_cast<float>(c[i]);
-    }
-    std::memcpy(p, values, sizeof(values));
-    p += 50;  // 48 bytes of floats and a zero attribute count
-  }
-  return out;
-}
-
-// Owns an mjVFS (2 MB, too large for the stack) and the files in it.
-struct VfsDeleter {
-  void operator()(mjVFS* vfs) const {
-    mj_deleteVFS(vfs);
-    delete vfs;
-  }
-};
-
-// The MJCF text with <compiler discardvisual="true"/> as the first child of its root, which makes
-// MuJoCo drop every geom that neither collides nor has a contact pair (contype = conaffinity = 0:
-// in usvs's scene, all of them). Empty when the text has no <mujoco> root to put it in.
-std::string with_visual_geoms_discarded(const std::string& text) {
-  size_t at = 0;
-  while ((at = text.find('<', at)) != std::string::npos) {
-    const auto skip_to = [&](const char* end) {
-      const size_t found = text.find(end, at);
-      at = found == std::string::npos ? text.size() : found + std::strlen(end);
-    };
-    if (text.compare(at, 4, "<!--") == 0) skip_to("-->");
-    else if (text.compare(at, 2, "<?") == 0) skip_to("?>");
-    else if (text.compare(at, 2, "<!") == 0) skip_to(">");
-    else break;
-  }
-  if (at == std::string::npos || text.compare(at, 7, "<mujoco") != 0) return {};
-  const size_t root_end = text.find('>', at);
-  if (root_end == std::string::npos || text[root_end - 1] == '/') return {};
-  return text.substr(0, root_end + 1) + "<compiler discardvisual=\"true\"/>" +
-         text.substr(root_end + 1);
-}
-
-// Reads a whole file; empty when it cannot be read.
-std::string read_text(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream text;
-  text << in.rdbuf();
-  return in ? text.str() : std::string();
-}
-
-// Puts `size` bytes at `data` in the VFS under `name` (matched without its directory).
-void add_vfs_file(mjVFS* vfs, const std::string& name, const void* data, size_t size) {
-  if (mj_makeEmptyFileVFS(vfs, name.c_str(), static_cast<int>(size)) != 0) {
-    throw std::runtime_error("MuJoCo VFS: could not create " + name);
-  }
-  std::memcpy(vfs->filedata[mj_findFileVFS(vfs, name.c_str())], data, size);
-}
-
-// Loads the MJCF at `mjcf_path` with the object mesh. With `discard_visual`, the file's text goes
-// through with_visual_geoms_discarded and MuJoCo reads it from the VFS, under the file's own name
-// so that relative asset paths still resolve from its directory; nullptr when that text cannot
-// be made or does not load (the caller then keeps the full model).
-mjModel* load_with_object(const std::string& mjcf_path, const TriangleMesh& object,
-                          bool discard_visual = false) {
-  // MuJoCo's STL reader takes 1 to 200000 faces; its own message would name a file that is not
-  // on disk.
-  if (object.faces.empty() || object.faces.size() > 200000) {
-    throw InputError(mjcf_path, "object mesh", std::to_string(object.faces.size()) + " faces",
-                     "1 to 200000 faces (MuJoCo 2.2's STL limit)");
-  }
-  const std::vector<char> stl = binary_stl(object);
-  std::unique_ptr<mjVFS, VfsDeleter> vfs(new mjVFS);
-  mj_defaultVFS(vfs.get());
-  // MuJoCo 2.2 matches VFS files by their name without directory (case-insensitive), so the
-  // mesh file "object.stl" resolves here whatever the MJCF's directory or meshdir.
-  add_vfs_file(vfs.get(), kObjectFile, stl.data(), stl.size());
-  if (discard_visual) {
-    const std::string text = with_visual_geoms_discarded(read_text(mjcf_path));
-    const std::string name = std::filesystem::path(mjcf_path).filename().string();
-    if (text.empty()) return nullptr;
-    char ignored[1024] = "";
-    try {
-      // Throws when the name clashes with the mesh's (VFS names compare case-insensitively).
-      add_vfs_file(vfs.get(), name, text.data(), text.size());
-      return mj_loadXML(mjcf_path.c_str(), vfs.get(), ignored, sizeof(ignored));
-    } catch (const std::runtime_error&) {
-      return nullptr;
-    }
-  }
-
-  char error[1024] = "";
-  t_last_warning.clear();
-  mjModel* model = nullptr;
-  try {
-    model = mj_loadXML(mjcf_path.c_str(), vfs.get(), error, sizeof(error));
-  } catch (const std::runtime_error& e) {
-    throw InputError(mjcf_path, "mjcf", one_line(e.what()), kExpectedModel);
-  }
-  if (!model) {
-    std::string message = error[0] ? error : t_last_warning;
-    if (message.empty()) message = "MuJoCo could not load the model";
-    throw InputError(mjcf_path, "mjcf", one_line(message), kExpectedModel);
-  }
-  return model;
-}
-
-// True when stepping `dynamics` moves the arm exactly as stepping `full` would. Geoms act on the
-// motion only through contacts (a discarded geom never collides, but an explicit contact pair
-// could name one, and the ones left are ordered by geom id), sensors, tendon wrapping, fluid
-// forces and the inertia MuJoCo infers from them at compile time; so both must have none of the
-// first four, and the same bodies, inertias, joints, dofs, actuators, sites, keyframes, options
-// and buffer sizes.
-bool same_dynamics(const mjModel* full, const mjModel* dynamics) {
-  const mjModel* a = full;
-  const mjModel* b = dynamics;
-  auto same = [](const auto* x, const auto* y, int n) { return std::equal(x, x + n, y); };
-  const bool inert = a->npair == 0 && a->nsensor == 0 && a->ntendon == 0 &&
-                     a->opt.density == 0 && a->opt.viscosity == 0;
-  // Geoms left in the twin collide, and contacts are listed in geom order, which the discarded
-  // geoms would shift: so either contacts are off, or the twin has no geom left.
-  const bool no_contacts = (a->opt.disableflags & mjDSBL_CONTACT) || b->ngeom == 0;
-  const bool sizes = a->nq == b->nq && a->nv == b->nv && a->nu == b->nu && a->nbody == b->nbody &&
-                     a->njnt == b->njnt && a->nsite == b->nsite && a->nkey == b->nkey &&
-                     a->neq == b->neq && a->npair == b->npair && a->nsensor == b->nsensor &&
-                     a->ntendon == b->ntendon && a->nnumericdata == b->nnumericdata &&
-                     a->nstack == b->nstack && a->njmax == b->njmax && a->nconmax == b->nconmax;
-  if (!inert || !no_contacts || !sizes) return false;
-  return std::memcmp(&a->opt, &b->opt, sizeof(mjOption)) == 0 &&
-         same(a->body_parentid, b->body_parentid, a->nbody) &&
-         same(a->body_pos, b->body_pos, 3 * a->nbody) &&
-         same(a->body_quat, b->body_quat, 4 * a->nbody) &&
-         same(a->body_ipos, b->body_ipos, 3 * a->nbody) &&
-         same(a->body_iquat, b->body_iquat, 4 * a->nbody) &&
-         same(a->body_mass, b->body_mass, a->nbody) &&
-         same(a->body_inertia, b->body_inertia, 3 * a->nbody) &&
-         same(a->jnt_type, b->jnt_type, a->njnt) && same(a->jnt_bodyid, b->jnt_bodyid, a->njnt) &&
-         same(a->jnt_pos, b->jnt_pos, 3 * a->njnt) && same(a->jnt_axis, b->jnt_axis, 3 * a->njnt) &&
-         same(a->jnt_range, b->jnt_range, 2 * a->njnt) &&
-         same(a->jnt_limited, b->jnt_limited, a->njnt) &&
-         same(a->jnt_stiffness, b->jnt_stiffness, a->njnt) &&
-         same(a->qpos0, b->qpos0, a->nq) && same(a->qpos_spring, b->qpos_spring, a->nq) &&
-         same(a->dof_armature, b->dof_armature, a->nv) &&
-         same(a->dof_damping, b->dof_damping, a->nv) &&
-         same(a->dof_frictionloss, b->dof_frictionloss, a->nv) &&
-         same(a->actuator_trntype, b->actuator_trntype, a->nu) &&
-         same(a->actuator_trnid, b->actuator_trnid, 2 * a->nu) &&
-         same(a->actuator_gear, b->actuator_gear, 6 * a->nu) &&
-         same(a->actuator_gainprm, b->actuator_gainprm, mjNGAIN * a->nu) &&
-         same(a->actuator_biasprm, b->actuator_biasprm, mjNBIAS * a->nu) &&
-         same(a->actuator_ctrlrange, b->actuator_ctrlrange, 2 * a->nu) &&
-         same(a->actuator_ctrllimited, b->actuator_ctrllimited, a->nu) &&
-         same(a->site_bodyid, b->site_bodyid, a->nsite) &&
-         same(a->site_pos, b->site_pos, 3 * a->nsite) &&
-         same(a->site_quat, b->site_quat, 4 * a->nsite) &&
-         same(a->key_qpos, b->key_qpos, a->nkey * a->nq) &&
-         same(a->numeric_data, b->numeric_data, a->nnumericdata);
-}
 
 // Forward kinematics: body, joint and site frames, which is all that site_pose and
 // ArmModel::Impl::probe_jacobian read. (The renderer and MuJoCo's own Jacobians need more;
@@ -371,11 +158,11 @@ ArmModel::ArmModel(const std::string& mjcf_path, const TriangleMesh& object,
   if (!(config.dls_damping >= 0) || !(config.joint_kp >= 0) || !(config.joint_kd >= 0)) {
     throw std::invalid_argument("ArmConfig: dls_damping, joint_kp and joint_kd must be >= 0");
   }
-  install_mujoco_handlers();
+  mujoco_loading::install_handlers();
   Impl& im = *impl_;
   im.mjcf_path = mjcf_path;
   im.config = config;
-  im.model = load_with_object(mjcf_path, object);
+  im.model = mujoco_loading::load_with_object(mjcf_path, object);
   mjModel* m = im.model;
 
   im.site = mj_name2id(m, mjOBJ_SITE, "probe");
@@ -429,11 +216,11 @@ ArmModel::ArmModel(const std::string& mjcf_path, const TriangleMesh& object,
   m->opt.timestep = config.physics_dt;
   if (!config.gravity) mju_zero3(m->opt.gravity);
   if (config.discard_visual_geoms) {
-    im.dynamics = load_with_object(mjcf_path, object, /*discard_visual=*/true);
+    im.dynamics = mujoco_loading::load_with_object(mjcf_path, object, /*discard_visual=*/true);
     if (im.dynamics) {
       im.dynamics->opt.timestep = m->opt.timestep;
       mju_copy3(im.dynamics->opt.gravity, m->opt.gravity);
-      if (!same_dynamics(m, im.dynamics)) {
+      if (!mujoco_loading::same_dynamics(m, im.dynamics)) {
         mj_deleteModel(im.dynamics);
         im.dynamics = nullptr;
       }
@@ -705,7 +492,7 @@ struct ArmState::Impl {
       append_detail(faults, "non-finite joint state");
     }
     if (unstable) {
-      if (!t_last_warning.empty()) append_detail(faults, one_line(t_last_warning));
+      if (!last_warning().empty()) append_detail(faults, one_line(last_warning()));
       std::ostringstream text;
       text << "in the step from t = " << step_time << " s";
       append_detail(faults, text.str());
@@ -771,7 +558,7 @@ ArmFaults ArmState::advance(double duration) {
                                 std::to_string(dt) + " s");
   }
   ArmFaults faults;
-  t_last_warning.clear();
+  last_warning().clear();
   try {
     // A new advance starts a new segment: the command may have changed since the last one.
     s.segment = Impl::Segment{};
