@@ -59,6 +59,10 @@ std::vector<Field<B>> bmode_fields() {
        .doc = "the sampled elevation in slice thicknesses (1: +-FWHM/2; 2.2: the Gaussian beam's decorrelation, with cuts "
               "and samples <= scatterer_spacing apart)",
        .low = 0.25, .high = 4, USVS_FIELD_MEMBER(B, image.elevation_extent)},
+      {.key = "bmode.elevation_focus_depth", .kind = K::number, .unit = "m",
+       .doc = "the elevation lens's focus: slice_thickness there, a Gaussian beam widening away from it (0: the same "
+              "thickness at every depth)",
+       .low = 0, .high = 0.5, USVS_FIELD_MEMBER(B, image.elevation_focus_depth)},
       {.key = "bmode.speckle_samples_per_cut", .kind = K::integer, .doc = "scatterer-field elevations per cut",
        .low = 1, .high = 16, USVS_FIELD_MEMBER(B, image.speckle_samples_per_cut)},
       {.key = "bmode.scatterer_spacing", .kind = K::number, .unit = "m", .doc = "lattice of the scatterer field (object frame)",
@@ -132,6 +136,10 @@ std::vector<Field<B>> bmode_fields() {
       {.key = "snake.region_pool_width", .kind = K::number, .unit = "m",
        .doc = "likelihood_ratio: the region score averaged over the rays this near", .low = 0, .high = 0.01,
        USVS_FIELD_MEMBER(B, snake.region_pool_width)},
+      {.key = "snake.shadow_db", .kind = K::number, .unit = "dB",
+       .doc = "likelihood_ratio: samples this far below the darker population (a shadow, a vessel) score 0, and are left "
+              "out of the learned means (0: off)",
+       .low = 0, .high = 60, USVS_FIELD_MEMBER(B, snake.shadow_db)},
       {.key = "snake.seed", .kind = K::choice,
        .doc = "the first image's seed: the true outline (an operator's tracing), or a point inside the section and "
               "its rough radius (a click; the snake searches min_radius..max_radius)",

@@ -171,6 +171,8 @@ SnakeResult fit_polar_snake(const GrayImage& image, const PolarRays& rays, const
   // The region score of a sample: +1 for tissue, -1 for the medium, linear over region_width_db
   // about region_threshold_db (a dark speckle spot inside scores low only over its own length);
   // or the log-likelihood ratio of the two speckle populations (the header's formula).
+  const float shadow_level =
+      ratio && s.shadow_db > 0 ? static_cast<float>(std::min(s.inside_intensity, s.outside_intensity) * std::pow(10.0, -s.shadow_db / 10)) : 0.f;
   const double llr_offset = ratio ? std::log(s.outside_intensity / s.inside_intensity) : 0;
   const double llr_slope = ratio ? 1 / s.outside_intensity - 1 / s.inside_intensity : 0;
   std::array<float, 256> tissue;
@@ -231,6 +233,14 @@ SnakeResult fit_polar_snake(const GrayImage& image, const PolarRays& rays, const
         if (ratio)
           region_samples[static_cast<size_t>(k) * width + i] = static_cast<float>(
               std::clamp(llr_offset + llr_slope * image.sample_through(p.x(), p.y(), raw_intensity), -1.0, 1.0));
+      }
+      if (ratio && shadow_level > 0) {
+        // A sample in a shadow (its window along the ray darker than shadow_level) says nothing.
+        for (int i = 0; i < width; ++i) {
+          const int lo = std::max(0, i - win / 2), hi = std::min(width, i + win / 2 + 1);
+          if ((prefix[hi] - prefix[lo]) < shadow_level * static_cast<float>(hi - lo))
+            region_samples[static_cast<size_t>(k) * width + i] = 0.f;
+        }
       }
       for (int j = 0; j < J; ++j) {
         // Boundary at radius (base + j) step: the box just inside against the box just outside.
@@ -445,18 +455,52 @@ bool distinct_region_means(double inside, double outside) {
   return inside > 0 && outside > 0 && std::abs(std::log(inside / outside)) > 1e-3;
 }
 
+namespace {
+// The mean displayed intensity of the 5 x 5 pixels about (r, c), those inside the image.
+double box_mean(const GrayImage& image, const std::array<double, 256>& displayed, int r, int c) {
+  double sum = 0;
+  int count = 0;
+  for (int dr = -2; dr <= 2; ++dr)
+    for (int dc = -2; dc <= 2; ++dc) {
+      const int rr = r + dr, cc = c + dc;
+      if (rr < 0 || cc < 0 || rr >= image.rows() || cc >= image.cols()) continue;
+      sum += displayed[image.pixels(rr, cc)], ++count;
+    }
+  return sum / count;
+}
+}  // namespace
+
 RegionMeans learn_region_means(const GrayImage& image, const Eigen::Vector2d& centre, double radius,
                                const PolarSnakeSettings& s, double inner_fraction, double outer_from, double outer_to) {
   RegionMeans out;
   const std::array<double, 256> displayed = displayed_intensity(s);
+  // Each pixel's region: 1 inside, 2 the ring, 0 neither.
+  auto region_of = [&](int r, int c) {
+    const Eigen::Vector2d p(image.x0 + (c + 0.5) * image.pixel_size, image.y0 + (r + 0.5) * image.pixel_size);
+    const double d = (p - centre).norm() / radius;
+    if (d <= inner_fraction) return 1;
+    return d >= outer_from && d <= outer_to && image.pixels(r, c) > 0 ? 2 : 0;
+  };
+  // With shadow_db: the 5 x 5 mean intensity of every candidate, and the level below which it is a shadow.
+  double shadow_level = -1;
+  if (s.shadow_db > 0) {
+    std::vector<double> local;
+    for (int r = 0; r < image.rows(); ++r)
+      for (int c = 0; c < image.cols(); ++c)
+        if (region_of(r, c)) local.push_back(box_mean(image, displayed, r, c));
+    if (!local.empty()) {
+      std::nth_element(local.begin(), local.begin() + local.size() / 2, local.end());
+      shadow_level = local[local.size() / 2] * std::pow(10.0, -s.shadow_db / 10);
+    }
+  }
   double inside = 0, outside = 0;
   for (int r = 0; r < image.rows(); ++r)
     for (int c = 0; c < image.cols(); ++c) {
-      const Eigen::Vector2d p(image.x0 + (c + 0.5) * image.pixel_size, image.y0 + (r + 0.5) * image.pixel_size);
-      const double d = (p - centre).norm() / radius;
+      const int region = region_of(r, c);
+      if (!region || (shadow_level > 0 && box_mean(image, displayed, r, c) < shadow_level)) continue;
       const int grey = image.pixels(r, c);
-      if (d <= inner_fraction) inside += displayed[grey], ++out.inside_pixels;
-      else if (d >= outer_from && d <= outer_to && grey > 0) outside += displayed[grey], ++out.outside_pixels;
+      if (region == 1) inside += displayed[grey], ++out.inside_pixels;
+      else outside += displayed[grey], ++out.outside_pixels;
     }
   if (out.inside_pixels) out.inside = inside / out.inside_pixels;
   if (out.outside_pixels) out.outside = outside / out.outside_pixels;

@@ -90,6 +90,12 @@ struct PolarSnakeSettings {
   // likelihood_ratio: the sample scores are averaged over the rays within +-this of arc, and the
   // relative contrast (the lost-ray test) over +-tangential_width [m].
   double region_pool_width = 1.5e-3;
+  // likelihood_ratio: an acoustic shadow (behind a rib, gas) or an anechoic vessel is darker than
+  // both populations, and the ratio would score it as the darker one. With shadow_db > 0, a sample
+  // whose mean intensity over `window` along its ray is more than shadow_db below the darker
+  // population's mean scores 0 (no evidence either way: the ring crosses it by its smoothness), and
+  // learn_region_means leaves such pixels out of both means. 0: off.
+  double shadow_db = 0;
   double intensity_clip = 4.0;     // echo intensity ceiling (x the unit speckle intensity)
   double refine_band = 6e-4;       // m: each ray's edge refined within this of the ring's choice ...
   double tangential_width = 1.2e-3; // m: ... on the step contrast averaged over the rays this near
@@ -146,7 +152,9 @@ SnakeResult fit_polar_snake(const GrayImage& image, const PolarRays& rays, const
 // The mean echo intensities (x unit speckle intensity, through the display's log compression) of
 // a user's seed: inside, the pixels within inner_fraction * radius of `centre`; outside, the
 // pixels shown (grey > 0) in the ring [outer_from, outer_to] * radius: the likelihood_ratio
-// model's means, learned from the first image. Zero for a region with no pixel.
+// model's means, learned from the first image. With settings.shadow_db > 0, the pixels whose mean
+// intensity over 5 x 5 pixels is more than shadow_db below the median of those means (over both
+// regions) are left out (a shadow, a vessel). Zero for a region with no pixel.
 struct RegionMeans {
   double inside = 0, outside = 0;
   int inside_pixels = 0, outside_pixels = 0;

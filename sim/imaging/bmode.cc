@@ -223,31 +223,41 @@ BmodeSimulator::BmodeSimulator(const BmodeParameters& parameters, const ProbeGeo
     }
   }
 
-  // The elevational beam: a Gaussian of FWHM slice_thickness, sampled over +-elevation_extent
-  // FWHM/2 by the cuts (labels) and, inside each cut, by the speckle elevations.
+  // The elevational beam: a Gaussian of FWHM slice_thickness (at every depth, or at the lens's
+  // focus, widening away from it: elevation_fwhm), sampled over +-elevation_extent FWHM/2 of its
+  // widest row by the cuts (labels) and, inside each cut, by the speckle elevations; each row
+  // weighs them by its own profile.
   const int n = p_.elevation_cuts, m = p_.speckle_samples_per_cut;
-  const double spacing = p_.elevation_extent * p_.slice_thickness / n;
-  const double sigma_e = std::max(p_.slice_thickness, 1e-9) / kFwhmPerSigma;
-  double total = 0;
+  double widest = p_.slice_thickness;
+  if (p_.elevation_focus_depth > 0)
+    for (int r = 0; r < rows_; ++r) widest = std::max(widest, sim::elevation_fwhm(p_, (r + 0.5) * h));
+  const double spacing = p_.elevation_extent * widest / n;
   for (int c = 0; c < n; ++c) {
     const double zc = (c - 0.5 * (n - 1)) * spacing;
     cut_z_.push_back(zc);
     std::vector<double> zs;
-    std::vector<float> ws;
-    double cut_total = 0;
-    for (int s = 0; s < m; ++s) {
-      const double z = zc + (s - 0.5 * (m - 1)) * spacing / m;
-      const double w = p_.slice_thickness > 0 ? std::exp(-0.5 * z * z / (sigma_e * sigma_e)) : 1.0;
-      zs.push_back(z);
-      ws.push_back(static_cast<float>(w));
-      cut_total += w;
-    }
+    for (int s = 0; s < m; ++s) zs.push_back(zc + (s - 0.5 * (m - 1)) * spacing / m);
     sample_z_.push_back(zs);
-    sample_weight_.push_back(ws);
-    cut_weight_.push_back(cut_total);
-    total += cut_total;
   }
-  for (double& w : cut_weight_) w /= total;
+  row_sample_weight_.resize(static_cast<size_t>(rows_) * n * m);
+  row_cut_weight_.resize(static_cast<size_t>(rows_) * n);
+  for (int r = 0; r < rows_; ++r) {
+    const double fwhm = p_.elevation_focus_depth > 0 ? sim::elevation_fwhm(p_, (r + 0.5) * h) : p_.slice_thickness;
+    const double sigma_e = std::max(fwhm, 1e-9) / kFwhmPerSigma;
+    double total = 0;
+    for (int c = 0; c < n; ++c) {
+      double cut_total = 0;
+      for (int s = 0; s < m; ++s) {
+        const double z = sample_z_[c][s];
+        const double w = p_.slice_thickness > 0 ? std::exp(-0.5 * z * z / (sigma_e * sigma_e)) : 1.0;
+        row_sample_weight_[(static_cast<size_t>(r) * n + c) * m + s] = static_cast<float>(w);
+        cut_total += w;
+      }
+      row_cut_weight_[static_cast<size_t>(r) * n + c] = cut_total;
+      total += cut_total;
+    }
+    for (int c = 0; c < n; ++c) row_cut_weight_[static_cast<size_t>(r) * n + c] /= total;
+  }
 
   axial_ = gaussian_kernel(axial_fwhm() / h);
   // Lateral kernels by row, shared between rows whose widths agree to a tenth of a pixel.
@@ -663,8 +673,9 @@ void BmodeSimulator::add_speckle(const Eigen::Isometry3d& X_OS, FrameBuffers& w)
       const float* cr = steered_ ? &ramp_re_[static_cast<size_t>(r) * cols] : nullptr;
       const float* ci = steered_ ? &ramp_im_[static_cast<size_t>(r) * cols] : nullptr;
       const Eigen::Vector3f ex = R.col(0) * inv_s, ey = R.col(1) * inv_s;
+      const float* row_weights = &row_sample_weight_[(static_cast<size_t>(r) * w.covers.size() + c) * sample_z_[c].size()];
       for (size_t s = 0; s < sample_z_[c].size(); ++s) {
-        const float weight = sample_weight_[c][s];
+        const float weight = row_weights[s];
         // In lattice units: the row's first pixel (linear), or the plane's origin (the grid's table).
         const Eigen::Vector3d p_S = gx ? Eigen::Vector3d(0, 0, sample_z_[c][s])
                                        : Eigen::Vector3d(x0 + 0.5 * h, (r + 0.5) * h, sample_z_[c][s]);
@@ -731,12 +742,12 @@ void BmodeSimulator::add_layer_boundaries(const std::vector<servo::Section>& cut
                                          : std::abs(normal.y()) / norm;
         const double lobe = convex_ ? 1.0 : std::pow(cos_beam, p_.specular_exponent);
         if (lobe < 1e-4) continue;
-        const double amplitude = lobe * cut_weight_[c] * (length / steps) / h;
         for (int i = 0; i < steps; ++i) {
           // Shared bilinearly between the four nearest pixel centres (grid samples): the line's
           // centroid is the boundary's, not its pixel's centre.
           const Eigen::Vector2d q = a + (i + 0.5) / steps * (b - a);
-          double u = (q.x() - x0) / h - 0.5, v = q.y() / h - 0.5, weight = amplitude;
+          double u = (q.x() - x0) / h - 0.5, v = q.y() / h - 0.5;
+          double weight = lobe * cut_weight(static_cast<int>(std::lround(v)), c) * (length / steps) / h;
           if (convex_) {
             // The beam through q, from the centre of curvature: its angle, depth and direction.
             const Eigen::Vector2d from_apex(q.x(), q.y() + p_.convex_radius);
@@ -747,7 +758,7 @@ void BmodeSimulator::add_layer_boundaries(const std::vector<servo::Section>& cut
             const Eigen::Vector2d uv = beam_coordinates(q);
             u = uv.x(), v = uv.y();
             // Per grid sample across the beams, rho dtheta apart.
-            weight = lobe_beam * cut_weight_[c] * (length / steps) / (rho * dtheta_);
+            weight = lobe_beam * cut_weight(static_cast<int>(std::lround(v)), c) * (length / steps) / (rho * dtheta_);
           } else if (steered_) {
             // Its place on the sheared grid, whose cells (h / cos along the face, h along the
             // beam) have the pixels' area h^2.

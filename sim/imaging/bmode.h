@@ -213,9 +213,14 @@ class BmodeSimulator {
   std::vector<BmodeSimulator> other_angles_;
   std::uint32_t seed_ = 0;
   std::vector<double> cut_z_;
-  std::vector<double> cut_weight_;                 // label weight per cut, sum 1
   std::vector<std::vector<double>> sample_z_;      // per cut: the speckle elevations
-  std::vector<std::vector<float>> sample_weight_;  // per cut: their beam weights
+  // Per grid row (its depth's elevation profile): each cut's label weight (summing to 1 over the
+  // cuts), and each cut's speckle elevations' beam weights, row-major [row][cut][sample].
+  std::vector<double> row_cut_weight_;
+  std::vector<float> row_sample_weight_;
+  double cut_weight(int row, size_t cut) const {
+    return row_cut_weight_[static_cast<size_t>(std::clamp(row, 0, rows_ - 1)) * cut_z_.size() + cut];
+  }
   Kernel axial_;
   std::vector<int> lateral_of_row_;     // index into lateral_ per row
   std::vector<Kernel> lateral_;

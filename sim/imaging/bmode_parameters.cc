@@ -23,6 +23,7 @@ void validate(const BmodeParameters& p, const std::string& file, const std::stri
   check(p.slice_thickness >= 0 && p.slice_thickness <= 0.02, "slice_thickness", p.slice_thickness, "a length in [0, 2 cm]");
   check(p.elevation_cuts >= 1 && p.elevation_cuts <= 32, "elevation_cuts", p.elevation_cuts, "an integer in [1, 32]");
   check(p.elevation_extent >= 0.25 && p.elevation_extent <= 4, "elevation_extent", p.elevation_extent, "a number in [0.25, 4] (slice thicknesses)");
+  check(p.elevation_focus_depth >= 0 && p.elevation_focus_depth <= 0.5, "elevation_focus_depth", p.elevation_focus_depth, "a depth in [0, 0.5] m (0: no focus)");
   check(p.speckle_samples_per_cut >= 1 && p.speckle_samples_per_cut <= 16, "speckle_samples_per_cut", p.speckle_samples_per_cut, "an integer in [1, 16]");
   check(p.scatterer_spacing >= 2e-5 && p.scatterer_spacing <= 5e-3, "scatterer_spacing", p.scatterer_spacing, "a length in [0.02, 5] mm");
   for (const auto* t : {&p.object, &p.medium}) {
@@ -117,6 +118,14 @@ double axial_fwhm(const BmodeParameters& p) {
 double lateral_fwhm(const BmodeParameters& p, double depth) {
   const double wavelength = p.speed_of_sound / p.centre_frequency_hz;
   return wavelength * std::max(depth / p.aperture, p.min_f_number);
+}
+
+double elevation_fwhm(const BmodeParameters& p, double depth) {
+  if (!(p.elevation_focus_depth > 0)) return p.slice_thickness;
+  const double sigma = p.slice_thickness / kFwhmPerSigma;
+  const double rayleigh = 4 * std::numbers::pi * sigma * sigma * p.centre_frequency_hz / p.speed_of_sound;
+  const double off = (depth - p.elevation_focus_depth) / std::max(rayleigh, 1e-12);
+  return p.slice_thickness * std::sqrt(1 + off * off);
 }
 
 EdgeBlur edge_blur(const BmodeParameters& p) {

@@ -61,6 +61,10 @@ struct BmodeParameters {
   // of a 3 mm beam, against exp(-d^2 / 2 sigma^2) = 0.74); 2.2 (+-2.6 sigma) follows the closed
   // form, with cuts and samples enough to keep the samples <= scatterer_spacing apart (e.g. 5 x 3).
   double elevation_extent = 1.0;
+  // The elevation lens's focal depth [m]: 0, a slice of slice_thickness at every depth; > 0, a
+  // Gaussian beam whose FWHM is slice_thickness at this depth and widens away from it
+  // (elevation_fwhm). The cuts then span the widest row's profile.
+  double elevation_focus_depth = 0;
   double scatterer_spacing = 5e-4;     // lattice of the scatterer field [m], object frame
   TissueProperties object{1.0, 0.5, 1.60};    // gelatin with scatterers (the paper's phantom)
   TissueProperties medium{0.0, 0.002, 1.48};  // water: anechoic
@@ -95,6 +99,12 @@ void validate(const BmodeParameters& p, const std::string& file, const std::stri
 // lambda * max(depth / aperture, min_f_number) (the header's PSF model).
 double axial_fwhm(const BmodeParameters& p);
 double lateral_fwhm(const BmodeParameters& p, double depth);
+
+// The elevational beam's FWHM at depth y [m]: slice_thickness without a focus; with one, a
+// Gaussian beam's pulse-echo profile, slice_thickness * sqrt(1 + ((y - focus) / z_R)^2), z_R =
+// 4 pi sigma^2 / lambda the Rayleigh range of its one-way waist w0 = 2 sigma (sigma =
+// slice_thickness / 2.355; Siegman, Lasers, 1986, ch. 17): 46 mm at 3 mm and 3.5 MHz.
+double elevation_fwhm(const BmodeParameters& p, double depth);
 
 // The mean echo intensity's blur across an ideal edge: the standard deviation of |PSF|^2, the PSF's
 // FWHM / (2 sqrt(2 ln 2) sqrt(2)) (speckle's mean intensity is the tissue map blurred by |PSF|^2),

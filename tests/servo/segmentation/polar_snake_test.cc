@@ -243,6 +243,47 @@ TEST(PolarSnake, LikelihoodRatioRegionSegmentsTissueInTissueAtThreeDecibels) {
   }
 }
 
+// draw_in_tissue with an acoustic shadow: every pixel with x in [x0, x1] darkened 20 dB (a rib's
+// shadow beside the organ, down the whole image).
+GrayImage with_shadow(GrayImage im, double x0, double x1) {
+  for (int col = 0; col < im.cols(); ++col) {
+    const double x = im.x0 + (col + 0.5) * im.pixel_size;
+    if (x < x0 || x > x1) continue;
+    for (int r = 0; r < im.rows(); ++r) im.pixels(r, col) = static_cast<std::uint8_t>(std::max(0, im.pixels(r, col) - 102));
+  }
+  return im;
+}
+
+TEST(PolarSnake, LikelihoodRatioHoldsBesideAShadowWithShadowDb) {
+  // Fat (2x) around an organ (1x), and a shadow 1 mm outside the organ's left edge: the ratio
+  // scores the shadow's darkness as organ, learns the outside's mean from a ring half in the
+  // shadow, and the ring leaks into it; with shadow_db the shadow is neither population.
+  const PolarRays rays(180);
+  const Ellipse e{0.018, 0.013, {0.002, 0.055}};
+  PolarSnakeSettings s;
+  s.max_radius = 0.035;
+  const GrayImage im = with_shadow(draw_in_tissue(e, 1.0, 2.0, 4e-4, 7, s), -0.035, -0.017);
+  const Eigen::Vector2d seed = e.c + Eigen::Vector2d(-0.001, 0.0015);
+  auto fit = [&](double shadow_db) {
+    PolarSnakeSettings t = s;
+    t.shadow_db = shadow_db;
+    const RegionMeans means = learn_region_means(im, seed, 0.015, t);
+    t.region = RegionModel::likelihood_ratio;
+    t.inside_intensity = means.inside;
+    t.outside_intensity = means.outside;
+    return std::make_pair(means, fit_polar_snake(im, rays, seed, {}, t));
+  };
+  const auto [plain_means, plain] = fit(0);
+  const auto [robust_means, robust] = fit(10);
+  EXPECT_LT(plain_means.outside, 1.6);  // a third of the ring is shadow
+  EXPECT_NEAR(robust_means.outside, 2.0, 0.2);
+  EXPECT_NEAR(robust_means.inside, 1.0, 0.1);
+  const double area = std::numbers::pi * e.a * e.b;
+  EXPECT_GT(std::abs(plain.area - area), 0.15 * area);
+  EXPECT_NEAR(robust.area, area, 0.1 * area);
+  EXPECT_LT(mean_error(robust, e), 1e-3);
+}
+
 TEST(PolarSnake, LikelihoodRatioNeedsTwoDifferentMeans) {
   PolarSnakeSettings s;
   s.region = RegionModel::likelihood_ratio;

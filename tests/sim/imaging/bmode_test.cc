@@ -228,6 +228,43 @@ TEST(Bmode, ElevationalDecorrelationIsTheGaussianBeamsWhenItsTailsAreSampled) {
   EXPECT_LT(rho, std::exp(-1e-6 / (2 * sigma * sigma)) - 0.15);
 }
 
+// intensity_correlation_between over the rows [r0, r1) only.
+double intensity_correlation_in_rows(const BmodeFrame& a, const BmodeFrame& b, int r0, int r1) {
+  const int cols = static_cast<int>(a.envelope.cols());
+  const Eigen::ArrayXXd x = a.envelope.block(r0, 20, r1 - r0, cols - 40).cast<double>().square();
+  const Eigen::ArrayXXd y = b.envelope.block(r0, 20, r1 - r0, cols - 40).cast<double>().square();
+  const double mx = x.mean(), my = y.mean();
+  return ((x - mx) * (y - my)).mean() / std::sqrt((x - mx).square().mean() * (y - my).square().mean());
+}
+
+TEST(Bmode, AnElevationFocusNarrowsTheSliceAtItsDepthAndWidensItAway) {
+  // A lens focus at 40 mm: the slice is 3 mm there and sqrt(2) wider one Rayleigh range deeper
+  // (z_R = 4 pi sigma^2 / lambda = 46 mm), so the speckle decorrelates slower out of plane there:
+  // intensity correlation exp(-d^2 / 2 sigma(y)^2) at each depth.
+  BmodeParameters p = speckle_only();
+  p.elevation_focus_depth = 0.04;
+  p.elevation_extent = 2.2;
+  p.elevation_cuts = 9;
+  p.speckle_samples_per_cut = 3;
+  const double sigma = p.slice_thickness / 2.3548200450309493;
+  const double rayleigh = 4 * kPi * sigma * sigma * p.centre_frequency_hz / p.speed_of_sound;
+  EXPECT_NEAR(elevation_fwhm(p, 0.04), 0.003, 1e-12);
+  EXPECT_NEAR(elevation_fwhm(p, 0.04 + rayleigh), 0.003 * std::sqrt(2.0), 1e-12);
+  EXPECT_NEAR(elevation_fwhm(p, 0.04 - rayleigh), 0.003 * std::sqrt(2.0), 1e-12);
+  const ProbeGeometry probe;
+  const BmodeSimulator sim(p, probe, 9);
+  const BmodeFrame still = render_uniform(sim);
+  const double d = 0.001;
+  const BmodeFrame moved = render_uniform(sim, Eigen::Isometry3d(Eigen::Translation3d(0, 0, d)));
+  const double h = probe.pixel_size;
+  for (const double depth : {0.04, 0.04 + rayleigh}) {
+    const int r = static_cast<int>(depth / h);
+    const double s = sigma * elevation_fwhm(p, depth) / p.slice_thickness;
+    EXPECT_NEAR(intensity_correlation_in_rows(still, moved, r - 17, r + 17), std::exp(-d * d / (2 * s * s)), 0.06)
+        << "depth " << depth;
+  }
+}
+
 TEST(Bmode, DeterministicPerSeed) {
   const BmodeParameters p;
   const ProbeGeometry probe;
