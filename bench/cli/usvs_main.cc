@@ -512,7 +512,8 @@ int main(int argc, char** argv) {
   std::string bmode_path;
   std::uint64_t bmode_seed = 0;
   CLI::Option* bmode_option =
-      slice->add_option("--bmode", bmode_path, "Write a simulated B-mode image (sim/imaging/bmode.h defaults) to this PNG");
+      slice->add_option("--bmode", bmode_path, "Write a simulated B-mode image to this PNG (with --mesh the default model of "
+                        "sim/imaging/bmode_parameters.h; with --scene the scene's)");
   slice->add_option("--bmode-seed", bmode_seed, "Seed of the B-mode scatterer field");
   std::string bmode_array = "linear";
   slice->add_option("--bmode-array", bmode_array,
@@ -529,6 +530,9 @@ int main(int argc, char** argv) {
           },
           "ODD 1-15"))
       ->needs(bmode_option);
+  // With --scene the mesh's scale, the probe and the B-mode model are the scene's.
+  for (const char* name : {"--mesh-scale", "--probe-width", "--probe-depth", "--pixel-size", "--bmode-array", "--bmode-compound"})
+    slice->get_option(name)->excludes(slice_scene_option);
 
   std::vector<std::string> shapes;
   std::string mesh_out = "meshes", mesh_format = "stl";

@@ -53,7 +53,7 @@ std::vector<Field<B>> bmode_fields() {
        .high = 10, .low_open = true, USVS_FIELD_MEMBER(B, image.min_f_number)},
       {.key = "bmode.slice_thickness", .kind = K::number, .unit = "m", .doc = "elevational beam FWHM", .low = 0,
        .high = 0.02, USVS_FIELD_MEMBER(B, image.slice_thickness)},
-      {.key = "bmode.elevation_cuts", .kind = K::integer, .doc = "parallel label cuts across the slice thickness",
+      {.key = "bmode.elevation_cuts", .kind = K::integer, .doc = "parallel label cuts across the sampled elevation (elevation_extent slice thicknesses)",
        .low = 1, .high = 32, USVS_FIELD_MEMBER(B, image.elevation_cuts)},
       {.key = "bmode.elevation_extent", .kind = K::number,
        .doc = "the sampled elevation in slice thicknesses (1: +-FWHM/2; 2.2: the Gaussian beam's decorrelation, with cuts "
@@ -61,7 +61,8 @@ std::vector<Field<B>> bmode_fields() {
        .low = 0.25, .high = 4, USVS_FIELD_MEMBER(B, image.elevation_extent)},
       {.key = "bmode.elevation_focus_depth", .kind = K::number, .unit = "m",
        .doc = "the elevation lens's focus: slice_thickness there, a Gaussian beam widening away from it (0: the same "
-              "thickness at every depth)",
+              "thickness at every depth; the cuts span the widest depth's, so raise elevation_cuts to keep the samples "
+              "<= scatterer_spacing apart)",
        .low = 0, .high = 0.5, USVS_FIELD_MEMBER(B, image.elevation_focus_depth)},
       {.key = "bmode.speckle_samples_per_cut", .kind = K::integer, .doc = "scatterer-field elevations per cut",
        .low = 1, .high = 16, USVS_FIELD_MEMBER(B, image.speckle_samples_per_cut)},
@@ -90,7 +91,7 @@ std::vector<Field<B>> bmode_fields() {
        .low = 0, .high = 100, USVS_FIELD_MEMBER(B, image.noise_floor)},
       {.key = "bmode.noise_before_tgc", .kind = K::boolean,
        .doc = "the noise enters before the TGC (a receiver's: amplified with depth, a penetration depth "
-              "ln(1 / noise_floor) / (2 alpha_tgc f0)); false: after it (a display floor)",
+              "ln(1 / noise_floor) / (2 alpha_tgc f0), in nepers); false: after it (a display floor)",
        USVS_FIELD_MEMBER(B, image.noise_before_tgc)},
       {.key = "bmode.dynamic_range_db", .kind = K::number, .unit = "dB", .doc = "log compression", .low = 10, .high = 120,
        USVS_FIELD_MEMBER(B, image.dynamic_range_db)},

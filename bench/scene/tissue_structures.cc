@@ -51,7 +51,7 @@ std::vector<TissueStructure> read_tissue_structures(const JsonFields& bmode, con
                                                     const std::string& base_directory) {
   std::vector<TissueStructure> out;
   const nlohmann::json* list = bmode.value(key);
-  if (!list) return out;
+  if (!list || list->is_null()) return out;
   if (!list->is_array())
     throw InputError(bmode.file(), bmode.field(key), list->dump(), "a list of structures ({\"shape\", \"size_mm\", \"pose\", \"tissue\"})");
   for (size_t i = 0; i < list->size(); ++i) {
@@ -66,7 +66,8 @@ std::vector<TissueStructure> read_tissue_structures(const JsonFields& bmode, con
       const std::string written = e.text("mesh", "");
       if (written.empty()) throw InputError(bmode.file(), path + ".mesh", "\"\"", "a mesh file path (shape \"mesh\")");
       const std::filesystem::path p(written);
-      s.mesh_path = (p.is_absolute() ? p : std::filesystem::path(base_directory) / p).lexically_normal().string();
+      // Absolute: the resolved scene names a file that any folder reads back.
+      s.mesh_path = std::filesystem::absolute(p.is_absolute() ? p : std::filesystem::path(base_directory) / p).lexically_normal().string();
       if (!std::filesystem::is_regular_file(s.mesh_path))
         throw InputError(bmode.file(), path + ".mesh", "\"" + written + "\"", "an existing mesh file (not found at " + s.mesh_path + ")");
       s.mesh_scale = e.number("mesh_scale", 1.0, 0, 1e6, true);

@@ -481,27 +481,36 @@ RegionMeans learn_region_means(const GrayImage& image, const Eigen::Vector2d& ce
     if (d <= inner_fraction) return 1;
     return d >= outer_from && d <= outer_to && image.pixels(r, c) > 0 ? 2 : 0;
   };
-  // With shadow_db: the 5 x 5 mean intensity of every candidate, and the level below which it is a shadow.
+  // Every candidate pixel: its region and (with shadow_db) its 5 x 5 mean intensity.
+  struct Candidate {
+    int region;
+    double intensity, local;
+  };
+  std::vector<Candidate> candidates;
+  for (int r = 0; r < image.rows(); ++r)
+    for (int c = 0; c < image.cols(); ++c)
+      if (const int region = region_of(r, c))
+        candidates.push_back({region, displayed[image.pixels(r, c)], s.shadow_db > 0 ? box_mean(image, displayed, r, c) : 0.0});
+  // With shadow_db: a shadow is that far below the darker region's median local mean (the darker
+  // population's level, as fit_polar_snake's rule is below the darker mean).
   double shadow_level = -1;
   if (s.shadow_db > 0) {
-    std::vector<double> local;
-    for (int r = 0; r < image.rows(); ++r)
-      for (int c = 0; c < image.cols(); ++c)
-        if (region_of(r, c)) local.push_back(box_mean(image, displayed, r, c));
-    if (!local.empty()) {
-      std::nth_element(local.begin(), local.begin() + local.size() / 2, local.end());
-      shadow_level = local[local.size() / 2] * std::pow(10.0, -s.shadow_db / 10);
+    std::array<std::vector<double>, 2> local;
+    for (const Candidate& c : candidates) local[c.region - 1].push_back(c.local);
+    double darker = std::numeric_limits<double>::infinity();
+    for (std::vector<double>& v : local) {
+      if (v.empty()) continue;
+      std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+      darker = std::min(darker, v[v.size() / 2]);
     }
+    if (std::isfinite(darker)) shadow_level = darker * std::pow(10.0, -s.shadow_db / 10);
   }
   double inside = 0, outside = 0;
-  for (int r = 0; r < image.rows(); ++r)
-    for (int c = 0; c < image.cols(); ++c) {
-      const int region = region_of(r, c);
-      if (!region || (shadow_level > 0 && box_mean(image, displayed, r, c) < shadow_level)) continue;
-      const int grey = image.pixels(r, c);
-      if (region == 1) inside += displayed[grey], ++out.inside_pixels;
-      else outside += displayed[grey], ++out.outside_pixels;
-    }
+  for (const Candidate& c : candidates) {
+    if (shadow_level > 0 && c.local < shadow_level) continue;
+    if (c.region == 1) inside += c.intensity, ++out.inside_pixels;
+    else outside += c.intensity, ++out.outside_pixels;
+  }
   if (out.inside_pixels) out.inside = inside / out.inside_pixels;
   if (out.outside_pixels) out.outside = outside / out.outside_pixels;
   return out;

@@ -153,8 +153,8 @@ SnakeResult fit_polar_snake(const GrayImage& image, const PolarRays& rays, const
 // a user's seed: inside, the pixels within inner_fraction * radius of `centre`; outside, the
 // pixels shown (grey > 0) in the ring [outer_from, outer_to] * radius: the likelihood_ratio
 // model's means, learned from the first image. With settings.shadow_db > 0, the pixels whose mean
-// intensity over 5 x 5 pixels is more than shadow_db below the median of those means (over both
-// regions) are left out (a shadow, a vessel). Zero for a region with no pixel.
+// intensity over 5 x 5 pixels is more than shadow_db below the darker region's median of those
+// means are left out (a shadow, a vessel). Zero for a region with no pixel.
 struct RegionMeans {
   double inside = 0, outside = 0;
   int inside_pixels = 0, outside_pixels = 0;

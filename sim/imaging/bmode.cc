@@ -228,9 +228,12 @@ BmodeSimulator::BmodeSimulator(const BmodeParameters& parameters, const ProbeGeo
   // widest row by the cuts (labels) and, inside each cut, by the speckle elevations; each row
   // weighs them by its own profile.
   const int n = p_.elevation_cuts, m = p_.speckle_samples_per_cut;
+  // The widest over every depth any steered grid reaches (steering up to 30 deg, validate()): one
+  // span for all of a compound's views, which are handed the same cuts.
   double widest = p_.slice_thickness;
   if (p_.elevation_focus_depth > 0)
-    for (int r = 0; r < rows_; ++r) widest = std::max(widest, sim::elevation_fwhm(p_, (r + 0.5) * h));
+    for (double depth : {0.0, probe.depth / std::cos(std::numbers::pi / 6) + h})
+      widest = std::max(widest, sim::elevation_fwhm(p_, depth));
   const double spacing = p_.elevation_extent * widest / n;
   for (int c = 0; c < n; ++c) {
     const double zc = (c - 0.5 * (n - 1)) * spacing;
@@ -715,12 +718,18 @@ void BmodeSimulator::add_speckle(const Eigen::Isometry3d& X_OS, FrameBuffers& w)
 }
 
 void BmodeSimulator::add_specular_boundaries(const BmodeCuts& cuts, FrameBuffers& w) const {
-  if (p_.boundary_echo > 0) add_layer_boundaries(cuts.object, boundary_gain_.data(), w);
+  if (p_.boundary_echo > 0) add_layer_boundaries(cuts.object, boundary_gain_.data(), w, w.re);
+  // The structures' lines in a plane of their own: attenuate() gives each the gain of the beam
+  // as it reaches its boundary, before the boundary's own transmission (a rib's bright front
+  // face is not dimmed by its passing into the bone).
+  if (cuts.structures.empty() || p_.reflection_echo <= 0) return;
+  w.structure_lines.setZero(rows_, cols_);
   for (size_t s = 0; s < cuts.structures.size(); ++s)
-    if (p_.reflection_echo > 0) add_layer_boundaries(cuts.structures[s], structure_boundary_gain_[s].data(), w);
+    add_layer_boundaries(cuts.structures[s], structure_boundary_gain_[s].data(), w, w.structure_lines);
 }
 
-void BmodeSimulator::add_layer_boundaries(const std::vector<servo::Section>& cuts, const float* gain, FrameBuffers& w) const {
+void BmodeSimulator::add_layer_boundaries(const std::vector<servo::Section>& cuts, const float* gain, FrameBuffers& w,
+                                          Plane& target) const {
   const double h = probe_.pixel_size;
   const double x0 = -0.5 * probe_.width;
   const int rows = rows_, cols = cols_;
@@ -761,9 +770,10 @@ void BmodeSimulator::add_layer_boundaries(const std::vector<servo::Section>& cut
             weight = lobe_beam * cut_weight(static_cast<int>(std::lround(v)), c) * (length / steps) / (rho * dtheta_);
           } else if (steered_) {
             // Its place on the sheared grid, whose cells (h / cos along the face, h along the
-            // beam) have the pixels' area h^2.
+            // beam) have the pixels' area h^2; its cut weights are its grid row's.
             const Eigen::Vector2d uv = beam_coordinates(q);
             u = uv.x(), v = uv.y();
+            weight = lobe * cut_weight(static_cast<int>(std::lround(v)), c) * (length / steps) / h;
           }
           const int c0 = static_cast<int>(std::floor(u)), r0 = static_cast<int>(std::floor(v));
           const double fu = u - c0, fv = v - r0;
@@ -773,7 +783,7 @@ void BmodeSimulator::add_layer_boundaries(const std::vector<servo::Section>& cut
               if (row < 0 || row >= rows || col < 0 || col >= cols) continue;
               const double share = (dr ? fv : 1 - fv) * (dc ? fu : 1 - fu);
               w.make_live(row);
-              w.re(row, col) += static_cast<float>(weight * share) * gain[row];
+              target(row, col) += static_cast<float>(weight * share) * gain[row];
             }
         }
       }
@@ -826,12 +836,22 @@ void BmodeSimulator::attenuate(FrameBuffers& w) const {
     }
     return;
   }
-  // With structures: the same by table lookups.
+  // With structures: the same by table lookups; the structures' lines take the gain that reaches
+  // their row, before its crossing, and join the echo signal.
+  const bool lines = w.structure_lines.rows() == rows;
+  std::vector<float> line_part(cols, 0.f);
   for (int r = 0; r < rows; ++r) {
     const std::uint8_t* lrow = &lab(r, 0);
     const float g_tgc = tgc_gain_[r];
     float* rr = &w.re(r, 0);
     float* ri = &w.im(r, 0);
+    // This row's line echoes, at the gain before its crossing (kept apart from the speckle, which
+    // takes the gain after it).
+    std::fill(line_part.begin(), line_part.end(), 0.f);
+    if (lines && w.live[r]) {
+      const float* line = &w.structure_lines(r, 0);
+      for (int col = 0; col < cols; ++col) line_part[col] = line[col] * gain[col] * g_tgc, rr[col] += line_part[col];
+    }
     if (r > 0) {
       const std::uint8_t* above = &lab(r - 1, 0);
       for (int col = 0; col < cols; ++col) gain[col] *= transmission[above[col] * labels + lrow[col]];
@@ -839,7 +859,7 @@ void BmodeSimulator::attenuate(FrameBuffers& w) const {
     if (w.live[r]) {
       for (int col = 0; col < cols; ++col) {
         const float g = gain[col] * half_loss[lrow[col]] * g_tgc;
-        rr[col] *= g;
+        rr[col] = (rr[col] - line_part[col]) * g + line_part[col];
         ri[col] *= g;
       }
     }

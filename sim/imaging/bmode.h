@@ -108,7 +108,8 @@ class BmodeSimulator {
   // Every contour point of the section shown (the field-of-view check of a B-mode scene).
   bool section_in_view(const servo::Section& section) const;
 
-  // Probe-frame z of the label cuts [m], symmetric about the image plane, elevation_extent x thickness / N apart.
+  // Probe-frame z of the label cuts [m], symmetric about the image plane, elevation_extent x the
+  // widest slice thickness in view (with a focus, at the image's top or bottom) / N apart.
   const std::vector<double>& cut_offsets() const { return cut_z_; }
 
   // `cuts[c]` is the section of the plane z = cut_offsets()[c] (X_OS * translation(0, 0, z_c)),
@@ -153,6 +154,7 @@ class BmodeSimulator {
     // The PSF's lateral pass. Kept to the frame's end with the others: freed between the stages,
     // the heap hands its pages back and the next stage faults them in again (~3 % of a frame).
     Plane lateral_re, lateral_im;
+    Plane structure_lines;                               // the structures' specular lines (empty: none)
     std::vector<std::uint8_t> live;                      // per row: holds an echo (the others are never read)
     // Clears row r of re and im when it first gets an echo. Inline: the boundary stage calls it
     // for every deposit, and as a call it spilled that loop's registers (~40 us a frame).
@@ -174,8 +176,8 @@ class BmodeSimulator {
   // The specular boundaries' coherent line echoes, |cos|^specular_exponent of the incidence.
   // The object's echo boundary_echo; a structure's reflection_echo |Gamma| against the medium.
   void add_specular_boundaries(const BmodeCuts& cuts, FrameBuffers& w) const;
-  // One layer's boundaries (its cuts), each sample's deposit scaled by gain[row].
-  void add_layer_boundaries(const std::vector<servo::Section>& cuts, const float* gain, FrameBuffers& w) const;
+  // One layer's boundaries (its cuts) into `target`, each sample's deposit scaled by gain[row].
+  void add_layer_boundaries(const std::vector<servo::Section>& cuts, const float* gain, FrameBuffers& w, Plane& target) const;
   // Attenuation, shadowing at the boundaries (1 - Gamma^2) and TGC along each beam.
   void attenuate(FrameBuffers& w) const;
   // The PSF: lateral (a kernel per depth) then axial, leaving the result in re and im.

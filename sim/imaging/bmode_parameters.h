@@ -57,13 +57,14 @@ struct BmodeParameters {
   int speckle_samples_per_cut = 2;     // scatterer-field elevations per cut (<= lattice spacing apart)
   // The sampled elevation, in slice thicknesses: the cuts span +-elevation_extent * FWHM / 2 of the
   // Gaussian beam profile. 1 (+-FWHM/2, +-1.18 sigma) leaves out the profile's tails, so speckle
-  // decorrelates out of plane faster than a Gaussian beam's (intensity correlation 0.49 at 1 mm
+  // decorrelates out of plane faster than a Gaussian beam's (intensity correlation 0.52 at 1 mm
   // of a 3 mm beam, against exp(-d^2 / 2 sigma^2) = 0.74); 2.2 (+-2.6 sigma) follows the closed
   // form, with cuts and samples enough to keep the samples <= scatterer_spacing apart (e.g. 5 x 3).
   double elevation_extent = 1.0;
   // The elevation lens's focal depth [m]: 0, a slice of slice_thickness at every depth; > 0, a
   // Gaussian beam whose FWHM is slice_thickness at this depth and widens away from it
-  // (elevation_fwhm). The cuts then span the widest row's profile.
+  // (elevation_fwhm). The cuts then span the widest depth's profile: raise elevation_cuts (or
+  // speckle_samples_per_cut) to keep the samples <= scatterer_spacing apart.
   double elevation_focus_depth = 0;
   double scatterer_spacing = 5e-4;     // lattice of the scatterer field [m], object frame
   TissueProperties object{1.0, 0.5, 1.60};    // gelatin with scatterers (the paper's phantom)
@@ -85,7 +86,8 @@ struct BmodeParameters {
   // Where the electronic noise enters: false, after the time-gain compensation (a display floor,
   // the same at every depth); true, before it, as a receiver's does, so that the TGC amplifies it
   // with depth and the image fades into noise at the penetration depth
-  // ln(1 / noise_floor) / (2 alpha_tgc f0), where the compensated echo falls to the noise.
+  // ln(1 / noise_floor) / (2 alpha_tgc f0) (alpha_tgc f0 in nepers per metre), where the
+  // compensated echo falls to the noise.
   bool noise_before_tgc = false;
   double dynamic_range_db = 50;        // log compression (40-60 dB on scanners)
   double max_db = 25;                  // envelope level (dB re unit speckle RMS) shown as 255

@@ -35,6 +35,15 @@ TEST(TissueStructures, PresetsAndCustomTissuesAreRead) {
   EXPECT_DOUBLE_EQ(structures[1].tissue.attenuation_db_cm_mhz, sim::tissue_preset("soft_tissue")->attenuation_db_cm_mhz);
 }
 
+TEST(TissueStructures, NoneIsAnEmptyList) {
+  EXPECT_TRUE(read(R"({})").empty());
+  EXPECT_TRUE(read(R"({"structures": null})").empty());
+  EXPECT_TRUE(read(R"({"structures": []})").empty());
+  EXPECT_EQ(test::input_error_of([] { read(R"({"structures": {"tissue": "bone"}})"); }),
+            "s.json: sensing.bmode.structures = {\"tissue\":\"bone\"}: expected a list of structures ({\"shape\", "
+            "\"size_mm\", \"pose\", \"tissue\"})");
+}
+
 TEST(TissueStructures, TheResolvedListReadsBackTheSame) {
   const auto structures = read(R"({"structures": [
       {"name": "vessel", "size_mm": [4, 4, 100], "pose": [0.01, -0.02, 0, 0.3, 0, 0], "tissue": "blood"}]})");

@@ -365,9 +365,39 @@ TEST(Bmode, ABoneShadowsTheTissueBehindItByMoreThan20dB) {
   const BmodeFrame f = under_a_slab(*tissue_preset("bone"), p, probe);
   const double below = mean_power(f, probe, -0.027, -0.013, 0.04, 0.08), beside = mean_power(f, probe, 0.013, 0.027, 0.04, 0.08);
   EXPECT_LT(10 * std::log10(below / beside), -20);
-  // What is left is the noise floor, amplified as the TGC amplifies everything after it.
-  const double tgc_60mm = std::exp(2 * 0.5 * 3.5 * 6 / 8.685889638);
-  EXPECT_LT(below, 2 * std::pow(p.noise_floor, 2) * tgc_60mm * tgc_60mm + 1e-4);
+  // What is left is the electronic noise (added after the TGC: its floor, the same at every depth).
+  EXPECT_NEAR(below / std::pow(p.noise_floor, 2), 1.0, 0.3);
+}
+
+TEST(Bmode, ABonesFrontFaceEchoesReflectionEchoTimesGammaWhereverItFallsOnThePixels) {
+  // A bone slab (anechoic inside, to see its line alone) in water, its top at sub-pixel offsets,
+  // against the same line drawn as the object's boundary with boundary_echo = reflection_echo
+  // |Gamma| and nothing to cross (the object's impedance and loss the water's): the same peak at
+  // every offset. The half of the line that falls in the bone's first row is not dimmed by the
+  // bone's own transmission (0.54) and loss.
+  const ProbeGeometry probe;
+  BmodeParameters p;
+  p.noise_floor = 0;
+  p.tgc_db_cm_mhz = p.medium.attenuation_db_cm_mhz;
+  p.object.echogenicity = 0;
+  TissueProperties bone = *tissue_preset("bone");
+  bone.echogenicity = 0;
+  BmodeParameters reference = p;
+  reference.object = {0.0, p.medium.attenuation_db_cm_mhz, p.medium.impedance_mrayl};
+  reference.boundary_echo = p.reflection_echo * std::abs(reflection_coefficient(p.medium, bone));
+  p.structures = {bone};
+  const BmodeSimulator sim(p, probe, 4), line_only(reference, probe, 4);
+  const int n = p.elevation_cuts;
+  for (const double offset : {0.0, 0.075, 0.15, 0.225}) {
+    const double top = 0.03 + 1e-3 * offset;
+    const servo::Section bone_slab = slab(-0.03, 0.03, top, top + 0.01);
+    const BmodeFrame f = sim.render(BmodeCuts{std::vector<servo::Section>(n), {std::vector<servo::Section>(n, bone_slab)}},
+                                    Eigen::Isometry3d::Identity(), 0);
+    const BmodeFrame g = line_only.render(std::vector<servo::Section>(n, bone_slab), Eigen::Isometry3d::Identity(), 0);
+    const int r = static_cast<int>(top / probe.pixel_size), c = static_cast<int>(0.5 * probe.width / probe.pixel_size);
+    const float peak = f.envelope.block(r - 4, c - 20, 9, 41).maxCoeff(), expected = g.envelope.block(r - 4, c - 20, 9, 41).maxCoeff();
+    EXPECT_NEAR(peak / expected, 1.0, 0.03) << "top at " << top;
+  }
 }
 
 TEST(Bmode, AStructuresBoundaryEchoesReflectionEchoTimesGamma) {
