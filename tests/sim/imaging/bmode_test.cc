@@ -197,11 +197,13 @@ TEST(Bmode, ElevationalMotionDecorrelatesGrowingWithDistance) {
   EXPECT_LT(rho.back(), 0.1);
 }
 
-// Normalised covariance of two frames' intensities (envelope^2), away from the edges.
-double intensity_correlation_between(const BmodeFrame& a, const BmodeFrame& b) {
-  const int rows = static_cast<int>(a.envelope.rows()), cols = static_cast<int>(a.envelope.cols());
-  const Eigen::ArrayXXd x = a.envelope.block(20, 20, rows - 40, cols - 40).cast<double>().square();
-  const Eigen::ArrayXXd y = b.envelope.block(20, 20, rows - 40, cols - 40).cast<double>().square();
+// Normalised covariance of two frames' intensities (envelope^2) over the rows [r0, r1) (-1: the
+// frame's but its 20 edge rows), away from the side edges.
+double intensity_correlation_between(const BmodeFrame& a, const BmodeFrame& b, int r0 = 20, int r1 = -1) {
+  const int cols = static_cast<int>(a.envelope.cols());
+  if (r1 < 0) r1 = static_cast<int>(a.envelope.rows()) - 20;
+  const Eigen::ArrayXXd x = a.envelope.block(r0, 20, r1 - r0, cols - 40).cast<double>().square();
+  const Eigen::ArrayXXd y = b.envelope.block(r0, 20, r1 - r0, cols - 40).cast<double>().square();
   const double mx = x.mean(), my = y.mean();
   return ((x - mx) * (y - my)).mean() / std::sqrt((x - mx).square().mean() * (y - my).square().mean());
 }
@@ -228,15 +230,6 @@ TEST(Bmode, ElevationalDecorrelationIsTheGaussianBeamsWhenItsTailsAreSampled) {
   EXPECT_LT(rho, std::exp(-1e-6 / (2 * sigma * sigma)) - 0.15);
 }
 
-// intensity_correlation_between over the rows [r0, r1) only.
-double intensity_correlation_in_rows(const BmodeFrame& a, const BmodeFrame& b, int r0, int r1) {
-  const int cols = static_cast<int>(a.envelope.cols());
-  const Eigen::ArrayXXd x = a.envelope.block(r0, 20, r1 - r0, cols - 40).cast<double>().square();
-  const Eigen::ArrayXXd y = b.envelope.block(r0, 20, r1 - r0, cols - 40).cast<double>().square();
-  const double mx = x.mean(), my = y.mean();
-  return ((x - mx) * (y - my)).mean() / std::sqrt((x - mx).square().mean() * (y - my).square().mean());
-}
-
 TEST(Bmode, AnElevationFocusNarrowsTheSliceAtItsDepthAndWidensItAway) {
   // A lens focus at 40 mm: the slice is 3 mm there and sqrt(2) wider one Rayleigh range deeper
   // (z_R = 4 pi sigma^2 / lambda = 46 mm), so the speckle decorrelates slower out of plane there:
@@ -260,7 +253,7 @@ TEST(Bmode, AnElevationFocusNarrowsTheSliceAtItsDepthAndWidensItAway) {
   for (const double depth : {0.04, 0.04 + rayleigh}) {
     const int r = static_cast<int>(depth / h);
     const double s = sigma * elevation_fwhm(p, depth) / p.slice_thickness;
-    EXPECT_NEAR(intensity_correlation_in_rows(still, moved, r - 17, r + 17), std::exp(-d * d / (2 * s * s)), 0.06)
+    EXPECT_NEAR(intensity_correlation_between(still, moved, r - 17, r + 17), std::exp(-d * d / (2 * s * s)), 0.06)
         << "depth " << depth;
   }
 }
