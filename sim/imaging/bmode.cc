@@ -358,16 +358,16 @@ BmodeSimulator::BmodeSimulator(const BmodeParameters& parameters, const ProbeGeo
     }
   }
   // A normal-incidence line of amplitude a per pixel peaks at a * lateral sum * axial centre tap.
-  unit_boundary_gain_.resize(rows_);
+  std::vector<float> unit_boundary_gain(rows_);  // ... of a line of unit peak envelope
   for (int r = 0; r < rows_; ++r) {
     const float peak = row_scale_[r] * lateral_[lateral_of_row_[r]].sum * axial_.taps[axial_.radius];
     boundary_gain_[r] = static_cast<float>(p_.boundary_echo) / peak;
-    unit_boundary_gain_[r] = 1.f / peak;
+    unit_boundary_gain[r] = 1.f / peak;
   }
   for (const TissueProperties& structure : p_.structures) {
     const float echo = static_cast<float>(p_.reflection_echo * std::abs(reflection_coefficient(p_.medium, structure)));
     structure_boundary_gain_.emplace_back(rows_);
-    for (int r = 0; r < rows_; ++r) structure_boundary_gain_.back()[r] = echo * unit_boundary_gain_[r];
+    for (int r = 0; r < rows_; ++r) structure_boundary_gain_.back()[r] = echo * unit_boundary_gain[r];
   }
   // The TGC's gain by depth (a convex grid's rows are depths along its beams).
   const double tgc = 2 * nepers_per_metre(p_.tgc_db_cm_mhz, p_.centre_frequency_hz);
@@ -811,47 +811,17 @@ void BmodeSimulator::attenuate(FrameBuffers& w) const {
       if (a != b) transmission[a * labels + b] = static_cast<float>(1 - gamma * gamma);
     }
   }
-  std::vector<float> gain(cols, 1.f);
-  if (labels == 2) {
-    // The object in its medium: labels 0 and 1, three loops of selects over each row (they
-    // vectorise): a boundary crossed into this row, the row's echoes, the loss through the row.
-    const float crossing = transmission[1];
-    for (int r = 0; r < rows; ++r) {
-      const std::uint8_t* lrow = &lab(r, 0);
-      const float g_tgc = tgc_gain_[r];
-      float* rr = &w.re(r, 0);
-      float* ri = &w.im(r, 0);
-      if (r > 0) {
-        const std::uint8_t* above = &lab(r - 1, 0);
-        for (int col = 0; col < cols; ++col) gain[col] = lrow[col] != above[col] ? gain[col] * crossing : gain[col];
-      }
-      if (w.live[r]) {
-        for (int col = 0; col < cols; ++col) {
-          const float g = gain[col] * (lrow[col] ? half_loss[1] : half_loss[0]) * g_tgc;
-          rr[col] *= g;
-          ri[col] *= g;
-        }
-      }
-      for (int col = 0; col < cols; ++col) gain[col] *= lrow[col] ? loss[1] : loss[0];
-    }
-    return;
-  }
-  // With structures: the same by table lookups; the structures' lines take the gain that reaches
-  // their row, before its crossing, and join the echo signal.
+  // Along each beam (a grid column), row by row: a boundary crossed into the row, the row's echoes,
+  // the loss through the row. The structures' specular lines take the gain that reaches their
+  // row before its crossing (a rib's front face is not dimmed by its own transmission).
   const bool lines = w.structure_lines.rows() == rows;
-  std::vector<float> line_part(cols, 0.f);
+  std::vector<float> gain(cols, 1.f), before(lines ? cols : 0);
   for (int r = 0; r < rows; ++r) {
     const std::uint8_t* lrow = &lab(r, 0);
     const float g_tgc = tgc_gain_[r];
     float* rr = &w.re(r, 0);
     float* ri = &w.im(r, 0);
-    // This row's line echoes, at the gain before its crossing (kept apart from the speckle, which
-    // takes the gain after it).
-    std::fill(line_part.begin(), line_part.end(), 0.f);
-    if (lines && w.live[r]) {
-      const float* line = &w.structure_lines(r, 0);
-      for (int col = 0; col < cols; ++col) line_part[col] = line[col] * gain[col] * g_tgc, rr[col] += line_part[col];
-    }
+    if (lines) std::copy(gain.begin(), gain.end(), before.begin());
     if (r > 0) {
       const std::uint8_t* above = &lab(r - 1, 0);
       for (int col = 0; col < cols; ++col) gain[col] *= transmission[above[col] * labels + lrow[col]];
@@ -859,8 +829,12 @@ void BmodeSimulator::attenuate(FrameBuffers& w) const {
     if (w.live[r]) {
       for (int col = 0; col < cols; ++col) {
         const float g = gain[col] * half_loss[lrow[col]] * g_tgc;
-        rr[col] = (rr[col] - line_part[col]) * g + line_part[col];
+        rr[col] *= g;
         ri[col] *= g;
+      }
+      if (lines) {
+        const float* line = &w.structure_lines(r, 0);
+        for (int col = 0; col < cols; ++col) rr[col] += line[col] * before[col] * g_tgc;
       }
     }
     for (int col = 0; col < cols; ++col) gain[col] *= loss[lrow[col]];

@@ -227,7 +227,6 @@ class BmodeSimulator {
   std::vector<int> lateral_of_row_;     // index into lateral_ per row
   std::vector<Kernel> lateral_;
   std::vector<float> boundary_gain_;    // per grid row: amplitude per sample of the object's normal-incidence line
-  std::vector<float> unit_boundary_gain_;  // ... of a line of unit peak envelope
   std::vector<std::vector<float>> structure_boundary_gain_;  // ... of each structure's line
   std::vector<float> tgc_gain_;         // per grid row: the time-gain compensation's amplitude gain
   // The complex Gaussian lattice values, each one's parts side by side (a lookup: one cache line).
