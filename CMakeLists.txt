@@ -58,9 +58,9 @@ add_compile_options(-Wall -Wextra -Wno-unused-parameter -Wno-maybe-uninitialized
 
 # --- The layers, one library per role; each links only what that role needs. ---
 #   servo                           pure math on Eigen (moments, features, L, law)
-#   servo/estimation, servo/motion, servo/segmentation <- servo
+#   servo/estimation, servo/motion, servo/segmentation, servo/intensity <- servo
 #                                   the model-free normal estimator; organ motion and compensation;
-#                                   the polar snake
+#                                   the polar snake; the intensity-based law
 #   sim/core                        the input error every adapter throws (header only)
 #   sim/mesh    <- servo            meshes: welding and checks, files (assimp), shapes, face tree, copies
 #   sim/imaging <- sim/mesh         the probe's image: slicer, imager, contour noise
@@ -100,13 +100,16 @@ endfunction()
 usvs_add_layer(usvs_servo servo)
 target_link_libraries(usvs_servo PUBLIC Eigen3::Eigen)
 # servo's roles beyond the paper's closed forms, pure math too: the model-free estimate of the
-# normals (section V), organ motion and its compensation, and contours found in images (the polar snake).
+# normals (section V), organ motion and its compensation, contours found in images (the polar snake),
+# and the image's intensities as features (the intensity-based law).
 usvs_add_layer(usvs_servo_estimation servo/estimation)
 target_link_libraries(usvs_servo_estimation PUBLIC usvs_servo)
 usvs_add_layer(usvs_servo_motion servo/motion)
 target_link_libraries(usvs_servo_motion PUBLIC usvs_servo)
 usvs_add_layer(usvs_servo_segmentation servo/segmentation)
 target_link_libraries(usvs_servo_segmentation PUBLIC usvs_servo)
+usvs_add_layer(usvs_servo_intensity servo/intensity)
+target_link_libraries(usvs_servo_intensity PUBLIC usvs_servo)
 
 usvs_add_layer(usvs_sim_core sim/core)
 
@@ -130,7 +133,7 @@ if(OSMESA_FOUND)
 endif()
 
 usvs_add_layer(usvs_scene bench/scene)
-target_link_libraries(usvs_scene PUBLIC usvs_imaging usvs_arm usvs_servo_estimation usvs_servo_motion usvs_servo_segmentation
+target_link_libraries(usvs_scene PUBLIC usvs_imaging usvs_arm usvs_servo_estimation usvs_servo_motion usvs_servo_segmentation usvs_servo_intensity
                       nlohmann_json::nlohmann_json)
 usvs_add_layer(usvs_loop bench/loop)
 target_link_libraries(usvs_loop PUBLIC usvs_scene)
@@ -177,6 +180,7 @@ if(USVS_BUILD_TESTS)
     "servo_estimation|servo/estimation|usvs_servo_estimation|"
     "servo_motion|servo/motion|usvs_servo_motion|"
     "servo_segmentation|servo/segmentation|usvs_servo_segmentation|"
+    "servo_intensity|servo/intensity|usvs_servo_intensity|"
     "core|sim/core|usvs_sim_core|"
     "mesh|sim/mesh|usvs_mesh|"
     "imaging|sim/imaging|usvs_imaging|usvs_servo_segmentation"

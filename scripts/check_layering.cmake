@@ -6,7 +6,8 @@
 # Rules (a role may always include its own folder, the C++ standard library and Eigen; every role
 # but servo also POSIX):
 #   servo/            pure math: Eigen only, nothing from sim/ or bench/, no POSIX headers (its
-#                     subfolders servo/motion/ and servo/segmentation/ under the same rule)
+#                     subfolders servo/estimation/, motion/, segmentation/ and intensity/ under the
+#                     same rule)
 #   sim/core/         what every adapter shares (the input error): the standard library only
 #   sim/mesh/         servo, sim/core; CGAL and assimp in .cc files only
 #   sim/imaging/      servo, sim/core, sim/mesh

@@ -24,13 +24,31 @@ BmodeSensing::BmodeSensing(const BmodeSensingSettings& settings, const sim::Prob
                                 " structures' tissues, " + std::to_string(structures_.size()) + " slicers");
 }
 
+sim::BmodeFrame BmodeSensing::render_frame(const sim::MeshSlicer& slicer, const Eigen::Isometry3d& X_OS) {
+  return simulator_.render(sim::bmode_cuts(slicer, structures_, X_OS, simulator_.cut_offsets()), X_OS, frame_++);
+}
+
+const servo::GrayImage& BmodeSensing::render_image(const sim::MeshSlicer& slicer, const Eigen::Isometry3d& X_OS) {
+  image_ = std::move(render_frame(slicer, X_OS).image);
+  return image_;
+}
+
+servo::ViewMask BmodeSensing::view_mask(const servo::GrayImage& image) const {
+  servo::ViewMask mask(image.rows(), image.cols());
+  for (int r = 0; r < image.rows(); ++r)
+    for (int c = 0; c < image.cols(); ++c)
+      mask(r, c) = simulator_.shows(Eigen::Vector2d(image.x0 + (c + 0.5) * image.pixel_size,
+                                                    image.y0 + (r + 0.5) * image.pixel_size));
+  return mask;
+}
+
 servo::PolarContour BmodeSensing::sense(const sim::MeshSlicer& slicer, const Eigen::Isometry3d& X_OS,
                                         const servo::Section& section, const servo::PolarRays& rays,
                                         const std::optional<Eigen::Vector2d>& origin, SnakeReport& report,
                                         std::vector<Eigen::Vector3d>* truth_normals) {
   using Clock = std::chrono::steady_clock;
   auto t0 = Clock::now();
-  sim::BmodeFrame frame = simulator_.render(sim::bmode_cuts(slicer, structures_, X_OS, simulator_.cut_offsets()), X_OS, frame_++);
+  sim::BmodeFrame frame = render_frame(slicer, X_OS);
   auto t1 = Clock::now();
   Eigen::Vector2d centre;
   std::vector<double> initial;

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "bench/scene/bmode_settings.h"
+#include "servo/intensity/intensity_features.h"
 #include "servo/polar_contour.h"
 #include "servo/segmentation/polar_snake.h"
 #include "sim/imaging/bmode.h"
@@ -50,6 +51,16 @@ class BmodeSensing {
   servo::PolarContour sense(const sim::MeshSlicer& slicer, const Eigen::Isometry3d& X_OS, const servo::Section& section,
                             const servo::PolarRays& rays, const std::optional<Eigen::Vector2d>& origin, SnakeReport& report,
                             std::vector<Eigen::Vector3d>* truth_normals = nullptr);
+  // The image at X_OS alone, without the snake (the intensity-based law reads its grey levels):
+  // the sequence's next frame, kept as image().
+  const servo::GrayImage& render_image(const sim::MeshSlicer& slicer, const Eigen::Isometry3d& X_OS);
+  // Another frame beside the sequence's image (e.g. a parallel frame of an elevation sweep): the
+  // next frame number (its own noise), not kept as image().
+  servo::GrayImage render_aside(const sim::MeshSlicer& slicer, const Eigen::Isometry3d& X_OS) {
+    return std::move(render_frame(slicer, X_OS).image);
+  }
+  // Which pixels of `image`'s grid the beams reach (the field of view), by the simulator's shows().
+  servo::ViewMask view_mask(const servo::GrayImage& image) const;
   // Forget the previous contour (a jump): the next frame starts from the true outline again.
   void reset() { previous_.reset(); }
   // Images rendered so far: the last one's frame number is frames_rendered() - 1.
@@ -59,6 +70,8 @@ class BmodeSensing {
   const servo::GrayImage& image() const { return image_; }
 
  private:
+  sim::BmodeFrame render_frame(const sim::MeshSlicer& slicer, const Eigen::Isometry3d& X_OS);
+
   BmodeSensingSettings settings_;
   servo::PolarSnakeSettings snake_;  // settings_.snake with the learned region means
   bool means_learned_ = false;

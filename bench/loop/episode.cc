@@ -103,7 +103,16 @@ bool Episode::reset(std::uint64_t seed, const std::optional<servo::Vector6d>& st
   status_.reset();
   if (arm_) arm_->reset();
   else arm_.emplace(model_.arm);
-  sensor_ = make_sensor(model_, seed);
+  if (intensity_law()) {
+    auto image_sensor = std::make_unique<BmodeImageSensor>(model_, seed);
+    image_sensor_ = image_sensor.get();
+    sensor_ = std::move(image_sensor);
+    intensity_.emplace(config);
+  } else {
+    sensor_ = make_sensor(model_, seed);
+    image_sensor_ = nullptr;
+    intensity_.reset();
+  }
   estimator_.emplace(config.polar_angles, config.estimator);
   motion_ = EpisodeMotion(config.motion, seed,
                           (config.start_iterations + config.max_iterations + 1) / config.servo_rate_hz + 1);
@@ -154,7 +163,7 @@ bool Episode::reset(std::uint64_t seed, const std::optional<servo::Vector6d>& st
   if (!(place_at_target() && capture_target() && leave_target(start_offset))) return false;
   ++servo_images_;
   result_.iterations = servo_images_;
-  if (!observe(true, model_free() ? Normals::estimated : Normals::mesh)) {
+  if (!observe(true, servo_normals())) {
     end(*observation_.failure, observation_.reason);
     return false;
   }
@@ -260,7 +269,7 @@ bool Episode::capture_target() {
   servo::Matrix6d L_desired = servo::Matrix6d::Zero();
   servo::RedundantInteraction L_redundant_desired = servo::RedundantInteraction::Zero();
   for (int k = 0; k < config.desired_average_frames; ++k) {
-    if (!observe(k > 0, model_free() ? Normals::none : Normals::mesh)) {
+    if (!observe(k > 0, servo_normals() == Normals::mesh ? Normals::mesh : Normals::none)) {
       end(*observation_.failure, "at the target pose: " + observation_.reason);
       return false;
     }
@@ -284,6 +293,7 @@ bool Episode::capture_target() {
         plane.L_true_desired = plane_truth.L * plane.Ad_PS;
       }
     }
+    if (intensity_) intensity_->add_target_image(*image_sensor_, config.desired_average_frames);
     mean.add(measurement_.features.s);
     for (ImagePlane& plane : planes_) plane.desired_mean.add(plane.measurement.features.s);
     s_redundant_desired_ += measurement_.redundant.s / config.desired_average_frames;
@@ -292,6 +302,7 @@ bool Episode::capture_target() {
   for (ImagePlane& plane : planes_) plane.s_desired = plane.desired_mean.mean();
   result_.s_desired = s_desired_;
   law_.set_target(s_desired_, s_redundant_desired_, L_desired, L_redundant_desired);
+  if (intensity_) intensity_->finish_target(*image_sensor_, probe_pose());
   X_WS_still_ = arm_->probe_pose_world();
   result_.target_captured = true;
   // The truth for the report only (the servo never sees it): the exact L(s*) of the true
@@ -319,17 +330,21 @@ bool Episode::capture_target() {
       add(servo::measure_section(plane.tracker.section().contours, config.shape_invariants).L * plane.Ad_PS);
     observability_ = servo::observability_of_rows(rows, config.law.rotation_length);
   }
+  // The intensity-based law sees the pose through every pixel's row of L(I*).
+  if (intensity_) observability_ = servo::observability_of_rows(intensity_->law().interaction_desired(), config.law.rotation_length);
   result_.interaction_rank_at_target = observability_.rank;
   result_.pose_observable = observability_.pose_observable();
-  const Eigen::VectorXd sv = servo::scaled_singular_values(model_free() ? L_true : L_desired, config.law.features,
-                                                           config.law.rotation_length);
+  const Eigen::VectorXd sv = intensity_ ? Eigen::VectorXd(intensity_->law().desired_singular_values())
+                                        : servo::scaled_singular_values(model_free() ? L_true : L_desired,
+                                                                        config.law.features, config.law.rotation_length);
   // The law's own rows at its equilibrium: the redundant ones too, with their weights, on the
   // true L (truth is measured with the redundant rows when the law has them). Undefined (NaN)
   // where the driving rows lose rank: a pseudo-inverse there would report round-off.
   const servo::RedundantRows& weights = law_.redundant_weights();
   const servo::ContourErrorEffect contour_error = servo::contour_error_effect(
       true_section.contours, truth, config.law.features, kReferenceContourError, kReferenceContourLength, &weights);
-  const bool full_rank = observability_.rank == static_cast<int>(config.law.features.count());
+  // The contour error's effect is the moments law's (the intensity-based law has no contour).
+  const bool full_rank = !intensity_ && observability_.rank == static_cast<int>(config.law.features.count());
   constexpr double kUndefined = std::numeric_limits<double>::quiet_NaN();
   result_.contour_error_position_mm = contour_error.defined && full_rank ? 1e3 * contour_error.spread.position : kUndefined;
   result_.contour_error_rotation_deg =
@@ -409,13 +424,15 @@ void Episode::take_servo_image() {
   std::optional<StageTimer> timer(std::in_place, options_.time_stages, result_.time_servo_s);
   s_ = measurement_.features.s;
   error_ = servo::masked(servo::feature_error(s_, s_desired_), config.law.features);
-  // |e| over every plane (Eigen's norm() is the root of squaredNorm(): one plane gives its norm).
+  // |e| over every plane (Eigen's norm() is the root of squaredNorm(): one plane gives its norm);
+  // the intensity-based law's: the root mean square of I - I* [grey levels].
   double error_squared = error_.squaredNorm();
   for (ImagePlane& plane : planes_) {
     plane.error = servo::masked(servo::feature_error(plane.measurement.features.s, plane.s_desired), config.law.features);
     error_squared += plane.error.squaredNorm();
   }
-  const double error_norm = std::sqrt(error_squared);
+  if (intensity_) intensity_->observe(*image_sensor_, probe_pose());
+  const double error_norm = intensity_ ? intensity_->law().error_rms() : std::sqrt(error_squared);
   if (initial_error_ < 0) initial_error_ = error_norm;
   result_.final_feature_error = error_norm;
   // The model-free L(s*) follows the curves: evaluated again only when they changed.
@@ -425,7 +442,8 @@ void Episode::take_servo_image() {
     law_.set_desired_interaction(at_target.L, at_target.L_redundant);
     desired_revision_ = estimator_->revision();
   }
-  law_.observe(measurement_, error_, arm_->time(), config.compensation ? odometry() : Eigen::Isometry3d::Identity());
+  if (!intensity_)
+    law_.observe(measurement_, error_, arm_->time(), config.compensation ? odometry() : Eigen::Isometry3d::Identity());
   const bool moving = motion_.moving();
   if (moving && k >= config.tracking_after_s * config.servo_rate_hz - 1e-9) track(error_norm);
 
@@ -434,7 +452,8 @@ void Episode::take_servo_image() {
   normalized_ = servo::normalized_feature_error(error_, s_desired_);
   // Every plane's features, normalized by its own s*, are held to the tolerance. The window is a
   // ring of columns allocated at reset: no allocation per image.
-  newest_.head<servo::kFeatureCount>() = normalized_;
+  // The intensity-based law's window holds its Gauss-Newton steps instead (intensity_law.h).
+  newest_.head<servo::kFeatureCount>() = intensity_ ? intensity_->settling_step() : normalized_;
   for (size_t p = 0; p < planes_.size(); ++p)
     newest_.segment<servo::kFeatureCount>(servo::kFeatureCount * (p + 1)) =
         servo::normalized_feature_error(planes_[p].error, planes_[p].s_desired);
@@ -450,9 +469,9 @@ void Episode::take_servo_image() {
   // by losing the section).
   std::optional<EpisodeStatus> verdict;
   std::string why;
-  if (!moving && window_count_ == config.settle_iterations &&
-      settled_error_ < config.feature_tolerance) {
-    verdict = EpisodeStatus::converged, why = "features converged";
+  const double tolerance = intensity_ ? config.intensity.settled_step : config.feature_tolerance;
+  if (!moving && window_count_ == config.settle_iterations && settled_error_ < tolerance) {
+    verdict = EpisodeStatus::converged, why = intensity_ ? "the intensity law's step settled" : "features converged";
   } else if (!moving && error_norm > config.divergence_factor * std::max(initial_error_, 1e-3)) {
     verdict = EpisodeStatus::diverged, why = "feature error " + std::to_string(error_norm) + " grew past " +
                                              std::to_string(config.divergence_factor) + " x its start";
@@ -475,6 +494,7 @@ void Episode::remember_pose_error() {
 }
 
 servo::ControlCommand Episode::law_command() const {
+  if (intensity_) return intensity_->law().command();
   if (planes_.empty()) return law_.command();
   return multi_plane_command(model_.config, measurement_.L, law_.L_desired(), error_, s_desired_, planes_);
 }
@@ -515,7 +535,7 @@ void Episode::apply(const servo::Vector6d& v) {
   }
   ++servo_images_;
   result_.iterations = servo_images_;
-  if (!observe(true, model_free() ? Normals::estimated : Normals::mesh)) {
+  if (!observe(true, servo_normals())) {
     end(*observation_.failure, observation_.reason);
     return;
   }

@@ -29,6 +29,7 @@
 
 #include "bench/loop/episode_metrics.h"
 #include "bench/loop/episode_result.h"
+#include "bench/loop/intensity_servo.h"
 #include "bench/loop/model_registration.h"
 #include "bench/scene/object_motion.h"
 #include "bench/loop/probe_planes.h"
@@ -129,7 +130,14 @@ class Episode {
  private:
   enum class Normals { none, mesh, estimated };
   Eigen::Isometry3d odometry() const;
-  bool model_free() const { return model_.config.normals == NormalSource::estimated; }
+  // The intensity-based law reads no normals: servo.normals is the moments' choice.
+  bool intensity_law() const { return model_.config.law_features == LawFeatures::intensity; }
+  bool model_free() const { return model_.config.normals == NormalSource::estimated && !intensity_law(); }
+  // The normals a servo image's measurement takes: the estimator's, the mesh's, or none (the
+  // intensity-based law's trace keeps the exact cut's moments).
+  Normals servo_normals() const {
+    return intensity_law() ? Normals::none : model_free() ? Normals::estimated : Normals::mesh;
+  }
   double servo_period() const { return 1.0 / model_.config.servo_rate_hz; }
   void end(EpisodeStatus status, std::string reason);
   bool teleport(const Eigen::Isometry3d& X_OS, const char* what);
@@ -161,6 +169,9 @@ class Episode {
   const Eigen::Isometry3d X_OW_;
   std::optional<sim::ArmState> arm_;
   std::unique_ptr<Sensor> sensor_;
+  // servo.law = intensity: sensor_ is this B-mode image sensor, and the law on its grey levels.
+  BmodeImageSensor* image_sensor_ = nullptr;
+  std::optional<IntensityServo> intensity_;
   std::optional<servo::NormalEstimator> estimator_;
   EpisodeMotion motion_;
   SceneLaw law_;

@@ -96,8 +96,32 @@ Observation BmodeSensor::sense(const Eigen::Isometry3d& X_OS, const sim::PlaneSe
   return out;
 }
 
+BmodeImageSensor::BmodeImageSensor(const SceneModel& model, std::uint64_t seed)
+    : slicer_(model.slicer), bmode_(model.config.bmode, model.config.probe, seed, model.world->structure_slicers()) {}
+
+Observation BmodeImageSensor::sense(const Eigen::Isometry3d& X_OS, const sim::PlaneSection& cut, SensedTruth*) {
+  Observation out;
+  if (!bmode_.simulator().section_in_view(cut.contours)) {
+    out.failure = EpisodeStatus::out_of_view;
+    out.reason = BmodeSensing::kOutOfViewReason;
+    return out;
+  }
+  bmode_.render_image(slicer_, X_OS);
+  return out;
+}
+
+servo::GrayImage BmodeImageSensor::parallel_image(const Eigen::Isometry3d& X_OS, double offset) {
+  return bmode_.render_aside(slicer_, X_OS * Eigen::Translation3d(0, 0, offset));
+}
+
+const servo::ViewMask& BmodeImageSensor::view_mask() {
+  if (!view_) view_ = bmode_.view_mask(bmode_.image());
+  return *view_;
+}
+
 std::unique_ptr<Sensor> make_sensor(const SceneModel& model, std::uint64_t seed) {
   const SceneConfig& config = model.config;
+  if (config.law_features == LawFeatures::intensity) return std::make_unique<BmodeImageSensor>(model, seed);
   if (config.contour == ContourSensing::exact) return std::make_unique<ExactContourSensor>();
   if (config.sensing_source == SensingSource::bmode) return std::make_unique<BmodeSensor>(model, seed);
   return std::make_unique<PolarSensor>(config, seed);

@@ -6,6 +6,7 @@
 //   PolarSensor         points on rays from the previous contour's centre, with the scene's
 //                       seeded noise model (contour = polar: scenarios C-E)
 //   BmodeSensor         the polar snake on the simulated B-mode image (sensing.source = bmode)
+//   BmodeImageSensor    the B-mode image alone, for a law on its grey levels (servo.law = intensity)
 // Sensors are mutable (noise streams, the snake's previous contour): one per episode.
 #pragma once
 
@@ -119,7 +120,28 @@ class BmodeSensor final : public Sensor {
   std::optional<Eigen::Vector2d> origin_;
 };
 
-// The scene's sensor (contour and sensing.source), seeded by the episode's seed.
+// servo.law = intensity: the B-mode image without a contour (the observation's polar contour is
+// empty, so the measurement is the exact cut's: the moments are the truth's, for the trace and
+// scoring only; the law reads the image's grey levels), and its parallel frames.
+class BmodeImageSensor final : public Sensor {
+ public:
+  BmodeImageSensor(const SceneModel& model, std::uint64_t seed);
+  Observation sense(const Eigen::Isometry3d& X_OS, const sim::PlaneSection& cut, SensedTruth* truth = nullptr) override;
+  const servo::GrayImage* image() const override { return &bmode_.image(); }
+  long frame() const override { return static_cast<long>(bmode_.frames_rendered()) - 1; }
+  // The image of the plane moved by `offset` along its normal z: a parallel frame of an elevation
+  // sweep, a frame of the sequence of its own (its own noise). image() stays the servo image.
+  servo::GrayImage parallel_image(const Eigen::Isometry3d& X_OS, double offset);
+  // The field of view on the image's pixel grid (the first image's; every image has its grid).
+  const servo::ViewMask& view_mask();
+
+ private:
+  const sim::MeshSlicer& slicer_;
+  BmodeSensing bmode_;
+  std::optional<servo::ViewMask> view_;
+};
+
+// The scene's sensor (contour, sensing.source and servo.law), seeded by the episode's seed.
 std::unique_ptr<Sensor> make_sensor(const SceneModel& model, std::uint64_t seed);
 
 // The moments and L of the exact contours the image gives the servo: the cut, or under

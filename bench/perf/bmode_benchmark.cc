@@ -7,6 +7,9 @@
 //   BM_BmodeFrame      the image alone, the kidney at the soft-tissue target
 //   BM_BmodeFrameInTissue  the kidney in fat, alone (0) or with a rib and a vessel in the image (1)
 //   BM_BmodeAndSnake   the image and the snake tracked from the previous frame's contour
+//   BM_IntensityLaw    the intensity-based law on a frame in fat, without rendering it: smoothing,
+//                      the features and the command with L(I*) (argument: the blur in mm; the
+//                      default stride 2), the law's share of a servo image beside the frame's
 // Argument 0: the linear array; 1: the convex one (60 deg, 50 mm radius), acquired on its beam
 // grid (400 samples x 384 beams) and scan-converted (then "compression" includes the conversion);
 // 2: the linear array compounding 5 angles over +-10 deg (five frames, four of them steered and
@@ -21,6 +24,8 @@
 #include <memory>
 
 #include "bench/scene/bundled_data.h"
+#include "servo/intensity/intensity_features.h"
+#include "servo/intensity/intensity_law.h"
 #include "servo/moments.h"
 #include "servo/polar_contour.h"
 #include "servo/segmentation/polar_snake.h"
@@ -159,6 +164,34 @@ void BM_BmodeAndSnake(benchmark::State& state) {
   state.counters["snake_ms"] = benchmark::Counter(1e3 * snake, benchmark::Counter::kAvgIterations);
 }
 
+void BM_IntensityLaw(benchmark::State& state) {
+  static TissueFixture f(false);
+  const sim::BmodeFrame target = f.simulator.render(f.cuts, f.kidney.X_OS, 0);
+  const sim::BmodeFrame now = f.simulator.render(f.cuts, f.kidney.X_OS, 1);
+  const servo::IntensitySampling sampling{.blur_pixels = 1e-3 * static_cast<double>(state.range(0)) / target.image.pixel_size,
+                                          .stride = 2};
+  servo::ViewMask view(target.image.rows(), target.image.cols());
+  for (int r = 0; r < view.rows(); ++r)
+    for (int c = 0; c < view.cols(); ++c)
+      view(r, c) = f.simulator.shows(Eigen::Vector2d(target.image.x0 + (c + 0.5) * target.image.pixel_size,
+                                                     target.image.y0 + (r + 0.5) * target.image.pixel_size));
+  const servo::IntensityGrid grid(view, sampling);
+  const servo::IntensityField at = servo::smoothed_intensity(target.image, sampling.blur_pixels);
+  servo::IntensityLaw law({}, servo::InteractionChoice::desired);
+  law.set_target(grid.intensities(at), grid.interaction(at, at, servo::smoothed_intensity(now.image, sampling.blur_pixels), 5e-4));
+  double smoothing = 0;
+  for (auto _ : state) {
+    const auto start = std::chrono::steady_clock::now();
+    const servo::IntensityField field = servo::smoothed_intensity(now.image, sampling.blur_pixels);
+    smoothing += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    law.observe(grid.intensities(field));
+    benchmark::DoNotOptimize(law.command().velocity.data());
+  }
+  state.SetItemsProcessed(state.iterations());
+  state.counters["features"] = grid.size();
+  state.counters["smoothing_ms"] = benchmark::Counter(1e3 * smoothing, benchmark::Counter::kAvgIterations);
+}
+
 BENCHMARK(BM_BmodeFrame)->Arg(kLinear)->Arg(kConvex)->Arg(kCompound5)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_BmodeFrameInTissue)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_BmodeAndSnake)
@@ -168,6 +201,7 @@ BENCHMARK(BM_BmodeAndSnake)
     ->Args({kConvex, 0})
     ->Args({kCompound5, 0})
     ->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_IntensityLaw)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

@@ -27,7 +27,7 @@ endif()
 message(STATUS "usvs Python module: ${Python_EXECUTABLE} (Python ${Python_VERSION}), pybind11 ${pybind11_VERSION}")
 
 # The static layers end up in a shared module: they need position-independent code.
-set_property(TARGET usvs_servo usvs_servo_estimation usvs_servo_motion usvs_servo_segmentation usvs_mesh usvs_imaging usvs_arm usvs_scene usvs_loop usvs_env usvs_batch
+set_property(TARGET usvs_servo usvs_servo_estimation usvs_servo_motion usvs_servo_segmentation usvs_servo_intensity usvs_mesh usvs_imaging usvs_arm usvs_scene usvs_loop usvs_env usvs_batch
              PROPERTY POSITION_INDEPENDENT_CODE ON)
 
 set(usvs_python_dir ${PROJECT_BINARY_DIR}/python/usvs)

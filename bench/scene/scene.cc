@@ -177,6 +177,11 @@ SceneConfig scene_from_json(const nlohmann::json& root, const std::string& sourc
     schema.read(comp, "servo.compensation", c);
     comp.finish();
   }
+  if (law.has("intensity")) {
+    const JsonFields intensity = law.object("intensity");
+    schema.read(intensity, "servo.intensity", c);
+    intensity.finish();
+  }
   if (law.has("registration")) {
     const JsonFields registration = law.object("registration");
     schema.read(registration, "servo.registration", c);
@@ -216,6 +221,17 @@ SceneConfig scene_from_json(const nlohmann::json& root, const std::string& sourc
     if (c.compensation) refuse("servo.compensation", "enabled", "none");
     if (c.interaction_filter_frames != 0)
       refuse("servo.interaction_filter_frames", std::to_string(c.interaction_filter_frames), "0");
+  }
+  if (c.law_features == LawFeatures::intensity) {
+    // The grey levels of one B-mode image; no contour, no normals, no model.
+    const auto refuse = [&](const std::string& field, const std::string& value, const std::string& expected) {
+      throw InputError(source, field, value, expected + " with servo.law = \"intensity\" (the law servos on one B-mode image's grey levels)");
+    };
+    if (c.sensing_source != SensingSource::bmode) refuse("sensing.source", "\"geometry\"", "\"bmode\"");
+    if (!c.extra_planes.empty()) refuse("probe.planes", "\"" + c.planes_layout + "\"", "\"single\"");
+    if (c.redundant.any()) refuse("servo.redundant_features", "a list of invariants", "none (an empty list)");
+    if (c.compensation) refuse("servo.compensation", "enabled", "none");
+    if (c.registration.active()) refuse("servo.registration", "non-zero", "all zero");
   }
   if (c.noise.any() && c.contour != ContourSensing::polar)
     throw InputError(source, "sensing.contour", "\"exact\"", "\"polar\" when sensing noise is set (noise acts on polar samples)");
@@ -360,6 +376,10 @@ nlohmann::json SceneConfig::to_json() const {
   if (registration.active()) {  // only a misplaced model is written: the exact one is the default
     j["servo"]["registration"] = nlohmann::json::object();
     schema.write(*this, "servo.registration", j["servo"]["registration"]);
+  }
+  if (law_features == LawFeatures::intensity) {
+    j["servo"]["intensity"] = nlohmann::json::object();
+    schema.write(*this, "servo.intensity", j["servo"]["intensity"]);
   }
   if (compensation) {
     j["servo"]["compensation"] = nlohmann::json::object();

@@ -53,6 +53,22 @@ enum class NormalSource {
   estimated,  // model-free: the online estimator of section IV (C, D, E)
 };
 
+// What the law servos on (servo.law).
+enum class LawFeatures {
+  moments,    // the six moment features of the section (the paper's; SceneLaw)
+  intensity,  // the B-mode image's grey levels (servo/intensity/intensity_law.h; sensing.source bmode)
+};
+
+// servo.intensity: the intensity-based law's image features and its convergence test.
+struct IntensityLawSettings {
+  double blur = 2e-3;             // the Gaussian smoothing's standard deviation [m]
+  int stride = 2;                 // every stride-th pixel (each direction) is a feature
+  double parallel_offset = 5e-4;  // the parallel frames at -d and +d along z, for gz [m]
+  // Converged when the law's Gauss-Newton step (translation, and rotation times
+  // servo.rotation_length), averaged over stop.settle_iterations images, is below this [m].
+  double settled_step = 5e-5;
+};
+
 struct SceneConfig {
   std::string name;
   std::string source;            // the file it was read from
@@ -88,6 +104,8 @@ struct SceneConfig {
   // Servo
   servo::ControlLawParameters law;  // gain, features, singular threshold
   servo::InteractionChoice interaction = servo::InteractionChoice::current;
+  LawFeatures law_features = LawFeatures::moments;
+  IntensityLawSettings intensity;
   servo::ShapeInvariants shape_invariants = servo::ShapeInvariants::paper;  // phi1, phi2 (features.h)
   // servo.redundant_features: invariants stacked under the six (features.h), the least-squares law.
   servo::RedundantMask redundant;

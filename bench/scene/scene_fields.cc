@@ -29,6 +29,9 @@ const Rule kGeometry{"sensing.source is \"geometry\": only B-mode sensing (sensi
 const Rule kBmodeNoise{"sensing.source is \"bmode\": the snake's contours replace the noise model",
                        [](const Scene& c) { return c.sensing_source == SensingSource::bmode; }};
 
+const Rule kMomentLaw{"servo.law is \"moments\": only the intensity-based law (servo.law = \"intensity\") reads it",
+                      [](const Scene& c) { return c.law_features == LawFeatures::moments; }};
+
 constexpr double kDegreesPerRadian = 180 / std::numbers::pi;
 
 std::vector<Field<Scene>> scene_fields() {
@@ -98,6 +101,34 @@ std::vector<Field<Scene>> scene_fields() {
        .doc = "L_hat: current L(s), desired L(s*) or their mean (section V)", .choices = {"current", "desired", "mean"},
        .get_choice = [](const Scene& c) -> std::string { return servo::interaction_choice_name(c.interaction); },
        .set_choice = [](Scene& c, const std::string& v) { servo::parse_interaction_choice(v, c.interaction); }},
+      {.key = "servo.law", .kind = K::choice,
+       .doc = "what the law servos on: the six moment features (the paper's) or the B-mode image's grey levels "
+              "(the intensity-based law of Nadeau & Krupa 2013; sensing.source bmode, one plane)",
+       .choices = {"moments", "intensity"},
+       .get_choice = [](const Scene& c) -> std::string {
+         return c.law_features == LawFeatures::moments ? "moments" : "intensity";
+       },
+       .set_choice = [](Scene& c, const std::string& v) {
+         c.law_features = v == "moments" ? LawFeatures::moments : LawFeatures::intensity;
+       },
+       .written = [](const Scene& c) { return c.law_features != LawFeatures::moments; }},
+      {.key = "servo.intensity", .kind = K::section, .doc = "the intensity-based law's features and convergence"},
+      {.key = "servo.intensity.blur_mm", .kind = K::number, .unit = "mm",
+       .doc = "the images' Gaussian smoothing (standard deviation) before their grey levels are features", .low = 0,
+       .high = 20, .get = [](const Scene& c) { return 1e3 * c.intensity.blur; },
+       .set = [](Scene& c, double v) { c.intensity.blur = 1e-3 * v; }, .inactive = &kMomentLaw},
+      {.key = "servo.intensity.stride", .kind = K::integer, .doc = "every N-th pixel in each direction is a feature",
+       .low = 1, .high = 64, USVS_FIELD_MEMBER(Scene, intensity.stride), .inactive = &kMomentLaw},
+      {.key = "servo.intensity.parallel_offset_mm", .kind = K::number, .unit = "mm",
+       .doc = "the two parallel frames, at -d and +d along the plane's normal, whose difference is the gradient out of "
+              "the plane",
+       .low = 0.01, .high = 10, .get = [](const Scene& c) { return 1e3 * c.intensity.parallel_offset; },
+       .set = [](Scene& c, double v) { c.intensity.parallel_offset = 1e-3 * v; }, .inactive = &kMomentLaw},
+      {.key = "servo.intensity.settled_step_mm", .kind = K::number, .unit = "mm",
+       .doc = "converged when the law's Gauss-Newton step L^+ (I - I*) (translation; rotation times the law's 20 mm "
+              "rotation length), averaged over stop.settle_iterations images, is below this",
+       .low = 0, .high = 100, .low_open = true, .get = [](const Scene& c) { return 1e3 * c.intensity.settled_step; },
+       .set = [](Scene& c, double v) { c.intensity.settled_step = 1e-3 * v; }, .inactive = &kMomentLaw},
       {.key = "servo.shape_invariants", .kind = K::choice,
        .doc = "phi1, phi2: the paper's (eq. 50-51) or the bounded pair without a pole (servo/features.h)",
        .choices = {"paper", "bounded"},

@@ -15,12 +15,14 @@ include(CMakePackageConfigHelpers)
 set(CMAKE_SKIP_INSTALL_ALL_DEPENDENCY TRUE)
 
 # Per-layer targets, exported as usvs::<name>: the library's folder. usvs::servo is the paper's
-# math; usvs::servo_motion and usvs::servo_segmentation sit beside it.
+# math; usvs::servo_motion, usvs::servo_segmentation and usvs::servo_intensity sit
+# beside it.
 set(usvs_layer_exports
   "usvs_servo|servo|servo"
   "usvs_servo_estimation|servo_estimation|servo/estimation"
   "usvs_servo_motion|servo_motion|servo/motion"
   "usvs_servo_segmentation|servo_segmentation|servo/segmentation"
+  "usvs_servo_intensity|servo_intensity|servo/intensity"
   "usvs_sim_core|sim_core|sim/core"
   "usvs_mesh|mesh|sim/mesh"
   "usvs_imaging|imaging|sim/imaging"

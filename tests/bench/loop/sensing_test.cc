@@ -31,6 +31,32 @@ TEST(Sensing, TheFactoryBuildsTheScenesSensor) {
   EXPECT_GT(seen.polar.valid_count(), 300);
 }
 
+TEST(Sensing, BmodeImageSensorRendersTheImageAndParallelFramesBesideIt) {
+  const SceneModel model(load_scene("soft-tissue-bmode", {"servo.law=intensity"}));
+  const std::unique_ptr<Sensor> sensor = make_sensor(model, 4);
+  auto* images = dynamic_cast<BmodeImageSensor*>(sensor.get());
+  ASSERT_NE(images, nullptr);
+  EXPECT_FALSE(sensor->polar());
+  const Eigen::Isometry3d& X = model.config.target;
+  const Observation seen = sensor->sense(X, model.slicer.slice(X));
+  ASSERT_TRUE(seen.usable()) << seen.reason;
+  EXPECT_TRUE(seen.polar.samples.empty());  // no contour: the exact cut is the measurement
+  const servo::GrayImage servo_image = *sensor->image();
+  // A parallel frame 1 mm away: another image, its own frame number, and image() unchanged.
+  const servo::GrayImage parallel = images->parallel_image(X, 1e-3);
+  EXPECT_EQ(sensor->frame(), 1);
+  EXPECT_TRUE((sensor->image()->pixels == servo_image.pixels).all());
+  EXPECT_FALSE((parallel.pixels == servo_image.pixels).all());
+  // The field of view of the default linear probe: the whole grid shows tissue or water.
+  const servo::ViewMask& view = images->view_mask();
+  EXPECT_EQ(view.rows(), servo_image.rows());
+  EXPECT_GT(view.count(), view.size() / 2);
+  // Outside the view the image is black.
+  for (int r = 0; r < view.rows(); ++r)
+    for (int c = 0; c < view.cols(); ++c)
+      if (!view(r, c)) ASSERT_EQ(servo_image.pixels(r, c), 0) << r << ", " << c;
+}
+
 TEST(Sensing, PolarSensorWithoutNoiseSamplesTheCutFromItsCentreThenFromTheGivenOrigin) {
   const SceneModel model = sphere({});
   PolarSensor sensor(model.config, 3);

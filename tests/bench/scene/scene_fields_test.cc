@@ -35,6 +35,8 @@ TEST(SceneFields, EveryNumericFieldRoundTripsThroughTheFileAndToJson) {
     if (f.key.rfind("servo.compensation", 0) == 0)
       overrides.push_back("object.motion={\"model\":\"breathing\"}"), overrides.push_back("servo.compensation={}");
     if (f.key.rfind("servo.registration", 0) == 0) overrides.push_back("servo.normals=mesh");  // a model to misplace
+    if (f.key.rfind("servo.intensity", 0) == 0)  // the intensity-based law, on B-mode images
+      overrides.push_back("sensing.source=bmode"), overrides.push_back("servo.law=intensity");
     const SceneConfig base = load_scene("soft-tissue", overrides);
     const double current = f.get(base);
     // Values that keep the scene valid where other fields constrain them.

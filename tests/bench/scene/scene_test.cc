@@ -37,6 +37,31 @@ TEST(Scene, UnknownKeysAndBadValuesNameTheField) {
   }
 }
 
+TEST(Scene, TheIntensityLawNeedsOneBmodePlane) {
+  auto message = [](const std::string& scene, const std::vector<std::string>& overrides) {
+    try {
+      load_scene(scene, overrides);
+    } catch (const std::exception& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(message("asymmetric", {"servo.law=intensity"}).find("sensing.source = \"geometry\": expected \"bmode\""),
+            std::string::npos);
+  EXPECT_NE(message("anatomy-bmode", {"servo.law=intensity"}).find("probe.planes"), std::string::npos);
+  EXPECT_EQ(message("anatomy-bmode", {"servo.law=intensity", "probe.planes=single"}), "no error");
+  EXPECT_NE(message("soft-tissue-bmode", {"servo.law=intensity", "servo.intensity.stride=0"}).find("servo.intensity.stride"),
+            std::string::npos);
+  // Its settings are named as inert under the moments' law, and written only under its own.
+  const SceneConfig moments = load_scene("soft-tissue-bmode");
+  EXPECT_NE(inactive_setting(moments, "servo.intensity.blur_mm"), "");
+  EXPECT_FALSE(moments.to_json()["servo"].contains("law"));
+  const SceneConfig intensity = load_scene("soft-tissue-bmode", {"servo.law=intensity", "servo.intensity.blur_mm=2"});
+  EXPECT_EQ(inactive_setting(intensity, "servo.intensity.blur_mm"), "");
+  EXPECT_EQ(intensity.to_json()["servo"]["intensity"]["blur_mm"], 2.0);
+  EXPECT_EQ(intensity.to_json()["servo"]["law"], "intensity");
+}
+
 TEST(Scene, BundledScenesLoadAndResolveTheirFiles) {
   for (const std::string name : {"ellipsoid", "cylinder", "asymmetric"}) {
     const SceneConfig c = load_scene(name);

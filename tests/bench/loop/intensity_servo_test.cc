@@ -1,0 +1,57 @@
+#include "bench/loop/intensity_servo.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "bench/loop/episode.h"
+#include "bench/scene/scene.h"
+
+namespace usvs::bench {
+namespace {
+
+// The intensity-based law on B-mode images of an organ in fat (anatomy-bmode's imaging, its own
+// plane): from half a millimetre and half a degree it settles on the target pose, far inside the
+// success tolerance; the moments in its trace are the exact cut's.
+TEST(IntensityServo, EpisodeSettlesOnTheTargetFromNearby) {
+  const SceneModel model(load_scene("anatomy-bmode", {"probe.planes=single", "servo.law=intensity",
+                                                      "servo.interaction=desired", "object.organ.seed=3",
+                                                      "start.offset=[0.0004,-0.0003,0.0003,0.005,-0.006,0.004]",
+                                                      "stop.max_iterations=400"}));
+  Episode episode(model, {.record_trace = true});
+  ASSERT_TRUE(episode.reset(11)) << episode.reason();
+  while (!episode.done()) episode.step_law();
+  const EpisodeResult result = episode.finish();
+  EXPECT_EQ(result.status, EpisodeStatus::converged) << result.reason;
+  EXPECT_LT(result.position_error_mm, 0.1);
+  EXPECT_LT(result.rotation_error_deg, 0.1);
+  EXPECT_TRUE(result.pose_recovered);
+  // Its rows of L(I*) see all six directions (the moments' five features would not).
+  EXPECT_TRUE(result.pose_observable);
+  EXPECT_EQ(result.outcome, Outcome::recovered);
+  // The convergence test read the law's steps: the settled step is within its tolerance.
+  EXPECT_LT(result.final_normalized_error, model.config.intensity.settled_step);
+  // The trace's features are the exact cut's, at the end close to s*.
+  ASSERT_FALSE(result.trace.empty());
+  EXPECT_LT((result.trace.back().s - result.s_desired).cwiseAbs().maxCoeff(), 1e-3);
+}
+
+TEST(IntensityServo, CurrentInteractionRendersParallelFramesEveryImage) {
+  // desired: one frame a servo image (after the target's frames and its two parallel ones);
+  // current: three.
+  for (const char* choice : {"desired", "current"}) {
+    const SceneModel model(load_scene("anatomy-bmode", {"probe.planes=single", "servo.law=intensity",
+                                                        std::string("servo.interaction=") + choice,
+                                                        "sensing.desired_average_frames=2",
+                                                        "start.offset=[0.0004,0,0,0,0,0]", "stop.max_iterations=5"}));
+    Episode episode(model);
+    ASSERT_TRUE(episode.reset(2)) << episode.reason();
+    while (!episode.done()) episode.step_law();
+    const int per_image = std::string(choice) == "desired" ? 1 : 3;
+    EXPECT_EQ(episode.sensor().frame() + 1, 2 + 2 + per_image * episode.servo_images()) << choice;
+    EXPECT_EQ(episode.finish().status, EpisodeStatus::max_iterations);
+  }
+}
+
+}  // namespace
+}  // namespace usvs::bench
