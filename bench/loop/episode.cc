@@ -12,6 +12,7 @@
 #include "servo/se3.h"
 #include "servo/control_law.h"
 #include "servo/polar_contour.h"
+#include "sim/core/input_error.h"
 
 namespace usvs::bench {
 namespace {
@@ -214,7 +215,8 @@ bool Episode::observe(bool tracked, Normals normals) {
       measurement_ = with_model_interaction(
           measurement_, model_section(model_.slicer, *model_placement_, X_OS, config.probe), cut, config, redundant);
     if (sensor_->polar()) start_next_rays_at_centre(*sensor_, measurement_.features);
-    if (!measurement_.features.defined(config.law.features)) {
+    // The intensity-based law reads no moment: an undefined one (a round section's alpha) is not its failure.
+    if (!intensity_law() && !measurement_.features.defined(config.law.features)) {
       observation_.failure = EpisodeStatus::undefined_feature;
       observation_.reason = measurement_.features.undefined_explanation(config.law.features);
     } else if (normals != Normals::none && measurement_.tangent()) {
@@ -302,7 +304,17 @@ bool Episode::capture_target() {
   for (ImagePlane& plane : planes_) plane.s_desired = plane.desired_mean.mean();
   result_.s_desired = s_desired_;
   law_.set_target(s_desired_, s_redundant_desired_, L_desired, L_redundant_desired);
-  if (intensity_) intensity_->finish_target(*image_sensor_, probe_pose());
+  if (intensity_) {
+    if (intensity_->features() < 6) {
+      end(EpisodeStatus::singular_interaction,
+          "at the target pose: " + std::to_string(intensity_->features()) +
+              " feature pixels have their smoothing footprint in the field of view (servo.intensity.blur_mm " +
+              InputError::number(1e3 * config.intensity.blur) + ", stride " + std::to_string(config.intensity.stride) +
+              "): six at least");
+      return false;
+    }
+    intensity_->finish_target(*image_sensor_, probe_pose());
+  }
   X_WS_still_ = arm_->probe_pose_world();
   result_.target_captured = true;
   // The truth for the report only (the servo never sees it): the exact L(s*) of the true
@@ -421,6 +433,10 @@ void Episode::take_servo_image() {
     normal_medians_.push_back(normal_error_median_deg_);
     normal_p95s_.push_back(normal_error_p95_deg_);
   }
+  if (intensity_ && intensity_->law().needs_current_interaction()) {
+    const StageTimer sensing(options_.time_stages, result_.time_sensing_s);
+    intensity_->render_parallel_frames(*image_sensor_, probe_pose());
+  }
   std::optional<StageTimer> timer(std::in_place, options_.time_stages, result_.time_servo_s);
   s_ = measurement_.features.s;
   error_ = servo::masked(servo::feature_error(s_, s_desired_), config.law.features);
@@ -431,7 +447,7 @@ void Episode::take_servo_image() {
     plane.error = servo::masked(servo::feature_error(plane.measurement.features.s, plane.s_desired), config.law.features);
     error_squared += plane.error.squaredNorm();
   }
-  if (intensity_) intensity_->observe(*image_sensor_, probe_pose());
+  if (intensity_) intensity_->observe(*image_sensor_);
   const double error_norm = intensity_ ? intensity_->law().error_rms() : std::sqrt(error_squared);
   if (initial_error_ < 0) initial_error_ = error_norm;
   result_.final_feature_error = error_norm;
@@ -596,7 +612,9 @@ void Episode::record(const char* phase, int iteration, const servo::FeatureVecto
   }
   row.normal_error_median_deg = normal_error_median_deg_;
   row.normal_error_p95_deg = normal_error_p95_deg_;
-  if (model_.config.sensing_source == SensingSource::bmode) {
+  if (intensity_) {
+    row.snake_frame = sensor_->frame();  // the image the law read (a video shows it); no snake ran
+  } else if (model_.config.sensing_source == SensingSource::bmode) {
     const SnakeReport& snake = observation_.snake;
     const servo::PolarContour& polar = observation_.polar;
     row.snake_status = servo::snake_status_name(snake.status);

@@ -196,7 +196,7 @@ void write_contour_csv(const std::string& path, const EpisodeResult& result) {
   out << "row,frame,centre_x_um,centre_y_um,radii_10um\n";
   for (std::size_t i = 0; i < result.trace.size(); ++i) {
     const TraceRow& r = result.trace[i];
-    if (r.snake_frame < 0) continue;
+    if (r.snake_frame < 0 || r.snake_radii.empty()) continue;  // no image, or no snake on it
     out << i << ',' << r.snake_frame << ',' << std::lround(1e6 * r.snake_centre.x()) << ','
         << std::lround(1e6 * r.snake_centre.y()) << ',';
     for (std::size_t k = 0; k < r.snake_radii.size(); ++k) {
@@ -214,7 +214,7 @@ void write_episode(const std::string& directory, const EpisodeResult& result, co
   if (ec) throw InputError(directory, "--out", "", "a directory that can be created (" + ec.message() + ")");
   const int joints = result.trace.empty() ? 6 : static_cast<int>(result.trace.front().joints.size());
   write_trace_csv(directory + "/trace.csv", result, joints);
-  const bool contours = std::any_of(result.trace.begin(), result.trace.end(), [](const TraceRow& r) { return r.snake_frame >= 0; });
+  const bool contours = std::any_of(result.trace.begin(), result.trace.end(), [](const TraceRow& r) { return r.snake_frame >= 0 && !r.snake_radii.empty(); });
   if (contours) write_contour_csv(directory + "/contour.csv", result);
   else std::filesystem::remove(directory + "/contour.csv", ec);
   const std::string path = directory + "/summary.json";

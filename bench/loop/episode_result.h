@@ -116,8 +116,12 @@ struct EpisodeResult {
   int interaction_rank_at_target = 0;
   bool pose_observable = false;
   int iterations = 0;                 // servo iterations run
-  double final_feature_error = 0;     // |s - s*| (2-norm over the driving features) at the end
-  double final_normalized_error = 0;  // the convergence test's measure at the end (scene.h)
+  // |s - s*| (2-norm over the driving features) at the end; servo.law intensity: the root mean
+  // square of I - I* [grey levels].
+  double final_feature_error = 0;
+  // The convergence test's measure at the end (scene.h); servo.law intensity: the settled
+  // Gauss-Newton step [m] (bench/loop/intensity_servo.h).
+  double final_normalized_error = 0;
   double position_error_mm = 0;       // |t - t*| at the end
   double rotation_error_deg = 0;      // theta of R*^T R at the end
   // The final pose error log(X*^-1 X) projected onto the row space of L(s*) (servo/observability.h):

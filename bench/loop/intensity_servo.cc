@@ -23,28 +23,34 @@ void IntensityServo::add_target_image(BmodeImageSensor& sensor, int frames) {
   target_sum_ += grid_.intensities(field) / frames;
 }
 
-Eigen::MatrixXd IntensityServo::interaction_at(BmodeImageSensor& sensor, const Eigen::Isometry3d& X_OS,
-                                               const servo::IntensityField& at) {
+IntensityServo::ParallelFields IntensityServo::parallel_fields(BmodeImageSensor& sensor,
+                                                               const Eigen::Isometry3d& X_OS) const {
   const double d = config_.intensity.parallel_offset;
-  const servo::IntensityField minus = smoothed(sensor.parallel_image(X_OS, -d));
-  const servo::IntensityField plus = smoothed(sensor.parallel_image(X_OS, d));
-  return grid_.interaction(at, minus, plus, d);
+  return {smoothed(sensor.parallel_image(X_OS, -d)), smoothed(sensor.parallel_image(X_OS, d))};
 }
 
 void IntensityServo::finish_target(BmodeImageSensor& sensor, const Eigen::Isometry3d& X_OS) {
   if (!first_target_) throw std::logic_error("IntensityServo::finish_target: no image at the target");
-  law_.set_target(target_sum_, interaction_at(sensor, X_OS, *first_target_));
+  const ParallelFields at_target = parallel_fields(sensor, X_OS);
+  law_.set_target(target_sum_, grid_.interaction(*first_target_, at_target.minus, at_target.plus,
+                                                 config_.intensity.parallel_offset));
   first_target_.reset();
 }
 
-void IntensityServo::observe(BmodeImageSensor& sensor, const Eigen::Isometry3d& X_OS) {
+void IntensityServo::render_parallel_frames(BmodeImageSensor& sensor, const Eigen::Isometry3d& X_OS) {
+  parallel_ = parallel_fields(sensor, X_OS);
+}
+
+void IntensityServo::observe(const BmodeImageSensor& sensor) {
   const servo::IntensityField field = smoothed(*sensor.image());
   const Eigen::VectorXd I = grid_.intensities(field);
   if (!law_.needs_current_interaction()) {
     law_.observe(I);
     return;
   }
-  const Eigen::MatrixXd L = interaction_at(sensor, X_OS, field);
+  if (!parallel_) throw std::logic_error("IntensityServo::observe: the current and mean choices need the parallel frames");
+  const Eigen::MatrixXd L = grid_.interaction(field, parallel_->minus, parallel_->plus, config_.intensity.parallel_offset);
+  parallel_.reset();
   law_.observe(I, &L);
 }
 

@@ -25,8 +25,11 @@ class IntensityServo {
   void add_target_image(BmodeImageSensor& sensor, int frames);
   // After the target's images: L(I*) from the first image and its parallel frames at X_OS.
   void finish_target(BmodeImageSensor& sensor, const Eigen::Isometry3d& X_OS);
-  // A servo image (the sensor's last) at X_OS: the law's command and step.
-  void observe(BmodeImageSensor& sensor, const Eigen::Isometry3d& X_OS);
+  // The current and mean choices: the servo image's parallel frames at X_OS, which the next
+  // observe() reads (rendered apart so that the episode times them as sensing).
+  void render_parallel_frames(BmodeImageSensor& sensor, const Eigen::Isometry3d& X_OS);
+  // A servo image (the sensor's last): the law's command and step.
+  void observe(const BmodeImageSensor& sensor);
 
   const servo::IntensityLaw& law() const { return law_; }
   // The convergence test's measure: the law's Gauss-Newton step, translation [m] and rotation
@@ -36,8 +39,10 @@ class IntensityServo {
 
  private:
   servo::IntensityField smoothed(const servo::GrayImage& image) const;
-  Eigen::MatrixXd interaction_at(BmodeImageSensor& sensor, const Eigen::Isometry3d& X_OS,
-                                 const servo::IntensityField& at);
+  struct ParallelFields {
+    servo::IntensityField minus, plus;
+  };
+  ParallelFields parallel_fields(BmodeImageSensor& sensor, const Eigen::Isometry3d& X_OS) const;
 
   const SceneConfig& config_;
   servo::IntensitySampling sampling_;
@@ -45,6 +50,7 @@ class IntensityServo {
   servo::IntensityLaw law_;
   Eigen::VectorXd target_sum_;
   std::optional<servo::IntensityField> first_target_;
+  std::optional<ParallelFields> parallel_;  // the current servo image's
 };
 
 }  // namespace usvs::bench

@@ -107,6 +107,7 @@ Observation BmodeImageSensor::sense(const Eigen::Isometry3d& X_OS, const sim::Pl
     return out;
   }
   bmode_.render_image(slicer_, X_OS);
+  image_frame_ = static_cast<long>(bmode_.frames_rendered()) - 1;
   return out;
 }
 

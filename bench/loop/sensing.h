@@ -120,15 +120,18 @@ class BmodeSensor final : public Sensor {
   std::optional<Eigen::Vector2d> origin_;
 };
 
-// servo.law = intensity: the B-mode image without a contour (the observation's polar contour is
-// empty, so the measurement is the exact cut's: the moments are the truth's, for the trace and
-// scoring only; the law reads the image's grey levels), and its parallel frames.
+// servo.law = intensity: the B-mode image without a contour, and its parallel frames. Not polar,
+// so the episode's measurement is the exact cut's (measure_with_model_normals): the moments are
+// the truth's, for the trace and scoring only; the law reads the image's grey levels.
 class BmodeImageSensor final : public Sensor {
  public:
   BmodeImageSensor(const SceneModel& model, std::uint64_t seed);
   Observation sense(const Eigen::Isometry3d& X_OS, const sim::PlaneSection& cut, SensedTruth* truth = nullptr) override;
   const servo::GrayImage* image() const override { return &bmode_.image(); }
-  long frame() const override { return static_cast<long>(bmode_.frames_rendered()) - 1; }
+  // The servo image's frame number (the parallel frames rendered after it have their own).
+  long frame() const override { return image_frame_; }
+  // Every frame rendered: the servo images and the parallel frames.
+  std::uint64_t frames_rendered() const { return bmode_.frames_rendered(); }
   // The image of the plane moved by `offset` along its normal z: a parallel frame of an elevation
   // sweep, a frame of the sequence of its own (its own noise). image() stays the servo image.
   servo::GrayImage parallel_image(const Eigen::Isometry3d& X_OS, double offset);
@@ -138,6 +141,7 @@ class BmodeImageSensor final : public Sensor {
  private:
   const sim::MeshSlicer& slicer_;
   BmodeSensing bmode_;
+  long image_frame_ = -1;
   std::optional<servo::ViewMask> view_;
 };
 

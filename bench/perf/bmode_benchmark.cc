@@ -8,8 +8,9 @@
 //   BM_BmodeFrameInTissue  the kidney in fat, alone (0) or with a rib and a vessel in the image (1)
 //   BM_BmodeAndSnake   the image and the snake tracked from the previous frame's contour
 //   BM_IntensityLaw    the intensity-based law on a frame in fat, without rendering it: smoothing,
-//                      the features and the command with L(I*) (argument: the blur in mm; the
-//                      default stride 2), the law's share of a servo image beside the frame's
+//                      the features and the command with a fixed L (argument: the blur in mm; the
+//                      default stride 2), the law's share of a servo image beside the frame's.
+//                      Its L's out-of-plane column is two frames' noise: the cost is the same.
 // Argument 0: the linear array; 1: the convex one (60 deg, 50 mm radius), acquired on its beam
 // grid (400 samples x 384 beams) and scan-converted (then "compression" includes the conversion);
 // 2: the linear array compounding 5 angles over +-10 deg (five frames, four of them steered and

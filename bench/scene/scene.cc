@@ -83,6 +83,17 @@ std::string default_scene_name() { return "asymmetric-model-free"; }
 
 const char* start_mode_name(StartMode mode) { return mode == StartMode::offset ? "offset" : "velocity"; }
 
+namespace {
+
+// The field of servo.registration that makes it active, for messages.
+const char* registration_field(const SceneConfig::RegistrationError& r) {
+  return r.translation > 0 ? "servo.registration.translation_mm"
+         : r.rotation > 0  ? "servo.registration.rotation_deg"
+                           : "servo.registration.scale";
+}
+
+}  // namespace
+
 SceneConfig scene_from_json(const nlohmann::json& root, const std::string& source, const std::string& base) {
   const JsonFields f(root, source);
   const Schema<SceneConfig>& schema = scene_schema();
@@ -231,14 +242,13 @@ SceneConfig scene_from_json(const nlohmann::json& root, const std::string& sourc
     if (!c.extra_planes.empty()) refuse("probe.planes", "\"" + c.planes_layout + "\"", "\"single\"");
     if (c.redundant.any()) refuse("servo.redundant_features", "a list of invariants", "none (an empty list)");
     if (c.compensation) refuse("servo.compensation", "enabled", "none");
-    if (c.registration.active()) refuse("servo.registration", "non-zero", "all zero");
+    if (c.registration.active())
+      refuse(registration_field(c.registration), "non-zero", "0");
   }
   if (c.noise.any() && c.contour != ContourSensing::polar)
     throw InputError(source, "sensing.contour", "\"exact\"", "\"polar\" when sensing noise is set (noise acts on polar samples)");
   if (c.registration.active()) {
-    const std::string field = c.registration.translation > 0 ? "servo.registration.translation_mm"
-                              : c.registration.rotation > 0   ? "servo.registration.rotation_deg"
-                                                              : "servo.registration.scale";
+    const std::string field = registration_field(c.registration);
     if (c.normals != NormalSource::mesh)
       throw InputError(source, field, "non-zero", "0 with servo.normals = \"estimated\" (the model-free servo has no model)");
     if (!c.extra_planes.empty())

@@ -32,6 +32,9 @@ const Rule kBmodeNoise{"sensing.source is \"bmode\": the snake's contours replac
 const Rule kMomentLaw{"servo.law is \"moments\": only the intensity-based law (servo.law = \"intensity\") reads it",
                       [](const Scene& c) { return c.law_features == LawFeatures::moments; }};
 
+const Rule kIntensityLaw{"servo.law is \"intensity\": the law reads the image's grey levels, no contour or normal",
+                         [](const Scene& c) { return c.law_features == LawFeatures::intensity; }};
+
 constexpr double kDegreesPerRadian = 180 / std::numbers::pi;
 
 std::vector<Field<Scene>> scene_fields() {
@@ -115,10 +118,10 @@ std::vector<Field<Scene>> scene_fields() {
       {.key = "servo.intensity", .kind = K::section, .doc = "the intensity-based law's features and convergence"},
       {.key = "servo.intensity.blur_mm", .kind = K::number, .unit = "mm",
        .doc = "the images' Gaussian smoothing (standard deviation) before their grey levels are features", .low = 0,
-       .high = 20, .get = [](const Scene& c) { return 1e3 * c.intensity.blur; },
+       .high = 5, .get = [](const Scene& c) { return 1e3 * c.intensity.blur; },
        .set = [](Scene& c, double v) { c.intensity.blur = 1e-3 * v; }, .inactive = &kMomentLaw},
       {.key = "servo.intensity.stride", .kind = K::integer, .doc = "every N-th pixel in each direction is a feature",
-       .low = 1, .high = 64, USVS_FIELD_MEMBER(Scene, intensity.stride), .inactive = &kMomentLaw},
+       .low = 1, .high = 16, USVS_FIELD_MEMBER(Scene, intensity.stride), .inactive = &kMomentLaw},
       {.key = "servo.intensity.parallel_offset_mm", .kind = K::number, .unit = "mm",
        .doc = "the two parallel frames, at -d and +d along the plane's normal, whose difference is the gradient out of "
               "the plane",
@@ -142,7 +145,8 @@ std::vector<Field<Scene>> scene_fields() {
        .get_choice = [](const Scene& c) -> std::string { return c.normals == NormalSource::mesh ? "mesh" : "estimated"; },
        .set_choice = [](Scene& c, const std::string& v) {
          c.normals = v == "mesh" ? NormalSource::mesh : NormalSource::estimated;
-       }},
+       },
+       .inactive = &kIntensityLaw},
       {.key = "servo.rate_hz", .kind = K::number, .unit = "Hz", .doc = "servo images per second", .low = 1, .high = 1000,
        USVS_FIELD_MEMBER(Scene, servo_rate_hz)},
       {.key = "servo.full_slice_period", .kind = K::integer,
@@ -152,7 +156,7 @@ std::vector<Field<Scene>> scene_fields() {
        .low = 0, .high = 1000, USVS_FIELD_MEMBER(Scene, latency_frames)},
       {.key = "servo.interaction_filter_frames", .kind = K::integer,
        .doc = "low-pass of L_hat over images, L_f <- L_f + (L - L_f) / (1 + N) (0: none, the paper's)", .low = 0,
-       .high = 100000, USVS_FIELD_MEMBER(Scene, interaction_filter_frames)},
+       .high = 100000, USVS_FIELD_MEMBER(Scene, interaction_filter_frames), .inactive = &kIntensityLaw},
       {.key = "servo.registration", .kind = K::section,
        .doc = "model-based: the model placed with an error, drawn per episode (all zero: the exact model)"},
       {.key = "servo.registration.translation_mm", .kind = K::number, .unit = "mm",

@@ -32,16 +32,21 @@ void IntensityLaw::observe(const Eigen::VectorXd& I, const Eigen::MatrixXd* L_cu
   const Eigen::VectorXd error = I - I_desired_;
   error_rms_ = error.size() > 0 ? std::sqrt(error.squaredNorm() / static_cast<double>(error.size())) : 0;
   const Eigen::VectorXd weights = Eigen::VectorXd::Ones(error.size());
+  // The least squares without the speed limits: its solution is the step the convergence test
+  // reads, which a limited command would understate. The limits then apply to the command.
+  ControlLawParameters unlimited = parameters_;
+  unlimited.max_translation_speed = unlimited.max_rotation_speed = std::numeric_limits<double>::infinity();
   switch (choice_) {
-    case InteractionChoice::desired: command_ = stacked_velocity_command(L_desired_, error, weights, parameters_); break;
-    case InteractionChoice::current: command_ = stacked_velocity_command(*L_current, error, weights, parameters_); break;
+    case InteractionChoice::desired: command_ = stacked_velocity_command(L_desired_, error, weights, unlimited); break;
+    case InteractionChoice::current: command_ = stacked_velocity_command(*L_current, error, weights, unlimited); break;
     case InteractionChoice::mean:
-      command_ = stacked_velocity_command(0.5 * (L_desired_ + *L_current), error, weights, parameters_);
+      command_ = stacked_velocity_command(0.5 * (L_desired_ + *L_current), error, weights, unlimited);
       break;
   }
-  // The command is -lambda step, unless the speed limits scaled it (then the step is large, far
-  // from any convergence tolerance, and its scaled value is as good a measure).
-  step_ = command_.singular ? Vector6d::Constant(std::numeric_limits<double>::quiet_NaN()) : Vector6d(-command_.velocity / parameters_.gain);
+  step_ = command_.singular ? Vector6d::Constant(kUnsettledStep) : Vector6d(-command_.velocity / parameters_.gain);
+  const Vector6d v = command_.velocity;
+  command_.velocity = limit_twist(v, parameters_.max_translation_speed, parameters_.max_rotation_speed);
+  command_.limited = command_.velocity != v;
 }
 
 }  // namespace usvs::servo

@@ -28,10 +28,15 @@ class IntensityLaw {
   // One image's intensities; L_current (the image's own L) is read by the current and mean choices.
   void observe(const Eigen::VectorXd& I, const Eigen::MatrixXd* L_current = nullptr);
 
-  // The command at the last observed image (zero, singular, before the first).
+  // A singular L_hat's step: a metre and a radian in every direction, never within a tolerance,
+  // and finite, so that it leaves an averaging window again.
+  static constexpr double kUnsettledStep = 1.0;
+
+  // The command at the last observed image (zero before the first).
   const ControlCommand& command() const { return command_; }
-  // L_hat^+ (I - I*) [m, rad]: the offset from the target the law sees (the command is -lambda
-  // times it, within the speed limits); NaN when L_hat is singular (never converged).
+  // L_hat^+ (I - I*) [m, rad]: the offset from the target the law sees. The command is -lambda
+  // times it, then scaled down to the speed limits; the step is not. kUnsettledStep when L_hat is
+  // singular.
   const Vector6d& step() const { return step_; }
   // Root mean square of I - I* over the pixels [grey levels].
   double error_rms() const { return error_rms_; }

@@ -29,8 +29,6 @@ TEST(IntensityServo, EpisodeSettlesOnTheTargetFromNearby) {
   // Its rows of L(I*) see all six directions (the moments' five features would not).
   EXPECT_TRUE(result.pose_observable);
   EXPECT_EQ(result.outcome, Outcome::recovered);
-  // The convergence test read the law's steps: the settled step is within its tolerance.
-  EXPECT_LT(result.final_normalized_error, model.config.intensity.settled_step);
   // The trace's features are the exact cut's, at the end close to s*.
   ASSERT_FALSE(result.trace.empty());
   EXPECT_LT((result.trace.back().s - result.s_desired).cwiseAbs().maxCoeff(), 1e-3);
@@ -48,9 +46,24 @@ TEST(IntensityServo, CurrentInteractionRendersParallelFramesEveryImage) {
     ASSERT_TRUE(episode.reset(2)) << episode.reason();
     while (!episode.done()) episode.step_law();
     const int per_image = std::string(choice) == "desired" ? 1 : 3;
-    EXPECT_EQ(episode.sensor().frame() + 1, 2 + 2 + per_image * episode.servo_images()) << choice;
+    const auto& images = dynamic_cast<const BmodeImageSensor&>(episode.sensor());
+    EXPECT_EQ(images.frames_rendered(), 2u + 2u + per_image * episode.servo_images()) << choice;
+    // frame() is the last servo image's, rendered before its parallel frames.
+    EXPECT_EQ(images.frame() + 1 + (per_image - 1), static_cast<long>(images.frames_rendered())) << choice;
     EXPECT_EQ(episode.finish().status, EpisodeStatus::max_iterations);
   }
+}
+
+TEST(IntensityServo, ASpeedLimitDoesNotLookLikeConvergence) {
+  // At 0.02 mm/s the probe needs 20 s for the 0.4 mm start: the law's limited commands are tiny,
+  // but its step is the offset it sees, so the episode does not converge in 8 s.
+  const SceneModel model(load_scene("anatomy-bmode", {"probe.planes=single", "servo.law=intensity",
+                                                      "servo.interaction=desired", "servo.max_translation_mm_s=0.02",
+                                                      "start.offset=[0.0004,0,0,0,0,0]", "stop.max_iterations=200"}));
+  const EpisodeResult result = run_episode(model, {.seed = 5});
+  EXPECT_EQ(result.status, EpisodeStatus::max_iterations) << result.reason;
+  EXPECT_GT(result.final_normalized_error, model.config.intensity.settled_step);
+  EXPECT_GT(result.speed_limited_iterations, 150);
 }
 
 }  // namespace

@@ -42,19 +42,27 @@ TEST(Sensing, BmodeImageSensorRendersTheImageAndParallelFramesBesideIt) {
   ASSERT_TRUE(seen.usable()) << seen.reason;
   EXPECT_TRUE(seen.polar.samples.empty());  // no contour: the exact cut is the measurement
   const servo::GrayImage servo_image = *sensor->image();
-  // A parallel frame 1 mm away: another image, its own frame number, and image() unchanged.
+  // A parallel frame 1 mm away: another image with its own frame number; image() and frame() stay
+  // the servo image's.
   const servo::GrayImage parallel = images->parallel_image(X, 1e-3);
-  EXPECT_EQ(sensor->frame(), 1);
+  EXPECT_EQ(sensor->frame(), 0);
+  EXPECT_EQ(images->frames_rendered(), 2u);
   EXPECT_TRUE((sensor->image()->pixels == servo_image.pixels).all());
   EXPECT_FALSE((parallel.pixels == servo_image.pixels).all());
-  // The field of view of the default linear probe: the whole grid shows tissue or water.
-  const servo::ViewMask& view = images->view_mask();
-  EXPECT_EQ(view.rows(), servo_image.rows());
+  // The default linear probe's beams reach the whole grid.
+  EXPECT_TRUE(images->view_mask().all());
+  EXPECT_EQ(images->view_mask().rows(), servo_image.rows());
+  // A convex sector shows less than its grid: black outside the view, which holds most pixels.
+  const SceneModel convex(load_scene("soft-tissue-bmode", {"servo.law=intensity", "sensing.bmode.array=convex",
+                                                        "sensing.snake.edge_locator=step"}));
+  const std::unique_ptr<Sensor> sector = make_sensor(convex, 4);
+  ASSERT_TRUE(sector->sense(X, convex.slicer.slice(X)).usable());
+  const servo::ViewMask& view = dynamic_cast<BmodeImageSensor&>(*sector).view_mask();
   EXPECT_GT(view.count(), view.size() / 2);
-  // Outside the view the image is black.
+  EXPECT_LT(view.count(), view.size());
   for (int r = 0; r < view.rows(); ++r)
     for (int c = 0; c < view.cols(); ++c)
-      if (!view(r, c)) ASSERT_EQ(servo_image.pixels(r, c), 0) << r << ", " << c;
+      if (!view(r, c)) ASSERT_EQ(sector->image()->pixels(r, c), 0) << r << ", " << c;
 }
 
 TEST(Sensing, PolarSensorWithoutNoiseSamplesTheCutFromItsCentreThenFromTheGivenOrigin) {

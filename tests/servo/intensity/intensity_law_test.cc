@@ -30,6 +30,15 @@ TEST(IntensityLaw, StepIsTheOffsetOfALinearImage) {
   EXPECT_LT((law.step() - xi).norm(), 1e-9);
   EXPECT_LT((law.command().velocity + 0.7 * xi).norm(), 1e-9);
   EXPECT_NEAR(law.error_rms(), std::sqrt((L * xi).squaredNorm() / n), 1e-9);
+  // A speed limit scales the command, not the step (the convergence test reads the step).
+  ControlLawParameters limited = p;
+  limited.max_translation_speed = 1e-4;
+  IntensityLaw slow(limited, InteractionChoice::desired);
+  slow.set_target(I_desired, L);
+  slow.observe(I_desired + L * xi);
+  EXPECT_TRUE(slow.command().limited);
+  EXPECT_NEAR(slow.command().velocity.head<3>().norm(), 1e-4, 1e-12);
+  EXPECT_LT((slow.step() - xi).norm(), 1e-9);
   // The current and mean choices read the image's own L: with the same L, the same step.
   IntensityLaw mean(p, InteractionChoice::mean);
   mean.set_target(I_desired, L);
@@ -47,7 +56,7 @@ TEST(IntensityLaw, SingularInteractionNeverLooksSettled) {
   law.observe(Eigen::VectorXd::Ones(50));
   EXPECT_TRUE(law.command().singular);
   EXPECT_TRUE(law.command().velocity.isZero());
-  EXPECT_TRUE(law.step().array().isNaN().all());
+  EXPECT_TRUE((law.step().array() >= IntensityLaw::kUnsettledStep).all());
 }
 
 // The closed loop on an analytic tissue: the probe, moved by the law's twist, returns to the
