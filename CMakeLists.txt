@@ -235,7 +235,7 @@ if(USVS_BUILD_TESTS)
   set_tests_properties(Layering.ThisTreePasses Layering.ServoIncludingSimFails
                        Layering.ThirdPartyInSimHeaderFails PROPERTIES LABELS "layering")
 
-  # The headline figures the docs state, rerun (tests/results/check_results.py, about a minute on
+  # The headline figures the docs state, rerun (tests/results/check_results.py, about 1.5 minutes on
   # 2 cores). Not under the sanitizers: B-mode episodes there run ten times slower.
   if(NOT USVS_SANITIZE AND NOT USVS_FUZZ AND EXISTS /usr/bin/python3)
     add_test(NAME Results.DocumentedFigures

@@ -6,6 +6,9 @@ counts the episodes whose pose error, the mean over the last 25 servo images, is
 
   soft-tissue-bmode, seeds 0-9 (scenes/README.md, sim/imaging/README.md "In short"): all 10 within
   the paper's gelatin result (0.75 mm, 1.06 deg), at least 8 within the stretch goal (0.3 mm, 0.5 deg).
+  the intensity-based law on anatomy-bmode's organ in fat, one plane, from 1 mm and about 1 deg,
+  seeds 0-5 (six drawn targets; bench/suites/README.md "Moments or intensities": 20 of 20 from
+  1 mm, 1 deg, median 0.018 mm): all 6 recovered (1 mm, 1 deg), at least 5 within 0.15 mm, 0.15 deg.
 
 A claim that no longer holds fails the test with the seeds' errors, so a change that moves a
 documented figure says so instead of leaving the docs wrong.
@@ -29,12 +32,21 @@ CLAIMS = [
             (0.3, 0.5, 8),
         ],
     },
+    {
+        "scene": "anatomy-bmode",
+        "overrides": ["probe.planes=single", "servo.law=intensity", "servo.interaction=desired",
+                      "start.offset=[0.0006,-0.0006,0.0005,0.01,0.008,-0.008]"],
+        "seeds": range(6),
+        "bounds": [(1.0, 1.0, 6), (0.15, 0.15, 5)],
+    },
 ]
 
 
-def run_one(usvs, scene, seed, out_dir):
-    out = os.path.join(out_dir, f"{scene}-{seed}")
-    done = subprocess.run([usvs, "run", scene, "--seed", str(seed), "--out", out],
+def run_one(usvs, claim, seed, out_dir):
+    scene = claim["scene"]
+    out = os.path.join(out_dir, f"{scene}-{len(claim.get('overrides', []))}-{seed}")
+    sets = [arg for override in claim.get("overrides", []) for arg in ("--set", override)]
+    done = subprocess.run([usvs, "run", scene, "--seed", str(seed), "--out", out] + sets,
                           stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     if done.returncode not in (0, 3):
         raise RuntimeError(f"usvs run {scene} --seed {seed}: exit {done.returncode}: {done.stderr.strip()}")
@@ -53,9 +65,10 @@ def main():
     with tempfile.TemporaryDirectory(prefix="usvs-results-") as out_dir:
         for claim in CLAIMS:
             with concurrent.futures.ThreadPoolExecutor(max_workers=args.jobs) as pool:
-                rows = sorted(pool.map(lambda k: run_one(usvs, claim["scene"], k, out_dir), claim["seeds"]))
+                rows = sorted(pool.map(lambda k: run_one(usvs, claim, k, out_dir), claim["seeds"]))
+            name = " ".join([claim["scene"]] + claim.get("overrides", []))
             for seed, status, mm, deg in rows:
-                print(f"{claim['scene']} seed {seed}: {status}, {mm:.3f} mm, {deg:.3f} deg (last 25 images)")
+                print(f"{name} seed {seed}: {status}, {mm:.3f} mm, {deg:.3f} deg (last 25 images)")
             for mm_bound, deg_bound, at_least in claim["bounds"]:
                 within = sum(1 for _, _, mm, deg in rows if mm <= mm_bound and deg <= deg_bound)
                 ok = within >= at_least
