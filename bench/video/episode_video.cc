@@ -288,7 +288,9 @@ struct EpisodeVideo::Impl {
         if (std::isfinite(row.snake_radii[k]))
           snake.points.push_back(row.snake_centre + row.snake_radii[k] * rays.direction(static_cast<int>(k)));
       snake.normals.assign(snake.points.size(), Eigen::Vector3d::Zero());
-      draw_ultrasound_panel(frame, layout, model.config.probe, image, {snake}, desired, &shown.image);
+      // No radii: no snake ran on the image (servo.law intensity reads its grey levels).
+      const servo::Section current = row.snake_radii.empty() ? servo::Section{} : servo::Section{snake};
+      draw_ultrasound_panel(frame, layout, model.config.probe, image, current, desired, &shown.image);
     } else {
       draw_ultrasound_panel(frame, layout, model.config.probe, image, rendered.current, desired);
     }

@@ -150,7 +150,9 @@ void draw_ultrasound_panel(RgbImage& frame, const FrameLayout& layout, const sim
   blit(frame, view, r.x, r.y);
   draw_rect(frame, {r.x - 1, r.y - 1, r.width + 2, r.height + 2}, kBorderColor);
 
-  // Legend under the image, its dashes shortened (down to one margin) to fit a narrow panel.
+  // Legend under the image, its dashes shortened (down to one margin) to fit a narrow panel. A
+  // B-mode image without a contour (no snake ran on it) has only the desired one.
+  const bool current_shown = !(bmode && current.empty());
   const char* current_label = bmode ? "snake" : "current";
   const int legend_y = r.bottom() + m / 2;
   const int mid = legend_y + th / 2;
@@ -158,8 +160,10 @@ void draw_ultrasound_panel(RgbImage& frame, const FrameLayout& layout, const sim
   const int room = panel.width - 2 * m - text_widths - 2 * (m / 2) - m;
   const int dash = std::clamp(room / 2, m, 3 * m);
   int x = panel.x + m;
-  draw_line(frame, x, mid, x + dash, mid, kCurrentContourColor, layout.line_thickness);
-  x = draw_text(frame, x + dash + m / 2, legend_y, current_label, kTextColor, s) + m;
+  if (current_shown) {
+    draw_line(frame, x, mid, x + dash, mid, kCurrentContourColor, layout.line_thickness);
+    x = draw_text(frame, x + dash + m / 2, legend_y, current_label, kTextColor, s) + m;
+  }
   draw_line(frame, x, mid, x + dash, mid, kDesiredContourColor, layout.line_thickness);
   draw_text(frame, x + dash + m / 2, legend_y, "desired", kTextColor, s);
 }

@@ -58,7 +58,8 @@ Eigen::Vector2d image_plane_to_pixel(const FrameLayout& layout, const sim::Probe
 // The ultrasound panel: `image` (sim::rasterize of the current section) scaled into the
 // layout's ultrasound image, the desired contours in red, then the current ones in green, a 1 cm
 // scale bar and the legend. With `bmode` (sensing.source bmode) the grey B-mode image is shown
-// instead of the binary one, `current` being the snake's contour.
+// instead of the binary one, `current` being the snake's contour (none: no snake ran, and the
+// legend names the desired contour alone).
 void draw_ultrasound_panel(sim::RgbImage& frame, const FrameLayout& layout,
                            const sim::ProbeGeometry& probe, const servo::BinaryImage& image,
                            const servo::Section& current, const servo::Section& desired,
