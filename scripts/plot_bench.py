@@ -257,6 +257,12 @@ def group_label(summary, r):
     return ", ".join(parts)
 
 
+def shares_starts(summary):
+    """Whether pooling the sweep cells pools trials that share their starts: a sweep without
+    own_trials runs every value from the same start directions."""
+    return any(not s.get("own_trials", False) for s in summary.get("sweeps", []))
+
+
 def plot_domain(summary, rows, out, pdf):
     scenes = ordered({r["scene"] for r in rows}, summary["scenes"])
     methods = ordered({r["method"] for r in rows}, [m["name"] for m in summary["methods"]])
@@ -371,6 +377,7 @@ def plot_domain(summary, rows, out, pdf):
     fig.set_size_inches(max(7.5, 4.4 * n + 1.2 + 0.065 * longest), 4.8)
     fig.suptitle("Convergence domain: suite %s%s" % (
         summary["suite"], "\n(sweep cells pooled: they reuse the same starts, so the intervals are optimistic)"
+        if pool and shares_starts(summary) else "\n(sweep cells pooled: each value ran its own trials)"
         if pool else ""), fontsize=11)
     fig.tight_layout()
     save(fig, os.path.join(out, "domain.png"), pdf)
@@ -605,7 +612,7 @@ def plot_sweeps(summary, rows, out, pdf):
     axes[1][0].set_ylabel("median final\nposition error (mm)" + (
         "\n(unobservable trials:\nthe observable part)" if any_observable_part else ""))
     axes[0][0].legend(fontsize=8, loc="lower left")
-    pooled = len(sweeps) > 1 or len(summary["levels"]) > 1
+    pooled = len(summary["levels"]) > 1 or (len(sweeps) > 1 and shares_starts(summary))
     fig.suptitle("Sweeps: suite %s%s" % (summary["suite"], "\n(each point pools the other sweep keys and the start "
                                          "levels;\nthey reuse the same starts, so the intervals are optimistic)"
                                          if pooled else ""), fontsize=11)

@@ -132,7 +132,7 @@ SceneConfig TrialRunner::trial_config(long job) const {
     scene.offset = scene.velocity ? c.start_velocity : servo::pose_to_vector(c.start_offset);
   }
   const nlohmann::json start = start_fields(suite_.distribution, suite_.levels[key.level],
-                                            start_draw(trial_seed(suite_.seed, key.trial)), scene);
+                                            start_draw(suite_.job_seed(key)), scene);
   if (!start.empty()) {
     if (!root.is_object()) root = nlohmann::json::object();
     nlohmann::json& s = root["start"];
@@ -209,7 +209,7 @@ TrialRow TrialRunner::run(long job, Worlds& worlds) const {
     const SceneConfig config = trial_config(job);
     const SceneModel model(config, worlds.get(config));
     EpisodeOptions options;
-    options.seed = trial_seed(suite_.seed, suite_.job_key(job).trial);
+    options.seed = suite_.job_seed(suite_.job_key(job));
     options.record_trace = false;
     return row(job, config, run_episode(model, options));
   } catch (const std::exception& e) {
@@ -391,7 +391,7 @@ ReplayedTrial replay_trial(const std::string& directory, long job) {
   const SceneConfig config = runner.trial_config(job);
   out.model = std::make_unique<SceneModel>(config);
   EpisodeOptions options;
-  options.seed = trial_seed(m.suite.seed, m.suite.job_key(job).trial);
+  options.seed = m.suite.job_seed(m.suite.job_key(job));
   options.record_trace = true;
   out.result = run_episode(*out.model, options);
   out.row = runner.row(job, config, out.result);

@@ -135,7 +135,7 @@ TrialRow job_row(const Suite& suite, long job) {
   const JobKey key = suite.job_key(job);
   r.job = job;
   r.trial = key.trial;
-  r.seed = trial_seed(suite.seed, key.trial);
+  r.seed = suite.job_seed(key);
   r.scene = suite.scenes[key.scene];
   r.method = suite.methods[key.method].name;
   r.level = key.level;
@@ -253,7 +253,7 @@ TrialRow parse_row(const std::string& line, const Suite& suite, const std::strin
   r.trial = static_cast<int>(c.integer());
   if (r.trial != key.trial) c.fail("trial " + std::to_string(key.trial) + " of job " + std::to_string(r.job));
   r.seed = c.unsigned64();
-  if (r.seed != trial_seed(suite.seed, r.trial)) c.fail("the seed of trial " + std::to_string(r.trial));
+  if (r.seed != suite.job_seed(key)) c.fail("the seed of job " + std::to_string(r.job));
   r.scene = c.text();
   if (r.scene != suite.scenes[key.scene]) c.fail("scene " + suite.scenes[key.scene] + " for job " + std::to_string(r.job));
   r.method = c.text();

@@ -121,7 +121,10 @@ nlohmann::json summarize(const Suite& suite, std::vector<TrialRow> rows, long jo
   s["methods"] = nlohmann::json::array();
   for (const SuiteMethod& m : suite.methods) s["methods"].push_back({{"name", m.name}, {"overrides", m.overrides}});
   s["sweeps"] = nlohmann::json::array();
-  for (const SuiteSweep& w : suite.sweeps) s["sweeps"].push_back({{"key", w.key}, {"values", w.values}});
+  for (const SuiteSweep& w : suite.sweeps) {
+    s["sweeps"].push_back({{"key", w.key}, {"values", w.values}});
+    if (w.own_trials) s["sweeps"].back()["own_trials"] = true;
+  }
   s["start_distribution"] = distribution_name(suite.distribution);
   s["levels"] = nlohmann::json::array();
   for (size_t k = 0; k < suite.levels.size(); ++k) {

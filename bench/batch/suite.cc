@@ -214,9 +214,24 @@ std::vector<std::string> Suite::configuration_overrides(const JobKey& key) const
   return out;
 }
 
-std::string Suite::fingerprint() const {
+namespace {
+std::uint64_t fnv1a64(const std::string& text) {
   std::uint64_t h = 0xcbf29ce484222325ull;
-  for (const unsigned char c : raw.dump()) h = (h ^ c) * 0x100000001b3ull;
+  for (const unsigned char c : text) h = (h ^ c) * 0x100000001b3ull;
+  return h;
+}
+}  // namespace
+
+std::uint64_t Suite::job_seed(const JobKey& key) const {
+  std::uint64_t seed_of_job = trial_seed(seed, static_cast<std::uint64_t>(key.trial));
+  const std::vector<nlohmann::json> values = sweep_values(key.sweep_cell);
+  for (size_t s = 0; s < sweeps.size(); ++s)
+    if (sweeps[s].own_trials) seed_of_job = splitmix64(seed_of_job ^ fnv1a64(values[s].dump()));
+  return seed_of_job;
+}
+
+std::string Suite::fingerprint() const {
+  const std::uint64_t h = fnv1a64(raw.dump());
   char buffer[20];
   std::snprintf(buffer, sizeof buffer, "%016llx", static_cast<unsigned long long>(h));
   return buffer;
@@ -376,6 +391,7 @@ Suite suite_from_json(const nlohmann::json& root, const std::string& source, con
       if (!values || !values->is_array() || values->empty())
         bad(w, "values", values ? *values : nlohmann::json(), "a non-empty array of values");
       sweep.values.assign(values->begin(), values->end());
+      sweep.own_trials = w.boolean("own_trials", false);
       w.finish();
       s.sweeps.push_back(std::move(sweep));
     }

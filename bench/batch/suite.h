@@ -12,6 +12,9 @@
 // start offset is drawn from that seed alone (six uniforms, then scaled by the level), so every
 // method, sweep cell and start level of trial i starts from the same direction (a paired
 // comparison), and any split of the jobs over threads, shards or resumed runs gives the same trials.
+// A sweep over a population (organ seeds, meshes: "own_trials": true) gives each of its values
+// trials of their own instead (Suite::job_seed): N values x T trials are then N x T start
+// directions, not T, while every method and start level still shares them.
 #pragma once
 
 #include <array>
@@ -62,6 +65,9 @@ struct SuiteMethod {
 struct SuiteSweep {
   std::string key;                     // a scene field's dotted path, e.g. servo.gain
   std::vector<nlohmann::json> values;
+  // Each value gets its own trials (seeds and start directions): a population whose members are
+  // samples, not settings to compare on the same starts. Shared (false) by default.
+  bool own_trials = false;
 };
 
 // The six uniform draws of one trial, in [0, 1).
@@ -100,6 +106,10 @@ struct Suite {
   std::vector<nlohmann::json> sweep_values(int sweep_cell) const;
   // Every override of a configuration except the start: suite, method, sweep (in this order).
   std::vector<std::string> configuration_overrides(const JobKey& key) const;
+  // The seed of a job's episode and start draw: trial_seed(seed, trial), mixed with the values of
+  // the own_trials sweeps (splitmix64 of it xor the FNV-1a 64 of each value's compact dump, in
+  // sweep order), so a value keeps its trials when others are added to its sweep.
+  std::uint64_t job_seed(const JobKey& key) const;
   // A stable fingerprint of `raw` (FNV-1a 64 of its compact dump), hex.
   std::string fingerprint() const;
 };

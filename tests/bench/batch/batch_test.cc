@@ -149,6 +149,53 @@ TEST(Batch, ASweepThatCannotActIsRefused) {
       << message;
 }
 
+// An own_trials sweep (here the gain, standing in for a population such as organ seeds): its
+// values start from different directions with different seeds, the methods of one value from the
+// same ones, and a value run alone gives the rows it gives among the others.
+TEST(Batch, OwnTrialsSweepValuesRunTheirOwnTrials) {
+  std::string text = kTinySuite;
+  text.replace(text.find(", { \"translation_mm\": 60"), std::string(", { \"translation_mm\": 60, \"rotation_deg\": 0 }").size(), "");
+  text.replace(text.find("\"values\": [1.0, 2.0] }"), std::string("\"values\": [1.0, 2.0] }").size(),
+               "\"values\": [1.0, 2.0], \"own_trials\": true }");
+  const Suite suite = tiny_suite(text);
+  ASSERT_EQ(suite.job_count(), 3 * 2 * 2);
+  const fs::path dir = scratch("own_trials");
+  const BatchReport report = run_batch(suite, quiet(dir, 2));
+  ASSERT_TRUE(report.complete);
+  const std::vector<TrialRow> rows = read_results((dir / "results.csv").string(), suite).rows;
+  ASSERT_EQ(rows.size(), 12u);
+  for (const TrialRow& r : rows) {
+    const JobKey k = suite.job_key(r.job);
+    EXPECT_EQ(r.seed, suite.job_seed(k));
+    JobKey other_gain = k, other_method = k;
+    other_gain.sweep_cell = 1 - k.sweep_cell;
+    other_method.method = 1 - k.method;
+    const TrialRow& g = rows[suite.job_index(other_gain)];
+    const TrialRow& m = rows[suite.job_index(other_method)];
+    EXPECT_NE(g.seed, r.seed);
+    EXPECT_GT((g.start - r.start).norm(), 1e-6) << r.job;
+    EXPECT_EQ(m.seed, r.seed);
+    EXPECT_EQ(m.start, r.start);
+  }
+  std::string alone_text = text;
+  alone_text.replace(alone_text.find("[1.0, 2.0]"), 10, "[2.0]");
+  const Suite alone = tiny_suite(alone_text);
+  const fs::path alone_dir = scratch("own_trials_alone");
+  ASSERT_TRUE(run_batch(alone, quiet(alone_dir, 2)).complete);
+  for (const TrialRow& r : read_results((alone_dir / "results.csv").string(), alone).rows) {
+    JobKey k = alone.job_key(r.job);
+    k.sweep_cell = 1;  // gain 2.0 in the two-value suite
+    const TrialRow& among = rows[suite.job_index(k)];
+    EXPECT_EQ(r.seed, among.seed);
+    EXPECT_EQ(r.start, among.start);
+    EXPECT_EQ(r.iterations, among.iterations);
+    EXPECT_EQ(r.position_error_mm, among.position_error_mm);
+  }
+  // summary.json says which sweep ran its own trials.
+  const nlohmann::json summary = nlohmann::json::parse(read_text(dir / "summary.json"));
+  EXPECT_TRUE(summary["sweeps"][0].value("own_trials", false));
+}
+
 TEST(Batch, ResumeExtendsTheTrialsAndAnOtherSuiteIsNamedByItsField) {
   // 2 trials, then --resume with 3: the first run's jobs are kept, the third trial's are added,
   // and the result is the 3-trial reference run.

@@ -4,7 +4,9 @@
 
 #include <cmath>
 #include <functional>
+#include <map>
 #include <numbers>
+#include <set>
 
 #include "tests/bench/batch/batch_fixture.h"
 #include "sim/core/input_error.h"
@@ -112,6 +114,48 @@ TEST(Suite, TrialSeedsFollowTheDocumentedFormula) {
   const StartDraw u = start_draw(trial_seed(1, 0));
   for (double x : u) EXPECT_TRUE(x >= 0 && x < 1);
   EXPECT_EQ(u, start_draw(trial_seed(1, 0)));
+}
+
+// A shared sweep's cells run the same trials; an own_trials sweep's values each their own, shared
+// by every method and level, and a value's trials do not depend on the other values in its sweep.
+TEST(Suite, OwnTrialsSweepsGiveEachValueItsOwnSeeds) {
+  const std::string shared_text = R"({"seed": 5, "trials": 3, "methods": {"m1": [], "m2": []},
+      "start": {"distribution": "sphere", "levels": [{"translation_mm": 1}, {"translation_mm": 2}]},
+      "sweeps": [{"key": "object.organ.seed", "values": [0, 1, 2]}, {"key": "servo.gain", "values": [0.5, 0.7]}]})";
+  const Suite shared = parse(shared_text);
+  nlohmann::json own_root = nlohmann::json::parse(shared_text);
+  own_root["sweeps"][0]["own_trials"] = true;
+  own_root["scene"] = "asymmetric";
+  const Suite own = suite_from_json(own_root, "s.json", ".");
+  ASSERT_TRUE(own.sweeps[0].own_trials);
+  ASSERT_FALSE(own.sweeps[1].own_trials);
+  std::map<std::pair<int, nlohmann::json>, std::uint64_t> seed_of;  // (trial, organ) -> seed
+  for (long job = 0; job < own.job_count(); ++job) {
+    const JobKey k = own.job_key(job);
+    EXPECT_EQ(shared.job_seed(k), trial_seed(5, k.trial));
+    const nlohmann::json organ = own.sweep_values(k.sweep_cell)[0];
+    const auto [it, inserted] = seed_of.emplace(std::make_pair(k.trial, organ), own.job_seed(k));
+    // Every method, level and gain of (trial, organ) shares one seed...
+    if (!inserted) {
+      EXPECT_EQ(it->second, own.job_seed(k));
+    }
+  }
+  // ...and the 3 trials x 3 organs are 9 different seeds.
+  std::set<std::uint64_t> distinct;
+  for (const auto& [key, seed] : seed_of) distinct.insert(seed);
+  EXPECT_EQ(distinct.size(), 9u);
+  // Organ 2 keeps its trials when organ 7 joins the sweep.
+  own_root["sweeps"][0]["values"] = {2, 7};
+  const Suite grown = suite_from_json(own_root, "s.json", ".");
+  JobKey first_cell_of_organ_2;  // trial 1, method 0, level 0, organ 2, gain 0.5
+  first_cell_of_organ_2.trial = 1;
+  EXPECT_EQ(grown.job_seed(first_cell_of_organ_2), seed_of.at({1, nlohmann::json(2)}));
+  EXPECT_NE(input_error_of([&] {
+              nlohmann::json bad = own_root;
+              bad["sweeps"][0]["own_trials"] = "yes";
+              suite_from_json(bad, "s.json", ".");
+            }).find("own_trials"),
+            std::string::npos);
 }
 
 TEST(Suite, JobsAreTrialMajorAndRoundTrip) {

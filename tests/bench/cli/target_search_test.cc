@@ -105,7 +105,9 @@ TEST(TargetSearch, TheBestAreVerifiedByEpisodesAndOrderedByRecovery) {
   for (size_t k = 0; k < found.size(); ++k) {
     EXPECT_EQ(found[k].episodes, k < 4 ? 3 : 0) << k;
     EXPECT_LE(found[k].recovered, found[k].episodes);
-    if (k > 0 && k < 4) EXPECT_GE(found[k - 1].recovered, found[k].recovered) << k;
+    if (k > 0 && k < 4) {
+      EXPECT_GE(found[k - 1].recovered, found[k].recovered) << k;
+    }
   }
   SceneConfig at = model.config;
   at.target = found[0].X_OS;

@@ -62,7 +62,9 @@ TEST(Sensing, BmodeImageSensorRendersTheImageAndParallelFramesBesideIt) {
   EXPECT_LT(view.count(), view.size());
   for (int r = 0; r < view.rows(); ++r)
     for (int c = 0; c < view.cols(); ++c)
-      if (!view(r, c)) ASSERT_EQ(sector->image()->pixels(r, c), 0) << r << ", " << c;
+      if (!view(r, c)) {
+        ASSERT_EQ(sector->image()->pixels(r, c), 0) << r << ", " << c;
+      }
 }
 
 TEST(Sensing, PolarSensorWithoutNoiseSamplesTheCutFromItsCentreThenFromTheGivenOrigin) {

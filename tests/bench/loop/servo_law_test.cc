@@ -122,7 +122,9 @@ TEST(SceneLaw, CompensationEstimatesThePeriodFromTheDisturbanceItself) {
     servo::FeatureVector s = s_star;
     s[servo::kYg] += 0.004 * std::pow(std::cos(std::numbers::pi * k * dt / period), 4);
     law.observe(measured(s, servo::Matrix6d::Identity()), s - s_star, k * dt, Eigen::Isometry3d::Identity());
-    if (k == 50) EXPECT_EQ(law.compensation_period(), 0) << "no period from 2 s of samples";
+    if (k == 50) {
+      EXPECT_EQ(law.compensation_period(), 0) << "no period from 2 s of samples";
+    }
   }
   EXPECT_NEAR(law.compensation_period(), period, 0.03 * period);
   config.compensation_period_s = 2.5;
