@@ -343,10 +343,10 @@ bool Episode::capture_target() {
     observability_ = servo::observability_of_rows(rows, config.law.rotation_length);
   }
   // The intensity-based law sees the pose through every pixel's row of L(I*).
-  if (intensity_) observability_ = servo::observability_of_rows(intensity_->law().interaction_desired(), config.law.rotation_length);
+  if (intensity_) observability_ = servo::observability_of_rows(intensity_->narrow_law().interaction_desired(), config.law.rotation_length);
   result_.interaction_rank_at_target = observability_.rank;
   result_.pose_observable = observability_.pose_observable();
-  const Eigen::VectorXd sv = intensity_ ? Eigen::VectorXd(intensity_->law().desired_singular_values())
+  const Eigen::VectorXd sv = intensity_ ? Eigen::VectorXd(intensity_->narrow_law().desired_singular_values())
                                         : servo::scaled_singular_values(model_free() ? L_true : L_desired,
                                                                         config.law.features, config.law.rotation_length);
   // The law's own rows at its equilibrium: the redundant ones too, with their weights, on the
@@ -480,13 +480,27 @@ void Episode::take_servo_image() {
   window_count_ = std::min(window_count_ + 1, config.settle_iterations);
   settled_error_ = (window_sum_ / window_count_).lpNorm<Eigen::Infinity>();
   result_.final_normalized_error = settled_error_;
+  // Wide to narrow: the wide L settled, the narrow one starts afresh with its own window. I - I*,
+  // and so the divergence test, are the same under both.
+  if (intensity_ && intensity_->wide() && window_count_ == config.settle_iterations &&
+      settled_error_ < config.intensity.wide_settled_step) {
+    intensity_->refine(*image_sensor_, probe_pose());
+    result_.intensity_refined_iteration = k + 1;
+    window_sum_.setZero();
+    window_count_ = window_next_ = 0;
+    settled_error_ = intensity_->settling_step().lpNorm<Eigen::Infinity>();  // the narrow law's, unaveraged
+    result_.final_normalized_error = settled_error_;
+    return;
+  }
   timer.reset();
   // A moving target's error is the motion's size, neither convergence nor divergence (it fails
   // by losing the section).
   std::optional<EpisodeStatus> verdict;
   std::string why;
   const double tolerance = intensity_ ? config.intensity.settled_step : config.feature_tolerance;
-  if (!moving && window_count_ == config.settle_iterations && settled_error_ < tolerance) {
+  // The wide L(I*) never ends an episode: it hands over (above) or goes on.
+  const bool may_converge = !intensity_ || !intensity_->wide();
+  if (!moving && may_converge && window_count_ == config.settle_iterations && settled_error_ < tolerance) {
     verdict = EpisodeStatus::converged, why = intensity_ ? "the intensity law's step settled" : "features converged";
   } else if (!moving && error_norm > config.divergence_factor * std::max(initial_error_, 1e-3)) {
     verdict = EpisodeStatus::diverged, why = "feature error " + std::to_string(error_norm) + " grew past " +

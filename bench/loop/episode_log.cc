@@ -113,6 +113,8 @@ nlohmann::json summary_json(const EpisodeResult& r, const SceneConfig& config) {
   j["normal_error_p95_deg"] = r.normal_error_p95_deg;
   j["non_star_frames"] = r.non_star_frames;
   j["speed_limited_iterations"] = r.speed_limited_iterations;
+  if (config.law_features == LawFeatures::intensity && config.intensity.wide_parallel_offset > 0)
+    j["intensity_refined_iteration"] = r.intensity_refined_iteration;
   j["time_breakdown_s"] = {{"physics_and_control", r.time_physics_s},
                            {"sensing", r.time_sensing_s},
                            {"servo_law", r.time_servo_s}};

@@ -163,6 +163,10 @@ struct EpisodeResult {
   double normal_error_median_deg = 0, normal_error_p95_deg = 0;
   int non_star_frames = 0;            // polar sensing: images where some ray crossed twice
   int speed_limited_iterations = 0;   // commands scaled down by servo.max_*_s
+  // servo.intensity.wide_parallel_offset_mm: the number of servo images the wide L(I*) read before
+  // it handed over to the narrow one (the trace's iteration k of the hand-over is one less); -1
+  // when it never did (or there is one L).
+  int intensity_refined_iteration = -1;
   double wall_time_s = 0, sim_time_s = 0, realtime_factor = 0;
   // Where the wall time went, seconds.
   double time_physics_s = 0, time_sensing_s = 0, time_servo_s = 0;

@@ -244,6 +244,11 @@ SceneConfig scene_from_json(const nlohmann::json& root, const std::string& sourc
     if (c.compensation) refuse("servo.compensation", "enabled", "none");
     if (c.registration.active())
       refuse(registration_field(c.registration), "non-zero", "0");
+    if (c.intensity.wide_parallel_offset > 0 && c.intensity.wide_parallel_offset <= c.intensity.parallel_offset)
+      throw InputError(source, "servo.intensity.wide_parallel_offset_mm",
+                       InputError::number(1e3 * c.intensity.wide_parallel_offset),
+                       "0 (one L) or more than servo.intensity.parallel_offset_mm (" +
+                           InputError::number(1e3 * c.intensity.parallel_offset) + "): the wide L comes first");
   }
   if (c.noise.any() && c.contour != ContourSensing::polar)
     throw InputError(source, "sensing.contour", "\"exact\"", "\"polar\" when sensing noise is set (noise acts on polar samples)");

@@ -67,6 +67,13 @@ struct IntensityLawSettings {
   // Converged when the law's Gauss-Newton step (translation, and rotation times
   // servo.rotation_length), averaged over stop.settle_iterations images, is below this [m].
   double settled_step = 5e-5;
+  // Wide to narrow: when > parallel_offset, the law starts with L(I*) from parallel frames this
+  // far apart (a secant over the tissue's structure, valid over a wider offset than the tangent),
+  // and hands over to parallel_offset's L(I*) when its step, averaged as for convergence, is
+  // below wide_settled_step. 0: one L. Chosen on organ seeds 100-109 (bench/suites/README.md,
+  // "Moments or intensities").
+  double wide_parallel_offset = 2e-3;  // [m]
+  double wide_settled_step = 5e-5;     // [m]
 };
 
 struct SceneConfig {

@@ -35,6 +35,12 @@ const Rule kMomentLaw{"servo.law is \"moments\": only the intensity-based law (s
 const Rule kIntensityLaw{"servo.law is \"intensity\": the law reads the image's grey levels, no contour or normal",
                          [](const Scene& c) { return c.law_features == LawFeatures::intensity; }};
 
+const Rule kOneInteraction{"servo.intensity.wide_parallel_offset_mm is 0 (or servo.law is \"moments\"): one L(I*), "
+                           "no hand-over",
+                           [](const Scene& c) {
+                             return c.law_features == LawFeatures::moments || c.intensity.wide_parallel_offset == 0;
+                           }};
+
 constexpr double kDegreesPerRadian = 180 / std::numbers::pi;
 
 std::vector<Field<Scene>> scene_fields() {
@@ -132,6 +138,16 @@ std::vector<Field<Scene>> scene_fields() {
               "rotation length), averaged over stop.settle_iterations images, is below this",
        .low = 0, .high = 100, .low_open = true, .get = [](const Scene& c) { return 1e3 * c.intensity.settled_step; },
        .set = [](Scene& c, double v) { c.intensity.settled_step = 1e-3 * v; }, .inactive = &kMomentLaw},
+      {.key = "servo.intensity.wide_parallel_offset_mm", .kind = K::number, .unit = "mm",
+       .doc = "wide to narrow: 0, or a parallel-frame offset above parallel_offset_mm whose L(I*) the law starts with "
+              "(a wider basin), handing over to parallel_offset_mm's at wide_settled_step_mm",
+       .low = 0, .high = 10, .get = [](const Scene& c) { return 1e3 * c.intensity.wide_parallel_offset; },
+       .set = [](Scene& c, double v) { c.intensity.wide_parallel_offset = 1e-3 * v; }, .inactive = &kMomentLaw},
+      {.key = "servo.intensity.wide_settled_step_mm", .kind = K::number, .unit = "mm",
+       .doc = "the wide L(I*) hands over to the narrow one when its Gauss-Newton step, averaged over "
+              "stop.settle_iterations images, is below this",
+       .low = 0, .high = 100, .low_open = true, .get = [](const Scene& c) { return 1e3 * c.intensity.wide_settled_step; },
+       .set = [](Scene& c, double v) { c.intensity.wide_settled_step = 1e-3 * v; }, .inactive = &kOneInteraction},
       {.key = "servo.shape_invariants", .kind = K::choice,
        .doc = "phi1, phi2: the paper's (eq. 50-51) or the bounded pair without a pole (servo/features.h)",
        .choices = {"paper", "bounded"},

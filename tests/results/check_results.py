@@ -8,7 +8,7 @@ counts the episodes whose pose error, the mean over the last 25 servo images, is
   the paper's gelatin result (0.75 mm, 1.06 deg), at least 8 within the stretch goal (0.3 mm, 0.5 deg).
   the intensity-based law on anatomy-bmode's organ in fat, one plane, from 1 mm and about 1 deg,
   seeds 0-5 (six drawn targets; bench/suites/README.md "Moments or intensities": 20 of 20 from
-  1 mm, 1 deg, median 0.018 mm): all 6 recovered (1 mm, 1 deg), at least 5 within 0.15 mm, 0.15 deg.
+  1 mm, 1 deg, median 0.013 mm): all 6 recovered (1 mm, 1 deg), at least 5 within 0.15 mm, 0.15 deg.
 
 A claim that no longer holds fails the test with the seeds' errors, so a change that moves a
 documented figure says so instead of leaving the docs wrong.

@@ -11,11 +11,12 @@ namespace usvs::bench {
 namespace {
 
 // The intensity-based law on B-mode images of an organ in fat (anatomy-bmode's imaging, its own
-// plane): from half a millimetre and half a degree it settles on the target pose, far inside the
-// success tolerance; the moments in its trace are the exact cut's.
+// plane), with the narrow L(I*) alone: from half a millimetre and half a degree it settles on the
+// target pose, far inside the success tolerance; the moments in its trace are the exact cut's.
 TEST(IntensityServo, EpisodeSettlesOnTheTargetFromNearby) {
   const SceneModel model(load_scene("anatomy-bmode", {"probe.planes=single", "servo.law=intensity",
                                                       "servo.interaction=desired", "object.organ.seed=3",
+                                                      "servo.intensity.wide_parallel_offset_mm=0",
                                                       "start.offset=[0.0004,-0.0003,0.0003,0.005,-0.006,0.004]",
                                                       "stop.max_iterations=400"}));
   Episode episode(model, {.record_trace = true});
@@ -35,8 +36,8 @@ TEST(IntensityServo, EpisodeSettlesOnTheTargetFromNearby) {
 }
 
 TEST(IntensityServo, CurrentInteractionRendersParallelFramesEveryImage) {
-  // desired: one frame a servo image (after the target's frames and its two parallel ones);
-  // current: three.
+  // desired: one frame a servo image (after the target's frames and two parallel ones for each of
+  // the wide and the narrow L); current: three.
   for (const char* choice : {"desired", "current"}) {
     const SceneModel model(load_scene("anatomy-bmode", {"probe.planes=single", "servo.law=intensity",
                                                         std::string("servo.interaction=") + choice,
@@ -47,7 +48,7 @@ TEST(IntensityServo, CurrentInteractionRendersParallelFramesEveryImage) {
     while (!episode.done()) episode.step_law();
     const int per_image = std::string(choice) == "desired" ? 1 : 3;
     const auto& images = dynamic_cast<const BmodeImageSensor&>(episode.sensor());
-    EXPECT_EQ(images.frames_rendered(), 2u + 2u + per_image * episode.servo_images()) << choice;
+    EXPECT_EQ(images.frames_rendered(), 2u + 4u + per_image * episode.servo_images()) << choice;
     // frame() is the last servo image's, rendered before its parallel frames.
     EXPECT_EQ(images.frame() + 1 + (per_image - 1), static_cast<long>(images.frames_rendered())) << choice;
     EXPECT_EQ(episode.finish().status, EpisodeStatus::max_iterations);
@@ -64,6 +65,43 @@ TEST(IntensityServo, ASpeedLimitDoesNotLookLikeConvergence) {
   EXPECT_EQ(result.status, EpisodeStatus::max_iterations) << result.reason;
   EXPECT_GT(result.final_normalized_error, model.config.intensity.settled_step);
   EXPECT_GT(result.speed_limited_iterations, 150);
+}
+
+// Wide to narrow: the law starts with L(I*) from parallel frames 2 mm away, hands over to the
+// 0.5 mm one once its step settles below 0.05 mm, and only the narrow law's step ends the episode.
+// The target's frames: its images, then two parallel frames per offset.
+TEST(IntensityServo, WideInteractionHandsOverToTheNarrowOneWhichConverges) {
+  const std::vector<std::string> overrides = {"probe.planes=single", "servo.law=intensity", "servo.interaction=desired",
+                                              "object.organ.seed=3", "servo.intensity.wide_parallel_offset_mm=2",
+                                              "sensing.desired_average_frames=2",
+                                              "start.offset=[0.0008,-0.0006,0.0006,0.01,-0.012,0.008]",
+                                              "stop.max_iterations=600"};
+  const SceneModel model(load_scene("anatomy-bmode", overrides));
+  const IntensityServo stages(model.config);
+  EXPECT_TRUE(stages.wide());
+  EXPECT_DOUBLE_EQ(stages.parallel_offset(), 2e-3);
+
+  Episode episode(model);
+  ASSERT_TRUE(episode.reset(11)) << episode.reason();
+  const auto& images = dynamic_cast<const BmodeImageSensor&>(episode.sensor());
+  while (!episode.done()) episode.step_law();
+  EXPECT_EQ(images.frames_rendered(), 2u + 4u + episode.servo_images());
+  const EpisodeResult result = episode.finish();
+  EXPECT_EQ(result.status, EpisodeStatus::converged) << result.reason;
+  EXPECT_GT(result.intensity_refined_iteration, model.config.settle_iterations - 1);
+  // The narrow law needs its own full window after the hand-over.
+  EXPECT_GE(result.iterations, result.intensity_refined_iteration + model.config.settle_iterations);
+  EXPECT_LT(result.position_error_mm, 0.1);
+  EXPECT_LT(result.rotation_error_deg, 0.1);
+  EXPECT_LT(result.final_normalized_error, model.config.intensity.settled_step);
+
+  // A wide law that never settles enough never hands over: its step cannot end the episode.
+  std::vector<std::string> stuck = overrides;
+  stuck.push_back("servo.intensity.wide_settled_step_mm=1e-6");
+  stuck.push_back("stop.max_iterations=250");
+  const EpisodeResult never = run_episode(SceneModel(load_scene("anatomy-bmode", stuck)), {.seed = 11});
+  EXPECT_EQ(never.status, EpisodeStatus::max_iterations) << never.reason;
+  EXPECT_EQ(never.intensity_refined_iteration, -1);
 }
 
 }  // namespace

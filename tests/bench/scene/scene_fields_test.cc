@@ -37,6 +37,8 @@ TEST(SceneFields, EveryNumericFieldRoundTripsThroughTheFileAndToJson) {
     if (f.key.rfind("servo.registration", 0) == 0) overrides.push_back("servo.normals=mesh");  // a model to misplace
     if (f.key.rfind("servo.intensity", 0) == 0)  // the intensity-based law, on B-mode images
       overrides.push_back("sensing.source=bmode"), overrides.push_back("servo.law=intensity");
+    if (f.key == "servo.intensity.parallel_offset_mm")  // the wide offset must stay the wider
+      overrides.push_back("servo.intensity.wide_parallel_offset_mm=0");
     const SceneConfig base = load_scene("soft-tissue", overrides);
     const double current = f.get(base);
     // Values that keep the scene valid where other fields constrain them.

@@ -60,6 +60,16 @@ TEST(Scene, TheIntensityLawNeedsOneBmodePlane) {
   EXPECT_EQ(inactive_setting(intensity, "servo.intensity.blur_mm"), "");
   EXPECT_EQ(intensity.to_json()["servo"]["intensity"]["blur_mm"], 2.0);
   EXPECT_EQ(intensity.to_json()["servo"]["law"], "intensity");
+  // Wide to narrow: the wide offset must be the wider; its hand-over step is inert without it.
+  EXPECT_NE(message("soft-tissue-bmode", {"servo.law=intensity", "servo.intensity.wide_parallel_offset_mm=0.4"})
+                .find("servo.intensity.wide_parallel_offset_mm = 0.4: expected 0 (one L) or more than "
+                      "servo.intensity.parallel_offset_mm (0.5)"),
+            std::string::npos);
+  EXPECT_EQ(message("soft-tissue-bmode", {"servo.law=intensity", "servo.intensity.wide_parallel_offset_mm=2"}), "no error");
+  EXPECT_EQ(inactive_setting(intensity, "servo.intensity.wide_settled_step_mm"), "");  // on by default
+  EXPECT_NE(inactive_setting(load_scene("soft-tissue-bmode", {"servo.law=intensity", "servo.intensity.wide_parallel_offset_mm=0"}),
+                             "servo.intensity.wide_settled_step_mm"),
+            "");
 }
 
 TEST(Scene, BundledScenesLoadAndResolveTheirFiles) {
