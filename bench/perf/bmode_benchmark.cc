@@ -6,7 +6,10 @@
 //
 //   BM_BmodeFrame      the image alone, the kidney at the soft-tissue target
 //   BM_BmodeFrameInTissue  the kidney in fat, alone (0) or with a rib and a vessel in the image (1)
-//   BM_BmodeAndSnake   the image and the snake tracked from the previous frame's contour
+//   BM_BmodeAndSnake   the image and the snake tracked from the previous frame's contour (seeded
+//                      once, on the first frame, from the true outline)
+//   BM_BmodeAndSnakeInTissue  the kidney in fat and anatomy-bmode's likelihood-ratio snake, seeded
+//                      once by a click (a point and a rough radius), then tracked
 //   BM_IntensityLaw    the intensity-based law on a frame in fat, without rendering it: smoothing,
 //                      the features and the command with a fixed L (argument: the blur in mm; the
 //                      default stride 2), the law's share of a servo image beside the frame's.
@@ -23,6 +26,8 @@
 #include <array>
 #include <cstdint>
 #include <memory>
+#include <numbers>
+#include <optional>
 
 #include "bench/scene/bundled_data.h"
 #include "servo/intensity/intensity_features.h"
@@ -139,6 +144,25 @@ void BM_BmodeFrameInTissue(benchmark::State& state) {
   add_split(state, labels, speckle, convolution, compression);
 }
 
+// The snake as the loop runs it: seeded once, on the first frame, then started on every frame from
+// the previous frame's contour (the probe held still, so at the same centre; each frame has new
+// electronic noise). A lost contour is sought again from the seed.
+struct TrackedSnake {
+  const servo::PolarRays& rays;
+  Eigen::Vector2d centre;
+  std::vector<double> seed;  // the first frame's initial radii (empty: a search from min to max radius)
+  std::optional<servo::PolarContour> previous;
+  servo::SnakeResult fit(const servo::GrayImage& image, const servo::PolarSnakeSettings& tracking,
+                         const servo::PolarSnakeSettings& first_search) {
+    servo::SnakeResult result = previous
+                                    ? servo::fit_polar_snake(image, rays, centre, servo::radii_from(*previous, rays, centre), tracking)
+                                    : servo::fit_polar_snake(image, rays, centre, seed, first_search);
+    if (result.status == servo::SnakeStatus::ok) previous = result.contour;
+    else previous.reset();
+    return result;
+  }
+};
+
 void BM_BmodeAndSnake(benchmark::State& state) {
   Fixture& f = fixture(state.range(0));
   const servo::PolarRays rays(360);
@@ -147,22 +171,64 @@ void BM_BmodeAndSnake(benchmark::State& state) {
   servo::PolarSnakeSettings settings;
   settings.edge_locator = state.range(1) ? servo::EdgeLocator::likelihood : servo::EdgeLocator::step;
   settings.likelihood_line = state.range(1) == 2;
-  const std::vector<double> initial =
-      servo::radii_from(servo::sample_polar(f.cuts[f.cuts.size() / 2], rays, centre), rays, centre);
-  double labels = 0, speckle = 0, convolution = 0, compression = 0, snake = 0;
+  // The first frame from the true outline (sensing.snake.seed = outline, the phantom scenes').
+  TrackedSnake snake{rays, centre, servo::radii_from(servo::sample_polar(f.cuts[f.cuts.size() / 2], rays, centre), rays, centre), {}};
+  double labels = 0, speckle = 0, convolution = 0, compression = 0, snake_s = 0;
+  int lost = 0;
   std::uint64_t frame = 0;
   for (auto _ : state) {
     const sim::BmodeFrame out = f.simulator.render(f.cuts, f.X_OS, frame++);
     const auto start = std::chrono::steady_clock::now();
-    const servo::SnakeResult fit = servo::fit_polar_snake(out.image, rays, centre, initial, settings);
-    snake += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const servo::SnakeResult fit = snake.fit(out.image, settings, settings);
+    snake_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    lost += fit.status != servo::SnakeStatus::ok;
     benchmark::DoNotOptimize(fit.area);
     labels += out.time_labels_s, speckle += out.time_speckle_s;
     convolution += out.time_convolution_s, compression += out.time_compression_s;
   }
   state.SetItemsProcessed(state.iterations());
   add_split(state, labels, speckle, convolution, compression);
-  state.counters["snake_ms"] = benchmark::Counter(1e3 * snake, benchmark::Counter::kAvgIterations);
+  state.counters["snake_ms"] = benchmark::Counter(1e3 * snake_s, benchmark::Counter::kAvgIterations);
+  state.counters["lost_frames"] = lost;
+}
+
+// The kidney in fat with anatomy-bmode's segmentation: the likelihood-ratio snake, its two means
+// learned from the first frame around a click (a point inside the section and its rough radius,
+// sensing.snake.seed = point), the first contour sought from half to twice that radius, then
+// tracked from frame to frame.
+void BM_BmodeAndSnakeInTissue(benchmark::State& state) {
+  static TissueFixture f(false);
+  const servo::PolarRays rays(360);
+  const servo::Section& section = f.cuts.object[f.cuts.object.size() / 2];
+  const Eigen::Vector3d m = servo::area_moments(section);
+  const Eigen::Vector2d centre(m[1] / m[0], m[2] / m[0]);
+  const double rough_radius = std::sqrt(std::abs(m[0]) / std::numbers::pi);
+  servo::PolarSnakeSettings tracking;
+  tracking.region = servo::RegionModel::likelihood_ratio;
+  const servo::RegionMeans means =
+      servo::learn_region_means(f.simulator.render(f.cuts, f.kidney.X_OS, 0).image, centre, rough_radius, tracking);
+  tracking.inside_intensity = means.inside, tracking.outside_intensity = means.outside;
+  servo::PolarSnakeSettings first_search = tracking;
+  first_search.min_radius = std::max(tracking.min_radius, 0.5 * rough_radius);
+  first_search.max_radius = std::max(first_search.min_radius + 2 * tracking.radial_step, 2 * rough_radius);
+  TrackedSnake snake{rays, centre, {}, {}};
+  double labels = 0, speckle = 0, convolution = 0, compression = 0, snake_s = 0;
+  int lost = 0;
+  std::uint64_t frame = 1;
+  for (auto _ : state) {
+    const sim::BmodeFrame out = f.simulator.render(f.cuts, f.kidney.X_OS, frame++);
+    const auto start = std::chrono::steady_clock::now();
+    const servo::SnakeResult fit = snake.fit(out.image, tracking, first_search);
+    snake_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    lost += fit.status != servo::SnakeStatus::ok;
+    benchmark::DoNotOptimize(fit.area);
+    labels += out.time_labels_s, speckle += out.time_speckle_s;
+    convolution += out.time_convolution_s, compression += out.time_compression_s;
+  }
+  state.SetItemsProcessed(state.iterations());
+  add_split(state, labels, speckle, convolution, compression);
+  state.counters["snake_ms"] = benchmark::Counter(1e3 * snake_s, benchmark::Counter::kAvgIterations);
+  state.counters["lost_frames"] = lost;
 }
 
 void BM_IntensityLaw(benchmark::State& state) {
@@ -202,6 +268,7 @@ BENCHMARK(BM_BmodeAndSnake)
     ->Args({kConvex, 0})
     ->Args({kCompound5, 0})
     ->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_BmodeAndSnakeInTissue)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_IntensityLaw)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
 
 }  // namespace

@@ -12,6 +12,18 @@
 
 #include "servo/floor_to_int.h"
 
+// The scatterer field's inner loops are compiled twice, for AVX2 and for the baseline x86-64
+// (SSE2), and the loader picks the one the CPU runs (GCC's function multiversioning). Baseline
+// SSE2 has no packed 32-bit multiply, so the lattice hashes run one lane at a time; with AVX2
+// eight (the in-tissue frame's speckle 8.0 -> 4.4 ms, bench/README.md). FMA is left out on
+// purpose: without it no product is contracted, so both versions round every operation alike
+// and give the same image, bit for bit, on any x86-64.
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+#define USVS_SPECKLE_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define USVS_SPECKLE_CLONES
+#endif
+
 namespace usvs::sim {
 namespace {
 
@@ -384,7 +396,7 @@ BmodeSimulator::BmodeSimulator(const BmodeParameters& parameters, const ProbeGeo
   }
 }
 
-void BmodeSimulator::field(const float* x, const float* y, const float* z, int count, float* re, float* im) const {
+USVS_SPECKLE_CLONES void BmodeSimulator::field(const float* x, const float* y, const float* z, int count, float* re, float* im) const {
   // The eight corners' table indices (corner 4 dk + 2 dj + di) and each point's place in its cell.
   std::uint32_t index[8][kFieldBatch];
   float u[kFieldBatch], v[kFieldBatch], w[kFieldBatch];
@@ -628,7 +640,7 @@ void BmodeSimulator::cover_cuts(const BmodeCuts& cuts, FrameBuffers& w) const {
   }
 }
 
-void BmodeSimulator::add_speckle(const Eigen::Isometry3d& X_OS, FrameBuffers& w) const {
+USVS_SPECKLE_CLONES void BmodeSimulator::add_speckle(const Eigen::Isometry3d& X_OS, FrameBuffers& w) const {
   const double h = probe_.pixel_size;
   const double x0 = -0.5 * probe_.width;
   const int rows = rows_, cols = cols_;
