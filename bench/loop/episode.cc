@@ -108,7 +108,6 @@ bool Episode::reset(std::uint64_t seed, const std::optional<servo::Vector6d>& st
     auto image_sensor = std::make_unique<BmodeImageSensor>(model_, seed);
     image_sensor_ = image_sensor.get();
     sensor_ = std::move(image_sensor);
-    intensity_.emplace(config);
   } else {
     sensor_ = make_sensor(model_, seed);
     image_sensor_ = nullptr;
@@ -141,6 +140,13 @@ bool Episode::reset(std::uint64_t seed, const std::optional<servo::Vector6d>& st
   // Each plane its own sensor (its own noise stream, snake and image), seeded apart from the probe's own.
   for (const Eigen::Isometry3d& X_SP : config.extra_planes)
     planes_.emplace_back(X_SP, make_sensor(model_, splitmix64(seed ^ splitmix64(planes_.size() + 1))));
+  if (intensity_law()) {
+    // The law reads every plane's image: the probe's own, then the others' (their sensors are
+    // B-mode image sensors too, make_sensor).
+    std::vector<IntensityView> views{{image_sensor_, Eigen::Isometry3d::Identity()}};
+    for (ImagePlane& plane : planes_) views.push_back({dynamic_cast<BmodeImageSensor*>(plane.sensor.get()), plane.X_SP});
+    intensity_.emplace(config, std::move(views));
+  }
   target_components_ = 0;
   observation_ = {};
   measurement_ = {};
@@ -198,14 +204,19 @@ bool Episode::observe(bool tracked, Normals normals) {
   const Eigen::Isometry3d X_OS = probe_pose();
   const sim::PlaneSection& cut = tracker_.cut(model_.slicer, X_OS, config, tracked);
   normal_error_median_deg_ = normal_error_p95_deg_ = 0;
-  if (const auto failure = unusable_section(cut, config, target_components_)) {
+  // The moments' sensing needs the organ's section in view; the intensity-based law reads the
+  // image whatever the section does (its moments below only score).
+  const std::optional<SectionFailure> unusable = unusable_section(cut, config, target_components_);
+  if (unusable && !intensity_law()) {
     observation_ = {};
-    observation_.failure = failure->status;
-    observation_.reason = failure->reason;
+    observation_.failure = unusable->status;
+    observation_.reason = unusable->reason;
   } else {
     observation_ = sensor_->sense(X_OS, cut, &truth_);
   }
-  if (observation_.usable()) {
+  if (observation_.usable() && unusable) {
+    measurement_ = {};  // the intensity law's image of a section it has lost: no moment to score
+  } else if (observation_.usable()) {
     const bool redundant = config.redundant.any();
     // Model-based: the known model's normals where the rays meet the section.
     if (sensor_->polar() && normals == Normals::estimated) measure_estimated();
@@ -295,7 +306,7 @@ bool Episode::capture_target() {
         plane.L_true_desired = plane_truth.L * plane.Ad_PS;
       }
     }
-    if (intensity_) intensity_->add_target_image(*image_sensor_, config.desired_average_frames);
+    if (intensity_) intensity_->add_target_image(config.desired_average_frames);
     mean.add(measurement_.features.s);
     for (ImagePlane& plane : planes_) plane.desired_mean.add(plane.measurement.features.s);
     s_redundant_desired_ += measurement_.redundant.s / config.desired_average_frames;
@@ -313,7 +324,7 @@ bool Episode::capture_target() {
               "): six at least");
       return false;
     }
-    intensity_->finish_target(*image_sensor_, probe_pose());
+    intensity_->finish_target(probe_pose());
   }
   X_WS_still_ = arm_->probe_pose_world();
   result_.target_captured = true;
@@ -435,7 +446,7 @@ void Episode::take_servo_image() {
   }
   if (intensity_ && intensity_->law().needs_current_interaction()) {
     const StageTimer sensing(options_.time_stages, result_.time_sensing_s);
-    intensity_->render_parallel_frames(*image_sensor_, probe_pose());
+    intensity_->render_parallel_frames(probe_pose());
   }
   std::optional<StageTimer> timer(std::in_place, options_.time_stages, result_.time_servo_s);
   s_ = measurement_.features.s;
@@ -447,7 +458,7 @@ void Episode::take_servo_image() {
     plane.error = servo::masked(servo::feature_error(plane.measurement.features.s, plane.s_desired), config.law.features);
     error_squared += plane.error.squaredNorm();
   }
-  if (intensity_) intensity_->observe(*image_sensor_);
+  if (intensity_) intensity_->observe();
   const double error_norm = intensity_ ? intensity_->law().error_rms() : std::sqrt(error_squared);
   if (initial_error_ < 0) initial_error_ = error_norm;
   result_.final_feature_error = error_norm;
@@ -470,9 +481,11 @@ void Episode::take_servo_image() {
   // ring of columns allocated at reset: no allocation per image.
   // The intensity-based law's window holds its Gauss-Newton steps instead (intensity_law.h).
   newest_.head<servo::kFeatureCount>() = intensity_ ? intensity_->settling_step() : normalized_;
-  for (size_t p = 0; p < planes_.size(); ++p)
-    newest_.segment<servo::kFeatureCount>(servo::kFeatureCount * (p + 1)) =
-        servo::normalized_feature_error(planes_[p].error, planes_[p].s_desired);
+  // (The other planes' moments then only score: their window segments stay zero.)
+  if (!intensity_)
+    for (size_t p = 0; p < planes_.size(); ++p)
+      newest_.segment<servo::kFeatureCount>(servo::kFeatureCount * (p + 1)) =
+          servo::normalized_feature_error(planes_[p].error, planes_[p].s_desired);
   window_sum_ += newest_;
   if (window_count_ == config.settle_iterations) window_sum_ -= window_.col(window_next_);  // the oldest image
   window_.col(window_next_) = newest_;
@@ -484,7 +497,7 @@ void Episode::take_servo_image() {
   // and so the divergence test, are the same under both.
   if (intensity_ && intensity_->wide() && window_count_ == config.settle_iterations &&
       settled_error_ < config.intensity.wide_settled_step) {
-    intensity_->refine(*image_sensor_, probe_pose());
+    intensity_->refine(probe_pose());
     result_.intensity_refined_iteration = k + 1;
     window_sum_.setZero();
     window_count_ = window_next_ = 0;

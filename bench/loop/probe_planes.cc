@@ -11,6 +11,15 @@ std::optional<SectionFailure> observe_plane(ImagePlane& plane, int index, const 
                                             const Eigen::Isometry3d& X_OS, const SceneConfig& config, bool tracked) {
   const std::string name = "plane " + std::to_string(index) + ": ";
   const sim::PlaneSection& cut = plane.tracker.cut(slicer, X_OS * plane.X_SP, config, tracked);
+  // The intensity-based law reads the plane's grey levels whatever its section does: no section,
+  // moment or normal of the plane is its failure (the moments only score).
+  if (config.law_features == LawFeatures::intensity) {
+    plane.sensor->sense(X_OS * plane.X_SP, cut, &plane.truth);
+    plane.measurement = unusable_section(cut, config, plane.target_components)
+                            ? servo::SectionMeasurement{}
+                            : measure_exact_cut(cut, config, false);
+    return std::nullopt;
+  }
   if (auto failure = unusable_section(cut, config, plane.target_components)) {
     failure->reason = name + failure->reason;
     return failure;

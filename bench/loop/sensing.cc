@@ -99,16 +99,16 @@ Observation BmodeSensor::sense(const Eigen::Isometry3d& X_OS, const sim::PlaneSe
 BmodeImageSensor::BmodeImageSensor(const SceneModel& model, std::uint64_t seed)
     : slicer_(model.slicer), bmode_(model.config.bmode, model.config.probe, seed, model.world->structure_slicers()) {}
 
-Observation BmodeImageSensor::sense(const Eigen::Isometry3d& X_OS, const sim::PlaneSection& cut, SensedTruth*) {
-  Observation out;
-  if (!bmode_.simulator().section_in_view(cut.contours)) {
-    out.failure = EpisodeStatus::out_of_view;
-    out.reason = BmodeSensing::kOutOfViewReason;
-    return out;
-  }
+// The law reads the image whatever the organ's section does (the tissue around it has grey levels
+// too): nothing but the image ends its episode, as nothing else would end a robot's.
+Observation BmodeImageSensor::sense(const Eigen::Isometry3d& X_OS, const sim::PlaneSection&, SensedTruth*) {
+  render(X_OS);
+  return {};
+}
+
+void BmodeImageSensor::render(const Eigen::Isometry3d& X_OS) {
   bmode_.render_image(slicer_, X_OS);
   image_frame_ = static_cast<long>(bmode_.frames_rendered()) - 1;
-  return out;
 }
 
 servo::GrayImage BmodeImageSensor::parallel_image(const Eigen::Isometry3d& X_OS, double offset) {

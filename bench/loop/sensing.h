@@ -137,6 +137,8 @@ class BmodeImageSensor final : public Sensor {
   servo::GrayImage parallel_image(const Eigen::Isometry3d& X_OS, double offset);
   // The field of view on the image's pixel grid (the first image's; every image has its grid).
   const servo::ViewMask& view_mask();
+  // The servo image at X_OS (what sense() does).
+  void render(const Eigen::Isometry3d& X_OS);
 
  private:
   const sim::MeshSlicer& slicer_;

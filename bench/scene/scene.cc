@@ -234,12 +234,11 @@ SceneConfig scene_from_json(const nlohmann::json& root, const std::string& sourc
       refuse("servo.interaction_filter_frames", std::to_string(c.interaction_filter_frames), "0");
   }
   if (c.law_features == LawFeatures::intensity) {
-    // The grey levels of one B-mode image; no contour, no normals, no model.
+    // The grey levels of the B-mode images (one per plane); no contour, no normals, no model.
     const auto refuse = [&](const std::string& field, const std::string& value, const std::string& expected) {
-      throw InputError(source, field, value, expected + " with servo.law = \"intensity\" (the law servos on one B-mode image's grey levels)");
+      throw InputError(source, field, value, expected + " with servo.law = \"intensity\" (the law servos on B-mode images' grey levels)");
     };
     if (c.sensing_source != SensingSource::bmode) refuse("sensing.source", "\"geometry\"", "\"bmode\"");
-    if (!c.extra_planes.empty()) refuse("probe.planes", "\"" + c.planes_layout + "\"", "\"single\"");
     if (c.redundant.any()) refuse("servo.redundant_features", "a list of invariants", "none (an empty list)");
     if (c.compensation) refuse("servo.compensation", "enabled", "none");
     if (c.registration.active())

@@ -112,7 +112,7 @@ std::vector<Field<Scene>> scene_fields() {
        .set_choice = [](Scene& c, const std::string& v) { servo::parse_interaction_choice(v, c.interaction); }},
       {.key = "servo.law", .kind = K::choice,
        .doc = "what the law servos on: the six moment features (the paper's) or the B-mode image's grey levels "
-              "(the intensity-based law of Nadeau & Krupa 2013; sensing.source bmode, one plane)",
+              "(the intensity-based law of Nadeau & Krupa 2013; sensing.source bmode; on every plane of probe.planes, their rows stacked)",
        .choices = {"moments", "intensity"},
        .get_choice = [](const Scene& c) -> std::string {
          return c.law_features == LawFeatures::moments ? "moments" : "intensity";

@@ -37,7 +37,7 @@ TEST(Scene, UnknownKeysAndBadValuesNameTheField) {
   }
 }
 
-TEST(Scene, TheIntensityLawNeedsOneBmodePlane) {
+TEST(Scene, TheIntensityLawNeedsBmodeImages) {
   auto message = [](const std::string& scene, const std::vector<std::string>& overrides) {
     try {
       load_scene(scene, overrides);
@@ -48,7 +48,8 @@ TEST(Scene, TheIntensityLawNeedsOneBmodePlane) {
   };
   EXPECT_NE(message("asymmetric", {"servo.law=intensity"}).find("sensing.source = \"geometry\": expected \"bmode\""),
             std::string::npos);
-  EXPECT_NE(message("anatomy-bmode", {"servo.law=intensity"}).find("probe.planes"), std::string::npos);
+  // On every plane of a multi-plane probe, or on one.
+  EXPECT_EQ(message("anatomy-bmode", {"servo.law=intensity"}), "no error");
   EXPECT_EQ(message("anatomy-bmode", {"servo.law=intensity", "probe.planes=single"}), "no error");
   EXPECT_NE(message("soft-tissue-bmode", {"servo.law=intensity", "servo.intensity.stride=0"}).find("servo.intensity.stride"),
             std::string::npos);
