@@ -120,7 +120,9 @@ usvs_add_layer(usvs_imaging sim/imaging)
 target_link_libraries(usvs_imaging PUBLIC usvs_mesh usvs_servo)
 # The B-mode image's per-pixel loops (envelope, compression, attenuation) take square roots, which
 # the compiler vectorises only when they need not set errno; the values are the same either way.
-target_compile_options(usvs_imaging PRIVATE -fno-math-errno)
+# -ffp-contract=off: the B-mode speckle's AVX2 and baseline versions (sim/imaging/bmode.cc) must
+# round alike, which an FMA contraction under -march flags would break.
+target_compile_options(usvs_imaging PRIVATE -fno-math-errno -ffp-contract=off)
 
 usvs_add_layer(usvs_arm sim/arm)
 target_link_libraries(usvs_arm PUBLIC usvs_mesh usvs_servo usvs_sim_core PRIVATE mujoco::mujoco)

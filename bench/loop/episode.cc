@@ -405,6 +405,9 @@ double Episode::image_difference(const servo::FeatureVector& ds, const servo::Fe
 double Episode::true_image_error() const {
   const SceneConfig& config = model_.config;
   const auto plane_error = [&](const sim::PlaneSection& section, const servo::FeatureVector& s_true_desired) {
+    // No section (the intensity law runs on without one): nothing like the target's image, which
+    // an `ambiguous` verdict would need.
+    if (section.empty()) return std::numeric_limits<double>::infinity();
     const servo::Features now = servo::measure_section(section.contours, config.shape_invariants).features;
     if (!now.defined(config.law.features)) return std::numeric_limits<double>::quiet_NaN();
     return image_difference(servo::feature_error(now.s, s_true_desired), s_true_desired);

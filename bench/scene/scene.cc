@@ -220,9 +220,10 @@ SceneConfig scene_from_json(const nlohmann::json& root, const std::string& sourc
   if (c.section_components() == SectionComponents::all && c.contour == ContourSensing::polar)
     throw InputError(source, c.allow_split ? "stop.allow_split" : "sensing.components", c.allow_split ? "true" : "\"all\"",
                      "sensing.contour = \"exact\" (a polar contour follows one component: use sensing.components = \"tracked\")");
-  if (!c.extra_planes.empty()) {
+  if (!c.extra_planes.empty() && c.law_features == LawFeatures::moments) {
     // Every plane sensed as the scene says (exact, polar or B-mode), its L from the mesh normals
-    // where its contour lies (model-based); the stacked least-squares law.
+    // where its contour lies (model-based); the stacked least-squares law. (The intensity-based
+    // law reads no normal and filters no L: its planes are checked below.)
     const auto refuse = [&](const std::string& field, const std::string& value, const std::string& expected) {
       throw InputError(source, field, value, expected + " with probe.planes " + c.planes_layout + " (a multi-plane probe)");
     };

@@ -16,9 +16,12 @@
 // (SSE2), and the loader picks the one the CPU runs (GCC's function multiversioning). Baseline
 // SSE2 has no packed 32-bit multiply, so the lattice hashes run one lane at a time; with AVX2
 // eight (the in-tissue frame's speckle 8.0 -> 4.4 ms, bench/README.md). FMA is left out on
-// purpose: without it no product is contracted, so both versions round every operation alike
-// and give the same image, bit for bit, on any x86-64.
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+// purpose, and usvs_imaging is built with -ffp-contract=off (CMakeLists.txt) so that no flag can
+// bring it back: no product is contracted, both versions round every operation alike and give
+// the same image, bit for bit, on any x86-64.
+// (Only where GCC's ifunc resolvers exist, glibc on Linux; a sanitizer build checks the baseline.)
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && defined(__linux__) && defined(__GLIBC__) && \
+    !defined(__SANITIZE_ADDRESS__)
 #define USVS_SPECKLE_CLONES __attribute__((target_clones("avx2", "default")))
 #else
 #define USVS_SPECKLE_CLONES

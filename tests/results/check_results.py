@@ -9,6 +9,9 @@ counts the episodes whose pose error, the mean over the last 25 servo images, is
   the intensity-based law on anatomy-bmode's organ in fat, one plane, from 1 mm and about 1 deg,
   seeds 0-5 (six drawn targets; bench/suites/README.md "Moments or intensities": 20 of 20 from
   1 mm, 1 deg, median 0.013 mm): all 6 recovered (1 mm, 1 deg), at least 5 within 0.15 mm, 0.15 deg.
+  the intensity-based law on both planes of anatomy-bmode's biplane probe from the scene's start,
+  seeds 0-3 (sim/imaging/README.md "Organs in tissue": 20 of 20, median 0.004 mm): all 4
+  recovered, at least 3 within 0.05 mm, 0.05 deg.
 
 A claim that no longer holds fails the test with the seeds' errors, so a change that moves a
 documented figure says so instead of leaving the docs wrong.
@@ -38,6 +41,12 @@ CLAIMS = [
                       "start.offset=[0.0006,-0.0006,0.0005,0.01,0.008,-0.008]"],
         "seeds": range(6),
         "bounds": [(1.0, 1.0, 6), (0.15, 0.15, 5)],
+    },
+    {
+        "scene": "anatomy-bmode",
+        "overrides": ["servo.law=intensity", "servo.interaction=desired"],
+        "seeds": range(4),
+        "bounds": [(1.0, 1.0, 4), (0.05, 0.05, 3)],
     },
 ]
 

@@ -107,8 +107,9 @@ TEST(IntensityServo, WideInteractionHandsOverToTheNarrowOneWhichConverges) {
 
 // A biplane probe (anatomy-bmode's own): both planes' pixels are features, the second plane's
 // rows of L in the probe's twist through its adjoint. From 0.6 mm and 0.7 deg, with the narrow
-// L(I*) alone, the stacked law settles on the target pose; a wrong adjoint would drive the probe
-// along the second plane's own axes and miss it.
+// L(I*) alone, the stacked law settles on the target pose, every plane's frames read in step.
+// (The adjoint itself is checked by the next test: near the target the first plane's rows alone
+// would converge too.)
 TEST(IntensityServo, BiplaneStacksBothPlanesAndSettlesOnTheTarget) {
   const SceneModel model(load_scene("anatomy-bmode", {"servo.law=intensity", "servo.interaction=desired",
                                                       "object.organ.seed=3", "servo.intensity.wide_parallel_offset_mm=0",
