@@ -163,23 +163,19 @@ struct TrackedSnake {
   }
 };
 
-void BM_BmodeAndSnake(benchmark::State& state) {
-  Fixture& f = fixture(state.range(0));
-  const servo::PolarRays rays(360);
-  const Eigen::Vector3d m = servo::area_moments(f.cuts[f.cuts.size() / 2]);
-  const Eigen::Vector2d centre(m[1] / m[0], m[2] / m[0]);
-  servo::PolarSnakeSettings settings;
-  settings.edge_locator = state.range(1) ? servo::EdgeLocator::likelihood : servo::EdgeLocator::step;
-  settings.likelihood_line = state.range(1) == 2;
-  // The first frame from the true outline (sensing.snake.seed = outline, the phantom scenes').
-  TrackedSnake snake{rays, centre, servo::radii_from(servo::sample_polar(f.cuts[f.cuts.size() / 2], rays, centre), rays, centre), {}};
+// Frames `render(first_frame)`, `render(first_frame + 1)`, ... and the tracked snake on each: the
+// frame's split, the snake's time and the frames whose contour was lost.
+template <class Render>
+void time_frames_and_snake(benchmark::State& state, Render&& render, TrackedSnake& snake,
+                           const servo::PolarSnakeSettings& tracking, const servo::PolarSnakeSettings& first_search,
+                           std::uint64_t first_frame) {
   double labels = 0, speckle = 0, convolution = 0, compression = 0, snake_s = 0;
   int lost = 0;
-  std::uint64_t frame = 0;
+  std::uint64_t frame = first_frame;
   for (auto _ : state) {
-    const sim::BmodeFrame out = f.simulator.render(f.cuts, f.X_OS, frame++);
+    const sim::BmodeFrame out = render(frame++);
     const auto start = std::chrono::steady_clock::now();
-    const servo::SnakeResult fit = snake.fit(out.image, settings, settings);
+    const servo::SnakeResult fit = snake.fit(out.image, tracking, first_search);
     snake_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     lost += fit.status != servo::SnakeStatus::ok;
     benchmark::DoNotOptimize(fit.area);
@@ -190,6 +186,20 @@ void BM_BmodeAndSnake(benchmark::State& state) {
   add_split(state, labels, speckle, convolution, compression);
   state.counters["snake_ms"] = benchmark::Counter(1e3 * snake_s, benchmark::Counter::kAvgIterations);
   state.counters["lost_frames"] = lost;
+}
+
+void BM_BmodeAndSnake(benchmark::State& state) {
+  Fixture& f = fixture(state.range(0));
+  const servo::PolarRays rays(360);
+  const Eigen::Vector3d m = servo::area_moments(f.cuts[f.cuts.size() / 2]);
+  const Eigen::Vector2d centre(m[1] / m[0], m[2] / m[0]);
+  servo::PolarSnakeSettings settings;
+  settings.edge_locator = state.range(1) ? servo::EdgeLocator::likelihood : servo::EdgeLocator::step;
+  settings.likelihood_line = state.range(1) == 2;
+  // The first frame from the true outline (sensing.snake.seed = outline, the phantom scenes').
+  TrackedSnake snake{rays, centre, servo::radii_from(servo::sample_polar(f.cuts[f.cuts.size() / 2], rays, centre), rays, centre), {}};
+  time_frames_and_snake(state, [&](std::uint64_t frame) { return f.simulator.render(f.cuts, f.X_OS, frame); }, snake,
+                        settings, settings, 0);
 }
 
 // The kidney in fat with anatomy-bmode's segmentation: the likelihood-ratio snake, its two means
@@ -212,23 +222,9 @@ void BM_BmodeAndSnakeInTissue(benchmark::State& state) {
   first_search.min_radius = std::max(tracking.min_radius, 0.5 * rough_radius);
   first_search.max_radius = std::max(first_search.min_radius + 2 * tracking.radial_step, 2 * rough_radius);
   TrackedSnake snake{rays, centre, {}, {}};
-  double labels = 0, speckle = 0, convolution = 0, compression = 0, snake_s = 0;
-  int lost = 0;
-  std::uint64_t frame = 1;
-  for (auto _ : state) {
-    const sim::BmodeFrame out = f.simulator.render(f.cuts, f.kidney.X_OS, frame++);
-    const auto start = std::chrono::steady_clock::now();
-    const servo::SnakeResult fit = snake.fit(out.image, tracking, first_search);
-    snake_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    lost += fit.status != servo::SnakeStatus::ok;
-    benchmark::DoNotOptimize(fit.area);
-    labels += out.time_labels_s, speckle += out.time_speckle_s;
-    convolution += out.time_convolution_s, compression += out.time_compression_s;
-  }
-  state.SetItemsProcessed(state.iterations());
-  add_split(state, labels, speckle, convolution, compression);
-  state.counters["snake_ms"] = benchmark::Counter(1e3 * snake_s, benchmark::Counter::kAvgIterations);
-  state.counters["lost_frames"] = lost;
+  // Frame 0 taught the means: the timed frames start at 1.
+  time_frames_and_snake(state, [&](std::uint64_t frame) { return f.simulator.render(f.cuts, f.kidney.X_OS, frame); },
+                        snake, tracking, first_search, 1);
 }
 
 void BM_IntensityLaw(benchmark::State& state) {
