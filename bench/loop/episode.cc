@@ -104,15 +104,8 @@ bool Episode::reset(std::uint64_t seed, const std::optional<servo::Vector6d>& st
   status_.reset();
   if (arm_) arm_->reset();
   else arm_.emplace(model_.arm);
-  if (intensity_law()) {
-    auto image_sensor = std::make_unique<BmodeImageSensor>(model_, seed);
-    image_sensor_ = image_sensor.get();
-    sensor_ = std::move(image_sensor);
-  } else {
-    sensor_ = make_sensor(model_, seed);
-    image_sensor_ = nullptr;
-    intensity_.reset();
-  }
+  sensor_ = make_sensor(model_, seed);  // under servo.law = intensity, a B-mode image sensor
+  intensity_.reset();
   estimator_.emplace(config.polar_angles, config.estimator);
   motion_ = EpisodeMotion(config.motion, seed,
                           (config.start_iterations + config.max_iterations + 1) / config.servo_rate_hz + 1);
@@ -143,7 +136,7 @@ bool Episode::reset(std::uint64_t seed, const std::optional<servo::Vector6d>& st
   if (intensity_law()) {
     // The law reads every plane's image: the probe's own, then the others' (their sensors are
     // B-mode image sensors too, make_sensor).
-    std::vector<IntensityView> views{{image_sensor_, Eigen::Isometry3d::Identity()}};
+    std::vector<IntensityView> views{{dynamic_cast<BmodeImageSensor*>(sensor_.get()), Eigen::Isometry3d::Identity()}};
     for (ImagePlane& plane : planes_) views.push_back({dynamic_cast<BmodeImageSensor*>(plane.sensor.get()), plane.X_SP});
     intensity_.emplace(config, std::move(views));
   }

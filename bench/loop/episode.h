@@ -169,8 +169,8 @@ class Episode {
   const Eigen::Isometry3d X_OW_;
   std::optional<sim::ArmState> arm_;
   std::unique_ptr<Sensor> sensor_;
-  // servo.law = intensity: sensor_ is this B-mode image sensor, and the law on its grey levels.
-  BmodeImageSensor* image_sensor_ = nullptr;
+  // servo.law = intensity: the law on the grey levels of sensor_'s (a BmodeImageSensor) and the
+  // other planes' images.
   std::optional<IntensityServo> intensity_;
   std::optional<servo::NormalEstimator> estimator_;
   EpisodeMotion motion_;
