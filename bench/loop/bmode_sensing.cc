@@ -42,6 +42,13 @@ servo::ViewMask BmodeSensing::view_mask(const servo::GrayImage& image) const {
   return mask;
 }
 
+bool BmodeSensing::reaches_view_edge(const Eigen::Vector2d& centre, const std::vector<double>& radius,
+                                     const servo::PolarRays& rays, double margin) const {
+  for (int k = 0; k < rays.count(); ++k)
+    if (!simulator_.shows(centre + (radius[k] + margin) * rays.direction(k))) return true;
+  return false;
+}
+
 servo::PolarContour BmodeSensing::sense(const sim::MeshSlicer& slicer, const Eigen::Isometry3d& X_OS,
                                         const servo::Section& section, const servo::PolarRays& rays,
                                         const std::optional<Eigen::Vector2d>& origin, SnakeReport& report,
@@ -53,7 +60,7 @@ servo::PolarContour BmodeSensing::sense(const sim::MeshSlicer& slicer, const Eig
   Eigen::Vector2d centre;
   std::vector<double> initial;
   std::optional<servo::PolarSnakeSettings> first_search;
-  if (origin && previous_) {
+  if (tracking(origin)) {
     centre = *origin;
     initial = servo::radii_from(*previous_, rays, centre);
   } else {
@@ -94,6 +101,8 @@ servo::PolarContour BmodeSensing::sense(const sim::MeshSlicer& slicer, const Eig
   report.energy = fit.energy;
   report.iterations = fit.iterations;
   report.lost_rays = fit.lost_rays;
+  report.at_view_edge = fit.status == servo::SnakeStatus::ok &&
+                        reaches_view_edge(fit.contour.centre, fit.radius, rays, 2 * frame.image.pixel_size);
   report.time_image_s = std::chrono::duration<double>(t1 - t0).count();
   report.time_snake_s = std::chrono::duration<double>(Clock::now() - t1).count();
   // The mesh's normals on the same rays: the truth, apart from the contour.

@@ -29,6 +29,9 @@ struct SnakeReport {
   double energy = 0;
   int iterations = 0;
   int lost_rays = 0;
+  // The contour, its lost rays bridged at the snake's smoothness-filled radii, comes within two
+  // pixels of the beams' edge: where the organ runs out of the image, its edge is not there to find.
+  bool at_view_edge = false;
   double time_image_s = 0, time_snake_s = 0;
 };
 
@@ -37,7 +40,7 @@ class BmodeSensing {
  public:
   // Why a frame cannot be servoed on (run_episode's and ServoEnv's out_of_view and contour_lost).
   static constexpr const char* kOutOfViewReason =
-      "the section left the B-mode image's field of view (outside the beams' reach)";
+      "the snake's contour reached the edge of the B-mode image's field of view (the beams' reach)";
   static std::string lost_contour_reason(const SnakeReport& report, int rays);
 
   // `structures`: the slicers of the scene's other tissues (settings.structures, in order; they
@@ -63,6 +66,13 @@ class BmodeSensing {
   servo::ViewMask view_mask(const servo::GrayImage& image) const;
   // Forget the previous contour (a jump): the next frame starts from the true outline again.
   void reset() { previous_.reset(); }
+  // Whether sense() with `origin` tracks the previous contour (else it seeds the snake anew from
+  // the section, as a user outlines or clicks the organ in a first image).
+  bool tracking(const std::optional<Eigen::Vector2d>& origin) const { return origin && previous_; }
+  // Whether the closed contour of radii `radius` (one per ray of `rays`, from `centre`) comes
+  // within `margin` [m] of the field of view's edge along some ray.
+  bool reaches_view_edge(const Eigen::Vector2d& centre, const std::vector<double>& radius, const servo::PolarRays& rays,
+                         double margin) const;
   // Images rendered so far: the last one's frame number is frames_rendered() - 1.
   std::uint64_t frames_rendered() const { return frame_; }
   const sim::BmodeSimulator& simulator() const { return simulator_; }

@@ -197,17 +197,18 @@ bool Episode::observe(bool tracked, Normals normals) {
   const Eigen::Isometry3d X_OS = probe_pose();
   const sim::PlaneSection& cut = tracker_.cut(model_.slicer, X_OS, config, tracked);
   normal_error_median_deg_ = normal_error_p95_deg_ = 0;
-  // The moments' sensing needs the organ's section in view; the intensity-based law reads the
-  // image whatever the section does (its moments below only score).
+  // The true section's state ends the episode only where no image stands in for it (the exact and
+  // sampled cuts of scenarios A-D); a B-mode image decides for itself, as a robot's does, and the
+  // intensity-based law reads it whatever the section does (its moments below only score).
   const std::optional<SectionFailure> unusable = unusable_section(cut, config, target_components_);
-  if (unusable && !intensity_law()) {
+  if (unusable && !sensor_->decides_from_image()) {
     observation_ = {};
     observation_.failure = unusable->status;
     observation_.reason = unusable->reason;
   } else {
     observation_ = sensor_->sense(X_OS, cut, &truth_);
   }
-  if (observation_.usable() && unusable) {
+  if (observation_.usable() && unusable && intensity_law()) {
     measurement_ = {};  // the intensity law's image of a section it has lost: no moment to score
   } else if (observation_.usable()) {
     const bool redundant = config.redundant.any();

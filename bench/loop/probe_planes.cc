@@ -20,7 +20,8 @@ std::optional<SectionFailure> observe_plane(ImagePlane& plane, int index, const 
                             : measure_exact_cut(cut, config, false);
     return std::nullopt;
   }
-  if (auto failure = unusable_section(cut, config, plane.target_components)) {
+  // As on the probe's main plane: a B-mode image decides for itself (Sensor::decides_from_image).
+  if (auto failure = unusable_section(cut, config, plane.target_components); failure && !plane.sensor->decides_from_image()) {
     failure->reason = name + failure->reason;
     return failure;
   }

@@ -72,15 +72,17 @@ Observation PolarSensor::sense(const Eigen::Isometry3d&, const sim::PlaneSection
 }
 
 BmodeSensor::BmodeSensor(const SceneModel& model, std::uint64_t seed)
-    : slicer_(model.slicer), rays_(model.config.polar_angles),
-      smoothing_half_window_(model.config.smoothing_half_window), bmode_(model.config.bmode, model.config.probe, seed, model.world->structure_slicers()) {}
+    : slicer_(model.slicer), rays_(model.config.polar_angles), smoothing_half_window_(model.config.smoothing_half_window),
+      clip_to_view_(model.config.clip_to_view), bmode_(model.config.bmode, model.config.probe, seed, model.world->structure_slicers()) {}
 
+// Only the image ends the episode: the snake loses the organ (contour_lost), or its contour runs
+// along the beams' edge (out_of_view). The true section is read for the first image's seed alone.
 Observation BmodeSensor::sense(const Eigen::Isometry3d& X_OS, const sim::PlaneSection& cut, SensedTruth* truth) {
   Observation out;
-  if (!bmode_.simulator().section_in_view(cut.contours)) {
-    // A convex sector (or a steered frame) shows less than the probe's rectangle: its corners are black.
-    out.failure = EpisodeStatus::out_of_view;
-    out.reason = BmodeSensing::kOutOfViewReason;
+  if (!bmode_.tracking(origin_) && cut.empty()) {
+    // The first image (or the first after a jump): a user outlines or clicks an organ that is there.
+    out.failure = EpisodeStatus::target_lost;
+    out.reason = "the image plane cuts no object to seed the snake on";
     return out;
   }
   // The snake on the B-mode image replaces the true samples and their noise model.
@@ -89,6 +91,11 @@ Observation BmodeSensor::sense(const Eigen::Isometry3d& X_OS, const sim::PlaneSe
   if (out.snake.status != servo::SnakeStatus::ok) {
     out.failure = EpisodeStatus::contour_lost;
     out.reason = BmodeSensing::lost_contour_reason(out.snake, rays_.count());
+    return out;
+  }
+  if (!clip_to_view_ && out.snake.at_view_edge) {
+    out.failure = EpisodeStatus::out_of_view;
+    out.reason = BmodeSensing::kOutOfViewReason;
     return out;
   }
   servo::smooth_polar(out.polar, rays_, smoothing_half_window_);

@@ -73,6 +73,10 @@ class Sensor {
   virtual void restart() {}
   // True when the observation carries polar contour points (else the exact cut is observed).
   virtual bool polar() const { return false; }
+  // True when the image alone says whether it can be servoed on (B-mode images): the episode then
+  // does not consult the true section's state (unusable_section), which a robot never sees; a
+  // lost organ, a field-of-view exit or a split shows in the image or not at all.
+  virtual bool decides_from_image() const { return false; }
   // Images whose rays crossed the contour more than once (a non-star-shaped section).
   virtual int non_star_frames() const { return 0; }
   // B-mode: the last image (8 bits, the probe's pixel grid) and its frame number (-1: none).
@@ -109,6 +113,7 @@ class BmodeSensor final : public Sensor {
   void set_next_origin(const std::optional<Eigen::Vector2d>& centre) override { origin_ = centre; }
   void restart() override { origin_.reset(), bmode_.reset(); }
   bool polar() const override { return true; }
+  bool decides_from_image() const override { return true; }
   const servo::GrayImage* image() const override { return &bmode_.image(); }
   long frame() const override { return static_cast<long>(bmode_.frames_rendered()) - 1; }
 
@@ -116,6 +121,7 @@ class BmodeSensor final : public Sensor {
   const sim::MeshSlicer& slicer_;
   const servo::PolarRays rays_;
   const int smoothing_half_window_;
+  const bool clip_to_view_;  // sensing.partial_view clip: a contour along the view's edge is the clipped section
   BmodeSensing bmode_;
   std::optional<Eigen::Vector2d> origin_;
 };
@@ -127,6 +133,7 @@ class BmodeImageSensor final : public Sensor {
  public:
   BmodeImageSensor(const SceneModel& model, std::uint64_t seed);
   Observation sense(const Eigen::Isometry3d& X_OS, const sim::PlaneSection& cut, SensedTruth* truth = nullptr) override;
+  bool decides_from_image() const override { return true; }
   const servo::GrayImage* image() const override { return &bmode_.image(); }
   // The servo image's frame number (the parallel frames rendered after it have their own).
   long frame() const override { return image_frame_; }

@@ -2,9 +2,11 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "bench/scene/scene.h"
+#include "servo/moments.h"
 #include "servo/polar_contour.h"
 
 namespace usvs::bench {
@@ -29,6 +31,58 @@ TEST(Sensing, TheFactoryBuildsTheScenesSensor) {
   EXPECT_EQ(sensor->frame(), 0);
   EXPECT_GT(sensor->image()->rows(), 0);
   EXPECT_GT(seen.polar.valid_count(), 300);
+}
+
+// A B-mode image decides for itself whether it can be servoed on: once the snake tracks, the true
+// section handed to sense() no longer matters, and an organ sliding out of the image ends as
+// out_of_view where the snake's contour reaches the beams' edge, from the image alone.
+TEST(Sensing, BmodeSensorDecidesFromItsImageNotTheTrueSection) {
+  const SceneModel model(load_scene("soft-tissue-bmode"));
+  EXPECT_FALSE(make_sensor(sphere({}), 0)->decides_from_image());
+  const std::unique_ptr<Sensor> sensor = make_sensor(model, 2);
+  ASSERT_TRUE(sensor->decides_from_image());
+  const Eigen::Isometry3d& X = model.config.target;
+  // A first image needs an organ in the plane to seed the snake on, as a user's click does.
+  const Observation nothing = sensor->sense(X, sim::PlaneSection{});
+  ASSERT_FALSE(nothing.usable());
+  EXPECT_EQ(*nothing.failure, EpisodeStatus::target_lost);
+  const sim::PlaneSection cut = model.slicer.slice(X);
+  const Observation first = sensor->sense(X, cut);
+  ASSERT_TRUE(first.usable()) << first.reason;
+  // Tracking: a true section a metre away (wholly out of view) changes nothing the image shows.
+  sim::PlaneSection elsewhere = cut;
+  for (servo::Contour& contour : elsewhere.contours)
+    for (Eigen::Vector2d& q : contour.points) q.x() += 1.0;
+  // The next rays start at the contour's centre of gravity, as the episode's do.
+  const auto centre_of = [](const Observation& seen) {
+    const Eigen::Vector3d m = servo::area_moments(servo::section_of(seen.polar.polygon()));
+    return Eigen::Vector2d(m[1] / m[0], m[2] / m[0]);
+  };
+  sensor->set_next_origin(centre_of(first));
+  const Observation tracked = sensor->sense(X, elsewhere);
+  ASSERT_TRUE(tracked.usable()) << tracked.reason;
+  EXPECT_GT(tracked.polar.valid_count(), 0.95 * first.polar.valid_count());
+  // The probe slides sideways 1 mm per image: the section moves towards the image's right edge.
+  const double edge = 0.5 * model.config.probe.width, h = sensor->image()->pixel_size;
+  Observation seen = tracked;
+  double true_reach = 0;  // the true section's largest x at the image that ended the slide
+  int images = 0;
+  for (; images < 80 && seen.usable(); ++images) {
+    sensor->set_next_origin(centre_of(seen));
+    const Eigen::Isometry3d X_slid = X * Eigen::Translation3d(-1e-3 * (images + 1), 0, 0);
+    const sim::PlaneSection slid = model.slicer.slice(X_slid);
+    seen = sensor->sense(X_slid, slid);
+    true_reach = -1;
+    for (const servo::Contour& contour : slid.contours)
+      for (const Eigen::Vector2d& q : contour.points) true_reach = std::max(true_reach, q.x());
+  }
+  ASSERT_FALSE(seen.usable()) << "the section never left the view in " << images << " images";
+  EXPECT_EQ(*seen.failure, EpisodeStatus::out_of_view) << seen.reason;
+  EXPECT_NE(seen.reason.find("snake"), std::string::npos) << seen.reason;
+  // The image ends it where the organ meets the edge: within the 2-pixel margin, a pixel of
+  // snake error and the 1 mm slide.
+  EXPECT_GT(true_reach, edge - 3 * h - 1e-3);
+  EXPECT_GT(images, 3);
 }
 
 TEST(Sensing, BmodeImageSensorRendersTheImageAndParallelFramesBesideIt) {
