@@ -42,10 +42,24 @@ servo::ViewMask BmodeSensing::view_mask(const servo::GrayImage& image) const {
   return mask;
 }
 
-bool BmodeSensing::reaches_view_edge(const Eigen::Vector2d& centre, const std::vector<double>& radius,
-                                     const servo::PolarRays& rays, double margin) const {
-  for (int k = 0; k < rays.count(); ++k)
-    if (!simulator_.shows(centre + (radius[k] + margin) * rays.direction(k))) return true;
+bool BmodeSensing::reaches_view_edge(const servo::PolarContour& contour, const servo::PolarRays& rays, double margin) const {
+  const int n = rays.count();
+  std::vector<int> found;
+  for (int k = 0; k < n; ++k)
+    if (contour.samples[k].valid) found.push_back(k);
+  if (found.empty()) return false;
+  const auto radius = [&](int k) { return (contour.samples[k].point - contour.centre).norm(); };
+  // Each gap of lost rays bridged by the radius linear in angle between the found rays either side.
+  for (size_t i = 0; i < found.size(); ++i) {
+    const int a = found[i], b = found[(i + 1) % found.size()];
+    const int gap = (b - a + n) % n == 0 ? n : (b - a + n) % n;
+    const double ra = radius(a), rb = radius(b);
+    for (int j = 0; j < gap; ++j) {
+      const int k = (a + j) % n;
+      const double r = ra + (rb - ra) * j / gap;
+      if (!simulator_.shows(contour.centre + (r + margin) * rays.direction(k))) return true;
+    }
+  }
   return false;
 }
 
@@ -101,8 +115,7 @@ servo::PolarContour BmodeSensing::sense(const sim::MeshSlicer& slicer, const Eig
   report.energy = fit.energy;
   report.iterations = fit.iterations;
   report.lost_rays = fit.lost_rays;
-  report.at_view_edge = fit.status == servo::SnakeStatus::ok &&
-                        reaches_view_edge(fit.contour.centre, fit.radius, rays, 2 * frame.image.pixel_size);
+  report.at_view_edge = fit.status == servo::SnakeStatus::ok && reaches_view_edge(fit.contour, rays, 2 * frame.image.pixel_size);
   report.time_image_s = std::chrono::duration<double>(t1 - t0).count();
   report.time_snake_s = std::chrono::duration<double>(Clock::now() - t1).count();
   // The mesh's normals on the same rays: the truth, apart from the contour.

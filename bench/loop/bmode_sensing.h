@@ -29,8 +29,7 @@ struct SnakeReport {
   double energy = 0;
   int iterations = 0;
   int lost_rays = 0;
-  // The contour, its lost rays bridged at the snake's smoothness-filled radii, comes within two
-  // pixels of the beams' edge: where the organ runs out of the image, its edge is not there to find.
+  // The contour comes within two pixels of the beams' edge (BmodeSensing::reaches_view_edge).
   bool at_view_edge = false;
   double time_image_s = 0, time_snake_s = 0;
 };
@@ -69,10 +68,11 @@ class BmodeSensing {
   // Whether sense() with `origin` tracks the previous contour (else it seeds the snake anew from
   // the section, as a user outlines or clicks the organ in a first image).
   bool tracking(const std::optional<Eigen::Vector2d>& origin) const { return origin && previous_; }
-  // Whether the closed contour of radii `radius` (one per ray of `rays`, from `centre`) comes
-  // within `margin` [m] of the field of view's edge along some ray.
-  bool reaches_view_edge(const Eigen::Vector2d& centre, const std::vector<double>& radius, const servo::PolarRays& rays,
-                         double margin) const;
+  // Whether `contour` (its found points, each gap of lost rays bridged by the radius linear in
+  // angle between the found rays either side) comes within `margin` [m] of the field of view's
+  // edge along some ray. Where the organ runs out of the image its edge is not there to find: the
+  // rays there are lost, and the bridge crosses the beams' edge.
+  bool reaches_view_edge(const servo::PolarContour& contour, const servo::PolarRays& rays, double margin) const;
   // Images rendered so far: the last one's frame number is frames_rendered() - 1.
   std::uint64_t frames_rendered() const { return frame_; }
   const sim::BmodeSimulator& simulator() const { return simulator_; }
