@@ -131,8 +131,10 @@ bool Episode::reset(std::uint64_t seed, const std::optional<servo::Vector6d>& st
   tracker_.reset();
   planes_.clear();
   // Each plane its own sensor (its own noise stream, snake and image), seeded apart from the probe's own.
-  for (const Eigen::Isometry3d& X_SP : config.extra_planes)
+  for (const Eigen::Isometry3d& X_SP : config.extra_planes) {
     planes_.emplace_back(X_SP, make_sensor(model_, splitmix64(seed ^ splitmix64(planes_.size() + 1))));
+    if (model_free()) planes_.back().estimator.emplace(config.polar_angles, config.estimator);
+  }
   if (intensity_law()) {
     // The law reads every plane's image: the probe's own, then the others' (their sensors are
     // B-mode image sensors too, make_sensor).
@@ -231,12 +233,18 @@ bool Episode::observe(bool tracked, Normals normals) {
   }
   // The probe's other image planes (probe.planes): each its own section and measurement.
   if (observation_.usable())
-    for (size_t p = 0; p < planes_.size(); ++p)
-      if (const auto failure = observe_plane(planes_[p], static_cast<int>(p) + 2, model_.slicer, X_OS, config, tracked)) {
+    for (size_t p = 0; p < planes_.size(); ++p) {
+      // Model-free: each plane's estimator at its odometry pose; its target's and move-away's images
+      // take no normal (as the probe's own). Model-based: the mesh normals on every image.
+      PlaneNormals plane_normals;
+      if (normals == Normals::estimated) plane_normals = {PlaneNormals::Source::estimated, odometry() * planes_[p].X_SP};
+      else if (normals == Normals::none && model_free()) plane_normals.source = PlaneNormals::Source::none;
+      if (const auto failure = observe_plane(planes_[p], static_cast<int>(p) + 2, model_.slicer, X_OS, config, tracked, plane_normals)) {
         observation_.failure = failure->status;
         observation_.reason = failure->reason;
         break;
       }
+    }
   result_.non_star_frames = sensor_->non_star_frames();
   return observation_.usable();
 }
@@ -294,6 +302,8 @@ bool Episode::capture_target() {
       for (ImagePlane& plane : planes_) {
         plane.target_components = static_cast<int>(plane.tracker.section().contours.size());
         plane.L_desired = plane.measurement.L;
+        plane.target_polar = plane.polar;
+        plane.X_B_target = odometry() * plane.X_SP;
         const servo::SectionMeasurement plane_truth =
             servo::measure_section(plane.tracker.section().contours, config.shape_invariants);
         plane.s_true_desired = plane_truth.features.s;
@@ -382,11 +392,17 @@ bool Episode::leave_target(const std::optional<servo::Vector6d>& start_offset) {
       end(*observation_.failure, "while moving away: " + observation_.reason);
       return false;
     }
-    if (model_free()) estimator_->observe(observation_.polar, odometry());
+    if (model_free()) {
+      estimator_->observe(observation_.polar, odometry());
+      for (ImagePlane& plane : planes_) plane.estimator->observe(plane.polar, odometry() * plane.X_SP);
+    }
     record("move_away", k, servo::feature_error(measurement_.features.s, s_desired_), config.start_velocity, nullptr);
     if (!advance_arm(config.start_velocity)) return false;
   }
-  if (model_free()) estimator_->initialize();
+  if (model_free()) {
+    estimator_->initialize();
+    for (ImagePlane& plane : planes_) plane.estimator->initialize();
+  }
   return true;
 }
 
@@ -466,6 +482,12 @@ void Episode::take_servo_image() {
     law_.set_desired_interaction(at_target.L, at_target.L_redundant);
     desired_revision_ = estimator_->revision();
   }
+  if (model_free() && config.interaction != servo::InteractionChoice::current)
+    for (ImagePlane& plane : planes_)
+      if (plane.estimator->revision() != plane.desired_revision) {
+        plane.L_desired = estimated_plane_desired(plane, config).L;
+        plane.desired_revision = plane.estimator->revision();
+      }
   if (!intensity_)
     law_.observe(measurement_, error_, arm_->time(), config.compensation ? odometry() : Eigen::Isometry3d::Identity());
   const bool moving = motion_.moving();

@@ -7,8 +7,14 @@ namespace usvs::bench {
 ImagePlane::ImagePlane(const Eigen::Isometry3d& X_SP, std::unique_ptr<Sensor> sensor)
     : X_SP(X_SP), Ad_PS(servo::adjoint(X_SP.inverse())), sensor(std::move(sensor)) {}
 
+servo::SectionMeasurement estimated_plane_desired(const ImagePlane& plane, const SceneConfig& config) {
+  const std::vector<Eigen::Vector3d> normals = plane.estimator->normals(plane.target_polar, plane.X_B_target);
+  return servo::measure_section(servo::section_of(plane.target_polar.polygon(&normals)), config.shape_invariants);
+}
+
 std::optional<SectionFailure> observe_plane(ImagePlane& plane, int index, const sim::MeshSlicer& slicer,
-                                            const Eigen::Isometry3d& X_OS, const SceneConfig& config, bool tracked) {
+                                            const Eigen::Isometry3d& X_OS, const SceneConfig& config, bool tracked,
+                                            const PlaneNormals& normals) {
   const std::string name = "plane " + std::to_string(index) + ": ";
   const sim::PlaneSection& cut = plane.tracker.cut(slicer, X_OS * plane.X_SP, config, tracked);
   // The intensity-based law reads the plane's grey levels whatever its section does: no section,
@@ -27,12 +33,20 @@ std::optional<SectionFailure> observe_plane(ImagePlane& plane, int index, const 
   }
   const Observation observation = plane.sensor->sense(X_OS * plane.X_SP, cut, &plane.truth);
   if (!observation.usable()) return SectionFailure{*observation.failure, name + observation.reason};
-  plane.measurement = measure_with_model_normals(*plane.sensor, observation, plane.truth, cut, config, false);
+  plane.polar = observation.polar;
+  if (normals.source == PlaneNormals::Source::estimated && plane.sensor->polar()) {
+    // Model-free: the plane's estimator takes its points at its odometry pose and gives the normals.
+    plane.estimator->update(plane.polar, normals.X_BP);
+    const std::vector<Eigen::Vector3d> estimated = plane.estimator->normals(plane.polar, normals.X_BP);
+    plane.measurement = servo::measure_section(servo::section_of(plane.polar.polygon(&estimated)), config.shape_invariants);
+  } else {
+    plane.measurement = measure_with_model_normals(*plane.sensor, observation, plane.truth, cut, config, false);
+  }
   if (plane.sensor->polar()) start_next_rays_at_centre(*plane.sensor, plane.measurement.features);
   if (!plane.measurement.features.defined(config.law.features))
     return SectionFailure{EpisodeStatus::undefined_feature,
                           name + plane.measurement.features.undefined_explanation(config.law.features)};
-  if (plane.measurement.tangent())
+  if (normals.source != PlaneNormals::Source::none && plane.measurement.tangent())
     return SectionFailure{EpisodeStatus::undefined_feature, name + "the surface is tangent to the image plane along the contour"};
   return std::nullopt;
 }

@@ -6,7 +6,9 @@
 // section. Here each plane k has its own pose X_SP in the probe frame, its own section (tracked as
 // the probe's own, bench/loop/section_tracker.h), its own sensor (the scene's: the exact cut, polar
 // samples with their own noise stream, or its own B-mode image and snake), features and L_k
-// (eq. 25-26 in its frame, from the mesh normals where its contour lies: model-based); a feature of plane k moves as s_dot = L_k V_k = L_k Ad(X_PS) V_S (servo/se3.h), so
+// (eq. 25-26 in its frame: from the mesh normals where its contour lies, model-based, or from a
+// normal estimator of its own, section IV run on the plane's contours at its odometry pose
+// X_BS X_SP, model-free); a feature of plane k moves as s_dot = L_k V_k = L_k Ad(X_PS) V_S (servo/se3.h), so
 // the rows of every plane, stacked, drive the probe's one twist by the least-squares law
 // (servo::stacked_velocity_command).
 //   single    the probe's own plane (the paper)
@@ -25,6 +27,7 @@
 #include "bench/loop/section_tracker.h"
 #include "bench/loop/sensing.h"
 #include "servo/control_law.h"
+#include "servo/estimation/normal_estimator.h"
 #include "servo/features.h"
 #include "servo/measurement.h"
 
@@ -48,12 +51,34 @@ struct ImagePlane {
   servo::Matrix6d L_true_desired = servo::Matrix6d::Zero();
   servo::Matrix6d L_desired = servo::Matrix6d::Zero();
   servo::FeatureVector error = servo::FeatureVector::Zero();  // s - s*, the law's features
+  // Model-free (servo.normals estimated): the plane's own estimator, fed its polar contours at its
+  // odometry pose; the target's contour and pose, where its L(s*) is evaluated as the curves refine
+  // (the probe's own plane's rule, Episode::estimated_desired_measurement).
+  std::optional<servo::NormalEstimator> estimator;
+  servo::PolarContour polar;         // the last image's contour (polar sensing)
+  servo::PolarContour target_polar;
+  Eigen::Isometry3d X_B_target = Eigen::Isometry3d::Identity();
+  std::optional<std::uint64_t> desired_revision;  // the estimator's revision L_desired was taken at
 };
+
+// How a plane's L is taken: from the mesh normals (model-based), from its estimator (model-free:
+// at the plane's odometry pose X_BP), or not at all (the target's and the move-away's images:
+// features only).
+struct PlaneNormals {
+  enum class Source { mesh, estimated, none } source = Source::mesh;
+  Eigen::Isometry3d X_BP = Eigen::Isometry3d::Identity();  // estimated: the plane's odometry pose
+};
+
+// The model-free L(s*) of `plane`: its target contour with its estimator's normals (X_BP at the
+// target), eq. 25-26.
+servo::SectionMeasurement estimated_plane_desired(const ImagePlane& plane, const SceneConfig& config);
 
 // Images plane `index` (2, 3, ...: the probe's own is plane 1) at probe pose X_OS: its section, or
 // why it cannot be servoed on (the reason names the plane). `tracked` as SectionTracker::cut.
+// `normals` as PlaneNormals says.
 std::optional<SectionFailure> observe_plane(ImagePlane& plane, int index, const sim::MeshSlicer& slicer,
-                                            const Eigen::Isometry3d& X_OS, const SceneConfig& config, bool tracked);
+                                            const Eigen::Isometry3d& X_OS, const SceneConfig& config, bool tracked,
+                                            const PlaneNormals& normals = {});
 
 // The probe's twist from every plane: the probe's own rows (L_hat of the scene's interaction
 // choice from `L_current` and `L_desired`, error `error`, s* `s_desired`) and each plane's rows

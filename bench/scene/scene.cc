@@ -222,13 +222,12 @@ SceneConfig scene_from_json(const nlohmann::json& root, const std::string& sourc
                      "sensing.contour = \"exact\" (a polar contour follows one component: use sensing.components = \"tracked\")");
   if (!c.extra_planes.empty() && c.law_features == LawFeatures::moments) {
     // Every plane sensed as the scene says (exact, polar or B-mode), its L from the mesh normals
-    // where its contour lies (model-based); the stacked least-squares law. (The intensity-based
+    // where its contour lies (model-based) or from its own estimator (model-free); the stacked
+    // least-squares law. (The intensity-based
     // law reads no normal and filters no L: its planes are checked below.)
     const auto refuse = [&](const std::string& field, const std::string& value, const std::string& expected) {
       throw InputError(source, field, value, expected + " with probe.planes " + c.planes_layout + " (a multi-plane probe)");
     };
-    if (c.normals != NormalSource::mesh)
-      refuse("servo.normals", "\"estimated\"", "\"mesh\" (the model-free estimator is built for one plane)");
     if (c.redundant.any()) refuse("servo.redundant_features", "a list of invariants", "none (an empty list)");
     if (c.compensation) refuse("servo.compensation", "enabled", "none");
     if (c.interaction_filter_frames != 0)

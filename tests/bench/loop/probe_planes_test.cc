@@ -128,14 +128,55 @@ TEST(ProbePlanes, EachPlaneIsSensedAsTheSceneSaysWithItsOwnNoise) {
   EXPECT_LT(r.rotation_error_deg, 0.5);
 }
 
-TEST(ProbePlanes, AMultiPlaneProbeNeedsModelNormals) {
-  try {
-    load_scene("asymmetric-model-free", {"probe.planes=biplane"});
-    FAIL() << "accepted estimated normals with a biplane probe";
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("servo.normals"), std::string::npos) << e.what();
-  }
+// Model-free: each plane's own estimator, fed the plane's contours at the plane's odometry pose
+// X_BS X_SP (not the probe's). A second plane moved along the path the probe's own plane took
+// sees the same images at the same plane poses, so it learns the same normals and the same L, to
+// round-off; fed the probe's pose instead, it learns another.
+TEST(ProbePlanes, EachPlanesEstimatorLearnsItsOwnNormals) {
+  const SceneConfig config = load_scene("asymmetric-model-free", {"probe.planes=biplane", "arm.mode=kinematic"});
+  const SceneModel model(config);
+  servo::Vector6d away;
+  away << 0.0005, -0.0005, 0.001, 0.01, -0.01, 0.005;  // the scene's move-away (m/s, rad/s), 2 s of it
+  // The plane X_SP's estimated L after its plane poses X_OP_k = X* exp(k dt away), the probe at X_OP_k X_SP^-1.
+  const auto learned_L = [&](const Eigen::Isometry3d& X_SP, bool feed_plane_pose) {
+    ImagePlane plane(X_SP, make_sensor(model, 3));
+    plane.estimator.emplace(config.polar_angles, config.estimator);
+    Eigen::Isometry3d X_OP = config.target, X_OS = X_OP * X_SP.inverse();
+    for (int k = 0; k < 50; ++k) {
+      X_OS = X_OP * X_SP.inverse();
+      const auto failure = observe_plane(plane, 2, model.slicer, X_OS, config, true, {PlaneNormals::Source::none});
+      EXPECT_FALSE(failure.has_value()) << k << ": " << failure->reason;
+      plane.estimator->observe(plane.polar, feed_plane_pose ? X_OP : X_OS);  // the object frame as the base
+      X_OP = X_OP * servo::twist_exp(away, 0.04);
+    }
+    plane.estimator->initialize();
+    const PlaneNormals estimated{PlaneNormals::Source::estimated, feed_plane_pose ? X_OS * X_SP : X_OS};
+    EXPECT_FALSE(observe_plane(plane, 2, model.slicer, X_OS, config, true, estimated).has_value());
+    return plane.measurement.L;
+  };
+  const servo::Matrix6d own = learned_L(Eigen::Isometry3d::Identity(), true);
+  const servo::Matrix6d second = learned_L(config.extra_planes[0], true);
+  const servo::Matrix6d misfed = learned_L(config.extra_planes[0], false);
+  EXPECT_LT((second - own).norm(), 1e-6 * own.norm());
+  EXPECT_GT((misfed - own).norm(), 0.1 * own.norm());
+  // The whole model-free loop on both planes' estimated L converges to the pose (after a 2 s
+  // move-away: over the scene's 4 s the second plane's section leaves the view).
+  const SceneModel shorter(load_scene("asymmetric-model-free", {"probe.planes=biplane", "start.iterations=50"}));
+  const EpisodeResult r = run_episode(shorter, {.seed = 1, .record_trace = false});
+  ASSERT_EQ(status_name(r.status), std::string("converged")) << r.reason;
+  EXPECT_LT(r.position_error_mm, 1.0);
+  EXPECT_LT(r.rotation_error_deg, 1.0);
+}
+
+TEST(ProbePlanes, AMultiPlaneProbeRefusesWhatOnlyOnePlaneHas) {
   EXPECT_NO_THROW(load_scene("asymmetric", {"probe.planes=biplane", "sensing.contour=polar"}));
+  EXPECT_NO_THROW(load_scene("asymmetric-model-free", {"probe.planes=biplane"}));  // an estimator per plane
+  try {
+    load_scene("soft-tissue", {"probe.planes=biplane"});
+    FAIL() << "accepted the probe plane's L filter with a biplane probe";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("servo.interaction_filter_frames"), std::string::npos) << e.what();
+  }
   EXPECT_THROW(load_scene("anatomy", {"probe.planes=biplane"}), InputError);  // redundant invariants
   EXPECT_THROW(load_scene("asymmetric", {"probe.planes=quadplane"}), InputError);
   EXPECT_THROW(load_scene("asymmetric", {"probe.planes=[[0,0,0,0,0]]"}), InputError);

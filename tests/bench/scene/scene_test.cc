@@ -51,9 +51,9 @@ TEST(Scene, TheIntensityLawNeedsBmodeImages) {
   // On every plane of a multi-plane probe, or on one.
   EXPECT_EQ(message("anatomy-bmode", {"servo.law=intensity"}), "no error");
   EXPECT_EQ(message("anatomy-bmode", {"servo.law=intensity", "probe.planes=single"}), "no error");
-  // The moments' multi-plane limits are the moments': a model-free scene's estimator and L filter
-  // are inert under the intensity law, on any number of planes.
-  EXPECT_NE(message("soft-tissue-bmode", {"probe.planes=biplane"}).find("servo.normals"), std::string::npos);
+  // The moments' multi-plane limits are the moments': a model-free scene's L filter is inert
+  // under the intensity law, on any number of planes.
+  EXPECT_NE(message("soft-tissue-bmode", {"probe.planes=biplane"}).find("servo.interaction_filter_frames"), std::string::npos);
   EXPECT_EQ(message("soft-tissue-bmode", {"servo.law=intensity", "probe.planes=biplane"}), "no error");
   EXPECT_NE(message("soft-tissue-bmode", {"servo.law=intensity", "servo.intensity.stride=0"}).find("servo.intensity.stride"),
             std::string::npos);
