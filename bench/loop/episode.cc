@@ -132,7 +132,7 @@ bool Episode::reset(std::uint64_t seed, const std::optional<servo::Vector6d>& st
   planes_.clear();
   // Each plane its own sensor (its own noise stream, snake and image), seeded apart from the probe's own.
   for (const Eigen::Isometry3d& X_SP : config.extra_planes) {
-    planes_.emplace_back(X_SP, make_sensor(model_, splitmix64(seed ^ splitmix64(planes_.size() + 1))));
+    planes_.emplace_back(X_SP, make_sensor(model_, plane_sensor_seed(seed, static_cast<int>(planes_.size()) + 2)));
     if (model_free()) planes_.back().estimator.emplace(config.polar_angles, config.estimator);
   }
   if (intensity_law()) {

@@ -1,11 +1,16 @@
 #include "bench/loop/probe_planes.h"
 
+#include "bench/scene/seeds.h"
 #include "servo/se3.h"
 
 namespace usvs::bench {
 
 ImagePlane::ImagePlane(const Eigen::Isometry3d& X_SP, std::unique_ptr<Sensor> sensor)
     : X_SP(X_SP), Ad_PS(servo::adjoint(X_SP.inverse())), sensor(std::move(sensor)) {}
+
+std::uint64_t plane_sensor_seed(std::uint64_t episode_seed, int index) {
+  return splitmix64(episode_seed ^ splitmix64(static_cast<std::uint64_t>(index - 1)));
+}
 
 servo::SectionMeasurement estimated_plane_desired(const ImagePlane& plane, const SceneConfig& config) {
   const std::vector<Eigen::Vector3d> normals = plane.estimator->normals(plane.target_polar, plane.X_B_target);

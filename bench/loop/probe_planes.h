@@ -17,6 +17,7 @@
 #pragma once
 
 #include <Eigen/Geometry>
+#include <cstdint>
 #include <memory>
 #include <optional>
 #include <string>
@@ -60,6 +61,10 @@ struct ImagePlane {
   Eigen::Isometry3d X_B_target = Eigen::Isometry3d::Identity();
   std::optional<std::uint64_t> desired_revision;  // the estimator's revision L_desired was taken at
 };
+
+// The seed of plane `index`'s sensor (2, 3, ...: its noise stream, snake and B-mode frames),
+// apart from the probe's own plane's (the episode's seed).
+std::uint64_t plane_sensor_seed(std::uint64_t episode_seed, int index);
 
 // How a plane's L is taken: from the mesh normals (model-based), from its estimator (model-free:
 // at the plane's odometry pose X_BP), or not at all (the target's and the move-away's images:

@@ -14,6 +14,7 @@
 #include <fstream>
 
 #include "bench/loop/episode_log.h"
+#include "bench/loop/probe_planes.h"
 #include "bench/video/trace_reader.h"
 #include "servo/se3.h"
 #include "servo/polar_contour.h"
@@ -129,6 +130,11 @@ struct EpisodeVideo::Impl {
   std::vector<Eigen::Vector3d> target_outline;
   std::vector<std::vector<Eigen::Vector3d>> desired_contours_world;
   std::optional<sim::BmodeSimulator> bmode;  // sensing.source bmode: the panel's images
+  // probe.planes: the further planes (X_SP), their target sections and B-mode simulators (each
+  // seeded as its sensor was, plane_sensor_seed).
+  std::vector<Eigen::Isometry3d> planes;
+  std::vector<servo::Section> plane_desired;
+  std::vector<std::unique_ptr<sim::BmodeSimulator>> plane_bmode;
 
   Impl(const SceneModel& m, const std::vector<TraceRow>& t, const VideoOptions& o, std::string name)
       : model(m), trace(t), options(o), title(std::move(name)) {
@@ -141,11 +147,18 @@ struct EpisodeVideo::Impl {
     }
     const SceneConfig& config = model.config;
     const sim::ProbeGeometry& probe = config.probe;
-    layout = frame_layout(options.width, options.height, probe);
+    planes = config.extra_planes;
+    layout = frame_layout(options.width, options.height, probe, 1 + static_cast<int>(planes.size()));
     renderer = std::make_unique<sim::SceneRenderer>(model.arm, layout.view.width, layout.view.height, options.quality);
     chart = std::make_unique<FeatureErrorChart>(trace, config.law.features, layout);
     desired = model.slicer.slice(config.target).contours;
     if (config.sensing_source == SensingSource::bmode) bmode.emplace(config.bmode.image, probe, options.episode_seed);
+    for (std::size_t p = 0; p < planes.size(); ++p) {
+      plane_desired.push_back(model.slicer.slice(config.target * planes[p]).contours);
+      if (bmode)
+        plane_bmode.push_back(std::make_unique<sim::BmodeSimulator>(
+            config.bmode.image, probe, plane_sensor_seed(options.episode_seed, static_cast<int>(p) + 2)));
+    }
 
     // A moving object (object.motion) is where the trace says at each row; the probe, its path
     // and the target's outline move with it.
@@ -205,11 +218,16 @@ struct EpisodeVideo::Impl {
     return window.first + video_row_of_frame(frame, window.count, model.config.servo_rate_hz * options.speed, options.fps);
   }
 
-  sim::SceneOverlay overlay(int row, const servo::Section& current) const {
+  sim::SceneOverlay overlay(int row, const servo::Section& current, const std::vector<servo::Section>& plane_current) const {
     const sim::ProbeGeometry& probe = model.config.probe;
     const Eigen::Isometry3d& X_WS = probe_world[row];
     sim::SceneOverlay o;
     o.quads.push_back({X_WS, -0.5 * probe.width, 0.5 * probe.width, 0, probe.depth, kImagePlaneColor});
+    for (std::size_t p = 0; p < planes.size(); ++p) {
+      const Eigen::Isometry3d X_WP = X_WS * planes[p];
+      o.quads.push_back({X_WP, -0.5 * probe.width, 0.5 * probe.width, 0, probe.depth, kImagePlaneColor});
+      for (const servo::Contour& c : plane_current[p]) o.polylines.push_back({to_world(X_WP, c), true, kCurrentContour3d});
+    }
     sim::SceneOverlay::Polyline path{{}, false, kPathColor};
     for (int r : path_rows) {
       if (r > row) break;
@@ -245,6 +263,7 @@ struct EpisodeVideo::Impl {
   struct RenderedView {
     int row = 0;
     servo::Section current;
+    std::vector<servo::Section> plane_current;  // probe.planes: each further plane's section
     sim::RgbImage view;
     double seconds = 0;  // slicing + rendering
   };
@@ -255,10 +274,15 @@ struct EpisodeVideo::Impl {
     const auto start = Clock::now();
     // A row of a failed episode may hold a non-finite state: its panels stay empty.
     const bool valid = trace[out.row].pose.allFinite() && trace[out.row].joints.allFinite();
-    if (valid) out.current = model.slicer.slice(servo::pose_from_vector(trace[out.row].pose)).contours;
+    out.plane_current.resize(planes.size());
+    if (valid) {
+      const Eigen::Isometry3d X_OS = servo::pose_from_vector(trace[out.row].pose);
+      out.current = model.slicer.slice(X_OS).contours;
+      for (std::size_t p = 0; p < planes.size(); ++p) out.plane_current[p] = model.slicer.slice(X_OS * planes[p]).contours;
+    }
     if (valid) {
       if (model.config.motion.moving()) renderer->set_object_pose(object_world[out.row]);
-      out.view = renderer->render(trace[out.row].joints, camera, overlay(out.row, out.current));
+      out.view = renderer->render(trace[out.row].joints, camera, overlay(out.row, out.current, out.plane_current));
     } else {
       out.view = sim::RgbImage(layout.view.width, layout.view.height, kImageBackgroundColor);
       draw_text(out.view, out.view.width / 3, out.view.height / 2, "no finite arm state in this row", kTextColor,
@@ -276,6 +300,10 @@ struct EpisodeVideo::Impl {
     blit(frame, rendered.view, layout.view.x, layout.view.y);
     draw_caption(frame, layout, caption(rendered.row));
     const TraceRow& row = trace[rendered.row];
+    // One plane: the panel as it is; several: a column each, named.
+    const bool several = !planes.empty();
+    const FrameLayout own = several ? plane_layout(layout, 0) : layout;
+    const std::string own_title = several ? (bmode ? "B-mode, plane 1" : "plane 1") : "";
     if (bmode && row.snake_frame >= 0 && row.pose.allFinite()) {
       // The image the snake saw at this row, and its contour.
       const Eigen::Isometry3d X_OS = servo::pose_from_vector(row.pose);
@@ -290,9 +318,27 @@ struct EpisodeVideo::Impl {
       snake.normals.assign(snake.points.size(), Eigen::Vector3d::Zero());
       // No radii: no snake ran on the image (servo.law intensity reads its grey levels).
       const servo::Section current = row.snake_radii.empty() ? servo::Section{} : servo::Section{snake};
-      draw_ultrasound_panel(frame, layout, model.config.probe, image, current, desired, &shown.image);
+      draw_ultrasound_panel(frame, own, model.config.probe, image, current, desired, &shown.image, own_title);
     } else {
-      draw_ultrasound_panel(frame, layout, model.config.probe, image, rendered.current, desired);
+      draw_ultrasound_panel(frame, own, model.config.probe, image, rendered.current, desired, nullptr, own_title);
+    }
+    // The further planes: B-mode, each plane's own image of that frame (no snake contour is traced
+    // for them: the target's contour alone); otherwise its true section, as the probe's own.
+    for (std::size_t p = 0; p < planes.size(); ++p) {
+      const FrameLayout column = plane_layout(layout, static_cast<int>(p) + 1);
+      const servo::Section& section = rendered.plane_current[p];
+      const servo::BinaryImage plane_image = sim::rasterize(section, model.config.probe);
+      const std::string name = "plane " + std::to_string(p + 2);
+      if (bmode && row.snake_frame >= 0 && row.pose.allFinite()) {
+        const Eigen::Isometry3d X_OP = servo::pose_from_vector(row.pose) * planes[p];
+        const sim::BmodeFrame shown = plane_bmode[p]->render(
+            sim::bmode_cuts(model.slicer, model.world->structure_slicers(), X_OP, plane_bmode[p]->cut_offsets()), X_OP,
+            row.snake_frame);
+        draw_ultrasound_panel(frame, column, model.config.probe, plane_image, {}, plane_desired[p], &shown.image,
+                              "B-mode, " + name);
+      } else {
+        draw_ultrasound_panel(frame, column, model.config.probe, plane_image, section, plane_desired[p], nullptr, name);
+      }
     }
     chart->draw(frame, rendered.row);
     if (report) {

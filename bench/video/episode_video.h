@@ -2,8 +2,10 @@
 // loop, so an episode's results are the same with and without video). Each frame shows one trace
 // row: MuJoCo's 3-D view of the arm, probe, object and tank with the image plane as a translucent
 // quad over the probe's field of view, the probe's path so far, the current section (green) and
-// the target plane (red); the ultrasound panel (bench/video/video_frames.h); the strip chart of the
-// normalized feature errors with a cursor. Frames go to ffmpeg (H.264, yuv420p).
+// the target plane (red); the ultrasound panel (bench/video/video_frames.h), a column per image
+// plane of a multi-plane probe (probe.planes: each plane's section or B-mode image and its target
+// contour; the 3-D view draws every plane); the strip chart of the probe's own plane's normalized
+// feature errors with a cursor. Frames go to ffmpeg (H.264, yuv420p).
 //
 // Time: trace rows are sampled in simulated time at the video's frame rate, so the video plays in
 // real time; at 25 fps and the 25 Hz servo rate that is one frame per row.

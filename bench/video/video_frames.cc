@@ -52,7 +52,7 @@ Rgb feature_color(int k) {
   return colors[std::clamp(k, 0, servo::kFeatureCount - 1)];
 }
 
-FrameLayout frame_layout(int width, int height, const sim::ProbeGeometry& probe) {
+FrameLayout frame_layout(int width, int height, const sim::ProbeGeometry& probe, int planes) {
   if (width < 160 || height < 120) {
     throw std::invalid_argument("frame_layout: " + std::to_string(width) + "x" + std::to_string(height) +
                                 " is smaller than 160x120");
@@ -66,20 +66,36 @@ FrameLayout frame_layout(int width, int height, const sim::ProbeGeometry& probe)
   const int chart_height = std::max(3 * th + 2 * m, static_cast<int>(std::lround(0.27 * height)));
   const int top_height = height - chart_height;
   const double aspect = probe.width / probe.depth;
+  const int n = std::max(1, planes);
   int image_height = std::max(8, top_height - 3 * m - 2 * th);
   int image_width = std::max(8, static_cast<int>(std::lround(image_height * aspect)));
-  if (image_width > 0.42 * width) {
-    image_width = static_cast<int>(0.42 * width);
+  // The images side by side, one margin apart, within 42 % of the frame's width.
+  const int room = static_cast<int>(0.42 * width) - (n - 1) * 2 * m;
+  if (n * image_width > room) {
+    image_width = std::max(8, room / n);
     image_height = std::max(8, static_cast<int>(std::lround(image_width / aspect)));
   }
-  const int panel_width = std::max(image_width + 2 * m, sim::text_width("ultrasound", s) + 2 * m);
+  const int column_width = std::max(image_width + 2 * m, sim::text_width("ultrasound", s) + 2 * m);
+  const int panel_width = n * column_width;
   L.ultrasound_panel = {width - panel_width, 0, panel_width, top_height};
   const int image_top = m + th + (top_height - 3 * m - 2 * th - image_height) / 2;
-  L.ultrasound_image = {width - panel_width + (panel_width - image_width) / 2, image_top, image_width,
-                        image_height};
+  for (int k = 0; k < n; ++k) {
+    const int x = width - panel_width + k * column_width;
+    L.plane_panels.push_back({x, 0, column_width, top_height});
+    L.plane_images.push_back({x + (column_width - image_width) / 2, image_top, image_width, image_height});
+  }
+  L.ultrasound_image = L.plane_images.front();
+  if (n == 1) L.plane_panels.front() = L.ultrasound_panel;
   L.view = {0, 0, width - panel_width, top_height};
   L.chart = {0, top_height, width, chart_height};
   return L;
+}
+
+FrameLayout plane_layout(const FrameLayout& layout, int index) {
+  FrameLayout out = layout;
+  out.ultrasound_panel = layout.plane_panels.at(index);
+  out.ultrasound_image = layout.plane_images.at(index);
+  return out;
 }
 
 Eigen::Vector2d image_plane_to_pixel(const FrameLayout& layout, const sim::ProbeGeometry& probe,
@@ -91,12 +107,12 @@ Eigen::Vector2d image_plane_to_pixel(const FrameLayout& layout, const sim::Probe
 
 void draw_ultrasound_panel(RgbImage& frame, const FrameLayout& layout, const sim::ProbeGeometry& probe,
                            const servo::BinaryImage& image, const servo::Section& current,
-                           const servo::Section& desired, const servo::GrayImage* bmode) {
+                           const servo::Section& desired, const servo::GrayImage* bmode, const std::string& title) {
   const int s = layout.text_scale, m = margin(s), th = sim::text_height(s);
   const PixelRect& panel = layout.ultrasound_panel;
   const PixelRect& r = layout.ultrasound_image;
   fill_rect(frame, panel, kPanelColor);
-  draw_text(frame, panel.x + m, m, bmode ? "B-mode image" : "ultrasound image", kTextColor, s);
+  draw_text(frame, panel.x + m, m, !title.empty() ? title : bmode ? "B-mode image" : "ultrasound image", kTextColor, s);
 
   // The binary image, resampled at the panel's pixel centres.
   RgbImage view(r.width, r.height, kImageBackgroundColor);

@@ -43,11 +43,18 @@ struct FrameLayout {
   sim::PixelRect ultrasound_panel;
   sim::PixelRect ultrasound_image;  // the probe's field of view, inside the panel
   sim::PixelRect chart;
+  // A multi-plane probe (probe.planes): one column of the panel per plane, side by side, each
+  // with its image; the first is the probe's own plane (ultrasound_panel and ultrasound_image
+  // are the whole panel and the first image). One plane: the panel and its image.
+  std::vector<sim::PixelRect> plane_panels, plane_images;
 };
 
 // The layout of a width x height frame for a probe of this field of view (its aspect ratio sets
-// the ultrasound image's). Throws std::invalid_argument for a frame under 160 x 120.
-FrameLayout frame_layout(int width, int height, const sim::ProbeGeometry& probe);
+// the ultrasound image's) imaging `planes` planes. Throws std::invalid_argument for a frame under
+// 160 x 120.
+FrameLayout frame_layout(int width, int height, const sim::ProbeGeometry& probe, int planes = 1);
+// The layout that draws plane `index`'s column of `layout` as draw_ultrasound_panel's panel.
+FrameLayout plane_layout(const FrameLayout& layout, int index);
 
 // Image-plane point (probe frame, metres: x lateral, y depth) to frame pixel coordinates (pixel
 // centres at integers) in the layout's ultrasound image: x = -width/2 at its left edge, y = 0
@@ -60,10 +67,11 @@ Eigen::Vector2d image_plane_to_pixel(const FrameLayout& layout, const sim::Probe
 // scale bar and the legend. With `bmode` (sensing.source bmode) the grey B-mode image is shown
 // instead of the binary one, `current` being the snake's contour (none: no snake ran, and the
 // legend names the desired contour alone).
+// `title`, when given, replaces the panel's own ("ultrasound image", "B-mode image").
 void draw_ultrasound_panel(sim::RgbImage& frame, const FrameLayout& layout,
                            const sim::ProbeGeometry& probe, const servo::BinaryImage& image,
                            const servo::Section& current, const servo::Section& desired,
-                           const servo::GrayImage* bmode = nullptr);
+                           const servo::GrayImage* bmode = nullptr, const std::string& title = "");
 
 // Each driving feature's error over the whole trace, divided by its largest magnitude, against
 // time; the move-away phase shaded. Drawn once (bright and dim copies); draw() shows the part up

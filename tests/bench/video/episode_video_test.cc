@@ -368,6 +368,49 @@ TEST(EpisodeVideo, ABmodeSceneShowsTheImageTheSnakeSawAndItsContour) {
   EXPECT_FALSE(fs::exists(dir + "/contour.csv"));
 }
 
+// A biplane probe's video shows both planes, side by side: each column its own plane's section
+// (green) and target section (red), computed here apart from the video.
+TEST(EpisodeVideo, AMultiPlaneProbeShowsEveryPlane) {
+  const SceneModel model(load_scene("ellipsoid", {"probe.planes=biplane", "stop.max_iterations=10"}));
+  const EpisodeResult result = run_episode(model, {.seed = 1, .record_trace = true});
+  ASSERT_GE(result.trace.size(), 2u) << result.reason;
+  EpisodeVideo video(model, result.trace, small(640, 360));
+  const FrameLayout& L = video.layout();
+  ASSERT_EQ(L.plane_images.size(), 2u);
+  EXPECT_LE(L.plane_images[0].right(), L.plane_images[1].x);  // side by side, apart
+  const sim::ProbeGeometry& probe = model.config.probe;
+  const sim::RgbImage frame = video.compose_row(0);
+  const Eigen::Isometry3d X_OS = servo::pose_from_vector(result.trace[0].pose);
+  const Eigen::Isometry3d& X_SP = model.config.extra_planes[0];
+  for (int plane = 0; plane < 2; ++plane) {
+    const FrameLayout column = plane_layout(L, plane);
+    const Eigen::Isometry3d X = plane == 0 ? X_OS : X_OS * X_SP;
+    const Eigen::Isometry3d X_target = plane == 0 ? model.config.target : model.config.target * X_SP;
+    const servo::Section current = model.slicer.slice(X).contours, desired = model.slicer.slice(X_target).contours;
+    ASSERT_FALSE(current.empty()) << plane;
+    int green = 0, red = 0, checked = 0, checked_desired = 0;
+    for (const servo::Contour& c : current)
+      for (const Eigen::Vector2d& p : c.points)
+        if (probe.contains(p)) ++checked, green += pixel_at(frame, image_plane_to_pixel(column, probe, p)) == kCurrentContourColor;
+    for (const servo::Contour& c : desired)
+      for (const Eigen::Vector2d& p : c.points)
+        if (probe.contains(p)) {
+          const sim::Rgb colour = pixel_at(frame, image_plane_to_pixel(column, probe, p));
+          ++checked_desired, red += colour == kDesiredContourColor || colour == kCurrentContourColor;
+        }
+    ASSERT_GT(checked, 20) << plane;
+    EXPECT_GT(green, 0.95 * checked) << "plane " << plane + 1;
+    EXPECT_GT(red, 0.95 * checked_desired) << "plane " << plane + 1;
+  }
+  // The two planes' sections differ: the columns are not copies.
+  int differ = 0;
+  const sim::PixelRect& a = L.plane_images[0];
+  const sim::PixelRect& b = L.plane_images[1];
+  for (int y = 0; y < a.height; ++y)
+    for (int x = 0; x < a.width; ++x) differ += !(frame.at(a.x + x, a.y + y) == frame.at(b.x + x, b.y + y));
+  EXPECT_GT(differ, a.width * a.height / 50);
+}
+
 TEST(EpisodeVideo, ARowWithoutAFiniteStateIsDrawnEmpty) {
   const auto& e = episode();
   std::vector<TraceRow> trace = e.result.trace;
