@@ -228,7 +228,7 @@ bool Episode::observe(bool tracked, Normals normals) {
       observation_.reason = measurement_.features.undefined_explanation(config.law.features);
     } else if (normals != Normals::none && measurement_.tangent()) {
       observation_.failure = EpisodeStatus::undefined_feature;
-      observation_.reason = "the surface is tangent to the image plane along the contour";
+      observation_.reason = undefined_interaction_reason(observation_, truth_, normals == Normals::mesh);
     }
   }
   // The probe's other image planes (probe.planes): each its own section and measurement.
@@ -266,7 +266,7 @@ void Episode::measure_estimated() {
   // the negated cosines.
   std::vector<double> negated_cosines;
   for (int k = 0; k < config.polar_angles; ++k)
-    if (polar.samples[k].valid && estimated[k].squaredNorm() > 0)
+    if (polar.samples[k].valid && estimated[k].squaredNorm() > 0 && truth_.surface_normals[k].squaredNorm() > 0)
       negated_cosines.push_back(-servo::normal_cosine(estimated[k], truth_.surface_normals[k]));
   if (!negated_cosines.empty()) {
     normal_error_median_deg_ = kDegrees * std::acos(-percentile_in_place(negated_cosines, 0.5));

@@ -52,7 +52,9 @@ std::optional<SectionFailure> observe_plane(ImagePlane& plane, int index, const 
     return SectionFailure{EpisodeStatus::undefined_feature,
                           name + plane.measurement.features.undefined_explanation(config.law.features)};
   if (normals.source != PlaneNormals::Source::none && plane.measurement.tangent())
-    return SectionFailure{EpisodeStatus::undefined_feature, name + "the surface is tangent to the image plane along the contour"};
+    return SectionFailure{EpisodeStatus::undefined_feature,
+                          name + undefined_interaction_reason(observation, plane.truth,
+                                                              normals.source == PlaneNormals::Source::mesh)};
   return std::nullopt;
 }
 

@@ -50,6 +50,17 @@ void start_next_rays_at_centre(Sensor& sensor, const servo::Features& f) {
                              : std::nullopt);
 }
 
+std::string undefined_interaction_reason(const Observation& observation, const SensedTruth& truth, bool model_normals) {
+  int seen = 0, missed = 0;
+  if (model_normals)
+    for (std::size_t k = 0; k < observation.polar.samples.size() && k < truth.surface_normals.size(); ++k)
+      if (observation.polar.samples[k].valid) ++seen, missed += truth.surface_normals[k].squaredNorm() == 0;
+  if (missed > 0)
+    return "the known model's section misses " + std::to_string(missed) + " of the contour's " + std::to_string(seen) +
+           " rays: no model normal there";
+  return "the surface is tangent to the image plane along the contour";
+}
+
 void require_three_points(Observation& out) {
   if (out.polar.valid_count() >= 3) return;
   out.failure = EpisodeStatus::target_lost;
@@ -73,7 +84,7 @@ Observation PolarSensor::sense(const Eigen::Isometry3d&, const sim::PlaneSection
 
 BmodeSensor::BmodeSensor(const SceneModel& model, std::uint64_t seed)
     : slicer_(model.slicer), rays_(model.config.polar_angles), smoothing_half_window_(model.config.smoothing_half_window),
-      clip_to_view_(model.config.clip_to_view), bmode_(model.config.bmode, model.config.probe, seed, model.world->structure_slicers()) {}
+      bmode_(model.config.bmode, model.config.probe, seed, model.world->structure_slicers()) {}
 
 // Only the image ends the episode: the snake loses the organ (contour_lost), or its contour runs
 // along the beams' edge (out_of_view). The true section is read for the first image's seed alone.
@@ -93,7 +104,8 @@ Observation BmodeSensor::sense(const Eigen::Isometry3d& X_OS, const sim::PlaneSe
     out.reason = BmodeSensing::lost_contour_reason(out.snake, rays_.count());
     return out;
   }
-  if (!clip_to_view_ && out.snake.at_view_edge) {
+  // (sensing.partial_view clip needs exact contours: a B-mode scene always fails a section at the edge.)
+  if (out.snake.at_view_edge) {
     out.failure = EpisodeStatus::out_of_view;
     out.reason = BmodeSensing::kOutOfViewReason;
     return out;

@@ -121,7 +121,6 @@ class BmodeSensor final : public Sensor {
   const sim::MeshSlicer& slicer_;
   const servo::PolarRays rays_;
   const int smoothing_half_window_;
-  const bool clip_to_view_;  // sensing.partial_view clip: a contour along the view's edge is the clipped section
   BmodeSensing bmode_;
   std::optional<Eigen::Vector2d> origin_;
 };
@@ -171,6 +170,12 @@ servo::SectionMeasurement measure_with_model_normals(const Sensor& sensor, const
 // Polar sensors: the next image's rays start at the centre of gravity just measured (none when
 // features leave it undefined: the true centre, as a user's seed).
 void start_next_rays_at_centre(Sensor& sensor, const servo::Features& features);
+
+// Why a measurement's L is undefined along its contour (SectionMeasurement::tangent): where the
+// known model's normals were taken (`model_normals`, a polar observation) and its section misses
+// some of the contour's rays, it has no normal there; otherwise the surface is tangent to the
+// image plane.
+std::string undefined_interaction_reason(const Observation& observation, const SensedTruth& truth, bool model_normals);
 
 // Polar sensors' common end: fewer than three points seen is a lost target.
 void require_three_points(Observation& out);

@@ -303,7 +303,15 @@ struct EpisodeVideo::Impl {
     // One plane: the panel as it is; several: a column each, named.
     const bool several = !planes.empty();
     const FrameLayout own = several ? plane_layout(layout, 0) : layout;
-    const std::string own_title = several ? (bmode ? "B-mode, plane 1" : "plane 1") : "";
+    // A column's title, shortened to what its width holds.
+    const auto title_of = [&](int plane) {
+      const int room = layout.plane_panels[plane].width - 8 * layout.text_scale;
+      for (const std::string& t : {std::string(bmode ? "B-mode, plane " : "plane ") + std::to_string(plane + 1),
+                                   "plane " + std::to_string(plane + 1)})
+        if (sim::text_width(t, layout.text_scale) <= room) return t;
+      return std::to_string(plane + 1);
+    };
+    const std::string own_title = several ? title_of(0) : "";
     if (bmode && row.snake_frame >= 0 && row.pose.allFinite()) {
       // The image the snake saw at this row, and its contour.
       const Eigen::Isometry3d X_OS = servo::pose_from_vector(row.pose);
@@ -328,14 +336,13 @@ struct EpisodeVideo::Impl {
       const FrameLayout column = plane_layout(layout, static_cast<int>(p) + 1);
       const servo::Section& section = rendered.plane_current[p];
       const servo::BinaryImage plane_image = sim::rasterize(section, model.config.probe);
-      const std::string name = "plane " + std::to_string(p + 2);
+      const std::string name = title_of(static_cast<int>(p) + 1);
       if (bmode && row.snake_frame >= 0 && row.pose.allFinite()) {
         const Eigen::Isometry3d X_OP = servo::pose_from_vector(row.pose) * planes[p];
         const sim::BmodeFrame shown = plane_bmode[p]->render(
             sim::bmode_cuts(model.slicer, model.world->structure_slicers(), X_OP, plane_bmode[p]->cut_offsets()), X_OP,
             row.snake_frame);
-        draw_ultrasound_panel(frame, column, model.config.probe, plane_image, {}, plane_desired[p], &shown.image,
-                              "B-mode, " + name);
+        draw_ultrasound_panel(frame, column, model.config.probe, plane_image, {}, plane_desired[p], &shown.image, name);
       } else {
         draw_ultrasound_panel(frame, column, model.config.probe, plane_image, section, plane_desired[p], nullptr, name);
       }

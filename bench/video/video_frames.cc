@@ -75,7 +75,8 @@ FrameLayout frame_layout(int width, int height, const sim::ProbeGeometry& probe,
     image_width = std::max(8, room / n);
     image_height = std::max(8, static_cast<int>(std::lround(image_width / aspect)));
   }
-  const int column_width = std::max(image_width + 2 * m, sim::text_width("ultrasound", s) + 2 * m);
+  // One plane's panel is at least its title's width; several share the room their images take.
+  const int column_width = n == 1 ? std::max(image_width + 2 * m, sim::text_width("ultrasound", s) + 2 * m) : image_width + 2 * m;
   const int panel_width = n * column_width;
   L.ultrasound_panel = {width - panel_width, 0, panel_width, top_height};
   const int image_top = m + th + (top_height - 3 * m - 2 * th - image_height) / 2;

@@ -22,6 +22,38 @@ struct SphereCut {
   double area = std::numbers::pi * (0.02 * 0.02 - 0.005 * 0.005);
 };
 
+// The field-of-view edge test on hand-made contours (the default linear probe: x in +-4 cm):
+// every found point is checked, and a gap of lost rays is bridged by the radius linear in angle
+// between the found rays either side, around the ring's seam too.
+TEST(BmodeSensing, AContourReachesTheViewsEdgeWhereItOrItsBridgedGapsDo) {
+  const sim::ProbeGeometry probe;
+  const BmodeSensing sensing(BmodeSensingSettings{}, probe, 1);
+  const servo::PolarRays rays(8);  // ray 0 along +x (the image's right edge), ray 4 along -x
+  const double margin = 6e-4;
+  const auto contour = [&](const std::vector<double>& radius) {  // radius <= 0: a lost ray
+    servo::PolarContour c;
+    c.centre = Eigen::Vector2d(0.02, 0.05);
+    c.samples.resize(8);
+    for (int k = 0; k < 8; ++k)
+      if (radius[k] > 0) c.samples[k].valid = true, c.samples[k].point = c.centre + radius[k] * rays.direction(k);
+    return c;
+  };
+  EXPECT_FALSE(sensing.reaches_view_edge(contour({0.01, 0.01, 0.01, 0.01, 0.01, 0.01, 0.01, 0.01}), rays, margin));
+  // A found point 0.3 mm from the right edge (x = 39.7 mm): within the 0.6 mm margin.
+  EXPECT_TRUE(sensing.reaches_view_edge(contour({0.0197, 0.01, 0.01, 0.01, 0.01, 0.01, 0.01, 0.01}), rays, margin));
+  EXPECT_FALSE(sensing.reaches_view_edge(contour({0.0190, 0.01, 0.01, 0.01, 0.01, 0.01, 0.01, 0.01}), rays, margin));
+  // Ray 0 lost between rays 7 and 1 at 25 mm (across the ring's seam): those two end at x = 38 mm,
+  // clear of the edge, but the bridge puts ray 0 at 25 mm along +x, x = 45 mm, beyond it.
+  EXPECT_TRUE(sensing.reaches_view_edge(contour({0, 0.025, 0.01, 0.01, 0.01, 0.01, 0.01, 0.025}), rays, margin));
+  EXPECT_FALSE(sensing.reaches_view_edge(contour({0.01, 0.025, 0.01, 0.01, 0.01, 0.01, 0.01, 0.025}), rays, margin));
+  // The same gap with 10 mm either side stays clear (the lost ray's own radius is unknown).
+  EXPECT_FALSE(sensing.reaches_view_edge(contour({0, 0.01, 0.01, 0.01, 0.01, 0.01, 0.01, 0.01}), rays, margin));
+  // One found ray: the ring at its radius; none found: nothing to judge.
+  EXPECT_FALSE(sensing.reaches_view_edge(contour({0, 0, 0, 0, 0.01, 0, 0, 0}), rays, margin));
+  EXPECT_TRUE(sensing.reaches_view_edge(contour({0, 0, 0, 0, 0.0199, 0, 0, 0}), rays, margin));
+  EXPECT_FALSE(sensing.reaches_view_edge(contour({0, 0, 0, 0, 0, 0, 0, 0}), rays, margin));
+}
+
 // A sphere of radius 2 cm cut 5 mm off its centre: a disc of radius sqrt(20^2 - 5^2) = 19.4 mm,
 // 4 cm deep in the image. Seeded from the true outline, the snake must end near the truth, with
 // either array.

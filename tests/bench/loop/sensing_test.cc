@@ -62,6 +62,10 @@ TEST(Sensing, BmodeSensorDecidesFromItsImageNotTheTrueSection) {
   const Observation tracked = sensor->sense(X, elsewhere);
   ASSERT_TRUE(tracked.usable()) << tracked.reason;
   EXPECT_GT(tracked.polar.valid_count(), 0.95 * first.polar.valid_count());
+  // Nor does an empty one: the plane cutting nothing ends only a first image.
+  sensor->set_next_origin(centre_of(tracked));
+  const Observation no_cut = sensor->sense(X, sim::PlaneSection{});
+  ASSERT_TRUE(no_cut.usable()) << no_cut.reason;
   // The probe slides sideways 1 mm per image: the section moves towards the image's right edge.
   const double edge = 0.5 * model.config.probe.width, h = sensor->image()->pixel_size;
   Observation seen = tracked;
@@ -82,6 +86,7 @@ TEST(Sensing, BmodeSensorDecidesFromItsImageNotTheTrueSection) {
   // The image ends it where the organ meets the edge: within the 2-pixel margin, a pixel of
   // snake error and the 1 mm slide.
   EXPECT_GT(true_reach, edge - 3 * h - 1e-3);
+  EXPECT_LT(true_reach, edge + 3 * h + 1e-3);  // and not later
   EXPECT_GT(images, 3);
 }
 

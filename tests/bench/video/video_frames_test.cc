@@ -59,6 +59,26 @@ TEST(VideoFrames, LayoutTilesTheFrame) {
                 2.0 / L.ultrasound_image.height);
     EXPECT_GT(L.view.width, w / 2);
   }
+  // Several planes: one column each, side by side in the panel, each image inside its column and
+  // of the field of view's aspect; the 3-D view keeps more than half the width.
+  for (int planes : {2, 3})
+    for (const auto& [w, h] : {std::pair{1280, 720}, std::pair{640, 360}, std::pair{160, 120}}) {
+      const FrameLayout L = frame_layout(w, h, probe, planes);
+      ASSERT_EQ(static_cast<int>(L.plane_images.size()), planes);
+      ASSERT_EQ(static_cast<int>(L.plane_panels.size()), planes);
+      EXPECT_EQ(L.view.width + L.ultrasound_panel.width, w);
+      EXPECT_GT(L.view.width, w / 2) << planes << " planes, " << w << "x" << h;
+      for (int k = 0; k < planes; ++k) {
+        EXPECT_TRUE(inside(L.plane_panels[k], L.ultrasound_panel)) << k;
+        EXPECT_TRUE(inside(L.plane_images[k], L.plane_panels[k])) << k << ": " << w << "x" << h;
+        if (k > 0) EXPECT_FALSE(overlap(L.plane_panels[k - 1], L.plane_panels[k]));
+        EXPECT_EQ(L.plane_images[k].width, L.plane_images[0].width);
+        EXPECT_NEAR(static_cast<double>(L.plane_images[k].width) / L.plane_images[k].height, probe.width / probe.depth,
+                    2.0 / L.plane_images[k].height);
+      }
+      const FrameLayout first = plane_layout(L, 0);
+      EXPECT_EQ(first.ultrasound_image.x, L.ultrasound_image.x);
+    }
   EXPECT_THROW(frame_layout(100, 100, probe), std::invalid_argument);
   const FrameLayout hd = frame_layout(1280, 720, probe);
   EXPECT_EQ(hd.text_scale, 2);
