@@ -162,14 +162,27 @@ PlaneSection MeshSlicer::slice_near(const Eigen::Isometry3d& X_OS,
 bool MeshSlicer::crosses_elsewhere_in_view(const Eigen::Isometry3d& X_OS, const PlaneSection& section,
                                            const ProbeGeometry& probe) const {
   const Plane plane{X_OS.linear().transpose(), X_OS.translation()};
-  std::vector<int> known;
-  for (const auto& faces : section.faces) known.insert(known.end(), faces.begin(), faces.end());
-  std::sort(known.begin(), known.end());
+  // The section's faces marked in a per-thread table of one byte per face, set here and cleared on
+  // the way out: a lookup is one load, where a sorted list cost a sort and a binary search per
+  // straddling face (most of this call on a whole-section window). The slicer stays shared and
+  // read-only; each thread has its own table.
+  thread_local std::vector<char> on_section;
+  if (on_section.size() < mesh_.faces().size()) on_section.assign(mesh_.faces().size(), 0);
+  for (const auto& faces : section.faces)
+    for (int face : faces) on_section[face] = 1;
+  struct Unmark {
+    const PlaneSection& section;
+    std::vector<char>& marks;
+    ~Unmark() {
+      for (const auto& faces : section.faces)
+        for (int face : faces) marks[face] = 0;
+    }
+  } unmark{section, on_section};
   const FaceTree::PlaneWindow window{X_OS.translation(), X_OS.linear().col(2), X_OS.linear().col(0),
                                      X_OS.linear().col(1), -0.5 * probe.width, 0.5 * probe.width, 0, probe.depth};
   const auto& v = mesh_.vertices();
   return tree_.find_face_near_window(window, [&](int face) {
-    if (!straddles(plane, face) || std::binary_search(known.begin(), known.end(), face)) return false;
+    if (on_section[face] || !straddles(plane, face)) return false;
     // The face's crossing: the two points where its edges from above (height >= 0) to below meet
     // the plane, computed as walk_contour computes them.
     const auto& f = mesh_.faces()[face];
