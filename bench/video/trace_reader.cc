@@ -126,6 +126,13 @@ std::vector<TraceRow> parse_trace_csv(const std::string& text, const std::string
   bind("rotation_error_deg", false, [](TraceRow& r, double v) { r.rotation_error_deg = v; });
   bind("min_singular_value", false, [](TraceRow& r, double v) { r.min_singular_value = v; });
   bind("condition_number", false, [](TraceRow& r, double v) { r.condition_number = v; });
+  // A multi-plane probe's further planes: p2_e_xg, ... (episode_log.h).
+  int planes = 0;
+  while (index.count("p" + std::to_string(planes + 2) + "_e_" + servo::kFeatureNames[0])) ++planes;
+  for (int p = 0; p < planes; ++p)
+    for (int k = 0; k < servo::kFeatureCount; ++k)
+      bind("p" + std::to_string(p + 2) + "_e_" + servo::kFeatureNames[k], true,
+           [p, k](TraceRow& r, double v) { r.plane_errors[p][k] = v; });
 
   std::vector<TraceRow> rows;
   while (next_line()) {
@@ -141,6 +148,7 @@ std::vector<TraceRow> parse_trace_csv(const std::string& text, const std::string
     row.s_desired.setZero();
     row.error.setZero();
     row.joints = Eigen::VectorXd::Zero(joints);
+    row.plane_errors.assign(planes, servo::FeatureVector::Zero());
     row.iteration = parse_integer(fields[iteration_column], where, iteration_column, "iteration");
     row.phase = fields[phase_column];
     if (row.phase.empty()) {

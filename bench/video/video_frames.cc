@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <stdexcept>
 
 namespace usvs::bench {
@@ -207,6 +208,24 @@ FeatureErrorChart::FeatureErrorChart(const std::vector<TraceRow>& trace, const s
     if (!(scale_[k] > 0)) scale_[k] = 1;
   normalized_.reserve(trace.size());
   for (const TraceRow& r : trace) normalized_.push_back(r.error.cwiseQuotient(scale_));
+  // The further planes' errors, each normalized by its own largest magnitude (NaN where a row has
+  // none: a failed image).
+  std::size_t planes = 0;
+  for (const TraceRow& r : trace) planes = std::max(planes, r.plane_errors.size());
+  for (std::size_t p = 0; p < planes; ++p) {
+    servo::FeatureVector scale = servo::FeatureVector::Zero();
+    for (const TraceRow& r : trace)
+      if (p < r.plane_errors.size())
+        for (int k = 0; k < servo::kFeatureCount; ++k)
+          if (std::isfinite(r.plane_errors[p][k])) scale[k] = std::max(scale[k], std::abs(r.plane_errors[p][k]));
+    for (int k = 0; k < servo::kFeatureCount; ++k)
+      if (!(scale[k] > 0)) scale[k] = 1;
+    std::vector<servo::FeatureVector>& curve = plane_normalized_.emplace_back();
+    curve.reserve(trace.size());
+    for (const TraceRow& r : trace)
+      curve.push_back(p < r.plane_errors.size() ? servo::FeatureVector(r.plane_errors[p].cwiseQuotient(scale))
+                                                : servo::FeatureVector::Constant(std::numeric_limits<double>::quiet_NaN()));
+  }
 
   // The background both copies share.
   RgbImage base(rect_.width, rect_.height, kPanelColor);
@@ -237,7 +256,8 @@ FeatureErrorChart::FeatureErrorChart(const std::vector<TraceRow>& trace, const s
     const int label_x = x - sim::text_width(label, s) / 2;
     if (label_x + sim::text_width(label, s) + m <= unit_x) draw_text(base, label_x, label_y, label, kTextColor, s);
   }
-  draw_text(base, m, m, "feature errors e / max|e|", kTextColor, s);
+  draw_text(base, m, m, planes > 0 ? "feature errors e / max|e| (planes 2+: paler)" : "feature errors e / max|e|",
+            kTextColor, s);
   int x = rect_.width - m;
   for (int k = servo::kFeatureCount - 1; k >= 0; --k) {
     if (!features[k]) continue;
@@ -253,6 +273,20 @@ FeatureErrorChart::FeatureErrorChart(const std::vector<TraceRow>& trace, const s
   // shows their colours in turn instead of only the last one drawn.
   bright_ = base;
   dim_ = base;
+  // The further planes' curves first, solid, under the probe plane's.
+  for (std::size_t p = 0; p < plane_normalized_.size(); ++p)
+    for (int k = 0; k < servo::kFeatureCount; ++k) {
+      if (!features[k]) continue;
+      const Rgb color = curve_color(k, static_cast<int>(p) + 2), dim = mix(kPlotColor, color, 0.35);
+      const std::vector<servo::FeatureVector>& curve = plane_normalized_[p];
+      for (std::size_t i = 0; i + 1 < curve.size(); ++i) {
+        const double va = curve[i][k], vb = curve[i + 1][k];
+        if (!std::isfinite(va) || !std::isfinite(vb)) continue;
+        const double xa = x_of(times_[i]), xb = x_of(times_[i + 1]);
+        draw_line(bright_, xa, y_of(va), xb, y_of(vb), color, layout.line_thickness);
+        draw_line(dim_, xa, y_of(va), xb, y_of(vb), dim, layout.line_thickness);
+      }
+    }
   std::vector<int> drawn;
   for (int k = 0; k < servo::kFeatureCount; ++k)
     if (features[k]) drawn.push_back(k);
@@ -300,9 +334,15 @@ int FeatureErrorChart::cursor_x(int row) const {
   return rect_.x + static_cast<int>(std::lround(x_of(times_[i])));
 }
 
-Eigen::Vector2d FeatureErrorChart::point(int k, int row) const {
+Eigen::Vector2d FeatureErrorChart::point(int k, int row, int plane) const {
   const int i = std::clamp(row, 0, static_cast<int>(times_.size()) - 1);
-  return {rect_.x + x_of(times_[i]), rect_.y + y_of(normalized_[i][k])};
+  const double v = plane <= 1 ? normalized_[i][k] : plane_normalized_.at(plane - 2)[i][k];
+  return {rect_.x + x_of(times_[i]), rect_.y + y_of(v)};
+}
+
+Rgb FeatureErrorChart::curve_color(int k, int plane) {
+  // Each further plane halfway again towards white: plane 2 at 45 %, plane 3 at 70 %.
+  return plane <= 1 ? feature_color(k) : mix(feature_color(k), Rgb{255, 255, 255}, 1 - 0.55 * std::pow(0.55, plane - 2));
 }
 
 void FeatureErrorChart::draw(RgbImage& frame, int row) const {

@@ -74,8 +74,10 @@ void draw_ultrasound_panel(sim::RgbImage& frame, const FrameLayout& layout,
                            const servo::GrayImage* bmode = nullptr, const std::string& title = "");
 
 // Each driving feature's error over the whole trace, divided by its largest magnitude, against
-// time; the move-away phase shaded. Drawn once (bright and dim copies); draw() shows the part up
-// to the cursor bright and the rest dim.
+// time; the move-away phase shaded. A multi-plane probe's further planes (TraceRow::plane_errors)
+// add their driving features' errors, each normalized by its own largest magnitude, in paler
+// shades of the feature's colour under the probe plane's. Drawn once (bright and dim copies);
+// draw() shows the part up to the cursor bright and the rest dim.
 class FeatureErrorChart {
  public:
   FeatureErrorChart(const std::vector<TraceRow>& trace, const servo::FeatureMask& features,
@@ -84,8 +86,11 @@ class FeatureErrorChart {
   void draw(sim::RgbImage& frame, int row) const;
   // The frame column of the cursor at `row`.
   int cursor_x(int row) const;
-  // The frame pixel of feature k's normalized error at `row`.
-  Eigen::Vector2d point(int k, int row) const;
+  // The frame pixel of feature k's normalized error at `row` (plane 1: the probe's own; 2, 3, ...:
+  // its further planes).
+  Eigen::Vector2d point(int k, int row, int plane = 1) const;
+  // The colour of plane `plane`'s curve of feature k (plane 1: feature_color(k)).
+  static sim::Rgb curve_color(int k, int plane);
   double scale(int k) const { return scale_[k]; }  // max |e_k| over the trace (1 when all zero)
 
  private:
@@ -95,6 +100,7 @@ class FeatureErrorChart {
   double t0_ = 0, t1_ = 1;
   servo::FeatureVector scale_ = servo::FeatureVector::Ones();
   std::vector<servo::FeatureVector> normalized_;
+  std::vector<std::vector<servo::FeatureVector>> plane_normalized_;  // [plane - 2][row]
   sim::RgbImage bright_, dim_;
   int cursor_thickness_ = 1;
   double x_of(double t) const;

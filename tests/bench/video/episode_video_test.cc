@@ -18,6 +18,7 @@
 #include "sim/imaging/bmode.h"
 #include "sim/core/input_error.h"
 
+#include "bench/loop/probe_planes.h"
 #include "tests/video_test_support.h"
 
 namespace usvs::bench {
@@ -409,6 +410,44 @@ TEST(EpisodeVideo, AMultiPlaneProbeShowsEveryPlane) {
   for (int y = 0; y < a.height; ++y)
     for (int x = 0; x < a.width; ++x) differ += !(frame.at(a.x + x, a.y + y) == frame.at(b.x + x, b.y + y));
   EXPECT_GT(differ, a.width * a.height / 50);
+}
+
+// A biplane B-mode scene: the second column is the second plane's own image of that frame, its
+// speckle and noise drawn from the plane's sensor seed (plane_sensor_seed), not the probe plane's.
+TEST(EpisodeVideo, ABiplaneBmodeSceneShowsEachPlanesOwnImage) {
+  const SceneModel model(load_scene("anatomy-bmode", {"start.iterations=3", "stop.max_iterations=3"}));
+  ASSERT_EQ(model.config.extra_planes.size(), 1u);
+  const EpisodeResult result = run_episode(model, {.seed = 5, .record_trace = true});
+  ASSERT_GE(result.trace.size(), 2u) << result.reason;
+  const TraceRow& row = result.trace.back();
+  ASSERT_GE(row.snake_frame, 0);
+  VideoOptions options = small(640, 360);
+  options.episode_seed = 5;
+  EpisodeVideo video(model, result.trace, options);
+  const sim::RgbImage frame = video.compose_row(static_cast<int>(result.trace.size()) - 1);
+  const FrameLayout column = plane_layout(video.layout(), 1);
+  const sim::ProbeGeometry& probe = model.config.probe;
+  const Eigen::Isometry3d X_OP = servo::pose_from_vector(row.pose) * model.config.extra_planes[0];
+  const auto render = [&](std::uint64_t seed) {
+    const sim::BmodeSimulator simulator(model.config.bmode.image, probe, seed);
+    return simulator.render(sim::bmode_cuts(model.slicer, model.world->structure_slicers(), X_OP, simulator.cut_offsets()),
+                            X_OP, static_cast<std::uint64_t>(row.snake_frame));
+  };
+  const sim::BmodeFrame own = render(plane_sensor_seed(5, 2)), probes = render(5);
+  int same = 0, same_probes = 0, checked = 0;
+  const sim::PixelRect& r = column.ultrasound_image;
+  for (int y = r.y + 2; y < r.bottom() - 30; y += 3)
+    for (int x = r.x + 2; x < r.right() - 2; x += 3) {
+      const sim::Rgb c = frame.at(x, y);
+      if (c.r != c.g || c.g != c.b) continue;  // a contour
+      const Eigen::Vector2d p((x - r.x + 0.5) / r.width * probe.width - 0.5 * probe.width, (y - r.y + 0.5) / r.height * probe.depth);
+      ++checked;
+      same += std::abs(c.r - own.image.sample(p.x(), p.y())) <= 1.0f;
+      same_probes += std::abs(c.r - probes.image.sample(p.x(), p.y())) <= 1.0f;
+    }
+  ASSERT_GT(checked, 1000);
+  EXPECT_GT(same, 0.97 * checked);
+  EXPECT_LT(same_probes, same - checked / 50);
 }
 
 TEST(EpisodeVideo, ARowWithoutAFiniteStateIsDrawnEmpty) {

@@ -41,6 +41,8 @@ void expect_same_rows(const std::vector<TraceRow>& a, const std::vector<TraceRow
     EXPECT_TRUE(same(a[i].rotation_error_deg, b[i].rotation_error_deg));
     EXPECT_TRUE(same(a[i].min_singular_value, b[i].min_singular_value));
     EXPECT_TRUE(same(a[i].condition_number, b[i].condition_number));
+    ASSERT_EQ(a[i].plane_errors.size(), b[i].plane_errors.size());
+    for (std::size_t p = 0; p < a[i].plane_errors.size(); ++p) expect_same(a[i].plane_errors[p], b[i].plane_errors[p], "plane_errors");
   }
 }
 
@@ -66,6 +68,8 @@ EpisodeResult random_episode(int rows) {
     row.rotation_error_deg = std::abs(u(rng));
     row.min_singular_value = i == 1 ? std::numeric_limits<double>::quiet_NaN() : u(rng);
     row.condition_number = i == 2 ? std::numeric_limits<double>::infinity() : -0.0;
+    // Two further planes (probe.planes triplane): their columns p2_e_*, p3_e_*.
+    for (int p = 0; p < 2; ++p) row.plane_errors.push_back(servo::FeatureVector::NullaryExpr([&] { return u(rng); }));
     r.trace.push_back(row);
   }
   return r;

@@ -186,6 +186,36 @@ TEST(VideoFrames, ChartShowsThePastBrightTheFutureDimAndACursor) {
   EXPECT_THROW(FeatureErrorChart({}, features, L), std::invalid_argument);
 }
 
+// A further plane's errors are drawn too, normalized by their own largest magnitude, paler than
+// the probe plane's: with the probe plane's errors at 0 and plane 2's constant, plane 2's xg runs
+// along the top of the plot in its own colour.
+TEST(VideoFrames, ChartDrawsEveryPlanesErrors) {
+  std::vector<TraceRow> trace;
+  for (int i = 0; i < 40; ++i) {
+    TraceRow r;
+    r.iteration = i;
+    r.phase = "servo";
+    r.time = 0.04 * i;
+    r.error.setZero();
+    r.plane_errors.push_back(servo::FeatureVector::Constant(0.5));
+    r.plane_errors.back()[servo::kYg] = -0.25 * std::exp(-0.1 * i);
+    trace.push_back(r);
+  }
+  const FrameLayout L = frame_layout(640, 360, sim::ProbeGeometry{});
+  servo::FeatureMask features;
+  features.set(servo::kXg).set(servo::kYg);
+  const FeatureErrorChart chart(trace, features, L);
+  RgbImage frame(640, 360);
+  chart.draw(frame, 39);
+  const Rgb pale = FeatureErrorChart::curve_color(servo::kXg, 2);
+  EXPECT_NE(pale, feature_color(servo::kXg));
+  EXPECT_EQ(pixel_at(frame, chart.point(servo::kXg, 20, 2)), pale);
+  EXPECT_LT(chart.point(servo::kXg, 20, 2).y(), chart.point(servo::kXg, 20).y());  // 1 above 0
+  // yg of plane 2 starts at -1 (its own maximum) and decays towards 0.
+  EXPECT_GT(chart.point(servo::kYg, 0, 2).y(), chart.point(servo::kYg, 39, 2).y());
+  EXPECT_EQ(pixel_at(frame, chart.point(servo::kYg, 0, 2)), FeatureErrorChart::curve_color(servo::kYg, 2));
+}
+
 TEST(VideoFrames, CaptionIsDrawnOnTheView) {
   const FrameLayout L = frame_layout(640, 360, sim::ProbeGeometry{});
   RgbImage frame(640, 360, {100, 100, 100});
