@@ -4,8 +4,8 @@
 // quad over the probe's field of view, the probe's path so far, the current section (green) and
 // the target plane (red); the ultrasound panel (bench/video/video_frames.h), a column per image
 // plane of a multi-plane probe (probe.planes: each plane's section or B-mode image and its target
-// contour; the 3-D view draws every plane); the strip chart of the probe's own plane's normalized
-// feature errors with a cursor. Frames go to ffmpeg (H.264, yuv420p).
+// contour; the 3-D view draws every plane); the strip chart of every plane's normalized feature
+// errors with a cursor. Frames go to ffmpeg (H.264, yuv420p).
 //
 // Time: trace rows are sampled in simulated time at the video's frame rate, so the video plays in
 // real time; at 25 fps and the 25 Hz servo rate that is one frame per row.
