@@ -304,15 +304,16 @@ struct EpisodeVideo::Impl {
     const bool several = !planes.empty();
     const FrameLayout own = several ? plane_layout(layout, 0) : layout;
     // A column's title, shortened to what its width holds.
+    const bool bmode_shown = bmode && row.snake_frame >= 0 && row.pose.allFinite();
     const auto title_of = [&](int plane) {
       const int room = layout.plane_panels[plane].width - 8 * layout.text_scale;
-      for (const std::string& t : {std::string(bmode ? "B-mode, plane " : "plane ") + std::to_string(plane + 1),
+      for (const std::string& t : {std::string(bmode_shown ? "B-mode, plane " : "plane ") + std::to_string(plane + 1),
                                    "plane " + std::to_string(plane + 1)})
         if (sim::text_width(t, layout.text_scale) <= room) return t;
       return std::to_string(plane + 1);
     };
     const std::string own_title = several ? title_of(0) : "";
-    if (bmode && row.snake_frame >= 0 && row.pose.allFinite()) {
+    if (bmode_shown) {
       // The image the snake saw at this row, and its contour.
       const Eigen::Isometry3d X_OS = servo::pose_from_vector(row.pose);
       const sim::BmodeFrame shown =
@@ -337,7 +338,7 @@ struct EpisodeVideo::Impl {
       const servo::Section& section = rendered.plane_current[p];
       const servo::BinaryImage plane_image = sim::rasterize(section, model.config.probe);
       const std::string name = title_of(static_cast<int>(p) + 1);
-      if (bmode && row.snake_frame >= 0 && row.pose.allFinite()) {
+      if (bmode_shown) {
         const Eigen::Isometry3d X_OP = servo::pose_from_vector(row.pose) * planes[p];
         const sim::BmodeFrame shown = plane_bmode[p]->render(
             sim::bmode_cuts(model.slicer, model.world->structure_slicers(), X_OP, plane_bmode[p]->cut_offsets()), X_OP,

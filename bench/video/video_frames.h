@@ -87,7 +87,7 @@ class FeatureErrorChart {
   // The frame column of the cursor at `row`.
   int cursor_x(int row) const;
   // The frame pixel of feature k's normalized error at `row` (plane 1: the probe's own; 2, 3, ...:
-  // its further planes).
+  // its further planes; std::out_of_range beyond the trace's planes).
   Eigen::Vector2d point(int k, int row, int plane = 1) const;
   // The colour of plane `plane`'s curve of feature k (plane 1: feature_color(k)).
   static sim::Rgb curve_color(int k, int plane);

@@ -1,6 +1,7 @@
 #include "sim/imaging/slicer.h"
 
 #include <array>
+#include <cassert>
 #include <algorithm>
 #include <cmath>
 
@@ -169,7 +170,10 @@ bool MeshSlicer::crosses_elsewhere_in_view(const Eigen::Isometry3d& X_OS, const 
   thread_local std::vector<char> on_section;
   if (on_section.size() < mesh_.faces().size()) on_section.assign(mesh_.faces().size(), 0);
   for (const auto& faces : section.faces)
-    for (int face : faces) on_section[face] = 1;
+    for (int face : faces) {
+      assert(face >= 0 && static_cast<std::size_t>(face) < on_section.size());
+      on_section[face] = 1;
+    }
   struct Unmark {
     const PlaneSection& section;
     std::vector<char>& marks;

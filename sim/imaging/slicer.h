@@ -49,6 +49,7 @@ class MeshSlicer {
 
   // True when the plane of X_OS crosses a face on none of `section`'s contours with its
   // crossing segment inside the probe's field of view: another component shows in the image.
+  // `section` is a cut of this slicer's mesh (its faces index this mesh's).
   // The face tree's box test prunes to the field of view and stops at the first such face, so
   // it costs a fraction of slice() (bench/perf/sensing_benchmark.cc, BM_SplitCheck).
   bool crosses_elsewhere_in_view(const Eigen::Isometry3d& X_OS, const PlaneSection& section,

@@ -211,6 +211,10 @@ TEST(VideoFrames, ChartDrawsEveryPlanesErrors) {
   EXPECT_NE(pale, feature_color(servo::kXg));
   EXPECT_EQ(pixel_at(frame, chart.point(servo::kXg, 20, 2)), pale);
   EXPECT_LT(chart.point(servo::kXg, 20, 2).y(), chart.point(servo::kXg, 20).y());  // 1 above 0
+  // Each normalized by its own maximum: plane 2's xg at +1 and its yg's start at -1, symmetric
+  // about the probe plane's 0 (by the probe plane's maximum, 1 here, they would sit at +0.5 and -0.25).
+  EXPECT_NEAR(chart.point(servo::kXg, 20, 2).y() + chart.point(servo::kYg, 0, 2).y(), 2 * chart.point(servo::kXg, 20).y(), 1e-9);
+  EXPECT_THROW(chart.point(servo::kXg, 20, 3), std::out_of_range);
   // yg of plane 2 starts at -1 (its own maximum) and decays towards 0.
   EXPECT_GT(chart.point(servo::kYg, 0, 2).y(), chart.point(servo::kYg, 39, 2).y());
   EXPECT_EQ(pixel_at(frame, chart.point(servo::kYg, 0, 2)), FeatureErrorChart::curve_color(servo::kYg, 2));

@@ -118,6 +118,8 @@ TEST(Slicer, CrossesElsewhereInViewFindsAnotherComponentInTheImageOnly) {
     EXPECT_FALSE(slicer.crosses_elsewhere_in_view(at(z), whole, probe)) << z;
     // A view 4.5 cm wide ends 2.5 mm short of the small sphere.
     EXPECT_FALSE(slicer.crosses_elsewhere_in_view(at(z), big, {.width = 0.045, .depth = 0.12})) << z;
+    // The whole section's faces, marked by the call before last, are no longer counted as known.
+    EXPECT_EQ(slicer.crosses_elsewhere_in_view(at(z), big, probe), small_cut) << z;
   }
 }
 
