@@ -253,11 +253,8 @@ bool Episode::observe(bool tracked, Normals normals) {
 void Episode::measure_estimated() {
   const SceneConfig& config = model_.config;
   const servo::PolarContour& polar = observation_.polar;
-  const Eigen::Isometry3d X_BS = odometry();
-  estimator_->update(polar, X_BS);
-  const std::vector<Eigen::Vector3d> estimated = estimator_->normals(polar, X_BS);
-  measurement_ = servo::measure_section(servo::section_of(polar.polygon(&estimated)), config.shape_invariants,
-                                        config.redundant.any());
+  std::vector<Eigen::Vector3d> estimated;
+  measurement_ = measure_with_estimated_normals(*estimator_, polar, odometry(), config, config.redundant.any(), &estimated);
   // Only traced episodes report it: ~360 angles and two selections per image, a few per cent
   // of an untraced batch trial that never writes it.
   if (!options_.record_trace) return;
@@ -440,16 +437,6 @@ double Episode::linear_image_error() const {
   return error;
 }
 
-// The model-free L(s*): the target's contour (captured at {Ri}, where the estimator's curves
-// start) with the normals of the current curve estimates at it. The move-away's first images
-// are near the target, so the curves are best known there; re-evaluated whenever they change,
-// it follows the estimator as it refines.
-servo::SectionMeasurement Episode::estimated_desired_measurement() const {
-  const std::vector<Eigen::Vector3d> normals = estimator_->normals(target_polar_, X_B_target_);
-  return servo::measure_section(servo::section_of(target_polar_.polygon(&normals)), model_.config.shape_invariants,
-                                model_.config.redundant.any());
-}
-
 void Episode::take_servo_image() {
   const SceneConfig& config = model_.config;
   const int k = servo_images_ - 1;
@@ -478,14 +465,17 @@ void Episode::take_servo_image() {
   // The model-free L(s*) follows the curves: evaluated again only when they changed.
   if (model_free() && config.interaction != servo::InteractionChoice::current &&
       estimator_->revision() != desired_revision_) {
-    const servo::SectionMeasurement at_target = estimated_desired_measurement();
+    // The move-away's first images are near the target, so the curves are best known there; the
+    // L(s*) is re-evaluated whenever they change, following the estimator as it refines.
+    const servo::SectionMeasurement at_target =
+        estimated_desired_measurement(*estimator_, target_polar_, X_B_target_, config, config.redundant.any());
     law_.set_desired_interaction(at_target.L, at_target.L_redundant);
     desired_revision_ = estimator_->revision();
   }
   if (model_free() && config.interaction != servo::InteractionChoice::current)
     for (ImagePlane& plane : planes_)
       if (plane.estimator->revision() != plane.desired_revision) {
-        plane.L_desired = estimated_plane_desired(plane, config).L;
+        plane.L_desired = estimated_desired_measurement(*plane.estimator, plane.target_polar, plane.X_B_target, config, false).L;
         plane.desired_revision = plane.estimator->revision();
       }
   if (!intensity_)

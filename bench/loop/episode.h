@@ -157,7 +157,6 @@ class Episode {
               const servo::ControlCommand* command);
   void apply(const servo::Vector6d& v);
   void remember_pose_error();
-  servo::SectionMeasurement estimated_desired_measurement() const;
   // EpisodeResult::true_image_error at the last image, and linear_image_error at the final pose.
   double true_image_error() const;
   double linear_image_error() const;

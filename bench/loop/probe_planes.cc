@@ -12,11 +12,6 @@ std::uint64_t plane_sensor_seed(std::uint64_t episode_seed, int index) {
   return splitmix64(episode_seed ^ splitmix64(static_cast<std::uint64_t>(index - 1)));
 }
 
-servo::SectionMeasurement estimated_plane_desired(const ImagePlane& plane, const SceneConfig& config) {
-  const std::vector<Eigen::Vector3d> normals = plane.estimator->normals(plane.target_polar, plane.X_B_target);
-  return servo::measure_section(servo::section_of(plane.target_polar.polygon(&normals)), config.shape_invariants);
-}
-
 std::optional<SectionFailure> observe_plane(ImagePlane& plane, int index, const sim::MeshSlicer& slicer,
                                             const Eigen::Isometry3d& X_OS, const SceneConfig& config, bool tracked,
                                             const PlaneNormals& normals) {
@@ -32,18 +27,16 @@ std::optional<SectionFailure> observe_plane(ImagePlane& plane, int index, const 
     return std::nullopt;
   }
   // As on the probe's main plane: a B-mode image decides for itself (Sensor::decides_from_image).
-  if (auto failure = unusable_section(cut, config, plane.target_components); failure && !plane.sensor->decides_from_image()) {
-    failure->reason = name + failure->reason;
-    return failure;
-  }
+  if (!plane.sensor->decides_from_image())
+    if (auto failure = unusable_section(cut, config, plane.target_components)) {
+      failure->reason = name + failure->reason;
+      return failure;
+    }
   const Observation observation = plane.sensor->sense(X_OS * plane.X_SP, cut, &plane.truth);
   if (!observation.usable()) return SectionFailure{*observation.failure, name + observation.reason};
   plane.polar = observation.polar;
   if (normals.source == PlaneNormals::Source::estimated && plane.sensor->polar()) {
-    // Model-free: the plane's estimator takes its points at its odometry pose and gives the normals.
-    plane.estimator->update(plane.polar, normals.X_BP);
-    const std::vector<Eigen::Vector3d> estimated = plane.estimator->normals(plane.polar, normals.X_BP);
-    plane.measurement = servo::measure_section(servo::section_of(plane.polar.polygon(&estimated)), config.shape_invariants);
+    plane.measurement = measure_with_estimated_normals(*plane.estimator, plane.polar, normals.X_BP, config, false);
   } else {
     plane.measurement = measure_with_model_normals(*plane.sensor, observation, plane.truth, cut, config, false);
   }

@@ -28,7 +28,6 @@
 #include "bench/loop/section_tracker.h"
 #include "bench/loop/sensing.h"
 #include "servo/control_law.h"
-#include "servo/estimation/normal_estimator.h"
 #include "servo/features.h"
 #include "servo/measurement.h"
 
@@ -54,7 +53,7 @@ struct ImagePlane {
   servo::FeatureVector error = servo::FeatureVector::Zero();  // s - s*, the law's features
   // Model-free (servo.normals estimated): the plane's own estimator, fed its polar contours at its
   // odometry pose; the target's contour and pose, where its L(s*) is evaluated as the curves refine
-  // (the probe's own plane's rule, Episode::estimated_desired_measurement).
+  // (the probe's own plane's rule, estimated_desired_measurement in sensing.h).
   std::optional<servo::NormalEstimator> estimator;
   servo::PolarContour polar;         // the last image's contour (polar sensing)
   servo::PolarContour target_polar;
@@ -73,10 +72,6 @@ struct PlaneNormals {
   enum class Source { mesh, estimated, none } source = Source::mesh;
   Eigen::Isometry3d X_BP = Eigen::Isometry3d::Identity();  // estimated: the plane's odometry pose
 };
-
-// The model-free L(s*) of `plane`: its target contour with its estimator's normals (X_BP at the
-// target), eq. 25-26.
-servo::SectionMeasurement estimated_plane_desired(const ImagePlane& plane, const SceneConfig& config);
 
 // Images plane `index` (2, 3, ...: the probe's own is plane 1) at probe pose X_OS: its section, or
 // why it cannot be servoed on (the reason names the plane). `tracked` as SectionTracker::cut.

@@ -44,6 +44,25 @@ servo::SectionMeasurement measure_with_model_normals(const Sensor& sensor, const
                                 redundant);
 }
 
+servo::SectionMeasurement measure_with_estimated_normals(servo::NormalEstimator& estimator, const servo::PolarContour& polar,
+                                                         const Eigen::Isometry3d& X_BP, const SceneConfig& config,
+                                                         bool redundant, std::vector<Eigen::Vector3d>* normals) {
+  estimator.update(polar, X_BP);
+  std::vector<Eigen::Vector3d> estimated = estimator.normals(polar, X_BP);
+  const servo::SectionMeasurement out =
+      servo::measure_section(servo::section_of(polar.polygon(&estimated)), config.shape_invariants, redundant);
+  if (normals) *normals = std::move(estimated);
+  return out;
+}
+
+servo::SectionMeasurement estimated_desired_measurement(const servo::NormalEstimator& estimator,
+                                                        const servo::PolarContour& target,
+                                                        const Eigen::Isometry3d& X_B_target, const SceneConfig& config,
+                                                        bool redundant) {
+  const std::vector<Eigen::Vector3d> normals = estimator.normals(target, X_B_target);
+  return servo::measure_section(servo::section_of(target.polygon(&normals)), config.shape_invariants, redundant);
+}
+
 void start_next_rays_at_centre(Sensor& sensor, const servo::Features& f) {
   sensor.set_next_origin(f.defined(servo::kXg) && f.defined(servo::kYg)
                              ? std::optional<Eigen::Vector2d>(Eigen::Vector2d(f.s[servo::kXg], f.s[servo::kYg]))
