@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Trains a learned baseline for a usvs scene: a small policy imitating the scene's moment law.
 
-    PYTHONPATH=build/python /usr/bin/python3 scripts/train_policy.py [--scene anatomy]
+    PYTHONPATH=build/python /usr/bin/python3 scripts/train_policy.py [--scene anatomy-single-plane]
         [--minutes 12] [--envs 64] [--threads 2] [--out out/policy/anatomy.pt] [--seed 0]
 
 The policy sees what usvs.Env observes (the features s and the error s - s*, 12 numbers) and
@@ -195,7 +195,7 @@ def main():
     import usvs
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--scene", default="anatomy")
+    ap.add_argument("--scene", default="anatomy-single-plane")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="scene overrides")
     ap.add_argument("--minutes", type=float, default=12.0, help="wall-time budget (default 12)")
     ap.add_argument("--envs", type=int, default=64)

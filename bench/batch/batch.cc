@@ -91,7 +91,7 @@ TrialRunner::TrialRunner(const Suite& suite) : suite_(suite) {
   for (const std::string& entry : suite_.scenes) {
     const std::string path = scene_path(entry, suite_.base_directory);
     scene_paths_.push_back(path);
-    scene_roots_.push_back(read_json_file(path));
+    scene_roots_.push_back(read_scene_file(path));
   }
   // Every configuration, with trial 0's start: a bad override fails here, before any trial.
   for (long c = 0; c < suite_.configuration_count(); ++c) {

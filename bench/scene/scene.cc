@@ -333,10 +333,81 @@ SceneConfig scene_from_json(const nlohmann::json& root, const std::string& sourc
   return c;
 }
 
+namespace {
+
+// A base document's relative data files, made absolute where they exist beside the base, so that
+// the scene building on it (maybe elsewhere) finds them. Others are left for the bundled fallback.
+void anchor_data_paths(nlohmann::json& doc, const fs::path& directory) {
+  auto anchor = [&](nlohmann::json* value) {
+    if (!value || !value->is_string()) return;
+    const fs::path written(value->get<std::string>());
+    if (written.empty() || written.is_absolute()) return;
+    const fs::path beside = (directory / written).lexically_normal();
+    if (fs::is_regular_file(beside)) *value = beside.string();
+  };
+  auto member = [](nlohmann::json* node, const char* key) -> nlohmann::json* {
+    return node && node->is_object() && node->contains(key) ? &(*node)[key] : nullptr;
+  };
+  nlohmann::json* object = member(&doc, "object");
+  anchor(member(object, "mesh"));
+  anchor(member(member(object, "motion"), "file"));
+  anchor(member(member(&doc, "arm"), "mjcf"));
+  if (nlohmann::json* structures = member(member(member(&doc, "sensing"), "bmode"), "structures");
+      structures && structures->is_array())
+    for (nlohmann::json& s : *structures) anchor(member(&s, "mesh"));
+}
+
+nlohmann::json read_scene_chain(const std::string& path, std::vector<std::string>& chain) {
+  const std::string canonical = fs::weakly_canonical(path).string();
+  nlohmann::json doc = read_json_file(path);
+  if (!doc.is_object() || !doc.contains("base")) return doc;
+  if (std::find(chain.begin(), chain.end(), canonical) != chain.end())
+    throw InputError(path, "base", doc["base"].dump(), "a scene that does not build on itself (a cycle of bases)");
+  chain.push_back(canonical);
+  const nlohmann::json written = doc["base"];
+  if (!written.is_string() || written.get<std::string>().empty())
+    throw InputError(path, "base", written.dump(), "a bundled scene's name or a scene file path");
+  const std::string text = written.get<std::string>();
+  const fs::path beside = (fs::path(path).parent_path() / text).lexically_normal();
+  std::string base_path;
+  if (fs::is_regular_file(beside)) {
+    base_path = beside.string();
+  } else {
+    try {
+      base_path = resolve_named_file(text, bundled_scenes_directory(), "scene");
+    } catch (const InputError&) {
+      throw InputError(path, "base", written.dump(),
+                       "a bundled scene's name or an existing scene file (not found at " + beside.string() + ")");
+    }
+  }
+  nlohmann::json merged = read_scene_chain(base_path, chain);
+  chain.pop_back();
+  if (!merged.is_object())
+    throw InputError(base_path, "json", merged.dump().substr(0, 40), "a JSON object (a scene)");
+  anchor_data_paths(merged, fs::path(base_path).parent_path());
+  merged.erase("name");
+  merged.erase("description");
+  doc.erase("base");
+  // The object is a mesh file or a procedural organ: the one this file names replaces the other.
+  if (doc.contains("object") && doc["object"].is_object() && merged.contains("object") && merged["object"].is_object()) {
+    if (doc["object"].contains("mesh")) merged["object"].erase("organ");
+    if (doc["object"].contains("organ")) merged["object"].erase("mesh");
+  }
+  merged.merge_patch(doc);
+  return merged;
+}
+
+}  // namespace
+
+nlohmann::json read_scene_file(const std::string& path) {
+  std::vector<std::string> chain;
+  return read_scene_chain(path, chain);
+}
+
 SceneConfig load_scene(const std::string& name_or_file, const std::vector<std::string>& overrides,
                        const std::string& override_source) {
   const std::string path = resolve_named_file(name_or_file, bundled_scenes_directory(), "scene");
-  nlohmann::json root = read_json_file(path);
+  nlohmann::json root = read_scene_file(path);
   // The command line's overrides are named as its options; others (Python's) by their key.
   const std::string prefix = override_source == "command line" ? "--set " : "";
   for (const auto& o : overrides) apply_override(root, o, override_source);

@@ -204,6 +204,16 @@ struct SceneConfig {
   nlohmann::json to_json() const;  // the resolved configuration, for the summary
 };
 
+// Reads the scene file at `path` into one document. A file with "base" (a bundled scene's name,
+// or a scene file relative to this one) builds on that scene: the base's document, itself read
+// this way, with this file's fields merged over it as an RFC 7386 merge patch (objects merge key
+// by key, any other value replaces, null removes a field, i.e. puts it back to its default).
+// object.mesh and object.organ are alternatives: the one a file sets removes the other. The
+// base's name and description are not inherited, and its relative data files (object.mesh,
+// arm.mjcf, object.motion.file, sensing.bmode.structures[].mesh) stay relative to the base.
+// Throws InputError naming the file and "base" for a missing base or a cycle.
+nlohmann::json read_scene_file(const std::string& path);
+
 // Resolves NAME (scenes/NAME.json in the source tree) or a file path, applies the --set
 // overrides, validates. Relative paths inside a scene are relative to the scene file.
 // `override_source` names the overrides in errors ("command line": as --set KEY).

@@ -235,9 +235,9 @@ TEST(ServoEnv, LawReproducesTheBreathingEpisodes) {
 }
 
 TEST(ServoEnv, LawReproducesTheAnatomyEpisodesWithRedundantFeaturesAndTheModelFreeDesiredL) {
-  const SceneConfig anatomy = load_scene("anatomy", {"arm.mode=kinematic"});
+  const SceneConfig anatomy = load_scene("anatomy-single-plane", {"arm.mode=kinematic"});
   ASSERT_TRUE(anatomy.redundant.any());
-  expect_law_reproduces_episode("anatomy", {"arm.mode=kinematic", "stop.max_iterations=150"}, 2);
+  expect_law_reproduces_episode("anatomy-single-plane", {"arm.mode=kinematic", "stop.max_iterations=150"}, 2);
   const SceneConfig model_free = load_scene("anatomy-model-free");
   ASSERT_NE(model_free.interaction, servo::InteractionChoice::current);
   expect_law_reproduces_episode("anatomy-model-free", {"arm.mode=kinematic", "stop.max_iterations=150"}, 3);
@@ -254,7 +254,7 @@ TEST(ServoEnv, LawReproducesEveryBundledScenesEpisode) {
 }
 
 TEST(ServoEnv, ObservesTheRedundantInvariantsAndStopsAtTheAgentsHorizon) {
-  const SceneModel model(load_scene("anatomy", {"arm.mode=kinematic"}));
+  const SceneModel model(load_scene("anatomy-single-plane", {"arm.mode=kinematic"}));
   ServoEnv env(model, {.max_steps = 3});
   ASSERT_TRUE(env.reset(1)) << env.reason();
   EXPECT_NE(env.redundant_desired().norm(), 0);

@@ -116,11 +116,14 @@ TEST(Episode, RankAtTheTargetFollowsTheFeaturesAndTheObject) {
 }
 
 TEST(Episode, AnatomyScenesServoOnARandomOrganAtADrawnTarget) {
-  // The bundled anatomy scenes: organ 0, the target of seed 0 drawn by the rule; both the
-  // model-based and the model-free scene recover the pose, with a full-rank L(s*).
+  // The bundled anatomy scenes: organ 0, the target of seed 0 drawn by the rule; the model-based
+  // scenes (a biplane probe, one plane) and the model-free scene recover the pose, the model-free
+  // one with a full-rank L(s*).
   const EpisodeResult mb = run_scene("anatomy", {"arm.mode=kinematic"});
   EXPECT_TRUE(mb.target_drawn);
   EXPECT_EQ(mb.outcome, Outcome::recovered) << mb.reason;
+  const EpisodeResult one_plane = run_scene("anatomy-single-plane", {"arm.mode=kinematic"});
+  EXPECT_EQ(one_plane.outcome, Outcome::recovered) << one_plane.reason;
   const EpisodeResult mf = run_scene("anatomy-model-free");
   EXPECT_EQ(mf.outcome, Outcome::recovered) << mf.reason;
   EXPECT_LT(mf.position_error_mm, 0.1);
@@ -133,7 +136,7 @@ TEST(Episode, RedundantInvariantsLeaveAPoseWithTheTargetsSixFeatures) {
   // least-squares law, tell that pose apart and recover the target.
   auto episode = [](const std::string& redundant) {
     const SceneConfig config = load_scene(
-        "anatomy", {"arm.mode=kinematic", "object.organ.seed=14", "servo.redundant_features=" + redundant,
+        "anatomy-single-plane", {"arm.mode=kinematic", "object.organ.seed=14", "servo.redundant_features=" + redundant,
                     "start.offset=[0.00045342373427566501, 0.0013874508710751887, -0.0026209515442961193, "
                     "0.06329644163067831, 0.0063509203796626966, -0.05973827735960445]"});
     return run_episode(SceneModel(config), {.seed = 15896808418960037914ull});
@@ -145,8 +148,8 @@ TEST(Episode, RedundantInvariantsLeaveAPoseWithTheTargetsSixFeatures) {
   ASSERT_TRUE(nine.converged) << nine.reason;
   EXPECT_EQ(nine.outcome, Outcome::recovered);
   EXPECT_LT(nine.position_error_mm, 0.01);
-  EXPECT_THROW(load_scene("anatomy", {"servo.redundant_features=phi3,phi9"}), InputError);
-  EXPECT_THROW(load_scene("anatomy", {"servo.features=xg,yg,alpha,sqrt_a,phi1"}), InputError);  // needs all six
+  EXPECT_THROW(load_scene("anatomy-single-plane", {"servo.redundant_features=phi3,phi9"}), InputError);
+  EXPECT_THROW(load_scene("anatomy-single-plane", {"servo.features=xg,yg,alpha,sqrt_a,phi1"}), InputError);  // needs all six
 }
 
 TEST(Episode, AFailureAtTheTargetIsNeverARecoveredPose) {

@@ -177,7 +177,7 @@ TEST(ProbePlanes, AMultiPlaneProbeRefusesWhatOnlyOnePlaneHas) {
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("servo.interaction_filter_frames"), std::string::npos) << e.what();
   }
-  EXPECT_THROW(load_scene("anatomy", {"probe.planes=biplane"}), InputError);  // redundant invariants
+  EXPECT_THROW(load_scene("anatomy-single-plane", {"probe.planes=biplane"}), InputError);  // redundant invariants
   EXPECT_THROW(load_scene("asymmetric", {"probe.planes=quadplane"}), InputError);
   EXPECT_THROW(load_scene("asymmetric", {"probe.planes=[[0,0,0,0,0]]"}), InputError);
   const SceneConfig custom = load_scene("asymmetric", {"probe.planes=[[0,0,0,0,1.5707963267948966,0]]"});

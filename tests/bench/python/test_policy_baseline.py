@@ -90,7 +90,7 @@ class PolicyTest(unittest.TestCase):
                 summary = json.load(f)
             law = summary["methods"]["law"]
             self.assertEqual(law["trials"], 2)
-            # The law's trials are usvs run's: the anatomy scene recovers organs 0 and 1 there.
+            # The law's trials are usvs run's: the anatomy-single-plane scene recovers organs 0 and 1 there.
             self.assertEqual(law["recovered"], 2, run.stdout)
             self.assertIn("exact McNemar", run.stdout)
             with open(os.path.join(out, "results.csv")) as f:

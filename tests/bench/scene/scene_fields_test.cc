@@ -92,7 +92,7 @@ TEST(SceneFields, TheTableCoversEveryKeyOfTheBundledScenes) {
         }
       };
   for (const std::string& name : bundled_scene_names())
-    walk(read_json_file(bundled_scenes_directory() + "/" + name + ".json"), "", name);
+    walk(read_scene_file(bundled_scenes_directory() + "/" + name + ".json"), "", name);
   EXPECT_GT(keys, 200);
 }
 

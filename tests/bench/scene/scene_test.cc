@@ -126,6 +126,83 @@ TEST_F(CopiedScene, AMissingMeshNamesTheSceneTheFieldAndThePathAsWritten) {
   EXPECT_EQ(message.rfind(scene + ": object.mesh = \"organs/liver.stl\": expected an existing mesh file", 0), 0u) << message;
 }
 
+TEST_F(CopiedScene, BuildsOnABaseSceneFieldByField) {
+  // A user's scene on the bundled anatomy scene: its own name and gain, one plane back to the
+  // default by null, everything else the base's.
+  const SceneConfig mine = load_scene(write("mine.json", R"({"base": "anatomy", "name": "mine", "servo": {"gain": 0.3},
+                                                              "probe": {"planes": null}})"));
+  const SceneConfig anatomy = load_scene("anatomy");
+  EXPECT_EQ(mine.name, "mine");
+  EXPECT_EQ(mine.description, "");  // not the base's
+  EXPECT_EQ(mine.law.gain, 0.3);
+  EXPECT_TRUE(mine.extra_planes.empty());
+  EXPECT_EQ(anatomy.extra_planes.size(), 1u);
+  EXPECT_EQ(mine.organ_seed, anatomy.organ_seed);
+  EXPECT_EQ(mine.components, anatomy.components);
+  EXPECT_EQ(mine.clip_to_view, anatomy.clip_to_view);
+  EXPECT_EQ(mine.mjcf_path, anatomy.mjcf_path);
+  // The bundled single-plane scene is the anatomy scene with one plane, redundant invariants and
+  // no clipping.
+  const SceneConfig single = load_scene("anatomy-single-plane");
+  EXPECT_TRUE(single.extra_planes.empty());
+  EXPECT_TRUE(single.redundant.any());
+  EXPECT_FALSE(anatomy.redundant.any());
+  EXPECT_FALSE(single.clip_to_view);
+  EXPECT_TRUE(anatomy.clip_to_view);
+  // A mesh replaces the base's procedural organ (no "organ": null needed).
+  std::filesystem::copy_file(bundled_mesh_file("sphere.stl"), directory_ / "sphere.stl");
+  const SceneConfig meshed = load_scene(write("meshed.json", R"({"base": "anatomy", "object": {"mesh": "sphere.stl"}})"));
+  EXPECT_EQ(meshed.organ_seed, std::nullopt);
+  EXPECT_EQ(meshed.mesh_path, (directory_ / "sphere.stl").lexically_normal().string());
+}
+
+TEST_F(CopiedScene, TheReadmesOwnMeshScenesLoad) {
+  // README.md, "Your own mesh", step 4: each scene written there loads as it stands beside a mesh
+  // of the name it gives; the first builds on the anatomy scene (its biplane probe).
+  std::ifstream in((std::filesystem::path(bundled_scenes_directory()) / "../README.md").lexically_normal());
+  std::vector<std::string> scenes;
+  std::string line, block;
+  while (std::getline(in, line)) {
+    if (line.rfind("       { ", 0) == 0) block = line;
+    else if (!block.empty() && line.rfind("         ", 0) == 0) block += "\n" + line;
+    else if (!block.empty()) scenes.push_back(block), block.clear();
+  }
+  ASSERT_EQ(scenes.size(), 2u);
+  std::filesystem::copy_file(bundled_mesh_file("kidney.stl"), directory_ / "my_organ.stl");
+  const SceneConfig on_anatomy = load_scene(write("a.json", scenes[0]));
+  EXPECT_EQ(on_anatomy.extra_planes.size(), 1u);
+  EXPECT_EQ(on_anatomy.law.gain, 0.5);
+  EXPECT_EQ(on_anatomy.organ_seed, std::nullopt);
+  EXPECT_EQ(on_anatomy.mesh_path, (directory_ / "my_organ.stl").string());
+  const SceneConfig own = load_scene(write("b.json", scenes[1]));
+  EXPECT_TRUE(own.extra_planes.empty());
+  EXPECT_EQ(own.mesh_scale, 0.001);
+}
+
+TEST_F(CopiedScene, ABasesFilesStayRelativeToTheBase) {
+  // A base in another folder names its mesh beside itself; the scene building on it, elsewhere,
+  // still finds that mesh.
+  std::filesystem::create_directories(directory_ / "lab");
+  std::filesystem::copy_file(bundled_mesh_file("sphere.stl"), directory_ / "lab" / "organ.stl");
+  write("lab/base.json", R"({"name": "lab", "object": {"mesh": "organ.stl"}, "target_pose": [0, 0, 0, 0, 0, 0]})");
+  const SceneConfig c = load_scene(write("child.json", R"({"base": "lab/base.json", "servo": {"gain": 0.4}})"));
+  EXPECT_EQ(c.mesh_path, (directory_ / "lab" / "organ.stl").lexically_normal().string());
+  EXPECT_EQ(c.name, "child");
+  EXPECT_EQ(c.law.gain, 0.4);
+}
+
+TEST_F(CopiedScene, AMissingOrCircularBaseIsNamed) {
+  const std::string lost = write("lost.json", R"({"base": "no-such-scene"})");
+  EXPECT_EQ(test::input_error_of([&] { load_scene(lost); })
+                .rfind(lost + ": base = \"no-such-scene\": expected a bundled scene's name or an existing scene file", 0),
+            0u);
+  write("a.json", R"({"base": "b.json"})");
+  const std::string b = write("b.json", R"({"base": "a.json"})");
+  EXPECT_NE(test::input_error_of([&] { load_scene(b); }).find("a cycle of bases"), std::string::npos);
+  const std::string bad = write("bad.json", R"({"base": 3})");
+  EXPECT_EQ(test::input_error_of([&] { load_scene(bad); }).rfind(bad + ": base = 3: expected", 0), 0u);
+}
+
 TEST(Scene, SettingsThatCannotActAreNamed) {
   const SceneConfig model_free = load_scene("asymmetric-model-free");  // a velocity move-away
   EXPECT_NE(inactive_setting(model_free, "start.offset").find("start.mode is \"velocity\""), std::string::npos);
