@@ -390,8 +390,8 @@ bool Episode::leave_target(const std::optional<servo::Vector6d>& start_offset) {
       return false;
     }
     if (model_free()) {
-      estimator_->observe(observation_.polar, odometry());
-      for (ImagePlane& plane : planes_) plane.estimator->observe(plane.polar, odometry() * plane.X_SP);
+      estimator_->observe(samples_in_view(observation_.polar, config), odometry());
+      for (ImagePlane& plane : planes_) plane.estimator->observe(samples_in_view(plane.polar, config), odometry() * plane.X_SP);
     }
     record("move_away", k, servo::feature_error(measurement_.features.s, s_desired_), config.start_velocity, nullptr);
     if (!advance_arm(config.start_velocity)) return false;

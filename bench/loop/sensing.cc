@@ -36,21 +36,47 @@ servo::SectionMeasurement measure_exact_cut(const sim::PlaneSection& cut, const 
   return servo::measure_section(sim::clip_to_view(cut.contours, config.probe), config.shape_invariants, redundant);
 }
 
+servo::Section polar_section(const servo::PolarContour& polar, const std::vector<Eigen::Vector3d>* normals,
+                             const SceneConfig& config) {
+  servo::Section section = servo::section_of(polar.polygon(normals));
+  return config.clip_to_view ? sim::clip_to_view(section, config.probe) : section;
+}
+
+servo::PolarContour samples_in_view(const servo::PolarContour& polar, const SceneConfig& config) {
+  servo::PolarContour seen = polar;
+  if (config.clip_to_view)
+    for (servo::PolarSample& sample : seen.samples) sample.valid = sample.valid && config.probe.contains(sample.point);
+  return seen;
+}
+
 servo::SectionMeasurement measure_with_model_normals(const Sensor& sensor, const Observation& observation,
                                                      const SensedTruth& truth, const sim::PlaneSection& cut,
                                                      const SceneConfig& config, bool redundant) {
   if (!sensor.polar()) return measure_exact_cut(cut, config, redundant);
-  return servo::measure_section(servo::section_of(observation.polar.polygon(&truth.surface_normals)), config.shape_invariants,
+  return servo::measure_section(polar_section(observation.polar, &truth.surface_normals, config), config.shape_invariants,
                                 redundant);
 }
+
+namespace {
+
+// The estimator's normals at `polar`'s samples in view (all of them without clipping; a copy of
+// the contour only when some may be dropped).
+std::vector<Eigen::Vector3d> normals_in_view(const servo::NormalEstimator& estimator, const servo::PolarContour& polar,
+                                             const Eigen::Isometry3d& X_BP, const SceneConfig& config) {
+  if (!config.clip_to_view) return estimator.normals(polar, X_BP);
+  return estimator.normals(samples_in_view(polar, config), X_BP);
+}
+
+}  // namespace
 
 servo::SectionMeasurement measure_with_estimated_normals(servo::NormalEstimator& estimator, const servo::PolarContour& polar,
                                                          const Eigen::Isometry3d& X_BP, const SceneConfig& config,
                                                          bool redundant, std::vector<Eigen::Vector3d>* normals) {
-  estimator.update(polar, X_BP);
-  std::vector<Eigen::Vector3d> estimated = estimator.normals(polar, X_BP);
+  if (config.clip_to_view) estimator.update(samples_in_view(polar, config), X_BP);
+  else estimator.update(polar, X_BP);
+  std::vector<Eigen::Vector3d> estimated = normals_in_view(estimator, polar, X_BP, config);
   const servo::SectionMeasurement out =
-      servo::measure_section(servo::section_of(polar.polygon(&estimated)), config.shape_invariants, redundant);
+      servo::measure_section(polar_section(polar, &estimated, config), config.shape_invariants, redundant);
   if (normals) *normals = std::move(estimated);
   return out;
 }
@@ -59,8 +85,8 @@ servo::SectionMeasurement estimated_desired_measurement(const servo::NormalEstim
                                                         const servo::PolarContour& target,
                                                         const Eigen::Isometry3d& X_B_target, const SceneConfig& config,
                                                         bool redundant) {
-  const std::vector<Eigen::Vector3d> normals = estimator.normals(target, X_B_target);
-  return servo::measure_section(servo::section_of(target.polygon(&normals)), config.shape_invariants, redundant);
+  const std::vector<Eigen::Vector3d> normals = normals_in_view(estimator, target, X_B_target, config);
+  return servo::measure_section(polar_section(target, &normals, config), config.shape_invariants, redundant);
 }
 
 void start_next_rays_at_centre(Sensor& sensor, const servo::Features& f) {

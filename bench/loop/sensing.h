@@ -162,6 +162,16 @@ std::unique_ptr<Sensor> make_sensor(const SceneModel& model, std::uint64_t seed)
 // clip_to_view); the scene's shape invariants, its redundant ones when `redundant`.
 servo::SectionMeasurement measure_exact_cut(const sim::PlaneSection& cut, const SceneConfig& config, bool redundant);
 
+// The region a polar contour's image shows: its polygon with one normal per sample, or under
+// sensing.partial_view "clip" that polygon's part in the field of view (its border segments fixed
+// in the image, normal zero).
+servo::Section polar_section(const servo::PolarContour& polar, const std::vector<Eigen::Vector3d>* normals,
+                             const SceneConfig& config);
+// The samples of `polar` the image shows, the others dropped (valid false): under
+// sensing.partial_view "clip" a sampled contour may run beyond the view, where no image holds a
+// point for the model-free estimator to learn from (or a tangent to estimate a normal with).
+servo::PolarContour samples_in_view(const servo::PolarContour& polar, const SceneConfig& config);
+
 // What an image gives the model-based servo (the known model's normals): the exact cut's moments
 // and L (measure_exact_cut) under exact sensing, else the observed polar contour's, each point
 // with the mesh normal where its ray meets the true section (truth.surface_normals).
@@ -170,12 +180,15 @@ servo::SectionMeasurement measure_with_model_normals(const Sensor& sensor, const
                                                      const SceneConfig& config, bool redundant);
 // Model-free (section IV): the estimator takes the image's points at the image plane's odometry
 // pose X_BP and gives their normals (eq. 41); the moments and L of the contour with them (eq.
-// 25-26). `normals`, when given, gets the estimated normals.
+// 25-26). `normals`, when given, gets the estimated normals. Under sensing.partial_view "clip"
+// only the samples in view teach the estimator and get a normal (samples_in_view), and the
+// moments are the clipped region's (polar_section).
 servo::SectionMeasurement measure_with_estimated_normals(servo::NormalEstimator& estimator, const servo::PolarContour& polar,
                                                          const Eigen::Isometry3d& X_BP, const SceneConfig& config,
                                                          bool redundant, std::vector<Eigen::Vector3d>* normals = nullptr);
 // The model-free L(s*): the target's contour, captured at the odometry pose X_B_target (where the
-// move-away's curves start), with the normals of the estimator's current curves at it.
+// move-away's curves start), with the normals of the estimator's current curves at it (clipped
+// to the view as measure_with_estimated_normals).
 servo::SectionMeasurement estimated_desired_measurement(const servo::NormalEstimator& estimator,
                                                         const servo::PolarContour& target,
                                                         const Eigen::Isometry3d& X_B_target, const SceneConfig& config,

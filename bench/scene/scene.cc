@@ -214,9 +214,9 @@ SceneConfig scene_from_json(const nlohmann::json& root, const std::string& sourc
   sensing.finish();
   if (c.sensing_source == SensingSource::bmode && c.contour != ContourSensing::polar)
     throw InputError(source, "sensing.source", "\"bmode\"", "sensing.contour = \"polar\" (the snake gives polar contours)");
-  if (c.clip_to_view && c.contour != ContourSensing::exact)
-    throw InputError(source, "sensing.partial_view", "\"clip\"", "sensing.contour = \"exact\" (a clipped section's border "
-                                                                   "is known only from the exact cut)");
+  if (c.clip_to_view && c.sensing_source == SensingSource::bmode)
+    throw InputError(source, "sensing.partial_view", "\"clip\"", "sensing.source = \"geometry\" (a snake's contour "
+                                                                   "on a B-mode image ends where it meets the beams' edge)");
   if (c.section_components() == SectionComponents::all && c.contour == ContourSensing::polar)
     throw InputError(source, c.allow_split ? "stop.allow_split" : "sensing.components", c.allow_split ? "true" : "\"all\"",
                      "sensing.contour = \"exact\" (a polar contour follows one component: use sensing.components = \"tracked\")");

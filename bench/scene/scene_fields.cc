@@ -234,8 +234,9 @@ std::vector<Field<Scene>> scene_fields() {
               "it; each look costs about a full slice)", .low = 1, .high = 1000000,
        USVS_FIELD_MEMBER(Scene, split_check_period)},
       {.key = "sensing.partial_view", .kind = K::choice,
-       .doc = "a section partly out of view: fail (out_of_view, the paper) or clip (servo on its part in view; "
-              "exact contours)", .choices = {"fail", "clip"},
+       .doc = "a section partly out of view: fail (out_of_view, the paper) or clip (servo on its part in view: "
+              "exact or sampled contours clipped to the view's border, the model-free estimator learning from the "
+              "samples in view; not B-mode)", .choices = {"fail", "clip"},
        .get_choice = [](const Scene& c) -> std::string { return c.clip_to_view ? "clip" : "fail"; },
        .set_choice = [](Scene& c, const std::string& v) { c.clip_to_view = v == "clip"; }},
       {.key = "sensing.polar_angles", .kind = K::integer, .doc = "rays of polar sensing", .low = 8, .high = 100000,

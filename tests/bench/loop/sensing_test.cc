@@ -5,7 +5,10 @@
 #include <algorithm>
 #include <cmath>
 
+#include "bench/loop/episode.h"
 #include "bench/scene/scene.h"
+#include "servo/se3.h"
+#include "sim/core/input_error.h"
 #include "servo/moments.h"
 #include "servo/polar_contour.h"
 
@@ -183,6 +186,73 @@ TEST(Sensing, SurfaceNormalsGoToTheTruthRecordNotTheObservation) {
     }
     EXPECT_GT(with_normal, 300) << scene;
   }
+}
+
+// The sphere's target section slid along the image's x axis until a third of it lies beyond the
+// view's side edge, as a plane along a long bone runs beyond the 8 cm view.
+Eigen::Isometry3d sphere_pose_at_the_edge(const SceneModel& model) {
+  const servo::SectionMeasurement centred = servo::measure_section(model.slicer.slice(model.config.target).contours);
+  const double xg = centred.features.s[servo::kXg];
+  Eigen::Isometry3d X = model.config.target;
+  X.translate(Eigen::Vector3d(xg - (0.5 * model.config.probe.width - 0.012), 0, 0));
+  return X;
+}
+
+TEST(Sensing, APolarContourClippedToTheViewIsTheExactCutsClippedRegion) {
+  const SceneModel model = sphere({"sensing.partial_view=clip"});
+  const Eigen::Isometry3d X = sphere_pose_at_the_edge(model);
+  const sim::PlaneSection cut = model.slicer.slice(X);
+  PolarSensor sensor(model.config, 1);
+  SensedTruth truth;
+  const Observation seen = sensor.sense(X, cut, &truth);
+  ASSERT_TRUE(seen.usable());
+  // The samples beyond the edge are no image's: dropped for the estimator, the others kept.
+  const servo::PolarContour in_view = samples_in_view(seen.polar, model.config);
+  int dropped = 0;
+  for (size_t k = 0; k < in_view.samples.size(); ++k) {
+    if (!seen.polar.samples[k].valid) continue;
+    const bool inside = model.config.probe.contains(seen.polar.samples[k].point);
+    EXPECT_EQ(in_view.samples[k].valid, inside) << k;
+    dropped += !inside;
+  }
+  EXPECT_GT(dropped, 40);
+  EXPECT_LT(dropped, 180);
+  // The region is the exact cut's clipped one, to the polygon's sampling error (360 rays).
+  const servo::Section region = polar_section(seen.polar, &truth.surface_normals, model.config);
+  int border = 0;
+  for (const servo::Contour& c : region)
+    for (size_t k = 0; k < c.points.size(); ++k) border += c.border_segment(k);
+  EXPECT_GT(border, 0);
+  const servo::SectionMeasurement sampled = servo::measure_section(region, model.config.shape_invariants);
+  const servo::SectionMeasurement exact = measure_exact_cut(cut, model.config, false);
+  EXPECT_NEAR(sampled.features.s[servo::kSqrtA], exact.features.s[servo::kSqrtA], 5e-4 * exact.features.s[servo::kSqrtA]);
+  EXPECT_NEAR(sampled.features.s[servo::kXg], exact.features.s[servo::kXg], 5e-5);
+  EXPECT_NEAR(sampled.features.s[servo::kYg], exact.features.s[servo::kYg], 5e-5);
+  EXPECT_LT((sampled.L - exact.L).norm(), 0.02 * exact.L.norm());
+  // Unclipped, the polygon runs beyond the edge: a larger region.
+  const SceneModel unclipped = sphere({});
+  const servo::SectionMeasurement whole = servo::measure_section(
+      polar_section(seen.polar, &truth.surface_normals, unclipped.config), unclipped.config.shape_invariants);
+  EXPECT_GT(whole.features.s[servo::kSqrtA], 1.03 * exact.features.s[servo::kSqrtA]);
+}
+
+TEST(Sensing, AModelFreeServoHoldsASectionPartlyOutOfView) {
+  // Scenario D's model-free servo at a target whose section runs beyond the view's edge: the
+  // paper's protocol ends it out_of_view at once; clipped, the estimator learns from the samples
+  // in view and the servo converges back to the target from the move-away.
+  const SceneModel model = sphere({});
+  const servo::Vector6d target = servo::pose_to_vector(sphere_pose_at_the_edge(model));
+  std::string pose = "target_pose=[";
+  for (int i = 0; i < 6; ++i) pose += std::to_string(target[i]) + (i < 5 ? "," : "]");
+  const std::vector<std::string> settings = {pose, "arm.mode=kinematic", "servo.gain=0.5"};
+  const EpisodeResult paper = run_episode(SceneModel(load_scene("sphere", settings)), {.seed = 1});
+  EXPECT_EQ(paper.status, EpisodeStatus::out_of_view) << paper.reason;
+  std::vector<std::string> clipped = settings;
+  clipped.push_back("sensing.partial_view=clip");
+  const EpisodeResult held = run_episode(SceneModel(load_scene("sphere", clipped)), {.seed = 1});
+  ASSERT_TRUE(held.converged) << held.reason;
+  EXPECT_LT(held.observable_position_error_mm, 0.1);
+  EXPECT_THROW(load_scene("soft-tissue-bmode", {"sensing.partial_view=clip"}), InputError);  // a snake ends at the edge
 }
 
 TEST(Sensing, FewerThanThreePointsIsALostTarget) {
