@@ -134,6 +134,7 @@ bool Episode::reset(std::uint64_t seed, const std::optional<servo::Vector6d>& st
   for (const Eigen::Isometry3d& X_SP : config.extra_planes) {
     planes_.emplace_back(X_SP, make_sensor(model_, plane_sensor_seed(seed, static_cast<int>(planes_.size()) + 2)));
     if (model_free()) planes_.back().estimator.emplace(config.polar_angles, config.estimator);
+    if (config.compensation) planes_.back().feedforward.emplace(config);
   }
   if (intensity_law()) {
     // The law reads every plane's image: the probe's own, then the others' (their sensors are
@@ -316,6 +317,8 @@ bool Episode::capture_target() {
   for (ImagePlane& plane : planes_) plane.s_desired = plane.desired_mean.mean();
   result_.s_desired = s_desired_;
   law_.set_target(s_desired_, s_redundant_desired_, L_desired, L_redundant_desired);
+  for (ImagePlane& plane : planes_)
+    if (plane.feedforward) plane.feedforward->reset(), plane.feedforward_term.setZero();
   if (intensity_) {
     if (intensity_->features() < 6) {
       end(EpisodeStatus::singular_interaction,
@@ -480,6 +483,8 @@ void Episode::take_servo_image() {
       }
   if (!intensity_)
     law_.observe(measurement_, error_, arm_->time(), config.compensation ? odometry() : Eigen::Isometry3d::Identity());
+  if (config.compensation)
+    for (ImagePlane& plane : planes_) compensate_plane(plane);
   const bool moving = motion_.moving();
   if (moving && k >= config.tracking_after_s * config.servo_rate_hz - 1e-9) track(error_norm);
 
@@ -545,10 +550,26 @@ void Episode::remember_pose_error() {
   last_pose_errors_.add(1e3 * pe.position_norm(), kDegrees * pe.rotation_norm());
 }
 
+// servo.compensation on a further plane: its own disturbance fit, on the period the probe's own
+// plane's feed-forward uses (restarted with it), its rows of L in the probe's twist.
+void Episode::compensate_plane(ImagePlane& plane) {
+  const SceneConfig& config = model_.config;
+  FeatureFeedforward& feedforward = *plane.feedforward;
+  const double period = law_.compensation_period();
+  if (period > 0 && period != feedforward.period()) feedforward.start(period);
+  const servo::Matrix6d L = servo::choose_interaction(config.interaction, plane.measurement.L, plane.L_desired) * plane.Ad_PS;
+  const Eigen::Isometry3d X = odometry();
+  const std::optional<servo::FeatureVector> d = feedforward.disturbance(plane.measurement.features.s, L, X);
+  feedforward.take(arm_->time(), d, plane.measurement.features.s, L, X);
+  plane.feedforward_term = feedforward.error_term(arm_->time());
+}
+
 servo::ControlCommand Episode::law_command() const {
   if (intensity_) return intensity_->law().command();
   if (planes_.empty()) return law_.command();
-  return multi_plane_command(model_.config, measurement_.L, law_.L_desired(), error_, s_desired_, planes_);
+  // The probe's own plane's error with its feed-forward (the error itself without compensation).
+  return multi_plane_command(model_.config, measurement_.L, law_.L_desired(),
+                             model_.config.compensation ? law_.driven_error() : error_, s_desired_, planes_);
 }
 
 void Episode::step_law() {

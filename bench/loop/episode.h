@@ -153,6 +153,7 @@ class Episode {
   // The servo's view of a new image: the error, the law's stages, the convergence and
   // divergence tests; an image that ends the episode is recorded with the law's command.
   void take_servo_image();
+  void compensate_plane(ImagePlane& plane);
   void record(const char* phase, int iteration, const servo::FeatureVector& error, const servo::Vector6d& v,
               const servo::ControlCommand* command);
   void apply(const servo::Vector6d& v);

@@ -70,8 +70,8 @@ servo::ControlCommand multi_plane_command(const SceneConfig& config, const servo
   };
   add(servo::choose_interaction(config.interaction, L_current, L_desired), error, s_desired);
   for (const ImagePlane& plane : planes)
-    add(servo::choose_interaction(config.interaction, plane.measurement.L, plane.L_desired) * plane.Ad_PS, plane.error,
-        plane.s_desired);
+    add(servo::choose_interaction(config.interaction, plane.measurement.L, plane.L_desired) * plane.Ad_PS,
+        config.compensation ? servo::FeatureVector(plane.error + plane.feedforward_term) : plane.error, plane.s_desired);
   return servo::stacked_velocity_command(L, e, w, config.law);
 }
 

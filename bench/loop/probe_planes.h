@@ -27,6 +27,7 @@
 #include "bench/scene/scene.h"
 #include "bench/loop/section_tracker.h"
 #include "bench/loop/sensing.h"
+#include "bench/loop/servo_law.h"
 #include "servo/control_law.h"
 #include "servo/features.h"
 #include "servo/measurement.h"
@@ -51,6 +52,10 @@ struct ImagePlane {
   servo::Matrix6d L_true_desired = servo::Matrix6d::Zero();
   servo::Matrix6d L_desired = servo::Matrix6d::Zero();
   servo::FeatureVector error = servo::FeatureVector::Zero();  // s - s*, the law's features
+  // servo.compensation: the plane's own feed-forward (on the probe plane's period) and its error
+  // term d_hat / lambda at the current image, added to `error` in the stacked law.
+  std::optional<FeatureFeedforward> feedforward;
+  servo::FeatureVector feedforward_term = servo::FeatureVector::Zero();
   // Model-free (servo.normals estimated): the plane's own estimator, fed its polar contours at its
   // odometry pose; the target's contour and pose, where its L(s*) is evaluated as the curves refine
   // (the probe's own plane's rule, estimated_desired_measurement in sensing.h).

@@ -16,7 +16,44 @@ constexpr double kRestart = 0.15;
 
 }  // namespace
 
-SceneLaw::SceneLaw(const SceneConfig& config) : config_(config) {}
+void FeatureFeedforward::reset() {
+  fit_.reset();
+  period_ = 0;
+  X_before_.reset();
+}
+
+void FeatureFeedforward::start(double period) {
+  period_ = period;
+  fit_.emplace(servo::PeriodicEstimatorSettings{
+      .period = period,
+      .harmonics = config_.compensation_harmonics,
+      .forgetting = std::exp(-1.0 / (config_.servo_rate_hz * config_.compensation_memory_s)),
+      .prior = 1});
+}
+
+std::optional<servo::FeatureVector> FeatureFeedforward::disturbance(const servo::FeatureVector& s,
+                                                                    const servo::Matrix6d& L,
+                                                                    const Eigen::Isometry3d& odometry) const {
+  if (!X_before_) return std::nullopt;
+  const double dt = 1.0 / config_.servo_rate_hz;
+  const servo::Vector6d u = servo::twist_log(X_before_->inverse() * odometry) / dt;
+  return servo::feature_disturbance(s, s_before_, 0.5 * (L + L_before_), u, dt, config_.law.features);
+}
+
+void FeatureFeedforward::take(double time, const std::optional<servo::FeatureVector>& d, const servo::FeatureVector& s,
+                              const servo::Matrix6d& L, const Eigen::Isometry3d& odometry) {
+  const double dt = 1.0 / config_.servo_rate_hz;
+  if (d && fit_) fit_->update(time - dt / 2, *d);
+  X_before_ = odometry, s_before_ = s, L_before_ = L;
+}
+
+servo::FeatureVector FeatureFeedforward::error_term(double time) const {
+  if (!fit_) return servo::FeatureVector::Zero();
+  const double dt = 1.0 / config_.servo_rate_hz;
+  return servo::masked(fit_->predict(time + dt * (0.5 + config_.latency_frames)), config_.law.features) / config_.law.gain;
+}
+
+SceneLaw::SceneLaw(const SceneConfig& config) : config_(config), feedforward_(config) {}
 
 void SceneLaw::set_target(const servo::FeatureVector& s_desired, const servo::RedundantVector& s_redundant_desired,
                           const servo::Matrix6d& L_desired, const servo::RedundantInteraction& L_redundant_desired) {
@@ -36,25 +73,14 @@ void SceneLaw::set_target(const servo::FeatureVector& s_desired, const servo::Re
   images_ = 0;
   L_filtered_.setZero();
   driven_.setZero();
-  X_before_.reset();
-  compensator_.reset();
-  compensation_period_ = 0;
+  feedforward_.reset();
   period_estimator_.reset();
   images_since_estimate_ = 0;
   if (!config_.compensation) return;
-  if (config_.compensation_period_s > 0) start_compensator(config_.compensation_period_s);
+  if (config_.compensation_period_s > 0) feedforward_.start(config_.compensation_period_s);
   else if (config_.compensation_period_source == SceneConfig::PeriodSource::sensor)
-    start_compensator(config_.motion.nominal_period());
+    feedforward_.start(config_.motion.nominal_period());
   else period_estimator_.emplace(servo::PeriodEstimatorSettings{}, 1.0 / config_.servo_rate_hz);
-}
-
-void SceneLaw::start_compensator(double period) {
-  compensation_period_ = period;
-  compensator_.emplace(servo::PeriodicEstimatorSettings{
-      .period = period,
-      .harmonics = config_.compensation_harmonics,
-      .forgetting = std::exp(-1.0 / (config_.servo_rate_hz * config_.compensation_memory_s)),
-      .prior = 1});
 }
 
 const char* SceneLaw::compensation_period_source() const {
@@ -78,29 +104,21 @@ void SceneLaw::observe(const servo::SectionMeasurement& measurement, const servo
   // Feed-forward: v = -L^+ (lambda e + d_hat) is the law's command for e + d_hat / lambda.
   driven_ = error;
   if (!config_.compensation) return;
-  const servo::FeatureMask& mask = config_.law.features;
-  const double dt = 1.0 / config_.servo_rate_hz;
   const servo::FeatureVector& s_now = measurement.features.s;
-  if (X_before_) {
-    const servo::Vector6d u = servo::twist_log(X_before_->inverse() * odometry) / dt;
-    const servo::FeatureVector d =
-        servo::feature_disturbance(s_now, s_before_, 0.5 * (L_filtered_ + L_before_), u, dt, mask);
-    if (period_estimator_) {
-      // Every second, the period from the disturbance so far; one kRestart off the one in use
-      // restarts the fit (a breath's own jitter, ~10 % cycle to cycle, moves the estimate less).
-      period_estimator_->add(servo::normalized_feature_error(d, s_desired_));
-      if (++images_since_estimate_ >= static_cast<int>(std::lround(config_.servo_rate_hz))) {
-        images_since_estimate_ = 0;
-        const std::optional<double> period = period_estimator_->period();
-        if (period && (!compensator_ || std::abs(*period - compensation_period_) > kRestart * compensation_period_))
-          start_compensator(*period);
-      }
+  const std::optional<servo::FeatureVector> d = feedforward_.disturbance(s_now, L_filtered_, odometry);
+  if (d && period_estimator_) {
+    // Every second, the period from the disturbance so far; one kRestart off the one in use
+    // restarts the fit (a breath's own jitter, ~10 % cycle to cycle, moves the estimate less).
+    period_estimator_->add(servo::normalized_feature_error(*d, s_desired_));
+    if (++images_since_estimate_ >= static_cast<int>(std::lround(config_.servo_rate_hz))) {
+      images_since_estimate_ = 0;
+      const std::optional<double> period = period_estimator_->period();
+      const double in_use = feedforward_.period();
+      if (period && (!feedforward_.started() || std::abs(*period - in_use) > kRestart * in_use)) feedforward_.start(*period);
     }
-    if (compensator_) compensator_->update(time - dt / 2, d);
   }
-  X_before_ = odometry, s_before_ = s_now, L_before_ = L_filtered_;
-  if (compensator_)
-    driven_ += servo::masked(compensator_->predict(time + dt * (0.5 + config_.latency_frames)), mask) / config_.law.gain;
+  feedforward_.take(time, d, s_now, L_filtered_, odometry);
+  if (feedforward_.started()) driven_ += feedforward_.error_term(time);
 }
 
 // The redundant invariants' rows: their L chosen as the six's (current, desired or mean; no

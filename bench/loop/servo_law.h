@@ -24,6 +24,39 @@
 
 namespace usvs::bench {
 
+// servo.compensation on one image plane's features: the feature disturbance since the previous
+// image, d_k = (s_k - s_(k-1)) / dt - L u_k (servo::feature_disturbance; L the plane's rows in the
+// probe's twist averaged over the two images, u the probe's odometry twist over the period),
+// fitted on the Fourier series of the period in use, and its prediction at the middle of the
+// interval the next command acts over (plus the latency) as an error term d_hat / lambda. The
+// probe's own plane's is SceneLaw's; each further plane of a multi-plane probe has one, on the
+// period SceneLaw uses.
+class FeatureFeedforward {
+ public:
+  explicit FeatureFeedforward(const SceneConfig& config) : config_(config) {}
+  void reset();               // no previous image, no fit, no period
+  void start(double period);  // a new fit on this period
+  bool started() const { return fit_.has_value(); }
+  double period() const { return period_; }  // 0: none
+  // The disturbance since the previous image (nullopt on the first), s and L at this image.
+  std::optional<servo::FeatureVector> disturbance(const servo::FeatureVector& s, const servo::Matrix6d& L,
+                                                  const Eigen::Isometry3d& odometry) const;
+  // The fit takes d (when started and given) at the interval's middle; the image becomes the
+  // previous one.
+  void take(double time, const std::optional<servo::FeatureVector>& d, const servo::FeatureVector& s,
+            const servo::Matrix6d& L, const Eigen::Isometry3d& odometry);
+  // d_hat / lambda for the command of the image at `time` (zero without a fit), the law's rows.
+  servo::FeatureVector error_term(double time) const;
+
+ private:
+  const SceneConfig& config_;
+  std::optional<servo::PeriodicDisturbanceEstimator> fit_;
+  double period_ = 0;
+  std::optional<Eigen::Isometry3d> X_before_;
+  servo::FeatureVector s_before_ = servo::FeatureVector::Zero();
+  servo::Matrix6d L_before_ = servo::Matrix6d::Zero();
+};
+
 class SceneLaw {
  public:
   explicit SceneLaw(const SceneConfig& config);
@@ -52,12 +85,11 @@ class SceneLaw {
   const servo::RedundantRows& redundant_weights() const { return redundant_base_; }
   // servo.compensation: the period the feed-forward uses now (0: none yet) and where it came
   // from: "given" (servo.compensation.period_s), "sensor" or "estimated"; "" without compensation.
-  double compensation_period() const { return compensation_period_; }
+  double compensation_period() const { return feedforward_.period(); }
   const char* compensation_period_source() const;
 
  private:
   servo::RedundantRows redundant_rows() const;
-  void start_compensator(double period);
 
   const SceneConfig& config_;
   servo::FeatureVector s_desired_ = servo::FeatureVector::Zero();
@@ -71,15 +103,11 @@ class SceneLaw {
   servo::RedundantInteraction L_redundant_ = servo::RedundantInteraction::Zero();
   servo::Matrix6d L_filtered_ = servo::Matrix6d::Zero();
   servo::FeatureVector driven_ = servo::FeatureVector::Zero();
-  // servo.compensation: the estimator and the previous image (odometry, s, L_hat).
-  std::optional<servo::PeriodicDisturbanceEstimator> compensator_;
-  double compensation_period_ = 0;
+  // servo.compensation: the probe's own plane's feed-forward.
+  FeatureFeedforward feedforward_;
   // period_source estimated: the disturbance's period, re-estimated every second.
   std::optional<servo::PeriodEstimator> period_estimator_;
   int images_since_estimate_ = 0;
-  std::optional<Eigen::Isometry3d> X_before_;
-  servo::FeatureVector s_before_ = servo::FeatureVector::Zero();
-  servo::Matrix6d L_before_ = servo::Matrix6d::Zero();
 };
 
 // Latency: a twist commanded at image k reaches the arm `frames` images later (zeros first).

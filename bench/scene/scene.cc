@@ -229,7 +229,6 @@ SceneConfig scene_from_json(const nlohmann::json& root, const std::string& sourc
       throw InputError(source, field, value, expected + " with probe.planes " + c.planes_layout + " (a multi-plane probe)");
     };
     if (c.redundant.any()) refuse("servo.redundant_features", "a list of invariants", "none (an empty list)");
-    if (c.compensation) refuse("servo.compensation", "enabled", "none");
     if (c.interaction_filter_frames != 0)
       refuse("servo.interaction_filter_frames", std::to_string(c.interaction_filter_frames), "0");
   }

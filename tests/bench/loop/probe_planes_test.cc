@@ -168,6 +168,29 @@ TEST(ProbePlanes, EachPlanesEstimatorLearnsItsOwnNormals) {
   EXPECT_LT(r.rotation_error_deg, 1.0);
 }
 
+TEST(ProbePlanes, EveryPlanesFeedforwardTracksBreathingAlongTheOrgansLongAxis) {
+  // The breathing kidney moving along its long axis, out of the transverse plane: a biplane probe
+  // (its second plane along the axis, clipped to the view) follows it; the feed-forward, each
+  // plane's own disturbance fit on the probe plane's period, brings the tracking error within a
+  // millimetre and a degree, less than half the paper's law's.
+  auto episode = [](const char* compensation) {
+    const SceneModel model(load_scene("breathing", {"object.motion.direction=[1,0,0]", "probe.planes=biplane",
+                                                    "sensing.partial_view=clip", "stop.tracking_after_s=6",
+                                                    "stop.tracking_duration_s=8", "object.motion.period_jitter=0",
+                                                    "object.motion.amplitude_jitter=0",
+                                                    std::string("servo.compensation.mode=") + compensation}));
+    return run_episode(model, {.seed = 1});
+  };
+  const EpisodeResult plain = episode("none"), compensated = episode("fourier");
+  ASSERT_EQ(plain.status, EpisodeStatus::tracked) << plain.reason;
+  ASSERT_EQ(compensated.status, EpisodeStatus::tracked) << compensated.reason;
+  EXPECT_GT(compensated.tracking.still_rms_mm, 3.0);  // the motion's own size
+  EXPECT_LT(compensated.tracking.rms_mm, 1.0);
+  EXPECT_LT(compensated.tracking.rms_deg, 1.0);
+  EXPECT_LT(compensated.tracking.rms_mm, 0.5 * plain.tracking.rms_mm);
+  EXPECT_EQ(compensated.compensation_period_s, 4.0);  // the respiratory sensor's
+}
+
 TEST(ProbePlanes, AMultiPlaneProbeRefusesWhatOnlyOnePlaneHas) {
   EXPECT_NO_THROW(load_scene("asymmetric", {"probe.planes=biplane", "sensing.contour=polar"}));
   EXPECT_NO_THROW(load_scene("asymmetric-model-free", {"probe.planes=biplane"}));  // an estimator per plane
