@@ -2,7 +2,7 @@
 """Scores a learned policy against the scene's moment law on the same trials.
 
     PYTHONPATH=build/python /usr/bin/python3 scripts/evaluate_policy.py out/policy/anatomy.pt
-        [--scene anatomy] [--set KEY=VALUE]... [--organ-seeds 0-19] [--trials 5] [--seed 17]
+        [--scene anatomy-single-plane] [--set KEY=VALUE]... [--organ-seeds 0-19] [--trials 5] [--seed 17]
         [--out out/policy/eval]
 
 Each trial is one organ (object.organ.seed), one target drawn by the scene's rule and one start,

@@ -57,24 +57,15 @@ servo::SectionMeasurement measure_with_model_normals(const Sensor& sensor, const
                                 redundant);
 }
 
-namespace {
-
-// The estimator's normals at `polar`'s samples in view (all of them without clipping; a copy of
-// the contour only when some may be dropped).
-std::vector<Eigen::Vector3d> normals_in_view(const servo::NormalEstimator& estimator, const servo::PolarContour& polar,
-                                             const Eigen::Isometry3d& X_BP, const SceneConfig& config) {
-  if (!config.clip_to_view) return estimator.normals(polar, X_BP);
-  return estimator.normals(samples_in_view(polar, config), X_BP);
-}
-
-}  // namespace
-
 servo::SectionMeasurement measure_with_estimated_normals(servo::NormalEstimator& estimator, const servo::PolarContour& polar,
                                                          const Eigen::Isometry3d& X_BP, const SceneConfig& config,
                                                          bool redundant, std::vector<Eigen::Vector3d>* normals) {
   if (config.clip_to_view) estimator.update(samples_in_view(polar, config), X_BP);
   else estimator.update(polar, X_BP);
-  std::vector<Eigen::Vector3d> estimated = normals_in_view(estimator, polar, X_BP, config);
+  // Every sample gets a normal, its in-plane tangent from the whole contour: a sample beside the
+  // view's border keeps its true neighbours, and an edge that crosses the border keeps a normal
+  // at both ends (a zero one would count as tangent to the image).
+  std::vector<Eigen::Vector3d> estimated = estimator.normals(polar, X_BP);
   const servo::SectionMeasurement out =
       servo::measure_section(polar_section(polar, &estimated, config), config.shape_invariants, redundant);
   if (normals) *normals = std::move(estimated);
@@ -85,7 +76,7 @@ servo::SectionMeasurement estimated_desired_measurement(const servo::NormalEstim
                                                         const servo::PolarContour& target,
                                                         const Eigen::Isometry3d& X_B_target, const SceneConfig& config,
                                                         bool redundant) {
-  const std::vector<Eigen::Vector3d> normals = normals_in_view(estimator, target, X_B_target, config);
+  const std::vector<Eigen::Vector3d> normals = estimator.normals(target, X_B_target);
   return servo::measure_section(polar_section(target, &normals, config), config.shape_invariants, redundant);
 }
 

@@ -181,8 +181,8 @@ servo::SectionMeasurement measure_with_model_normals(const Sensor& sensor, const
 // Model-free (section IV): the estimator takes the image's points at the image plane's odometry
 // pose X_BP and gives their normals (eq. 41); the moments and L of the contour with them (eq.
 // 25-26). `normals`, when given, gets the estimated normals. Under sensing.partial_view "clip"
-// only the samples in view teach the estimator and get a normal (samples_in_view), and the
-// moments are the clipped region's (polar_section).
+// only the samples in view teach the estimator (samples_in_view), and the moments are the
+// clipped region's (polar_section).
 servo::SectionMeasurement measure_with_estimated_normals(servo::NormalEstimator& estimator, const servo::PolarContour& polar,
                                                          const Eigen::Isometry3d& X_BP, const SceneConfig& config,
                                                          bool redundant, std::vector<Eigen::Vector3d>* normals = nullptr);

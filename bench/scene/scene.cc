@@ -341,7 +341,8 @@ void anchor_data_paths(nlohmann::json& doc, const fs::path& directory) {
     if (!value || !value->is_string()) return;
     const fs::path written(value->get<std::string>());
     if (written.empty() || written.is_absolute()) return;
-    const fs::path beside = (directory / written).lexically_normal();
+    // Absolute: the scene building on the base joins a relative path to its own folder.
+    const fs::path beside = fs::absolute(directory / written).lexically_normal();
     if (fs::is_regular_file(beside)) *value = beside.string();
   };
   auto member = [](nlohmann::json* node, const char* key) -> nlohmann::json* {
@@ -367,18 +368,16 @@ nlohmann::json read_scene_chain(const std::string& path, std::vector<std::string
   if (!written.is_string() || written.get<std::string>().empty())
     throw InputError(path, "base", written.dump(), "a bundled scene's name or a scene file path");
   const std::string text = written.get<std::string>();
+  // A path (a '/' or a .json name) is a file beside this one; a bare name, a bundled scene.
+  const bool is_path = text.find('/') != std::string::npos || fs::path(text).extension() == ".json";
   const fs::path beside = (fs::path(path).parent_path() / text).lexically_normal();
-  std::string base_path;
-  if (fs::is_regular_file(beside)) {
-    base_path = beside.string();
-  } else {
-    try {
-      base_path = resolve_named_file(text, bundled_scenes_directory(), "scene");
-    } catch (const InputError&) {
-      throw InputError(path, "base", written.dump(),
-                       "a bundled scene's name or an existing scene file (not found at " + beside.string() + ")");
-    }
-  }
+  const fs::path bundled = fs::path(bundled_scenes_directory()) / (text + ".json");
+  const fs::path base_file = is_path ? beside : bundled;
+  if (!fs::is_regular_file(base_file))
+    throw InputError(path, "base", written.dump(),
+                     std::string(is_path ? "an existing scene file" : "a bundled scene's name") + " (not found at " +
+                         base_file.lexically_normal().string() + ")");
+  const std::string base_path = base_file.lexically_normal().string();
   nlohmann::json merged = read_scene_chain(base_path, chain);
   chain.pop_back();
   if (!merged.is_object())
@@ -386,11 +385,18 @@ nlohmann::json read_scene_chain(const std::string& path, std::vector<std::string
   anchor_data_paths(merged, fs::path(base_path).parent_path());
   merged.erase("name");
   merged.erase("description");
+  merged.erase("source");  // a resolved configuration's record of its file
   doc.erase("base");
-  // The object is a mesh file or a procedural organ: the one this file names replaces the other.
+  // The object is a mesh file or a procedural organ: the one this file names replaces the other,
+  // and the base's scale goes with the base's object (an organ on a millimetre mesh's base would
+  // otherwise shrink a thousandfold).
   if (doc.contains("object") && doc["object"].is_object() && merged.contains("object") && merged["object"].is_object()) {
-    if (doc["object"].contains("mesh")) merged["object"].erase("organ");
-    if (doc["object"].contains("organ")) merged["object"].erase("mesh");
+    const nlohmann::json& mine = doc["object"];
+    nlohmann::json& theirs = merged["object"];
+    const auto names = [&](const char* key) { return mine.contains(key) && !mine[key].is_null(); };
+    if (names("mesh")) theirs.erase("organ");
+    if (names("organ")) theirs.erase("mesh");
+    if (names("mesh") || names("organ")) theirs.erase("mesh_scale");
   }
   merged.merge_patch(doc);
   return merged;

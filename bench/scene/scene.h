@@ -205,13 +205,15 @@ struct SceneConfig {
 };
 
 // Reads the scene file at `path` into one document. A file with "base" (a bundled scene's name,
-// or a scene file relative to this one) builds on that scene: the base's document, itself read
-// this way, with this file's fields merged over it as an RFC 7386 merge patch (objects merge key
-// by key, any other value replaces, null removes a field, i.e. puts it back to its default).
-// object.mesh and object.organ are alternatives: the one a file sets removes the other. The
-// base's name and description are not inherited, and its relative data files (object.mesh,
-// arm.mjcf, object.motion.file, sensing.bmode.structures[].mesh) stay relative to the base.
-// Throws InputError naming the file and "base" for a missing base or a cycle.
+// or a scene file path relative to this one: a '/' or a .json name) builds on that scene: the
+// base's document, itself read this way, with this file's fields merged over it as an RFC 7386
+// merge patch (objects merge key by key, any other value replaces, null removes a field, i.e.
+// puts it back to its default). object.mesh and object.organ are alternatives: the one a file
+// sets removes the other and the base's object.mesh_scale. The base's name and description are
+// not inherited; its relative data files (object.mesh, arm.mjcf, object.motion.file,
+// sensing.bmode.structures[].mesh) found beside the base are made absolute, others resolve as
+// the building scene's own. Throws InputError naming the file and "base" for a missing base or
+// a cycle.
 nlohmann::json read_scene_file(const std::string& path);
 
 // Resolves NAME (scenes/NAME.json in the source tree) or a file path, applies the --set

@@ -371,8 +371,9 @@ std::string scene_field_reference() {
          "cannot act in a scene says when; `usvs run --set` warns about it and a suite refuses it.\n\n"
          "A scene may build on another: `\"base\": \"anatomy\"` (a bundled scene's name, or a scene file relative to "
          "this one) takes that scene's fields and merges this file's over them, object by object; a value replaces, "
-         "null puts a field back to its default, and `object.mesh` replaces the base's `object.organ` (and the "
-         "reverse). The base's name and description are not inherited.\n\n" +
+         "null puts a field back to its default, and `object.mesh` replaces the base's `object.organ` and "
+         "`object.mesh_scale` (and the reverse). The base's name and description are not inherited; the files it "
+         "names beside itself stay its own.\n\n" +
          header + scene_schema().reference(defaults) +
          "\n## B-mode sensing (`sensing.source` = \"bmode\")\n\n" + header +
          bmode_sensing_schema().reference(BmodeSensingSettings{}, "sensing.");

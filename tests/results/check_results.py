@@ -12,6 +12,9 @@ counts the episodes whose pose error, the mean over the last 25 servo images, is
   the intensity-based law on both planes of anatomy-bmode's biplane probe from the scene's start,
   seeds 0-3 (sim/imaging/README.md "Organs in tissue": 20 of 20, median 0.004 mm): all 4
   recovered, at least 3 within 0.05 mm, 0.05 deg.
+  the anatomy scene (its biplane probe) on long bones (200 mm) and on limbed shapes (100 mm), organ
+  and episode seeds 0-9 (bench/suites/README.md "usvs bench anatomy": 87 % of bones and 79 % of
+  limbed shapes recovered): at least 8 of 10 of each recovered (1 mm, 1 deg).
 
 A claim that no longer holds fails the test with the seeds' errors, so a change that moves a
 documented figure says so instead of leaving the docs wrong.
@@ -48,13 +51,28 @@ CLAIMS = [
         "seeds": range(4),
         "bounds": [(1.0, 1.0, 4), (0.05, 0.05, 3)],
     },
+    {
+        "scene": "anatomy",
+        "overrides": ["object.organ.family=bone", "object.organ.size_mm=200"],
+        "organ_seed": True,
+        "seeds": range(10),
+        "bounds": [(1.0, 1.0, 8)],
+    },
+    {
+        "scene": "anatomy",
+        "overrides": ["object.organ.family=limbed", "object.organ.size_mm=100"],
+        "organ_seed": True,
+        "seeds": range(10),
+        "bounds": [(1.0, 1.0, 8)],
+    },
 ]
 
 
-def run_one(usvs, claim, seed, out_dir):
+def run_one(usvs, index, claim, seed, out_dir):
     scene = claim["scene"]
-    out = os.path.join(out_dir, f"{scene}-{len(claim.get('overrides', []))}-{seed}")
-    sets = [arg for override in claim.get("overrides", []) for arg in ("--set", override)]
+    out = os.path.join(out_dir, f"claim{index}-{scene}-{seed}")
+    overrides = claim.get("overrides", []) + ([f"object.organ.seed={seed}"] if claim.get("organ_seed") else [])
+    sets = [arg for override in overrides for arg in ("--set", override)]
     done = subprocess.run([usvs, "run", scene, "--seed", str(seed), "--out", out] + sets,
                           stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     if done.returncode not in (0, 3):
@@ -72,9 +90,9 @@ def main():
     usvs = os.path.join(args.build_dir, "usvs")
     failed = False
     with tempfile.TemporaryDirectory(prefix="usvs-results-") as out_dir:
-        for claim in CLAIMS:
+        for index, claim in enumerate(CLAIMS):
             with concurrent.futures.ThreadPoolExecutor(max_workers=args.jobs) as pool:
-                rows = sorted(pool.map(lambda k: run_one(usvs, claim, k, out_dir), claim["seeds"]))
+                rows = sorted(pool.map(lambda k: run_one(usvs, index, claim, k, out_dir), claim["seeds"]))
             name = " ".join([claim["scene"]] + claim.get("overrides", []))
             for seed, status, mm, deg in rows:
                 print(f"{name} seed {seed}: {status}, {mm:.3f} mm, {deg:.3f} deg (last 25 images)")

@@ -189,12 +189,26 @@ TEST_F(CopiedScene, ABasesFilesStayRelativeToTheBase) {
   EXPECT_EQ(c.mesh_path, (directory_ / "lab" / "organ.stl").lexically_normal().string());
   EXPECT_EQ(c.name, "child");
   EXPECT_EQ(c.law.gain, 0.4);
+  // The same scene named by a path relative to the working directory: the base's mesh still.
+  const SceneConfig relative = load_scene(std::filesystem::relative(path("child.json")).string());
+  EXPECT_EQ(std::filesystem::absolute(relative.mesh_path).lexically_normal(), (directory_ / "lab" / "organ.stl").lexically_normal());
+  // A procedural organ over a millimetre mesh's base: the base's scale goes with its mesh.
+  write("lab/mm.json", R"({"object": {"mesh": "organ.stl", "mesh_scale": 0.001}, "target_pose": [0, 0, 0, 0, 0, 0]})");
+  const SceneConfig organ = load_scene(write("organ.json", R"({"base": "lab/mm.json", "object": {"organ": {"seed": 2}}})"));
+  EXPECT_EQ(organ.organ_seed, 2u);
+  EXPECT_EQ(organ.mesh_scale, 1.0);
 }
 
 TEST_F(CopiedScene, AMissingOrCircularBaseIsNamed) {
   const std::string lost = write("lost.json", R"({"base": "no-such-scene"})");
   EXPECT_EQ(test::input_error_of([&] { load_scene(lost); })
-                .rfind(lost + ": base = \"no-such-scene\": expected a bundled scene's name or an existing scene file", 0),
+                .rfind(lost + ": base = \"no-such-scene\": expected a bundled scene's name (not found at ", 0),
+            0u);
+  // A path is a file beside the scene, never one relative to the working directory.
+  const std::string astray = write("astray.json", R"({"base": "lab/none.json"})");
+  EXPECT_EQ(test::input_error_of([&] { load_scene(astray); })
+                .rfind(astray + ": base = \"lab/none.json\": expected an existing scene file (not found at " +
+                           (directory_ / "lab/none.json").lexically_normal().string(), 0),
             0u);
   write("a.json", R"({"base": "b.json"})");
   const std::string b = write("b.json", R"({"base": "a.json"})");
