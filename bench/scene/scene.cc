@@ -371,7 +371,7 @@ nlohmann::json read_scene_chain(const std::string& path, std::vector<std::string
   // A path (a '/' or a .json name) is a file beside this one; a bare name, a bundled scene.
   const bool is_path = text.find('/') != std::string::npos || fs::path(text).extension() == ".json";
   const fs::path beside = (fs::path(path).parent_path() / text).lexically_normal();
-  const fs::path bundled = fs::path(bundled_scenes_directory()) / (text + ".json");
+  const fs::path bundled = bundled_scene_file(text);
   const fs::path base_file = is_path ? beside : bundled;
   if (!fs::is_regular_file(base_file))
     throw InputError(path, "base", written.dump(),
