@@ -155,10 +155,12 @@ bool Episode::reset(std::uint64_t seed, const std::optional<servo::Vector6d>& st
   servo_images_ = 0;
   s_.setZero(), error_.setZero(), normalized_.setZero();
   initial_error_ = -1, settled_error_ = 0;
-  const int stacked_rows = servo::kFeatureCount * static_cast<int>(config.extra_planes.size() + 1);
-  window_.setZero(stacked_rows, config.settle_iterations);
-  window_sum_.setZero(stacked_rows);
-  newest_.setZero(stacked_rows);
+  feature_rows_ = servo::kFeatureCount * static_cast<int>(config.extra_planes.size() + 1);
+  // stop.settled_step_mm: the law's scaled step rides in the same window, below the features.
+  const int rows = feature_rows_ + (watches_step() ? 6 : 0);
+  window_.setZero(rows, config.settle_iterations);
+  window_sum_.setZero(rows);
+  newest_.setZero(rows);
   window_count_ = window_next_ = 0;
   last_pose_errors_.clear();
   tracking_.clear();
@@ -500,12 +502,20 @@ void Episode::take_servo_image() {
     for (size_t p = 0; p < planes_.size(); ++p)
       newest_.segment<servo::kFeatureCount>(servo::kFeatureCount * (p + 1)) =
           servo::normalized_feature_error(planes_[p].error, planes_[p].s_desired);
+  if (watches_step()) {
+    // The step v / lambda of the command this image gets (a singular L_hat: no step, never settled).
+    const servo::ControlCommand command = law_command();
+    servo::Vector6d step = command.singular ? servo::Vector6d::Constant(1.0) : servo::Vector6d(command.velocity / config.law.gain);
+    step.tail<3>() *= config.law.rotation_length;
+    newest_.tail<6>() = step;
+  }
   window_sum_ += newest_;
   if (window_count_ == config.settle_iterations) window_sum_ -= window_.col(window_next_);  // the oldest image
   window_.col(window_next_) = newest_;
   window_next_ = (window_next_ + 1) % config.settle_iterations;
   window_count_ = std::min(window_count_ + 1, config.settle_iterations);
-  settled_error_ = (window_sum_ / window_count_).lpNorm<Eigen::Infinity>();
+  settled_error_ = (window_sum_.head(feature_rows_) / window_count_).lpNorm<Eigen::Infinity>();
+  const double settled_step = watches_step() ? (window_sum_.tail<6>() / window_count_).lpNorm<Eigen::Infinity>() : 0;
   result_.final_normalized_error = settled_error_;
   // Wide to narrow: the wide L settled, the narrow one starts afresh with its own window. I - I*,
   // and so the divergence test, are the same under both.
@@ -527,8 +537,11 @@ void Episode::take_servo_image() {
   const double tolerance = intensity_ ? config.intensity.settled_step : config.feature_tolerance;
   // The wide L(I*) never ends an episode: it hands over (above) or goes on.
   const bool may_converge = !intensity_ || !intensity_->wide();
-  if (!moving && may_converge && window_count_ == config.settle_iterations && settled_error_ < tolerance) {
+  const bool settled = !moving && may_converge && window_count_ == config.settle_iterations;
+  if (settled && settled_error_ < tolerance) {
     verdict = EpisodeStatus::converged, why = intensity_ ? "the intensity law's step settled" : "features converged";
+  } else if (settled && watches_step() && settled_step < config.settled_step) {
+    verdict = EpisodeStatus::converged, why = "the law's step settled, features not within the tolerance";
   } else if (!moving && error_norm > config.divergence_factor * std::max(initial_error_, 1e-3)) {
     verdict = EpisodeStatus::diverged, why = "feature error " + std::to_string(error_norm) + " grew past " +
                                              std::to_string(config.divergence_factor) + " x its start";

@@ -211,6 +211,8 @@ class Episode {
   Eigen::MatrixXd window_;       // one column per image of the last settle_iterations
   Eigen::VectorXd window_sum_, newest_;
   int window_count_ = 0, window_next_ = 0;
+  int feature_rows_ = 0;  // the window's rows of normalized errors (then the step's, stop.settled_step_mm)
+  bool watches_step() const { return model_.config.settled_step > 0 && !intensity_law(); }
   // Scoring.
   static constexpr int kLastIterations = 25;  // EpisodeResult::position_error_mm_last25
   RecentPoseErrors last_pose_errors_{kLastIterations};

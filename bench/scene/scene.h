@@ -183,6 +183,12 @@ struct SceneConfig {
   // images, with scale sqrt(a*) for xg, yg, sqrt_a, 1 rad for alpha, max(|phi*|, 1) for phi1, phi2.
   double feature_tolerance = 1e-4;
   int settle_iterations = 10;
+  // stop.settled_step_mm: also converged when the moment law's step v / lambda (the Gauss-Newton
+  // step L_hat^+ e; rotations times law.rotation_length), averaged over settle_iterations images, is
+  // below this [m]: a servo whose features stop improving ends there and is judged by its pose (a
+  // least-squares fixed point of several planes' estimated rows, a noise floor above the feature
+  // tolerance). 0: the feature tolerance alone (the paper).
+  double settled_step = 0;
   int max_iterations = 2000;
   double divergence_factor = 20;     // diverged when |e| > factor * max(|e_0|, 1e-3)
   // A moving object: the episode servos for tracking_after_s + tracking_duration_s seconds (no

@@ -35,6 +35,9 @@ const Rule kMomentLaw{"servo.law is \"moments\": only the intensity-based law (s
 const Rule kIntensityLaw{"servo.law is \"intensity\": the law reads the image's grey levels, no contour or normal",
                          [](const Scene& c) { return c.law_features == LawFeatures::intensity; }};
 
+const Rule kIntensityStep{"servo.law is \"intensity\": its step test is servo.intensity.settled_step_mm",
+                          [](const Scene& c) { return c.law_features == LawFeatures::intensity; }};
+
 const Rule kOneInteraction{"servo.intensity.wide_parallel_offset_mm is 0 (or servo.law is \"moments\"): one L(I*), "
                            "no hand-over",
                            [](const Scene& c) {
@@ -325,6 +328,13 @@ std::vector<Field<Scene>> scene_fields() {
       {.key = "stop.feature_tolerance", .kind = K::number,
        .doc = "converged when max_i |mean e_i| / scale_i is below it over settle_iterations images", .low = 0, .high = 1,
        .low_open = true, USVS_FIELD_MEMBER(Scene, feature_tolerance)},
+      {.key = "stop.settled_step_mm", .kind = K::number, .unit = "mm",
+       .doc = "also converged when the law's step v / lambda (L_hat^+ e: translation; rotation times servo's 20 mm "
+              "rotation length), averaged over settle_iterations images, is below this: features that stop improving "
+              "end the episode, judged by its pose (0: the feature tolerance alone, the paper)",
+       .low = 0, .high = 100, .get = [](const Scene& c) { return 1e3 * c.settled_step; },
+       .set = [](Scene& c, double v) { c.settled_step = 1e-3 * v; },
+       .written = [](const Scene& c) { return c.settled_step > 0; }, .inactive = &kIntensityStep},
       {.key = "stop.settle_iterations", .kind = K::integer, .doc = "images the convergence test averages", .low = 1,
        .high = 100000, USVS_FIELD_MEMBER(Scene, settle_iterations)},
       {.key = "stop.max_iterations", .kind = K::integer, .doc = "servo images before max_iterations", .low = 1,

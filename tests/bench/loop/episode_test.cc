@@ -98,6 +98,41 @@ TEST(Episode, FiveFeaturesConvergeWithoutRecoveringThePose) {
   EXPECT_LT(r.observable_position_error_mm, 0.05 * r.position_error_mm);
 }
 
+// stop.settled_step_mm: features held to a tolerance they reach only after the iteration limit
+// end at that limit without it; with it the episode ends converged at the first image where the
+// law's step v / lambda (rotations times the 20 mm rotation length), averaged over the last
+// settle_iterations commands, is below the threshold in every component: read back from the trace.
+TEST(Episode, ASettledStepEndsAnEpisodeWhoseFeaturesStopShortOfTheTolerance) {
+  const std::vector<std::string> strict = {"stop.feature_tolerance=1e-12", "stop.max_iterations=400"};
+  const EpisodeResult limit = run_scene("asymmetric", strict);
+  ASSERT_EQ(limit.status, EpisodeStatus::max_iterations) << limit.reason;
+  std::vector<std::string> settling = strict;
+  settling.push_back("stop.settled_step_mm=0.05");
+  const SceneConfig config = load_scene("asymmetric", settling);
+  const EpisodeResult r = run_scene("asymmetric", settling);
+  ASSERT_EQ(r.status, EpisodeStatus::converged) << r.reason;
+  EXPECT_NE(r.reason.find("step settled"), std::string::npos) << r.reason;
+  std::vector<servo::Vector6d> steps;
+  for (const TraceRow& row : r.trace)
+    if (row.phase == "servo") {
+      servo::Vector6d step = row.v_command / config.law.gain;
+      step.tail<3>() *= config.law.rotation_length;
+      steps.push_back(step);
+    }
+  const int n = config.settle_iterations;
+  ASSERT_GT(static_cast<int>(steps.size()), n + 1);
+  const auto window_mean = [&](size_t end) {
+    servo::Vector6d sum = servo::Vector6d::Zero();
+    for (size_t k = end - n; k < end; ++k) sum += steps[k];
+    return (sum / n).lpNorm<Eigen::Infinity>();
+  };
+  EXPECT_LT(window_mean(steps.size()), config.settled_step);
+  EXPECT_GE(window_mean(steps.size() - 1), config.settled_step);  // not one image earlier
+  // The step is the law's estimate of the way left: at the end the pose is about that close.
+  EXPECT_LT(r.position_error_mm, 4 * 1e3 * config.settled_step);
+  EXPECT_LT(r.iterations, limit.iterations);
+}
+
 TEST(Episode, RankAtTheTargetFollowsTheFeaturesAndTheObject) {
   // Scenario A: five features on the ellipsoid; D: three on the sphere; C: all six on the
   // asymmetric object, whose pose is then observable and recovered.
