@@ -15,7 +15,7 @@ counts the episodes whose pose error, the mean over the last 25 servo images, is
   the anatomy scene (its biplane probe) on long bones (200 mm) and on limbed shapes (100 mm), organ
   and episode seeds 0-9 (bench/suites/README.md "usvs bench anatomy": 87 % of bones and 79 % of
   limbed shapes recovered): at least 8 of 10 of each recovered (1 mm, 1 deg).
-  the model-free servo on the biplane probe (anatomy-model-free-biplane, its own move-away start) on
+  the project's model-free servo, a biplane probe (anatomy-model-free, its own move-away start), on
   lobed organs (60 mm) and limbed shapes (100 mm), organ and episode seeds 0-9 (bench/suites/README.md
   "The model-free servo on anatomy": 96 % of lobed organs and 38 % of limbed shapes recovered; 8 and
   6 of these 10): at least 7 and 5 of 10 recovered (1 mm, 1 deg).
@@ -70,14 +70,14 @@ CLAIMS = [
         "bounds": [(1.0, 1.0, 8)],
     },
     {
-        "scene": "anatomy-model-free-biplane",
+        "scene": "anatomy-model-free",
         "overrides": ["object.organ.family=lobed", "object.organ.size_mm=60"],
         "organ_seed": True,
         "seeds": range(10),
         "bounds": [(1.0, 1.0, 7)],
     },
     {
-        "scene": "anatomy-model-free-biplane",
+        "scene": "anatomy-model-free",
         "overrides": ["object.organ.family=limbed", "object.organ.size_mm=100"],
         "organ_seed": True,
         "seeds": range(10),

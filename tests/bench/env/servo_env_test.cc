@@ -238,9 +238,9 @@ TEST(ServoEnv, LawReproducesTheAnatomyEpisodesWithRedundantFeaturesAndTheModelFr
   const SceneConfig anatomy = load_scene("anatomy-single-plane", {"arm.mode=kinematic"});
   ASSERT_TRUE(anatomy.redundant.any());
   expect_law_reproduces_episode("anatomy-single-plane", {"arm.mode=kinematic", "stop.max_iterations=150"}, 2);
-  const SceneConfig model_free = load_scene("anatomy-model-free");
+  const SceneConfig model_free = load_scene("anatomy-model-free-single-plane");
   ASSERT_NE(model_free.interaction, servo::InteractionChoice::current);
-  expect_law_reproduces_episode("anatomy-model-free", {"arm.mode=kinematic", "stop.max_iterations=150"}, 3);
+  expect_law_reproduces_episode("anatomy-model-free-single-plane", {"arm.mode=kinematic", "stop.max_iterations=150"}, 3);
 }
 
 // Every bundled scene, through the env under its own law, is its usvs run episode image for image.

@@ -452,10 +452,10 @@ TEST(ModelFree, ReportsTheTargetsSensitivityToContourError) {
       load_scene("soft-tissue", {"stop.max_iterations=5", "sensing.noise_sigma=0", "sensing.jitter_sigma=0"});
   const EpisodeResult q = run_episode(SceneModel(exact), {.seed = 4, .record_trace = false});
   EXPECT_NEAR(q.contour_error_position_mm, r.contour_error_position_mm, 1e-9);
-  // A law with redundant rows (anatomy-model-free's phi3-5) is propagated through them: another
-  // number than the six alone give at the same drawn target.
+  // A law with redundant rows (anatomy-model-free-single-plane's phi3-5) is propagated through
+  // them: another number than the six alone give at the same drawn target.
   const auto anatomy = [](const char* redundant) {
-    const SceneConfig c = load_scene("anatomy-model-free", {"stop.max_iterations=1", redundant});
+    const SceneConfig c = load_scene("anatomy-model-free-single-plane", {"stop.max_iterations=1", redundant});
     return run_episode(SceneModel(c), {.seed = 3, .record_trace = false}).contour_error_position_mm;
   };
   const double stacked = anatomy("servo.redundant_features=phi3,phi4,phi5"), six = anatomy("servo.redundant_features=");
