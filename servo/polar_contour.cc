@@ -146,8 +146,12 @@ Eigen::Vector3d polar_tangent(const PolarContour& contour, int k) {
   };
   const PolarSample* next = neighbour(+1);
   const PolarSample* previous = neighbour(-1);
-  if (!next || !previous) return Eigen::Vector3d::Zero();
-  const Eigen::Vector2d d = next->point - previous->point;
+  if (!next && !previous) return Eigen::Vector3d::Zero();
+  // At either end of an arc of valid rays (the rest missed the section, or lie beyond half a
+  // turn), a one-sided difference: a zero tangent would make its normal zero, which the moments
+  // read as a surface tangent to the image.
+  const Eigen::Vector2d d = (next ? next->point : contour.samples[k].point) -
+                            (previous ? previous->point : contour.samples[k].point);
   return Eigen::Vector3d(d.x(), d.y(), 0);
 }
 

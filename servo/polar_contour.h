@@ -59,7 +59,8 @@ PolarContour sample_polar(const Section& section, const PolarRays& rays, const E
 
 
 // The in-plane tangent at sample k from its valid neighbours (central difference around the
-// contour), as a 3-D probe-frame vector with z = 0; zero when k has no valid neighbours.
+// contour; one-sided at either end of an arc of valid rays), as a 3-D probe-frame vector with
+// z = 0; zero when k has no valid neighbour within half a turn.
 Eigen::Vector3d polar_tangent(const PolarContour& contour, int k);
 
 // Denoises a noisy polar contour in place: on each ray, the radius r(gamma) is replaced by a

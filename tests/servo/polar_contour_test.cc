@@ -125,6 +125,38 @@ TEST(PolarContour, RaysFromAGivenOriginHitTheCircleWhereTheLineDoes) {
   for (int k = 0; k < 180; ++k) EXPECT_EQ(q.samples[k].point, r.samples[k].point);
 }
 
+// Rays from an origin outside a circle: only an arc of them (within the circle's half-angle
+// asin(R / |o - c|) of the direction to its centre) hits it. Inside the arc the tangent is the
+// central difference of the neighbours; at either end of the arc, where one neighbour missed,
+// the one-sided difference with the one that hit: never zero, so the normal built on it is not
+// read as a surface tangent to the image. Both are perpendicular to the radius there, to the
+// chord's first order.
+TEST(PolarContour, TheTangentAtAnArcsEndIsOneSided) {
+  const Eigen::Vector2d c(0, 0.06), o(0, 0.02);
+  const double R = 0.01;
+  const int n = 360;
+  const PolarContour p = sample_polar({ellipse(R, R, c)}, PolarRays(n), o);
+  ASSERT_GT(p.valid_count(), 4);
+  ASSERT_LT(p.valid_count(), n / 2);
+  int ends = 0;
+  for (int k = 0; k < n; ++k) {
+    if (!p.samples[k].valid) continue;
+    const bool previous = p.samples[(k + n - 1) % n].valid, next = p.samples[(k + 1) % n].valid;
+    const Eigen::Vector3d t = polar_tangent(p, k);
+    ASSERT_GT(t.head<2>().norm(), 0) << k;
+    const Eigen::Vector2d& q = p.samples[k].point;
+    const Eigen::Vector2d expected = (next ? p.samples[(k + 1) % n].point : q) - (previous ? p.samples[(k + n - 1) % n].point : q);
+    EXPECT_LT((t.head<2>() - expected).norm(), 1e-15) << k;
+    if (!previous || !next) {
+      ++ends;
+      // Rays graze the circle at the arc's ends: the one-sided chord is nearly along the ray, so
+      // only its being non-zero and along the contour's local direction is asserted.
+      EXPECT_GT(std::abs(t.head<2>().normalized().dot(Eigen::Vector2d(-(q - c).y(), (q - c).x()).normalized())), 0.1) << k;
+    }
+  }
+  EXPECT_EQ(ends, 2);
+}
+
 TEST(PolarContour, NonStarShapedSectionIsFlaggedAndKeepsTheOutermostCrossing) {
   // A C-shaped (notched) polygon around its centroid: some rays cross it three times.
   Contour c;
