@@ -59,8 +59,9 @@ PolarContour sample_polar(const Section& section, const PolarRays& rays, const E
 
 
 // The in-plane tangent at sample k from its valid neighbours (central difference around the
-// contour; one-sided at either end of an arc of valid rays), as a 3-D probe-frame vector with
-// z = 0; zero when k has no valid neighbour within half a turn.
+// contour: the nearest valid sample on either side within half a turn; one-sided where one side
+// has none, as at either end of an arc of valid rays shorter than half a turn), as a 3-D
+// probe-frame vector with z = 0; zero when k has no valid neighbour within half a turn.
 Eigen::Vector3d polar_tangent(const PolarContour& contour, int k);
 
 // Denoises a noisy polar contour in place: on each ray, the radius r(gamma) is replaced by a

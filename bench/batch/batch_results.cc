@@ -154,7 +154,8 @@ namespace {
 std::vector<ResultColumn> make_result_columns() {
   using K = ColumnKind;
   return {
-      {.name = "converged", .kind = K::boolean, .tracking = false, .doc = "the features converged in the image", USVS_FIELD_MEMBER(TrialRow, converged)},
+      {.name = "converged", .kind = K::boolean, .tracking = false, .doc = "the episode converged: its features in the image, or its law's step (stop.settled_step_mm)",
+       USVS_FIELD_MEMBER(TrialRow, converged)},
       {.name = "pose_recovered", .kind = K::boolean, .tracking = false, .doc = "converged with the pose within the scene's success thresholds",
        USVS_FIELD_MEMBER(TrialRow, pose_recovered)},
       {.name = "pose_observable", .kind = K::boolean, .tracking = false, .doc = "L(s*) has rank 6 over the driving features", USVS_FIELD_MEMBER(TrialRow, pose_observable)},

@@ -462,13 +462,13 @@ int list_command() {
   bench::bundled_data_directory();  // a bad USVS_DATA fails before anything is printed
   std::printf("scenes (usvs run NAME; default %s):\n", bench::default_scene_name().c_str());
   for (const std::string& name : bench::bundled_scene_names())
-    std::printf("  %-24s %s\n", name.c_str(), description(bench::bundled_scene_file(name)).c_str());
+    std::printf("  %-32s %s\n", name.c_str(), description(bench::bundled_scene_file(name)).c_str());
   std::printf("suites (usvs bench NAME):\n");
   for (const std::string& name : bench::bundled_suite_names())
-    std::printf("  %-24s %s\n", name.c_str(), description(bench::bundled_suite_file(name)).c_str());
+    std::printf("  %-32s %s\n", name.c_str(), description(bench::bundled_suite_file(name)).c_str());
   std::printf("meshes (usvs mesh NAME, or --mesh FILE):\n");
   for (const std::string& name : sim::bundled_shape_names())
-    std::printf("  %-24s %s\n", name.c_str(), bench::bundled_mesh_file(name + ".stl").c_str());
+    std::printf("  %-32s %s\n", name.c_str(), bench::bundled_mesh_file(name + ".stl").c_str());
   return 0;
 }
 

@@ -542,6 +542,7 @@ void Episode::take_servo_image() {
     verdict = EpisodeStatus::converged, why = intensity_ ? "the intensity law's step settled" : "features converged";
   } else if (settled && watches_step() && settled_step < config.settled_step) {
     verdict = EpisodeStatus::converged, why = "the law's step settled, features not within the tolerance";
+    result_.step_settled = true;
   } else if (!moving && error_norm > config.divergence_factor * std::max(initial_error_, 1e-3)) {
     verdict = EpisodeStatus::diverged, why = "feature error " + std::to_string(error_norm) + " grew past " +
                                              std::to_string(config.divergence_factor) + " x its start";

@@ -37,7 +37,7 @@ const char* outcome_name(Outcome outcome) {
 Outcome classify_outcome(const EpisodeResult& r, const OutcomeThresholds& t) {
   if (r.status == EpisodeStatus::tracked) return Outcome::tracked;
   if (!r.converged) return Outcome::failed;
-  if (!r.pose_observable) return Outcome::unobservable;
+  if (!r.pose_observable && !r.step_settled) return Outcome::unobservable;
   if (r.position_error_mm <= t.position_mm && r.rotation_error_deg <= t.rotation_deg) return Outcome::recovered;
   const double same = t.same_image_within * t.feature_tolerance;
   // Written to be false on NaN: an undefined truth does not make a miss imprecise.

@@ -107,6 +107,9 @@ struct EpisodeResult {
   EpisodeStatus status = EpisodeStatus::max_iterations;
   std::string reason;
   bool converged = false;
+  // Converged by stop.settled_step_mm (the law's step), its features not within the tolerance:
+  // judged by its pose only, never unobservable (its image did not converge).
+  bool step_settled = false;
   bool pose_recovered = false;        // converged, and the pose within the success thresholds
   Outcome outcome = Outcome::failed;
   bool target_captured = false;       // s* was learnt (false: the episode failed at the target)

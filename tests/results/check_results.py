@@ -17,8 +17,8 @@ counts the episodes whose pose error, the mean over the last 25 servo images, is
   limbed shapes recovered): at least 8 of 10 of each recovered (1 mm, 1 deg).
   the project's model-free servo, a biplane probe (anatomy-model-free, its own move-away start), on
   lobed organs (60 mm) and limbed shapes (100 mm), organ and episode seeds 0-9 (bench/suites/README.md
-  "The model-free servo on anatomy": 96 % of lobed organs and 40 % of limbed shapes recovered; 8 and
-  6 of these 10): at least 7 and 5 of 10 recovered (1 mm, 1 deg).
+  "usvs bench anatomy": 96 % of lobed organs and 40 % of limbed shapes recovered; 8 and 6 of these
+  10 within the bounds): at least 7 and 5 of 10 recovered (1 mm, 1 deg).
 
 A claim that no longer holds fails the test with the seeds' errors, so a change that moves a
 documented figure says so instead of leaving the docs wrong.

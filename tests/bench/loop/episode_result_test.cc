@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <limits>
 #include <set>
 #include <string>
@@ -78,6 +79,19 @@ TEST(EpisodeResult, OutcomeOrderTrackedFailedUnobservableRecoveredBeforeTheMisse
   EXPECT_EQ(classify_outcome(r, {}), Outcome::failed);
   r.status = EpisodeStatus::tracked;
   EXPECT_EQ(classify_outcome(r, {}), Outcome::tracked);
+}
+
+// An episode ended by its law's settled step (stop.settled_step_mm) did not converge in the image:
+// its pose alone judges it, a rank-deficient L(s*) does not make it unobservable.
+TEST(EpisodeResult, ASettledStepIsJudgedByItsPoseEvenWhenThePoseIsUnobservable) {
+  EpisodeResult r = converged_at_another_pose();
+  r.pose_observable = false;
+  ASSERT_EQ(classify_outcome(r, kThresholds), Outcome::unobservable);
+  r.step_settled = true;
+  EXPECT_EQ(classify_outcome(r, kThresholds), classify_outcome(converged_at_another_pose(), kThresholds));
+  EXPECT_NE(classify_outcome(r, kThresholds), Outcome::unobservable);
+  r.position_error_mm = r.rotation_error_deg = 0.5 * std::min(kThresholds.position_mm, kThresholds.rotation_deg);
+  EXPECT_EQ(classify_outcome(r, kThresholds), Outcome::recovered);
 }
 
 TEST(EpisodeResult, OutcomeLabelNamesTheFailureItself) {

@@ -112,6 +112,8 @@ TEST(Episode, ASettledStepEndsAnEpisodeWhoseFeaturesStopShortOfTheTolerance) {
   const EpisodeResult r = run_scene("asymmetric", settling);
   ASSERT_EQ(r.status, EpisodeStatus::converged) << r.reason;
   EXPECT_NE(r.reason.find("step settled"), std::string::npos) << r.reason;
+  EXPECT_TRUE(r.step_settled);
+  EXPECT_FALSE(limit.step_settled);
   std::vector<servo::Vector6d> steps;
   for (const TraceRow& row : r.trace)
     if (row.phase == "servo") {
@@ -159,10 +161,12 @@ TEST(Episode, AnatomyScenesServoOnARandomOrganAtADrawnTarget) {
   EXPECT_EQ(mb.outcome, Outcome::recovered) << mb.reason;
   const EpisodeResult one_plane = run_scene("anatomy-single-plane", {"arm.mode=kinematic"});
   EXPECT_EQ(one_plane.outcome, Outcome::recovered) << one_plane.reason;
-  const EpisodeResult mf = run_scene("anatomy-model-free");
-  EXPECT_EQ(mf.outcome, Outcome::recovered) << mf.reason;
-  EXPECT_LT(mf.position_error_mm, 0.1);
-  EXPECT_EQ(mf.interaction_rank_at_target, 6);
+  for (const char* model_free : {"anatomy-model-free", "anatomy-model-free-single-plane"}) {
+    const EpisodeResult mf = run_scene(model_free);
+    EXPECT_EQ(mf.outcome, Outcome::recovered) << model_free << ": " << mf.reason;
+    EXPECT_LT(mf.position_error_mm, 0.1) << model_free;
+    EXPECT_EQ(mf.interaction_rank_at_target, 6) << model_free;
+  }
 }
 
 TEST(Episode, RedundantInvariantsLeaveAPoseWithTheTargetsSixFeatures) {
