@@ -54,6 +54,9 @@ MomentDual phi2_bounded(const DualMoments& c) {
   using std::pow;
   return I3(c) / pow(c.mu20 + c.mu02, 2.5);
 }
+// The eccentricity vector (features.h): the second moments' shape in Cartesian form.
+MomentDual ecc_cos(const DualMoments& c) { return (c.mu20 - c.mu02) / (c.mu20 + c.mu02); }
+MomentDual ecc_sin(const DualMoments& c) { return 2.0 * c.mu11 / (c.mu20 + c.mu02); }
 // Hu's phi4, phi6 and phi5 with c = mu20 + mu02, u = mu30 + mu12, w = mu21 + mu03,
 // p = mu30 - 3 mu12, q = 3 mu21 - mu03.
 MomentDual phi3(const DualMoments& c) {
@@ -87,6 +90,10 @@ FeatureRegistry make_builtin_features() {
          FeatureScale::invariant});
   r.add({"phi2_bounded", "I3 / (mu20 + mu02)^(5/2): third-order, normalised by the size, no pole", &phi2_bounded,
          nullptr, FeatureScale::invariant});
+  r.add({"ecc_cos", "(mu20 - mu02) / (mu20 + mu02) = e cos 2 alpha: the eccentricity vector's first component, no pole",
+         &ecc_cos, nullptr, FeatureScale::invariant});
+  r.add({"ecc_sin", "2 mu11 / (mu20 + mu02) = e sin 2 alpha: the eccentricity vector's second component, no pole",
+         &ecc_sin, nullptr, FeatureScale::invariant});
   r.add({"phi3", "Hu's phi4: (u^2 + w^2) / c^(5/2)", &phi3, nullptr, FeatureScale::relative});
   r.add({"phi4", "Hu's phi6: ((mu20 - mu02)(u^2 - w^2) + 4 mu11 u w) / c^(7/2)", &phi4, nullptr,
          FeatureScale::relative});
@@ -94,6 +101,8 @@ FeatureRegistry make_builtin_features() {
          FeatureScale::relative});
   r.add_list("paper", {"xg", "yg", "alpha", "sqrt_a", "phi1", "phi2"});
   r.add_list("bounded", {"xg", "yg", "alpha", "sqrt_a", "phi1_bounded", "phi2_bounded"});
+  r.add_list("eccentricity_vector", {"xg", "yg", "ecc_cos", "sqrt_a", "ecc_sin", "phi2"});
+  r.add_list("eccentricity_vector_bounded", {"xg", "yg", "ecc_cos", "sqrt_a", "ecc_sin", "phi2_bounded"});
   r.add_list("redundant", {"phi3", "phi4", "phi5"});
   return r;
 }

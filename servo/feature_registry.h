@@ -5,6 +5,8 @@
 // lists of them:
 //   paper      xg, yg, alpha, sqrt_a, phi1, phi2          the six of eq. 39 and 50-51
 //   bounded    xg, yg, alpha, sqrt_a, phi1_bounded, phi2_bounded   invariants without a pole
+//   eccentricity_vector          xg, yg, ecc_cos, sqrt_a, ecc_sin, phi2           the second moments
+//   eccentricity_vector_bounded  xg, yg, ecc_cos, sqrt_a, ecc_sin, phi2_bounded   in Cartesian form
 //   redundant  phi3, phi4, phi5                          Hu's remaining third-order invariants
 // (features.h says what each is). Adding a feature is one function and one add() line:
 //   FeatureRegistry r = builtin_features();

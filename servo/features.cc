@@ -65,16 +65,28 @@ bool parse_redundant_mask(const std::string& text, RedundantMask& mask, std::str
 
 std::string format_redundant_mask(const RedundantMask& mask) { return format_names(mask, kRedundantNames); }
 
-bool parse_feature_mask(const std::string& text, FeatureMask& mask, std::string& bad_name) {
+const std::array<const char*, kFeatureCount>& feature_names(const FeatureSet& set) {
+  return set.orientation == Orientation::angle ? kFeatureNames : kEccentricityVectorNames;
+}
+
+bool parse_feature_mask(const std::string& text, const FeatureSet& set, FeatureMask& mask, std::string& bad_name) {
   if (text == "all") {
     mask = FeatureMask(kAllFeatures);
     return true;
   }
-  if (!parse_names(text, kFeatureNames, mask, bad_name)) return false;
+  if (!parse_names(text, feature_names(set), mask, bad_name)) return false;
   return mask.any() || (bad_name = text, false);
 }
 
-std::string format_feature_mask(const FeatureMask& mask) { return format_names(mask, kFeatureNames); }
+bool parse_feature_mask(const std::string& text, FeatureMask& mask, std::string& bad_name) {
+  return parse_feature_mask(text, FeatureSet{}, mask, bad_name);
+}
+
+std::string format_feature_mask(const FeatureMask& mask, const FeatureSet& set) {
+  return format_names(mask, feature_names(set));
+}
+
+std::string format_feature_mask(const FeatureMask& mask) { return format_feature_mask(mask, FeatureSet{}); }
 
 bool Features::defined(const FeatureMask& mask) const {
   for (int k = 0; k < kFeatureCount; ++k)
@@ -98,10 +110,23 @@ const char* shape_invariants_name(ShapeInvariants invariants) {
   return invariants == ShapeInvariants::paper ? "paper" : "bounded";
 }
 
-Features compute_features(const Moments& moments, ShapeInvariants invariants) {
-  static const std::vector<const FeatureDefinition*> paper = builtin_features().list("paper");
-  static const std::vector<const FeatureDefinition*> bounded = builtin_features().list("bounded");
-  const FeatureValues values = evaluate_features(invariants == ShapeInvariants::paper ? paper : bounded, moments);
+bool parse_orientation(const std::string& text, Orientation& out) {
+  if (text == "angle") return out = Orientation::angle, true;
+  if (text == "eccentricity_vector") return out = Orientation::eccentricity_vector, true;
+  return false;
+}
+
+const char* orientation_name(Orientation orientation) {
+  return orientation == Orientation::angle ? "angle" : "eccentricity_vector";
+}
+
+Features compute_features(const Moments& moments, const FeatureSet& set) {
+  // The registry's four lists of six, one per shape invariants x orientation form.
+  static const std::vector<const FeatureDefinition*> lists[2][2] = {
+      {builtin_features().list("paper"), builtin_features().list("eccentricity_vector")},
+      {builtin_features().list("bounded"), builtin_features().list("eccentricity_vector_bounded")}};
+  const FeatureValues values = evaluate_features(
+      lists[set.invariants == ShapeInvariants::bounded][set.orientation == Orientation::eccentricity_vector], moments);
   Features out;
   out.s = values.s;
   out.ds_dm = values.ds_dm;
@@ -109,9 +134,9 @@ Features compute_features(const Moments& moments, ShapeInvariants invariants) {
   return out;
 }
 
-FeatureVector feature_error(const FeatureVector& s, const FeatureVector& s_desired) {
+FeatureVector feature_error(const FeatureVector& s, const FeatureVector& s_desired, const FeatureSet& set) {
   FeatureVector e = s - s_desired;
-  e[kAlpha] = orientation_difference(s[kAlpha], s_desired[kAlpha]);
+  if (set.wraps_orientation()) e[kAlpha] = orientation_difference(s[kAlpha], s_desired[kAlpha]);
   return e;
 }
 
@@ -119,6 +144,7 @@ void FeatureMean::add(const FeatureVector& s) {
   if (count_ == 0) alpha_reference_ = s[kAlpha];
   ++count_;
   sum_ += s;
+  if (!circular_orientation_) return;
   const double doubled = 2 * orientation_difference(s[kAlpha], alpha_reference_);
   sin_sum_ += std::sin(doubled);
   cos_sum_ += std::cos(doubled);
@@ -127,7 +153,8 @@ void FeatureMean::add(const FeatureVector& s) {
 FeatureVector FeatureMean::mean() const {
   if (count_ == 0) return FeatureVector::Zero();
   FeatureVector m = sum_ / count_;
-  m[kAlpha] = orientation_difference(alpha_reference_ + 0.5 * std::atan2(sin_sum_, cos_sum_), 0.0);
+  if (circular_orientation_)
+    m[kAlpha] = orientation_difference(alpha_reference_ + 0.5 * std::atan2(sin_sum_, cos_sum_), 0.0);
   return m;
 }
 

@@ -19,6 +19,15 @@
 // where l1, l2 are the eigenvalues of the second-moment matrix. The paper's pair stays the
 // default of every scene.
 //
+// The eccentricity vector (servo.orientation "eccentricity_vector", beyond the paper): alpha and
+// phi1 describe the second moments in polar form, an orientation and an elongation. Near a
+// circular section alpha has a pole (undefined at I2 = 0, its row of L unbounded near it), and a
+// small change of shape turns it by tens of degrees. The same shape in Cartesian form,
+//   ecc_cos = (mu20 - mu02) / (mu20 + mu02) = e cos 2 alpha
+//   ecc_sin = 2 mu11 / (mu20 + mu02)       = e sin 2 alpha,   e = (l1 - l2) / (l1 + l2),
+// has no pole (ecc_cos^2 + ecc_sin^2 = e^2 is the bounded phi1); an orientation error weighs as
+// much as the section is elongated. In that set they take the slots of alpha and phi1.
+//
 // Redundant invariants (servo.redundant_features, beyond the paper): three more third-order
 // invariants to in-plane motion and scale, the remaining independent ones of Hu's set (Hu 1962,
 // "Visual pattern recognition by moment invariants", phi4-phi6; with c = mu20 + mu02,
@@ -43,6 +52,10 @@ constexpr int kFeatureCount = 6;
 enum FeatureIndex : int { kXg = 0, kYg = 1, kAlpha = 2, kSqrtA = 3, kPhi1 = 4, kPhi2 = 5 };
 constexpr std::array<const char*, kFeatureCount> kFeatureNames = {"xg",     "yg",   "alpha",
                                                                   "sqrt_a", "phi1", "phi2"};
+// The names of the eccentricity vector's set (servo.orientation "eccentricity_vector"): ecc_cos in
+// alpha's slot, ecc_sin in phi1's.
+constexpr std::array<const char*, kFeatureCount> kEccentricityVectorNames = {"xg",     "yg",      "ecc_cos",
+                                                                             "sqrt_a", "ecc_sin", "phi2"};
 using FeatureVector = Eigen::Matrix<double, kFeatureCount, 1>;
 using FeatureMomentJacobian = Eigen::Matrix<double, kFeatureCount, kMomentCount>;
 
@@ -95,26 +108,54 @@ enum class ShapeInvariants { paper, bounded };
 bool parse_shape_invariants(const std::string& text, ShapeInvariants& out);
 const char* shape_invariants_name(ShapeInvariants invariants);
 
+// How the second moments take slots 2 and 4: alpha and phi1 (the paper's), or the eccentricity
+// vector ecc_cos, ecc_sin (above).
+enum class Orientation { angle, eccentricity_vector };
+bool parse_orientation(const std::string& text, Orientation& out);
+const char* orientation_name(Orientation orientation);
+
+// Which functions of the moments the six slots hold: the shape invariants of phi1 and phi2 and
+// the form of the second moments. Built from ShapeInvariants alone it is the paper's angle form.
+struct FeatureSet {
+  ShapeInvariants invariants = ShapeInvariants::paper;
+  Orientation orientation = Orientation::angle;
+  FeatureSet() = default;
+  FeatureSet(ShapeInvariants shape_invariants, Orientation form = Orientation::angle)  // NOLINT: implicit
+      : invariants(shape_invariants), orientation(form) {}
+  // Slot 2 is an axis orientation defined modulo pi (alpha).
+  bool wraps_orientation() const { return orientation == Orientation::angle; }
+};
+// The slots' names: kFeatureNames, or kEccentricityVectorNames.
+const std::array<const char*, kFeatureCount>& feature_names(const FeatureSet& set);
+// parse_feature_mask with `set`'s names.
+bool parse_feature_mask(const std::string& text, const FeatureSet& set, FeatureMask& mask, std::string& bad_name);
+std::string format_feature_mask(const FeatureMask& mask, const FeatureSet& set);
+
 // Features and ds/dm from the raw moments. Degenerate cases (never divided through):
 //   empty section (m00 <= 0): all undefined;  I2 ~ 0 (circular second moments): alpha, and
-//   phi1 of the paper; I4 ~ 0 (centrally symmetric third moments): phi2 of the paper.
-Features compute_features(const Moments& moments, ShapeInvariants invariants = ShapeInvariants::paper);
+//   phi1 of the paper; I4 ~ 0 (centrally symmetric third moments): phi2 of the paper. The
+//   eccentricity vector is defined for every non-empty section.
+Features compute_features(const Moments& moments, const FeatureSet& set = {});
 
-// s - s*, with the alpha component taken modulo pi into (-pi/2, pi/2].
-FeatureVector feature_error(const FeatureVector& s, const FeatureVector& s_desired);
+// s - s*, with the alpha component taken modulo pi into (-pi/2, pi/2] (the angle form; the
+// eccentricity vector's components are plain differences).
+FeatureVector feature_error(const FeatureVector& s, const FeatureVector& s_desired, const FeatureSet& set = {});
 
 // Feature errors made comparable (the convergence test's measure and the least-squares law's
 // weights): lengths (xg, yg, sqrt a) over the target's sqrt(a*) (1 when it has none), alpha in
-// radians, phi1 and phi2 over max(|phi*|, 1).
+// radians, phi1 and phi2 over max(|phi*|, 1). The eccentricity vector's components, within
+// [-1, 1], are taken as they are, which both slots' rules give them.
 FeatureVector normalized_feature_error(const FeatureVector& error, const FeatureVector& s_desired);
 
 // The mean of feature vectors (e.g. s* learnt from several noisy images): the arithmetic mean of
 // every feature but alpha, and for alpha, an axis orientation defined modulo pi, the circular mean
 // of the doubled angle, (1/2) atan2(sum sin 2 alpha, sum cos 2 alpha), in (-pi/2, pi/2]. The
 // arithmetic mean of alpha is wrong near +-pi/2: samples at 89 and -89 degrees average to 0, not
-// 90. Taken relative to the first sample, so that one sample is its own mean bit for bit.
+// 90. Taken relative to the first sample, so that one sample is its own mean bit for bit. In the
+// eccentricity vector's set every slot is averaged arithmetically.
 class FeatureMean {
  public:
+  explicit FeatureMean(const FeatureSet& set = {}) : circular_orientation_(set.wraps_orientation()) {}
   void add(const FeatureVector& s);
   int count() const { return count_; }
   FeatureVector mean() const;  // zero when nothing was added
@@ -123,6 +164,7 @@ class FeatureMean {
   int count_ = 0;
   FeatureVector sum_ = FeatureVector::Zero();
   double alpha_reference_ = 0, sin_sum_ = 0, cos_sum_ = 0;
+  bool circular_orientation_ = true;
 };
 
 }  // namespace usvs::servo

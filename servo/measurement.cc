@@ -2,10 +2,10 @@
 
 namespace usvs::servo {
 
-SectionMeasurement measure_section(const Section& section, ShapeInvariants invariants, bool redundant) {
+SectionMeasurement measure_section(const Section& section, const FeatureSet& set, bool redundant) {
   SectionMeasurement out;
   out.integrals = integrate_section(section);
-  out.features = compute_features(out.integrals.moments, invariants);
+  out.features = compute_features(out.integrals.moments, set);
   out.L = feature_interaction(out.features, out.integrals);
   if (redundant) {
     out.redundant = compute_redundant_features(out.integrals.moments);

@@ -20,7 +20,6 @@ struct SectionMeasurement {
   bool tangent() const { return integrals.tangent_segments > 0; }
 };
 
-SectionMeasurement measure_section(const Section& section, ShapeInvariants invariants = ShapeInvariants::paper,
-                                   bool redundant = false);
+SectionMeasurement measure_section(const Section& section, const FeatureSet& set = {}, bool redundant = false);
 
 }  // namespace usvs::servo

@@ -38,7 +38,7 @@ std::optional<Cut> usable_cut(const SceneModel& model, const Eigen::Isometry3d& 
   Cut cut;
   cut.section = model.slicer.slice(X_OS);
   if (cut.section.contours.size() != 1 || !sim::section_in_view(cut.section.contours, c.probe)) return std::nullopt;
-  cut.measurement = servo::measure_section(cut.section.contours, c.shape_invariants);
+  cut.measurement = servo::measure_section(cut.section.contours, c.feature_set);
   if (!cut.measurement.features.defined(c.law.features) || cut.measurement.tangent()) return std::nullopt;
   const Eigen::VectorXd sv = servo::scaled_singular_values(cut.measurement.L, c.law.features, c.law.rotation_length);
   cut.min_singular_value = sv[sv.size() - 1];
@@ -59,14 +59,14 @@ bool evaluate_cut(const SceneModel& model, const Eigen::Isometry3d& X_OS, const 
   for (int k = 0; k < noise_images; ++k) {
     const Observation seen = sensor.sense(X_OS, cut.section);
     if (!seen.usable()) return false;
-    samples.push_back(servo::measure_section(servo::section_of(seen.polar.polygon()), c.shape_invariants).features.s);
+    samples.push_back(servo::measure_section(servo::section_of(seen.polar.polygon()), c.feature_set).features.s);
   }
   servo::FeatureVector mean = servo::FeatureVector::Zero();
   for (const auto& s : samples) mean += s;
   mean /= static_cast<double>(samples.size());
   servo::Matrix6d covariance = servo::Matrix6d::Zero();
   for (const auto& s : samples) {
-    const servo::FeatureVector e = servo::feature_error(s, mean);  // alpha modulo pi
+    const servo::FeatureVector e = servo::feature_error(s, mean, c.feature_set);  // alpha modulo pi
     covariance += e * e.transpose();
   }
   covariance /= static_cast<double>(samples.size() - 1);

@@ -133,6 +133,7 @@ bool Episode::reset(std::uint64_t seed, const std::optional<servo::Vector6d>& st
   // Each plane its own sensor (its own noise stream, snake and image), seeded apart from the probe's own.
   for (const Eigen::Isometry3d& X_SP : config.extra_planes) {
     planes_.emplace_back(X_SP, make_sensor(model_, plane_sensor_seed(seed, static_cast<int>(planes_.size()) + 2)));
+    planes_.back().desired_mean = servo::FeatureMean(config.feature_set);
     if (model_free()) planes_.back().estimator.emplace(config.polar_angles, config.estimator);
     if (config.compensation) planes_.back().feedforward.emplace(config);
   }
@@ -279,7 +280,7 @@ bool Episode::capture_target() {
   // s*: the mean over `desired_average_frames` images at rest, as a real system learns its
   // target; L(s*) from the mesh normals (used by the desired and mean choices). The probe
   // does not move: one full slice finds every component, the other images track it.
-  servo::FeatureMean mean;
+  servo::FeatureMean mean(config.feature_set);
   sim::PlaneSection true_section;  // the first image's cut: the truth at the target
   servo::Matrix6d L_desired = servo::Matrix6d::Zero();
   servo::RedundantInteraction L_redundant_desired = servo::RedundantInteraction::Zero();
@@ -305,7 +306,7 @@ bool Episode::capture_target() {
         plane.target_polar = plane.polar;
         plane.X_B_target = odometry() * plane.X_SP;
         const servo::SectionMeasurement plane_truth =
-            servo::measure_section(plane.tracker.section().contours, config.shape_invariants);
+            servo::measure_section(plane.tracker.section().contours, config.feature_set);
         plane.s_true_desired = plane_truth.features.s;
         plane.L_true_desired = plane_truth.L * plane.Ad_PS;
       }
@@ -338,7 +339,7 @@ bool Episode::capture_target() {
   // section, from which the observable directions of the pose come (servo/observability.h).
   // With exact contours it is the L just measured; polar samples (noisy or not) measure another.
   const servo::SectionMeasurement truth =
-      servo::measure_section(true_section.contours, config.shape_invariants, config.redundant.any());
+      servo::measure_section(true_section.contours, config.feature_set, config.redundant.any());
   s_true_desired_ = truth.features.s;
   L_true_desired_ = truth.L;
   // With a misplaced model (servo.registration) L_desired is the model's, not the truth.
@@ -356,7 +357,7 @@ bool Episode::capture_target() {
     };
     add(L_true);
     for (const ImagePlane& plane : planes_)
-      add(servo::measure_section(plane.tracker.section().contours, config.shape_invariants).L * plane.Ad_PS);
+      add(servo::measure_section(plane.tracker.section().contours, config.feature_set).L * plane.Ad_PS);
     observability_ = servo::observability_of_rows(rows, config.law.rotation_length);
   }
   // The intensity-based law sees the pose through every pixel's row of L(I*).
@@ -398,7 +399,7 @@ bool Episode::leave_target(const std::optional<servo::Vector6d>& start_offset) {
       estimator_->observe(samples_in_view(observation_.polar, config), odometry());
       for (ImagePlane& plane : planes_) plane.estimator->observe(samples_in_view(plane.polar, config), odometry() * plane.X_SP);
     }
-    record("move_away", k, servo::feature_error(measurement_.features.s, s_desired_), config.start_velocity, nullptr);
+    record("move_away", k, servo::feature_error(measurement_.features.s, s_desired_, config.feature_set), config.start_velocity, nullptr);
     if (!advance_arm(config.start_velocity)) return false;
   }
   if (model_free()) {
@@ -420,9 +421,9 @@ double Episode::true_image_error() const {
     // No section (the intensity law runs on without one): nothing like the target's image, which
     // an `ambiguous` verdict would need.
     if (section.empty()) return std::numeric_limits<double>::infinity();
-    const servo::Features now = servo::measure_section(section.contours, config.shape_invariants).features;
+    const servo::Features now = servo::measure_section(section.contours, config.feature_set).features;
     if (!now.defined(config.law.features)) return std::numeric_limits<double>::quiet_NaN();
-    return image_difference(servo::feature_error(now.s, s_true_desired), s_true_desired);
+    return image_difference(servo::feature_error(now.s, s_true_desired, config.feature_set), s_true_desired);
   };
   // The largest over the planes, NaN when any plane's is (std::max would drop a NaN second).
   double error = plane_error(tracker_.section(), s_true_desired_);
@@ -455,12 +456,13 @@ void Episode::take_servo_image() {
   }
   std::optional<StageTimer> timer(std::in_place, options_.time_stages, result_.time_servo_s);
   s_ = measurement_.features.s;
-  error_ = servo::masked(servo::feature_error(s_, s_desired_), config.law.features);
+  error_ = servo::masked(servo::feature_error(s_, s_desired_, config.feature_set), config.law.features);
   // |e| over every plane (Eigen's norm() is the root of squaredNorm(): one plane gives its norm);
   // the intensity-based law's: the root mean square of I - I* [grey levels].
   double error_squared = error_.squaredNorm();
   for (ImagePlane& plane : planes_) {
-    plane.error = servo::masked(servo::feature_error(plane.measurement.features.s, plane.s_desired), config.law.features);
+    plane.error = servo::masked(servo::feature_error(plane.measurement.features.s, plane.s_desired, config.feature_set),
+                                config.law.features);
     error_squared += plane.error.squaredNorm();
   }
   if (intensity_) intensity_->observe();
@@ -649,11 +651,12 @@ void Episode::track(double feature_error_norm) {
   const servo::PoseError ps = servo::pose_error(X_still, target_);
   const sim::PlaneSection cut = model_.slicer.slice(X_still);
   const servo::SectionMeasurement m =
-      cut.empty() ? servo::SectionMeasurement{} : servo::measure_section(cut.contours, config.shape_invariants);
+      cut.empty() ? servo::SectionMeasurement{} : servo::measure_section(cut.contours, config.feature_set);
   std::optional<double> still_feature_error_squared;
   if (!cut.empty() && m.features.defined(config.law.features))
     still_feature_error_squared =
-        servo::masked(servo::feature_error(m.features.s, s_desired_), config.law.features).squaredNorm();
+        servo::masked(servo::feature_error(m.features.s, s_desired_, config.feature_set), config.law.features)
+            .squaredNorm();
   tracking_.add(1e3 * pe.position_norm(), kDegrees * pe.rotation_norm(), feature_error_norm, 1e3 * ps.position_norm(),
                 kDegrees * ps.rotation_norm(), still_feature_error_squared);
 }

@@ -22,12 +22,12 @@ void put(std::string& line, double v) {
 
 }  // namespace
 
-void write_trace_csv(const std::string& path, const EpisodeResult& result, int joint_count) {
+void write_trace_csv(const std::string& path, const EpisodeResult& result, int joint_count, const servo::FeatureSet& set) {
   std::ofstream out(path);
   if (!out) throw InputError(path, "trace", "", "a writable file");
   std::string header = "iteration,phase,time";
   for (const char* prefix : {"s_", "sd_", "e_"})
-    for (const char* f : servo::kFeatureNames) header += std::string(",") + prefix + f;
+    for (const char* f : servo::feature_names(set)) header += std::string(",") + prefix + f;
   for (const char* prefix : {"vc_", "va_"})
     for (const char* v : kTwistNames) header += std::string(",") + prefix + v;
   for (const char* p : kPoseNames) header += std::string(",pose_") + p;
@@ -44,7 +44,7 @@ void write_trace_csv(const std::string& path, const EpisodeResult& result, int j
   size_t planes = 0;
   for (const TraceRow& r : result.trace) planes = std::max(planes, r.plane_errors.size());
   for (size_t p = 0; p < planes; ++p)
-    for (const char* f : servo::kFeatureNames) header += ",p" + std::to_string(p + 2) + "_e_" + f;
+    for (const char* f : servo::feature_names(set)) header += ",p" + std::to_string(p + 2) + "_e_" + f;
   header += "\n";
   out << header;
   for (const TraceRow& r : result.trace) {
@@ -122,7 +122,7 @@ nlohmann::json summary_json(const EpisodeResult& r, const SceneConfig& config) {
   // null when the episode failed before s* was learnt (at the target pose).
   nlohmann::json sd = nlohmann::json::object();
   for (int k = 0; k < servo::kFeatureCount; ++k)
-    if (config.law.features[k]) sd[servo::kFeatureNames[k]] = r.s_desired[k];
+    if (config.law.features[k]) sd[servo::feature_names(config.feature_set)[k]] = r.s_desired[k];
   j["s_desired"] = r.target_captured ? sd : nlohmann::json();
   j["config"] = config.to_json();
   if (r.target_drawn) {
@@ -216,7 +216,7 @@ void write_episode(const std::string& directory, const EpisodeResult& result, co
   std::filesystem::create_directories(directory, ec);
   if (ec) throw InputError(directory, "--out", "", "a directory that can be created (" + ec.message() + ")");
   const int joints = result.trace.empty() ? 6 : static_cast<int>(result.trace.front().joints.size());
-  write_trace_csv(directory + "/trace.csv", result, joints);
+  write_trace_csv(directory + "/trace.csv", result, joints, config.feature_set);
   const bool contours = std::any_of(result.trace.begin(), result.trace.end(), [](const TraceRow& r) { return r.snake_frame >= 0 && !r.snake_radii.empty(); });
   if (contours) write_contour_csv(directory + "/contour.csv", result);
   else std::filesystem::remove(directory + "/contour.csv", ec);

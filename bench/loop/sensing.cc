@@ -32,8 +32,8 @@ void move_normals_to_truth(servo::PolarContour& polar, SensedTruth* truth) {
 }  // namespace
 
 servo::SectionMeasurement measure_exact_cut(const sim::PlaneSection& cut, const SceneConfig& config, bool redundant) {
-  if (!config.clip_to_view) return servo::measure_section(cut.contours, config.shape_invariants, redundant);
-  return servo::measure_section(sim::clip_to_view(cut.contours, config.probe), config.shape_invariants, redundant);
+  if (!config.clip_to_view) return servo::measure_section(cut.contours, config.feature_set, redundant);
+  return servo::measure_section(sim::clip_to_view(cut.contours, config.probe), config.feature_set, redundant);
 }
 
 servo::Section polar_section(const servo::PolarContour& polar, const std::vector<Eigen::Vector3d>* normals,
@@ -53,7 +53,7 @@ servo::SectionMeasurement measure_with_model_normals(const Sensor& sensor, const
                                                      const SensedTruth& truth, const sim::PlaneSection& cut,
                                                      const SceneConfig& config, bool redundant) {
   if (!sensor.polar()) return measure_exact_cut(cut, config, redundant);
-  return servo::measure_section(polar_section(observation.polar, &truth.surface_normals, config), config.shape_invariants,
+  return servo::measure_section(polar_section(observation.polar, &truth.surface_normals, config), config.feature_set,
                                 redundant);
 }
 
@@ -67,7 +67,7 @@ servo::SectionMeasurement measure_with_estimated_normals(servo::NormalEstimator&
   // at both ends (a zero one would count as tangent to the image).
   std::vector<Eigen::Vector3d> estimated = estimator.normals(polar, X_BP);
   const servo::SectionMeasurement out =
-      servo::measure_section(polar_section(polar, &estimated, config), config.shape_invariants, redundant);
+      servo::measure_section(polar_section(polar, &estimated, config), config.feature_set, redundant);
   if (normals) *normals = std::move(estimated);
   return out;
 }
@@ -77,7 +77,7 @@ servo::SectionMeasurement estimated_desired_measurement(const servo::NormalEstim
                                                         const Eigen::Isometry3d& X_B_target, const SceneConfig& config,
                                                         bool redundant) {
   const std::vector<Eigen::Vector3d> normals = estimator.normals(target, X_B_target);
-  return servo::measure_section(polar_section(target, &normals, config), config.shape_invariants, redundant);
+  return servo::measure_section(polar_section(target, &normals, config), config.feature_set, redundant);
 }
 
 void start_next_rays_at_centre(Sensor& sensor, const servo::Features& f) {

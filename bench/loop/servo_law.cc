@@ -37,7 +37,8 @@ std::optional<servo::FeatureVector> FeatureFeedforward::disturbance(const servo:
   if (!X_before_) return std::nullopt;
   const double dt = 1.0 / config_.servo_rate_hz;
   const servo::Vector6d u = servo::twist_log(X_before_->inverse() * odometry) / dt;
-  return servo::feature_disturbance(s, s_before_, 0.5 * (L + L_before_), u, dt, config_.law.features);
+  return servo::feature_disturbance(s, s_before_, 0.5 * (L + L_before_), u, dt, config_.law.features,
+                                    config_.feature_set);
 }
 
 void FeatureFeedforward::take(double time, const std::optional<servo::FeatureVector>& d, const servo::FeatureVector& s,

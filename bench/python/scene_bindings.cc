@@ -141,7 +141,7 @@ void bind_scenes(py::module_& m) {
       .def_property_readonly("features", [](const PyScene& s) {
         py::list names;
         for (int k = 0; k < servo::kFeatureCount; ++k)
-          if (s.config.law.features[k]) names.append(servo::kFeatureNames[k]);
+          if (s.config.law.features[k]) names.append(servo::feature_names(s.config.feature_set)[k]);
         return names;
       })
       .def_property_readonly("servo_rate_hz", [](const PyScene& s) { return s.config.servo_rate_hz; })

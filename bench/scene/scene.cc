@@ -168,12 +168,17 @@ SceneConfig scene_from_json(const nlohmann::json& root, const std::string& sourc
   probe.finish();
 
   const JsonFields law = f.object("servo");
+  schema.read(law, "servo", c);
+  // The features by the names of the set servo.orientation chose.
   const std::string features = law.text("features", "all");
   std::string bad;
-  if (!servo::parse_feature_mask(features, c.law.features, bad))
+  if (!servo::parse_feature_mask(features, c.feature_set, c.law.features, bad)) {
+    std::string names;
+    for (const char* name : servo::feature_names(c.feature_set)) names += std::string(names.empty() ? "" : ", ") + name;
     throw InputError(source, law.field("features"), "'" + features + "'",
-                     "a comma-separated subset of xg, yg, alpha, sqrt_a, phi1, phi2, or 'all'");
-  schema.read(law, "servo", c);
+                     "a comma-separated subset of " + names + " (servo.orientation " +
+                         servo::orientation_name(c.feature_set.orientation) + "), or 'all'");
+  }
   const std::string redundant = law.text("redundant_features", "");
   std::string bad_redundant;
   if (!servo::parse_redundant_mask(redundant, c.redundant, bad_redundant))
@@ -460,7 +465,7 @@ nlohmann::json SceneConfig::to_json() const {
   } else {
     j["probe"]["planes"] = planes_layout;
   }
-  j["servo"] = {{"features", servo::format_feature_mask(law.features)}};
+  j["servo"] = {{"features", servo::format_feature_mask(law.features, feature_set)}};
   schema.write(*this, "servo", j["servo"]);
   if (redundant.any()) j["servo"]["redundant_features"] = servo::format_redundant_mask(redundant);
   if (registration.active()) {  // only a misplaced model is written: the exact one is the default

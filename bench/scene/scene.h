@@ -113,7 +113,9 @@ struct SceneConfig {
   servo::InteractionChoice interaction = servo::InteractionChoice::current;
   LawFeatures law_features = LawFeatures::moments;
   IntensityLawSettings intensity;
-  servo::ShapeInvariants shape_invariants = servo::ShapeInvariants::paper;  // phi1, phi2 (features.h)
+  // servo.shape_invariants (phi1, phi2) and servo.orientation (alpha and phi1, or the eccentricity
+  // vector): which functions of the moments the six slots hold (features.h).
+  servo::FeatureSet feature_set;
   // servo.redundant_features: invariants stacked under the six (features.h), the least-squares law.
   servo::RedundantMask redundant;
   NormalSource normals = NormalSource::mesh;

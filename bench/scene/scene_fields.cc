@@ -154,8 +154,15 @@ std::vector<Field<Scene>> scene_fields() {
       {.key = "servo.shape_invariants", .kind = K::choice,
        .doc = "phi1, phi2: the paper's (eq. 50-51) or the bounded pair without a pole (servo/features.h)",
        .choices = {"paper", "bounded"},
-       .get_choice = [](const Scene& c) -> std::string { return servo::shape_invariants_name(c.shape_invariants); },
-       .set_choice = [](Scene& c, const std::string& v) { servo::parse_shape_invariants(v, c.shape_invariants); }},
+       .get_choice = [](const Scene& c) -> std::string { return servo::shape_invariants_name(c.feature_set.invariants); },
+       .set_choice = [](Scene& c, const std::string& v) { servo::parse_shape_invariants(v, c.feature_set.invariants); }},
+      {.key = "servo.orientation", .kind = K::choice,
+       .doc = "the second moments in slots 2 and 4: alpha and phi1 (angle, the paper's) or the eccentricity vector "
+              "ecc_cos, ecc_sin = e (cos 2 alpha, sin 2 alpha), without alpha's pole at a circular section "
+              "(servo/features.h); servo.features then names ecc_cos and ecc_sin",
+       .choices = {"angle", "eccentricity_vector"},
+       .get_choice = [](const Scene& c) -> std::string { return servo::orientation_name(c.feature_set.orientation); },
+       .set_choice = [](Scene& c, const std::string& v) { servo::parse_orientation(v, c.feature_set.orientation); }},
       {.key = "servo.redundant_features", .kind = K::custom,
        .doc = "invariants stacked under the six for a least-squares law: a subset of phi3, phi4, phi5 (needs features \"all\")"},
       {.key = "servo.normals", .kind = K::choice,

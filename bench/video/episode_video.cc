@@ -150,7 +150,7 @@ struct EpisodeVideo::Impl {
     planes = config.extra_planes;
     layout = frame_layout(options.width, options.height, probe, 1 + static_cast<int>(planes.size()));
     renderer = std::make_unique<sim::SceneRenderer>(model.arm, layout.view.width, layout.view.height, options.quality);
-    chart = std::make_unique<FeatureErrorChart>(trace, config.law.features, layout);
+    chart = std::make_unique<FeatureErrorChart>(trace, config.law.features, layout, config.feature_set);
     desired = model.slicer.slice(config.target).contours;
     if (config.sensing_source == SensingSource::bmode) bmode.emplace(config.bmode.image, probe, options.episode_seed);
     for (std::size_t p = 0; p < planes.size(); ++p) {

@@ -103,8 +103,13 @@ std::vector<TraceRow> parse_trace_csv(const std::string& text, const std::string
     if (c >= 0) numeric.push_back({c, name, std::move(store)});
   };
   bind("time", true, [](TraceRow& r, double v) { r.time = v; });
+  // The feature columns carry the names of the episode's feature set (servo::feature_names): the
+  // eccentricity vector's when its column is there.
+  const auto& feature_names = index.count("s_" + std::string(servo::kEccentricityVectorNames[servo::kAlpha]))
+                                  ? servo::kEccentricityVectorNames
+                                  : servo::kFeatureNames;
   for (int k = 0; k < servo::kFeatureCount; ++k) {
-    const std::string f = servo::kFeatureNames[k];
+    const std::string f = feature_names[k];
     bind("s_" + f, false, [k](TraceRow& r, double v) { r.s[k] = v; });
     bind("sd_" + f, false, [k](TraceRow& r, double v) { r.s_desired[k] = v; });
     bind("e_" + f, false, [k](TraceRow& r, double v) { r.error[k] = v; });
@@ -128,10 +133,10 @@ std::vector<TraceRow> parse_trace_csv(const std::string& text, const std::string
   bind("condition_number", false, [](TraceRow& r, double v) { r.condition_number = v; });
   // A multi-plane probe's further planes: p2_e_xg, ... (episode_log.h).
   int planes = 0;
-  while (index.count("p" + std::to_string(planes + 2) + "_e_" + servo::kFeatureNames[0])) ++planes;
+  while (index.count("p" + std::to_string(planes + 2) + "_e_" + feature_names[0])) ++planes;
   for (int p = 0; p < planes; ++p)
     for (int k = 0; k < servo::kFeatureCount; ++k)
-      bind("p" + std::to_string(p + 2) + "_e_" + servo::kFeatureNames[k], true,
+      bind("p" + std::to_string(p + 2) + "_e_" + feature_names[k], true,
            [p, k](TraceRow& r, double v) { r.plane_errors[p][k] = v; });
 
   std::vector<TraceRow> rows;

@@ -187,7 +187,7 @@ void draw_ultrasound_panel(RgbImage& frame, const FrameLayout& layout, const sim
 }
 
 FeatureErrorChart::FeatureErrorChart(const std::vector<TraceRow>& trace, const servo::FeatureMask& features,
-                                     const FrameLayout& layout)
+                                     const FrameLayout& layout, const servo::FeatureSet& set)
     : rect_(layout.chart), cursor_thickness_(layout.line_thickness) {
   if (trace.empty()) throw std::invalid_argument("FeatureErrorChart: an empty trace");
   const int s = layout.text_scale, m = margin(s), th = sim::text_height(s);
@@ -261,7 +261,7 @@ FeatureErrorChart::FeatureErrorChart(const std::vector<TraceRow>& trace, const s
   int x = rect_.width - m;
   for (int k = servo::kFeatureCount - 1; k >= 0; --k) {
     if (!features[k]) continue;
-    const std::string name = servo::kFeatureNames[k];
+    const std::string name = servo::feature_names(set)[k];
     x -= sim::text_width(name, s);
     draw_text(base, x, m, name, feature_color(k), s);
     x -= 2 * m;

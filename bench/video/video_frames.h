@@ -80,8 +80,9 @@ void draw_ultrasound_panel(sim::RgbImage& frame, const FrameLayout& layout,
 // draw() shows the part up to the cursor bright and the rest dim.
 class FeatureErrorChart {
  public:
+  // `set` names the features in the legend (servo::feature_names).
   FeatureErrorChart(const std::vector<TraceRow>& trace, const servo::FeatureMask& features,
-                    const FrameLayout& layout);
+                    const FrameLayout& layout, const servo::FeatureSet& set = {});
   // Draws the chart with the cursor at trace row `row` into the layout's chart rectangle.
   void draw(sim::RgbImage& frame, int row) const;
   // The frame column of the cursor at `row`.

@@ -6,8 +6,9 @@
 namespace usvs::servo {
 
 FeatureVector feature_disturbance(const FeatureVector& s_now, const FeatureVector& s_before, const Matrix6d& L,
-                                  const Vector6d& probe_twist, double dt, const FeatureMask& features) {
-  FeatureVector d = feature_error(s_now, s_before) / dt - L * probe_twist;
+                                  const Vector6d& probe_twist, double dt, const FeatureMask& features,
+                                  const FeatureSet& set) {
+  FeatureVector d = feature_error(s_now, s_before, set) / dt - L * probe_twist;
   for (int k = 0; k < kFeatureCount; ++k)
     if (!features[k]) d[k] = 0;
   return d;

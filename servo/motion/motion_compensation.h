@@ -31,10 +31,11 @@ struct PeriodicEstimatorSettings {
 };
 
 // The feature disturbance of one servo period: (s_k - s_(k-1)) / dt - L u, u the probe's own body
-// twist over the period. Only `features` rows are kept (others zero).
+// twist over the period, the difference taken as feature_error takes it in `set`. Only `features`
+// rows are kept (others zero).
 FeatureVector feature_disturbance(const FeatureVector& s_now, const FeatureVector& s_before,
                                   const Matrix6d& L, const Vector6d& probe_twist, double dt,
-                                  const FeatureMask& features);
+                                  const FeatureMask& features, const FeatureSet& set = {});
 
 class PeriodicDisturbanceEstimator {
  public:

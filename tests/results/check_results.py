@@ -13,7 +13,7 @@ counts the episodes whose pose error, the mean over the last 25 servo images, is
   seeds 0-3 (sim/imaging/README.md "Organs in tissue": 20 of 20, median 0.004 mm): all 4
   recovered, at least 3 within 0.05 mm, 0.05 deg.
   the anatomy scene (its biplane probe) on long bones (200 mm) and on limbed shapes (100 mm), organ
-  and episode seeds 0-9 (bench/suites/README.md "usvs bench anatomy": 87 % of bones and 79 % of
+  and episode seeds 0-9 (bench/suites/README.md "usvs bench anatomy": 91 % of bones and 81 % of
   limbed shapes recovered): at least 8 of 10 of each recovered (1 mm, 1 deg).
   the project's model-free servo, a biplane probe (anatomy-model-free, its own move-away start), on
   lobed organs (60 mm) and limbed shapes (100 mm), organ and episode seeds 0-9 (bench/suites/README.md

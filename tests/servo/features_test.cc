@@ -36,6 +36,16 @@ std::vector<Eigen::Vector2d> moved(const std::vector<Eigen::Vector2d>& points, d
   return out;
 }
 
+// An ellipse of semi-axes (a, b) turned by `angle` about its centre, as a fine polygon.
+std::vector<Eigen::Vector2d> ellipse(double a, double b, double angle, const Eigen::Vector2d& centre) {
+  std::vector<Eigen::Vector2d> p;
+  for (int k = 0; k < 4000; ++k) {
+    const double g = 2 * std::numbers::pi * k / 4000;
+    p.emplace_back(a * std::cos(g), b * std::sin(g));
+  }
+  return moved(p, angle, centre);
+}
+
 TEST(Features, RotatedRectangleOrientation) {
   for (double theta : {-1.2, -0.3, 0.0, 0.4, 1.1}) {
     std::vector<Eigen::Vector2d> r = {{-0.02, -0.005}, {0.02, -0.005}, {0.02, 0.005}, {-0.02, 0.005}};
@@ -185,14 +195,6 @@ TEST(Features, BoundedInvariantsHaveClosedFormsAndNoPole) {
   // An ellipse of semi-axes (a, b): second-moment eigenvalues proportional to a^2 and b^2, so the
   // bounded phi1 = ((a^2 - b^2) / (a^2 + b^2))^2; its third central moments vanish: phi2 = 0.
   // Sampled as a fine polygon, so to the polygon's accuracy.
-  auto ellipse = [](double a, double b, double angle, const Eigen::Vector2d& centre) {
-    std::vector<Eigen::Vector2d> p;
-    for (int k = 0; k < 4000; ++k) {
-      const double g = 2 * std::numbers::pi * k / 4000;
-      p.emplace_back(a * std::cos(g), b * std::sin(g));
-    }
-    return moved(p, angle, centre);
-  };
   const double a = 0.02, b = 0.012;
   const Features f = compute_features(compute_moments(section_of(polygon(ellipse(a, b, 0.4, {0.01, 0.05})))),
                                       ShapeInvariants::bounded);
@@ -222,6 +224,72 @@ TEST(Features, BoundedInvariantsHaveClosedFormsAndNoPole) {
   EXPECT_TRUE(parse_shape_invariants("bounded", parsed));
   EXPECT_EQ(parsed, ShapeInvariants::bounded);
   EXPECT_FALSE(parse_shape_invariants("log", parsed));
+}
+
+TEST(EccentricityVector, IsTheEllipsesElongationAtTwiceItsOrientationWithNoPoleAtACircle) {
+  // An ellipse of semi-axes (a, b) turned by theta: e = (a^2 - b^2) / (a^2 + b^2), the vector
+  // e (cos 2 theta, sin 2 theta) in alpha's and phi1's slots, and e^2 the bounded phi1.
+  const FeatureSet vector_set{ShapeInvariants::bounded, Orientation::eccentricity_vector};
+  const double a = 0.02, b = 0.012, e = (a * a - b * b) / (a * a + b * b);
+  for (double theta : {-1.3, -0.4, 0.0, 0.7, 1.5}) {
+    const Moments m = compute_moments(section_of(polygon(ellipse(a, b, theta, {0.01, 0.05}))));
+    const Features f = compute_features(m, vector_set);
+    EXPECT_NEAR(f.s[kAlpha], e * std::cos(2 * theta), 1e-6) << theta;
+    EXPECT_NEAR(f.s[kPhi1], e * std::sin(2 * theta), 1e-6) << theta;
+    const Features bounded = compute_features(m, ShapeInvariants::bounded);
+    EXPECT_NEAR(f.s[kAlpha] * f.s[kAlpha] + f.s[kPhi1] * f.s[kPhi1], bounded.s[kPhi1], 1e-12);
+    // The other slots are the bounded set's, bit for bit.
+    for (int k : {kXg, kYg, kSqrtA, kPhi2}) EXPECT_EQ(f.s[k], bounded.s[k]);
+  }
+  // A circle: alpha is undefined, the vector is defined and zero.
+  const Features circle = compute_features(compute_moments(section_of(polygon(ellipse(a, a, 0, {0, 0.05})))), vector_set);
+  EXPECT_TRUE(circle.defined(FeatureMask(kAllFeatures)));
+  EXPECT_NEAR(circle.s[kAlpha], 0, 1e-9);
+  EXPECT_NEAR(circle.s[kPhi1], 0, 1e-9);
+  // Its moment Jacobian by central differences.
+  const Moments m = compute_moments({polygon(blob(0.004, 0.055))});
+  const Features f = compute_features(m, vector_set);
+  for (int k = 0; k < kMomentCount; ++k) {
+    const double h = 1e-6 * std::abs(m.m[k]) + 1e-30;
+    Moments plus = m, minus = m;
+    plus.m[k] += h;
+    minus.m[k] -= h;
+    const FeatureVector fd = (compute_features(plus, vector_set).s - compute_features(minus, vector_set).s) / (2 * h);
+    for (int r : {kAlpha, kPhi1}) {
+      const double scale = f.ds_dm.row(r).cwiseAbs().cwiseProduct(m.m.cwiseAbs().transpose()).maxCoeff() / std::abs(m.m[k]);
+      EXPECT_NEAR(f.ds_dm(r, k), fd[r], 1e-4 * scale) << kEccentricityVectorNames[r] << " / " << kMomentNames[k];
+    }
+  }
+}
+
+TEST(EccentricityVector, ErrorsAndMeansArePlainDifferencesAndAveragesNotModuloPi) {
+  const FeatureSet vector_set{ShapeInvariants::bounded, Orientation::eccentricity_vector};
+  FeatureVector s = FeatureVector::Zero(), d = FeatureVector::Zero();
+  s[kAlpha] = 0.9;
+  d[kAlpha] = -0.9;
+  EXPECT_DOUBLE_EQ(feature_error(s, d, vector_set)[kAlpha], 1.8);
+  EXPECT_NEAR(feature_error(s, d)[kAlpha], 1.8 - std::numbers::pi, 1e-15);  // alpha's: modulo pi
+  FeatureMean mean(vector_set);
+  mean.add(s);
+  mean.add(d);
+  EXPECT_DOUBLE_EQ(mean.mean()[kAlpha], 0.0);
+  // Names, and masks by them.
+  EXPECT_STREQ(feature_names(vector_set)[kAlpha], "ecc_cos");
+  EXPECT_STREQ(feature_names(vector_set)[kPhi1], "ecc_sin");
+  EXPECT_STREQ(feature_names(ShapeInvariants::bounded)[kAlpha], "alpha");
+  FeatureMask mask;
+  std::string bad;
+  ASSERT_TRUE(parse_feature_mask("xg,yg,ecc_cos,sqrt_a,ecc_sin", vector_set, mask, bad));
+  EXPECT_EQ(mask, FeatureMask(0b011111));
+  EXPECT_EQ(format_feature_mask(mask, vector_set), "xg,yg,ecc_cos,sqrt_a,ecc_sin");
+  EXPECT_FALSE(parse_feature_mask("xg,alpha", vector_set, mask, bad));
+  EXPECT_EQ(bad, "alpha");
+  EXPECT_FALSE(parse_feature_mask("xg,ecc_cos", FeatureSet{}, mask, bad));
+  Orientation parsed;
+  EXPECT_TRUE(parse_orientation("eccentricity_vector", parsed));
+  EXPECT_EQ(parsed, Orientation::eccentricity_vector);
+  EXPECT_STREQ(orientation_name(parsed), "eccentricity_vector");
+  EXPECT_FALSE(parse_orientation("polar", parsed));
 }
 
 TEST(RedundantFeatures, InvariantToInPlaneMotionAndScaleWithAnExactMomentJacobian) {

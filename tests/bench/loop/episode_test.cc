@@ -444,7 +444,7 @@ TEST(ModelFree, ReportsTheTargetsSensitivityToContourError) {
   ASSERT_TRUE(r.target_captured);
   const sim::PlaneSection section = model.slicer.slice(r.target);
   const servo::ContourErrorEffect e =
-      servo::contour_error_effect(section.contours, servo::measure_section(section.contours, config.shape_invariants),
+      servo::contour_error_effect(section.contours, servo::measure_section(section.contours, config.feature_set),
                                   config.law.features, kReferenceContourError, kReferenceContourLength);
   ASSERT_TRUE(e.defined);
   EXPECT_NEAR(r.contour_error_position_mm, 1e3 * e.spread.position, 1e-9);

@@ -58,8 +58,8 @@ TEST(ProbePlanes, ACopyOfTheProbesPlaneLeavesItsLawUnchanged) {
   SceneConfig config = load_scene("asymmetric");
   const SceneModel model(config);
   const Eigen::Isometry3d X_OS = config.target * servo::pose_from_vector((servo::Vector6d() << 0.002, -0.001, 0.001, 0.03, -0.02, 0.04).finished());
-  const servo::SectionMeasurement own = servo::measure_section(model.slicer.slice(X_OS).contours, config.shape_invariants);
-  const servo::SectionMeasurement target = servo::measure_section(model.slicer.slice(config.target).contours, config.shape_invariants);
+  const servo::SectionMeasurement own = servo::measure_section(model.slicer.slice(X_OS).contours, config.feature_set);
+  const servo::SectionMeasurement target = servo::measure_section(model.slicer.slice(config.target).contours, config.feature_set);
   std::vector<ImagePlane> planes;
   planes.emplace_back(Eigen::Isometry3d::Identity(), std::make_unique<ExactContourSensor>());
   ASSERT_FALSE(observe_plane(planes[0], 2, model.slicer, X_OS, config, false).has_value());

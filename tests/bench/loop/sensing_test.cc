@@ -223,7 +223,7 @@ TEST(Sensing, APolarContourClippedToTheViewIsTheExactCutsClippedRegion) {
   for (const servo::Contour& c : region)
     for (size_t k = 0; k < c.points.size(); ++k) border += c.border_segment(k);
   EXPECT_GT(border, 0);
-  const servo::SectionMeasurement sampled = servo::measure_section(region, model.config.shape_invariants);
+  const servo::SectionMeasurement sampled = servo::measure_section(region, model.config.feature_set);
   const servo::SectionMeasurement exact = measure_exact_cut(cut, model.config, false);
   EXPECT_NEAR(sampled.features.s[servo::kSqrtA], exact.features.s[servo::kSqrtA], 5e-4 * exact.features.s[servo::kSqrtA]);
   EXPECT_NEAR(sampled.features.s[servo::kXg], exact.features.s[servo::kXg], 5e-5);
@@ -232,7 +232,7 @@ TEST(Sensing, APolarContourClippedToTheViewIsTheExactCutsClippedRegion) {
   // Unclipped, the polygon runs beyond the edge: a larger region.
   const SceneModel unclipped = sphere({});
   const servo::SectionMeasurement whole = servo::measure_section(
-      polar_section(seen.polar, &truth.surface_normals, unclipped.config), unclipped.config.shape_invariants);
+      polar_section(seen.polar, &truth.surface_normals, unclipped.config), unclipped.config.feature_set);
   EXPECT_GT(whole.features.s[servo::kSqrtA], 1.03 * exact.features.s[servo::kSqrtA]);
 }
 

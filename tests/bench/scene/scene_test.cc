@@ -279,5 +279,23 @@ TEST(Scene, ResolvedConfigurationRoundTrips) {
   EXPECT_EQ(b.source, a.source);
 }
 
+TEST(Scene, TheEccentricityVectorsFeaturesGoByItsNames) {
+  // The anatomy scene drives on the eccentricity vector; its features are named in that set, and
+  // the resolved scene (summary.json's config) reloads with them.
+  const SceneConfig anatomy = load_scene("anatomy");
+  EXPECT_EQ(anatomy.feature_set.orientation, servo::Orientation::eccentricity_vector);
+  EXPECT_EQ(anatomy.to_json()["servo"]["features"], "xg,yg,ecc_cos,sqrt_a,ecc_sin");
+  EXPECT_EQ(scene_from_json(anatomy.to_json(), "summary.json", "/").law.features, anatomy.law.features);
+  // A scene built on it that names alpha must turn the orientation back to the angle form.
+  const std::string error = test::input_error_of([] { load_scene("anatomy", {"servo.features=xg,yg,alpha,sqrt_a"}); });
+  EXPECT_NE(error.find("servo.features = 'xg,yg,alpha,sqrt_a': expected a comma-separated subset of xg, yg, ecc_cos, "
+                       "sqrt_a, ecc_sin, phi2 (servo.orientation eccentricity_vector)"),
+            std::string::npos)
+      << error;
+  EXPECT_NO_THROW(load_scene("anatomy", {"servo.orientation=angle", "servo.features=xg,yg,alpha,sqrt_a"}));
+  // The single-plane scene built on it keeps the paper's angle form.
+  EXPECT_EQ(load_scene("anatomy-single-plane").feature_set.orientation, servo::Orientation::angle);
+}
+
 }  // namespace
 }  // namespace usvs::bench

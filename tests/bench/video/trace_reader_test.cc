@@ -95,6 +95,23 @@ TEST(TraceReader, RoundTripsWriteTraceCsvExactly) {
   std::filesystem::remove(path);
 }
 
+TEST(TraceReader, ReadsTheEccentricityVectorsColumnsByTheirNames) {
+  // A trace of the eccentricity vector's set (servo.orientation) names its slots ecc_cos and
+  // ecc_sin; they read back into the same slots.
+  const EpisodeResult written = random_episode(10);
+  const servo::FeatureSet set{servo::ShapeInvariants::bounded, servo::Orientation::eccentricity_vector};
+  const std::string path = temp_file("vector.csv");
+  write_trace_csv(path, written, 6, set);
+  std::ifstream in(path);
+  std::string header;
+  std::getline(in, header);
+  EXPECT_NE(header.find(",s_ecc_cos,"), std::string::npos);
+  EXPECT_NE(header.find(",e_ecc_sin,"), std::string::npos);
+  EXPECT_EQ(header.find("alpha"), std::string::npos);
+  expect_same_rows(written.trace, read_trace_csv(path));
+  std::filesystem::remove(path);
+}
+
 TEST(TraceReader, ColumnsAreFoundByNameAndUnknownOnesSkipped) {
   const std::string text =
       "q2,pose_rz,extra,pose_ry,pose_rx,pose_tz,pose_ty,pose_tx,time,phase,iteration,q1,e_xg\n"

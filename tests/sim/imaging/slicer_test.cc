@@ -265,13 +265,14 @@ TEST(SectionComponents, ClippingACircleKeepsItsSegmentInViewWithTheBorderFixed) 
   EXPECT_EQ(clip_to_view(servo::section_of(near), {.width = 0.08, .depth = 0.12})[0].points, near.points);
 }
 
-class InteractionMatrix : public ::testing::TestWithParam<servo::ShapeInvariants> {};
+class InteractionMatrix : public ::testing::TestWithParam<servo::FeatureSet> {};
 
 TEST_P(InteractionMatrix, AnalyticMatchesFiniteDifferences) {
   // Central differences of the same feature function s = f(slice(X exp(h e_k))) under body
   // twists, on seeded random poses of the asymmetric mesh; relative row error <= 1e-4. For the
-  // paper's shape invariants and for the bounded ones (servo/features.h).
-  const servo::ShapeInvariants invariants = GetParam();
+  // paper's shape invariants, the bounded ones and the eccentricity vector (servo/features.h).
+  const servo::FeatureSet invariants = GetParam();
+  const bool vector = invariants.orientation == servo::Orientation::eccentricity_vector;
   const SlicingMesh mesh(make_kidney(4), "kidney");
   const MeshSlicer slicer(mesh);
   std::mt19937 rng(5);
@@ -291,18 +292,28 @@ TEST_P(InteractionMatrix, AnalyticMatchesFiniteDifferences) {
           servo::compute_features(servo::compute_moments(slicer.slice(X * servo::twist_exp(e, h)).contours), invariants);
       const auto minus =
           servo::compute_features(servo::compute_moments(slicer.slice(X * servo::twist_exp(e, -h)).contours), invariants);
-      fd.col(k) = servo::feature_error(plus.s, minus.s) / (2 * h);
+      fd.col(k) = servo::feature_error(plus.s, minus.s, invariants) / (2 * h);
     }
     for (int r = 0; r < 6; ++r) {
       const double rel = (m.L.row(r) - fd.row(r)).norm() / m.L.row(r).norm();
-      EXPECT_LT(rel, 1e-4) << servo::kFeatureNames[r] << " at trial " << trial << "\nL  " << m.L.row(r)
+      EXPECT_LT(rel, 1e-4) << servo::feature_names(invariants)[r] << " at trial " << trial << "\nL  " << m.L.row(r)
                            << "\nFD " << fd.row(r);
     }
-    // In-plane invariance: sqrt a, phi1, phi2 have zero (vx, vy, wz) columns.
+    // In-plane invariance: sqrt a, phi1, phi2 have zero (vx, vy, wz) columns. The eccentricity
+    // vector does not move with an in-plane translation and turns at twice the section's rate:
+    // d(e cos 2 alpha) = -2 ecc_sin d alpha, d(e sin 2 alpha) = 2 ecc_cos d alpha, alpha's wz column
+    // from the angle form of the same section.
     for (int r : {servo::kSqrtA, servo::kPhi1, servo::kPhi2})
-      for (int c : {0, 1, 5}) EXPECT_NEAR(m.L(r, c), 0, 1e-9 * m.L.row(r).norm());
+      for (int c : vector && r == servo::kPhi1 ? std::vector<int>{0, 1} : std::vector<int>{0, 1, 5})
+        EXPECT_NEAR(m.L(r, c), 0, 1e-9 * m.L.row(r).norm());
+    if (vector) {
+      for (int c : {0, 1}) EXPECT_NEAR(m.L(servo::kAlpha, c), 0, 1e-9 * m.L.row(servo::kAlpha).norm());
+      const double alpha_wz = servo::measure_section(s.contours).L(servo::kAlpha, 5);
+      EXPECT_NEAR(m.L(servo::kAlpha, 5), -2 * m.features.s[servo::kPhi1] * alpha_wz, 1e-9);
+      EXPECT_NEAR(m.L(servo::kPhi1, 5), 2 * m.features.s[servo::kAlpha] * alpha_wz, 1e-9);
+    }
     // The redundant invariants' rows (servo.redundant_features) by the same differences.
-    if (invariants == servo::ShapeInvariants::bounded) {
+    if (invariants.invariants == servo::ShapeInvariants::bounded && !vector) {
       const servo::SectionMeasurement mr = servo::measure_section(s.contours, invariants, true);
       ASSERT_TRUE(mr.redundant.defined);
       EXPECT_EQ(mr.L, m.L);
@@ -326,9 +337,14 @@ TEST_P(InteractionMatrix, AnalyticMatchesFiniteDifferences) {
 }
 
 INSTANTIATE_TEST_SUITE_P(ShapeInvariants, InteractionMatrix,
-                         ::testing::Values(servo::ShapeInvariants::paper, servo::ShapeInvariants::bounded),
-                         [](const ::testing::TestParamInfo<servo::ShapeInvariants>& info) {
-                           return std::string(servo::shape_invariants_name(info.param));
+                         ::testing::Values(servo::FeatureSet{servo::ShapeInvariants::paper},
+                                           servo::FeatureSet{servo::ShapeInvariants::bounded},
+                                           servo::FeatureSet{servo::ShapeInvariants::bounded,
+                                                             servo::Orientation::eccentricity_vector}),
+                         [](const ::testing::TestParamInfo<servo::FeatureSet>& info) {
+                           const bool vector = info.param.orientation == servo::Orientation::eccentricity_vector;
+                           return std::string(servo::shape_invariants_name(info.param.invariants)) +
+                                  (vector ? "_eccentricity_vector" : "");
                          });
 
 TEST(Slicer, EllipsoidObservabilityMatchesABruteForceJacobian) {
