@@ -32,6 +32,9 @@ import numpy as np  # noqa: E402
 from matplotlib.patches import Patch  # noqa: E402
 
 FEATURES = ["xg", "yg", "alpha", "sqrt_a", "phi1", "phi2"]
+# servo.orientation eccentricity_vector (servo/features.h): ecc_cos and ecc_sin take the slots of
+# alpha and phi1, and their colours.
+ECCENTRICITY_VECTOR = {"ecc_cos": "alpha", "ecc_sin": "phi1"}
 # Label, factor from the trace's SI value to the plotted unit, unit.
 FEATURE_STYLE = {
     "xg": (r"$x_g$", 1e3, "mm"),
@@ -40,8 +43,11 @@ FEATURE_STYLE = {
     "sqrt_a": (r"$\sqrt{a}$", 1e3, "mm"),
     "phi1": (r"$\phi_1$", 1.0, "–"),
     "phi2": (r"$\phi_2$", 1.0, "–"),
+    "ecc_cos": (r"$e \cos 2\alpha$", 1.0, "–"),
+    "ecc_sin": (r"$e \sin 2\alpha$", 1.0, "–"),
 }
 FEATURE_COLOR = dict(zip(FEATURES, ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b"]))
+FEATURE_COLOR.update({name: FEATURE_COLOR[slot] for name, slot in ECCENTRICITY_VECTOR.items()})
 AXIS_COLOR = ["#1f77b4", "#ff7f0e", "#2ca02c"]
 TWIST = ["vx", "vy", "vz", "wx", "wy", "wz"]
 MOVE_AWAY_COLOR = "#e8e8e8"

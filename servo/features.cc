@@ -94,9 +94,9 @@ bool Features::defined(const FeatureMask& mask) const {
   return true;
 }
 
-std::string Features::undefined_explanation(const FeatureMask& mask) const {
+std::string Features::undefined_explanation(const FeatureMask& mask, const FeatureSet& set) const {
   for (int k = 0; k < kFeatureCount; ++k)
-    if (mask[k] && !defined(k)) return std::string(kFeatureNames[k]) + ": " + undefined_reason[k];
+    if (mask[k] && !defined(k)) return std::string(feature_names(set)[k]) + ": " + undefined_reason[k];
   return "";
 }
 
@@ -144,7 +144,7 @@ void FeatureMean::add(const FeatureVector& s) {
   if (count_ == 0) alpha_reference_ = s[kAlpha];
   ++count_;
   sum_ += s;
-  if (!circular_orientation_) return;
+  if (!wraps_orientation_) return;
   const double doubled = 2 * orientation_difference(s[kAlpha], alpha_reference_);
   sin_sum_ += std::sin(doubled);
   cos_sum_ += std::cos(doubled);
@@ -153,7 +153,7 @@ void FeatureMean::add(const FeatureVector& s) {
 FeatureVector FeatureMean::mean() const {
   if (count_ == 0) return FeatureVector::Zero();
   FeatureVector m = sum_ / count_;
-  if (circular_orientation_)
+  if (wraps_orientation_)
     m[kAlpha] = orientation_difference(alpha_reference_ + 0.5 * std::atan2(sin_sum_, cos_sum_), 0.0);
   return m;
 }

@@ -6,8 +6,9 @@
 //   phi2 = I3/I4, I3 = (mu30 - 3 mu12)^2 + (3 mu21 - mu03)^2, I4 = (mu30 + mu12)^2 + (mu21 + mu03)^2
 // Each feature is defined once, by name, on dual numbers in servo/feature_registry.h; ds/dm is
 // its forward-mode derivative, so the chain rule L_s = (ds/dm) L_m of the paper is never written
-// by hand. compute_features evaluates the registry's "paper" (or "bounded") list into the fixed
-// six-vector the servo loop carries; compute_redundant_features its "redundant" list.
+// by hand. compute_features evaluates the registry's "paper" (or "bounded", or either with the
+// eccentricity vector: FeatureSet) list into the fixed six-vector the servo loop carries;
+// compute_redundant_features its "redundant" list.
 //
 // Both of the paper's shape invariants have a pole: phi1 where the second moments are circular
 // (I2 = 0), phi2 where the third moments are centrally symmetric (I4 = 0). On organs nobody chose
@@ -75,6 +76,8 @@ inline FeatureVector masked(const FeatureVector& v, const FeatureMask& mask) {
   return out;
 }
 
+struct FeatureSet;  // below: which functions of the moments the slots hold
+
 struct Features {
   FeatureVector s = FeatureVector::Zero();
   // A feature is undefined for a degenerate section; its value and Jacobian row are then zero
@@ -85,8 +88,9 @@ struct Features {
   bool defined(int k) const { return undefined_reason[k] == nullptr; }
   // True when every feature of `mask` is defined.
   bool defined(const FeatureMask& mask) const;
-  // The first undefined feature of `mask` and its reason, as "phi2: ...", or "" if all defined.
-  std::string undefined_explanation(const FeatureMask& mask) const;
+  // The first undefined feature of `mask` and its reason, as "phi2: ...", or "" if all defined;
+  // named as `set` names its slots.
+  std::string undefined_explanation(const FeatureMask& mask, const FeatureSet& set) const;
 };
 
 // The redundant invariants and their Jacobian with respect to the raw moments (same dual numbers).
@@ -155,7 +159,7 @@ FeatureVector normalized_feature_error(const FeatureVector& error, const Feature
 // eccentricity vector's set every slot is averaged arithmetically.
 class FeatureMean {
  public:
-  explicit FeatureMean(const FeatureSet& set = {}) : circular_orientation_(set.wraps_orientation()) {}
+  explicit FeatureMean(const FeatureSet& set = {}) : wraps_orientation_(set.wraps_orientation()) {}
   void add(const FeatureVector& s);
   int count() const { return count_; }
   FeatureVector mean() const;  // zero when nothing was added
@@ -164,7 +168,7 @@ class FeatureMean {
   int count_ = 0;
   FeatureVector sum_ = FeatureVector::Zero();
   double alpha_reference_ = 0, sin_sum_ = 0, cos_sum_ = 0;
-  bool circular_orientation_ = true;
+  bool wraps_orientation_ = true;
 };
 
 }  // namespace usvs::servo

@@ -7,7 +7,7 @@
 
 namespace usvs::bench {
 
-nlohmann::json measurement_json(const servo::SectionMeasurement& mm) {
+nlohmann::json measurement_json(const servo::SectionMeasurement& mm, const servo::FeatureSet& set) {
   using nlohmann::json;
   json out;
   out["area"] = mm.integrals.moments.m[0];
@@ -16,7 +16,7 @@ nlohmann::json measurement_json(const servo::SectionMeasurement& mm) {
   out["moments"] = moments;
   json features = json::object(), undefined = json::object();
   for (int k = 0; k < servo::kFeatureCount; ++k) {
-    const char* name = servo::kFeatureNames[k];
+    const char* name = servo::feature_names(set)[k];
     if (mm.features.defined(k)) {
       features[name] = mm.features.s[k];
     } else {
@@ -47,7 +47,7 @@ nlohmann::json measurement_json(const servo::SectionMeasurement& mm) {
 }
 
 nlohmann::json slice_report(const sim::MeshSlicer& slicer, const Eigen::Isometry3d& X_OS,
-                            const std::string& mesh_name) {
+                            const std::string& mesh_name, const servo::FeatureSet& set) {
   const sim::PlaneSection section = slicer.slice(X_OS);
   if (section.empty()) {
     std::ostringstream pose;
@@ -55,7 +55,7 @@ nlohmann::json slice_report(const sim::MeshSlicer& slicer, const Eigen::Isometry
     throw InputError(mesh_name, "pose", pose.str(),
                      "a probe pose whose image plane cuts the object (the plane misses it)");
   }
-  nlohmann::json out = measurement_json(servo::measure_section(section.contours));
+  nlohmann::json out = measurement_json(servo::measure_section(section.contours, set), set);
   out["contours"] = section.contours.size();
   Eigen::Vector2d lower = Eigen::Vector2d::Constant(1e300), upper = -lower;
   for (const auto& c : section.contours)

@@ -66,7 +66,7 @@ bool evaluate_cut(const SceneModel& model, const Eigen::Isometry3d& X_OS, const 
   mean /= static_cast<double>(samples.size());
   servo::Matrix6d covariance = servo::Matrix6d::Zero();
   for (const auto& s : samples) {
-    const servo::FeatureVector e = servo::feature_error(s, mean, c.feature_set);  // alpha modulo pi
+    const servo::FeatureVector e = servo::feature_error(s, mean, c.feature_set);  // an alpha modulo pi
     covariance += e * e.transpose();
   }
   covariance /= static_cast<double>(samples.size() - 1);

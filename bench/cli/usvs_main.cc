@@ -136,7 +136,7 @@ int slice_scene_command(const std::string& scene, const std::vector<std::string>
     X_OS = *drawn;
     where = "drawn by the target rule for episode seed " + std::to_string(seed);
   }
-  nlohmann::json report = bench::slice_report(model.slicer, X_OS, config.object_name());
+  nlohmann::json report = bench::slice_report(model.slicer, X_OS, config.object_name(), config.feature_set);
   report["scene"] = config.name;
   report["pose"] = bench::format_pose(X_OS);
   report["pose_from"] = where;

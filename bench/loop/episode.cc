@@ -132,8 +132,8 @@ bool Episode::reset(std::uint64_t seed, const std::optional<servo::Vector6d>& st
   planes_.clear();
   // Each plane its own sensor (its own noise stream, snake and image), seeded apart from the probe's own.
   for (const Eigen::Isometry3d& X_SP : config.extra_planes) {
-    planes_.emplace_back(X_SP, make_sensor(model_, plane_sensor_seed(seed, static_cast<int>(planes_.size()) + 2)));
-    planes_.back().desired_mean = servo::FeatureMean(config.feature_set);
+    planes_.emplace_back(X_SP, make_sensor(model_, plane_sensor_seed(seed, static_cast<int>(planes_.size()) + 2)),
+                         config.feature_set);
     if (model_free()) planes_.back().estimator.emplace(config.polar_angles, config.estimator);
     if (config.compensation) planes_.back().feedforward.emplace(config);
   }
@@ -229,7 +229,7 @@ bool Episode::observe(bool tracked, Normals normals) {
     // The intensity-based law reads no moment: an undefined one (a round section's alpha) is not its failure.
     if (!intensity_law() && !measurement_.features.defined(config.law.features)) {
       observation_.failure = EpisodeStatus::undefined_feature;
-      observation_.reason = measurement_.features.undefined_explanation(config.law.features);
+      observation_.reason = measurement_.features.undefined_explanation(config.law.features, config.feature_set);
     } else if (normals != Normals::none && measurement_.tangent()) {
       observation_.failure = EpisodeStatus::undefined_feature;
       observation_.reason = undefined_interaction_reason(observation_, truth_, normals == Normals::mesh);

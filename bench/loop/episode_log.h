@@ -28,7 +28,7 @@ std::string outcome_line(const EpisodeResult& result);
 void write_episode(const std::string& directory, const EpisodeResult& result, const SceneConfig& config);
 // The feature columns (s_, sd_, e_, p2_e_ ...) take the names of `set`'s slots (servo::feature_names).
 void write_trace_csv(const std::string& path, const EpisodeResult& result, int joint_count,
-                     const servo::FeatureSet& set = {});
+                     const servo::FeatureSet& set);
 // B-mode sensing only (rows with a snake_frame): DIR/contour.csv, a line per trace row,
 // "row,frame,centre_x_um,centre_y_um,radii_10um": the snake's polar contour (TraceRow), the centre
 // in micrometres and the radii, one per ray separated by spaces, in units of 10 micrometres (a

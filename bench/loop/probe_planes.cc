@@ -5,8 +5,8 @@
 
 namespace usvs::bench {
 
-ImagePlane::ImagePlane(const Eigen::Isometry3d& X_SP, std::unique_ptr<Sensor> sensor)
-    : X_SP(X_SP), Ad_PS(servo::adjoint(X_SP.inverse())), sensor(std::move(sensor)) {}
+ImagePlane::ImagePlane(const Eigen::Isometry3d& X_SP, std::unique_ptr<Sensor> sensor, const servo::FeatureSet& set)
+    : X_SP(X_SP), Ad_PS(servo::adjoint(X_SP.inverse())), sensor(std::move(sensor)), desired_mean(set) {}
 
 std::uint64_t plane_sensor_seed(std::uint64_t episode_seed, int index) {
   return splitmix64(episode_seed ^ splitmix64(static_cast<std::uint64_t>(index - 1)));
@@ -43,7 +43,7 @@ std::optional<SectionFailure> observe_plane(ImagePlane& plane, int index, const 
   if (plane.sensor->polar()) start_next_rays_at_centre(*plane.sensor, plane.measurement.features);
   if (!plane.measurement.features.defined(config.law.features))
     return SectionFailure{EpisodeStatus::undefined_feature,
-                          name + plane.measurement.features.undefined_explanation(config.law.features)};
+                          name + plane.measurement.features.undefined_explanation(config.law.features, config.feature_set)};
   if (normals.source != PlaneNormals::Source::none && plane.measurement.tangent())
     return SectionFailure{EpisodeStatus::undefined_feature,
                           name + undefined_interaction_reason(observation, plane.truth,

@@ -36,8 +36,10 @@ namespace usvs::bench {
 
 // A plane beyond the probe's own, image after image.
 struct ImagePlane {
-  // `sensor`: the scene's sensing on this plane (make_sensor, seeded apart from the probe's own).
-  ImagePlane(const Eigen::Isometry3d& X_SP, std::unique_ptr<Sensor> sensor);
+  // `sensor`: the scene's sensing on this plane (make_sensor, seeded apart from the probe's own);
+  // `set`: the scene's features (the target's mean takes alpha on the circle, the eccentricity
+  // vector as it is).
+  ImagePlane(const Eigen::Isometry3d& X_SP, std::unique_ptr<Sensor> sensor, const servo::FeatureSet& set);
   Eigen::Isometry3d X_SP;    // the plane in the probe frame
   servo::Matrix6d Ad_PS;     // its twist from the probe's: V_P = Ad_PS V_S
   SectionTracker tracker;

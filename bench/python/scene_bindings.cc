@@ -144,6 +144,12 @@ void bind_scenes(py::module_& m) {
           if (s.config.law.features[k]) names.append(servo::feature_names(s.config.feature_set)[k]);
         return names;
       })
+      // All six slots' names in the scene's feature set (servo.orientation): FEATURE_NAMES, or
+      // with ecc_cos and ecc_sin in alpha's and phi1's places.
+      .def_property_readonly("feature_names", [](const PyScene& s) {
+        const auto& names = servo::feature_names(s.config.feature_set);
+        return std::vector<std::string>(names.begin(), names.end());
+      })
       .def_property_readonly("servo_rate_hz", [](const PyScene& s) { return s.config.servo_rate_hz; })
       .def("__repr__", [](const PyScene& s) { return "<usvs.Scene " + s.config.name + " (" + s.config.source + ")>"; });
   m.def("_load_scene", [](const std::string& name, const std::vector<std::string>& overrides) {

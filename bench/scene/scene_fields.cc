@@ -88,7 +88,8 @@ std::vector<Field<Scene>> scene_fields() {
        .written = [](const Scene& c) { return c.probe_frame_rate_hz > 0; }},
       // servo
       {.key = "servo.features", .kind = K::custom,
-       .doc = "the driving features: a comma-separated subset of xg, yg, alpha, sqrt_a, phi1, phi2, or \"all\" (default)"},
+       .doc = "the driving features: a comma-separated subset of xg, yg, alpha, sqrt_a, phi1, phi2 (with servo.orientation "
+              "eccentricity_vector: xg, yg, ecc_cos, sqrt_a, ecc_sin, phi2), or \"all\" (default)"},
       {.key = "servo.gain", .kind = K::number, .unit = "1/s", .doc = "lambda of the law v = -lambda L^+ (s - s*) (eq. 55)",
        .low = 0, .high = 10, .low_open = true, USVS_FIELD_MEMBER(Scene, law.gain)},
       {.key = "servo.singular_threshold", .kind = K::number,

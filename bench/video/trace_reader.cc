@@ -104,12 +104,16 @@ std::vector<TraceRow> parse_trace_csv(const std::string& text, const std::string
   };
   bind("time", true, [](TraceRow& r, double v) { r.time = v; });
   // The feature columns carry the names of the episode's feature set (servo::feature_names): the
-  // eccentricity vector's when its column is there.
-  const auto& feature_names = index.count("s_" + std::string(servo::kEccentricityVectorNames[servo::kAlpha]))
-                                  ? servo::kEccentricityVectorNames
-                                  : servo::kFeatureNames;
+  // set whose orientation slot's column is there (the angle form's when neither is).
+  const std::array<const char*, servo::kFeatureCount>* slot_names = &servo::feature_names(servo::FeatureSet{});
+  for (servo::Orientation form : {servo::Orientation::angle, servo::Orientation::eccentricity_vector}) {
+    const auto& names = servo::feature_names(servo::FeatureSet{servo::ShapeInvariants::paper, form});
+    if (index.count("s_" + std::string(names[servo::kAlpha])) || index.count("e_" + std::string(names[servo::kAlpha])))
+      slot_names = &names;
+  }
+  const auto& trace_feature_names = *slot_names;
   for (int k = 0; k < servo::kFeatureCount; ++k) {
-    const std::string f = feature_names[k];
+    const std::string f = trace_feature_names[k];
     bind("s_" + f, false, [k](TraceRow& r, double v) { r.s[k] = v; });
     bind("sd_" + f, false, [k](TraceRow& r, double v) { r.s_desired[k] = v; });
     bind("e_" + f, false, [k](TraceRow& r, double v) { r.error[k] = v; });
@@ -133,10 +137,10 @@ std::vector<TraceRow> parse_trace_csv(const std::string& text, const std::string
   bind("condition_number", false, [](TraceRow& r, double v) { r.condition_number = v; });
   // A multi-plane probe's further planes: p2_e_xg, ... (episode_log.h).
   int planes = 0;
-  while (index.count("p" + std::to_string(planes + 2) + "_e_" + feature_names[0])) ++planes;
+  while (index.count("p" + std::to_string(planes + 2) + "_e_" + trace_feature_names[0])) ++planes;
   for (int p = 0; p < planes; ++p)
     for (int k = 0; k < servo::kFeatureCount; ++k)
-      bind("p" + std::to_string(p + 2) + "_e_" + feature_names[k], true,
+      bind("p" + std::to_string(p + 2) + "_e_" + trace_feature_names[k], true,
            [p, k](TraceRow& r, double v) { r.plane_errors[p][k] = v; });
 
   std::vector<TraceRow> rows;

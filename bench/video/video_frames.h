@@ -32,7 +32,8 @@ inline constexpr sim::Rgb kSectionFillColor{150, 150, 150};
 inline constexpr sim::Rgb kImageBackgroundColor{16, 16, 18};
 inline constexpr sim::Rgb kPanelColor{30, 31, 36};
 inline constexpr sim::Rgb kTextColor{230, 230, 235};
-// The strip chart's colour of feature k (xg yg alpha sqrt_a phi1 phi2).
+// The strip chart's colour of feature slot k (xg yg alpha sqrt_a phi1 phi2, or the eccentricity
+// vector's names in the slots of alpha and phi1).
 sim::Rgb feature_color(int k);
 
 struct FrameLayout {
@@ -82,7 +83,7 @@ class FeatureErrorChart {
  public:
   // `set` names the features in the legend (servo::feature_names).
   FeatureErrorChart(const std::vector<TraceRow>& trace, const servo::FeatureMask& features,
-                    const FrameLayout& layout, const servo::FeatureSet& set = {});
+                    const FrameLayout& layout, const servo::FeatureSet& set);
   // Draws the chart with the cursor at trace row `row` into the layout's chart rectangle.
   void draw(sim::RgbImage& frame, int row) const;
   // The frame column of the cursor at `row`.

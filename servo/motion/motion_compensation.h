@@ -6,7 +6,7 @@
 //   v = -L_hat^+ (lambda e + d_hat(t + dt/2))
 // where d_hat is estimated from what the servo sees and what the robot knows of its own motion:
 //   d_k = (s_k - s_(k-1)) / dt - L_hat u_k,   u_k = log(X_(k-1)^-1 X_k) / dt
-// (X: the odometry's probe pose; the alpha difference taken modulo pi), fitted by recursive least
+// (X: the odometry's probe pose; an alpha difference taken modulo pi), fitted by recursive least
 // squares with exponential forgetting on a truncated Fourier series of the breathing period T,
 //   d(t) ~ a_0 + sum_(h=1..H) a_h cos(2 pi h t / T) + b_h sin(2 pi h t / T),
 // and predicted half a servo period ahead (the middle of the interval the command acts over).

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <array>
 #include <cmath>
 #include <numbers>
 #include <random>
@@ -117,7 +118,7 @@ TEST(Features, RegularPolygonsAreDegenerate) {
   EXPECT_FALSE(hexagon.defined(kPhi2));
   EXPECT_TRUE(hexagon.defined(kSqrtA));
   EXPECT_EQ(hexagon.ds_dm.row(kPhi1).norm(), 0);
-  EXPECT_NE(hexagon.undefined_explanation(FeatureMask(kAllFeatures)).find("I2 = 0"), std::string::npos);
+  EXPECT_NE(hexagon.undefined_explanation(FeatureMask(kAllFeatures), FeatureSet{}).find("I2 = 0"), std::string::npos);
   const Features triangle = compute_features(compute_moments({polygon(regular(3))}));
   EXPECT_FALSE(triangle.defined(kPhi1));
   EXPECT_FALSE(triangle.defined(kPhi2));
@@ -132,7 +133,7 @@ TEST(Features, RegularPolygonsAreDegenerate) {
 TEST(Features, EmptySectionIsUndefined) {
   const Features f = compute_features(Moments{});
   for (int k = 0; k < kFeatureCount; ++k) EXPECT_FALSE(f.defined(k));
-  EXPECT_NE(f.undefined_explanation(FeatureMask(kAllFeatures)).find("empty section"), std::string::npos);
+  EXPECT_NE(f.undefined_explanation(FeatureMask(kAllFeatures), FeatureSet{}).find("empty section"), std::string::npos);
 }
 
 TEST(Features, AlphaErrorIsTakenModuloPi) {
@@ -241,11 +242,26 @@ TEST(EccentricityVector, IsTheEllipsesElongationAtTwiceItsOrientationWithNoPoleA
     // The other slots are the bounded set's, bit for bit.
     for (int k : {kXg, kYg, kSqrtA, kPhi2}) EXPECT_EQ(f.s[k], bounded.s[k]);
   }
-  // A circle: alpha is undefined, the vector is defined and zero.
+  // A circle: alpha is undefined, the vector is defined and zero, its derivative finite.
   const Features circle = compute_features(compute_moments(section_of(polygon(ellipse(a, a, 0, {0, 0.05})))), vector_set);
   EXPECT_TRUE(circle.defined(FeatureMask(kAllFeatures)));
   EXPECT_NEAR(circle.s[kAlpha], 0, 1e-9);
   EXPECT_NEAR(circle.s[kPhi1], 0, 1e-9);
+  EXPECT_TRUE(circle.ds_dm.allFinite());
+  // Towards a circle alpha's moment Jacobian grows as 1 / e (e 5e-3 -> 5e-5: a hundredfold); the
+  // vector's rows keep their size.
+  const auto rows_near_circle = [&](double minor) {
+    const Moments m = compute_moments(section_of(polygon(ellipse(a, minor, 0.3, {0, 0.05}))));
+    return std::array<double, 3>{compute_features(m).ds_dm.row(kAlpha).norm(),
+                                 compute_features(m, vector_set).ds_dm.row(kAlpha).norm(),
+                                 compute_features(m, vector_set).ds_dm.row(kPhi1).norm()};
+  };
+  const std::array<double, 3> near = rows_near_circle(0.0199), nearer = rows_near_circle(0.019999);
+  EXPECT_GT(nearer[0] / near[0], 50);
+  for (int r : {1, 2}) {
+    EXPECT_GT(nearer[r] / near[r], 0.5);
+    EXPECT_LT(nearer[r] / near[r], 2.0);
+  }
   // Its moment Jacobian by central differences.
   const Moments m = compute_moments({polygon(blob(0.004, 0.055))});
   const Features f = compute_features(m, vector_set);

@@ -4,7 +4,9 @@ After Mebarki, Krupa, Chaumette, "2-D Ultrasound Probe Complete Guidance by Visu
 Using Image Moments", IEEE T-RO 26(2), 2010. Units are SI; a pose is six numbers
 (tx ty tz rx ry rz: metres and the rotation vector theta*u in radians) of the probe frame in the
 object frame, or a 4x4 matrix; a twist is the probe's body twist (vx vy vz wx wy wz) in the probe
-frame, m/s and rad/s. Features are ordered (xg, yg, alpha, sqrt_a, phi1, phi2).
+frame, m/s and rad/s. Features are ordered (xg, yg, alpha, sqrt_a, phi1, phi2), FEATURE_NAMES; a
+scene with servo.orientation "eccentricity_vector" (the anatomy scene) holds ecc_cos and ecc_sin
+in alpha's and phi1's places (Scene.feature_names).
 
     import usvs
     mesh = usvs.load_mesh("meshes/kidney.stl")
@@ -179,8 +181,8 @@ class Env(_usvs._Env):
     reaches the start (teleport, or the move-away that trains the model-free estimator); each
     step applies the action for one servo period (1 / servo_rate_hz of simulated time) and images.
 
-    Observation: float64 array of 12: the features s (6, in FEATURE_NAMES order; 0 where
-    undefined) then the error s - s* (6; alpha modulo pi; 0 for the features that do not drive
+    Observation: float64 array of 12: the features s (6, in the scene's Scene.feature_names order;
+    0 where undefined) then the error s - s* (6; alpha modulo pi; 0 for the features that do not drive
     the scene). With image="binary": a dict {"features": that array, "image": uint8 (rows, cols),
     255 inside the section, row 0 at the transducer, pixel size scene probe.pixel_size}. With
     image="bmode" (a scene with sensing.source "bmode", e.g. soft-tissue-bmode): the same dict

@@ -54,6 +54,10 @@ const std::vector<Check>& checks() {
       {"usvs replay", -1, {"the replay matches the row in results.csv"}, {"differs"}, {"out/examples/replay.mp4"}},
       {"scripts/plot_trace.py", 0, {}, {"Traceback"}, {"out/examples/asymmetric/episode.png"}},
       {"scripts/plot_bench.py", 0, {}, {"Traceback"}, {}},
+      // The anatomy scene's features are the eccentricity vector's (servo.orientation): the trace
+      // and the plot name them ecc_cos and ecc_sin. Later rows win over the shorter prefixes above.
+      {"usvs run anatomy", -1, {"anatomy:"}, {"warning"}, {"out/examples/bone/trace.csv"}},
+      {"scripts/plot_trace.py out/examples/bone", 0, {}, {"Traceback"}, {"out/examples/bone/episode.png"}},
   };
   return table;
 }

@@ -32,7 +32,7 @@ TEST(ProbePlanes, APlanesRowsInTheProbesTwistMatchFiniteDifferences) {
   const SceneModel model(load_scene("ellipsoid", {"probe.planes=triplane", "arm.mode=kinematic"}));
   const Eigen::Isometry3d X_OS = model.config.target;
   for (const Eigen::Isometry3d& X_SP : model.config.extra_planes) {
-    ImagePlane plane(X_SP, std::make_unique<ExactContourSensor>());
+    ImagePlane plane(X_SP, std::make_unique<ExactContourSensor>(), servo::FeatureSet{});
     ASSERT_FALSE(observe_plane(plane, 2, model.slicer, X_OS, model.config, false).has_value());
     const servo::Matrix6d L = plane.measurement.L * plane.Ad_PS;
     const servo::FeatureVector s0 = plane.measurement.features.s;
@@ -40,7 +40,7 @@ TEST(ProbePlanes, APlanesRowsInTheProbesTwistMatchFiniteDifferences) {
       servo::Vector6d v = servo::Vector6d::Zero();
       v[axis] = axis < 3 ? 1e-3 : 1e-2;  // 1 mm/s, 0.57 deg/s
       const double dt = 0.01;
-      ImagePlane moved(X_SP, std::make_unique<ExactContourSensor>());
+      ImagePlane moved(X_SP, std::make_unique<ExactContourSensor>(), servo::FeatureSet{});
       ASSERT_FALSE(observe_plane(moved, 2, model.slicer, X_OS * servo::twist_exp(v, dt), model.config, false).has_value());
       const servo::FeatureVector finite = (moved.measurement.features.s - s0) / dt;
       const servo::FeatureVector predicted = L * v;
@@ -61,7 +61,7 @@ TEST(ProbePlanes, ACopyOfTheProbesPlaneLeavesItsLawUnchanged) {
   const servo::SectionMeasurement own = servo::measure_section(model.slicer.slice(X_OS).contours, config.feature_set);
   const servo::SectionMeasurement target = servo::measure_section(model.slicer.slice(config.target).contours, config.feature_set);
   std::vector<ImagePlane> planes;
-  planes.emplace_back(Eigen::Isometry3d::Identity(), std::make_unique<ExactContourSensor>());
+  planes.emplace_back(Eigen::Isometry3d::Identity(), std::make_unique<ExactContourSensor>(), servo::FeatureSet{});
   ASSERT_FALSE(observe_plane(planes[0], 2, model.slicer, X_OS, config, false).has_value());
   planes[0].s_desired = target.features.s;
   planes[0].L_desired = target.L;
@@ -102,8 +102,8 @@ TEST(ProbePlanes, EachPlaneIsSensedAsTheSceneSaysWithItsOwnNoise) {
   const SceneConfig config = load_scene("ellipsoid", {"probe.planes=biplane", "arm.mode=kinematic", "sensing.contour=polar"});
   const SceneModel model(config);
   const Eigen::Isometry3d X_OS = config.target;
-  ImagePlane exact(config.extra_planes[0], std::make_unique<ExactContourSensor>());
-  ImagePlane polar(config.extra_planes[0], make_sensor(model, 3));
+  ImagePlane exact(config.extra_planes[0], std::make_unique<ExactContourSensor>(), config.feature_set);
+  ImagePlane polar(config.extra_planes[0], make_sensor(model, 3), config.feature_set);
   ASSERT_FALSE(observe_plane(exact, 2, model.slicer, X_OS, config, false).has_value());
   ASSERT_FALSE(observe_plane(polar, 2, model.slicer, X_OS, config, false).has_value());
   ASSERT_TRUE(polar.sensor->polar());
@@ -116,7 +116,8 @@ TEST(ProbePlanes, EachPlaneIsSensedAsTheSceneSaysWithItsOwnNoise) {
   const SceneConfig noisy = load_scene("ellipsoid", {"probe.planes=biplane", "arm.mode=kinematic", "sensing.contour=polar",
                                                      "sensing.noise_sigma=0.0003"});
   const SceneModel noisy_model(noisy);
-  ImagePlane a(noisy.extra_planes[0], make_sensor(noisy_model, 3)), b(noisy.extra_planes[0], make_sensor(noisy_model, 4));
+  ImagePlane a(noisy.extra_planes[0], make_sensor(noisy_model, 3), noisy.feature_set),
+      b(noisy.extra_planes[0], make_sensor(noisy_model, 4), noisy.feature_set);
   ASSERT_FALSE(observe_plane(a, 2, noisy_model.slicer, X_OS, noisy, false).has_value());
   ASSERT_FALSE(observe_plane(b, 2, noisy_model.slicer, X_OS, noisy, false).has_value());
   EXPECT_GT((a.measurement.features.s - b.measurement.features.s).norm(), 0);
@@ -139,7 +140,7 @@ TEST(ProbePlanes, EachPlanesEstimatorLearnsItsOwnNormals) {
   away << 0.0005, -0.0005, 0.001, 0.01, -0.01, 0.005;  // the scene's move-away (m/s, rad/s), 2 s of it
   // The plane X_SP's estimated L after its plane poses X_OP_k = X* exp(k dt away), the probe at X_OP_k X_SP^-1.
   const auto learned_L = [&](const Eigen::Isometry3d& X_SP, bool feed_plane_pose) {
-    ImagePlane plane(X_SP, make_sensor(model, 3));
+    ImagePlane plane(X_SP, make_sensor(model, 3), servo::FeatureSet{});
     plane.estimator.emplace(config.polar_angles, config.estimator);
     Eigen::Isometry3d X_OP = config.target, X_OS = X_OP * X_SP.inverse();
     for (int k = 0; k < 50; ++k) {

@@ -19,6 +19,13 @@ class SceneEpisodeTest(unittest.TestCase):
         self.assertEqual(same.config["servo"]["gain"], 0.5)
         self.assertIn("asymmetric", usvs.scene_names())
 
+    def test_a_scenes_feature_names_follow_its_orientation_setting(self):
+        # The anatomy scene holds the eccentricity vector in alpha's and phi1's slots.
+        self.assertEqual(usvs.load_scene("asymmetric").feature_names, list(usvs.FEATURE_NAMES))
+        anatomy = usvs.load_scene("anatomy")
+        self.assertEqual(anatomy.feature_names, ["xg", "yg", "ecc_cos", "sqrt_a", "ecc_sin", "phi2"])
+        self.assertEqual(anatomy.features, ["xg", "yg", "ecc_cos", "sqrt_a", "ecc_sin"])
+
     def test_bad_scene_input_names_the_field_the_value_and_what_was_expected(self):
         with self.assertRaises(ValueError) as caught:
             usvs.load_scene("asymmetric", overrides={"servo.gain": -1})

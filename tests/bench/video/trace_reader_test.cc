@@ -89,7 +89,7 @@ std::string error_of(const std::string& text) {
 TEST(TraceReader, RoundTripsWriteTraceCsvExactly) {
   const EpisodeResult written = random_episode(40);
   const std::string path = temp_file("roundtrip.csv");
-  write_trace_csv(path, written, 6);
+  write_trace_csv(path, written, 6, servo::FeatureSet{});
   const std::vector<TraceRow> read = read_trace_csv(path);
   expect_same_rows(written.trace, read);
   std::filesystem::remove(path);
@@ -166,7 +166,7 @@ TEST(TraceReader, AMissingFileNamesIt) {
 
 TEST(TraceReader, AnEmptyTraceHasNoRows) {
   const std::string path = temp_file("empty.csv");
-  write_trace_csv(path, EpisodeResult{}, 6);
+  write_trace_csv(path, EpisodeResult{}, 6, servo::FeatureSet{});
   EXPECT_TRUE(read_trace_csv(path).empty());
   std::filesystem::remove(path);
 }

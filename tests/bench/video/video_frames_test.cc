@@ -168,7 +168,7 @@ TEST(VideoFrames, ChartShowsThePastBrightTheFutureDimAndACursor) {
   const FrameLayout L = frame_layout(640, 360, sim::ProbeGeometry{});
   servo::FeatureMask features;
   features.set(servo::kXg).set(servo::kYg);
-  const FeatureErrorChart chart(trace, features, L);
+  const FeatureErrorChart chart(trace, features, L, servo::FeatureSet{});
   EXPECT_DOUBLE_EQ(chart.scale(servo::kXg), 1.0);
   EXPECT_DOUBLE_EQ(chart.scale(servo::kYg), 2.0);
   RgbImage frame(640, 360);
@@ -183,7 +183,7 @@ TEST(VideoFrames, ChartShowsThePastBrightTheFutureDimAndACursor) {
   EXPECT_LT(later.r + later.g + later.b, feature_color(servo::kXg).r + feature_color(servo::kXg).g + feature_color(servo::kXg).b);
   // yg starts at -1 after normalization: the bottom of the plot.
   EXPECT_GT(chart.point(servo::kYg, 0).y(), chart.point(servo::kXg, 0).y());
-  EXPECT_THROW(FeatureErrorChart({}, features, L), std::invalid_argument);
+  EXPECT_THROW(FeatureErrorChart({}, features, L, servo::FeatureSet{}), std::invalid_argument);
 }
 
 // A further plane's errors are drawn too, normalized by their own largest magnitude, paler than
@@ -204,7 +204,7 @@ TEST(VideoFrames, ChartDrawsEveryPlanesErrors) {
   const FrameLayout L = frame_layout(640, 360, sim::ProbeGeometry{});
   servo::FeatureMask features;
   features.set(servo::kXg).set(servo::kYg);
-  const FeatureErrorChart chart(trace, features, L);
+  const FeatureErrorChart chart(trace, features, L, servo::FeatureSet{});
   RgbImage frame(640, 360);
   chart.draw(frame, 39);
   const Rgb pale = FeatureErrorChart::curve_color(servo::kXg, 2);
