@@ -106,7 +106,8 @@ bool Episode::reset(std::uint64_t seed, const std::optional<servo::Vector6d>& st
   else arm_.emplace(model_.arm);
   sensor_ = make_sensor(model_, seed);  // under servo.law = intensity, a B-mode image sensor
   intensity_.reset();
-  estimator_.emplace(config.polar_angles, config.estimator);
+  model_free_normals_.reset();
+  if (model_free()) model_free_normals_.emplace(config);
   motion_ = EpisodeMotion(config.motion, seed,
                           (config.start_iterations + config.max_iterations + 1) / config.servo_rate_hz + 1);
   result_.object_moving = motion_.moving();
@@ -134,7 +135,7 @@ bool Episode::reset(std::uint64_t seed, const std::optional<servo::Vector6d>& st
   for (const Eigen::Isometry3d& X_SP : config.extra_planes) {
     planes_.emplace_back(X_SP, make_sensor(model_, plane_sensor_seed(seed, static_cast<int>(planes_.size()) + 2)),
                          config.feature_set);
-    if (model_free()) planes_.back().estimator.emplace(config.polar_angles, config.estimator);
+    if (model_free()) planes_.back().model_free_normals.emplace(config);
     if (config.compensation) planes_.back().feedforward.emplace(config);
   }
   if (intensity_law()) {
@@ -149,9 +150,6 @@ bool Episode::reset(std::uint64_t seed, const std::optional<servo::Vector6d>& st
   measurement_ = {};
   s_desired_.setZero();
   s_redundant_desired_.setZero();
-  target_polar_ = {};
-  X_B_target_.setIdentity();
-  desired_revision_.reset();
   observability_ = {};
   servo_images_ = 0;
   s_.setZero(), error_.setZero(), normalized_.setZero();
@@ -219,7 +217,7 @@ bool Episode::observe(bool tracked, Normals normals) {
   } else if (observation_.usable()) {
     const bool redundant = config.redundant.any();
     // Model-based: the known model's normals where the rays meet the section.
-    if (sensor_->polar() && normals == Normals::estimated) measure_estimated();
+    if (normals == Normals::estimated) measure_estimated();
     else measurement_ = measure_with_model_normals(*sensor_, observation_, truth_, cut, config, redundant);
     // A registration error: the features from the image, L from the model where it is believed.
     if (model_placement_ && normals == Normals::mesh)
@@ -256,19 +254,13 @@ bool Episode::observe(bool tracked, Normals normals) {
 // Model-free: the estimator takes the image's points at the odometry pose and gives the normals.
 void Episode::measure_estimated() {
   const SceneConfig& config = model_.config;
-  const servo::PolarContour& polar = observation_.polar;
-  std::vector<Eigen::Vector3d> estimated;
-  measurement_ = measure_with_estimated_normals(*estimator_, polar, odometry(), config, config.redundant.any(), &estimated);
-  // Only traced episodes report it: ~360 angles and two selections per image, a few per cent
-  // of an untraced batch trial that never writes it.
-  if (!options_.record_trace) return;
-  // The estimator against the truth (the mesh normals the samples lie on). The angle falls as
-  // its cosine rises: the q-th percentile of the angles is the acos of the q-th percentile of
-  // the negated cosines.
+  // Only traced episodes score the estimate: ~360 normals and two selections per image, a few per
+  // cent of an untraced batch trial that never writes it. The estimator against the truth (the
+  // mesh normals the contour lies on): the angle falls as its cosine rises, so the q-th percentile
+  // of the angles is the acos of the q-th percentile of the negated cosines.
   std::vector<double> negated_cosines;
-  for (int k = 0; k < config.polar_angles; ++k)
-    if (polar.samples[k].valid && estimated[k].squaredNorm() > 0 && truth_.surface_normals[k].squaredNorm() > 0)
-      negated_cosines.push_back(-servo::normal_cosine(estimated[k], truth_.surface_normals[k]));
+  measurement_ = model_free_normals_->measure(observation_.polar, tracker_.section(), odometry(), config.redundant.any(),
+                                              &truth_, options_.record_trace ? &negated_cosines : nullptr);
   if (!negated_cosines.empty()) {
     normal_error_median_deg_ = kDegrees * std::acos(-percentile_in_place(negated_cosines, 0.5));
     normal_error_p95_deg_ = kDegrees * std::acos(-percentile_in_place(negated_cosines, 0.95));
@@ -298,13 +290,12 @@ bool Episode::capture_target() {
       // and pose, and evaluates its estimated curves there every image
       // (estimated_desired_measurement). The first image's contour: s* averages
       // desired_average_frames images, L(s*) takes one (under noise, one noisy contour).
-      target_polar_ = observation_.polar;
-      X_B_target_ = odometry();
+      if (model_free_normals_) model_free_normals_->keep_target(observation_.polar, tracker_.section(), odometry());
       for (ImagePlane& plane : planes_) {
         plane.target_components = static_cast<int>(plane.tracker.section().contours.size());
         plane.L_desired = plane.measurement.L;
-        plane.target_polar = plane.polar;
-        plane.X_B_target = odometry() * plane.X_SP;
+        if (plane.model_free_normals)
+          plane.model_free_normals->keep_target(plane.polar, plane.tracker.section(), odometry() * plane.X_SP);
         const servo::SectionMeasurement plane_truth =
             servo::measure_section(plane.tracker.section().contours, config.feature_set);
         plane.s_true_desired = plane_truth.features.s;
@@ -396,15 +387,16 @@ bool Episode::leave_target(const std::optional<servo::Vector6d>& start_offset) {
       return false;
     }
     if (model_free()) {
-      estimator_->observe(samples_in_view(observation_.polar, config), odometry());
-      for (ImagePlane& plane : planes_) plane.estimator->observe(samples_in_view(plane.polar, config), odometry() * plane.X_SP);
+      model_free_normals_->learn(observation_.polar, tracker_.section(), odometry());
+      for (ImagePlane& plane : planes_)
+        plane.model_free_normals->learn(plane.polar, plane.tracker.section(), odometry() * plane.X_SP);
     }
     record("move_away", k, servo::feature_error(measurement_.features.s, s_desired_, config.feature_set), config.start_velocity, nullptr);
     if (!advance_arm(config.start_velocity)) return false;
   }
   if (model_free()) {
-    estimator_->initialize();
-    for (ImagePlane& plane : planes_) plane.estimator->initialize();
+    model_free_normals_->finish_learning();
+    for (ImagePlane& plane : planes_) plane.model_free_normals->finish_learning();
   }
   return true;
 }
@@ -470,21 +462,14 @@ void Episode::take_servo_image() {
   if (initial_error_ < 0) initial_error_ = error_norm;
   result_.final_feature_error = error_norm;
   // The model-free L(s*) follows the curves: evaluated again only when they changed.
-  if (model_free() && config.interaction != servo::InteractionChoice::current &&
-      estimator_->revision() != desired_revision_) {
-    // The move-away's first images are near the target, so the curves are best known there; the
-    // L(s*) is re-evaluated whenever they change, following the estimator as it refines.
-    const servo::SectionMeasurement at_target =
-        estimated_desired_measurement(*estimator_, target_polar_, X_B_target_, config, config.redundant.any());
-    law_.set_desired_interaction(at_target.L, at_target.L_redundant);
-    desired_revision_ = estimator_->revision();
-  }
-  if (model_free() && config.interaction != servo::InteractionChoice::current)
+  // The move-away's first images are near the target, so the estimate is best there; L(s*) is
+  // evaluated again whenever the estimate changed, following it as it refines.
+  if (model_free() && config.interaction != servo::InteractionChoice::current) {
+    if (const auto at_target = model_free_normals_->desired_if_changed(config.redundant.any()))
+      law_.set_desired_interaction(at_target->L, at_target->L_redundant);
     for (ImagePlane& plane : planes_)
-      if (plane.estimator->revision() != plane.desired_revision) {
-        plane.L_desired = estimated_desired_measurement(*plane.estimator, plane.target_polar, plane.X_B_target, config, false).L;
-        plane.desired_revision = plane.estimator->revision();
-      }
+      if (const auto at_target = plane.model_free_normals->desired_if_changed(false)) plane.L_desired = at_target->L;
+  }
   if (!intensity_)
     law_.observe(measurement_, error_, arm_->time(), config.compensation ? odometry() : Eigen::Isometry3d::Identity());
   if (config.compensation)

@@ -29,6 +29,7 @@
 
 #include "bench/loop/episode_metrics.h"
 #include "bench/loop/episode_result.h"
+#include "bench/loop/model_free_normals.h"
 #include "bench/loop/intensity_servo.h"
 #include "bench/loop/model_registration.h"
 #include "bench/scene/object_motion.h"
@@ -39,7 +40,6 @@
 #include "bench/loop/servo_law.h"
 #include "servo/features.h"
 #include "servo/measurement.h"
-#include "servo/estimation/normal_estimator.h"
 #include "servo/observability.h"
 #include "servo/se3.h"
 #include "sim/arm/arm.h"
@@ -172,7 +172,7 @@ class Episode {
   // servo.law = intensity: the law on the grey levels of sensor_'s (a BmodeImageSensor) and the
   // other planes' images.
   std::optional<IntensityServo> intensity_;
-  std::optional<servo::NormalEstimator> estimator_;
+  std::optional<ModelFreeNormals> model_free_normals_;  // model-free: the probe's own plane's estimate
   EpisodeMotion motion_;
   SceneLaw law_;
   CommandDelay delay_;
@@ -197,9 +197,6 @@ class Episode {
   // The true section's features and L at the target (scoring only).
   servo::FeatureVector s_true_desired_ = servo::FeatureVector::Zero();
   servo::Matrix6d L_true_desired_ = servo::Matrix6d::Zero();
-  servo::PolarContour target_polar_;  // model-free: the target's contour and odometry pose
-  Eigen::Isometry3d X_B_target_ = Eigen::Isometry3d::Identity();
-  std::optional<std::uint64_t> desired_revision_;  // the estimator's revision L(s*) is of
   servo::Observability observability_;
   Eigen::Isometry3d X_WS_still_ = Eigen::Isometry3d::Identity();  // the probe at the target, at capture
   // The servo's state.

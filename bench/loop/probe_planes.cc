@@ -35,8 +35,8 @@ std::optional<SectionFailure> observe_plane(ImagePlane& plane, int index, const 
   const Observation observation = plane.sensor->sense(X_OS * plane.X_SP, cut, &plane.truth);
   if (!observation.usable()) return SectionFailure{*observation.failure, name + observation.reason};
   plane.polar = observation.polar;
-  if (normals.source == PlaneNormals::Source::estimated && plane.sensor->polar()) {
-    plane.measurement = measure_with_estimated_normals(*plane.estimator, plane.polar, normals.X_BP, config, false);
+  if (normals.source == PlaneNormals::Source::estimated) {
+    plane.measurement = plane.model_free_normals->measure(plane.polar, cut, normals.X_BP, false);
   } else {
     plane.measurement = measure_with_model_normals(*plane.sensor, observation, plane.truth, cut, config, false);
   }

@@ -25,6 +25,7 @@
 
 #include "bench/scene/plane_layout.h"
 #include "bench/scene/scene.h"
+#include "bench/loop/model_free_normals.h"
 #include "bench/loop/section_tracker.h"
 #include "bench/loop/sensing.h"
 #include "bench/loop/servo_law.h"
@@ -58,14 +59,10 @@ struct ImagePlane {
   // term d_hat / lambda at the current image, added to `error` in the stacked law.
   std::optional<FeatureFeedforward> feedforward;
   servo::FeatureVector feedforward_term = servo::FeatureVector::Zero();
-  // Model-free (servo.normals estimated): the plane's own estimator, fed its polar contours at its
-  // odometry pose; the target's contour and pose, where its L(s*) is evaluated as the curves refine
-  // (the probe's own plane's rule, estimated_desired_measurement in sensing.h).
-  std::optional<servo::NormalEstimator> estimator;
-  servo::PolarContour polar;         // the last image's contour (polar sensing)
-  servo::PolarContour target_polar;
-  Eigen::Isometry3d X_B_target = Eigen::Isometry3d::Identity();
-  std::optional<std::uint64_t> desired_revision;  // the estimator's revision L_desired was taken at
+  // Model-free (servo.normals estimated): the plane's own estimate, fed its contours at its
+  // odometry pose, and its target's contour, where its L(s*) is evaluated as the estimate refines.
+  std::optional<ModelFreeNormals> model_free_normals;
+  servo::PolarContour polar;  // the last image's contour (polar sensing)
 };
 
 // The seed of plane `index`'s sensor (2, 3, ...: its noise stream, snake and B-mode frames),

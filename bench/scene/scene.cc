@@ -319,8 +319,10 @@ SceneConfig scene_from_json(const nlohmann::json& root, const std::string& sourc
   c.start_velocity = Eigen::Map<const servo::Vector6d>(v.data());
   start.finish();
   if (c.normals == NormalSource::estimated) {
-    if (c.contour != ContourSensing::polar)
-      throw InputError(source, "servo.normals", "\"estimated\"", "sensing.contour = \"polar\" (the estimator follows polar samples)");
+    if (c.contour != ContourSensing::polar && c.estimator_method == EstimatorMethod::curves)
+      throw InputError(source, "servo.normals", "\"estimated\"",
+                       "sensing.contour = \"polar\" (the curve estimator follows polar samples; estimator.method "
+                       "\"surface_patch\" takes any contour)");
     if (c.start_mode != StartMode::velocity || c.start_iterations < 3)
       throw InputError(source, "start.mode", start_mode_name(c.start_mode),
                        "\"velocity\" with iterations >= 3 for servo.normals = \"estimated\" (the move-away is the learning phase)");

@@ -16,6 +16,7 @@
 #include "bench/scene/target_rule.h"
 #include "servo/control_law.h"
 #include "servo/estimation/normal_estimator.h"
+#include "servo/estimation/surface_patch_estimator.h"
 #include "servo/features.h"
 #include "sim/arm/arm.h"
 #include "sim/mesh/organ_shape.h"
@@ -51,6 +52,12 @@ enum class SectionComponents {
 enum class NormalSource {
   mesh,       // exact: the normals of the mesh faces the contour lies on (model-based, A and B)
   estimated,  // model-free: the online estimator of section IV (C, D, E)
+};
+
+// The model-free estimator (estimator.method, bench/loop/model_free_normals.h).
+enum class EstimatorMethod {
+  curves,         // the paper's section IV: a quadratic curve per polar angle
+  surface_patch,  // a height-field fit over the surface points seen near each contour segment
 };
 
 // What the law servos on (servo.law).
@@ -169,8 +176,10 @@ struct SceneConfig {
   BmodeSensingSettings bmode;
   // Odometry: the pose the robot reports is FK(q) * bias, a constant calibration error
   Eigen::Isometry3d odometry_bias = Eigen::Isometry3d::Identity();
-  // Model-free estimator (section IV)
+  // Model-free estimator (section IV, or estimator.method surface_patch)
+  EstimatorMethod estimator_method = EstimatorMethod::curves;
   servo::NormalEstimatorSettings estimator;
+  servo::SurfacePatchSettings surface_patch;
   // Protocol
   Eigen::Isometry3d target = Eigen::Isometry3d::Identity();  // probe pose in the object frame
   // "target_pose": "auto": each episode draws its target by this rule from its seed (target_rule.h)

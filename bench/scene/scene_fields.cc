@@ -18,6 +18,10 @@ const Rule kOffsetStart{"start.mode is \"offset\": the start is a jump to start.
                         [](const Scene& c) { return c.start_mode == StartMode::offset; }};
 const Rule kModelBased{"servo.normals is \"mesh\": only the model-free estimator (servo.normals = \"estimated\") reads it",
                        [](const Scene& c) { return c.normals == NormalSource::mesh; }};
+const Rule kNotCurves{"servo.normals is \"mesh\" or estimator.method is \"surface_patch\": only the curve estimator (section IV) reads it",
+                      [](const Scene& c) { return c.normals == NormalSource::mesh || c.estimator_method != EstimatorMethod::curves; }};
+const Rule kNotPatch{"servo.normals is \"mesh\" or estimator.method is \"curves\": only the surface-patch estimator reads it",
+                     [](const Scene& c) { return c.normals == NormalSource::mesh || c.estimator_method != EstimatorMethod::surface_patch; }};
 const Rule kFixedTarget{"target_pose is a fixed pose: the rule applies with target_pose = \"auto\"",
                         [](const Scene& c) { return !c.target_rule.has_value(); }};
 const Rule kStill{"object.motion is absent: a still object's episode stops when the features converge",
@@ -278,24 +282,43 @@ std::vector<Field<Scene>> scene_fields() {
        .inactive = &kModelBased},
       {.key = "odometry.rotation_bias", .kind = K::custom, .unit = "rad", .doc = "three numbers, theta u", .inactive = &kModelBased},
       // estimator
-      {.key = "estimator", .kind = K::section, .doc = "the model-free normal estimator (section IV)", .inactive = &kModelBased},
+      {.key = "estimator", .kind = K::section, .doc = "the model-free normal estimator (section IV's curves, or the surface patch)", .inactive = &kModelBased},
+      {.key = "estimator.method", .kind = K::choice,
+       .doc = "curves: the paper's quadratic curve per polar angle (section IV, polar contours); surface_patch: a "
+              "height-field fit over the surface points seen near each contour segment (any contour)",
+       .choices = {"curves", "surface_patch"},
+       .get_choice = [](const Scene& c) -> std::string {
+         return c.estimator_method == EstimatorMethod::curves ? "curves" : "surface_patch";
+       },
+       .set_choice = [](Scene& c, const std::string& v) {
+         c.estimator_method = v == "curves" ? EstimatorMethod::curves : EstimatorMethod::surface_patch;
+       },
+       .inactive = &kModelBased},
+      {.key = "estimator.patch_radius_mm", .kind = K::number, .unit = "mm",
+       .doc = "the neighbourhood of a normal's height-field fit", .low = 0.1, .high = 100,
+       .get = [](const Scene& c) { return 1e3 * c.surface_patch.radius; },
+       .set = [](Scene& c, double v) { c.surface_patch.radius = 1e-3 * v; }, .inactive = &kNotPatch},
+      {.key = "estimator.point_spacing_mm", .kind = K::number, .unit = "mm",
+       .doc = "a surface point closer than this to a stored one is not stored", .low = 0.001, .high = 10,
+       .get = [](const Scene& c) { return 1e3 * c.surface_patch.spacing; },
+       .set = [](Scene& c, double v) { c.surface_patch.spacing = 1e-3 * v; }, .inactive = &kNotPatch},
       {.key = "estimator.beta", .kind = K::number, .doc = "RLS forgetting factor (eq. 46-47)", .low = 0, .high = 1,
-       .low_open = true, USVS_FIELD_MEMBER(Scene, estimator.rls.beta), .inactive = &kModelBased},
+       .low_open = true, USVS_FIELD_MEMBER(Scene, estimator.rls.beta), .inactive = &kNotCurves},
       {.key = "estimator.f0", .kind = K::number, .doc = "initial covariance f0 I (0 < f0 <= 1 / beta0)", .low = 0,
-       .high = 1e300, .low_open = true, USVS_FIELD_MEMBER(Scene, estimator.rls.f0), .inactive = &kModelBased},
+       .high = 1e300, .low_open = true, USVS_FIELD_MEMBER(Scene, estimator.rls.f0), .inactive = &kNotCurves},
       {.key = "estimator.beta0", .kind = K::number, .doc = "the covariance's floor term (default 1 / (20 f0))", .low = 0,
        .high = 1e300, USVS_FIELD_MEMBER(Scene, estimator.rls.beta0),
-       .fallback = [](const Scene& c) { return 1.0 / (20 * c.estimator.rls.f0); }, .inactive = &kModelBased},
+       .fallback = [](const Scene& c) { return 1.0 / (20 * c.estimator.rls.f0); }, .inactive = &kNotCurves},
       {.key = "estimator.window", .kind = K::integer, .doc = "images of the move-away's batch fit (the initial estimate)",
-       .low = 3, .high = 100000, USVS_FIELD_MEMBER(Scene, estimator.window), .inactive = &kModelBased},
+       .low = 3, .high = 100000, USVS_FIELD_MEMBER(Scene, estimator.window), .inactive = &kNotCurves},
       {.key = "estimator.min_depth_step", .kind = K::number, .unit = "m",
        .doc = "a ray's fit takes a new point only once it moved this far out of plane (0: every point)", .low = 0,
-       .high = 0.1, USVS_FIELD_MEMBER(Scene, estimator.min_depth_step), .inactive = &kModelBased},
+       .high = 0.1, USVS_FIELD_MEMBER(Scene, estimator.min_depth_step), .inactive = &kNotCurves},
       {.key = "estimator.batch_prior", .kind = K::boolean,
        .doc = "the batch fit shrinks towards 0 with the recursive prior (the paper's has none: false)",
-       USVS_FIELD_MEMBER(Scene, estimator.batch_prior), .inactive = &kModelBased},
+       USVS_FIELD_MEMBER(Scene, estimator.batch_prior), .inactive = &kNotCurves},
       {.key = "estimator.recursive", .kind = K::boolean,
-       .doc = "false: keep the move-away's fit for the whole servo (no recursive update)",
+       .doc = "false: keep what the move-away taught for the whole servo (the curves' fit, the surface points)",
        USVS_FIELD_MEMBER(Scene, estimator.recursive), .written = [](const Scene& c) { return !c.estimator.recursive; },
        .inactive = &kModelBased},
       // target

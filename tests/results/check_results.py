@@ -15,10 +15,11 @@ counts the episodes whose pose error, the mean over the last 25 servo images, is
   the anatomy scene (its biplane probe) on long bones (200 mm) and on limbed shapes (100 mm), organ
   and episode seeds 0-9 (bench/suites/README.md "usvs bench anatomy": 91 % of bones and 81 % of
   limbed shapes recovered): at least 8 of 10 of each recovered (1 mm, 1 deg).
-  the project's model-free servo, a biplane probe (anatomy-model-free, its own move-away start), on
-  lobed organs (60 mm) and limbed shapes (100 mm), organ and episode seeds 0-9 (bench/suites/README.md
-  "usvs bench anatomy": 96 % of lobed organs and 40 % of limbed shapes recovered; 8 and 6 of these
-  10 within the bounds): at least 7 and 5 of 10 recovered (1 mm, 1 deg).
+  the project's model-free servo (anatomy-model-free: the biplane probe, normals from the
+  move-away's surface points, its own move-away start), on lobed organs (60 mm), limbed shapes
+  (100 mm) and long bones (200 mm), organ and episode seeds 0-9 (bench/suites/README.md "usvs bench
+  anatomy": 100 % of lobed organs, 88 % of limbed shapes and 92 % of bones recovered; 10, 9 and 10
+  of these 10 within the bounds): at least 9, 8 and 8 of 10 recovered (1 mm, 1 deg).
 
 A claim that no longer holds fails the test with the seeds' errors, so a change that moves a
 documented figure says so instead of leaving the docs wrong.
@@ -74,14 +75,21 @@ CLAIMS = [
         "overrides": ["object.organ.family=lobed", "object.organ.size_mm=60"],
         "organ_seed": True,
         "seeds": range(10),
-        "bounds": [(1.0, 1.0, 7)],
+        "bounds": [(1.0, 1.0, 9)],
     },
     {
         "scene": "anatomy-model-free",
         "overrides": ["object.organ.family=limbed", "object.organ.size_mm=100"],
         "organ_seed": True,
         "seeds": range(10),
-        "bounds": [(1.0, 1.0, 5)],
+        "bounds": [(1.0, 1.0, 8)],
+    },
+    {
+        "scene": "anatomy-model-free",
+        "overrides": ["object.organ.family=bone", "object.organ.size_mm=200"],
+        "organ_seed": True,
+        "seeds": range(10),
+        "bounds": [(1.0, 1.0, 8)],
     },
 ]
 

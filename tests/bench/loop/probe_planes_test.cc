@@ -141,16 +141,17 @@ TEST(ProbePlanes, EachPlanesEstimatorLearnsItsOwnNormals) {
   // The plane X_SP's estimated L after its plane poses X_OP_k = X* exp(k dt away), the probe at X_OP_k X_SP^-1.
   const auto learned_L = [&](const Eigen::Isometry3d& X_SP, bool feed_plane_pose) {
     ImagePlane plane(X_SP, make_sensor(model, 3), servo::FeatureSet{});
-    plane.estimator.emplace(config.polar_angles, config.estimator);
+    plane.model_free_normals.emplace(config);
     Eigen::Isometry3d X_OP = config.target, X_OS = X_OP * X_SP.inverse();
     for (int k = 0; k < 50; ++k) {
       X_OS = X_OP * X_SP.inverse();
       const auto failure = observe_plane(plane, 2, model.slicer, X_OS, config, true, {PlaneNormals::Source::none});
       EXPECT_FALSE(failure.has_value()) << k << ": " << failure->reason;
-      plane.estimator->observe(plane.polar, feed_plane_pose ? X_OP : X_OS);  // the object frame as the base
+      // The object frame as the base.
+      plane.model_free_normals->learn(plane.polar, plane.tracker.section(), feed_plane_pose ? X_OP : X_OS);
       X_OP = X_OP * servo::twist_exp(away, 0.04);
     }
-    plane.estimator->initialize();
+    plane.model_free_normals->finish_learning();
     const PlaneNormals estimated{PlaneNormals::Source::estimated, feed_plane_pose ? X_OS * X_SP : X_OS};
     EXPECT_FALSE(observe_plane(plane, 2, model.slicer, X_OS, config, true, estimated).has_value());
     return plane.measurement.L;
