@@ -40,7 +40,7 @@ servo::SectionMeasurement ModelFreeNormals::measure(const servo::PolarContour& p
     const servo::SectionMeasurement out = measure_with_estimated_normals(
         *curves_, polar, X_BP, *config_, redundant, negated_cosines ? &estimated : nullptr);
     if (negated_cosines && truth)
-      for (size_t k = 0; k < polar.samples.size() && k < estimated.size(); ++k)
+      for (size_t k = 0; k < polar.samples.size() && k < estimated.size() && k < truth->surface_normals.size(); ++k)
         if (polar.samples[k].valid && estimated[k].squaredNorm() > 0 &&
             truth->surface_normals[k].squaredNorm() > 0)
           negated_cosines->push_back(-servo::normal_cosine(estimated[k], truth->surface_normals[k]));

@@ -8,14 +8,6 @@ namespace usvs::servo {
 
 namespace {
 
-constexpr int kKeyBits = 21;
-constexpr std::int64_t kKeyOffset = std::int64_t{1} << (kKeyBits - 1);
-
-std::uint64_t pack(std::int64_t i, std::int64_t j, std::int64_t k) {
-  const auto field = [](std::int64_t v) { return static_cast<std::uint64_t>(v + kKeyOffset) & ((1u << kKeyBits) - 1); };
-  return field(i) | field(j) << kKeyBits | field(k) << (2 * kKeyBits);
-}
-
 Eigen::Vector3d in_base(const Eigen::Vector2d& p_S, const Eigen::Isometry3d& X_BS) {
   return X_BS.linear().leftCols<2>() * p_S + X_BS.translation();
 }
@@ -24,9 +16,21 @@ Eigen::Vector3d in_base(const Eigen::Vector2d& p_S, const Eigen::Isometry3d& X_B
 
 SurfacePatchEstimator::SurfacePatchEstimator(const SurfacePatchSettings& settings) : settings_(settings) {}
 
+std::size_t SurfacePatchEstimator::KeyHash::operator()(const Key& key) const {
+  // splitmix64's finaliser over the three coordinates in turn.
+  std::uint64_t h = 0x9e3779b97f4a7c15ull;
+  for (const std::int64_t v : {key.i, key.j, key.k}) {
+    h ^= static_cast<std::uint64_t>(v) + 0x9e3779b97f4a7c15ull + (h << 6) + (h >> 2);
+    h = (h ^ (h >> 30)) * 0xbf58476d1ce4e5b9ull;
+    h = (h ^ (h >> 27)) * 0x94d049bb133111ebull;
+    h ^= h >> 31;
+  }
+  return static_cast<std::size_t>(h);
+}
+
 SurfacePatchEstimator::Key SurfacePatchEstimator::key(const Eigen::Vector3d& p, double cell) {
-  return pack(static_cast<std::int64_t>(std::floor(p.x() / cell)), static_cast<std::int64_t>(std::floor(p.y() / cell)),
-              static_cast<std::int64_t>(std::floor(p.z() / cell)));
+  return {static_cast<std::int64_t>(std::floor(p.x() / cell)), static_cast<std::int64_t>(std::floor(p.y() / cell)),
+          static_cast<std::int64_t>(std::floor(p.z() / cell))};
 }
 
 int SurfacePatchEstimator::add(const Section& section, const Eigen::Isometry3d& X_BS) {
@@ -49,20 +53,16 @@ int SurfacePatchEstimator::add(const Section& section, const Eigen::Isometry3d& 
 
 void SurfacePatchEstimator::gather(const Eigen::Vector3d& P, Neighbourhood& around) const {
   const double r = settings_.radius;
-  const Eigen::Vector3d index = (P / r).array().floor();
-  const Key cell = pack(static_cast<std::int64_t>(index.x()), static_cast<std::int64_t>(index.y()),
-                        static_cast<std::int64_t>(index.z()));
+  const Key cell = key(P, r);
   if (around.filled && around.cell == cell) return;
   around.cell = cell;
   around.filled = true;
-  around.origin = r * index;
+  around.origin = r * Eigen::Vector3d(static_cast<double>(cell.i), static_cast<double>(cell.j), static_cast<double>(cell.k));
   around.points.clear();
   for (int i = -1; i <= 1; ++i)
     for (int j = -1; j <= 1; ++j)
       for (int k = -1; k <= 1; ++k) {
-        const auto found = cells_.find(pack(static_cast<std::int64_t>(index.x()) + i,
-                                            static_cast<std::int64_t>(index.y()) + j,
-                                            static_cast<std::int64_t>(index.z()) + k));
+        const auto found = cells_.find(Key{cell.i + i, cell.j + j, cell.k + k});
         if (found == cells_.end()) continue;
         for (const Eigen::Vector3d& Q : found->second) around.points.push_back((Q - around.origin).cast<float>());
       }
@@ -110,17 +110,6 @@ std::optional<double> SurfacePatchEstimator::slope(const Eigen::Vector3d& P, con
   return x[0];
 }
 
-Eigen::Vector3d SurfacePatchEstimator::normal(const Eigen::Vector2d& p, const Eigen::Vector2d& tangent,
-                                              const Eigen::Isometry3d& X_BS) const {
-  if (tangent.squaredNorm() == 0) return Eigen::Vector3d::Zero();
-  const Eigen::Vector3d t_S = Eigen::Vector3d(tangent.x(), tangent.y(), 0).normalized();
-  const Eigen::Vector3d m_S = Eigen::Vector3d::UnitZ().cross(t_S);
-  const Eigen::Matrix3d& R_BS = X_BS.linear();
-  Neighbourhood around;
-  const double s = slope(in_base(p, X_BS), R_BS * t_S, R_BS * m_S, R_BS.col(2), around).value_or(0.0);
-  return (m_S - s * Eigen::Vector3d::UnitZ()).normalized();
-}
-
 Section SurfacePatchEstimator::with_normals(Section section, const Eigen::Isometry3d& X_BS) const {
   const Eigen::Matrix3d& R_BS = X_BS.linear();
   const double step = 0.25 * settings_.radius;
@@ -140,6 +129,11 @@ Section SurfacePatchEstimator::with_normals(Section section, const Eigen::Isomet
       length += d.norm();
       in_plane_normal[k] = d.squaredNorm() > 0 ? Eigen::Vector3d(-d.y(), d.x(), 0).normalized() : Eigen::Vector3d::Zero();
     }
+    // A zero-length segment takes the direction of the nearest one before it (cyclically): it adds
+    // nothing to the integrals, but a zero normal would count as a surface tangent to the image.
+    for (size_t pass = 0; pass < 2; ++pass)
+      for (size_t k = 0; k < n; ++k)
+        if (in_plane_normal[k].squaredNorm() == 0) in_plane_normal[k] = in_plane_normal[(k + n - 1) % n];
     std::vector<size_t> fitted;
     std::vector<double> fitted_slope;
     double last = -std::numeric_limits<double>::infinity();

@@ -36,7 +36,7 @@ namespace usvs::servo {
 
 struct SurfacePatchSettings {
   double radius = 3e-3;   // neighbourhood of a normal's fit [m]
-  double spacing = 3e-4;  // points closer than this to a stored one are not stored again [m]
+  double spacing = 3e-4;  // one point per voxel of this size: a point whose voxel holds one is not stored [m]
 };
 
 class SurfacePatchEstimator {
@@ -47,14 +47,12 @@ class SurfacePatchEstimator {
   // at least one segment that is not on the image's border (a clipped section's border is the
   // view's, not the object's). Returns the number of points stored.
   int add(const Section& section, const Eigen::Isometry3d& X_BS);
-  // The normal at image point p (probe frame) with in-plane tangent `tangent`, in the probe frame,
-  // unit length; the in-plane normal where the stored points do not determine the slope.
-  Eigen::Vector3d normal(const Eigen::Vector2d& p, const Eigen::Vector2d& tangent, const Eigen::Isometry3d& X_BS) const;
   // `section` with every segment's normal, m_k - s z from the segment's own in-plane normal m_k and
   // the slope s fitted at segments a quarter of the radius of arc length apart, linearly
   // interpolated along the contour in between: the slope varies over the surface's scale, not the
   // mesh's, so a fine CT mesh's many short segments cost no more fits than a coarse one's. Border
-  // segments keep their normals (they enter the moments, not their rates).
+  // segments keep their normals (they enter the moments, not their rates); a zero-length segment (a
+  // mesh vertex on the plane, a clip at a vertex) takes its neighbour's direction.
   Section with_normals(Section section, const Eigen::Isometry3d& X_BS) const;
 
   std::size_t size() const { return stored_; }
@@ -63,12 +61,20 @@ class SurfacePatchEstimator {
   std::uint64_t revision() const { return revision_; }
 
  private:
-  using Key = std::uint64_t;
+  // A cell of a regular grid: integer coordinates, hashed, compared exactly (no aliasing far from
+  // the origin or at a fine spacing).
+  struct Key {
+    std::int64_t i = 0, j = 0, k = 0;
+    bool operator==(const Key&) const = default;
+  };
+  struct KeyHash {
+    std::size_t operator()(const Key& key) const;
+  };
   static Key key(const Eigen::Vector3d& p, double cell);
   // The stored points of the 27 cells around one cell, relative to that cell's corner (floats: a
   // contiguous copy that a contour's successive fits reuse while they stay in the cell).
   struct Neighbourhood {
-    Key cell = 0;
+    Key cell;
     bool filled = false;
     Eigen::Vector3d origin = Eigen::Vector3d::Zero();
     std::vector<Eigen::Vector3f> points;
@@ -80,8 +86,8 @@ class SurfacePatchEstimator {
                               const Eigen::Vector3d& z, Neighbourhood& around) const;
 
   SurfacePatchSettings settings_;
-  std::unordered_set<Key> occupied_;                          // voxels of `spacing` holding a point
-  std::unordered_map<Key, std::vector<Eigen::Vector3d>> cells_;  // points by cell of `radius`
+  std::unordered_set<Key, KeyHash> occupied_;                             // voxels of `spacing` holding a point
+  std::unordered_map<Key, std::vector<Eigen::Vector3d>, KeyHash> cells_;  // points by cell of `radius`
   std::size_t stored_ = 0;
   std::uint64_t revision_ = 0;
 };

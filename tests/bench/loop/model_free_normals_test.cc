@@ -6,6 +6,7 @@
 
 #include "bench/loop/episode.h"
 #include "bench/loop/section_tracker.h"
+#include "bench/loop/sensing.h"
 #include "servo/se3.h"
 #include "sim/core/input_error.h"
 
@@ -89,8 +90,41 @@ TEST(ModelFreeNormals, RecursivePointsRefreshTheDesiredLAndAreScored) {
   const SensedTruth truth;
   normals.measure(no_polar, sweep.cut(X_OS), X_OS, false, &truth, &negated_cosines);
   EXPECT_TRUE(normals.desired_if_changed(false).has_value());
+  // Scored against the cut's mesh normals: within 2 degrees at the median where the image itself
+  // added the points beyond the move-away's 50 images.
   ASSERT_GT(negated_cosines.size(), 100u);
-  for (double c : negated_cosines) EXPECT_LE(c, 0);
+  std::sort(negated_cosines.begin(), negated_cosines.end());
+  EXPECT_LT(std::acos(-negated_cosines[negated_cosines.size() / 2]), 2.0 * M_PI / 180);
+}
+
+// The surface patch on polar samples (scenario C's sensing): it learns from the samples' polygon and
+// its normals are scored against the mesh's where the rays meet the section.
+TEST(ModelFreeNormals, TheSurfacePatchTakesPolarSamples) {
+  const SceneModel model(load_scene("asymmetric-model-free", {"estimator.method=surface_patch", "estimator.recursive=false",
+                                                              "arm.mode=kinematic"}));
+  ASSERT_EQ(model.config.contour, ContourSensing::polar);
+  ModelFreeNormals normals(model.config);
+  Sweep sweep(model);
+  const std::unique_ptr<Sensor> sensor = make_sensor(model, 1);
+  SensedTruth truth;
+  const auto sense = [&](const Eigen::Isometry3d& X_OS) {
+    const Observation seen = sensor->sense(X_OS, sweep.cut(X_OS), &truth);
+    EXPECT_TRUE(seen.usable()) << seen.reason;
+    return seen.polar;
+  };
+  normals.keep_target(sense(model.config.target), sweep.tracker.section(), model.config.target);
+  for (int k = 0; k < 100; ++k) normals.learn(sense(sweep.pose(k)), sweep.tracker.section(), sweep.pose(k));
+  const Eigen::Isometry3d X_OS = sweep.pose(40);
+  const servo::PolarContour polar = sense(X_OS);
+  std::vector<double> negated_cosines;
+  const servo::SectionMeasurement estimated = normals.measure(polar, sweep.tracker.section(), X_OS, false, &truth, &negated_cosines);
+  ASSERT_GT(negated_cosines.size(), 300u);
+  std::sort(negated_cosines.begin(), negated_cosines.end());
+  EXPECT_LT(std::acos(-negated_cosines[negated_cosines.size() / 2]), 1.0 * M_PI / 180);
+  // Its L is the polygon's with the mesh normals where the rays meet the section, to the estimate.
+  const servo::Matrix6d L_mesh = measure_with_model_normals(*sensor, Observation{polar}, truth, sweep.tracker.section(),
+                                                            model.config, false).L;
+  expect_rows_near(estimated.L, L_mesh, 0.1);
 }
 
 // The paper's curves follow polar samples: a scene asking for them on exact contours is refused

@@ -63,6 +63,15 @@ std::vector<Eigen::Isometry3d> sweep(const Eigen::Isometry3d& X_start, const Vec
 
 const Eigen::Vector3d kAxes(0.03, 0.02, 0.015);
 
+Eigen::Isometry3d tilted_plane();
+
+// Teaches `estimator` the ellipsoid's sections along a sweep from the tilted plane; its poses.
+std::vector<Eigen::Isometry3d> learn_sweep(SurfacePatchEstimator& estimator, const Vector6d& V, int images) {
+  const std::vector<Eigen::Isometry3d> poses = sweep(tilted_plane(), V, images);
+  for (const Eigen::Isometry3d& X : poses) estimator.add(section_of(ellipsoid_section(kAxes, X, 360)), X);
+  return poses;
+}
+
 Eigen::Isometry3d tilted_plane() {
   Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
   X.linear() = Eigen::AngleAxisd(0.4, Eigen::Vector3d(1, 2, 0.5).normalized()).toRotationMatrix();
@@ -77,8 +86,7 @@ TEST(SurfacePatchEstimator, RecoversTheNormalsOfAnEllipsoidFromATurningSweep) {
   SurfacePatchEstimator estimator;
   Vector6d V;
   V << 0.00125, -0.00125, 0.0025, 0.025, -0.025, 0.0125;
-  const std::vector<Eigen::Isometry3d> poses = sweep(tilted_plane(), V, 100);
-  for (const Eigen::Isometry3d& X : poses) estimator.add(section_of(ellipsoid_section(kAxes, X, 360)), X);
+  const std::vector<Eigen::Isometry3d> poses = learn_sweep(estimator, V, 100);
   const std::vector<double> errors = segment_errors_deg(estimator, kAxes, poses[50]);
   EXPECT_LT(errors[errors.size() / 2], 0.3);
   EXPECT_LT(errors[errors.size() * 95 / 100], 1.5);
@@ -90,22 +98,20 @@ TEST(SurfacePatchEstimator, KeepsTheNormalsAtTheEdgeOfTheSweptBand) {
   SurfacePatchEstimator estimator;
   Vector6d V;
   V << 0, 0, 0.0025, 0, 0, 0;  // 10 mm out of plane over 100 images
-  const std::vector<Eigen::Isometry3d> poses = sweep(tilted_plane(), V, 100);
-  for (const Eigen::Isometry3d& X : poses) estimator.add(section_of(ellipsoid_section(kAxes, X, 360)), X);
+  const std::vector<Eigen::Isometry3d> poses = learn_sweep(estimator, V, 100);
   const std::vector<double> errors = segment_errors_deg(estimator, kAxes, poses.back());
   EXPECT_LT(errors[errors.size() / 2], 0.5);
   EXPECT_LT(errors[errors.size() * 95 / 100], 2.0);
 }
 
-// A fine contour (a CT mesh's section: 3600 segments of 0.1 mm) takes its slope from fits a quarter
+// A fine contour (a CT mesh's section: 3600 segments of about 0.04 mm) takes its slope from fits a quarter
 // radius apart, interpolated between them; each segment's normal stays orthogonal to the segment
 // and as close to the ellipsoid's as the fits are.
 TEST(SurfacePatchEstimator, InterpolatesTheSlopeAlongAFineContour) {
   SurfacePatchEstimator estimator;
   Vector6d V;
   V << 0.00125, -0.00125, 0.0025, 0.025, -0.025, 0.0125;
-  const std::vector<Eigen::Isometry3d> poses = sweep(tilted_plane(), V, 100);
-  for (const Eigen::Isometry3d& X : poses) estimator.add(section_of(ellipsoid_section(kAxes, X, 360)), X);
+  const std::vector<Eigen::Isometry3d> poses = learn_sweep(estimator, V, 100);
   const Contour fine = ellipsoid_section(kAxes, poses[50], 3600);
   const Section section = estimator.with_normals(section_of(fine), poses[50]);
   std::vector<double> errors;
@@ -137,8 +143,38 @@ TEST(SurfacePatchEstimator, GivesTheInPlaneNormalWithoutPointsOffThePlane) {
   }
 }
 
-// Points closer than the spacing to a stored one are not stored again: the same image twice adds
-// nothing and leaves the revision; a new image does.
+// A section clipped to the view: its border segments keep the normals they came with (zero), every
+// other segment gets one orthogonal to it, a zero-length segment (a vertex on the plane, repeated)
+// included, whose direction is its neighbour's.
+TEST(SurfacePatchEstimator, GivesEverySurfaceSegmentANormalAndKeepsTheBorders) {
+  SurfacePatchEstimator estimator;
+  Vector6d V;
+  V << 0, 0, 0.0025, 0, 0, 0;
+  const std::vector<Eigen::Isometry3d> poses = learn_sweep(estimator, V, 40);
+  Contour clipped = ellipsoid_section(kAxes, poses[20], 360);
+  clipped.points.insert(clipped.points.begin() + 100, clipped.points[100]);  // segment 100 has no length
+  const size_t n = clipped.points.size();
+  clipped.normals.assign(n, Eigen::Vector3d::Zero());
+  clipped.on_border.assign(n, 0);
+  for (size_t k = 200; k < 230; ++k) clipped.on_border[k] = 1;
+  const Section section = estimator.with_normals(section_of(clipped), poses[20]);
+  for (size_t k = 0; k < n; ++k) {
+    const Eigen::Vector3d& normal = section[0].normals[k];
+    if (clipped.on_border[k]) {
+      EXPECT_EQ(normal.squaredNorm(), 0) << k;
+      continue;
+    }
+    EXPECT_NEAR(normal.norm(), 1, 1e-12) << k;
+    EXPECT_GT(normal.head<2>().norm(), 0.5) << k;  // not tangent to the image
+    if (k == 100) continue;
+    const Eigen::Vector2d d = (clipped.points[(k + 1) % n] - clipped.points[k]).normalized();
+    EXPECT_NEAR(normal.head<2>().dot(d), 0, 1e-12) << k;
+  }
+  EXPECT_LT((section[0].normals[100] - section[0].normals[99]).norm(), 0.05);
+}
+
+// One point per voxel of the spacing: the same image twice adds nothing and leaves the revision;
+// a new image does.
 TEST(SurfacePatchEstimator, StoresEachPointOnceAndCountsItsRevisions) {
   SurfacePatchEstimator estimator;
   const Eigen::Isometry3d X = tilted_plane();
