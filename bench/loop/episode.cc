@@ -251,7 +251,7 @@ bool Episode::observe(bool tracked, Normals normals) {
   return observation_.usable();
 }
 
-// Model-free: the estimator takes the image's points at the odometry pose and gives the normals.
+// Model-free: the plane's estimate takes the image at the odometry pose and gives the normals.
 void Episode::measure_estimated() {
   const SceneConfig& config = model_.config;
   // Only traced episodes score the estimate: ~360 normals and two selections per image, a few per
@@ -287,8 +287,8 @@ bool Episode::capture_target() {
       L_redundant_desired = measurement_.L_redundant;
       true_section = tracker_.section();
       // The model-free servo knows no normal at the target yet: it keeps the target's contour
-      // and pose, and evaluates its estimated curves there every image
-      // (estimated_desired_measurement). The first image's contour: s* averages
+      // and pose, and evaluates its estimate there whenever it changes
+      // (ModelFreeNormals::desired_if_changed). The first image's contour: s* averages
       // desired_average_frames images, L(s*) takes one (under noise, one noisy contour).
       if (model_free_normals_) model_free_normals_->keep_target(observation_.polar, tracker_.section(), odometry());
       for (ImagePlane& plane : planes_) {
@@ -461,9 +461,8 @@ void Episode::take_servo_image() {
   const double error_norm = intensity_ ? intensity_->law().error_rms() : std::sqrt(error_squared);
   if (initial_error_ < 0) initial_error_ = error_norm;
   result_.final_feature_error = error_norm;
-  // The model-free L(s*) follows the curves: evaluated again only when they changed.
-  // The move-away's first images are near the target, so the estimate is best there; L(s*) is
-  // evaluated again whenever the estimate changed, following it as it refines.
+  // The model-free L(s*): the move-away's first images are near the target, so the estimate is best
+  // there; L(s*) is evaluated again whenever the estimate changed, following it as it refines.
   if (model_free() && config.interaction != servo::InteractionChoice::current) {
     if (const auto at_target = model_free_normals_->desired_if_changed(config.redundant.any()))
       law_.set_desired_interaction(at_target->L, at_target->L_redundant);

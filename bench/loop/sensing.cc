@@ -57,29 +57,6 @@ servo::SectionMeasurement measure_with_model_normals(const Sensor& sensor, const
                                 redundant);
 }
 
-servo::SectionMeasurement measure_with_estimated_normals(servo::NormalEstimator& estimator, const servo::PolarContour& polar,
-                                                         const Eigen::Isometry3d& X_BP, const SceneConfig& config,
-                                                         bool redundant, std::vector<Eigen::Vector3d>* normals) {
-  if (config.clip_to_view) estimator.update(samples_in_view(polar, config), X_BP);
-  else estimator.update(polar, X_BP);
-  // Every sample gets a normal, its in-plane tangent from the whole contour: a sample beside the
-  // view's border keeps its true neighbours, and an edge that crosses the border keeps a normal
-  // at both ends (a zero one would count as tangent to the image).
-  std::vector<Eigen::Vector3d> estimated = estimator.normals(polar, X_BP);
-  const servo::SectionMeasurement out =
-      servo::measure_section(polar_section(polar, &estimated, config), config.feature_set, redundant);
-  if (normals) *normals = std::move(estimated);
-  return out;
-}
-
-servo::SectionMeasurement estimated_desired_measurement(const servo::NormalEstimator& estimator,
-                                                        const servo::PolarContour& target,
-                                                        const Eigen::Isometry3d& X_B_target, const SceneConfig& config,
-                                                        bool redundant) {
-  const std::vector<Eigen::Vector3d> normals = estimator.normals(target, X_B_target);
-  return servo::measure_section(polar_section(target, &normals, config), config.feature_set, redundant);
-}
-
 void start_next_rays_at_centre(Sensor& sensor, const servo::Features& f) {
   sensor.set_next_origin(f.defined(servo::kXg) && f.defined(servo::kYg)
                              ? std::optional<Eigen::Vector2d>(Eigen::Vector2d(f.s[servo::kXg], f.s[servo::kYg]))

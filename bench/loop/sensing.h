@@ -20,7 +20,6 @@
 #include "bench/loop/bmode_sensing.h"
 #include "bench/loop/episode_result.h"
 #include "bench/scene/scene.h"
-#include "servo/estimation/normal_estimator.h"
 #include "servo/gray_image.h"
 #include "servo/measurement.h"
 #include "servo/polar_contour.h"
@@ -178,21 +177,6 @@ servo::PolarContour samples_in_view(const servo::PolarContour& polar, const Scen
 servo::SectionMeasurement measure_with_model_normals(const Sensor& sensor, const Observation& observation,
                                                      const SensedTruth& truth, const sim::PlaneSection& cut,
                                                      const SceneConfig& config, bool redundant);
-// Model-free (section IV): the estimator takes the image's points at the image plane's odometry
-// pose X_BP and gives their normals (eq. 41); the moments and L of the contour with them (eq.
-// 25-26). `normals`, when given, gets the estimated normals. Under sensing.partial_view "clip"
-// only the samples in view teach the estimator (samples_in_view), and the moments are the
-// clipped region's (polar_section).
-servo::SectionMeasurement measure_with_estimated_normals(servo::NormalEstimator& estimator, const servo::PolarContour& polar,
-                                                         const Eigen::Isometry3d& X_BP, const SceneConfig& config,
-                                                         bool redundant, std::vector<Eigen::Vector3d>* normals = nullptr);
-// The model-free L(s*): the target's contour, captured at the odometry pose X_B_target (where the
-// move-away's curves start), with the normals of the estimator's current curves at it (clipped
-// to the view as measure_with_estimated_normals).
-servo::SectionMeasurement estimated_desired_measurement(const servo::NormalEstimator& estimator,
-                                                        const servo::PolarContour& target,
-                                                        const Eigen::Isometry3d& X_B_target, const SceneConfig& config,
-                                                        bool redundant);
 
 // Polar sensors: the next image's rays start at the centre of gravity just measured (none when
 // features leave it undefined: the true centre, as a user's seed).

@@ -16,9 +16,9 @@
 // unknown and the normal is the in-plane one (s = 0), as the curve estimator starts from a
 // straight line along the initial frame's z.
 //
-// What this needs that the paper's estimator does not: none. What it drops: the correspondence of
-// points by polar angle from image to image. A point's curve through successive images is the
-// paper's regressor; here any contour (the exact cut's polygon, every component, a clipped section)
+// It needs nothing the paper's estimator does not, and drops the correspondence of points by polar
+// angle from image to image (each angle's curve through successive images is the paper's
+// regressor): any contour (the exact cut's polygon, every component, a clipped section)
 // and any probe motion feed the same memory, and a normal comes from the surface seen around it,
 // not from a parabola extrapolated along the move-away's depth.
 #pragma once
