@@ -8,6 +8,7 @@ void SectionTracker::reset() {
   cut_ = {};
   previous_faces_.clear();
   followed_centres_.clear();
+  nearby_.clear();
   frame_ = 0;
 }
 
@@ -19,7 +20,7 @@ const sim::PlaneSection& SectionTracker::cut(const sim::MeshSlicer& slicer, cons
   // The walk follows the previous image's components only: another one entering the view is
   // in this image, so the whole plane is cut again (a tracker masks it instead).
   if (!full && components != SectionComponents::tracked && frame_ % config.split_check_period == 0 &&
-      slicer.crosses_elsewhere_in_view(X_OP, cut_, config.probe))
+      slicer.crosses_elsewhere_in_view(X_OP, cut_, config.probe, nearby_))
     cut_ = slicer.slice(X_OP);
   cut_ = sim::components_in_view(std::move(cut_), config.probe);
   if (components == SectionComponents::tracked) {

@@ -26,6 +26,7 @@ class SectionTracker {
   sim::PlaneSection cut_;
   sim::ContourFaces previous_faces_;  // the last image's cut, where the next one starts
   std::vector<Eigen::Vector2d> followed_centres_;  // sensing.components tracked: the last image's components
+  sim::NearbyFaces nearby_;  // the faces near the field of view, for the look for another component
   long frame_ = 0;
 };
 

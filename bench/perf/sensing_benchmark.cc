@@ -232,13 +232,14 @@ void sense_planes(benchmark::State& state, const std::vector<Eigen::Isometry3d>&
   const usvs::sim::ProbeGeometry probe;
   std::vector<PlaneSection> previous;
   for (const auto& X_SP : planes) previous.push_back(m.slicer.slice(m.poses[0] * X_SP));
+  std::vector<usvs::sim::NearbyFaces> nearby(planes.size());
   double segments = 0, contours = 0;
   int k = 1;
   for (auto _ : state) {
     for (size_t p = 0; p < planes.size(); ++p) {
       const Eigen::Isometry3d X = m.poses[k] * planes[p];
       PlaneSection s = m.slicer.slice_near(X, previous[p].faces);
-      if (m.slicer.crosses_elsewhere_in_view(X, s, probe)) s = m.slicer.slice(X);
+      if (m.slicer.crosses_elsewhere_in_view(X, s, probe, nearby[p])) s = m.slicer.slice(X);
       s = usvs::sim::components_in_view(std::move(s), probe);
       const auto measurement = usvs::servo::measure_section(s.contours);
       benchmark::DoNotOptimize(measurement.L.data());
@@ -252,6 +253,56 @@ void sense_planes(benchmark::State& state, const std::vector<Eigen::Isometry3d>&
 }
 
 void BM_ImageSensing(benchmark::State& state) { sense_planes(state, {Eigen::Isometry3d::Identity()}); }
+
+// The look for another component in view alone, image after image along the trajectory run
+// range(1) times slower (range(1) times as many poses between the same ends), each against that
+// pose's own section: from the face tree every time, or through a NearbyFaces (from the faces it
+// gathered while the probe moves slowly, else from the tree).
+struct SplitLookRun {
+  std::vector<Eigen::Isometry3d> poses;
+  std::vector<PlaneSection> sections;  // their faces only: the look reads nothing else
+};
+const SplitLookRun& split_look_run(Model& m, int slowdown) {
+  static std::map<std::pair<const Model*, int>, SplitLookRun> runs;
+  SplitLookRun& run = runs[{&m, slowdown}];
+  if (!run.poses.empty()) return run;
+  const Eigen::Isometry3d X0 = nominal_pose();
+  for (int k = 0; k < kPoses * slowdown; ++k) {
+    const double th = 2 * std::numbers::pi * k / (kPoses * slowdown);
+    Vector6d xi;
+    xi << 0.005 * std::cos(th), 0.005 * std::sin(th), 0.003 * std::sin(2 * th),  //
+        0.1 * std::sin(th), 0.1 * std::cos(th), 0.08 * std::sin(2 * th);
+    run.poses.push_back(X0 * usvs::servo::twist_exp(xi, 1.0));
+    run.sections.push_back({{}, m.slicer.slice(run.poses.back()).faces});
+  }
+  return run;
+}
+template <class Look>
+void split_look(benchmark::State& state, Look look) {
+  Model& m = model(static_cast<int>(state.range(0)));
+  const SplitLookRun& run = split_look_run(m, static_cast<int>(state.range(1)));
+  const usvs::sim::ProbeGeometry probe;
+  std::size_t k = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(look(m.slicer, run.poses[k], run.sections[k], probe));
+    k = (k + 1) % run.poses.size();
+  }
+  state.counters["faces"] = m.mesh.face_count();
+}
+void BM_SplitLookTree(benchmark::State& state) {
+  split_look(state, [](const MeshSlicer& slicer, const Eigen::Isometry3d& X, const PlaneSection& s,
+                       const usvs::sim::ProbeGeometry& probe) { return slicer.crosses_elsewhere_in_view(X, s, probe); });
+}
+void BM_SplitLookNearby(benchmark::State& state) {
+  usvs::sim::NearbyFaces nearby;
+  split_look(state, [&](const MeshSlicer& slicer, const Eigen::Isometry3d& X, const PlaneSection& s,
+                        const usvs::sim::ProbeGeometry& probe) { return slicer.crosses_elsewhere_in_view(X, s, probe, nearby); });
+  state.counters["held"] = static_cast<double>(nearby.size());
+  state.counters["from_faces"] = static_cast<double>(nearby.images_from_faces()) /
+                                 static_cast<double>(nearby.images_from_faces() + nearby.images_from_tree());
+  state.counters["images_per_gather"] =
+      static_cast<double>(nearby.images_from_faces()) / static_cast<double>(std::max(1L, nearby.gathers()));
+}
 
 void BM_TriplaneSensing(benchmark::State& state) {
   std::vector<Eigen::Isometry3d> planes(3, Eigen::Isometry3d::Identity());
@@ -369,6 +420,12 @@ BENCHMARK(BM_MomentsAndL)->Apply(sizes);
 BENCHMARK(BM_FullSensing)->Apply(sizes);
 BENCHMARK(BM_ImageSensing)->Apply(sizes);
 BENCHMARK(BM_TriplaneSensing)->Apply(sizes);
+BENCHMARK(BM_SplitLookTree)
+    ->ArgsProduct({{5'000, 50'000, 500'000, 2'000'000}, {1, 10}})
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_SplitLookNearby)
+    ->ArgsProduct({{5'000, 50'000, 500'000, 2'000'000}, {1, 10}})
+    ->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_PolarSensing)->Apply(sizes);
 BENCHMARK(BM_CgalPolygonMeshSlicer)->Apply(comparison_sizes);
 #ifdef USVS_HAVE_VTK

@@ -40,7 +40,12 @@ int PlaneSection::segment_count() const {
   return n;
 }
 
-MeshSlicer::MeshSlicer(const SlicingMesh& mesh) : mesh_(mesh), tree_(mesh) {}
+MeshSlicer::MeshSlicer(const SlicingMesh& mesh) : mesh_(mesh), tree_(mesh) {
+  const auto& v = mesh.vertices();
+  double sum = 0;
+  for (const auto& f : mesh.faces()) sum += (v[f[1]] - v[f[0]]).norm() + (v[f[2]] - v[f[1]]).norm() + (v[f[0]] - v[f[2]]).norm();
+  mean_edge_ = mesh.face_count() > 0 ? sum / (3.0 * mesh.face_count()) : 0;
+}
 
 bool MeshSlicer::straddles(const Plane& plane, int face) const {
   const auto& f = mesh_.faces()[face];
@@ -160,45 +165,168 @@ PlaneSection MeshSlicer::slice_near(const Eigen::Isometry3d& X_OS,
   return out;
 }
 
+namespace {
+
+// The section's faces marked in a per-thread table of one byte per face, set on construction and
+// cleared on destruction: a lookup is one load, where a sorted list cost a sort and a binary
+// search per candidate face. The slicer stays shared and read-only; each thread has its own table.
+class SectionMarks {
+ public:
+  SectionMarks(const PlaneSection& section, std::size_t face_count) : section_(section), marks_(table()) {
+    if (marks_.size() < face_count) marks_.assign(face_count, 0);
+    for (const auto& faces : section_.faces)
+      for (int face : faces) {
+        assert(face >= 0 && static_cast<std::size_t>(face) < marks_.size());
+        marks_[face] = 1;
+      }
+  }
+  ~SectionMarks() {
+    for (const auto& faces : section_.faces)
+      for (int face : faces) marks_[face] = 0;
+  }
+  SectionMarks(const SectionMarks&) = delete;
+  SectionMarks& operator=(const SectionMarks&) = delete;
+  bool operator[](int face) const { return marks_[face]; }
+
+ private:
+  static std::vector<char>& table() {
+    thread_local std::vector<char> marks;
+    return marks;
+  }
+  const PlaneSection& section_;
+  std::vector<char>& marks_;
+};
+
+// The field of view of X_OS as a window of its plane, grown by `margin` in the plane and out of it.
+FaceTree::PlaneWindow view_window(const Eigen::Isometry3d& X_OS, const ProbeGeometry& probe, double margin) {
+  return {X_OS.translation(), X_OS.linear().col(2), X_OS.linear().col(0), X_OS.linear().col(1),
+          -0.5 * probe.width - margin, 0.5 * probe.width + margin, -margin, probe.depth + margin, margin};
+}
+
+}  // namespace
+
+bool MeshSlicer::crosses_in_view(const Plane& plane, int face, const ProbeGeometry& probe) const {
+  if (!straddles(plane, face)) return false;
+  // The face's crossing: the two points where its edges from above (height >= 0) to below meet
+  // the plane, computed as walk_contour computes them.
+  const auto& v = mesh_.vertices();
+  const auto& f = mesh_.faces()[face];
+  const std::array<Eigen::Vector3d, 3> p = {plane.to_probe(v[f[0]]), plane.to_probe(v[f[1]]), plane.to_probe(v[f[2]])};
+  std::array<Eigen::Vector2d, 2> ends;
+  int found = 0;
+  for (int k = 0; k < 3 && found < 2; ++k) {
+    const Eigen::Vector3d &a = p[k], &b = p[(k + 1) % 3];
+    if ((a.z() >= 0) != (b.z() >= 0)) ends[found++] = a.z() >= 0 ? crossing(a, b) : crossing(b, a);
+  }
+  return found == 2 && segment_meets_view(ends[0], ends[1], probe);
+}
+
 bool MeshSlicer::crosses_elsewhere_in_view(const Eigen::Isometry3d& X_OS, const PlaneSection& section,
                                            const ProbeGeometry& probe) const {
   const Plane plane{X_OS.linear().transpose(), X_OS.translation()};
-  // The section's faces marked in a per-thread table of one byte per face, set here and cleared on
-  // the way out: a lookup is one load, where a sorted list cost a sort and a binary search per
-  // straddling face (most of this call on a whole-section window). The slicer stays shared and
-  // read-only; each thread has its own table.
-  thread_local std::vector<char> on_section;
-  if (on_section.size() < mesh_.faces().size()) on_section.assign(mesh_.faces().size(), 0);
-  for (const auto& faces : section.faces)
-    for (int face : faces) {
-      assert(face >= 0 && static_cast<std::size_t>(face) < on_section.size());
-      on_section[face] = 1;
-    }
-  struct Unmark {
-    const PlaneSection& section;
-    std::vector<char>& marks;
-    ~Unmark() {
-      for (const auto& faces : section.faces)
-        for (int face : faces) marks[face] = 0;
-    }
-  } unmark{section, on_section};
-  const FaceTree::PlaneWindow window{X_OS.translation(), X_OS.linear().col(2), X_OS.linear().col(0),
-                                     X_OS.linear().col(1), -0.5 * probe.width, 0.5 * probe.width, 0, probe.depth};
-  const auto& v = mesh_.vertices();
-  return tree_.find_face_near_window(window, [&](int face) {
-    if (on_section[face] || !straddles(plane, face)) return false;
-    // The face's crossing: the two points where its edges from above (height >= 0) to below meet
-    // the plane, computed as walk_contour computes them.
-    const auto& f = mesh_.faces()[face];
-    const std::array<Eigen::Vector3d, 3> p = {plane.to_probe(v[f[0]]), plane.to_probe(v[f[1]]), plane.to_probe(v[f[2]])};
-    std::array<Eigen::Vector2d, 2> ends;
-    int found = 0;
-    for (int k = 0; k < 3 && found < 2; ++k) {
-      const Eigen::Vector3d &a = p[k], &b = p[(k + 1) % 3];
-      if ((a.z() >= 0) != (b.z() >= 0)) ends[found++] = a.z() >= 0 ? crossing(a, b) : crossing(b, a);
-    }
-    return found == 2 && segment_meets_view(ends[0], ends[1], probe);
+  const SectionMarks on_section(section, mesh_.faces().size());
+  return tree_.find_face_near_window(view_window(X_OS, probe, 0), [&](int face) {
+    return !on_section[face] && crosses_in_view(plane, face, probe);
   });
+}
+
+void MeshSlicer::gather_nearby(const Eigen::Isometry3d& X_OS, const ProbeGeometry& probe, NearbyFaces& nearby) const {
+  const double reach = kNearbyReachEdges * mean_edge_;
+  const Plane plane{X_OS.linear().transpose(), X_OS.translation()};
+  const auto& v = mesh_.vertices();
+  // The gathered vertices' places in points_, in a per-thread table of one int per mesh vertex
+  // (-1: not gathered), reset on the way out.
+  thread_local std::vector<int> place;
+  if (place.size() < v.size()) place.assign(v.size(), -1);
+  nearby.faces_.clear();
+  nearby.points_.clear();
+  float radius = 0;
+  tree_.find_face_near_window(view_window(X_OS, probe, reach), [&](int face) {
+    const auto& f = mesh_.faces()[face];
+    const double a = plane.height(v[f[0]]), b = plane.height(v[f[1]]), c = plane.height(v[f[2]]);
+    // A face wholly farther than the reach from the plane misses the region.
+    if (std::min({a, b, c}) > reach || std::max({a, b, c}) < -reach) return false;
+    NearbyFaces::Face held{face, {}};
+    for (int k = 0; k < 3; ++k) {
+      int& at = place[f[k]];
+      if (at < 0) {
+        at = static_cast<int>(nearby.points_.size());
+        nearby.points_.push_back((v[f[k]] - X_OS.translation()).cast<float>());
+        radius = std::max(radius, nearby.points_.back().norm());
+      }
+      held.corners[k] = at;
+    }
+    nearby.faces_.push_back(held);
+    return false;
+  });
+  for (const auto& face : nearby.faces_)
+    for (int k = 0; k < 3; ++k) place[mesh_.faces()[face.index][k]] = -1;
+  nearby.radius_ = radius;
+  nearby.heights_.resize(nearby.points_.size());
+  nearby.slicer_ = this;
+  nearby.reach_ = reach;
+  nearby.X_OS_ = X_OS;
+  nearby.probe_ = probe;
+  ++nearby.gathers_;
+}
+
+bool MeshSlicer::crosses_elsewhere_in_view(const Eigen::Isometry3d& X_OS, const PlaneSection& section,
+                                           const ProbeGeometry& probe, NearbyFaces& nearby) const {
+  // The field of view inside the gathered region: its four corners in the box of the region.
+  const auto view_inside_region = [&] {
+    const Eigen::Isometry3d X_S0S = nearby.X_OS_.inverse() * X_OS;
+    const double reach = nearby.reach_, half_width = 0.5 * nearby.probe_.width;
+    for (const double x : {-0.5 * probe.width, 0.5 * probe.width})
+      for (const double y : {0.0, probe.depth}) {
+        const Eigen::Vector3d corner = X_S0S * Eigen::Vector3d(x, y, 0);
+        if (std::abs(corner.x()) > half_width + reach || corner.y() < -reach ||
+            corner.y() > nearby.probe_.depth + reach || std::abs(corner.z()) > reach)
+          return false;
+      }
+    return true;
+  };
+  // How far a corner of the field of view moved since the last image.
+  const auto corner_motion = [&] {
+    double largest = 0;
+    for (const double x : {-0.5 * probe.width, 0.5 * probe.width})
+      for (const double y : {0.0, probe.depth}) {
+        const Eigen::Vector3d corner(x, y, 0);
+        largest = std::max(largest, (X_OS * corner - nearby.X_previous_ * corner).norm());
+      }
+    return largest;
+  };
+  const bool slow = nearby.seen_ && corner_motion() * NearbyFaces::kImagesPerGather <= kNearbyReachEdges * mean_edge_;
+  nearby.seen_ = true;
+  nearby.X_previous_ = X_OS;
+  if (nearby.slicer_ != this || !view_inside_region()) {
+    if (!slow) {
+      nearby.slicer_ = nullptr;
+      ++nearby.images_from_tree_;
+      return crosses_elsewhere_in_view(X_OS, section, probe);
+    }
+    gather_nearby(X_OS, probe, nearby);
+  }
+  ++nearby.images_from_faces_;
+  // Heights in float, n . (p - o0) + n . (o0 - o): each off the double height by a few float
+  // roundings (a relative 6e-8 each) of terms up to |p - o0| + |o0 - o|, at most 5e-7 of that in
+  // all; `slack` is eight times that bound, so that a face the double test finds straddling is
+  // never skipped.
+  const Eigen::Vector3d n = X_OS.linear().col(2);
+  const Eigen::Vector3f n_f = n.cast<float>();
+  const double offset = n.dot(nearby.X_OS_.translation() - X_OS.translation());
+  const float offset_f = static_cast<float>(offset);
+  const float slack = 4e-6f * (nearby.radius_ + static_cast<float>(std::abs(offset))) + 1e-9f;
+  float* heights = nearby.heights_.data();
+  const int point_count = static_cast<int>(nearby.points_.size());
+  for (int k = 0; k < point_count; ++k) heights[k] = n_f.dot(nearby.points_[k]) + offset_f;
+  const Plane plane{X_OS.linear().transpose(), X_OS.translation()};
+  const SectionMarks on_section(section, mesh_.faces().size());
+  for (const NearbyFaces::Face& face : nearby.faces_) {
+    const float a = heights[face.corners[0]], b = heights[face.corners[1]], c = heights[face.corners[2]];
+    if (std::min({a, b, c}) > slack || std::max({a, b, c}) < -slack) continue;
+    if (!on_section[face.index] && crosses_in_view(plane, face.index, probe)) return true;
+  }
+  return false;
 }
 
 }  // namespace usvs::sim

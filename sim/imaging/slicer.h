@@ -11,6 +11,7 @@
 #pragma once
 
 #include <Eigen/Geometry>
+#include <array>
 #include <vector>
 
 #include "servo/section.h"
@@ -30,6 +31,53 @@ struct PlaneSection {
   ContourFaces faces;
   bool empty() const { return contours.empty(); }
   int segment_count() const;
+};
+
+class MeshSlicer;
+
+// What MeshSlicer::crosses_elsewhere_in_view keeps from one image of a plane to the next: one per
+// image plane and episode, so that the slicer stays shared and read-only.
+//
+// The faces within a reach of the field of view (its rectangle grown by the reach in the plane
+// and out of it: the region) are gathered from the face tree, with their vertices copied into a
+// compact array. While the field of view stays inside the region, every face it can meet is among
+// them: an image computes the heights of those vertices above its plane (a sequential pass in
+// float) and tests exactly, in double as the walk does, only the faces whose float heights could
+// straddle the plane. The answer is the same as the tree's, face for face.
+//
+// The pass costs about what a descent of the tree costs when the region holds a band of a few
+// faces around the section, so the reach is MeshSlicer::kNearbyReachEdges mean edges; and a
+// gather pays off only over several images, so the faces are gathered only while the field of
+// view moves less than 1 / kImagesPerGather of the reach per image (converging, tracking a slow
+// organ); faster, each image descends the tree.
+class NearbyFaces {
+ public:
+  static constexpr double kImagesPerGather = 8;
+  void clear() { *this = NearbyFaces(); }
+  // How many times the faces were gathered from the tree, how many are held, and how many images
+  // were answered from them and from the tree.
+  long gathers() const { return gathers_; }
+  std::size_t size() const { return faces_.size(); }
+  long images_from_faces() const { return images_from_faces_; }
+  long images_from_tree() const { return images_from_tree_; }
+
+ private:
+  friend class MeshSlicer;
+  struct Face {
+    int index;                   // in the mesh
+    std::array<int, 3> corners;  // in points_
+  };
+  const MeshSlicer* slicer_ = nullptr;  // none gathered yet
+  double reach_ = 0;
+  Eigen::Isometry3d X_OS_ = Eigen::Isometry3d::Identity();  // the plane they were gathered at
+  ProbeGeometry probe_;
+  std::vector<Face> faces_;
+  std::vector<Eigen::Vector3f> points_;  // the faces' vertices less the plane's origin, object frame
+  float radius_ = 0;                      // the largest |point|
+  std::vector<float> heights_;            // the last image's heights of points_
+  bool seen_ = false;                     // an image before this one, at X_previous_
+  Eigen::Isometry3d X_previous_ = Eigen::Isometry3d::Identity();
+  long gathers_ = 0, images_from_faces_ = 0, images_from_tree_ = 0;
 };
 
 // Read-only: one per mesh, shared by every episode and thread. `mesh` must outlive it.
@@ -54,6 +102,12 @@ class MeshSlicer {
   // it costs a fraction of slice() (bench/perf/sensing_benchmark.cc, BM_SplitCheck).
   bool crosses_elsewhere_in_view(const Eigen::Isometry3d& X_OS, const PlaneSection& section,
                                  const ProbeGeometry& probe) const;
+  // The same answer for a sequence of images of one plane, from the faces near the field of view
+  // that `nearby` holds while the probe moves slowly (sensing_benchmark, BM_SplitLook*).
+  bool crosses_elsewhere_in_view(const Eigen::Isometry3d& X_OS, const PlaneSection& section,
+                                 const ProbeGeometry& probe, NearbyFaces& nearby) const;
+  // NearbyFaces' reach in mean edge lengths of the mesh.
+  static constexpr double kNearbyReachEdges = 2;
 
   const SlicingMesh& mesh() const { return mesh_; }
   const FaceTree& tree() const { return tree_; }
@@ -67,9 +121,14 @@ class MeshSlicer {
   // From `face`, steps across edges toward the plane until a straddling face; -1 if stuck.
   int descend_to_plane(const Plane& plane, int face) const;
   bool straddles(const Plane& plane, int face) const;
+  // True when `face` straddles the plane with its crossing segment in the field of view.
+  bool crosses_in_view(const Plane& plane, int face, const ProbeGeometry& probe) const;
+  // Fills `nearby` with the faces near the field of view of X_OS and their clearances.
+  void gather_nearby(const Eigen::Isometry3d& X_OS, const ProbeGeometry& probe, NearbyFaces& nearby) const;
 
   const SlicingMesh& mesh_;
   FaceTree tree_;
+  double mean_edge_;  // over the faces' edges
 };
 
 }  // namespace usvs::sim

@@ -32,15 +32,17 @@ class FaceTree {
                                        const Eigen::Vector3d& normal) const;
 
   // A rectangle of a plane: the points origin + a u + b v with a in [u_min, u_max] and b in
-  // [v_min, v_max]; u, v, normal orthonormal (object frame).
+  // [v_min, v_max]; u, v, normal orthonormal (object frame). With a thickness, the box of the
+  // points origin + a u + b v + c normal with c in [-thickness, thickness].
   struct PlaneWindow {
     Eigen::Vector3d origin, normal, u, v;
     double u_min, u_max, v_min, v_max;
+    double thickness = 0;
   };
-  // Calls `visit` on the faces whose box meets both the plane and the window's slab (a superset
-  // of the faces whose triangle meets the window; `visit` decides) until it returns true; returns
-  // whether it did. The cheap question "does anything else cross the image?": an early exit at
-  // the first hit and no list. A template: the visitor is inlined into the traversal.
+  // Calls `visit` on the faces whose box meets the window (a superset of the faces whose
+  // triangle meets it; `visit` decides) until it returns true; returns whether it did. The cheap
+  // question "does anything else cross the image?": an early exit at the first hit and no list.
+  // A template: the visitor is inlined into the traversal.
   template <class Visit>
   bool find_face_near_window(const PlaneWindow& window, Visit&& visit) const;
 
@@ -103,8 +105,8 @@ template <class Visit>
 bool FaceTree::find_face_near_window(const PlaneWindow& window, Visit&& visit) const {
   const Eigen::Vector3d abs_normal = window.normal.cwiseAbs(), abs_u = window.u.cwiseAbs(), abs_v = window.v.cwiseAbs();
   // A box's centre c and half-extent h reach [d - r, d + r] along an axis a, d = a.(c - o),
-  // r = |a|.h: it misses the plane when |d| > r, the window's slab when [d - r, d + r] misses
-  // [a_min, a_max] (with faces_meeting_plane's relative slack, outwards).
+  // r = |a|.h: it misses the window when [d - r, d + r] misses [a_min, a_max] along one of the
+  // window's three axes (with faces_meeting_plane's relative slack, outwards).
   const auto reaches = [](double distance, double reach, double low, double high) {
     const double slack = kBoxTestSlack * (std::abs(distance) + reach + std::abs(low) + std::abs(high));
     return distance + reach >= low - slack && distance - reach <= high + slack;
@@ -112,7 +114,7 @@ bool FaceTree::find_face_near_window(const PlaneWindow& window, Visit&& visit) c
   return visit_faces(
       [&](const Eigen::Vector3d& centre, const Eigen::Vector3d& half) {
         const Eigen::Vector3d offset = centre - window.origin;
-        return reaches(window.normal.dot(offset), abs_normal.dot(half), 0, 0) &&
+        return reaches(window.normal.dot(offset), abs_normal.dot(half), -window.thickness, window.thickness) &&
                reaches(window.u.dot(offset), abs_u.dot(half), window.u_min, window.u_max) &&
                reaches(window.v.dot(offset), abs_v.dot(half), window.v_min, window.v_max);
       },

@@ -123,6 +123,56 @@ TEST(Slicer, CrossesElsewhereInViewFindsAnotherComponentInTheImageOnly) {
   }
 }
 
+// NearbyFaces answers as the tree does, image after image, while the small sphere enters the
+// view through the plane (its section born at its pole), through the view's side, and leaves; the
+// images step slowly (answered from the gathered faces, which are gathered again as the view
+// leaves their region) and jump (answered from the tree).
+TEST(Slicer, NearbyFacesAnswerAsTheTreeAlongASweep) {
+  TriangleMesh pair = make_sphere(0.01, 3);
+  const TriangleMesh second = make_sphere(0.005, 3);
+  const int base = static_cast<int>(pair.vertices.size());
+  double pole = -1;  // the small sphere's highest vertex
+  for (const auto& v : second.vertices) {
+    pair.vertices.push_back(v + Eigen::Vector3d(0.03, 0.06, 0));
+    pole = std::max(pole, v.z());
+  }
+  for (const auto& f : second.faces) pair.faces.push_back({f[0] + base, f[1] + base, f[2] + base});
+  const SlicingMesh mesh(pair, "two spheres");
+  const MeshSlicer slicer(mesh);
+  const ProbeGeometry probe{.width = 0.08, .depth = 0.12};
+  std::vector<Eigen::Isometry3d> poses;
+  // Down through the small sphere in 20 um steps, a slow sway of the view sideways (its edge
+  // crossing the small sphere) and of its tilt; then its pole to within 1e-12 m, and jumps.
+  for (int k = 0; k <= 600; ++k) {
+    const double z = 0.008 - 0.016 * k / 600.0, sway = std::sin(0.02 * k);
+    poses.push_back(pose(0.012 * sway, -0.06, z, 0.01 * sway, 0, 0.02 * sway));
+  }
+  // Up to the pole (at depth 11 cm) in 10 um steps, the last three 1e-12 m apart.
+  for (int k = 30; k >= 1; --k) poses.push_back(pose(0, -0.05, pole - 1e-5 * k, 0, 0, 0));
+  for (const double dz : {-1e-12, 0.0, 1e-12}) poses.push_back(pose(0, -0.05, pole + dz, 0, 0, 0));
+  for (const double z : {0.0, 0.007, -0.002, 0.0045}) poses.push_back(pose(0.005, -0.06, z, 0, 0, 0));
+  NearbyFaces nearby;
+  int found = 0;
+  for (const auto& X : poses) {
+    const PlaneSection whole = slicer.slice(X);
+    // The big sphere's contour alone, as a tracked walk would give it.
+    PlaneSection big;
+    for (size_t c = 0; c < whole.contours.size(); ++c)
+      if ((X * Eigen::Vector3d(whole.contours[c].points[0].x(), whole.contours[c].points[0].y(), 0)).x() < 0.015)
+        big.contours.push_back(whole.contours[c]), big.faces.push_back(whole.faces[c]);
+    const bool expected = slicer.crosses_elsewhere_in_view(X, big, probe);
+    ASSERT_EQ(slicer.crosses_elsewhere_in_view(X, big, probe, nearby), expected) << X.translation().transpose();
+    found += expected;
+  }
+  const long images = static_cast<long>(poses.size());
+  EXPECT_GT(found, 50);
+  EXPECT_LT(found, images - 50);
+  EXPECT_GT(nearby.images_from_faces(), images * 9 / 10);
+  EXPECT_GT(nearby.images_from_tree(), 2);
+  EXPECT_GT(nearby.gathers(), 2);
+  EXPECT_EQ(nearby.images_from_faces() + nearby.images_from_tree(), images);
+}
+
 TEST(Slicer, PlaneMissingTheObjectIsEmpty) {
   const SlicingMesh mesh(make_sphere(0.02, 3), "sphere");
   EXPECT_TRUE(MeshSlicer(mesh).slice(pose(0, 0, 0.021, 0, 0, 0)).empty());
