@@ -4,6 +4,7 @@
 #include <cassert>
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 
 namespace usvs::sim {
 
@@ -203,6 +204,10 @@ FaceTree::PlaneWindow view_window(const Eigen::Isometry3d& X_OS, const ProbeGeom
           -0.5 * probe.width - margin, 0.5 * probe.width + margin, -margin, probe.depth + margin, margin};
 }
 
+// NearbyFaces' bands 1 .. kBands - 1 hold clearances in [(b - 1) w, b w), the last one up to
+// the reach.
+double nearby_band_width(double reach) { return reach / (NearbyFaces::kBands - 1); }
+
 }  // namespace
 
 bool MeshSlicer::crosses_in_view(const Plane& plane, int face, const ProbeGeometry& probe) const {
@@ -240,27 +245,40 @@ void MeshSlicer::gather_nearby(const Eigen::Isometry3d& X_OS, const ProbeGeometr
   if (place.size() < v.size()) place.assign(v.size(), -1);
   nearby.faces_.clear();
   nearby.points_.clear();
-  float radius = 0;
+  double radius = 0;
+  std::vector<std::uint8_t> bands;
+  std::array<int, NearbyFaces::kBands + 1> count{};
   tree_.find_face_near_window(view_window(X_OS, probe, reach), [&](int face) {
     const auto& f = mesh_.faces()[face];
     const double a = plane.height(v[f[0]]), b = plane.height(v[f[1]]), c = plane.height(v[f[2]]);
+    const double low = std::min({a, b, c}), high = std::max({a, b, c});
+    const double clearance = low > 0 ? low : high < 0 ? -high : 0.0;
     // A face wholly farther than the reach from the plane misses the region.
-    if (std::min({a, b, c}) > reach || std::max({a, b, c}) < -reach) return false;
+    if (clearance > reach) return false;
     NearbyFaces::Face held{face, {}};
     for (int k = 0; k < 3; ++k) {
       int& at = place[f[k]];
       if (at < 0) {
         at = static_cast<int>(nearby.points_.size());
         nearby.points_.push_back((v[f[k]] - X_OS.translation()).cast<float>());
-        radius = std::max(radius, nearby.points_.back().norm());
+        radius = std::max(radius, (v[f[k]] - X_OS.translation()).norm());
       }
       held.corners[k] = at;
     }
     nearby.faces_.push_back(held);
+    const int band = clearance == 0 ? 0 : std::min(NearbyFaces::kBands - 1, 1 + static_cast<int>(clearance / nearby_band_width(reach)));
+    bands.push_back(static_cast<std::uint8_t>(band));
+    ++count[band + 1];
     return false;
   });
   for (const auto& face : nearby.faces_)
     for (int k = 0; k < 3; ++k) place[mesh_.faces()[face.index][k]] = -1;
+  // Counting sort by band, stable.
+  for (int b = 1; b <= NearbyFaces::kBands; ++b) count[b] += count[b - 1];
+  nearby.band_begin_ = count;
+  std::vector<NearbyFaces::Face> by_band(nearby.faces_.size());
+  for (std::size_t i = 0; i < bands.size(); ++i) by_band[count[bands[i]]++] = nearby.faces_[i];
+  nearby.faces_ = std::move(by_band);
   nearby.radius_ = radius;
   nearby.heights_.resize(nearby.points_.size());
   nearby.slicer_ = this;
@@ -315,13 +333,20 @@ bool MeshSlicer::crosses_elsewhere_in_view(const Eigen::Isometry3d& X_OS, const 
   const Eigen::Vector3f n_f = n.cast<float>();
   const double offset = n.dot(nearby.X_OS_.translation() - X_OS.translation());
   const float offset_f = static_cast<float>(offset);
-  const float slack = 4e-6f * (nearby.radius_ + static_cast<float>(std::abs(offset))) + 1e-9f;
+  const float slack = 4e-6f * (static_cast<float>(nearby.radius_ + std::abs(offset))) + 1e-9f;
   float* heights = nearby.heights_.data();
   const int point_count = static_cast<int>(nearby.points_.size());
   for (int k = 0; k < point_count; ++k) heights[k] = n_f.dot(nearby.points_[k]) + offset_f;
+  // The bands whose clearance can be within the drift (outwards, past its double rounding).
+  const double drift = (std::abs(offset) + (n - nearby.X_OS_.linear().col(2)).norm() * nearby.radius_) * (1 + 1e-9) + 1e-12;
+  const double band_width = nearby_band_width(nearby.reach_);
+  int bands = 1;  // band b >= 1 holds clearances from (b - 1) band_width
+  while (bands < NearbyFaces::kBands && (bands - 1) * band_width <= drift) ++bands;
+  const int end = nearby.band_begin_[bands];
   const Plane plane{X_OS.linear().transpose(), X_OS.translation()};
   const SectionMarks on_section(section, mesh_.faces().size());
-  for (const NearbyFaces::Face& face : nearby.faces_) {
+  for (int i = 0; i < end; ++i) {
+    const NearbyFaces::Face& face = nearby.faces_[i];
     const float a = heights[face.corners[0]], b = heights[face.corners[1]], c = heights[face.corners[2]];
     if (std::min({a, b, c}) > slack || std::max({a, b, c}) < -slack) continue;
     if (!on_section[face.index] && crosses_in_view(plane, face.index, probe)) return true;

@@ -45,6 +45,13 @@ class MeshSlicer;
 // float) and tests exactly, in double as the walk does, only the faces whose float heights could
 // straddle the plane. The answer is the same as the tree's, face for face.
 //
+// The faces are held in bands of their clearance (0 for those that met the gathering plane, else
+// the height of their nearest vertex above or below it). A point's height changes from the
+// gathering plane to a later one by n.(o0 - o) + (n - n0).(p - o0), at most the drift
+// |n.(o0 - o)| + |n - n0| max|p - o0| (o, n the planes' origins and normals): a face whose
+// clearance exceeds it keeps every vertex on its side and cannot straddle, so an image scans only
+// the bands up to the drift. Near a still pose that is little more than the section's own faces.
+//
 // The pass costs about what a descent of the tree costs when the region holds a band of a few
 // faces around the section, so the reach is MeshSlicer::kNearbyReachEdges mean edges; and a
 // gather pays off only over several images, so the faces are gathered only while the field of
@@ -53,6 +60,7 @@ class MeshSlicer;
 class NearbyFaces {
  public:
   static constexpr double kImagesPerGather = 8;
+  static constexpr int kBands = 16;  // the crossing faces, then clearances in (0, reach] in kBands - 1
   void clear() { *this = NearbyFaces(); }
   // How many times the faces were gathered from the tree, how many are held, and how many images
   // were answered from them and from the tree.
@@ -71,9 +79,10 @@ class NearbyFaces {
   double reach_ = 0;
   Eigen::Isometry3d X_OS_ = Eigen::Isometry3d::Identity();  // the plane they were gathered at
   ProbeGeometry probe_;
-  std::vector<Face> faces_;
+  std::vector<Face> faces_;               // by band
+  std::array<int, kBands + 1> band_begin_{};  // band b is faces_[band_begin_[b], band_begin_[b + 1])
   std::vector<Eigen::Vector3f> points_;  // the faces' vertices less the plane's origin, object frame
-  float radius_ = 0;                      // the largest |point|
+  double radius_ = 0;                     // the largest |point|, in double
   std::vector<float> heights_;            // the last image's heights of points_
   bool seen_ = false;                     // an image before this one, at X_previous_
   Eigen::Isometry3d X_previous_ = Eigen::Isometry3d::Identity();
