@@ -120,7 +120,7 @@ usvs_add_layer(usvs_imaging sim/imaging)
 target_link_libraries(usvs_imaging PUBLIC usvs_mesh usvs_servo)
 # The B-mode image's per-pixel loops (envelope, compression, attenuation) take square roots, which
 # the compiler vectorises only when they need not set errno; the values are the same either way.
-# -ffp-contract=off: the B-mode speckle's AVX2 and baseline versions (sim/imaging/bmode.cc) must
+# -ffp-contract=off: the B-mode speckle's AVX2 and baseline versions (sim/imaging/scatterer_field.h) must
 # round alike, which an FMA contraction under -march flags would break.
 target_compile_options(usvs_imaging PRIVATE -fno-math-errno -ffp-contract=off)
 

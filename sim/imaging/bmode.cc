@@ -10,22 +10,6 @@
 #include <random>
 #include <string>
 
-#include "servo/floor_to_int.h"
-
-// The scatterer field's inner loops are compiled twice, for AVX2 and for the baseline x86-64
-// (SSE2), and the loader picks the one the CPU runs (GCC's function multiversioning). Baseline
-// SSE2 has no packed 32-bit multiply, so the lattice hashes run one lane at a time; with AVX2
-// eight (the in-tissue frame's speckle 8.0 -> 4.4 ms, bench/README.md). FMA is left out on
-// purpose, and usvs_imaging is built with -ffp-contract=off (CMakeLists.txt) so that no flag can
-// bring it back: no product is contracted, both versions round every operation alike and give
-// the same image, bit for bit, on any x86-64.
-// (Only where GCC's ifunc resolvers exist, glibc on Linux; a sanitizer build checks the baseline.)
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && defined(__linux__) && defined(__GLIBC__) && \
-    !defined(__SANITIZE_ADDRESS__)
-#define USVS_SPECKLE_CLONES __attribute__((target_clones("avx2", "default")))
-#else
-#define USVS_SPECKLE_CLONES
-#endif
 
 namespace usvs::sim {
 namespace {
@@ -34,8 +18,6 @@ using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
 constexpr double kFwhmPerSigma = 2.3548200450309493;  // 2 sqrt(2 ln 2)
-constexpr int kTableBits = 13;                        // 8192 complex lattice values: fits L1
-constexpr std::uint32_t kTableMask = (1u << kTableBits) - 1;
 constexpr int kNoiseBits = 16;
 constexpr int kCoverageLines = 4;                     // scanlines per pixel row of the tissue coverage
 constexpr std::uint32_t kNoiseMask = (1u << kNoiseBits) - 1;
@@ -46,23 +28,6 @@ static_assert(((kNoiseColumnStride * kInverseNoiseColumnStride) & kNoiseMask) ==
 
 // dB/(cm MHz) at f0 -> one-way amplitude attenuation [Np/m].
 double nepers_per_metre(double db_cm_mhz, double f0_hz) { return db_cm_mhz * (f0_hz * 1e-6) * 100.0 / 8.685889638; }
-
-// One lattice point's table index: a multiply-xorshift mix of the three coordinates and the
-// seed, so the field has no period inside any probe's reach (2^32 lattice cells per axis). The
-// mix takes i, then j, then k, so the eight corners of a cell share their i and (i, j) stages.
-inline std::uint32_t hash_i(std::int32_t i, std::uint32_t seed) {
-  const std::uint32_t h = seed ^ (static_cast<std::uint32_t>(i) * 0x8da6b343u);
-  return (h ^ (h >> 15)) * 0x2c1b3c6du;
-}
-inline std::uint32_t hash_ij(std::uint32_t hi, std::int32_t j) {
-  const std::uint32_t h = hi ^ (static_cast<std::uint32_t>(j) * 0xd8163841u);
-  return (h ^ (h >> 12)) * 0x297a2d39u;
-}
-inline std::uint32_t hash_ijk(std::uint32_t hij, std::int32_t k) {
-  std::uint32_t h = hij ^ (static_cast<std::uint32_t>(k) * 0xcb1ab31fu);
-  h = (h ^ (h >> 15)) * 0x846ca68bu;
-  return (h ^ (h >> 16)) & kTableMask;
-}
 
 // log2 by the float's exponent and a quartic in its mantissa (error ~1e-4, 5e-4 dB): the
 // compression of ~10^5 pixels a frame would otherwise cost as much as the convolution.
@@ -180,11 +145,14 @@ double BmodeSimulator::axial_fwhm() const { return sim::axial_fwhm(p_); }
 double BmodeSimulator::lateral_fwhm(double depth) const { return sim::lateral_fwhm(p_, depth); }
 
 BmodeSimulator::BmodeSimulator(const BmodeParameters& parameters, const ProbeGeometry& probe, std::uint64_t seed)
-    : p_(parameters), probe_(probe) {
+    : BmodeSimulator(parameters, probe, seed, std::mt19937_64(seed)) {}
+
+BmodeSimulator::BmodeSimulator(const BmodeParameters& parameters, const ProbeGeometry& probe, std::uint64_t seed,
+                               std::mt19937_64&& rng)
+    : p_(parameters), probe_(probe), scatterers_(seed, rng) {
   validate(p_, "", "bmode", probe.pixel_size);
   image_rows_ = static_cast<int>(std::lround(probe.depth / probe.pixel_size));
   image_cols_ = static_cast<int>(std::lround(probe.width / probe.pixel_size));
-  seed_ = static_cast<std::uint32_t>(seed ^ (seed >> 32)) * 0x9e3779b9u + 0x7f4a7c15u;
   const double h = probe.pixel_size;
   convex_ = p_.array == ProbeArray::convex;
   steered_ = !convex_ && p_.steering_deg != 0;
@@ -290,10 +258,8 @@ BmodeSimulator::BmodeSimulator(const BmodeParameters& parameters, const ProbeGeo
     lateral_of_row_[r] = it->second;
   }
 
-  std::mt19937_64 rng(seed);
+  // After the scatterers' table (an even number of draws, so none is left in a distribution).
   std::normal_distribution<float> normal(0.f, 1.f);
-  lattice_.resize(kTableMask + 1);
-  for (LatticeValue& value : lattice_) value.re = normal(rng), value.im = normal(rng);
   // Complex noise of unit RMS modulus (each part of variance 1/2). Pixel (r, col) of a frame takes
   // draw (offset + kNoiseRowStride r + kNoiseColumnStride col) mod 2^16; stored at that index times
   // the column stride's inverse, so a row's draws are consecutive entries (loads the compression
@@ -396,41 +362,6 @@ BmodeSimulator::BmodeSimulator(const BmodeParameters& parameters, const ProbeGeo
     view.compound_angles = 1, view.compound_max_deg = 0;
     view.steering_deg = p_.steering_deg + (2.0 * a / (angles - 1) - 1) * p_.compound_max_deg;
     other_angles_.emplace_back(view, probe, seed);
-  }
-}
-
-USVS_SPECKLE_CLONES void BmodeSimulator::field(const float* x, const float* y, const float* z, int count, float* re, float* im) const {
-  // The eight corners' table indices (corner 4 dk + 2 dj + di) and each point's place in its cell.
-  std::uint32_t index[8][kFieldBatch];
-  float u[kFieldBatch], v[kFieldBatch], w[kFieldBatch];
-  for (int t = 0; t < count; ++t) {
-    const std::int32_t i = servo::floor_to_int(x[t]), j = servo::floor_to_int(y[t]), k = servo::floor_to_int(z[t]);
-    u[t] = x[t] - static_cast<float>(i), v[t] = y[t] - static_cast<float>(j), w[t] = z[t] - static_cast<float>(k);
-    const std::uint32_t h0 = hash_i(i, seed_), h1 = hash_i(i + 1, seed_);
-    const std::uint32_t h00 = hash_ij(h0, j), h10 = hash_ij(h1, j), h01 = hash_ij(h0, j + 1), h11 = hash_ij(h1, j + 1);
-    index[0][t] = hash_ijk(h00, k), index[1][t] = hash_ijk(h10, k);
-    index[2][t] = hash_ijk(h01, k), index[3][t] = hash_ijk(h11, k);
-    index[4][t] = hash_ijk(h00, k + 1), index[5][t] = hash_ijk(h10, k + 1);
-    index[6][t] = hash_ijk(h01, k + 1), index[7][t] = hash_ijk(h11, k + 1);
-  }
-  float corner_re[8][kFieldBatch], corner_im[8][kFieldBatch];
-  for (int a = 0; a < 8; ++a)
-    for (int t = 0; t < count; ++t) {
-      const LatticeValue& value = lattice_[index[a][t]];
-      corner_re[a][t] = value.re, corner_im[a][t] = value.im;
-    }
-  for (int t = 0; t < count; ++t) {
-    float r = 0, q = 0;
-    for (int dk = 0; dk < 2; ++dk) {
-      const float wk = dk ? w[t] : 1 - w[t];
-      for (int dj = 0; dj < 2; ++dj) {
-        const float wjk = wk * (dj ? v[t] : 1 - v[t]);
-        const int a = 4 * dk + 2 * dj;
-        r += wjk * ((1 - u[t]) * corner_re[a][t] + u[t] * corner_re[a + 1][t]);
-        q += wjk * ((1 - u[t]) * corner_im[a][t] + u[t] * corner_im[a + 1][t]);
-      }
-    }
-    re[t] = r, im[t] = q;
   }
 }
 
@@ -660,7 +591,7 @@ USVS_SPECKLE_CLONES void BmodeSimulator::add_speckle(const Eigen::Isometry3d& X_
   // same for every elevation of the cut; a pixel's sums still take the elevations in order).
   std::vector<float> amplitude(cols);
   std::vector<int> echoing(cols);
-  float px[kFieldBatch], py[kFieldBatch], pz[kFieldBatch], fr[kFieldBatch], fi[kFieldBatch];
+  float px[ScattererField::kBatch], py[ScattererField::kBatch], pz[ScattererField::kBatch], fr[ScattererField::kBatch], fi[ScattererField::kBatch];
   for (size_t c = 0; c < w.covers.size(); ++c) {
     for (int r = 0; r < rows; ++r) {
       const int begin = w.span_begin[c][r], end = w.span_end[c][r];
@@ -699,8 +630,8 @@ USVS_SPECKLE_CLONES void BmodeSimulator::add_speckle(const Eigen::Isometry3d& X_
                                        : Eigen::Vector3d(x0 + 0.5 * h, (r + 0.5) * h, sample_z_[c][s]);
         const Eigen::Vector3f origin = (X_OS * p_S).cast<float>() * inv_s;
         // The echoing pixels a batch at a time: their points, the field at all of them, the sums.
-        for (int first = 0; first < echoes; first += kFieldBatch) {
-          const int count = std::min(kFieldBatch, echoes - first);
+        for (int first = 0; first < echoes; first += ScattererField::kBatch) {
+          const int count = std::min(ScattererField::kBatch, echoes - first);
           const int* batch = &echoing[first];
           if (!gx) {
             for (int t = 0; t < count; ++t) {
@@ -714,7 +645,7 @@ USVS_SPECKLE_CLONES void BmodeSimulator::add_speckle(const Eigen::Isometry3d& X_
               pz[t] = origin.z() + a * ex.z() + b * ey.z();
             }
           }
-          field(px, py, pz, count, fr, fi);
+          scatterers_.sample(px, py, pz, count, fr, fi);
           if (cr) {
             for (int t = 0; t < count; ++t) {
               const float a = fr[t], b = fi[t];

@@ -59,6 +59,7 @@
 #include <algorithm>
 #include <array>
 #include <cstdint>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -66,6 +67,7 @@
 #include "servo/section.h"
 #include "sim/imaging/bmode_parameters.h"
 #include "sim/imaging/imager.h"
+#include "sim/imaging/scatterer_field.h"
 
 namespace usvs::sim {
 
@@ -132,12 +134,10 @@ class BmodeSimulator {
     float sum = 0;            // sum of the taps (a line's gain)
   };
   static Kernel gaussian_kernel(double fwhm_pixels);
-  // The complex scatterer field (object frame, lattice units) at `count` <= kFieldBatch points
-  // (x[t], y[t], z[t]): trilinear in the lattice values at the eight corners of each point's cell.
-  // Branch-free over the batch (every point's corners hashed, none cached from its neighbour),
-  // so the compiler vectorises the hashing and the interpolation, and the lattice loads overlap.
-  static constexpr int kFieldBatch = 64;
-  void field(const float* x, const float* y, const float* z, int count, float* re, float* im) const;
+  // The public constructor's work, with the generator that draws the scatterers' table and then
+  // the electronic noise's, in that order.
+  BmodeSimulator(const BmodeParameters& parameters, const ProbeGeometry& probe, std::uint64_t seed,
+                 std::mt19937_64&& rng);
   // One frame on the beam grid, without compounding: the stages below in order, each timed into
   // `out`. `grid_envelope`: when not null, the beam grid's envelope before scan conversion (the
   // calibration's).
@@ -213,7 +213,7 @@ class BmodeSimulator {
   Eigen::Vector2d beam_coordinates(const Eigen::Vector2d& q) const;
   // Compounding: the other steered frames (each a single-frame simulator on the same scatterers).
   std::vector<BmodeSimulator> other_angles_;
-  std::uint32_t seed_ = 0;
+  ScattererField scatterers_;
   std::vector<double> cut_z_;
   std::vector<std::vector<double>> sample_z_;      // per cut: the speckle elevations
   // Per grid row (its depth's elevation profile): each cut's label weight (summing to 1 over the
@@ -229,11 +229,6 @@ class BmodeSimulator {
   std::vector<float> boundary_gain_;    // per grid row: amplitude per sample of the object's normal-incidence line
   std::vector<std::vector<float>> structure_boundary_gain_;  // ... of each structure's line
   std::vector<float> tgc_gain_;         // per grid row: the time-gain compensation's amplitude gain
-  // The complex Gaussian lattice values, each one's parts side by side (a lookup: one cache line).
-  struct LatticeValue {
-    float re, im;
-  };
-  std::vector<LatticeValue> lattice_;
   std::vector<float> noise_re_, noise_im_;  // electronic noise table
   std::vector<float> row_scale_;        // per row: 1 / RMS envelope of unit echogenicity
 };

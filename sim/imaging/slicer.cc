@@ -1,6 +1,7 @@
 #include "sim/imaging/slicer.h"
 
 #include <array>
+#include <atomic>
 #include <cassert>
 #include <algorithm>
 #include <cmath>
@@ -33,6 +34,18 @@ Eigen::Vector2d crossing(const Eigen::Vector3d& above, const Eigen::Vector3d& be
 // Room reserved for a contour of unknown length (a tracked one reserves its last length).
 constexpr size_t kTypicalSegments = 256;
 
+double mean_edge_length(const SlicingMesh& mesh) {
+  const auto& v = mesh.vertices();
+  double sum = 0;
+  for (const auto& f : mesh.faces()) sum += (v[f[1]] - v[f[0]]).norm() + (v[f[2]] - v[f[1]]).norm() + (v[f[0]] - v[f[2]]).norm();
+  return mesh.face_count() > 0 ? sum / (3.0 * mesh.face_count()) : 0;
+}
+
+std::uint64_t next_slicer_id() {
+  static std::atomic<std::uint64_t> last{0};
+  return ++last;
+}
+
 }  // namespace
 
 int PlaneSection::segment_count() const {
@@ -41,12 +54,7 @@ int PlaneSection::segment_count() const {
   return n;
 }
 
-MeshSlicer::MeshSlicer(const SlicingMesh& mesh) : mesh_(mesh), tree_(mesh) {
-  const auto& v = mesh.vertices();
-  double sum = 0;
-  for (const auto& f : mesh.faces()) sum += (v[f[1]] - v[f[0]]).norm() + (v[f[2]] - v[f[1]]).norm() + (v[f[0]] - v[f[2]]).norm();
-  mean_edge_ = mesh.face_count() > 0 ? sum / (3.0 * mesh.face_count()) : 0;
-}
+MeshSlicer::MeshSlicer(const SlicingMesh& mesh) : mesh_(mesh), tree_(mesh), mean_edge_(mean_edge_length(mesh)), id_(next_slicer_id()) {}
 
 bool MeshSlicer::straddles(const Plane& plane, int face) const {
   const auto& f = mesh_.faces()[face];
@@ -204,9 +212,43 @@ FaceTree::PlaneWindow view_window(const Eigen::Isometry3d& X_OS, const ProbeGeom
           -0.5 * probe.width - margin, 0.5 * probe.width + margin, -margin, probe.depth + margin, margin};
 }
 
+// The field of view's corners in the probe frame.
+std::array<Eigen::Vector3d, 4> view_corners(const ProbeGeometry& probe) {
+  return {Eigen::Vector3d(-0.5 * probe.width, 0, 0), Eigen::Vector3d(0.5 * probe.width, 0, 0),
+          Eigen::Vector3d(-0.5 * probe.width, probe.depth, 0), Eigen::Vector3d(0.5 * probe.width, probe.depth, 0)};
+}
+
 // NearbyFaces' bands 1 .. kBands - 1 hold clearances in [(b - 1) w, b w), the last one up to
 // the reach.
 double nearby_band_width(double reach) { return reach / (NearbyFaces::kBands - 1); }
+
+// The gathered vertices' places in NearbyFaces::points_: a per-thread table of one int per mesh
+// vertex, -1 where not gathered, set for one gather and reset by the destructor.
+class PointPlaces {
+ public:
+  explicit PointPlaces(std::size_t vertex_count) : places_(table()) {
+    if (places_.size() < vertex_count) places_.assign(vertex_count, -1);
+  }
+  ~PointPlaces() {
+    for (int vertex : set_) places_[vertex] = -1;
+  }
+  PointPlaces(const PointPlaces&) = delete;
+  PointPlaces& operator=(const PointPlaces&) = delete;
+  // The vertex's place, or -1; place() records a new one.
+  int operator[](int vertex) const { return places_[vertex]; }
+  void place(int vertex, int at) {
+    places_[vertex] = at;
+    set_.push_back(vertex);
+  }
+
+ private:
+  static std::vector<int>& table() {
+    thread_local std::vector<int> places;
+    return places;
+  }
+  std::vector<int>& places_;
+  std::vector<int> set_;
+};
 
 }  // namespace
 
@@ -236,52 +278,55 @@ bool MeshSlicer::crosses_elsewhere_in_view(const Eigen::Isometry3d& X_OS, const 
 }
 
 void MeshSlicer::gather_nearby(const Eigen::Isometry3d& X_OS, const ProbeGeometry& probe, NearbyFaces& nearby) const {
-  const double reach = kNearbyReachEdges * mean_edge_;
+  const double reach = nearby_reach();
   const Plane plane{X_OS.linear().transpose(), X_OS.translation()};
   const auto& v = mesh_.vertices();
-  // The gathered vertices' places in points_, in a per-thread table of one int per mesh vertex
-  // (-1: not gathered), reset on the way out.
-  thread_local std::vector<int> place;
-  if (place.size() < v.size()) place.assign(v.size(), -1);
-  nearby.faces_.clear();
-  nearby.points_.clear();
-  double radius = 0;
-  std::vector<std::uint8_t> bands;
-  std::array<int, NearbyFaces::kBands + 1> count{};
+  struct Found {
+    int face, band;
+  };
+  std::vector<Found> found;
+  std::array<int, NearbyFaces::kBands + 1> band_begin{};
   tree_.find_face_near_window(view_window(X_OS, probe, reach), [&](int face) {
     const auto& f = mesh_.faces()[face];
     const double a = plane.height(v[f[0]]), b = plane.height(v[f[1]]), c = plane.height(v[f[2]]);
     const double low = std::min({a, b, c}), high = std::max({a, b, c});
     const double clearance = low > 0 ? low : high < 0 ? -high : 0.0;
-    // A face wholly farther than the reach from the plane misses the region.
-    if (clearance > reach) return false;
-    NearbyFaces::Face held{face, {}};
-    for (int k = 0; k < 3; ++k) {
-      int& at = place[f[k]];
-      if (at < 0) {
-        at = static_cast<int>(nearby.points_.size());
-        nearby.points_.push_back((v[f[k]] - X_OS.translation()).cast<float>());
-        radius = std::max(radius, (v[f[k]] - X_OS.translation()).norm());
-      }
-      held.corners[k] = at;
-    }
-    nearby.faces_.push_back(held);
-    const int band = clearance == 0 ? 0 : std::min(NearbyFaces::kBands - 1, 1 + static_cast<int>(clearance / nearby_band_width(reach)));
-    bands.push_back(static_cast<std::uint8_t>(band));
-    ++count[band + 1];
+    // A face wholly farther than the reach from the plane misses the region (with a relative
+    // 1e-9 to spare: the region's test of a corner at the reach rounds too).
+    if (clearance > reach * (1 + 1e-9)) return false;
+    const int band =
+        clearance == 0 ? 0 : std::min(NearbyFaces::kBands - 1, 1 + static_cast<int>(clearance / nearby_band_width(reach)));
+    found.push_back({face, band});
+    ++band_begin[band + 1];
     return false;
   });
-  for (const auto& face : nearby.faces_)
-    for (int k = 0; k < 3; ++k) place[mesh_.faces()[face.index][k]] = -1;
-  // Counting sort by band, stable.
-  for (int b = 1; b <= NearbyFaces::kBands; ++b) count[b] += count[b - 1];
-  nearby.band_begin_ = count;
-  std::vector<NearbyFaces::Face> by_band(nearby.faces_.size());
-  for (std::size_t i = 0; i < bands.size(); ++i) by_band[count[bands[i]]++] = nearby.faces_[i];
-  nearby.faces_ = std::move(by_band);
+  // Faces by band (a stable counting sort), their vertices numbered in the same order, so that
+  // the bands a call reads use a prefix of the points.
+  for (int b = 1; b <= NearbyFaces::kBands; ++b) band_begin[b] += band_begin[b - 1];
+  nearby.band_begin_ = band_begin;
+  nearby.faces_.resize(found.size());
+  for (const Found& f : found) nearby.faces_[band_begin[f.band]++].index = f.face;
+  nearby.points_.clear();
+  double radius = 0;
+  PointPlaces places(v.size());
+  for (int b = 0; b < NearbyFaces::kBands; ++b) {
+    for (int i = nearby.band_begin_[b]; i < nearby.band_begin_[b + 1]; ++i) {
+      NearbyFaces::Face& held = nearby.faces_[i];
+      for (int k = 0; k < 3; ++k) {
+        const int vertex = mesh_.faces()[held.index][k];
+        if (places[vertex] < 0) {
+          places.place(vertex, static_cast<int>(nearby.points_.size()));
+          nearby.points_.push_back((v[vertex] - X_OS.translation()).cast<float>());
+          radius = std::max(radius, (v[vertex] - X_OS.translation()).norm());
+        }
+        held.corners[k] = places[vertex];
+      }
+    }
+    nearby.band_points_end_[b] = static_cast<int>(nearby.points_.size());
+  }
   nearby.radius_ = radius;
   nearby.heights_.resize(nearby.points_.size());
-  nearby.slicer_ = this;
+  nearby.slicer_id_ = id_;
   nearby.reach_ = reach;
   nearby.X_OS_ = X_OS;
   nearby.probe_ = probe;
@@ -290,62 +335,56 @@ void MeshSlicer::gather_nearby(const Eigen::Isometry3d& X_OS, const ProbeGeometr
 
 bool MeshSlicer::crosses_elsewhere_in_view(const Eigen::Isometry3d& X_OS, const PlaneSection& section,
                                            const ProbeGeometry& probe, NearbyFaces& nearby) const {
+  const std::array<Eigen::Vector3d, 4> corners = view_corners(probe);
   // The field of view inside the gathered region: its four corners in the box of the region.
   const auto view_inside_region = [&] {
     const Eigen::Isometry3d X_S0S = nearby.X_OS_.inverse() * X_OS;
     const double reach = nearby.reach_, half_width = 0.5 * nearby.probe_.width;
-    for (const double x : {-0.5 * probe.width, 0.5 * probe.width})
-      for (const double y : {0.0, probe.depth}) {
-        const Eigen::Vector3d corner = X_S0S * Eigen::Vector3d(x, y, 0);
-        if (std::abs(corner.x()) > half_width + reach || corner.y() < -reach ||
-            corner.y() > nearby.probe_.depth + reach || std::abs(corner.z()) > reach)
-          return false;
-      }
+    for (const Eigen::Vector3d& corner : corners) {
+      const Eigen::Vector3d p = X_S0S * corner;
+      if (std::abs(p.x()) > half_width + reach || p.y() < -reach || p.y() > nearby.probe_.depth + reach ||
+          std::abs(p.z()) > reach)
+        return false;
+    }
     return true;
   };
-  // How far a corner of the field of view moved since the last image.
-  const auto corner_motion = [&] {
-    double largest = 0;
-    for (const double x : {-0.5 * probe.width, 0.5 * probe.width})
-      for (const double y : {0.0, probe.depth}) {
-        const Eigen::Vector3d corner(x, y, 0);
-        largest = std::max(largest, (X_OS * corner - nearby.X_previous_ * corner).norm());
-      }
-    return largest;
-  };
-  const bool slow = nearby.seen_ && corner_motion() * NearbyFaces::kImagesPerGather <= kNearbyReachEdges * mean_edge_;
+  // How far a corner of the field of view moved since the last call.
+  double motion = 0;
+  for (const Eigen::Vector3d& corner : corners) motion = std::max(motion, (X_OS * corner - nearby.X_previous_ * corner).norm());
+  const bool slow = nearby.seen_ && motion * NearbyFaces::kImagesPerGather <= nearby_reach();
   nearby.seen_ = true;
   nearby.X_previous_ = X_OS;
-  if (nearby.slicer_ != this || !view_inside_region()) {
+  if (nearby.slicer_id_ != id_ || !view_inside_region()) {
     if (!slow) {
-      nearby.slicer_ = nullptr;
+      nearby.slicer_id_ = 0;
       ++nearby.images_from_tree_;
       return crosses_elsewhere_in_view(X_OS, section, probe);
     }
     gather_nearby(X_OS, probe, nearby);
   }
   ++nearby.images_from_faces_;
+  // The bands whose clearance can be within the drift (outwards, past its double rounding).
+  const Eigen::Vector3d n = X_OS.linear().col(2);
+  const double offset = n.dot(nearby.X_OS_.translation() - X_OS.translation());
+  const double drift = (std::abs(offset) + (n - nearby.X_OS_.linear().col(2)).norm() * nearby.radius_) * (1 + 1e-9) + 1e-12;
+  const double band_width = nearby_band_width(nearby.reach_);
+  int scanned_bands = 1;  // band b >= 1 holds clearances from (b - 1) band_width
+  while (scanned_bands < NearbyFaces::kBands && (scanned_bands - 1) * band_width <= drift) ++scanned_bands;
+  if (scanned_bands < NearbyFaces::kBands) ++nearby.images_pruned_;
   // Heights in float, n . (p - o0) + n . (o0 - o): each off the double height by a few float
   // roundings (a relative 6e-8 each) of terms up to |p - o0| + |o0 - o|, at most 5e-7 of that in
   // all; `slack` is eight times that bound, so that a face the double test finds straddling is
   // never skipped.
-  const Eigen::Vector3d n = X_OS.linear().col(2);
   const Eigen::Vector3f n_f = n.cast<float>();
-  const double offset = n.dot(nearby.X_OS_.translation() - X_OS.translation());
   const float offset_f = static_cast<float>(offset);
-  const float slack = 4e-6f * (static_cast<float>(nearby.radius_ + std::abs(offset))) + 1e-9f;
+  const float slack = 4e-6f * static_cast<float>(nearby.radius_ + std::abs(offset)) + 1e-9f;
   float* heights = nearby.heights_.data();
-  const int point_count = static_cast<int>(nearby.points_.size());
+  const int point_count = nearby.band_points_end_[scanned_bands - 1];
   for (int k = 0; k < point_count; ++k) heights[k] = n_f.dot(nearby.points_[k]) + offset_f;
-  // The bands whose clearance can be within the drift (outwards, past its double rounding).
-  const double drift = (std::abs(offset) + (n - nearby.X_OS_.linear().col(2)).norm() * nearby.radius_) * (1 + 1e-9) + 1e-12;
-  const double band_width = nearby_band_width(nearby.reach_);
-  int bands = 1;  // band b >= 1 holds clearances from (b - 1) band_width
-  while (bands < NearbyFaces::kBands && (bands - 1) * band_width <= drift) ++bands;
-  const int end = nearby.band_begin_[bands];
   const Plane plane{X_OS.linear().transpose(), X_OS.translation()};
   const SectionMarks on_section(section, mesh_.faces().size());
-  for (int i = 0; i < end; ++i) {
+  const int face_count = nearby.band_begin_[scanned_bands];
+  for (int i = 0; i < face_count; ++i) {
     const NearbyFaces::Face& face = nearby.faces_[i];
     const float a = heights[face.corners[0]], b = heights[face.corners[1]], c = heights[face.corners[2]];
     if (std::min({a, b, c}) > slack || std::max({a, b, c}) < -slack) continue;

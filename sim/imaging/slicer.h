@@ -12,6 +12,7 @@
 
 #include <Eigen/Geometry>
 #include <array>
+#include <cstdint>
 #include <vector>
 
 #include "servo/section.h"
@@ -35,39 +36,43 @@ struct PlaneSection {
 
 class MeshSlicer;
 
-// What MeshSlicer::crosses_elsewhere_in_view keeps from one image of a plane to the next: one per
-// image plane and episode, so that the slicer stays shared and read-only.
+// What MeshSlicer::crosses_elsewhere_in_view keeps from one call to the next for one image plane:
+// one per plane and episode (never shared between threads), so that the slicer stays shared and
+// read-only.
 //
 // The faces within a reach of the field of view (its rectangle grown by the reach in the plane
 // and out of it: the region) are gathered from the face tree, with their vertices copied into a
 // compact array. While the field of view stays inside the region, every face it can meet is among
-// them: an image computes the heights of those vertices above its plane (a sequential pass in
+// them: a call computes the heights of those vertices above its plane (a sequential pass in
 // float) and tests exactly, in double as the walk does, only the faces whose float heights could
 // straddle the plane. The answer is the same as the tree's, face for face.
 //
 // The faces are held in bands of their clearance (0 for those that met the gathering plane, else
-// the height of their nearest vertex above or below it). A point's height changes from the
-// gathering plane to a later one by n.(o0 - o) + (n - n0).(p - o0), at most the drift
-// |n.(o0 - o)| + |n - n0| max|p - o0| (o, n the planes' origins and normals): a face whose
-// clearance exceeds it keeps every vertex on its side and cannot straddle, so an image scans only
-// the bands up to the drift. Near a still pose that is little more than the section's own faces.
+// the height of their nearest vertex above or below it), and their vertices numbered in the same
+// order. A point's height changes from the gathering plane to a later one by
+// n.(o0 - o) + (n - n0).(p - o0), at most the drift |n.(o0 - o)| + |n - n0| max|p - o0| (o, n the
+// planes' origins and normals): a face whose clearance exceeds it keeps every vertex on its side
+// and cannot straddle, so a call reads only the bands up to the drift and their vertices. Near a
+// still pose that is little more than the section's own faces.
 //
 // The pass costs about what a descent of the tree costs when the region holds a band of a few
 // faces around the section, so the reach is MeshSlicer::kNearbyReachEdges mean edges; and a
-// gather pays off only over several images, so the faces are gathered only while the field of
-// view moves less than 1 / kImagesPerGather of the reach per image (converging, tracking a slow
-// organ); faster, each image descends the tree.
+// gather pays off only over several calls, so the faces are gathered only while the field of
+// view moves less than 1 / kImagesPerGather of the reach from one call to the next (converging,
+// tracking a slow organ); faster, each call descends the tree.
 class NearbyFaces {
  public:
   static constexpr double kImagesPerGather = 8;
   static constexpr int kBands = 16;  // the crossing faces, then clearances in (0, reach] in kBands - 1
   void clear() { *this = NearbyFaces(); }
-  // How many times the faces were gathered from the tree, how many are held, and how many images
+  // How many times the faces were gathered from the tree, how many are held, and how many calls
   // were answered from them and from the tree.
   long gathers() const { return gathers_; }
   std::size_t size() const { return faces_.size(); }
   long images_from_faces() const { return images_from_faces_; }
   long images_from_tree() const { return images_from_tree_; }
+  // Of the calls answered from the faces, those that read fewer bands than all.
+  long images_pruned() const { return images_pruned_; }
 
  private:
   friend class MeshSlicer;
@@ -75,18 +80,19 @@ class NearbyFaces {
     int index;                   // in the mesh
     std::array<int, 3> corners;  // in points_
   };
-  const MeshSlicer* slicer_ = nullptr;  // none gathered yet
+  std::uint64_t slicer_id_ = 0;  // MeshSlicer::id_ of the slicer gathered from; 0: none
   double reach_ = 0;
   Eigen::Isometry3d X_OS_ = Eigen::Isometry3d::Identity();  // the plane they were gathered at
   ProbeGeometry probe_;
-  std::vector<Face> faces_;               // by band
-  std::array<int, kBands + 1> band_begin_{};  // band b is faces_[band_begin_[b], band_begin_[b + 1])
+  std::vector<Face> faces_;                    // by band
+  std::array<int, kBands + 1> band_begin_{};   // band b is faces_[band_begin_[b], band_begin_[b + 1])
+  std::array<int, kBands> band_points_end_{};  // bands 0 .. b use points_[0, band_points_end_[b])
   std::vector<Eigen::Vector3f> points_;  // the faces' vertices less the plane's origin, object frame
   double radius_ = 0;                     // the largest |point|, in double
-  std::vector<float> heights_;            // the last image's heights of points_
-  bool seen_ = false;                     // an image before this one, at X_previous_
+  std::vector<float> heights_;            // the last call's heights of points_
+  bool seen_ = false;                     // a call before this one, at X_previous_
   Eigen::Isometry3d X_previous_ = Eigen::Isometry3d::Identity();
-  long gathers_ = 0, images_from_faces_ = 0, images_from_tree_ = 0;
+  long gathers_ = 0, images_from_faces_ = 0, images_from_tree_ = 0, images_pruned_ = 0;
 };
 
 // Read-only: one per mesh, shared by every episode and thread. `mesh` must outlive it.
@@ -117,6 +123,7 @@ class MeshSlicer {
                                  const ProbeGeometry& probe, NearbyFaces& nearby) const;
   // NearbyFaces' reach in mean edge lengths of the mesh.
   static constexpr double kNearbyReachEdges = 2;
+  double nearby_reach() const { return kNearbyReachEdges * mean_edge_; }
 
   const SlicingMesh& mesh() const { return mesh_; }
   const FaceTree& tree() const { return tree_; }
@@ -137,7 +144,9 @@ class MeshSlicer {
 
   const SlicingMesh& mesh_;
   FaceTree tree_;
-  double mean_edge_;  // over the faces' edges
+  const double mean_edge_;  // over the faces' edges
+  // Unique over the process (never reused, unlike an address): which slicer a NearbyFaces holds.
+  const std::uint64_t id_;
 };
 
 }  // namespace usvs::sim

@@ -123,54 +123,156 @@ TEST(Slicer, CrossesElsewhereInViewFindsAnotherComponentInTheImageOnly) {
   }
 }
 
-// NearbyFaces answers as the tree does, image after image, while the small sphere enters the
-// view through the plane (its section born at its pole), through the view's side, and leaves; the
-// images step slowly (answered from the gathered faces, which are gathered again as the view
-// leaves their region) and jump (answered from the tree).
-TEST(Slicer, NearbyFacesAnswerAsTheTreeAlongASweep) {
-  TriangleMesh pair = make_sphere(0.01, 3);
+// A sphere of 1 cm at the origin and one of 5 mm at `at`: the small one's faces come after
+// `small_first_face`.
+struct TwoSpheres {
+  TriangleMesh mesh;
+  int small_first_face = 0;
+  double small_top = -1;  // the small sphere's highest vertex, z
+};
+TwoSpheres two_spheres(const Eigen::Vector3d& at) {
+  TwoSpheres out{make_sphere(0.01, 3)};
   const TriangleMesh second = make_sphere(0.005, 3);
-  const int base = static_cast<int>(pair.vertices.size());
-  double pole = -1;  // the small sphere's highest vertex
+  const int base = static_cast<int>(out.mesh.vertices.size());
+  out.small_first_face = static_cast<int>(out.mesh.faces.size());
   for (const auto& v : second.vertices) {
-    pair.vertices.push_back(v + Eigen::Vector3d(0.03, 0.06, 0));
-    pole = std::max(pole, v.z());
+    out.mesh.vertices.push_back(v + at);
+    out.small_top = std::max(out.small_top, (v + at).z());
   }
-  for (const auto& f : second.faces) pair.faces.push_back({f[0] + base, f[1] + base, f[2] + base});
-  const SlicingMesh mesh(pair, "two spheres");
+  for (const auto& f : second.faces) out.mesh.faces.push_back({f[0] + base, f[1] + base, f[2] + base});
+  return out;
+}
+
+// Asks the tree and a NearbyFaces whether anything but the big sphere's section shows, pose after
+// pose, and expects the same answer every time.
+struct LookBothWays {
+  NearbyFaces nearby;
+  int found = 0, images = 0;
+  void operator()(const MeshSlicer& slicer, int small_first_face, const Eigen::Isometry3d& X, const ProbeGeometry& probe) {
+    const PlaneSection whole = slicer.slice(X);
+    PlaneSection big;  // as a tracked walk of the big sphere would give it
+    for (size_t c = 0; c < whole.contours.size(); ++c)
+      if (whole.faces[c][0] < small_first_face) big.contours.push_back(whole.contours[c]), big.faces.push_back(whole.faces[c]);
+    const bool expected = slicer.crosses_elsewhere_in_view(X, big, probe);
+    ASSERT_EQ(slicer.crosses_elsewhere_in_view(X, big, probe, nearby), expected)
+        << "image " << images << " at " << X.translation().transpose();
+    found += expected;
+    ++images;
+  }
+};
+
+const ProbeGeometry kProbe{.width = 0.08, .depth = 0.12};
+
+// Down through the small sphere (its section born at its pole) in 20 um steps, with a slow sway
+// of the view sideways (its edge crossing the small sphere) and of its tilt; then up to the pole in
+// 10 um steps, the last three 1e-12 m apart; then jumps (answered from the tree).
+TEST(Slicer, NearbyFacesAnswerAsTheTreeAlongASweep) {
+  const TwoSpheres spheres = two_spheres({0.03, 0.06, 0});
+  const SlicingMesh mesh(spheres.mesh, "two spheres");
   const MeshSlicer slicer(mesh);
-  const ProbeGeometry probe{.width = 0.08, .depth = 0.12};
   std::vector<Eigen::Isometry3d> poses;
-  // Down through the small sphere in 20 um steps, a slow sway of the view sideways (its edge
-  // crossing the small sphere) and of its tilt; then its pole to within 1e-12 m, and jumps.
   for (int k = 0; k <= 600; ++k) {
     const double z = 0.008 - 0.016 * k / 600.0, sway = std::sin(0.02 * k);
     poses.push_back(pose(0.012 * sway, -0.06, z, 0.01 * sway, 0, 0.02 * sway));
   }
-  // Up to the pole (at depth 11 cm) in 10 um steps, the last three 1e-12 m apart.
-  for (int k = 30; k >= 1; --k) poses.push_back(pose(0, -0.05, pole - 1e-5 * k, 0, 0, 0));
-  for (const double dz : {-1e-12, 0.0, 1e-12}) poses.push_back(pose(0, -0.05, pole + dz, 0, 0, 0));
+  for (int k = 30; k >= 1; --k) poses.push_back(pose(0, -0.05, spheres.small_top - 1e-5 * k, 0, 0, 0));
+  for (const double dz : {-1e-12, 0.0, 1e-12}) poses.push_back(pose(0, -0.05, spheres.small_top + dz, 0, 0, 0));
   for (const double z : {0.0, 0.007, -0.002, 0.0045}) poses.push_back(pose(0.005, -0.06, z, 0, 0, 0));
-  NearbyFaces nearby;
-  int found = 0;
+  LookBothWays look;
   for (const auto& X : poses) {
-    const PlaneSection whole = slicer.slice(X);
-    // The big sphere's contour alone, as a tracked walk would give it.
-    PlaneSection big;
-    for (size_t c = 0; c < whole.contours.size(); ++c)
-      if ((X * Eigen::Vector3d(whole.contours[c].points[0].x(), whole.contours[c].points[0].y(), 0)).x() < 0.015)
-        big.contours.push_back(whole.contours[c]), big.faces.push_back(whole.faces[c]);
-    const bool expected = slicer.crosses_elsewhere_in_view(X, big, probe);
-    ASSERT_EQ(slicer.crosses_elsewhere_in_view(X, big, probe, nearby), expected) << X.translation().transpose();
-    found += expected;
+    look(slicer, spheres.small_first_face, X, kProbe);
+    if (HasFatalFailure()) return;
   }
   const long images = static_cast<long>(poses.size());
-  EXPECT_GT(found, 50);
-  EXPECT_LT(found, images - 50);
-  EXPECT_GT(nearby.images_from_faces(), images * 9 / 10);
-  EXPECT_GT(nearby.images_from_tree(), 2);
-  EXPECT_GT(nearby.gathers(), 2);
-  EXPECT_EQ(nearby.images_from_faces() + nearby.images_from_tree(), images);
+  EXPECT_GT(look.found, 50);
+  EXPECT_LT(look.found, images - 50);
+  EXPECT_GT(look.nearby.images_from_faces(), images * 9 / 10);
+  EXPECT_GT(look.nearby.images_from_tree(), 2);
+  EXPECT_GT(look.nearby.gathers(), 2);
+  EXPECT_GT(look.nearby.images_pruned(), 0);
+  EXPECT_EQ(look.nearby.images_from_faces() + look.nearby.images_from_tree(), images);
+}
+
+// Each bound of the gathered region decides: a plane moving only along its normal, and the view
+// sliding in depth (its bottom and top edges across the small sphere) and sideways, each from 16
+// offsets of its step, so that the region is left at every fraction of the reach.
+TEST(Slicer, NearbyFacesAnswerAsTheTreeAsTheViewSlides) {
+  const TwoSpheres spheres = two_spheres({0.03, 0.06, 0});
+  const SlicingMesh mesh(spheres.mesh, "two spheres");
+  const MeshSlicer slicer(mesh);
+  const double step = slicer.nearby_reach() / NearbyFaces::kImagesPerGather;
+  LookBothWays look;
+  long from_faces = 0;
+  const auto run = [&](const auto& pose_at, int count) {
+    look.nearby.clear();
+    for (int k = 0; k < count && !HasFatalFailure(); ++k) look(slicer, spheres.small_first_face, pose_at(k), kProbe);
+    from_faces += look.nearby.images_from_faces();
+  };
+  run([&](int k) { return pose(0, -0.06, 0.008 - 0.4 * step * k, 0, 0, 0); }, 160);
+  for (int phase = 0; phase < 16 && !HasFatalFailure(); ++phase) {
+    const double offset = phase * step / 16;
+    // The bottom edge (depth 12 cm) and the top edge (depth 0) across the small sphere.
+    run([&](int k) { return pose(0, -0.075 + offset + 0.5 * step * k, 0.002, 0, 0, 0); }, 160);
+    run([&](int k) { return pose(0, 0.07 - offset - 0.5 * step * k, 0.002, 0, 0, 0); }, 160);
+    // The side edge (4 cm off the axis) across it.
+    run([&](int k) { return pose(-0.02 + offset + 0.5 * step * k, -0.06, 0.002, 0, 0, 0); }, 160);
+  }
+  EXPECT_GT(look.found, 500);
+  EXPECT_LT(look.found, look.images - 500);
+  EXPECT_GT(from_faces, look.images * 8 / 10);
+}
+
+// Still poses, the probe's view changing under them; and two slicers taking turns with one
+// NearbyFaces (each asks its own mesh).
+TEST(Slicer, NearbyFacesFollowTheProbeAndTheSlicer) {
+  const TwoSpheres spheres = two_spheres({0.03, 0.06, 0}), others = two_spheres({-0.03, 0.06, 0.002});
+  const SlicingMesh mesh(spheres.mesh, "two spheres"), other_mesh(others.mesh, "two other spheres");
+  const MeshSlicer slicer(mesh), other(other_mesh);
+  LookBothWays look;
+  const Eigen::Isometry3d X = pose(0, -0.06, 0.002, 0, 0, 0);
+  for (const ProbeGeometry probe : {ProbeGeometry{.width = 0.045, .depth = 0.12}, kProbe,
+                                    ProbeGeometry{.width = 0.08, .depth = 0.105}, kProbe})
+    for (int k = 0; k < 3 && !HasFatalFailure(); ++k) look(slicer, spheres.small_first_face, X, probe);
+  EXPECT_EQ(look.found, 6);  // the small sphere in the 8 cm wide, 12 cm deep view only
+  EXPECT_GT(look.nearby.images_pruned(), 6);
+  for (int k = 0; k <= 100 && !HasFatalFailure(); ++k) {
+    const bool turn = k % 7 == 6;
+    look(turn ? other : slicer, turn ? others.small_first_face : spheres.small_first_face,
+         pose(0, -0.06, 0.004 - 0.008 * k / 100.0, 0, 0, 0), kProbe);
+  }
+}
+
+// Tilted planes 1e-12 m past the small sphere's highest vertex along their normal (only the faces
+// around it straddle) or 1e-12 m short of it, approached in two slow steps: the float heights
+// there are off by ~1e-9 m, so the slack decides.
+TEST(Slicer, NearbyFacesAnswerAsTheTreeAtATouch) {
+  const TwoSpheres spheres = two_spheres({0.025, 0.03, 0});
+  const SlicingMesh mesh(spheres.mesh, "two spheres");
+  const MeshSlicer slicer(mesh);
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-0.15, 0.15);
+  LookBothWays look;
+  int touches = 0;
+  for (int trial = 0; trial < 300 && !HasFatalFailure(); ++trial) {
+    const Eigen::Isometry3d X = pose(0.003 * u(rng), -0.06, 0, u(rng), u(rng), u(rng));
+    const Eigen::Vector3d n = X.linear().col(2);
+    Eigen::Vector3d top = spheres.mesh.vertices[spheres.mesh.faces[spheres.small_first_face][0]];
+    for (int f = spheres.small_first_face; f < static_cast<int>(spheres.mesh.faces.size()); ++f)
+      for (int vertex : spheres.mesh.faces[f])
+        if (n.dot(spheres.mesh.vertices[vertex]) > n.dot(top)) top = spheres.mesh.vertices[vertex];
+    const Eigen::Vector3d in_probe = X.inverse() * top;
+    if (std::abs(in_probe.x()) > 0.035 || in_probe.y() < 0.005 || in_probe.y() > 0.115) continue;
+    const double past = trial % 2 ? 1e-12 : -1e-12;
+    for (const double lead : {2e-4, 5e-5, 0.0}) {
+      Eigen::Isometry3d Y = X;
+      Y.translation() += n * (n.dot(top - X.translation()) - past - lead);
+      look(slicer, spheres.small_first_face, Y, kProbe);
+    }
+    ++touches;
+  }
+  EXPECT_GT(touches, 50);
+  EXPECT_GT(look.found, 20);
+  EXPECT_GT(look.nearby.images_from_faces(), look.images / 2);
 }
 
 TEST(Slicer, PlaneMissingTheObjectIsEmpty) {
