@@ -77,13 +77,14 @@ Eigen::Isometry3d nominal_pose() {
   return X;
 }
 
-// A smooth closed loop X_k = X0 exp(xi(theta_k)): a few millimetres and ~0.1 rad around X0, so
-// that consecutive poses are ~0.2 mm and ~0.005 rad apart and pose kPoses-1 -> 0 is one more step.
-std::vector<Eigen::Isometry3d> trajectory() {
+// A smooth closed loop X_k = X0 exp(xi(theta_k)) of `count` poses: a few millimetres and ~0.1 rad
+// around X0; at kPoses, consecutive poses are ~0.2 mm and ~0.005 rad apart and pose kPoses-1 -> 0
+// is one more step.
+std::vector<Eigen::Isometry3d> trajectory(int count = kPoses) {
   const Eigen::Isometry3d X0 = nominal_pose();
   std::vector<Eigen::Isometry3d> poses;
-  for (int k = 0; k < kPoses; ++k) {
-    const double th = 2 * std::numbers::pi * k / kPoses;
+  for (int k = 0; k < count; ++k) {
+    const double th = 2 * std::numbers::pi * k / count;
     Vector6d xi;
     xi << 0.005 * std::cos(th), 0.005 * std::sin(th), 0.003 * std::sin(2 * th),  //
         0.1 * std::sin(th), 0.1 * std::cos(th), 0.08 * std::sin(2 * th);
@@ -268,15 +269,8 @@ const SplitLookRun& split_look_run(Model& m, int slowdown) {
   static std::map<std::pair<const Model*, int>, SplitLookRun> runs;
   SplitLookRun& run = runs[{&m, slowdown}];
   if (!run.poses.empty()) return run;
-  const Eigen::Isometry3d X0 = nominal_pose();
-  for (int k = 0; k < kPoses * slowdown; ++k) {
-    const double th = 2 * std::numbers::pi * k / (kPoses * slowdown);
-    Vector6d xi;
-    xi << 0.005 * std::cos(th), 0.005 * std::sin(th), 0.003 * std::sin(2 * th),  //
-        0.1 * std::sin(th), 0.1 * std::cos(th), 0.08 * std::sin(2 * th);
-    run.poses.push_back(X0 * usvs::servo::twist_exp(xi, 1.0));
-    run.sections.push_back({{}, m.slicer.slice(run.poses.back()).faces});
-  }
+  run.poses = trajectory(kPoses * slowdown);
+  for (const auto& X : run.poses) run.sections.push_back({{}, m.slicer.slice(X).faces});
   return run;
 }
 template <class Look>

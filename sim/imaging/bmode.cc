@@ -10,7 +10,6 @@
 #include <random>
 #include <string>
 
-
 namespace usvs::sim {
 namespace {
 
@@ -591,7 +590,8 @@ USVS_SPECKLE_CLONES void BmodeSimulator::add_speckle(const Eigen::Isometry3d& X_
   // same for every elevation of the cut; a pixel's sums still take the elevations in order).
   std::vector<float> amplitude(cols);
   std::vector<int> echoing(cols);
-  float px[ScattererField::kBatch], py[ScattererField::kBatch], pz[ScattererField::kBatch], fr[ScattererField::kBatch], fi[ScattererField::kBatch];
+  constexpr int kBatch = ScattererField::kBatch;
+  float px[kBatch], py[kBatch], pz[kBatch], fr[kBatch], fi[kBatch];
   for (size_t c = 0; c < w.covers.size(); ++c) {
     for (int r = 0; r < rows; ++r) {
       const int begin = w.span_begin[c][r], end = w.span_end[c][r];
@@ -630,8 +630,8 @@ USVS_SPECKLE_CLONES void BmodeSimulator::add_speckle(const Eigen::Isometry3d& X_
                                        : Eigen::Vector3d(x0 + 0.5 * h, (r + 0.5) * h, sample_z_[c][s]);
         const Eigen::Vector3f origin = (X_OS * p_S).cast<float>() * inv_s;
         // The echoing pixels a batch at a time: their points, the field at all of them, the sums.
-        for (int first = 0; first < echoes; first += ScattererField::kBatch) {
-          const int count = std::min(ScattererField::kBatch, echoes - first);
+        for (int first = 0; first < echoes; first += kBatch) {
+          const int count = std::min(kBatch, echoes - first);
           const int* batch = &echoing[first];
           if (!gx) {
             for (int t = 0; t < count; ++t) {

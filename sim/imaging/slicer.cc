@@ -327,7 +327,6 @@ void MeshSlicer::gather_nearby(const Eigen::Isometry3d& X_OS, const ProbeGeometr
   nearby.radius_ = radius;
   nearby.heights_.resize(nearby.points_.size());
   nearby.slicer_id_ = id_;
-  nearby.reach_ = reach;
   nearby.X_OS_ = X_OS;
   nearby.probe_ = probe;
   ++nearby.gathers_;
@@ -339,7 +338,7 @@ bool MeshSlicer::crosses_elsewhere_in_view(const Eigen::Isometry3d& X_OS, const 
   // The field of view inside the gathered region: its four corners in the box of the region.
   const auto view_inside_region = [&] {
     const Eigen::Isometry3d X_S0S = nearby.X_OS_.inverse() * X_OS;
-    const double reach = nearby.reach_, half_width = 0.5 * nearby.probe_.width;
+    const double reach = nearby_reach(), half_width = 0.5 * nearby.probe_.width;
     for (const Eigen::Vector3d& corner : corners) {
       const Eigen::Vector3d p = X_S0S * corner;
       if (std::abs(p.x()) > half_width + reach || p.y() < -reach || p.y() > nearby.probe_.depth + reach ||
@@ -367,7 +366,7 @@ bool MeshSlicer::crosses_elsewhere_in_view(const Eigen::Isometry3d& X_OS, const 
   const Eigen::Vector3d n = X_OS.linear().col(2);
   const double offset = n.dot(nearby.X_OS_.translation() - X_OS.translation());
   const double drift = (std::abs(offset) + (n - nearby.X_OS_.linear().col(2)).norm() * nearby.radius_) * (1 + 1e-9) + 1e-12;
-  const double band_width = nearby_band_width(nearby.reach_);
+  const double band_width = nearby_band_width(nearby_reach());
   int scanned_bands = 1;  // band b >= 1 holds clearances from (b - 1) band_width
   while (scanned_bands < NearbyFaces::kBands && (scanned_bands - 1) * band_width <= drift) ++scanned_bands;
   if (scanned_bands < NearbyFaces::kBands) ++nearby.images_pruned_;

@@ -80,8 +80,7 @@ class NearbyFaces {
     int index;                   // in the mesh
     std::array<int, 3> corners;  // in points_
   };
-  std::uint64_t slicer_id_ = 0;  // MeshSlicer::id_ of the slicer gathered from; 0: none
-  double reach_ = 0;
+  std::uint64_t slicer_id_ = 0;  // MeshSlicer::id_ of the slicer gathered from (its nearby_reach()); 0: none
   Eigen::Isometry3d X_OS_ = Eigen::Isometry3d::Identity();  // the plane they were gathered at
   ProbeGeometry probe_;
   std::vector<Face> faces_;                    // by band
