@@ -78,15 +78,9 @@ bool parse_feature_mask(const std::string& text, const FeatureSet& set, FeatureM
   return mask.any() || (bad_name = text, false);
 }
 
-bool parse_feature_mask(const std::string& text, FeatureMask& mask, std::string& bad_name) {
-  return parse_feature_mask(text, FeatureSet{}, mask, bad_name);
-}
-
 std::string format_feature_mask(const FeatureMask& mask, const FeatureSet& set) {
   return format_names(mask, feature_names(set));
 }
-
-std::string format_feature_mask(const FeatureMask& mask) { return format_feature_mask(mask, FeatureSet{}); }
 
 bool Features::defined(const FeatureMask& mask) const {
   for (int k = 0; k < kFeatureCount; ++k)

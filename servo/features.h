@@ -64,10 +64,6 @@ using FeatureMomentJacobian = Eigen::Matrix<double, kFeatureCount, kMomentCount>
 // and elliptic cylinder {xg, yg, alpha, sqrt_a, phi1}; an asymmetric object all six.
 using FeatureMask = std::bitset<kFeatureCount>;
 constexpr unsigned long kAllFeatures = 0b111111;
-// Parses "xg,yg,alpha,sqrt_a,phi1,phi2" (any subset, any order) or "all"; returns false on an
-// unknown name and sets `bad_name`.
-bool parse_feature_mask(const std::string& text, FeatureMask& mask, std::string& bad_name);
-std::string format_feature_mask(const FeatureMask& mask);
 // The driving features of `v`, the others zeroed.
 inline FeatureVector masked(const FeatureVector& v, const FeatureMask& mask) {
   FeatureVector out = v;
@@ -131,7 +127,8 @@ struct FeatureSet {
 };
 // The slots' names: kFeatureNames, or kEccentricityVectorNames.
 const std::array<const char*, kFeatureCount>& feature_names(const FeatureSet& set);
-// parse_feature_mask with `set`'s names.
+// Parses a list of `set`'s names, e.g. "xg,yg,alpha,sqrt_a,phi1,phi2" (any subset, any order), or
+// "all"; returns false on an unknown name and sets `bad_name`. format_feature_mask writes the list.
 bool parse_feature_mask(const std::string& text, const FeatureSet& set, FeatureMask& mask, std::string& bad_name);
 std::string format_feature_mask(const FeatureMask& mask, const FeatureSet& set);
 

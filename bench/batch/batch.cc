@@ -174,32 +174,10 @@ TrialRow TrialRunner::row(long job, const SceneConfig& config, const EpisodeResu
   r.start = servo::pose_to_vector(offset);
   r.start_translation_mm = 1e3 * r.start.head<3>().norm();
   r.start_rotation_deg = 180 / std::numbers::pi * r.start.tail<3>().norm();
-  r.converged = result.converged;
-  r.pose_recovered = result.pose_recovered;
-  r.pose_observable = result.pose_observable;
+  static_cast<EpisodeScores&>(r) = result;
   r.outcome = outcome_label(result);
   r.status = status_name(result.status);
   r.reason = result.reason;
-  r.iterations = result.iterations;
-  r.final_feature_error = result.final_feature_error;
-  r.position_error_mm = result.position_error_mm;
-  r.rotation_error_deg = result.rotation_error_deg;
-  r.observable_position_error_mm = result.observable_position_error_mm;
-  r.observable_rotation_error_deg = result.observable_rotation_error_deg;
-  r.position_error_mm_last25 = result.position_error_mm_last25;
-  r.rotation_error_deg_last25 = result.rotation_error_deg_last25;
-  r.contour_error_position_mm = result.contour_error_position_mm;
-  r.contour_error_rotation_deg = result.contour_error_rotation_deg;
-  r.true_image_error = result.true_image_error;
-  r.linear_image_error = result.linear_image_error;
-  r.sim_time_s = result.sim_time_s;
-  r.wall_time_s = result.wall_time_s;
-  const TrackingMetrics& t = result.tracking;
-  r.tracking_samples = t.samples;
-  r.tracking_rms_mm = t.rms_mm, r.tracking_rms_deg = t.rms_deg, r.tracking_p95_mm = t.p95_mm, r.tracking_p95_deg = t.p95_deg;
-  r.tracking_feature_rms = t.feature_rms;
-  r.still_probe_rms_mm = t.still_rms_mm, r.still_probe_rms_deg = t.still_rms_deg;
-  r.still_probe_p95_mm = t.still_p95_mm, r.still_probe_p95_deg = t.still_p95_deg;
   return r;
 }
 

@@ -140,7 +140,7 @@ TrialRow job_row(const Suite& suite, long job) {
   r.method = suite.methods[key.method].name;
   r.level = key.level;
   r.level_label = suite.levels[key.level].label(suite.distribution);
-  r.tracking = suite.tracking;
+  r.tracking_suite = suite.tracking;
   for (const nlohmann::json& v : suite.sweep_values(key.sweep_cell)) r.sweep.push_back(sweep_text(v));
   return r;
 }
@@ -152,52 +152,24 @@ namespace {
   .set_text = [](TrialRow& r, const std::string& v) { r.member = v; }
 
 std::vector<ResultColumn> make_result_columns() {
-  using K = ColumnKind;
-  return {
-      {.name = "converged", .kind = K::boolean, .tracking = false, .doc = "the episode converged: its features in the image, or its law's step (stop.settled_step_mm)",
-       USVS_FIELD_MEMBER(TrialRow, converged)},
-      {.name = "pose_recovered", .kind = K::boolean, .tracking = false, .doc = "converged with the pose within the scene's success thresholds",
-       USVS_FIELD_MEMBER(TrialRow, pose_recovered)},
-      {.name = "pose_observable", .kind = K::boolean, .tracking = false, .doc = "L(s*) has rank 6 over the driving features", USVS_FIELD_MEMBER(TrialRow, pose_observable)},
-      {.name = "outcome", .kind = K::text, .tracking = false, .doc = "recovered, unobservable, imprecise, ambiguous, tracked, or the failure's status",
-       USVS_TEXT_COLUMN(outcome)},
-      {.name = "status", .kind = K::text, .tracking = false, .doc = "how the episode ended (bench/loop/episode_result.h)", USVS_TEXT_COLUMN(status)},
-      {.name = "reason", .kind = K::text, .tracking = false, .doc = "the status in words", USVS_TEXT_COLUMN(reason)},
-      {.name = "iterations", .kind = K::integer, .tracking = false, .doc = "servo images", USVS_FIELD_MEMBER(TrialRow, iterations)},
-      {.name = "final_feature_error", .kind = K::number, .tracking = false, .doc = "|s - s*| over the driving features at the end",
-       USVS_FIELD_MEMBER(TrialRow, final_feature_error)},
-      {.name = "position_error_mm", .kind = K::number, .tracking = false, .doc = "|t - t*| at the end", USVS_FIELD_MEMBER(TrialRow, position_error_mm)},
-      {.name = "rotation_error_deg", .kind = K::number, .tracking = false, .doc = "theta of R*^T R at the end", USVS_FIELD_MEMBER(TrialRow, rotation_error_deg)},
-      {.name = "observable_position_error_mm", .kind = K::number, .tracking = false, .doc = "the part of the pose error the features see",
-       USVS_FIELD_MEMBER(TrialRow, observable_position_error_mm)},
-      {.name = "observable_rotation_error_deg", .kind = K::number, .tracking = false, .doc = "... its rotation", USVS_FIELD_MEMBER(TrialRow, observable_rotation_error_deg)},
-      {.name = "position_error_mm_last25", .kind = K::number, .tracking = false, .doc = "the pose error averaged over the last 25 servo images",
-       USVS_FIELD_MEMBER(TrialRow, position_error_mm_last25)},
-      {.name = "rotation_error_deg_last25", .kind = K::number, .tracking = false, .doc = "... its rotation", USVS_FIELD_MEMBER(TrialRow, rotation_error_deg_last25)},
-      {.name = "contour_error_position_mm", .kind = K::number, .tracking = false,
-       .doc = "RMS pose error a 0.1 mm contour error causes at the target (nan: undefined)", USVS_FIELD_MEMBER(TrialRow, contour_error_position_mm)},
-      {.name = "contour_error_rotation_deg", .kind = K::number, .tracking = false, .doc = "... its rotation", USVS_FIELD_MEMBER(TrialRow, contour_error_rotation_deg)},
-      {.name = "true_image_error", .kind = K::number, .tracking = false,
-       .doc = "a converged trial: the convergence measure between the true images at the final and target poses "
-              "(small: another pose, same image; large: the sensing held it off)",
-       USVS_FIELD_MEMBER(TrialRow, true_image_error)},
-      {.name = "linear_image_error", .kind = K::number, .tracking = false,
-       .doc = "a converged trial: the same measure of L(s*) times the final pose error (what the target's image "
-              "sees of it, to first order)",
-       USVS_FIELD_MEMBER(TrialRow, linear_image_error)},
-      {.name = "sim_time_s", .kind = K::number, .tracking = false, .doc = "simulated time", USVS_FIELD_MEMBER(TrialRow, sim_time_s)},
-      {.name = "wall_time_s", .kind = K::number, .tracking = false, .doc = "wall time of the trial", USVS_FIELD_MEMBER(TrialRow, wall_time_s)},
-      {.name = "tracking_samples", .kind = K::integer, .tracking = true, .doc = "images in the tracking window", USVS_FIELD_MEMBER(TrialRow, tracking_samples)},
-      {.name = "tracking_rms_mm", .kind = K::number, .tracking = true, .doc = "the probe against the moving target, RMS", USVS_FIELD_MEMBER(TrialRow, tracking_rms_mm)},
-      {.name = "tracking_rms_deg", .kind = K::number, .tracking = true, .doc = "... rotation", USVS_FIELD_MEMBER(TrialRow, tracking_rms_deg)},
-      {.name = "tracking_p95_mm", .kind = K::number, .tracking = true, .doc = "... 95th percentile", USVS_FIELD_MEMBER(TrialRow, tracking_p95_mm)},
-      {.name = "tracking_p95_deg", .kind = K::number, .tracking = true, .doc = "... rotation", USVS_FIELD_MEMBER(TrialRow, tracking_p95_deg)},
-      {.name = "tracking_feature_rms", .kind = K::number, .tracking = true, .doc = "|s - s*| RMS over the window", USVS_FIELD_MEMBER(TrialRow, tracking_feature_rms)},
-      {.name = "still_probe_rms_mm", .kind = K::number, .tracking = true, .doc = "a probe held still: the motion's own size, RMS", USVS_FIELD_MEMBER(TrialRow, still_probe_rms_mm)},
-      {.name = "still_probe_rms_deg", .kind = K::number, .tracking = true, .doc = "... rotation", USVS_FIELD_MEMBER(TrialRow, still_probe_rms_deg)},
-      {.name = "still_probe_p95_mm", .kind = K::number, .tracking = true, .doc = "... 95th percentile", USVS_FIELD_MEMBER(TrialRow, still_probe_p95_mm)},
-      {.name = "still_probe_p95_deg", .kind = K::number, .tracking = true, .doc = "... rotation", USVS_FIELD_MEMBER(TrialRow, still_probe_p95_deg)},
+  const auto score_column = [](const ScoreField& f) {
+    const ColumnKind kind = f.kind == ScoreKind::boolean   ? ColumnKind::boolean
+                            : f.kind == ScoreKind::integer ? ColumnKind::integer
+                                                           : ColumnKind::number;
+    return ResultColumn{.name = f.name, .kind = kind, .tracking = f.tracking, .doc = f.doc, .get = f.get, .set = f.set};
   };
+  std::vector<ResultColumn> columns;
+  for (const ScoreField& f : score_fields())
+    if (f.in_results && f.kind == ScoreKind::boolean) columns.push_back(score_column(f));
+  columns.push_back({.name = "outcome", .kind = ColumnKind::text, .tracking = false,
+                     .doc = "recovered, unobservable, imprecise, ambiguous, tracked, or the failure's status", USVS_TEXT_COLUMN(outcome)});
+  columns.push_back({.name = "status", .kind = ColumnKind::text, .tracking = false,
+                     .doc = "how the episode ended (bench/loop/episode_result.h)", USVS_TEXT_COLUMN(status)});
+  columns.push_back({.name = "reason", .kind = ColumnKind::text, .tracking = false, .doc = "the status in words",
+                     USVS_TEXT_COLUMN(reason)});
+  for (const ScoreField& f : score_fields())
+    if (f.in_results && f.kind != ScoreKind::boolean) columns.push_back(score_column(f));
+  return columns;
 }
 
 }  // namespace
@@ -228,7 +200,7 @@ std::string format_row(const TrialRow& r) {
   put_number(line, r.start_translation_mm);
   put_number(line, r.start_rotation_deg);
   for (const ResultColumn& c : result_columns()) {
-    if (c.tracking && !r.tracking) continue;
+    if (c.tracking && !r.tracking_suite) continue;
     switch (c.kind) {
       case ColumnKind::number: put_number(line, c.get(r)); break;
       case ColumnKind::integer: line += "," + std::to_string(static_cast<long long>(c.get(r))); break;
@@ -273,9 +245,9 @@ TrialRow parse_row(const std::string& line, const Suite& suite, const std::strin
   for (int k = 0; k < 6; ++k) r.start[k] = c.number();
   r.start_translation_mm = c.number();
   r.start_rotation_deg = c.number();
-  r.tracking = suite.tracking;
+  r.tracking_suite = suite.tracking;
   for (const ResultColumn& column : result_columns()) {
-    if (column.tracking && !r.tracking) continue;
+    if (column.tracking && !r.tracking_suite) continue;
     switch (column.kind) {
       case ColumnKind::number: column.set(r, c.number()); break;
       case ColumnKind::integer: column.set(r, static_cast<double>(c.integer())); break;

@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "bench/batch/suite.h"
+#include "bench/loop/episode_result.h"
 #include "servo/se3.h"
 
 namespace usvs::bench {
@@ -34,7 +35,9 @@ struct Shard {
 // "K/N" with 0 <= K < N. Throws InputError naming `field`.
 Shard parse_shard(const std::string& text, const std::string& field = "--shard");
 
-struct TrialRow {
+// One row of results.csv: the trial's identity and start, its outcome in words and the episode's
+// scores (EpisodeScores: results.csv has the columns of those marked in_results).
+struct TrialRow : EpisodeScores {
   long job = 0;
   int trial = 0;
   std::uint64_t seed = 0;
@@ -44,35 +47,24 @@ struct TrialRow {
   std::vector<std::string> sweep;  // one text per sweep key: a string value bare, others as JSON
   servo::Vector6d start = servo::Vector6d::Zero();
   double start_translation_mm = 0, start_rotation_deg = 0;
-  bool converged = false, pose_recovered = false, pose_observable = false;
   std::string outcome = "failed";  // outcome_label of the episode; "error" when it threw
   std::string status, reason;
-  int iterations = 0;
-  double final_feature_error = 0, position_error_mm = 0, rotation_error_deg = 0;
-  double observable_position_error_mm = 0, observable_rotation_error_deg = 0;
-  double position_error_mm_last25 = 0, rotation_error_deg_last25 = 0;
-  double contour_error_position_mm = 0, contour_error_rotation_deg = 0;
-  double true_image_error = 0, linear_image_error = 0;
-  double sim_time_s = 0, wall_time_s = 0;
-  // A tracking suite only: the moving-target metrics (0 for an episode that failed before them).
-  double tracking_rms_mm = 0, tracking_rms_deg = 0, tracking_p95_mm = 0, tracking_p95_deg = 0;
-  double tracking_feature_rms = 0;
-  double still_probe_rms_mm = 0, still_probe_rms_deg = 0, still_probe_p95_mm = 0, still_probe_p95_deg = 0;
-  int tracking_samples = 0;
-  bool tracking = false;  // the row has these columns
+  bool tracking_suite = false;     // the row has the moving-target columns (ScoreField::tracking)
 };
 
-// The outcome columns of results.csv after the identity and start columns, declared once: the
-// header, format_row, parse_row and Python's rows (usvs.bench) are made from this list.
+// The outcome columns of results.csv after the identity and start columns: the scores' booleans
+// marked in_results (converged, pose_recovered, pose_observable), the outcome, status and reason in
+// words, then the other scores marked in_results, in score_fields()'s order. The header,
+// format_row, parse_row and Python's rows (usvs.bench) are made from this list.
 enum class ColumnKind { number, integer, boolean, text };
 struct ResultColumn {
   const char* name;
   ColumnKind kind;
   bool tracking;  // a tracking suite's column only
   const char* doc;
-  // number, integer, boolean: the value as a double (exact); text: the string.
-  double (*get)(const TrialRow&) = nullptr;
-  void (*set)(TrialRow&, double) = nullptr;
+  // number, integer, boolean: the score (exact as a double); text: the row's words.
+  double (*get)(const EpisodeScores&) = nullptr;
+  void (*set)(EpisodeScores&, double) = nullptr;
   const std::string& (*get_text)(const TrialRow&) = nullptr;
   void (*set_text)(TrialRow&, const std::string&) = nullptr;
 };

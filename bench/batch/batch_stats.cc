@@ -224,18 +224,14 @@ nlohmann::json summarize(const Suite& suite, std::vector<TrialRow> rows, long jo
     j["start_translation_mm"] = spread(start_t);
     j["start_rotation_deg"] = spread(start_r);
     if (suite.tracking) {
-      const std::pair<const char*, double TrialRow::*> keys[] = {
-          {"tracking_rms_mm", &TrialRow::tracking_rms_mm},       {"tracking_rms_deg", &TrialRow::tracking_rms_deg},
-          {"tracking_p95_mm", &TrialRow::tracking_p95_mm},       {"tracking_p95_deg", &TrialRow::tracking_p95_deg},
-          {"tracking_feature_rms", &TrialRow::tracking_feature_rms},
-          {"still_probe_rms_mm", &TrialRow::still_probe_rms_mm}, {"still_probe_rms_deg", &TrialRow::still_probe_rms_deg},
-          {"still_probe_p95_mm", &TrialRow::still_probe_p95_mm}, {"still_probe_p95_deg", &TrialRow::still_probe_p95_deg}};
-      // Over the trials that tracked to the end (a failed one has no tracking window).
-      for (const auto& [name, member] : keys) {
+      // Over the trials that tracked to the end (a failed one has no tracking window): the
+      // moving-target measures of results.csv.
+      for (const ScoreField& f : score_fields()) {
+        if (!f.tracking || !f.in_results || f.kind != ScoreKind::number) continue;
         std::vector<double> v;
         for (const TrialRow* r : by_configuration[c])
-          if (r->outcome == "tracked") v.push_back(r->*member);
-        j[name] = quantiles(v);
+          if (r->outcome == "tracked") v.push_back(f.get(*r));
+        j[f.name] = quantiles(v);
       }
     }
     j["wall_time_s_mean"] = t.trials ? nlohmann::json(wall / t.trials) : nlohmann::json();

@@ -80,39 +80,20 @@ nlohmann::json summary_json(const EpisodeResult& r, const SceneConfig& config) {
   nlohmann::json j;
   j["scene"] = config.name;
   j["seed"] = r.seed;
-  j["converged"] = r.converged;
-  j["pose_recovered"] = r.pose_recovered;
   j["outcome"] = outcome_name(r.outcome);
-  j["pose_observable"] = r.pose_observable;
-  j["interaction_rank_at_target"] = r.interaction_rank_at_target;
   j["status"] = status_name(r.status);
   j["reason"] = r.reason;
-  j["iterations"] = r.iterations;
-  j["final_feature_error"] = r.final_feature_error;
-  j["position_error_mm"] = r.position_error_mm;
-  j["rotation_error_deg"] = r.rotation_error_deg;
-  j["observable_position_error_mm"] = r.observable_position_error_mm;
-  j["observable_rotation_error_deg"] = r.observable_rotation_error_deg;
-  j["final_normalized_error"] = r.final_normalized_error;
-  j["position_error_mm_last25"] = r.position_error_mm_last25;
-  j["rotation_error_deg_last25"] = r.rotation_error_deg_last25;
-  j["wall_time_s"] = r.wall_time_s;
-  j["sim_time_s"] = r.sim_time_s;
-  j["realtime_factor"] = r.realtime_factor;
-  j["contour_error_position_mm"] = r.contour_error_position_mm;
-  j["contour_error_rotation_deg"] = r.contour_error_rotation_deg;
-  j["true_image_error"] = r.true_image_error;
-  j["linear_image_error"] = r.linear_image_error;
+  for (const ScoreField& f : score_fields()) {
+    if (f.tracking && !r.object_moving) continue;
+    switch (f.kind) {
+      case ScoreKind::boolean: j[f.name] = f.get(r) != 0; break;
+      case ScoreKind::integer: j[f.name] = static_cast<long long>(f.get(r)); break;
+      case ScoreKind::number: j[f.name] = f.get(r); break;
+    }
+  }
   if (config.registration.active())
     j["model_registration"] = {{"placement", std::vector<double>(r.model_placement.data(), r.model_placement.data() + 6)},
                                {"scale", r.model_scale}};
-  j["min_singular_value_at_target"] = r.min_singular_value_at_target;
-  j["condition_number_at_target"] = r.condition_number_at_target;
-  j["condition_number_final"] = r.condition_number_final;
-  j["normal_error_median_deg"] = r.normal_error_median_deg;
-  j["normal_error_p95_deg"] = r.normal_error_p95_deg;
-  j["non_star_frames"] = r.non_star_frames;
-  j["speed_limited_iterations"] = r.speed_limited_iterations;
   if (config.law_features == LawFeatures::intensity && config.intensity.wide_parallel_offset > 0)
     j["intensity_refined_iteration"] = r.intensity_refined_iteration;
   if (config.settled_step > 0) j["step_settled"] = r.step_settled;
@@ -133,25 +114,9 @@ nlohmann::json summary_json(const EpisodeResult& r, const SceneConfig& config) {
     const servo::Vector6d t = servo::pose_to_vector(r.target);
     j["config"]["target_pose"] = std::vector<double>(t.data(), t.data() + 6);
   }
-  j["target_drawn"] = r.target_drawn;
   if (!r.compensation_period_source.empty()) {
     j["compensation_period_s"] = r.compensation_period_s;
     j["compensation_period_source"] = r.compensation_period_source;
-  }
-  if (r.object_moving) {
-    const TrackingMetrics& t = r.tracking;
-    j["tracking_samples"] = t.samples;
-    j["tracking_rms_mm"] = t.rms_mm;
-    j["tracking_rms_deg"] = t.rms_deg;
-    j["tracking_p95_mm"] = t.p95_mm;
-    j["tracking_p95_deg"] = t.p95_deg;
-    j["tracking_feature_rms"] = t.feature_rms;
-    j["still_probe_rms_mm"] = t.still_rms_mm;
-    j["still_probe_rms_deg"] = t.still_rms_deg;
-    j["still_probe_p95_mm"] = t.still_p95_mm;
-    j["still_probe_p95_deg"] = t.still_p95_deg;
-    j["still_probe_feature_rms"] = t.still_feature_rms;
-    j["still_probe_lost_frames"] = t.still_lost_frames;
   }
   return j;
 }

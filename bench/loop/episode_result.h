@@ -103,21 +103,17 @@ struct TrackingMetrics {
 inline constexpr double kReferenceContourError = 1e-4;   // m
 inline constexpr double kReferenceContourLength = 1e-3;  // m
 
-struct EpisodeResult {
-  EpisodeStatus status = EpisodeStatus::max_iterations;
-  std::string reason;
+// The scalar scores of an episode: every one is a key of summary.json, and those of
+// score_fields() marked `in_results` a column of results.csv (bench/batch/batch_results.h).
+// EpisodeResult and a results.csv row (TrialRow) both are EpisodeScores, so a field declared here
+// reaches both files, Python and the console table without being copied by name.
+struct EpisodeScores {
   bool converged = false;
-  // Converged by stop.settled_step_mm (the law's step), its features not within the tolerance:
-  // judged by its pose only, never unobservable (its image did not converge).
-  bool step_settled = false;
   bool pose_recovered = false;        // converged, and the pose within the success thresholds
-  Outcome outcome = Outcome::failed;
-  bool target_captured = false;       // s* was learnt (false: the episode failed at the target)
-  Eigen::Isometry3d target = Eigen::Isometry3d::Identity();  // the target pose used (drawn or the scene's)
-  bool target_drawn = false;          // drawn by the scene's target rule
+  bool pose_observable = false;
+  bool target_drawn = false;          // the target was drawn by the scene's target rule
   // Of the driving rows of the true L(s*) (rotations scaled): 6 = the pose is observable.
   int interaction_rank_at_target = 0;
-  bool pose_observable = false;
   int iterations = 0;                 // servo iterations run
   // |s - s*| (2-norm over the driving features) at the end; servo.law intensity: the root mean
   // square of I - I* [grey levels].
@@ -153,10 +149,6 @@ struct EpisodeResult {
   // the final pose (xi = log(X*^-1 X)): what the target's image sees of the pose error. 0 until
   // the episode ends converged.
   double linear_image_error = 0;
-  // servo.registration: the model's placement this episode drew, x -> model_scale R x + offset,
-  // as (offset, theta u) of R and offset, and the scale (identity and 1 without an error).
-  servo::Vector6d model_placement = servo::Vector6d::Zero();
-  double model_scale = 1;
   double min_singular_value_at_target = 0;   // of L_s(s*), rotations scaled by 0.02 m
   double condition_number_at_target = 0;
   double condition_number_final = 0;         // of L_hat at the last servo iteration (scaled)
@@ -166,11 +158,44 @@ struct EpisodeResult {
   double normal_error_median_deg = 0, normal_error_p95_deg = 0;
   int non_star_frames = 0;            // polar sensing: images where some ray crossed twice
   int speed_limited_iterations = 0;   // commands scaled down by servo.max_*_s
+  double wall_time_s = 0, sim_time_s = 0, realtime_factor = 0;
+  TrackingMetrics tracking;           // a moving object (object.motion) only
+};
+
+// One scalar of EpisodeScores: its name (the summary.json key and results.csv column), what its
+// value is, its meaning, whether results.csv has it, and whether it exists only for a moving
+// object (a tracking suite's columns). The value passes through a double, exactly (the integers
+// are counts far below 2^53).
+enum class ScoreKind { number, integer, boolean };
+struct ScoreField {
+  const char* name;
+  ScoreKind kind;
+  bool in_results;  // a column of results.csv (every field is a key of summary.json)
+  bool tracking;    // a moving object's only
+  const char* doc;
+  double (*get)(const EpisodeScores&);
+  void (*set)(EpisodeScores&, double);
+};
+// The fields in results.csv's order: the booleans first, then the counts and measures.
+const std::vector<ScoreField>& score_fields();
+
+struct EpisodeResult : EpisodeScores {
+  EpisodeStatus status = EpisodeStatus::max_iterations;
+  std::string reason;
+  // Converged by stop.settled_step_mm (the law's step), its features not within the tolerance:
+  // judged by its pose only, never unobservable (its image did not converge).
+  bool step_settled = false;
+  Outcome outcome = Outcome::failed;
+  bool target_captured = false;       // s* was learnt (false: the episode failed at the target)
+  Eigen::Isometry3d target = Eigen::Isometry3d::Identity();  // the target pose used (drawn or the scene's)
+  // servo.registration: the model's placement this episode drew, x -> model_scale R x + offset,
+  // as (offset, theta u) of R and offset, and the scale (identity and 1 without an error).
+  servo::Vector6d model_placement = servo::Vector6d::Zero();
+  double model_scale = 1;
   // servo.intensity.wide_parallel_offset_mm: the number of servo images the wide L(I*) read before
   // it handed over to the narrow one (the trace's iteration k of the hand-over is one less); -1
   // when it never did (or there is one L).
   int intensity_refined_iteration = -1;
-  double wall_time_s = 0, sim_time_s = 0, realtime_factor = 0;
   // Where the wall time went, seconds.
   double time_physics_s = 0, time_sensing_s = 0, time_servo_s = 0;
   std::uint64_t seed = 0;
@@ -180,7 +205,6 @@ struct EpisodeResult {
   // came from ("given", "sensor" or "estimated"; "" without compensation).
   double compensation_period_s = 0;
   std::string compensation_period_source;
-  TrackingMetrics tracking;
   std::vector<TraceRow> trace;
 };
 

@@ -117,7 +117,7 @@ py::list run_bench(const std::string& suite_name, int trials, int jobs, const st
     row["start_translation_mm"] = r.start_translation_mm;
     row["start_rotation_deg"] = r.start_rotation_deg;
     for (const bench::ResultColumn& c : bench::result_columns()) {
-      if (c.tracking && !r.tracking) continue;  // a tracking suite's moving-target columns, as in results.csv
+      if (c.tracking && !r.tracking_suite) continue;  // a tracking suite's moving-target columns, as in results.csv
       switch (c.kind) {
         case bench::ColumnKind::number: row[c.name] = c.get(r); break;
         case bench::ColumnKind::integer: row[c.name] = static_cast<long long>(c.get(r)); break;

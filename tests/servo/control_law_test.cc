@@ -34,7 +34,7 @@ TEST(ControlLaw, FewerFeaturesUseTheMinimumNormPseudoInverse) {
   ControlLawParameters p;
   p.gain = 0.5;
   std::string bad;
-  ASSERT_TRUE(parse_feature_mask("xg,yg,sqrt_a", p.features, bad));
+  ASSERT_TRUE(parse_feature_mask("xg,yg,sqrt_a", FeatureSet{}, p.features, bad));
   const ControlCommand cmd = velocity_command(L, e, p);
   Eigen::Matrix<double, 3, 6> Ls;
   Ls << L.row(0), L.row(1), L.row(3);

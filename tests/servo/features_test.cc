@@ -126,7 +126,7 @@ TEST(Features, RegularPolygonsAreDegenerate) {
   EXPECT_TRUE(irregular.defined(FeatureMask(kAllFeatures)));
   // The sphere's subset {xg, yg, sqrt_a} stays defined.
   FeatureMask sphere;
-  ASSERT_TRUE([&] { std::string bad; return parse_feature_mask("xg,yg,sqrt_a", sphere, bad); }());
+  ASSERT_TRUE([&] { std::string bad; return parse_feature_mask("xg,yg,sqrt_a", FeatureSet{}, sphere, bad); }());
   EXPECT_TRUE(hexagon.defined(sphere));
 }
 
@@ -149,11 +149,11 @@ TEST(Features, AlphaErrorIsTakenModuloPi) {
 TEST(Features, MaskParsing) {
   FeatureMask mask;
   std::string bad;
-  EXPECT_TRUE(parse_feature_mask("phi1,xg", mask, bad));
-  EXPECT_EQ(format_feature_mask(mask), "xg,phi1");
-  EXPECT_TRUE(parse_feature_mask("all", mask, bad));
+  EXPECT_TRUE(parse_feature_mask("phi1,xg", FeatureSet{}, mask, bad));
+  EXPECT_EQ(format_feature_mask(mask, FeatureSet{}), "xg,phi1");
+  EXPECT_TRUE(parse_feature_mask("all", FeatureSet{}, mask, bad));
   EXPECT_EQ(mask.count(), 6u);
-  EXPECT_FALSE(parse_feature_mask("xg,gamma", mask, bad));
+  EXPECT_FALSE(parse_feature_mask("xg,gamma", FeatureSet{}, mask, bad));
   EXPECT_EQ(bad, "gamma");
 }
 

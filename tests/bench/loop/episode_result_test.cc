@@ -6,6 +6,7 @@
 #include <limits>
 #include <set>
 #include <string>
+#include <vector>
 
 namespace usvs::bench {
 namespace {
@@ -23,6 +24,34 @@ TEST(EpisodeResult, StatusAndOutcomeNamesAreDistinctWords) {
   std::set<std::string> outcomes;
   for (int k = 0; k <= static_cast<int>(Outcome::imprecise); ++k)
     EXPECT_TRUE(outcomes.insert(outcome_name(static_cast<Outcome>(k))).second) << k;
+}
+
+// Each score names its own member: set every field to a value of its own, then each reads back
+// its value (two fields on one member, or a getter reading another's, fail here), and the names
+// are distinct words.
+TEST(EpisodeResult, EveryScoreFieldReadsAndWritesItsOwnMember) {
+  const std::vector<ScoreField>& fields = score_fields();
+  ASSERT_GE(fields.size(), 30u);
+  EpisodeScores scores;
+  for (size_t k = 0; k < fields.size(); ++k)
+    fields[k].set(scores, fields[k].kind == ScoreKind::boolean ? 1.0 : static_cast<double>(k + 2));
+  std::set<std::string> names;
+  for (size_t k = 0; k < fields.size(); ++k) {
+    const ScoreField& f = fields[k];
+    EXPECT_EQ(f.get(scores), f.kind == ScoreKind::boolean ? 1.0 : static_cast<double>(k + 2)) << f.name;
+    EXPECT_TRUE(names.insert(f.name).second) << f.name;
+    EXPECT_GT(std::string(f.doc).size(), 2u) << f.name;
+  }
+  // The booleans are distinct members too: each set alone, only it reads true.
+  for (const ScoreField& f : fields) {
+    if (f.kind != ScoreKind::boolean) continue;
+    EpisodeScores one;
+    f.set(one, 1);
+    for (const ScoreField& g : fields)
+      if (g.kind == ScoreKind::boolean) EXPECT_EQ(g.get(one), &g == &f ? 1.0 : 0.0) << f.name << " " << g.name;
+  }
+  EXPECT_EQ(names.count("position_error_mm"), 1u);
+  EXPECT_EQ(names.count("tracking_rms_mm"), 1u);
 }
 
 // A converged, observable episode 2 mm / 2 deg off its target: the true image there is the

@@ -209,6 +209,34 @@ TEST(Episode, AFailureAtTheTargetIsNeverARecoveredPose) {
   EXPECT_EQ(outcome_line(r).find("recovered"), std::string::npos);
 }
 
+// summary.json holds every score of score_fields() under its name with the episode's value (the
+// moving object's only when the object moves), as results.csv does for those it has a column for.
+TEST(Episode, SummaryHoldsEveryScore) {
+  const SceneConfig config = load_scene("sphere");
+  EpisodeResult r;
+  for (size_t k = 0; k < score_fields().size(); ++k) {
+    const ScoreField& f = score_fields()[k];
+    f.set(r, f.kind == ScoreKind::boolean ? 1.0 : static_cast<double>(k) + (f.kind == ScoreKind::number ? 0.25 : 0.0));
+  }
+  for (const bool moving : {false, true}) {
+    r.object_moving = moving;
+    const nlohmann::json summary = summary_json(r, config);
+    for (size_t k = 0; k < score_fields().size(); ++k) {
+      const ScoreField& f = score_fields()[k];
+      if (f.tracking && !moving) {
+        EXPECT_FALSE(summary.contains(f.name)) << f.name;
+        continue;
+      }
+      ASSERT_TRUE(summary.contains(f.name)) << f.name;
+      switch (f.kind) {
+        case ScoreKind::boolean: EXPECT_TRUE(summary[f.name].get<bool>()) << f.name; break;
+        case ScoreKind::integer: EXPECT_EQ(summary[f.name].get<long long>(), static_cast<long long>(k)) << f.name; break;
+        case ScoreKind::number: EXPECT_EQ(summary[f.name].get<double>(), static_cast<double>(k) + 0.25) << f.name; break;
+      }
+    }
+  }
+}
+
 TEST(Episode, AchievedTwistFollowsTheCommand) {
   const EpisodeResult r = run_scene("asymmetric");
   // Over the servo phase, after the first iterations' transient: the twist achieved at the next
