@@ -9,8 +9,8 @@ counts the episodes whose pose error, the mean over the last 25 servo images, is
   the intensity-based law on anatomy-bmode's organ in fat, one plane, from 1 mm and about 1 deg,
   seeds 0-5 (six drawn targets; bench/suites/README.md "Moments or intensities": 20 of 20 from
   1 mm, 1 deg, median 0.013 mm): all 6 recovered (1 mm, 1 deg), at least 5 within 0.15 mm, 0.15 deg.
-  the intensity-based law on both planes of anatomy-bmode's biplane probe from the scene's start,
-  seeds 0-3 (sim/imaging/README.md "Organs in tissue": 20 of 20, median 0.004 mm): all 4
+  the intensity-based law on both planes of anatomy-bmode's biplane probe (anatomy-bmode-intensity)
+  from the scene's start, seeds 0-3 (sim/imaging/README.md "Organs in tissue": 20 of 20, median 0.004 mm): all 4
   recovered, at least 3 within 0.05 mm, 0.05 deg.
   the anatomy scene (its biplane probe) on long bones (200 mm) and on limbed shapes (100 mm), organ
   and episode seeds 0-9 (bench/suites/README.md "usvs bench anatomy": 91 % of bones and 81 % of
@@ -51,8 +51,8 @@ CLAIMS = [
         "bounds": [(1.0, 1.0, 6), (0.15, 0.15, 5)],
     },
     {
-        "scene": "anatomy-bmode",
-        "overrides": ["servo.law=intensity", "servo.interaction=desired"],
+        "scene": "anatomy-bmode-intensity",
+        "overrides": [],
         "seeds": range(4),
         "bounds": [(1.0, 1.0, 4), (0.05, 0.05, 3)],
     },
