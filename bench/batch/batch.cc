@@ -175,6 +175,9 @@ TrialRow TrialRunner::row(long job, const SceneConfig& config, const EpisodeResu
   r.start_translation_mm = 1e3 * r.start.head<3>().norm();
   r.start_rotation_deg = 180 / std::numbers::pi * r.start.tail<3>().norm();
   static_cast<EpisodeScores&>(r) = result;
+  // A row holds what results.csv holds, so a row just run and the same row read back agree.
+  for (const ScoreField& f : score_fields())
+    if (!f.in_results) f.set(r, 0);
   r.outcome = outcome_label(result);
   r.status = status_name(result.status);
   r.reason = result.reason;

@@ -103,10 +103,11 @@ struct TrackingMetrics {
 inline constexpr double kReferenceContourError = 1e-4;   // m
 inline constexpr double kReferenceContourLength = 1e-3;  // m
 
-// The scalar scores of an episode: every one is a key of summary.json, and those of
-// score_fields() marked `in_results` a column of results.csv (bench/batch/batch_results.h).
-// EpisodeResult and a results.csv row (TrialRow) both are EpisodeScores, so a field declared here
-// reaches both files, Python and the console table without being copied by name.
+// The scalar scores of an episode. Each one declared in score_fields() is a key of summary.json
+// (a moving object's only when the object moves), and those marked `in_results` are columns of
+// results.csv and of Python's bench rows (bench/batch/batch_results.h). EpisodeResult and a
+// results.csv row (TrialRow) both are EpisodeScores, so a row takes an episode's scores in one
+// assignment; a new member reaches the files once it has its line in score_fields().
 struct EpisodeScores {
   bool converged = false;
   bool pose_recovered = false;        // converged, and the pose within the success thresholds

@@ -52,6 +52,29 @@ TrialRow sample_row(const Suite& suite, long job) {
   return r;
 }
 
+// results.csv's outcome columns are a contract (scripts read them by name, and a resumed run
+// checks the header): these names in this order after the start columns, and a tracking suite's
+// ten more at the end.
+TEST(BatchResults, OutcomeColumnsAreTheContractsNamesInOrder) {
+  Suite suite = tiny_suite();
+  const std::string plain =
+      "converged,pose_recovered,pose_observable,outcome,status,reason,iterations,final_feature_error,"
+      "position_error_mm,rotation_error_deg,observable_position_error_mm,observable_rotation_error_deg,"
+      "position_error_mm_last25,rotation_error_deg_last25,contour_error_position_mm,contour_error_rotation_deg,"
+      "true_image_error,linear_image_error,sim_time_s,wall_time_s";
+  const std::string tracking =
+      ",tracking_samples,tracking_rms_mm,tracking_rms_deg,tracking_p95_mm,tracking_p95_deg,tracking_feature_rms,"
+      "still_probe_rms_mm,still_probe_rms_deg,still_probe_p95_mm,still_probe_p95_deg";
+  const auto outcome_columns = [](const std::string& header) {
+    const std::string start = ",start_rotation_deg,";
+    const size_t at = header.find(start);
+    return at == std::string::npos ? std::string() : header.substr(at + start.size());
+  };
+  EXPECT_EQ(outcome_columns(results_header(suite)), plain);
+  suite.tracking = true;
+  EXPECT_EQ(outcome_columns(results_header(suite)), plain + tracking);
+}
+
 TEST(BatchResults, RowsRoundTripExactlyWithQuoting) {
   const Suite suite = tiny_suite();
   const TrialRow r = sample_row(suite, 13);

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <numbers>
 #include <fstream>
+#include <set>
 #include <sstream>
 
 #include "bench/loop/episode_log.h"
@@ -228,13 +229,46 @@ TEST(Episode, SummaryHoldsEveryScore) {
         continue;
       }
       ASSERT_TRUE(summary.contains(f.name)) << f.name;
+      const nlohmann::json& v = summary[f.name];
       switch (f.kind) {
-        case ScoreKind::boolean: EXPECT_TRUE(summary[f.name].get<bool>()) << f.name; break;
-        case ScoreKind::integer: EXPECT_EQ(summary[f.name].get<long long>(), static_cast<long long>(k)) << f.name; break;
-        case ScoreKind::number: EXPECT_EQ(summary[f.name].get<double>(), static_cast<double>(k) + 0.25) << f.name; break;
+        case ScoreKind::boolean: EXPECT_TRUE(v.is_boolean() && v.get<bool>()) << f.name; break;
+        case ScoreKind::integer:
+          EXPECT_TRUE(v.is_number_integer() && v.get<long long>() == static_cast<long long>(k)) << f.name;
+          break;
+        case ScoreKind::number:
+          EXPECT_TRUE(v.is_number_float() && v.get<double>() == static_cast<double>(k) + 0.25) << f.name;
+          break;
       }
     }
   }
+  // The keys are a contract (scripts read them by name): a still object's episode has exactly
+  // these, a moving object's these and the tracking ones.
+  r.object_moving = false;
+  std::set<std::string> keys;
+  const nlohmann::json still_summary = summary_json(r, config);
+  for (const auto& [key, value] : still_summary.items()) keys.insert(key);
+  const std::set<std::string> still = {
+      "condition_number_at_target", "condition_number_final", "config", "contour_error_position_mm",
+      "contour_error_rotation_deg", "converged", "final_feature_error", "final_normalized_error",
+      "interaction_rank_at_target", "iterations", "linear_image_error", "min_singular_value_at_target",
+      "non_star_frames", "normal_error_median_deg", "normal_error_p95_deg", "observable_position_error_mm",
+      "observable_rotation_error_deg", "outcome", "pose_observable", "pose_recovered", "position_error_mm",
+      "position_error_mm_last25", "realtime_factor", "reason", "rotation_error_deg", "rotation_error_deg_last25",
+      "s_desired", "scene", "seed", "sim_time_s", "speed_limited_iterations", "status", "target_drawn",
+      "time_breakdown_s", "true_image_error", "wall_time_s",
+      // target_drawn set: the rule the drawn target came from
+      "target_rule"};
+  EXPECT_EQ(keys, still);
+  r.object_moving = true;
+  keys.clear();
+  const nlohmann::json moving_summary = summary_json(r, config);
+  for (const auto& [key, value] : moving_summary.items()) keys.insert(key);
+  std::set<std::string> moving = still;
+  for (const char* k : {"still_probe_feature_rms", "still_probe_lost_frames", "still_probe_p95_deg", "still_probe_p95_mm",
+                        "still_probe_rms_deg", "still_probe_rms_mm", "tracking_feature_rms", "tracking_p95_deg",
+                        "tracking_p95_mm", "tracking_rms_deg", "tracking_rms_mm", "tracking_samples"})
+    moving.insert(k);
+  EXPECT_EQ(keys, moving);
 }
 
 TEST(Episode, AchievedTwistFollowsTheCommand) {
