@@ -165,6 +165,7 @@ bool Episode::reset(std::uint64_t seed, const std::optional<servo::Vector6d>& st
   tracking_.clear();
   normal_medians_.clear(), normal_p95s_.clear();
   if (!(place_at_target() && capture_target() && leave_target(start_offset))) return false;
+  if (config.model_search.active && !approach_model_target()) return false;
   ++servo_images_;
   result_.iterations = servo_images_;
   if (!observe(true, servo_normals())) {
@@ -241,6 +242,7 @@ bool Episode::observe(bool tracked, Normals normals) {
       PlaneNormals plane_normals;
       if (normals == Normals::estimated) plane_normals = {PlaneNormals::Source::estimated, odometry() * planes_[p].X_SP};
       else if (normals == Normals::none && model_free()) plane_normals.source = PlaneNormals::Source::none;
+      else if (normals == Normals::mesh && model_placement_) plane_normals.model = &*model_placement_;
       if (const auto failure = observe_plane(planes_[p], static_cast<int>(p) + 2, model_.slicer, X_OS, config, tracked, plane_normals)) {
         observation_.failure = failure->status;
         observation_.reason = failure->reason;
@@ -398,6 +400,35 @@ bool Episode::leave_target(const std::optional<servo::Vector6d>& start_offset) {
     model_free_normals_->finish_learning();
     for (ImagePlane& plane : planes_) plane.model_free_normals->finish_learning();
   }
+  return true;
+}
+
+bool Episode::approach_model_target() {
+  const SceneConfig& config = model_.config;
+  // What the robot knows: its odometry, the object's registration (X_OW_, with the model's own
+  // placement error in model_placement_), the target's features and L.
+  std::vector<SearchPlane> planes{{Eigen::Isometry3d::Identity(), s_desired_, law_.L_desired()}};
+  for (const ImagePlane& plane : planes_) planes.push_back({plane.X_SP, plane.s_desired, plane.L_desired});
+  const ModelSearchResult found = search_model(model_.slicer, model_placement_.value_or(ModelPlacement{}), config, planes,
+                                               X_OW_ * odometry(), result_.seed);
+  result_.model_search_runs = found.runs;
+  result_.model_search_converged = found.converged;
+  if (!found.pose) return true;  // nothing reached the target's image: the servo starts here
+  // The planned move: v = gain log(X^-1 X_found) on the odometry, until within a tenth of a
+  // millimetre and degree (or the servo's image limit). No image decides anything on the way.
+  const Eigen::Isometry3d X_W_goal = X_OW_.inverse() * *found.pose;
+  measurement_ = {};
+  for (int k = 0; k < config.max_iterations; ++k) {
+    const servo::Vector6d log = servo::twist_log(odometry().inverse() * X_W_goal);
+    if (log.head<3>().norm() < 1e-4 && log.tail<3>().norm() < 0.1 / kDegrees) break;
+    const servo::Vector6d v = config.model_search.approach_gain * log;
+    record("approach", k, servo::FeatureVector::Zero(), v, nullptr);
+    if (!advance_arm(v)) return false;
+    result_.approach_images = k + 1;
+  }
+  // The image servo starts afresh: its sensing's temporal coherence from a full slice.
+  tracker_.reset();
+  for (ImagePlane& plane : planes_) plane.tracker.reset();
   return true;
 }
 

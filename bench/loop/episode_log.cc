@@ -97,6 +97,10 @@ nlohmann::json summary_json(const EpisodeResult& r, const SceneConfig& config) {
   if (config.law_features == LawFeatures::intensity && config.intensity.wide_parallel_offset > 0)
     j["intensity_refined_iteration"] = r.intensity_refined_iteration;
   if (config.settled_step > 0) j["step_settled"] = r.step_settled;
+  if (config.model_search.active)
+    j["model_search"] = {{"runs", r.model_search_runs},
+                         {"converged", r.model_search_converged},
+                         {"approach_images", r.approach_images}};
   j["time_breakdown_s"] = {{"physics_and_control", r.time_physics_s},
                            {"sensing", r.time_sensing_s},
                            {"servo_law", r.time_servo_s}};

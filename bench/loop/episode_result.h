@@ -197,6 +197,10 @@ struct EpisodeResult : EpisodeScores {
   // it handed over to the narrow one (the trace's iteration k of the hand-over is one less); -1
   // when it never did (or there is one L).
   int intensity_refined_iteration = -1;
+  // servo.model_search: the virtual runs made on the model, how many reached the target's image,
+  // and the servo periods the planned move to the chosen one took before the first servo image
+  // (0 when none reached it: the servo started where the probe was).
+  int model_search_runs = 0, model_search_converged = 0, approach_images = 0;
   // Where the wall time went, seconds.
   double time_physics_s = 0, time_sensing_s = 0, time_servo_s = 0;
   std::uint64_t seed = 0;

@@ -39,6 +39,9 @@ std::optional<SectionFailure> observe_plane(ImagePlane& plane, int index, const 
     plane.measurement = plane.model_free_normals->measure(plane.polar, cut, normals.X_BP, false);
   } else {
     plane.measurement = measure_with_model_normals(*plane.sensor, observation, plane.truth, cut, config, false);
+    if (normals.model && normals.source == PlaneNormals::Source::mesh)
+      plane.measurement = with_model_interaction(
+          plane.measurement, model_section(slicer, *normals.model, X_OS * plane.X_SP, config.probe), cut, config, false);
   }
   if (plane.sensor->polar()) start_next_rays_at_centre(*plane.sensor, plane.measurement.features);
   if (!plane.measurement.features.defined(config.law.features))
@@ -51,28 +54,34 @@ std::optional<SectionFailure> observe_plane(ImagePlane& plane, int index, const 
   return std::nullopt;
 }
 
-servo::ControlCommand multi_plane_command(const SceneConfig& config, const servo::Matrix6d& L_current,
-                                          const servo::Matrix6d& L_desired, const servo::FeatureVector& error,
-                                          const servo::FeatureVector& s_desired, const std::vector<ImagePlane>& planes) {
-  const servo::FeatureMask& features = config.law.features;
-  const int per_plane = static_cast<int>(features.count());
-  const int rows = per_plane * static_cast<int>(planes.size() + 1);
+servo::ControlCommand stacked_plane_command(const servo::ControlLawParameters& law, const std::vector<PlaneRows>& planes) {
+  const servo::FeatureMask& features = law.features;
+  const int rows = static_cast<int>(features.count() * planes.size());
   Eigen::MatrixXd L(rows, 6);
   Eigen::VectorXd e(rows), w(rows);
   int row = 0;
-  const auto add = [&](const servo::Matrix6d& L_hat, const servo::FeatureVector& error_k, const servo::FeatureVector& s_star) {
-    const servo::FeatureVector weights = servo::normalized_feature_error(servo::FeatureVector::Ones(), s_star);
+  for (const PlaneRows& plane : planes) {
+    const servo::FeatureVector weights = servo::normalized_feature_error(servo::FeatureVector::Ones(), plane.s_desired);
     for (int f = 0; f < servo::kFeatureCount; ++f) {
       if (!features[f]) continue;
-      L.row(row) = L_hat.row(f), e[row] = error_k[f], w[row] = weights[f];
+      L.row(row) = plane.L_hat_S.row(f), e[row] = plane.error[f], w[row] = weights[f];
       ++row;
     }
-  };
-  add(servo::choose_interaction(config.interaction, L_current, L_desired), error, s_desired);
+  }
+  return servo::stacked_velocity_command(L, e, w, law);
+}
+
+servo::ControlCommand multi_plane_command(const SceneConfig& config, const servo::Matrix6d& L_current,
+                                          const servo::Matrix6d& L_desired, const servo::FeatureVector& error,
+                                          const servo::FeatureVector& s_desired, const std::vector<ImagePlane>& planes) {
+  std::vector<PlaneRows> rows;
+  rows.reserve(planes.size() + 1);
+  rows.push_back({servo::choose_interaction(config.interaction, L_current, L_desired), error, s_desired});
   for (const ImagePlane& plane : planes)
-    add(servo::choose_interaction(config.interaction, plane.measurement.L, plane.L_desired) * plane.Ad_PS,
-        config.compensation ? servo::FeatureVector(plane.error + plane.feedforward_term) : plane.error, plane.s_desired);
-  return servo::stacked_velocity_command(L, e, w, config.law);
+    rows.push_back({servo::choose_interaction(config.interaction, plane.measurement.L, plane.L_desired) * plane.Ad_PS,
+                    config.compensation ? servo::FeatureVector(plane.error + plane.feedforward_term) : plane.error,
+                    plane.s_desired});
+  return stacked_plane_command(config.law, rows);
 }
 
 }  // namespace usvs::bench

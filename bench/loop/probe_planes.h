@@ -26,6 +26,7 @@
 #include "bench/scene/plane_layout.h"
 #include "bench/scene/scene.h"
 #include "bench/loop/model_free_normals.h"
+#include "bench/loop/model_registration.h"
 #include "bench/loop/section_tracker.h"
 #include "bench/loop/sensing.h"
 #include "bench/loop/servo_law.h"
@@ -75,6 +76,9 @@ std::uint64_t plane_sensor_seed(std::uint64_t episode_seed, int index);
 struct PlaneNormals {
   enum class Source { mesh, estimated, none } source = Source::mesh;
   Eigen::Isometry3d X_BP = Eigen::Isometry3d::Identity();  // estimated: the plane's odometry pose
+  // mesh, servo.registration: the model's placement; L is then the model's section's by the plane
+  // (with_model_interaction), the features still the image's.
+  const ModelPlacement* model = nullptr;
 };
 
 // Images plane `index` (2, 3, ...: the probe's own is plane 1) at probe pose X_OS: its section, or
@@ -83,6 +87,18 @@ struct PlaneNormals {
 std::optional<SectionFailure> observe_plane(ImagePlane& plane, int index, const sim::MeshSlicer& slicer,
                                             const Eigen::Isometry3d& X_OS, const SceneConfig& config, bool tracked,
                                             const PlaneNormals& normals = {});
+
+// One plane's rows of the stacked law: its L_hat in the probe's twist (L_k Ad(X_PS)), its error
+// and its s* (which weighs the rows).
+struct PlaneRows {
+  servo::Matrix6d L_hat_S;
+  servo::FeatureVector error;
+  servo::FeatureVector s_desired;
+};
+
+// The least-squares law over the driven rows of every plane (servo::stacked_velocity_command),
+// each feature row weighted as normalized_feature_error weights it.
+servo::ControlCommand stacked_plane_command(const servo::ControlLawParameters& law, const std::vector<PlaneRows>& planes);
 
 // The probe's twist from every plane: the probe's own rows (L_hat of the scene's interaction
 // choice from `L_current` and `L_desired`, error `error`, s* `s_desired`) and each plane's rows

@@ -203,6 +203,12 @@ SceneConfig scene_from_json(const nlohmann::json& root, const std::string& sourc
     schema.read(registration, "servo.registration", c);
     registration.finish();
   }
+  if (law.has("model_search")) {
+    const JsonFields search = law.object("model_search");
+    c.model_search.active = true;  // the block's presence turns the search on
+    schema.read(search, "servo.model_search", c);
+    search.finish();
+  }
   law.finish();
   if (c.probe_frame_rate_hz > 0 && c.servo_rate_hz > c.probe_frame_rate_hz)
     throw InputError(source, "servo.rate_hz", InputError::number(c.servo_rate_hz),
@@ -259,8 +265,24 @@ SceneConfig scene_from_json(const nlohmann::json& root, const std::string& sourc
     const std::string field = registration_field(c.registration);
     if (c.normals != NormalSource::mesh)
       throw InputError(source, field, "non-zero", "0 with servo.normals = \"estimated\" (the model-free servo has no model)");
-    if (!c.extra_planes.empty())
-      throw InputError(source, field, "non-zero", "0 with probe.planes " + c.planes_layout + " (one plane only)");
+  }
+
+  if (c.model_search.active) {
+    // The search runs the law on the model's exact sections, every component in view: it needs a
+    // model (the mesh normals), moment features, the image's cut measured as the model's is, and
+    // an object that stays where the model was registered.
+    const auto refuse = [&](const std::string& field, const std::string& value, const std::string& expected) {
+      throw InputError(source, field, value, expected + " with servo.model_search (a search on the known model)");
+    };
+    if (c.normals != NormalSource::mesh) refuse("servo.normals", "\"estimated\"", "\"mesh\"");
+    if (c.law_features != LawFeatures::moments) refuse("servo.law", "\"intensity\"", "\"moments\"");
+    if (c.sensing_source != SensingSource::geometry) refuse("sensing.source", "\"bmode\"", "\"geometry\"");
+    if (c.contour != ContourSensing::exact) refuse("sensing.contour", "\"polar\"", "\"exact\"");
+    if (c.section_components() != SectionComponents::all)
+      refuse("sensing.components", c.section_components() == SectionComponents::one ? "\"one\"" : "\"tracked\"",
+             "\"all\"");
+    if (c.motion.moving()) refuse("object.motion", "a motion", "none (a still object)");
+    if (c.redundant.any()) refuse("servo.redundant_features", "a list of invariants", "none (an empty list)");
   }
 
   const JsonFields odometry = f.object("odometry");
@@ -473,6 +495,10 @@ nlohmann::json SceneConfig::to_json() const {
   if (registration.active()) {  // only a misplaced model is written: the exact one is the default
     j["servo"]["registration"] = nlohmann::json::object();
     schema.write(*this, "servo.registration", j["servo"]["registration"]);
+  }
+  if (model_search.active) {
+    j["servo"]["model_search"] = nlohmann::json::object();
+    schema.write(*this, "servo.model_search", j["servo"]["model_search"]);
   }
   if (law_features == LawFeatures::intensity) {
     j["servo"]["intensity"] = nlohmann::json::object();

@@ -143,6 +143,17 @@ struct SceneConfig {
     double scale = 0;        // relative
     bool active() const { return translation > 0 || rotation > 0 || scale > 0; }
   } registration;
+  // servo.model_search: before the image servo, the law run on the known model from the start and
+  // from poses drawn around it, and a planned move to the nearest pose whose image is the target's
+  // (bench/loop/model_search.h). Absent: none (the paper's servo from wherever the probe starts).
+  struct ModelSearch {
+    bool active = false;
+    int starts = 32;             // virtual runs: from the start pose and 31 drawn around it
+    double translation = 0.02;   // m: the ball the other starts are drawn in
+    double rotation = 0.4363323129985824;  // rad (25 deg)
+    int iterations = 150;        // virtual images per run at most
+    double approach_gain = 1.5;  // 1/s: the planned move, v = gain * log(X^-1 X_found)
+  } model_search;
   // servo.compensation: feedforward of the periodic feature disturbance of a moving object
   // (servo/motion/motion_compensation.h).
   bool compensation = false;

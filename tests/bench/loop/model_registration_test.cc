@@ -108,7 +108,6 @@ TEST(ModelRegistration, AnErrorInTheModelChangesThePathNotTheEquilibrium) {
 
 TEST(ModelRegistration, TheModelFreeServoHasNoModelToMisplace) {
   EXPECT_THROW(load_scene("asymmetric-model-free", {"servo.registration.translation_mm=1"}), InputError);
-  EXPECT_THROW(load_scene("anatomy-biplane", {"servo.registration.scale=0.1"}), InputError);
   EXPECT_THROW(load_scene("asymmetric", {"servo.registration.scale=0.6"}), InputError);
 }
 

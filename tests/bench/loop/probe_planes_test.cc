@@ -53,6 +53,33 @@ TEST(ProbePlanes, APlanesRowsInTheProbesTwistMatchFiniteDifferences) {
   }
 }
 
+// servo.registration on a further plane: its L is the misplaced model's section's by the plane, its
+// features still the image's; with the model where the object is, the image's own L.
+TEST(ProbePlanes, AFurtherPlanesLIsTheModelsWhereTheModelIsPlaced) {
+  const SceneModel model(load_scene("ellipsoid", {"probe.planes=biplane", "arm.mode=kinematic"}));
+  const SceneConfig& config = model.config;
+  const Eigen::Isometry3d X_OS = config.target;
+  const Eigen::Isometry3d& X_SP = config.extra_planes[0];
+  ModelPlacement misplaced;
+  misplaced.offset = Eigen::Vector3d(0.003, -0.002, 0.001);
+  misplaced.scale = 1.05;
+  const ModelPlacement exact;
+  ImagePlane image(X_SP, std::make_unique<ExactContourSensor>(), config.feature_set),
+      at_model(X_SP, std::make_unique<ExactContourSensor>(), config.feature_set),
+      at_exact(X_SP, std::make_unique<ExactContourSensor>(), config.feature_set);
+  ASSERT_FALSE(observe_plane(image, 2, model.slicer, X_OS, config, false).has_value());
+  ASSERT_FALSE(observe_plane(at_model, 2, model.slicer, X_OS, config, false,
+                             {PlaneNormals::Source::mesh, Eigen::Isometry3d::Identity(), &misplaced}).has_value());
+  ASSERT_FALSE(observe_plane(at_exact, 2, model.slicer, X_OS, config, false,
+                             {PlaneNormals::Source::mesh, Eigen::Isometry3d::Identity(), &exact}).has_value());
+  EXPECT_EQ(at_model.measurement.features.s, image.measurement.features.s);
+  const servo::SectionMeasurement expected =
+      measure_exact_cut(model_section(model.slicer, misplaced, X_OS * X_SP, config.probe), config, false);
+  EXPECT_TRUE(at_model.measurement.L.isApprox(expected.L, 1e-12));
+  EXPECT_FALSE(at_model.measurement.L.isApprox(image.measurement.L, 1e-3));
+  EXPECT_TRUE(at_exact.measurement.L.isApprox(image.measurement.L, 1e-12));
+}
+
 // The probe's own plane twice: the stacked least squares of duplicated rows is the plane's own law.
 TEST(ProbePlanes, ACopyOfTheProbesPlaneLeavesItsLawUnchanged) {
   SceneConfig config = load_scene("asymmetric");
