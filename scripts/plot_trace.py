@@ -181,7 +181,7 @@ def legend(ax, handles=None, span=None, **kw):
         handles, _ = ax.get_legend_handles_labels()
     handles = list(handles)
     if span is not None:
-        handles.append(Patch(facecolor=MOVE_AWAY_COLOR, edgecolor="0.7", label="move away"))
+        handles.append(Patch(facecolor=MOVE_AWAY_COLOR, edgecolor="0.7", label=span[2]))
     if handles:
         kw.setdefault("fontsize", 9)
         kw.setdefault("framealpha", 0.9)
@@ -289,16 +289,19 @@ def equal_3d_limits(ax, points):
     return centre[2] - half
 
 
-def panel_trajectory(ax, cols, servo, target_mm):
+def panel_trajectory(ax, cols, phases, target_mm):
     ax.set_title("(c) probe trajectory (object frame)", loc="left", fontweight="bold")
     ax.computed_zorder = False  # draw in the zorder given here, so the markers stay on top
     p = np.column_stack([cols["pose_tx"], cols["pose_ty"], cols["pose_tz"]]) * 1e3
     pts = np.vstack([p, target_mm[None, :]]) if len(p) else target_mm[None, :]
     floor = equal_3d_limits(ax, pts)
-    away = ~servo
+    away = phases == "move_away"
+    approach = phases == "approach"
+    servo = phases == "servo"
     handles = []
     # The servo path often retraces the move-away one: draw the move-away thin and dashed on top.
     for mask, style in ((servo, dict(color="#1f77b4", lw=2.4, label="servo")),
+                        (approach, dict(color="#2ca02c", lw=1.6, ls=":", label="planned move (model search)")),
                         (away, dict(color="0.25", lw=1.2, ls="--", label="move away"))):
         if mask.any():
             q = p[mask]
@@ -422,18 +425,21 @@ def plot(directory, out, pdf):
                     ["vc_" + n for n in TWIST] + ["va_" + n for n in TWIST] +
                     ["pose_tx", "pose_ty", "pose_tz", "position_error_mm", "rotation_error_deg"])
     for p in set(phases):
-        if p not in ("move_away", "servo"):
-            raise InputError(f"{trace_path}: unknown phase '{p}' (expected move_away or servo)")
+        if p not in ("move_away", "approach", "servo"):
+            raise InputError(f"{trace_path}: unknown phase '{p}' (expected move_away, approach or servo)")
     t = cols["time"]
     POINTS.clear()
     if len(t) < 30:
         POINTS.update(marker="o", markersize=3.5)
     servo = phases == "servo"
-    away = phases == "move_away"
+    # The images before the servo (a move-away, a planned move after a model search) are shaded.
+    before = phases != "servo"
     span = None
-    if away.any():
-        end = t[int(np.argmax(servo))] if servo.any() else t[away][-1]
-        span = (t[away][0], end)
+    if before.any():
+        end = t[int(np.argmax(servo))] if servo.any() else t[before][-1]
+        label = " and ".join(name for phase, name in (("move_away", "move away"), ("approach", "planned move"))
+                             if (phases == phase).any())
+        span = (t[before][0], end, label)
 
     plt.rcParams.update({"font.size": 10, "axes.titlesize": 12, "axes.labelsize": 10,
                          "legend.fontsize": 9, "axes.spines.top": False, "axes.spines.right": False})
@@ -448,7 +454,7 @@ def plot(directory, out, pdf):
 
     panel_feature_errors(ax_log, ax_lin, t, cols, features, servo, span, gain)
     panel_velocity(ax_v, ax_w, t, cols, span)
-    panel_trajectory(ax_3d, cols, servo, target_mm)
+    panel_trajectory(ax_3d, cols, phases, target_mm)
     panel_pose_error(ax_pe, t, cols, servo, span, success)
 
     head, details, warning = title_lines(summary, int(servo.sum()), len(t), features, gain)

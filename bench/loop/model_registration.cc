@@ -8,7 +8,6 @@
 #include "sim/imaging/section_components.h"
 
 namespace usvs::bench {
-namespace {
 
 Eigen::Vector3d uniform_direction(std::mt19937_64& rng) {
   std::normal_distribution<double> normal(0.0, 1.0);
@@ -17,8 +16,6 @@ Eigen::Vector3d uniform_direction(std::mt19937_64& rng) {
   while (d.norm() < 1e-9);
   return d.normalized();
 }
-
-}  // namespace
 
 ModelPlacement draw_model_placement(const SceneConfig::RegistrationError& error, const Eigen::Vector3d& centre,
                                     std::uint64_t seed) {

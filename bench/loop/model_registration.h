@@ -10,6 +10,7 @@
 
 #include <Eigen/Geometry>
 #include <cstdint>
+#include <random>
 
 #include "bench/scene/scene.h"
 #include "servo/measurement.h"
@@ -24,6 +25,9 @@ struct ModelPlacement {
   double scale = 1;
   Eigen::Vector3d apply(const Eigen::Vector3d& x) const { return scale * (rotation * x) + offset; }
 };
+
+// A direction uniform on the unit sphere: three normal draws, normalized (Muller 1959).
+Eigen::Vector3d uniform_direction(std::mt19937_64& rng);
 
 // The placement servo.registration describes for an episode: a translation of length
 // `error.translation` and a rotation of angle `error.rotation` about `centre`, each in a

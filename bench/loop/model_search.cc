@@ -12,13 +12,10 @@
 namespace usvs::bench {
 namespace {
 
+// Uniform in the ball of `radius`: a uniform direction at a radius whose cube is uniform.
 Eigen::Vector3d uniform_in_ball(std::mt19937_64& rng, double radius) {
-  std::normal_distribution<double> normal(0.0, 1.0);
-  std::uniform_real_distribution<double> unit(0.0, 1.0);
-  Eigen::Vector3d d;
-  do d = Eigen::Vector3d(normal(rng), normal(rng), normal(rng));
-  while (d.norm() < 1e-9);
-  return radius * std::cbrt(unit(rng)) * d.normalized();
+  const Eigen::Vector3d direction = uniform_direction(rng);
+  return radius * std::cbrt(std::uniform_real_distribution<double>(0.0, 1.0)(rng)) * direction;
 }
 
 }  // namespace

@@ -254,7 +254,7 @@ struct EpisodeVideo::Impl {
     std::vector<std::string> lines;
     if (!title.empty()) lines.push_back(title);
     lines.push_back(format("t = %.2f s", r.time) + "   iteration " + std::to_string(r.iteration) + " (" +
-                    (r.phase == "move_away" ? "moving away" : r.phase) + ")");
+                    (r.phase == "move_away" ? "moving away" : r.phase == "approach" ? "planned move" : r.phase) + ")");
     lines.push_back(format("pose error %.3f mm  %.3f deg", r.position_error_mm, r.rotation_error_deg));
     return lines;
   }

@@ -231,7 +231,7 @@ FeatureErrorChart::FeatureErrorChart(const std::vector<TraceRow>& trace, const s
   RgbImage base(rect_.width, rect_.height, kPanelColor);
   fill_rect(base, plot_, kPlotColor);
   for (std::size_t i = 0; i < trace.size(); ++i) {
-    if (trace[i].phase != "move_away") continue;
+    if (trace[i].phase == "servo") continue;  // shaded: the images before the servo (move-away, planned move)
     const double xa = x_of(times_[i]);
     const double xb = i + 1 < trace.size() ? x_of(times_[i + 1]) : xa + 1;
     fill_rect(base, {static_cast<int>(std::floor(xa)), plot_.y, std::max(1, static_cast<int>(std::ceil(xb - xa))), plot_.height},
