@@ -2,7 +2,7 @@
 // model (replaying the episode's own motion): where the time goes (physics and control,
 // sensing, servo law) and the ratio, BM_EpisodeOverBare.
 // Targets on one core: real-time factor >= 200x at 25 Hz servo / 500 Hz physics, and the whole
-// episode <= 1.5x the bare physics time.
+// episode <= 1.5x the bare physics time. BM_ModelSearch: the search on the model before a servo.
 #include <benchmark/benchmark.h>
 #include <mujoco/mujoco.h>
 
@@ -13,6 +13,8 @@
 #include <vector>
 
 #include "bench/loop/episode.h"
+#include "bench/loop/model_search.h"
+#include "bench/loop/sensing.h"
 #include "bench/scene/scene.h"
 
 namespace {
@@ -173,6 +175,37 @@ void BM_EpisodeOverBare(benchmark::State& state) {
   state.counters["bare_ms"] = 1e3 * bare_total / ratios.size();
 }
 
+// servo.model_search alone (bench/loop/model_search.h): the anatomy-search scene's search from
+// its 16 mm / 20 deg start on organ seed 0 with `range(0)` faces, 32 virtual runs of the biplane
+// law on the model. What it adds to an episode before the servo.
+void BM_ModelSearch(benchmark::State& state) {
+  const std::vector<std::string> overrides = {"arm.mode=kinematic", "object.organ.faces=" + std::to_string(state.range(0))};
+  SceneConfig config = load_scene("anatomy-search", overrides);
+  config.model_search.active = false;  // the episode places the target and the start only
+  const SceneModel model(config);
+  Episode episode(model);
+  episode.reset(1);
+  std::vector<SearchPlane> planes;
+  std::vector<Eigen::Isometry3d> layout{Eigen::Isometry3d::Identity()};
+  layout.insert(layout.end(), config.extra_planes.begin(), config.extra_planes.end());
+  for (const Eigen::Isometry3d& X_SP : layout) {
+    const usvs::servo::SectionMeasurement m = measure_exact_cut(
+        model_section(model.slicer, ModelPlacement{}, episode.target() * X_SP, config.probe), config, false);
+    planes.push_back({X_SP, m.features.s, m.L});
+  }
+  config.model_search.active = true;
+  ModelSearchResult found;
+  for (auto _ : state) {
+    found = search_model(model.slicer, ModelPlacement{}, config, planes, episode.probe_pose(), 1);
+    benchmark::DoNotOptimize(found.converged);
+  }
+  state.counters["runs"] = found.runs;
+  state.counters["converged"] = found.converged;
+  state.counters["found_mm"] =
+      found.pose ? 1e3 * usvs::servo::pose_error(*found.pose, episode.target()).position_norm() : -1;
+}
+
+BENCHMARK(BM_ModelSearch)->Arg(20'000)->Arg(200'000)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Episode, dynamic, std::string("dynamic"))->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Episode, kinematic, std::string("kinematic"))->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_BarePhysics, replay, false)->Unit(benchmark::kMillisecond);
