@@ -50,7 +50,7 @@ FEATURE_COLOR = dict(zip(FEATURES, ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", 
 FEATURE_COLOR.update({name: FEATURE_COLOR[slot] for name, slot in ECCENTRICITY_VECTOR.items()})
 AXIS_COLOR = ["#1f77b4", "#ff7f0e", "#2ca02c"]
 TWIST = ["vx", "vy", "vz", "wx", "wy", "wz"]
-MOVE_AWAY_COLOR = "#e8e8e8"
+BEFORE_SERVO_COLOR = "#e8e8e8"
 # Extra style of the time series: dots too when the trace is so short a line would hardly show.
 POINTS = {}
 
@@ -146,9 +146,9 @@ def darker(color, f=0.6):
     return (r * f, g * f, b * f)
 
 
-def shade_move_away(ax, span):
+def shade_before_servo(ax, span):
     if span is not None:
-        ax.axvspan(span[0], span[1], color=MOVE_AWAY_COLOR, zorder=0, lw=0)
+        ax.axvspan(span[0], span[1], color=BEFORE_SERVO_COLOR, zorder=0, lw=0)
 
 
 def positive(v):
@@ -181,7 +181,7 @@ def legend(ax, handles=None, span=None, **kw):
         handles, _ = ax.get_legend_handles_labels()
     handles = list(handles)
     if span is not None:
-        handles.append(Patch(facecolor=MOVE_AWAY_COLOR, edgecolor="0.7", label=span[2]))
+        handles.append(Patch(facecolor=BEFORE_SERVO_COLOR, edgecolor="0.7", label=span[2]))
     if handles:
         kw.setdefault("fontsize", 9)
         kw.setdefault("framealpha", 0.9)
@@ -214,7 +214,7 @@ def panel_feature_errors(ax_log, ax_lin, t, cols, features, servo, span, gain):
     ax_log.set_yscale("log")
     ax_lin.set_ylabel("error $e_k = s_k - s_k^*$  [mm | deg | –]")
     for ax in (ax_log, ax_lin):
-        shade_move_away(ax, span)
+        shade_before_servo(ax, span)
     ax_lin.axhline(0, color="0.4", lw=0.8)
     if len(t) == 0:
         no_data(ax_log)
@@ -259,7 +259,7 @@ def panel_velocity(ax_v, ax_w, t, cols, span):
     ax_v.set_ylabel("translational [mm/s]")
     ax_w.set_ylabel("rotational [deg/s]")
     for ax, names, scale, sym in ((ax_v, TWIST[:3], 1e3, "v"), (ax_w, TWIST[3:], 180.0 / math.pi, r"\omega")):
-        shade_move_away(ax, span)
+        shade_before_servo(ax, span)
         ax.axhline(0, color="0.4", lw=0.8)
         handles = []
         for color, name in zip(AXIS_COLOR, names):
@@ -334,7 +334,7 @@ def panel_pose_error(ax, t, cols, servo, span, success):
     ax.set_title("(d) pose error", loc="left", fontweight="bold")
     ax.set_yscale("log")
     ax.set_ylabel("error [mm | deg]")
-    shade_move_away(ax, span)
+    shade_before_servo(ax, span)
     ax.plot(t, positive(cols["position_error_mm"]), color="#1f77b4", lw=1.8, label="position [mm]", **POINTS)
     ax.plot(t, positive(cols["rotation_error_deg"]), color="#d62728", lw=1.8, label="rotation [deg]", **POINTS)
     pos_tol, rot_tol = success

@@ -403,32 +403,52 @@ bool Episode::leave_target(const std::optional<servo::Vector6d>& start_offset) {
   return true;
 }
 
+// The planned move after a model search ends within these of the pose found (a tenth of the
+// success thresholds: the image servo then has only the search's own tolerance to correct) or
+// after kApproachTimeConstants of its exponential, v = gain log(X^-1 X_found).
+constexpr double kApproachReachedTranslation = 1e-4;           // m
+constexpr double kApproachReachedRotation = 0.1 / kDegrees;     // rad
+constexpr double kApproachTimeConstants = 20;
+
 bool Episode::approach_model_target() {
   const SceneConfig& config = model_.config;
-  // What the robot knows: its odometry, the object's registration (X_OW_, with the model's own
-  // placement error in model_placement_), the target's features and L.
+  // What a model-based robot knows: its forward kinematics (the pose the model-based L is taken
+  // at; the odometry bias is the model-free estimator's), the object's registration (X_OW_, with
+  // the model's own placement error in model_placement_), the target's features and L.
   std::vector<SearchPlane> planes{{Eigen::Isometry3d::Identity(), s_desired_, law_.L_desired()}};
   for (const ImagePlane& plane : planes_) planes.push_back({plane.X_SP, plane.s_desired, plane.L_desired});
   const ModelSearchResult found = search_model(model_.slicer, model_placement_.value_or(ModelPlacement{}), config, planes,
-                                               X_OW_ * odometry(), result_.seed);
+                                               X_OW_ * arm_->probe_pose_world(), result_.seed);
   result_.model_search_runs = found.runs;
   result_.model_search_converged = found.converged;
   if (!found.pose) return true;  // nothing reached the target's image: the servo starts here
-  // The planned move: v = gain log(X^-1 X_found) on the odometry, until within a tenth of a
-  // millimetre and degree (or the servo's image limit). No image decides anything on the way.
+  // The planned move, on the kinematics, within the probe holder's speed limits. No image decides
+  // anything on the way; the trace's features and errors are NaN (none measured).
   const Eigen::Isometry3d X_W_goal = X_OW_.inverse() * *found.pose;
   measurement_ = {};
-  for (int k = 0; k < config.max_iterations; ++k) {
-    const servo::Vector6d log = servo::twist_log(odometry().inverse() * X_W_goal);
-    if (log.head<3>().norm() < 1e-4 && log.tail<3>().norm() < 0.1 / kDegrees) break;
-    const servo::Vector6d v = config.model_search.approach_gain * log;
-    record("approach", k, servo::FeatureVector::Zero(), v, nullptr);
-    if (!advance_arm(v)) return false;
+  measurement_.features.s.setConstant(std::numeric_limits<double>::quiet_NaN());
+  const int limit = static_cast<int>(
+      std::ceil(kApproachTimeConstants * config.servo_rate_hz / config.model_search.approach_gain));
+  for (int k = 0; k < limit; ++k) {
+    const servo::Vector6d log = servo::twist_log(arm_->probe_pose_world().inverse() * X_W_goal);
+    if (log.head<3>().norm() < kApproachReachedTranslation && log.tail<3>().norm() < kApproachReachedRotation) {
+      result_.approach_reached = true;
+      break;
+    }
+    const servo::Vector6d v = servo::limit_twist(config.model_search.approach_gain * log,
+                                                 config.law.max_translation_speed, config.law.max_rotation_speed);
+    record("approach", k, measurement_.features.s, v, nullptr);
+    if (!advance_arm(v)) {
+      result_.reason = "during the planned move to the model search's pose: " + result_.reason;
+      return false;
+    }
     result_.approach_images = k + 1;
   }
-  // The image servo starts afresh: its sensing's temporal coherence from a full slice.
+  // The image servo starts afresh, as after a teleport: its sensing's temporal coherence from a
+  // full slice, every sensor restarted.
   tracker_.reset();
-  for (ImagePlane& plane : planes_) plane.tracker.reset();
+  sensor_->restart();
+  for (ImagePlane& plane : planes_) plane.tracker.reset(), plane.sensor->restart();
   return true;
 }
 

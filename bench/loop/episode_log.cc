@@ -100,7 +100,8 @@ nlohmann::json summary_json(const EpisodeResult& r, const SceneConfig& config) {
   if (config.model_search.active)
     j["model_search"] = {{"runs", r.model_search_runs},
                          {"converged", r.model_search_converged},
-                         {"approach_images", r.approach_images}};
+                         {"approach_images", r.approach_images},
+                         {"approach_reached", r.approach_reached}};
   j["time_breakdown_s"] = {{"physics_and_control", r.time_physics_s},
                            {"sensing", r.time_sensing_s},
                            {"servo_law", r.time_servo_s}};

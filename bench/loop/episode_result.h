@@ -58,7 +58,7 @@ const char* outcome_name(Outcome outcome);
 // One row of the trace: one servo iteration (or move-away iteration).
 struct TraceRow {
   int iteration = 0;
-  std::string phase;               // "move_away" or "servo"
+  std::string phase;               // "move_away", "approach" (the planned move after a model search) or "servo"
   double time = 0;                 // s, simulated
   servo::FeatureVector s, s_desired, error;
   std::vector<servo::FeatureVector> plane_errors;  // probe.planes: s - s* of planes 2, 3, ...
@@ -201,6 +201,7 @@ struct EpisodeResult : EpisodeScores {
   // and the servo periods the planned move to the chosen one took before the first servo image
   // (0 when none reached it: the servo started where the probe was).
   int model_search_runs = 0, model_search_converged = 0, approach_images = 0;
+  bool approach_reached = false;  // the planned move ended at the pose found (not at its image limit)
   // Where the wall time went, seconds.
   double time_physics_s = 0, time_sensing_s = 0, time_servo_s = 0;
   std::uint64_t seed = 0;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <random>
 
 #include "bench/loop/probe_planes.h"
@@ -41,6 +42,7 @@ std::optional<Eigen::Isometry3d> virtual_servo(const sim::MeshSlicer& slicer, co
                  error, planes[p].s_desired};
     }
     if (worst < kConvergedError) return X_OS;
+    // One plane: the paper's law, as Episode::law_command takes it (SceneLaw); several: stacked.
     const servo::ControlCommand command = rows.size() == 1
                                               ? servo::velocity_command(rows[0].L_hat_S, rows[0].error, config.law)
                                               : stacked_plane_command(config.law, rows);

@@ -14,8 +14,8 @@
 //      model's section is lost, a feature undefined, L singular, the image limit);
 //   3. of the runs that reached the target's image, the end pose nearest the start
 //      (|dt| / translation + |theta| / rotation), or none.
-// The episode then moves the probe there by a planned motion (position-based, on the robot's
-// odometry) and starts the image servo, which corrects what the model's placement got wrong
+// The episode then moves the probe there by a planned motion (position-based, on the arm's
+// kinematics) and starts the image servo, which corrects what the model's placement got wrong
 // (servo.registration measures that). Coarse-to-fine in the manner of image-guided navigation
 // with a registered pre-operative model followed by visual servoing for the last millimetres.
 #pragma once
@@ -47,9 +47,11 @@ struct ModelSearchResult {
 };
 
 // The virtual servo's step, lambda h: each virtual image moves a quarter of the way the law's
-// linear model says is left. Four times the scene's own lambda T at 25 Hz and 0.7 / s, so a run
-// takes about 40 images where the servo takes 160; small enough that the discrete iteration
-// follows the continuous law's path (its basin), not a faster one of its own.
+// linear model says is left, about nine times the servo's own lambda T (0.7 / s at 25 Hz: 0.028),
+// so a run from a far start takes tens of images where the servo takes hundreds; small enough that
+// the discrete iteration follows the continuous law's path (its basin), not a faster one of its
+// own. The runs are the law of the image alone: the scene's interaction choice and speed limits,
+// no filter of L, latency or feed-forward (scene.cc refuses those with the search).
 constexpr double kVirtualStep = 0.25;
 // Reached: every driven feature of every plane within this normalized error of the target's
 // (servo::normalized_feature_error). Loose against stop.feature_tolerance: the search only has to

@@ -185,6 +185,10 @@ void BM_ModelSearch(benchmark::State& state) {
   const SceneModel model(config);
   Episode episode(model);
   episode.reset(1);
+  if (!episode.result().target_captured) {
+    state.SkipWithError(("no target: " + episode.reason()).c_str());
+    return;
+  }
   std::vector<SearchPlane> planes;
   std::vector<Eigen::Isometry3d> layout{Eigen::Isometry3d::Identity()};
   layout.insert(layout.end(), config.extra_planes.begin(), config.extra_planes.end());

@@ -265,6 +265,10 @@ SceneConfig scene_from_json(const nlohmann::json& root, const std::string& sourc
     const std::string field = registration_field(c.registration);
     if (c.normals != NormalSource::mesh)
       throw InputError(source, field, "non-zero", "0 with servo.normals = \"estimated\" (the model-free servo has no model)");
+    // The model's section is cut where the probe is relative to the object: a moving object's
+    // model would follow motion the robot does not know.
+    if (c.motion.moving())
+      throw InputError(source, field, "non-zero", "0 with object.motion (the model is registered to a still object)");
   }
 
   if (c.model_search.active) {
@@ -283,6 +287,12 @@ SceneConfig scene_from_json(const nlohmann::json& root, const std::string& sourc
              "\"all\"");
     if (c.motion.moving()) refuse("object.motion", "a motion", "none (a still object)");
     if (c.redundant.any()) refuse("servo.redundant_features", "a list of invariants", "none (an empty list)");
+    // The virtual runs are the law of the image alone: no filter of L, no latency queue, no
+    // feed-forward (servo/model_search.h).
+    if (c.interaction_filter_frames != 0)
+      refuse("servo.interaction_filter_frames", std::to_string(c.interaction_filter_frames), "0");
+    if (c.latency_frames != 0) refuse("servo.latency_frames", std::to_string(c.latency_frames), "0");
+    if (c.compensation) refuse("servo.compensation", "enabled", "none");
   }
 
   const JsonFields odometry = f.object("odometry");

@@ -161,7 +161,7 @@ std::vector<TraceRow> parse_trace_csv(const std::string& text, const std::string
     row.iteration = parse_integer(fields[iteration_column], where, iteration_column, "iteration");
     row.phase = fields[phase_column];
     if (row.phase.empty()) {
-      throw InputError(where.file(), column_label(phase_column, "phase"), "''", "a phase name (move_away or servo)");
+      throw InputError(where.file(), column_label(phase_column, "phase"), "''", "a phase name (move_away, approach or servo)");
     }
     for (const NumericColumn& c : numeric) c.store(row, parse_number(fields[c.column], where, c.column, c.name));
     rows.push_back(std::move(row));

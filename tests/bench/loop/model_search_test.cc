@@ -90,10 +90,31 @@ TEST(ModelSearch, FindsTheTargetFromAStartWhosePlaneMissesTheObject) {
   const servo::PoseError pe = servo::pose_error(*found.pose, t.X_star);
   EXPECT_LT(pe.position_norm(), 1e-3);
   EXPECT_LT(pe.rotation_norm(), 1 * kDeg);
-  const ModelSearchResult again = search_model(t.model.slicer, ModelPlacement{}, config, t.planes, start, 11);
-  ASSERT_TRUE(again.pose);
-  EXPECT_TRUE(again.pose->isApprox(*found.pose, 0));
-  EXPECT_EQ(again.converged, found.converged);
+  // Another seed draws other starts: other runs reach the target (an end pose that differs),
+  // and the target is found again.
+  const ModelSearchResult other = search_model(t.model.slicer, ModelPlacement{}, config, t.planes, start, 12);
+  ASSERT_TRUE(other.pose);
+  EXPECT_FALSE(other.pose->isApprox(*found.pose, 1e-12));
+  EXPECT_LT(servo::pose_error(*other.pose, t.X_star).position_norm(), 1e-3);
+}
+
+TEST(ModelSearch, ASearchOnAMisplacedModelFindsTheModelsTarget) {
+  // The robot believes the object 3 mm off where it is: the search finds the pose whose model
+  // images are the target's, the target moved by the model's offset.
+  const Target t = single_plane_target();
+  SceneConfig config = t.model.config;
+  config.model_search.active = true;
+  ModelPlacement misplaced;
+  misplaced.offset = Eigen::Vector3d(0.002, -0.001, 0.002);
+  const Eigen::Isometry3d start = t.X_star * servo::pose_from_vector(offset(4, 5, {-1, 2, 1}, {1, 1, -2}));
+  const ModelSearchResult found = search_model(t.model.slicer, misplaced, config, t.planes, start, 5);
+  ASSERT_TRUE(found.pose);
+  Eigen::Isometry3d model_target = t.X_star;
+  model_target.translation() += misplaced.offset;
+  const servo::PoseError pe = servo::pose_error(*found.pose, model_target);
+  EXPECT_LT(pe.position_norm(), 1e-3);
+  EXPECT_LT(pe.rotation_norm(), 1 * kDeg);
+  EXPECT_GT(servo::pose_error(*found.pose, t.X_star).position_norm(), 2e-3);
 }
 
 TEST(ModelSearch, TheSceneFieldNeedsAStillObjectsModelAndEveryComponent) {
@@ -105,7 +126,7 @@ TEST(ModelSearch, TheSceneFieldNeedsAStillObjectsModelAndEveryComponent) {
   EXPECT_FALSE(load_scene("anatomy").model_search.active);
   EXPECT_FALSE(load_scene("anatomy").to_json()["servo"].contains("model_search"));
   const auto message = [](const std::string& scene, std::vector<std::string> overrides) {
-    overrides.push_back("servo.model_search={}");
+    overrides.insert(overrides.begin(), "servo.model_search={}");  // the block first: its fields may follow
     try {
       load_scene(scene, overrides);
     } catch (const InputError& e) {
@@ -113,10 +134,25 @@ TEST(ModelSearch, TheSceneFieldNeedsAStillObjectsModelAndEveryComponent) {
     }
     return std::string();
   };
-  EXPECT_NE(message("anatomy-model-free", {}).find("servo.normals"), std::string::npos);
-  EXPECT_NE(message("anatomy", {"sensing.components=one"}).find("sensing.components"), std::string::npos);
-  EXPECT_NE(message("anatomy", {"object.motion={\"model\":\"drift\"}"}).find("object.motion"), std::string::npos);
-  EXPECT_NE(message("asymmetric", {}).find("sensing.components"), std::string::npos);
+  // Each refusal names the field, and the search as the reason.
+  const auto refuses = [&](const std::string& scene, const std::vector<std::string>& overrides, const std::string& field) {
+    const std::string m = message(scene, overrides);
+    EXPECT_NE(m.find(field), std::string::npos) << m;
+    EXPECT_NE(m.find("with servo.model_search"), std::string::npos) << m;
+  };
+  refuses("anatomy-model-free", {}, "servo.normals");
+  refuses("anatomy", {"sensing.components=one"}, "sensing.components");
+  refuses("anatomy", {"object.motion={\"model\":\"drift\"}"}, "object.motion");
+  refuses("asymmetric", {}, "sensing.components");
+  refuses("anatomy-single-plane", {}, "servo.redundant_features");
+  refuses("anatomy", {"sensing.contour=polar", "sensing.components=tracked"}, "sensing.c");
+  refuses("anatomy", {"servo.latency_frames=2"}, "servo.latency_frames");
+  refuses("anatomy-single-plane", {"servo.redundant_features=", "servo.interaction_filter_frames=5"},
+          "servo.interaction_filter_frames");
+  EXPECT_NE(message("anatomy", {"servo.model_search.approach_gain=30"}).find("servo.model_search.approach_gain"),
+            std::string::npos);  // at most servo.rate_hz (25)
+  EXPECT_NE(message("anatomy", {"servo.model_search.translation_mm=0"}).find("servo.model_search.translation_mm"),
+            std::string::npos);
 }
 
 // A far start of the biplane anatomy scene (organ seed 110, a trial of the far-start study) where
@@ -144,10 +180,15 @@ TEST(ModelSearch, AnEpisodeFromAFarStartRecoversWhereTheServoAloneLosesTheSectio
   const EpisodeResult r = episode.finish();
   EXPECT_EQ(r.outcome, Outcome::recovered) << r.reason;
   EXPECT_GT(r.approach_images, 10);
+  EXPECT_TRUE(r.approach_reached);
   EXPECT_EQ(r.model_search_runs, searching.config.model_search.starts);
   EXPECT_GE(r.model_search_converged, 1);
   int approach_rows = 0;
-  for (const TraceRow& row : r.trace) approach_rows += row.phase == "approach";
+  for (const TraceRow& row : r.trace) {
+    if (row.phase != "approach") continue;
+    ++approach_rows;
+    EXPECT_TRUE(row.error.array().isNaN().all());  // no image is measured on the planned move
+  }
   EXPECT_EQ(approach_rows, r.approach_images);
   const nlohmann::json summary = summary_json(r, searching.config);
   EXPECT_EQ(summary["model_search"]["approach_images"], r.approach_images);

@@ -36,7 +36,7 @@ TEST(SceneFields, EveryNumericFieldRoundTripsThroughTheFileAndToJson) {
       overrides.push_back("object.motion={\"model\":\"breathing\"}"), overrides.push_back("servo.compensation={}");
     if (f.key.rfind("servo.registration", 0) == 0) overrides.push_back("servo.normals=mesh");  // a model to misplace
     if (f.key.rfind("servo.model_search", 0) == 0)  // a search on the model: its exact cut, every component
-      overrides.insert(overrides.end(), {"servo.normals=mesh", "sensing.contour=exact", "sensing.noise_sigma=0", "sensing.jitter_sigma=0", "sensing.dropout=0",
+      overrides.insert(overrides.end(), {"servo.normals=mesh", "sensing.contour=exact", "sensing.noise_sigma=0", "sensing.jitter_sigma=0", "sensing.dropout=0", "servo.interaction_filter_frames=0",
                                          "sensing.components=all", "servo.model_search={}"});
     if (f.key.rfind("servo.intensity", 0) == 0)  // the intensity-based law, on B-mode images
       overrides.push_back("sensing.source=bmode"), overrides.push_back("servo.law=intensity");

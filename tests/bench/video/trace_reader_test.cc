@@ -142,7 +142,7 @@ TEST(TraceReader, ErrorsNameFileLineColumnAndValue) {
   EXPECT_EQ(error_of(header + "0,servo,0,1,2,3,4,5,6\n"),
             "dir/trace.csv:2: row = 9 fields: expected 10 fields, as in the header");
   EXPECT_EQ(error_of(header + "0,,0,1,2,3,4,5,6,1\n"),
-            "dir/trace.csv:2: column 2 'phase' = '': expected a phase name (move_away or servo)");
+            "dir/trace.csv:2: column 2 'phase' = '': expected a phase name (move_away, approach or servo)");
   EXPECT_EQ(error_of("iteration,phase,time,pose_tx,pose_ty,pose_tz,pose_rx,pose_ry,q1\n"),
             "dir/trace.csv:1: header: expected a column 'pose_rz'");
   EXPECT_EQ(error_of("iteration,phase,time,pose_tx,pose_ty,pose_tz,pose_rx,pose_ry,pose_rz\n"),
