@@ -31,8 +31,7 @@
 #include "bench/loop/episode_result.h"
 #include "bench/loop/model_free_normals.h"
 #include "bench/loop/intensity_servo.h"
-#include "bench/loop/model_registration.h"
-#include "bench/loop/model_search.h"
+#include "bench/loop/known_model.h"
 #include "bench/scene/object_motion.h"
 #include "bench/loop/probe_planes.h"
 #include "bench/scene/scene.h"
@@ -148,7 +147,7 @@ class Episode {
   bool capture_target();
   bool leave_target(const std::optional<servo::Vector6d>& start_offset);
   // servo.model_search: the search on the model from the start pose and the planned move to what
-  // it found (bench/loop/model_search.h); false when the move ended the episode.
+  // it found (bench/loop/known_model.h); false when the move ended the episode.
   bool approach_model_target();
   // Cuts, senses and measures the image at the current pose into the current image's members;
   // false (failure in observation_) when it cannot be servoed on.

@@ -26,7 +26,7 @@
 #include "bench/scene/plane_layout.h"
 #include "bench/scene/scene.h"
 #include "bench/loop/model_free_normals.h"
-#include "bench/loop/model_registration.h"
+#include "bench/loop/known_model.h"
 #include "bench/loop/section_tracker.h"
 #include "bench/loop/sensing.h"
 #include "bench/loop/servo_law.h"

@@ -13,7 +13,7 @@
 #include <vector>
 
 #include "bench/loop/episode.h"
-#include "bench/loop/model_search.h"
+#include "bench/loop/known_model.h"
 #include "bench/loop/sensing.h"
 #include "bench/scene/scene.h"
 
@@ -175,7 +175,7 @@ void BM_EpisodeOverBare(benchmark::State& state) {
   state.counters["bare_ms"] = 1e3 * bare_total / ratios.size();
 }
 
-// servo.model_search alone (bench/loop/model_search.h): the anatomy-search scene's search from
+// servo.model_search alone (bench/loop/known_model.h): the anatomy-search scene's search from
 // its 16 mm / 20 deg start on organ seed 0 with `range(0)` faces, 32 virtual runs of the biplane
 // law on the model. What it adds to an episode before the servo.
 void BM_ModelSearch(benchmark::State& state) {

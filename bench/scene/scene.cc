@@ -288,7 +288,7 @@ SceneConfig scene_from_json(const nlohmann::json& root, const std::string& sourc
     if (c.motion.moving()) refuse("object.motion", "a motion", "none (a still object)");
     if (c.redundant.any()) refuse("servo.redundant_features", "a list of invariants", "none (an empty list)");
     // The virtual runs are the law of the image alone: no filter of L, no latency queue, no
-    // feed-forward (servo/model_search.h).
+    // feed-forward (bench/loop/known_model.h).
     if (c.interaction_filter_frames != 0)
       refuse("servo.interaction_filter_frames", std::to_string(c.interaction_filter_frames), "0");
     if (c.latency_frames != 0) refuse("servo.latency_frames", std::to_string(c.latency_frames), "0");

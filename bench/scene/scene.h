@@ -136,7 +136,7 @@ struct SceneConfig {
   // servo.registration: how far the model-based servo's model is from where the object is (a
   // registration error), drawn per episode: a translation of this length and a rotation of this
   // angle about the mesh's centre, in random directions, and a scale 1 +- `scale`. All zero: the
-  // exact model (the paper's assumption). bench/loop/model_registration.h.
+  // exact model (the paper's assumption). bench/loop/known_model.h.
   struct RegistrationError {
     double translation = 0;  // m
     double rotation = 0;     // rad
@@ -145,7 +145,7 @@ struct SceneConfig {
   } registration;
   // servo.model_search: before the image servo, the law run on the known model from the start and
   // from poses drawn around it, and a planned move to the nearest pose whose image is the target's
-  // (bench/loop/model_search.h). Absent: none (the paper's servo from wherever the probe starts).
+  // (bench/loop/known_model.h). Absent: none (the paper's servo from wherever the probe starts).
   struct ModelSearch {
     bool active = false;
     int starts = 32;             // virtual runs: from the start pose and 31 drawn around it
